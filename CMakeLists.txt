@@ -1,0 +1,62 @@
+cmake_minimum_required(VERSION 3.25)
+project(vigil VERSION 0.1.0 LANGUAGES CXX)
+
+# vigil: a simulation service for heterogeneous multi-robot patrol and
+# emitter search. Layout mirrors the architecture (see README and
+# docs/ARCHITECTURE.md): core/ is the simulation library and depends on no
+# other part; client/ is the `vigil` command line.
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+option(VIGIL_WERROR "Treat compiler warnings as errors (CI turns this on)" OFF)
+option(VIGIL_BUILD_TESTS "Build the GoogleTest suites" ON)
+option(VIGIL_BUILD_BENCH "Build the Google Benchmark programs in bench/" ON)
+
+find_program(CCACHE_PROGRAM ccache)
+if(CCACHE_PROGRAM)
+  set(CMAKE_CXX_COMPILER_LAUNCHER "${CCACHE_PROGRAM}")
+endif()
+
+add_compile_options(-Wall -Wextra)
+if(VIGIL_WERROR)
+  add_compile_options(-Werror)
+endif()
+
+# Every library comes from a Debian 12 package, found through its CMake
+# package or pkg-config (docs/DEPENDENCIES.md says why each is here).
+find_package(nlohmann_json 3 REQUIRED CONFIG)
+find_package(yaml-cpp REQUIRED CONFIG)
+find_package(CLI11 REQUIRED CONFIG)
+find_package(PNG REQUIRED)
+find_package(Threads REQUIRED)
+
+# Where the project's own maps live, the last folder on every map path.
+set(VIGIL_BUILTIN_MAPS_DIR "${CMAKE_SOURCE_DIR}/maps" CACHE PATH
+    "Folder of the maps shipped with vigil (last on the map search path)")
+
+if(VIGIL_BUILD_TESTS)
+  enable_testing()
+  find_package(GTest REQUIRED CONFIG)
+  include(GoogleTest)
+  # Tests read patrolling_sim's maps from ../shared, never from a copy.
+  set(VIGIL_SHARED_MAPS_DIR "${CMAKE_SOURCE_DIR}/../shared/maps/patrolling_sim" CACHE PATH
+      "patrolling_sim's maps, read by the tests")
+endif()
+
+add_subdirectory(core)
+add_subdirectory(client)
+
+if(VIGIL_BUILD_TESTS)
+  add_subdirectory(tests)
+endif()
+
+if(VIGIL_BUILD_BENCH)
+  find_package(benchmark REQUIRED CONFIG)
+  add_subdirectory(bench)
+endif()

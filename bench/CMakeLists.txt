@@ -1,0 +1,6 @@
+# Speed budgets are measured here, never in timed tests (docs/PERFORMANCE.md).
+add_executable(core_bench core_bench.cc)
+target_link_libraries(core_bench PRIVATE vigil_catalog benchmark::benchmark)
+target_compile_definitions(core_bench PRIVATE
+  VIGIL_SHARED_MAPS_DIR="${CMAKE_SOURCE_DIR}/../shared/maps/patrolling_sim"
+  VIGIL_PROJECT_MAPS_DIR="${CMAKE_SOURCE_DIR}/maps")

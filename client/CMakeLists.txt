@@ -1,0 +1,9 @@
+# vigil: the command line. Depends on the core, never the reverse.
+add_executable(vigil
+  vigil_main.cc
+  cli_common.cc
+  maps_command.cc
+  signal_command.cc
+  heatmap_image.cc
+)
+target_link_libraries(vigil PRIVATE vigil_catalog CLI11::CLI11 PNG::PNG nlohmann_json::nlohmann_json)

@@ -1,0 +1,38 @@
+// What every `vigil` subcommand shares: exit codes, error reporting, and the
+// map search path options.
+//
+// Exit codes are part of the interface (docs/CLI.md); scripts rely on them.
+#pragma once
+
+#include <CLI/CLI.hpp>
+#include <string>
+#include <vector>
+
+#include "core/map_catalog.h"
+#include "core/status.h"
+
+namespace vigil::cli {
+
+enum ExitCode : int {
+  kExitOk = 0,
+  kExitFailure = 1,     // the command ran and failed (I/O, a server error)
+  kExitUsage = 2,       // bad command line (CLI11's own parse errors too)
+  kExitBadInput = 3,    // an input file or value is invalid
+  kExitNotFound = 4,    // a named map, source or file does not exist
+};
+
+// Prints "vigil: <message>" to stderr and maps the Status to an exit code.
+int Fail(const Status& s);
+
+struct MapPathOptions {
+  std::vector<std::string> dirs;
+  void Add(CLI::App& cmd);
+  MapCatalog Catalog() const { return MapCatalog(MapCatalog::StandardSearchPath(dirs)); }
+};
+
+// Each adds one subcommand to `app`; when it runs, it stores its exit code
+// in `exit_code`.
+void RegisterSignalCommand(CLI::App& app, int& exit_code);
+void RegisterMapsCommand(CLI::App& app, int& exit_code);
+
+}  // namespace vigil::cli

@@ -1,0 +1,53 @@
+// MapCatalog: finds maps by name on a search path and loads them from disk.
+//
+// This is the one part of the core that touches files (library
+// vigil_catalog); everything it reads goes through the pure parsers, so the
+// simulation itself never does I/O. A map is named by its file stem and
+// looked up, folder by folder along the path, in the folder itself and in
+// its subfolders one level down:
+//
+//   1. NAME.json — a scenario: it names an occupancy YAML and a graph file
+//      (bare file names, looked up next to the scenario and then on the
+//      path) and lists the emitter sources;
+//   2. otherwise NAME.yaml with NAME.graph beside it — a bare map with no
+//      named sources (use --source X,Y).
+//
+// A scenario anywhere on the path wins over a bare map, so the project's
+// maps/cumberland.json adds sources to patrolling_sim's Cumberland files
+// wherever those live. Names are plain words ([A-Za-z0-9_.-], no path
+// separators), so a name can never reach outside the path.
+#pragma once
+
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "core/map_bundle.h"
+#include "core/status.h"
+
+namespace vigil {
+
+class MapCatalog {
+ public:
+  explicit MapCatalog(std::vector<std::string> search_path);
+
+  // --map-path folders first, then VIGIL_MAP_PATH (colon-separated), then
+  // the project's own maps/ folder.
+  static std::vector<std::string> StandardSearchPath(const std::vector<std::string>& cli_dirs);
+
+  const std::vector<std::string>& search_path() const { return path_; }
+
+  // Every map name the path offers, sorted, each once.
+  std::vector<std::string> ListNames() const;
+
+  // Reads, parses and validates the map; errors name the file and line.
+  Result<std::shared_ptr<const MapBundle>> Load(const std::string& name) const;
+
+ private:
+  std::vector<std::string> path_;
+};
+
+// True for names MapCatalog accepts.
+bool IsValidMapName(const std::string& name);
+
+}  // namespace vigil

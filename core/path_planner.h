@@ -1,0 +1,63 @@
+// PathPlanner: shortest paths on the 8-connected grid by A* (with jump-point
+// pruning; see path_planner.cc for how and why).
+//
+// Straight steps cost one cell, diagonal steps sqrt(2) cells, and a diagonal
+// step is allowed only when both cells it passes between are free, so a path
+// never clips the corner of a wall. The heuristic is the octile distance,
+// which is exact on an empty grid and so admissible and consistent: A* returns
+// a shortest path, of the same length Dijkstra would find. Among equal f the
+// node nearer the goal (smaller h) is expanded first, which keeps the search
+// narrow in open rooms.
+//
+// The planner owns its search buffers and reuses them between queries
+// (a generation stamp marks what the current query touched), so a query
+// allocates only its result. One planner per thread: it is not thread-safe.
+#pragma once
+
+#include <cstdint>
+#include <vector>
+
+#include "core/free_space.h"
+#include "core/occupancy_grid.h"
+
+namespace vigil {
+
+struct GridPath {
+  enum class Outcome { kFound, kStartBlocked, kGoalBlocked, kUnreachable };
+  Outcome outcome = Outcome::kUnreachable;
+  std::vector<Cell> cells;  // start first, goal last; empty unless kFound
+  double length_cells = 0;  // sum of step costs, in cells
+  int expanded = 0;         // nodes taken off the open list (for benchmarks)
+
+  bool found() const { return outcome == Outcome::kFound; }
+};
+
+class PathPlanner {
+ public:
+  // `space` may be null; with it, unreachable goals are refused in O(1).
+  explicit PathPlanner(const OccupancyGrid& grid, const FreeSpace* space = nullptr);
+
+  GridPath Plan(Cell start, Cell goal);
+
+ private:
+  struct OpenEntry {
+    double f;
+    double h;
+    std::int32_t index;
+  };
+  double Heuristic(int index, Cell goal) const;
+
+  const OccupancyGrid* grid_;
+  const FreeSpace* space_;
+  std::vector<double> g_;
+  std::vector<std::int32_t> parent_;
+  std::vector<std::uint32_t> seen_;    // == stamp_: g_ and parent_ are this query's
+  std::vector<std::uint32_t> closed_;  // == stamp_: expanded in this query
+  std::uint32_t stamp_ = 0;
+  std::vector<OpenEntry> open_;
+};
+
+// Octile distance in cells: the length of a shortest path with no obstacles.
+double OctileDistance(Cell a, Cell b);
+
+}  // namespace vigil

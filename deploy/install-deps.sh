@@ -1,0 +1,32 @@
+#!/usr/bin/env bash
+# Installs exactly the Debian 12 packages that vigil's build and tests need.
+# Idempotent: packages already present are left alone, and apt's lists are
+# refreshed only when something is missing. Needs root (or sudo).
+set -euo pipefail
+
+PACKAGES=(
+  build-essential cmake pkg-config ccache   # toolchain; ccache keeps 2-core rebuilds short
+  libgtest-dev libgmock-dev                 # unit tests (GoogleTest, registered with CTest)
+  libbenchmark-dev                          # bench/ (Google Benchmark)
+  libyaml-cpp-dev                           # ROS map_server YAML files
+  libpng-dev                                # PNG heat maps from `vigil signal`
+  nlohmann-json3-dev                        # scenario files, JSON output
+  libcli11-dev                              # command-line parsing
+)
+
+missing=()
+for p in "${PACKAGES[@]}"; do
+  dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
+done
+
+if [ ${#missing[@]} -eq 0 ]; then
+  echo "install-deps: all ${#PACKAGES[@]} packages present"
+  exit 0
+fi
+
+SUDO=""
+[ "$(id -u)" -eq 0 ] || SUDO="sudo"
+echo "install-deps: installing ${missing[*]}"
+export DEBIAN_FRONTEND=noninteractive
+$SUDO apt-get update -q
+$SUDO apt-get install -y -q --no-install-recommends "${missing[@]}"
