@@ -4,3 +4,12 @@ target_link_libraries(core_bench PRIVATE vigil_catalog benchmark::benchmark)
 target_compile_definitions(core_bench PRIVATE
   VIGIL_SHARED_MAPS_DIR="${CMAKE_SOURCE_DIR}/../shared/maps/patrolling_sim"
   VIGIL_PROJECT_MAPS_DIR="${CMAKE_SOURCE_DIR}/maps")
+
+add_executable(trial_bench trial_bench.cc)
+target_link_libraries(trial_bench PRIVATE vigil_catalog benchmark::benchmark)
+target_compile_definitions(trial_bench PRIVATE
+  VIGIL_SHARED_MAPS_DIR="${CMAKE_SOURCE_DIR}/../shared/maps/patrolling_sim"
+  VIGIL_PROJECT_MAPS_DIR="${CMAKE_SOURCE_DIR}/maps")
+
+add_executable(analysis_bench analysis_bench.cc)
+target_link_libraries(analysis_bench PRIVATE vigil_core benchmark::benchmark)

@@ -4,6 +4,10 @@ add_executable(vigil
   cli_common.cc
   maps_command.cc
   signal_command.cc
+  sim_command.cc
+  sweep_command.cc
+  analyze_command.cc
+  telemetry_writer.cc
   heatmap_image.cc
 )
 target_link_libraries(vigil PRIVATE vigil_catalog CLI11::CLI11 PNG::PNG nlohmann_json::nlohmann_json)

@@ -30,9 +30,16 @@ struct MapPathOptions {
   MapCatalog Catalog() const { return MapCatalog(MapCatalog::StandardSearchPath(dirs)); }
 };
 
+// `spec` names a source of the bundle, or is "X,Y" in metres; empty means
+// the bundle's first source. Errors name the --source option.
+Result<SignalSource> ResolveSource(const MapBundle& b, const std::string& spec);
+
 // Each adds one subcommand to `app`; when it runs, it stores its exit code
 // in `exit_code`.
 void RegisterSignalCommand(CLI::App& app, int& exit_code);
 void RegisterMapsCommand(CLI::App& app, int& exit_code);
+void RegisterSimCommand(CLI::App& app, int& exit_code);
+void RegisterSweepCommand(CLI::App& app, int& exit_code);
+void RegisterAnalyzeCommand(CLI::App& app, int& exit_code);
 
 }  // namespace vigil::cli

@@ -13,6 +13,9 @@ int main(int argc, char** argv) {
   int exit_code = vigil::cli::kExitOk;
   vigil::cli::RegisterMapsCommand(app, exit_code);
   vigil::cli::RegisterSignalCommand(app, exit_code);
+  vigil::cli::RegisterSimCommand(app, exit_code);
+  vigil::cli::RegisterSweepCommand(app, exit_code);
+  vigil::cli::RegisterAnalyzeCommand(app, exit_code);
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {

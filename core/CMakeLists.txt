@@ -9,9 +9,26 @@ add_library(vigil_core
   path_planner.cc
   signal_map.cc
   map_bundle.cc
+  trial_params.cc
+  goal_rule.cc
+  sweep_spec.cc
+  trial_table.cc
+  world_cache.cc
+  stats.cc
+  analysis.cc
+  analysis_report.cc
+  trial_world.cc
+  trial.cc
+  patrol_registry.cc
+  patrol_sebs.cc
+  search_registry.cc
+  search_pso.cc
+  search_ecoli.cc
+  search_hcpso.cc
 )
 target_include_directories(vigil_core PUBLIC ${CMAKE_SOURCE_DIR})
-target_link_libraries(vigil_core PRIVATE yaml-cpp PUBLIC Threads::Threads)
+find_package(Boost 1.74 REQUIRED CONFIG COMPONENTS headers)  # Boost.Math's distributions
+target_link_libraries(vigil_core PRIVATE yaml-cpp Boost::headers nlohmann_json::nlohmann_json PUBLIC Threads::Threads)
 
 # vigil_catalog: finds maps on the search path and reads their files.
 add_library(vigil_catalog map_catalog.cc)
@@ -29,7 +46,17 @@ if(VIGIL_BUILD_TESTS)
     path_planner_test.cc
     signal_map_test.cc
     map_bundle_test.cc
+    random_test.cc
+    trial_params_test.cc
+    patrol_sebs_test.cc
+    search_algorithms_test.cc
+    goal_rule_test.cc
+    trial_test.cc
+    stats_test.cc
+    sweep_spec_test.cc
+    trial_table_test.cc
+    analysis_test.cc
   )
-  target_link_libraries(core_tests PRIVATE vigil_core GTest::gtest_main)
+  target_link_libraries(core_tests PRIVATE vigil_core nlohmann_json::nlohmann_json GTest::gtest_main)
   gtest_discover_tests(core_tests DISCOVERY_TIMEOUT 60)
 endif()

@@ -12,6 +12,8 @@ PACKAGES=(
   libpng-dev                                # PNG heat maps from `vigil signal`
   nlohmann-json3-dev                        # scenario files, JSON output
   libcli11-dev                              # command-line parsing
+  libboost-math-dev                         # statistics: normal and hypergeometric distributions
+  python3 python3-jsonschema                # checks the sweep-spec JSON Schema against vigil's validator
 )
 
 missing=()

@@ -2,7 +2,8 @@
 # The main job. Until the service exists (issue 5) this builds vigil and runs
 # a real demonstration of the simulation core: it loads every map on the map
 # path, computes the signal map of each of the office map's three sources,
-# writes them as heat-map images and CSV under var/demo/, and prints a summary.
+# writes them as heat-map images and CSV under var/demo/, runs one trial with
+# telemetry, runs the demo sweep and prints the paper's analysis of it.
 #
 # patrolling_sim's maps (Cumberland among them) are found in ../shared/maps
 # when that folder exists beside the checkout; set VIGIL_MAP_PATH to point
@@ -35,5 +36,17 @@ if [ -d "$shared" ]; then
     --out "$out/cumberland-obstructed.png" --csv "$out/cumberland-obstructed.csv"
 fi
 echo
+echo "== one trial: office, N = 12, k = 6 searchers, HC-PSO, 4 m range, PM true"
+build/client/vigil sim --map office --n 12 --k 6 --algorithm hcpso --comm-range 4 --pm true \
+  --seed 1 --telemetry "$out/office-trial.csv" > "$out/office-trial.json"
+grep -E '"(idleness|ttf|found|found_by|search_steps)"' "$out/office-trial.json"
+if [ -d "$shared" ]; then
+  echo
+  echo "== the demo sweep (252 trials on Cumberland) and the paper's analysis of it"
+  build/client/vigil sweep run --preset demo --out "$out/demo-trials.csv" --quiet
+  build/client/vigil analyze "$out/demo-trials.csv"
+fi
+echo
 echo "Heat maps and raw values are in $out/ (PNG to look at, CSV for pandas:"
-echo "  pd.read_csv('$out/office-open.csv', comment='#', header=None))."
+echo "  pd.read_csv('$out/office-open.csv', comment='#', header=None)),"
+echo "the trial's outcome in $out/office-trial.json and every step in $out/office-trial.csv."

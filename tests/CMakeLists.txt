@@ -3,11 +3,18 @@ add_executable(integration_tests
   map_catalog_test.cc
   shipped_maps_test.cc
   signal_cli_test.cc
+  sim_cli_test.cc
+  sweep_cli_test.cc
 )
-target_link_libraries(integration_tests PRIVATE vigil_catalog GTest::gtest_main)
+target_link_libraries(integration_tests PRIVATE vigil_catalog nlohmann_json::nlohmann_json GTest::gtest_main)
 target_compile_definitions(integration_tests PRIVATE
   VIGIL_SHARED_MAPS_DIR="${VIGIL_SHARED_MAPS_DIR}"
   VIGIL_PROJECT_MAPS_DIR="${CMAKE_SOURCE_DIR}/maps"
   VIGIL_CLI_PATH="$<TARGET_FILE:vigil>")
 add_dependencies(integration_tests vigil)
 gtest_discover_tests(integration_tests DISCOVERY_TIMEOUT 60)
+
+# The sweep-spec schema in docs/ and the validator must agree.
+add_test(NAME sweep_spec_schema_matches_validator
+         COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/sweep_schema_check.py
+                 $<TARGET_FILE:vigil> ${CMAKE_SOURCE_DIR}/docs/sweep-spec.schema.json ${VIGIL_SHARED_MAPS_DIR})

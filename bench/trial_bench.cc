@@ -1,0 +1,84 @@
+// Benchmarks for the trial budget (issue 3, SPEC section 5): one Cumberland
+// trial, N = 12, k = 6, PSO, 4 m, PM true, 2000 steps, median <= 5 ms on one
+// core. Each iteration runs a different seed (seed = iteration), as a sweep
+// does; the world (signal map, routes) is built once, as in a worker.
+// Run: build/bench/trial_bench --benchmark_repetitions=5
+#include <benchmark/benchmark.h>
+
+#include <cstdio>
+#include <cstdlib>
+
+#include "core/map_catalog.h"
+#include "core/trial.h"
+
+namespace vigil {
+namespace {
+
+std::shared_ptr<const TrialWorld> World(const char* map, const TrialParams& p) {
+  auto b = MapCatalog({VIGIL_SHARED_MAPS_DIR, VIGIL_PROJECT_MAPS_DIR}).Load(map);
+  if (!b.ok()) {
+    std::fprintf(stderr, "%s\n", b.status().message().c_str());
+    std::abort();
+  }
+  auto w = TrialWorld::Make(b.value(), b.value()->sources().front(), p);
+  if (!w.ok()) std::abort();
+  return w.value();
+}
+
+void BM_Trial(benchmark::State& state, const char* map, int n, int k, const char* algorithm,
+              double range, bool pm) {
+  TrialParams p;
+  p.map = map;
+  p.n = n;
+  p.k = k;
+  p.algorithm = algorithm;
+  p.comm_range = range;
+  p.pm = pm;
+  const auto world = World(map, p);
+  std::uint64_t seed = 0;
+  int found = 0;
+  for (auto _ : state) {
+    p.seed = ++seed;
+    auto r = RunTrial(*world, p);
+    found += r.value().found;
+    benchmark::DoNotOptimize(r.value().idleness);
+  }
+  state.counters["found_rate"] = static_cast<double>(found) / seed;
+}
+BENCHMARK_CAPTURE(BM_Trial, cumberland_n12_k6_pso_4m_pm, "cumberland", 12, 6, "pso", 4.0, true)
+    ->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_Trial, cumberland_n12_k0_pso_4m_pm, "cumberland", 12, 0, "pso", 4.0, true)
+    ->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_Trial, cumberland_n12_k12_hcpso_global, "cumberland", 12, 12, "hcpso",
+                  TrialParams::kGlobal, false)
+    ->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_Trial, office_n20_k10_pso_4m_pm, "office", 20, 10, "pso", 4.0, true)
+    ->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_Trial, office_n20_k20_ecoli_global, "office", 20, 20, "ecoli",
+                  TrialParams::kGlobal, false)
+    ->Unit(benchmark::kMillisecond);
+
+// One trial per core: both threads share one world, as a worker's threads
+// do. Run alone under /usr/bin/time -v to read the process's peak RSS.
+void BM_TrialPerCore(benchmark::State& state) {
+  static const TrialParams base = [] {
+    TrialParams p;
+    p.n = 12;
+    p.k = 6;
+    return p;
+  }();
+  static const auto world = World("cumberland", base);
+  TrialParams p = base;
+  std::uint64_t seed = 1000000ULL * state.thread_index();
+  for (auto _ : state) {
+    p.seed = ++seed;
+    auto r = RunTrial(*world, p);
+    benchmark::DoNotOptimize(r.value().idleness);
+  }
+}
+BENCHMARK(BM_TrialPerCore)->Threads(2)->UseRealTime()->Unit(benchmark::kMillisecond);
+
+}  // namespace
+}  // namespace vigil
+
+BENCHMARK_MAIN();

@@ -1,0 +1,330 @@
+#include "core/analysis.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdlib>
+#include <map>
+#include <numeric>
+#include <thread>
+#include <tuple>
+
+#include "core/random.h"
+
+namespace vigil {
+
+const char* DistributionName(Distribution d) {
+  switch (d) {
+    case Distribution::kAllPatrol:
+      return "All Patrol";
+    case Distribution::kPatrolSkew:
+      return "Patrol Skew";
+    case Distribution::kHalf:
+      return "50/50";
+    case Distribution::kSearchSkew:
+      return "Search Skew";
+    case Distribution::kAllSearch:
+      return "All Search";
+  }
+  return "?";
+}
+
+Distribution DistributionOf(int k, int n) {
+  if (k <= 0) return Distribution::kAllPatrol;
+  if (k >= n) return Distribution::kAllSearch;
+  if (2 * k == n) return Distribution::kHalf;
+  return 2 * k < n ? Distribution::kPatrolSkew : Distribution::kSearchSkew;
+}
+
+double MinMaxNormalise(double v, double min, double max) {
+  return max > min ? (v - min) / (max - min) : 0.0;
+}
+
+Front ParetoFront(std::span<const double> x, std::span<const double> y) {
+  Front f;
+  const std::size_t n = x.size();
+  f.on_front.assign(n, true);
+  for (std::size_t i = 0; i < n; ++i) {
+    for (std::size_t j = 0; j < n && f.on_front[i]; ++j) {
+      if (x[j] <= x[i] && y[j] <= y[i] && (x[j] < x[i] || y[j] < y[i])) f.on_front[i] = false;
+    }
+  }
+  double best = INFINITY;
+  for (std::size_t i = 0; i < n; ++i) {
+    if (!f.on_front[i]) continue;
+    const double d = std::hypot(x[i], y[i]);
+    if (d < best) {
+      best = d;
+      f.knee = static_cast<int>(i);
+    }
+  }
+  return f;
+}
+
+namespace {
+
+// Communication ranges in numeric order, "global" last.
+double RangeKey(const std::string& r) { return r == "global" ? INFINITY : std::strtod(r.c_str(), nullptr); }
+
+// One (algorithm, distribution, PM) cell: its trials' normalised values,
+// and for the bootstrap the values sorted with each trial's rank in them.
+struct Stratum {
+  std::string algorithm;
+  Distribution distribution;
+  bool pm;
+  std::vector<double> idle, ttf;  // normalised, trial order
+  std::vector<double> idle_sorted, ttf_sorted;
+  std::vector<std::uint32_t> idle_rank, ttf_rank;
+};
+
+void Rank(const std::vector<double>& v, std::vector<double>& sorted, std::vector<std::uint32_t>& rank) {
+  std::vector<std::uint32_t> order(v.size());
+  std::iota(order.begin(), order.end(), 0u);
+  std::stable_sort(order.begin(), order.end(), [&](auto a, auto b) { return v[a] < v[b]; });
+  sorted.resize(v.size());
+  rank.resize(v.size());
+  for (std::size_t r = 0; r < order.size(); ++r) {
+    sorted[r] = v[order[r]];
+    rank[order[r]] = static_cast<std::uint32_t>(r);
+  }
+}
+
+// The median of a resample given how many times each rank was drawn.
+double MedianFromCounts(const std::vector<std::uint32_t>& counts, const std::vector<double>& sorted) {
+  const std::size_t m = sorted.size();
+  const std::size_t lo = (m - 1) / 2, hi = m / 2;  // 0-based positions of the middle
+  std::size_t seen = 0;
+  double a = 0;
+  bool have_a = false;
+  for (std::size_t r = 0; r < m; ++r) {
+    seen += counts[r];
+    if (!have_a && seen > lo) {
+      a = sorted[r];
+      have_a = true;
+    }
+    if (seen > hi) return (a + sorted[r]) / 2;
+  }
+  return a;
+}
+
+// Indices of points belonging to each front: per PM (all algorithms), and
+// per (PM, algorithm).
+struct FrontGroups {
+  std::vector<std::vector<int>> by_pm;
+  std::vector<std::vector<int>> by_algorithm;
+};
+
+FrontGroups Groups(const std::vector<Stratum>& cells) {
+  FrontGroups g;
+  std::map<bool, std::vector<int>> pm;
+  std::map<std::pair<bool, std::string>, std::vector<int>> alg;
+  for (int i = 0; i < static_cast<int>(cells.size()); ++i) {
+    pm[cells[i].pm].push_back(i);
+    alg[{cells[i].pm, cells[i].algorithm}].push_back(i);
+  }
+  for (auto& [_, v] : pm) g.by_pm.push_back(v);
+  for (auto& [_, v] : alg) g.by_algorithm.push_back(v);
+  return g;
+}
+
+// Marks front membership and knees of `members` given medians.
+void MarkFront(const std::vector<int>& members, const std::vector<double>& mx, const std::vector<double>& my,
+               std::vector<std::uint32_t>& front_count, std::vector<std::uint32_t>& knee_count) {
+  std::vector<double> x, y;
+  for (int i : members) {
+    x.push_back(mx[i]);
+    y.push_back(my[i]);
+  }
+  const Front f = ParetoFront(x, y);
+  for (std::size_t q = 0; q < members.size(); ++q) {
+    if (f.on_front[q]) ++front_count[members[q]];
+  }
+  if (f.knee >= 0) ++knee_count[members[f.knee]];
+}
+
+}  // namespace
+
+AnalysisReport Analyze(std::span<const TrialRow> rows, const AnalysisOptions& options) {
+  AnalysisReport rep;
+  rep.trials = static_cast<int>(rows.size());
+  rep.bootstrap = options.bootstrap;
+  rep.seed = options.seed;
+
+  // Step 1: min-max per (map, N).
+  std::map<std::pair<std::string, int>, GroupRange> ranges;
+  for (const TrialRow& r : rows) {
+    auto [it, fresh] = ranges.try_emplace({r.map, r.n});
+    GroupRange& g = it->second;
+    if (fresh) {
+      g = {r.map, r.n, 0, r.idleness, r.idleness, r.ttf, r.ttf};
+    }
+    ++g.trials;
+    g.idleness_min = std::min(g.idleness_min, r.idleness);
+    g.idleness_max = std::max(g.idleness_max, r.idleness);
+    g.ttf_min = std::min(g.ttf_min, r.ttf);
+    g.ttf_max = std::max(g.ttf_max, r.ttf);
+  }
+  for (const auto& [_, g] : ranges) rep.groups.push_back(g);
+
+  // Steps 2-3: cells, PM true first, then algorithm and distribution.
+  using CellKey = std::tuple<bool, std::string, int>;
+  auto cell_order = [](const CellKey& a, const CellKey& b) {
+    if (std::get<0>(a) != std::get<0>(b)) return std::get<0>(a) > std::get<0>(b);
+    return std::tie(std::get<1>(a), std::get<2>(a)) < std::tie(std::get<1>(b), std::get<2>(b));
+  };
+  std::map<CellKey, Stratum, decltype(cell_order)> by_key(cell_order);
+  std::map<std::tuple<bool, std::string, int, std::string>, SuccessRate> success;
+  for (const TrialRow& r : rows) {
+    const GroupRange& g = ranges.at({r.map, r.n});
+    const Distribution d = DistributionOf(r.k, r.n);
+    Stratum& c = by_key[{r.pm, r.algorithm, static_cast<int>(d)}];
+    c.algorithm = r.algorithm;
+    c.distribution = d;
+    c.pm = r.pm;
+    c.idle.push_back(MinMaxNormalise(r.idleness, g.idleness_min, g.idleness_max));
+    c.ttf.push_back(MinMaxNormalise(r.ttf, g.ttf_min, g.ttf_max));
+    SuccessRate& s = success[{r.pm, r.algorithm, static_cast<int>(d), r.comm_range}];
+    s.algorithm = r.algorithm;
+    s.distribution = d;
+    s.pm = r.pm;
+    s.comm_range = r.comm_range;
+    ++s.trials;
+    s.found += r.found;
+  }
+  std::vector<Stratum> cells;
+  for (auto& [_, c] : by_key) cells.push_back(std::move(c));
+  const int nc = static_cast<int>(cells.size());
+  std::vector<double> mx(nc), my(nc);
+  for (int i = 0; i < nc; ++i) {
+    std::vector<double> a = cells[i].idle, b = cells[i].ttf;
+    mx[i] = MedianInPlace(a);
+    my[i] = MedianInPlace(b);
+  }
+
+  // Step 4.
+  const FrontGroups groups = Groups(cells);
+  std::vector<std::uint32_t> front(nc, 0), knee(nc, 0), afront(nc, 0), aknee(nc, 0);
+  for (const auto& m : groups.by_pm) MarkFront(m, mx, my, front, knee);
+  for (const auto& m : groups.by_algorithm) MarkFront(m, mx, my, afront, aknee);
+  for (int i = 0; i < nc; ++i) {
+    ParetoPoint p;
+    p.algorithm = cells[i].algorithm;
+    p.distribution = cells[i].distribution;
+    p.pm = cells[i].pm;
+    p.trials = static_cast<int>(cells[i].idle.size());
+    p.median_idleness = mx[i];
+    p.median_ttf = my[i];
+    p.on_front = front[i];
+    p.knee = knee[i];
+    p.on_algorithm_front = afront[i];
+    p.algorithm_knee = aknee[i];
+    rep.points.push_back(p);
+  }
+
+  // Step 5: stratified bootstrap. Resample b draws from its own stream
+  // (DeriveSeed(seed, b)), so the counts do not depend on the thread count.
+  if (options.bootstrap > 0 && nc > 0) {
+    for (Stratum& c : cells) {
+      Rank(c.idle, c.idle_sorted, c.idle_rank);
+      Rank(c.ttf, c.ttf_sorted, c.ttf_rank);
+    }
+    int threads = options.threads > 0 ? options.threads : static_cast<int>(std::thread::hardware_concurrency());
+    threads = std::clamp(threads, 1, std::max(1, options.bootstrap));
+    struct Tally {
+      std::vector<std::uint32_t> front, knee, afront, aknee;
+    };
+    std::vector<Tally> tallies(threads, Tally{std::vector<std::uint32_t>(nc), std::vector<std::uint32_t>(nc),
+                                              std::vector<std::uint32_t>(nc), std::vector<std::uint32_t>(nc)});
+    auto work = [&](int t) {
+      Tally& tally = tallies[t];
+      std::vector<double> bx(nc), by(nc);
+      std::vector<std::uint32_t> ci, ct;
+      for (int b = t; b < options.bootstrap; b += threads) {
+        Rng rng(DeriveSeed(options.seed, static_cast<std::uint64_t>(b)));
+        for (int i = 0; i < nc; ++i) {
+          const Stratum& c = cells[i];
+          const std::size_t m = c.idle.size();
+          ci.assign(m, 0);
+          ct.assign(m, 0);
+          for (std::size_t q = 0; q < m; ++q) {
+            const std::size_t j = rng.Below(m);
+            ++ci[c.idle_rank[j]];
+            ++ct[c.ttf_rank[j]];
+          }
+          bx[i] = MedianFromCounts(ci, c.idle_sorted);
+          by[i] = MedianFromCounts(ct, c.ttf_sorted);
+        }
+        for (const auto& m : groups.by_pm) MarkFront(m, bx, by, tally.front, tally.knee);
+        for (const auto& m : groups.by_algorithm) MarkFront(m, bx, by, tally.afront, tally.aknee);
+      }
+    };
+    std::vector<std::thread> pool;
+    for (int t = 1; t < threads; ++t) pool.emplace_back(work, t);
+    work(0);
+    for (auto& th : pool) th.join();
+    for (int i = 0; i < nc; ++i) {
+      std::uint64_t f = 0, k = 0, af = 0, ak = 0;
+      for (const Tally& t : tallies) {
+        f += t.front[i];
+        k += t.knee[i];
+        af += t.afront[i];
+        ak += t.aknee[i];
+      }
+      const double n = options.bootstrap;
+      rep.points[i].front_rate = f / n;
+      rep.points[i].knee_rate = k / n;
+      rep.points[i].algorithm_front_rate = af / n;
+      rep.points[i].algorithm_knee_rate = ak / n;
+    }
+  }
+
+  // Step 6: every pair of distributions within (PM, algorithm).
+  for (const auto& members : groups.by_algorithm) {
+    for (std::size_t a = 0; a < members.size(); ++a) {
+      for (std::size_t b = a + 1; b < members.size(); ++b) {
+        const Stratum& c1 = cells[members[a]];
+        const Stratum& c2 = cells[members[b]];
+        for (const char* metric : {"idleness", "ttf"}) {
+          const bool idle = metric[0] == 'i';
+          RankTest t;
+          t.metric = metric;
+          t.algorithm = c1.algorithm;
+          t.pm = c1.pm;
+          t.group1 = c1.distribution;
+          t.group2 = c2.distribution;
+          t.median1 = idle ? mx[members[a]] : my[members[a]];
+          t.median2 = idle ? mx[members[b]] : my[members[b]];
+          t.result = MannWhitneyU(idle ? c1.idle : c1.ttf, idle ? c2.idle : c2.ttf);
+          rep.rank_tests.push_back(t);
+        }
+      }
+    }
+  }
+
+  // Step 7.
+  std::vector<SuccessRate> rates;
+  for (auto& [_, s] : success) rates.push_back(s);
+  std::stable_sort(rates.begin(), rates.end(), [](const SuccessRate& a, const SuccessRate& b) {
+    if (a.pm != b.pm) return a.pm > b.pm;
+    const double ra = RangeKey(a.comm_range), rb = RangeKey(b.comm_range);
+    return std::tie(a.algorithm, ra, a.distribution) < std::tie(b.algorithm, rb, b.distribution);
+  });
+  rep.success = rates;
+  for (std::size_t i = 0; i < rates.size(); ++i) {
+    for (std::size_t j = i + 1; j < rates.size(); ++j) {
+      const SuccessRate& a = rates[i];
+      const SuccessRate& b = rates[j];
+      if (a.pm != b.pm || a.algorithm != b.algorithm || a.comm_range != b.comm_range) continue;
+      SuccessTest t;
+      t.algorithm = a.algorithm;
+      t.pm = a.pm;
+      t.comm_range = a.comm_range;
+      t.group1 = a.distribution;
+      t.group2 = b.distribution;
+      t.result = FisherExact(a.found, a.trials - a.found, b.found, b.trials - b.found);
+      rep.success_tests.push_back(t);
+    }
+  }
+  return rep;
+}
+
+}  // namespace vigil

@@ -1,0 +1,119 @@
+// Analyze: the paper's analysis of a trial table (SPEC section 3, steps 1-7;
+// the paper's section 3), as plain data for the report writers.
+//
+//   1. normalise idleness and TTF min-max within each (map, N): 0 best, 1 worst
+//   2. label each trial's patroller:searcher distribution from (k, N)
+//   3. medians per (algorithm, distribution, PM)
+//   4. Pareto front of the medians (both minimised) and its knee, the front
+//      point nearest the origin — per PM over all algorithms, and per
+//      (PM, algorithm)
+//   5. bootstrap: resample every (algorithm, distribution, PM) cell with
+//      replacement, recompute 3-4, count how often each point is the knee
+//      and how often Pareto-optimal
+//   6. Mann-Whitney U + rank-biserial r between distributions within
+//      (algorithm, PM), on normalised idleness and on normalised TTF
+//   7. search success rate per (algorithm, distribution, PM, comm range) and
+//      Fisher's exact test between distributions
+//
+// docs/STATISTICS.md states every convention (ties, empty groups, seeds).
+#pragma once
+
+#include <cstdint>
+#include <span>
+#include <string>
+#include <vector>
+
+#include "core/stats.h"
+#include "core/trial_table.h"
+
+namespace vigil {
+
+enum class Distribution { kAllPatrol = 0, kPatrolSkew, kHalf, kSearchSkew, kAllSearch };
+inline constexpr int kDistributionCount = 5;
+const char* DistributionName(Distribution d);  // "All Patrol", ..., "50/50", ...
+// Paper Table 2 generalised: k = 0; 0 < k < N/2; k = N/2; N/2 < k < N; k = N.
+// For odd N no k is exactly N/2, so there is no 50/50.
+Distribution DistributionOf(int k, int n);
+
+struct AnalysisOptions {
+  int bootstrap = 10000;   // resamples; 0 skips step 5
+  std::uint64_t seed = 1;  // the bootstrap's seed
+  int threads = 0;         // 0: the machine's cores
+};
+
+struct GroupRange {  // step 1
+  std::string map;
+  int n = 0;
+  int trials = 0;
+  double idleness_min = 0, idleness_max = 0, ttf_min = 0, ttf_max = 0;
+};
+
+struct ParetoPoint {  // steps 3-5, one (algorithm, distribution, PM) cell
+  std::string algorithm;
+  Distribution distribution;
+  bool pm = false;
+  int trials = 0;
+  double median_idleness = 0, median_ttf = 0;  // normalised
+  bool on_front = false, knee = false;          // among all algorithms of this PM
+  bool on_algorithm_front = false, algorithm_knee = false;  // among this algorithm's points
+  double front_rate = 0, knee_rate = 0;          // bootstrap frequencies, 0..1
+  double algorithm_front_rate = 0, algorithm_knee_rate = 0;
+};
+
+struct RankTest {  // step 6
+  std::string metric;  // "idleness" or "ttf" (normalised)
+  std::string algorithm;
+  bool pm = false;
+  Distribution group1, group2;
+  double median1 = 0, median2 = 0;
+  MannWhitneyResult result;
+};
+
+struct SuccessRate {  // step 7
+  std::string algorithm;
+  Distribution distribution;
+  bool pm = false;
+  std::string comm_range;
+  int trials = 0, found = 0;
+  double rate() const { return trials ? static_cast<double>(found) / trials : 0; }
+};
+
+struct SuccessTest {  // step 7: group 1 = (found, not found) of group1
+  std::string algorithm;
+  bool pm = false;
+  std::string comm_range;
+  Distribution group1, group2;
+  FisherResult result;
+};
+
+struct AnalysisReport {
+  int trials = 0;
+  int bootstrap = 0;
+  std::uint64_t seed = 0;
+  std::vector<GroupRange> groups;
+  std::vector<ParetoPoint> points;  // sorted: pm (true first), algorithm, distribution
+  std::vector<RankTest> rank_tests;
+  std::vector<SuccessRate> success;
+  std::vector<SuccessTest> success_tests;
+};
+
+AnalysisReport Analyze(std::span<const TrialRow> rows, const AnalysisOptions& options = {});
+
+// Step 4 on its own, for any points: flags of the non-dominated points (a
+// duplicate of a front point is on the front too) and the index of the knee
+// (the lowest index among equally near points); -1 for no points.
+struct Front {
+  std::vector<bool> on_front;
+  int knee = -1;
+};
+Front ParetoFront(std::span<const double> x, std::span<const double> y);
+
+// Step 1 on its own: (v - min) / (max - min); all 0 when max == min.
+double MinMaxNormalise(double v, double min, double max);
+
+// Report writers (analysis_report.cc).
+std::string ReportTable(const AnalysisReport& r);
+std::string ReportJson(const AnalysisReport& r);
+std::string ReportCsv(const AnalysisReport& r);
+
+}  // namespace vigil

@@ -1,0 +1,752 @@
+#include "core/analysis.h"
+
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdint>
+#include <iterator>
+#include <map>
+#include <nlohmann/json.hpp>
+#include <random>
+#include <set>
+#include <string>
+#include <vector>
+
+#include "core/stats.h"
+
+namespace vigil {
+namespace {
+
+// True when `s` contains `part`; the failure shows the whole message.
+::testing::AssertionResult Contains(const std::string& s, const std::string& part) {
+  if (s.find(part) != std::string::npos) return ::testing::AssertionSuccess();
+  return ::testing::AssertionFailure() << "\"" << s << "\" does not contain \"" << part << "\"";
+}
+
+using D = Distribution;
+
+TrialRow Row(const std::string& map, int n, int k, const std::string& algorithm, bool pm, double idleness,
+             double ttf, bool found = false, const std::string& range = "2.5") {
+  TrialRow r;
+  r.map = map;
+  r.n = n;
+  r.k = k;
+  r.algorithm = algorithm;
+  r.pm = pm;
+  r.idleness = idleness;
+  r.ttf = ttf;
+  r.found = found;
+  r.comm_range = range;
+  r.source = "open";
+  return r;
+}
+
+// --- distributions (paper Table 2) -----------------------------------------
+
+TEST(DistributionTest, PaperTable2) {
+  struct Case {
+    int n;
+    std::vector<int> all_patrol, patrol_skew, half, search_skew, all_search;
+  };
+  const Case cases[] = {
+      {6, {0}, {1, 2}, {3}, {4, 5}, {6}},
+      {12, {0}, {1, 2, 3, 4, 5}, {6}, {7, 8, 9, 10, 11}, {12}},
+      {20, {0}, {1, 2, 3, 4, 5, 6, 7, 8, 9}, {10}, {11, 12, 13, 14, 15, 16, 17, 18, 19}, {20}},
+  };
+  for (const Case& c : cases) {
+    SCOPED_TRACE(c.n);
+    int covered = 0;
+    auto check = [&](const std::vector<int>& ks, D want) {
+      for (int k : ks) {
+        EXPECT_EQ(DistributionOf(k, c.n), want) << "k = " << k;
+        ++covered;
+      }
+    };
+    check(c.all_patrol, D::kAllPatrol);
+    check(c.patrol_skew, D::kPatrolSkew);
+    check(c.half, D::kHalf);
+    check(c.search_skew, D::kSearchSkew);
+    check(c.all_search, D::kAllSearch);
+    EXPECT_EQ(covered, c.n + 1);
+  }
+}
+
+TEST(DistributionTest, OddNHasNoHalf) {
+  // N = 7: N/2 = 3.5, so k = 3 is below it and k = 4 above.
+  EXPECT_EQ(DistributionOf(0, 7), D::kAllPatrol);
+  EXPECT_EQ(DistributionOf(1, 7), D::kPatrolSkew);
+  EXPECT_EQ(DistributionOf(3, 7), D::kPatrolSkew);
+  EXPECT_EQ(DistributionOf(4, 7), D::kSearchSkew);
+  EXPECT_EQ(DistributionOf(6, 7), D::kSearchSkew);
+  EXPECT_EQ(DistributionOf(7, 7), D::kAllSearch);
+  for (int n : {1, 3, 5, 7, 9, 11}) {
+    for (int k = 0; k <= n; ++k) EXPECT_NE(DistributionOf(k, n), D::kHalf) << k << " of " << n;
+  }
+  // N = 1: only the two homogeneous teams; N = 2: k = 1 is 50/50.
+  EXPECT_EQ(DistributionOf(0, 1), D::kAllPatrol);
+  EXPECT_EQ(DistributionOf(1, 1), D::kAllSearch);
+  EXPECT_EQ(DistributionOf(1, 2), D::kHalf);
+}
+
+TEST(DistributionTest, Names) {
+  EXPECT_STREQ(DistributionName(D::kAllPatrol), "All Patrol");
+  EXPECT_STREQ(DistributionName(D::kPatrolSkew), "Patrol Skew");
+  EXPECT_STREQ(DistributionName(D::kHalf), "50/50");
+  EXPECT_STREQ(DistributionName(D::kSearchSkew), "Search Skew");
+  EXPECT_STREQ(DistributionName(D::kAllSearch), "All Search");
+}
+
+// --- normalisation and the Pareto front ------------------------------------
+
+TEST(AnalysisTest, MinMaxNormalise) {
+  EXPECT_EQ(MinMaxNormalise(10, 10, 20), 0.0);
+  EXPECT_EQ(MinMaxNormalise(20, 10, 20), 1.0);
+  EXPECT_EQ(MinMaxNormalise(15, 10, 20), 0.5);
+  EXPECT_EQ(MinMaxNormalise(-1, -2, 2), 0.25);
+  EXPECT_EQ(MinMaxNormalise(5, 5, 5), 0.0);  // all equal: 0, not NaN
+}
+
+Front Pareto(const std::vector<double>& x, const std::vector<double>& y) { return ParetoFront(x, y); }
+
+TEST(ParetoTest, DominatedPointsAreNotOnTheFront) {
+  // (0.6, 0.6) is dominated by (0.5, 0.5); (2, 2) by everything.
+  const Front f = Pareto({0, 1, 0.5, 0.6, 2}, {1, 0, 0.5, 0.6, 2});
+  EXPECT_EQ(f.on_front, (std::vector<bool>{true, true, true, false, false}));
+  EXPECT_EQ(f.knee, 2);  // |(0.5, 0.5)| = 0.71 < 1
+}
+
+TEST(ParetoTest, EqualOnOneAxisAndBetterOnTheOtherDominates) {
+  EXPECT_EQ(Pareto({0.5, 0.5}, {0.4, 0.2}).on_front, (std::vector<bool>{false, true}));
+  EXPECT_EQ(Pareto({0.4, 0.2}, {0.5, 0.5}).on_front, (std::vector<bool>{false, true}));
+}
+
+TEST(ParetoTest, DuplicatesOfAFrontPointAreBothOnTheFront) {
+  const Front f = Pareto({0.3, 1, 0.3}, {0.3, 0, 0.3});
+  EXPECT_EQ(f.on_front, (std::vector<bool>{true, true, true}));
+  EXPECT_EQ(f.knee, 0);  // equally near: the lowest index
+  // Duplicates of a dominated point stay dominated.
+  EXPECT_EQ(Pareto({0.1, 0.5, 0.5}, {0.1, 0.5, 0.5}).on_front, (std::vector<bool>{true, false, false}));
+}
+
+TEST(ParetoTest, SinglePointAndNoPoints) {
+  const Front one = Pareto({0.7}, {0.9});
+  EXPECT_EQ(one.on_front, (std::vector<bool>{true}));
+  EXPECT_EQ(one.knee, 0);
+  const Front none = Pareto({}, {});
+  EXPECT_TRUE(none.on_front.empty());
+  EXPECT_EQ(none.knee, -1);
+}
+
+TEST(ParetoTest, KneeIsTheEuclideanNearestFrontPoint) {
+  // Sum of coordinates would pick (0, 0.9) (0.9 < 1.0); the distance picks
+  // (0.5, 0.5) (0.707 < 0.9).
+  EXPECT_EQ(Pareto({0, 0.5}, {0.9, 0.5}).knee, 1);
+  // The largest coordinate would pick (0.45, 0.45); the distance picks
+  // (0.6, 0.1) (0.608 < 0.636).
+  EXPECT_EQ(Pareto({0.45, 0.6}, {0.45, 0.1}).knee, 1);
+  // Ties go to the lowest index, whichever order.
+  EXPECT_EQ(Pareto({0, 1}, {1, 0}).knee, 0);
+  EXPECT_EQ(Pareto({1, 0}, {0, 1}).knee, 0);
+  // A dominated point is never the knee, however near: none is nearer than
+  // the point dominating it, so check the knee is on the front.
+  const Front f = Pareto({0.2, 0.2, 0.9}, {0.3, 0.2, 0});
+  EXPECT_EQ(f.on_front, (std::vector<bool>{false, true, true}));
+  EXPECT_EQ(f.knee, 1);
+}
+
+TEST(ParetoTest, RandomPointsMatchTheDefinition) {
+  std::mt19937_64 rng(42);
+  auto unit = [&] { return static_cast<double>(rng() >> 11) * 0x1.0p-53; };
+  for (int trial = 0; trial < 50; ++trial) {
+    const int n = 1 + static_cast<int>(rng() % 30);
+    std::vector<double> x(n), y(n);
+    for (int i = 0; i < n; ++i) {
+      // Coarse values, so ties and duplicates happen.
+      x[i] = std::floor(unit() * 8) / 8;
+      y[i] = std::floor(unit() * 8) / 8;
+    }
+    const Front f = Pareto(x, y);
+    ASSERT_EQ(f.on_front.size(), static_cast<std::size_t>(n));
+    double best = INFINITY;
+    int knee = -1;
+    for (int i = 0; i < n; ++i) {
+      bool dominated = false;
+      for (int j = 0; j < n; ++j) {
+        dominated |= x[j] <= x[i] && y[j] <= y[i] && (x[j] < x[i] || y[j] < y[i]);
+      }
+      EXPECT_EQ(f.on_front[i], !dominated) << trial << " point " << i;
+      const double d = x[i] * x[i] + y[i] * y[i];
+      if (!dominated && d < best) {
+        best = d;
+        knee = i;
+      }
+    }
+    EXPECT_EQ(f.knee, knee) << trial;
+  }
+}
+
+// --- Analyze on a hand-built table ---------------------------------------------
+
+// Two (map, N) groups with different scales:
+//   group a/6:  idleness 10..20,   TTF 100..300: norm = ((i-10)/10, (t-100)/200)
+//   group b/12: idleness 100..300, TTF 0..1000:  norm = ((i-100)/200, t/1000)
+// Rows, with their normalised (idleness, TTF):
+//   PM true, pso
+//     All Patrol   r1 a k0 (0, 1)      r2 b k0 (0.1, 0.9)   r3 a k0 (0.2, 0.7)
+//                  medians (0.1, 0.9)
+//     Patrol Skew  r4 a k1 (0.25, 0.5) r5 b k3 (0.25, 0.25) r6 b k5 (0.5, 0.25)
+//                  r7 a k2 (0, 0)      medians (0.25, 0.25)
+//     All Search   r8 a k6 (1, 0)      r9 b k12 (0.8, 0.1)  r10 b k12 (0.9, 0.2)
+//                  medians (0.9, 0.1)
+//   PM true, ecoli
+//     50/50        r11 a k3 (0.5, 0.5) r12 b k6 (0.5, 0.5)  medians (0.5, 0.5)
+//     All Search   r13 a k6 (0.75, 0)  r14 b k12 (0.75, 0)  medians (0.75, 0)
+//   PM false, pso
+//     All Patrol   r15 b k0 (0, 1)
+//     All Search   r16 b k12 (1, 0)
+// Front of PM true over all algorithms: pso All Patrol (0.1, 0.9), pso Patrol
+// Skew (0.25, 0.25) and ecoli All Search (0.75, 0); ecoli 50/50 is dominated
+// by pso Patrol Skew, pso All Search (0.9, 0.1) by ecoli All Search. Knee:
+// pso Patrol Skew, |.| = 0.354.
+// Per algorithm: pso's front is all three of its points (knee Patrol Skew);
+// ecoli's is both (knee 50/50: 0.707 < 0.75).
+// PM false: both points on the front, equally near (1): the knee is the
+// lower index, All Patrol.
+// Normalised over all trials instead (idleness 10..300, TTF 0..1000) the
+// medians would be entirely different, e.g. r7 would be (0, 0.1).
+std::vector<TrialRow> HandRows() {
+  return {
+      Row("a", 6, 0, "pso", true, 10, 300, true, "2.5"),      // r1
+      Row("b", 12, 0, "pso", true, 120, 900, false, "2.5"),   // r2
+      Row("a", 6, 0, "pso", true, 12, 240, true, "global"),   // r3
+      Row("a", 6, 1, "pso", true, 12.5, 200, true, "2.5"),    // r4
+      Row("b", 12, 3, "pso", true, 150, 250, true, "2.5"),    // r5
+      Row("b", 12, 5, "pso", true, 200, 250, true, "global"), // r6
+      Row("a", 6, 2, "pso", true, 10, 100, false, "2.5"),     // r7
+      Row("a", 6, 6, "pso", true, 20, 100, false, "2.5"),     // r8
+      Row("b", 12, 12, "pso", true, 260, 100, false, "2.5"),  // r9
+      Row("b", 12, 12, "pso", true, 280, 200, true, "global"),// r10
+      Row("a", 6, 3, "ecoli", true, 15, 200, true, "2.5"),    // r11
+      Row("b", 12, 6, "ecoli", true, 200, 500, true, "2.5"),  // r12
+      Row("a", 6, 6, "ecoli", true, 17.5, 100, false, "2.5"), // r13
+      Row("b", 12, 12, "ecoli", true, 250, 0, true, "2.5"),   // r14
+      Row("b", 12, 0, "pso", false, 100, 1000, false, "2.5"), // r15
+      Row("b", 12, 12, "pso", false, 300, 0, true, "2.5"),    // r16
+  };
+}
+
+AnalysisReport HandReport(int bootstrap = 0, std::uint64_t seed = 1, int threads = 1) {
+  const std::vector<TrialRow> rows = HandRows();
+  AnalysisOptions o;
+  o.bootstrap = bootstrap;
+  o.seed = seed;
+  o.threads = threads;
+  return Analyze(rows, o);
+}
+
+const ParetoPoint* FindPoint(const AnalysisReport& r, bool pm, const std::string& algorithm, D d) {
+  for (const ParetoPoint& p : r.points) {
+    if (p.pm == pm && p.algorithm == algorithm && p.distribution == d) return &p;
+  }
+  return nullptr;
+}
+
+TEST(AnalysisTest, GroupsAreMinMaxPerMapAndN) {
+  const AnalysisReport r = HandReport();
+  EXPECT_EQ(r.trials, 16);
+  ASSERT_EQ(r.groups.size(), 2u);
+  EXPECT_EQ(r.groups[0].map, "a");
+  EXPECT_EQ(r.groups[0].n, 6);
+  EXPECT_EQ(r.groups[0].trials, 7);
+  EXPECT_EQ(r.groups[0].idleness_min, 10);
+  EXPECT_EQ(r.groups[0].idleness_max, 20);
+  EXPECT_EQ(r.groups[0].ttf_min, 100);
+  EXPECT_EQ(r.groups[0].ttf_max, 300);
+  EXPECT_EQ(r.groups[1].map, "b");
+  EXPECT_EQ(r.groups[1].n, 12);
+  EXPECT_EQ(r.groups[1].trials, 9);
+  EXPECT_EQ(r.groups[1].idleness_min, 100);
+  EXPECT_EQ(r.groups[1].idleness_max, 300);
+  EXPECT_EQ(r.groups[1].ttf_min, 0);
+  EXPECT_EQ(r.groups[1].ttf_max, 1000);
+}
+
+TEST(AnalysisTest, SameMapDifferentNAreSeparateGroups) {
+  const std::vector<TrialRow> rows = {Row("m", 6, 0, "pso", true, 10, 10), Row("m", 6, 6, "pso", true, 20, 20),
+                                      Row("m", 12, 0, "pso", true, 1000, 1000),
+                                      Row("m", 12, 12, "pso", true, 2000, 2000)};
+  AnalysisOptions o;
+  o.bootstrap = 0;
+  const AnalysisReport r = Analyze(rows, o);
+  ASSERT_EQ(r.groups.size(), 2u);
+  // Within each group k = 0 is best (0) and k = N worst (1).
+  const ParetoPoint* ap = FindPoint(r, true, "pso", D::kAllPatrol);
+  const ParetoPoint* as = FindPoint(r, true, "pso", D::kAllSearch);
+  ASSERT_TRUE(ap && as);
+  EXPECT_EQ(ap->median_idleness, 0.0);
+  EXPECT_EQ(ap->median_ttf, 0.0);
+  EXPECT_EQ(as->median_idleness, 1.0);
+  EXPECT_EQ(as->median_ttf, 1.0);
+}
+
+TEST(AnalysisTest, PointsAreSortedPmTrueFirstThenAlgorithmThenDistribution) {
+  const AnalysisReport r = HandReport();
+  ASSERT_EQ(r.points.size(), 7u);
+  const struct {
+    bool pm;
+    const char* algorithm;
+    D d;
+    int trials;
+  } want[] = {{true, "ecoli", D::kHalf, 2},       {true, "ecoli", D::kAllSearch, 2},
+              {true, "pso", D::kAllPatrol, 3},    {true, "pso", D::kPatrolSkew, 4},
+              {true, "pso", D::kAllSearch, 3},    {false, "pso", D::kAllPatrol, 1},
+              {false, "pso", D::kAllSearch, 1}};
+  for (int i = 0; i < 7; ++i) {
+    SCOPED_TRACE(i);
+    EXPECT_EQ(r.points[i].pm, want[i].pm);
+    EXPECT_EQ(r.points[i].algorithm, want[i].algorithm);
+    EXPECT_EQ(r.points[i].distribution, want[i].d);
+    EXPECT_EQ(r.points[i].trials, want[i].trials);
+  }
+}
+
+TEST(AnalysisTest, MediansOfNormalisedValues) {
+  const AnalysisReport r = HandReport();
+  const struct {
+    bool pm;
+    const char* algorithm;
+    D d;
+    double idle, ttf;
+  } want[] = {{true, "pso", D::kAllPatrol, 0.1, 0.9},   {true, "pso", D::kPatrolSkew, 0.25, 0.25},
+              {true, "pso", D::kAllSearch, 0.9, 0.1},   {true, "ecoli", D::kHalf, 0.5, 0.5},
+              {true, "ecoli", D::kAllSearch, 0.75, 0},  {false, "pso", D::kAllPatrol, 0, 1},
+              {false, "pso", D::kAllSearch, 1, 0}};
+  for (const auto& w : want) {
+    SCOPED_TRACE(std::string(w.algorithm) + " " + DistributionName(w.d));
+    const ParetoPoint* p = FindPoint(r, w.pm, w.algorithm, w.d);
+    ASSERT_NE(p, nullptr);
+    EXPECT_DOUBLE_EQ(p->median_idleness, w.idle);
+    EXPECT_DOUBLE_EQ(p->median_ttf, w.ttf);
+  }
+}
+
+TEST(AnalysisTest, FrontAndKneeFlags) {
+  const AnalysisReport r = HandReport();
+  const struct {
+    bool pm;
+    const char* algorithm;
+    D d;
+    bool front, knee, alg_front, alg_knee;
+  } want[] = {
+      {true, "ecoli", D::kHalf, false, false, true, true},
+      {true, "ecoli", D::kAllSearch, true, false, true, false},
+      {true, "pso", D::kAllPatrol, true, false, true, false},
+      {true, "pso", D::kPatrolSkew, true, true, true, true},
+      {true, "pso", D::kAllSearch, false, false, true, false},
+      {false, "pso", D::kAllPatrol, true, true, true, true},
+      {false, "pso", D::kAllSearch, true, false, true, false},
+  };
+  for (const auto& w : want) {
+    SCOPED_TRACE(std::string(w.pm ? "pm " : "no pm ") + w.algorithm + " " + DistributionName(w.d));
+    const ParetoPoint* p = FindPoint(r, w.pm, w.algorithm, w.d);
+    ASSERT_NE(p, nullptr);
+    EXPECT_EQ(p->on_front, w.front);
+    EXPECT_EQ(p->knee, w.knee);
+    EXPECT_EQ(p->on_algorithm_front, w.alg_front);
+    EXPECT_EQ(p->algorithm_knee, w.alg_knee);
+    // Without a bootstrap the rates stay 0.
+    EXPECT_EQ(p->front_rate, 0);
+    EXPECT_EQ(p->knee_rate, 0);
+  }
+}
+
+TEST(AnalysisTest, EmptyTable) {
+  const AnalysisReport r = Analyze({}, AnalysisOptions{});
+  EXPECT_EQ(r.trials, 0);
+  EXPECT_TRUE(r.groups.empty());
+  EXPECT_TRUE(r.points.empty());
+  EXPECT_TRUE(r.rank_tests.empty());
+  EXPECT_TRUE(r.success.empty());
+  EXPECT_TRUE(r.success_tests.empty());
+}
+
+// --- bootstrap ---------------------------------------------------------------
+
+TEST(AnalysisTest, BootstrapOfConstantCellsIsExact) {
+  // Every ecoli cell and every PM = false cell has identical trials, so every
+  // resample reproduces its medians: its per-algorithm rates are 0 or 1
+  // exactly, as are the PM = false rates (the tie goes to All Patrol every
+  // time).
+  const AnalysisReport r = HandReport(300, 9);
+  const ParetoPoint* half = FindPoint(r, true, "ecoli", D::kHalf);
+  const ParetoPoint* eas = FindPoint(r, true, "ecoli", D::kAllSearch);
+  const ParetoPoint* qap = FindPoint(r, false, "pso", D::kAllPatrol);
+  const ParetoPoint* qas = FindPoint(r, false, "pso", D::kAllSearch);
+  ASSERT_TRUE(half && eas && qap && qas);
+  EXPECT_EQ(half->algorithm_front_rate, 1.0);
+  EXPECT_EQ(half->algorithm_knee_rate, 1.0);
+  EXPECT_EQ(eas->algorithm_front_rate, 1.0);
+  EXPECT_EQ(eas->algorithm_knee_rate, 0.0);
+  EXPECT_EQ(qap->front_rate, 1.0);
+  EXPECT_EQ(qap->knee_rate, 1.0);
+  EXPECT_EQ(qas->front_rate, 1.0);
+  EXPECT_EQ(qas->knee_rate, 0.0);
+  // ecoli 50/50 (0.5, 0.5) could only reach the front if pso Patrol Skew's
+  // resampled median left (<= 0.5, <= 0.5); its four values are all inside,
+  // so never.
+  EXPECT_EQ(half->front_rate, 0.0);
+  EXPECT_EQ(r.bootstrap, 300);
+  EXPECT_EQ(r.seed, 9u);
+}
+
+TEST(AnalysisTest, DominatingCellIsAlwaysTheKnee) {
+  // One group; All Patrol trials are all (min, min) -> normalised (0, 0), the
+  // other cells all (max, max) -> (1, 1). Any resample keeps All Patrol at
+  // (0, 0), dominating everything.
+  std::vector<TrialRow> rows;
+  for (int i = 0; i < 5; ++i) {
+    rows.push_back(Row("m", 6, 0, "pso", true, 1, 1));
+    rows.push_back(Row("m", 6, 3, "pso", true, 2, 2));
+    rows.push_back(Row("m", 6, 6, "pso", true, 2, 2));
+  }
+  AnalysisOptions o;
+  o.bootstrap = 200;
+  o.threads = 2;
+  const AnalysisReport r = Analyze(rows, o);
+  ASSERT_EQ(r.points.size(), 3u);
+  for (const ParetoPoint& p : r.points) {
+    SCOPED_TRACE(DistributionName(p.distribution));
+    const double want = p.distribution == D::kAllPatrol ? 1.0 : 0.0;
+    EXPECT_EQ(p.front_rate, want);
+    EXPECT_EQ(p.knee_rate, want);
+    EXPECT_EQ(p.algorithm_front_rate, want);
+    EXPECT_EQ(p.algorithm_knee_rate, want);
+    EXPECT_EQ(p.knee, want == 1.0);
+  }
+}
+
+// Many cells with noisy, overlapping values: knee and front vary by resample.
+std::vector<TrialRow> NoisyRows() {
+  std::mt19937_64 rng(7);
+  auto unit = [&] { return static_cast<double>(rng() >> 11) * 0x1.0p-53; };
+  std::vector<TrialRow> rows;
+  for (bool pm : {true, false}) {
+    for (const char* alg : {"pso", "ecoli"}) {
+      for (int k : {0, 2, 3, 4, 6}) {
+        for (int i = 0; i < 9; ++i) {
+          // Idleness grows and TTF falls with k, with noise wider than the
+          // trend, so neighbouring cells overlap.
+          rows.push_back(Row("m", 6, k, alg, pm, 10 + k + 8 * unit(), 600 - 40 * k + 300 * unit(), unit() < 0.5));
+        }
+      }
+    }
+  }
+  return rows;
+}
+
+AnalysisReport NoisyReport(std::uint64_t seed, int threads, int bootstrap = 400) {
+  const std::vector<TrialRow> rows = NoisyRows();
+  AnalysisOptions o;
+  o.bootstrap = bootstrap;
+  o.seed = seed;
+  o.threads = threads;
+  return Analyze(rows, o);
+}
+
+std::vector<double> Rates(const AnalysisReport& r) {
+  std::vector<double> v;
+  for (const ParetoPoint& p : r.points) {
+    v.insert(v.end(), {p.front_rate, p.knee_rate, p.algorithm_front_rate, p.algorithm_knee_rate});
+  }
+  return v;
+}
+
+TEST(AnalysisTest, BootstrapIsReproducibleAndThreadCountIndependent) {
+  const AnalysisReport a = NoisyReport(1, 1);
+  ASSERT_EQ(a.points.size(), 20u);
+  // A borderline point exists, so the rates are not trivially 0 or 1.
+  bool borderline = false;
+  for (const ParetoPoint& p : a.points) borderline |= p.knee_rate > 0 && p.knee_rate < 1;
+  ASSERT_TRUE(borderline);
+
+  EXPECT_EQ(Rates(NoisyReport(1, 1)), Rates(a));
+  EXPECT_EQ(Rates(NoisyReport(1, 3)), Rates(a));
+  EXPECT_EQ(Rates(NoisyReport(1, 0)), Rates(a));
+  EXPECT_NE(Rates(NoisyReport(2, 1)), Rates(a));
+}
+
+TEST(AnalysisTest, BootstrapRatesAreFrequencies) {
+  const AnalysisReport r = NoisyReport(3, 2);
+  std::map<bool, double> knee_sum;
+  std::map<std::pair<bool, std::string>, double> alg_knee_sum;
+  for (const ParetoPoint& p : r.points) {
+    for (double v : {p.front_rate, p.knee_rate, p.algorithm_front_rate, p.algorithm_knee_rate}) {
+      EXPECT_GE(v, 0.0);
+      EXPECT_LE(v, 1.0);
+      // Counts out of 400 resamples.
+      EXPECT_DOUBLE_EQ(v * 400, std::round(v * 400));
+    }
+    EXPECT_LE(p.knee_rate, p.front_rate);  // a knee is on its front
+    EXPECT_LE(p.algorithm_knee_rate, p.algorithm_front_rate);
+    // A point on the front over all algorithms is on its algorithm's front.
+    EXPECT_LE(p.front_rate, p.algorithm_front_rate);
+    knee_sum[p.pm] += p.knee_rate;
+    alg_knee_sum[{p.pm, p.algorithm}] += p.algorithm_knee_rate;
+  }
+  // Exactly one knee per front per resample.
+  ASSERT_EQ(knee_sum.size(), 2u);
+  for (const auto& [pm, s] : knee_sum) EXPECT_NEAR(s, 1.0, 1e-12) << pm;
+  ASSERT_EQ(alg_knee_sum.size(), 4u);
+  for (const auto& [key, s] : alg_knee_sum) EXPECT_NEAR(s, 1.0, 1e-12) << key.second;
+  // The point estimates do not depend on the bootstrap.
+  const AnalysisReport none = NoisyReport(3, 2, 0);
+  ASSERT_EQ(none.points.size(), r.points.size());
+  for (std::size_t i = 0; i < r.points.size(); ++i) {
+    EXPECT_EQ(none.points[i].median_idleness, r.points[i].median_idleness);
+    EXPECT_EQ(none.points[i].median_ttf, r.points[i].median_ttf);
+    EXPECT_EQ(none.points[i].on_front, r.points[i].on_front);
+    EXPECT_EQ(none.points[i].knee, r.points[i].knee);
+  }
+}
+
+// --- rank tests ----------------------------------------------------------------
+
+const RankTest* FindRank(const AnalysisReport& r, bool pm, const std::string& alg, const std::string& metric,
+                         D g1, D g2) {
+  for (const RankTest& t : r.rank_tests) {
+    if (t.pm == pm && t.algorithm == alg && t.metric == metric && t.group1 == g1 && t.group2 == g2) return &t;
+  }
+  return nullptr;
+}
+
+TEST(AnalysisTest, RankTestsBetweenDistributionsWithinPmAndAlgorithm) {
+  const AnalysisReport r = HandReport();
+  // pso, PM true: 3 distributions -> 3 pairs x 2 metrics = 6; ecoli PM true:
+  // 1 pair x 2 = 2; pso PM false: 2. Never across algorithms or PM.
+  EXPECT_EQ(r.rank_tests.size(), 10u);
+  int pso_true = 0;
+  for (const RankTest& t : r.rank_tests) {
+    EXPECT_TRUE(t.metric == "idleness" || t.metric == "ttf") << t.metric;
+    EXPECT_LT(static_cast<int>(t.group1), static_cast<int>(t.group2));
+    pso_true += t.pm && t.algorithm == "pso";
+  }
+  EXPECT_EQ(pso_true, 6);
+
+  // The normalised values of the pso PM true cells (see HandRows).
+  const std::vector<double> ap_idle = {0, 0.1, 0.2}, ap_ttf = {1, 0.9, 0.7};
+  const std::vector<double> ps_idle = {0.25, 0.25, 0.5, 0}, ps_ttf = {0.5, 0.25, 0.25, 0};
+  const std::vector<double> as_idle = {1, 0.8, 0.9}, as_ttf = {0, 0.1, 0.2};
+  const struct {
+    D g1, g2;
+    const char* metric;
+    const std::vector<double>& x;
+    const std::vector<double>& y;
+  } cases[] = {
+      {D::kAllPatrol, D::kPatrolSkew, "idleness", ap_idle, ps_idle},
+      {D::kAllPatrol, D::kPatrolSkew, "ttf", ap_ttf, ps_ttf},
+      {D::kAllPatrol, D::kAllSearch, "idleness", ap_idle, as_idle},
+      {D::kAllPatrol, D::kAllSearch, "ttf", ap_ttf, as_ttf},
+      {D::kPatrolSkew, D::kAllSearch, "idleness", ps_idle, as_idle},
+      {D::kPatrolSkew, D::kAllSearch, "ttf", ps_ttf, as_ttf},
+  };
+  for (const auto& c : cases) {
+    SCOPED_TRACE(std::string(DistributionName(c.g1)) + " vs " + DistributionName(c.g2) + " " + c.metric);
+    const RankTest* t = FindRank(r, true, "pso", c.metric, c.g1, c.g2);
+    ASSERT_NE(t, nullptr);
+    EXPECT_EQ(t->result.n1, static_cast<int>(c.x.size()));
+    EXPECT_EQ(t->result.n2, static_cast<int>(c.y.size()));
+    const MannWhitneyResult want = MannWhitneyU(c.x, c.y);
+    EXPECT_DOUBLE_EQ(t->result.u1, want.u1);
+    EXPECT_DOUBLE_EQ(t->result.p, want.p);
+    EXPECT_DOUBLE_EQ(t->result.rank_biserial, want.rank_biserial);
+  }
+  // By hand: All Patrol idleness {0, 0.1, 0.2} vs Patrol Skew {0.25, 0.25,
+  // 0.5, 0}: first larger in 0.1 > 0, 0.2 > 0, and 0 = 0 counts 1/2: U1 = 2.5.
+  EXPECT_DOUBLE_EQ(FindRank(r, true, "pso", "idleness", D::kAllPatrol, D::kPatrolSkew)->result.u1, 2.5);
+  // All Patrol idleness is below every All Search value: U1 = 0, r = -1;
+  // its TTF above every one: U1 = 9 = n1 n2, r = +1.
+  const RankTest* idle = FindRank(r, true, "pso", "idleness", D::kAllPatrol, D::kAllSearch);
+  EXPECT_EQ(idle->result.u1, 0);
+  EXPECT_EQ(idle->result.rank_biserial, -1);
+  const RankTest* ttf = FindRank(r, true, "pso", "ttf", D::kAllPatrol, D::kAllSearch);
+  EXPECT_EQ(ttf->result.u1, 9);
+  EXPECT_EQ(ttf->result.rank_biserial, 1);
+  // The medians are the points' medians.
+  EXPECT_DOUBLE_EQ(idle->median1, 0.1);
+  EXPECT_DOUBLE_EQ(idle->median2, 0.9);
+  EXPECT_DOUBLE_EQ(ttf->median1, 0.9);
+  EXPECT_DOUBLE_EQ(ttf->median2, 0.1);
+  // ecoli's only pair, and PM false's.
+  ASSERT_NE(FindRank(r, true, "ecoli", "ttf", D::kHalf, D::kAllSearch), nullptr);
+  const RankTest* q = FindRank(r, false, "pso", "idleness", D::kAllPatrol, D::kAllSearch);
+  ASSERT_NE(q, nullptr);
+  EXPECT_EQ(q->result.n1, 1);
+  EXPECT_EQ(q->result.n2, 1);
+}
+
+// --- success rates and Fisher's test -------------------------------------------
+
+const SuccessRate* FindRate(const AnalysisReport& r, bool pm, const std::string& alg, D d, const std::string& range) {
+  for (const SuccessRate& s : r.success) {
+    if (s.pm == pm && s.algorithm == alg && s.distribution == d && s.comm_range == range) return &s;
+  }
+  return nullptr;
+}
+
+TEST(AnalysisTest, SuccessRatesPerAlgorithmDistributionPmAndRange) {
+  const AnalysisReport r = HandReport();
+  const struct {
+    bool pm;
+    const char* alg;
+    D d;
+    const char* range;
+    int trials, found;
+  } want[] = {
+      {true, "ecoli", D::kHalf, "2.5", 2, 2},       // r11 r12
+      {true, "ecoli", D::kAllSearch, "2.5", 2, 1},  // r13 r14
+      {true, "pso", D::kAllPatrol, "2.5", 2, 1},    // r1 r2
+      {true, "pso", D::kPatrolSkew, "2.5", 3, 2},   // r4 r5 r7
+      {true, "pso", D::kAllSearch, "2.5", 2, 0},    // r8 r9
+      {true, "pso", D::kAllPatrol, "global", 1, 1}, // r3
+      {true, "pso", D::kPatrolSkew, "global", 1, 1},// r6
+      {true, "pso", D::kAllSearch, "global", 1, 1}, // r10
+      {false, "pso", D::kAllPatrol, "2.5", 1, 0},   // r15
+      {false, "pso", D::kAllSearch, "2.5", 1, 1},   // r16
+  };
+  EXPECT_EQ(r.success.size(), std::size(want));
+  for (const auto& w : want) {
+    SCOPED_TRACE(std::string(w.alg) + " " + DistributionName(w.d) + " " + w.range);
+    const SuccessRate* s = FindRate(r, w.pm, w.alg, w.d, w.range);
+    ASSERT_NE(s, nullptr);
+    EXPECT_EQ(s->trials, w.trials);
+    EXPECT_EQ(s->found, w.found);
+    EXPECT_DOUBLE_EQ(s->rate(), static_cast<double>(w.found) / w.trials);
+  }
+  EXPECT_EQ(SuccessRate{}.rate(), 0.0);
+}
+
+TEST(AnalysisTest, FisherTestsOnlyWithinPmAlgorithmAndRange) {
+  const AnalysisReport r = HandReport();
+  // ecoli 2.5: 1 pair; pso 2.5: 3 pairs; pso global: 3 pairs; PM false pso
+  // 2.5: 1 pair.
+  EXPECT_EQ(r.success_tests.size(), 8u);
+  for (const SuccessTest& t : r.success_tests) {
+    SCOPED_TRACE(t.algorithm + " " + t.comm_range + " " + DistributionName(t.group1) + " vs " +
+                 DistributionName(t.group2));
+    const SuccessRate* a = FindRate(r, t.pm, t.algorithm, t.group1, t.comm_range);
+    const SuccessRate* b = FindRate(r, t.pm, t.algorithm, t.group2, t.comm_range);
+    ASSERT_TRUE(a && b);
+    EXPECT_NE(t.group1, t.group2);
+    EXPECT_EQ(t.result.a, a->found);
+    EXPECT_EQ(t.result.b, a->trials - a->found);
+    EXPECT_EQ(t.result.c, b->found);
+    EXPECT_EQ(t.result.d, b->trials - b->found);
+    const FisherResult want = FisherExact(a->found, a->trials - a->found, b->found, b->trials - b->found);
+    EXPECT_EQ(t.result.p, want.p);
+  }
+  auto find = [&](bool pm, const std::string& alg, const std::string& range, D g1, D g2) -> const SuccessTest* {
+    for (const SuccessTest& t : r.success_tests) {
+      if (t.pm == pm && t.algorithm == alg && t.comm_range == range && t.group1 == g1 && t.group2 == g2) return &t;
+    }
+    return nullptr;
+  };
+  // pso 2.5, All Patrol (1 of 2) vs Patrol Skew (2 of 3): OR = (1 x 1) / (1 x 2).
+  const SuccessTest* t = find(true, "pso", "2.5", D::kAllPatrol, D::kPatrolSkew);
+  ASSERT_NE(t, nullptr);
+  EXPECT_DOUBLE_EQ(t->result.odds_ratio, 0.5);
+  // pso 2.5, All Patrol (1 of 2) vs All Search (0 of 2): OR = 2 / 0 = inf;
+  // margins 2, 2 and 1 success: both tables have probability 1/2, so p = 1.
+  t = find(true, "pso", "2.5", D::kAllPatrol, D::kAllSearch);
+  ASSERT_NE(t, nullptr);
+  EXPECT_TRUE(std::isinf(t->result.odds_ratio));
+  EXPECT_DOUBLE_EQ(t->result.p, 1.0);
+  EXPECT_NE(find(true, "pso", "global", D::kPatrolSkew, D::kAllSearch), nullptr);
+  EXPECT_NE(find(false, "pso", "2.5", D::kAllPatrol, D::kAllSearch), nullptr);
+  EXPECT_NE(find(true, "ecoli", "2.5", D::kHalf, D::kAllSearch), nullptr);
+}
+
+// --- report writers ------------------------------------------------------------
+
+std::vector<std::string> Lines(const std::string& s) {
+  std::vector<std::string> out;
+  std::size_t start = 0;
+  while (start < s.size()) {
+    const std::size_t end = std::min(s.find('\n', start), s.size());
+    out.push_back(s.substr(start, end - start));
+    start = end + 1;
+  }
+  return out;
+}
+
+TEST(AnalysisReportTest, TableShowsTheKnee) {
+  const std::string t = ReportTable(HandReport(100, 1));
+  EXPECT_TRUE(Contains(t, "KNEE"));
+  EXPECT_TRUE(Contains(t, "16 trials"));
+  EXPECT_TRUE(Contains(t, "Patrol Skew"));
+  EXPECT_TRUE(Contains(t, "PM = true"));
+  EXPECT_TRUE(Contains(t, "PM = false"));
+  // Two knees over all algorithms (one per PM), none elsewhere.
+  std::size_t knees = 0;
+  for (std::size_t p = t.find("KNEE"); p != std::string::npos; p = t.find("KNEE", p + 1)) ++knees;
+  EXPECT_EQ(knees, 2u);
+}
+
+TEST(AnalysisReportTest, JsonHasEverySection) {
+  const AnalysisReport r = HandReport(100, 1);
+  const nlohmann::json j = nlohmann::json::parse(ReportJson(r));
+  EXPECT_EQ(j["trials"], 16);
+  ASSERT_TRUE(j["points"].is_array());
+  ASSERT_TRUE(j["mann_whitney"].is_array());
+  ASSERT_TRUE(j["success"].is_array());
+  ASSERT_TRUE(j["fisher"].is_array());
+  EXPECT_EQ(j["points"].size(), 7u);
+  EXPECT_EQ(j["mann_whitney"].size(), 10u);
+  EXPECT_EQ(j["success"].size(), 10u);
+  EXPECT_EQ(j["fisher"].size(), 8u);
+  int knees = 0;
+  for (const auto& p : j["points"]) {
+    knees += p["knee"].get<bool>();
+    if (p["knee"].get<bool>() && p["pm"].get<bool>()) {
+      EXPECT_EQ(p["algorithm"], "pso");
+      EXPECT_EQ(p["distribution"], "Patrol Skew");
+    }
+  }
+  EXPECT_EQ(knees, 2);
+  for (const auto& m : j["mann_whitney"]) {
+    for (const char* key : {"n1", "n2", "p", "rank_biserial", "group1", "group2", "metric"}) {
+      EXPECT_TRUE(m.contains(key)) << key;
+    }
+    EXPECT_GE(m["p"].get<double>(), 0.0);
+    EXPECT_LE(m["p"].get<double>(), 1.0);
+  }
+  for (const auto& f : j["fisher"]) {
+    for (const char* key : {"n1", "n2", "p", "odds_ratio", "comm_range"}) EXPECT_TRUE(f.contains(key)) << key;
+    // A non-finite odds ratio is null, not invalid JSON; a finite one a number.
+    EXPECT_TRUE(f["odds_ratio"].is_null() || f["odds_ratio"].is_number());
+  }
+  // An empty report still has the arrays.
+  const nlohmann::json e = nlohmann::json::parse(ReportJson(Analyze({}, AnalysisOptions{})));
+  for (const char* key : {"points", "mann_whitney", "success", "fisher"}) {
+    EXPECT_TRUE(e[key].is_array()) << key;
+    EXPECT_TRUE(e[key].empty()) << key;
+  }
+}
+
+TEST(AnalysisReportTest, CsvRowsHaveTheHeaderFieldCount) {
+  const std::vector<std::string> lines = Lines(ReportCsv(HandReport(100, 1)));
+  ASSERT_FALSE(lines.empty());
+  auto fields = [](const std::string& l) { return std::count(l.begin(), l.end(), ',') + 1; };
+  const auto width = fields(lines[0]);
+  // 7 points, 10 rank tests, 10 success rates, 8 Fisher tests.
+  EXPECT_EQ(lines.size(), 1u + 7 + 10 + 10 + 8);
+  std::map<std::string, int> sections;
+  for (std::size_t i = 1; i < lines.size(); ++i) {
+    EXPECT_EQ(fields(lines[i]), width) << "line " << i + 1 << ": " << lines[i];
+    ++sections[lines[i].substr(0, lines[i].find(','))];
+  }
+  EXPECT_EQ(sections, (std::map<std::string, int>{{"pareto", 7}, {"mann_whitney", 10}, {"success", 10}, {"fisher", 8}}));
+}
+
+}  // namespace
+}  // namespace vigil

@@ -1,0 +1,63 @@
+// SEBS: the State Exchange Bayesian Strategy (Portugal & Rocha 2013), in the
+// form patrolling_sim implements and SPEC section 1 states:
+//
+//   gain(n) = idleness(n) / max(edge_cost(v, n), edge_min)
+//   p(n)    = G1 exp(ln(1/G1) / G2 * gain(n))   if gain(n) < G2, else 1
+//   p(n)   *= 2^(R - c) / (2^R - 1)             if c > 0 other robots intend n
+//   next    = argmax p, ties broken uniformly at random
+//
+// A node with one neighbour goes there directly (no random draw).
+#include <cmath>
+#include <vector>
+
+#include "core/patrol_strategy.h"
+
+namespace vigil {
+
+double SebsProbability(double gain, int others_intending, int team_size, const TrialParams& p) {
+  double prob = gain < p.g2 ? p.g1 * std::exp(std::log(1.0 / p.g1) / p.g2 * gain) : 1.0;
+  if (others_intending > 0) {
+    // 2^(R-c) / (2^R - 1), computed as a ratio so large teams do not overflow.
+    const double r = team_size, c = others_intending;
+    prob *= std::exp2(r - c) / (std::exp2(r) - 1.0);
+  }
+  return prob;
+}
+
+namespace {
+
+class Sebs final : public PatrolStrategy {
+ public:
+  int ChooseNext(const PatrolView& view, Rng& rng) const override {
+    const auto& edges = view.graph->nodes[view.at].edges;
+    if (edges.size() == 1) return edges[0].to;
+    const TrialParams& p = *view.params;
+    double best = -1;
+    int ties = 0;
+    int choice = edges[0].to;
+    // One pass with reservoir tie-breaking: the k-th tie replaces the choice
+    // with probability 1/k, which picks uniformly among all ties.
+    for (const PatrolEdge& e : edges) {
+      const double gain = view.idleness[e.to] / std::max<double>(e.cost_px, p.edge_min);
+      const double prob = SebsProbability(gain, view.intended[e.to], view.team_size, p);
+      if (prob > best) {
+        best = prob;
+        choice = e.to;
+        ties = 1;
+      } else if (prob == best) {
+        ++ties;
+        if (rng.Below(ties) == 0) choice = e.to;
+      }
+    }
+    return choice;
+  }
+};
+
+}  // namespace
+
+const PatrolStrategy& SebsPatrol() {
+  static const Sebs instance;
+  return instance;
+}
+
+}  // namespace vigil

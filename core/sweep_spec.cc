@@ -1,0 +1,656 @@
+#include "core/sweep_spec.h"
+
+#include <algorithm>
+#include <cstdio>
+#include <cstdlib>
+#include <cmath>
+#include <map>
+#include <nlohmann/json.hpp>
+#include <set>
+
+#include "core/random.h"
+
+namespace vigil {
+namespace {
+
+using nlohmann::json;
+
+// Finds repeated keys, which nlohmann::json would silently collapse to the
+// last one, by walking the document with the SAX interface.
+class DuplicateKeys : public nlohmann::json_sax<json> {
+ public:
+  std::vector<SpecError> errors;
+
+  bool null() override { return Value(); }
+  bool boolean(bool) override { return Value(); }
+  bool number_integer(number_integer_t) override { return Value(); }
+  bool number_unsigned(number_unsigned_t) override { return Value(); }
+  bool number_float(number_float_t, const string_t&) override { return Value(); }
+  bool string(string_t&) override { return Value(); }
+  bool binary(binary_t&) override { return Value(); }
+  bool start_object(std::size_t) override {
+    Enter();
+    frames_.push_back({true, 0, {}, ""});
+    return true;
+  }
+  bool key(string_t& k) override {
+    Frame& f = frames_.back();
+    if (!f.keys.insert(k).second) errors.push_back({Path() + "/" + k, "duplicate key"});
+    f.key = k;
+    return true;
+  }
+  bool end_object() override { return Leave(); }
+  bool start_array(std::size_t) override {
+    Enter();
+    frames_.push_back({false, 0, {}, ""});
+    return true;
+  }
+  bool end_array() override { return Leave(); }
+  bool parse_error(std::size_t, const std::string&, const nlohmann::detail::exception&) override {
+    return false;
+  }
+
+ private:
+  struct Frame {
+    bool object;
+    std::size_t index;
+    std::set<std::string> keys;
+    std::string key;
+  };
+  std::string Path() const {
+    std::string p;
+    for (std::size_t i = 0; i + 1 < frames_.size(); ++i) {
+      const Frame& f = frames_[i];
+      p += "/" + (f.object ? f.key : std::to_string(f.index));
+    }
+    return p;
+  }
+  bool Value() {
+    if (!frames_.empty() && !frames_.back().object) ++frames_.back().index;
+    return true;
+  }
+  void Enter() {}
+  bool Leave() {
+    frames_.pop_back();
+    return Value();
+  }
+  std::vector<Frame> frames_;
+};
+
+std::string LineCol(std::string_view text, std::size_t byte) {
+  int line = 1, col = 1;
+  for (std::size_t i = 0; i + 1 < byte && i < text.size(); ++i) {
+    if (text[i] == '\n') {
+      ++line;
+      col = 1;
+    } else {
+      ++col;
+    }
+  }
+  return "line " + std::to_string(line) + ", column " + std::to_string(col);
+}
+
+// A JSON scalar as the text SetTrialParam reads.
+std::optional<std::string> ScalarText(const json& v) {
+  if (v.is_string()) return v.get<std::string>();
+  if (v.is_boolean()) return v.get<bool>() ? "true" : "false";
+  if (v.is_number_integer() || v.is_number_unsigned()) return v.dump();
+  if (v.is_number_float()) {
+    const double d = v.get<double>();
+    if (!std::isfinite(d)) return std::nullopt;
+    return FormatTrialParam([&] {
+      TrialParams p;
+      p.g1 = d;
+      return p;
+    }(), "g1");  // the shortest exact text of d
+  }
+  return std::nullopt;
+}
+
+// A list of values, or a numeric range {"from", "to", "step"} (inclusive).
+std::vector<std::string> AxisValues(const json& v, const std::string& path, std::vector<SpecError>& errors,
+                                    std::size_t max_values) {
+  std::vector<std::string> out;
+  if (v.is_array()) {
+    if (v.empty()) errors.push_back({path, "must list at least one value"});
+    for (std::size_t i = 0; i < v.size(); ++i) {
+      auto t = ScalarText(v[i]);
+      if (!t) {
+        errors.push_back({path + "/" + std::to_string(i), "must be a number, string or boolean"});
+      } else {
+        out.push_back(*t);
+      }
+    }
+    return out;
+  }
+  if (v.is_object()) {
+    bool ok = true;
+    for (auto it = v.begin(); it != v.end(); ++it) {
+      if (it.key() != "from" && it.key() != "to" && it.key() != "step") {
+        errors.push_back({path + "/" + it.key(), "unknown key (a range has from, to, step)"});
+        ok = false;
+      }
+    }
+    double r[3] = {0, 0, 1};
+    const char* names[3] = {"from", "to", "step"};
+    for (int i = 0; i < 3; ++i) {
+      if (!v.contains(names[i])) {
+        if (i < 2) {
+          errors.push_back({path + "/" + names[i], "required in a range"});
+          ok = false;
+        }
+        continue;
+      }
+      const json& x = v[names[i]];
+      if (!x.is_number() || !std::isfinite(x.get<double>())) {
+        errors.push_back({path + "/" + names[i], "must be a number"});
+        ok = false;
+      } else {
+        r[i] = x.get<double>();
+      }
+    }
+    if (!ok) return out;
+    if (!(r[2] > 0)) {
+      errors.push_back({path + "/step", "must be > 0"});
+      return out;
+    }
+    if (r[1] < r[0]) {
+      errors.push_back({path + "/to", "must be >= from"});
+      return out;
+    }
+    const double count = std::floor((r[1] - r[0]) / r[2] + 1e-9) + 1;
+    if (count > static_cast<double>(max_values)) {
+      errors.push_back({path, "a range of " + std::to_string(static_cast<long long>(count)) +
+                                  " values is too long"});
+      return out;
+    }
+    const bool integral = v["from"].is_number_integer() && (!v.contains("step") || v["step"].is_number_integer());
+    for (long long i = 0; i < static_cast<long long>(count); ++i) {
+      // from + i*step carries binary noise (0.1 + 2*0.1 = 0.30000000000000004):
+      // 12 significant digits give back the decimals the user meant.
+      char buf[32];
+      std::snprintf(buf, sizeof buf, "%.12g", r[0] + i * r[2]);
+      const double x = std::strtod(buf, nullptr);
+      out.push_back(integral ? std::to_string(static_cast<long long>(std::llround(x)))
+                             : *ScalarText(json(x)));
+    }
+    return out;
+  }
+  errors.push_back({path, "must be a list of values or a range {\"from\", \"to\", \"step\"}"});
+  return out;
+}
+
+// "field: rule" from TrialParams::Validate or SetTrialParam, as "rule".
+std::string Rule(const Status& s) {
+  const std::string& m = s.message();
+  const auto colon = m.find(": ");
+  return colon == std::string::npos ? m : m.substr(colon + 2);
+}
+
+const std::set<std::string> kPerMap = {"map", "n", "source"};
+
+}  // namespace
+
+std::vector<SpecError> ValidateSweepSpec(std::string_view text, const MapSourcesLookup& lookup,
+                                         SweepSpec* out, const SweepLimits& limits) {
+  std::vector<SpecError> errors;
+  json j;
+  try {
+    j = json::parse(text);
+  } catch (const json::parse_error& e) {
+    std::string what = e.what();
+    const auto msg = what.find("syntax error");
+    errors.push_back({"", "not valid JSON at " + LineCol(text, e.byte) +
+                              (msg == std::string::npos ? "" : ": " + what.substr(msg))});
+    return errors;
+  }
+  {
+    DuplicateKeys dup;
+    json::sax_parse(text, &dup);
+    errors = dup.errors;
+  }
+  if (!j.is_object()) {
+    errors.push_back({"", "a sweep spec must be a JSON object"});
+    return errors;
+  }
+  SweepSpec spec;
+  static const std::set<std::string> top = {"name", "description", "base_seed", "repeats",
+                                            "maps", "grid", "fixed"};
+  for (auto it = j.begin(); it != j.end(); ++it) {
+    if (!top.count(it.key())) errors.push_back({"/" + it.key(), "unknown key"});
+  }
+  if (!j.contains("name") || !j["name"].is_string() || j["name"].get<std::string>().empty() ||
+      j["name"].get<std::string>().size() > 200) {
+    errors.push_back({"/name", "required, a non-empty string of at most 200 characters"});
+  } else {
+    spec.name = j["name"].get<std::string>();
+  }
+  if (j.contains("description")) {
+    if (!j["description"].is_string()) {
+      errors.push_back({"/description", "must be a string"});
+    } else {
+      spec.description = j["description"].get<std::string>();
+    }
+  }
+  if (!j.contains("base_seed")) {
+    errors.push_back({"/base_seed", "required, an unsigned 64-bit integer"});
+  } else if (j["base_seed"].is_number_unsigned() ||
+             (j["base_seed"].is_number_integer() && j["base_seed"].get<std::int64_t>() >= 0)) {
+    spec.base_seed = j["base_seed"].get<std::uint64_t>();
+  } else {
+    errors.push_back({"/base_seed", "must be an unsigned 64-bit integer"});
+  }
+  if (!j.contains("repeats")) {
+    errors.push_back({"/repeats", "required, an integer >= 1"});
+  } else if (!j["repeats"].is_number_integer() || j["repeats"].get<std::int64_t>() < 1 ||
+             j["repeats"].get<std::int64_t>() > 1'000'000) {
+    errors.push_back({"/repeats", "must be an integer between 1 and 1000000"});
+  } else {
+    spec.repeats = j["repeats"].get<int>();
+  }
+
+  // Fixed parameters: checked one by one on top of the defaults.
+  TrialParams base;
+  if (j.contains("fixed")) {
+    const json& f = j["fixed"];
+    if (!f.is_object()) {
+      errors.push_back({"/fixed", "must be an object of parameter: value"});
+    } else {
+      for (auto it = f.begin(); it != f.end(); ++it) {
+        const std::string path = "/fixed/" + it.key();
+        if (kPerMap.count(it.key()) || it.key() == "k" || it.key() == "seed") {
+          errors.push_back({path, it.key() == "seed" ? "seeds derive from base_seed; set that"
+                                                     : "set per map in /maps or in /grid"});
+          continue;
+        }
+        auto t = ScalarText(*it);
+        if (!t) {
+          errors.push_back({path, "must be a number, string or boolean"});
+          continue;
+        }
+        if (Status s = SetTrialParam(base, it.key(), *t); !s.ok()) {
+          errors.push_back({path, Rule(s)});
+          continue;
+        }
+        spec.fixed.emplace_back(it.key(), *t);
+      }
+    }
+  }
+  // The fixed values together (onset_max against steps, say). Blame the
+  // field the rule names if it is fixed, else the fixed value without which
+  // the rule holds.
+  bool base_valid = true;
+  {
+    TrialParams probe = base;
+    probe.k = 0;
+    if (Status s = probe.Validate(); !s.ok()) {
+      base_valid = false;
+      const std::string field = s.message().substr(0, s.message().find(':'));
+      std::string blamed;
+      for (const auto& [name, _] : spec.fixed) {
+        if (name == field) blamed = name;
+      }
+      for (std::size_t i = 0; blamed.empty() && i < spec.fixed.size(); ++i) {
+        TrialParams without;
+        for (std::size_t q = 0; q < spec.fixed.size(); ++q) {
+          if (q != i) SetTrialParam(without, spec.fixed[q].first, spec.fixed[q].second);
+        }
+        without.k = 0;
+        if (without.Validate().ok()) blamed = spec.fixed[i].first;
+      }
+      errors.push_back({blamed.empty() ? "/fixed" : "/fixed/" + blamed,
+                        blamed == field ? Rule(s) : s.message()});
+    }
+  }
+
+  // Grid axes.
+  bool k_given = false;
+  bool axes_valid = true;
+  std::string k_path = "/grid/k";
+  if (!j.contains("grid")) {
+    errors.push_back({"/grid", "required: an object of parameter: values (use {} for none)"});
+  } else if (!j["grid"].is_object()) {
+    errors.push_back({"/grid", "must be an object of parameter: values"});
+  } else {
+    const json& g = j["grid"];
+    for (auto it = g.begin(); it != g.end(); ++it) {  // nlohmann keeps keys sorted: name order
+      const std::string& name = it.key();
+      const std::string path = "/grid/" + name;
+      if (kPerMap.count(name)) {
+        errors.push_back({path, "set " + name + " per map in /maps"});
+        continue;
+      }
+      if (name == "seed") {
+        errors.push_back({path, "seeds derive from base_seed and each trial's parameters"});
+        continue;
+      }
+      if (name == "k") {
+        k_given = true;
+        if (it->is_string() && it->get<std::string>() == "all") {
+          spec.k_all = true;
+          continue;
+        }
+        for (const std::string& v : AxisValues(*it, path, errors, 100000)) {
+          int k = 0;
+          TrialParams probe;
+          if (!SetTrialParam(probe, "k", v).ok() || probe.k < 0) {
+            errors.push_back({path, "'" + v + "' is not an integer >= 0"});
+            continue;
+          }
+          k = probe.k;
+          if (std::find(spec.k.begin(), spec.k.end(), k) != spec.k.end()) {
+            errors.push_back({path, "value " + v + " is listed twice"});
+            continue;
+          }
+          spec.k.push_back(k);
+        }
+        continue;
+      }
+      bool known = false;
+      for (const ParamInfo& info : TrialParamInfo()) known |= name == info.name;
+      bool also_fixed = false;
+      for (const auto& f : spec.fixed) also_fixed |= f.first == name;
+      if (also_fixed) {
+        errors.push_back({path, "also set in /fixed/" + name + "; give it in one place"});
+        continue;
+      }
+      if (!known) {
+        errors.push_back({path, "unknown parameter"});
+        continue;
+      }
+      SweepAxis axis{name, {}};
+      const std::vector<std::string> values = AxisValues(*it, path, errors, 100000);
+      for (std::size_t i = 0; i < values.size(); ++i) {
+        const std::string vpath = it->is_array() ? path + "/" + std::to_string(i) : path;
+        TrialParams probe = base;
+        if (Status s = SetTrialParam(probe, name, values[i]); !s.ok()) {
+          errors.push_back({vpath, Rule(s)});
+          continue;
+        }
+        // With valid fixed values, a failure is this value's doing (k and n
+        // are set per map).
+        probe.k = 0;
+        if (Status s = probe.Validate(); base_valid && !s.ok()) {
+          const bool own = s.message().rfind(name + ":", 0) == 0;
+          errors.push_back({vpath, own ? Rule(s) : s.message()});
+          axes_valid = false;
+          continue;
+        }
+        axis.values.push_back(values[i]);
+      }
+      std::set<std::string> seen;
+      for (const std::string& v : axis.values) {
+        if (!seen.insert(v).second) errors.push_back({path, "value " + v + " is listed twice"});
+      }
+      spec.axes.push_back(std::move(axis));
+    }
+    if (!k_given) errors.push_back({k_path, "required: \"all\", a list or a range"});
+    // Rules between parameters (steps vs onset_max, say) can only be checked
+    // on combinations: check every combination of the axes with the fixed
+    // values, once per distinct error.
+    std::size_t combos = 1;
+    for (const SweepAxis& a : spec.axes) combos = a.values.empty() ? 0 : std::min<std::size_t>(combos * a.values.size(), 1'000'001);
+    if (base_valid && axes_valid && combos <= 1'000'000) {
+      std::set<std::string> reported;
+      std::vector<std::size_t> digit(spec.axes.size(), 0);
+      for (std::size_t c = 0; c < combos; ++c) {
+        TrialParams probe = base;
+        probe.k = 0;
+        std::string where;
+        for (std::size_t a = 0; a < spec.axes.size(); ++a) {
+          SetTrialParam(probe, spec.axes[a].param, spec.axes[a].values[digit[a]]);
+          where += (where.empty() ? "" : ", ") + spec.axes[a].param + " = " + spec.axes[a].values[digit[a]];
+        }
+        if (Status s = probe.Validate(); !s.ok() && reported.insert(s.message()).second) {
+          errors.push_back({spec.axes.empty() ? "/fixed" : "/grid",
+                            s.message() + (where.empty() ? "" : " (with " + where + ")")});
+        }
+        for (std::size_t a = spec.axes.size(); a-- > 0;) {  // next combination
+          if (++digit[a] < spec.axes[a].values.size()) break;
+          digit[a] = 0;
+        }
+      }
+    }
+  }
+
+  // Maps, n and sources.
+  if (!j.contains("maps") || !j["maps"].is_array() || j["maps"].empty()) {
+    errors.push_back({"/maps", "required: a non-empty list of {map, n, sources}"});
+  } else {
+    for (std::size_t i = 0; i < j["maps"].size(); ++i) {
+      const json& m = j["maps"][i];
+      const std::string path = "/maps/" + std::to_string(i);
+      if (!m.is_object()) {
+        errors.push_back({path, "must be an object {map, n, sources}"});
+        continue;
+      }
+      for (auto it = m.begin(); it != m.end(); ++it) {
+        if (it.key() != "map" && it.key() != "n" && it.key() != "sources") {
+          errors.push_back({path + "/" + it.key(), "unknown key"});
+        }
+      }
+      SweepMap sm;
+      std::optional<std::vector<std::string>> known_sources;
+      if (!m.contains("map") || !m["map"].is_string()) {
+        errors.push_back({path + "/map", "required, a map name"});
+      } else {
+        sm.map = m["map"].get<std::string>();
+        if (lookup) {
+          known_sources = lookup(sm.map);
+          if (!known_sources) errors.push_back({path + "/map", "unknown map '" + sm.map + "'"});
+        }
+      }
+      if (!m.contains("n")) {
+        errors.push_back({path + "/n", "required, a list of team sizes"});
+      } else {
+        const std::vector<std::string> ns = AxisValues(m["n"], path + "/n", errors, 1000);
+        for (std::size_t q = 0; q < ns.size(); ++q) {
+          TrialParams probe;
+          const std::string npath = path + "/n" + (m["n"].is_array() ? "/" + std::to_string(q) : "");
+          if (!SetTrialParam(probe, "n", ns[q]).ok() || probe.n < 1 || probe.n > 1000) {
+            errors.push_back({npath, "must be an integer between 1 and 1000"});
+            continue;
+          }
+          if (std::find(sm.n.begin(), sm.n.end(), probe.n) != sm.n.end()) {
+            errors.push_back({npath, "n = " + ns[q] + " is listed twice"});
+            continue;
+          }
+          sm.n.push_back(probe.n);
+        }
+      }
+      const json src = m.contains("sources") ? m["sources"] : json("all");
+      if (src.is_string() && src.get<std::string>() == "all") {
+        if (known_sources) {
+          sm.sources = *known_sources;
+          if (sm.sources.empty()) errors.push_back({path + "/sources", "map '" + sm.map + "' names no sources"});
+        } else if (!lookup) {
+          errors.push_back({path + "/sources", "\"all\" needs the map catalog; list the sources"});
+        }
+      } else if (src.is_array() && !src.empty()) {
+        for (std::size_t q = 0; q < src.size(); ++q) {
+          const std::string spath = path + "/sources/" + std::to_string(q);
+          if (!src[q].is_string()) {
+            errors.push_back({spath, "must be a source name"});
+            continue;
+          }
+          const std::string s = src[q].get<std::string>();
+          if (known_sources && std::find(known_sources->begin(), known_sources->end(), s) == known_sources->end()) {
+            std::string names;
+            for (const auto& k : *known_sources) names += (names.empty() ? "" : ", ") + k;
+            errors.push_back({spath, "map '" + sm.map + "' has no source '" + s + "' (it has: " +
+                                         (names.empty() ? "none" : names) + ")"});
+            continue;
+          }
+          if (std::find(sm.sources.begin(), sm.sources.end(), s) != sm.sources.end()) {
+            errors.push_back({spath, "source '" + s + "' is listed twice"});
+            continue;
+          }
+          sm.sources.push_back(s);
+        }
+      } else {
+        errors.push_back({path + "/sources", "must be \"all\" or a non-empty list of source names"});
+      }
+      for (int n : sm.n) {
+        for (int k : spec.k) {
+          if (k > n) {
+            errors.push_back({k_path, std::to_string(k) + " exceeds N = " + std::to_string(n) +
+                                          " (" + path + "/n, map " + sm.map + ")"});
+          }
+        }
+      }
+      spec.maps.push_back(std::move(sm));
+    }
+  }
+
+  if (errors.empty()) {
+    // The count, without overflow: stop as soon as it passes the limit.
+    long double total = 0;
+    long double per_k = spec.repeats;
+    for (const SweepAxis& a : spec.axes) per_k *= a.values.size();
+    for (const SweepMap& m : spec.maps) {
+      for (int n : m.n) total += per_k * m.sources.size() * (spec.k_all ? n + 1 : spec.k.size());
+    }
+    if (total > static_cast<long double>(limits.max_trials)) {
+      errors.push_back({"", "the sweep expands to " + std::to_string(static_cast<unsigned long long>(std::min<long double>(total, 1e19L))) +
+                                " trials, over the limit of " + std::to_string(limits.max_trials)});
+    } else if (total < 1) {
+      errors.push_back({"", "the sweep expands to no trials"});
+    }
+  }
+  if (errors.empty() && out) *out = std::move(spec);
+  return errors;
+}
+
+Result<SweepSpec> ParseSweepSpec(std::string_view json_text, const MapSourcesLookup& maps,
+                                 const SweepLimits& limits) {
+  SweepSpec spec;
+  const std::vector<SpecError> errors = ValidateSweepSpec(json_text, maps, &spec, limits);
+  if (errors.empty()) return spec;
+  std::string msg;
+  for (const SpecError& e : errors) msg += (msg.empty() ? "" : "\n") + (e.path.empty() ? "/" : e.path) + ": " + e.message;
+  return Status::InvalidArgument(msg);
+}
+
+std::uint64_t TrialSeed(std::uint64_t base_seed, const TrialParams& params, int repeat) {
+  // FNV-1a 64 over "name=value;" for every parameter but the seed.
+  std::uint64_t h = 0xcbf29ce484222325ULL;
+  auto feed = [&](std::string_view s) {
+    for (unsigned char c : s) {
+      h ^= c;
+      h *= 0x100000001b3ULL;
+    }
+  };
+  for (const ParamInfo& info : TrialParamInfo()) {
+    if (std::string_view(info.name) == "seed") continue;
+    feed(info.name);
+    feed("=");
+    feed(FormatTrialParam(params, info.name));
+    feed(";");
+  }
+  feed("repeat=" + std::to_string(repeat));
+  return DeriveSeed(base_seed, h);
+}
+
+SweepPlan::SweepPlan(SweepSpec spec) : spec_(std::move(spec)) {
+  std::uint64_t per_k = spec_.repeats;
+  for (const SweepAxis& a : spec_.axes) per_k *= a.values.size();
+  for (const SweepMap& m : spec_.maps) {
+    for (int n : m.n) {
+      const std::uint64_t ks = spec_.k_all ? n + 1 : spec_.k.size();
+      const std::uint64_t count = per_k * ks * m.sources.size();
+      blocks_.push_back({m.map, n, total_, count});
+      total_ += count;
+    }
+  }
+}
+
+SweepTrial SweepPlan::Trial(std::uint64_t index) const {
+  std::size_t b = 0;
+  while (index >= blocks_[b].first + blocks_[b].count) ++b;
+  std::uint64_t rest = index - blocks_[b].first;
+  // Find the map of block b.
+  std::size_t mi = 0, seen = 0;
+  for (; mi < spec_.maps.size(); ++mi) {
+    if (b < seen + spec_.maps[mi].n.size()) break;
+    seen += spec_.maps[mi].n.size();
+  }
+  const SweepMap& m = spec_.maps[mi];
+  const int n = blocks_[b].n;
+
+  SweepTrial t;
+  t.index = index;
+  TrialParams& p = t.params;
+  for (const auto& [name, value] : spec_.fixed) SetTrialParam(p, name, value);
+  p.map = m.map;
+  p.n = n;
+  // Innermost first: repeat, axes (last axis fastest), k, source.
+  t.repeat = static_cast<int>(rest % spec_.repeats);
+  rest /= spec_.repeats;
+  for (auto a = spec_.axes.rbegin(); a != spec_.axes.rend(); ++a) {
+    SetTrialParam(p, a->param, a->values[rest % a->values.size()]);
+    rest /= a->values.size();
+  }
+  const std::uint64_t ks = spec_.k_all ? n + 1 : spec_.k.size();
+  p.k = spec_.k_all ? static_cast<int>(rest % ks) : spec_.k[rest % ks];
+  rest /= ks;
+  p.source = m.sources[rest];
+  p.seed = TrialSeed(spec_.base_seed, p, t.repeat);
+  return t;
+}
+
+// --- presets ---------------------------------------------------------------
+
+namespace {
+
+const std::map<std::string, std::string>& Presets() {
+  static const std::map<std::string, std::string> presets = {
+      {"paper", R"json({
+  "name": "paper",
+  "description": "York et al. (SAC '26) Table 1: Cumberland N in {6, 12}, Office N in {12, 20} (vigil's office map stands in for the paper's), k = 0..N, PSO / HC-PSO / ECOLI, 6 communication ranges, PM true/false, 3 sources, 15 repeats",
+  "base_seed": 20260323,
+  "repeats": 15,
+  "maps": [
+    {"map": "cumberland", "n": [6, 12], "sources": ["open", "corner", "obstructed"]},
+    {"map": "office", "n": [12, 20], "sources": ["open", "corner", "obstructed"]}
+  ],
+  "grid": {
+    "k": "all",
+    "algorithm": ["pso", "hcpso", "ecoli"],
+    "comm_range": [1.5, 2.5, 4, 6, 8, "global"],
+    "pm": [true, false]
+  },
+  "fixed": {"steps": 2000}
+})json"},
+      {"demo", R"json({
+  "name": "demo",
+  "description": "A small sweep that covers every algorithm, both PM values and every distribution: Cumberland, N = 6, k = 0..6, two communication ranges, 3 repeats (252 trials)",
+  "base_seed": 1,
+  "repeats": 3,
+  "maps": [{"map": "cumberland", "n": [6], "sources": ["open"]}],
+  "grid": {
+    "k": "all",
+    "algorithm": ["pso", "hcpso", "ecoli"],
+    "comm_range": [2.5, "global"],
+    "pm": [true, false]
+  },
+  "fixed": {"steps": 2000}
+})json"},
+  };
+  return presets;
+}
+
+}  // namespace
+
+std::optional<std::string> PresetSpecJson(const std::string& name) {
+  auto it = Presets().find(name);
+  if (it == Presets().end()) return std::nullopt;
+  return it->second;
+}
+
+std::vector<std::string> PresetNames() {
+  std::vector<std::string> out;
+  for (const auto& [name, _] : Presets()) out.push_back(name);
+  return out;
+}
+
+}  // namespace vigil

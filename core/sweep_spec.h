@@ -1,0 +1,108 @@
+// SweepSpec: an experiment described once — a grid over trial parameters,
+// per-map team sizes and sources, repeats and a base seed — and its
+// deterministic expansion into trials.
+//
+// Expansion order (the trial index) is fixed: maps in spec order, then n in
+// spec order, then sources, then k, then the other grid axes in name order,
+// then the repeat. The count is known before anything runs, and Trial(i)
+// decodes any index directly (mixed radix), so a server can hand out
+// trials by index without materialising 10^5 parameter sets.
+//
+// A trial's seed is DeriveSeed(base_seed, FNV-1a of every parameter but the
+// seed, as text, and the repeat): the same trial gets the same seed in any
+// sweep that contains it.
+#pragma once
+
+#include <cstdint>
+#include <functional>
+#include <optional>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "core/status.h"
+#include "core/trial_params.h"
+
+namespace vigil {
+
+struct SpecError {
+  std::string path;     // JSON pointer: "/grid/comm_range/2"
+  std::string message;  // "must be > 0"
+};
+
+struct SweepMap {
+  std::string map;
+  std::vector<int> n;
+  std::vector<std::string> sources;
+};
+
+struct SweepAxis {
+  std::string param;                // a TrialParams field name
+  std::vector<std::string> values;  // as SetTrialParam reads them
+};
+
+struct SweepSpec {
+  std::string name;
+  std::string description;
+  std::uint64_t base_seed = 0;
+  int repeats = 1;
+  std::vector<SweepMap> maps;
+  bool k_all = false;                  // "k": "all" — 0..n for each n
+  std::vector<int> k;                  // otherwise these k for every n
+  std::vector<SweepAxis> axes;         // grid axes other than k, by name
+  std::vector<std::pair<std::string, std::string>> fixed;  // parameter -> value
+};
+
+// What validation needs to know of a map: its source names, or nullopt when
+// there is no such map.
+using MapSourcesLookup = std::function<std::optional<std::vector<std::string>>(const std::string& map)>;
+
+struct SweepLimits {
+  std::uint64_t max_trials = 10'000'000;
+};
+
+// Parses and validates a spec; on failure every error is listed, one
+// "path: message" per line. With a lookup, maps and sources are checked and
+// "sources": "all" is expanded; without one, "all" is refused.
+Result<SweepSpec> ParseSweepSpec(std::string_view json, const MapSourcesLookup& maps,
+                                 const SweepLimits& limits = {});
+// The same, returning the errors as a list (empty when valid).
+std::vector<SpecError> ValidateSweepSpec(std::string_view json, const MapSourcesLookup& maps,
+                                         SweepSpec* out, const SweepLimits& limits = {});
+
+struct SweepTrial {
+  std::uint64_t index = 0;
+  int repeat = 0;
+  TrialParams params;  // seed already derived
+};
+
+class SweepPlan {
+ public:
+  explicit SweepPlan(SweepSpec spec);
+
+  const SweepSpec& spec() const { return spec_; }
+  std::uint64_t size() const { return total_; }
+  SweepTrial Trial(std::uint64_t index) const;
+
+  // Trials per (map, n), in expansion order.
+  struct Block {
+    std::string map;
+    int n;
+    std::uint64_t first, count;
+  };
+  const std::vector<Block>& blocks() const { return blocks_; }
+
+ private:
+  SweepSpec spec_;
+  std::vector<Block> blocks_;
+  std::uint64_t total_ = 0;
+};
+
+// The seed of a trial: see the file comment.
+std::uint64_t TrialSeed(std::uint64_t base_seed, const TrialParams& params, int repeat);
+
+// Built-in specs: "paper" (Table 1, 87,480 trials) and "demo" (small).
+std::optional<std::string> PresetSpecJson(const std::string& name);
+std::vector<std::string> PresetNames();
+
+}  // namespace vigil

@@ -1,0 +1,620 @@
+#include "core/sweep_spec.h"
+
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cstdint>
+#include <optional>
+#include <set>
+#include <string>
+#include <vector>
+
+#include "core/analysis.h"
+#include "core/trial_params.h"
+
+namespace vigil {
+namespace {
+
+// True when `s` contains `part`; the failure shows the whole message.
+::testing::AssertionResult Contains(const std::string& s, const std::string& part) {
+  if (s.find(part) != std::string::npos) return ::testing::AssertionSuccess();
+  return ::testing::AssertionFailure() << "\"" << s << "\" does not contain \"" << part << "\"";
+}
+
+// The map catalog as validation sees it, without any files.
+const MapSourcesLookup kLookup = [](const std::string& map) -> std::optional<std::vector<std::string>> {
+  if (map == "cumberland" || map == "office") return std::vector<std::string>{"open", "corner", "obstructed"};
+  return std::nullopt;
+};
+
+std::string Render(const std::vector<SpecError>& errors) {
+  std::string s;
+  for (const SpecError& e : errors) s += "  [" + e.path + "] " + e.message + "\n";
+  return s;
+}
+
+// An error at exactly `path` whose message contains `part`.
+::testing::AssertionResult HasError(const std::vector<SpecError>& errors, const std::string& path,
+                                    const std::string& part) {
+  for (const SpecError& e : errors) {
+    if (e.path == path && e.message.find(part) != std::string::npos) return ::testing::AssertionSuccess();
+  }
+  return ::testing::AssertionFailure() << "no error at '" << path << "' containing \"" << part << "\"; errors:\n"
+                                       << Render(errors);
+}
+
+// Any error whose path starts with `prefix`.
+::testing::AssertionResult HasErrorUnder(const std::vector<SpecError>& errors, const std::string& prefix) {
+  for (const SpecError& e : errors) {
+    if (e.path.rfind(prefix, 0) == 0) return ::testing::AssertionSuccess();
+  }
+  return ::testing::AssertionFailure() << "no error under '" << prefix << "'; errors:\n" << Render(errors);
+}
+
+std::vector<SpecError> Errors(const std::string& json, const SweepLimits& limits = {}) {
+  SweepSpec spec;
+  return ValidateSweepSpec(json, kLookup, &spec, limits);
+}
+
+// A small valid spec; the parts can be replaced one at a time.
+struct SpecText {
+  std::string top = R"("name": "t", "base_seed": 7, "repeats": 2)";
+  std::string maps = R"([{"map": "cumberland", "n": [6], "sources": ["open"]}])";
+  std::string grid = R"({"k": [0, 3], "algorithm": ["pso", "ecoli"], "comm_range": [2.5, "global"]})";
+  std::string extra;  // more top-level members, with a leading comma
+
+  std::string str() const {
+    return "{" + top + ", \"maps\": " + maps + ", \"grid\": " + grid + extra + "}";
+  }
+};
+
+SweepSpec Parse(const std::string& json) {
+  Result<SweepSpec> r = ParseSweepSpec(json, kLookup);
+  EXPECT_TRUE(r.ok()) << r.status().message();
+  return r.ok() ? r.value() : SweepSpec{};
+}
+
+SweepPlan Preset(const std::string& name) {
+  const std::optional<std::string> json = PresetSpecJson(name);
+  EXPECT_TRUE(json.has_value()) << name;
+  return SweepPlan(Parse(json.value_or("{}")));
+}
+
+// Every parameter but the seed, as text, plus the repeat: a trial's identity.
+std::string Identity(const SweepTrial& t) {
+  std::string s;
+  for (const ParamInfo& info : TrialParamInfo()) {
+    if (std::string(info.name) == "seed") continue;
+    s += std::string(info.name) + "=" + FormatTrialParam(t.params, info.name) + ";";
+  }
+  return s + "repeat=" + std::to_string(t.repeat);
+}
+
+const SweepAxis* Axis(const SweepSpec& spec, const std::string& name) {
+  for (const SweepAxis& a : spec.axes) {
+    if (a.param == name) return &a;
+  }
+  return nullptr;
+}
+
+// --- presets ------------------------------------------------------------
+
+TEST(SweepSpecTest, PresetNamesListPaperAndDemo) {
+  const std::vector<std::string> names = PresetNames();
+  EXPECT_NE(std::find(names.begin(), names.end(), "paper"), names.end());
+  EXPECT_NE(std::find(names.begin(), names.end(), "demo"), names.end());
+  EXPECT_FALSE(PresetSpecJson("no-such-preset").has_value());
+}
+
+TEST(SweepSpecTest, PaperPresetExpandsToTable1) {
+  // Per (map, N): (N + 1) values of k x 3 algorithms x 6 comm ranges x 2 PM
+  // x 3 sources x 15 repeats = (N + 1) x 1620:
+  //   cumberland  6:  7 x 1620 = 11,340
+  //   cumberland 12: 13 x 1620 = 21,060
+  //   office     12: 13 x 1620 = 21,060
+  //   office     20: 21 x 1620 = 34,020
+  // in all 87,480 (SPEC section 3).
+  const SweepPlan plan = Preset("paper");
+  EXPECT_EQ(plan.size(), 87480u);
+  ASSERT_EQ(plan.blocks().size(), 4u);
+  const struct {
+    const char* map;
+    int n;
+    std::uint64_t first, count;
+  } want[] = {{"cumberland", 6, 0, 11340},
+              {"cumberland", 12, 11340, 21060},
+              {"office", 12, 32400, 21060},
+              {"office", 20, 53460, 34020}};
+  for (int b = 0; b < 4; ++b) {
+    SCOPED_TRACE(b);
+    EXPECT_EQ(plan.blocks()[b].map, want[b].map);
+    EXPECT_EQ(plan.blocks()[b].n, want[b].n);
+    EXPECT_EQ(plan.blocks()[b].first, want[b].first);
+    EXPECT_EQ(plan.blocks()[b].count, want[b].count);
+  }
+  EXPECT_EQ(plan.spec().repeats, 15);
+  EXPECT_TRUE(plan.spec().k_all);
+  EXPECT_EQ(plan.Trial(0).params.steps, 2000);
+}
+
+TEST(SweepSpecTest, PaperPresetDecodesIndicesByMixedRadix) {
+  const SweepPlan plan = Preset("paper");
+  // The last trial: office N = 20, the last source, k = N, the last value of
+  // every axis (algorithm ecoli, comm range global, pm false), repeat 14.
+  const SweepTrial last = plan.Trial(87479);
+  EXPECT_EQ(last.params.map, "office");
+  EXPECT_EQ(last.params.n, 20);
+  EXPECT_EQ(last.params.source, "obstructed");
+  EXPECT_EQ(last.params.k, 20);
+  EXPECT_EQ(last.params.algorithm, "ecoli");
+  EXPECT_TRUE(last.params.global_comm());
+  EXPECT_FALSE(last.params.pm);
+  EXPECT_EQ(last.repeat, 14);
+
+  // The first trial of the office N = 12 block.
+  const SweepTrial first = plan.Trial(32400);
+  EXPECT_EQ(first.params.map, "office");
+  EXPECT_EQ(first.params.n, 12);
+  EXPECT_EQ(first.params.source, "open");
+  EXPECT_EQ(first.params.k, 0);
+  EXPECT_EQ(first.params.algorithm, "pso");
+  EXPECT_EQ(FormatTrialParam(first.params, "comm_range"), "1.5");
+  EXPECT_TRUE(first.params.pm);
+  EXPECT_EQ(first.repeat, 0);
+
+  // Inside cumberland N = 6: source, k, then the axes in name order
+  // (algorithm 3, comm_range 6, pm 2), then the repeat (15), fastest last.
+  // source corner (1), k 4, algorithm hcpso (1), comm range 4 m (2),
+  // pm false (1), repeat 7:
+  const std::uint64_t i = ((((1 * 7 + 4) * 3 + 1) * 6 + 2) * 2 + 1) * 15 + 7;
+  const SweepTrial t = plan.Trial(i);
+  EXPECT_EQ(t.index, i);
+  EXPECT_EQ(t.params.map, "cumberland");
+  EXPECT_EQ(t.params.n, 6);
+  EXPECT_EQ(t.params.source, "corner");
+  EXPECT_EQ(t.params.k, 4);
+  EXPECT_EQ(t.params.algorithm, "hcpso");
+  EXPECT_EQ(t.params.comm_range, 4.0);
+  EXPECT_FALSE(t.params.pm);
+  EXPECT_EQ(t.repeat, 7);
+}
+
+TEST(SweepSpecTest, DemoPresetIsSmallAndCoversEveryFactor) {
+  const SweepPlan plan = Preset("demo");
+  EXPECT_LE(plan.size(), 300u);
+  EXPECT_GT(plan.size(), 0u);
+  std::set<std::string> algorithms;
+  std::set<bool> pms;
+  std::set<Distribution> distributions;
+  for (std::uint64_t i = 0; i < plan.size(); ++i) {
+    const SweepTrial t = plan.Trial(i);
+    algorithms.insert(t.params.algorithm);
+    pms.insert(t.params.pm);
+    distributions.insert(DistributionOf(t.params.k, t.params.n));
+    EXPECT_TRUE(t.params.Validate().ok()) << i << ": " << t.params.Validate().message();
+  }
+  EXPECT_EQ(algorithms, (std::set<std::string>{"pso", "hcpso", "ecoli"}));
+  EXPECT_EQ(pms, (std::set<bool>{true, false}));
+  EXPECT_EQ(distributions.size(), static_cast<std::size_t>(kDistributionCount));
+}
+
+// --- expansion -----------------------------------------------------------
+
+TEST(SweepSpecTest, TrialIsDeterministic) {
+  const SweepPlan plan = Preset("demo");
+  const SweepPlan again = Preset("demo");
+  for (std::uint64_t i : {0ull, 1ull, 57ull, 251ull}) {
+    const SweepTrial a = plan.Trial(i), b = plan.Trial(i), c = again.Trial(i);
+    EXPECT_EQ(Identity(a), Identity(b));
+    EXPECT_EQ(a.params.seed, b.params.seed);
+    EXPECT_EQ(Identity(a), Identity(c));
+    EXPECT_EQ(a.params.seed, c.params.seed);
+  }
+}
+
+TEST(SweepSpecTest, EveryIndexIsADistinctTrialWithADistinctSeed) {
+  const SweepPlan plan = Preset("demo");
+  std::set<std::string> ids;
+  std::set<std::uint64_t> seeds;
+  for (std::uint64_t i = 0; i < plan.size(); ++i) {
+    const SweepTrial t = plan.Trial(i);
+    EXPECT_EQ(t.index, i);
+    EXPECT_TRUE(ids.insert(Identity(t)).second) << "index " << i << " repeats " << Identity(t);
+    seeds.insert(t.params.seed);
+  }
+  EXPECT_EQ(ids.size(), plan.size());
+  EXPECT_EQ(seeds.size(), plan.size());  // 64-bit seeds: a collision here is a bug
+}
+
+TEST(SweepSpecTest, RepeatVariesFastestThenTheLastAxis) {
+  // demo: repeats 3; axes in name order algorithm [pso, hcpso, ecoli],
+  // comm_range [2.5, global], pm [true, false]; so 3 x 2 x 2 x 3 = 36
+  // trials per k.
+  const SweepPlan plan = Preset("demo");
+  for (int r = 0; r < 3; ++r) {
+    const SweepTrial t = plan.Trial(r);
+    EXPECT_EQ(t.repeat, r);
+    EXPECT_EQ(t.params.k, 0);
+    EXPECT_EQ(t.params.algorithm, "pso");
+    EXPECT_EQ(t.params.comm_range, 2.5);
+    EXPECT_TRUE(t.params.pm);
+  }
+  EXPECT_EQ(plan.Trial(3).repeat, 0);
+  EXPECT_FALSE(plan.Trial(3).params.pm);
+  EXPECT_EQ(plan.Trial(3).params.comm_range, 2.5);
+  EXPECT_TRUE(plan.Trial(6).params.pm);
+  EXPECT_TRUE(plan.Trial(6).params.global_comm());
+  EXPECT_EQ(plan.Trial(6).params.algorithm, "pso");
+  EXPECT_EQ(plan.Trial(12).params.algorithm, "hcpso");
+  EXPECT_EQ(plan.Trial(24).params.algorithm, "ecoli");
+  EXPECT_EQ(plan.Trial(35).params.k, 0);
+  EXPECT_EQ(plan.Trial(36).params.k, 1);
+  EXPECT_EQ(plan.Trial(36).params.algorithm, "pso");
+  EXPECT_EQ(plan.Trial(251).params.k, 6);
+  // Repeats differ only in the repeat, and their seeds differ.
+  EXPECT_NE(plan.Trial(0).params.seed, plan.Trial(1).params.seed);
+}
+
+TEST(SweepSpecTest, FixedParametersApplyToEveryTrial) {
+  SpecText s;
+  s.extra = R"(, "fixed": {"steps": 1500, "g2": 50.5})";
+  const SweepPlan plan(Parse(s.str()));
+  ASSERT_GT(plan.size(), 0u);
+  for (std::uint64_t i = 0; i < plan.size(); ++i) {
+    EXPECT_EQ(plan.Trial(i).params.steps, 1500);
+    EXPECT_EQ(plan.Trial(i).params.g2, 50.5);
+  }
+}
+
+// --- seeds -----------------------------------------------------------------
+
+TEST(SweepSpecTest, SameTrialHasTheSameSeedInAnySweep) {
+  SpecText one, two;
+  one.grid = R"({"k": "all", "algorithm": ["pso"], "comm_range": [4]})";
+  two.grid = R"({"k": "all", "algorithm": ["pso", "ecoli"], "comm_range": [4]})";
+  const SweepPlan a(Parse(one.str())), b(Parse(two.str()));
+  ASSERT_EQ(a.size(), 7u * 2);   // k 0..6, 2 repeats
+  ASSERT_EQ(b.size(), 7u * 2 * 2);
+  int matched = 0;
+  for (std::uint64_t i = 0; i < a.size(); ++i) {
+    const SweepTrial ta = a.Trial(i);
+    for (std::uint64_t j = 0; j < b.size(); ++j) {
+      const SweepTrial tb = b.Trial(j);
+      if (Identity(ta) == Identity(tb)) {
+        EXPECT_EQ(ta.params.seed, tb.params.seed) << Identity(ta);
+        ++matched;
+      } else {
+        EXPECT_NE(ta.params.seed, tb.params.seed);
+      }
+    }
+  }
+  EXPECT_EQ(matched, 14);  // every pso trial of `a` is in `b`
+}
+
+TEST(SweepSpecTest, TrialSeedDependsOnEveryParameterButTheSeed) {
+  TrialParams p;
+  p.map = "cumberland";
+  p.source = "open";
+  p.n = 6;
+  p.k = 2;
+  const std::uint64_t s = TrialSeed(5, p, 0);
+  EXPECT_EQ(TrialSeed(5, p, 0), s);
+  TrialParams q = p;
+  q.seed = 123456;  // the seed field itself is not an input
+  EXPECT_EQ(TrialSeed(5, q, 0), s);
+  EXPECT_NE(TrialSeed(6, p, 0), s);
+  EXPECT_NE(TrialSeed(5, p, 1), s);
+  q = p;
+  q.comm_range = 2.5;
+  EXPECT_NE(TrialSeed(5, q, 0), s);
+  q = p;
+  q.pm = !p.pm;
+  EXPECT_NE(TrialSeed(5, q, 0), s);
+  q = p;
+  q.g1 = 0.2;  // not a Table 1 factor, still part of the trial
+  EXPECT_NE(TrialSeed(5, q, 0), s);
+  q = p;
+  q.source = "corner";
+  EXPECT_NE(TrialSeed(5, q, 0), s);
+}
+
+// --- k and numeric ranges -------------------------------------------------
+
+TEST(SweepSpecTest, KAllGivesZeroToNForEachN) {
+  SpecText s;
+  s.maps = R"([{"map": "cumberland", "n": [2, 3], "sources": ["open"]}])";
+  s.grid = R"({"k": "all"})";
+  const SweepPlan plan(Parse(s.str()));
+  // n = 2: k 0..2 (3), n = 3: k 0..3 (4); 2 repeats each.
+  ASSERT_EQ(plan.size(), (3u + 4u) * 2);
+  std::vector<std::pair<int, int>> nk;
+  for (std::uint64_t i = 0; i < plan.size(); i += 2) nk.emplace_back(plan.Trial(i).params.n, plan.Trial(i).params.k);
+  EXPECT_EQ(nk, (std::vector<std::pair<int, int>>{{2, 0}, {2, 1}, {2, 2}, {3, 0}, {3, 1}, {3, 2}, {3, 3}}));
+}
+
+TEST(SweepSpecTest, KListAndKRange) {
+  SpecText s;
+  s.grid = R"({"k": [5, 1]})";
+  SweepSpec spec = Parse(s.str());
+  EXPECT_FALSE(spec.k_all);
+  EXPECT_EQ(spec.k, (std::vector<int>{5, 1}));  // spec order, not sorted
+  SweepPlan plan(spec);
+  EXPECT_EQ(plan.Trial(0).params.k, 5);
+  EXPECT_EQ(plan.Trial(2).params.k, 1);
+
+  s.grid = R"({"k": {"from": 0, "to": 4, "step": 2}})";
+  EXPECT_EQ(Parse(s.str()).k, (std::vector<int>{0, 2, 4}));
+  s.grid = R"({"k": {"from": 1, "to": 3}})";  // step defaults to 1
+  EXPECT_EQ(Parse(s.str()).k, (std::vector<int>{1, 2, 3}));
+  s.grid = R"({"k": {"from": 0, "to": 5, "step": 2}})";  // "to" need not be hit
+  EXPECT_EQ(Parse(s.str()).k, (std::vector<int>{0, 2, 4}));
+}
+
+TEST(SweepSpecTest, NumericRangeWithFloatStep) {
+  SpecText s;
+  s.grid = R"({"k": [0], "comm_range": {"from": 1.5, "to": 2.5, "step": 0.25}})";
+  const SweepSpec spec = Parse(s.str());
+  const SweepAxis* axis = Axis(spec, "comm_range");
+  ASSERT_NE(axis, nullptr);
+  EXPECT_EQ(axis->values, (std::vector<std::string>{"1.5", "1.75", "2", "2.25", "2.5"}));
+  const SweepPlan plan(spec);
+  EXPECT_EQ(plan.size(), 5u * 2);
+  EXPECT_EQ(plan.Trial(4).params.comm_range, 2.0);
+}
+
+TEST(SweepSpecTest, NumericRangeValuesAreTheDecimalsTheUserWrote) {
+  // 0.1 is not exact in binary: from + 2 * step is 0.30000000000000004, but
+  // the range the user wrote is 0.1, 0.2, 0.3 — and a trial's comm range
+  // (and its seed, and its CSV column) should be 0.3.
+  SpecText s;
+  s.grid = R"({"k": [0], "comm_range": {"from": 0.1, "to": 0.3, "step": 0.1}})";
+  const SweepSpec spec = Parse(s.str());
+  const SweepAxis* axis = Axis(spec, "comm_range");
+  ASSERT_NE(axis, nullptr);
+  EXPECT_EQ(axis->values, (std::vector<std::string>{"0.1", "0.2", "0.3"}));
+}
+
+TEST(SweepSpecTest, SourcesAllExpandsThroughTheLookup) {
+  SpecText s;
+  s.maps = R"([{"map": "office", "n": [4], "sources": "all"}])";
+  s.grid = R"({"k": [1]})";
+  const SweepSpec spec = Parse(s.str());
+  ASSERT_EQ(spec.maps.size(), 1u);
+  EXPECT_EQ(spec.maps[0].sources, (std::vector<std::string>{"open", "corner", "obstructed"}));
+  // Without a catalog, "all" cannot be expanded.
+  SweepSpec out;
+  const std::vector<SpecError> errors = ValidateSweepSpec(s.str(), nullptr, &out);
+  EXPECT_TRUE(HasError(errors, "/maps/0/sources", "\"all\""));
+}
+
+// --- validation ------------------------------------------------------------
+
+TEST(SweepSpecTest, ValidSpecHasNoErrors) {
+  SpecText s;
+  const std::vector<SpecError> errors = Errors(s.str());
+  EXPECT_TRUE(errors.empty()) << Render(errors);
+}
+
+TEST(SweepSpecTest, ValidationListsEveryError) {
+  SpecText s;
+  s.maps = R"([{"map": "cumberland", "n": [12], "sources": ["open"]}])";
+  s.grid = R"({"k": [13], "comm_range": [1, 2, -3]})";
+  s.extra = R"(, "bogus": 1)";
+  const std::vector<SpecError> errors = Errors(s.str());
+  EXPECT_TRUE(HasError(errors, "/grid/comm_range/2", "> 0"));
+  EXPECT_TRUE(HasError(errors, "/grid/k", "13 exceeds N = 12"));
+  EXPECT_TRUE(HasError(errors, "/bogus", "unknown key"));
+  EXPECT_EQ(errors.size(), 3u) << Render(errors);
+
+  // ParseSweepSpec: the same errors, one "path: message" per line.
+  Result<SweepSpec> r = ParseSweepSpec(s.str(), kLookup);
+  ASSERT_FALSE(r.ok());
+  EXPECT_EQ(r.status().code(), Status::Code::kInvalidArgument);
+  const std::string& msg = r.status().message();
+  EXPECT_EQ(std::count(msg.begin(), msg.end(), '\n'), 2) << msg;
+  EXPECT_TRUE(Contains(msg, "/grid/comm_range/2: "));
+  EXPECT_TRUE(Contains(msg, "/grid/k: 13 exceeds N = 12"));
+  EXPECT_TRUE(Contains(msg, "/bogus: unknown key"));
+  std::size_t start = 0;
+  while (start < msg.size()) {
+    const std::size_t end = std::min(msg.find('\n', start), msg.size());
+    EXPECT_EQ(msg[start], '/') << msg.substr(start, end - start);
+    start = end + 1;
+  }
+}
+
+TEST(SweepSpecTest, MissingRequiredMembers) {
+  const std::vector<SpecError> errors = Errors("{}");
+  for (const char* path : {"/name", "/base_seed", "/repeats", "/grid", "/maps"}) {
+    EXPECT_TRUE(HasError(errors, path, "required")) << path;
+  }
+  SpecText s;
+  s.grid = R"({"algorithm": ["pso"]})";
+  EXPECT_TRUE(HasError(Errors(s.str()), "/grid/k", "required"));
+  s = SpecText{};
+  s.maps = R"([{"map": "cumberland", "sources": ["open"]}])";
+  EXPECT_TRUE(HasError(Errors(s.str()), "/maps/0/n", "required"));
+  s.maps = R"([{"n": [6], "sources": ["open"]}])";
+  EXPECT_TRUE(HasError(Errors(s.str()), "/maps/0/map", "required"));
+  s.maps = "[]";
+  EXPECT_TRUE(HasError(Errors(s.str()), "/maps", "non-empty"));
+}
+
+TEST(SweepSpecTest, WrongTypes) {
+  SpecText s;
+  s.top = R"("name": 5, "base_seed": -1, "repeats": "3")";
+  std::vector<SpecError> errors = Errors(s.str());
+  EXPECT_TRUE(HasErrorUnder(errors, "/name"));
+  EXPECT_TRUE(HasErrorUnder(errors, "/base_seed"));
+  EXPECT_TRUE(HasErrorUnder(errors, "/repeats"));
+  EXPECT_EQ(errors.size(), 3u) << Render(errors);
+
+  s = SpecText{};
+  s.top = R"("name": "t", "base_seed": 1.5, "repeats": 0)";
+  errors = Errors(s.str());
+  EXPECT_TRUE(HasErrorUnder(errors, "/base_seed"));
+  EXPECT_TRUE(HasErrorUnder(errors, "/repeats"));
+
+  s = SpecText{};
+  s.grid = "[]";
+  EXPECT_TRUE(HasErrorUnder(Errors(s.str()), "/grid"));
+  s = SpecText{};
+  s.maps = R"({"map": "cumberland"})";
+  EXPECT_TRUE(HasErrorUnder(Errors(s.str()), "/maps"));
+  s.maps = "[5]";
+  EXPECT_TRUE(HasErrorUnder(Errors(s.str()), "/maps/0"));
+  s.maps = R"([{"map": "cumberland", "n": "six", "sources": ["open"]}])";
+  EXPECT_TRUE(HasErrorUnder(Errors(s.str()), "/maps/0/n"));
+  s.maps = R"([{"map": "cumberland", "n": [6], "sources": 3}])";
+  EXPECT_TRUE(HasErrorUnder(Errors(s.str()), "/maps/0/sources"));
+  s = SpecText{};
+  s.grid = R"({"k": [0], "pm": ["yes"]})";
+  EXPECT_TRUE(HasErrorUnder(Errors(s.str()), "/grid/pm/0"));
+  s.grid = R"({"k": [0], "comm_range": "far"})";
+  EXPECT_TRUE(HasErrorUnder(Errors(s.str()), "/grid/comm_range"));
+  s.grid = R"({"k": [0], "steps": [[100]]})";
+  EXPECT_TRUE(HasErrorUnder(Errors(s.str()), "/grid/steps/0"));
+  s.grid = R"({"k": [-1]})";
+  EXPECT_TRUE(HasErrorUnder(Errors(s.str()), "/grid/k"));
+  s.grid = R"({"k": [0], "c1": {"from": 1, "to": 0}})";
+  EXPECT_TRUE(HasErrorUnder(Errors(s.str()), "/grid/c1"));
+  s.grid = R"({"k": [0], "c1": {"from": 0, "to": 1, "step": 0}})";
+  EXPECT_TRUE(HasError(Errors(s.str()), "/grid/c1/step", "> 0"));
+  s = SpecText{};
+  s.extra = R"(, "fixed": [1])";
+  EXPECT_TRUE(HasErrorUnder(Errors(s.str()), "/fixed"));
+  s.extra = R"(, "fixed": {"steps": "many"})";
+  EXPECT_TRUE(HasErrorUnder(Errors(s.str()), "/fixed/steps"));
+}
+
+TEST(SweepSpecTest, UnknownMapAndSource) {
+  SpecText s;
+  s.maps = R"([{"map": "x", "n": [6], "sources": ["open"]}])";
+  Result<SweepSpec> r = ParseSweepSpec(s.str(), kLookup);
+  ASSERT_FALSE(r.ok());
+  EXPECT_TRUE(Contains(r.status().message(), "/maps/0/map: unknown map 'x'"));
+
+  s.maps = R"([{"map": "cumberland", "n": [6], "sources": ["open"]},
+               {"map": "office", "n": [6], "sources": ["corner", "roof"]}])";
+  const std::vector<SpecError> errors = Errors(s.str());
+  ASSERT_TRUE(HasError(errors, "/maps/1/sources/1", "'roof'"));
+  // The message names the sources the map does have.
+  EXPECT_TRUE(HasError(errors, "/maps/1/sources/1", "open"));
+  EXPECT_TRUE(HasError(errors, "/maps/1/sources/1", "corner"));
+  EXPECT_TRUE(HasError(errors, "/maps/1/sources/1", "obstructed"));
+  EXPECT_EQ(errors.size(), 1u) << Render(errors);
+}
+
+TEST(SweepSpecTest, UnknownAlgorithmAndParameter) {
+  SpecText s;
+  s.grid = R"({"k": [0], "algorithm": ["pso", "simulated_annealing"], "warp_speed": [1]})";
+  const std::vector<SpecError> errors = Errors(s.str());
+  EXPECT_TRUE(HasError(errors, "/grid/algorithm/1", "simulated_annealing"));
+  EXPECT_TRUE(HasError(errors, "/grid/warp_speed", "unknown"));
+  EXPECT_EQ(errors.size(), 2u) << Render(errors);
+}
+
+TEST(SweepSpecTest, DuplicateJsonKeys) {
+  SpecText s;
+  s.grid = R"({"k": [0], "algorithm": ["pso"], "k": [1]})";
+  EXPECT_TRUE(HasError(Errors(s.str()), "/grid/k", "duplicate key"));
+  s = SpecText{};
+  s.top = R"("name": "t", "base_seed": 7, "repeats": 2, "repeats": 3)";
+  EXPECT_TRUE(HasError(Errors(s.str()), "/repeats", "duplicate key"));
+  s = SpecText{};
+  s.maps = R"([{"map": "cumberland", "n": [6], "sources": ["open"]},
+               {"map": "cumberland", "map": "office", "n": [6], "sources": ["open"]}])";
+  EXPECT_TRUE(HasError(Errors(s.str()), "/maps/1/map", "duplicate key"));
+}
+
+TEST(SweepSpecTest, PerMapParametersAndSeedAreNotGridAxes) {
+  for (const char* name : {"map", "n", "source", "seed"}) {
+    SpecText s;
+    s.grid = std::string(R"({"k": [0], ")") + name + R"(": [1]})";
+    EXPECT_TRUE(HasErrorUnder(Errors(s.str()), std::string("/grid/") + name)) << name;
+  }
+  for (const char* name : {"k", "n", "map", "seed"}) {
+    SpecText s;
+    s.extra = std::string(R"(, "fixed": {")") + name + R"(": 1})";
+    EXPECT_TRUE(HasErrorUnder(Errors(s.str()), std::string("/fixed/") + name)) << name;
+  }
+}
+
+TEST(SweepSpecTest, FixedValuesAreRangeChecked) {
+  // A fixed value out of range would make every trial of the sweep fail at
+  // run time; validation should refuse it like the same value in the grid.
+  SpecText s;
+  s.extra = R"(, "fixed": {"comm_range": -3})";
+  EXPECT_TRUE(HasError(Errors(s.str()), "/fixed/comm_range", "> 0"));
+  s.extra = R"(, "fixed": {"g1": 5})";
+  EXPECT_TRUE(HasErrorUnder(Errors(s.str()), "/fixed/g1"));
+}
+
+TEST(SweepSpecTest, CombinationsNoTrialCanRunAreRefused) {
+  // steps 100 with the default onset window 400..600: the anomaly would
+  // start after the trial ends, so TrialParams::Validate refuses every such
+  // trial ("onset_max: 600 must be before the last step (100)"). The spec
+  // should be refused up front, not fail trial by trial at run time.
+  SpecText s;
+  s.grid = R"({"k": [0], "steps": [100, 2000]})";
+  std::vector<SpecError> errors = Errors(s.str());
+  EXPECT_TRUE(HasErrorUnder(errors, "/grid/steps")) << Render(errors);
+  s.grid = R"({"k": [0]})";
+  s.extra = R"(, "fixed": {"steps": 500})";
+  errors = Errors(s.str());
+  EXPECT_TRUE(HasErrorUnder(errors, "/fixed/steps")) << Render(errors);
+  // The same steps with a fitting onset window are fine.
+  s.extra = R"(, "fixed": {"steps": 500, "onset_min": 100, "onset_max": 200, "idleness_from": 50})";
+  errors = Errors(s.str());
+  EXPECT_TRUE(errors.empty()) << Render(errors);
+}
+
+TEST(SweepSpecTest, TrialLimit) {
+  // 1 map x 1 n x 1 source x 2 k x 2 algorithms x 2 ranges x 2 repeats = 16.
+  SpecText s;
+  SweepLimits limits;
+  limits.max_trials = 16;
+  EXPECT_TRUE(Errors(s.str(), limits).empty());
+  limits.max_trials = 15;
+  EXPECT_TRUE(HasError(Errors(s.str(), limits), "", "16 trials"));
+
+  // demo: 252 trials.
+  limits.max_trials = 100;
+  const std::vector<SpecError> errors = Errors(PresetSpecJson("demo").value_or(""), limits);
+  EXPECT_TRUE(HasError(errors, "", "252"));
+  EXPECT_TRUE(HasError(errors, "", "100"));
+}
+
+TEST(SweepSpecTest, InvalidJsonReportsLineAndColumn) {
+  // The ',' is the 11th character of line 2.
+  const std::vector<SpecError> errors = Errors("{\n  \"name\": ,\n}");
+  ASSERT_EQ(errors.size(), 1u) << Render(errors);
+  EXPECT_TRUE(Contains(errors[0].message, "line 2, column 11"));
+  Result<SweepSpec> r = ParseSweepSpec("{\n  \"name\": ,\n}", kLookup);
+  ASSERT_FALSE(r.ok());
+  EXPECT_TRUE(Contains(r.status().message(), "line 2"));
+  EXPECT_FALSE(Errors("[1, 2]").empty());  // valid JSON, not an object
+}
+
+TEST(SweepSpecTest, RepeatedValuesAreRefused) {
+  SpecText s;
+  s.grid = R"({"k": [0], "algorithm": ["pso", "ecoli", "pso"]})";
+  EXPECT_TRUE(HasErrorUnder(Errors(s.str()), "/grid/algorithm"));
+  s.grid = R"({"k": [0], "comm_range": [4, 4.0]})";  // the same number twice
+  EXPECT_TRUE(HasErrorUnder(Errors(s.str()), "/grid/comm_range"));
+  s = SpecText{};
+  s.maps = R"([{"map": "cumberland", "n": [6, 6], "sources": ["open"]}])";
+  EXPECT_TRUE(HasErrorUnder(Errors(s.str()), "/maps/0/n"));
+  s.maps = R"([{"map": "cumberland", "n": [6], "sources": ["open", "open"]}])";
+  EXPECT_TRUE(HasErrorUnder(Errors(s.str()), "/maps/0/sources/1"));
+}
+
+TEST(SweepSpecTest, RepeatedKValuesAreRefused) {
+  // k [1, 1] would run every k = 1 trial twice with the same seed.
+  SpecText s;
+  s.grid = R"({"k": [1, 1]})";
+  EXPECT_TRUE(HasErrorUnder(Errors(s.str()), "/grid/k"));
+}
+
+}  // namespace
+}  // namespace vigil

@@ -1,0 +1,504 @@
+// The trial loop. Robots are plain structs in one vector, and each phase of
+// a step is a loop over them (see trial.h for the phase order). Everything
+// that does not change during a trial (routes, signal, visit cells) is in
+// the TrialWorld; everything here is the trial's own state.
+#include "core/trial.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <memory>
+
+#include "core/goal_rule.h"
+#include "core/grid_line.h"
+#include "core/path_planner.h"
+#include "core/patrol_strategy.h"
+#include "core/random.h"
+#include "core/search_algorithm.h"
+
+namespace vigil {
+
+const char* RoleName(Role r) { return r == Role::kSearcher ? "searcher" : "patroller"; }
+const char* ModeName(Mode m) {
+  switch (m) {
+    case Mode::kPatrol:
+      return "patrol";
+    case Mode::kSearch:
+      return "search";
+    case Mode::kReturn:
+      return "return";
+  }
+  return "?";
+}
+
+namespace {
+
+// The A* planner's buffers are the size of the map (about 7 MB on
+// Cumberland); allocating and clearing them per trial would cost more than
+// the trial. Each thread keeps one planner and reuses it while it runs
+// trials on the same map.
+PathPlanner& ThreadPlanner(const MapBundle& b) {
+  struct Slot {
+    const OccupancyGrid* grid = nullptr;
+    const FreeSpace* space = nullptr;
+    int cells = 0;
+    std::unique_ptr<PathPlanner> planner;
+  };
+  thread_local Slot slot;
+  if (!slot.planner || slot.grid != &b.grid() || slot.space != &b.free_space() ||
+      slot.cells != b.grid().cell_count()) {
+    slot.planner = std::make_unique<PathPlanner>(b.grid(), &b.free_space());
+    slot.grid = &b.grid();
+    slot.space = &b.free_space();
+    slot.cells = b.grid().cell_count();
+  }
+  return *slot.planner;
+}
+
+struct Robot {
+  int id = 0;
+  Role role = Role::kPatroller;
+  Mode mode = Mode::kPatrol;
+  Point pos;
+  Cell cell;
+
+  // Where it is going: a route of the world, or a path of its own.
+  const std::vector<Point>* path = nullptr;
+  std::size_t path_i = 0;
+  std::vector<Point> own_path;
+  int target_node = -1;  // patrol/return: the node the path ends at
+  bool has_goal = false;
+  Point goal;
+
+  // What it senses and knows.
+  double reading = kNoReading;
+  Estimate own_best, known_best;
+  bool knows_found = false;
+
+  // Search.
+  SearchMemory memory;
+  int search_since = 0;
+
+  // SEBS beliefs: the step of the last visit it heard of, per node, and the
+  // node each other robot last said it was heading for (-1: none).
+  std::vector<int> heard_visit;
+  std::vector<int> intention;
+
+  bool arrived() const { return path == nullptr || path_i >= path->size(); }
+};
+
+class Trial {
+ public:
+  Trial(const TrialWorld& world, const TrialParams& p, TelemetrySink* sink)
+      : w_(world),
+        grid_(world.bundle().grid()),
+        graph_(world.bundle().graph()),
+        p_(p),
+        sink_(sink),
+        search_(FindSearchAlgorithm(p.algorithm)),
+        patrol_(FindPatrolStrategy(p.patrol)),
+        patrol_rng_(DeriveSeed(p.seed, kPatrolStream)),
+        search_rng_(DeriveSeed(p.seed, kSearchStream)),
+        planner_(ThreadPlanner(world.bundle())),
+        range2_(p.global_comm() ? std::numeric_limits<double>::infinity()
+                                : p.comm_range * p.comm_range) {}
+
+  TrialResult Run();
+
+ private:
+  void Setup();
+  void Sense(int t);
+  void Communicate();
+  void DecideModes(int t);
+  void Move(int t);
+  void CountVisits(int t);
+  void Accumulate(int t);
+  void EmitTelemetry(int t);
+
+  void Arrive(Robot& r, int node, int t);
+  void Broadcast(const Robot& from, int node_visited, int next, int t);
+  void StartSearch(Robot& r, int t);
+  void StartReturn(Robot& r);
+  void UpdateSearchGoal(Robot& r);
+  void PlanTo(Robot& r, Cell goal);
+  void Advance(Robot& r);
+  bool InRange(const Robot& a, const Robot& b) const {
+    const double dx = a.pos.x - b.pos.x, dy = a.pos.y - b.pos.y;
+    return dx * dx + dy * dy <= range2_;
+  }
+
+  const TrialWorld& w_;
+  const OccupancyGrid& grid_;
+  const PatrolGraph& graph_;
+  const TrialParams& p_;
+  TelemetrySink* sink_;
+  const SearchAlgorithm* search_;
+  const PatrolStrategy* patrol_;
+  Rng patrol_rng_, search_rng_;
+  PathPlanner& planner_;
+  double range2_;
+
+  std::vector<Robot> robots_;
+  int onset_ = 0;
+  bool found_ = false;
+  int found_step_ = -1;
+  std::string found_by_;
+
+  // Communication scratch, reused every step.
+  std::vector<Estimate> snap_best_;
+  std::vector<char> snap_found_;
+  std::vector<int> heard_;       // neighbour ids, robot by robot
+  std::vector<int> heard_from_;  // robots_[i]'s neighbours: heard_[heard_from_[i] .. heard_from_[i+1])
+  std::vector<Point> neighbour_pos_;
+
+  // SEBS scratch.
+  std::vector<double> belief_;
+  std::vector<int> intended_;
+
+  // True idleness.
+  std::vector<int> last_visit_;
+  std::vector<double> node_sum_;
+  double idle_sum_ = 0;
+  double idle_max_ = 0;
+  int window_steps_ = 0;
+  int search_steps_ = 0;
+
+  // Telemetry scratch (only used with a sink).
+  std::vector<RobotFrame> frames_;
+  std::vector<double> node_idle_;
+};
+
+void Trial::Setup() {
+  const int m = graph_.size();
+  Rng setup(DeriveSeed(p_.seed, kSetupStream));
+  // The onset, then the searchers: k distinct robots, uniformly (a partial
+  // Fisher-Yates shuffle of the ids).
+  onset_ = p_.onset_min + static_cast<int>(setup.Below(p_.onset_max - p_.onset_min + 1));
+  std::vector<int> ids(p_.n);
+  for (int i = 0; i < p_.n; ++i) ids[i] = i;
+  for (int i = 0; i < p_.k; ++i) {
+    const int j = i + static_cast<int>(setup.Below(p_.n - i));
+    std::swap(ids[i], ids[j]);
+  }
+  robots_.resize(p_.n);
+  for (int i = 0; i < p_.n; ++i) {
+    Robot& r = robots_[i];
+    r.id = i;
+    // Evenly spread: robot i starts on node floor(i * m / n).
+    const int node = static_cast<int>(static_cast<long long>(i) * m / p_.n);
+    r.pos = graph_.nodes[node].position;
+    r.cell = graph_.nodes[node].cell;
+    r.heard_visit.assign(m, 0);
+    r.intention.assign(p_.n, -1);
+    r.target_node = node;
+  }
+  for (int i = 0; i < p_.k; ++i) robots_[ids[i]].role = Role::kSearcher;
+
+  last_visit_.assign(m, 0);
+  node_sum_.assign(m, 0.0);
+  belief_.resize(m);
+  intended_.resize(m);
+  snap_best_.resize(p_.n);
+  snap_found_.resize(p_.n);
+  heard_from_.resize(p_.n + 1);
+  heard_.reserve(static_cast<std::size_t>(p_.n) * p_.n);
+  if (sink_) {
+    frames_.resize(p_.n);
+    node_idle_.resize(m);
+  }
+  // Step 0: every robot "arrives" at its start node, in id order, so each
+  // sees the intentions of those before it.
+  for (Robot& r : robots_) Arrive(r, r.target_node, 0);
+}
+
+void Trial::Broadcast(const Robot& from, int node_visited, int next, int t) {
+  for (Robot& o : robots_) {
+    if (&o != &from && !p_.sebs_global && !InRange(from, o)) continue;
+    if (node_visited >= 0) o.heard_visit[node_visited] = t;
+    o.intention[from.id] = next;
+  }
+}
+
+void Trial::Arrive(Robot& r, int node, int t) {
+  r.mode = Mode::kPatrol;
+  for (int n = 0; n < graph_.size(); ++n) {
+    belief_[n] = t - std::max(r.heard_visit[n], n == node ? t : r.heard_visit[n]);
+    intended_[n] = 0;
+  }
+  for (int j = 0; j < p_.n; ++j) {
+    if (j != r.id && r.intention[j] >= 0) ++intended_[r.intention[j]];
+  }
+  PatrolView view{&graph_, node, belief_, intended_, p_.n, &p_};
+  const int next = patrol_->ChooseNext(view, patrol_rng_);
+  const auto& edges = graph_.nodes[node].edges;
+  int e = 0;
+  while (edges[e].to != next) ++e;
+  r.path = &w_.route(node, e);
+  r.path_i = 0;
+  r.target_node = next;
+  r.has_goal = true;
+  r.goal = graph_.nodes[next].position;
+  Broadcast(r, node, next, t);
+}
+
+void Trial::Sense(int t) {
+  const bool on = t >= onset_ && !found_;
+  for (Robot& r : robots_) {
+    r.reading = kNoReading;
+    if (!on || (r.role == Role::kPatroller && !p_.pm)) continue;
+    const double v = w_.signal().rssi(r.cell);
+    if (!(v >= p_.sensing_floor)) continue;
+    r.reading = v;
+    if (v > r.own_best.rssi) r.own_best = {r.pos, v};
+    if (v > r.known_best.rssi) r.known_best = {r.pos, v};
+    if (v >= p_.found_threshold) {
+      r.knows_found = true;
+      if (!found_) {  // robots are visited in id order: the lowest id wins a tie
+        found_ = true;
+        found_step_ = t;
+        found_by_ = RoleName(r.role);
+      }
+    }
+  }
+}
+
+void Trial::Communicate() {
+  const int n = p_.n;
+  for (int i = 0; i < n; ++i) {
+    snap_best_[i] = robots_[i].known_best;
+    snap_found_[i] = robots_[i].knows_found;
+  }
+  heard_.clear();
+  for (int i = 0; i < n; ++i) {
+    heard_from_[i] = static_cast<int>(heard_.size());
+    Robot& r = robots_[i];
+    for (int j = 0; j < n; ++j) {
+      if (j == i || !InRange(r, robots_[j])) continue;
+      heard_.push_back(j);
+      if (snap_best_[j].rssi > r.known_best.rssi) r.known_best = snap_best_[j];
+      if (snap_found_[j]) r.knows_found = true;
+    }
+  }
+  heard_from_[n] = static_cast<int>(heard_.size());
+}
+
+void Trial::DecideModes(int t) {
+  for (Robot& r : robots_) {
+    if (r.role != Role::kSearcher) continue;
+    if (r.mode == Mode::kPatrol && r.known_best.valid() && !r.knows_found) {
+      StartSearch(r, t);
+    } else if (r.mode == Mode::kSearch && r.knows_found) {
+      StartReturn(r);
+    }
+  }
+}
+
+void Trial::StartSearch(Robot& r, int t) {
+  r.mode = Mode::kSearch;
+  r.search_since = t;
+  r.memory = SearchMemory{};
+  r.path = nullptr;
+  r.has_goal = false;
+  r.target_node = -1;
+  Broadcast(r, -1, -1, t);  // "I am no longer heading anywhere on the graph"
+}
+
+void Trial::StartReturn(Robot& r) {
+  // The nearest node by straight-line distance; A* takes it there.
+  int best = 0;
+  double best_d = std::numeric_limits<double>::infinity();
+  for (const PatrolNode& n : graph_.nodes) {
+    const double d = std::hypot(n.position.x - r.pos.x, n.position.y - r.pos.y);
+    if (d < best_d) {
+      best_d = d;
+      best = n.id;
+    }
+  }
+  r.mode = Mode::kReturn;
+  r.target_node = best;
+  r.has_goal = true;
+  r.goal = graph_.nodes[best].position;
+  PlanTo(r, graph_.nodes[best].cell);
+}
+
+// A path of cell centres to `goal`: the straight grid line when it is free
+// and cuts no corner (it is then a shortest path: max(|dx|,|dy|) steps, of
+// which min(|dx|,|dy|) diagonal), else A*.
+void Trial::PlanTo(Robot& r, Cell goal) {
+  r.own_path.clear();
+  bool clear = true;
+  Cell prev = r.cell;
+  ForEachLineCell(r.cell, goal, [&](int x, int y) {
+    if (!clear) return;
+    const Cell c{x, y};
+    if (grid_.occupied(c) ||
+        (c.x != prev.x && c.y != prev.y && (grid_.occupied({c.x, prev.y}) || grid_.occupied({prev.x, c.y})))) {
+      clear = false;
+      return;
+    }
+    if (!(c == r.cell)) r.own_path.push_back(grid_.cell_center(c));
+    prev = c;
+  });
+  if (!clear) {
+    r.own_path.clear();
+    const GridPath path = planner_.Plan(r.cell, goal);
+    for (std::size_t i = 1; i < path.cells.size(); ++i) r.own_path.push_back(grid_.cell_center(path.cells[i]));
+  }
+  r.path = &r.own_path;
+  r.path_i = 0;
+}
+
+void Trial::UpdateSearchGoal(Robot& r) {
+  neighbour_pos_.clear();
+  for (int k = heard_from_[r.id]; k < heard_from_[r.id + 1]; ++k) neighbour_pos_.push_back(robots_[heard_[k]].pos);
+  SearchView view{r.pos, r.reading, r.own_best, r.known_best, neighbour_pos_, &p_};
+  const Proposal prop = search_->Propose(view, r.memory, search_rng_);
+  r.memory.last_reading = r.reading;
+  if (prop.stay) {
+    r.path = nullptr;
+    r.has_goal = false;
+    return;
+  }
+  const Cell goal = ResolveGoal(grid_, w_.bundle().free_space(), r.pos, r.cell, prop.goal);
+  r.has_goal = true;
+  r.goal = grid_.cell_center(goal);
+  PlanTo(r, goal);
+}
+
+// Moves up to `speed` metres along the robot's path; arriving at the end
+// of a path ends the step's movement.
+void Trial::Advance(Robot& r) {
+  if (r.arrived()) return;
+  double left = p_.speed;
+  const std::vector<Point>& path = *r.path;
+  while (left > 0 && r.path_i < path.size()) {
+    const Point q = path[r.path_i];
+    const double dx = q.x - r.pos.x, dy = q.y - r.pos.y;
+    const double d = std::sqrt(dx * dx + dy * dy);
+    if (d <= left) {
+      r.pos = q;
+      left -= d;
+      ++r.path_i;
+    } else {
+      r.pos = {r.pos.x + dx / d * left, r.pos.y + dy / d * left};
+      left = 0;
+    }
+  }
+  r.cell = grid_.cell_of(r.pos);
+}
+
+void Trial::Move(int t) {
+  for (Robot& r : robots_) {
+    switch (r.mode) {
+      case Mode::kPatrol:
+        Advance(r);
+        if (r.arrived()) Arrive(r, r.target_node, t);
+        break;
+      case Mode::kSearch:
+        ++search_steps_;
+        if ((t - r.search_since) % search_->period(p_) == 0) UpdateSearchGoal(r);
+        Advance(r);
+        break;
+      case Mode::kReturn:
+        Advance(r);
+        if (r.arrived()) {
+          r.pos = graph_.nodes[r.target_node].position;
+          r.cell = graph_.nodes[r.target_node].cell;
+          Arrive(r, r.target_node, t);
+        }
+        break;
+    }
+  }
+}
+
+void Trial::CountVisits(int t) {
+  for (const Robot& r : robots_) {
+    const int v = w_.visit_node(r.cell);
+    if (v >= 0) {
+      last_visit_[v] = t;
+    } else if (v == -2) {  // several nodes close together: check each
+      const Point c = grid_.cell_center(r.cell);
+      for (const PatrolNode& n : graph_.nodes) {
+        if (std::hypot(n.position.x - c.x, n.position.y - c.y) <= w_.visit_radius()) last_visit_[n.id] = t;
+      }
+    }
+  }
+}
+
+void Trial::Accumulate(int t) {
+  if (t < p_.idleness_from) return;
+  double sum = 0, mx = 0;
+  for (int n = 0; n < graph_.size(); ++n) {
+    const double idle = t - last_visit_[n];
+    node_sum_[n] += idle;
+    sum += idle;
+    mx = std::max(mx, idle);
+  }
+  idle_sum_ += sum / graph_.size();
+  idle_max_ = std::max(idle_max_, mx);
+  ++window_steps_;
+}
+
+void Trial::EmitTelemetry(int t) {
+  for (const Robot& r : robots_) {
+    RobotFrame& f = frames_[r.id];
+    f.id = r.id;
+    f.role = r.role;
+    f.mode = r.mode;
+    f.position = r.pos;
+    f.has_goal = r.has_goal;
+    f.goal = r.goal;
+    f.rssi = r.reading;
+    f.has_estimate = r.known_best.valid();
+    f.best_position = r.known_best.position;
+    f.best_rssi = r.known_best.rssi;
+    f.knows_found = r.knows_found;
+  }
+  for (int n = 0; n < graph_.size(); ++n) node_idle_[n] = t - last_visit_[n];
+  StepFrame frame{t, t >= onset_ && !found_, found_, frames_, node_idle_};
+  sink_->OnStep(frame);
+}
+
+TrialResult Trial::Run() {
+  Setup();
+  for (int t = 1; t <= p_.steps; ++t) {
+    Sense(t);
+    Communicate();
+    DecideModes(t);
+    Move(t);
+    CountVisits(t);
+    Accumulate(t);
+    if (sink_) EmitTelemetry(t);
+  }
+  TrialResult out;
+  out.idleness = window_steps_ ? idle_sum_ / window_steps_ : 0;
+  out.max_idleness = idle_max_;
+  out.node_idleness.resize(graph_.size());
+  for (int n = 0; n < graph_.size(); ++n) out.node_idleness[n] = window_steps_ ? node_sum_[n] / window_steps_ : 0;
+  out.onset = onset_;
+  out.found = found_;
+  out.found_step = found_step_;
+  out.ttf = found_ ? found_step_ - onset_ : p_.steps - onset_;
+  out.found_by = found_by_;
+  out.search_steps = search_steps_;
+  for (const Robot& r : robots_) {
+    if (r.role == Role::kSearcher) out.searchers.push_back(r.id);
+  }
+  return out;
+}
+
+}  // namespace
+
+Result<TrialResult> RunTrial(const TrialWorld& world, const TrialParams& params, TelemetrySink* sink) {
+  if (Status s = params.Validate(); !s.ok()) return s;
+  if (!(params.signal() == world.signal_params())) {
+    return Status::InvalidArgument("tx_power/frequency/wall_loss: differ from the world's signal map");
+  }
+  if (params.visit_radius != world.visit_radius()) {
+    return Status::InvalidArgument("visit_radius: differs from the world's");
+  }
+  Trial trial(world, params, sink);
+  return trial.Run();
+}
+
+}  // namespace vigil

@@ -1,0 +1,100 @@
+// TrialParams: everything that defines one trial. A trial is a pure function
+// of these values (and of the map bundle they name): same parameters, same
+// seed, the same outcome and telemetry bit for bit.
+//
+// Every model constant is here with the paper's value as its default; where
+// the paper gives none, the default is vigil's choice, explained in
+// docs/MODEL.md. Field names are the CSV column names and, with '_' as '-',
+// the `vigil sim` flag names.
+#pragma once
+
+#include <cstdint>
+#include <limits>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "core/signal_map.h"
+#include "core/status.h"
+
+namespace vigil {
+
+struct TrialParams {
+  static constexpr double kGlobal = std::numeric_limits<double>::infinity();
+
+  // --- the experiment's factors (paper Table 1) ---
+  std::string map = "cumberland";
+  std::string source;      // empty: the map's first source
+  int n = 12;              // team size
+  int k = 6;               // searchers among them
+  std::string algorithm = "pso";  // a registered search algorithm: pso, ecoli, hcpso
+  double comm_range = 4.0;        // metres; kGlobal for unlimited
+  bool pm = true;                 // patrollers can measure the signal
+  std::uint64_t seed = 1;
+  int steps = 2000;               // 1 s each
+
+  // --- patrol: SEBS (Portugal & Rocha 2013; patrolling_sim's defaults) ---
+  std::string patrol = "sebs";    // a registered patrol strategy
+  double g1 = 0.1;
+  double g2 = 100.0;
+  double edge_min = 1.0;          // in the graph file's cost units (pixels)
+  bool sebs_global = true;        // arrival/intention messages reach everyone
+
+  // --- search: PSO (Charged PSO, Blackwell & Bentley 2002) ---
+  double c1 = 1.0;                // cognitive (paper)
+  double c2 = 2.5;                // social (paper)
+  double inertia = 0.7;           // choice
+  double repulsion_strength = 1.0;  // m per update at zero distance (choice)
+  double repulsion_radius = 2.0;    // m (choice)
+  double repulsion_cutoff = -30.0;  // dBm: no repulsion once the robot has sensed this much
+  double max_velocity = 2.0;        // m per update (choice: one update's travel)
+  double pso_min_attraction = 0.01; // m per update: a weaker pull counts as none (stand-still rule)
+  int pso_period = 5;               // steps between goal updates (choice)
+
+  // --- search: E. coli chemotaxis ---
+  double ecoli_step = 2.0;        // m ahead per run (choice)
+  int ecoli_period = 5;           // steps between tumbles (choice)
+
+  // --- sensing, signal and time ---
+  double sensing_floor = -90.0;   // dBm: nothing weaker is sensed
+  double found_threshold = -20.0; // dBm: paper (about 1 m in free space)
+  double visit_radius = 0.5;      // m: a node is visited within this distance
+  int onset_min = 400;            // anomaly onset, uniform integer step in
+  int onset_max = 600;            //   [onset_min, onset_max] (paper)
+  int idleness_from = 250;        // idleness is averaged over steps idleness_from..steps
+  double speed = 0.4;             // m per step (paper)
+  double tx_power = 20.0;         // dBm (paper)
+  double frequency = 2.4e9;       // Hz (paper)
+  double wall_loss = 4.0;         // dB per occupied cell (paper)
+
+  SignalParams signal() const {
+    SignalParams s;
+    s.tx_power_dbm = tx_power;
+    s.frequency_hz = frequency;
+    s.wall_loss_db = wall_loss;
+    return s;
+  }
+  bool global_comm() const { return comm_range == kGlobal; }
+
+  // Checks every field on its own and against the others (not against a
+  // map); the message names the field: "k: 13 exceeds n = 12".
+  Status Validate() const;
+};
+
+// The parameters by name, for everything that reads or writes them as text
+// (command-line flags, JSON files, CSV columns): one table, so a new
+// parameter appears everywhere at once.
+struct ParamInfo {
+  const char* name;  // field name = CSV column; the flag is --name with '_' as '-'
+  const char* help;
+};
+const std::vector<ParamInfo>& TrialParamInfo();
+
+// Sets one parameter from text ("4", "global", "true", "0x2a" is refused);
+// the error names the parameter. Range checks are Validate()'s.
+Status SetTrialParam(TrialParams& p, std::string_view name, std::string_view value);
+// The parameter as text, the form SetTrialParam reads back exactly
+// (doubles with 17 significant digits where needed, "global", "true").
+std::string FormatTrialParam(const TrialParams& p, std::string_view name);
+
+}  // namespace vigil

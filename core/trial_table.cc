@@ -1,0 +1,258 @@
+#include "core/trial_table.h"
+
+#include <array>
+#include <charconv>
+#include <cmath>
+#include <cstdio>
+#include <map>
+#include <set>
+
+namespace vigil {
+namespace {
+
+constexpr std::array<const char*, 12> kAnalysisColumns = {
+    "map", "n", "k", "algorithm", "comm_range", "pm", "source", "repeat", "seed", "idleness", "ttf", "found"};
+constexpr std::array<const char*, 6> kOutcomeColumns = {"index",     "onset",        "found_step",
+                                                        "found_by",  "max_idleness", "search_steps"};
+
+bool IsAnalysisColumn(std::string_view name) {
+  for (const char* c : kAnalysisColumns) {
+    if (name == c) return true;
+  }
+  return false;
+}
+
+std::string Real(double v) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.10g", v);
+  return buf;
+}
+
+// One CSV record; quotes as RFC 4180 (a field may be quoted, "" is a quote).
+// Returns false on an unterminated quote. `pos` moves past the line.
+bool NextRecord(std::string_view text, std::size_t& pos, std::vector<std::string>& fields, int& line) {
+  fields.clear();
+  std::string field;
+  bool quoted = false, any = false;
+  while (pos < text.size()) {
+    const char c = text[pos++];
+    any = true;
+    if (quoted) {
+      if (c == '"') {
+        if (pos < text.size() && text[pos] == '"') {
+          field += '"';
+          ++pos;
+        } else {
+          quoted = false;
+        }
+      } else {
+        if (c == '\n') ++line;
+        field += c;
+      }
+    } else if (c == '"') {
+      quoted = true;
+    } else if (c == ',') {
+      fields.push_back(std::move(field));
+      field.clear();
+    } else if (c == '\n') {
+      fields.push_back(std::move(field));
+      return true;
+    } else if (c != '\r') {
+      field += c;
+    }
+  }
+  if (quoted) return false;
+  if (any) fields.push_back(std::move(field));
+  return true;
+}
+
+template <typename T>
+bool ParseNumber(const std::string& s, T& out) {
+  if (s.empty()) return false;
+  auto [p, ec] = std::from_chars(s.data(), s.data() + s.size(), out);
+  return ec == std::errc() && p == s.data() + s.size();
+}
+
+bool ParseBool(const std::string& s, bool& out) {
+  if (s == "true" || s == "True" || s == "TRUE" || s == "1") {
+    out = true;
+  } else if (s == "false" || s == "False" || s == "FALSE" || s == "0") {
+    out = false;
+  } else {
+    return false;
+  }
+  return true;
+}
+
+// A whole number, also as pandas may write it ("107.0").
+bool ParseWhole(const std::string& s, long long& out) {
+  if (ParseNumber(s, out)) return true;
+  double d;
+  if (!ParseNumber(s, d) || !std::isfinite(d) || d != std::floor(d) || std::abs(d) > 9e15) return false;
+  out = static_cast<long long>(d);
+  return true;
+}
+
+}  // namespace
+
+TrialRow MakeTrialRow(const TrialParams& p, int repeat, const TrialResult& r) {
+  TrialRow row;
+  row.map = p.map;
+  row.n = p.n;
+  row.k = p.k;
+  row.algorithm = p.algorithm;
+  row.comm_range = FormatTrialParam(p, "comm_range");
+  row.pm = p.pm;
+  row.source = p.source;
+  row.repeat = repeat;
+  row.seed = p.seed;
+  row.idleness = r.idleness;
+  row.ttf = r.ttf;
+  row.found = r.found;
+  return row;
+}
+
+std::string TrialCsvHeader() {
+  std::string h;
+  for (const char* c : kAnalysisColumns) h += std::string(h.empty() ? "" : ",") + c;
+  for (const char* c : kOutcomeColumns) h += std::string(",") + c;
+  for (const ParamInfo& info : TrialParamInfo()) {
+    if (!IsAnalysisColumn(info.name)) h += std::string(",") + info.name;
+  }
+  return h + ",node_idleness\n";
+}
+
+std::string TrialCsvLine(std::uint64_t index, const TrialParams& p, int repeat, const TrialResult& r) {
+  std::string s;
+  s.reserve(512);
+  auto add = [&](const std::string& v) {
+    if (!s.empty()) s += ',';
+    if (v.find_first_of(",\"\r\n") == std::string::npos) {
+      s += v;
+      return;
+    }
+    s += '"';  // RFC 4180: a source given as "X,Y" must stay one field
+    for (char c : v) {
+      if (c == '"') s += '"';
+      s += c;
+    }
+    s += '"';
+  };
+  add(p.map);
+  add(std::to_string(p.n));
+  add(std::to_string(p.k));
+  add(p.algorithm);
+  add(FormatTrialParam(p, "comm_range"));
+  add(p.pm ? "true" : "false");
+  add(p.source);
+  add(std::to_string(repeat));
+  add(std::to_string(p.seed));
+  add(Real(r.idleness));
+  add(std::to_string(r.ttf));
+  add(r.found ? "true" : "false");
+  add(std::to_string(index));
+  add(std::to_string(r.onset));
+  add(r.found ? std::to_string(r.found_step) : "");
+  add(r.found_by);
+  add(Real(r.max_idleness));
+  add(std::to_string(r.search_steps));
+  for (const ParamInfo& info : TrialParamInfo()) {
+    if (!IsAnalysisColumn(info.name)) add(FormatTrialParam(p, info.name));
+  }
+  std::string nodes;
+  for (double v : r.node_idleness) {
+    if (!nodes.empty()) nodes += ';';
+    nodes += Real(v);
+  }
+  add(nodes);
+  return s + "\n";
+}
+
+Result<std::vector<TrialRow>> ParseTrialCsv(std::string_view text, const std::string& source) {
+  std::size_t pos = 0;
+  int line = 1;
+  std::vector<std::string> fields;
+  // Skip '#' comment lines before the header.
+  while (pos < text.size() && text[pos] == '#') {
+    while (pos < text.size() && text[pos++] != '\n') {
+    }
+    ++line;
+  }
+  const int header_line = line;
+  if (!NextRecord(text, pos, fields, line) || fields.empty() || (fields.size() == 1 && fields[0].empty())) {
+    return Status::InvalidArgument(source + ": empty file: expected a header row with the columns " +
+                                   "map,n,k,algorithm,comm_range,pm,source,repeat,seed,idleness,ttf,found");
+  }
+  std::map<std::string, std::size_t> col;
+  for (std::size_t i = 0; i < fields.size(); ++i) {
+    if (!col.emplace(fields[i], i).second) {
+      return Status::InvalidArgument(source + ":" + std::to_string(header_line) + ": column '" + fields[i] +
+                                     "' appears twice in the header");
+    }
+  }
+  std::string missing;
+  for (const char* c : kAnalysisColumns) {
+    if (!col.count(c)) missing += (missing.empty() ? "" : ", ") + std::string(c);
+  }
+  if (!missing.empty()) {
+    return Status::InvalidArgument(source + ":" + std::to_string(header_line) + ": missing column(s) " + missing);
+  }
+  const std::size_t width = fields.size();
+  std::vector<TrialRow> rows;
+  while (pos < text.size()) {
+    ++line;
+    const int this_line = line;
+    if (!NextRecord(text, pos, fields, line)) {
+      return Status::InvalidArgument(source + ":" + std::to_string(this_line) + ": unterminated quoted field");
+    }
+    if (fields.size() == 1 && fields[0].empty()) continue;  // blank line
+    if (fields.size() != width) {
+      return Status::InvalidArgument(source + ":" + std::to_string(this_line) + ": " +
+                                     std::to_string(fields.size()) + " fields, the header has " +
+                                     std::to_string(width));
+    }
+    auto bad = [&](const char* column, const std::string& expected) {
+      const std::string& v = fields[col.at(column)];
+      return Status::InvalidArgument(source + ":" + std::to_string(this_line) + ": column '" + column + "': '" +
+                                     v.substr(0, 40) + "' is not " + expected);
+    };
+    auto f = [&](const char* column) -> const std::string& { return fields[col.at(column)]; };
+    TrialRow r;
+    long long whole = 0;
+    r.map = f("map");
+    if (r.map.empty()) return bad("map", "a map name");
+    if (!ParseWhole(f("n"), whole) || whole < 1 || whole > 1000) return bad("n", "a team size between 1 and 1000");
+    r.n = static_cast<int>(whole);
+    if (!ParseWhole(f("k"), whole) || whole < 0 || whole > r.n) {
+      return bad("k", "a number of searchers between 0 and n = " + std::to_string(r.n));
+    }
+    r.k = static_cast<int>(whole);
+    r.algorithm = f("algorithm");
+    if (r.algorithm.empty()) return bad("algorithm", "an algorithm name");
+    r.comm_range = f("comm_range");
+    double range = 0;
+    if (r.comm_range != "global" && (!ParseNumber(r.comm_range, range) || !(range > 0) || !std::isfinite(range))) {
+      return bad("comm_range", "a range in metres > 0 or 'global'");
+    }
+    if (r.comm_range != "global") {  // one spelling per range: "4.0" and "4" group together
+      TrialParams p;
+      p.comm_range = range;
+      r.comm_range = FormatTrialParam(p, "comm_range");
+    }
+    if (!ParseBool(f("pm"), r.pm)) return bad("pm", "true or false");
+    r.source = f("source");
+    if (!ParseWhole(f("repeat"), whole) || whole < 0) return bad("repeat", "a whole number >= 0");
+    r.repeat = static_cast<int>(whole);
+    if (!ParseNumber(f("seed"), r.seed)) return bad("seed", "an unsigned 64-bit integer");
+    if (!ParseNumber(f("idleness"), r.idleness) || !std::isfinite(r.idleness) || r.idleness < 0) {
+      return bad("idleness", "a number >= 0");
+    }
+    if (!ParseWhole(f("ttf"), whole) || whole < 0) return bad("ttf", "a whole number of steps >= 0");
+    r.ttf = static_cast<double>(whole);
+    if (!ParseBool(f("found"), r.found)) return bad("found", "true or false");
+    rows.push_back(std::move(r));
+  }
+  return rows;
+}
+
+}  // namespace vigil

@@ -1,0 +1,66 @@
+#include "core/trial_world.h"
+
+#include <cmath>
+
+#include "core/path_planner.h"
+
+namespace vigil {
+
+Result<std::shared_ptr<const TrialWorld>> TrialWorld::Make(std::shared_ptr<const MapBundle> bundle,
+                                                           const SignalSource& source,
+                                                           const TrialParams& params,
+                                                           SignalMapCache* cache) {
+  auto w = std::shared_ptr<TrialWorld>(new TrialWorld());
+  const OccupancyGrid& grid = bundle->grid();
+  w->source_ = source;
+  w->signal_params_ = params.signal();
+  w->visit_radius_ = params.visit_radius;
+  const Point at = grid.cell_center(source.cell);
+  if (cache) {
+    auto m = cache->Get(bundle->name(), grid, at, w->signal_params_);
+    if (!m.ok()) return m.status();
+    w->signal_ = m.value();
+  } else {
+    auto m = SignalMap::Compute(grid, at, w->signal_params_);
+    if (!m.ok()) return m.status();
+    w->signal_ = std::make_shared<const SignalMap>(std::move(m).value());
+  }
+
+  const PatrolGraph& g = bundle->graph();
+  PathPlanner planner(grid, &bundle->free_space());
+  w->routes_.resize(g.size());
+  for (const PatrolNode& n : g.nodes) {
+    for (const PatrolEdge& e : n.edges) {
+      const GridPath p = planner.Plan(n.cell, g.nodes[e.to].cell);
+      if (!p.found()) {  // AssembleMapBundle's checks make this unreachable
+        return Status::InvalidArgument("no path along edge " + std::to_string(n.id) + " -> " +
+                                       std::to_string(e.to));
+      }
+      std::vector<Point> pts;
+      pts.reserve(p.cells.size());
+      for (std::size_t i = 1; i < p.cells.size(); ++i) pts.push_back(grid.cell_center(p.cells[i]));
+      if (pts.empty()) pts.push_back(g.nodes[e.to].position);  // two nodes in one cell
+      w->routes_[n.id].push_back(std::move(pts));
+    }
+  }
+
+  w->visit_.assign(grid.cell_count(), -1);
+  const double r = params.visit_radius;
+  const int reach = static_cast<int>(std::ceil(r / grid.resolution())) + 1;
+  for (const PatrolNode& n : g.nodes) {
+    for (int dy = -reach; dy <= reach; ++dy) {
+      for (int dx = -reach; dx <= reach; ++dx) {
+        const Cell c{n.cell.x + dx, n.cell.y + dy};
+        if (!grid.contains(c)) continue;
+        const Point p = grid.cell_center(c);
+        if (std::hypot(p.x - n.position.x, p.y - n.position.y) > r) continue;
+        int& slot = w->visit_[grid.index(c)];
+        slot = slot == -1 ? n.id : -2;
+      }
+    }
+  }
+  w->bundle_ = std::move(bundle);
+  return std::shared_ptr<const TrialWorld>(std::move(w));
+}
+
+}  // namespace vigil

@@ -1,0 +1,45 @@
+#include "core/world_cache.h"
+
+#include <charconv>
+
+namespace vigil {
+
+bool ParsePoint(const std::string& text, Point& out) {
+  const auto comma = text.find(',');
+  if (comma == std::string::npos) return false;
+  const char* b = text.data();
+  auto [px, ex] = std::from_chars(b, b + comma, out.x);
+  auto [py, ey] = std::from_chars(b + comma + 1, b + text.size(), out.y);
+  return ex == std::errc() && ey == std::errc() && px == b + comma && py == b + text.size();
+}
+
+Result<std::shared_ptr<const TrialWorld>> WorldCache::Get(const TrialParams& p) {
+  const Key key{p.map, p.source, p.tx_power, p.frequency, p.wall_loss, p.visit_radius};
+  std::lock_guard lock(mu_);  // building a world takes ~0.1 s, once: a plain lock is enough
+  if (auto it = worlds_.find(key); it != worlds_.end()) return it->second;
+  auto b = bundles_.find(p.map);
+  if (b == bundles_.end()) b = bundles_.emplace(p.map, loader_(p.map)).first;
+  if (!b->second.ok()) return b->second.status();
+  const auto& bundle = b->second.value();
+  SignalSource source;
+  if (p.source.empty()) {
+    if (bundle->sources().empty()) return Status::InvalidArgument("source: map '" + p.map + "' names no sources");
+    source = bundle->sources().front();
+  } else if (const SignalSource* s = bundle->FindSource(p.source)) {
+    source = *s;
+  } else {
+    Point at;
+    if (!ParsePoint(p.source, at)) {
+      return Status::NotFound("source: map '" + p.map + "' has no source '" + p.source + "'");
+    }
+    auto made = bundle->MakeSource(p.source, at, "source");
+    if (!made.ok()) return made.status();
+    source = made.value();
+  }
+  auto world = TrialWorld::Make(bundle, source, p, &signals_);
+  if (!world.ok()) return world.status();
+  worlds_.emplace(key, world.value());
+  return world.value();
+}
+
+}  // namespace vigil

@@ -1,0 +1,42 @@
+// WorldCache: one TrialWorld per (map, source, physics) per process, shared
+// by every thread that runs trials of it. Maps come from a loader the
+// caller supplies (a MapCatalog in practice), so the core stays free of I/O.
+#pragma once
+
+#include <functional>
+#include <map>
+#include <memory>
+#include <mutex>
+#include <string>
+#include <tuple>
+
+#include "core/map_bundle.h"
+#include "core/signal_map.h"
+#include "core/status.h"
+#include "core/trial_params.h"
+#include "core/trial_world.h"
+
+namespace vigil {
+
+class WorldCache {
+ public:
+  using Loader = std::function<Result<std::shared_ptr<const MapBundle>>(const std::string& map)>;
+  explicit WorldCache(Loader loader) : loader_(std::move(loader)) {}
+
+  // The world for params.map / params.source (a source name, or X,Y in
+  // metres) with params' signal model and visit radius. Thread-safe.
+  Result<std::shared_ptr<const TrialWorld>> Get(const TrialParams& params);
+
+ private:
+  using Key = std::tuple<std::string, std::string, double, double, double, double>;
+  Loader loader_;
+  std::mutex mu_;
+  std::map<std::string, Result<std::shared_ptr<const MapBundle>>> bundles_;
+  std::map<Key, std::shared_ptr<const TrialWorld>> worlds_;
+  SignalMapCache signals_;
+};
+
+// Parses "X,Y" (metres); false when `text` is not of that form.
+bool ParsePoint(const std::string& text, Point& out);
+
+}  // namespace vigil

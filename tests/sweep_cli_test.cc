@@ -1,0 +1,92 @@
+// `vigil sweep` and `vigil analyze` as a user runs them: a preset expanded,
+// a sweep run locally into a CSV that pandas can read, and that CSV analysed.
+#include <gtest/gtest.h>
+
+#include <nlohmann/json.hpp>
+#include <sstream>
+#include <string>
+
+#include "tests/test_util.h"
+
+namespace vigil {
+namespace {
+
+using test_util::ReadAll;
+using test_util::RunCommand;
+using test_util::ScratchDir;
+
+const std::string kVigil = std::string(VIGIL_CLI_PATH);
+const std::string kPath = std::string(" --map-path ") + VIGIL_SHARED_MAPS_DIR;
+
+TEST(SweepCli, PaperPresetExpandsToTableOne) {
+  auto r = RunCommand(kVigil + " sweep expand --preset paper" + kPath);
+  ASSERT_EQ(r.exit_code, 0) << r.out;
+  EXPECT_NE(r.out.find("sweep 'paper': 87480 trials"), std::string::npos) << r.out;
+  for (const char* block : {"cumberland         6     11340", "cumberland        12     21060",
+                            "office            12     21060", "office            20     34020"}) {
+    EXPECT_NE(r.out.find(block), std::string::npos) << block << "\n" << r.out;
+  }
+}
+
+TEST(SweepCli, InvalidSpecListsEveryErrorWithItsPath) {
+  ScratchDir tmp;
+  const std::string spec = tmp.Write("bad.json", R"({"name": "x", "base_seed": 1, "repeats": 2,
+    "maps": [{"map": "cumberland", "n": [12], "sources": ["open", "cellar"]}],
+    "grid": {"k": [0, 13], "comm_range": [1, 2, -3], "algorithm": ["pso"]}})");
+  auto r = RunCommand(kVigil + " sweep expand " + spec + kPath);
+  EXPECT_EQ(r.exit_code, 3) << r.out;
+  EXPECT_NE(r.out.find("/grid/comm_range/2: "), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("/grid/k: 13 exceeds N = 12"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("/maps/0/sources/1: map 'cumberland' has no source 'cellar'"), std::string::npos) << r.out;
+}
+
+TEST(SweepCli, RunWritesACsvThatAnalyzeReads) {
+  ScratchDir tmp;
+  const std::string spec = tmp.Write("small.json", R"({"name": "small", "base_seed": 9, "repeats": 2,
+    "maps": [{"map": "cumberland", "n": [4], "sources": ["open"]}],
+    "grid": {"k": "all", "algorithm": ["hcpso", "ecoli"], "pm": [true, false]},
+    "fixed": {"steps": 800, "comm_range": "global"}})");
+  const std::string csv = tmp.str() + "/trials.csv";
+  auto run = RunCommand(kVigil + " sweep run " + spec + " --out " + csv + " --quiet --threads 2" + kPath);
+  ASSERT_EQ(run.exit_code, 0) << run.out;
+  EXPECT_NE(run.out.find("ran 40 trials"), std::string::npos) << run.out;  // 5 k x 2 algorithms x 2 PM x 2 repeats
+  std::istringstream in(ReadAll(csv));
+  std::string header, line;
+  std::getline(in, header);
+  EXPECT_EQ(header.rfind("map,n,k,algorithm,comm_range,pm,source,repeat,seed,idleness,ttf,found,", 0), 0u);
+  int rows = 0;
+  while (std::getline(in, line)) ++rows;
+  EXPECT_EQ(rows, 40);
+
+  // The same run twice gives the same bytes (trials are pure functions of their seeds).
+  const std::string again = tmp.str() + "/again.csv";
+  ASSERT_EQ(RunCommand(kVigil + " sweep run " + spec + " --out " + again + " --quiet --threads 1" + kPath).exit_code, 0);
+  EXPECT_EQ(ReadAll(csv), ReadAll(again));
+
+  auto table = RunCommand(kVigil + " analyze " + csv + " --bootstrap 200");
+  ASSERT_EQ(table.exit_code, 0) << table.out;
+  EXPECT_NE(table.out.find("KNEE"), std::string::npos) << table.out;
+  auto json = RunCommand(kVigil + " analyze " + csv + " --format json --bootstrap 200 --seed 4");
+  ASSERT_EQ(json.exit_code, 0) << json.out;
+  const auto j = nlohmann::json::parse(json.out);
+  EXPECT_EQ(j["trials"], 40);
+  EXPECT_EQ(j["bootstrap"]["seed"], 4);
+  // 2 algorithms x 2 PM x 5 distributions (N = 4 has a 50/50).
+  EXPECT_EQ(j["points"].size(), 20u);
+  // Reproducible with the seed.
+  EXPECT_EQ(RunCommand(kVigil + " analyze " + csv + " --format json --bootstrap 200 --seed 4").out, json.out);
+}
+
+TEST(SweepCli, AnalyzeNamesTheLineAndColumnOfABadRow) {
+  ScratchDir tmp;
+  const std::string csv = tmp.Write("t.csv",
+                                    "map,n,k,algorithm,comm_range,pm,source,repeat,seed,idleness,ttf,found\n"
+                                    "cumberland,6,1,pso,4,true,open,0,1,30.5,120,true\n"
+                                    "cumberland,6,2,pso,4,maybe,open,0,2,31.5,100,true\n");
+  auto r = RunCommand(kVigil + " analyze " + csv);
+  EXPECT_EQ(r.exit_code, 3) << r.out;
+  EXPECT_NE(r.out.find("t.csv:3: column 'pm': 'maybe' is not true or false"), std::string::npos) << r.out;
+}
+
+}  // namespace
+}  // namespace vigil
