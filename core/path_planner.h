@@ -9,6 +9,10 @@
 // node nearer the goal (smaller h) is expanded first, which keeps the search
 // narrow in open rooms.
 //
+// A query first searches a window around start and goal and widens it
+// only when a path outside the window could be shorter, so a robot's hop of
+// a few metres never scans the whole building.
+//
 // The planner owns its search buffers and reuses them between queries
 // (a generation stamp marks what the current query touched), so a query
 // allocates only its result. One planner per thread: it is not thread-safe.
@@ -32,12 +36,22 @@ struct GridPath {
   bool found() const { return outcome == Outcome::kFound; }
 };
 
+// A rectangle of cells, both corners included.
+struct CellWindow {
+  int x0, y0, x1, y1;
+};
+
 class PathPlanner {
  public:
   // `space` may be null; with it, unreachable goals are refused in O(1).
   explicit PathPlanner(const OccupancyGrid& grid, const FreeSpace* space = nullptr);
 
   GridPath Plan(Cell start, Cell goal);
+
+  // Queries whose octile distance is at least this many cells use jump
+  // points, shorter ones plain A*; both return shortest paths. The default,
+  // 0, always uses jump points; infinity forces plain A* (tests, benchmarks).
+  void set_jps_threshold(double cells) { jps_threshold_ = cells; }
 
  private:
   struct OpenEntry {
@@ -46,6 +60,8 @@ class PathPlanner {
     std::int32_t index;
   };
   double Heuristic(int index, Cell goal) const;
+  // One search confined to `win` (cells outside count as occupied).
+  void Search(Cell start, Cell goal, const CellWindow& win, GridPath& out);
 
   const OccupancyGrid* grid_;
   const FreeSpace* space_;
@@ -55,6 +71,7 @@ class PathPlanner {
   std::vector<std::uint32_t> closed_;  // == stamp_: expanded in this query
   std::uint32_t stamp_ = 0;
   std::vector<OpenEntry> open_;
+  double jps_threshold_ = 0;
 };
 
 // Octile distance in cells: the length of a shortest path with no obstacles.

@@ -113,6 +113,10 @@ TEST(PathPlannerTest, AStarMatchesDijkstraOnRandomGrids) {
     const FreeSpace fs(g);
     PathPlanner with_space(g, &fs);
     PathPlanner without_space(g);
+    // Both search modes, forced, on every query.
+    PathPlanner jump(g, &fs), plain(g, &fs);
+    jump.set_jps_threshold(0);
+    plain.set_jps_threshold(INFINITY);
     for (int q = 0; q < 4; ++q) {
       const Cell s = RandomFreeCell(g, rng), t = RandomFreeCell(g, rng);
       SCOPED_TRACE(::testing::Message() << "trial " << trial << " query " << q << ": (" << s.x
@@ -131,6 +135,12 @@ TEST(PathPlannerTest, AStarMatchesDijkstraOnRandomGrids) {
         EXPECT_NEAR(b.length_cells, want, 1e-9);
         CheckPath(g, a, s, t);
         CheckPath(g, b, s, t);
+        for (PathPlanner* p : {&jump, &plain}) {
+          const GridPath c = p->Plan(s, t);
+          ASSERT_EQ(c.outcome, GridPath::Outcome::kFound);
+          EXPECT_NEAR(c.length_cells, want, 1e-9);
+          CheckPath(g, c, s, t);
+        }
         // The free-space shortcut only refuses; it never changes a search.
         EXPECT_EQ(a.cells, b.cells);
       } else {
