@@ -34,7 +34,11 @@ find_package(nlohmann_json 3 REQUIRED CONFIG)
 find_package(yaml-cpp REQUIRED CONFIG)
 find_package(CLI11 REQUIRED CONFIG)
 find_package(PNG REQUIRED)
+find_package(SQLite3 REQUIRED)
 find_package(Threads REQUIRED)
+find_package(Protobuf REQUIRED)
+find_package(gRPC CONFIG REQUIRED)
+find_package(spdlog REQUIRED)
 
 # Where the project's own maps live, the last folder on every map path.
 set(VIGIL_BUILTIN_MAPS_DIR "${CMAKE_SOURCE_DIR}/maps" CACHE PATH
@@ -50,7 +54,11 @@ if(VIGIL_BUILD_TESTS)
 endif()
 
 add_subdirectory(core)
+add_subdirectory(proto)
+add_subdirectory(db)
 add_subdirectory(client)
+add_subdirectory(worker)
+add_subdirectory(server)
 
 if(VIGIL_BUILD_TESTS)
   add_subdirectory(tests)

@@ -7,7 +7,8 @@ add_executable(vigil
   sim_command.cc
   sweep_command.cc
   analyze_command.cc
+  remote_commands.cc
   telemetry_writer.cc
   heatmap_image.cc
 )
-target_link_libraries(vigil PRIVATE vigil_catalog CLI11::CLI11 PNG::PNG nlohmann_json::nlohmann_json)
+target_link_libraries(vigil PRIVATE vigil_catalog vigil_proto CLI11::CLI11 PNG::PNG nlohmann_json::nlohmann_json)

@@ -41,5 +41,7 @@ void RegisterMapsCommand(CLI::App& app, int& exit_code);
 void RegisterSimCommand(CLI::App& app, int& exit_code);
 void RegisterSweepCommand(CLI::App& app, int& exit_code);
 void RegisterAnalyzeCommand(CLI::App& app, int& exit_code);
+// submit, list, status, watch, results, export, cancel, trial, server-maps.
+void RegisterRemoteCommands(CLI::App& app, int& exit_code);
 
 }  // namespace vigil::cli

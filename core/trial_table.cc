@@ -95,6 +95,14 @@ bool ParseWhole(const std::string& s, long long& out) {
 
 }  // namespace
 
+std::vector<std::string> SplitCsvRecord(std::string_view line) {
+  std::vector<std::string> fields;
+  std::size_t pos = 0;
+  int lines = 1;
+  NextRecord(line, pos, fields, lines);
+  return fields;
+}
+
 TrialRow MakeTrialRow(const TrialParams& p, int repeat, const TrialResult& r) {
   TrialRow row;
   row.map = p.map;

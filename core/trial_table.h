@@ -47,6 +47,10 @@ std::string TrialCsvHeader();
 // One CSV line (with '\n') for a trial.
 std::string TrialCsvLine(std::uint64_t index, const TrialParams& p, int repeat, const TrialResult& r);
 
+// The fields of one CSV record (RFC 4180 quoting; a trailing newline is
+// ignored), as TrialCsvLine writes them.
+std::vector<std::string> SplitCsvRecord(std::string_view line);
+
 // Parses a whole CSV; `source` names it in errors ("trials.csv:17: column
 // 'ttf': '-3' is not a whole number of steps >= 0").
 Result<std::vector<TrialRow>> ParseTrialCsv(std::string_view text, const std::string& source);

@@ -13,6 +13,10 @@ PACKAGES=(
   nlohmann-json3-dev                        # scenario files, JSON output
   libcli11-dev                              # command-line parsing
   libboost-math-dev                         # statistics: normal and hypergeometric distributions
+  libgrpc++-dev libprotobuf-dev             # the gRPC API (vigild, vigil-worker, vigil)
+  protobuf-compiler protobuf-compiler-grpc  # generates the API's C++ from proto/
+  libspdlog-dev                             # vigild's and vigil-worker's logs
+  libsqlite3-dev                            # vigild's experiment queue and results (db/)
   python3 python3-jsonschema                # checks the sweep-spec JSON Schema against vigil's validator
 )
 

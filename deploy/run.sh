@@ -1,52 +1,60 @@
 #!/usr/bin/env bash
-# The main job. Until the service exists (issue 5) this builds vigil and runs
-# a real demonstration of the simulation core: it loads every map on the map
-# path, computes the signal map of each of the office map's three sources,
-# writes them as heat-map images and CSV under var/demo/, runs one trial with
-# telemetry, runs the demo sweep and prints the paper's analysis of it.
+# The main job: install, build, then run the service on this machine —
+# vigild on the SQLite file var/vigil.db, two vigil-worker processes — submit
+# the `demo` preset, show its progress, print the aggregated results (Pareto
+# front and knee per PM), and keep serving until Ctrl-C.
 #
-# patrolling_sim's maps (Cumberland among them) are found in ../shared/maps
-# when that folder exists beside the checkout; set VIGIL_MAP_PATH to point
-# elsewhere.
+#   bash deploy/run.sh          # keeps serving; Ctrl-C stops vigild and the workers
+#   bash deploy/run.sh --once   # stops everything after printing the results
+#
+# VIGIL_LISTEN (default 127.0.0.1:50051) sets the address. patrolling_sim's
+# maps (Cumberland among them) are read from ../shared/maps when that folder
+# exists beside the checkout; VIGIL_MAP_PATH adds others.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
-bash deploy/build.sh vigil
+once=false
+[ "${1:-}" = "--once" ] && once=true
 
+bash deploy/build.sh vigil vigild vigil-worker
+
+listen="${VIGIL_LISTEN:-127.0.0.1:50051}"
+maps=()
 shared="$(cd .. && pwd)/shared/maps/patrolling_sim"
-if [ -d "$shared" ]; then
-  export VIGIL_MAP_PATH="${VIGIL_MAP_PATH:+$VIGIL_MAP_PATH:}$shared"
-fi
+[ -d "$shared" ] && maps=(--maps "$shared")
+mkdir -p var/run
+pids=()
+stop() {
+  for p in "${pids[@]}"; do kill -TERM "$p" 2>/dev/null || true; done
+  wait 2>/dev/null || true
+}
+trap 'stop; exit 130' INT TERM
 
-out=var/demo
-mkdir -p "$out"
-echo
-echo "== maps on the map path"
-build/client/vigil maps || true
-for source in open corner obstructed; do
-  echo
-  echo "== office map, source '$source'"
-  build/client/vigil signal --map office --source "$source" \
-    --out "$out/office-$source.png" --csv "$out/office-$source.csv"
+build/server/vigild --db var/vigil.db --listen "$listen" "${maps[@]}" > var/run/vigild.log 2>&1 &
+pids+=($!)
+for _ in $(seq 100); do
+  grep -q "listening on" var/run/vigild.log 2>/dev/null && break
+  kill -0 "${pids[0]}" 2>/dev/null || { cat var/run/vigild.log; exit 1; }
+  sleep 0.1
 done
-if [ -d "$shared" ]; then
-  echo
-  echo "== cumberland map, source 'obstructed'"
-  build/client/vigil signal --map cumberland --source obstructed \
-    --out "$out/cumberland-obstructed.png" --csv "$out/cumberland-obstructed.csv"
-fi
+for w in 1 2; do
+  build/worker/vigil-worker --server "$listen" --threads 1 --name "worker-$w" \
+    ${maps:+--map-path "$shared"} > "var/run/worker-$w.log" 2>&1 &
+  pids+=($!)
+done
+echo "vigild on $listen (database var/vigil.db), 2 workers; logs in var/run/"
+
+export VIGIL_SERVER="$listen"
+id=$(build/client/vigil submit --preset demo --watch | tail -n 1)
 echo
-echo "== one trial: office, N = 12, k = 6 searchers, HC-PSO, 4 m range, PM true"
-build/client/vigil sim --map office --n 12 --k 6 --algorithm hcpso --comm-range 4 --pm true \
-  --seed 1 --telemetry "$out/office-trial.csv" > "$out/office-trial.json"
-grep -E '"(idleness|ttf|found|found_by|search_steps)"' "$out/office-trial.json"
-if [ -d "$shared" ]; then
-  echo
-  echo "== the demo sweep (252 trials on Cumberland) and the paper's analysis of it"
-  build/client/vigil sweep run --preset demo --out "$out/demo-trials.csv" --quiet
-  build/client/vigil analyze "$out/demo-trials.csv"
-fi
+build/client/vigil results "$id"
 echo
-echo "Heat maps and raw values are in $out/ (PNG to look at, CSV for pandas:"
-echo "  pd.read_csv('$out/office-open.csv', comment='#', header=None)),"
-echo "the trial's outcome in $out/office-trial.json and every step in $out/office-trial.csv."
+echo "Sweep $id: 'vigil status $id', 'vigil export $id --out demo.csv', 'vigil list' (build/client/vigil)."
+if $once; then
+  stop
+  exit 0
+fi
+echo "vigild keeps serving on $listen with 2 workers. Submit more with"
+echo "  VIGIL_SERVER=$listen build/client/vigil submit SPEC.json --watch"
+echo "Stop everything with Ctrl-C."
+wait

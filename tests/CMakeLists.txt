@@ -18,3 +18,17 @@ gtest_discover_tests(integration_tests DISCOVERY_TIMEOUT 60)
 add_test(NAME sweep_spec_schema_matches_validator
          COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/sweep_schema_check.py
                  $<TARGET_FILE:vigil> ${CMAKE_SOURCE_DIR}/docs/sweep-spec.schema.json ${VIGIL_SHARED_MAPS_DIR})
+
+# The service: real vigild and vigil-worker processes on loopback.
+if(TARGET vigild AND TARGET vigil-worker)
+  add_executable(service_tests service_test.cc)
+  target_link_libraries(service_tests PRIVATE nlohmann_json::nlohmann_json GTest::gtest_main)
+  target_include_directories(service_tests PRIVATE ${CMAKE_SOURCE_DIR})
+  target_compile_definitions(service_tests PRIVATE
+    VIGIL_SHARED_MAPS_DIR="${VIGIL_SHARED_MAPS_DIR}"
+    VIGIL_CLI_PATH="$<TARGET_FILE:vigil>"
+    VIGILD_PATH="$<TARGET_FILE:vigild>"
+    VIGIL_WORKER_PATH="$<TARGET_FILE:vigil-worker>")
+  add_dependencies(service_tests vigil vigild vigil-worker)
+  gtest_discover_tests(service_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
+endif()

@@ -1,0 +1,494 @@
+// The commands that talk to vigild over gRPC: submit, list, status, watch,
+// results, export, cancel, trial, maps. Each is a thin wrapper over one or
+// two calls of proto/vigil/v1/vigil.proto; the server does the work.
+//
+// The server address comes from --server, else VIGIL_SERVER, else
+// 127.0.0.1:50051. A server that cannot be reached exits 5.
+#include <grpcpp/grpcpp.h>
+
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <fstream>
+#include <memory>
+#include <nlohmann/json.hpp>
+#include <sstream>
+#include <thread>
+
+#include "client/cli_common.h"
+#include "core/trial_table.h"
+#include "vigil/v1/vigil.grpc.pb.h"
+
+namespace vigil::cli {
+namespace {
+
+constexpr int kExitUnavailable = 5;
+
+struct Remote {
+  std::string server;
+  void Add(CLI::App& cmd) {
+    cmd.add_option("--server", server, "vigild address (default: $VIGIL_SERVER or 127.0.0.1:50051)");
+  }
+  std::shared_ptr<grpc::Channel> Channel() const {
+    std::string addr = server;
+    if (addr.empty()) {
+      const char* env = std::getenv("VIGIL_SERVER");
+      addr = env && *env ? env : "127.0.0.1:50051";
+    }
+    return grpc::CreateChannel(addr, grpc::InsecureChannelCredentials());
+  }
+};
+
+std::unique_ptr<grpc::ClientContext> Ctx(int seconds = 30) {
+  auto c = std::make_unique<grpc::ClientContext>();
+  if (seconds > 0) c->set_deadline(std::chrono::system_clock::now() + std::chrono::seconds(seconds));
+  return c;
+}
+
+int RpcFail(const grpc::Status& s) {
+  std::fprintf(stderr, "vigil: %s\n", s.error_message().c_str());
+  switch (s.error_code()) {
+    case grpc::StatusCode::INVALID_ARGUMENT:
+    case grpc::StatusCode::FAILED_PRECONDITION:
+      return kExitBadInput;
+    case grpc::StatusCode::NOT_FOUND:
+      return kExitNotFound;
+    case grpc::StatusCode::UNAVAILABLE:
+    case grpc::StatusCode::DEADLINE_EXCEEDED:
+      return kExitUnavailable;
+    default:
+      return kExitFailure;
+  }
+}
+
+const char* StateName(v1::SweepState s) {
+  switch (s) {
+    case v1::SWEEP_STATE_QUEUED:
+      return "queued";
+    case v1::SWEEP_STATE_RUNNING:
+      return "running";
+    case v1::SWEEP_STATE_DONE:
+      return "done";
+    case v1::SWEEP_STATE_CANCELLED:
+      return "cancelled";
+    case v1::SWEEP_STATE_FAILED:
+      return "failed";
+    default:
+      return "unknown";
+  }
+}
+
+nlohmann::json SweepJson(const v1::Sweep& s) {
+  return {{"id", s.id()},         {"name", s.name()},     {"state", StateName(s.state())}, {"total", s.total()},
+          {"queued", s.queued()}, {"leased", s.leased()}, {"done", s.done()},              {"failed", s.failed()},
+          {"created_unix_ms", s.created_unix_ms()},       {"finished_unix_ms", s.finished_unix_ms()}};
+}
+
+// One progress line: done/total, rate, ETA, failures.
+void PrintProgress(const v1::SweepProgress& p, bool tty) {
+  const v1::Sweep& s = p.sweep();
+  const double frac = s.total() ? static_cast<double>(s.done() + s.failed()) / s.total() : 1.0;
+  const int width = 30;
+  std::string bar(static_cast<std::size_t>(std::lround(frac * width)), '#');
+  bar.resize(width, '.');
+  char eta[32] = "-";
+  if (p.eta_seconds() >= 0) std::snprintf(eta, sizeof eta, "%.0fs", p.eta_seconds());
+  std::fprintf(stderr, "%s[%s] %lld/%lld  %.0f trials/s  ETA %s  failed %lld  %s%s", tty ? "\r" : "", bar.c_str(),
+               static_cast<long long>(s.done()), static_cast<long long>(s.total()), p.trials_per_second(), eta,
+               static_cast<long long>(s.failed()), StateName(s.state()), tty ? "   " : "\n");
+  std::fflush(stderr);
+}
+
+// Follows a sweep to its end; returns an exit code.
+int Watch(v1::SweepService::Stub& stub, std::int64_t id) {
+  auto ctx = Ctx(0);
+  v1::WatchSweepRequest req;
+  req.set_id(id);
+  auto reader = stub.WatchSweep(ctx.get(), req);
+  v1::SweepProgress p;
+  const bool tty = isatty(fileno(stderr));
+  v1::Sweep last;
+  while (reader->Read(&p)) {
+    PrintProgress(p, tty);
+    last = p.sweep();
+  }
+  if (tty) std::fprintf(stderr, "\n");
+  grpc::Status st = reader->Finish();
+  if (!st.ok()) return RpcFail(st);
+  return last.state() == v1::SWEEP_STATE_DONE ? kExitOk : kExitFailure;
+}
+
+int ParseId(const std::string& text, std::int64_t& id) {
+  try {
+    std::size_t used = 0;
+    id = std::stoll(text, &used);
+    if (used == text.size() && id > 0) return kExitOk;
+  } catch (const std::exception&) {
+  }
+  std::fprintf(stderr, "vigil: sweep id '%s' is not a positive integer\n", text.c_str());
+  return kExitUsage;
+}
+
+}  // namespace
+
+void RegisterRemoteCommands(CLI::App& app, int& exit_code) {
+  // submit
+  {
+    struct O {
+      Remote r;
+      std::string file, preset;
+      bool watch = false, record = false;
+    };
+    auto o = std::make_shared<O>();
+    CLI::App* c = app.add_subcommand("submit", "Submit a sweep to vigild; prints its id alone on the last line");
+    o->r.Add(*c);
+    c->add_option("spec", o->file, "Sweep spec JSON file");
+    c->add_option("--preset", o->preset, "A built-in spec: paper, demo");
+    c->add_flag("--watch", o->watch, "Show progress until the sweep ends");
+    c->add_flag("--record-telemetry", o->record, "Have workers stream every trial's telemetry");
+    c->final_callback([o, &exit_code] {
+      if (o->file.empty() == o->preset.empty()) {
+        exit_code = Fail(Status::InvalidArgument("give a spec file or --preset NAME (one of them)"));
+        return;
+      }
+      v1::CreateSweepRequest req;
+      if (!o->preset.empty()) {
+        req.set_preset(o->preset);
+      } else {
+        std::ifstream in(o->file);
+        if (!in) {
+          exit_code = Fail(Status::NotFound(o->file + ": cannot open"));
+          return;
+        }
+        std::stringstream ss;
+        ss << in.rdbuf();
+        req.set_spec_json(ss.str());
+      }
+      req.set_record_telemetry(o->record);
+      auto stub = v1::SweepService::NewStub(o->r.Channel());
+      v1::CreateSweepResponse resp;
+      auto ctx = Ctx(120);
+      grpc::Status st = stub->CreateSweep(ctx.get(), req, &resp);
+      if (!st.ok()) {
+        exit_code = RpcFail(st);
+        return;
+      }
+      std::fprintf(stderr, "sweep '%s' submitted: %lld trials\n", resp.sweep().name().c_str(),
+                   static_cast<long long>(resp.sweep().total()));
+      if (o->watch) exit_code = Watch(*stub, resp.sweep().id());
+      std::printf("%lld\n", static_cast<long long>(resp.sweep().id()));
+      if (!o->watch) exit_code = kExitOk;
+    });
+  }
+  // list
+  {
+    auto r = std::make_shared<Remote>();
+    auto format = std::make_shared<std::string>("table");
+    CLI::App* c = app.add_subcommand("list", "List sweeps, newest first");
+    r->Add(*c);
+    c->add_option("--format", *format, "table or json")->check(CLI::IsMember({"table", "json"}));
+    c->final_callback([r, format, &exit_code] {
+      auto stub = v1::SweepService::NewStub(r->Channel());
+      nlohmann::json all = nlohmann::json::array();
+      v1::ListSweepsRequest req;
+      req.set_page_size(1000);
+      if (*format == "table") std::printf("%6s  %-20s %-10s %9s %9s %7s\n", "id", "name", "state", "done", "total", "failed");
+      for (;;) {
+        v1::ListSweepsResponse resp;
+        auto ctx = Ctx();
+        grpc::Status st = stub->ListSweeps(ctx.get(), req, &resp);
+        if (!st.ok()) {
+          exit_code = RpcFail(st);
+          return;
+        }
+        for (const v1::Sweep& s : resp.sweeps()) {
+          if (*format == "json") {
+            all.push_back(SweepJson(s));
+          } else {
+            std::printf("%6lld  %-20s %-10s %9lld %9lld %7lld\n", static_cast<long long>(s.id()), s.name().c_str(),
+                        StateName(s.state()), static_cast<long long>(s.done()), static_cast<long long>(s.total()),
+                        static_cast<long long>(s.failed()));
+          }
+        }
+        if (resp.next_page_token().empty()) break;
+        req.set_page_token(resp.next_page_token());
+      }
+      if (*format == "json") std::printf("%s\n", all.dump(2).c_str());
+      exit_code = kExitOk;
+    });
+  }
+  // status
+  {
+    struct O {
+      Remote r;
+      std::string id;
+      std::string format = "table";
+    };
+    auto o = std::make_shared<O>();
+    CLI::App* c = app.add_subcommand("status", "A sweep's state and counts");
+    o->r.Add(*c);
+    c->add_option("id", o->id, "Sweep id")->required();
+    c->add_option("--format", o->format, "table or json")->check(CLI::IsMember({"table", "json"}));
+    c->final_callback([o, &exit_code] {
+      std::int64_t id = 0;
+      if ((exit_code = ParseId(o->id, id)) != kExitOk) return;
+      auto stub = v1::SweepService::NewStub(o->r.Channel());
+      v1::GetSweepRequest req;
+      req.set_id(id);
+      v1::GetSweepResponse resp;
+      auto ctx = Ctx();
+      grpc::Status st = stub->GetSweep(ctx.get(), req, &resp);
+      if (!st.ok()) {
+        exit_code = RpcFail(st);
+        return;
+      }
+      const v1::Sweep& s = resp.sweep();
+      if (o->format == "json") {
+        std::printf("%s\n", SweepJson(s).dump(2).c_str());
+      } else {
+        std::printf("sweep %lld '%s': %s, %lld of %lld done, %lld leased, %lld queued, %lld failed\n",
+                    static_cast<long long>(s.id()), s.name().c_str(), StateName(s.state()),
+                    static_cast<long long>(s.done()), static_cast<long long>(s.total()),
+                    static_cast<long long>(s.leased()), static_cast<long long>(s.queued()),
+                    static_cast<long long>(s.failed()));
+      }
+      exit_code = kExitOk;
+    });
+  }
+  // watch
+  {
+    struct O {
+      Remote r;
+      std::string id;
+    };
+    auto o = std::make_shared<O>();
+    CLI::App* c = app.add_subcommand("watch", "A progress bar until the sweep ends (exit 0 when done)");
+    o->r.Add(*c);
+    c->add_option("id", o->id, "Sweep id")->required();
+    c->final_callback([o, &exit_code] {
+      std::int64_t id = 0;
+      if ((exit_code = ParseId(o->id, id)) != kExitOk) return;
+      auto stub = v1::SweepService::NewStub(o->r.Channel());
+      exit_code = Watch(*stub, id);
+    });
+  }
+  // results
+  {
+    struct O {
+      Remote r;
+      std::string id;
+      std::string format = "table";
+      int bootstrap = 0;
+      std::uint64_t seed = 0;
+    };
+    auto o = std::make_shared<O>();
+    CLI::App* c = app.add_subcommand("results", "The aggregated results: Pareto front and knee per PM, tests");
+    o->r.Add(*c);
+    c->add_option("id", o->id, "Sweep id")->required();
+    c->add_option("--format", o->format, "table, json or csv")->check(CLI::IsMember({"table", "json", "csv"}));
+    c->add_option("--bootstrap", o->bootstrap, "Bootstrap resamples (default: the server's, 10000)");
+    c->add_option("--seed", o->seed, "Bootstrap seed (default 1)");
+    c->final_callback([o, &exit_code] {
+      std::int64_t id = 0;
+      if ((exit_code = ParseId(o->id, id)) != kExitOk) return;
+      if (o->format == "csv") {
+        exit_code = Fail(Status::InvalidArgument(
+            "--format csv: export the trials (vigil export) and run vigil analyze --format csv"));
+        return;
+      }
+      auto stub = v1::SweepService::NewStub(o->r.Channel());
+      v1::GetSweepResultsRequest req;
+      req.set_id(id);
+      req.set_bootstrap(o->bootstrap);
+      req.set_seed(o->seed);
+      v1::GetSweepResultsResponse resp;
+      auto ctx = Ctx(300);
+      grpc::Status st = stub->GetSweepResults(ctx.get(), req, &resp);
+      if (!st.ok()) {
+        exit_code = RpcFail(st);
+        return;
+      }
+      if (resp.trials() == 0) {
+        std::fprintf(stderr, "vigil: sweep %lld has no results yet\n", static_cast<long long>(id));
+        exit_code = kExitFailure;
+        return;
+      }
+      std::fputs((o->format == "json" ? resp.report_json() : resp.report_table()).c_str(), stdout);
+      exit_code = kExitOk;
+    });
+  }
+  // export
+  {
+    struct O {
+      Remote r;
+      std::string id, out;
+    };
+    auto o = std::make_shared<O>();
+    CLI::App* c = app.add_subcommand("export", "Write a sweep's trial table as CSV (pandas: pd.read_csv)");
+    o->r.Add(*c);
+    c->add_option("id", o->id, "Sweep id")->required();
+    c->add_option("--out", o->out, "CSV file to write")->required();
+    c->final_callback([o, &exit_code] {
+      std::int64_t id = 0;
+      if ((exit_code = ParseId(o->id, id)) != kExitOk) return;
+      std::FILE* f = std::fopen(o->out.c_str(), "w");
+      if (!f) {
+        exit_code = Fail(Status::IoError("--out " + o->out + ": cannot write"));
+        return;
+      }
+      std::fputs(TrialCsvHeader().c_str(), f);
+      auto stub = v1::SweepService::NewStub(o->r.Channel());
+      v1::StreamTrialResultsRequest req;
+      req.set_sweep_id(id);
+      auto ctx = Ctx(600);
+      auto reader = stub->StreamTrialResults(ctx.get(), req);
+      v1::TrialResult r;
+      long long rows = 0;
+      while (reader->Read(&r)) {
+        std::fputs(r.csv_line().c_str(), f);
+        std::fputc('\n', f);
+        ++rows;
+      }
+      grpc::Status st = reader->Finish();
+      const bool closed = std::fclose(f) == 0;
+      if (!st.ok()) {
+        exit_code = RpcFail(st);
+        return;
+      }
+      if (!closed) {
+        exit_code = Fail(Status::IoError("--out " + o->out + ": write failed"));
+        return;
+      }
+      std::fprintf(stderr, "wrote %lld trials to %s\n", rows, o->out.c_str());
+      exit_code = kExitOk;
+    });
+  }
+  // cancel
+  {
+    struct O {
+      Remote r;
+      std::string id;
+    };
+    auto o = std::make_shared<O>();
+    CLI::App* c = app.add_subcommand("cancel", "Stop handing out a sweep's trials; says how many were done");
+    o->r.Add(*c);
+    c->add_option("id", o->id, "Sweep id")->required();
+    c->final_callback([o, &exit_code] {
+      std::int64_t id = 0;
+      if ((exit_code = ParseId(o->id, id)) != kExitOk) return;
+      auto stub = v1::SweepService::NewStub(o->r.Channel());
+      v1::CancelSweepRequest req;
+      req.set_id(id);
+      v1::CancelSweepResponse resp;
+      auto ctx = Ctx();
+      grpc::Status st = stub->CancelSweep(ctx.get(), req, &resp);
+      if (!st.ok()) {
+        exit_code = RpcFail(st);
+        return;
+      }
+      std::printf("sweep %lld %s: %lld of %lld trials were done\n", static_cast<long long>(id),
+                  StateName(resp.sweep().state()), static_cast<long long>(resp.done_before_cancel()),
+                  static_cast<long long>(resp.sweep().total()));
+      exit_code = kExitOk;
+    });
+  }
+  // trial
+  {
+    struct O {
+      Remote r;
+      std::string id;
+      std::int64_t index = 0;
+      bool follow = false;
+    };
+    auto o = std::make_shared<O>();
+    CLI::App* c = app.add_subcommand("trial", "One trial's state and outcome; --follow streams its live telemetry");
+    o->r.Add(*c);
+    c->add_option("sweep", o->id, "Sweep id")->required();
+    c->add_option("index", o->index, "Trial index in the sweep")->required();
+    c->add_flag("--follow", o->follow, "Print telemetry frames (NDJSON) while the trial runs");
+    c->final_callback([o, &exit_code] {
+      std::int64_t id = 0;
+      if ((exit_code = ParseId(o->id, id)) != kExitOk) return;
+      auto channel = o->r.Channel();
+      auto stub = v1::TrialService::NewStub(channel);
+      if (o->follow) {
+        auto ctx = Ctx(0);
+        v1::WatchTrialRequest req;
+        req.set_sweep_id(id);
+        req.set_index(o->index);
+        auto reader = stub->WatchTrial(ctx.get(), req);
+        v1::TelemetryFrame f;
+        long long frames = 0;
+        while (reader->Read(&f)) {
+          nlohmann::json j = {{"step", f.step()}, {"signal_on", f.signal_on()}, {"found", f.found()}};
+          for (const auto& r : f.robots()) {
+            j["robots"].push_back({{"id", r.id()}, {"role", r.role()}, {"mode", r.mode()}, {"x", r.x()}, {"y", r.y()},
+                                   {"rssi", std::isfinite(r.rssi()) ? nlohmann::json(r.rssi()) : nlohmann::json(nullptr)}});
+          }
+          std::printf("%s\n", j.dump().c_str());
+          std::fflush(stdout);
+          ++frames;
+        }
+        grpc::Status st = reader->Finish();
+        if (!st.ok()) {
+          exit_code = RpcFail(st);
+          return;
+        }
+        exit_code = frames > 0 ? kExitOk : kExitFailure;
+        return;
+      }
+      v1::GetTrialRequest req;
+      req.set_sweep_id(id);
+      req.set_index(o->index);
+      v1::GetTrialResponse resp;
+      auto ctx = Ctx();
+      grpc::Status st = stub->GetTrial(ctx.get(), req, &resp);
+      if (!st.ok()) {
+        exit_code = RpcFail(st);
+        return;
+      }
+      nlohmann::json j = {{"state", v1::TrialState_Name(resp.state())},
+                          {"attempts", resp.attempts()},
+                          {"params", nlohmann::json::parse(resp.params_json(), nullptr, false)}};
+      if (!resp.last_error().empty()) j["last_error"] = resp.last_error();
+      if (resp.has_result()) {
+        j["idleness"] = resp.result().idleness();
+        j["ttf"] = resp.result().ttf();
+        j["found"] = resp.result().found();
+      }
+      std::printf("%s\n", j.dump(2).c_str());
+      exit_code = kExitOk;
+    });
+  }
+  // remote maps
+  {
+    auto r = std::make_shared<Remote>();
+    CLI::App* c = app.add_subcommand("server-maps", "The maps vigild can run, with their sources");
+    r->Add(*c);
+    c->final_callback([r, &exit_code] {
+      auto stub = v1::MapService::NewStub(r->Channel());
+      v1::ListMapsRequest req;
+      v1::ListMapsResponse resp;
+      auto ctx = Ctx();
+      grpc::Status st = stub->ListMaps(ctx.get(), req, &resp);
+      if (!st.ok()) {
+        exit_code = RpcFail(st);
+        return;
+      }
+      for (const v1::MapInfo& m : resp.maps()) {
+        if (!m.error().empty()) {
+          std::printf("%-14s invalid: %s\n", m.name().c_str(), m.error().c_str());
+          continue;
+        }
+        std::string sources;
+        for (const auto& s : m.sources()) sources += (sources.empty() ? "" : ", ") + s.name();
+        std::printf("%-14s %5.1f x %5.1f m %4d nodes  %s\n", m.name().c_str(), m.width_m(), m.height_m(), m.nodes(),
+                    sources.c_str());
+      }
+      exit_code = kExitOk;
+    });
+  }
+}
+
+}  // namespace vigil::cli

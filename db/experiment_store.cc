@@ -1,0 +1,884 @@
+// ExperimentStore design.
+//
+// One SQLite connection per process, serialised by a mutex: vigild is the
+// only client of the file, SQLite serialises writers anyway, and a single
+// connection means no SQLITE_BUSY between our own threads. Every write is one
+// BEGIN IMMEDIATE transaction, so each public call is all-or-nothing: on any
+// error the transaction rolls back (Txn's destructor) and nothing the call
+// did is visible. Prepared statements are cached and always reset after use,
+// so a failed call leaves no state behind and the next call starts clean —
+// that is what lets the store recover by itself after a full disk.
+//
+// A trial's queue state and its result live in one row. Storing a result is
+// "UPDATE ... SET state = 'done' ... WHERE state <> 'done'": the first
+// report changes the row, a later one changes nothing and is a duplicate.
+// Because a result is only ever written by that one statement inside a
+// committed transaction, "exactly once" holds across crashes too.
+//
+// Durability: WAL with synchronous=NORMAL for the queue traffic (claims,
+// heartbeats, reports, failures). In WAL mode a commit is appended to the
+// -wal file before COMMIT returns; NORMAL only skips the fsync. A crash of
+// vigild — killed, aborted, out of memory — cannot lose a committed
+// transaction, since the kernel already has the data; only a power loss or
+// kernel crash can, and then SQLite rolls back to an earlier consistent
+// commit. For this traffic that is harmless: a lost claim or report leaves
+// its trial queued or leased, the lease expires and the trial (which is
+// deterministic) runs again with the same result. Calls whose loss a user
+// would notice — accepting a sweep, cancelling one, registering a worker
+// (whose id must never be handed out twice) — switch to synchronous=FULL for
+// their commit, which fsyncs the WAL and with it everything before.
+//
+// Sweep counts (queued/leased/done/failed) live in sweep_counts, updated by
+// a trigger on every change of a trial's state, in the same transaction. A
+// GROUP BY over the (sweep_id, state) index was measured at 6-15 ms for an
+// 87,480-trial sweep — fine once, too slow for vigild, which reads a sweep's
+// progress on every claim and every streaming poll; the trigger costs about
+// a microsecond per state change and cannot drift from the rows.
+#include "db/experiment_store.h"
+
+#include <sqlite3.h>
+
+#include <algorithm>
+#include <chrono>
+#include <filesystem>
+#include <mutex>
+#include <set>
+#include <unordered_map>
+#include <utility>
+
+#include "db/migrations.h"
+#include "db/sqlite_status.h"
+
+#define VIGIL_CONCAT_INNER(a, b) a##b
+#define VIGIL_CONCAT(a, b) VIGIL_CONCAT_INNER(a, b)
+#define RETURN_IF_ERROR(expr)           \
+  do {                                  \
+    ::vigil::Status _status = (expr);   \
+    if (!_status.ok()) return _status;  \
+  } while (0)
+#define ASSIGN_OR_RETURN_IMPL(tmp, lhs, expr) \
+  auto tmp = (expr);                          \
+  if (!tmp.ok()) return tmp.status();         \
+  lhs = std::move(tmp).value()
+#define ASSIGN_OR_RETURN(lhs, expr) ASSIGN_OR_RETURN_IMPL(VIGIL_CONCAT(_result_, __LINE__), lhs, expr)
+
+namespace vigil {
+namespace {
+
+constexpr int kBusyTimeoutMs = 5000;
+constexpr int kExportChunk = 1024;
+
+std::int64_t WallClockMs() {
+  using namespace std::chrono;
+  return duration_cast<milliseconds>(system_clock::now().time_since_epoch()).count();
+}
+
+std::optional<SweepState> ParseSweepState(const std::string& s) {
+  for (SweepState v : {SweepState::kQueued, SweepState::kRunning, SweepState::kDone, SweepState::kCancelled,
+                       SweepState::kFailed}) {
+    if (s == ToString(v)) return v;
+  }
+  return std::nullopt;
+}
+
+std::optional<TrialPhase> ParseTrialPhase(const std::string& s) {
+  for (TrialPhase v : {TrialPhase::kQueued, TrialPhase::kLeased, TrialPhase::kDone, TrialPhase::kFailed}) {
+    if (s == ToString(v)) return v;
+  }
+  return std::nullopt;
+}
+
+// Seeds are uint64; SQLite integers are int64. Same bits both ways.
+std::int64_t SeedToDb(std::uint64_t s) { return static_cast<std::int64_t>(s); }
+std::uint64_t SeedFromDb(std::int64_t s) { return static_cast<std::uint64_t>(s); }
+
+}  // namespace
+
+const char* ToString(SweepState s) {
+  switch (s) {
+    case SweepState::kQueued: return "queued";
+    case SweepState::kRunning: return "running";
+    case SweepState::kDone: return "done";
+    case SweepState::kCancelled: return "cancelled";
+    case SweepState::kFailed: return "failed";
+  }
+  return "?";
+}
+
+const char* ToString(TrialPhase p) {
+  switch (p) {
+    case TrialPhase::kQueued: return "queued";
+    case TrialPhase::kLeased: return "leased";
+    case TrialPhase::kDone: return "done";
+    case TrialPhase::kFailed: return "failed";
+  }
+  return "?";
+}
+
+// A cached statement in use: binds parameters in order, steps, reads
+// columns, and is reset (bindings cleared) when it goes out of scope.
+class Stmt {
+ public:
+  Stmt(sqlite3* db, sqlite3_stmt* st, const std::string* path) : db_(db), st_(st), path_(path) {}
+  Stmt(Stmt&& o) noexcept : db_(o.db_), st_(std::exchange(o.st_, nullptr)), path_(o.path_), next_(o.next_),
+                            bind_rc_(o.bind_rc_) {}
+  Stmt(const Stmt&) = delete;
+  Stmt& operator=(const Stmt&) = delete;
+  Stmt& operator=(Stmt&&) = delete;
+  ~Stmt() {
+    if (st_ != nullptr) {
+      sqlite3_reset(st_);
+      sqlite3_clear_bindings(st_);
+    }
+  }
+
+  Stmt& Bind(std::int64_t v) { return Check(sqlite3_bind_int64(st_, ++next_, v)); }
+  Stmt& Bind(int v) { return Bind(static_cast<std::int64_t>(v)); }
+  Stmt& Bind(bool v) { return Bind(static_cast<std::int64_t>(v ? 1 : 0)); }
+  Stmt& Bind(double v) { return Check(sqlite3_bind_double(st_, ++next_, v)); }
+  Stmt& Bind(const std::string& v) {
+    return Check(sqlite3_bind_text(st_, ++next_, v.data(), static_cast<int>(v.size()), SQLITE_TRANSIENT));
+  }
+  Stmt& BindNull() { return Check(sqlite3_bind_null(st_, ++next_)); }
+
+  // True with a row, false when done.
+  Result<bool> Step() {
+    if (bind_rc_ != SQLITE_OK) return SqliteStatus(db_, bind_rc_, *path_);
+    const int rc = sqlite3_step(st_);
+    if (rc == SQLITE_ROW) return true;
+    if (rc == SQLITE_DONE) return false;
+    return SqliteStatus(db_, rc, *path_);
+  }
+  // Runs a statement that returns no rows.
+  Status Run() {
+    Result<bool> r = Step();
+    if (!r.ok()) return r.status();
+    return Status::Ok();
+  }
+  int Changes() const { return sqlite3_changes(db_); }
+
+  bool IsNull(int c) const { return sqlite3_column_type(st_, c) == SQLITE_NULL; }
+  std::int64_t Int(int c) const { return sqlite3_column_int64(st_, c); }
+  double Real(int c) const { return sqlite3_column_double(st_, c); }
+  std::string Text(int c) const {
+    const unsigned char* p = sqlite3_column_text(st_, c);
+    if (p == nullptr) return std::string();
+    return std::string(reinterpret_cast<const char*>(p), static_cast<std::size_t>(sqlite3_column_bytes(st_, c)));
+  }
+
+ private:
+  Stmt& Check(int rc) {
+    if (rc != SQLITE_OK && bind_rc_ == SQLITE_OK) bind_rc_ = rc;
+    return *this;
+  }
+  sqlite3* db_;
+  sqlite3_stmt* st_;
+  const std::string* path_;
+  int next_ = 0;
+  int bind_rc_ = SQLITE_OK;
+};
+
+struct ExperimentStore::Rep {
+  std::string path;
+  sqlite3* db = nullptr;
+  std::mutex mu;  // guards everything below and every use of db
+  std::unordered_map<const char*, sqlite3_stmt*> cache;  // keyed by the SQL literal
+  StoreStats stats;
+
+  ~Rep() {
+    for (auto& [sql, st] : cache) sqlite3_finalize(st);
+    if (db != nullptr) sqlite3_close(db);
+  }
+
+  Result<Stmt> Prepare(const char* sql) {
+    auto it = cache.find(sql);
+    if (it == cache.end()) {
+      sqlite3_stmt* st = nullptr;
+      const int rc = sqlite3_prepare_v3(db, sql, -1, SQLITE_PREPARE_PERSISTENT, &st, nullptr);
+      if (rc != SQLITE_OK) return SqliteStatus(db, rc, path);
+      it = cache.emplace(sql, st).first;
+    }
+    return Stmt(db, it->second, &path);
+  }
+
+  Status Exec(const char* sql) {
+    ASSIGN_OR_RETURN(Stmt st, Prepare(sql));
+    return st.Run();
+  }
+
+  // Operations, called with mu held; errors without the operation's name.
+  Result<std::int64_t> CreateSweep(const std::string& name, const std::string& spec_json, std::int64_t total,
+                                   bool record_telemetry, std::int64_t now_ms);
+  Result<std::int64_t> RegisterWorker(const std::string& name, const std::string& host, int threads,
+                                      std::int64_t now_ms);
+  Status TouchWorker(std::int64_t worker_id, std::int64_t now_ms);
+  Status CheckWorker(std::int64_t worker_id);
+  Result<std::int64_t> ReclaimExpired(std::int64_t now_ms);
+  Result<std::vector<Lease>> Claim(std::int64_t worker_id, int max_trials, std::int64_t lease_ms,
+                                   std::int64_t now_ms);
+  Result<std::vector<Lease>> Heartbeat(std::int64_t worker_id, const std::vector<Lease>& held,
+                                       std::int64_t lease_ms, std::int64_t now_ms);
+  Result<std::vector<ReportStatus>> Report(std::int64_t worker_id, const std::vector<TrialOutcome>& outcomes,
+                                           std::int64_t now_ms, std::int64_t* duplicates);
+  Status Fail(std::int64_t worker_id, std::int64_t sweep_id, std::int64_t index, const std::string& error,
+              int max_attempts, std::int64_t now_ms);
+  Status Release(std::int64_t worker_id, const std::vector<Lease>& leases);
+  Result<std::int64_t> Cancel(std::int64_t sweep_id, std::int64_t now_ms);
+  Status FinishIfComplete(std::int64_t sweep_id, std::int64_t now_ms);
+  Result<SweepState> SweepStateOf(std::int64_t sweep_id);
+  Result<std::vector<SweepInfo>> Sweeps(std::optional<std::int64_t> only);
+  Result<std::vector<TrialRow>> Results(std::int64_t sweep_id);
+  Result<std::vector<std::pair<std::int64_t, std::string>>> CsvChunk(std::int64_t sweep_id, std::int64_t after);
+  Result<TrialState> GetTrial(std::int64_t sweep_id, std::int64_t index);
+  Result<StoreSettings> Settings();
+};
+
+namespace {
+
+// A write transaction. Destroyed before Commit() succeeded, it rolls back;
+// with `durable`, its commit is fsynced (synchronous=FULL for this one).
+class Txn {
+ public:
+  Txn(sqlite3* db, const std::string& path, bool durable) : db_(db), path_(path), durable_(durable) {}
+  Txn(const Txn&) = delete;
+  Txn& operator=(const Txn&) = delete;
+  ~Txn() {
+    if (sqlite3_get_autocommit(db_) == 0) sqlite3_exec(db_, "ROLLBACK", nullptr, nullptr, nullptr);
+    if (durable_) sqlite3_exec(db_, "PRAGMA synchronous = NORMAL", nullptr, nullptr, nullptr);
+  }
+  Status Begin() {
+    if (durable_) RETURN_IF_ERROR(Exec("PRAGMA synchronous = FULL"));
+    return Exec("BEGIN IMMEDIATE");
+  }
+  Status Commit() { return Exec("COMMIT"); }
+
+ private:
+  Status Exec(const char* sql) {
+    const int rc = sqlite3_exec(db_, sql, nullptr, nullptr, nullptr);
+    return rc == SQLITE_OK ? Status::Ok() : SqliteStatus(db_, rc, path_);
+  }
+  sqlite3* db_;
+  const std::string& path_;
+  bool durable_;
+};
+
+Status NoSweep(std::int64_t id) { return Status::NotFound("no sweep " + std::to_string(id)); }
+Status NoWorker(std::int64_t id) {
+  return Status::NotFound("no worker " + std::to_string(id) + " (workers register first)");
+}
+
+TrialRow ReadRow(const Stmt& st, int c) {
+  TrialRow r;
+  r.map = st.Text(c + 0);
+  r.n = static_cast<int>(st.Int(c + 1));
+  r.k = static_cast<int>(st.Int(c + 2));
+  r.algorithm = st.Text(c + 3);
+  r.comm_range = st.Text(c + 4);
+  r.pm = st.Int(c + 5) != 0;
+  r.source = st.Text(c + 6);
+  r.repeat = static_cast<int>(st.Int(c + 7));
+  r.seed = SeedFromDb(st.Int(c + 8));
+  r.idleness = st.Real(c + 9);
+  r.ttf = st.Real(c + 10);
+  r.found = st.Int(c + 11) != 0;
+  return r;
+}
+
+#define VIGIL_ROW_COLUMNS "map, n, k, algorithm, comm_range, pm, source, repeat, seed, idleness, ttf, found"
+#define VIGIL_SWEEP_COLUMNS                                                                        \
+  "s.id, s.name, s.state, s.total, s.created_ms, s.finished_ms, s.record_telemetry, s.spec_json, " \
+  "c.queued, c.leased, c.done, c.failed"
+
+}  // namespace
+
+// ---- writes ----------------------------------------------------------------
+
+Result<std::int64_t> ExperimentStore::Rep::CreateSweep(const std::string& name, const std::string& spec_json,
+                                                       std::int64_t total, bool record_telemetry,
+                                                       std::int64_t now_ms) {
+  if (total < 1) {
+    return Status::InvalidArgument("a sweep needs at least one trial, got " + std::to_string(total));
+  }
+  Txn txn(db, path, /*durable=*/true);
+  RETURN_IF_ERROR(txn.Begin());
+  std::int64_t id = 0;
+  {
+    ASSIGN_OR_RETURN(Stmt st, Prepare("INSERT INTO sweeps (name, spec_json, state, total, created_ms, "
+                                      "record_telemetry) VALUES (?, ?, 'queued', ?, ?, ?)"));
+    RETURN_IF_ERROR(st.Bind(name).Bind(spec_json).Bind(total).Bind(now_ms).Bind(record_telemetry).Run());
+    id = sqlite3_last_insert_rowid(db);
+  }
+  {
+    // One statement generates the indices inside SQLite: about four times
+    // faster than stepping an INSERT per row (87,480 rows in ~0.15 s).
+    ASSIGN_OR_RETURN(Stmt st, Prepare("WITH RECURSIVE i (n) AS (SELECT 0 UNION ALL SELECT n + 1 FROM i "
+                                      "  WHERE n + 1 < ?2) "
+                                      "INSERT INTO trials (sweep_id, idx) SELECT ?1, n FROM i"));
+    RETURN_IF_ERROR(st.Bind(id).Bind(total).Run());
+    if (st.Changes() != total) {
+      return Status::IoError("stored " + std::to_string(st.Changes()) + " of " + std::to_string(total) + " trials");
+    }
+  }
+  {
+    // From here on the trigger on trials keeps the counts.
+    ASSIGN_OR_RETURN(Stmt st, Prepare("INSERT INTO sweep_counts (sweep_id, queued) VALUES (?, ?)"));
+    RETURN_IF_ERROR(st.Bind(id).Bind(total).Run());
+  }
+  RETURN_IF_ERROR(txn.Commit());
+  return id;
+}
+
+Result<std::int64_t> ExperimentStore::Rep::RegisterWorker(const std::string& name, const std::string& host,
+                                                          int threads, std::int64_t now_ms) {
+  Txn txn(db, path, /*durable=*/true);
+  RETURN_IF_ERROR(txn.Begin());
+  ASSIGN_OR_RETURN(Stmt st, Prepare("INSERT INTO workers (name, host, threads, registered_ms, last_seen_ms) "
+                                    "VALUES (?, ?, ?, ?, ?)"));
+  RETURN_IF_ERROR(st.Bind(name).Bind(host).Bind(threads).Bind(now_ms).Bind(now_ms).Run());
+  const std::int64_t id = sqlite3_last_insert_rowid(db);
+  RETURN_IF_ERROR(txn.Commit());
+  return id;
+}
+
+Status ExperimentStore::Rep::TouchWorker(std::int64_t worker_id, std::int64_t now_ms) {
+  ASSIGN_OR_RETURN(Stmt st, Prepare("UPDATE workers SET last_seen_ms = max(last_seen_ms, ?) WHERE id = ?"));
+  RETURN_IF_ERROR(st.Bind(now_ms).Bind(worker_id).Run());
+  if (st.Changes() == 0) return NoWorker(worker_id);
+  return Status::Ok();
+}
+
+Status ExperimentStore::Rep::CheckWorker(std::int64_t worker_id) {
+  ASSIGN_OR_RETURN(Stmt st, Prepare("SELECT 1 FROM workers WHERE id = ?"));
+  ASSIGN_OR_RETURN(bool found, st.Bind(worker_id).Step());
+  if (!found) return NoWorker(worker_id);
+  return Status::Ok();
+}
+
+Result<std::int64_t> ExperimentStore::Rep::ReclaimExpired(std::int64_t now_ms) {
+  ASSIGN_OR_RETURN(Stmt st, Prepare("UPDATE trials SET state = 'queued', "
+                                    "  last_error = 'lease of worker ' || worker_id || ' expired', "
+                                    "  worker_id = NULL, lease_expires_ms = NULL "
+                                    "WHERE state = 'leased' AND lease_expires_ms < ?"));
+  RETURN_IF_ERROR(st.Bind(now_ms).Run());
+  return static_cast<std::int64_t>(st.Changes());
+}
+
+Result<std::vector<Lease>> ExperimentStore::Rep::Claim(std::int64_t worker_id, int max_trials,
+                                                       std::int64_t lease_ms, std::int64_t now_ms) {
+  if (max_trials < 1) return Status::InvalidArgument("max_trials must be >= 1, got " + std::to_string(max_trials));
+  if (lease_ms < 1) return Status::InvalidArgument("lease_ms must be >= 1, got " + std::to_string(lease_ms));
+  Txn txn(db, path, /*durable=*/false);
+  RETURN_IF_ERROR(txn.Begin());
+  RETURN_IF_ERROR(TouchWorker(worker_id, now_ms));
+  ASSIGN_OR_RETURN(std::int64_t expired, ReclaimExpired(now_ms));
+
+  std::vector<std::int64_t> sweeps;
+  {
+    ASSIGN_OR_RETURN(Stmt st, Prepare("SELECT id FROM sweeps WHERE state IN ('queued', 'running') ORDER BY id"));
+    for (;;) {
+      ASSIGN_OR_RETURN(bool row, st.Step());
+      if (!row) break;
+      sweeps.push_back(st.Int(0));
+    }
+  }
+  std::vector<Lease> leases;
+  for (std::int64_t sweep : sweeps) {
+    const int want = max_trials - static_cast<int>(leases.size());
+    if (want <= 0) break;
+    const std::size_t before = leases.size();
+    {
+      ASSIGN_OR_RETURN(Stmt st, Prepare("UPDATE trials SET state = 'leased', worker_id = ?1, "
+                                        "  lease_expires_ms = ?2, attempts = attempts + 1 "
+                                        "WHERE sweep_id = ?3 AND idx IN (SELECT idx FROM trials "
+                                        "  WHERE sweep_id = ?3 AND state = 'queued' ORDER BY idx LIMIT ?4) "
+                                        "RETURNING idx, attempts"));
+      st.Bind(worker_id).Bind(now_ms + lease_ms).Bind(sweep).Bind(want);
+      for (;;) {
+        ASSIGN_OR_RETURN(bool row, st.Step());
+        if (!row) break;
+        leases.push_back(Lease{sweep, st.Int(0), static_cast<int>(st.Int(1))});
+      }
+    }
+    if (leases.size() == before) continue;
+    std::sort(leases.begin() + static_cast<std::ptrdiff_t>(before), leases.end(),
+              [](const Lease& a, const Lease& b) { return a.index < b.index; });
+    ASSIGN_OR_RETURN(Stmt st, Prepare("UPDATE sweeps SET state = 'running' WHERE id = ? AND state = 'queued'"));
+    RETURN_IF_ERROR(st.Bind(sweep).Run());
+  }
+  RETURN_IF_ERROR(txn.Commit());
+  stats.expired_leases += expired;
+  return leases;
+}
+
+Result<std::vector<Lease>> ExperimentStore::Rep::Heartbeat(std::int64_t worker_id, const std::vector<Lease>& held,
+                                                           std::int64_t lease_ms, std::int64_t now_ms) {
+  if (lease_ms < 1) return Status::InvalidArgument("lease_ms must be >= 1, got " + std::to_string(lease_ms));
+  Txn txn(db, path, /*durable=*/false);
+  RETURN_IF_ERROR(txn.Begin());
+  RETURN_IF_ERROR(TouchWorker(worker_id, now_ms));
+  std::vector<Lease> lost;
+  for (const Lease& l : held) {
+    ASSIGN_OR_RETURN(Stmt st, Prepare("UPDATE trials SET lease_expires_ms = ? WHERE sweep_id = ? AND idx = ? "
+                                      "AND state = 'leased' AND worker_id = ? AND attempts = ?"));
+    RETURN_IF_ERROR(st.Bind(now_ms + lease_ms).Bind(l.sweep_id).Bind(l.index).Bind(worker_id).Bind(l.attempt).Run());
+    if (st.Changes() == 0) lost.push_back(l);
+  }
+  RETURN_IF_ERROR(txn.Commit());
+  return lost;
+}
+
+Result<std::vector<ReportStatus>> ExperimentStore::Rep::Report(std::int64_t worker_id,
+                                                               const std::vector<TrialOutcome>& outcomes,
+                                                               std::int64_t now_ms, std::int64_t* duplicates) {
+  Txn txn(db, path, /*durable=*/false);
+  RETURN_IF_ERROR(txn.Begin());
+  RETURN_IF_ERROR(TouchWorker(worker_id, now_ms));
+  std::vector<ReportStatus> out;
+  out.reserve(outcomes.size());
+  std::set<std::int64_t> touched;
+  std::int64_t dups = 0;
+  for (const TrialOutcome& o : outcomes) {
+    {
+      ASSIGN_OR_RETURN(Stmt st, Prepare("UPDATE trials SET state = 'done', worker_id = ?, lease_expires_ms = NULL, "
+                                        "  map = ?, n = ?, k = ?, algorithm = ?, comm_range = ?, pm = ?, "
+                                        "  source = ?, repeat = ?, seed = ?, idleness = ?, ttf = ?, found = ?, "
+                                        "  csv_line = ?, finished_ms = ? "
+                                        "WHERE sweep_id = ? AND idx = ? AND state <> 'done'"));
+      const TrialRow& r = o.row;
+      st.Bind(worker_id).Bind(r.map).Bind(r.n).Bind(r.k).Bind(r.algorithm).Bind(r.comm_range).Bind(r.pm);
+      st.Bind(r.source).Bind(r.repeat).Bind(SeedToDb(r.seed)).Bind(r.idleness).Bind(r.ttf).Bind(r.found);
+      st.Bind(o.csv_line).Bind(now_ms).Bind(o.sweep_id).Bind(o.index);
+      RETURN_IF_ERROR(st.Run());
+      if (st.Changes() == 1) {
+        out.push_back(ReportStatus::kStored);
+        touched.insert(o.sweep_id);
+        continue;
+      }
+    }
+    ASSIGN_OR_RETURN(Stmt st, Prepare("SELECT 1 FROM trials WHERE sweep_id = ? AND idx = ?"));
+    ASSIGN_OR_RETURN(bool exists, st.Bind(o.sweep_id).Bind(o.index).Step());
+    out.push_back(exists ? ReportStatus::kDuplicate : ReportStatus::kUnknown);
+    if (exists) ++dups;
+  }
+  for (std::int64_t sweep : touched) {
+    {
+      ASSIGN_OR_RETURN(Stmt st, Prepare("UPDATE sweeps SET state = 'running' WHERE id = ? AND state = 'queued'"));
+      RETURN_IF_ERROR(st.Bind(sweep).Run());
+    }
+    RETURN_IF_ERROR(FinishIfComplete(sweep, now_ms));
+  }
+  RETURN_IF_ERROR(txn.Commit());
+  *duplicates = dups;
+  return out;
+}
+
+Status ExperimentStore::Rep::Fail(std::int64_t worker_id, std::int64_t sweep_id, std::int64_t index,
+                                  const std::string& error, int max_attempts, std::int64_t now_ms) {
+  if (max_attempts < 1) {
+    return Status::InvalidArgument("max_attempts must be >= 1, got " + std::to_string(max_attempts));
+  }
+  Txn txn(db, path, /*durable=*/false);
+  RETURN_IF_ERROR(txn.Begin());
+  RETURN_IF_ERROR(TouchWorker(worker_id, now_ms));
+  std::string state;
+  std::int64_t holder = 0, attempts = 0;
+  {
+    ASSIGN_OR_RETURN(Stmt st, Prepare("SELECT state, worker_id, attempts FROM trials WHERE sweep_id = ? AND idx = ?"));
+    ASSIGN_OR_RETURN(bool found, st.Bind(sweep_id).Bind(index).Step());
+    if (!found) {
+      return Status::NotFound("no trial " + std::to_string(index) + " in sweep " + std::to_string(sweep_id));
+    }
+    state = st.Text(0);
+    holder = st.IsNull(1) ? 0 : st.Int(1);
+    attempts = st.Int(2);
+  }
+  if (state == "leased" && holder == worker_id) {
+    if (attempts >= max_attempts) {
+      ASSIGN_OR_RETURN(Stmt st, Prepare("UPDATE trials SET state = 'failed', lease_expires_ms = NULL, "
+                                        "  last_error = ?, finished_ms = ? WHERE sweep_id = ? AND idx = ?"));
+      RETURN_IF_ERROR(st.Bind(error).Bind(now_ms).Bind(sweep_id).Bind(index).Run());
+      RETURN_IF_ERROR(FinishIfComplete(sweep_id, now_ms));
+    } else {
+      ASSIGN_OR_RETURN(Stmt st, Prepare("UPDATE trials SET state = 'queued', worker_id = NULL, "
+                                        "  lease_expires_ms = NULL, last_error = ? WHERE sweep_id = ? AND idx = ?"));
+      RETURN_IF_ERROR(st.Bind(error).Bind(sweep_id).Bind(index).Run());
+    }
+  } else if (state != "done") {
+    ASSIGN_OR_RETURN(Stmt st, Prepare("UPDATE trials SET last_error = ? WHERE sweep_id = ? AND idx = ?"));
+    RETURN_IF_ERROR(st.Bind(error).Bind(sweep_id).Bind(index).Run());
+  }
+  return txn.Commit();
+}
+
+Status ExperimentStore::Rep::Release(std::int64_t worker_id, const std::vector<Lease>& leases) {
+  Txn txn(db, path, /*durable=*/false);
+  RETURN_IF_ERROR(txn.Begin());
+  RETURN_IF_ERROR(CheckWorker(worker_id));
+  for (const Lease& l : leases) {
+    ASSIGN_OR_RETURN(Stmt st, Prepare("UPDATE trials SET state = 'queued', worker_id = NULL, "
+                                      "  lease_expires_ms = NULL, attempts = attempts - 1 "
+                                      "WHERE sweep_id = ? AND idx = ? AND state = 'leased' AND worker_id = ? "
+                                      "  AND attempts = ?"));
+    RETURN_IF_ERROR(st.Bind(l.sweep_id).Bind(l.index).Bind(worker_id).Bind(l.attempt).Run());
+  }
+  return txn.Commit();
+}
+
+Result<std::int64_t> ExperimentStore::Rep::Cancel(std::int64_t sweep_id, std::int64_t now_ms) {
+  Txn txn(db, path, /*durable=*/true);
+  RETURN_IF_ERROR(txn.Begin());
+  ASSIGN_OR_RETURN(SweepState state, SweepStateOf(sweep_id));
+  if (state == SweepState::kQueued || state == SweepState::kRunning) {
+    {
+      ASSIGN_OR_RETURN(Stmt st, Prepare("UPDATE sweeps SET state = 'cancelled', finished_ms = ? WHERE id = ?"));
+      RETURN_IF_ERROR(st.Bind(now_ms).Bind(sweep_id).Run());
+    }
+    // An interrupted lease is not a failed attempt.
+    ASSIGN_OR_RETURN(Stmt st, Prepare("UPDATE trials SET state = 'queued', worker_id = NULL, "
+                                      "  lease_expires_ms = NULL, attempts = attempts - 1 "
+                                      "WHERE sweep_id = ? AND state = 'leased'"));
+    RETURN_IF_ERROR(st.Bind(sweep_id).Run());
+  }
+  std::int64_t done = 0;
+  {
+    ASSIGN_OR_RETURN(Stmt st, Prepare("SELECT done FROM sweep_counts WHERE sweep_id = ?"));
+    ASSIGN_OR_RETURN(bool row, st.Bind(sweep_id).Step());
+    if (row) done = st.Int(0);
+  }
+  RETURN_IF_ERROR(txn.Commit());
+  return done;
+}
+
+// A queued, running or failed sweep with nothing queued or leased left is
+// finished: failed if any trial failed for good, otherwise done.
+Status ExperimentStore::Rep::FinishIfComplete(std::int64_t sweep_id, std::int64_t now_ms) {
+  ASSIGN_OR_RETURN(SweepState state, SweepStateOf(sweep_id));
+  if (state == SweepState::kDone || state == SweepState::kCancelled) return Status::Ok();
+  bool open = false, any_failed = false;
+  {
+    ASSIGN_OR_RETURN(Stmt st, Prepare("SELECT queued + leased, failed FROM sweep_counts WHERE sweep_id = ?"));
+    ASSIGN_OR_RETURN(bool row, st.Bind(sweep_id).Step());
+    if (!row) return NoSweep(sweep_id);
+    open = st.Int(0) != 0;
+    any_failed = st.Int(1) != 0;
+  }
+  if (open) return Status::Ok();
+  const SweepState target = any_failed ? SweepState::kFailed : SweepState::kDone;
+  if (target == state) return Status::Ok();
+  ASSIGN_OR_RETURN(Stmt st, Prepare("UPDATE sweeps SET state = ?, finished_ms = ? WHERE id = ?"));
+  return st.Bind(std::string(ToString(target))).Bind(now_ms).Bind(sweep_id).Run();
+}
+
+// ---- reads -----------------------------------------------------------------
+
+Result<SweepState> ExperimentStore::Rep::SweepStateOf(std::int64_t sweep_id) {
+  ASSIGN_OR_RETURN(Stmt st, Prepare("SELECT state FROM sweeps WHERE id = ?"));
+  ASSIGN_OR_RETURN(bool row, st.Bind(sweep_id).Step());
+  if (!row) return NoSweep(sweep_id);
+  std::optional<SweepState> s = ParseSweepState(st.Text(0));
+  if (!s) {
+    return Status::IoError(path + ": sweep " + std::to_string(sweep_id) + " has unknown state '" + st.Text(0) + "'");
+  }
+  return *s;
+}
+
+Result<std::vector<SweepInfo>> ExperimentStore::Rep::Sweeps(std::optional<std::int64_t> only) {
+  std::vector<SweepInfo> out;
+  ASSIGN_OR_RETURN(Stmt st, only ? Prepare("SELECT " VIGIL_SWEEP_COLUMNS " FROM sweeps s "
+                                           "JOIN sweep_counts c ON c.sweep_id = s.id WHERE s.id = ?")
+                                 : Prepare("SELECT " VIGIL_SWEEP_COLUMNS " FROM sweeps s "
+                                           "JOIN sweep_counts c ON c.sweep_id = s.id ORDER BY s.id"));
+  if (only) st.Bind(*only);
+  for (;;) {
+    ASSIGN_OR_RETURN(bool row, st.Step());
+    if (!row) break;
+    SweepInfo s;
+    s.id = st.Int(0);
+    s.name = st.Text(1);
+    std::optional<SweepState> state = ParseSweepState(st.Text(2));
+    if (!state) {
+      return Status::IoError(path + ": sweep " + std::to_string(s.id) + " has unknown state '" + st.Text(2) + "'");
+    }
+    s.state = *state;
+    s.total = st.Int(3);
+    s.created_ms = st.Int(4);
+    s.finished_ms = st.IsNull(5) ? 0 : st.Int(5);
+    s.record_telemetry = st.Int(6) != 0;
+    s.spec_json = st.Text(7);
+    s.queued = st.Int(8);
+    s.leased = st.Int(9);
+    s.done = st.Int(10);
+    s.failed = st.Int(11);
+    out.push_back(std::move(s));
+  }
+  if (only && out.empty()) return NoSweep(*only);
+  return out;
+}
+
+Result<std::vector<TrialRow>> ExperimentStore::Rep::Results(std::int64_t sweep_id) {
+  RETURN_IF_ERROR(SweepStateOf(sweep_id).status());
+  ASSIGN_OR_RETURN(Stmt st, Prepare("SELECT " VIGIL_ROW_COLUMNS " FROM trials "
+                                    "WHERE sweep_id = ? AND state = 'done' ORDER BY idx"));
+  st.Bind(sweep_id);
+  std::vector<TrialRow> rows;
+  for (;;) {
+    ASSIGN_OR_RETURN(bool row, st.Step());
+    if (!row) break;
+    rows.push_back(ReadRow(st, 0));
+  }
+  return rows;
+}
+
+Result<std::vector<std::pair<std::int64_t, std::string>>> ExperimentStore::Rep::CsvChunk(std::int64_t sweep_id,
+                                                                                          std::int64_t after) {
+  ASSIGN_OR_RETURN(Stmt st, Prepare("SELECT idx, csv_line FROM trials WHERE sweep_id = ? AND state = 'done' "
+                                    "AND idx > ? ORDER BY idx LIMIT ?"));
+  st.Bind(sweep_id).Bind(after).Bind(kExportChunk);
+  std::vector<std::pair<std::int64_t, std::string>> lines;
+  for (;;) {
+    ASSIGN_OR_RETURN(bool row, st.Step());
+    if (!row) break;
+    lines.emplace_back(st.Int(0), st.Text(1));
+  }
+  return lines;
+}
+
+Result<TrialState> ExperimentStore::Rep::GetTrial(std::int64_t sweep_id, std::int64_t index) {
+  ASSIGN_OR_RETURN(Stmt st, Prepare("SELECT state, worker_id, lease_expires_ms, attempts, last_error, finished_ms, "
+                                    "csv_line, " VIGIL_ROW_COLUMNS " FROM trials WHERE sweep_id = ? AND idx = ?"));
+  ASSIGN_OR_RETURN(bool row, st.Bind(sweep_id).Bind(index).Step());
+  if (!row) {
+    RETURN_IF_ERROR(SweepStateOf(sweep_id).status());
+    return Status::NotFound("no trial " + std::to_string(index) + " in sweep " + std::to_string(sweep_id));
+  }
+  TrialState t;
+  std::optional<TrialPhase> phase = ParseTrialPhase(st.Text(0));
+  if (!phase) return Status::IoError(path + ": trial has unknown state '" + st.Text(0) + "'");
+  t.state = *phase;
+  t.worker_id = st.IsNull(1) ? 0 : st.Int(1);
+  t.lease_expires_ms = st.IsNull(2) ? 0 : st.Int(2);
+  t.attempts = static_cast<int>(st.Int(3));
+  t.last_error = st.Text(4);
+  t.finished_ms = st.IsNull(5) ? 0 : st.Int(5);
+  if (t.state == TrialPhase::kDone) {
+    t.csv_line = st.Text(6);
+    t.row = ReadRow(st, 7);
+  }
+  return t;
+}
+
+Result<StoreSettings> ExperimentStore::Rep::Settings() {
+  StoreSettings s;
+  s.path = path;
+  ASSIGN_OR_RETURN(s.schema_version, SchemaVersion(db));
+  {
+    ASSIGN_OR_RETURN(Stmt st, Prepare("PRAGMA journal_mode"));
+    ASSIGN_OR_RETURN(bool row, st.Step());
+    if (row) s.journal_mode = st.Text(0);
+  }
+  {
+    ASSIGN_OR_RETURN(Stmt st, Prepare("PRAGMA synchronous"));
+    ASSIGN_OR_RETURN(bool row, st.Step());
+    static const char* const kNames[] = {"off", "normal", "full", "extra"};
+    if (row && st.Int(0) >= 0 && st.Int(0) <= 3) s.synchronous = kNames[st.Int(0)];
+  }
+  {
+    ASSIGN_OR_RETURN(Stmt st, Prepare("PRAGMA foreign_keys"));
+    ASSIGN_OR_RETURN(bool row, st.Step());
+    s.foreign_keys = row && st.Int(0) == 1;
+  }
+  {
+    ASSIGN_OR_RETURN(Stmt st, Prepare("PRAGMA busy_timeout"));
+    ASSIGN_OR_RETURN(bool row, st.Step());
+    if (row) s.busy_timeout_ms = static_cast<int>(st.Int(0));
+  }
+  return s;
+}
+
+// ---- the public face: lock, run, name the operation in errors ---------------
+
+ExperimentStore::ExperimentStore(std::unique_ptr<Rep> rep) : rep_(std::move(rep)) {}
+ExperimentStore::~ExperimentStore() = default;
+
+int ExperimentStore::LatestSchemaVersion() { return SchemaMigrations().back().version; }
+
+Result<std::unique_ptr<ExperimentStore>> ExperimentStore::Open(const std::string& path) {
+  auto fail = [&](const Status& s) { return s.WithPrefix("open " + path + ": "); };
+  namespace fs = std::filesystem;
+  const fs::path parent = fs::path(path).parent_path();
+  if (!parent.empty()) {
+    std::error_code ec;
+    fs::create_directories(parent, ec);
+    if (ec) return fail(Status::IoError("cannot create the folder " + parent.string() + ": " + ec.message()));
+  }
+  auto rep = std::make_unique<Rep>();
+  rep->path = path;
+  const int rc = sqlite3_open_v2(path.c_str(), &rep->db,
+                                 SQLITE_OPEN_READWRITE | SQLITE_OPEN_CREATE | SQLITE_OPEN_NOMUTEX, nullptr);
+  if (rc != SQLITE_OK) return fail(SqliteStatus(rep->db, rc, path));
+  sqlite3_extended_result_codes(rep->db, 1);
+  sqlite3_busy_timeout(rep->db, kBusyTimeoutMs);
+
+  {
+    Result<Stmt> st = rep->Prepare("PRAGMA journal_mode = WAL");
+    if (!st.ok()) return fail(st.status());
+    Result<bool> row = st->Step();
+    if (!row.ok()) return fail(row.status());
+    const std::string mode = row.value() ? st->Text(0) : "";
+    if (mode != "wal") {
+      return fail(Status::IoError("cannot switch the database to WAL (journal mode is '" + mode +
+                                  "'); is it on a file system without shared memory, such as a network share?"));
+    }
+  }
+  // temp_store = MEMORY keeps statement journals in small in-memory chunks;
+  // by default each multi-index UPDATE allocated and freed a 64 KiB buffer,
+  // and that heap churn (brk/trim) cost two thirds of the queue's speed.
+  for (const char* pragma : {"PRAGMA synchronous = NORMAL", "PRAGMA foreign_keys = ON",
+                             "PRAGMA journal_size_limit = 67108864",
+                             "PRAGMA temp_store = MEMORY"}) {
+    Status s = rep->Exec(pragma);
+    if (!s.ok()) return fail(s);
+  }
+  Result<int> version = ApplyMigrations(rep->db, SchemaMigrations(), path, WallClockMs());
+  if (!version.ok()) return fail(version.status());
+  Result<StoreSettings> settings = rep->Settings();
+  if (!settings.ok()) return fail(settings.status());
+  if (!settings->foreign_keys) {
+    return fail(Status::IoError("this SQLite library does not enforce foreign keys"));
+  }
+  return std::unique_ptr<ExperimentStore>(new ExperimentStore(std::move(rep)));
+}
+
+Result<std::int64_t> ExperimentStore::CreateSweep(const std::string& name, const std::string& spec_json,
+                                                  std::int64_t total_trials, bool record_telemetry,
+                                                  std::int64_t now_ms) {
+  std::lock_guard<std::mutex> lock(rep_->mu);
+  Result<std::int64_t> r = rep_->CreateSweep(name, spec_json, total_trials, record_telemetry, now_ms);
+  if (!r.ok()) return r.status().WithPrefix("create sweep: ");
+  return r;
+}
+
+Result<std::int64_t> ExperimentStore::RegisterWorker(const std::string& name, const std::string& host, int threads,
+                                                     std::int64_t now_ms) {
+  std::lock_guard<std::mutex> lock(rep_->mu);
+  Result<std::int64_t> r = rep_->RegisterWorker(name, host, threads, now_ms);
+  if (!r.ok()) return r.status().WithPrefix("register worker: ");
+  return r;
+}
+
+Status ExperimentStore::TouchWorker(std::int64_t worker_id, std::int64_t now_ms) {
+  std::lock_guard<std::mutex> lock(rep_->mu);
+  return rep_->TouchWorker(worker_id, now_ms).WithPrefix("touch worker: ");
+}
+
+Result<std::vector<Lease>> ExperimentStore::Claim(std::int64_t worker_id, int max_trials, std::int64_t lease_ms,
+                                                  std::int64_t now_ms) {
+  std::lock_guard<std::mutex> lock(rep_->mu);
+  Result<std::vector<Lease>> r = rep_->Claim(worker_id, max_trials, lease_ms, now_ms);
+  if (!r.ok()) return r.status().WithPrefix("claim: ");
+  return r;
+}
+
+Result<std::vector<Lease>> ExperimentStore::Heartbeat(std::int64_t worker_id, const std::vector<Lease>& held,
+                                                      std::int64_t lease_ms, std::int64_t now_ms) {
+  std::lock_guard<std::mutex> lock(rep_->mu);
+  Result<std::vector<Lease>> r = rep_->Heartbeat(worker_id, held, lease_ms, now_ms);
+  if (!r.ok()) return r.status().WithPrefix("heartbeat: ");
+  return r;
+}
+
+Result<std::vector<ReportStatus>> ExperimentStore::Report(std::int64_t worker_id,
+                                                          const std::vector<TrialOutcome>& outcomes,
+                                                          std::int64_t now_ms) {
+  if (outcomes.empty()) return std::vector<ReportStatus>();
+  std::lock_guard<std::mutex> lock(rep_->mu);
+  std::int64_t duplicates = 0;
+  Result<std::vector<ReportStatus>> r = rep_->Report(worker_id, outcomes, now_ms, &duplicates);
+  if (!r.ok()) return r.status().WithPrefix("report: ");
+  rep_->stats.duplicate_reports += duplicates;
+  return r;
+}
+
+Status ExperimentStore::Fail(std::int64_t worker_id, std::int64_t sweep_id, std::int64_t index,
+                             const std::string& error, int max_attempts, std::int64_t now_ms) {
+  std::lock_guard<std::mutex> lock(rep_->mu);
+  return rep_->Fail(worker_id, sweep_id, index, error, max_attempts, now_ms).WithPrefix("fail: ");
+}
+
+Status ExperimentStore::Release(std::int64_t worker_id, const std::vector<Lease>& leases) {
+  std::lock_guard<std::mutex> lock(rep_->mu);
+  return rep_->Release(worker_id, leases).WithPrefix("release: ");
+}
+
+Result<std::int64_t> ExperimentStore::Cancel(std::int64_t sweep_id, std::int64_t now_ms) {
+  std::lock_guard<std::mutex> lock(rep_->mu);
+  Result<std::int64_t> r = rep_->Cancel(sweep_id, now_ms);
+  if (!r.ok()) return r.status().WithPrefix("cancel: ");
+  return r;
+}
+
+Result<SweepInfo> ExperimentStore::GetSweep(std::int64_t sweep_id) {
+  std::lock_guard<std::mutex> lock(rep_->mu);
+  Result<std::vector<SweepInfo>> r = rep_->Sweeps(sweep_id);
+  if (!r.ok()) return r.status().WithPrefix("get sweep: ");
+  return std::move(r.value().front());
+}
+
+Result<std::vector<SweepInfo>> ExperimentStore::ListSweeps() {
+  std::lock_guard<std::mutex> lock(rep_->mu);
+  Result<std::vector<SweepInfo>> r = rep_->Sweeps(std::nullopt);
+  if (!r.ok()) return r.status().WithPrefix("list sweeps: ");
+  return r;
+}
+
+Result<std::vector<TrialRow>> ExperimentStore::Results(std::int64_t sweep_id) {
+  std::lock_guard<std::mutex> lock(rep_->mu);
+  Result<std::vector<TrialRow>> r = rep_->Results(sweep_id);
+  if (!r.ok()) return r.status().WithPrefix("results: ");
+  return r;
+}
+
+Status ExperimentStore::ForEachCsvLine(std::int64_t sweep_id,
+                                       const std::function<bool(const std::string& line)>& line) {
+  {
+    std::lock_guard<std::mutex> lock(rep_->mu);
+    Status s = rep_->SweepStateOf(sweep_id).status();
+    if (!s.ok()) return s.WithPrefix("export: ");
+  }
+  std::int64_t after = -1;
+  for (;;) {
+    std::vector<std::pair<std::int64_t, std::string>> chunk;
+    {
+      std::lock_guard<std::mutex> lock(rep_->mu);
+      Result<std::vector<std::pair<std::int64_t, std::string>>> r = rep_->CsvChunk(sweep_id, after);
+      if (!r.ok()) return r.status().WithPrefix("export: ");
+      chunk = std::move(r.value());
+    }
+    for (const auto& [idx, text] : chunk) {
+      if (!line(text)) return Status::Ok();
+    }
+    if (chunk.size() < static_cast<std::size_t>(kExportChunk)) return Status::Ok();
+    after = chunk.back().first;
+  }
+}
+
+Result<TrialState> ExperimentStore::GetTrial(std::int64_t sweep_id, std::int64_t index) {
+  std::lock_guard<std::mutex> lock(rep_->mu);
+  Result<TrialState> r = rep_->GetTrial(sweep_id, index);
+  if (!r.ok()) return r.status().WithPrefix("get trial: ");
+  return r;
+}
+
+StoreStats ExperimentStore::Stats() {
+  std::lock_guard<std::mutex> lock(rep_->mu);
+  return rep_->stats;
+}
+
+Result<StoreSettings> ExperimentStore::Settings() {
+  std::lock_guard<std::mutex> lock(rep_->mu);
+  Result<StoreSettings> r = rep_->Settings();
+  if (!r.ok()) return r.status().WithPrefix("settings: ");
+  return r;
+}
+
+}  // namespace vigil

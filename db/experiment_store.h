@@ -1,0 +1,185 @@
+// ExperimentStore: vigild's durable experiment queue and result table, in
+// one SQLite file (docs/STORAGE.md has the schema and the state diagram).
+//
+// A sweep is accepted atomically: CreateSweep stores the sweep and all of
+// its trials, queued, or stores nothing. Workers Claim queued trials under
+// time-limited leases, extend them with Heartbeat, and Report results; a
+// lease that expires returns its trial to the queue. The first result
+// reported for a trial is stored and the trial is done; any later report of
+// it is a duplicate, ignored and returned as such so the caller can log it.
+// A committed call is never lost when vigild crashes; a call that had not
+// committed left no trace, so its trials are simply run again.
+//
+// Only vigild opens the file, and one ExperimentStore per process. Every
+// method is thread-safe (one connection behind an internal mutex), returns
+// errors as values and never throws. SQLite errors become a Status that
+// names the operation ("claim: database is locked"); a full disk, a
+// read-only file or an I/O error is Status::IoError, the failed call has
+// changed nothing, and the store keeps serving reads and recovers by itself
+// once the disk is writable again. Times are milliseconds since the Unix
+// epoch, passed in by the caller.
+#pragma once
+
+#include <cstdint>
+#include <functional>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "core/status.h"
+#include "core/trial_table.h"
+
+namespace vigil {
+
+enum class SweepState { kQueued, kRunning, kDone, kCancelled, kFailed };
+enum class TrialPhase { kQueued, kLeased, kDone, kFailed };
+
+// "queued", "running", ...: the words stored in the database.
+const char* ToString(SweepState s);
+const char* ToString(TrialPhase p);
+
+// A trial handed to a worker; `attempt` counts leases of this trial (1 for
+// the first) and tells a worker's stale lease from its current one.
+struct Lease {
+  std::int64_t sweep_id = 0;
+  std::int64_t index = 0;
+  int attempt = 0;
+  bool operator==(const Lease&) const = default;
+};
+
+// One finished trial as a worker reports it; csv_line is TrialCsvLine's
+// output (with its '\n'), kept verbatim for export.
+struct TrialOutcome {
+  std::int64_t sweep_id = 0;
+  std::int64_t index = 0;
+  TrialRow row;
+  std::string csv_line;
+};
+
+enum class ReportStatus {
+  kStored,     // the trial's result: stored, the trial is done
+  kDuplicate,  // the trial already had a result; nothing changed
+  kUnknown,    // no such sweep or trial index
+};
+
+struct SweepInfo {
+  std::int64_t id = 0;
+  std::string name;
+  SweepState state = SweepState::kQueued;
+  std::int64_t total = 0;
+  std::int64_t queued = 0, leased = 0, done = 0, failed = 0;  // trials in each phase
+  std::int64_t created_ms = 0;
+  std::int64_t finished_ms = 0;  // 0 while queued or running
+  bool record_telemetry = false;
+  std::string spec_json;
+};
+
+struct TrialState {
+  TrialPhase state = TrialPhase::kQueued;
+  std::int64_t worker_id = 0;         // leased: the holder; done/failed: who finished it; else 0
+  std::int64_t lease_expires_ms = 0;  // leased only
+  int attempts = 0;                   // leases granted so far
+  std::string last_error;             // the latest failure or expired lease, "" if none
+  std::int64_t finished_ms = 0;       // done or failed
+  std::optional<TrialRow> row;        // done only
+  std::string csv_line;               // done only
+};
+
+// Counters since Open.
+struct StoreStats {
+  std::int64_t expired_leases = 0;     // leases returned to the queue by Claim
+  std::int64_t duplicate_reports = 0;  // reports of trials that were already done
+};
+
+// What the open connection is actually running with (for vigild's startup
+// log and for tests): read back from SQLite, not from the code's intent.
+struct StoreSettings {
+  std::string path;
+  int schema_version = 0;
+  std::string journal_mode;  // "wal"
+  std::string synchronous;   // "normal" or "full"
+  bool foreign_keys = false;
+  int busy_timeout_ms = 0;
+};
+
+class ExperimentStore {
+ public:
+  // Opens or creates the database at `path` (its folder too), switches it to
+  // WAL, and applies the schema migrations it lacks. A database written by a
+  // newer vigil (a schema version this code does not know) is refused.
+  static Result<std::unique_ptr<ExperimentStore>> Open(const std::string& path);
+  // The schema version this code creates and understands.
+  static int LatestSchemaVersion();
+
+  ~ExperimentStore();
+  ExperimentStore(const ExperimentStore&) = delete;
+  ExperimentStore& operator=(const ExperimentStore&) = delete;
+
+  // Stores the sweep and its trials 0..total_trials-1, queued; returns the
+  // sweep id. One transaction: on any failure nothing is stored.
+  Result<std::int64_t> CreateSweep(const std::string& name, const std::string& spec_json,
+                                   std::int64_t total_trials, bool record_telemetry, std::int64_t now_ms);
+
+  Result<std::int64_t> RegisterWorker(const std::string& name, const std::string& host, int threads,
+                                      std::int64_t now_ms);
+  Status TouchWorker(std::int64_t worker_id, std::int64_t now_ms);  // NotFound if unknown
+
+  // Returns expired leases to the queue, then leases up to max_trials queued
+  // trials of queued or running sweeps (oldest sweep first, lowest index
+  // first) to the worker until now_ms + lease_ms. Empty when nothing is
+  // queued.
+  Result<std::vector<Lease>> Claim(std::int64_t worker_id, int max_trials, std::int64_t lease_ms,
+                                   std::int64_t now_ms);
+
+  // Extends the leases in `held` that this worker still holds to now_ms +
+  // lease_ms (a lease whose time ran out still counts until the next Claim
+  // returns it to the queue); returns the others — expired, re-leased, done,
+  // released or cancelled — which the worker should drop.
+  Result<std::vector<Lease>> Heartbeat(std::int64_t worker_id, const std::vector<Lease>& held,
+                                       std::int64_t lease_ms, std::int64_t now_ms);
+
+  // Stores results, one transaction for the batch, one status per outcome
+  // in order. A trial that is not done yet takes the result whoever leased
+  // it (trials are deterministic), even after its sweep was cancelled.
+  Result<std::vector<ReportStatus>> Report(std::int64_t worker_id, const std::vector<TrialOutcome>& outcomes,
+                                           std::int64_t now_ms);
+
+  // A trial this worker holds failed: it is queued again, or failed for good
+  // once it has had max_attempts leases. A trial the worker no longer holds
+  // only gets last_error (unless done); its state is not touched.
+  Status Fail(std::int64_t worker_id, std::int64_t sweep_id, std::int64_t index, const std::string& error,
+              int max_attempts, std::int64_t now_ms);
+
+  // Gives back leases this worker holds without running them: queued again,
+  // and the lease is not counted as an attempt. Others are ignored.
+  Status Release(std::int64_t worker_id, const std::vector<Lease>& leases);
+
+  // Stops handing out the sweep's trials and returns how many are done. A
+  // queued or running sweep becomes cancelled; its leased trials return to
+  // the queue (their workers learn it at the next Heartbeat). Stored results
+  // stay. Cancelling a finished sweep changes nothing.
+  Result<std::int64_t> Cancel(std::int64_t sweep_id, std::int64_t now_ms);
+
+  Result<SweepInfo> GetSweep(std::int64_t sweep_id);
+  Result<std::vector<SweepInfo>> ListSweeps();  // by id
+
+  // The done trials' rows, in index order.
+  Result<std::vector<TrialRow>> Results(std::int64_t sweep_id);
+  // Calls `line` with each done trial's CSV line in index order until it
+  // returns false. The lines are read in chunks and the store is not locked
+  // while `line` runs, so it may call the store; a trial that becomes done
+  // during the export may or may not be included.
+  Status ForEachCsvLine(std::int64_t sweep_id, const std::function<bool(const std::string& line)>& line);
+  Result<TrialState> GetTrial(std::int64_t sweep_id, std::int64_t index);
+
+  StoreStats Stats();
+  Result<StoreSettings> Settings();
+
+ private:
+  struct Rep;
+  explicit ExperimentStore(std::unique_ptr<Rep> rep);
+  std::unique_ptr<Rep> rep_;
+};
+
+}  // namespace vigil

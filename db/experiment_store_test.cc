@@ -1,0 +1,942 @@
+#include "db/experiment_store.h"
+
+#include <gtest/gtest.h>
+#include <signal.h>
+#include <sqlite3.h>
+#include <sys/mount.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <atomic>
+#include <cerrno>
+#include <chrono>
+#include <cstdio>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+#include <set>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "db/migrations.h"
+
+namespace vigil {
+namespace {
+
+namespace fs = std::filesystem;
+
+::testing::AssertionResult Contains(const std::string& s, const std::string& part) {
+  if (s.find(part) != std::string::npos) return ::testing::AssertionSuccess();
+  return ::testing::AssertionFailure() << "\"" << s << "\" does not contain \"" << part << "\"";
+}
+
+// A result that encodes its own index, so any stored row can be checked.
+TrialRow RowFor(std::int64_t idx, int variant = 0) {
+  TrialRow r;
+  r.map = "cumberland";
+  r.n = 12;
+  r.k = static_cast<int>(idx % 13);
+  r.algorithm = variant == 0 ? "pso" : "ecoli";
+  r.comm_range = idx % 2 == 0 ? "4" : "global";
+  r.pm = idx % 3 == 0;
+  r.source = "open";
+  r.repeat = static_cast<int>(idx);
+  r.seed = 0xF000000000000000ULL + static_cast<std::uint64_t>(idx);  // high bit set: survives int64 storage
+  r.idleness = 10.25 + static_cast<double>(idx) + variant;
+  r.ttf = 100.0 + static_cast<double>(idx);
+  r.found = idx % 5 != 0;
+  return r;
+}
+
+std::string CsvFor(std::int64_t idx, int variant = 0) {
+  return "cumberland,12,pso," + std::to_string(idx) + ",v" + std::to_string(variant) + ",\"a,b\"\n";
+}
+
+TrialOutcome OutcomeFor(std::int64_t sweep, std::int64_t idx, int variant = 0) {
+  return TrialOutcome{sweep, idx, RowFor(idx, variant), CsvFor(idx, variant)};
+}
+
+bool SameRow(const TrialRow& a, const TrialRow& b) {
+  return a.map == b.map && a.n == b.n && a.k == b.k && a.algorithm == b.algorithm && a.comm_range == b.comm_range &&
+         a.pm == b.pm && a.source == b.source && a.repeat == b.repeat && a.seed == b.seed &&
+         a.idleness == b.idleness && a.ttf == b.ttf && a.found == b.found;
+}
+
+// Direct access to the file, for fault injection and for checks the API
+// does not offer.
+class RawDb {
+ public:
+  explicit RawDb(const std::string& path) { sqlite3_open(path.c_str(), &db_); }
+  ~RawDb() { sqlite3_close(db_); }
+  void Exec(const std::string& sql) {
+    char* err = nullptr;
+    const int rc = sqlite3_exec(db_, sql.c_str(), nullptr, nullptr, &err);
+    EXPECT_EQ(rc, SQLITE_OK) << sql << ": " << (err ? err : "");
+    sqlite3_free(err);
+  }
+  long long Int(const std::string& sql) {
+    sqlite3_stmt* st = nullptr;
+    EXPECT_EQ(sqlite3_prepare_v2(db_, sql.c_str(), -1, &st, nullptr), SQLITE_OK) << sql;
+    long long v = -1;
+    if (st != nullptr && sqlite3_step(st) == SQLITE_ROW) v = sqlite3_column_int64(st, 0);
+    sqlite3_finalize(st);
+    return v;
+  }
+  std::string Text(const std::string& sql) {
+    sqlite3_stmt* st = nullptr;
+    EXPECT_EQ(sqlite3_prepare_v2(db_, sql.c_str(), -1, &st, nullptr), SQLITE_OK) << sql;
+    std::string v;
+    if (st != nullptr && sqlite3_step(st) == SQLITE_ROW) {
+      const unsigned char* p = sqlite3_column_text(st, 0);
+      if (p != nullptr) v = reinterpret_cast<const char*>(p);
+    }
+    sqlite3_finalize(st);
+    return v;
+  }
+  sqlite3* get() { return db_; }
+
+ private:
+  sqlite3* db_ = nullptr;
+};
+
+// The sweeps whose kept counts differ from the trial rows they count
+// ("" when all agree). Every test checks this at its end.
+std::string CountMismatches(const std::string& path) {
+  RawDb raw(path);
+  if (raw.Int("SELECT count(*) FROM sqlite_master WHERE name = 'sweep_counts'") != 1) return "";  // not a vigil file
+  const char* kCount = "(SELECT count(*) FROM trials t WHERE t.sweep_id = c.sweep_id AND t.state = '";
+  const std::string sql = std::string("SELECT group_concat(sweep_id) FROM sweep_counts c WHERE ") + "queued <> " +
+                          kCount + "queued') OR leased <> " + kCount + "leased') OR done <> " + kCount +
+                          "done') OR failed <> " + kCount + "failed')";
+  std::string bad = raw.Text(sql);
+  if (raw.Int("SELECT count(*) FROM sweeps WHERE id NOT IN (SELECT sweep_id FROM sweep_counts)") != 0) {
+    bad += " (sweeps without counts)";
+  }
+  return bad;
+}
+
+class StoreTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
+    dir_ = fs::temp_directory_path() /
+           ("vigil_db_test_" + std::to_string(getpid()) + "_" + info->test_suite_name() + "_" + info->name());
+    fs::remove_all(dir_);
+    path_ = (dir_ / "state" / "vigil.db").string();  // the folder does not exist yet: Open creates it
+  }
+  void TearDown() override {
+    if (fs::exists(path_)) {
+      EXPECT_EQ(CountMismatches(path_), "") << "kept counts drifted from the trial rows";
+    }
+    std::error_code ec;
+    fs::remove_all(dir_, ec);
+  }
+
+  std::unique_ptr<ExperimentStore> OpenStore() {
+    Result<std::unique_ptr<ExperimentStore>> s = ExperimentStore::Open(path_);
+    EXPECT_TRUE(s.ok()) << s.status().message();
+    return s.ok() ? std::move(s.value()) : nullptr;
+  }
+
+  static std::int64_t MustCreate(ExperimentStore& s, std::int64_t total, std::int64_t now = 1000,
+                                 const std::string& name = "sweep") {
+    Result<std::int64_t> id = s.CreateSweep(name, R"({"name":")" + name + R"("})", total, false, now);
+    EXPECT_TRUE(id.ok()) << id.status().message();
+    return id.ok() ? id.value() : -1;
+  }
+  static std::int64_t MustRegister(ExperimentStore& s, const std::string& name, std::int64_t now = 1000) {
+    Result<std::int64_t> id = s.RegisterWorker(name, "host-" + name, 2, now);
+    EXPECT_TRUE(id.ok()) << id.status().message();
+    return id.ok() ? id.value() : -1;
+  }
+  static std::vector<Lease> MustClaim(ExperimentStore& s, std::int64_t worker, int max, std::int64_t lease_ms,
+                                      std::int64_t now) {
+    Result<std::vector<Lease>> r = s.Claim(worker, max, lease_ms, now);
+    EXPECT_TRUE(r.ok()) << r.status().message();
+    return r.ok() ? r.value() : std::vector<Lease>();
+  }
+  static std::vector<ReportStatus> MustReport(ExperimentStore& s, std::int64_t worker,
+                                              const std::vector<TrialOutcome>& o, std::int64_t now) {
+    Result<std::vector<ReportStatus>> r = s.Report(worker, o, now);
+    EXPECT_TRUE(r.ok()) << r.status().message();
+    return r.ok() ? r.value() : std::vector<ReportStatus>();
+  }
+  static SweepInfo MustGet(ExperimentStore& s, std::int64_t id) {
+    Result<SweepInfo> r = s.GetSweep(id);
+    EXPECT_TRUE(r.ok()) << r.status().message();
+    return r.ok() ? r.value() : SweepInfo();
+  }
+
+  fs::path dir_;
+  std::string path_;
+};
+
+// ---- opening and migrations -------------------------------------------------
+
+TEST_F(StoreTest, MigratesNewFileAndReopensIdempotently) {
+  {
+    auto store = OpenStore();
+    ASSERT_TRUE(store);
+    Result<StoreSettings> st = store->Settings();
+    ASSERT_TRUE(st.ok()) << st.status().message();
+    EXPECT_EQ(st->schema_version, ExperimentStore::LatestSchemaVersion());
+    MustCreate(*store, 3);
+  }
+  EXPECT_TRUE(fs::exists(path_));
+  for (int i = 0; i < 2; ++i) {
+    auto store = OpenStore();
+    ASSERT_TRUE(store);
+    Result<std::vector<SweepInfo>> all = store->ListSweeps();
+    ASSERT_TRUE(all.ok());
+    ASSERT_EQ(all->size(), 1u);
+    EXPECT_EQ(all->front().queued, 3);
+  }
+  RawDb raw(path_);
+  EXPECT_EQ(raw.Int("SELECT count(*) FROM schema_version"), ExperimentStore::LatestSchemaVersion());
+  EXPECT_EQ(raw.Int("SELECT max(version) FROM schema_version"), ExperimentStore::LatestSchemaVersion());
+}
+
+TEST_F(StoreTest, RefusesDatabaseFromNewerVersion) {
+  { ASSERT_TRUE(OpenStore()); }
+  const int newer = ExperimentStore::LatestSchemaVersion() + 1;
+  {
+    RawDb raw(path_);
+    raw.Exec("INSERT INTO schema_version (version, applied_ms) VALUES (" + std::to_string(newer) + ", 0)");
+  }
+  Result<std::unique_ptr<ExperimentStore>> s = ExperimentStore::Open(path_);
+  ASSERT_FALSE(s.ok());
+  EXPECT_TRUE(Contains(s.status().message(), path_));
+  EXPECT_TRUE(Contains(s.status().message(), "schema version " + std::to_string(newer) + " is newer"));
+  EXPECT_TRUE(Contains(s.status().message(), "newer vigild"));
+}
+
+TEST_F(StoreTest, RefusesForeignDatabase) {
+  fs::create_directories(fs::path(path_).parent_path());
+  {
+    RawDb raw(path_);
+    raw.Exec("CREATE TABLE photos (id INTEGER PRIMARY KEY)");
+  }
+  Result<std::unique_ptr<ExperimentStore>> s = ExperimentStore::Open(path_);
+  ASSERT_FALSE(s.ok());
+  EXPECT_TRUE(Contains(s.status().message(), "not a vigil database"));
+}
+
+TEST_F(StoreTest, EachMigrationIsItsOwnTransaction) {
+  fs::create_directories(dir_);
+  RawDb raw((dir_ / "m.db").string());
+  const std::vector<Migration> broken = {{1, "CREATE TABLE a (x)"},
+                                         {2, "CREATE TABLE b (x); CREATE TABLE c (x) oops"}};
+  Result<int> r = ApplyMigrations(raw.get(), broken, "m.db", 0);
+  ASSERT_FALSE(r.ok());
+  EXPECT_TRUE(Contains(r.status().message(), "migration 2: "));
+  ASSERT_TRUE(SchemaVersion(raw.get()).ok());
+  EXPECT_EQ(SchemaVersion(raw.get()).value(), 1);
+  EXPECT_EQ(raw.Int("SELECT count(*) FROM sqlite_master WHERE name = 'a'"), 1);
+  EXPECT_EQ(raw.Int("SELECT count(*) FROM sqlite_master WHERE name = 'b'"), 0);  // rolled back with 2
+
+  const std::vector<Migration> fixed = {{1, "CREATE TABLE a (x)"}, {2, "CREATE TABLE b (x); CREATE TABLE c (x)"}};
+  r = ApplyMigrations(raw.get(), fixed, "m.db", 0);
+  ASSERT_TRUE(r.ok()) << r.status().message();
+  EXPECT_EQ(r.value(), 2);
+  EXPECT_EQ(raw.Int("SELECT count(*) FROM sqlite_master WHERE name IN ('b', 'c')"), 2);
+}
+
+TEST_F(StoreTest, RunsWithWalAndForeignKeys) {
+  auto store = OpenStore();
+  ASSERT_TRUE(store);
+  Result<StoreSettings> st = store->Settings();
+  ASSERT_TRUE(st.ok()) << st.status().message();
+  EXPECT_EQ(st->journal_mode, "wal");
+  EXPECT_TRUE(st->foreign_keys);
+  EXPECT_EQ(st->synchronous, "normal");
+  EXPECT_GT(st->busy_timeout_ms, 0);
+  EXPECT_EQ(st->path, path_);
+  RawDb raw(path_);  // WAL is a property of the file, visible to any connection
+  EXPECT_EQ(raw.Text("PRAGMA journal_mode"), "wal");
+}
+
+TEST_F(StoreTest, OpenNamesAFolderItCannotCreate) {
+  fs::create_directories(dir_);
+  std::ofstream(dir_ / "plain-file") << "x";
+  Result<std::unique_ptr<ExperimentStore>> s = ExperimentStore::Open((dir_ / "plain-file" / "vigil.db").string());
+  ASSERT_FALSE(s.ok());
+  EXPECT_EQ(s.status().code(), Status::Code::kIoError);
+  EXPECT_TRUE(Contains(s.status().message(), "cannot create the folder"));
+}
+
+// ---- sweeps -----------------------------------------------------------------
+
+TEST_F(StoreTest, CreatesPaperSizedSweepInOneTransaction) {
+  auto store = OpenStore();
+  ASSERT_TRUE(store);
+  const auto t0 = std::chrono::steady_clock::now();
+  Result<std::int64_t> id = store->CreateSweep("paper", R"({"name":"paper"})", 87480, true, 5000);
+  const auto t1 = std::chrono::steady_clock::now();
+  ASSERT_TRUE(id.ok()) << id.status().message();
+  SweepInfo s = MustGet(*store, id.value());
+  const auto t2 = std::chrono::steady_clock::now();
+  EXPECT_EQ(s.name, "paper");
+  EXPECT_EQ(s.spec_json, R"({"name":"paper"})");
+  EXPECT_EQ(s.state, SweepState::kQueued);
+  EXPECT_EQ(s.total, 87480);
+  EXPECT_EQ(s.queued, 87480);
+  EXPECT_EQ(s.leased + s.done + s.failed, 0);
+  EXPECT_EQ(s.created_ms, 5000);
+  EXPECT_EQ(s.finished_ms, 0);
+  EXPECT_TRUE(s.record_telemetry);
+  using ms = std::chrono::duration<double, std::milli>;
+  // Reported, not asserted: budgets are measured by bench/.
+  std::cout << "[ info ] CreateSweep(87480): " << ms(t1 - t0).count()
+            << " ms; GetSweep counts: " << ms(t2 - t1).count() << " ms\n";
+}
+
+TEST_F(StoreTest, FailedCreateSweepStoresNothing) {
+  { ASSERT_TRUE(OpenStore()); }
+  {
+    RawDb raw(path_);
+    raw.Exec("CREATE TRIGGER fail_midway BEFORE INSERT ON trials WHEN NEW.idx = 4321 "
+             "BEGIN SELECT RAISE(ABORT, 'injected failure'); END");
+  }
+  auto store = OpenStore();
+  ASSERT_TRUE(store);
+  Result<std::int64_t> id = store->CreateSweep("doomed", "{}", 10000, false, 1000);
+  ASSERT_FALSE(id.ok());
+  EXPECT_TRUE(Contains(id.status().message(), "create sweep: "));
+  EXPECT_TRUE(Contains(id.status().message(), "injected failure"));
+  Result<std::vector<SweepInfo>> all = store->ListSweeps();
+  ASSERT_TRUE(all.ok());
+  EXPECT_TRUE(all->empty());
+  {
+    RawDb raw(path_);
+    EXPECT_EQ(raw.Int("SELECT count(*) FROM sweeps"), 0);
+    EXPECT_EQ(raw.Int("SELECT count(*) FROM trials"), 0);
+    raw.Exec("DROP TRIGGER fail_midway");
+  }
+  // The store is not left broken: the same call now succeeds.
+  const std::int64_t ok = MustCreate(*store, 10000);
+  EXPECT_EQ(MustGet(*store, ok).queued, 10000);
+}
+
+TEST_F(StoreTest, RefusesEmptySweep) {
+  auto store = OpenStore();
+  ASSERT_TRUE(store);
+  Result<std::int64_t> id = store->CreateSweep("empty", "{}", 0, false, 1000);
+  ASSERT_FALSE(id.ok());
+  EXPECT_EQ(id.status().code(), Status::Code::kInvalidArgument);
+  EXPECT_TRUE(Contains(id.status().message(), "at least one trial"));
+}
+
+TEST_F(StoreTest, NotFoundErrorsAreClear) {
+  auto store = OpenStore();
+  ASSERT_TRUE(store);
+  const std::int64_t s = MustCreate(*store, 2);
+  Result<SweepInfo> g = store->GetSweep(99);
+  ASSERT_FALSE(g.ok());
+  EXPECT_EQ(g.status().code(), Status::Code::kNotFound);
+  EXPECT_EQ(g.status().message(), "get sweep: no sweep 99");
+  Result<TrialState> t = store->GetTrial(s, 2);
+  ASSERT_FALSE(t.ok());
+  EXPECT_EQ(t.status().message(), "get trial: no trial 2 in sweep " + std::to_string(s));
+  EXPECT_EQ(store->Results(99).status().code(), Status::Code::kNotFound);
+  EXPECT_EQ(store->Cancel(99, 1).status().code(), Status::Code::kNotFound);
+  Result<std::vector<Lease>> c = store->Claim(42, 1, 1000, 1000);
+  ASSERT_FALSE(c.ok());
+  EXPECT_TRUE(Contains(c.status().message(), "claim: no worker 42"));
+  EXPECT_EQ(store->TouchWorker(42, 1).code(), Status::Code::kNotFound);
+}
+
+// ---- the queue ----------------------------------------------------------------
+
+TEST_F(StoreTest, ClaimsOldestSweepLowestIndexFirst) {
+  auto store = OpenStore();
+  ASSERT_TRUE(store);
+  const std::int64_t a = MustCreate(*store, 4, 1000, "a");
+  const std::int64_t b = MustCreate(*store, 4, 2000, "b");
+  const std::int64_t w = MustRegister(*store, "w");
+  std::vector<Lease> l = MustClaim(*store, w, 3, 10000, 3000);
+  ASSERT_EQ(l.size(), 3u);
+  for (int i = 0; i < 3; ++i) EXPECT_EQ(l[i], (Lease{a, i, 1}));
+  EXPECT_EQ(MustGet(*store, a).state, SweepState::kRunning);
+  EXPECT_EQ(MustGet(*store, b).state, SweepState::kQueued);
+
+  l = MustClaim(*store, w, 3, 10000, 3000);  // the rest of a, then b
+  ASSERT_EQ(l.size(), 3u);
+  EXPECT_EQ(l[0], (Lease{a, 3, 1}));
+  EXPECT_EQ(l[1], (Lease{b, 0, 1}));
+  EXPECT_EQ(l[2], (Lease{b, 1, 1}));
+  EXPECT_EQ(MustGet(*store, b).state, SweepState::kRunning);
+  Result<TrialState> t = store->GetTrial(b, 1);
+  ASSERT_TRUE(t.ok());
+  EXPECT_EQ(t->state, TrialPhase::kLeased);
+  EXPECT_EQ(t->worker_id, w);
+  EXPECT_EQ(t->lease_expires_ms, 13000);
+  EXPECT_EQ(t->attempts, 1);
+  EXPECT_FALSE(t->row.has_value());
+  EXPECT_EQ(MustGet(*store, a).leased, 4);
+}
+
+TEST_F(StoreTest, ExpiredLeaseIsReleasedAndResultStoredExactlyOnce) {
+  auto store = OpenStore();
+  ASSERT_TRUE(store);
+  const std::int64_t s = MustCreate(*store, 1);
+  const std::int64_t w1 = MustRegister(*store, "w1");
+  const std::int64_t w2 = MustRegister(*store, "w2");
+
+  std::vector<Lease> l1 = MustClaim(*store, w1, 10, 1000, 10000);  // expires at 11000
+  ASSERT_EQ(l1.size(), 1u);
+  EXPECT_TRUE(MustClaim(*store, w2, 10, 1000, 10500).empty());    // still held
+  std::vector<Lease> l2 = MustClaim(*store, w2, 10, 1000, 11001);  // expired: re-leased to w2
+  ASSERT_EQ(l2.size(), 1u);
+  EXPECT_EQ(l2[0], (Lease{s, 0, 2}));
+  EXPECT_EQ(store->Stats().expired_leases, 1);
+
+  // w1 learns at its heartbeat that the trial is no longer its own.
+  Result<std::vector<Lease>> lost = store->Heartbeat(w1, l1, 1000, 11100);
+  ASSERT_TRUE(lost.ok()) << lost.status().message();
+  EXPECT_EQ(lost.value(), l1);
+  Result<TrialState> t = store->GetTrial(s, 0);
+  ASSERT_TRUE(t.ok());
+  EXPECT_EQ(t->worker_id, w2);
+  EXPECT_TRUE(Contains(t->last_error, "lease of worker " + std::to_string(w1) + " expired"));
+
+  // Both report; the first to arrive is stored, the other changes nothing.
+  EXPECT_EQ(MustReport(*store, w2, {OutcomeFor(s, 0, 2)}, 11200), std::vector<ReportStatus>{ReportStatus::kStored});
+  EXPECT_EQ(MustReport(*store, w1, {OutcomeFor(s, 0, 1)}, 11300),
+            std::vector<ReportStatus>{ReportStatus::kDuplicate});
+  EXPECT_EQ(store->Stats().duplicate_reports, 1);
+  t = store->GetTrial(s, 0);
+  ASSERT_TRUE(t.ok());
+  EXPECT_EQ(t->state, TrialPhase::kDone);
+  EXPECT_EQ(t->worker_id, w2);
+  EXPECT_EQ(t->finished_ms, 11200);
+  ASSERT_TRUE(t->row.has_value());
+  EXPECT_TRUE(SameRow(*t->row, RowFor(0, 2)));
+  EXPECT_EQ(t->csv_line, CsvFor(0, 2));
+  SweepInfo info = MustGet(*store, s);
+  EXPECT_EQ(info.state, SweepState::kDone);
+  EXPECT_EQ(info.done, 1);
+  EXPECT_EQ(info.finished_ms, 11200);
+}
+
+TEST_F(StoreTest, LateWorkerReportingFirstWinsToo) {
+  auto store = OpenStore();
+  ASSERT_TRUE(store);
+  const std::int64_t s = MustCreate(*store, 1);
+  const std::int64_t w1 = MustRegister(*store, "w1");
+  const std::int64_t w2 = MustRegister(*store, "w2");
+  ASSERT_EQ(MustClaim(*store, w1, 1, 1000, 0).size(), 1u);
+  ASSERT_EQ(MustClaim(*store, w2, 1, 1000, 5000).size(), 1u);
+  // The expired holder finishes first: trials are deterministic, so its
+  // result is as good as any.
+  EXPECT_EQ(MustReport(*store, w1, {OutcomeFor(s, 0, 1)}, 5100), std::vector<ReportStatus>{ReportStatus::kStored});
+  EXPECT_EQ(MustReport(*store, w2, {OutcomeFor(s, 0, 2)}, 5200),
+            std::vector<ReportStatus>{ReportStatus::kDuplicate});
+  Result<std::vector<TrialRow>> rows = store->Results(s);
+  ASSERT_TRUE(rows.ok());
+  ASSERT_EQ(rows->size(), 1u);
+  EXPECT_TRUE(SameRow(rows->front(), RowFor(0, 1)));
+  Result<std::vector<Lease>> lost = store->Heartbeat(w2, {Lease{s, 0, 2}}, 1000, 5300);
+  ASSERT_TRUE(lost.ok());
+  EXPECT_EQ(lost->size(), 1u);  // done: drop it
+}
+
+TEST_F(StoreTest, ReportClassifiesEveryOutcome) {
+  auto store = OpenStore();
+  ASSERT_TRUE(store);
+  const std::int64_t s = MustCreate(*store, 3);
+  const std::int64_t w = MustRegister(*store, "w");
+  ASSERT_EQ(MustClaim(*store, w, 3, 1000, 0).size(), 3u);
+  std::vector<ReportStatus> r = MustReport(
+      *store, w, {OutcomeFor(s, 0), OutcomeFor(s, 0, 1), OutcomeFor(s, 7), OutcomeFor(s + 1, 0), OutcomeFor(s, 2)},
+      100);
+  EXPECT_EQ(r, (std::vector<ReportStatus>{ReportStatus::kStored, ReportStatus::kDuplicate, ReportStatus::kUnknown,
+                                          ReportStatus::kUnknown, ReportStatus::kStored}));
+  SweepInfo info = MustGet(*store, s);
+  EXPECT_EQ(info.done, 2);
+  EXPECT_EQ(info.leased, 1);
+  EXPECT_EQ(info.state, SweepState::kRunning);
+  Result<std::vector<ReportStatus>> bad = store->Report(999, {OutcomeFor(s, 1)}, 100);
+  ASSERT_FALSE(bad.ok());
+  EXPECT_EQ(bad.status().code(), Status::Code::kNotFound);
+  EXPECT_EQ(MustGet(*store, s).done, 2);  // nothing of the refused batch is stored
+}
+
+TEST_F(StoreTest, HeartbeatExtendsOnlyLeasesStillHeld) {
+  auto store = OpenStore();
+  ASSERT_TRUE(store);
+  const std::int64_t s = MustCreate(*store, 2);
+  const std::int64_t w = MustRegister(*store, "w");
+  const std::int64_t other = MustRegister(*store, "other");
+  std::vector<Lease> held = MustClaim(*store, w, 2, 1000, 0);
+  ASSERT_EQ(held.size(), 2u);
+  ASSERT_TRUE(store->Release(w, {held[1]}).ok());
+  Result<std::vector<Lease>> lost = store->Heartbeat(w, held, 1000, 900);
+  ASSERT_TRUE(lost.ok());
+  EXPECT_EQ(lost.value(), std::vector<Lease>{held[1]});  // released: not extended
+  EXPECT_EQ(store->GetTrial(s, 0)->lease_expires_ms, 1900);
+  std::vector<Lease> l = MustClaim(*store, other, 2, 1000, 1500);  // trial 0 still held
+  ASSERT_EQ(l.size(), 1u);
+  EXPECT_EQ(l[0].index, 1);
+  // A lease whose time ran out but which nobody took yet can still be kept.
+  lost = store->Heartbeat(w, {held[0]}, 1000, 1950);
+  ASSERT_TRUE(lost.ok());
+  EXPECT_TRUE(lost->empty());
+  EXPECT_EQ(store->GetTrial(s, 0)->lease_expires_ms, 2950);
+}
+
+TEST_F(StoreTest, FailRequeuesUntilMaxAttemptsThenFailsTrialAndSweep) {
+  auto store = OpenStore();
+  ASSERT_TRUE(store);
+  const std::int64_t s = MustCreate(*store, 2);
+  const std::int64_t w = MustRegister(*store, "w");
+  const std::int64_t other = MustRegister(*store, "other");
+  std::vector<Lease> l = MustClaim(*store, w, 2, 1000, 0);
+  ASSERT_EQ(l.size(), 2u);
+  ASSERT_TRUE(store->Report(w, {OutcomeFor(s, 1)}, 10).ok());
+
+  ASSERT_TRUE(store->Fail(w, s, 0, "segfault in PSO", 2, 20).ok());
+  Result<TrialState> t = store->GetTrial(s, 0);
+  ASSERT_TRUE(t.ok());
+  EXPECT_EQ(t->state, TrialPhase::kQueued);
+  EXPECT_EQ(t->attempts, 1);
+  EXPECT_EQ(t->last_error, "segfault in PSO");
+
+  l = MustClaim(*store, w, 2, 1000, 30);
+  ASSERT_EQ(l.size(), 1u);
+  EXPECT_EQ(l[0], (Lease{s, 0, 2}));
+  // A worker that does not hold the lease cannot fail it.
+  ASSERT_TRUE(store->Fail(other, s, 0, "stale", 2, 35).ok());
+  EXPECT_EQ(store->GetTrial(s, 0)->state, TrialPhase::kLeased);
+  ASSERT_TRUE(store->Fail(w, s, 0, "segfault again", 2, 40).ok());
+  t = store->GetTrial(s, 0);
+  EXPECT_EQ(t->state, TrialPhase::kFailed);
+  EXPECT_EQ(t->attempts, 2);
+  EXPECT_EQ(t->last_error, "segfault again");
+  EXPECT_EQ(t->finished_ms, 40);
+  SweepInfo info = MustGet(*store, s);
+  EXPECT_EQ(info.state, SweepState::kFailed);
+  EXPECT_EQ(info.failed, 1);
+  EXPECT_EQ(info.done, 1);
+  EXPECT_EQ(info.finished_ms, 40);
+  EXPECT_TRUE(MustClaim(*store, w, 2, 1000, 50).empty());
+  EXPECT_EQ(store->Fail(w, s, 0, "x", 0, 60).code(), Status::Code::kInvalidArgument);
+  EXPECT_EQ(store->Fail(w, s, 9, "x", 2, 60).code(), Status::Code::kNotFound);
+
+  // A result that still arrives (from an earlier, expired lease) is taken:
+  // the trial is done after all and so is the sweep.
+  EXPECT_EQ(MustReport(*store, other, {OutcomeFor(s, 0)}, 70), std::vector<ReportStatus>{ReportStatus::kStored});
+  info = MustGet(*store, s);
+  EXPECT_EQ(info.state, SweepState::kDone);
+  EXPECT_EQ(info.failed, 0);
+  EXPECT_EQ(info.finished_ms, 70);
+}
+
+TEST_F(StoreTest, ReleaseRequeuesWithoutCountingAnAttempt) {
+  auto store = OpenStore();
+  ASSERT_TRUE(store);
+  const std::int64_t s = MustCreate(*store, 3);
+  const std::int64_t w = MustRegister(*store, "w");
+  const std::int64_t other = MustRegister(*store, "other");
+  std::vector<Lease> l = MustClaim(*store, w, 3, 1000, 0);
+  ASSERT_EQ(l.size(), 3u);
+  ASSERT_TRUE(store->Release(other, l).ok());  // not other's: ignored
+  EXPECT_EQ(MustGet(*store, s).leased, 3);
+  ASSERT_TRUE(store->Release(w, {l[0], l[2]}).ok());
+  SweepInfo info = MustGet(*store, s);
+  EXPECT_EQ(info.queued, 2);
+  EXPECT_EQ(info.leased, 1);
+  Result<TrialState> t = store->GetTrial(s, 2);
+  EXPECT_EQ(t->state, TrialPhase::kQueued);
+  EXPECT_EQ(t->attempts, 0);
+  EXPECT_EQ(t->worker_id, 0);
+  l = MustClaim(*store, other, 3, 1000, 10);
+  ASSERT_EQ(l.size(), 2u);
+  EXPECT_EQ(l[0], (Lease{s, 0, 1}));
+  EXPECT_EQ(store->Release(12345, l).code(), Status::Code::kNotFound);
+}
+
+TEST_F(StoreTest, CancelStopsClaimsAndCountsDoneTrials) {
+  auto store = OpenStore();
+  ASSERT_TRUE(store);
+  const std::int64_t s = MustCreate(*store, 10);
+  const std::int64_t next = MustCreate(*store, 2, 2000, "next");
+  const std::int64_t w = MustRegister(*store, "w");
+  std::vector<Lease> l = MustClaim(*store, w, 4, 1000, 0);
+  ASSERT_EQ(l.size(), 4u);
+  ASSERT_TRUE(store->Report(w, {OutcomeFor(s, 0), OutcomeFor(s, 1), OutcomeFor(s, 2)}, 10).ok());
+
+  Result<std::int64_t> done = store->Cancel(s, 20);
+  ASSERT_TRUE(done.ok()) << done.status().message();
+  EXPECT_EQ(done.value(), 3);
+  SweepInfo info = MustGet(*store, s);
+  EXPECT_EQ(info.state, SweepState::kCancelled);
+  EXPECT_EQ(info.finished_ms, 20);
+  EXPECT_EQ(info.done, 3);
+  EXPECT_EQ(info.leased, 0);  // the running trial went back to the queue...
+  EXPECT_EQ(info.queued, 7);  // ...which nobody takes from any more
+  std::vector<Lease> after = MustClaim(*store, w, 10, 1000, 30);
+  ASSERT_EQ(after.size(), 2u);
+  EXPECT_EQ(after[0].sweep_id, next);
+
+  Result<std::vector<Lease>> lost = store->Heartbeat(w, {l[3]}, 1000, 40);
+  ASSERT_TRUE(lost.ok());
+  EXPECT_EQ(lost.value(), std::vector<Lease>{l[3]});
+  // A result that arrives anyway is kept; the sweep stays cancelled.
+  EXPECT_EQ(MustReport(*store, w, {OutcomeFor(s, 3)}, 50), std::vector<ReportStatus>{ReportStatus::kStored});
+  EXPECT_EQ(MustGet(*store, s).state, SweepState::kCancelled);
+  done = store->Cancel(s, 60);
+  ASSERT_TRUE(done.ok());
+  EXPECT_EQ(done.value(), 4);
+  EXPECT_EQ(MustGet(*store, s).finished_ms, 20);
+  Result<std::vector<TrialRow>> rows = store->Results(s);
+  ASSERT_TRUE(rows.ok());
+  EXPECT_EQ(rows->size(), 4u);
+
+  // Cancelling a finished sweep changes nothing.
+  ASSERT_TRUE(store->Report(w, {OutcomeFor(next, 0), OutcomeFor(next, 1)}, 70).ok());
+  EXPECT_EQ(MustGet(*store, next).state, SweepState::kDone);
+  done = store->Cancel(next, 80);
+  ASSERT_TRUE(done.ok());
+  EXPECT_EQ(done.value(), 2);
+  EXPECT_EQ(MustGet(*store, next).state, SweepState::kDone);
+}
+
+TEST_F(StoreTest, SweepGoesQueuedRunningDone) {
+  auto store = OpenStore();
+  ASSERT_TRUE(store);
+  const std::int64_t s = MustCreate(*store, 5);
+  const std::int64_t w = MustRegister(*store, "w");
+  EXPECT_EQ(MustGet(*store, s).state, SweepState::kQueued);
+  std::vector<Lease> l = MustClaim(*store, w, 5, 1000, 100);
+  EXPECT_EQ(MustGet(*store, s).state, SweepState::kRunning);
+  std::vector<TrialOutcome> out;
+  for (const Lease& x : l) out.push_back(OutcomeFor(s, x.index));
+  ASSERT_TRUE(store->Report(w, {out.begin(), out.begin() + 4}, 200).ok());
+  EXPECT_EQ(MustGet(*store, s).state, SweepState::kRunning);
+  EXPECT_EQ(MustGet(*store, s).finished_ms, 0);
+  ASSERT_TRUE(store->Report(w, {out.back()}, 300).ok());
+  SweepInfo info = MustGet(*store, s);
+  EXPECT_EQ(info.state, SweepState::kDone);
+  EXPECT_EQ(info.done, 5);
+  EXPECT_EQ(info.finished_ms, 300);
+}
+
+TEST_F(StoreTest, ListSweepsCountsEachSweep) {
+  auto store = OpenStore();
+  ASSERT_TRUE(store);
+  const std::int64_t a = MustCreate(*store, 5, 1, "a");
+  const std::int64_t b = MustCreate(*store, 3, 2, "b");
+  const std::int64_t w = MustRegister(*store, "w");
+  ASSERT_EQ(MustClaim(*store, w, 6, 1000, 10).size(), 6u);
+  ASSERT_TRUE(store->Report(w, {OutcomeFor(a, 0), OutcomeFor(b, 0)}, 20).ok());
+  Result<std::vector<SweepInfo>> all = store->ListSweeps();
+  ASSERT_TRUE(all.ok());
+  ASSERT_EQ(all->size(), 2u);
+  EXPECT_EQ(all.value()[0].id, a);
+  EXPECT_EQ(all.value()[0].name, "a");
+  EXPECT_EQ(all.value()[0].done, 1);
+  EXPECT_EQ(all.value()[0].leased, 4);
+  EXPECT_EQ(all.value()[1].id, b);
+  EXPECT_EQ(all.value()[1].done, 1);
+  EXPECT_EQ(all.value()[1].queued, 2);
+}
+
+// ---- results ------------------------------------------------------------------
+
+TEST_F(StoreTest, ExportsCsvLinesInIndexOrderInChunks) {
+  auto store = OpenStore();
+  ASSERT_TRUE(store);
+  const std::int64_t n = 2500;  // more than one export chunk
+  const std::int64_t s = MustCreate(*store, n);
+  const std::int64_t w = MustRegister(*store, "w");
+  ASSERT_EQ(MustClaim(*store, w, static_cast<int>(n), 100000, 0).size(), static_cast<std::size_t>(n));
+  std::vector<TrialOutcome> out;
+  for (std::int64_t i = n - 1; i >= 0; --i) {
+    if (i != 1234) out.push_back(OutcomeFor(s, (i * 7919) % n));  // scrambled order, one missing
+  }
+  ASSERT_TRUE(store->Report(w, out, 10).ok());
+  std::vector<std::string> lines;
+  ASSERT_TRUE(store->ForEachCsvLine(s, [&](const std::string& line) {
+                     lines.push_back(line);
+                     return true;
+                   }).ok());
+  ASSERT_EQ(lines.size(), static_cast<std::size_t>(n - 1));
+  const std::int64_t missing = (1234 * 7919) % n;
+  for (std::int64_t i = 0, k = 0; i < n; ++i) {
+    if (i == missing) continue;
+    ASSERT_EQ(lines[static_cast<std::size_t>(k++)], CsvFor(i)) << i;
+  }
+  Result<std::vector<TrialRow>> rows = store->Results(s);
+  ASSERT_TRUE(rows.ok());
+  ASSERT_EQ(rows->size(), static_cast<std::size_t>(n - 1));
+  EXPECT_TRUE(SameRow(rows.value()[0], RowFor(0)));
+  EXPECT_EQ(rows.value()[1].seed, 0xF000000000000001ULL);
+
+  int calls = 0;
+  ASSERT_TRUE(store->ForEachCsvLine(s, [&](const std::string&) { return ++calls < 10; }).ok());
+  EXPECT_EQ(calls, 10);
+  // The callback may use the store.
+  ASSERT_TRUE(store->ForEachCsvLine(s, [&](const std::string&) { return store->GetSweep(s).ok() && false; }).ok());
+  EXPECT_EQ(store->ForEachCsvLine(77, [](const std::string&) { return true; }).code(), Status::Code::kNotFound);
+}
+
+TEST_F(StoreTest, ReopenedStoreKeepsEverything) {
+  std::int64_t s = 0, w = 0;
+  {
+    auto store = OpenStore();
+    ASSERT_TRUE(store);
+    s = MustCreate(*store, 6);
+    w = MustRegister(*store, "w");
+    ASSERT_EQ(MustClaim(*store, w, 6, 1000, 0).size(), 6u);
+    ASSERT_TRUE(store->Report(w, {OutcomeFor(s, 0), OutcomeFor(s, 4)}, 10).ok());
+    ASSERT_TRUE(store->Fail(w, s, 1, "boom", 1, 20).ok());
+    ASSERT_TRUE(store->Fail(w, s, 2, "flaky", 3, 20).ok());
+  }
+  auto store = OpenStore();
+  ASSERT_TRUE(store);
+  SweepInfo info = MustGet(*store, s);
+  EXPECT_EQ(info.state, SweepState::kRunning);
+  EXPECT_EQ(info.done, 2);
+  EXPECT_EQ(info.failed, 1);
+  EXPECT_EQ(info.queued, 1);
+  EXPECT_EQ(info.leased, 2);
+  Result<TrialState> t = store->GetTrial(s, 4);
+  ASSERT_TRUE(t.ok());
+  ASSERT_TRUE(t->row.has_value());
+  EXPECT_TRUE(SameRow(*t->row, RowFor(4)));
+  EXPECT_EQ(t->csv_line, CsvFor(4));
+  EXPECT_EQ(store->GetTrial(s, 1)->last_error, "boom");
+  EXPECT_EQ(store->GetTrial(s, 3)->worker_id, w);
+  // The worker is still known and can carry on.
+  ASSERT_TRUE(store->TouchWorker(w, 30).ok());
+  EXPECT_EQ(MustClaim(*store, w, 6, 1000, 40).size(), 1u);
+}
+
+TEST_F(StoreTest, ConcurrentWorkersNeverShareATrial) {
+  auto store = OpenStore();
+  ASSERT_TRUE(store);
+  const std::int64_t total = 3000;
+  const std::int64_t s = MustCreate(*store, total);
+  std::atomic<int> errors{0}, stored{0}, duplicates{0};
+  std::vector<std::thread> threads;
+  for (int i = 0; i < 4; ++i) {
+    std::string name = "w";
+    name += std::to_string(i);
+    const std::int64_t w = MustRegister(*store, name);
+    threads.emplace_back([&, w] {
+      for (;;) {
+        Result<std::vector<Lease>> l = store->Claim(w, 37, 600000, 1000);
+        if (!l.ok()) {
+          ++errors;
+          return;
+        }
+        if (l->empty()) return;
+        std::vector<TrialOutcome> out;
+        for (const Lease& x : l.value()) out.push_back(OutcomeFor(x.sweep_id, x.index));
+        Result<std::vector<ReportStatus>> r = store->Report(w, out, 1000);
+        if (!r.ok()) {
+          ++errors;
+          return;
+        }
+        for (ReportStatus st : r.value()) (st == ReportStatus::kStored ? stored : duplicates)++;
+      }
+    });
+  }
+  for (std::thread& t : threads) t.join();
+  EXPECT_EQ(errors.load(), 0);
+  EXPECT_EQ(stored.load(), total);
+  EXPECT_EQ(duplicates.load(), 0);
+  SweepInfo info = MustGet(*store, s);
+  EXPECT_EQ(info.done, total);
+  EXPECT_EQ(info.state, SweepState::kDone);
+}
+
+// ---- failures of the process and of the disk --------------------------------
+
+// Runs a worker in a child process that claims and reports in a loop and
+// writes each index to a pipe once the Report call that stored it has
+// returned (committed). Once `kill_after` indices have arrived, waits
+// `delay_us` (to land the kill at a different point of the claim/report
+// cycle each time) and kills the child with SIGKILL. Returns the indices the
+// child announced.
+std::set<std::int64_t> RunWorkerAndKill(const std::string& path, std::int64_t worker, std::size_t kill_after,
+                                        int delay_us, std::int64_t clock_start) {
+  std::set<std::int64_t> announced;
+  int fds[2];
+  if (pipe(fds) != 0) {
+    ADD_FAILURE() << "pipe: " << std::strerror(errno);
+    return announced;
+  }
+  std::cout.flush();
+  const pid_t pid = fork();
+  if (pid < 0) {
+    ADD_FAILURE() << "fork: " << std::strerror(errno);
+    return announced;
+  }
+  if (pid == 0) {
+    close(fds[0]);
+    Result<std::unique_ptr<ExperimentStore>> opened = ExperimentStore::Open(path);
+    if (!opened.ok()) _exit(2);
+    ExperimentStore& store = *opened.value();
+    for (std::int64_t now = clock_start;; ++now) {
+      Result<std::vector<Lease>> l = store.Claim(worker, 20, 60000, now);
+      if (!l.ok()) _exit(3);
+      if (l->empty()) _exit(0);
+      std::vector<TrialOutcome> out;
+      for (const Lease& x : l.value()) out.push_back(OutcomeFor(x.sweep_id, x.index));
+      if (!store.Report(worker, out, now).ok()) _exit(4);
+      std::string msg;
+      for (const Lease& x : l.value()) msg += std::to_string(x.index) + "\n";
+      if (write(fds[1], msg.data(), msg.size()) != static_cast<ssize_t>(msg.size())) _exit(5);
+    }
+  }
+  close(fds[1]);
+  std::string pending;
+  bool killed = false;
+  char buf[4096];
+  for (;;) {
+    const ssize_t got = read(fds[0], buf, sizeof buf);
+    if (got <= 0) break;
+    pending.append(buf, static_cast<std::size_t>(got));
+    std::size_t nl;
+    while ((nl = pending.find('\n')) != std::string::npos) {
+      announced.insert(std::stoll(pending.substr(0, nl)));
+      pending.erase(0, nl + 1);
+    }
+    if (!killed && announced.size() >= kill_after) {
+      if (delay_us > 0) std::this_thread::sleep_for(std::chrono::microseconds(delay_us));
+      kill(pid, SIGKILL);
+      killed = true;
+    }
+  }
+  close(fds[0]);
+  int status = 0;
+  EXPECT_EQ(waitpid(pid, &status, 0), pid);
+  EXPECT_TRUE(WIFSIGNALED(status) && WTERMSIG(status) == SIGKILL)
+      << "the child was not killed: it ended by itself with status " << status;
+  return announced;
+}
+
+// vigild killed at arbitrary moments, three times: every result the child
+// saw committed is there, nothing is half-stored, and the sweep then
+// completes with exactly one result per trial.
+TEST_F(StoreTest, KilledProcessLosesNoCommittedResult) {
+  const std::int64_t total = 20000;
+  std::int64_t s = 0, w = 0;
+  {
+    auto store = OpenStore();
+    ASSERT_TRUE(store);
+    s = MustCreate(*store, total);
+    w = MustRegister(*store, "doomed");
+  }
+  std::set<std::int64_t> announced;
+  const int delays_us[] = {0, 1700, 3300};
+  for (int round = 0; round < 3; ++round) {
+    std::set<std::int64_t> got =
+        RunWorkerAndKill(path_, w, 1000, delays_us[round], 2000 + 1000 * static_cast<std::int64_t>(round));
+    ASSERT_GE(got.size(), 1000u);
+    announced.insert(got.begin(), got.end());
+
+    auto store = OpenStore();
+    ASSERT_TRUE(store);
+    for (std::int64_t idx : announced) {
+      Result<TrialState> t = store->GetTrial(s, idx);
+      ASSERT_TRUE(t.ok()) << t.status().message();
+      ASSERT_EQ(t->state, TrialPhase::kDone) << "announced result " << idx << " was lost";
+      ASSERT_TRUE(SameRow(*t->row, RowFor(idx)));
+      ASSERT_EQ(t->csv_line, CsvFor(idx));
+    }
+    SweepInfo info = MustGet(*store, s);
+    EXPECT_GE(info.done, static_cast<std::int64_t>(announced.size()));
+    // At most one batch per kill committed without being announced.
+    EXPECT_LE(info.done, static_cast<std::int64_t>(announced.size()) + 20 * (round + 1));
+    EXPECT_EQ(info.queued + info.leased + info.done + info.failed, total);
+    EXPECT_EQ(CountMismatches(path_), "");
+    Result<std::vector<TrialRow>> rows = store->Results(s);
+    ASSERT_TRUE(rows.ok());
+    ASSERT_EQ(static_cast<std::int64_t>(rows->size()), info.done);
+    for (const TrialRow& r : rows.value()) ASSERT_TRUE(SameRow(r, RowFor(r.repeat))) << r.repeat;
+    std::cout << "[ info ] round " << round << ": killed after " << got.size() << " announced results; "
+              << info.done << " stored in all, " << info.leased << " leased by the dead worker\n";
+  }
+
+  // The dead worker's leases expire and its trials run again.
+  auto store = OpenStore();
+  ASSERT_TRUE(store);
+  const std::int64_t w2 = MustRegister(*store, "survivor", 100000);
+  for (;;) {
+    std::vector<Lease> l = MustClaim(*store, w2, 500, 60000, 100000);
+    if (l.empty()) break;
+    std::vector<TrialOutcome> out;
+    for (const Lease& x : l) out.push_back(OutcomeFor(x.sweep_id, x.index));
+    for (ReportStatus r : MustReport(*store, w2, out, 100000)) ASSERT_EQ(r, ReportStatus::kStored);
+  }
+  SweepInfo info = MustGet(*store, s);
+  EXPECT_EQ(info.state, SweepState::kDone);
+  EXPECT_EQ(info.done, total);
+  EXPECT_EQ(store->Stats().duplicate_reports, 0);
+}
+
+// A full disk, for real: a small tmpfs, filled up. Mounting needs root; as
+// root chmod cannot make a folder read-only, so this is the way to get a
+// genuine write failure. Skipped without the privilege.
+TEST_F(StoreTest, FullDiskIsIoErrorReadsWorkAndStoreRecovers) {
+  const fs::path mnt = dir_ / "small";
+  fs::create_directories(mnt);
+  if (mount("tmpfs", mnt.c_str(), "tmpfs", 0, "size=16m") != 0) {
+    GTEST_SKIP() << "cannot mount a small tmpfs (needs root): " << std::strerror(errno);
+  }
+  struct Unmount {
+    fs::path p;
+    ~Unmount() { umount2(p.c_str(), MNT_DETACH); }
+  } unmount{mnt};
+  const std::string db = (mnt / "vigil.db").string();
+  const fs::path filler = mnt / "filler";
+  {
+    Result<std::unique_ptr<ExperimentStore>> opened = ExperimentStore::Open(db);
+    ASSERT_TRUE(opened.ok()) << opened.status().message();
+    ExperimentStore& store = *opened.value();
+    const std::int64_t s = MustCreate(store, 100);
+    const std::int64_t w = MustRegister(store, "w");
+    ASSERT_EQ(MustClaim(store, w, 10, 60000, 2000).size(), 10u);
+    ASSERT_TRUE(store.Report(w, {OutcomeFor(s, 0), OutcomeFor(s, 1)}, 2000).ok());
+
+    {
+      std::FILE* f = std::fopen(filler.c_str(), "wb");
+      ASSERT_NE(f, nullptr);
+      std::vector<char> block(1 << 16, 'x');
+      while (std::fwrite(block.data(), 1, block.size(), f) == block.size()) {
+      }
+      std::fclose(f);
+    }
+    Result<std::int64_t> big = store.CreateSweep("big", "{}", 50000, false, 3000);
+    ASSERT_FALSE(big.ok());
+    EXPECT_EQ(big.status().code(), Status::Code::kIoError);
+    EXPECT_TRUE(Contains(big.status().message(), "create sweep: "));
+    EXPECT_TRUE(Contains(big.status().message(), "disk is full"));
+    std::cout << "[ info ] " << big.status().message() << "\n";
+
+    // Reads still work and see the state before the failure.
+    SweepInfo info = MustGet(store, s);
+    EXPECT_EQ(info.done, 2);
+    EXPECT_EQ(info.leased, 8);
+    Result<std::vector<SweepInfo>> all = store.ListSweeps();
+    ASSERT_TRUE(all.ok()) << all.status().message();
+    EXPECT_EQ(all->size(), 1u);
+    ASSERT_TRUE(store.Results(s).ok());
+
+    // Space returns: the same store, with no reopen, works again.
+    fs::remove(filler);
+    Result<std::int64_t> again = store.CreateSweep("big", "{}", 50000, false, 4000);
+    ASSERT_TRUE(again.ok()) << again.status().message();
+    EXPECT_EQ(MustGet(store, again.value()).queued, 50000);
+    ASSERT_TRUE(store.Report(w, {OutcomeFor(s, 2)}, 4000).ok());
+    EXPECT_EQ(MustGet(store, s).done, 3);
+  }
+  EXPECT_EQ(CountMismatches(db), "");
+}
+
+}  // namespace
+}  // namespace vigil

@@ -1,0 +1,212 @@
+// Migrations are plain SQL text compiled into vigild, so a binary and the
+// schema it expects can never disagree, and a fresh file and an upgraded one
+// go through exactly the same scripts. Version bookkeeping is a table, not
+// PRAGMA user_version, so each applied step has a row saying when.
+#include "db/migrations.h"
+
+#include <sqlite3.h>
+
+#include "db/sqlite_status.h"
+
+namespace vigil {
+namespace {
+
+// Version 1: sweeps, their trials (queue state and result in one row, so a
+// result and the end of its lease are a single row update), workers, and
+// per-sweep counts of trials by state.
+// Trial seeds are stored as the int64 with the same bits as the uint64 seed.
+constexpr const char* kV1 = R"sql(
+CREATE TABLE sweeps (
+  id               INTEGER PRIMARY KEY,
+  name             TEXT    NOT NULL,
+  spec_json        TEXT    NOT NULL,
+  state            TEXT    NOT NULL DEFAULT 'queued'
+                   CHECK (state IN ('queued', 'running', 'done', 'cancelled', 'failed')),
+  total            INTEGER NOT NULL CHECK (total > 0),
+  created_ms       INTEGER NOT NULL,
+  finished_ms      INTEGER,
+  record_telemetry INTEGER NOT NULL DEFAULT 0 CHECK (record_telemetry IN (0, 1))
+);
+
+CREATE TABLE workers (
+  id            INTEGER PRIMARY KEY,
+  name          TEXT    NOT NULL,
+  host          TEXT    NOT NULL,
+  threads       INTEGER NOT NULL,
+  registered_ms INTEGER NOT NULL,
+  last_seen_ms  INTEGER NOT NULL
+);
+
+CREATE TABLE trials (
+  sweep_id         INTEGER NOT NULL REFERENCES sweeps (id) ON DELETE CASCADE,
+  idx              INTEGER NOT NULL CHECK (idx >= 0),
+  state            TEXT    NOT NULL DEFAULT 'queued'
+                   CHECK (state IN ('queued', 'leased', 'done', 'failed')),
+  worker_id        INTEGER REFERENCES workers (id),
+  lease_expires_ms INTEGER,
+  attempts         INTEGER NOT NULL DEFAULT 0,
+  last_error       TEXT,
+  map              TEXT,
+  n                INTEGER,
+  k                INTEGER,
+  algorithm        TEXT,
+  comm_range       TEXT,
+  pm               INTEGER,
+  source           TEXT,
+  repeat           INTEGER,
+  seed             INTEGER,
+  idleness         REAL,
+  ttf              REAL,
+  found            INTEGER,
+  csv_line         TEXT,
+  finished_ms      INTEGER,
+  PRIMARY KEY (sweep_id, idx),
+  CHECK ((state = 'leased') = (lease_expires_ms IS NOT NULL)),
+  CHECK ((state = 'done') = (csv_line IS NOT NULL))
+);
+
+-- Claims take a sweep's queued trials in index order and exports read its
+-- done trials in index order: both are range scans of this index.
+CREATE INDEX trials_by_state ON trials (sweep_id, state, idx);
+
+-- Expired leases: only leased trials are in it, so it stays small.
+CREATE INDEX trials_leased ON trials (lease_expires_ms) WHERE state = 'leased';
+
+CREATE INDEX sweeps_by_state ON sweeps (state, id);
+
+-- Trials per state for each sweep, so a sweep's progress is one row read
+-- however large the sweep is. Trials are only ever inserted by CreateSweep,
+-- which sets queued = total in the same transaction; every later change of
+-- a trial's state, by any statement, is counted by the trigger.
+CREATE TABLE sweep_counts (
+  sweep_id INTEGER PRIMARY KEY REFERENCES sweeps (id) ON DELETE CASCADE,
+  queued   INTEGER NOT NULL DEFAULT 0,
+  leased   INTEGER NOT NULL DEFAULT 0,
+  done     INTEGER NOT NULL DEFAULT 0,
+  failed   INTEGER NOT NULL DEFAULT 0
+);
+
+CREATE TRIGGER trials_state_counted AFTER UPDATE OF state ON trials
+WHEN OLD.state <> NEW.state BEGIN
+  UPDATE sweep_counts SET
+    queued = queued - (OLD.state = 'queued') + (NEW.state = 'queued'),
+    leased = leased - (OLD.state = 'leased') + (NEW.state = 'leased'),
+    done   = done   - (OLD.state = 'done')   + (NEW.state = 'done'),
+    failed = failed - (OLD.state = 'failed') + (NEW.state = 'failed')
+  WHERE sweep_id = NEW.sweep_id;
+END;
+)sql";
+
+const std::vector<Migration> kMigrations = {
+    {1, kV1},
+};
+
+// Runs `sql` (possibly several statements); on failure the Status.
+Status Exec(sqlite3* db, const char* sql, const std::string& path) {
+  char* err = nullptr;
+  const int rc = sqlite3_exec(db, sql, nullptr, nullptr, &err);
+  sqlite3_free(err);  // the same text as sqlite3_errmsg, which SqliteStatus reads
+  if (rc != SQLITE_OK) return SqliteStatus(db, rc, path);
+  return Status::Ok();
+}
+
+void RollbackIfOpen(sqlite3* db) {
+  if (sqlite3_get_autocommit(db) == 0) sqlite3_exec(db, "ROLLBACK", nullptr, nullptr, nullptr);
+}
+
+// A single integer from `sql`, or `fallback` when it yields no row or NULL.
+Result<long long> QueryInt(sqlite3* db, const char* sql, long long fallback) {
+  sqlite3_stmt* st = nullptr;
+  int rc = sqlite3_prepare_v2(db, sql, -1, &st, nullptr);
+  if (rc != SQLITE_OK) return SqliteStatus(db, rc, "");
+  long long v = fallback;
+  rc = sqlite3_step(st);
+  if (rc == SQLITE_ROW) {
+    if (sqlite3_column_type(st, 0) != SQLITE_NULL) v = sqlite3_column_int64(st, 0);
+  } else if (rc != SQLITE_DONE) {
+    Status s = SqliteStatus(db, rc, "");
+    sqlite3_finalize(st);
+    return s;
+  }
+  sqlite3_finalize(st);
+  return v;
+}
+
+}  // namespace
+
+const std::vector<Migration>& SchemaMigrations() { return kMigrations; }
+
+Result<int> SchemaVersion(sqlite3* db) {
+  Result<long long> has_table = QueryInt(
+      db, "SELECT count(*) FROM sqlite_master WHERE type = 'table' AND name = 'schema_version'", 0);
+  if (!has_table.ok()) return has_table.status();
+  if (has_table.value() == 0) return 0;
+  Result<long long> v = QueryInt(db, "SELECT max(version) FROM schema_version", 0);
+  if (!v.ok()) return v.status();
+  return static_cast<int>(v.value());
+}
+
+Result<int> ApplyMigrations(sqlite3* db, const std::vector<Migration>& migrations, const std::string& path,
+                            long long now_ms) {
+  const int latest = migrations.empty() ? 0 : migrations.back().version;
+  auto too_new = [&](int v) {
+    return Status::InvalidArgument(path + ": schema version " + std::to_string(v) +
+                                   " is newer than this vigil understands (" + std::to_string(latest) +
+                                   "); it was written by a newer vigild — run that version, or a copy of "
+                                   "the file with it");
+  };
+  // Read-only first: a file already up to date opens without a write.
+  Result<int> current = SchemaVersion(db);
+  if (!current.ok()) return current.status().WithPrefix("reading the schema version: ");
+  if (current.value() > latest) return too_new(current.value());
+  if (current.value() == latest) return latest;
+  if (current.value() == 0) {
+    Result<long long> tables = QueryInt(db, "SELECT count(*) FROM sqlite_master", 0);
+    if (!tables.ok()) return tables.status().WithPrefix("reading the schema: ");
+    if (tables.value() != 0) {
+      return Status::InvalidArgument(path + ": not a vigil database (it has tables but no schema_version)");
+    }
+  }
+
+  for (const Migration& m : migrations) {
+    // Each step re-reads the version inside its own write transaction.
+    Status s = Exec(db, "BEGIN IMMEDIATE", path);
+    if (!s.ok()) return s.WithPrefix("migration " + std::to_string(m.version) + ": ");
+    s = Exec(db,
+             "CREATE TABLE IF NOT EXISTS schema_version ("
+             "  version INTEGER PRIMARY KEY, applied_ms INTEGER NOT NULL)",
+             path);
+    Result<int> v = s.ok() ? SchemaVersion(db) : Result<int>(s);
+    if (!v.ok()) {
+      RollbackIfOpen(db);
+      return v.status().WithPrefix("migration " + std::to_string(m.version) + ": ");
+    }
+    if (v.value() > latest) {
+      RollbackIfOpen(db);
+      return too_new(v.value());
+    }
+    if (v.value() >= m.version) {
+      RollbackIfOpen(db);
+      continue;
+    }
+    if (v.value() != m.version - 1) {
+      RollbackIfOpen(db);
+      return Status::InvalidArgument(path + ": schema version " + std::to_string(v.value()) +
+                                     " cannot be upgraded by migration " + std::to_string(m.version));
+    }
+    s = Exec(db, m.sql, path);
+    if (s.ok()) {
+      const std::string mark = "INSERT INTO schema_version (version, applied_ms) VALUES (" +
+                               std::to_string(m.version) + ", " + std::to_string(now_ms) + ")";
+      s = Exec(db, mark.c_str(), path);
+    }
+    if (s.ok()) s = Exec(db, "COMMIT", path);
+    if (!s.ok()) {
+      RollbackIfOpen(db);
+      return s.WithPrefix("migration " + std::to_string(m.version) + ": ");
+    }
+  }
+  return latest;
+}
+
+}  // namespace vigil

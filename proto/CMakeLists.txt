@@ -1,0 +1,12 @@
+# vigil_proto: the generated gRPC/Protobuf code, in one library so it is
+# generated and compiled once (it is the slowest part of a build).
+add_library(vigil_proto STATIC vigil/v1/vigil.proto)
+target_link_libraries(vigil_proto PUBLIC protobuf::libprotobuf gRPC::grpc++)
+target_include_directories(vigil_proto PUBLIC ${CMAKE_CURRENT_BINARY_DIR})
+# Generated code is not ours to warn about.
+target_compile_options(vigil_proto PRIVATE -w)
+protobuf_generate(TARGET vigil_proto LANGUAGE cpp IMPORT_DIRS ${CMAKE_CURRENT_SOURCE_DIR})
+protobuf_generate(TARGET vigil_proto LANGUAGE grpc
+  GENERATE_EXTENSIONS .grpc.pb.h .grpc.pb.cc
+  PLUGIN "protoc-gen-grpc=$<TARGET_FILE:gRPC::grpc_cpp_plugin>"
+  IMPORT_DIRS ${CMAKE_CURRENT_SOURCE_DIR})

@@ -1,0 +1,191 @@
+#include "server/server_state.h"
+
+#include <algorithm>
+#include <chrono>
+#include <nlohmann/json.hpp>
+#include <sstream>
+
+#include "core/trial_table.h"
+
+namespace vigil::server {
+
+std::int64_t ServerState::NowMs() {
+  return std::chrono::duration_cast<std::chrono::milliseconds>(std::chrono::system_clock::now().time_since_epoch())
+      .count();
+}
+
+grpc::Status ToGrpc(const Status& s) {
+  switch (s.code()) {
+    case Status::Code::kOk:
+      return grpc::Status::OK;
+    case Status::Code::kInvalidArgument:
+      return grpc::Status(grpc::StatusCode::INVALID_ARGUMENT, s.message());
+    case Status::Code::kNotFound:
+      return grpc::Status(grpc::StatusCode::NOT_FOUND, s.message());
+    case Status::Code::kIoError:
+      return grpc::Status(grpc::StatusCode::UNAVAILABLE, s.message());
+  }
+  return grpc::Status(grpc::StatusCode::INTERNAL, s.message());
+}
+
+void ToProto(const SweepInfo& s, v1::Sweep* out) {
+  out->set_id(s.id);
+  out->set_name(s.name);
+  switch (s.state) {
+    case SweepState::kQueued:
+      out->set_state(v1::SWEEP_STATE_QUEUED);
+      break;
+    case SweepState::kRunning:
+      out->set_state(v1::SWEEP_STATE_RUNNING);
+      break;
+    case SweepState::kDone:
+      out->set_state(v1::SWEEP_STATE_DONE);
+      break;
+    case SweepState::kCancelled:
+      out->set_state(v1::SWEEP_STATE_CANCELLED);
+      break;
+    case SweepState::kFailed:
+      out->set_state(v1::SWEEP_STATE_FAILED);
+      break;
+  }
+  out->set_total(s.total);
+  out->set_queued(s.queued);
+  out->set_leased(s.leased);
+  out->set_done(s.done);
+  out->set_failed(s.failed);
+  out->set_created_unix_ms(s.created_ms);
+  out->set_finished_unix_ms(s.finished_ms);
+  out->set_record_telemetry(s.record_telemetry);
+  out->set_spec_json(s.spec_json);
+}
+
+std::string ParamsJson(const TrialParams& p, int repeat) {
+  nlohmann::json j = nlohmann::json::object();
+  for (const ParamInfo& info : TrialParamInfo()) j[info.name] = FormatTrialParam(p, info.name);
+  if (repeat >= 0) j["repeat"] = std::to_string(repeat);
+  return j.dump();
+}
+
+// --- TelemetryHub ------------------------------------------------------------
+
+std::shared_ptr<TelemetryHub::Subscription> TelemetryHub::Subscribe(Key key) {
+  auto s = std::make_shared<Subscription>();
+  std::lock_guard lock(mu_);
+  subs_[key].push_back(s);
+  return s;
+}
+
+void TelemetryHub::Unsubscribe(Key key, const std::shared_ptr<Subscription>& s) {
+  std::lock_guard lock(mu_);
+  auto it = subs_.find(key);
+  if (it == subs_.end()) return;
+  auto& v = it->second;
+  v.erase(std::remove(v.begin(), v.end(), s), v.end());
+  if (v.empty()) subs_.erase(it);
+}
+
+void TelemetryHub::Publish(const v1::TelemetryFrame& frame) {
+  std::vector<std::shared_ptr<Subscription>> targets;
+  {
+    std::lock_guard lock(mu_);
+    auto it = subs_.find({frame.sweep_id(), frame.index()});
+    if (it == subs_.end()) return;
+    targets = it->second;
+  }
+  for (auto& s : targets) {
+    std::lock_guard lock(s->mu);
+    if (s->frames.size() < 10000) s->frames.push_back(frame);  // a slow watcher loses frames, not memory
+    if (frame.last()) s->closed = true;
+    s->cv.notify_all();
+  }
+}
+
+bool TelemetryHub::Watched(Key key) const {
+  std::lock_guard lock(mu_);
+  return subs_.count(key) > 0;
+}
+
+// --- ServerState -------------------------------------------------------------
+
+ServerState::ServerState(ServerOptions options, std::unique_ptr<ExperimentStore> store)
+    : options_(std::move(options)),
+      store_(std::move(store)),
+      catalog_(MapCatalog::StandardSearchPath(options_.map_dirs)) {}
+
+Result<SweepSpec> ServerState::ValidateSpec(const std::string& spec_json) const {
+  MapSourcesLookup lookup = [this](const std::string& map) -> std::optional<std::vector<std::string>> {
+    auto b = catalog_.Load(map);
+    if (!b.ok()) return std::nullopt;
+    std::vector<std::string> names;
+    for (const SignalSource& s : b.value()->sources()) names.push_back(s.name);
+    return names;
+  };
+  SweepLimits limits;
+  limits.max_trials = options_.max_trials_per_sweep;
+  return ParseSweepSpec(spec_json, lookup, limits);
+}
+
+Result<std::shared_ptr<const SweepPlan>> ServerState::Plan(std::int64_t sweep_id) {
+  {
+    std::lock_guard lock(mu_);
+    if (auto it = plans_.find(sweep_id); it != plans_.end()) return it->second;
+  }
+  auto info = store_->GetSweep(sweep_id);
+  if (!info.ok()) return info.status();
+  auto spec = ValidateSpec(info->spec_json);
+  if (!spec.ok()) return Status::InvalidArgument("sweep " + std::to_string(sweep_id) + ": stored spec no longer valid: " + spec.status().message());
+  auto plan = std::make_shared<const SweepPlan>(std::move(spec).value());
+  std::lock_guard lock(mu_);
+  plans_.emplace(sweep_id, plan);
+  return plan;
+}
+
+Result<ServerState::Report> ServerState::Results(std::int64_t sweep_id, int bootstrap, std::uint64_t seed) {
+  auto info = store_->GetSweep(sweep_id);
+  if (!info.ok()) return info.status();
+  const auto key = std::make_tuple(sweep_id, bootstrap, seed);
+  std::lock_guard one(report_mu_);
+  const std::int64_t now = NowMs();
+  const bool finished = info->state == SweepState::kDone || info->state == SweepState::kCancelled ||
+                        info->state == SweepState::kFailed;
+  auto& cached = reports_[key];
+  // Fresh enough: nothing new, or (while running) computed in the last 5 s.
+  if (cached.done == info->done || (!finished && cached.done >= 0 && now - cached.computed_ms < 5000)) {
+    return cached.report;
+  }
+  // Analyse what `vigil export` would write, so the two always agree.
+  std::string csv = TrialCsvHeader();
+  Status s = store_->ForEachCsvLine(sweep_id, [&csv](const std::string& line) {
+    csv += line;
+    return true;
+  });
+  if (!s.ok()) return s;
+  auto rows = ParseTrialCsv(csv, "sweep " + std::to_string(sweep_id));
+  if (!rows.ok()) return rows.status();
+  Report r;
+  r.trials = static_cast<std::int64_t>(rows->size());
+  if (!rows->empty()) {
+    AnalysisOptions o;
+    o.bootstrap = bootstrap;
+    o.seed = seed;
+    const AnalysisReport a = Analyze(rows.value(), o);
+    r.json = ReportJson(a);
+    r.table = ReportTable(a);
+  }
+  cached.done = info->done;
+  cached.computed_ms = now;
+  cached.report = r;
+  return r;
+}
+
+double ServerState::Rate(const SweepInfo& s) {
+  const std::int64_t now = NowMs();
+  std::lock_guard lock(mu_);
+  auto& q = samples_[s.id];
+  q.emplace_back(now, s.done);
+  while (q.size() > 2 && now - q.front().first > 10000) q.pop_front();
+  const auto& [t0, d0] = q.front();
+  return now > t0 ? 1000.0 * (s.done - d0) / (now - t0) : 0.0;
+}
+
+}  // namespace vigil::server

@@ -1,0 +1,113 @@
+// ServerState: what vigild's four services share — the experiment store,
+// the map catalog, each sweep's expansion plan, the cache of aggregated
+// results, and the hub that carries live telemetry from workers to
+// watchers. One per process; every method is thread-safe.
+#pragma once
+
+#include <grpcpp/grpcpp.h>
+
+#include <condition_variable>
+#include <deque>
+#include <map>
+#include <memory>
+#include <mutex>
+#include <set>
+#include <tuple>
+#include <string>
+#include <vector>
+
+#include "core/analysis.h"
+#include "core/map_catalog.h"
+#include "core/status.h"
+#include "core/sweep_spec.h"
+#include "db/experiment_store.h"
+#include "vigil/v1/vigil.pb.h"
+
+namespace vigil::server {
+
+struct ServerOptions {
+  std::string db_path = "./var/vigil.db";
+  std::string listen = "127.0.0.1:50051";
+  std::vector<std::string> map_dirs;
+  std::int64_t lease_ms = 30000;      // a claim is held this long without a heartbeat
+  std::int64_t heartbeat_ms = 5000;   // workers heartbeat this often
+  int max_attempts = 3;               // a trial that fails this often is failed
+  std::uint64_t max_trials_per_sweep = 10'000'000;
+  int default_bootstrap = 10000;
+};
+
+// Frames of one watched trial, from SendTelemetry to WatchTrial.
+class TelemetryHub {
+ public:
+  struct Subscription {
+    std::mutex mu;
+    std::condition_variable cv;
+    std::deque<v1::TelemetryFrame> frames;
+    bool closed = false;
+  };
+  using Key = std::pair<std::int64_t, std::int64_t>;  // (sweep, index)
+
+  std::shared_ptr<Subscription> Subscribe(Key key);
+  void Unsubscribe(Key key, const std::shared_ptr<Subscription>& s);
+  void Publish(const v1::TelemetryFrame& frame);
+  bool Watched(Key key) const;
+
+ private:
+  mutable std::mutex mu_;
+  std::map<Key, std::vector<std::shared_ptr<Subscription>>> subs_;
+};
+
+class ServerState {
+ public:
+  ServerState(ServerOptions options, std::unique_ptr<ExperimentStore> store);
+
+  const ServerOptions& options() const { return options_; }
+  ExperimentStore& store() { return *store_; }
+  const MapCatalog& catalog() const { return catalog_; }
+  TelemetryHub& hub() { return hub_; }
+
+  // Parses and validates a spec against the server's maps and limits.
+  Result<SweepSpec> ValidateSpec(const std::string& spec_json) const;
+  // The sweep's plan, parsed once from its stored spec.
+  Result<std::shared_ptr<const SweepPlan>> Plan(std::int64_t sweep_id);
+
+  // The analysis of a sweep's stored results, exactly as `vigil analyze`
+  // of its exported CSV computes it; recomputed only when results arrived
+  // since, and at most every few seconds while the sweep runs.
+  struct Report {
+    std::int64_t trials = 0;
+    std::string json, table;
+  };
+  Result<Report> Results(std::int64_t sweep_id, int bootstrap, std::uint64_t seed);
+
+  // Trials per second over the last ~10 s of a sweep (from GetSweep calls).
+  double Rate(const SweepInfo& s);
+
+  static std::int64_t NowMs();
+
+ private:
+  ServerOptions options_;
+  std::unique_ptr<ExperimentStore> store_;
+  MapCatalog catalog_;
+  TelemetryHub hub_;
+  std::mutex mu_;
+  std::map<std::int64_t, std::shared_ptr<const SweepPlan>> plans_;
+  struct CachedReport {
+    std::int64_t done = -1;
+    std::int64_t computed_ms = 0;
+    Report report;
+  };
+  std::map<std::tuple<std::int64_t, int, std::uint64_t>, CachedReport> reports_;
+  std::mutex report_mu_;  // one analysis at a time
+  std::map<std::int64_t, std::deque<std::pair<std::int64_t, std::int64_t>>> samples_;
+};
+
+// Status -> grpc::Status with the same meaning.
+grpc::Status ToGrpc(const Status& s);
+// SweepInfo -> the API's Sweep.
+void ToProto(const SweepInfo& s, v1::Sweep* out);
+// Every parameter of a trial as a JSON object of name -> text, plus the
+// trial's "repeat" within its sweep when repeat >= 0.
+std::string ParamsJson(const TrialParams& p, int repeat = -1);
+
+}  // namespace vigil::server

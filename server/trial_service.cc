@@ -1,0 +1,101 @@
+// TrialService: one trial — its state, and its live telemetry. Watching a
+// trial is what makes its worker send frames (the worker learns it from
+// its next heartbeat, or from the lease when the trial starts later).
+#include "server/services.h"
+
+namespace vigil::server {
+
+grpc::Status TrialServiceImpl::GetTrial(grpc::ServerContext*, const v1::GetTrialRequest* req,
+                                        v1::GetTrialResponse* resp) {
+  auto plan = s_.Plan(req->sweep_id());
+  if (!plan.ok()) return ToGrpc(plan.status());
+  if (req->index() < 0 || static_cast<std::uint64_t>(req->index()) >= plan.value()->size()) {
+    return grpc::Status(grpc::StatusCode::NOT_FOUND, "index: sweep " + std::to_string(req->sweep_id()) + " has trials 0.." +
+                                                         std::to_string(plan.value()->size() - 1));
+  }
+  auto t = s_.store().GetTrial(req->sweep_id(), req->index());
+  if (!t.ok()) return ToGrpc(t.status());
+  switch (t->state) {
+    case TrialPhase::kQueued:
+      resp->set_state(v1::TRIAL_STATE_QUEUED);
+      break;
+    case TrialPhase::kLeased:
+      resp->set_state(v1::TRIAL_STATE_LEASED);
+      break;
+    case TrialPhase::kDone:
+      resp->set_state(v1::TRIAL_STATE_DONE);
+      break;
+    case TrialPhase::kFailed:
+      resp->set_state(v1::TRIAL_STATE_FAILED);
+      break;
+  }
+  resp->set_params_json(ParamsJson(plan.value()->Trial(static_cast<std::uint64_t>(req->index())).params));
+  resp->set_worker(t->worker_id ? std::to_string(t->worker_id) : "");
+  resp->set_attempts(t->attempts);
+  resp->set_last_error(t->last_error);
+  if (t->row) {
+    v1::TrialResult* r = resp->mutable_result();
+    r->set_sweep_id(req->sweep_id());
+    r->set_index(req->index());
+    std::string line = t->csv_line;
+    while (!line.empty() && (line.back() == '\n' || line.back() == '\r')) line.pop_back();
+    r->set_csv_line(line);
+    r->set_map(t->row->map);
+    r->set_n(t->row->n);
+    r->set_k(t->row->k);
+    r->set_algorithm(t->row->algorithm);
+    r->set_comm_range(t->row->comm_range);
+    r->set_pm(t->row->pm);
+    r->set_source(t->row->source);
+    r->set_repeat(t->row->repeat);
+    r->set_seed(t->row->seed);
+    r->set_idleness(t->row->idleness);
+    r->set_ttf(static_cast<int>(t->row->ttf));
+    r->set_found(t->row->found);
+  }
+  return grpc::Status::OK;
+}
+
+grpc::Status TrialServiceImpl::WatchTrial(grpc::ServerContext* ctx, const v1::WatchTrialRequest* req,
+                                          grpc::ServerWriter<v1::TelemetryFrame>* out) {
+  auto t = s_.store().GetTrial(req->sweep_id(), req->index());
+  if (!t.ok()) return ToGrpc(t.status());
+  if (t->state == TrialPhase::kDone || t->state == TrialPhase::kFailed) {
+    return grpc::Status(grpc::StatusCode::FAILED_PRECONDITION,
+                        "trial " + std::to_string(req->index()) + " has finished; its telemetry is only live "
+                        "(run it with `vigil sim --telemetry` to see every step)");
+  }
+  const TelemetryHub::Key key{req->sweep_id(), req->index()};
+  auto sub = s_.hub().Subscribe(key);
+  grpc::Status result = grpc::Status::OK;
+  for (;;) {
+    std::deque<v1::TelemetryFrame> batch;
+    bool closed = false;
+    {
+      std::unique_lock lock(sub->mu);
+      sub->cv.wait_for(lock, std::chrono::milliseconds(500), [&] { return !sub->frames.empty() || sub->closed; });
+      batch.swap(sub->frames);
+      closed = sub->closed;
+    }
+    bool gone = ctx->IsCancelled();
+    for (const auto& f : batch) {
+      if (gone || !out->Write(f)) {
+        gone = true;
+        break;
+      }
+    }
+    if (gone || (closed && batch.empty())) break;
+    if (closed) continue;  // drain, then stop
+    // The trial may end on a worker that never sent frames (it finished
+    // before it heard of the watch).
+    auto now = s_.store().GetTrial(req->sweep_id(), req->index());
+    if (now.ok() && (now->state == TrialPhase::kDone || now->state == TrialPhase::kFailed)) {
+      std::lock_guard lock(sub->mu);
+      if (sub->frames.empty()) break;
+    }
+  }
+  s_.hub().Unsubscribe(key, sub);
+  return result;
+}
+
+}  // namespace vigil::server

@@ -1,0 +1,198 @@
+// The service end to end, with real processes on loopback: vigild on an
+// ephemeral port with a temporary SQLite file, vigil-worker processes, and
+// the vigil CLI. Every sweep's exported results are compared with the same
+// sweep run in one process (`vigil sweep run`): trials are pure functions of
+// their parameters, so the bytes must match whatever happened on the way.
+#include <gtest/gtest.h>
+
+#include <nlohmann/json.hpp>
+#include <regex>
+#include <set>
+#include <sstream>
+
+#include "tests/process.h"
+#include "tests/test_util.h"
+
+namespace vigil {
+namespace {
+
+using test_util::Process;
+using test_util::ReadAll;
+using test_util::RunCommand;
+using test_util::ScratchDir;
+
+const std::string kVigil = VIGIL_CLI_PATH;
+const std::string kVigild = VIGILD_PATH;
+const std::string kWorker = VIGIL_WORKER_PATH;
+const std::string kMaps = VIGIL_SHARED_MAPS_DIR;
+
+// 7 k x 3 algorithms x 2 PM x `repeats` trials on Cumberland, N = 6.
+std::string Spec(int repeats, int steps = 2000) {
+  return R"({"name": "svc", "base_seed": 77, "repeats": )" + std::to_string(repeats) +
+         R"(, "maps": [{"map": "cumberland", "n": [6], "sources": ["open"]}],
+  "grid": {"k": "all", "algorithm": ["pso", "hcpso", "ecoli"], "pm": [true, false]},
+  "fixed": {"steps": )" + std::to_string(steps) + R"(, "comm_range": 4}})";
+}
+
+class ServiceTest : public ::testing::Test {
+ protected:
+  void StartServer(const std::string& listen = "127.0.0.1:0") {
+    server_ = std::make_unique<Process>(
+        std::vector<std::string>{kVigild, "--db", dir_.str() + "/var/vigil.db", "--listen", listen, "--maps", kMaps,
+                                 "--lease-ms", "1500", "--heartbeat-ms", "300"},
+        dir_.str() + "/vigild.log");
+    ASSERT_TRUE(server_->WaitForLog("listening on ")) << server_->Log();
+    std::smatch m;
+    const std::string log = server_->Log();
+    std::regex re("listening on (127\\.0\\.0\\.1:[0-9]+)");
+    std::string last;
+    for (auto it = std::sregex_iterator(log.begin(), log.end(), re); it != std::sregex_iterator(); ++it) {
+      last = (*it)[1];
+    }
+    address_ = last;
+  }
+  std::unique_ptr<Process> StartWorker(const std::string& name) {
+    return std::make_unique<Process>(std::vector<std::string>{kWorker, "--server", address_, "--threads", "1",
+                                                              "--map-path", kMaps, "--name", name},
+                                     dir_.str() + "/" + name + ".log");
+  }
+  std::string Cli(const std::string& args, int* code = nullptr) {
+    auto r = RunCommand(kVigil + " " + args + " --server " + address_);
+    if (code) *code = r.exit_code;
+    return r.out;
+  }
+  nlohmann::json Status(std::int64_t id) {
+    auto j = nlohmann::json::parse(Cli("status " + std::to_string(id) + " --format json"), nullptr, false);
+    return j.is_discarded() ? nlohmann::json::object() : j;
+  }
+  std::int64_t Submit(const std::string& spec) {
+    const std::string file = dir_.Write("spec-" + std::to_string(++specs_) + ".json", spec);
+    int code = 0;
+    const std::string out = Cli("submit " + file, &code);
+    EXPECT_EQ(code, 0) << out;
+    std::istringstream in(out);
+    std::string line, last;
+    while (std::getline(in, line)) {
+      if (!line.empty()) last = line;
+    }
+    return std::atoll(last.c_str());
+  }
+  // Waits until the sweep is done; false after `seconds`.
+  bool WaitDone(std::int64_t id, int seconds = 120) {
+    for (int i = 0; i < seconds * 10; ++i) {
+      const auto s = Status(id);
+      if (s.value("state", "") == "done") return true;
+      std::this_thread::sleep_for(std::chrono::milliseconds(100));
+    }
+    return false;
+  }
+  bool WaitDoneAtLeast(std::int64_t id, int n, int seconds = 60) {
+    for (int i = 0; i < seconds * 20; ++i) {
+      if (Status(id).value("done", 0) >= n) return true;
+      std::this_thread::sleep_for(std::chrono::milliseconds(50));
+    }
+    return false;
+  }
+  // The exported CSV's lines must be exactly the one-process run's.
+  void ExpectSameAsLocalRun(std::int64_t id, const std::string& spec) {
+    const std::string exported = dir_.str() + "/export.csv", local = dir_.str() + "/local.csv";
+    int code = 0;
+    const std::string out = Cli("export " + std::to_string(id) + " --out " + exported, &code);
+    ASSERT_EQ(code, 0) << out;
+    const std::string file = dir_.Write("local-spec.json", spec);
+    auto r = RunCommand(kVigil + " sweep run " + file + " --out " + local + " --quiet --map-path " + kMaps);
+    ASSERT_EQ(r.exit_code, 0) << r.out;
+    const std::string a = ReadAll(exported), b = ReadAll(local);
+    EXPECT_EQ(std::count(a.begin(), a.end(), '\n'), std::count(b.begin(), b.end(), '\n'));
+    EXPECT_TRUE(a == b) << "the service's results differ from the same trials run in one process";
+  }
+
+  ScratchDir dir_;
+  std::unique_ptr<Process> server_;
+  std::string address_;
+  int specs_ = 0;
+};
+
+TEST_F(ServiceTest, TwoWorkersCompleteASweepExactlyOnceAndResultsMatchAnalyze) {
+  StartServer();
+  auto a = StartWorker("w1");
+  auto b = StartWorker("w2");
+  const std::string spec = Spec(4);
+  const std::int64_t id = Submit(spec);
+  ASSERT_GT(id, 0);
+  ASSERT_TRUE(WaitDone(id)) << Status(id).dump() << server_->Log();
+  const auto s = Status(id);
+  EXPECT_EQ(s["done"], 168);
+  EXPECT_EQ(s["total"], 168);
+  EXPECT_EQ(s["failed"], 0);
+  ExpectSameAsLocalRun(id, spec);
+  // The served aggregate equals `vigil analyze` of the exported CSV.
+  const std::string served = Cli("results " + std::to_string(id) + " --format json --bootstrap 300 --seed 5");
+  auto offline = RunCommand(kVigil + " analyze " + dir_.str() + "/export.csv --format json --bootstrap 300 --seed 5");
+  ASSERT_EQ(offline.exit_code, 0) << offline.out;
+  EXPECT_EQ(served, offline.out);
+}
+
+TEST_F(ServiceTest, KilledWorkersTrialsComeBackAfterTheLease) {
+  StartServer();
+  auto a = StartWorker("w1");
+  auto b = StartWorker("w2");
+  const std::string spec = Spec(12);
+  const std::int64_t id = Submit(spec);
+  ASSERT_TRUE(WaitDoneAtLeast(id, 60)) << Status(id).dump();
+  a->Kill(SIGKILL);
+  a->Wait();
+  ASSERT_TRUE(WaitDone(id)) << Status(id).dump();
+  EXPECT_EQ(Status(id)["done"], 504);
+  ExpectSameAsLocalRun(id, spec);
+}
+
+TEST_F(ServiceTest, KilledServerRestartsOnTheSameDatabaseAndNothingIsLostOrDoubled) {
+  StartServer();
+  const std::string addr = address_;
+  auto a = StartWorker("w1");
+  auto b = StartWorker("w2");
+  const std::string spec = Spec(12);
+  const std::int64_t id = Submit(spec);
+  ASSERT_TRUE(WaitDoneAtLeast(id, 60)) << Status(id).dump();
+  server_->Kill(SIGKILL);
+  server_->Wait();
+  std::this_thread::sleep_for(std::chrono::milliseconds(500));
+  StartServer(addr);  // same file, same port: the workers reconnect
+  ASSERT_TRUE(WaitDone(id)) << Status(id).dump() << server_->Log();
+  EXPECT_EQ(Status(id)["done"], 504);
+  ExpectSameAsLocalRun(id, spec);
+}
+
+TEST_F(ServiceTest, InvalidSweepIsRefusedNamingTheFieldAndNothingIsStored) {
+  StartServer();
+  const std::string before = Cli("list --format json");
+  const std::string file = dir_.Write("bad.json", R"({"name": "bad", "base_seed": 1, "repeats": 1,
+    "maps": [{"map": "cumberland", "n": [6], "sources": ["open"]}], "grid": {"k": [9], "comm_range": [-1]}})");
+  int code = 0;
+  const std::string out = Cli("submit " + file, &code);
+  EXPECT_EQ(code, 3) << out;
+  EXPECT_NE(out.find("/grid/k: 9 exceeds N = 6"), std::string::npos) << out;
+  EXPECT_NE(out.find("/grid/comm_range/0"), std::string::npos) << out;
+  EXPECT_EQ(Cli("list --format json"), before);
+  // The server keeps serving.
+  EXPECT_GT(Submit(Spec(1)), 0);
+}
+
+TEST_F(ServiceTest, TrialFollowPrintsTelemetryOfARunningTrial) {
+  StartServer();
+  // One long trial (a million steps, a few seconds), watched before it starts.
+  const std::int64_t id = Submit(R"({"name": "long", "base_seed": 3, "repeats": 1,
+    "maps": [{"map": "cumberland", "n": [6], "sources": ["open"]}], "grid": {"k": [3]},
+    "fixed": {"steps": 1000000}})");
+  ASSERT_GT(id, 0);
+  Process follow({kVigil, "trial", std::to_string(id), "0", "--follow", "--server", address_},
+                 dir_.str() + "/follow.log");
+  std::this_thread::sleep_for(std::chrono::milliseconds(500));
+  auto w = StartWorker("w1");
+  ASSERT_TRUE(follow.WaitForLog("\"step\":", 60)) << follow.Log() << w->Log();
+  follow.Kill(SIGTERM);
+}
+
+}  // namespace
+}  // namespace vigil

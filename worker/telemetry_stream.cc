@@ -1,0 +1,77 @@
+#include "worker/telemetry_stream.h"
+
+namespace vigil::worker {
+
+void ToProto(const StepFrame& frame, v1::TelemetryFrame& out) {
+  out.Clear();
+  out.set_step(frame.step);
+  out.set_signal_on(frame.signal_on);
+  out.set_found(frame.found);
+  out.mutable_robots()->Reserve(static_cast<int>(frame.robots.size()));
+  for (const RobotFrame& r : frame.robots) {
+    v1::RobotTelemetry* t = out.add_robots();
+    t->set_id(r.id);
+    t->set_role(RoleName(r.role));
+    t->set_mode(ModeName(r.mode));
+    t->set_x(r.position.x);
+    t->set_y(r.position.y);
+    t->set_has_goal(r.has_goal);
+    t->set_goal_x(r.goal.x);
+    t->set_goal_y(r.goal.y);
+    t->set_rssi(r.rssi);
+    t->set_has_estimate(r.has_estimate);
+    t->set_best_x(r.best_position.x);
+    t->set_best_y(r.best_position.y);
+    t->set_best_rssi(r.best_rssi);
+    t->set_knows_found(r.knows_found);
+  }
+  out.mutable_node_idleness()->Add(frame.node_idleness.begin(), frame.node_idleness.end());
+}
+
+TelemetryStream::TelemetryStream(v1::WorkerService::StubInterface& stub, std::int64_t sweep_id, std::int64_t index,
+                                 std::chrono::milliseconds timeout) {
+  ctx_.set_deadline(std::chrono::system_clock::now() + timeout);
+  writer_ = stub.SendTelemetry(&ctx_, &response_);
+  pending_.set_sweep_id(sweep_id);
+  pending_.set_index(index);
+}
+
+TelemetryStream::~TelemetryStream() { Finish(); }
+
+bool TelemetryStream::Write(bool last) {
+  if (broken_) return false;
+  pending_.set_last(last);
+  // The last frame also half-closes the stream (WriteLast, which returns
+  // nothing in this gRPC).
+  const bool ok = writer_->Write(pending_, last ? grpc::WriteOptions().set_last_message() : grpc::WriteOptions());
+  if (ok) {
+    ++sent_;
+  } else {
+    broken_ = true;  // the stream is gone; Finish() will say why
+  }
+  return ok;
+}
+
+void TelemetryStream::OnStep(const StepFrame& frame) {
+  if (broken_) return;
+  if (has_pending_ && !Write(false)) return;
+  const std::int64_t sweep_id = pending_.sweep_id(), index = pending_.index();
+  ToProto(frame, pending_);
+  pending_.set_sweep_id(sweep_id);
+  pending_.set_index(index);
+  has_pending_ = true;
+}
+
+grpc::Status TelemetryStream::Finish() {
+  if (finished_) return status_;
+  finished_ = true;
+  // With no frame at all (the trial failed before its first step) the last
+  // frame carries only the trial's identity.
+  // A failed write means the call is over; Finish() then returns at once
+  // with the server's (or the transport's) status.
+  Write(true);
+  status_ = writer_->Finish();
+  return status_;
+}
+
+}  // namespace vigil::worker

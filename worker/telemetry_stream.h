@@ -1,0 +1,62 @@
+// TelemetryStream: a TelemetrySink that sends a running trial's frames to
+// vigild over one WorkerService.SendTelemetry client stream.
+//
+// The stream opens when the object is made and is finished by Finish(),
+// which sends the trial's last frame with last = true. Each frame is held
+// back until the next one arrives, so the final frame can be marked without
+// knowing the trial's length in advance.
+//
+// Telemetry is best effort: when the stream breaks (the server went away),
+// later frames are dropped and the trial carries on; Finish() reports what
+// happened. Writes block while gRPC's flow control says the server is behind,
+// so a watched trial runs at the speed its watcher can take. Not
+// thread-safe: one trial, one thread.
+#pragma once
+
+#include <grpcpp/grpcpp.h>
+
+#include <chrono>
+#include <cstdint>
+#include <memory>
+
+#include "core/telemetry.h"
+#include "vigil/v1/vigil.grpc.pb.h"
+
+namespace vigil::worker {
+
+class TelemetryStream : public TelemetrySink {
+ public:
+  // `timeout` bounds the whole stream, the trial included.
+  TelemetryStream(v1::WorkerService::StubInterface& stub, std::int64_t sweep_id, std::int64_t index,
+                  std::chrono::milliseconds timeout);
+  ~TelemetryStream() override;  // Finish()es if nobody did
+  TelemetryStream(const TelemetryStream&) = delete;
+  TelemetryStream& operator=(const TelemetryStream&) = delete;
+
+  void OnStep(const StepFrame& frame) override;
+
+  // Sends the held-back frame with last = true (a bare last frame if the
+  // trial produced none), closes the stream and returns its status.
+  // Idempotent: later calls return the first result.
+  grpc::Status Finish();
+
+  std::int64_t frames_sent() const { return sent_; }
+
+ private:
+  bool Write(bool last);
+
+  grpc::ClientContext ctx_;
+  v1::SendTelemetryResponse response_;
+  std::unique_ptr<grpc::ClientWriterInterface<v1::TelemetryFrame>> writer_;
+  v1::TelemetryFrame pending_;  // the latest frame, not yet sent
+  bool has_pending_ = false;
+  bool broken_ = false;  // a write failed; drop the rest
+  bool finished_ = false;
+  grpc::Status status_;
+  std::int64_t sent_ = 0;
+};
+
+// Copies a core frame into a protocol frame (clears `out` first).
+void ToProto(const StepFrame& frame, v1::TelemetryFrame& out);
+
+}  // namespace vigil::worker

@@ -1,0 +1,606 @@
+// Worker design.
+//
+// Threads (all share one mutex, mu_, and one condition variable):
+//   - Run()'s thread claims: whenever fewer than `threads` claimed trials
+//     are waiting it asks for `batch` more, so the pool never runs dry and
+//     the worker holds at most about batch + threads leases;
+//   - `threads` pool threads each take one trial from the queue at a time,
+//     run it outside the lock (the WorldCache is shared: a map's world is
+//     built once per process) and put the result in the outbox;
+//   - the reporter sends the outbox when it holds report_every (50) entries
+//     or its oldest entry has waited report_interval (200 ms);
+//   - the heartbeat thread extends the leases of every trial held (queued,
+//     running, or finished and not yet acknowledged), drops queued trials
+//     whose lease was lost and records which trials are watched;
+//   - a watched trial streams its frames from its own pool thread, over
+//     its own SendTelemetry call (telemetry_stream.h).
+// No thread holds mu_ during an RPC or a trial.
+//
+// Stopping: Stop() ends claiming at once; Shutdown() (on Run()'s thread)
+// releases the queued leases, waits for the running trials, lets the
+// reporter flush, and then ends the heartbeats — last, so that leases stay
+// alive until their results are in.
+//
+// Why batch results: a trial takes a few milliseconds, so one report per
+// trial would be hundreds of RPCs (and SQLite transactions, each with a
+// sync) per second per worker; the server stores a batch in one
+// transaction. 200 ms bounds how stale progress looks to a watcher, and
+// 50 bounds the size of a batch.
+//
+// Failures: every RPC has a deadline and is retried with capped exponential
+// backoff while the server is unreachable; results wait in the outbox
+// meanwhile (their leases may expire, which is harmless: trials are
+// deterministic and the server keeps the first result it gets).
+#include "worker/worker.h"
+
+#include <grpcpp/grpcpp.h>
+#include <spdlog/spdlog.h>
+
+#include <algorithm>
+#include <nlohmann/json.hpp>
+#include <optional>
+#include <random>
+
+#include "core/trial.h"
+#include "core/trial_table.h"
+#include "worker/telemetry_stream.h"
+
+namespace vigil::worker {
+
+namespace {
+
+// The server is unreachable, slow or going away. The worker never cancels
+// its own unary calls, so CANCELLED means the server cancelled the call
+// (a server shutting down does that to the calls in flight).
+bool Retryable(const grpc::Status& s) {
+  switch (s.error_code()) {
+    case grpc::StatusCode::UNAVAILABLE:
+    case grpc::StatusCode::DEADLINE_EXCEEDED:
+    case grpc::StatusCode::CANCELLED:
+      return true;
+    default:
+      return false;
+  }
+}
+
+std::string Describe(const grpc::Status& s) {
+  static const char* const kNames[] = {
+      "OK",        "CANCELLED",      "UNKNOWN",           "INVALID_ARGUMENT",   "DEADLINE_EXCEEDED",
+      "NOT_FOUND", "ALREADY_EXISTS", "PERMISSION_DENIED", "RESOURCE_EXHAUSTED", "FAILED_PRECONDITION",
+      "ABORTED",   "OUT_OF_RANGE",   "UNIMPLEMENTED",     "INTERNAL",           "UNAVAILABLE",
+      "DATA_LOSS", "UNAUTHENTICATED"};
+  const int code = static_cast<int>(s.error_code());
+  std::string name = code >= 0 && code <= 16 ? kNames[code] : std::to_string(code);
+  return s.error_message().empty() ? name : name + ": " + s.error_message();
+}
+
+// 100 ms, 200 ms, ... up to the cap, each drawn uniformly from [d/2, d] so
+// that workers that lost the server together do not return in lockstep.
+class Backoff {
+ public:
+  Backoff(std::chrono::milliseconds initial, std::chrono::milliseconds max) : next_(initial), max_(max) {}
+  std::chrono::milliseconds Next() {
+    thread_local std::mt19937_64 rng{std::random_device{}()};
+    const auto d = next_;
+    next_ = std::min(next_ * 2, max_);
+    std::uniform_int_distribution<std::int64_t> jitter(d.count() / 2, d.count());
+    return std::chrono::milliseconds(jitter(rng));
+  }
+
+ private:
+  std::chrono::milliseconds next_, max_;
+};
+
+v1::TrialRef MakeRef(std::int64_t sweep_id, std::int64_t index, int attempt) {
+  v1::TrialRef r;
+  r.set_sweep_id(sweep_id);
+  r.set_index(index);
+  r.set_attempt(attempt);
+  return r;
+}
+
+// A lost ref names a lease; attempt 0 (a server that does not send it)
+// matches any attempt.
+bool SameLease(const v1::TrialRef& ref, int attempt) { return ref.attempt() == 0 || ref.attempt() == attempt; }
+
+}  // namespace
+
+Status ParseLeaseParams(std::string_view json, TrialParams& p, int& repeat) {
+  repeat = 0;
+  const nlohmann::json j = nlohmann::json::parse(json, nullptr, /*allow_exceptions=*/false);
+  if (j.is_discarded()) return Status::InvalidArgument("params_json: not valid JSON");
+  if (!j.is_object()) return Status::InvalidArgument("params_json: expected a JSON object of parameters");
+  for (auto it = j.begin(); it != j.end(); ++it) {
+    std::string text;
+    if (it->is_string()) {
+      text = it->get<std::string>();
+    } else if (it->is_boolean()) {
+      text = it->get<bool>() ? "true" : "false";
+    } else if (it->is_number()) {
+      text = it->dump();
+    } else {
+      return Status::InvalidArgument("params_json: /" + it.key() + ": must be a string, number or boolean");
+    }
+    if (it.key() == "repeat") {
+      std::size_t used = 0;
+      try {
+        const long v = std::stol(text, &used);
+        if (used != text.size() || v < 0 || v > 1'000'000'000) throw std::out_of_range("repeat");
+        repeat = static_cast<int>(v);
+      } catch (const std::exception&) {
+        return Status::InvalidArgument("repeat: '" + text + "' is not a whole number >= 0");
+      }
+      continue;
+    }
+    if (Status s = SetTrialParam(p, it.key(), text); !s.ok()) return s;
+  }
+  return p.Validate();
+}
+
+struct Worker::Outcome {
+  bool ok = false;
+  v1::TrialResult result;
+  v1::TrialFailure failure;
+};
+
+Worker::Worker(WorkerOptions options)
+    : opts_(std::move(options)),
+      catalog_(opts_.map_path),
+      worlds_([this](const std::string& m) { return catalog_.Load(m); }) {
+  grpc::ChannelArguments args;
+  // gRPC's own reconnect backoff defaults to 1 s growing to 120 s; keep it
+  // in step with ours so a returning server is noticed within seconds.
+  args.SetInt(GRPC_ARG_INITIAL_RECONNECT_BACKOFF_MS, static_cast<int>(opts_.backoff_initial.count()));
+  args.SetInt(GRPC_ARG_MIN_RECONNECT_BACKOFF_MS, static_cast<int>(opts_.backoff_initial.count()));
+  args.SetInt(GRPC_ARG_MAX_RECONNECT_BACKOFF_MS, static_cast<int>(opts_.backoff_max.count()));
+  args.SetMaxReceiveMessageSize(64 << 20);  // a claim of 10,000 trials' parameters is over the 4 MB default
+  channel_ = grpc::CreateCustomChannel(opts_.server, grpc::InsecureChannelCredentials(), args);
+  stub_ = v1::WorkerService::NewStub(channel_);
+}
+
+Worker::~Worker() {
+  Stop(/*now=*/true);
+  for (std::thread& t : pool_) {
+    if (t.joinable()) t.join();
+  }
+  if (reporter_.joinable()) reporter_.join();
+  if (heartbeat_.joinable()) heartbeat_.join();
+}
+
+void Worker::Stop(bool now) {
+  std::lock_guard lock(mu_);
+  if (stop_ || now) stop_now_ = true;  // a second Stop() means now
+  stop_ = true;
+  cv_.notify_all();
+}
+
+WorkerStats Worker::stats() const {
+  std::lock_guard lock(mu_);
+  return stats_;
+}
+
+bool Worker::busy() const {
+  std::lock_guard lock(mu_);
+  return !running_.empty();
+}
+
+void Worker::Fatal(const std::string& message) {
+  spdlog::error("{}", message);
+  std::lock_guard lock(mu_);
+  if (fatal_.ok()) fatal_ = Status::IoError(message);
+  stop_ = stop_now_ = true;
+  cv_.notify_all();
+}
+
+// ---------------------------------------------------------------- RPCs
+
+grpc::Status Worker::Call(const char* what, const Rpc& rpc, const GiveUp& give_up, bool reregister) {
+  Backoff backoff(opts_.backoff_initial, opts_.backoff_max);
+  bool just_registered = false;
+  for (int failures = 0;; ++failures) {
+    const std::int64_t id = worker_id_.load();
+    grpc::ClientContext ctx;
+    ctx.set_deadline(std::chrono::system_clock::now() + opts_.rpc_timeout);
+    const grpc::Status s = rpc(ctx, id);
+    if (s.ok()) {
+      if (failures > 0) {
+        spdlog::info("{}: succeeded after {} failed attempt(s)", what, failures);
+        std::lock_guard lock(mu_);
+        ++server_back_;  // the server is back: the other threads retry now
+        cv_.notify_all();
+      }
+      return s;
+    }
+    const bool unknown_worker = reregister && s.error_code() == grpc::StatusCode::NOT_FOUND;
+    // NOT_FOUND right after registering again is about something else.
+    if (unknown_worker && just_registered) return s;
+    if (!Retryable(s) && !unknown_worker) return s;
+    if (unknown_worker) {
+      const grpc::Status r = Reregister(id, give_up);
+      if (!r.ok()) return r;
+      just_registered = true;
+      continue;
+    }
+    just_registered = false;
+    const auto delay = backoff.Next();
+    if (failures == 0) {
+      spdlog::warn("{}: {}; retrying in {} ms", what, Describe(s), delay.count());
+    } else {
+      spdlog::debug("{}: {}; retrying in {} ms", what, Describe(s), delay.count());
+    }
+    std::unique_lock lock(mu_);
+    const std::int64_t back = server_back_;
+    cv_.wait_for(lock, delay, [&] { return give_up() || server_back_ != back; });
+    if (give_up()) return s;
+  }
+}
+
+grpc::Status Worker::Register(const GiveUp& give_up) {
+  v1::RegisterWorkerRequest req;
+  req.set_name(opts_.name);
+  req.set_host(opts_.host);
+  req.set_threads(opts_.threads);
+  v1::RegisterWorkerResponse resp;
+  const grpc::Status s = Call(
+      "RegisterWorker", [&](grpc::ClientContext& ctx, std::int64_t) { return stub_->RegisterWorker(&ctx, req, &resp); },
+      give_up,
+      /*reregister=*/false);
+  if (!s.ok()) return s;
+  const std::int64_t heartbeat_ms = resp.heartbeat_ms() > 0 ? resp.heartbeat_ms()
+                                    : resp.lease_ms() > 0   ? std::max<std::int64_t>(1, resp.lease_ms() / 3)
+                                                            : 1000;
+  heartbeat_ms_ = heartbeat_ms;
+  worker_id_ = resp.worker_id();
+  spdlog::info("registered with {} as worker {} ({}, {} threads; lease {} ms, heartbeat {} ms)", opts_.server,
+               resp.worker_id(), opts_.name, opts_.threads, resp.lease_ms(), heartbeat_ms);
+  return s;
+}
+
+grpc::Status Worker::Reregister(std::int64_t stale_id, const GiveUp& give_up) {
+  std::lock_guard reg(reg_mu_);
+  if (worker_id_ != stale_id) return grpc::Status::OK;  // another thread already did
+  spdlog::warn("the server does not know worker {}; registering again", stale_id);
+  return Register(give_up);
+}
+
+void Worker::Release(std::vector<v1::TrialRef> refs, const GiveUp& give_up) {
+  if (refs.empty()) return;
+  v1::ReleaseTrialsRequest req;
+  for (v1::TrialRef& r : refs) *req.add_trials() = std::move(r);
+  const grpc::Status s = Call(
+      "ReleaseTrials",
+      [&](grpc::ClientContext& ctx, std::int64_t id) {
+        req.set_worker_id(id);
+        v1::ReleaseTrialsResponse resp;
+        return stub_->ReleaseTrials(&ctx, req, &resp);
+      },
+      give_up);
+  if (s.ok()) {
+    spdlog::info("released {} trial(s) unrun", req.trials_size());
+    std::lock_guard lock(mu_);
+    stats_.released += req.trials_size();
+  } else {
+    spdlog::warn("could not release {} trial(s) ({}); their leases will expire", req.trials_size(), Describe(s));
+  }
+}
+
+// ---------------------------------------------------------------- threads
+
+Status Worker::Run() {
+  {
+    std::lock_guard lock(mu_);
+    if (stop_) return Status::Ok();
+  }
+  grpc::Status s;
+  {
+    std::lock_guard reg(reg_mu_);
+    s = Register([this] { return stop_; });
+  }
+  if (!s.ok()) {
+    if (Retryable(s)) return Status::Ok();  // stopped while waiting for the server
+    return Status::IoError("RegisterWorker (" + opts_.server + "): " + Describe(s));
+  }
+  for (int i = 0; i < opts_.threads; ++i) pool_.emplace_back([this] { PoolLoop(); });
+  reporter_ = std::thread([this] { ReportLoop(); });
+  heartbeat_ = std::thread([this] { HeartbeatLoop(); });
+  ClaimLoop();
+  Shutdown();
+  std::lock_guard lock(mu_);
+  spdlog::info("worker done: {} claimed, {} run, {} failed, {} dropped, {} released, {} reported", stats_.claimed,
+               stats_.run, stats_.failed, stats_.dropped, stats_.released, stats_.reported);
+  return fatal_;
+}
+
+void Worker::ClaimLoop() {
+  for (;;) {
+    int want = 0;
+    {
+      std::unique_lock lock(mu_);
+      cv_.wait(lock, [&] { return stop_ || queue_.size() < static_cast<std::size_t>(opts_.threads); });
+      if (stop_) return;
+      want = opts_.batch;
+      if (opts_.max_trials > 0) {
+        if (stats_.claimed >= opts_.max_trials) return;
+        want = static_cast<int>(std::min<std::int64_t>(want, opts_.max_trials - stats_.claimed));
+      }
+    }
+    v1::ClaimTrialsRequest req;
+    req.set_max_trials(want);
+    v1::ClaimTrialsResponse resp;
+    const grpc::Status s = Call(
+        "ClaimTrials",
+        [&](grpc::ClientContext& ctx, std::int64_t id) {
+          req.set_worker_id(id);
+          resp.Clear();
+          return stub_->ClaimTrials(&ctx, req, &resp);
+        },
+        [this] { return stop_; });
+    if (!s.ok()) {
+      if (!Retryable(s)) Fatal("ClaimTrials: " + Describe(s));
+      return;  // given up because we are stopping, or fatal
+    }
+    std::unique_lock lock(mu_);
+    if (resp.leases_size() == 0) {
+      if (opts_.once) {
+        spdlog::info("no trials queued; finishing (--once)");
+        return;
+      }
+      spdlog::debug("no trials queued; asking again in {} ms", opts_.idle_poll.count());
+      cv_.wait_for(lock, opts_.idle_poll, [this] { return stop_; });
+      continue;
+    }
+    int added = 0;
+    for (v1::TrialLease& l : *resp.mutable_leases()) {
+      const Key key{l.sweep_id(), l.index()};
+      auto queued = std::find_if(queue_.begin(), queue_.end(), [&](const v1::TrialLease& q) {
+        return q.sweep_id() == key.first && q.index() == key.second;
+      });
+      if (queued != queue_.end()) {
+        *queued = std::move(l);  // leased to us again (the old lease expired): keep the new attempt
+        continue;
+      }
+      if (running_.count(key) || unreported_.count(key)) {
+        // Already running or done here; the result we report settles it.
+        continue;
+      }
+      queue_.push_back(std::move(l));
+      ++added;
+    }
+    stats_.claimed += added;
+    spdlog::debug("claimed {} trial(s)", added);
+    cv_.notify_all();
+  }
+}
+
+void Worker::Shutdown() {
+  std::unique_lock lock(mu_);
+  pool_exit_ = true;
+  cv_.notify_all();
+  // Wait for the trials held to be done; once stopped, the ones not started
+  // are given back instead (a Stop() may come at any point of this wait).
+  for (bool said = false;;) {
+    if (stop_ && !queue_.empty()) {
+      std::vector<v1::TrialRef> unstarted;
+      for (const v1::TrialLease& l : queue_) unstarted.push_back(MakeRef(l.sweep_id(), l.index(), l.attempt()));
+      queue_.clear();
+      lock.unlock();
+      Release(std::move(unstarted), [this] { return stop_now_; });
+      lock.lock();
+      continue;
+    }
+    if (stop_now_ || (queue_.empty() && running_.empty())) break;
+    if (stop_ && !said) {
+      spdlog::info("waiting for {} running trial(s) to finish", running_.size());
+      said = true;
+    }
+    cv_.wait(lock);
+  }
+  if (stop_now_) {
+    // At once (or fatally): give the running trials back, one attempt.
+    std::vector<v1::TrialRef> running;
+    for (const auto& [key, attempt] : running_) running.push_back(MakeRef(key.first, key.second, attempt));
+    lock.unlock();
+    if (!running.empty()) spdlog::warn("abandoning {} running trial(s)", running.size());
+    Release(std::move(running), [] { return true; });
+  } else {
+    lock.unlock();
+    for (std::thread& t : pool_) t.join();
+  }
+  lock.lock();
+  report_exit_ = true;
+  cv_.notify_all();
+  lock.unlock();
+  reporter_.join();
+  lock.lock();
+  heartbeat_exit_ = true;
+  cv_.notify_all();
+  lock.unlock();
+  heartbeat_.join();
+}
+
+void Worker::PoolLoop() {
+  std::unique_lock lock(mu_);
+  for (;;) {
+    // Once stopped, start nothing new: Shutdown() releases what is queued.
+    cv_.wait(lock, [this] { return stop_ || pool_exit_ || !queue_.empty(); });
+    if (stop_ || queue_.empty()) return;
+    const v1::TrialLease lease = std::move(queue_.front());
+    queue_.pop_front();
+    const Key key{lease.sweep_id(), lease.index()};
+    running_[key] = lease.attempt();
+    const bool watched = lease.send_telemetry() || watched_.count(key) > 0;
+    cv_.notify_all();  // the claimer may want more
+    lock.unlock();
+    Outcome o = RunOne(lease, watched);
+    lock.lock();
+    running_.erase(key);
+    cv_.notify_all();
+    if (stop_now_) continue;  // abandoned: its lease was released
+    if (results_.empty() && failures_.empty()) oldest_ = std::chrono::steady_clock::now();
+    unreported_[key] = lease.attempt();
+    if (o.ok) {
+      ++stats_.run;
+      results_.push_back(std::move(o.result));
+    } else {
+      ++stats_.failed;
+      failures_.push_back(std::move(o.failure));
+    }
+    if (watched) ++stats_.telemetry_streams;
+  }
+}
+
+Worker::Outcome Worker::RunOne(const v1::TrialLease& lease, bool watched) {
+  Outcome o;
+  auto fail = [&](const Status& s) {
+    spdlog::warn("sweep {} trial {}: {}", lease.sweep_id(), lease.index(), s.message());
+    o.failure.set_sweep_id(lease.sweep_id());
+    o.failure.set_index(lease.index());
+    o.failure.set_error(s.message());
+    return o;
+  };
+  TrialParams p;
+  int repeat = 0;
+  if (Status s = ParseLeaseParams(lease.params_json(), p, repeat); !s.ok()) return fail(s);
+  auto world = worlds_.Get(p);
+  if (!world.ok()) return fail(world.status());
+  std::optional<TelemetryStream> stream;
+  if (watched) stream.emplace(*stub_, lease.sweep_id(), lease.index(), opts_.telemetry_timeout);
+  const Result<TrialResult> r = RunTrial(*world.value(), p, stream ? &*stream : nullptr);
+  if (stream) {
+    const grpc::Status ts = stream->Finish();
+    if (!ts.ok()) {
+      spdlog::warn("sweep {} trial {}: telemetry stream: {}", lease.sweep_id(), lease.index(), Describe(ts));
+    }
+  }
+  if (!r.ok()) return fail(r.status());
+  spdlog::debug("sweep {} trial {} done", lease.sweep_id(), lease.index());
+  const TrialRow row = MakeTrialRow(p, repeat, r.value());
+  v1::TrialResult& out = o.result;
+  out.set_sweep_id(lease.sweep_id());
+  out.set_index(lease.index());
+  std::string line = TrialCsvLine(static_cast<std::uint64_t>(lease.index()), p, repeat, r.value());
+  if (!line.empty() && line.back() == '\n') line.pop_back();
+  out.set_csv_line(std::move(line));
+  out.set_map(row.map);
+  out.set_n(row.n);
+  out.set_k(row.k);
+  out.set_algorithm(row.algorithm);
+  out.set_comm_range(row.comm_range);
+  out.set_pm(row.pm);
+  out.set_source(row.source);
+  out.set_repeat(row.repeat);
+  out.set_seed(row.seed);
+  out.set_idleness(row.idleness);
+  out.set_ttf(static_cast<int>(row.ttf));
+  out.set_found(row.found);
+  o.ok = true;
+  return o;
+}
+
+void Worker::ReportLoop() {
+  std::unique_lock lock(mu_);
+  for (;;) {
+    const std::size_t n = results_.size() + failures_.size();
+    const bool due = n >= static_cast<std::size_t>(opts_.report_every) ||
+                     (n > 0 && (report_exit_ || std::chrono::steady_clock::now() >= oldest_ + opts_.report_interval));
+    if (!due) {
+      if (n == 0 && report_exit_) return;
+      if (n == 0) {
+        cv_.wait(lock);
+      } else {
+        cv_.wait_until(lock, oldest_ + opts_.report_interval);
+      }
+      continue;
+    }
+    // At most report_every per call, also after an outage left thousands.
+    v1::ReportResultsRequest req;
+    std::vector<Key> keys;
+    const std::size_t max = static_cast<std::size_t>(std::max(1, opts_.report_every));
+    const std::size_t nr = std::min(results_.size(), max), nf = std::min(failures_.size(), max - nr);
+    for (std::size_t i = 0; i < nr; ++i) {
+      keys.emplace_back(results_[i].sweep_id(), results_[i].index());
+      *req.add_results() = std::move(results_[i]);
+    }
+    for (std::size_t i = 0; i < nf; ++i) {
+      keys.emplace_back(failures_[i].sweep_id(), failures_[i].index());
+      *req.add_failures() = std::move(failures_[i]);
+    }
+    results_.erase(results_.begin(), results_.begin() + static_cast<std::ptrdiff_t>(nr));
+    failures_.erase(failures_.begin(), failures_.begin() + static_cast<std::ptrdiff_t>(nf));
+    lock.unlock();
+    v1::ReportResultsResponse resp;
+    const grpc::Status s = Call(
+        "ReportResults",
+        [&](grpc::ClientContext& ctx, std::int64_t id) {
+          req.set_worker_id(id);
+          return stub_->ReportResults(&ctx, req, &resp);
+        },
+        [this] { return stop_now_; });
+    lock.lock();
+    for (const Key& k : keys) unreported_.erase(k);
+    if (s.ok()) {
+      stats_.reported += static_cast<std::int64_t>(keys.size());
+      spdlog::debug("reported {} result(s), {} failure(s): {} stored, {} duplicate(s)", req.results_size(),
+                    req.failures_size(), resp.stored(), resp.duplicates());
+    } else {
+      // Given up (stopping at once) or refused: the leases will expire and
+      // the trials run again elsewhere.
+      stats_.abandoned += static_cast<std::int64_t>(keys.size());
+      spdlog::error("ReportResults: {}; {} result(s) not reported", Describe(s), keys.size());
+    }
+    cv_.notify_all();
+  }
+}
+
+void Worker::HeartbeatLoop() {
+  for (;;) {
+    {
+      std::unique_lock lock(mu_);
+      if (cv_.wait_for(lock, std::chrono::milliseconds(heartbeat_ms_.load()), [this] { return heartbeat_exit_; })) {
+        return;
+      }
+    }
+    v1::HeartbeatRequest req;
+    v1::HeartbeatResponse resp;
+    const grpc::Status s = Call(
+        "Heartbeat",
+        [&](grpc::ClientContext& ctx, std::int64_t id) {
+          {
+            // What we hold now, on every attempt.
+            std::lock_guard lock(mu_);
+            req.Clear();
+            req.set_worker_id(id);
+            for (const v1::TrialLease& l : queue_) *req.add_held() = MakeRef(l.sweep_id(), l.index(), l.attempt());
+            for (const auto& [k, attempt] : running_) *req.add_held() = MakeRef(k.first, k.second, attempt);
+            for (const auto& [k, attempt] : unreported_) *req.add_held() = MakeRef(k.first, k.second, attempt);
+          }
+          resp.Clear();
+          return stub_->Heartbeat(&ctx, req, &resp);
+        },
+        [this] { return heartbeat_exit_; });
+    if (!s.ok()) {
+      if (!Retryable(s)) spdlog::warn("Heartbeat: {}", Describe(s));
+      continue;
+    }
+    std::lock_guard lock(mu_);
+    for (const v1::TrialRef& ref : resp.lost()) {
+      const Key key{ref.sweep_id(), ref.index()};
+      auto q = std::find_if(queue_.begin(), queue_.end(), [&](const v1::TrialLease& l) {
+        return l.sweep_id() == key.first && l.index() == key.second && SameLease(ref, l.attempt());
+      });
+      if (q != queue_.end()) {
+        spdlog::info("sweep {} trial {}: lease lost; dropped unrun", key.first, key.second);
+        queue_.erase(q);
+        ++stats_.dropped;
+      } else if (running_.count(key)) {
+        spdlog::info("sweep {} trial {}: lease lost while running; its result is reported anyway", key.first,
+                     key.second);
+      }
+    }
+    watched_.clear();
+    for (const v1::TrialRef& ref : resp.watched()) watched_.emplace(ref.sweep_id(), ref.index());
+    cv_.notify_all();
+  }
+}
+
+}  // namespace vigil::worker

@@ -1,0 +1,175 @@
+// Worker: the body of vigil-worker — claims trials from vigild, runs them on
+// the core and reports their results (worker.cc explains the threads).
+#pragma once
+
+#include <grpcpp/grpcpp.h>
+
+#include <atomic>
+#include <chrono>
+#include <condition_variable>
+#include <cstdint>
+#include <deque>
+#include <functional>
+#include <map>
+#include <memory>
+#include <mutex>
+#include <set>
+#include <string>
+#include <string_view>
+#include <thread>
+#include <utility>
+#include <vector>
+
+#include "core/map_catalog.h"
+#include "core/status.h"
+#include "core/trial_params.h"
+#include "core/world_cache.h"
+#include "vigil/v1/vigil.grpc.pb.h"
+
+namespace vigil::worker {
+
+struct WorkerOptions {
+  std::string server = "127.0.0.1:50051";  // vigild's address
+  std::string name;                        // how the server lists this worker
+  std::string host;                        // this machine, for the server's records
+  int threads = 1;                         // trials run at once
+  int batch = 4;                           // trials asked for per claim
+  std::int64_t max_trials = 0;             // > 0: claim no more than this many in all, then finish
+  bool once = false;                       // finish when a claim returns nothing
+  std::vector<std::string> map_path;       // the whole map search path
+
+  // Timing; the defaults are the production values, tests shorten them.
+  int report_every = 50;                                   // results per report, at most...
+  std::chrono::milliseconds report_interval{200};          // ...or the oldest has waited this long
+  std::chrono::milliseconds rpc_timeout{10'000};           // deadline of every unary call
+  std::chrono::milliseconds telemetry_timeout{3'600'000};  // deadline of a telemetry stream
+  std::chrono::milliseconds backoff_initial{100};          // first retry delay, doubling...
+  std::chrono::milliseconds backoff_max{5'000};            // ...up to this
+  std::chrono::milliseconds idle_poll{1'000};              // wait after a claim returned nothing
+};
+
+// Counters since construction, for logs and tests.
+struct WorkerStats {
+  std::int64_t claimed = 0;    // leases received (duplicates of held trials not counted)
+  std::int64_t run = 0;        // trials run to the end
+  std::int64_t failed = 0;     // trials reported as failures (bad params, map, ...)
+  std::int64_t dropped = 0;    // queued trials dropped unrun because their lease was lost
+  std::int64_t released = 0;   // leases given back unrun
+  std::int64_t reported = 0;   // results and failures the server acknowledged
+  std::int64_t abandoned = 0;  // results never acknowledged (given up on, or refused)
+  std::int64_t telemetry_streams = 0;
+};
+
+// A Worker serves one vigild. Run() registers, then claims trials in
+// batches, runs them on `threads` threads sharing one WorldCache, and
+// reports results (and failures: bad parameters, a map that does not load)
+// in batches, while a heartbeat thread keeps its leases alive, drops queued
+// trials whose lease was lost and learns which trials are watched (those,
+// and leases with send_telemetry, stream their telemetry; others have no
+// sink and pay nothing). Whether a trial is watched is settled when it
+// starts: one that becomes watched while running sends no telemetry.
+//
+// When vigild is unreachable (UNAVAILABLE, DEADLINE_EXCEEDED, or CANCELLED
+// by a server shutting down) every call is retried with exponential backoff
+// and jitter, forever: finished results wait in memory and are reported
+// when the server returns (so a graceful stop waits for it too, until a
+// second Stop()); when the server no longer knows this worker (NOT_FOUND)
+// the worker registers again. A report the server refuses for another
+// reason is logged and dropped (its leases expire; the trials run again).
+//
+// Run() returns
+//  - after Stop(): claims stop, unstarted trials' leases are released,
+//    running trials finish and their results are reported;
+//  - after Stop(/*now=*/true) (or a second Stop()): at once — the leases of
+//    queued and running trials are released, results already finished get
+//    one attempt to be reported, and running trials are abandoned (their
+//    threads still run until the trial ends; busy() says so, and the
+//    destructor waits for them, so a process in a hurry calls _Exit);
+//  - with options.once, when a claim returns nothing and the trials held
+//    are done and reported; with options.max_trials, when that many have
+//    been claimed, run and reported.
+// It returns OK in those cases, and an error for a fatal problem: the
+// server refused to register the worker or to hand out trials (not
+// "unavailable": the wrong server, a bad request).
+//
+// Thread safety: Stop(), stats() and busy() may be called from any thread
+// at any time (also before Run(), which then returns at once). Run() is
+// called once. Stop() takes a mutex, so it must not be called from a signal
+// handler (use a self-pipe or sigwait thread).
+class Worker {
+ public:
+  explicit Worker(WorkerOptions options);
+  ~Worker();
+  Worker(const Worker&) = delete;
+  Worker& operator=(const Worker&) = delete;
+
+  Status Run();
+  void Stop(bool now = false);
+
+  WorkerStats stats() const;
+  bool busy() const;  // some trial is still running
+
+ private:
+  using Key = std::pair<std::int64_t, std::int64_t>;  // (sweep_id, index)
+  using Rpc = std::function<grpc::Status(grpc::ClientContext& ctx, std::int64_t worker_id)>;
+  using GiveUp = std::function<bool()>;  // evaluated with mu_ held
+  struct Outcome;
+
+  // The threads.
+  void ClaimLoop();  // Run()'s own thread
+  void PoolLoop();
+  void ReportLoop();
+  void HeartbeatLoop();
+  void Shutdown();
+
+  Outcome RunOne(const v1::TrialLease& lease, bool watched);
+  void Release(std::vector<v1::TrialRef> refs, const GiveUp& give_up);
+  void Fatal(const std::string& message);
+
+  // Calls `rpc` with a fresh deadline until it succeeds, fails with a
+  // status that is not worth retrying, or give_up() holds between attempts.
+  // NOT_FOUND means the server forgot this worker: register again, retry.
+  grpc::Status Call(const char* what, const Rpc& rpc, const GiveUp& give_up, bool reregister = true);
+  grpc::Status Register(const GiveUp& give_up);
+  grpc::Status Reregister(std::int64_t stale_id, const GiveUp& give_up);
+
+  const WorkerOptions opts_;
+  MapCatalog catalog_;
+  WorldCache worlds_;
+  std::shared_ptr<grpc::Channel> channel_;
+  std::unique_ptr<v1::WorkerService::Stub> stub_;
+
+  std::mutex reg_mu_;  // serialises (re-)registration; taken before mu_, never while holding it
+  std::atomic<std::int64_t> worker_id_{0};
+  std::atomic<std::int64_t> heartbeat_ms_{1000};
+
+  mutable std::mutex mu_;
+  std::condition_variable cv_;            // every change below is notify_all()ed
+  std::deque<v1::TrialLease> queue_;      // claimed, not started
+  std::map<Key, int> running_;            // started, not finished -> attempt
+  std::map<Key, int> unreported_;         // finished, not yet acknowledged -> attempt
+  std::set<Key> watched_;                 // from the latest heartbeat
+  std::vector<v1::TrialResult> results_;  // the outbox...
+  std::vector<v1::TrialFailure> failures_;
+  std::chrono::steady_clock::time_point oldest_;  // ...and when its oldest entry arrived
+  bool stop_ = false;                             // no more claims (Stop(), a fatal error)
+  bool stop_now_ = false;                         // do not wait for anything
+  bool pool_exit_ = false;                        // pool threads end once the queue is empty
+  bool report_exit_ = false;                      // the reporter flushes what it has and ends
+  bool heartbeat_exit_ = false;
+  std::int64_t server_back_ = 0;  // calls that succeeded after failing: ends everyone's backoff
+  Status fatal_;
+  WorkerStats stats_;
+
+  std::vector<std::thread> pool_;
+  std::thread reporter_, heartbeat_;
+};
+
+// A lease's params_json applied to `p`: an object of parameter name -> value
+// as FormatTrialParam prints it (strings; numbers and booleans are accepted
+// too), then p.Validate(). The key "repeat", if present, is not a trial
+// parameter: it is the trial's repeat number (0 when absent), which the
+// result row carries.
+Status ParseLeaseParams(std::string_view json, TrialParams& p, int& repeat);
+
+}  // namespace vigil::worker

@@ -1,0 +1,628 @@
+// worker_tests: the Worker against an in-process fake WorkerService on an
+// ephemeral port on 127.0.0.1 — the real gRPC stack, no vigild.
+#include "worker/worker.h"
+
+#include <grpcpp/grpcpp.h>
+#include <gtest/gtest.h>
+#include <spdlog/spdlog.h>
+
+#include <chrono>
+#include <condition_variable>
+#include <deque>
+#include <future>
+#include <map>
+#include <memory>
+#include <mutex>
+#include <nlohmann/json.hpp>
+#include <set>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "core/map_catalog.h"
+#include "core/trial.h"
+#include "core/trial_table.h"
+#include "core/world_cache.h"
+#include "vigil/v1/vigil.grpc.pb.h"
+#include "worker/telemetry_stream.h"
+
+namespace vigil::worker {
+namespace {
+
+using namespace std::chrono_literals;
+using Key = std::pair<std::int64_t, std::int64_t>;
+constexpr std::int64_t kSweep = 7;
+
+// ---------------------------------------------------------------- the fake
+
+// What the fake server knows and saw; it outlives a server "restart".
+struct FakeState {
+  std::mutex mu;
+  std::condition_variable cv;
+  // Configuration.
+  std::deque<v1::TrialLease> pending;  // handed out in order
+  std::int64_t heartbeat_ms = 10;
+  std::set<Key> lose;   // reported lost whenever a heartbeat holds them
+  std::set<Key> watch;  // reported watched whenever a heartbeat holds them
+  // State and records.
+  std::set<std::int64_t> workers;  // registered ids
+  std::int64_t next_worker_id = 100;
+  std::map<Key, std::vector<v1::TrialResult>> results;
+  std::map<Key, std::vector<std::string>> failures;
+  std::vector<Key> released;
+  std::map<Key, std::vector<v1::TelemetryFrame>> frames;
+  std::set<Key> lost_sent, watched_sent;
+  int registrations = 0, claims = 0, heartbeats = 0, reports = 0;
+  int largest_report = 0;  // results + failures in one ReportResults
+
+  std::size_t Finished() const {  // trials with a result or a failure
+    std::set<Key> keys;
+    for (const auto& [k, v] : results) keys.insert(k);
+    for (const auto& [k, v] : failures) keys.insert(k);
+    return keys.size();
+  }
+  template <typename Pred>
+  bool WaitFor(Pred pred, std::chrono::milliseconds timeout = 30s) {
+    std::unique_lock lock(mu);
+    return cv.wait_for(lock, timeout, pred);
+  }
+};
+
+class FakeWorkerService final : public v1::WorkerService::Service {
+ public:
+  explicit FakeWorkerService(std::shared_ptr<FakeState> s) : s_(std::move(s)) {}
+
+  grpc::Status RegisterWorker(grpc::ServerContext*, const v1::RegisterWorkerRequest*,
+                              v1::RegisterWorkerResponse* resp) override {
+    std::lock_guard lock(s_->mu);
+    const std::int64_t id = s_->next_worker_id++;
+    s_->workers.insert(id);
+    ++s_->registrations;
+    resp->set_worker_id(id);
+    resp->set_lease_ms(30'000);
+    resp->set_heartbeat_ms(s_->heartbeat_ms);
+    s_->cv.notify_all();
+    return grpc::Status::OK;
+  }
+
+  grpc::Status ClaimTrials(grpc::ServerContext*, const v1::ClaimTrialsRequest* req,
+                           v1::ClaimTrialsResponse* resp) override {
+    std::lock_guard lock(s_->mu);
+    if (!s_->workers.count(req->worker_id())) return Unknown(req->worker_id());
+    ++s_->claims;
+    for (int i = 0; i < req->max_trials() && !s_->pending.empty(); ++i) {
+      *resp->add_leases() = s_->pending.front();
+      s_->pending.pop_front();
+    }
+    s_->cv.notify_all();
+    return grpc::Status::OK;
+  }
+
+  grpc::Status Heartbeat(grpc::ServerContext*, const v1::HeartbeatRequest* req, v1::HeartbeatResponse* resp) override {
+    std::lock_guard lock(s_->mu);
+    if (!s_->workers.count(req->worker_id())) return Unknown(req->worker_id());
+    ++s_->heartbeats;
+    for (const v1::TrialRef& r : req->held()) {
+      const Key k{r.sweep_id(), r.index()};
+      if (s_->lose.count(k)) {
+        *resp->add_lost() = r;
+        s_->lost_sent.insert(k);
+      }
+      if (s_->watch.count(k)) {
+        *resp->add_watched() = r;
+        s_->watched_sent.insert(k);
+      }
+    }
+    s_->cv.notify_all();
+    return grpc::Status::OK;
+  }
+
+  grpc::Status ReportResults(grpc::ServerContext*, const v1::ReportResultsRequest* req,
+                             v1::ReportResultsResponse* resp) override {
+    std::lock_guard lock(s_->mu);
+    if (!s_->workers.count(req->worker_id())) return Unknown(req->worker_id());
+    ++s_->reports;
+    s_->largest_report = std::max(s_->largest_report, req->results_size() + req->failures_size());
+    int stored = 0, duplicates = 0;
+    for (const v1::TrialResult& r : req->results()) {
+      auto& v = s_->results[{r.sweep_id(), r.index()}];
+      (v.empty() ? stored : duplicates)++;
+      v.push_back(r);
+    }
+    for (const v1::TrialFailure& f : req->failures()) s_->failures[{f.sweep_id(), f.index()}].push_back(f.error());
+    resp->set_stored(stored);
+    resp->set_duplicates(duplicates);
+    s_->cv.notify_all();
+    return grpc::Status::OK;
+  }
+
+  grpc::Status ReleaseTrials(grpc::ServerContext*, const v1::ReleaseTrialsRequest* req,
+                             v1::ReleaseTrialsResponse*) override {
+    std::lock_guard lock(s_->mu);
+    if (!s_->workers.count(req->worker_id())) return Unknown(req->worker_id());
+    for (const v1::TrialRef& r : req->trials()) s_->released.emplace_back(r.sweep_id(), r.index());
+    s_->cv.notify_all();
+    return grpc::Status::OK;
+  }
+
+  grpc::Status SendTelemetry(grpc::ServerContext*, grpc::ServerReader<v1::TelemetryFrame>* in,
+                             v1::SendTelemetryResponse*) override {
+    v1::TelemetryFrame f;
+    while (in->Read(&f)) {
+      std::lock_guard lock(s_->mu);
+      s_->frames[{f.sweep_id(), f.index()}].push_back(f);
+      s_->cv.notify_all();
+    }
+    return grpc::Status::OK;
+  }
+
+ private:
+  static grpc::Status Unknown(std::int64_t id) {
+    return grpc::Status(grpc::StatusCode::NOT_FOUND, "no worker " + std::to_string(id));
+  }
+  std::shared_ptr<FakeState> s_;
+};
+
+class FakeServer {
+ public:
+  explicit FakeServer(std::shared_ptr<FakeState> state, int port = 0) : state_(std::move(state)), service_(state_) {
+    grpc::ServerBuilder b;
+    b.AddListeningPort("127.0.0.1:" + std::to_string(port), grpc::InsecureServerCredentials(), &port_);
+    b.RegisterService(&service_);
+    server_ = b.BuildAndStart();
+  }
+  ~FakeServer() {
+    server_->Shutdown(std::chrono::system_clock::now() + 200ms);  // then cancel what is still in flight
+    server_->Wait();
+  }
+  int port() const { return port_; }
+  std::string address() const { return "127.0.0.1:" + std::to_string(port_); }
+
+ private:
+  std::shared_ptr<FakeState> state_;
+  FakeWorkerService service_;
+  std::unique_ptr<grpc::Server> server_;
+  int port_ = 0;
+};
+
+// ---------------------------------------------------------------- helpers
+
+using Params = std::map<std::string, std::string>;
+
+// A short trial: 600 steps, the anomaly between steps 100 and 200.
+Params Short(const std::string& map, std::int64_t index) {
+  static const char* const kAlgorithms[] = {"pso", "ecoli", "hcpso"};
+  return {{"map", map},
+          {"n", "6"},
+          {"k", std::to_string(index % 4)},
+          {"algorithm", kAlgorithms[index % 3]},
+          {"comm_range", index % 2 ? "global" : "4"},
+          {"seed", std::to_string(1000 + index)},
+          {"steps", "600"},
+          {"onset_min", "100"},
+          {"onset_max", "200"}};
+}
+// About a second of work on one core.
+Params Long() {
+  return {{"map", "office"},    {"n", "12"},          {"k", "6"},          {"seed", "3"},
+          {"steps", "1000000"}, {"onset_min", "100"}, {"onset_max", "200"}};
+}
+
+v1::TrialLease MakeLease(std::int64_t index, const Params& params, bool telemetry = false) {
+  v1::TrialLease l;
+  l.set_sweep_id(kSweep);
+  l.set_index(index);
+  l.set_attempt(1);
+  l.set_params_json(nlohmann::json(params).dump());
+  l.set_send_telemetry(telemetry);
+  return l;
+}
+v1::TrialLease RawLease(std::int64_t index, const std::string& params_json) {
+  v1::TrialLease l = MakeLease(index, {});
+  l.set_params_json(params_json);
+  return l;
+}
+
+std::vector<std::string> MapPath() { return MapCatalog::StandardSearchPath({VIGIL_SHARED_MAPS_DIR}); }
+
+WorkerOptions TestOptions(const std::string& address) {
+  WorkerOptions o;
+  o.server = address;
+  o.name = "test-worker";
+  o.host = "localhost";
+  o.threads = 2;
+  o.batch = 8;
+  o.once = true;
+  o.map_path = MapPath();
+  o.report_interval = 50ms;
+  o.rpc_timeout = 5s;
+  o.backoff_initial = 20ms;
+  o.backoff_max = 200ms;
+  o.idle_poll = 20ms;
+  return o;
+}
+
+// Run() on its own thread, so a hang fails the test instead of blocking it.
+class Running {
+ public:
+  explicit Running(Worker& w) : w_(w), done_(std::async(std::launch::async, [&w] { return w.Run(); })) {}
+  Status Wait(std::chrono::seconds timeout = 60s) {
+    if (done_.wait_for(timeout) != std::future_status::ready) {
+      ADD_FAILURE() << "Worker::Run() did not return within " << timeout.count() << " s";
+      w_.Stop(/*now=*/true);
+    }
+    return done_.get();
+  }
+
+ private:
+  Worker& w_;
+  std::future<Status> done_;
+};
+
+struct Expected {
+  std::string csv_line;  // without '\n'
+  TrialRow row;
+  std::vector<v1::TelemetryFrame> frames;
+};
+
+class Recorder : public TelemetrySink {
+ public:
+  void OnStep(const StepFrame& f) override {
+    frames.emplace_back();
+    ToProto(f, frames.back());
+  }
+  std::vector<v1::TelemetryFrame> frames;
+};
+
+// The same trial run here, with the core alone.
+Expected RunInProcess(std::int64_t index, const Params& params, bool telemetry = false) {
+  static const MapCatalog catalog(MapPath());
+  static WorldCache worlds([](const std::string& m) { return catalog.Load(m); });
+  TrialParams p;
+  int repeat = 0;
+  for (const auto& [k, v] : params) {
+    if (k == "repeat") {
+      repeat = std::stoi(v);
+    } else {
+      EXPECT_TRUE(SetTrialParam(p, k, v).ok()) << k;
+    }
+  }
+  EXPECT_TRUE(p.Validate().ok());
+  auto world = worlds.Get(p);
+  EXPECT_TRUE(world.ok()) << world.status().message();
+  Recorder rec;
+  auto r = RunTrial(*world.value(), p, telemetry ? &rec : nullptr);
+  EXPECT_TRUE(r.ok()) << r.status().message();
+  Expected e;
+  e.csv_line = TrialCsvLine(static_cast<std::uint64_t>(index), p, repeat, r.value());
+  e.csv_line.pop_back();
+  e.row = MakeTrialRow(p, repeat, r.value());
+  e.frames = std::move(rec.frames);
+  return e;
+}
+
+class WorkerTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    spdlog::set_level(std::getenv("VIGIL_TEST_DEBUG") ? spdlog::level::debug : spdlog::level::warn);
+  }
+  std::shared_ptr<FakeState> state_ = std::make_shared<FakeState>();
+};
+
+// ---------------------------------------------------------------- tests
+
+TEST(ParseLeaseParamsTest, AppliesEveryValueAndTakesRepeatApart) {
+  TrialParams p;
+  int repeat = -1;
+  ASSERT_TRUE(
+      ParseLeaseParams(R"({"map":"office","n":"8","k":"3","comm_range":"global","pm":"false","repeat":"4"})", p, repeat)
+          .ok());
+  EXPECT_EQ(p.map, "office");
+  EXPECT_EQ(p.n, 8);
+  EXPECT_EQ(p.k, 3);
+  EXPECT_TRUE(p.global_comm());
+  EXPECT_FALSE(p.pm);
+  EXPECT_EQ(repeat, 4);
+  // Numbers and booleans are read as their text; no repeat means 0.
+  ASSERT_TRUE(ParseLeaseParams(R"({"n": 10, "pm": true, "inertia": 0.5})", p, repeat).ok());
+  EXPECT_EQ(p.n, 10);
+  EXPECT_TRUE(p.pm);
+  EXPECT_EQ(p.inertia, 0.5);
+  EXPECT_EQ(repeat, 0);
+}
+
+TEST(ParseLeaseParamsTest, ErrorsNameTheProblem) {
+  TrialParams p;
+  int repeat = 0;
+  EXPECT_NE(ParseLeaseParams("{", p, repeat).message().find("not valid JSON"), std::string::npos);
+  EXPECT_NE(ParseLeaseParams("[1]", p, repeat).message().find("JSON object"), std::string::npos);
+  EXPECT_NE(ParseLeaseParams(R"({"warp":"9"})", p, repeat).message().find("warp"), std::string::npos);
+  EXPECT_NE(ParseLeaseParams(R"({"n":"12","k":"13"})", p, repeat).message().find("k"), std::string::npos);
+  EXPECT_NE(ParseLeaseParams(R"({"repeat":"-1"})", p, repeat).message().find("repeat"), std::string::npos);
+  EXPECT_NE(ParseLeaseParams(R"({"n":[1]})", p, repeat).message().find("/n"), std::string::npos);
+}
+
+TEST_F(WorkerTest, ReportsEveryTrialOnceAsTheCoreComputesIt) {
+  std::map<std::int64_t, Params> trials;
+  for (std::int64_t i = 0; i < 20; ++i) {
+    trials[i] = Short(i % 2 ? "cumberland" : "office", i);
+    if (i % 5 == 3) trials[i]["repeat"] = std::to_string(i / 5);
+    state_->pending.push_back(MakeLease(i, trials[i]));
+  }
+  FakeServer server(state_);
+  Worker w(TestOptions(server.address()));
+  ASSERT_TRUE(Running(w).Wait().ok());
+
+  std::lock_guard lock(state_->mu);
+  EXPECT_TRUE(state_->pending.empty());
+  EXPECT_TRUE(state_->failures.empty());
+  EXPECT_TRUE(state_->frames.empty());  // nobody watched: no telemetry
+  ASSERT_EQ(state_->results.size(), trials.size());
+  for (const auto& [i, params] : trials) {
+    const auto& got = state_->results[{kSweep, i}];
+    ASSERT_EQ(got.size(), 1u) << "trial " << i;
+    const v1::TrialResult& r = got[0];
+    const Expected e = RunInProcess(i, params);
+    EXPECT_EQ(r.csv_line(), e.csv_line) << "trial " << i;
+    EXPECT_EQ(r.map(), e.row.map);
+    EXPECT_EQ(r.n(), e.row.n);
+    EXPECT_EQ(r.k(), e.row.k);
+    EXPECT_EQ(r.algorithm(), e.row.algorithm);
+    EXPECT_EQ(r.comm_range(), e.row.comm_range);
+    EXPECT_EQ(r.pm(), e.row.pm);
+    EXPECT_EQ(r.source(), e.row.source);
+    EXPECT_EQ(r.repeat(), e.row.repeat);
+    EXPECT_EQ(r.seed(), e.row.seed);
+    EXPECT_EQ(r.idleness(), e.row.idleness);
+    EXPECT_EQ(r.ttf(), e.row.ttf);
+    EXPECT_EQ(r.found(), e.row.found);
+  }
+  const WorkerStats st = w.stats();
+  EXPECT_EQ(st.claimed, 20);
+  EXPECT_EQ(st.run, 20);
+  EXPECT_EQ(st.reported, 20);
+  EXPECT_EQ(st.telemetry_streams, 0);
+}
+
+TEST_F(WorkerTest, ReportsInBatchesOfAtMostReportEvery) {
+  for (std::int64_t i = 0; i < 22; ++i) {
+    state_->pending.push_back(i == 5 ? RawLease(i, "{}x") : MakeLease(i, Short("office", i)));
+  }
+  FakeServer server(state_);
+  WorkerOptions o = TestOptions(server.address());
+  o.report_every = 4;
+  o.report_interval = 3600s;  // only the count (and the end) sends
+  Worker w(o);
+  ASSERT_TRUE(Running(w).Wait().ok());
+
+  std::lock_guard lock(state_->mu);
+  EXPECT_EQ(state_->Finished(), 22u);
+  EXPECT_EQ(state_->largest_report, 4);
+  EXPECT_EQ(state_->reports, 6);  // 5 x 4, then the last 2 when the worker finishes
+}
+
+TEST_F(WorkerTest, BadTrialsAreReportedAsFailuresAndTheWorkerCarriesOn) {
+  Params k_too_big = Short("office", 1);
+  k_too_big["k"] = "13";
+  Params unknown_param = Short("office", 2);
+  unknown_param["warp_speed"] = "9";
+  Params unknown_map = Short("atlantis", 3);
+  state_->pending = {MakeLease(0, Short("office", 0)), MakeLease(1, k_too_big),  MakeLease(2, unknown_param),
+                     MakeLease(3, unknown_map),        RawLease(4, "{not json"), MakeLease(5, Short("cumberland", 5))};
+  FakeServer server(state_);
+  Worker w(TestOptions(server.address()));
+  ASSERT_TRUE(Running(w).Wait().ok());
+
+  std::lock_guard lock(state_->mu);
+  EXPECT_EQ(state_->results.size(), 2u);
+  EXPECT_EQ(state_->results.count({kSweep, 0}), 1u);
+  EXPECT_EQ(state_->results.count({kSweep, 5}), 1u);
+  ASSERT_EQ(state_->failures.size(), 4u);
+  const auto error = [&](std::int64_t i) {
+    const auto& v = state_->failures[{kSweep, i}];
+    EXPECT_EQ(v.size(), 1u) << "trial " << i;
+    return v.empty() ? std::string() : v[0];
+  };
+  EXPECT_NE(error(1).find("k: 13"), std::string::npos) << error(1);
+  EXPECT_NE(error(2).find("warp_speed"), std::string::npos) << error(2);
+  EXPECT_NE(error(3).find("atlantis"), std::string::npos) << error(3);
+  EXPECT_NE(error(4).find("JSON"), std::string::npos) << error(4);
+  EXPECT_EQ(w.stats().failed, 4);
+}
+
+TEST_F(WorkerTest, LostLeaseIsNotRunIfNotStarted) {
+  // One thread: trial 1 waits behind a long trial 0 while heartbeats (every
+  // 10 ms) tell the worker its lease on trial 1 is lost.
+  state_->pending = {MakeLease(0, Long()), MakeLease(1, Short("office", 1)), MakeLease(2, Short("office", 2))};
+  state_->lose = {{kSweep, 1}};
+  FakeServer server(state_);
+  WorkerOptions o = TestOptions(server.address());
+  o.threads = 1;
+  Worker w(o);
+  ASSERT_TRUE(Running(w).Wait().ok());
+
+  std::lock_guard lock(state_->mu);
+  EXPECT_EQ(state_->lost_sent.count({kSweep, 1}), 1u);
+  EXPECT_EQ(state_->results.count({kSweep, 1}), 0u) << "a lost trial was run";
+  EXPECT_EQ(state_->results.count({kSweep, 0}), 1u);
+  EXPECT_EQ(state_->results.count({kSweep, 2}), 1u);
+  EXPECT_TRUE(state_->released.empty());
+  EXPECT_EQ(w.stats().dropped, 1);
+}
+
+TEST_F(WorkerTest, TrialWithSendTelemetryStreamsEveryStepEndingWithLast) {
+  const Params watched = Short("cumberland", 0);
+  state_->pending = {MakeLease(0, watched, /*telemetry=*/true), MakeLease(1, Short("office", 1))};
+  FakeServer server(state_);
+  Worker w(TestOptions(server.address()));
+  ASSERT_TRUE(Running(w).Wait().ok());
+
+  const Expected e = RunInProcess(0, watched, /*telemetry=*/true);
+  ASSERT_EQ(e.frames.size(), 600u);
+  std::lock_guard lock(state_->mu);
+  EXPECT_EQ(state_->frames.count({kSweep, 1}), 0u);  // not watched: no stream
+  const auto& got = state_->frames[{kSweep, 0}];
+  ASSERT_EQ(got.size(), e.frames.size());
+  for (std::size_t i = 0; i < got.size(); ++i) {
+    EXPECT_EQ(got[i].sweep_id(), kSweep);
+    EXPECT_EQ(got[i].index(), 0);
+    EXPECT_EQ(got[i].last(), i + 1 == got.size()) << "frame " << i;
+    v1::TelemetryFrame g = got[i];
+    g.clear_sweep_id();
+    g.clear_index();
+    g.clear_last();
+    // Bit for bit what the core produces here (doubles compared exactly).
+    ASSERT_EQ(g.SerializeAsString(), e.frames[i].SerializeAsString()) << "frame " << i;
+  }
+  EXPECT_EQ(state_->results.count({kSweep, 0}), 1u);
+  EXPECT_EQ(w.stats().telemetry_streams, 1);
+}
+
+TEST_F(WorkerTest, WatchedTrialFromHeartbeatStreamsTelemetry) {
+  // Trial 1 is queued behind a long trial 0 when heartbeats say it is watched.
+  state_->pending = {MakeLease(0, Long()), MakeLease(1, Short("office", 1)), MakeLease(2, Short("office", 2))};
+  state_->watch = {{kSweep, 1}};
+  FakeServer server(state_);
+  WorkerOptions o = TestOptions(server.address());
+  o.threads = 1;
+  Worker w(o);
+  ASSERT_TRUE(Running(w).Wait().ok());
+
+  std::lock_guard lock(state_->mu);
+  EXPECT_EQ(state_->frames.count({kSweep, 0}), 0u);
+  EXPECT_EQ(state_->frames.count({kSweep, 2}), 0u);
+  const auto& got = state_->frames[{kSweep, 1}];
+  ASSERT_EQ(got.size(), 600u);
+  EXPECT_EQ(got.front().step(), 1);
+  EXPECT_EQ(got.back().step(), 600);
+  EXPECT_TRUE(got.back().last());
+  EXPECT_EQ(got.back().robots_size(), 6);
+  EXPECT_EQ(state_->results.size(), 3u);
+}
+
+TEST_F(WorkerTest, StopFinishesRunningTrialsAndReleasesUnstartedLeases) {
+  state_->pending.push_back(MakeLease(0, Long()));
+  for (int i = 1; i < 10; ++i) state_->pending.push_back(MakeLease(i, Short("office", i)));
+  FakeServer server(state_);
+  WorkerOptions o = TestOptions(server.address());
+  o.threads = 1;
+  o.batch = 10;
+  o.once = false;
+  Worker w(o);
+  Running run(w);
+  // busy(): trial 0 has started; with one thread, nothing else can have.
+  for (auto t0 = std::chrono::steady_clock::now(); !w.busy() && std::chrono::steady_clock::now() - t0 < 30s;) {
+    std::this_thread::sleep_for(1ms);
+  }
+  ASSERT_TRUE(w.busy());
+  w.Stop();
+  ASSERT_TRUE(run.Wait().ok());
+  EXPECT_FALSE(w.busy());
+
+  std::lock_guard lock(state_->mu);
+  ASSERT_EQ(state_->results.size(), 1u);
+  EXPECT_EQ(state_->results.count({kSweep, 0}), 1u);  // the running trial finished and was reported
+  std::set<Key> released(state_->released.begin(), state_->released.end());
+  EXPECT_EQ(released.size(), state_->released.size()) << "a lease released twice";
+  EXPECT_EQ(released.size(), 9u);
+  for (int i = 1; i < 10; ++i) EXPECT_EQ(released.count({kSweep, i}), 1u) << "trial " << i;
+  EXPECT_EQ(w.stats().released, 9);
+}
+
+TEST_F(WorkerTest, SecondStopReturnsAtOnceAndReleasesTheRunningTrialToo) {
+  state_->pending = {MakeLease(0, Long()), MakeLease(1, Short("office", 1))};
+  FakeServer server(state_);
+  WorkerOptions o = TestOptions(server.address());
+  o.threads = 1;
+  o.once = false;
+  Worker w(o);
+  Running run(w);
+  for (auto t0 = std::chrono::steady_clock::now(); !w.busy() && std::chrono::steady_clock::now() - t0 < 30s;) {
+    std::this_thread::sleep_for(1ms);
+  }
+  ASSERT_TRUE(w.busy());
+  w.Stop();
+  w.Stop();
+  ASSERT_TRUE(run.Wait().ok());
+  EXPECT_TRUE(w.busy());  // trial 0 still runs; it was abandoned
+
+  std::lock_guard lock(state_->mu);
+  std::set<Key> released(state_->released.begin(), state_->released.end());
+  EXPECT_EQ(released, (std::set<Key>{{kSweep, 0}, {kSweep, 1}}));
+  EXPECT_TRUE(state_->results.empty());
+}
+
+TEST_F(WorkerTest, KeepsResultsWhileTheServerIsDownAndRegistersAgain) {
+  std::map<std::int64_t, Params> trials;
+  for (std::int64_t i = 0; i < 16; ++i) {
+    trials[i] = Short("office", i);
+    trials[i]["steps"] = "30000";  // tens of ms each
+    state_->pending.push_back(MakeLease(i, trials[i]));
+  }
+  auto server = std::make_unique<FakeServer>(state_);
+  const int port = server->port();
+  WorkerOptions o = TestOptions(server->address());
+  o.once = false;
+  o.max_trials = 16;
+  o.batch = 16;
+  Worker w(o);
+  Running run(w);
+  ASSERT_TRUE(state_->WaitFor([&] { return state_->reports > 0; }));
+  server.reset();  // down; the worker keeps running trials meanwhile
+  std::size_t before = 0;
+  {
+    std::lock_guard lock(state_->mu);
+    before = state_->Finished();
+    state_->workers.clear();  // the new server has forgotten every worker
+  }
+  std::this_thread::sleep_for(300ms);
+  server = std::make_unique<FakeServer>(state_, port);
+  ASSERT_EQ(server->port(), port);
+  ASSERT_TRUE(run.Wait().ok());
+
+  std::lock_guard lock(state_->mu);
+  EXPECT_LT(before, trials.size()) << "everything was reported before the server went down";
+  EXPECT_GE(state_->registrations, 2);
+  ASSERT_EQ(state_->results.size(), trials.size());
+  for (const auto& [i, params] : trials) {
+    const auto& got = state_->results[{kSweep, i}];
+    ASSERT_FALSE(got.empty()) << "trial " << i;
+    EXPECT_EQ(got[0].csv_line(), RunInProcess(i, params).csv_line) << "trial " << i;
+  }
+  EXPECT_EQ(w.stats().abandoned, 0);
+}
+
+TEST_F(WorkerTest, WaitsForAServerThatIsNotUpYet) {
+  int port = 0;
+  {
+    FakeServer probe(state_);  // find a free port, then free it
+    port = probe.port();
+  }
+  state_->pending = {MakeLease(0, Short("office", 0))};
+  Worker w(TestOptions("127.0.0.1:" + std::to_string(port)));
+  Running run(w);
+  std::this_thread::sleep_for(300ms);
+  FakeServer server(state_, port);
+  ASSERT_EQ(server.port(), port);
+  ASSERT_TRUE(run.Wait().ok());
+  std::lock_guard lock(state_->mu);
+  EXPECT_EQ(state_->results.size(), 1u);
+}
+
+TEST_F(WorkerTest, RefusedRegistrationIsFatal) {
+  // A server without WorkerService: UNIMPLEMENTED is not worth retrying.
+  grpc::ServerBuilder b;
+  int port = 0;
+  b.AddListeningPort("127.0.0.1:0", grpc::InsecureServerCredentials(), &port);
+  v1::MapService::Service maps;  // any other service
+  b.RegisterService(&maps);
+  auto server = b.BuildAndStart();
+  Worker w(TestOptions("127.0.0.1:" + std::to_string(port)));
+  const Status s = Running(w).Wait();
+  EXPECT_FALSE(s.ok());
+  EXPECT_NE(s.message().find("UNIMPLEMENTED"), std::string::npos) << s.message();
+  server->Shutdown(std::chrono::system_clock::now());
+}
+
+}  // namespace
+}  // namespace vigil::worker
