@@ -13,3 +13,7 @@ target_compile_definitions(trial_bench PRIVATE
 
 add_executable(analysis_bench analysis_bench.cc)
 target_link_libraries(analysis_bench PRIVATE vigil_core benchmark::benchmark)
+
+# Queue throughput through vigild: run bench/queue_bench.sh.
+add_executable(queue_bench queue_bench.cc)
+target_link_libraries(queue_bench PRIVATE vigil_proto CLI11::CLI11)
