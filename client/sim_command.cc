@@ -11,6 +11,7 @@
 
 #include "client/cli_common.h"
 #include "client/telemetry_writer.h"
+#include "core/params_json.h"
 #include "core/trial.h"
 
 namespace vigil::cli {
@@ -36,27 +37,7 @@ Status ApplyConfig(const std::string& file, TrialParams& p) {
   if (!in) return Status::NotFound("--config " + file + ": cannot open");
   std::stringstream ss;
   ss << in.rdbuf();
-  nlohmann::json j;
-  try {
-    j = nlohmann::json::parse(ss.str());
-  } catch (const nlohmann::json::parse_error& e) {
-    return Status::InvalidArgument(file + ": not valid JSON (byte " + std::to_string(e.byte) + ")");
-  }
-  if (!j.is_object()) return Status::InvalidArgument(file + ": expected a JSON object of parameters");
-  for (auto it = j.begin(); it != j.end(); ++it) {
-    std::string text;
-    if (it->is_string()) {
-      text = it->get<std::string>();
-    } else if (it->is_boolean()) {
-      text = it->get<bool>() ? "true" : "false";
-    } else if (it->is_number()) {
-      text = it->dump();
-    } else {
-      return Status::InvalidArgument(file + ": /" + it.key() + ": must be a number, string or boolean");
-    }
-    if (Status s = SetTrialParam(p, it.key(), text); !s.ok()) return s.WithPrefix(file + ": /");
-  }
-  return Status::Ok();
+  return ApplyParamsJson(ss.str(), p, file);
 }
 
 nlohmann::json ResultJson(const TrialParams& p, const TrialResult& r, const SignalSource& src) {

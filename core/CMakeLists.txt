@@ -12,6 +12,7 @@ add_library(vigil_core
   trial_params.cc
   goal_rule.cc
   sweep_spec.cc
+  params_json.cc
   trial_table.cc
   world_cache.cc
   stats.cc
@@ -28,7 +29,7 @@ add_library(vigil_core
 )
 target_include_directories(vigil_core PUBLIC ${CMAKE_SOURCE_DIR})
 find_package(Boost 1.74 REQUIRED CONFIG COMPONENTS headers)  # Boost.Math's distributions
-target_link_libraries(vigil_core PRIVATE yaml-cpp Boost::headers nlohmann_json::nlohmann_json PUBLIC Threads::Threads)
+target_link_libraries(vigil_core PRIVATE yaml-cpp Boost::headers PUBLIC nlohmann_json::nlohmann_json Threads::Threads)
 
 # vigil_catalog: finds maps on the search path and reads their files.
 add_library(vigil_catalog map_catalog.cc)

@@ -8,6 +8,7 @@
 #include <nlohmann/json.hpp>
 #include <set>
 
+#include "core/params_json.h"
 #include "core/random.h"
 
 namespace vigil {
@@ -90,23 +91,6 @@ std::string LineCol(std::string_view text, std::size_t byte) {
   return "line " + std::to_string(line) + ", column " + std::to_string(col);
 }
 
-// A JSON scalar as the text SetTrialParam reads.
-std::optional<std::string> ScalarText(const json& v) {
-  if (v.is_string()) return v.get<std::string>();
-  if (v.is_boolean()) return v.get<bool>() ? "true" : "false";
-  if (v.is_number_integer() || v.is_number_unsigned()) return v.dump();
-  if (v.is_number_float()) {
-    const double d = v.get<double>();
-    if (!std::isfinite(d)) return std::nullopt;
-    return FormatTrialParam([&] {
-      TrialParams p;
-      p.g1 = d;
-      return p;
-    }(), "g1");  // the shortest exact text of d
-  }
-  return std::nullopt;
-}
-
 // A list of values, or a numeric range {"from", "to", "step"} (inclusive).
 std::vector<std::string> AxisValues(const json& v, const std::string& path, std::vector<SpecError>& errors,
                                     std::size_t max_values) {
@@ -114,7 +98,7 @@ std::vector<std::string> AxisValues(const json& v, const std::string& path, std:
   if (v.is_array()) {
     if (v.empty()) errors.push_back({path, "must list at least one value"});
     for (std::size_t i = 0; i < v.size(); ++i) {
-      auto t = ScalarText(v[i]);
+      auto t = JsonScalarText(v[i]);
       if (!t) {
         errors.push_back({path + "/" + std::to_string(i), "must be a number, string or boolean"});
       } else {
@@ -172,7 +156,7 @@ std::vector<std::string> AxisValues(const json& v, const std::string& path, std:
       std::snprintf(buf, sizeof buf, "%.12g", r[0] + i * r[2]);
       const double x = std::strtod(buf, nullptr);
       out.push_back(integral ? std::to_string(static_cast<long long>(std::llround(x)))
-                             : *ScalarText(json(x)));
+                             : *JsonScalarText(json(x)));
     }
     return out;
   }
@@ -263,7 +247,7 @@ std::vector<SpecError> ValidateSweepSpec(std::string_view text, const MapSources
                                                      : "set per map in /maps or in /grid"});
           continue;
         }
-        auto t = ScalarText(*it);
+        auto t = JsonScalarText(*it);
         if (!t) {
           errors.push_back({path, "must be a number, string or boolean"});
           continue;

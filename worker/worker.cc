@@ -33,6 +33,8 @@
 // deterministic and the server keeps the first result it gets).
 #include "worker/worker.h"
 
+#include "core/params_json.h"
+
 #include <grpcpp/grpcpp.h>
 #include <spdlog/spdlog.h>
 
@@ -107,33 +109,21 @@ bool SameLease(const v1::TrialRef& ref, int attempt) { return ref.attempt() == 0
 
 Status ParseLeaseParams(std::string_view json, TrialParams& p, int& repeat) {
   repeat = 0;
-  const nlohmann::json j = nlohmann::json::parse(json, nullptr, /*allow_exceptions=*/false);
-  if (j.is_discarded()) return Status::InvalidArgument("params_json: not valid JSON");
-  if (!j.is_object()) return Status::InvalidArgument("params_json: expected a JSON object of parameters");
-  for (auto it = j.begin(); it != j.end(); ++it) {
-    std::string text;
-    if (it->is_string()) {
-      text = it->get<std::string>();
-    } else if (it->is_boolean()) {
-      text = it->get<bool>() ? "true" : "false";
-    } else if (it->is_number()) {
-      text = it->dump();
-    } else {
-      return Status::InvalidArgument("params_json: /" + it.key() + ": must be a string, number or boolean");
-    }
-    if (it.key() == "repeat") {
-      std::size_t used = 0;
-      try {
-        const long v = std::stol(text, &used);
-        if (used != text.size() || v < 0 || v > 1'000'000'000) throw std::out_of_range("repeat");
+  // "repeat" is the trial's place in its sweep, not a trial parameter.
+  Status s = ApplyParamsJson(json, p, "params_json", [&repeat](const std::string& key, const std::string& text) {
+    if (key != "repeat") return Status::InvalidArgument(key + ": unknown parameter");
+    std::size_t used = 0;
+    try {
+      const long v = std::stol(text, &used);
+      if (used == text.size() && v >= 0 && v <= 1'000'000'000) {
         repeat = static_cast<int>(v);
-      } catch (const std::exception&) {
-        return Status::InvalidArgument("repeat: '" + text + "' is not a whole number >= 0");
+        return Status::Ok();
       }
-      continue;
+    } catch (const std::exception&) {
     }
-    if (Status s = SetTrialParam(p, it.key(), text); !s.ok()) return s;
-  }
+    return Status::InvalidArgument("repeat: '" + text + "' is not a whole number >= 0");
+  });
+  if (!s.ok()) return s;
   return p.Validate();
 }
 
