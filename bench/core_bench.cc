@@ -1,6 +1,7 @@
 // Benchmarks for the foundation's budgets (issue 2, SPEC section 5):
 //   - Cumberland signal map of one source: <= 0.25 s on one core;
-//   - one A* query between far corners of Cumberland: <= 2 ms.
+//   - one A* query between far corners of Cumberland: <= 2 ms;
+//   - and what a map load adds for the planner: its jump table.
 // Run: build/bench/core_bench   (figures go in docs/PERFORMANCE.md)
 #include <benchmark/benchmark.h>
 
@@ -68,6 +69,18 @@ void BM_AStarFarCorners(benchmark::State& state, const char* map) {
 }
 BENCHMARK_CAPTURE(BM_AStarFarCorners, cumberland, "cumberland")->Unit(benchmark::kMicrosecond);
 BENCHMARK_CAPTURE(BM_AStarFarCorners, office, "office")->Unit(benchmark::kMicrosecond);
+
+// The planner's jump table, built once per map when it is loaded.
+void BM_JumpTable(benchmark::State& state, const char* map) {
+  auto b = Load(map);
+  for (auto _ : state) {
+    JumpTable t(b->grid());
+    benchmark::DoNotOptimize(&t);
+  }
+  state.counters["MB"] = 16.0 * b->grid().cell_count() / 1e6;
+}
+BENCHMARK_CAPTURE(BM_JumpTable, cumberland, "cumberland")->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_JumpTable, office, "office")->Unit(benchmark::kMillisecond);
 
 }  // namespace
 }  // namespace vigil

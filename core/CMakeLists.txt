@@ -6,6 +6,7 @@ add_library(vigil_core
   map_yaml.cc
   patrol_graph.cc
   free_space.cc
+  jump_table.cc
   path_planner.cc
   signal_map.cc
   map_bundle.cc
@@ -44,6 +45,7 @@ if(VIGIL_BUILD_TESTS)
     map_yaml_test.cc
     patrol_graph_test.cc
     free_space_test.cc
+    jump_table_test.cc
     path_planner_test.cc
     signal_map_test.cc
     map_bundle_test.cc

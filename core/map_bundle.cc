@@ -69,6 +69,7 @@ Result<std::shared_ptr<const MapBundle>> AssembleMapBundle(std::string name,
   b->grid_ = std::move(grid);
   b->graph_ = std::move(graph);
   b->free_space_ = std::make_unique<FreeSpace>(b->grid_);
+  b->jump_table_ = std::make_unique<JumpTable>(b->grid_);
   const PatrolGraph& g = b->graph_;
   const FreeSpace& fs = *b->free_space_;
 

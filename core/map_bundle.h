@@ -14,6 +14,7 @@
 #include <vector>
 
 #include "core/free_space.h"
+#include "core/jump_table.h"
 #include "core/occupancy_grid.h"
 #include "core/patrol_graph.h"
 #include "core/status.h"
@@ -52,6 +53,7 @@ class MapBundle {
   const OccupancyGrid& grid() const { return grid_; }
   const PatrolGraph& graph() const { return graph_; }
   const FreeSpace& free_space() const { return *free_space_; }
+  const JumpTable& jump_table() const { return *jump_table_; }
   const std::vector<SignalSource>& sources() const { return sources_; }
 
   // Null when the bundle has no source of that name.
@@ -72,6 +74,7 @@ class MapBundle {
   OccupancyGrid grid_;
   PatrolGraph graph_;
   std::unique_ptr<FreeSpace> free_space_;  // points into grid_: the bundle never moves
+  std::unique_ptr<JumpTable> jump_table_;
   std::vector<SignalSource> sources_;
 };
 

@@ -5,11 +5,19 @@
 // goals two metres away, since the detour round a wall is what it explores.
 //
 // Plain A* on a 300k-cell map expands most of a building to cross it; JPS
-// expands only "jump points" and skips the cells in between by scanning
-// rows, columns and diagonals, which is what keeps one far-corner query of
-// Cumberland within its 2 ms budget. It is still A* with the octile
+// expands only "jump points" and skips the cells in between. The skipping
+// is a look-up in the map's JumpTable (how far each scan runs, computed once
+// per map), cut short where the goal lies on the ray, so one query costs its
+// expansions and nothing per cell crossed. It is still A* with the octile
 // heuristic and returns a shortest path; only equal-length alternatives may
 // differ from plain A*'s.
+//
+// Goal handling, which the table cannot know: a straight scan returns the
+// goal when the goal lies on the ray no further than the scan runs. A
+// diagonal scan from (x,y) toward a goal strictly inside its quadrant meets
+// the goal's row or column after k = min(|gx-x|, |gy-y|) steps; that cell is
+// a jump point when the scan gets that far and a straight scan from it
+// reaches the goal (or it is the goal).
 //
 // Pruning rules when no corner may be cut (derived, not copied):
 //   straight step (dx,0) into x: (x, y±1) is forced when (x-dx, y±1) is
@@ -46,58 +54,56 @@ struct Later {
 
 int Sign(int v) { return (v > 0) - (v < 0); }
 
-// The occupancy grid seen by the search: outside the window is occupied.
-class Walk {
+// The jump-point scans of the search, answered from the JumpTable.
+class Jumps {
  public:
-  Walk(const OccupancyGrid& g, CellWindow win) : occ_(g.occupancy().data()), w_(g.width()), win_(win) {}
-  bool free(int x, int y) const {
-    return x >= win_.x0 && y >= win_.y0 && x <= win_.x1 && y <= win_.y1 && !occ_[y * w_ + x];
-  }
-  bool can_step(int x, int y, int dx, int dy) const {
-    if (!free(x + dx, y + dy)) return false;
-    return dx == 0 || dy == 0 || (free(x + dx, y) && free(x, y + dy));
+  Jumps(const JumpTable& t, int w, Cell goal) : t_(t), w_(w), goal_(goal), goal_i_(goal.y * w + goal.x) {}
+
+  // From (x,y) along straight (dx,dy): the first jump point's index, the
+  // goal's when it comes first, or -1 when the scan hits a wall.
+  int Straight(int x, int y, int dx, int dy) const {
+    const int d = t_.distance(JumpTable::DirectionIndex(dx, dy), y * w_ + x);
+    if (ReachesGoal(x, y, dx, dy, d)) return goal_i_;
+    return d > 0 ? (y + d * dy) * w_ + x + d * dx : -1;
   }
 
-  // Scans straight along (dx,0) or (0,dy) from (x,y); returns the first
-  // jump point's index, or -1 when the scan hits a wall.
-  int JumpStraight(int x, int y, int dx, int dy, int goal) const {
-    for (;;) {
-      x += dx;
-      y += dy;
-      if (!free(x, y)) return -1;
-      const int i = y * w_ + x;
-      if (i == goal) return i;
-      if (dx != 0) {
-        if ((free(x, y + 1) && !free(x - dx, y + 1)) || (free(x, y - 1) && !free(x - dx, y - 1))) {
-          return i;
-        }
-      } else {
-        if ((free(x + 1, y) && !free(x + 1, y - dy)) || (free(x - 1, y) && !free(x - 1, y - dy))) {
-          return i;
+  int Diagonal(int x, int y, int dx, int dy) const {
+    const int d = t_.distance(JumpTable::DirectionIndex(dx, dy), y * w_ + x);
+    const int reach = d > 0 ? d : -d;
+    const int gx = (goal_.x - x) * dx, gy = (goal_.y - y) * dy;  // goal ahead when both > 0
+    if (gx > 0 && gy > 0) {
+      const int k = std::min(gx, gy);
+      if (k <= reach) {
+        const int cx = x + k * dx, cy = y + k * dy;
+        if (gx == gy) return goal_i_;
+        if (gx > gy ? ReachesGoal(cx, cy, dx, 0, t_.distance(JumpTable::DirectionIndex(dx, 0), cy * w_ + cx))
+                    : ReachesGoal(cx, cy, 0, dy, t_.distance(JumpTable::DirectionIndex(0, dy), cy * w_ + cx))) {
+          return cy * w_ + cx;
         }
       }
     }
+    return d > 0 ? (y + d * dy) * w_ + x + d * dx : -1;
   }
-
-  // Scans diagonally; a cell is a jump point when a straight scan from it
-  // along either component finds one.
-  int JumpDiagonal(int x, int y, int dx, int dy, int goal) const {
-    for (;;) {
-      if (!can_step(x, y, dx, dy)) return -1;
-      x += dx;
-      y += dy;
-      const int i = y * w_ + x;
-      if (i == goal) return i;
-      if (JumpStraight(x, y, dx, 0, goal) >= 0 || JumpStraight(x, y, 0, dy, goal) >= 0) return i;
-    }
-  }
-
-  int width() const { return w_; }
 
  private:
-  const std::uint8_t* occ_;
+  // Whether a straight scan from (x,y) that runs `d` (a table entry) meets
+  // the goal on its way.
+  bool ReachesGoal(int x, int y, int dx, int dy, int d) const {
+    int along;
+    if (dx != 0) {
+      if (goal_.y != y) return false;
+      along = (goal_.x - x) * dx;
+    } else {
+      if (goal_.x != x) return false;
+      along = (goal_.y - y) * dy;
+    }
+    return along > 0 && along <= (d > 0 ? d : -d);
+  }
+
+  const JumpTable& t_;
   int w_;
-  CellWindow win_;
+  Cell goal_;
+  int goal_i_;
 };
 
 }  // namespace
@@ -108,9 +114,11 @@ double OctileDistance(Cell a, Cell b) {
   return (hi - lo) + kSqrt2 * lo;
 }
 
-PathPlanner::PathPlanner(const OccupancyGrid& grid, const FreeSpace* space)
+PathPlanner::PathPlanner(const OccupancyGrid& grid, const FreeSpace* space, const JumpTable* jumps)
     : grid_(&grid),
       space_(space),
+      own_jumps_(jumps ? nullptr : std::make_unique<JumpTable>(grid)),
+      jumps_(jumps ? jumps : own_jumps_.get()),
       g_(grid.cell_count()),
       parent_(grid.cell_count()),
       seen_(grid.cell_count(), 0),
@@ -134,33 +142,11 @@ GridPath PathPlanner::Plan(Cell start, Cell goal) {
     out.outcome = GridPath::Outcome::kUnreachable;
     return out;
   }
-  // Search a window around start and goal first; widen it until the path
-  // found is provably shortest: any path that leaves the window is at least
-  // as long as the steps from start and from goal to its outside.
-  const int gw = grid_->width(), gh = grid_->height();
-  for (int margin = 16;; margin *= 4) {
-    const CellWindow win{std::max(0, std::min(start.x, goal.x) - margin), std::max(0, std::min(start.y, goal.y) - margin),
-                     std::min(gw - 1, std::max(start.x, goal.x) + margin),
-                     std::min(gh - 1, std::max(start.y, goal.y) + margin)};
-    const bool whole = win.x0 == 0 && win.y0 == 0 && win.x1 == gw - 1 && win.y1 == gh - 1;
-    auto exit_steps = [&](Cell c) {  // fewest steps from c to a cell outside the window
-      int best = INT32_MAX;
-      if (win.x0 > 0) best = std::min(best, c.x - win.x0 + 1);
-      if (win.y0 > 0) best = std::min(best, c.y - win.y0 + 1);
-      if (win.x1 < gw - 1) best = std::min(best, win.x1 - c.x + 1);
-      if (win.y1 < gh - 1) best = std::min(best, win.y1 - c.y + 1);
-      return best;
-    };
-    const int expanded_before = out.expanded;
-    Search(start, goal, win, out);
-    out.expanded += expanded_before;
-    if (whole) return out;
-    const double bound = static_cast<double>(exit_steps(start)) + exit_steps(goal);
-    if (out.found() && out.length_cells <= bound) return out;
-  }
+  Search(start, goal, out);
+  return out;
 }
 
-void PathPlanner::Search(Cell start, Cell goal, const CellWindow& win, GridPath& out) {
+void PathPlanner::Search(Cell start, Cell goal, GridPath& out) {
   out.cells.clear();
   out.length_cells = 0;
   out.expanded = 0;
@@ -169,7 +155,11 @@ void PathPlanner::Search(Cell start, Cell goal, const CellWindow& win, GridPath&
     std::fill(closed_.begin(), closed_.end(), 0);
     stamp_ = 1;
   }
-  const Walk walk(*grid_, win);
+  const Jumps scan(*jumps_, grid_->width(), goal);
+  auto free = [&](int x, int y) { return !grid_->occupied({x, y}); };
+  auto can_step = [&](int x, int y, int dx, int dy) {
+    return free(x + dx, y + dy) && (dx == 0 || dy == 0 || (free(x + dx, y) && free(x, y + dy)));
+  };
   const bool jump = OctileDistance(start, goal) >= jps_threshold_;
   const int w = grid_->width();
   const int s = grid_->index(start), t = grid_->index(goal);
@@ -194,9 +184,9 @@ void PathPlanner::Search(Cell start, Cell goal, const CellWindow& win, GridPath&
   };
   auto explore = [&](int from, int x, int y, int dx, int dy) {
     if (dx != 0 && dy != 0) {
-      relax(from, walk.JumpDiagonal(x, y, dx, dy, t));
+      relax(from, scan.Diagonal(x, y, dx, dy));
     } else {
-      relax(from, walk.JumpStraight(x, y, dx, dy, t));
+      relax(from, scan.Straight(x, y, dx, dy));
     }
   };
 
@@ -213,7 +203,7 @@ void PathPlanner::Search(Cell start, Cell goal, const CellWindow& win, GridPath&
     if (!jump) {  // plain A*: the 8 neighbours, no corner cutting
       for (int dy = -1; dy <= 1; ++dy) {
         for (int dx = -1; dx <= 1; ++dx) {
-          if ((dx || dy) && walk.can_step(x, y, dx, dy)) relax(i, (y + dy) * w + x + dx);
+          if ((dx || dy) && can_step(x, y, dx, dy)) relax(i, (y + dy) * w + x + dx);
         }
       }
       continue;
@@ -235,7 +225,7 @@ void PathPlanner::Search(Cell start, Cell goal, const CellWindow& win, GridPath&
     } else if (dx != 0) {
       explore(i, x, y, dx, 0);
       for (int side : {1, -1}) {
-        if (walk.free(x, y + side) && !walk.free(x - dx, y + side)) {
+        if (free(x, y + side) && !free(x - dx, y + side)) {
           explore(i, x, y, 0, side);
           explore(i, x, y, dx, side);
         }
@@ -243,7 +233,7 @@ void PathPlanner::Search(Cell start, Cell goal, const CellWindow& win, GridPath&
     } else {
       explore(i, x, y, 0, dy);
       for (int side : {1, -1}) {
-        if (walk.free(x + side, y) && !walk.free(x + side, y - dy)) {
+        if (free(x + side, y) && !free(x + side, y - dy)) {
           explore(i, x, y, side, 0);
           explore(i, x, y, side, dy);
         }

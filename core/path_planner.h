@@ -9,19 +9,17 @@
 // node nearer the goal (smaller h) is expanded first, which keeps the search
 // narrow in open rooms.
 //
-// A query first searches a window around start and goal and widens it
-// only when a path outside the window could be shorter, so a robot's hop of
-// a few metres never scans the whole building.
-//
 // The planner owns its search buffers and reuses them between queries
 // (a generation stamp marks what the current query touched), so a query
 // allocates only its result. One planner per thread: it is not thread-safe.
 #pragma once
 
 #include <cstdint>
+#include <memory>
 #include <vector>
 
 #include "core/free_space.h"
+#include "core/jump_table.h"
 #include "core/occupancy_grid.h"
 
 namespace vigil {
@@ -36,15 +34,13 @@ struct GridPath {
   bool found() const { return outcome == Outcome::kFound; }
 };
 
-// A rectangle of cells, both corners included.
-struct CellWindow {
-  int x0, y0, x1, y1;
-};
-
 class PathPlanner {
  public:
   // `space` may be null; with it, unreachable goals are refused in O(1).
-  explicit PathPlanner(const OccupancyGrid& grid, const FreeSpace* space = nullptr);
+  // `jumps` is the grid's JumpTable (a MapBundle has one); when null the
+  // planner builds its own. Both must outlive the planner.
+  explicit PathPlanner(const OccupancyGrid& grid, const FreeSpace* space = nullptr,
+                       const JumpTable* jumps = nullptr);
 
   GridPath Plan(Cell start, Cell goal);
 
@@ -60,11 +56,12 @@ class PathPlanner {
     std::int32_t index;
   };
   double Heuristic(int index, Cell goal) const;
-  // One search confined to `win` (cells outside count as occupied).
-  void Search(Cell start, Cell goal, const CellWindow& win, GridPath& out);
+  void Search(Cell start, Cell goal, GridPath& out);
 
   const OccupancyGrid* grid_;
   const FreeSpace* space_;
+  std::unique_ptr<const JumpTable> own_jumps_;
+  const JumpTable* jumps_;
   std::vector<double> g_;
   std::vector<std::int32_t> parent_;
   std::vector<std::uint32_t> seen_;    // == stamp_: g_ and parent_ are this query's

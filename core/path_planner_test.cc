@@ -157,6 +157,50 @@ TEST(PathPlannerTest, AStarMatchesDijkstraOnRandomGrids) {
   EXPECT_GT(unreachable, 50);
 }
 
+// Goals on the start's rows, columns and diagonals, and one step off them,
+// on sparse grids: where the planner must cut a table scan short at the
+// goal (a goal the jump table cannot know about).
+TEST(PathPlannerTest, GoalsOnAndBesideTheStartsRaysOnSparseGrids) {
+  std::mt19937_64 rng(0x9a1);
+  int checked = 0;
+  for (int trial = 0; trial < 60; ++trial) {
+    const int w = 20 + static_cast<int>(rng() % 30), h = 20 + static_cast<int>(rng() % 30);
+    OccupancyGrid g(w, h, 0.1);
+    const double density = 0.02 + 0.10 * ((rng() >> 11) * 0x1.0p-53);
+    for (int i = 0; i < w * h; ++i) g.set_occupied(g.cell_at_index(i), (rng() >> 11) * 0x1.0p-53 < density);
+    const FreeSpace fs(g);
+    PathPlanner planner(g, &fs);
+    const Cell s = RandomFreeCell(g, rng);
+    for (int k = 1; k < 12; ++k) {
+      for (int dx = -1; dx <= 1; ++dx) {
+        for (int dy = -1; dy <= 1; ++dy) {
+          if (dx == 0 && dy == 0) continue;
+          for (int off = -1; off <= 1; ++off) {
+            // off shifts the goal sideways (for a straight ray) or along one
+            // axis (for a diagonal), so k = min(|gx|, |gy|) is hit both ways.
+            const Cell t = dx != 0 && dy != 0 ? Cell{s.x + k * dx + off * dx, s.y + k * dy}
+                                              : Cell{s.x + k * dx + off * dy, s.y + k * dy + off * dx};
+            if (g.occupied(t) || t == s) continue;
+            SCOPED_TRACE(::testing::Message() << "grid " << trial << ": (" << s.x << ", " << s.y
+                                              << ") -> (" << t.x << ", " << t.y << ")");
+            const double want = Dijkstra(g, s, t);
+            const GridPath p = planner.Plan(s, t);
+            if (!std::isfinite(want)) {
+              EXPECT_FALSE(p.found());
+              continue;
+            }
+            ASSERT_TRUE(p.found());
+            EXPECT_NEAR(p.length_cells, want, 1e-9);
+            CheckPath(g, p, s, t);
+            ++checked;
+          }
+        }
+      }
+    }
+  }
+  EXPECT_GT(checked, 3000);
+}
+
 TEST(PathPlannerTest, EmptyGridLengthIsOctileDistance) {
   const OccupancyGrid g(40, 25, 0.1);
   PathPlanner planner(g);

@@ -83,7 +83,8 @@ Result<PgmImage> ParsePgm(std::string_view bytes, const std::string& source) {
     }
   }
   if (header[2] > 65535) return err(tok.line(), "maxval " + std::to_string(header[2]) + " exceeds 65535");
-  if (header[0] > 100000 || header[1] > 100000 || header[0] * header[1] > 400'000'000LL) {
+  // 32767 a side: the planner's jump table holds distances in 16 bits.
+  if (header[0] > 32767 || header[1] > 32767 || header[0] * header[1] > 400'000'000LL) {
     return err(tok.line(), "image of " + std::to_string(header[0]) + " x " +
                                std::to_string(header[1]) + " pixels is too large");
   }

@@ -47,7 +47,7 @@ PathPlanner& ThreadPlanner(const MapBundle& b) {
   thread_local Slot slot;
   if (!slot.planner || slot.grid != &b.grid() || slot.space != &b.free_space() ||
       slot.cells != b.grid().cell_count()) {
-    slot.planner = std::make_unique<PathPlanner>(b.grid(), &b.free_space());
+    slot.planner = std::make_unique<PathPlanner>(b.grid(), &b.free_space(), &b.jump_table());
     slot.grid = &b.grid();
     slot.space = &b.free_space();
     slot.cells = b.grid().cell_count();

@@ -27,7 +27,7 @@ Result<std::shared_ptr<const TrialWorld>> TrialWorld::Make(std::shared_ptr<const
   }
 
   const PatrolGraph& g = bundle->graph();
-  PathPlanner planner(grid, &bundle->free_space());
+  PathPlanner planner(grid, &bundle->free_space(), &bundle->jump_table());
   w->routes_.resize(g.size());
   for (const PatrolNode& n : g.nodes) {
     for (const PatrolEdge& e : n.edges) {
