@@ -44,6 +44,11 @@ class TelemetrySink {
  public:
   virtual ~TelemetrySink() = default;
   virtual void OnStep(const StepFrame& frame) = 0;
+  // Asked before each step: a sink that says no gets no frame for that step
+  // and the trial fills none. This is how a worker keeps a sink on a trial
+  // nobody watches yet at the cost of one call per step, and starts sending
+  // frames the moment someone does.
+  virtual bool active() const { return true; }
 };
 
 }  // namespace vigil

@@ -468,7 +468,7 @@ TrialResult Trial::Run() {
     Move(t);
     CountVisits(t);
     Accumulate(t);
-    if (sink_) EmitTelemetry(t);
+    if (sink_ && sink_->active()) EmitTelemetry(t);
   }
   TrialResult out;
   out.idleness = window_steps_ ? idle_sum_ / window_steps_ : 0;

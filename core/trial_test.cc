@@ -1013,6 +1013,39 @@ TEST(TrialTest, DeterministicOnCumberland) {
   EXPECT_NE(Serialise(a.result), Serialise(d.result));
 }
 
+// A sink that is inactive until a given step, as a worker's is for a trial
+// someone starts watching while it runs.
+class LateRecorder : public Recorder {
+ public:
+  explicit LateRecorder(int from) : from_(from) {}
+  bool active() const override {
+    ++asked_;
+    return asked_ >= from_;
+  }
+  mutable int asked_ = 0;
+
+ private:
+  int from_;
+};
+
+TEST(TrialTest, SinkThatTurnsActiveMidTrialGetsTheRestOfTheFrames) {
+  auto world = RealWorld("cumberland", "open");
+  ASSERT_NE(world, nullptr);
+  TrialParams p;
+  p.seed = 7;
+  p.steps = 900;
+  const Recorded full = RunChecked(*world, p);
+  LateRecorder late(600);
+  Result<TrialResult> r = RunTrial(*world, p, &late);
+  ASSERT_TRUE(r.ok());
+  EXPECT_EQ(late.asked_, 900);  // asked once per step
+  ExpectSameResult(full.result, r.value());
+  ASSERT_EQ(late.frames.size(), 301u);
+  EXPECT_EQ(late.frames.front().step, 600);
+  const std::vector<Frame> tail(full.frames.end() - 301, full.frames.end());
+  EXPECT_EQ(Serialise(late.frames), Serialise(tail));
+}
+
 TEST(TrialTest, DeterministicForEveryAlgorithmInParallel) {
   auto world = RealWorld("office", "obstructed");
   ASSERT_NE(world, nullptr);

@@ -213,9 +213,9 @@ struct ExperimentStore::Rep {
                                       std::int64_t now_ms);
   Status TouchWorker(std::int64_t worker_id, std::int64_t now_ms);
   Status CheckWorker(std::int64_t worker_id);
-  Result<std::int64_t> ReclaimExpired(std::int64_t now_ms);
+  Result<std::int64_t> ReclaimExpired(std::int64_t now_ms, int max_attempts);
   Result<std::vector<Lease>> Claim(std::int64_t worker_id, int max_trials, std::int64_t lease_ms,
-                                   std::int64_t now_ms);
+                                   std::int64_t now_ms, int max_attempts);
   Result<std::vector<Lease>> Heartbeat(std::int64_t worker_id, const std::vector<Lease>& held,
                                        std::int64_t lease_ms, std::int64_t now_ms);
   Result<std::vector<ReportStatus>> Report(std::int64_t worker_id, const std::vector<TrialOutcome>& outcomes,
@@ -354,23 +354,48 @@ Status ExperimentStore::Rep::CheckWorker(std::int64_t worker_id) {
   return Status::Ok();
 }
 
-Result<std::int64_t> ExperimentStore::Rep::ReclaimExpired(std::int64_t now_ms) {
+Result<std::int64_t> ExperimentStore::Rep::ReclaimExpired(std::int64_t now_ms, int max_attempts) {
+  std::int64_t changed = 0;
+  if (max_attempts > 0) {
+    // A trial whose every lease ran out (a trial that kills its worker, say)
+    // fails for good instead of going round the workers for ever.
+    std::vector<std::int64_t> sweeps;
+    {
+      ASSIGN_OR_RETURN(Stmt st, Prepare("UPDATE trials SET state = 'failed', "
+                                        "  last_error = 'lease of worker ' || worker_id || ' expired (attempt ' || "
+                                        "    attempts || ' of ' || ?2 || ')', "
+                                        "  lease_expires_ms = NULL, finished_ms = ?1 "
+                                        "WHERE state = 'leased' AND lease_expires_ms < ?1 AND attempts >= ?2 "
+                                        "RETURNING sweep_id"));
+      st.Bind(now_ms).Bind(max_attempts);
+      for (;;) {
+        ASSIGN_OR_RETURN(bool row, st.Step());
+        if (!row) break;
+        sweeps.push_back(st.Int(0));
+        ++changed;
+      }
+    }
+    std::sort(sweeps.begin(), sweeps.end());
+    sweeps.erase(std::unique(sweeps.begin(), sweeps.end()), sweeps.end());
+    for (std::int64_t sweep : sweeps) RETURN_IF_ERROR(FinishIfComplete(sweep, now_ms));
+  }
   ASSIGN_OR_RETURN(Stmt st, Prepare("UPDATE trials SET state = 'queued', "
                                     "  last_error = 'lease of worker ' || worker_id || ' expired', "
                                     "  worker_id = NULL, lease_expires_ms = NULL "
                                     "WHERE state = 'leased' AND lease_expires_ms < ?"));
   RETURN_IF_ERROR(st.Bind(now_ms).Run());
-  return static_cast<std::int64_t>(st.Changes());
+  return changed + static_cast<std::int64_t>(st.Changes());
 }
 
 Result<std::vector<Lease>> ExperimentStore::Rep::Claim(std::int64_t worker_id, int max_trials,
-                                                       std::int64_t lease_ms, std::int64_t now_ms) {
+                                                       std::int64_t lease_ms, std::int64_t now_ms,
+                                                       int max_attempts) {
   if (max_trials < 1) return Status::InvalidArgument("max_trials must be >= 1, got " + std::to_string(max_trials));
   if (lease_ms < 1) return Status::InvalidArgument("lease_ms must be >= 1, got " + std::to_string(lease_ms));
   Txn txn(db, path, /*durable=*/false);
   RETURN_IF_ERROR(txn.Begin());
   RETURN_IF_ERROR(TouchWorker(worker_id, now_ms));
-  ASSIGN_OR_RETURN(std::int64_t expired, ReclaimExpired(now_ms));
+  ASSIGN_OR_RETURN(std::int64_t expired, ReclaimExpired(now_ms, max_attempts));
 
   std::vector<std::int64_t> sweeps;
   {
@@ -772,9 +797,9 @@ Status ExperimentStore::TouchWorker(std::int64_t worker_id, std::int64_t now_ms)
 }
 
 Result<std::vector<Lease>> ExperimentStore::Claim(std::int64_t worker_id, int max_trials, std::int64_t lease_ms,
-                                                  std::int64_t now_ms) {
+                                                  std::int64_t now_ms, int max_attempts) {
   std::lock_guard<std::mutex> lock(rep_->mu);
-  Result<std::vector<Lease>> r = rep_->Claim(worker_id, max_trials, lease_ms, now_ms);
+  Result<std::vector<Lease>> r = rep_->Claim(worker_id, max_trials, lease_ms, now_ms, max_attempts);
   if (!r.ok()) return r.status().WithPrefix("claim: ");
   return r;
 }

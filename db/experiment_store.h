@@ -125,12 +125,13 @@ class ExperimentStore {
                                       std::int64_t now_ms);
   Status TouchWorker(std::int64_t worker_id, std::int64_t now_ms);  // NotFound if unknown
 
-  // Returns expired leases to the queue, then leases up to max_trials queued
-  // trials of queued or running sweeps (oldest sweep first, lowest index
-  // first) to the worker until now_ms + lease_ms. Empty when nothing is
-  // queued.
+  // Returns expired leases to the queue (or fails their trials for good
+  // once they have had max_attempts leases; 0 means no limit), then leases
+  // up to max_trials queued trials of queued or running sweeps (oldest
+  // sweep first, lowest index first) to the worker until now_ms + lease_ms.
+  // Empty when nothing is queued.
   Result<std::vector<Lease>> Claim(std::int64_t worker_id, int max_trials, std::int64_t lease_ms,
-                                   std::int64_t now_ms);
+                                   std::int64_t now_ms, int max_attempts = 0);
 
   // Extends the leases in `held` that this worker still holds to now_ms +
   // lease_ms (a lease whose time ran out still counts until the next Claim

@@ -377,6 +377,51 @@ TEST_F(StoreTest, ClaimsOldestSweepLowestIndexFirst) {
   EXPECT_EQ(MustGet(*store, a).leased, 4);
 }
 
+TEST_F(StoreTest, TrialWhoseLeasesAllExpireFailsAfterMaxAttempts) {
+  auto store = OpenStore();
+  ASSERT_TRUE(store);
+  const std::int64_t s = MustCreate(*store, 2);
+  const std::int64_t w = MustRegister(*store, "w");
+  // Trial 0 is leased and abandoned three times (a trial that kills its
+  // worker); trial 1 is run at the first try.
+  std::int64_t now = 10000;
+  for (int attempt = 1; attempt <= 3; ++attempt) {
+    Result<std::vector<Lease>> l = store->Claim(w, 1, 1000, now, 3);
+    ASSERT_TRUE(l.ok()) << l.status().message();
+    ASSERT_EQ(l->size(), 1u);
+    EXPECT_EQ(l->front(), (Lease{s, 0, attempt}));
+    now += 2000;  // the lease runs out
+  }
+  // The third expiry fails it for good; the claim goes on to trial 1.
+  Result<std::vector<Lease>> l = store->Claim(w, 5, 1000, now, 3);
+  ASSERT_TRUE(l.ok()) << l.status().message();
+  EXPECT_EQ(l.value(), (std::vector<Lease>{{s, 1, 1}}));
+  Result<TrialState> t = store->GetTrial(s, 0);
+  ASSERT_TRUE(t.ok());
+  EXPECT_EQ(t->state, TrialPhase::kFailed);
+  EXPECT_EQ(t->attempts, 3);
+  EXPECT_TRUE(Contains(t->last_error, "expired (attempt 3 of 3)")) << t->last_error;
+  EXPECT_EQ(store->Stats().expired_leases, 3);
+  // The sweep finishes once its last trial is done: one failed, one done.
+  EXPECT_EQ(MustReport(*store, w, {OutcomeFor(s, 1, 1)}, now + 10), std::vector<ReportStatus>{ReportStatus::kStored});
+  const SweepInfo info = MustGet(*store, s);
+  EXPECT_EQ(info.failed, 1);
+  EXPECT_EQ(info.done, 1);
+  EXPECT_NE(info.state, SweepState::kRunning);
+  EXPECT_NE(info.state, SweepState::kQueued);
+}
+
+TEST_F(StoreTest, WithoutALimitExpiredLeasesAreRequeuedForEver) {
+  auto store = OpenStore();
+  ASSERT_TRUE(store);
+  const std::int64_t s = MustCreate(*store, 1);
+  const std::int64_t w = MustRegister(*store, "w");
+  for (int attempt = 1; attempt <= 6; ++attempt) {
+    const std::vector<Lease> l = MustClaim(*store, w, 1, 1000, 10000 + 2000 * attempt);
+    ASSERT_EQ(l, (std::vector<Lease>{{s, 0, attempt}}));
+  }
+}
+
 TEST_F(StoreTest, ExpiredLeaseIsReleasedAndResultStoredExactlyOnce) {
   auto store = OpenStore();
   ASSERT_TRUE(store);

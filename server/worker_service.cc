@@ -33,7 +33,8 @@ grpc::Status WorkerServiceImpl::ClaimTrials(grpc::ServerContext*, const v1::Clai
   }
   const std::int64_t now = ServerState::NowMs();
   if (Status t = s_.store().TouchWorker(req->worker_id(), now); !t.ok()) return ToGrpc(t);
-  auto leases = s_.store().Claim(req->worker_id(), req->max_trials(), s_.options().lease_ms, now);
+  auto leases = s_.store().Claim(req->worker_id(), req->max_trials(), s_.options().lease_ms, now,
+                                   s_.options().max_attempts);
   if (!leases.ok()) return ToGrpc(leases.status());
   resp->set_lease_expires_unix_ms(now + s_.options().lease_ms);
   for (const Lease& l : leases.value()) {

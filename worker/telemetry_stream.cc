@@ -74,4 +74,15 @@ grpc::Status TelemetryStream::Finish() {
   return status_;
 }
 
+LateTelemetry::LateTelemetry(v1::WorkerService::StubInterface& stub, std::int64_t sweep_id, std::int64_t index,
+                             std::chrono::milliseconds timeout, std::shared_ptr<const std::atomic<bool>> watched)
+    : stub_(stub), sweep_id_(sweep_id), index_(index), timeout_(timeout), watched_(std::move(watched)) {}
+
+void LateTelemetry::OnStep(const StepFrame& frame) {
+  if (!stream_) stream_.emplace(stub_, sweep_id_, index_, timeout_);
+  stream_->OnStep(frame);
+}
+
+grpc::Status LateTelemetry::Finish() { return stream_ ? stream_->Finish() : grpc::Status::OK; }
+
 }  // namespace vigil::worker

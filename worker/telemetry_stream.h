@@ -15,9 +15,11 @@
 
 #include <grpcpp/grpcpp.h>
 
+#include <atomic>
 #include <chrono>
 #include <cstdint>
 #include <memory>
+#include <optional>
 
 #include "core/telemetry.h"
 #include "vigil/v1/vigil.grpc.pb.h"
@@ -54,6 +56,31 @@ class TelemetryStream : public TelemetrySink {
   bool finished_ = false;
   grpc::Status status_;
   std::int64_t sent_ = 0;
+};
+
+// LateTelemetry: the sink a worker attaches to every trial it runs. It is
+// inactive — the trial fills no frames, one flag read per step — until
+// `watched` turns true, whether before the first step or halfway through
+// (a heartbeat says someone began to watch), and from then on streams every
+// frame through a TelemetryStream it opens on first use.
+class LateTelemetry : public TelemetrySink {
+ public:
+  LateTelemetry(v1::WorkerService::StubInterface& stub, std::int64_t sweep_id, std::int64_t index,
+                std::chrono::milliseconds timeout, std::shared_ptr<const std::atomic<bool>> watched);
+
+  bool active() const override { return stream_.has_value() || watched_->load(std::memory_order_relaxed); }
+  void OnStep(const StepFrame& frame) override;
+
+  bool opened() const { return stream_.has_value(); }
+  // The stream's Finish(); OK when no stream was opened.
+  grpc::Status Finish();
+
+ private:
+  v1::WorkerService::StubInterface& stub_;
+  std::int64_t sweep_id_, index_;
+  std::chrono::milliseconds timeout_;
+  std::shared_ptr<const std::atomic<bool>> watched_;
+  std::optional<TelemetryStream> stream_;
 };
 
 // Copies a core frame into a protocol frame (clears `out` first).

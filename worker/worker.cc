@@ -418,12 +418,15 @@ void Worker::PoolLoop() {
     queue_.pop_front();
     const Key key{lease.sweep_id(), lease.index()};
     running_[key] = lease.attempt();
-    const bool watched = lease.send_telemetry() || watched_.count(key) > 0;
+    auto watched = std::make_shared<std::atomic<bool>>(lease.send_telemetry() || watched_.count(key) > 0);
+    watch_flags_[key] = watched;
     cv_.notify_all();  // the claimer may want more
     lock.unlock();
-    Outcome o = RunOne(lease, watched);
+    bool streamed = false;
+    Outcome o = RunOne(lease, watched, streamed);
     lock.lock();
     running_.erase(key);
+    watch_flags_.erase(key);
     cv_.notify_all();
     if (stop_now_) continue;  // abandoned: its lease was released
     if (results_.empty() && failures_.empty()) oldest_ = std::chrono::steady_clock::now();
@@ -435,11 +438,12 @@ void Worker::PoolLoop() {
       ++stats_.failed;
       failures_.push_back(std::move(o.failure));
     }
-    if (watched) ++stats_.telemetry_streams;
+    if (streamed) ++stats_.telemetry_streams;
   }
 }
 
-Worker::Outcome Worker::RunOne(const v1::TrialLease& lease, bool watched) {
+Worker::Outcome Worker::RunOne(const v1::TrialLease& lease, std::shared_ptr<const std::atomic<bool>> watched,
+                               bool& streamed) {
   Outcome o;
   auto fail = [&](const Status& s) {
     spdlog::warn("sweep {} trial {}: {}", lease.sweep_id(), lease.index(), s.message());
@@ -453,11 +457,11 @@ Worker::Outcome Worker::RunOne(const v1::TrialLease& lease, bool watched) {
   if (Status s = ParseLeaseParams(lease.params_json(), p, repeat); !s.ok()) return fail(s);
   auto world = worlds_.Get(p);
   if (!world.ok()) return fail(world.status());
-  std::optional<TelemetryStream> stream;
-  if (watched) stream.emplace(*stub_, lease.sweep_id(), lease.index(), opts_.telemetry_timeout);
-  const Result<TrialResult> r = RunTrial(*world.value(), p, stream ? &*stream : nullptr);
-  if (stream) {
-    const grpc::Status ts = stream->Finish();
+  LateTelemetry telemetry(*stub_, lease.sweep_id(), lease.index(), opts_.telemetry_timeout, std::move(watched));
+  const Result<TrialResult> r = RunTrial(*world.value(), p, &telemetry);
+  streamed = telemetry.opened();
+  if (streamed) {
+    const grpc::Status ts = telemetry.Finish();
     if (!ts.ok()) {
       spdlog::warn("sweep {} trial {}: telemetry stream: {}", lease.sweep_id(), lease.index(), Describe(ts));
     }
@@ -589,6 +593,10 @@ void Worker::HeartbeatLoop() {
     }
     watched_.clear();
     for (const v1::TrialRef& ref : resp.watched()) watched_.emplace(ref.sweep_id(), ref.index());
+    // A trial already running starts streaming from its next step.
+    for (auto& [key, flag] : watch_flags_) {
+      if (watched_.count(key)) flag->store(true, std::memory_order_relaxed);
+    }
     cv_.notify_all();
   }
 }

@@ -122,7 +122,9 @@ class Worker {
   void HeartbeatLoop();
   void Shutdown();
 
-  Outcome RunOne(const v1::TrialLease& lease, bool watched);
+  // Runs one trial; `streamed` says whether its telemetry was sent (it is
+  // when `watched` is true at the start or turns true while it runs).
+  Outcome RunOne(const v1::TrialLease& lease, std::shared_ptr<const std::atomic<bool>> watched, bool& streamed);
   void Release(std::vector<v1::TrialRef> refs, const GiveUp& give_up);
   void Fatal(const std::string& message);
 
@@ -149,6 +151,7 @@ class Worker {
   std::map<Key, int> running_;            // started, not finished -> attempt
   std::map<Key, int> unreported_;         // finished, not yet acknowledged -> attempt
   std::set<Key> watched_;                 // from the latest heartbeat
+  std::map<Key, std::shared_ptr<std::atomic<bool>>> watch_flags_;  // running: is it watched?
   std::vector<v1::TrialResult> results_;  // the outbox...
   std::vector<v1::TrialFailure> failures_;
   std::chrono::steady_clock::time_point oldest_;  // ...and when its oldest entry arrived

@@ -500,6 +500,45 @@ TEST_F(WorkerTest, WatchedTrialFromHeartbeatStreamsTelemetry) {
   EXPECT_EQ(state_->results.size(), 3u);
 }
 
+TEST_F(WorkerTest, TrialWatchedAfterItStartedStreamsItsRemainingSteps) {
+  // Trial 0, short, warms the office world so trial 1 starts stepping as
+  // soon as it is picked up. Trial 1 is long enough (tens of milliseconds)
+  // for a 10 ms heartbeat to catch it running, short enough that the frames
+  // it then streams stay few.
+  Params medium = Long();
+  medium["steps"] = "60000";
+  state_->pending = {MakeLease(0, Short("office", 0)), MakeLease(1, medium)};
+  FakeServer server(state_);
+  WorkerOptions o = TestOptions(server.address());
+  o.threads = 1;
+  Worker w(o);
+  Running run(w);
+  for (auto t0 = std::chrono::steady_clock::now();
+       !(w.stats().run > 0 && w.busy()) && std::chrono::steady_clock::now() - t0 < 30s;) {
+    std::this_thread::sleep_for(1ms);
+  }
+  ASSERT_TRUE(w.busy());
+  {
+    std::lock_guard lock(state_->mu);
+    state_->watch = {{kSweep, 1}};  // someone starts watching the running trial
+  }
+  ASSERT_TRUE(run.Wait().ok());
+
+  std::lock_guard lock(state_->mu);
+  ASSERT_EQ(state_->watched_sent.count({kSweep, 1}), 1u);
+  EXPECT_EQ(state_->frames.count({kSweep, 0}), 0u);
+  const auto& got = state_->frames[{kSweep, 1}];
+  ASSERT_FALSE(got.empty());
+  EXPECT_GT(got.front().step(), 1);  // it joined mid-trial
+  for (std::size_t i = 1; i < got.size(); ++i) {
+    ASSERT_EQ(got[i].step(), got[i - 1].step() + 1) << "frame " << i;  // then every step
+  }
+  EXPECT_EQ(got.back().step(), 60000);
+  EXPECT_TRUE(got.back().last());
+  EXPECT_EQ(state_->results.count({kSweep, 1}), 1u);
+  EXPECT_EQ(w.stats().telemetry_streams, 1);
+}
+
 TEST_F(WorkerTest, StopFinishesRunningTrialsAndReleasesUnstartedLeases) {
   state_->pending.push_back(MakeLease(0, Long()));
   for (int i = 1; i < 10; ++i) state_->pending.push_back(MakeLease(i, Short("office", i)));

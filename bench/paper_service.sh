@@ -1,0 +1,50 @@
+#!/usr/bin/env bash
+# The `paper` preset through the service against the same trials in one
+# process (issue 5's budget): wall time of `vigil submit --preset paper
+# --watch` with vigild and 2 one-thread workers, wall time of
+# `vigil sweep run --preset paper --threads 2`, their ratio (the efficiency)
+# and whether the two trial tables agree row for row.
+#
+#   bash bench/paper_service.sh [BUILD_DIR]
+#
+# All 87,480 trials, twice: about 6 minutes on 2 cores. Run it on an
+# otherwise idle machine.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+build="${1:-build}"
+maps=../shared/maps/patrolling_sim
+tmp=$(mktemp -d)
+trap 'kill $(jobs -p) 2>/dev/null || true; rm -rf "$tmp"' EXIT
+now() { date +%s.%N; }
+calc() { python3 -c "print(round($1, 3))"; }
+
+t0=$(now)
+"$build/client/vigil" sweep run --preset paper --threads 2 --map-path "$maps" --out "$tmp/local.csv" --quiet
+t1=$(now)
+local_s=$(calc "$t1 - $t0")
+
+"$build/server/vigild" --db "$tmp/v.db" --listen 127.0.0.1:0 --maps "$maps" > "$tmp/vigild.log" 2>&1 &
+for _ in $(seq 100); do grep -q "listening on" "$tmp/vigild.log" && break; sleep 0.1; done
+addr=$(grep -o "127.0.0.1:[0-9]*" "$tmp/vigild.log" | head -1)
+for w in 1 2; do
+  "$build/worker/vigil-worker" --server "$addr" --threads 1 --name "w$w" --map-path "$maps" > "$tmp/w$w.log" 2>&1 &
+done
+t2=$(now)
+id=$("$build/client/vigil" submit --preset paper --watch --server "$addr" | tail -n 1)
+t3=$(now)
+service_s=$(calc "$t3 - $t2")
+"$build/client/vigil" export "$id" --out "$tmp/service.csv" --server "$addr"
+
+same=$(python3 - "$tmp/local.csv" "$tmp/service.csv" <<'PY'
+import csv, sys
+def rows(p):
+    with open(p) as f:
+        return sorted((r["index"], tuple(sorted(r.items()))) for r in csv.DictReader(f))
+a, b = rows(sys.argv[1]), rows(sys.argv[2])
+print(f"{len(a)} local, {len(b)} served, identical: {a == b}")
+PY
+)
+echo "local (1 process, 2 threads): ${local_s} s"
+echo "service (vigild + 2 workers of 1 thread): ${service_s} s"
+echo "efficiency: $(calc "$local_s / $service_s")"
+echo "tables: $same"
