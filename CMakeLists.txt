@@ -39,6 +39,8 @@ find_package(Threads REQUIRED)
 find_package(Protobuf REQUIRED)
 find_package(gRPC CONFIG REQUIRED)
 find_package(spdlog REQUIRED)
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(HTTPLIB REQUIRED IMPORTED_TARGET cpp-httplib)
 
 # Where the project's own maps live, the last folder on every map path.
 set(VIGIL_BUILTIN_MAPS_DIR "${CMAKE_SOURCE_DIR}/maps" CACHE PATH

@@ -11,4 +11,4 @@ add_executable(vigil
   telemetry_writer.cc
   heatmap_image.cc
 )
-target_link_libraries(vigil PRIVATE vigil_catalog vigil_proto CLI11::CLI11 PNG::PNG nlohmann_json::nlohmann_json)
+target_link_libraries(vigil PRIVATE vigil_catalog vigil_proto vigil_rpc CLI11::CLI11 PNG::PNG nlohmann_json::nlohmann_json)

@@ -37,11 +37,14 @@ Result<SignalSource> ResolveSource(const MapBundle& b, const std::string& spec);
 // Each adds one subcommand to `app`; when it runs, it stores its exit code
 // in `exit_code`.
 void RegisterSignalCommand(CLI::App& app, int& exit_code);
-void RegisterMapsCommand(CLI::App& app, int& exit_code);
 void RegisterSimCommand(CLI::App& app, int& exit_code);
 void RegisterSweepCommand(CLI::App& app, int& exit_code);
 void RegisterAnalyzeCommand(CLI::App& app, int& exit_code);
-// submit, list, status, watch, results, export, cancel, trial, server-maps.
+// submit, list, status, watch, results, export, cancel, trial, maps.
 void RegisterRemoteCommands(CLI::App& app, int& exit_code);
+
+// `vigil maps --local`: lists and validates the maps on `path`; returns the
+// exit code (kExitBadInput when any fails to load).
+int RunLocalMaps(const MapPathOptions& path, const std::string& format);
 
 }  // namespace vigil::cli

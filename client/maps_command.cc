@@ -1,6 +1,7 @@
-// `vigil maps`: every map on the search path, loaded and validated, with its
-// size, patrol graph and named sources. A map that fails to load is listed
-// with its error, and the exit code says so.
+// `vigil maps --local`: every map on this machine's search path, loaded and
+// validated, with its size, patrol graph and named sources. A map that
+// fails to load is listed with its error, and the exit code says so. (Plain
+// `vigil maps` asks vigild: remote_commands.cc.)
 #include <cstdio>
 #include <memory>
 #include <nlohmann/json.hpp>
@@ -8,25 +9,19 @@
 #include "client/cli_common.h"
 
 namespace vigil::cli {
-namespace {
 
-struct MapsOptions {
-  MapPathOptions path;
-  std::string format = "table";
-};
-
-int RunMaps(const MapsOptions& o) {
-  const MapCatalog catalog = o.path.Catalog();
+int RunLocalMaps(const MapPathOptions& path, const std::string& format) {
+  const MapCatalog catalog = path.Catalog();
   nlohmann::json out = nlohmann::json::array();
   int failures = 0;
-  if (o.format == "table") {
+  if (format == "table") {
     std::printf("%-14s %-13s %6s %6s  %s\n", "map", "size (m)", "nodes", "edges", "sources");
   }
   for (const std::string& name : catalog.ListNames()) {
     auto bundle = catalog.Load(name);
     if (!bundle.ok()) {
       ++failures;
-      if (o.format == "table") {
+      if (format == "table") {
         std::printf("%-14s invalid: %s\n", name.c_str(), bundle.status().message().c_str());
       } else {
         out.push_back({{"name", name}, {"error", bundle.status().message()}});
@@ -38,7 +33,7 @@ int RunMaps(const MapsOptions& o) {
     int edges = 0;
     for (const PatrolNode& n : b.graph().nodes) edges += static_cast<int>(n.edges.size());
     edges /= 2;
-    if (o.format == "table") {
+    if (format == "table") {
       std::string sources;
       for (const SignalSource& s : b.sources()) sources += (sources.empty() ? "" : ", ") + s.name;
       char size[32];
@@ -63,19 +58,8 @@ int RunMaps(const MapsOptions& o) {
                                 {"image", b.files().image}, {"graph", b.files().graph}}}});
     }
   }
-  if (o.format == "json") std::printf("%s\n", out.dump(2).c_str());
+  if (format == "json") std::printf("%s\n", out.dump(2).c_str());
   return failures ? kExitBadInput : kExitOk;
-}
-
-}  // namespace
-
-void RegisterMapsCommand(CLI::App& app, int& exit_code) {
-  auto opts = std::make_shared<MapsOptions>();
-  CLI::App* cmd = app.add_subcommand("maps", "List, load and validate every map on the map path");
-  opts->path.Add(*cmd);
-  cmd->add_option("--format", opts->format, "table or json")
-      ->check(CLI::IsMember({"table", "json"}));
-  cmd->final_callback([opts, &exit_code] { exit_code = RunMaps(*opts); });
 }
 
 }  // namespace vigil::cli

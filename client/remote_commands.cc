@@ -18,33 +18,51 @@
 
 #include "client/cli_common.h"
 #include "core/trial_table.h"
+#include "proto/api_json.h"
+#include "proto/rpc_credentials.h"
 #include "vigil/v1/vigil.grpc.pb.h"
 
 namespace vigil::cli {
 namespace {
 
-constexpr int kExitUnavailable = 5;
+constexpr int kExitUnavailable = 5;       // vigild cannot be reached
+constexpr int kExitUnauthenticated = 6;   // vigild refused the token (or its absence)
 
+// Where and how to reach vigild: the options every remote command takes.
+// Channel() reads the token and TLS files once; Ctx() makes each call's
+// context, carrying the token and a deadline (0: none, for streams).
 struct Remote {
-  std::string server;
+  std::string server, token_file, tls_ca;
+  std::string token;
   void Add(CLI::App& cmd) {
     cmd.add_option("--server", server, "vigild address (default: $VIGIL_SERVER or 127.0.0.1:50051)");
+    cmd.add_option("--token-file", token_file, "File holding vigild's token (else $VIGIL_TOKEN_FILE, $VIGIL_TOKEN)");
+    cmd.add_option("--tls-ca", tls_ca, "PEM CA certificate: talk TLS to vigild (else $VIGIL_TLS_CA)");
   }
-  std::shared_ptr<grpc::Channel> Channel() const {
+  // Null, with exit_code set after printing why, when the token or CA file
+  // is unusable.
+  std::shared_ptr<grpc::Channel> Channel(int& exit_code) {
     std::string addr = server;
     if (addr.empty()) {
       const char* env = std::getenv("VIGIL_SERVER");
       addr = env && *env ? env : "127.0.0.1:50051";
     }
-    return grpc::CreateChannel(addr, grpc::InsecureChannelCredentials());
+    auto t = LoadToken(token_file);
+    auto creds = ClientChannelCredentials(tls_ca);
+    if (!t.ok() || !creds.ok()) {
+      exit_code = Fail(!t.ok() ? t.status() : creds.status());
+      return nullptr;
+    }
+    token = t.value();
+    return grpc::CreateChannel(addr, creds.value());
+  }
+  std::unique_ptr<grpc::ClientContext> Ctx(int seconds = 30) const {
+    auto c = std::make_unique<grpc::ClientContext>();
+    if (seconds > 0) c->set_deadline(std::chrono::system_clock::now() + std::chrono::seconds(seconds));
+    if (!token.empty()) c->AddMetadata("authorization", BearerValue(token));
+    return c;
   }
 };
-
-std::unique_ptr<grpc::ClientContext> Ctx(int seconds = 30) {
-  auto c = std::make_unique<grpc::ClientContext>();
-  if (seconds > 0) c->set_deadline(std::chrono::system_clock::now() + std::chrono::seconds(seconds));
-  return c;
-}
 
 int RpcFail(const grpc::Status& s) {
   std::fprintf(stderr, "vigil: %s\n", s.error_message().c_str());
@@ -57,32 +75,11 @@ int RpcFail(const grpc::Status& s) {
     case grpc::StatusCode::UNAVAILABLE:
     case grpc::StatusCode::DEADLINE_EXCEEDED:
       return kExitUnavailable;
+    case grpc::StatusCode::UNAUTHENTICATED:
+      return kExitUnauthenticated;
     default:
       return kExitFailure;
   }
-}
-
-const char* StateName(v1::SweepState s) {
-  switch (s) {
-    case v1::SWEEP_STATE_QUEUED:
-      return "queued";
-    case v1::SWEEP_STATE_RUNNING:
-      return "running";
-    case v1::SWEEP_STATE_DONE:
-      return "done";
-    case v1::SWEEP_STATE_CANCELLED:
-      return "cancelled";
-    case v1::SWEEP_STATE_FAILED:
-      return "failed";
-    default:
-      return "unknown";
-  }
-}
-
-nlohmann::json SweepJson(const v1::Sweep& s) {
-  return {{"id", s.id()},         {"name", s.name()},     {"state", StateName(s.state())}, {"total", s.total()},
-          {"queued", s.queued()}, {"leased", s.leased()}, {"done", s.done()},              {"failed", s.failed()},
-          {"created_unix_ms", s.created_unix_ms()},       {"finished_unix_ms", s.finished_unix_ms()}};
 }
 
 // One progress line: done/total, rate, ETA, failures.
@@ -96,13 +93,13 @@ void PrintProgress(const v1::SweepProgress& p, bool tty) {
   if (p.eta_seconds() >= 0) std::snprintf(eta, sizeof eta, "%.0fs", p.eta_seconds());
   std::fprintf(stderr, "%s[%s] %lld/%lld  %.0f trials/s  ETA %s  failed %lld  %s%s", tty ? "\r" : "", bar.c_str(),
                static_cast<long long>(s.done()), static_cast<long long>(s.total()), p.trials_per_second(), eta,
-               static_cast<long long>(s.failed()), StateName(s.state()), tty ? "   " : "\n");
+               static_cast<long long>(s.failed()), SweepStateName(s.state()), tty ? "   " : "\n");
   std::fflush(stderr);
 }
 
 // Follows a sweep to its end; returns an exit code.
-int Watch(v1::SweepService::Stub& stub, std::int64_t id) {
-  auto ctx = Ctx(0);
+int Watch(v1::SweepService::Stub& stub, const Remote& remote, std::int64_t id) {
+  auto ctx = remote.Ctx(0);
   v1::WatchSweepRequest req;
   req.set_id(id);
   auto reader = stub.WatchSweep(ctx.get(), req);
@@ -166,9 +163,11 @@ void RegisterRemoteCommands(CLI::App& app, int& exit_code) {
         req.set_spec_json(ss.str());
       }
       req.set_record_telemetry(o->record);
-      auto stub = v1::SweepService::NewStub(o->r.Channel());
+      auto channel = o->r.Channel(exit_code);
+      if (!channel) return;
+      auto stub = v1::SweepService::NewStub(channel);
       v1::CreateSweepResponse resp;
-      auto ctx = Ctx(120);
+      auto ctx = o->r.Ctx(120);
       grpc::Status st = stub->CreateSweep(ctx.get(), req, &resp);
       if (!st.ok()) {
         exit_code = RpcFail(st);
@@ -176,7 +175,7 @@ void RegisterRemoteCommands(CLI::App& app, int& exit_code) {
       }
       std::fprintf(stderr, "sweep '%s' submitted: %lld trials\n", resp.sweep().name().c_str(),
                    static_cast<long long>(resp.sweep().total()));
-      if (o->watch) exit_code = Watch(*stub, resp.sweep().id());
+      if (o->watch) exit_code = Watch(*stub, o->r, resp.sweep().id());
       std::printf("%lld\n", static_cast<long long>(resp.sweep().id()));
       if (!o->watch) exit_code = kExitOk;
     });
@@ -189,14 +188,16 @@ void RegisterRemoteCommands(CLI::App& app, int& exit_code) {
     r->Add(*c);
     c->add_option("--format", *format, "table or json")->check(CLI::IsMember({"table", "json"}));
     c->final_callback([r, format, &exit_code] {
-      auto stub = v1::SweepService::NewStub(r->Channel());
+      auto channel = r->Channel(exit_code);
+      if (!channel) return;
+      auto stub = v1::SweepService::NewStub(channel);
       nlohmann::json all = nlohmann::json::array();
       v1::ListSweepsRequest req;
       req.set_page_size(1000);
       if (*format == "table") std::printf("%6s  %-20s %-10s %9s %9s %7s\n", "id", "name", "state", "done", "total", "failed");
       for (;;) {
         v1::ListSweepsResponse resp;
-        auto ctx = Ctx();
+        auto ctx = r->Ctx();
         grpc::Status st = stub->ListSweeps(ctx.get(), req, &resp);
         if (!st.ok()) {
           exit_code = RpcFail(st);
@@ -204,10 +205,10 @@ void RegisterRemoteCommands(CLI::App& app, int& exit_code) {
         }
         for (const v1::Sweep& s : resp.sweeps()) {
           if (*format == "json") {
-            all.push_back(SweepJson(s));
+            all.push_back(SweepToJson(s));
           } else {
             std::printf("%6lld  %-20s %-10s %9lld %9lld %7lld\n", static_cast<long long>(s.id()), s.name().c_str(),
-                        StateName(s.state()), static_cast<long long>(s.done()), static_cast<long long>(s.total()),
+                        SweepStateName(s.state()), static_cast<long long>(s.done()), static_cast<long long>(s.total()),
                         static_cast<long long>(s.failed()));
           }
         }
@@ -233,11 +234,13 @@ void RegisterRemoteCommands(CLI::App& app, int& exit_code) {
     c->final_callback([o, &exit_code] {
       std::int64_t id = 0;
       if ((exit_code = ParseId(o->id, id)) != kExitOk) return;
-      auto stub = v1::SweepService::NewStub(o->r.Channel());
+      auto channel = o->r.Channel(exit_code);
+      if (!channel) return;
+      auto stub = v1::SweepService::NewStub(channel);
       v1::GetSweepRequest req;
       req.set_id(id);
       v1::GetSweepResponse resp;
-      auto ctx = Ctx();
+      auto ctx = o->r.Ctx();
       grpc::Status st = stub->GetSweep(ctx.get(), req, &resp);
       if (!st.ok()) {
         exit_code = RpcFail(st);
@@ -245,10 +248,10 @@ void RegisterRemoteCommands(CLI::App& app, int& exit_code) {
       }
       const v1::Sweep& s = resp.sweep();
       if (o->format == "json") {
-        std::printf("%s\n", SweepJson(s).dump(2).c_str());
+        std::printf("%s\n", SweepToJson(s).dump(2).c_str());
       } else {
         std::printf("sweep %lld '%s': %s, %lld of %lld done, %lld leased, %lld queued, %lld failed\n",
-                    static_cast<long long>(s.id()), s.name().c_str(), StateName(s.state()),
+                    static_cast<long long>(s.id()), s.name().c_str(), SweepStateName(s.state()),
                     static_cast<long long>(s.done()), static_cast<long long>(s.total()),
                     static_cast<long long>(s.leased()), static_cast<long long>(s.queued()),
                     static_cast<long long>(s.failed()));
@@ -269,8 +272,10 @@ void RegisterRemoteCommands(CLI::App& app, int& exit_code) {
     c->final_callback([o, &exit_code] {
       std::int64_t id = 0;
       if ((exit_code = ParseId(o->id, id)) != kExitOk) return;
-      auto stub = v1::SweepService::NewStub(o->r.Channel());
-      exit_code = Watch(*stub, id);
+      auto channel = o->r.Channel(exit_code);
+      if (!channel) return;
+      auto stub = v1::SweepService::NewStub(channel);
+      exit_code = Watch(*stub, o->r, id);
     });
   }
   // results
@@ -297,13 +302,15 @@ void RegisterRemoteCommands(CLI::App& app, int& exit_code) {
             "--format csv: export the trials (vigil export) and run vigil analyze --format csv"));
         return;
       }
-      auto stub = v1::SweepService::NewStub(o->r.Channel());
+      auto channel = o->r.Channel(exit_code);
+      if (!channel) return;
+      auto stub = v1::SweepService::NewStub(channel);
       v1::GetSweepResultsRequest req;
       req.set_id(id);
       req.set_bootstrap(o->bootstrap);
       req.set_seed(o->seed);
       v1::GetSweepResultsResponse resp;
-      auto ctx = Ctx(300);
+      auto ctx = o->r.Ctx(300);
       grpc::Status st = stub->GetSweepResults(ctx.get(), req, &resp);
       if (!st.ok()) {
         exit_code = RpcFail(st);
@@ -338,10 +345,12 @@ void RegisterRemoteCommands(CLI::App& app, int& exit_code) {
         return;
       }
       std::fputs(TrialCsvHeader().c_str(), f);
-      auto stub = v1::SweepService::NewStub(o->r.Channel());
+      auto channel = o->r.Channel(exit_code);
+      if (!channel) return;
+      auto stub = v1::SweepService::NewStub(channel);
       v1::StreamTrialResultsRequest req;
       req.set_sweep_id(id);
-      auto ctx = Ctx(600);
+      auto ctx = o->r.Ctx(600);
       auto reader = stub->StreamTrialResults(ctx.get(), req);
       v1::TrialResult r;
       long long rows = 0;
@@ -377,18 +386,20 @@ void RegisterRemoteCommands(CLI::App& app, int& exit_code) {
     c->final_callback([o, &exit_code] {
       std::int64_t id = 0;
       if ((exit_code = ParseId(o->id, id)) != kExitOk) return;
-      auto stub = v1::SweepService::NewStub(o->r.Channel());
+      auto channel = o->r.Channel(exit_code);
+      if (!channel) return;
+      auto stub = v1::SweepService::NewStub(channel);
       v1::CancelSweepRequest req;
       req.set_id(id);
       v1::CancelSweepResponse resp;
-      auto ctx = Ctx();
+      auto ctx = o->r.Ctx();
       grpc::Status st = stub->CancelSweep(ctx.get(), req, &resp);
       if (!st.ok()) {
         exit_code = RpcFail(st);
         return;
       }
       std::printf("sweep %lld %s: %lld of %lld trials were done\n", static_cast<long long>(id),
-                  StateName(resp.sweep().state()), static_cast<long long>(resp.done_before_cancel()),
+                  SweepStateName(resp.sweep().state()), static_cast<long long>(resp.done_before_cancel()),
                   static_cast<long long>(resp.sweep().total()));
       exit_code = kExitOk;
     });
@@ -410,10 +421,11 @@ void RegisterRemoteCommands(CLI::App& app, int& exit_code) {
     c->final_callback([o, &exit_code] {
       std::int64_t id = 0;
       if ((exit_code = ParseId(o->id, id)) != kExitOk) return;
-      auto channel = o->r.Channel();
+      auto channel = o->r.Channel(exit_code);
+      if (!channel) return;
       auto stub = v1::TrialService::NewStub(channel);
       if (o->follow) {
-        auto ctx = Ctx(0);
+        auto ctx = o->r.Ctx(0);
         v1::WatchTrialRequest req;
         req.set_sweep_id(id);
         req.set_index(o->index);
@@ -421,12 +433,7 @@ void RegisterRemoteCommands(CLI::App& app, int& exit_code) {
         v1::TelemetryFrame f;
         long long frames = 0;
         while (reader->Read(&f)) {
-          nlohmann::json j = {{"step", f.step()}, {"signal_on", f.signal_on()}, {"found", f.found()}};
-          for (const auto& r : f.robots()) {
-            j["robots"].push_back({{"id", r.id()}, {"role", r.role()}, {"mode", r.mode()}, {"x", r.x()}, {"y", r.y()},
-                                   {"rssi", std::isfinite(r.rssi()) ? nlohmann::json(r.rssi()) : nlohmann::json(nullptr)}});
-          }
-          std::printf("%s\n", j.dump().c_str());
+          std::printf("%s\n", FrameToJson(f).dump().c_str());
           std::fflush(stdout);
           ++frames;
         }
@@ -442,7 +449,7 @@ void RegisterRemoteCommands(CLI::App& app, int& exit_code) {
       req.set_sweep_id(id);
       req.set_index(o->index);
       v1::GetTrialResponse resp;
-      auto ctx = Ctx();
+      auto ctx = o->r.Ctx();
       grpc::Status st = stub->GetTrial(ctx.get(), req, &resp);
       if (!st.ok()) {
         exit_code = RpcFail(st);
@@ -461,19 +468,42 @@ void RegisterRemoteCommands(CLI::App& app, int& exit_code) {
       exit_code = kExitOk;
     });
   }
-  // remote maps
+  // maps: the server's, or with --local this machine's map path
   {
-    auto r = std::make_shared<Remote>();
-    CLI::App* c = app.add_subcommand("server-maps", "The maps vigild can run, with their sources");
-    r->Add(*c);
-    c->final_callback([r, &exit_code] {
-      auto stub = v1::MapService::NewStub(r->Channel());
+    struct O {
+      Remote r;
+      MapPathOptions path;
+      bool local = false;
+      std::string format = "table";
+    };
+    auto o = std::make_shared<O>();
+    CLI::App* c = app.add_subcommand(
+        "maps", "The maps vigild can run, with their sources; --local: list and validate this machine's map path");
+    o->r.Add(*c);
+    c->add_flag("--local", o->local, "List, load and validate the maps on the local map path instead");
+    o->path.Add(*c);
+    c->add_option("--format", o->format, "table or json")->check(CLI::IsMember({"table", "json"}));
+    c->final_callback([o, &exit_code] {
+      if (o->local || !o->path.dirs.empty()) {
+        exit_code = RunLocalMaps(o->path, o->format);
+        return;
+      }
+      auto channel = o->r.Channel(exit_code);
+      if (!channel) return;
+      auto stub = v1::MapService::NewStub(channel);
       v1::ListMapsRequest req;
       v1::ListMapsResponse resp;
-      auto ctx = Ctx();
+      auto ctx = o->r.Ctx();
       grpc::Status st = stub->ListMaps(ctx.get(), req, &resp);
       if (!st.ok()) {
         exit_code = RpcFail(st);
+        return;
+      }
+      if (o->format == "json") {
+        nlohmann::json all = nlohmann::json::array();
+        for (const v1::MapInfo& m : resp.maps()) all.push_back(MapToJson(m));
+        std::printf("%s\n", all.dump(2).c_str());
+        exit_code = kExitOk;
         return;
       }
       for (const v1::MapInfo& m : resp.maps()) {

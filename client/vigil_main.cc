@@ -11,7 +11,6 @@ int main(int argc, char** argv) {
   app.require_subcommand(1);
   app.set_version_flag("--version", "vigil 0.1.0");
   int exit_code = vigil::cli::kExitOk;
-  vigil::cli::RegisterMapsCommand(app, exit_code);
   vigil::cli::RegisterSignalCommand(app, exit_code);
   vigil::cli::RegisterSimCommand(app, exit_code);
   vigil::cli::RegisterSweepCommand(app, exit_code);

@@ -231,6 +231,7 @@ struct ExperimentStore::Rep {
   Result<std::vector<std::pair<std::int64_t, std::string>>> CsvChunk(std::int64_t sweep_id, std::int64_t after);
   Result<TrialState> GetTrial(std::int64_t sweep_id, std::int64_t index);
   Result<StoreSettings> Settings();
+  Result<Totals> CountTotals(std::int64_t since_ms);
 };
 
 namespace {
@@ -692,6 +693,25 @@ Result<TrialState> ExperimentStore::Rep::GetTrial(std::int64_t sweep_id, std::in
   return t;
 }
 
+Result<ExperimentStore::Totals> ExperimentStore::Rep::CountTotals(std::int64_t since_ms) {
+  Totals t;
+  {
+    ASSIGN_OR_RETURN(Stmt st, Prepare("SELECT coalesce(sum(queued), 0), coalesce(sum(leased), 0), "
+                                      "  coalesce(sum(done), 0), coalesce(sum(failed), 0) FROM sweep_counts"));
+    ASSIGN_OR_RETURN(bool row, st.Step());
+    if (row) {
+      t.queued = st.Int(0);
+      t.leased = st.Int(1);
+      t.done = st.Int(2);
+      t.failed = st.Int(3);
+    }
+  }
+  ASSIGN_OR_RETURN(Stmt st, Prepare("SELECT count(*) FROM workers WHERE last_seen_ms >= ?"));
+  ASSIGN_OR_RETURN(bool row, st.Bind(since_ms).Step());
+  if (row) t.workers_seen = st.Int(0);
+  return t;
+}
+
 Result<StoreSettings> ExperimentStore::Rep::Settings() {
   StoreSettings s;
   s.path = path;
@@ -891,6 +911,13 @@ Result<TrialState> ExperimentStore::GetTrial(std::int64_t sweep_id, std::int64_t
   std::lock_guard<std::mutex> lock(rep_->mu);
   Result<TrialState> r = rep_->GetTrial(sweep_id, index);
   if (!r.ok()) return r.status().WithPrefix("get trial: ");
+  return r;
+}
+
+Result<ExperimentStore::Totals> ExperimentStore::CountTotals(std::int64_t since_ms) {
+  std::lock_guard<std::mutex> lock(rep_->mu);
+  Result<Totals> r = rep_->CountTotals(since_ms);
+  if (!r.ok()) return r.status().WithPrefix("totals: ");
   return r;
 }
 

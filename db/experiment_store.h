@@ -177,6 +177,14 @@ class ExperimentStore {
   StoreStats Stats();
   Result<StoreSettings> Settings();
 
+  // Trials in each phase over every sweep, and the workers heard from
+  // (registered, claimed or heartbeated) at or after since_ms: for /metrics.
+  struct Totals {
+    std::int64_t queued = 0, leased = 0, done = 0, failed = 0;
+    std::int64_t workers_seen = 0;
+  };
+  Result<Totals> CountTotals(std::int64_t since_ms);
+
  private:
   struct Rep;
   explicit ExperimentStore(std::unique_ptr<Rep> rep);

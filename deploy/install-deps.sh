@@ -18,6 +18,10 @@ PACKAGES=(
   libspdlog-dev                             # vigild's and vigil-worker's logs
   libsqlite3-dev                            # vigild's experiment queue and results (db/)
   python3 python3-jsonschema                # checks the sweep-spec JSON Schema against vigil's validator
+  libcpp-httplib-dev                        # vigild's REST/JSON API
+  python3-grpcio python3-grpc-tools         # client/python and its test against a real vigild
+  grpc-proto                                # health.proto, reflection.proto for that test's probes
+  openssl curl                              # the TLS test's certificate; the README's REST examples
 )
 
 missing=()

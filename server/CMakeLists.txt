@@ -7,6 +7,8 @@ add_executable(vigild
   worker_service.cc
   trial_service.cc
   map_service.cc
+  metrics.cc
+  rest_api.cc
 )
-target_link_libraries(vigild PRIVATE vigil_db vigil_catalog vigil_proto gRPC::grpc++_reflection
+target_link_libraries(vigild PRIVATE vigil_db vigil_catalog vigil_proto vigil_rpc PkgConfig::HTTPLIB gRPC::grpc++_reflection
   spdlog::spdlog CLI11::CLI11 nlohmann_json::nlohmann_json)

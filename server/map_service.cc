@@ -3,7 +3,8 @@
 
 namespace vigil::server {
 
-grpc::Status MapServiceImpl::ListMaps(grpc::ServerContext*, const v1::ListMapsRequest*, v1::ListMapsResponse* resp) {
+grpc::Status MapServiceImpl::ListMaps(grpc::ServerContext* ctx, const v1::ListMapsRequest*, v1::ListMapsResponse* resp) {
+  if (grpc::Status a = s_.Admit(ctx); !a.ok()) return a;
   for (const std::string& name : s_.catalog().ListNames()) {
     v1::MapInfo* m = resp->add_maps();
     m->set_name(name);

@@ -6,12 +6,23 @@
 #include <sstream>
 
 #include "core/trial_table.h"
+#include "proto/rpc_credentials.h"
 
 namespace vigil::server {
 
 std::int64_t ServerState::NowMs() {
   return std::chrono::duration_cast<std::chrono::milliseconds>(std::chrono::system_clock::now().time_since_epoch())
       .count();
+}
+
+grpc::Status ServerState::Admit(const grpc::ServerContext* ctx) const {
+  if (ctx == nullptr || options_.token.empty()) return grpc::Status::OK;
+  const auto& md = ctx->client_metadata();
+  auto it = md.find("authorization");
+  if (it != md.end() && BearerMatches(std::string_view(it->second.data(), it->second.size()), options_.token)) {
+    return grpc::Status::OK;
+  }
+  return grpc::Status(grpc::StatusCode::UNAUTHENTICATED, "unauthenticated");
 }
 
 grpc::Status ToGrpc(const Status& s) {

@@ -21,6 +21,7 @@
 #include "core/status.h"
 #include "core/sweep_spec.h"
 #include "db/experiment_store.h"
+#include "server/metrics.h"
 #include "vigil/v1/vigil.pb.h"
 
 namespace vigil::server {
@@ -34,6 +35,10 @@ struct ServerOptions {
   int max_attempts = 3;               // a trial that fails this often is failed
   std::uint64_t max_trials_per_sweep = 10'000'000;
   int default_bootstrap = 10000;
+  std::string token;                      // "" : no authentication
+  std::string tls_cert, tls_key;          // PEM files; both or neither
+  std::string http_listen = "127.0.0.1:8080";  // REST/JSON API; "" : off
+  std::int64_t max_request_bytes = 4 << 20;    // a gRPC message or REST body
 };
 
 // Frames of one watched trial, from SendTelemetry to WatchTrial.
@@ -65,6 +70,13 @@ class ServerState {
   ExperimentStore& store() { return *store_; }
   const MapCatalog& catalog() const { return catalog_; }
   TelemetryHub& hub() { return hub_; }
+  Metrics& metrics() { return metrics_; }
+
+  // OK when the call may proceed: no token is configured, or the call's
+  // metadata carries it. A null context is an in-process caller that has
+  // been admitted already (the REST API, which checks its own header).
+  // Refusals are UNAUTHENTICATED and say nothing more.
+  grpc::Status Admit(const grpc::ServerContext* ctx) const;
 
   // Parses and validates a spec against the server's maps and limits.
   Result<SweepSpec> ValidateSpec(const std::string& spec_json) const;
@@ -90,6 +102,7 @@ class ServerState {
   std::unique_ptr<ExperimentStore> store_;
   MapCatalog catalog_;
   TelemetryHub hub_;
+  Metrics metrics_;
   std::mutex mu_;
   std::map<std::int64_t, std::shared_ptr<const SweepPlan>> plans_;
   struct CachedReport {

@@ -3,6 +3,8 @@
 // into gRPC status codes. Validation happens before anything is stored.
 #pragma once
 
+#include <functional>
+
 #include "server/server_state.h"
 #include "vigil/v1/vigil.grpc.pb.h"
 
@@ -54,6 +56,15 @@ class TrialServiceImpl final : public v1::TrialService::Service {
  private:
   ServerState& s_;
 };
+
+// The streams behind WatchSweep and WatchTrial, for any transport: `write`
+// gets each message and returns false once the client has gone.
+// FollowSweep sends progress when it changes (and every 2 s regardless)
+// until the sweep finishes; FollowTrial sends a trial's frames from now to
+// its end, and refuses a trial that has finished.
+grpc::Status FollowSweep(ServerState& s, std::int64_t id, const std::function<bool(const v1::SweepProgress&)>& write);
+grpc::Status FollowTrial(ServerState& s, std::int64_t sweep_id, std::int64_t index,
+                         const std::function<bool(const v1::TelemetryFrame&)>& write);
 
 class MapServiceImpl final : public v1::MapService::Service {
  public:

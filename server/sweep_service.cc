@@ -40,8 +40,9 @@ bool Finished(const SweepInfo& s) {
 
 }  // namespace
 
-grpc::Status SweepServiceImpl::CreateSweep(grpc::ServerContext*, const v1::CreateSweepRequest* req,
+grpc::Status SweepServiceImpl::CreateSweep(grpc::ServerContext* ctx, const v1::CreateSweepRequest* req,
                                            v1::CreateSweepResponse* resp) {
+  if (grpc::Status a = s_.Admit(ctx); !a.ok()) return a;
   std::string text;
   if (req->has_preset() || req->spec_case() == v1::CreateSweepRequest::kPreset) {
     auto p = PresetSpecJson(req->preset());
@@ -68,16 +69,18 @@ grpc::Status SweepServiceImpl::CreateSweep(grpc::ServerContext*, const v1::Creat
   return grpc::Status::OK;
 }
 
-grpc::Status SweepServiceImpl::GetSweep(grpc::ServerContext*, const v1::GetSweepRequest* req,
+grpc::Status SweepServiceImpl::GetSweep(grpc::ServerContext* ctx, const v1::GetSweepRequest* req,
                                         v1::GetSweepResponse* resp) {
+  if (grpc::Status a = s_.Admit(ctx); !a.ok()) return a;
   auto info = s_.store().GetSweep(req->id());
   if (!info.ok()) return ToGrpc(info.status());
   ToProto(info.value(), resp->mutable_sweep());
   return grpc::Status::OK;
 }
 
-grpc::Status SweepServiceImpl::ListSweeps(grpc::ServerContext*, const v1::ListSweepsRequest* req,
+grpc::Status SweepServiceImpl::ListSweeps(grpc::ServerContext* ctx, const v1::ListSweepsRequest* req,
                                           v1::ListSweepsResponse* resp) {
+  if (grpc::Status a = s_.Admit(ctx); !a.ok()) return a;
   auto all = s_.store().ListSweeps();
   if (!all.ok()) return ToGrpc(all.status());
   const int page = req->page_size() > 0 ? std::min(req->page_size(), 1000) : 100;
@@ -102,8 +105,9 @@ grpc::Status SweepServiceImpl::ListSweeps(grpc::ServerContext*, const v1::ListSw
   return grpc::Status::OK;
 }
 
-grpc::Status SweepServiceImpl::CancelSweep(grpc::ServerContext*, const v1::CancelSweepRequest* req,
+grpc::Status SweepServiceImpl::CancelSweep(grpc::ServerContext* ctx, const v1::CancelSweepRequest* req,
                                            v1::CancelSweepResponse* resp) {
+  if (grpc::Status a = s_.Admit(ctx); !a.ok()) return a;
   auto done = s_.store().Cancel(req->id(), ServerState::NowMs());
   if (!done.ok()) return ToGrpc(done.status());
   auto info = s_.store().GetSweep(req->id());
@@ -114,14 +118,13 @@ grpc::Status SweepServiceImpl::CancelSweep(grpc::ServerContext*, const v1::Cance
   return grpc::Status::OK;
 }
 
-grpc::Status SweepServiceImpl::WatchSweep(grpc::ServerContext* ctx, const v1::WatchSweepRequest* req,
-                                          grpc::ServerWriter<v1::SweepProgress>* out) {
+grpc::Status FollowSweep(ServerState& s, std::int64_t id, const std::function<bool(const v1::SweepProgress&)>& write) {
   std::int64_t last_done = -1, last_failed = -1;
   int last_state = -1;
-  for (int quiet = 0; !ctx->IsCancelled(); ++quiet) {
-    auto info = s_.store().GetSweep(req->id());
+  for (int quiet = 0;; ++quiet) {
+    auto info = s.store().GetSweep(id);
     if (!info.ok()) return ToGrpc(info.status());
-    const double rate = s_.Rate(info.value());
+    const double rate = s.Rate(info.value());
     if (info->done != last_done || info->failed != last_failed || static_cast<int>(info->state) != last_state ||
         quiet >= 8) {
       v1::SweepProgress p;
@@ -129,7 +132,7 @@ grpc::Status SweepServiceImpl::WatchSweep(grpc::ServerContext* ctx, const v1::Wa
       p.set_trials_per_second(rate);
       const std::int64_t left = info->total - info->done - info->failed;
       p.set_eta_seconds(rate > 0 ? left / rate : -1);
-      if (!out->Write(p)) return grpc::Status::OK;  // the client went away
+      if (!write(p)) return grpc::Status::OK;  // the client went away
       last_done = info->done;
       last_failed = info->failed;
       last_state = static_cast<int>(info->state);
@@ -138,11 +141,17 @@ grpc::Status SweepServiceImpl::WatchSweep(grpc::ServerContext* ctx, const v1::Wa
     if (Finished(info.value())) return grpc::Status::OK;
     std::this_thread::sleep_for(std::chrono::milliseconds(250));
   }
-  return grpc::Status::OK;
 }
 
-grpc::Status SweepServiceImpl::GetSweepResults(grpc::ServerContext*, const v1::GetSweepResultsRequest* req,
+grpc::Status SweepServiceImpl::WatchSweep(grpc::ServerContext* ctx, const v1::WatchSweepRequest* req,
+                                          grpc::ServerWriter<v1::SweepProgress>* out) {
+  if (grpc::Status a = s_.Admit(ctx); !a.ok()) return a;
+  return FollowSweep(s_, req->id(), [&](const v1::SweepProgress& p) { return !ctx->IsCancelled() && out->Write(p); });
+}
+
+grpc::Status SweepServiceImpl::GetSweepResults(grpc::ServerContext* ctx, const v1::GetSweepResultsRequest* req,
                                                v1::GetSweepResultsResponse* resp) {
+  if (grpc::Status a = s_.Admit(ctx); !a.ok()) return a;
   if (req->bootstrap() < 0 || req->bootstrap() > 1000000) {
     return grpc::Status(grpc::StatusCode::INVALID_ARGUMENT, "bootstrap: must be between 0 and 1000000");
   }
@@ -158,6 +167,7 @@ grpc::Status SweepServiceImpl::GetSweepResults(grpc::ServerContext*, const v1::G
 
 grpc::Status SweepServiceImpl::StreamTrialResults(grpc::ServerContext* ctx, const v1::StreamTrialResultsRequest* req,
                                                   grpc::ServerWriter<v1::TrialResult>* out) {
+  if (grpc::Status a = s_.Admit(ctx); !a.ok()) return a;
   auto info = s_.store().GetSweep(req->sweep_id());
   if (!info.ok()) return ToGrpc(info.status());
   // Each result once: stored ones in index order, then (follow) new ones as

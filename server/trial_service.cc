@@ -5,8 +5,9 @@
 
 namespace vigil::server {
 
-grpc::Status TrialServiceImpl::GetTrial(grpc::ServerContext*, const v1::GetTrialRequest* req,
+grpc::Status TrialServiceImpl::GetTrial(grpc::ServerContext* ctx, const v1::GetTrialRequest* req,
                                         v1::GetTrialResponse* resp) {
+  if (grpc::Status a = s_.Admit(ctx); !a.ok()) return a;
   auto plan = s_.Plan(req->sweep_id());
   if (!plan.ok()) return ToGrpc(plan.status());
   if (req->index() < 0 || static_cast<std::uint64_t>(req->index()) >= plan.value()->size()) {
@@ -56,18 +57,17 @@ grpc::Status TrialServiceImpl::GetTrial(grpc::ServerContext*, const v1::GetTrial
   return grpc::Status::OK;
 }
 
-grpc::Status TrialServiceImpl::WatchTrial(grpc::ServerContext* ctx, const v1::WatchTrialRequest* req,
-                                          grpc::ServerWriter<v1::TelemetryFrame>* out) {
-  auto t = s_.store().GetTrial(req->sweep_id(), req->index());
+grpc::Status FollowTrial(ServerState& s, std::int64_t sweep_id, std::int64_t index,
+                         const std::function<bool(const v1::TelemetryFrame&)>& write) {
+  auto t = s.store().GetTrial(sweep_id, index);
   if (!t.ok()) return ToGrpc(t.status());
   if (t->state == TrialPhase::kDone || t->state == TrialPhase::kFailed) {
     return grpc::Status(grpc::StatusCode::FAILED_PRECONDITION,
-                        "trial " + std::to_string(req->index()) + " has finished; its telemetry is only live "
+                        "trial " + std::to_string(index) + " has finished; its telemetry is only live "
                         "(run it with `vigil sim --telemetry` to see every step)");
   }
-  const TelemetryHub::Key key{req->sweep_id(), req->index()};
-  auto sub = s_.hub().Subscribe(key);
-  grpc::Status result = grpc::Status::OK;
+  const TelemetryHub::Key key{sweep_id, index};
+  auto sub = s.hub().Subscribe(key);
   for (;;) {
     std::deque<v1::TelemetryFrame> batch;
     bool closed = false;
@@ -77,9 +77,9 @@ grpc::Status TrialServiceImpl::WatchTrial(grpc::ServerContext* ctx, const v1::Wa
       batch.swap(sub->frames);
       closed = sub->closed;
     }
-    bool gone = ctx->IsCancelled();
+    bool gone = false;
     for (const auto& f : batch) {
-      if (gone || !out->Write(f)) {
+      if (!write(f)) {
         gone = true;
         break;
       }
@@ -88,14 +88,21 @@ grpc::Status TrialServiceImpl::WatchTrial(grpc::ServerContext* ctx, const v1::Wa
     if (closed) continue;  // drain, then stop
     // The trial may end on a worker that never sent frames (it finished
     // before it heard of the watch).
-    auto now = s_.store().GetTrial(req->sweep_id(), req->index());
+    auto now = s.store().GetTrial(sweep_id, index);
     if (now.ok() && (now->state == TrialPhase::kDone || now->state == TrialPhase::kFailed)) {
       std::lock_guard lock(sub->mu);
       if (sub->frames.empty()) break;
     }
   }
-  s_.hub().Unsubscribe(key, sub);
-  return result;
+  s.hub().Unsubscribe(key, sub);
+  return grpc::Status::OK;
+}
+
+grpc::Status TrialServiceImpl::WatchTrial(grpc::ServerContext* ctx, const v1::WatchTrialRequest* req,
+                                          grpc::ServerWriter<v1::TelemetryFrame>* out) {
+  if (grpc::Status a = s_.Admit(ctx); !a.ok()) return a;
+  return FollowTrial(s_, req->sweep_id(), req->index(),
+                     [&](const v1::TelemetryFrame& f) { return !ctx->IsCancelled() && out->Write(f); });
 }
 
 }  // namespace vigil::server

@@ -1,6 +1,9 @@
 // vigild: the vigil server. It keeps the experiment queue and results in
 // one SQLite file (only vigild opens it) and serves the gRPC API of
-// proto/vigil/v1/vigil.proto, the standard health service and reflection.
+// proto/vigil/v1/vigil.proto, the standard health service and reflection,
+// and the same API as REST/JSON (server/rest_api.h) on a second port.
+// With a token configured every call must carry it (health and /healthz
+// excepted: they say "serving" and nothing else).
 // SIGTERM or SIGINT stops it cleanly: in-flight calls get a few seconds to
 // finish; anything not committed by then is simply redone by the workers.
 #include <grpcpp/ext/proto_server_reflection_plugin.h>
@@ -12,7 +15,18 @@
 #include <csignal>
 #include <thread>
 
+#include "proto/rpc_credentials.h"
+#include "server/rest_api.h"
 #include "server/services.h"
+
+namespace {
+
+bool IsLoopback(const std::string& listen) {
+  const std::string host = listen.substr(0, listen.rfind(':'));
+  return host == "127.0.0.1" || host == "localhost" || host == "[::1]" || host == "::1";
+}
+
+}  // namespace
 
 int main(int argc, char** argv) {
   using namespace vigil;
@@ -34,6 +48,16 @@ int main(int argc, char** argv) {
       ->check(CLI::Range(1, 100))
       ->capture_default_str();
   app.add_option("--max-trials", o.max_trials_per_sweep, "Most trials one sweep may have")->capture_default_str();
+  std::string token_file;
+  app.add_option("--token-file", token_file,
+                 "File holding the bearer token every call must carry (else $VIGIL_TOKEN_FILE, $VIGIL_TOKEN; "
+                 "none: no authentication)");
+  app.add_option("--tls-cert", o.tls_cert, "PEM certificate: serve gRPC over TLS (with --tls-key)");
+  app.add_option("--tls-key", o.tls_key, "PEM private key of --tls-cert");
+  app.add_option("--http-listen", o.http_listen, "REST/JSON API address ('' turns it off)")->capture_default_str();
+  app.add_option("--max-request-bytes", o.max_request_bytes, "Largest gRPC message or REST body accepted")
+      ->check(CLI::Range(std::int64_t{4096}, std::int64_t{1} << 30))
+      ->capture_default_str();
   app.add_option("--log-level", log_level, "trace, debug, info, warn, error")->capture_default_str();
   try {
     app.parse(argc, argv);
@@ -44,6 +68,21 @@ int main(int argc, char** argv) {
   if (o.heartbeat_ms >= o.lease_ms) {
     spdlog::error("--heartbeat-ms ({}) must be shorter than --lease-ms ({})", o.heartbeat_ms, o.lease_ms);
     return 2;
+  }
+
+  auto token = vigil::LoadToken(token_file);
+  if (!token.ok()) {
+    spdlog::error("{}", token.status().message());
+    return 2;
+  }
+  o.token = token.value();
+  auto creds = vigil::ServerCredentials(o.tls_cert, o.tls_key);
+  if (!creds.ok()) {
+    spdlog::error("{}", creds.status().message());
+    return 2;
+  }
+  if (o.token.empty() && (!IsLoopback(o.listen) || (!o.http_listen.empty() && !IsLoopback(o.http_listen)))) {
+    spdlog::warn("listening beyond loopback without a token: anyone who can reach the port can submit sweeps");
   }
 
   // Signals are taken by one thread with sigwait, never in a handler.
@@ -68,8 +107,11 @@ int main(int argc, char** argv) {
   grpc::reflection::InitProtoReflectionServerBuilderPlugin();
   grpc::ServerBuilder builder;
   int port = 0;
-  builder.AddListeningPort(o.listen, grpc::InsecureServerCredentials(), &port);
-  builder.SetMaxReceiveMessageSize(16 << 20);  // a sweep spec or a result batch; larger is refused
+  builder.AddListeningPort(o.listen, creds.value(), &port);
+  builder.SetMaxReceiveMessageSize(static_cast<int>(o.max_request_bytes));  // larger is RESOURCE_EXHAUSTED
+  std::vector<std::unique_ptr<grpc::experimental::ServerInterceptorFactoryInterface>> interceptors;
+  interceptors.push_back(server::CallCounterFactory(state.metrics()));
+  builder.experimental().SetInterceptorCreators(std::move(interceptors));
   builder.RegisterService(&sweeps);
   builder.RegisterService(&workers);
   builder.RegisterService(&trials);
@@ -79,9 +121,23 @@ int main(int argc, char** argv) {
     spdlog::error("cannot listen on {}", o.listen);
     return 1;
   }
+  std::unique_ptr<server::RestApi> rest;
+  if (!o.http_listen.empty()) {
+    rest = std::make_unique<server::RestApi>(state, sweeps, trials, maps);
+    auto http_port = rest->Start(o.http_listen);
+    if (!http_port.ok()) {
+      spdlog::error("{}", http_port.status().message());
+      server->Shutdown();
+      return 1;
+    }
+    const std::string http_host = o.http_listen.substr(0, o.http_listen.rfind(':'));
+    spdlog::info("REST API on http://{}:{}/api/v1", http_host, http_port.value());
+    std::printf("rest api on %s:%d\n", http_host.c_str(), http_port.value());
+  }
   // The real address (an ephemeral ":0" becomes a port): tests read it.
   const std::string host = o.listen.substr(0, o.listen.rfind(':'));
-  spdlog::info("vigild listening on {}:{} (database {}, lease {} ms)", host, port, o.db_path, o.lease_ms);
+  spdlog::info("vigild listening on {}:{} (database {}, lease {} ms, {}, {})", host, port, o.db_path, o.lease_ms,
+               o.token.empty() ? "no token" : "token required", o.tls_cert.empty() ? "plaintext" : "TLS");
   std::printf("listening on %s:%d\n", host.c_str(), port);
   std::fflush(stdout);
 
@@ -89,6 +145,7 @@ int main(int argc, char** argv) {
     int sig = 0;
     sigwait(&signals, &sig);
     spdlog::info("signal {}: shutting down", sig);
+    if (rest) rest->Stop();
     server->Shutdown(std::chrono::system_clock::now() + std::chrono::seconds(5));
   });
   server->Wait();

@@ -10,6 +10,7 @@ namespace vigil::server {
 
 grpc::Status WorkerServiceImpl::RegisterWorker(grpc::ServerContext* ctx, const v1::RegisterWorkerRequest* req,
                                                v1::RegisterWorkerResponse* resp) {
+  if (grpc::Status a = s_.Admit(ctx); !a.ok()) return a;
   if (req->name().size() > 200 || req->host().size() > 200) {
     return grpc::Status(grpc::StatusCode::INVALID_ARGUMENT, "name/host: at most 200 characters");
   }
@@ -26,8 +27,9 @@ grpc::Status WorkerServiceImpl::RegisterWorker(grpc::ServerContext* ctx, const v
   return grpc::Status::OK;
 }
 
-grpc::Status WorkerServiceImpl::ClaimTrials(grpc::ServerContext*, const v1::ClaimTrialsRequest* req,
+grpc::Status WorkerServiceImpl::ClaimTrials(grpc::ServerContext* ctx, const v1::ClaimTrialsRequest* req,
                                             v1::ClaimTrialsResponse* resp) {
+  if (grpc::Status a = s_.Admit(ctx); !a.ok()) return a;
   if (req->max_trials() < 1 || req->max_trials() > 10000) {
     return grpc::Status(grpc::StatusCode::INVALID_ARGUMENT, "max_trials: must be between 1 and 10000");
   }
@@ -55,8 +57,9 @@ grpc::Status WorkerServiceImpl::ClaimTrials(grpc::ServerContext*, const v1::Clai
   return grpc::Status::OK;
 }
 
-grpc::Status WorkerServiceImpl::Heartbeat(grpc::ServerContext*, const v1::HeartbeatRequest* req,
+grpc::Status WorkerServiceImpl::Heartbeat(grpc::ServerContext* ctx, const v1::HeartbeatRequest* req,
                                           v1::HeartbeatResponse* resp) {
+  if (grpc::Status a = s_.Admit(ctx); !a.ok()) return a;
   const std::int64_t now = ServerState::NowMs();
   if (Status t = s_.store().TouchWorker(req->worker_id(), now); !t.ok()) return ToGrpc(t);
   std::vector<Lease> held;
@@ -75,8 +78,9 @@ grpc::Status WorkerServiceImpl::Heartbeat(grpc::ServerContext*, const v1::Heartb
   return grpc::Status::OK;
 }
 
-grpc::Status WorkerServiceImpl::ReportResults(grpc::ServerContext*, const v1::ReportResultsRequest* req,
+grpc::Status WorkerServiceImpl::ReportResults(grpc::ServerContext* ctx, const v1::ReportResultsRequest* req,
                                               v1::ReportResultsResponse* resp) {
+  if (grpc::Status a = s_.Admit(ctx); !a.ok()) return a;
   const std::int64_t now = ServerState::NowMs();
   std::vector<TrialOutcome> outcomes;
   outcomes.reserve(req->results_size());
@@ -121,6 +125,7 @@ grpc::Status WorkerServiceImpl::ReportResults(grpc::ServerContext*, const v1::Re
     }
     resp->set_stored(stored);
     resp->set_duplicates(duplicates);
+    s_.metrics().CountStored(stored, now);
   }
   for (const v1::TrialFailure& f : req->failures()) {
     spdlog::warn("sweep {} trial {} failed on worker {}: {}", f.sweep_id(), f.index(), req->worker_id(), f.error());
@@ -137,15 +142,17 @@ grpc::Status WorkerServiceImpl::ReportResults(grpc::ServerContext*, const v1::Re
   return grpc::Status::OK;
 }
 
-grpc::Status WorkerServiceImpl::ReleaseTrials(grpc::ServerContext*, const v1::ReleaseTrialsRequest* req,
+grpc::Status WorkerServiceImpl::ReleaseTrials(grpc::ServerContext* ctx, const v1::ReleaseTrialsRequest* req,
                                               v1::ReleaseTrialsResponse*) {
+  if (grpc::Status a = s_.Admit(ctx); !a.ok()) return a;
   std::vector<Lease> leases;
   for (const v1::TrialRef& r : req->trials()) leases.push_back({r.sweep_id(), r.index(), r.attempt()});
   return ToGrpc(s_.store().Release(req->worker_id(), leases));
 }
 
-grpc::Status WorkerServiceImpl::SendTelemetry(grpc::ServerContext*, grpc::ServerReader<v1::TelemetryFrame>* in,
+grpc::Status WorkerServiceImpl::SendTelemetry(grpc::ServerContext* ctx, grpc::ServerReader<v1::TelemetryFrame>* in,
                                               v1::SendTelemetryResponse*) {
+  if (grpc::Status a = s_.Admit(ctx); !a.ok()) return a;
   v1::TelemetryFrame frame;
   while (in->Read(&frame)) s_.hub().Publish(frame);
   return grpc::Status::OK;

@@ -39,7 +39,7 @@ class ServiceTest : public ::testing::Test {
   void StartServer(const std::string& listen = "127.0.0.1:0") {
     server_ = std::make_unique<Process>(
         std::vector<std::string>{kVigild, "--db", dir_.str() + "/var/vigil.db", "--listen", listen, "--maps", kMaps,
-                                 "--lease-ms", "1500", "--heartbeat-ms", "300"},
+                                 "--lease-ms", "1500", "--heartbeat-ms", "300", "--http-listen", "127.0.0.1:0"},
         dir_.str() + "/vigild.log");
     ASSERT_TRUE(server_->WaitForLog("listening on ")) << server_->Log();
     std::smatch m;

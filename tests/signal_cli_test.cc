@@ -122,7 +122,7 @@ TEST(MapsCli, ListsEveryMapOnThePath) {
     EXPECT_NE(r.out.find(std::string("\n") + name + " "), std::string::npos) << name << "\n" << r.out;
   }
   auto env = RunCommand(std::string("VIGIL_MAP_PATH=") + VIGIL_SHARED_MAPS_DIR + " " + kVigil +
-                 " maps --format json");
+                 " maps --local --format json");
   ASSERT_EQ(env.exit_code, 0) << env.out;
   EXPECT_NE(env.out.find("\"name\": \"broughton\""), std::string::npos) << env.out;
 }

@@ -29,8 +29,9 @@ void ToProto(const StepFrame& frame, v1::TelemetryFrame& out) {
 }
 
 TelemetryStream::TelemetryStream(v1::WorkerService::StubInterface& stub, std::int64_t sweep_id, std::int64_t index,
-                                 std::chrono::milliseconds timeout) {
+                                 std::chrono::milliseconds timeout, const std::string& token) {
   ctx_.set_deadline(std::chrono::system_clock::now() + timeout);
+  if (!token.empty()) ctx_.AddMetadata("authorization", "Bearer " + token);
   writer_ = stub.SendTelemetry(&ctx_, &response_);
   pending_.set_sweep_id(sweep_id);
   pending_.set_index(index);
@@ -75,11 +76,17 @@ grpc::Status TelemetryStream::Finish() {
 }
 
 LateTelemetry::LateTelemetry(v1::WorkerService::StubInterface& stub, std::int64_t sweep_id, std::int64_t index,
-                             std::chrono::milliseconds timeout, std::shared_ptr<const std::atomic<bool>> watched)
-    : stub_(stub), sweep_id_(sweep_id), index_(index), timeout_(timeout), watched_(std::move(watched)) {}
+                             std::chrono::milliseconds timeout, std::string token,
+                             std::shared_ptr<const std::atomic<bool>> watched)
+    : stub_(stub),
+      sweep_id_(sweep_id),
+      index_(index),
+      timeout_(timeout),
+      token_(std::move(token)),
+      watched_(std::move(watched)) {}
 
 void LateTelemetry::OnStep(const StepFrame& frame) {
-  if (!stream_) stream_.emplace(stub_, sweep_id_, index_, timeout_);
+  if (!stream_) stream_.emplace(stub_, sweep_id_, index_, timeout_, token_);
   stream_->OnStep(frame);
 }
 

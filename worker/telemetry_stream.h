@@ -20,6 +20,7 @@
 #include <cstdint>
 #include <memory>
 #include <optional>
+#include <string>
 
 #include "core/telemetry.h"
 #include "vigil/v1/vigil.grpc.pb.h"
@@ -28,9 +29,10 @@ namespace vigil::worker {
 
 class TelemetryStream : public TelemetrySink {
  public:
-  // `timeout` bounds the whole stream, the trial included.
+  // `timeout` bounds the whole stream, the trial included; `token`, when
+  // not empty, is sent as the bearer token.
   TelemetryStream(v1::WorkerService::StubInterface& stub, std::int64_t sweep_id, std::int64_t index,
-                  std::chrono::milliseconds timeout);
+                  std::chrono::milliseconds timeout, const std::string& token = "");
   ~TelemetryStream() override;  // Finish()es if nobody did
   TelemetryStream(const TelemetryStream&) = delete;
   TelemetryStream& operator=(const TelemetryStream&) = delete;
@@ -66,7 +68,8 @@ class TelemetryStream : public TelemetrySink {
 class LateTelemetry : public TelemetrySink {
  public:
   LateTelemetry(v1::WorkerService::StubInterface& stub, std::int64_t sweep_id, std::int64_t index,
-                std::chrono::milliseconds timeout, std::shared_ptr<const std::atomic<bool>> watched);
+                std::chrono::milliseconds timeout, std::string token,
+                std::shared_ptr<const std::atomic<bool>> watched);
 
   bool active() const override { return stream_.has_value() || watched_->load(std::memory_order_relaxed); }
   void OnStep(const StepFrame& frame) override;
@@ -79,6 +82,7 @@ class LateTelemetry : public TelemetrySink {
   v1::WorkerService::StubInterface& stub_;
   std::int64_t sweep_id_, index_;
   std::chrono::milliseconds timeout_;
+  std::string token_;
   std::shared_ptr<const std::atomic<bool>> watched_;
   std::optional<TelemetryStream> stream_;
 };

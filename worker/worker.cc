@@ -45,6 +45,7 @@
 
 #include "core/trial.h"
 #include "core/trial_table.h"
+#include "proto/rpc_credentials.h"
 #include "worker/telemetry_stream.h"
 
 namespace vigil::worker {
@@ -144,7 +145,8 @@ Worker::Worker(WorkerOptions options)
   args.SetInt(GRPC_ARG_MIN_RECONNECT_BACKOFF_MS, static_cast<int>(opts_.backoff_initial.count()));
   args.SetInt(GRPC_ARG_MAX_RECONNECT_BACKOFF_MS, static_cast<int>(opts_.backoff_max.count()));
   args.SetMaxReceiveMessageSize(64 << 20);  // a claim of 10,000 trials' parameters is over the 4 MB default
-  channel_ = grpc::CreateCustomChannel(opts_.server, grpc::InsecureChannelCredentials(), args);
+  channel_ = grpc::CreateCustomChannel(
+      opts_.server, opts_.credentials ? opts_.credentials : grpc::InsecureChannelCredentials(), args);
   stub_ = v1::WorkerService::NewStub(channel_);
 }
 
@@ -191,6 +193,7 @@ grpc::Status Worker::Call(const char* what, const Rpc& rpc, const GiveUp& give_u
     const std::int64_t id = worker_id_.load();
     grpc::ClientContext ctx;
     ctx.set_deadline(std::chrono::system_clock::now() + opts_.rpc_timeout);
+    if (!opts_.token.empty()) ctx.AddMetadata("authorization", BearerValue(opts_.token));
     const grpc::Status s = rpc(ctx, id);
     if (s.ok()) {
       if (failures > 0) {
@@ -457,7 +460,8 @@ Worker::Outcome Worker::RunOne(const v1::TrialLease& lease, std::shared_ptr<cons
   if (Status s = ParseLeaseParams(lease.params_json(), p, repeat); !s.ok()) return fail(s);
   auto world = worlds_.Get(p);
   if (!world.ok()) return fail(world.status());
-  LateTelemetry telemetry(*stub_, lease.sweep_id(), lease.index(), opts_.telemetry_timeout, std::move(watched));
+  LateTelemetry telemetry(*stub_, lease.sweep_id(), lease.index(), opts_.telemetry_timeout, opts_.token,
+                          std::move(watched));
   const Result<TrialResult> r = RunTrial(*world.value(), p, &telemetry);
   streamed = telemetry.opened();
   if (streamed) {

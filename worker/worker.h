@@ -37,6 +37,8 @@ struct WorkerOptions {
   std::int64_t max_trials = 0;             // > 0: claim no more than this many in all, then finish
   bool once = false;                       // finish when a claim returns nothing
   std::vector<std::string> map_path;       // the whole map search path
+  std::string token;                       // vigild's bearer token, "" for none
+  std::shared_ptr<grpc::ChannelCredentials> credentials;  // null: plaintext
 
   // Timing; the defaults are the production values, tests shorten them.
   int report_every = 50;                                   // results per report, at most...

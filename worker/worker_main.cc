@@ -20,6 +20,7 @@
 #include <vector>
 
 #include "core/map_catalog.h"
+#include "proto/rpc_credentials.h"
 #include "worker/worker.h"
 
 namespace {
@@ -108,6 +109,9 @@ int main(int argc, char** argv) {
   app.add_option("--max-trials", o.max_trials, "Claim at most N trials in all, run them and exit (default: no limit)")
       ->check(CLI::Range(std::int64_t{1}, std::int64_t{1} << 62));
   app.add_flag("--once", o.once, "Exit when a claim returns nothing (after finishing the trials held)");
+  std::string token_file, tls_ca;
+  app.add_option("--token-file", token_file, "File holding vigild's token (else $VIGIL_TOKEN_FILE, $VIGIL_TOKEN)");
+  app.add_option("--tls-ca", tls_ca, "PEM CA certificate: talk TLS to vigild (else $VIGIL_TLS_CA)");
   app.add_option("--log-level", log_level, "Log level")
       ->check(CLI::IsMember({"trace", "debug", "info", "warn", "error", "critical", "off"}))
       ->capture_default_str();
@@ -124,6 +128,14 @@ int main(int argc, char** argv) {
     return kExitUsage;
   }
   o.batch = batch > 0 ? batch : std::min(10000, 4 * o.threads);
+  auto token = vigil::LoadToken(token_file);
+  auto creds = vigil::ClientChannelCredentials(tls_ca);
+  if (!token.ok() || !creds.ok()) {
+    std::fprintf(stderr, "vigil-worker: %s\n", (!token.ok() ? token.status() : creds.status()).message().c_str());
+    return kExitUsage;
+  }
+  o.token = token.value();
+  o.credentials = creds.value();
   o.map_path = vigil::MapCatalog::StandardSearchPath(map_dirs);
 
   spdlog::set_default_logger(spdlog::stderr_color_mt("vigil-worker"));

@@ -1,0 +1,99 @@
+#include "proto/api_json.h"
+
+#include <cmath>
+
+namespace vigil {
+namespace {
+
+nlohmann::json Reading(double v) { return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(nullptr); }
+
+}  // namespace
+
+const char* SweepStateName(v1::SweepState s) {
+  switch (s) {
+    case v1::SWEEP_STATE_QUEUED: return "queued";
+    case v1::SWEEP_STATE_RUNNING: return "running";
+    case v1::SWEEP_STATE_DONE: return "done";
+    case v1::SWEEP_STATE_CANCELLED: return "cancelled";
+    case v1::SWEEP_STATE_FAILED: return "failed";
+    default: return "unknown";
+  }
+}
+
+const char* TrialStateName(v1::TrialState s) {
+  switch (s) {
+    case v1::TRIAL_STATE_QUEUED: return "queued";
+    case v1::TRIAL_STATE_LEASED: return "leased";
+    case v1::TRIAL_STATE_DONE: return "done";
+    case v1::TRIAL_STATE_FAILED: return "failed";
+    default: return "unknown";
+  }
+}
+
+nlohmann::json SweepToJson(const v1::Sweep& s) {
+  return {{"id", s.id()},
+          {"name", s.name()},
+          {"state", SweepStateName(s.state())},
+          {"total", s.total()},
+          {"queued", s.queued()},
+          {"leased", s.leased()},
+          {"done", s.done()},
+          {"failed", s.failed()},
+          {"record_telemetry", s.record_telemetry()},
+          {"created_unix_ms", s.created_unix_ms()},
+          {"finished_unix_ms", s.finished_unix_ms()}};
+}
+
+nlohmann::json ProgressToJson(const v1::SweepProgress& p) {
+  return {{"sweep", SweepToJson(p.sweep())},
+          {"trials_per_second", p.trials_per_second()},
+          {"eta_seconds", p.eta_seconds() >= 0 ? nlohmann::json(p.eta_seconds()) : nlohmann::json(nullptr)}};
+}
+
+nlohmann::json TrialToJson(const v1::GetTrialResponse& t) {
+  nlohmann::json j = {{"state", TrialStateName(t.state())},
+                      {"attempts", t.attempts()},
+                      {"worker", t.worker()},
+                      {"params", nlohmann::json::parse(t.params_json(), nullptr, false)}};
+  if (!t.last_error().empty()) j["last_error"] = t.last_error();
+  if (t.has_result()) {
+    const v1::TrialResult& r = t.result();
+    j["result"] = {{"idleness", r.idleness()}, {"ttf", r.ttf()}, {"found", r.found()}, {"csv_line", r.csv_line()}};
+  }
+  return j;
+}
+
+nlohmann::json FrameToJson(const v1::TelemetryFrame& f) {
+  nlohmann::json robots = nlohmann::json::array();
+  for (const v1::RobotTelemetry& r : f.robots()) {
+    robots.push_back({{"id", r.id()},
+                      {"role", r.role()},
+                      {"mode", r.mode()},
+                      {"x", r.x()},
+                      {"y", r.y()},
+                      {"goal", r.has_goal() ? nlohmann::json{r.goal_x(), r.goal_y()} : nlohmann::json(nullptr)},
+                      {"rssi", Reading(r.rssi())},
+                      {"best", r.has_estimate() ? nlohmann::json{r.best_x(), r.best_y()} : nlohmann::json(nullptr)},
+                      {"best_rssi", Reading(r.best_rssi())},
+                      {"knows_found", r.knows_found()}});
+  }
+  return {{"step", f.step()},
+          {"signal_on", f.signal_on()},
+          {"found", f.found()},
+          {"last", f.last()},
+          {"robots", std::move(robots)},
+          {"node_idleness", nlohmann::json(std::vector<double>(f.node_idleness().begin(), f.node_idleness().end()))}};
+}
+
+nlohmann::json MapToJson(const v1::MapInfo& m) {
+  if (!m.error().empty()) return {{"name", m.name()}, {"error", m.error()}};
+  nlohmann::json sources = nlohmann::json::array();
+  for (const v1::MapSource& s : m.sources()) {
+    sources.push_back({{"name", s.name()}, {"x", s.x()}, {"y", s.y()}, {"note", s.note()}});
+  }
+  return {{"name", m.name()},         {"description", m.description()}, {"width_m", m.width_m()},
+          {"height_m", m.height_m()}, {"resolution", m.resolution()},   {"nodes", m.nodes()},
+          {"edges", m.edges()},       {"sources", std::move(sources)}};
+}
+
+}  // namespace vigil

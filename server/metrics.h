@@ -1,0 +1,62 @@
+// Metrics: the counters behind vigild's /metrics page (Prometheus text
+// format), kept in atomics so that counting a call costs no lock.
+//
+// Calls are counted per API (gRPC, REST) and status code as they finish:
+// gRPC calls by a server interceptor (every method, health and reflection
+// included), REST calls by the HTTP layer. "Rejected" are the calls that
+// failed through the caller's fault — bad input, no or a wrong token,
+// unknown ids, requests over a limit — as opposed to the server's own.
+// Gauges (trials by state, connected workers) are read from the store when
+// the page is rendered.
+#pragma once
+
+#include <grpcpp/grpcpp.h>
+#include <grpcpp/support/server_interceptor.h>
+
+#include <array>
+#include <atomic>
+#include <cstdint>
+#include <memory>
+#include <string>
+
+#include "db/experiment_store.h"
+
+namespace vigil::server {
+
+enum class Api { kGrpc = 0, kRest = 1 };
+
+class Metrics {
+ public:
+  static constexpr int kCodes = 17;  // gRPC status codes 0..16
+
+  void CountCall(Api api, grpc::StatusCode code);
+  // Results newly stored (not duplicates), at time now_ms.
+  void CountStored(std::int64_t n, std::int64_t now_ms);
+
+  // Stored results per second over the 10 whole seconds before now_ms.
+  double TrialsPerSecond(std::int64_t now_ms) const;
+  std::int64_t calls(Api api, grpc::StatusCode code) const;
+  std::int64_t rejected(Api api) const;
+
+  // The whole page. `totals` comes from ExperimentStore::CountTotals.
+  std::string Render(const ExperimentStore::Totals& totals, const StoreStats& store, std::int64_t now_ms) const;
+
+  // Whether a call that ended with `code` counts as rejected.
+  static bool IsRejection(grpc::StatusCode code);
+
+ private:
+  std::array<std::array<std::atomic<std::int64_t>, kCodes>, 2> calls_{};
+  std::atomic<std::int64_t> stored_{0};
+  // Stored results per second, a ring of 16 one-second buckets; each bucket
+  // remembers which second it holds so a stale one reads as zero.
+  struct Bucket {
+    std::atomic<std::int64_t> second{-1};
+    std::atomic<std::int64_t> count{0};
+  };
+  std::array<Bucket, 16> buckets_{};
+};
+
+// A gRPC server interceptor factory that counts every finished call.
+std::unique_ptr<grpc::experimental::ServerInterceptorFactoryInterface> CallCounterFactory(Metrics& metrics);
+
+}  // namespace vigil::server

@@ -1,0 +1,60 @@
+// RestApi: vigild's REST/JSON API (docs/API.md), served by cpp-httplib on
+// its own port beside gRPC. It is a second front door to the same services,
+// not a second implementation: each route turns the request into the gRPC
+// request message, calls the service method in-process (a null
+// ServerContext: the route has checked the token itself), and turns the
+// response or status into JSON. So validation, limits and error messages are
+// the gRPC ones, word for word; errors come as
+//   {"error": {"code": "INVALID_ARGUMENT", "http": 400,
+//              "message": "/maps/0/map: unknown map 'x'", "field": "/maps/0/map"}}
+// Live streams (a sweep's progress, a trial's telemetry) are Server-Sent
+// Events over the same loops as the gRPC streams.
+//
+// Each connection holds one thread of a fixed pool while it is open (that
+// is cpp-httplib's model), so the pool is sized for many pollers and live
+// streams at once.
+#pragma once
+
+#include <memory>
+#include <string>
+#include <thread>
+
+#include "core/status.h"
+#include "server/services.h"
+
+namespace httplib {
+class Server;
+}
+
+namespace vigil::server {
+
+class RestApi {
+ public:
+  RestApi(ServerState& state, SweepServiceImpl& sweeps, TrialServiceImpl& trials, MapServiceImpl& maps);
+  ~RestApi();  // Stop()s
+  RestApi(const RestApi&) = delete;
+  RestApi& operator=(const RestApi&) = delete;
+
+  // Binds `listen` (HOST:PORT; port 0 picks one) and serves on a thread of
+  // its own; returns the port bound.
+  Result<int> Start(const std::string& listen);
+  void Stop();
+
+ private:
+  void Routes();
+
+  ServerState& s_;
+  SweepServiceImpl& sweeps_;
+  TrialServiceImpl& trials_;
+  MapServiceImpl& maps_;
+  std::unique_ptr<httplib::Server> http_;
+  std::thread thread_;
+};
+
+// The HTTP status for a gRPC status code (INVALID_ARGUMENT -> 400, ...).
+int HttpStatusOf(grpc::StatusCode code);
+// The field an error message names: the text before its first ": " when
+// that is one word (a JSON path like "/maps/0/map", or "preset"); else "".
+std::string FieldOf(const std::string& message);
+
+}  // namespace vigil::server
