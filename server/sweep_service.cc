@@ -75,6 +75,7 @@ grpc::Status SweepServiceImpl::GetSweep(grpc::ServerContext* ctx, const v1::GetS
   auto info = s_.store().GetSweep(req->id());
   if (!info.ok()) return ToGrpc(info.status());
   ToProto(info.value(), resp->mutable_sweep());
+  resp->set_csv_header(TrialCsvHeader());
   return grpc::Status::OK;
 }
 
