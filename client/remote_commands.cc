@@ -339,15 +339,28 @@ void RegisterRemoteCommands(CLI::App& app, int& exit_code) {
     c->final_callback([o, &exit_code] {
       std::int64_t id = 0;
       if ((exit_code = ParseId(o->id, id)) != kExitOk) return;
-      std::FILE* f = std::fopen(o->out.c_str(), "w");
+      auto channel = o->r.Channel(exit_code);
+      if (!channel) return;
+      auto stub = v1::SweepService::NewStub(channel);
+      // The server's header (it wrote the rows), and an unknown id refused
+      // before any file is made.
+      v1::GetSweepRequest get;
+      get.set_id(id);
+      v1::GetSweepResponse sweep;
+      auto get_ctx = o->r.Ctx();
+      if (grpc::Status st = stub->GetSweep(get_ctx.get(), get, &sweep); !st.ok()) {
+        exit_code = RpcFail(st);
+        return;
+      }
+      // Written beside the target and renamed when whole: a broken stream
+      // never leaves a short file that looks complete.
+      const std::string part = o->out + ".part";
+      std::FILE* f = std::fopen(part.c_str(), "w");
       if (!f) {
         exit_code = Fail(Status::IoError("--out " + o->out + ": cannot write"));
         return;
       }
-      std::fputs(TrialCsvHeader().c_str(), f);
-      auto channel = o->r.Channel(exit_code);
-      if (!channel) return;
-      auto stub = v1::SweepService::NewStub(channel);
+      std::fputs(sweep.csv_header().empty() ? TrialCsvHeader().c_str() : sweep.csv_header().c_str(), f);
       v1::StreamTrialResultsRequest req;
       req.set_sweep_id(id);
       auto ctx = o->r.Ctx(600);
@@ -361,12 +374,9 @@ void RegisterRemoteCommands(CLI::App& app, int& exit_code) {
       }
       grpc::Status st = reader->Finish();
       const bool closed = std::fclose(f) == 0;
-      if (!st.ok()) {
-        exit_code = RpcFail(st);
-        return;
-      }
-      if (!closed) {
-        exit_code = Fail(Status::IoError("--out " + o->out + ": write failed"));
+      if (!st.ok() || !closed || std::rename(part.c_str(), o->out.c_str()) != 0) {
+        std::remove(part.c_str());
+        exit_code = !st.ok() ? RpcFail(st) : Fail(Status::IoError("--out " + o->out + ": write failed"));
         return;
       }
       std::fprintf(stderr, "wrote %lld trials to %s\n", rows, o->out.c_str());

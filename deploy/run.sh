@@ -7,7 +7,10 @@
 #   bash deploy/run.sh          # keeps serving; Ctrl-C stops vigild and the workers
 #   bash deploy/run.sh --once   # stops everything after printing the results
 #
-# VIGIL_LISTEN (default 127.0.0.1:50051) sets the address. patrolling_sim's
+# VIGIL_LISTEN (default 127.0.0.1:50051) sets the gRPC address and
+# VIGIL_HTTP_LISTEN (default 127.0.0.1:8080) the REST/JSON API's. A bearer
+# token is made once in var/token (mode 600) and required of every call;
+# the workers and the CLI read it through VIGIL_TOKEN_FILE. patrolling_sim's
 # maps (Cumberland among them) are read from ../shared/maps when that folder
 # exists beside the checkout; VIGIL_MAP_PATH adds others.
 set -euo pipefail
@@ -19,6 +22,12 @@ once=false
 bash deploy/build.sh vigil vigild vigil-worker
 
 listen="${VIGIL_LISTEN:-127.0.0.1:50051}"
+http_listen="${VIGIL_HTTP_LISTEN:-127.0.0.1:8080}"
+mkdir -p var
+if [ ! -s var/token ]; then
+  (umask 077 && od -An -tx1 -N24 /dev/urandom | tr -d ' \n' > var/token)
+fi
+export VIGIL_TOKEN_FILE="$PWD/var/token"
 maps=()
 shared="$(cd .. && pwd)/shared/maps/patrolling_sim"
 [ -d "$shared" ] && maps=(--maps "$shared")
@@ -30,7 +39,8 @@ stop() {
 }
 trap 'stop; exit 130' INT TERM
 
-build/server/vigild --db var/vigil.db --listen "$listen" "${maps[@]}" > var/run/vigild.log 2>&1 &
+build/server/vigild --db var/vigil.db --listen "$listen" --http-listen "$http_listen" "${maps[@]}" \
+  > var/run/vigild.log 2>&1 &
 pids+=($!)
 for _ in $(seq 100); do
   grep -q "listening on" var/run/vigild.log 2>/dev/null && break
@@ -42,7 +52,7 @@ for w in 1 2; do
     ${maps:+--map-path "$shared"} > "var/run/worker-$w.log" 2>&1 &
   pids+=($!)
 done
-echo "vigild on $listen (database var/vigil.db), 2 workers; logs in var/run/"
+echo "vigild on $listen, REST on http://$http_listen/api/v1 (database var/vigil.db, token in var/token), 2 workers; logs in var/run/"
 
 export VIGIL_SERVER="$listen"
 id=$(build/client/vigil submit --preset demo --watch | tail -n 1)
@@ -55,6 +65,8 @@ if $once; then
   exit 0
 fi
 echo "vigild keeps serving on $listen with 2 workers. Submit more with"
-echo "  VIGIL_SERVER=$listen build/client/vigil submit SPEC.json --watch"
+echo "  VIGIL_SERVER=$listen VIGIL_TOKEN_FILE=var/token build/client/vigil submit SPEC.json --watch"
+echo "or over REST:"
+echo "  curl -H \"Authorization: Bearer \$(cat var/token)\" http://$http_listen/api/v1/sweeps"
 echo "Stop everything with Ctrl-C."
 wait

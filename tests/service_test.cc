@@ -36,11 +36,12 @@ std::string Spec(int repeats, int steps = 2000) {
 
 class ServiceTest : public ::testing::Test {
  protected:
-  void StartServer(const std::string& listen = "127.0.0.1:0") {
-    server_ = std::make_unique<Process>(
-        std::vector<std::string>{kVigild, "--db", dir_.str() + "/var/vigil.db", "--listen", listen, "--maps", kMaps,
-                                 "--lease-ms", "1500", "--heartbeat-ms", "300", "--http-listen", "127.0.0.1:0"},
-        dir_.str() + "/vigild.log");
+  void StartServer(const std::string& listen = "127.0.0.1:0", const std::vector<std::string>& extra = {}) {
+    std::vector<std::string> argv{kVigild,   "--db",   dir_.str() + "/var/vigil.db", "--listen", listen, "--maps",
+                                  kMaps,     "--lease-ms", "1500", "--heartbeat-ms", "300", "--http-listen",
+                                  "127.0.0.1:0"};
+    argv.insert(argv.end(), extra.begin(), extra.end());
+    server_ = std::make_unique<Process>(argv, dir_.str() + "/vigild.log");
     ASSERT_TRUE(server_->WaitForLog("listening on ")) << server_->Log();
     std::smatch m;
     const std::string log = server_->Log();
@@ -50,14 +51,17 @@ class ServiceTest : public ::testing::Test {
       last = (*it)[1];
     }
     address_ = last;
+    std::smatch rest;
+    if (std::regex_search(log, rest, std::regex("rest api on (127\\.0\\.0\\.1:[0-9]+)"))) rest_address_ = rest[1];
   }
-  std::unique_ptr<Process> StartWorker(const std::string& name) {
-    return std::make_unique<Process>(std::vector<std::string>{kWorker, "--server", address_, "--threads", "1",
-                                                              "--map-path", kMaps, "--name", name},
-                                     dir_.str() + "/" + name + ".log");
+  std::unique_ptr<Process> StartWorker(const std::string& name, const std::vector<std::string>& extra = {}) {
+    std::vector<std::string> argv{kWorker, "--server", address_, "--threads", "1", "--map-path", kMaps, "--name", name};
+    argv.insert(argv.end(), extra.begin(), extra.end());
+    return std::make_unique<Process>(argv, dir_.str() + "/" + name + ".log");
   }
+  // Runs the CLI against the server, with cli_options_ (a token, a CA).
   std::string Cli(const std::string& args, int* code = nullptr) {
-    auto r = RunCommand(kVigil + " " + args + " --server " + address_);
+    auto r = RunCommand(kVigil + " " + args + " --server " + address_ + cli_options_);
     if (code) *code = r.exit_code;
     return r.out;
   }
@@ -109,9 +113,16 @@ class ServiceTest : public ::testing::Test {
 
   ScratchDir dir_;
   std::unique_ptr<Process> server_;
-  std::string address_;
+  std::string address_, rest_address_;
+  std::string cli_options_;
   int specs_ = 0;
 };
+
+// The HTTP status curl gets for `url` (with extra curl arguments).
+int CurlStatus(const std::string& url, const std::string& args = "") {
+  auto r = RunCommand("curl -s -o /dev/null -w '%{http_code}' " + args + " '" + url + "'");
+  return std::atoi(r.out.c_str());
+}
 
 TEST_F(ServiceTest, TwoWorkersCompleteASweepExactlyOnceAndResultsMatchAnalyze) {
   StartServer();
@@ -192,6 +203,64 @@ TEST_F(ServiceTest, TrialFollowPrintsTelemetryOfARunningTrial) {
   auto w = StartWorker("w1");
   ASSERT_TRUE(follow.WaitForLog("\"step\":", 60)) << follow.Log() << w->Log();
   follow.Kill(SIGTERM);
+}
+
+TEST_F(ServiceTest, WithATokenEveryCallMustCarryItAndWorkersUseIt) {
+  const std::string token_file = dir_.Write("token", "t0k3n-for-the-test\n");
+  StartServer("127.0.0.1:0", {"--token-file", token_file});
+  ASSERT_FALSE(rest_address_.empty()) << server_->Log();
+
+  // No token, a wrong token: UNAUTHENTICATED (exit 6), and nothing more.
+  int code = 0;
+  std::string out = Cli("list", &code);
+  EXPECT_EQ(code, 6) << out;
+  EXPECT_NE(out.find("unauthenticated"), std::string::npos) << out;
+  auto wrong = RunCommand("VIGIL_TOKEN=t0k3n-for-the-tesT " + kVigil + " list --server " + address_);
+  EXPECT_EQ(wrong.exit_code, 6) << wrong.out;
+  EXPECT_EQ(wrong.out.find("t0k3n"), std::string::npos) << "the refusal must not echo tokens: " << wrong.out;
+  EXPECT_EQ(CurlStatus("http://" + rest_address_ + "/api/v1/sweeps"), 401);
+  EXPECT_EQ(CurlStatus("http://" + rest_address_ + "/metrics", "-H 'Authorization: Bearer nope'"), 401);
+  EXPECT_EQ(CurlStatus("http://" + rest_address_ + "/api/v1/sweeps", "-H 'Authorization: Bearer t0k3n-for-the-test'"),
+            200);
+
+  // A worker without the token gives up with the reason; one with it runs a sweep.
+  auto stray = StartWorker("stray");
+  EXPECT_NE(stray->Wait(30), 0);
+  EXPECT_NE(stray->Log().find("UNAUTHENTICATED"), std::string::npos) << stray->Log();
+  cli_options_ = " --token-file " + token_file;
+  auto w = StartWorker("w1", {"--token-file", token_file});
+  const std::string spec = Spec(1);
+  const std::int64_t id = Submit(spec);
+  ASSERT_GT(id, 0);
+  ASSERT_TRUE(WaitDone(id)) << Status(id).dump() << w->Log();
+  ExpectSameAsLocalRun(id, spec);
+  // The environment variable works as the file does.
+  auto env = RunCommand("VIGIL_TOKEN=t0k3n-for-the-test " + kVigil + " status " + std::to_string(id) +
+                        " --format json --server " + address_);
+  EXPECT_EQ(env.exit_code, 0) << env.out;
+}
+
+TEST_F(ServiceTest, TlsServesGrpcAndRestToClientsThatTrustItsCertificate) {
+  const std::string cert = dir_.str() + "/cert.pem", key = dir_.str() + "/key.pem";
+  auto gen = RunCommand("openssl req -x509 -newkey rsa:2048 -nodes -days 2 -subj /CN=localhost -addext "
+                        "subjectAltName=IP:127.0.0.1,DNS:localhost -keyout " + key + " -out " + cert);
+  ASSERT_EQ(gen.exit_code, 0) << gen.out;
+  StartServer("127.0.0.1:0", {"--tls-cert", cert, "--tls-key", key});
+  // Plaintext clients cannot talk to it.
+  int code = 0;
+  std::string out = Cli("list", &code);
+  EXPECT_EQ(code, 5) << out;
+  cli_options_ = " --tls-ca " + cert;
+  out = Cli("list", &code);
+  EXPECT_EQ(code, 0) << out;
+  EXPECT_EQ(CurlStatus("https://" + rest_address_ + "/healthz", "--cacert " + cert), 200);
+  EXPECT_NE(CurlStatus("https://" + rest_address_ + "/healthz"), 200);  // untrusted without the CA
+  auto w = StartWorker("w1", {"--tls-ca", cert});
+  const std::string spec = Spec(1);
+  const std::int64_t id = Submit(spec);
+  ASSERT_GT(id, 0);
+  ASSERT_TRUE(WaitDone(id)) << Status(id).dump() << w->Log();
+  ExpectSameAsLocalRun(id, spec);
 }
 
 }  // namespace

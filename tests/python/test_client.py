@@ -228,10 +228,9 @@ class SweepEndToEndTest(VigildTestCase):
                                          "--seed", "5"))
         self.assertEqual(results["report"], cli_report)
 
-        # The CSV: the header comes from an independent local run of the
-        # same spec (the API does not send it), the rows from the server;
-        # the result must be `vigil export`'s file byte for byte, and the
-        # local run's too (trials are pure functions of their parameters).
+        # The CSV, header from the server: it must be `vigil export`'s file
+        # byte for byte, and a local run's too (trials are pure functions of
+        # their parameters).
         spec_file = os.path.join(self.dir, "spec.json")
         Path(spec_file).write_text(json.dumps(SPEC))
         local_csv = os.path.join(self.dir, "local.csv")
@@ -239,12 +238,10 @@ class SweepEndToEndTest(VigildTestCase):
                               "--threads", "1", "--map-path", _env["VIGIL_SHARED_MAPS_DIR"]],
                              capture_output=True, text=True, timeout=300)
         self.assertEqual(run.returncode, 0, run.stderr)
-        with open(local_csv, encoding="utf-8", newline="") as f:
-            header = f.readline()
 
         py_csv = os.path.join(self.dir, "py.csv")
         cli_csv = os.path.join(self.dir, "cli.csv")
-        self.assertEqual(c.export_csv(sid, py_csv, header=header), SPEC_TRIALS)
+        self.assertEqual(c.export_csv(sid, py_csv), SPEC_TRIALS)
         self.cli("export", str(sid), "--out", cli_csv)
         py_bytes, cli_bytes = Path(py_csv).read_bytes(), Path(cli_csv).read_bytes()
         self.assertEqual(py_bytes.count(b"\n"), SPEC_TRIALS + 1)

@@ -36,9 +36,6 @@ def _parser():
     e = sub.add_parser("export", help="the trial table as CSV")
     e.add_argument("id", type=int)
     e.add_argument("--out", required=True)
-    e.add_argument("--header-from", required=True, metavar="CSV",
-                   help="a trial CSV written by vigil, whose first line is the header "
-                        "(the API does not send the header)")
     sub.add_parser("list")
     sub.add_parser("maps")
     return p
@@ -81,9 +78,7 @@ def _run(args, client):
     elif args.command == "cancel":
         print(json.dumps(client.cancel(args.id), indent=2))
     elif args.command == "export":
-        with open(args.header_from, encoding="utf-8") as f:
-            header = f.readline()
-        rows = client.export_csv(args.id, args.out, header=header)
+        rows = client.export_csv(args.id, args.out)
         print(f"wrote {rows} trials to {args.out}", file=sys.stderr)
     elif args.command == "list":
         print(json.dumps(client.list(), indent=2))

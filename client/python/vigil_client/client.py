@@ -239,16 +239,16 @@ class Client:
                 "ttf": r.ttf, "found": r.found,
             }
 
-    def export_csv(self, sweep_id: int, path: str, header: str, timeout: float = 600) -> int:
+    def export_csv(self, sweep_id: int, path: str, header: str | None = None, timeout: float = 600) -> int:
         """Writes the sweep's trial table as `vigil export` does: the header
         line, then each result's csv_line and a newline, in index order.
         Returns the number of rows.
 
-        `header` is required because the API does not carry the header
-        line: `vigil export` takes it from the C++ core it is linked with.
-        Pass the first line of a CSV that vigil wrote (an earlier export,
-        or `vigil sweep run`) from the same vigil version.
+        The header line comes from the server (GetSweepResponse.csv_header)
+        unless `header` is given.
         """
+        if header is None:
+            header = self._call(self._sweeps.GetSweep, self._pb2.GetSweepRequest(id=sweep_id)).csv_header
         if not header or "\n" in header.rstrip("\n"):
             raise ValueError("header must be one CSV header line (the first line of a vigil trial CSV)")
         header = header.rstrip("\r\n") + "\n"
