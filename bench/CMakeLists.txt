@@ -17,3 +17,9 @@ target_link_libraries(analysis_bench PRIVATE vigil_core benchmark::benchmark)
 # Queue throughput through vigild: run bench/queue_bench.sh.
 add_executable(queue_bench queue_bench.cc)
 target_link_libraries(queue_bench PRIVATE vigil_proto CLI11::CLI11)
+
+# Many clients polling status and results over gRPC and REST while workers
+# run a sweep (issue 6): run bench/load_bench.sh.
+add_executable(load_bench load_bench.cc)
+target_link_libraries(load_bench PRIVATE vigil_rpc vigil_proto PkgConfig::HTTPLIB nlohmann_json::nlohmann_json
+  Threads::Threads CLI11::CLI11)
