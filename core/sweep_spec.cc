@@ -91,6 +91,29 @@ std::string LineCol(std::string_view text, std::size_t byte) {
   return "line " + std::to_string(line) + ", column " + std::to_string(col);
 }
 
+// `text` with every byte that is not printable ASCII as \xHH: a parser's
+// "last read" excerpt of malformed input (ill-formed UTF-8, say) must not
+// carry the malformed bytes into the message.
+std::string Printable(std::string_view text) {
+  std::string out;
+  for (unsigned char c : text) {
+    if (c >= 0x20 && c < 0x7f) {
+      out += static_cast<char>(c);
+    } else {
+      char buf[8];
+      std::snprintf(buf, sizeof buf, "\\x%02x", c);
+      out += buf;
+    }
+  }
+  return out;
+}
+
+// A name a client gave, for a message: printable, and at most 64 bytes.
+std::string Quoted(std::string_view name) {
+  const std::string p = Printable(name.substr(0, 64));
+  return "'" + p + (name.size() > 64 ? "...'" : "'");
+}
+
 // A list of values, or a numeric range {"from", "to", "step"} (inclusive).
 std::vector<std::string> AxisValues(const json& v, const std::string& path, std::vector<SpecError>& errors,
                                     std::size_t max_values) {
@@ -178,6 +201,12 @@ const std::set<std::string> kPerMap = {"map", "n", "source"};
 std::vector<SpecError> ValidateSweepSpec(std::string_view text, const MapSourcesLookup& lookup,
                                          SweepSpec* out, const SweepLimits& limits) {
   std::vector<SpecError> errors;
+  // nlohmann's parser takes a NUL byte for the end of the input: what
+  // follows one would be silently ignored (and stored).
+  if (const auto nul = text.find('\0'); nul != std::string_view::npos) {
+    errors.push_back({"", "not valid JSON at " + LineCol(text, nul + 1) + ": a NUL byte"});
+    return errors;
+  }
   json j;
   try {
     j = json::parse(text);
@@ -185,7 +214,14 @@ std::vector<SpecError> ValidateSweepSpec(std::string_view text, const MapSources
     std::string what = e.what();
     const auto msg = what.find("syntax error");
     errors.push_back({"", "not valid JSON at " + LineCol(text, e.byte) +
-                              (msg == std::string::npos ? "" : ": " + what.substr(msg))});
+                              (msg == std::string::npos ? "" : ": " + Printable(what.substr(msg)))});
+    return errors;
+  } catch (const json::exception& e) {
+    // Not a syntax error but still unreadable: a number too large for a
+    // double (1e400) is out_of_range.406.
+    std::string what = e.what();
+    const auto close = what.find("] ");
+    errors.push_back({"", "not valid JSON: " + Printable(close == std::string::npos ? what : what.substr(close + 2))});
     return errors;
   }
   {
@@ -419,9 +455,12 @@ std::vector<SpecError> ValidateSweepSpec(std::string_view text, const MapSources
         errors.push_back({path + "/map", "required, a map name"});
       } else {
         sm.map = m["map"].get<std::string>();
-        if (lookup) {
+        if (sm.map.find('/') != std::string::npos || sm.map == "." || sm.map == ".." || sm.map.empty()) {
+          errors.push_back({path + "/map", Quoted(sm.map) + " is not a map name; maps are addressed by name "
+                                           "(letters, digits, '_', '-', '.'), never by path"});
+        } else if (lookup) {
           known_sources = lookup(sm.map);
-          if (!known_sources) errors.push_back({path + "/map", "unknown map '" + sm.map + "'"});
+          if (!known_sources) errors.push_back({path + "/map", "unknown map " + Quoted(sm.map)});
         }
       }
       if (!m.contains("n")) {
@@ -431,7 +470,9 @@ std::vector<SpecError> ValidateSweepSpec(std::string_view text, const MapSources
         for (std::size_t q = 0; q < ns.size(); ++q) {
           TrialParams probe;
           const std::string npath = path + "/n" + (m["n"].is_array() ? "/" + std::to_string(q) : "");
-          if (!SetTrialParam(probe, "n", ns[q]).ok() || probe.n < 1 || probe.n > 1000) {
+          // Team sizes are JSON integers (the schema's), not text like "6".
+          const bool integer = !m["n"].is_array() || (q < m["n"].size() && m["n"][q].is_number_integer());
+          if (!integer || !SetTrialParam(probe, "n", ns[q]).ok() || probe.n < 1 || probe.n > 1000) {
             errors.push_back({npath, "must be an integer between 1 and 1000"});
             continue;
           }

@@ -36,9 +36,14 @@
 // a microsecond per state change and cannot drift from the rows.
 #include "db/experiment_store.h"
 
+#include <fcntl.h>
 #include <sqlite3.h>
+#include <sys/statvfs.h>
+#include <unistd.h>
 
 #include <algorithm>
+#include <cerrno>
+#include <cstring>
 #include <chrono>
 #include <filesystem>
 #include <mutex>
@@ -67,6 +72,13 @@ namespace {
 
 constexpr int kBusyTimeoutMs = 5000;
 constexpr int kExportChunk = 1024;
+// CreateSweep needs this much free space on the database's disk, plus
+// kSweepBytesPerTrial for each trial (its queued row and index entries,
+// once in the WAL and once in the database). The reserve is one WAL's worth
+// (SQLite checkpoints at 1,000 pages, 4 MiB): a disk with less is full for
+// practical purposes, and the results of the sweeps already running need it.
+constexpr std::uint64_t kSweepReserveBytes = 4u << 20;
+constexpr std::uint64_t kSweepBytesPerTrial = 128;
 
 std::int64_t WallClockMs() {
   using namespace std::chrono;
@@ -191,6 +203,10 @@ struct ExperimentStore::Rep {
   }
 
   Result<Stmt> Prepare(const char* sql) {
+    if (db == nullptr) {
+      return Status::IoError(path + ": the database could not be opened again after it became writable; "
+                             "the next write retries");
+    }
     auto it = cache.find(sql);
     if (it == cache.end()) {
       sqlite3_stmt* st = nullptr;
@@ -205,6 +221,17 @@ struct ExperimentStore::Rep {
     ASSIGN_OR_RETURN(Stmt st, Prepare(sql));
     return st.Run();
   }
+
+  std::string Folder() const {
+    const std::string f = std::filesystem::path(path).parent_path().string();
+    return f.empty() ? "." : f;
+  }
+  // Called before every write: refuses it when the file or its folder is
+  // read-only, and reopens a connection that SQLite opened read-only (the
+  // file was not writable at Open) once the file is writable again.
+  Status Writable();
+  // Refuses a sweep of `trials` when the disk lacks the room for it.
+  Status RoomForSweep(std::int64_t trials);
 
   // Operations, called with mu held; errors without the operation's name.
   Result<std::int64_t> CreateSweep(const std::string& name, const std::string& spec_json, std::int64_t total,
@@ -300,6 +327,9 @@ Result<std::int64_t> ExperimentStore::Rep::CreateSweep(const std::string& name, 
   if (total < 1) {
     return Status::InvalidArgument("a sweep needs at least one trial, got " + std::to_string(total));
   }
+  // Checked first: SQLite alone would often accept a small sweep on a full
+  // disk (into WAL space it already holds) and fail later, at random.
+  RETURN_IF_ERROR(RoomForSweep(total));
   Txn txn(db, path, /*durable=*/true);
   RETURN_IF_ERROR(txn.Begin());
   std::int64_t id = 0;
@@ -715,6 +745,7 @@ Result<ExperimentStore::Totals> ExperimentStore::Rep::CountTotals(std::int64_t s
 Result<StoreSettings> ExperimentStore::Rep::Settings() {
   StoreSettings s;
   s.path = path;
+  if (db == nullptr) return Prepare("").status();
   ASSIGN_OR_RETURN(s.schema_version, SchemaVersion(db));
   {
     ASSIGN_OR_RETURN(Stmt st, Prepare("PRAGMA journal_mode"));
@@ -737,6 +768,7 @@ Result<StoreSettings> ExperimentStore::Rep::Settings() {
     ASSIGN_OR_RETURN(bool row, st.Step());
     if (row) s.busy_timeout_ms = static_cast<int>(st.Int(0));
   }
+  s.read_only = sqlite3_db_readonly(db, "main") == 1;
   return s;
 }
 
@@ -746,6 +778,104 @@ ExperimentStore::ExperimentStore(std::unique_ptr<Rep> rep) : rep_(std::move(rep)
 ExperimentStore::~ExperimentStore() = default;
 
 int ExperimentStore::LatestSchemaVersion() { return SchemaMigrations().back().version; }
+
+namespace {
+
+// Opens `path` and sets the connection up as docs/STORAGE.md says; `flags`
+// are sqlite3_open_v2's. Null with an error that does not name the call.
+Result<sqlite3*> OpenConnection(const std::string& path, int flags) {
+  sqlite3* db = nullptr;
+  const int rc = sqlite3_open_v2(path.c_str(), &db, flags | SQLITE_OPEN_NOMUTEX, nullptr);
+  struct Closer {
+    sqlite3*& db;
+    bool keep = false;
+    ~Closer() {
+      if (!keep && db != nullptr) sqlite3_close(db);
+    }
+  } closer{db};
+  if (rc != SQLITE_OK) return SqliteStatus(db, rc, path);
+  sqlite3_extended_result_codes(db, 1);
+  sqlite3_busy_timeout(db, kBusyTimeoutMs);
+  auto exec = [&](const char* sql, std::string* first = nullptr) -> Status {
+    sqlite3_stmt* st = nullptr;
+    int r = sqlite3_prepare_v2(db, sql, -1, &st, nullptr);
+    if (r == SQLITE_OK) {
+      r = sqlite3_step(st);
+      if (r == SQLITE_ROW) {
+        if (first != nullptr) {
+          const unsigned char* t = sqlite3_column_text(st, 0);
+          *first = t != nullptr ? reinterpret_cast<const char*>(t) : "";
+        }
+        r = SQLITE_DONE;
+      }
+    }
+    Status s = r == SQLITE_DONE || r == SQLITE_OK ? Status::Ok() : SqliteStatus(db, r, path);
+    sqlite3_finalize(st);
+    return s;
+  };
+  std::string mode;
+  RETURN_IF_ERROR(exec("PRAGMA journal_mode = WAL", &mode));
+  if (mode != "wal") {
+    return Status::IoError("cannot switch the database to WAL (journal mode is '" + mode +
+                           "'); is it on a file system without shared memory, such as a network share?");
+  }
+  // temp_store = MEMORY keeps statement journals in small in-memory chunks;
+  // by default each multi-index UPDATE allocated and freed a 64 KiB buffer,
+  // and that heap churn (brk/trim) cost two thirds of the queue's speed.
+  for (const char* pragma : {"PRAGMA synchronous = NORMAL", "PRAGMA foreign_keys = ON",
+                             "PRAGMA journal_size_limit = 67108864", "PRAGMA temp_store = MEMORY"}) {
+    RETURN_IF_ERROR(exec(pragma));
+  }
+  closer.keep = true;
+  return db;
+}
+
+bool ReadOnlyErrno(int e) { return e == EROFS || e == EACCES || e == EPERM; }
+
+}  // namespace
+
+Status ExperimentStore::Rep::Writable() {
+  // faccessat with AT_EACCESS asks about this process's effective ids, as
+  // SQLite's own open would: root may write a folder without write bits,
+  // nobody writes a read-only file system.
+  for (const std::string& p : {Folder(), path}) {
+    if (faccessat(AT_FDCWD, p.c_str(), W_OK, AT_EACCESS) != 0 && ReadOnlyErrno(errno)) {
+      return Status::IoError(p + ": " + std::strerror(errno) + " (" + path +
+                             ": the file or its folder is read-only; nothing was written, retry when it is writable)");
+    }
+  }
+  if (db != nullptr && sqlite3_db_readonly(db, "main") != 1) return Status::Ok();
+  // Opened read-only (the file or folder was read-only at Open), and
+  // writable now: open it again. The old connection goes first, with its
+  // statements: SQLite shares a file's -shm mapping between the connections
+  // of a process, and the old one mapped it read-only.
+  for (auto& [sql, st] : cache) sqlite3_finalize(st);
+  cache.clear();
+  if (db != nullptr) sqlite3_close(db);
+  db = nullptr;
+  Result<sqlite3*> fresh = OpenConnection(path, SQLITE_OPEN_READWRITE | SQLITE_OPEN_CREATE);
+  if (!fresh.ok()) return fresh.status();  // reads fail too now; the next write tries again
+  db = fresh.value();
+  if (sqlite3_db_readonly(db, "main") != 0) {
+    return Status::IoError("attempt to write a readonly database (" + path +
+                           ": the file or its folder is read-only)");
+  }
+  Result<int> version = ApplyMigrations(db, SchemaMigrations(), path, WallClockMs());
+  if (!version.ok()) return version.status();
+  return Status::Ok();
+}
+
+Status ExperimentStore::Rep::RoomForSweep(std::int64_t trials) {
+  struct statvfs fs {};
+  if (statvfs(Folder().c_str(), &fs) != 0) return Status::Ok();  // SQLite will tell
+  const std::uint64_t free = static_cast<std::uint64_t>(fs.f_bavail) * fs.f_frsize;
+  const std::uint64_t need = kSweepReserveBytes + static_cast<std::uint64_t>(trials) * kSweepBytesPerTrial;
+  if (free >= need) return Status::Ok();
+  return Status::IoError("database or disk is full (" + path + ": the disk is full: " +
+                         std::to_string(free >> 10) + " KiB free, a sweep of " + std::to_string(trials) +
+                         " trials needs " + std::to_string(need >> 10) +
+                         " KiB; nothing was written, retry when there is space)");
+}
 
 Result<std::unique_ptr<ExperimentStore>> ExperimentStore::Open(const std::string& path) {
   auto fail = [&](const Status& s) { return s.WithPrefix("open " + path + ": "); };
@@ -758,32 +888,11 @@ Result<std::unique_ptr<ExperimentStore>> ExperimentStore::Open(const std::string
   }
   auto rep = std::make_unique<Rep>();
   rep->path = path;
-  const int rc = sqlite3_open_v2(path.c_str(), &rep->db,
-                                 SQLITE_OPEN_READWRITE | SQLITE_OPEN_CREATE | SQLITE_OPEN_NOMUTEX, nullptr);
-  if (rc != SQLITE_OK) return fail(SqliteStatus(rep->db, rc, path));
-  sqlite3_extended_result_codes(rep->db, 1);
-  sqlite3_busy_timeout(rep->db, kBusyTimeoutMs);
-
-  {
-    Result<Stmt> st = rep->Prepare("PRAGMA journal_mode = WAL");
-    if (!st.ok()) return fail(st.status());
-    Result<bool> row = st->Step();
-    if (!row.ok()) return fail(row.status());
-    const std::string mode = row.value() ? st->Text(0) : "";
-    if (mode != "wal") {
-      return fail(Status::IoError("cannot switch the database to WAL (journal mode is '" + mode +
-                                  "'); is it on a file system without shared memory, such as a network share?"));
-    }
-  }
-  // temp_store = MEMORY keeps statement journals in small in-memory chunks;
-  // by default each multi-index UPDATE allocated and freed a 64 KiB buffer,
-  // and that heap churn (brk/trim) cost two thirds of the queue's speed.
-  for (const char* pragma : {"PRAGMA synchronous = NORMAL", "PRAGMA foreign_keys = ON",
-                             "PRAGMA journal_size_limit = 67108864",
-                             "PRAGMA temp_store = MEMORY"}) {
-    Status s = rep->Exec(pragma);
-    if (!s.ok()) return fail(s);
-  }
+  // A file that is not writable is opened read-only: reads work, writes
+  // are refused until it is writable again (Rep::Writable reopens it).
+  Result<sqlite3*> db = OpenConnection(path, SQLITE_OPEN_READWRITE | SQLITE_OPEN_CREATE);
+  if (!db.ok()) return fail(db.status());
+  rep->db = db.value();
   Result<int> version = ApplyMigrations(rep->db, SchemaMigrations(), path, WallClockMs());
   if (!version.ok()) return fail(version.status());
   Result<StoreSettings> settings = rep->Settings();
@@ -798,6 +907,7 @@ Result<std::int64_t> ExperimentStore::CreateSweep(const std::string& name, const
                                                   std::int64_t total_trials, bool record_telemetry,
                                                   std::int64_t now_ms) {
   std::lock_guard<std::mutex> lock(rep_->mu);
+  if (Status w = rep_->Writable(); !w.ok()) return w.WithPrefix("create sweep: ");
   Result<std::int64_t> r = rep_->CreateSweep(name, spec_json, total_trials, record_telemetry, now_ms);
   if (!r.ok()) return r.status().WithPrefix("create sweep: ");
   return r;
@@ -806,6 +916,7 @@ Result<std::int64_t> ExperimentStore::CreateSweep(const std::string& name, const
 Result<std::int64_t> ExperimentStore::RegisterWorker(const std::string& name, const std::string& host, int threads,
                                                      std::int64_t now_ms) {
   std::lock_guard<std::mutex> lock(rep_->mu);
+  if (Status w = rep_->Writable(); !w.ok()) return w.WithPrefix("register worker: ");
   Result<std::int64_t> r = rep_->RegisterWorker(name, host, threads, now_ms);
   if (!r.ok()) return r.status().WithPrefix("register worker: ");
   return r;
@@ -813,12 +924,14 @@ Result<std::int64_t> ExperimentStore::RegisterWorker(const std::string& name, co
 
 Status ExperimentStore::TouchWorker(std::int64_t worker_id, std::int64_t now_ms) {
   std::lock_guard<std::mutex> lock(rep_->mu);
+  if (Status w = rep_->Writable(); !w.ok()) return w.WithPrefix("touch worker: ");
   return rep_->TouchWorker(worker_id, now_ms).WithPrefix("touch worker: ");
 }
 
 Result<std::vector<Lease>> ExperimentStore::Claim(std::int64_t worker_id, int max_trials, std::int64_t lease_ms,
                                                   std::int64_t now_ms, int max_attempts) {
   std::lock_guard<std::mutex> lock(rep_->mu);
+  if (Status w = rep_->Writable(); !w.ok()) return w.WithPrefix("claim: ");
   Result<std::vector<Lease>> r = rep_->Claim(worker_id, max_trials, lease_ms, now_ms, max_attempts);
   if (!r.ok()) return r.status().WithPrefix("claim: ");
   return r;
@@ -827,6 +940,7 @@ Result<std::vector<Lease>> ExperimentStore::Claim(std::int64_t worker_id, int ma
 Result<std::vector<Lease>> ExperimentStore::Heartbeat(std::int64_t worker_id, const std::vector<Lease>& held,
                                                       std::int64_t lease_ms, std::int64_t now_ms) {
   std::lock_guard<std::mutex> lock(rep_->mu);
+  if (Status w = rep_->Writable(); !w.ok()) return w.WithPrefix("heartbeat: ");
   Result<std::vector<Lease>> r = rep_->Heartbeat(worker_id, held, lease_ms, now_ms);
   if (!r.ok()) return r.status().WithPrefix("heartbeat: ");
   return r;
@@ -838,6 +952,7 @@ Result<std::vector<ReportStatus>> ExperimentStore::Report(std::int64_t worker_id
   if (outcomes.empty()) return std::vector<ReportStatus>();
   std::lock_guard<std::mutex> lock(rep_->mu);
   std::int64_t duplicates = 0;
+  if (Status w = rep_->Writable(); !w.ok()) return w.WithPrefix("report: ");
   Result<std::vector<ReportStatus>> r = rep_->Report(worker_id, outcomes, now_ms, &duplicates);
   if (!r.ok()) return r.status().WithPrefix("report: ");
   rep_->stats.duplicate_reports += duplicates;
@@ -847,16 +962,19 @@ Result<std::vector<ReportStatus>> ExperimentStore::Report(std::int64_t worker_id
 Status ExperimentStore::Fail(std::int64_t worker_id, std::int64_t sweep_id, std::int64_t index,
                              const std::string& error, int max_attempts, std::int64_t now_ms) {
   std::lock_guard<std::mutex> lock(rep_->mu);
+  if (Status w = rep_->Writable(); !w.ok()) return w.WithPrefix("fail: ");
   return rep_->Fail(worker_id, sweep_id, index, error, max_attempts, now_ms).WithPrefix("fail: ");
 }
 
 Status ExperimentStore::Release(std::int64_t worker_id, const std::vector<Lease>& leases) {
   std::lock_guard<std::mutex> lock(rep_->mu);
+  if (Status w = rep_->Writable(); !w.ok()) return w.WithPrefix("release: ");
   return rep_->Release(worker_id, leases).WithPrefix("release: ");
 }
 
 Result<std::int64_t> ExperimentStore::Cancel(std::int64_t sweep_id, std::int64_t now_ms) {
   std::lock_guard<std::mutex> lock(rep_->mu);
+  if (Status w = rep_->Writable(); !w.ok()) return w.WithPrefix("cancel: ");
   Result<std::int64_t> r = rep_->Cancel(sweep_id, now_ms);
   if (!r.ok()) return r.status().WithPrefix("cancel: ");
   return r;

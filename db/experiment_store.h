@@ -101,13 +101,19 @@ struct StoreSettings {
   std::string synchronous;   // "normal" or "full"
   bool foreign_keys = false;
   int busy_timeout_ms = 0;
+  bool read_only = false;  // opened read-only: the file or folder was not writable
 };
 
 class ExperimentStore {
  public:
   // Opens or creates the database at `path` (its folder too), switches it to
   // WAL, and applies the schema migrations it lacks. A database written by a
-  // newer vigil (a schema version this code does not know) is refused.
+  // newer vigil (a schema version this code does not know) is refused. A
+  // file or folder that is not writable is opened read-only (Settings says
+  // so): reads work, writes fail until it is writable, and then the store
+  // opens it again by itself. Every write first checks that the file and
+  // its folder are writable; CreateSweep also that the disk has room for
+  // the sweep (docs/STORAGE.md, "Errors").
   static Result<std::unique_ptr<ExperimentStore>> Open(const std::string& path);
   // The schema version this code creates and understands.
   static int LatestSchemaVersion();

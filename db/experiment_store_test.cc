@@ -983,5 +983,88 @@ TEST_F(StoreTest, FullDiskIsIoErrorReadsWorkAndStoreRecovers) {
   EXPECT_EQ(CountMismatches(db), "");
 }
 
+// A read-only folder, for real: a read-only bind mount of the folder on
+// itself (root ignores permission bits; needs root, skipped otherwise). A
+// store that was open refuses every write with the read-only error and
+// keeps reading; a store opened on the read-only folder opens read-only,
+// reads, refuses writes, and writes again once the folder is writable —
+// the same object, no reopening by the caller.
+TEST_F(StoreTest, ReadOnlyFolderRefusesWritesAndAStoreOpenedReadOnlyRecovers) {
+  const fs::path folder = fs::path(path_).parent_path();
+  std::int64_t s = 0, w = 0;
+  std::unique_ptr<ExperimentStore> store = OpenStore();
+  ASSERT_TRUE(store);
+  s = MustCreate(*store, 10);
+  w = MustRegister(*store, "w");
+  ASSERT_EQ(MustClaim(*store, w, 4, 60000, 2000).size(), 4u);
+  MustReport(*store, w, {OutcomeFor(s, 0)}, 2000);
+
+  if (mount(folder.c_str(), folder.c_str(), nullptr, MS_BIND, nullptr) != 0) {
+    GTEST_SKIP() << "cannot bind-mount a folder (needs root): " << std::strerror(errno);
+  }
+  struct Unmount {
+    fs::path p;
+    bool on = true;
+    ~Unmount() {
+      if (on) umount2(p.c_str(), MNT_DETACH);
+    }
+  } unmount{folder};
+  ASSERT_EQ(mount(nullptr, folder.c_str(), nullptr, MS_REMOUNT | MS_BIND | MS_RDONLY, nullptr), 0)
+      << std::strerror(errno);
+
+  // The open store: writes refused, reads served.
+  Result<std::int64_t> refused = store->CreateSweep("x", "{}", 5, false, 3000);
+  ASSERT_FALSE(refused.ok());
+  EXPECT_EQ(refused.status().code(), Status::Code::kIoError);
+  EXPECT_TRUE(Contains(refused.status().message(), "create sweep: "));
+  EXPECT_TRUE(Contains(refused.status().message(), "read-only"));
+  EXPECT_TRUE(Contains(refused.status().message(), path_));
+  EXPECT_FALSE(store->Report(w, {OutcomeFor(s, 1)}, 3000).ok());
+  EXPECT_FALSE(store->Claim(w, 1, 60000, 3000).ok());
+  EXPECT_FALSE(store->Heartbeat(w, {}, 60000, 3000).ok());
+  EXPECT_EQ(MustGet(*store, s).done, 1);
+  ASSERT_TRUE(store->Results(s).ok());
+
+  // Opened on the read-only folder (as by a vigild restarted on it).
+  store.reset();
+  store = OpenStore();
+  ASSERT_TRUE(store);
+  Result<StoreSettings> settings = store->Settings();
+  ASSERT_TRUE(settings.ok()) << settings.status().message();
+  EXPECT_TRUE(settings->read_only);
+  EXPECT_EQ(MustGet(*store, s).done, 1);
+  refused = store->CreateSweep("x", "{}", 5, false, 4000);
+  ASSERT_FALSE(refused.ok());
+  EXPECT_TRUE(Contains(refused.status().message(), "read-only"));
+
+  // Writable again: the same store writes.
+  ASSERT_EQ(umount2(folder.c_str(), MNT_DETACH), 0) << std::strerror(errno);
+  unmount.on = false;
+  Result<std::int64_t> again = store->CreateSweep("x", "{}", 5, false, 5000);
+  ASSERT_TRUE(again.ok()) << again.status().message();
+  EXPECT_EQ(MustReport(*store, w, {OutcomeFor(s, 1)}, 5000), std::vector<ReportStatus>{ReportStatus::kStored});
+  EXPECT_EQ(MustGet(*store, s).done, 2);
+  settings = store->Settings();
+  ASSERT_TRUE(settings.ok());
+  EXPECT_FALSE(settings->read_only);
+}
+
+// A new sweep needs room on the disk: refused, naming the disk and the
+// sizes, when the disk has less than the reserve plus the sweep's rows.
+TEST_F(StoreTest, SweepTooLargeForTheFreeSpaceIsRefused) {
+  auto store = OpenStore();
+  ASSERT_TRUE(store);
+  // Some petabytes of queued rows: no disk has room for that.
+  Result<std::int64_t> huge = store->CreateSweep("huge", "{}", std::int64_t{1} << 50, false, 1000);
+  ASSERT_FALSE(huge.ok());
+  EXPECT_EQ(huge.status().code(), Status::Code::kIoError);
+  EXPECT_TRUE(Contains(huge.status().message(), "disk is full"));
+  EXPECT_TRUE(Contains(huge.status().message(), path_));
+  Result<std::vector<SweepInfo>> all = store->ListSweeps();
+  ASSERT_TRUE(all.ok());
+  EXPECT_TRUE(all->empty());
+  EXPECT_GT(MustCreate(*store, 10), 0);
+}
+
 }  // namespace
 }  // namespace vigil

@@ -60,18 +60,31 @@ grpc::StatusCode CodeOfHttp(int status) {
   }
 }
 
+// JSON text of `j`. Messages may echo what a client sent (a path segment,
+// a query value) and so hold bytes that are not UTF-8: those become U+FFFD
+// instead of an exception (which would turn a 400 into a 500).
+std::string Dump(const Json& j) { return j.dump(-1, ' ', false, Json::error_handler_t::replace); }
+
 void SendError(Response& res, grpc::StatusCode code, const std::string& message, int http = 0) {
   res.status = http ? http : HttpStatusOf(code);
   Json e = {{"code", CodeName(code)}, {"http", res.status}, {"message", message}};
   if (const std::string f = FieldOf(message); !f.empty()) e["field"] = f;
-  res.set_content(Json{{"error", e}}.dump(), kJson);
+  res.set_content(Dump(Json{{"error", e}}), kJson);
 }
 
 void SendError(Response& res, const grpc::Status& st) { SendError(res, st.error_code(), st.error_message()); }
 
 void SendJson(Response& res, const Json& j, int status = 200) {
   res.status = status;
-  res.set_content(j.dump(), kJson);
+  res.set_content(Dump(j), kJson);
+}
+
+// A store error about sweep `id` (named "id" in the path).
+void SendSweepError(Response& res, std::int64_t id, const Status& s) {
+  if (s.code() == Status::Code::kNotFound) {
+    return SendError(res, grpc::StatusCode::NOT_FOUND, "id: no sweep " + std::to_string(id));
+  }
+  SendError(res, ToGrpc(s));
 }
 
 // A path id or query number, or a 400 naming `field`.
@@ -120,7 +133,7 @@ constexpr std::int64_t kMaxId = INT64_MAX;
 
 // One Server-Sent Event.
 std::string Event(const char* name, const Json& data) {
-  return std::string("event: ") + name + "\ndata: " + data.dump() + "\n\n";
+  return std::string("event: ") + name + "\ndata: " + Dump(data) + "\n\n";
 }
 
 }  // namespace
@@ -196,9 +209,17 @@ void RestApi::Stop() {
 void RestApi::Routes() {
   httplib::Server& h = *http_;
   // Pollers keep connections alive; each holds a thread while it does.
-  h.new_task_queue = [] { return new httplib::ThreadPool(96); };
+  // 256 threads: a poller per lab member's script and a live stream per
+  // open browser tab, with room to spare; a thread is mostly an idle stack.
+  h.new_task_queue = [] { return new httplib::ThreadPool(256); };
   h.set_payload_max_length(static_cast<std::size_t>(s_.options().max_request_bytes));
-  h.set_keep_alive_max_count(1000);
+  // A kept-alive connection holds its thread, so it is closed after 100
+  // requests: a client beyond the pool's size then waits for one turn, not
+  // for ever (the client reconnects at once).
+  h.set_keep_alive_max_count(100);
+  // Responses go out as two writes (headers, body); without TCP_NODELAY,
+  // Nagle and the client's delayed ACK hold the body back ~40 ms per call.
+  h.set_tcp_nodelay(true);
   h.set_read_timeout(30, 0);
   h.set_logger([this](const Request&, const Response& res) { s_.metrics().CountCall(Api::kRest, CodeOfHttp(res.status)); });
   // Responses httplib makes itself (no route, a body over the limit, a
@@ -211,11 +232,47 @@ void RestApi::Routes() {
                     " bytes (--max-request-bytes)",
                 413);
     } else if (res.status == 404) {
-      SendError(res, grpc::StatusCode::NOT_FOUND, "path: no route " + req.method + " " + req.path, 404);
+      SendError(res, grpc::StatusCode::NOT_FOUND, "path: no route " + req.method + " " + req.path.substr(0, 200), 404);
+    } else if (res.status >= 500) {
+      SendError(res, grpc::StatusCode::INTERNAL, "internal error (HTTP " + std::to_string(res.status) + ")",
+                res.status);
     } else {
       SendError(res, grpc::StatusCode::INVALID_ARGUMENT, "request: malformed (HTTP " + std::to_string(res.status) + ")",
                 res.status);
     }
+  });
+
+  // A Content-Length that is not a byte count is refused as soon as the
+  // headers are in: httplib would take "lots" for 0 and "-5" for 2^64 - 5
+  // (and wait for that much). Whatever was sent after the headers is then
+  // read as the next request, and refused as malformed. A body declared
+  // over the limit is left to httplib, which reads and discards it before
+  // its 413: refusing it unread would leave a client that is still sending
+  // with a broken pipe instead of the answer.
+  h.set_pre_routing_handler([](const Request& req, Response& res) {
+    if (!req.has_header("Content-Length")) return httplib::Server::HandlerResponse::Unhandled;
+    const std::string text = req.get_header_value("Content-Length");
+    std::uint64_t length = 0;
+    const auto r = std::from_chars(text.data(), text.data() + text.size(), length);
+    if (!text.empty() && r.ec == std::errc() && r.ptr == text.data() + text.size()) {
+      return httplib::Server::HandlerResponse::Unhandled;
+    }
+    SendError(res, grpc::StatusCode::INVALID_ARGUMENT,
+              "Content-Length: '" + text.substr(0, 40) + "' is not a byte count", 400);
+    return httplib::Server::HandlerResponse::Handled;
+  });
+
+  // A route that throws is the server's fault: a 500 in the same shape.
+  h.set_exception_handler([](const Request& req, Response& res, std::exception_ptr ep) {
+    std::string what = "unknown exception";
+    try {
+      std::rethrow_exception(ep);
+    } catch (const std::exception& e) {
+      what = e.what();
+    } catch (...) {
+    }
+    spdlog::error("REST {} {}: {}", req.method, req.path.substr(0, 200), what);
+    SendError(res, grpc::StatusCode::INTERNAL, "internal error", 500);
   });
 
   // Every route but /healthz needs the token when one is configured.
@@ -345,7 +402,7 @@ void RestApi::Routes() {
           std::int64_t id = 0;
           if (!ParseInt(q.matches[1], "id", 1, kMaxId, id, res)) return;
           auto info = s_.store().GetSweep(id);
-          if (!info.ok()) return SendError(res, ToGrpc(info.status()));
+          if (!info.ok()) return SendSweepError(res, id, info.status());
           res.set_header("Content-Disposition", "attachment; filename=\"sweep-" + std::to_string(id) + ".csv\"");
           res.set_chunked_content_provider("text/csv", [this, id](std::size_t, httplib::DataSink& sink) {
             const std::string header = TrialCsvHeader();
@@ -372,7 +429,7 @@ void RestApi::Routes() {
   h.Get(R"(/api/v1/sweeps/([^/:]+)/events)", guard([this](const Request& q, Response& res) {
           std::int64_t id = 0;
           if (!ParseInt(q.matches[1], "id", 1, kMaxId, id, res)) return;
-          if (auto info = s_.store().GetSweep(id); !info.ok()) return SendError(res, ToGrpc(info.status()));
+          if (auto info = s_.store().GetSweep(id); !info.ok()) return SendSweepError(res, id, info.status());
           res.set_header("Cache-Control", "no-cache");
           res.set_chunked_content_provider("text/event-stream", [this, id](std::size_t, httplib::DataSink& sink) {
             grpc::Status st = FollowSweep(s_, id, [&](const v1::SweepProgress& p) {
@@ -392,6 +449,8 @@ void RestApi::Routes() {
           std::int64_t id = 0, index = 0;
           if (!ParseInt(q.matches[1], "id", 1, kMaxId, id, res)) return;
           if (!ParseInt(q.matches[2], "index", 0, kMaxId, index, res)) return;
+          // The sweep first, so that the error names the path's "id".
+          if (auto info = s_.store().GetSweep(id); !info.ok()) return SendSweepError(res, id, info.status());
           v1::GetTrialRequest req;
           req.set_sweep_id(id);
           req.set_index(index);
@@ -405,6 +464,12 @@ void RestApi::Routes() {
           std::int64_t id = 0, index = 0;
           if (!ParseInt(q.matches[1], "id", 1, kMaxId, id, res)) return;
           if (!ParseInt(q.matches[2], "index", 0, kMaxId, index, res)) return;
+          auto info = s_.store().GetSweep(id);
+          if (!info.ok()) return SendSweepError(res, id, info.status());
+          if (index >= info->total) {
+            return SendError(res, grpc::StatusCode::NOT_FOUND,
+                             "index: sweep " + std::to_string(id) + " has trials 0.." + std::to_string(info->total - 1));
+          }
           auto t = s_.store().GetTrial(id, index);
           if (!t.ok()) return SendError(res, ToGrpc(t.status()));
           if (t->state == TrialPhase::kDone || t->state == TrialPhase::kFailed) {

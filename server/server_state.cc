@@ -155,24 +155,47 @@ Result<ServerState::Report> ServerState::Results(std::int64_t sweep_id, int boot
   auto info = store_->GetSweep(sweep_id);
   if (!info.ok()) return info.status();
   const auto key = std::make_tuple(sweep_id, bootstrap, seed);
-  std::lock_guard one(report_mu_);
   const std::int64_t now = NowMs();
   const bool finished = info->state == SweepState::kDone || info->state == SweepState::kCancelled ||
                         info->state == SweepState::kFailed;
-  auto& cached = reports_[key];
   // Fresh enough: nothing new, or (while running) computed in the last 5 s.
-  if (cached.done == info->done || (!finished && cached.done >= 0 && now - cached.computed_ms < 5000)) {
-    return cached.report;
+  auto fresh = [&](const CachedReport& c) {
+    return c.done == info->done || (!finished && c.done >= 0 && now - c.computed_ms < 5000);
+  };
+  {
+    std::lock_guard lock(cache_mu_);
+    const CachedReport& c = reports_[key];
+    // While another caller refreshes a running sweep's report, the last one
+    // (at most one analysis old) is served rather than waited for. A
+    // finished sweep's report is always its final one.
+    if (fresh(c) || (!finished && c.done >= 0 && c.refreshing)) return c.report;
   }
+  std::lock_guard one(report_mu_);  // one analysis at a time: each uses every core
+  {
+    std::lock_guard lock(cache_mu_);
+    CachedReport& c = reports_[key];
+    if (fresh(c)) return c.report;  // someone refreshed it while we waited
+    c.refreshing = true;
+  }
+  auto done_refreshing = [&] {
+    std::lock_guard lock(cache_mu_);
+    reports_[key].refreshing = false;
+  };
   // Analyse what `vigil export` would write, so the two always agree.
   std::string csv = TrialCsvHeader();
   Status s = store_->ForEachCsvLine(sweep_id, [&csv](const std::string& line) {
     csv += line;
     return true;
   });
-  if (!s.ok()) return s;
+  if (!s.ok()) {
+    done_refreshing();
+    return s;
+  }
   auto rows = ParseTrialCsv(csv, "sweep " + std::to_string(sweep_id));
-  if (!rows.ok()) return rows.status();
+  if (!rows.ok()) {
+    done_refreshing();
+    return rows.status();
+  }
   Report r;
   r.trials = static_cast<std::int64_t>(rows->size());
   if (!rows->empty()) {
@@ -183,9 +206,12 @@ Result<ServerState::Report> ServerState::Results(std::int64_t sweep_id, int boot
     r.json = ReportJson(a);
     r.table = ReportTable(a);
   }
-  cached.done = info->done;
-  cached.computed_ms = now;
-  cached.report = r;
+  std::lock_guard lock(cache_mu_);
+  CachedReport& c = reports_[key];
+  c.done = info->done;
+  c.computed_ms = now;
+  c.report = r;
+  c.refreshing = false;
   return r;
 }
 

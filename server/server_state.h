@@ -85,7 +85,8 @@ class ServerState {
 
   // The analysis of a sweep's stored results, exactly as `vigil analyze`
   // of its exported CSV computes it; recomputed only when results arrived
-  // since, and at most every few seconds while the sweep runs.
+  // since, and at most every 5 s while the sweep runs; while one caller
+  // recomputes a running sweep's report, the others get the previous one.
   struct Report {
     std::int64_t trials = 0;
     std::string json, table;
@@ -108,8 +109,10 @@ class ServerState {
   struct CachedReport {
     std::int64_t done = -1;
     std::int64_t computed_ms = 0;
+    bool refreshing = false;  // an analysis of it is running
     Report report;
   };
+  std::mutex cache_mu_;  // guards reports_
   std::map<std::tuple<std::int64_t, int, std::uint64_t>, CachedReport> reports_;
   std::mutex report_mu_;  // one analysis at a time
   std::map<std::int64_t, std::deque<std::pair<std::int64_t, std::int64_t>>> samples_;

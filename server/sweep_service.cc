@@ -1,6 +1,7 @@
 // SweepService: experiments as a whole.
 #include <spdlog/spdlog.h>
 
+#include <charconv>
 #include <thread>
 
 #include "core/sweep_spec.h"
@@ -38,6 +39,52 @@ bool Finished(const SweepInfo& s) {
   return s.state == SweepState::kDone || s.state == SweepState::kCancelled || s.state == SweepState::kFailed;
 }
 
+// A sweep id in a request, named `field`: ids start at 1.
+grpc::Status CheckId(const char* field, std::int64_t id) {
+  if (id >= 1) return grpc::Status::OK;
+  return grpc::Status(grpc::StatusCode::INVALID_ARGUMENT,
+                      std::string(field) + ": must be a sweep id (an integer >= 1), got " + std::to_string(id));
+}
+
+// A store error about sweep `id`, naming the request's `field` when the
+// sweep does not exist.
+grpc::Status SweepError(const char* field, std::int64_t id, const Status& s) {
+  if (s.code() == Status::Code::kNotFound) {
+    return grpc::Status(grpc::StatusCode::NOT_FOUND, std::string(field) + ": no sweep " + std::to_string(id));
+  }
+  return ToGrpc(s);
+}
+
+// A validation message as the API returns it: at most 20 problems of at
+// most 300 bytes each (cut on a UTF-8 boundary), so that a spec with
+// thousands of problems, or a 60 KB name, still gets a readable answer
+// that fits in a gRPC status.
+std::string Bounded(const std::string& message) {
+  constexpr std::size_t kLines = 20, kLineBytes = 300;
+  std::string out;
+  std::size_t lines = 0, start = 0;
+  while (start <= message.size()) {
+    std::size_t end = message.find('\n', start);
+    if (end == std::string::npos) end = message.size();
+    if (lines == kLines) {
+      std::size_t rest = 1;
+      for (std::size_t i = end; i < message.size(); ++i) rest += message[i] == '\n';
+      out += "\n(and " + std::to_string(rest) + " more problems)";
+      break;
+    }
+    std::string line = message.substr(start, end - start);
+    if (line.size() > kLineBytes) {
+      std::size_t cut = kLineBytes;
+      while (cut > 0 && (static_cast<unsigned char>(line[cut]) & 0xC0) == 0x80) --cut;
+      line = line.substr(0, cut) + "...";
+    }
+    out += (lines ? "\n" : "") + line;
+    ++lines;
+    start = end + 1;
+  }
+  return out;
+}
+
 }  // namespace
 
 grpc::Status SweepServiceImpl::CreateSweep(grpc::ServerContext* ctx, const v1::CreateSweepRequest* req,
@@ -53,11 +100,15 @@ grpc::Status SweepServiceImpl::CreateSweep(grpc::ServerContext* ctx, const v1::C
     text = *p;
   } else if (req->spec_case() == v1::CreateSweepRequest::kSpecJson) {
     text = req->spec_json();
+    if (text.empty()) {
+      return grpc::Status(grpc::StatusCode::INVALID_ARGUMENT,
+                          "spec_json: empty; send a sweep spec (JSON, docs/SWEEPS.md) or a preset");
+    }
   } else {
     return grpc::Status(grpc::StatusCode::INVALID_ARGUMENT, "spec: give spec_json or preset");
   }
   auto spec = s_.ValidateSpec(text);
-  if (!spec.ok()) return ToGrpc(spec.status());
+  if (!spec.ok()) return grpc::Status(ToGrpc(spec.status()).error_code(), Bounded(spec.status().message()));
   const SweepPlan plan(spec.value());
   auto id = s_.store().CreateSweep(spec->name, text, static_cast<std::int64_t>(plan.size()), req->record_telemetry(),
                                    ServerState::NowMs());
@@ -72,8 +123,9 @@ grpc::Status SweepServiceImpl::CreateSweep(grpc::ServerContext* ctx, const v1::C
 grpc::Status SweepServiceImpl::GetSweep(grpc::ServerContext* ctx, const v1::GetSweepRequest* req,
                                         v1::GetSweepResponse* resp) {
   if (grpc::Status a = s_.Admit(ctx); !a.ok()) return a;
+  if (grpc::Status c = CheckId("id", req->id()); !c.ok()) return c;
   auto info = s_.store().GetSweep(req->id());
-  if (!info.ok()) return ToGrpc(info.status());
+  if (!info.ok()) return SweepError("id", req->id(), info.status());
   ToProto(info.value(), resp->mutable_sweep());
   resp->set_csv_header(TrialCsvHeader());
   return grpc::Status::OK;
@@ -84,12 +136,17 @@ grpc::Status SweepServiceImpl::ListSweeps(grpc::ServerContext* ctx, const v1::Li
   if (grpc::Status a = s_.Admit(ctx); !a.ok()) return a;
   auto all = s_.store().ListSweeps();
   if (!all.ok()) return ToGrpc(all.status());
-  const int page = req->page_size() > 0 ? std::min(req->page_size(), 1000) : 100;
+  if (req->page_size() < 0 || req->page_size() > 1000) {
+    return grpc::Status(grpc::StatusCode::INVALID_ARGUMENT,
+                        "page_size: must be between 1 and 1000 (0: the default, 100), got " +
+                            std::to_string(req->page_size()));
+  }
+  const int page = req->page_size() > 0 ? req->page_size() : 100;
   std::int64_t before = INT64_MAX;  // newest first; the token is the last id sent
   if (!req->page_token().empty()) {
-    try {
-      before = std::stoll(req->page_token());
-    } catch (const std::exception&) {
+    const std::string& t = req->page_token();
+    const auto r = std::from_chars(t.data(), t.data() + t.size(), before);
+    if (r.ec != std::errc() || r.ptr != t.data() + t.size() || before < 1) {
       return grpc::Status(grpc::StatusCode::INVALID_ARGUMENT, "page_token: not a token this server issued");
     }
   }
@@ -109,10 +166,11 @@ grpc::Status SweepServiceImpl::ListSweeps(grpc::ServerContext* ctx, const v1::Li
 grpc::Status SweepServiceImpl::CancelSweep(grpc::ServerContext* ctx, const v1::CancelSweepRequest* req,
                                            v1::CancelSweepResponse* resp) {
   if (grpc::Status a = s_.Admit(ctx); !a.ok()) return a;
+  if (grpc::Status c = CheckId("id", req->id()); !c.ok()) return c;
   auto done = s_.store().Cancel(req->id(), ServerState::NowMs());
-  if (!done.ok()) return ToGrpc(done.status());
+  if (!done.ok()) return SweepError("id", req->id(), done.status());
   auto info = s_.store().GetSweep(req->id());
-  if (!info.ok()) return ToGrpc(info.status());
+  if (!info.ok()) return SweepError("id", req->id(), info.status());
   spdlog::info("sweep {} cancelled with {} of {} trials done", req->id(), done.value(), info->total);
   ToProto(info.value(), resp->mutable_sweep());
   resp->set_done_before_cancel(done.value());
@@ -122,9 +180,10 @@ grpc::Status SweepServiceImpl::CancelSweep(grpc::ServerContext* ctx, const v1::C
 grpc::Status FollowSweep(ServerState& s, std::int64_t id, const std::function<bool(const v1::SweepProgress&)>& write) {
   std::int64_t last_done = -1, last_failed = -1;
   int last_state = -1;
+  if (grpc::Status c = CheckId("id", id); !c.ok()) return c;
   for (int quiet = 0;; ++quiet) {
     auto info = s.store().GetSweep(id);
-    if (!info.ok()) return ToGrpc(info.status());
+    if (!info.ok()) return SweepError("id", id, info.status());
     const double rate = s.Rate(info.value());
     if (info->done != last_done || info->failed != last_failed || static_cast<int>(info->state) != last_state ||
         quiet >= 8) {
@@ -153,13 +212,15 @@ grpc::Status SweepServiceImpl::WatchSweep(grpc::ServerContext* ctx, const v1::Wa
 grpc::Status SweepServiceImpl::GetSweepResults(grpc::ServerContext* ctx, const v1::GetSweepResultsRequest* req,
                                                v1::GetSweepResultsResponse* resp) {
   if (grpc::Status a = s_.Admit(ctx); !a.ok()) return a;
+  if (grpc::Status c = CheckId("id", req->id()); !c.ok()) return c;
   if (req->bootstrap() < 0 || req->bootstrap() > 1000000) {
-    return grpc::Status(grpc::StatusCode::INVALID_ARGUMENT, "bootstrap: must be between 0 and 1000000");
+    return grpc::Status(grpc::StatusCode::INVALID_ARGUMENT,
+                        "bootstrap: must be between 0 and 1000000, got " + std::to_string(req->bootstrap()));
   }
   const int bootstrap = req->bootstrap() > 0 ? req->bootstrap() : s_.options().default_bootstrap;
   const std::uint64_t seed = req->seed() > 0 ? req->seed() : 1;
   auto r = s_.Results(req->id(), bootstrap, seed);
-  if (!r.ok()) return ToGrpc(r.status());
+  if (!r.ok()) return SweepError("id", req->id(), r.status());
   resp->set_trials(r->trials);
   resp->set_report_json(r->json);
   resp->set_report_table(r->table);
@@ -169,8 +230,9 @@ grpc::Status SweepServiceImpl::GetSweepResults(grpc::ServerContext* ctx, const v
 grpc::Status SweepServiceImpl::StreamTrialResults(grpc::ServerContext* ctx, const v1::StreamTrialResultsRequest* req,
                                                   grpc::ServerWriter<v1::TrialResult>* out) {
   if (grpc::Status a = s_.Admit(ctx); !a.ok()) return a;
+  if (grpc::Status c = CheckId("sweep_id", req->sweep_id()); !c.ok()) return c;
   auto info = s_.store().GetSweep(req->sweep_id());
-  if (!info.ok()) return ToGrpc(info.status());
+  if (!info.ok()) return SweepError("sweep_id", req->sweep_id(), info.status());
   // Each result once: stored ones in index order, then (follow) new ones as
   // they are stored, whatever their index.
   std::vector<char> sent(static_cast<std::size_t>(std::max<std::int64_t>(info->total, 0)), 0);

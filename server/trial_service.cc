@@ -4,10 +4,37 @@
 #include "server/services.h"
 
 namespace vigil::server {
+namespace {
+
+// The (sweep_id, index) of a request: refused when not ids at all, NOT_FOUND
+// naming the field when there is no such sweep or trial. OK when both exist.
+grpc::Status CheckTrial(ServerState& s, std::int64_t sweep_id, std::int64_t index) {
+  if (sweep_id < 1) {
+    return grpc::Status(grpc::StatusCode::INVALID_ARGUMENT,
+                        "sweep_id: must be a sweep id (an integer >= 1), got " + std::to_string(sweep_id));
+  }
+  if (index < 0) {
+    return grpc::Status(grpc::StatusCode::INVALID_ARGUMENT,
+                        "index: must be a trial index (an integer >= 0), got " + std::to_string(index));
+  }
+  auto info = s.store().GetSweep(sweep_id);
+  if (!info.ok()) {
+    if (info.status().code() != Status::Code::kNotFound) return ToGrpc(info.status());
+    return grpc::Status(grpc::StatusCode::NOT_FOUND, "sweep_id: no sweep " + std::to_string(sweep_id));
+  }
+  if (index >= info->total) {
+    return grpc::Status(grpc::StatusCode::NOT_FOUND, "index: sweep " + std::to_string(sweep_id) + " has trials 0.." +
+                                                         std::to_string(info->total - 1));
+  }
+  return grpc::Status::OK;
+}
+
+}  // namespace
 
 grpc::Status TrialServiceImpl::GetTrial(grpc::ServerContext* ctx, const v1::GetTrialRequest* req,
                                         v1::GetTrialResponse* resp) {
   if (grpc::Status a = s_.Admit(ctx); !a.ok()) return a;
+  if (grpc::Status c = CheckTrial(s_, req->sweep_id(), req->index()); !c.ok()) return c;
   auto plan = s_.Plan(req->sweep_id());
   if (!plan.ok()) return ToGrpc(plan.status());
   if (req->index() < 0 || static_cast<std::uint64_t>(req->index()) >= plan.value()->size()) {
@@ -59,11 +86,12 @@ grpc::Status TrialServiceImpl::GetTrial(grpc::ServerContext* ctx, const v1::GetT
 
 grpc::Status FollowTrial(ServerState& s, std::int64_t sweep_id, std::int64_t index,
                          const std::function<bool(const v1::TelemetryFrame&)>& write) {
+  if (grpc::Status c = CheckTrial(s, sweep_id, index); !c.ok()) return c;
   auto t = s.store().GetTrial(sweep_id, index);
   if (!t.ok()) return ToGrpc(t.status());
   if (t->state == TrialPhase::kDone || t->state == TrialPhase::kFailed) {
     return grpc::Status(grpc::StatusCode::FAILED_PRECONDITION,
-                        "trial " + std::to_string(index) + " has finished; its telemetry is only live "
+                        "index: trial " + std::to_string(index) + " has finished; its telemetry is only live "
                         "(run it with `vigil sim --telemetry` to see every step)");
   }
   const TelemetryHub::Key key{sweep_id, index};

@@ -97,6 +97,11 @@ int main(int argc, char** argv) {
     spdlog::error("{}", store.status().message());
     return 1;
   }
+  if (auto settings = store.value()->Settings(); settings.ok() && settings->read_only) {
+    spdlog::warn("{} is read-only: serving reads; new sweeps, claims and results are refused until it is "
+                 "writable again (no restart needed)",
+                 o.db_path);
+  }
   server::ServerState state(o, std::move(store).value());
   server::SweepServiceImpl sweeps(state);
   server::WorkerServiceImpl workers(state);

@@ -352,8 +352,18 @@ void Worker::ClaimLoop() {
         *queued = std::move(l);  // leased to us again (the old lease expired): keep the new attempt
         continue;
       }
-      if (running_.count(key) || unreported_.count(key)) {
-        // Already running or done here; the result we report settles it.
+      // Already running or done here (our old lease expired, say while the
+      // server was away, and the trial came back to us): the result we
+      // report settles it. Keep the new attempt so that the heartbeats
+      // extend the lease the server now knows; with the old one they would
+      // be told it is lost, the new lease would run out too and count as
+      // yet another attempt (up to failing the trial for good).
+      if (auto r = running_.find(key); r != running_.end()) {
+        r->second = l.attempt();
+        continue;
+      }
+      if (auto u = unreported_.find(key); u != unreported_.end()) {
+        u->second = l.attempt();
         continue;
       }
       queue_.push_back(std::move(l));
@@ -428,12 +438,13 @@ void Worker::PoolLoop() {
     bool streamed = false;
     Outcome o = RunOne(lease, watched, streamed);
     lock.lock();
+    const int attempt = running_[key];  // lease.attempt(), or a later lease of it (ClaimLoop)
     running_.erase(key);
     watch_flags_.erase(key);
     cv_.notify_all();
     if (stop_now_) continue;  // abandoned: its lease was released
     if (results_.empty() && failures_.empty()) oldest_ = std::chrono::steady_clock::now();
-    unreported_[key] = lease.attempt();
+    unreported_[key] = attempt;
     if (o.ok) {
       ++stats_.run;
       results_.push_back(std::move(o.result));

@@ -52,6 +52,7 @@ struct FakeState {
   std::vector<Key> released;
   std::map<Key, std::vector<v1::TelemetryFrame>> frames;
   std::set<Key> lost_sent, watched_sent;
+  std::map<Key, std::set<int>> held_attempts;  // the attempts heartbeats held
   int registrations = 0, claims = 0, heartbeats = 0, reports = 0;
   int largest_report = 0;  // results + failures in one ReportResults
 
@@ -104,6 +105,7 @@ class FakeWorkerService final : public v1::WorkerService::Service {
     ++s_->heartbeats;
     for (const v1::TrialRef& r : req->held()) {
       const Key k{r.sweep_id(), r.index()};
+      s_->held_attempts[k].insert(r.attempt());
       if (s_->lose.count(k)) {
         *resp->add_lost() = r;
         s_->lost_sent.insert(k);
@@ -448,6 +450,27 @@ TEST_F(WorkerTest, LostLeaseIsNotRunIfNotStarted) {
   EXPECT_EQ(state_->results.count({kSweep, 2}), 1u);
   EXPECT_TRUE(state_->released.empty());
   EXPECT_EQ(w.stats().dropped, 1);
+}
+
+TEST_F(WorkerTest, TrialLeasedAgainWhileRunningHereHeartbeatsTheNewLease) {
+  // Trial 0's first lease ran out (the server was away, say) and the server
+  // leased it again, to this worker, while it still runs it: the heartbeats
+  // must hold the new lease (attempt 2), or it runs out as well.
+  v1::TrialLease again = MakeLease(0, Long());
+  again.set_attempt(2);
+  state_->pending = {MakeLease(0, Long()), again};
+  FakeServer server(state_);
+  WorkerOptions o = TestOptions(server.address());
+  o.threads = 1;
+  o.batch = 1;
+  Worker w(o);
+  Running run(w);
+  ASSERT_TRUE(state_->WaitFor([&] { return state_->held_attempts[Key{kSweep, 0}].count(2) > 0; }, 10s))
+      << "the heartbeats never held the new lease";
+  ASSERT_TRUE(run.Wait().ok());
+  std::lock_guard lock(state_->mu);
+  EXPECT_EQ((state_->results[Key{kSweep, 0}].size()), 1u) << "run once, reported once";
+  EXPECT_EQ(w.stats().claimed, 1);
 }
 
 TEST_F(WorkerTest, TrialWithSendTelemetryStreamsEveryStepEndingWithLast) {

@@ -1,0 +1,712 @@
+// Faults, for real (issue 6): real vigild and vigil-worker processes on
+// loopback, disturbed the ways a deployment is — workers killed with
+// SIGKILL at random moments, vigild killed and restarted on its database, a
+// worker frozen past its lease, the database's folder made read-only, the
+// disk filled up. Every scenario must end with exactly one result per trial
+// (the export has each index once) and the same results as an undisturbed
+// run of the sweep in one process (`vigil sweep run`): trials are pure
+// functions of their parameters, so faults may cost time, never results.
+//
+// "Random moments" come from a seeded std::mt19937, so a failure can be
+// replayed (the seed is printed). Waits are for conditions, with timeouts;
+// no sleep decides a test's outcome.
+//
+// What vigild does when it cannot write (docs/STORAGE.md, "Errors"): a full
+// disk or a read-only database file or folder makes every write call fail
+// with UNAVAILABLE, naming the file and the cause, and change nothing.
+//  - Submitting is refused: `vigil submit` prints the message and exits 5.
+//    A new sweep is refused as soon as the disk has too little room for it
+//    (ExperimentStore::CreateSweep checks the free space before writing), so
+//    a full disk shows at the submission, not later and at random.
+//  - Reads go on: status, list, export, results, /metrics.
+//  - Workers' claims, heartbeats and reports are refused too, as
+//    UNAVAILABLE, which a worker retries with backoff for ever, keeping its
+//    finished results in memory: nothing is lost, and once the disk is
+//    writable again the results arrive (the leases that ran out meanwhile
+//    only cost reruns, which are duplicates the store ignores).
+// On a full disk SQLite may still commit small transactions into WAL space
+// it holds already, so there some reports get through and some are retried;
+// on a read-only folder every write waits.
+//
+// The full-disk scenario needs root (a small tmpfs) and is skipped with a
+// message otherwise. "Read-only" is chmod a-w of the database folder and its
+// files, except for root, whom permission bits do not stop: there it is a
+// read-only bind mount of the folder on itself (skipped if mounting is not
+// allowed). Either way vigild still holds its files open for writing, so
+// it is vigild's own check (ExperimentStore) that must notice.
+#include <arpa/inet.h>
+#include <gtest/gtest.h>
+#include <netinet/in.h>
+#include <sys/mount.h>
+#include <sys/socket.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <cerrno>
+#include <cstring>
+#include <filesystem>
+#include <functional>
+#include <map>
+#include <nlohmann/json.hpp>
+#include <random>
+#include <regex>
+#include <sstream>
+
+#include "tests/process.h"
+#include "tests/test_util.h"
+
+namespace vigil {
+namespace {
+
+namespace fs = std::filesystem;
+using test_util::Process;
+using test_util::ReadAll;
+using test_util::RunCommand;
+using test_util::ScratchDir;
+using Clock = std::chrono::steady_clock;
+
+const std::string kVigil = VIGIL_CLI_PATH;
+const std::string kVigild = VIGILD_PATH;
+const std::string kWorker = VIGIL_WORKER_PATH;
+const std::string kMaps = VIGIL_SHARED_MAPS_DIR;
+
+// Cumberland, N = 6: 7 k x 3 algorithms x 2 PM x `repeats` trials, each a
+// few tens of milliseconds at 2,000 steps.
+std::string Spec(const std::string& name, int repeats, int steps = 2000, int base_seed = 77) {
+  return R"({"name": ")" + name + R"(", "base_seed": )" + std::to_string(base_seed) +
+         R"(, "repeats": )" + std::to_string(repeats) +
+         R"(, "maps": [{"map": "cumberland", "n": [6], "sources": ["open"]}],
+  "grid": {"k": "all", "algorithm": ["pso", "hcpso", "ecoli"], "pm": [true, false]},
+  "fixed": {"steps": )" + std::to_string(steps) + R"(, "comm_range": 4}})";
+}
+int SpecTrials(int repeats) { return 7 * 3 * 2 * repeats; }
+
+// The fields of one CSV record (RFC 4180 quoting).
+std::vector<std::string> CsvFields(const std::string& line) {
+  std::vector<std::string> out(1);
+  bool quoted = false;
+  for (std::size_t i = 0; i < line.size(); ++i) {
+    const char c = line[i];
+    if (quoted) {
+      if (c == '"' && i + 1 < line.size() && line[i + 1] == '"') {
+        out.back() += '"';
+        ++i;
+      } else if (c == '"') {
+        quoted = false;
+      } else {
+        out.back() += c;
+      }
+    } else if (c == '"') {
+      quoted = true;
+    } else if (c == ',') {
+      out.emplace_back();
+    } else {
+      out.back() += c;
+    }
+  }
+  return out;
+}
+
+// A trial table: the header and each record by its "index" column. A
+// repeated index or a record without one is listed in `problems`.
+struct Table {
+  std::string header;
+  std::map<long long, std::string> rows;
+  std::vector<std::string> problems;
+};
+
+Table ParseTable(const std::string& csv) {
+  Table t;
+  std::istringstream in(csv);
+  std::string line;
+  if (!std::getline(in, t.header)) {
+    t.problems.push_back("empty file");
+    return t;
+  }
+  const std::vector<std::string> names = CsvFields(t.header);
+  const auto it = std::find(names.begin(), names.end(), "index");
+  if (it == names.end()) {
+    t.problems.push_back("no index column in " + t.header);
+    return t;
+  }
+  const std::size_t col = static_cast<std::size_t>(it - names.begin());
+  while (std::getline(in, line)) {
+    if (line.empty()) continue;
+    const std::vector<std::string> f = CsvFields(line);
+    if (f.size() <= col) {
+      t.problems.push_back("short record: " + line.substr(0, 80));
+      continue;
+    }
+    const long long idx = std::atoll(f[col].c_str());
+    if (!t.rows.emplace(idx, line).second) t.problems.push_back("index " + f[col] + " appears twice");
+  }
+  return t;
+}
+
+// A plain HTTP/1.0 GET on loopback; the body, or "" on any failure.
+std::string HttpGet(int port, const std::string& path) {
+  const int fd = socket(AF_INET, SOCK_STREAM, 0);
+  if (fd < 0) return "";
+  sockaddr_in a{};
+  a.sin_family = AF_INET;
+  a.sin_port = htons(static_cast<std::uint16_t>(port));
+  a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+  timeval tv{10, 0};
+  setsockopt(fd, SOL_SOCKET, SO_RCVTIMEO, &tv, sizeof tv);
+  std::string response;
+  if (connect(fd, reinterpret_cast<sockaddr*>(&a), sizeof a) == 0) {
+    const std::string req = "GET " + path + " HTTP/1.0\r\nHost: 127.0.0.1\r\n\r\n";
+    if (send(fd, req.data(), req.size(), MSG_NOSIGNAL) == static_cast<ssize_t>(req.size())) {
+      char buf[4096];
+      for (ssize_t n; (n = recv(fd, buf, sizeof buf, 0)) > 0;) response.append(buf, static_cast<std::size_t>(n));
+    }
+  }
+  close(fd);
+  const std::size_t body = response.find("\r\n\r\n");
+  if (response.rfind("HTTP/1.", 0) != 0 || response.find(" 200 ") == std::string::npos || body == std::string::npos) {
+    return "";
+  }
+  return response.substr(body + 4);
+}
+
+bool WaitFor(const std::function<bool()>& done, int seconds, int poll_ms = 50) {
+  const auto end = Clock::now() + std::chrono::seconds(seconds);
+  for (;;) {
+    if (done()) return true;
+    if (Clock::now() > end) return false;
+    std::this_thread::sleep_for(std::chrono::milliseconds(poll_ms));
+  }
+}
+
+// The random moments' seed: fixed, so a run can be replayed, unless
+// $VIGIL_FAULT_SEED gives another (to explore, or to replay a printed one).
+unsigned Seed(unsigned fixed) {
+  const char* env = std::getenv("VIGIL_FAULT_SEED");
+  return env != nullptr && *env != '\0' ? static_cast<unsigned>(std::strtoul(env, nullptr, 10)) : fixed;
+}
+
+bool Contains(const std::string& text, const std::string& part) { return text.find(part) != std::string::npos; }
+int Count(const std::string& text, const std::string& part) {
+  int n = 0;
+  for (std::size_t at = text.find(part); at != std::string::npos; at = text.find(part, at + part.size())) ++n;
+  return n;
+}
+
+class FaultTest : public ::testing::Test {
+ protected:
+  FaultTest() : db_path_(dir_.str() + "/db/vigil.db") {}
+
+  ~FaultTest() override {
+    // Processes first (a stopped one dies of SIGKILL too), then the mounts
+    // they kept busy, then the scratch folder (ScratchDir's destructor).
+    for (auto& w : workers_) w.reset();
+    server_.reset();
+    for (auto it = mounts_.rbegin(); it != mounts_.rend(); ++it) umount2(it->c_str(), MNT_DETACH);
+    for (const std::string& d : chmodded_) {  // so that ScratchDir can remove them
+      std::error_code ec;
+      fs::permissions(d, fs::perms::owner_all, fs::perm_options::add, ec);
+    }
+    // The processes' logs: the end of each after a failure; all of them
+    // copied to $VIGIL_FAULT_LOGS/TEST when that is set.
+    const char* keep = std::getenv("VIGIL_FAULT_LOGS");
+    const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
+    std::error_code ec;
+    for (const auto& e : fs::directory_iterator(dir_.path(), ec)) {
+      if (e.path().extension() != ".log") continue;
+      if (::testing::Test::HasFailure()) {
+        const std::string text = ReadAll(e.path().string());
+        std::cout << "---- " << e.path().filename().string() << " (last 3000 bytes)\n"
+                  << text.substr(text.size() > 3000 ? text.size() - 3000 : 0) << "\n";
+      }
+      if (keep != nullptr && info != nullptr) {
+        const fs::path to = fs::path(keep) / info->name();
+        fs::create_directories(to, ec);
+        fs::copy_file(e.path(), to / e.path().filename(), fs::copy_options::overwrite_existing, ec);
+      }
+    }
+  }
+
+  // Starts vigild on the database; `listen` ":0" picks a port, an address
+  // (a restart) is retried while the old process's port is still taken.
+  void StartServer(const std::string& listen = "127.0.0.1:0", const std::vector<std::string>& extra = {}) {
+    for (int attempt = 0; attempt < 100; ++attempt) {
+      const std::string log = dir_.str() + "/vigild-" + std::to_string(++server_starts_) + ".log";
+      std::vector<std::string> argv = {kVigild, "--db", db_path_, "--listen", listen, "--http-listen", "127.0.0.1:0",
+                                       "--maps", kMaps, "--lease-ms", "1500", "--heartbeat-ms", "300"};
+      argv.insert(argv.end(), extra.begin(), extra.end());
+      server_ = std::make_unique<Process>(argv, log);
+      server_log_ = log;
+      if (server_->WaitForLog("\nlistening on ", 60)) {
+        const std::string text = server_->Log();
+        std::smatch m;
+        ASSERT_TRUE(std::regex_search(text, m, std::regex("\nlistening on (127\\.0\\.0\\.1:[0-9]+)"))) << text;
+        address_ = m[1];
+        ASSERT_TRUE(std::regex_search(text, m, std::regex("rest api on 127\\.0\\.0\\.1:([0-9]+)"))) << text;
+        rest_port_ = std::atoi(m[1].str().c_str());
+        return;
+      }
+      const int code = server_->Wait(10);
+      const std::string text = server_->Log();
+      ASSERT_TRUE(code != -1 && Contains(text, "cannot listen")) << "vigild did not start: " << text;
+      std::this_thread::sleep_for(std::chrono::milliseconds(100));  // the port is still taken: try again
+    }
+    FAIL() << "vigild could not listen on " << listen << ": " << server_->Log();
+  }
+
+  void KillServer() {
+    server_->Kill(SIGKILL);
+    ASSERT_EQ(server_->Wait(), 128 + SIGKILL);
+  }
+
+  Process& StartWorker(const std::string& name) {
+    workers_.push_back(std::make_unique<Process>(
+        std::vector<std::string>{kWorker, "--server", address_, "--threads", "1", "--map-path", kMaps, "--name", name},
+        dir_.str() + "/" + name + ".log"));
+    return *workers_.back();
+  }
+  std::string WorkerLogs() const {
+    std::string all;
+    for (const auto& w : workers_) all += w->Log();
+    return all;
+  }
+
+  test_util::CommandResult Cli(const std::string& args) {
+    return RunCommand(kVigil + " " + args + " --server " + address_);
+  }
+  // The sweep as `vigil status --format json` shows it; {} when unreadable.
+  nlohmann::json CliStatus(std::int64_t id) {
+    auto j = nlohmann::json::parse(Cli("status " + std::to_string(id) + " --format json").out, nullptr, false);
+    return j.is_object() ? j : nlohmann::json::object();
+  }
+  // The same from the REST API: cheap enough to poll every 20 ms.
+  nlohmann::json Status(std::int64_t id) {
+    auto j = nlohmann::json::parse(HttpGet(rest_port_, "/api/v1/sweeps/" + std::to_string(id)), nullptr, false);
+    return j.is_object() && j.contains("sweep") && j["sweep"].is_object() ? j["sweep"] : nlohmann::json::object();
+  }
+  std::int64_t Done(std::int64_t id) { return Status(id).value("done", std::int64_t{-1}); }
+  std::string SpecFile(const std::string& spec) {
+    return dir_.Write("spec-" + std::to_string(std::hash<std::string>()(spec)) + ".json", spec);
+  }
+  test_util::CommandResult TrySubmit(const std::string& spec) { return Cli("submit " + SpecFile(spec)); }
+  std::int64_t Submit(const std::string& spec) {
+    const auto r = TrySubmit(spec);
+    EXPECT_EQ(r.exit_code, 0) << r.out;
+    std::istringstream in(r.out);
+    std::string line, last;
+    while (std::getline(in, line)) {
+      if (!line.empty()) last = line;
+    }
+    return std::atoll(last.c_str());
+  }
+  bool WaitDone(std::int64_t id, int seconds = 120) {
+    return WaitFor([&] { return Status(id).value("state", "") == "done"; }, seconds);
+  }
+  bool WaitDoneAtLeast(std::int64_t id, std::int64_t n, int seconds = 60) {
+    return WaitFor([&] { return Done(id) >= n; }, seconds, 20);
+  }
+  // A counter or gauge from GET /metrics; -1 when it cannot be read.
+  long long Metric(const std::string& name) {
+    const std::string body = HttpGet(rest_port_, "/metrics");
+    std::smatch m;
+    if (!std::regex_search(body, m, std::regex("(^|\n)" + name + " ([0-9]+)"))) return -1;
+    return std::atoll(m[2].str().c_str());
+  }
+
+  // The sweep's export holds every index 0..total-1 exactly once, and each
+  // record is the one-process run's record of that index.
+  void ExpectExactlyOnceAndSameAsLocalRun(std::int64_t id, const std::string& spec, int total) {
+    SCOPED_TRACE("sweep " + std::to_string(id));
+    const auto s = CliStatus(id);
+    EXPECT_EQ(s.value("state", ""), "done") << s.dump();
+    EXPECT_EQ(s.value("done", -1), total) << s.dump();
+    EXPECT_EQ(s.value("failed", -1), 0) << s.dump();
+    const std::string file = dir_.str() + "/export-" + std::to_string(id) + ".csv";
+    const auto r = Cli("export " + std::to_string(id) + " --out " + file);
+    ASSERT_EQ(r.exit_code, 0) << r.out;
+    const std::string exported_text = ReadAll(file);
+    const Table exported = ParseTable(exported_text);
+    EXPECT_TRUE(exported.problems.empty()) << ::testing::PrintToString(exported.problems);
+    EXPECT_EQ(std::count(exported_text.begin(), exported_text.end(), '\n'), total + 1) << "one line per trial";
+    ASSERT_EQ(static_cast<int>(exported.rows.size()), total);
+    EXPECT_EQ(exported.rows.begin()->first, 0);
+    EXPECT_EQ(exported.rows.rbegin()->first, total - 1);
+
+    const Table& local = LocalRun(spec);
+    ASSERT_TRUE(local.problems.empty()) << ::testing::PrintToString(local.problems);
+    ASSERT_EQ(local.rows.size(), exported.rows.size());
+    EXPECT_EQ(exported.header, local.header);
+    int differ = 0;
+    for (const auto& [idx, line] : local.rows) {
+      auto it = exported.rows.find(idx);
+      if (it == exported.rows.end() || it->second != line) {
+        if (++differ <= 3) ADD_FAILURE() << "trial " << idx << " differs from the one-process run";
+      }
+    }
+    EXPECT_EQ(differ, 0);
+  }
+  const Table& LocalRun(const std::string& spec) {
+    auto it = local_runs_.find(spec);
+    if (it != local_runs_.end()) return it->second;
+    const std::string out = dir_.str() + "/local-" + std::to_string(local_runs_.size()) + ".csv";
+    const auto r =
+        RunCommand(kVigil + " sweep run " + SpecFile(spec) + " --out " + out + " --quiet --map-path " + kMaps);
+    EXPECT_EQ(r.exit_code, 0) << r.out;
+    return local_runs_.emplace(spec, ParseTable(ReadAll(out))).first->second;
+  }
+
+  // Mounts, undone in reverse order by the destructor (also after a failure).
+  bool MountTmpfs(const std::string& dir, const std::string& options, std::string* why) {
+    fs::create_directories(dir);
+    if (mount("tmpfs", dir.c_str(), "tmpfs", 0, options.c_str()) != 0) {
+      *why = std::strerror(errno);
+      return false;
+    }
+    mounts_.push_back(dir);
+    return true;
+  }
+  // The database folder read-only, and writable again: for root, whom
+  // permission bits do not stop, a read-only bind mount of the folder on
+  // itself; for anyone else, chmod a-w of the folder and its files.
+  bool MakeReadOnly(const std::string& dir, std::string* why) {
+    if (geteuid() == 0) return MountReadOnly(dir, why);
+    std::error_code ec;
+    for (const auto& e : fs::directory_iterator(dir, ec)) {
+      fs::permissions(e.path(), fs::perms::owner_write | fs::perms::group_write | fs::perms::others_write,
+                      fs::perm_options::remove, ec);
+    }
+    fs::permissions(dir, fs::perms::owner_write | fs::perms::group_write | fs::perms::others_write,
+                    fs::perm_options::remove, ec);
+    chmodded_.push_back(dir);
+    *why = ec.message();
+    return !ec;
+  }
+  void MakeWritable(const std::string& dir) {
+    if (geteuid() == 0) return Unmount(dir);
+    std::error_code ec;
+    fs::permissions(dir, fs::perms::owner_write, fs::perm_options::add, ec);
+    ASSERT_FALSE(ec) << ec.message();
+    for (const auto& e : fs::directory_iterator(dir, ec)) {
+      fs::permissions(e.path(), fs::perms::owner_write, fs::perm_options::add, ec);
+    }
+    ASSERT_FALSE(ec) << ec.message();
+    chmodded_.erase(std::find(chmodded_.begin(), chmodded_.end(), dir));
+  }
+  // A read-only bind mount of the folder on itself (a process with files
+  // open in it keeps writing those).
+  bool MountReadOnly(const std::string& dir, std::string* why) {
+    if (mount(dir.c_str(), dir.c_str(), nullptr, MS_BIND, nullptr) != 0) {
+      *why = std::strerror(errno);
+      return false;
+    }
+    mounts_.push_back(dir);
+    if (mount(nullptr, dir.c_str(), nullptr, MS_REMOUNT | MS_BIND | MS_RDONLY, nullptr) != 0) {
+      *why = std::strerror(errno);
+      return false;
+    }
+    return true;
+  }
+  // Lazily: a vigild started on the read-only folder still has its files
+  // open through it; it finds the writable folder when it opens them again.
+  void Unmount(const std::string& dir) {
+    ASSERT_EQ(umount2(dir.c_str(), MNT_DETACH), 0) << std::strerror(errno);
+    mounts_.erase(std::find(mounts_.begin(), mounts_.end(), dir));
+  }
+
+  ScratchDir dir_;  // first: removed last
+  std::string db_path_;
+  std::vector<std::string> mounts_, chmodded_;
+  std::unique_ptr<Process> server_;
+  std::vector<std::unique_ptr<Process>> workers_;
+  std::string server_log_, address_;
+  int rest_port_ = 0;
+  int server_starts_ = 0;
+  std::map<std::string, Table> local_runs_;
+};
+
+// `n` random moments of a sweep, as numbers of trials done: one drawn
+// uniformly in each of n equal slots of [lo, hi] x total, so they spread
+// over the sweep and leave its end undisturbed.
+std::vector<std::int64_t> Moments(std::mt19937& rng, int n, double lo, double hi, int total) {
+  std::vector<std::int64_t> out;
+  const double slot = (hi - lo) / n;
+  for (int i = 0; i < n; ++i) {
+    out.push_back(static_cast<std::int64_t>(
+        std::uniform_real_distribution<double>(lo + i * slot, lo + (i + 1) * slot)(rng) * total));
+  }
+  return out;
+}
+
+// 1. Workers are killed with SIGKILL at random moments, five times during
+// one sweep, each replaced by a new worker; the sweep completes, every
+// trial once, with the undisturbed results.
+TEST_F(FaultTest, WorkersKilledAtRandomMomentsSweepCompletesExactlyOnce) {
+  // Five kills can land on the same trial by chance (a replacement worker
+  // holds its first claim while it loads the map): the attempt cap is for
+  // trials that kill their workers, which is not what this test is about.
+  ASSERT_NO_FATAL_FAILURE(StartServer("127.0.0.1:0", {"--max-attempts", "100"}));
+  const unsigned seed = Seed(20261214);
+  std::mt19937 rng(seed);
+  std::cout << "[ info ] seed " << seed << "\n";
+  std::vector<Process*> live = {&StartWorker("w0"), &StartWorker("w1")};
+  const int repeats = 16, total = SpecTrials(repeats);
+  const std::string spec = Spec("kills", repeats);
+  const std::int64_t id = Submit(spec);
+  ASSERT_GT(id, 0);
+
+  // Each kill waits for its moment and for progress since the previous one
+  // (so it does not only hit replacements still loading the map), then a
+  // random few milliseconds more, and takes a random victim.
+  const std::vector<std::int64_t> moments = Moments(rng, 5, 0.05, 0.75, total);
+  std::int64_t last = 0;
+  int kills = 0;
+  for (std::size_t i = 0; i < moments.size(); ++i) {
+    ASSERT_TRUE(WaitDoneAtLeast(id, std::max(moments[i], last + total / 50), 90)) << Status(id).dump();
+    std::this_thread::sleep_for(std::chrono::milliseconds(std::uniform_int_distribution<int>(0, 50)(rng)));
+    const std::size_t v = std::uniform_int_distribution<std::size_t>(0, live.size() - 1)(rng);
+    const auto before = Status(id);
+    ASSERT_NE(before.value("state", ""), "done") << "the sweep ended before kill " << i + 1;
+    live[v]->Kill(SIGKILL);
+    ASSERT_EQ(live[v]->Wait(), 128 + SIGKILL);
+    last = before.value("done", std::int64_t{0});
+    std::cout << "[ info ] kill " << ++kills << " (moment " << moments[i] << "): worker " << v << " at " << last
+              << "/" << total << " done, " << before.value("leased", 0) << " leased\n";
+    live[v] = &StartWorker("r" + std::to_string(i));
+  }
+  EXPECT_GE(kills, 4);
+  ASSERT_TRUE(WaitDone(id)) << Status(id).dump() << ReadAll(server_log_);
+  // The killed workers held leases; they ran out and their trials ran again.
+  EXPECT_GT(Metric("vigil_expired_leases_total"), 0);
+  std::cout << "[ info ] expired leases " << Metric("vigil_expired_leases_total") << ", duplicate reports "
+            << Metric("vigil_duplicate_reports_total") << "\n";
+  ExpectExactlyOnceAndSameAsLocalRun(id, spec, total);
+}
+
+// 2. vigild is killed with SIGKILL and restarted on the same database and
+// address twice during one sweep; the same two workers ride it out and
+// reconnect by themselves.
+TEST_F(FaultTest, ServerKilledAndRestartedTwiceWorkersReconnect) {
+  ASSERT_NO_FATAL_FAILURE(StartServer());
+  const std::string address = address_;
+  const unsigned seed = Seed(6);
+  std::mt19937 rng(seed);
+  std::cout << "[ info ] seed " << seed << "\n";
+  Process& a = StartWorker("w0");
+  Process& b = StartWorker("w1");
+  const int repeats = 16, total = SpecTrials(repeats);
+  const std::string spec = Spec("restarts", repeats);
+  const std::int64_t id = Submit(spec);
+  ASSERT_GT(id, 0);
+  // Two moments, and each time a random time down, up to beyond the lease
+  // (1.5 s), so that leases run out while vigild is away.
+  const std::vector<std::int64_t> moments = Moments(rng, 2, 0.10, 0.70, total);
+  std::int64_t last = 0;
+  for (int i = 0; i < 2; ++i) {
+    // The workers are back at work since the last restart.
+    ASSERT_TRUE(WaitDoneAtLeast(id, std::max(moments[i], last + total / 20), 90)) << Status(id).dump();
+    const auto before = Status(id);
+    ASSERT_NE(before.value("state", ""), "done") << "the sweep ended before kill " << i + 1;
+    ASSERT_NO_FATAL_FAILURE(KillServer());
+    const int down_ms = std::uniform_int_distribution<int>(100, 2500)(rng);
+    std::cout << "[ info ] vigild killed at " << before.value("done", 0) << "/" << total << " done, "
+              << before.value("leased", 0) << " leased; down " << down_ms << " ms\n";
+    std::this_thread::sleep_for(std::chrono::milliseconds(down_ms));
+    ASSERT_NO_FATAL_FAILURE(StartServer(address));
+    ASSERT_EQ(address_, address);
+    // Nothing committed was lost.
+    last = Done(id);
+    EXPECT_GE(last, before.value("done", std::int64_t{0}));
+  }
+  ASSERT_TRUE(WaitDone(id)) << Status(id).dump() << ReadAll(server_log_);
+  EXPECT_TRUE(a.running()) << a.Log();
+  EXPECT_TRUE(b.running()) << b.Log();
+  EXPECT_TRUE(Contains(a.Log(), "succeeded after")) << a.Log();
+  std::cout << "[ info ] after the last restart: expired leases " << Metric("vigil_expired_leases_total")
+            << ", duplicate reports " << Metric("vigil_duplicate_reports_total") << "\n";
+  ExpectExactlyOnceAndSameAsLocalRun(id, spec, total);
+}
+
+// 3. A worker frozen (SIGSTOP) while it holds trials, past its lease: its
+// trials run elsewhere and the sweep completes. Woken (SIGCONT), it reports
+// what it had: duplicates, counted as such, stored nowhere.
+TEST_F(FaultTest, FrozenWorkersLateReportsAreDuplicatesNotCountedTwice) {
+  ASSERT_NO_FATAL_FAILURE(StartServer());
+  // Trials of about a second, so the frozen worker is surely in the middle
+  // of one; 3 k x 2 algorithms x 2 repeats.
+  const std::string spec = R"({"name": "frozen", "base_seed": 9, "repeats": 2,
+    "maps": [{"map": "cumberland", "n": [6], "sources": ["open"]}],
+    "grid": {"k": [1, 2, 3], "algorithm": ["pso", "ecoli"]}, "fixed": {"steps": 100000, "comm_range": 4}})";
+  const int total = 12;
+  const std::int64_t id = Submit(spec);
+  ASSERT_GT(id, 0);
+  Process& frozen = StartWorker("frozen");
+  // It is the only worker: trials leased are its own. It holds them until
+  // reported, a batch of four at a time, each trial running about a second.
+  ASSERT_TRUE(WaitFor([&] { return Status(id).value("leased", 0) > 0; }, 60)) << Status(id).dump() << frozen.Log();
+  // A moment for the worker to start the first of them (it takes
+  // microseconds; not frozen before, the claim alone could be dropped
+  // unrun at SIGCONT, and there would be nothing to report twice).
+  std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  frozen.Kill(SIGSTOP);
+  const auto at_freeze = Status(id);
+  std::cout << "[ info ] frozen with " << at_freeze.value("leased", 0) << " leased, " << at_freeze.value("done", 0)
+            << " done\n";
+  ASSERT_LT(at_freeze.value("done", 0), total);
+  StartWorker("w1");
+  StartWorker("w2");
+  ASSERT_TRUE(WaitDone(id)) << Status(id).dump() << ReadAll(server_log_);
+  EXPECT_GT(Metric("vigil_expired_leases_total"), 0);
+  // (Normally none yet; a heartbeat of w1 or w2 delayed past the lease on a
+  // loaded machine could make one.)
+  const long long duplicates_before = Metric("vigil_duplicate_reports_total");
+  ASSERT_GE(duplicates_before, 0);
+  const long long stored_before = Metric("vigil_results_stored_total");
+  EXPECT_EQ(stored_before, total);
+
+  frozen.Kill(SIGCONT);
+  // It finishes the trial it was running and reports it, or reports the
+  // results it had not sent yet: the store already has them.
+  ASSERT_TRUE(WaitFor([&] { return Metric("vigil_duplicate_reports_total") > duplicates_before; }, 60))
+      << frozen.Log() << ReadAll(server_log_);
+  EXPECT_TRUE(Contains(ReadAll(server_log_), "duplicate result of sweep " + std::to_string(id)));
+  EXPECT_EQ(Metric("vigil_results_stored_total"), stored_before) << "a late report was stored";
+  EXPECT_TRUE(frozen.running()) << frozen.Log();
+  ExpectExactlyOnceAndSameAsLocalRun(id, spec, total);
+}
+
+// 4a. The database's folder becomes read-only while a sweep runs, and
+// vigild is even restarted on it: new sweeps are refused naming the
+// database, reads go on, nothing is written meanwhile; once the folder is
+// writable again the same vigild (no restart) takes the submission and the
+// running sweep completes from the workers' retried reports.
+TEST_F(FaultTest, ReadOnlyDatabaseFolderRefusesWritesKeepsReadsAndRecovers) {
+  const std::string folder = fs::path(db_path_).parent_path().string();
+  if (geteuid() == 0) {
+    // Can we? (mounts allowed here)
+    fs::create_directories(folder);
+    std::string why;
+    if (!MountReadOnly(folder, &why)) GTEST_SKIP() << "cannot bind-mount a folder read-only: " << why;
+    ASSERT_NO_FATAL_FAILURE(Unmount(folder));
+  }
+  ASSERT_NO_FATAL_FAILURE(StartServer());
+  const std::string address = address_;
+  StartWorker("w0");
+  StartWorker("w1");
+  const std::string first = Spec("before", 2, 2000, 1), running = Spec("running", 16, 2000, 2),
+                    later = Spec("later", 2, 2000, 3);
+  const std::int64_t s1 = Submit(first);
+  ASSERT_TRUE(WaitDone(s1)) << Status(s1).dump();
+  const std::int64_t s2 = Submit(running);
+  ASSERT_TRUE(WaitDoneAtLeast(s2, 20)) << Status(s2).dump();
+
+  std::string why;
+  ASSERT_TRUE(MakeReadOnly(folder, &why)) << why;
+  auto refused = TrySubmit(later);
+  EXPECT_EQ(refused.exit_code, 5) << refused.out;
+  EXPECT_TRUE(Contains(refused.out, "read-only")) << refused.out;
+  EXPECT_TRUE(Contains(refused.out, db_path_)) << refused.out;
+  std::cout << "[ info ] refused: " << refused.out;
+  // The workers are refused too, their reports included, and wait.
+  ASSERT_TRUE(WaitFor([&] { return Contains(WorkerLogs(), "ReportResults: UNAVAILABLE: report: "); }, 30))
+      << WorkerLogs();
+  EXPECT_TRUE(Contains(WorkerLogs(), "read-only")) << WorkerLogs();
+  const std::int64_t frozen_done = Done(s2);
+  // Reads go on.
+  EXPECT_EQ(CliStatus(s1).value("done", 0), SpecTrials(2));
+  EXPECT_EQ(CliStatus(s2).value("done", std::int64_t{0}), frozen_done);
+  ExpectExactlyOnceAndSameAsLocalRun(s1, first, SpecTrials(2));
+  EXPECT_EQ(Cli("list --format json").exit_code, 0);
+  EXPECT_EQ(Cli("results " + std::to_string(s1) + " --format json --bootstrap 200").exit_code, 0);
+  EXPECT_GE(Metric("vigil_results_stored_total"), 0);
+
+  // vigild dies and is started again on the read-only folder: it serves
+  // what it has and refuses writes.
+  ASSERT_NO_FATAL_FAILURE(KillServer());
+  ASSERT_NO_FATAL_FAILURE(StartServer(address));
+  EXPECT_TRUE(Contains(ReadAll(server_log_), "read-only")) << ReadAll(server_log_);
+  refused = TrySubmit(later);
+  EXPECT_EQ(refused.exit_code, 5) << refused.out;
+  EXPECT_TRUE(Contains(refused.out, "read-only")) << refused.out;
+  EXPECT_TRUE(Contains(refused.out, db_path_)) << refused.out;
+  EXPECT_EQ(CliStatus(s1).value("done", 0), SpecTrials(2));
+  EXPECT_EQ(Done(s2), frozen_done) << "something was written to the read-only folder";
+  EXPECT_NE(Status(s2).value("state", ""), "done");
+  const int retried_before = Count(WorkerLogs(), "ReportResults: succeeded after");
+
+  // Writable again: the same vigild takes the submission, the workers' reports
+  // get through, both sweeps complete.
+  ASSERT_NO_FATAL_FAILURE(MakeWritable(folder));
+  const std::int64_t s3 = Submit(later);
+  ASSERT_GT(s3, 0);
+  ASSERT_TRUE(WaitDone(s2)) << Status(s2).dump() << ReadAll(server_log_);
+  ASSERT_TRUE(WaitDone(s3)) << Status(s3).dump();
+  // The refused reports were sent again and went through.
+  EXPECT_GT(Count(WorkerLogs(), "ReportResults: succeeded after"), retried_before) << WorkerLogs();
+  for (const auto& w : workers_) EXPECT_TRUE(w->running()) << w->Log();
+  ExpectExactlyOnceAndSameAsLocalRun(s1, first, SpecTrials(2));
+  ExpectExactlyOnceAndSameAsLocalRun(s2, running, SpecTrials(16));
+  ExpectExactlyOnceAndSameAsLocalRun(s3, later, SpecTrials(2));
+}
+
+// 4b. The disk fills up while a sweep runs: new sweeps are refused naming
+// the database and the disk, reads go on, results already stored stay;
+// once space returns, the submission succeeds and both sweeps complete.
+TEST_F(FaultTest, FullDiskRefusesNewSweepsKeepsResultsAndRecovers) {
+  const std::string mnt = dir_.str() + "/small";
+  std::string why;
+  if (!MountTmpfs(mnt, "size=16m", &why)) GTEST_SKIP() << "cannot mount a small tmpfs (needs root): " << why;
+  db_path_ = mnt + "/vigil.db";
+  ASSERT_NO_FATAL_FAILURE(StartServer());
+  StartWorker("w0");
+  StartWorker("w1");
+  const std::string first = Spec("before", 2, 2000, 1), running = Spec("running", 16, 2000, 2),
+                    later = Spec("later", 2, 2000, 3);
+  const std::int64_t s1 = Submit(first);
+  ASSERT_TRUE(WaitDone(s1)) << Status(s1).dump();
+  const std::int64_t s2 = Submit(running);
+  ASSERT_TRUE(WaitDoneAtLeast(s2, 20)) << Status(s2).dump();
+
+  // Fill the disk to the last page.
+  const std::string filler = mnt + "/filler";
+  {
+    std::FILE* f = std::fopen(filler.c_str(), "wb");
+    ASSERT_NE(f, nullptr);
+    std::setvbuf(f, nullptr, _IONBF, 0);
+    std::vector<char> block(1 << 16, 'x');
+    for (std::size_t size = block.size(); size > 0; size /= 2) {
+      while (std::fwrite(block.data(), 1, size, f) == size) {
+      }
+      std::clearerr(f);
+    }
+    std::fclose(f);
+  }
+  const auto refused = TrySubmit(later);
+  EXPECT_EQ(refused.exit_code, 5) << refused.out;
+  EXPECT_TRUE(Contains(refused.out, "disk is full")) << refused.out;
+  EXPECT_TRUE(Contains(refused.out, db_path_)) << refused.out;
+  std::cout << "[ info ] refused: " << refused.out;
+  // Reads go on, and what was stored stays.
+  EXPECT_EQ(CliStatus(s1).value("done", 0), SpecTrials(2));
+  ExpectExactlyOnceAndSameAsLocalRun(s1, first, SpecTrials(2));
+  EXPECT_EQ(Cli("list --format json").exit_code, 0);
+  EXPECT_EQ(Cli("results " + std::to_string(s1) + " --format json --bootstrap 200").exit_code, 0);
+  EXPECT_GE(Metric("vigil_results_stored_total"), SpecTrials(2));
+  EXPECT_GE(Done(s2), 20);
+
+  // Space returns: the submission succeeds, both sweeps complete.
+  fs::remove(filler);
+  const std::int64_t s3 = Submit(later);
+  ASSERT_GT(s3, 0);
+  ASSERT_TRUE(WaitDone(s2)) << Status(s2).dump() << ReadAll(server_log_);
+  ASSERT_TRUE(WaitDone(s3)) << Status(s3).dump();
+  const std::string logs = WorkerLogs();
+  std::cout << "[ info ] worker calls refused for the full disk: "
+            << Count(logs, "disk is full") << "\n";
+  for (const auto& w : workers_) EXPECT_TRUE(w->running()) << w->Log();
+  ExpectExactlyOnceAndSameAsLocalRun(s1, first, SpecTrials(2));
+  ExpectExactlyOnceAndSameAsLocalRun(s2, running, SpecTrials(16));
+  ExpectExactlyOnceAndSameAsLocalRun(s3, later, SpecTrials(2));
+}
+
+}  // namespace
+}  // namespace vigil
