@@ -136,6 +136,25 @@ std::string Event(const char* name, const Json& data) {
   return std::string("event: ") + name + "\ndata: " + Dump(data) + "\n\n";
 }
 
+// Answers with a Server-Sent Events stream: `follow` sends each event
+// through `send` (false once the client has gone) and returns how the
+// stream ended; an error ends it with an "error" event.
+void StreamEvents(Response& res,
+                  std::function<grpc::Status(const std::function<bool(const std::string&)>& send)> follow) {
+  res.set_header("Cache-Control", "no-cache");
+  res.set_chunked_content_provider("text/event-stream",
+                                   [follow = std::move(follow)](std::size_t, httplib::DataSink& sink) {
+                                     auto send = [&](const std::string& e) { return sink.write(e.data(), e.size()); };
+                                     const grpc::Status st = follow(send);
+                                     if (!st.ok()) {
+                                       send(Event("error", {{"code", CodeName(st.error_code())},
+                                                            {"message", st.error_message()}}));
+                                     }
+                                     sink.done();
+                                     return true;
+                                   });
+}
+
 }  // namespace
 
 int HttpStatusOf(grpc::StatusCode code) {
@@ -430,18 +449,10 @@ void RestApi::Routes() {
           std::int64_t id = 0;
           if (!ParseInt(q.matches[1], "id", 1, kMaxId, id, res)) return;
           if (auto info = s_.store().GetSweep(id); !info.ok()) return SendSweepError(res, id, info.status());
-          res.set_header("Cache-Control", "no-cache");
-          res.set_chunked_content_provider("text/event-stream", [this, id](std::size_t, httplib::DataSink& sink) {
-            grpc::Status st = FollowSweep(s_, id, [&](const v1::SweepProgress& p) {
-              const std::string e = Event("progress", ProgressToJson(p));
-              return sink.write(e.data(), e.size());
+          StreamEvents(res, [this, id](const std::function<bool(const std::string&)>& send) {
+            return FollowSweep(s_, id, [&](const v1::SweepProgress& p) {
+              return send(Event("progress", ProgressToJson(p)));
             });
-            if (!st.ok()) {
-              const std::string e = Event("error", {{"code", CodeName(st.error_code())}, {"message", st.error_message()}});
-              sink.write(e.data(), e.size());
-            }
-            sink.done();
-            return true;
           });
         }));
 
@@ -476,18 +487,10 @@ void RestApi::Routes() {
             return SendError(res, grpc::StatusCode::FAILED_PRECONDITION,
                              "index: trial " + std::to_string(index) + " has finished; its telemetry is only live");
           }
-          res.set_header("Cache-Control", "no-cache");
-          res.set_chunked_content_provider("text/event-stream", [this, id, index](std::size_t, httplib::DataSink& sink) {
-            grpc::Status st = FollowTrial(s_, id, index, [&](const v1::TelemetryFrame& f) {
-              const std::string e = Event("frame", FrameToJson(f));
-              return sink.write(e.data(), e.size());
+          StreamEvents(res, [this, id, index](const std::function<bool(const std::string&)>& send) {
+            return FollowTrial(s_, id, index, [&](const v1::TelemetryFrame& f) {
+              return send(Event("frame", FrameToJson(f)));
             });
-            if (!st.ok()) {
-              const std::string e = Event("error", {{"code", CodeName(st.error_code())}, {"message", st.error_message()}});
-              sink.write(e.data(), e.size());
-            }
-            sink.done();
-            return true;
           });
         }));
 }
