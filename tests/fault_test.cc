@@ -53,6 +53,7 @@
 #include <regex>
 #include <sstream>
 
+#include "core/trial_table.h"
 #include "tests/process.h"
 #include "tests/test_util.h"
 
@@ -82,31 +83,6 @@ std::string Spec(const std::string& name, int repeats, int steps = 2000, int bas
 }
 int SpecTrials(int repeats) { return 7 * 3 * 2 * repeats; }
 
-// The fields of one CSV record (RFC 4180 quoting).
-std::vector<std::string> CsvFields(const std::string& line) {
-  std::vector<std::string> out(1);
-  bool quoted = false;
-  for (std::size_t i = 0; i < line.size(); ++i) {
-    const char c = line[i];
-    if (quoted) {
-      if (c == '"' && i + 1 < line.size() && line[i + 1] == '"') {
-        out.back() += '"';
-        ++i;
-      } else if (c == '"') {
-        quoted = false;
-      } else {
-        out.back() += c;
-      }
-    } else if (c == '"') {
-      quoted = true;
-    } else if (c == ',') {
-      out.emplace_back();
-    } else {
-      out.back() += c;
-    }
-  }
-  return out;
-}
 
 // A trial table: the header and each record by its "index" column. A
 // repeated index or a record without one is listed in `problems`.
@@ -124,7 +100,7 @@ Table ParseTable(const std::string& csv) {
     t.problems.push_back("empty file");
     return t;
   }
-  const std::vector<std::string> names = CsvFields(t.header);
+  const std::vector<std::string> names = SplitCsvRecord(t.header);
   const auto it = std::find(names.begin(), names.end(), "index");
   if (it == names.end()) {
     t.problems.push_back("no index column in " + t.header);
@@ -133,7 +109,7 @@ Table ParseTable(const std::string& csv) {
   const std::size_t col = static_cast<std::size_t>(it - names.begin());
   while (std::getline(in, line)) {
     if (line.empty()) continue;
-    const std::vector<std::string> f = CsvFields(line);
+    const std::vector<std::string> f = SplitCsvRecord(line);
     if (f.size() <= col) {
       t.problems.push_back("short record: " + line.substr(0, 80));
       continue;
