@@ -7,6 +7,18 @@
 #include "server/services.h"
 
 namespace vigil::server {
+namespace {
+
+// A store error about the caller: an unknown worker is named as the
+// request's worker_id field (NOT_FOUND tells a worker to register again).
+grpc::Status WorkerError(const Status& s) {
+  if (s.code() == Status::Code::kNotFound) {
+    return grpc::Status(grpc::StatusCode::NOT_FOUND, "worker_id: " + s.message());
+  }
+  return ToGrpc(s);
+}
+
+}  // namespace
 
 grpc::Status WorkerServiceImpl::RegisterWorker(grpc::ServerContext* ctx, const v1::RegisterWorkerRequest* req,
                                                v1::RegisterWorkerResponse* resp) {
@@ -34,7 +46,7 @@ grpc::Status WorkerServiceImpl::ClaimTrials(grpc::ServerContext* ctx, const v1::
     return grpc::Status(grpc::StatusCode::INVALID_ARGUMENT, "max_trials: must be between 1 and 10000");
   }
   const std::int64_t now = ServerState::NowMs();
-  if (Status t = s_.store().TouchWorker(req->worker_id(), now); !t.ok()) return ToGrpc(t);
+  if (Status t = s_.store().TouchWorker(req->worker_id(), now); !t.ok()) return WorkerError(t);
   auto leases = s_.store().Claim(req->worker_id(), req->max_trials(), s_.options().lease_ms, now,
                                    s_.options().max_attempts);
   if (!leases.ok()) return ToGrpc(leases.status());
@@ -61,7 +73,7 @@ grpc::Status WorkerServiceImpl::Heartbeat(grpc::ServerContext* ctx, const v1::He
                                           v1::HeartbeatResponse* resp) {
   if (grpc::Status a = s_.Admit(ctx); !a.ok()) return a;
   const std::int64_t now = ServerState::NowMs();
-  if (Status t = s_.store().TouchWorker(req->worker_id(), now); !t.ok()) return ToGrpc(t);
+  if (Status t = s_.store().TouchWorker(req->worker_id(), now); !t.ok()) return WorkerError(t);
   std::vector<Lease> held;
   for (const v1::TrialRef& r : req->held()) held.push_back({r.sweep_id(), r.index(), r.attempt()});
   auto lost = s_.store().Heartbeat(req->worker_id(), held, s_.options().lease_ms, now);
@@ -105,7 +117,7 @@ grpc::Status WorkerServiceImpl::ReportResults(grpc::ServerContext* ctx, const v1
   }
   if (!outcomes.empty()) {
     auto statuses = s_.store().Report(req->worker_id(), outcomes, now);
-    if (!statuses.ok()) return ToGrpc(statuses.status());
+    if (!statuses.ok()) return WorkerError(statuses.status());
     int stored = 0, duplicates = 0;
     for (std::size_t i = 0; i < statuses->size(); ++i) {
       switch (statuses.value()[i]) {
@@ -147,7 +159,7 @@ grpc::Status WorkerServiceImpl::ReleaseTrials(grpc::ServerContext* ctx, const v1
   if (grpc::Status a = s_.Admit(ctx); !a.ok()) return a;
   std::vector<Lease> leases;
   for (const v1::TrialRef& r : req->trials()) leases.push_back({r.sweep_id(), r.index(), r.attempt()});
-  return ToGrpc(s_.store().Release(req->worker_id(), leases));
+  return WorkerError(s_.store().Release(req->worker_id(), leases));
 }
 
 grpc::Status WorkerServiceImpl::SendTelemetry(grpc::ServerContext* ctx, grpc::ServerReader<v1::TelemetryFrame>* in,
