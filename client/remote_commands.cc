@@ -56,6 +56,12 @@ struct Remote {
     token = t.value();
     return grpc::CreateChannel(addr, creds.value());
   }
+  // A stub of Service on Channel(); null under the same conditions.
+  template <typename Service>
+  std::unique_ptr<typename Service::Stub> Stub(int& exit_code) {
+    auto channel = Channel(exit_code);
+    return channel ? Service::NewStub(channel) : nullptr;
+  }
   std::unique_ptr<grpc::ClientContext> Ctx(int seconds = 30) const {
     auto c = std::make_unique<grpc::ClientContext>();
     if (seconds > 0) c->set_deadline(std::chrono::system_clock::now() + std::chrono::seconds(seconds));
@@ -163,9 +169,8 @@ void RegisterRemoteCommands(CLI::App& app, int& exit_code) {
         req.set_spec_json(ss.str());
       }
       req.set_record_telemetry(o->record);
-      auto channel = o->r.Channel(exit_code);
-      if (!channel) return;
-      auto stub = v1::SweepService::NewStub(channel);
+      auto stub = o->r.Stub<v1::SweepService>(exit_code);
+      if (!stub) return;
       v1::CreateSweepResponse resp;
       auto ctx = o->r.Ctx(120);
       grpc::Status st = stub->CreateSweep(ctx.get(), req, &resp);
@@ -188,9 +193,8 @@ void RegisterRemoteCommands(CLI::App& app, int& exit_code) {
     r->Add(*c);
     c->add_option("--format", *format, "table or json")->check(CLI::IsMember({"table", "json"}));
     c->final_callback([r, format, &exit_code] {
-      auto channel = r->Channel(exit_code);
-      if (!channel) return;
-      auto stub = v1::SweepService::NewStub(channel);
+      auto stub = r->Stub<v1::SweepService>(exit_code);
+      if (!stub) return;
       nlohmann::json all = nlohmann::json::array();
       v1::ListSweepsRequest req;
       req.set_page_size(1000);
@@ -234,9 +238,8 @@ void RegisterRemoteCommands(CLI::App& app, int& exit_code) {
     c->final_callback([o, &exit_code] {
       std::int64_t id = 0;
       if ((exit_code = ParseId(o->id, id)) != kExitOk) return;
-      auto channel = o->r.Channel(exit_code);
-      if (!channel) return;
-      auto stub = v1::SweepService::NewStub(channel);
+      auto stub = o->r.Stub<v1::SweepService>(exit_code);
+      if (!stub) return;
       v1::GetSweepRequest req;
       req.set_id(id);
       v1::GetSweepResponse resp;
@@ -272,9 +275,8 @@ void RegisterRemoteCommands(CLI::App& app, int& exit_code) {
     c->final_callback([o, &exit_code] {
       std::int64_t id = 0;
       if ((exit_code = ParseId(o->id, id)) != kExitOk) return;
-      auto channel = o->r.Channel(exit_code);
-      if (!channel) return;
-      auto stub = v1::SweepService::NewStub(channel);
+      auto stub = o->r.Stub<v1::SweepService>(exit_code);
+      if (!stub) return;
       exit_code = Watch(*stub, o->r, id);
     });
   }
@@ -302,9 +304,8 @@ void RegisterRemoteCommands(CLI::App& app, int& exit_code) {
             "--format csv: export the trials (vigil export) and run vigil analyze --format csv"));
         return;
       }
-      auto channel = o->r.Channel(exit_code);
-      if (!channel) return;
-      auto stub = v1::SweepService::NewStub(channel);
+      auto stub = o->r.Stub<v1::SweepService>(exit_code);
+      if (!stub) return;
       v1::GetSweepResultsRequest req;
       req.set_id(id);
       req.set_bootstrap(o->bootstrap);
@@ -339,9 +340,8 @@ void RegisterRemoteCommands(CLI::App& app, int& exit_code) {
     c->final_callback([o, &exit_code] {
       std::int64_t id = 0;
       if ((exit_code = ParseId(o->id, id)) != kExitOk) return;
-      auto channel = o->r.Channel(exit_code);
-      if (!channel) return;
-      auto stub = v1::SweepService::NewStub(channel);
+      auto stub = o->r.Stub<v1::SweepService>(exit_code);
+      if (!stub) return;
       // The server's header (it wrote the rows), and an unknown id refused
       // before any file is made.
       v1::GetSweepRequest get;
@@ -396,9 +396,8 @@ void RegisterRemoteCommands(CLI::App& app, int& exit_code) {
     c->final_callback([o, &exit_code] {
       std::int64_t id = 0;
       if ((exit_code = ParseId(o->id, id)) != kExitOk) return;
-      auto channel = o->r.Channel(exit_code);
-      if (!channel) return;
-      auto stub = v1::SweepService::NewStub(channel);
+      auto stub = o->r.Stub<v1::SweepService>(exit_code);
+      if (!stub) return;
       v1::CancelSweepRequest req;
       req.set_id(id);
       v1::CancelSweepResponse resp;
@@ -431,9 +430,8 @@ void RegisterRemoteCommands(CLI::App& app, int& exit_code) {
     c->final_callback([o, &exit_code] {
       std::int64_t id = 0;
       if ((exit_code = ParseId(o->id, id)) != kExitOk) return;
-      auto channel = o->r.Channel(exit_code);
-      if (!channel) return;
-      auto stub = v1::TrialService::NewStub(channel);
+      auto stub = o->r.Stub<v1::TrialService>(exit_code);
+      if (!stub) return;
       if (o->follow) {
         auto ctx = o->r.Ctx(0);
         v1::WatchTrialRequest req;
@@ -498,9 +496,8 @@ void RegisterRemoteCommands(CLI::App& app, int& exit_code) {
         exit_code = RunLocalMaps(o->path, o->format);
         return;
       }
-      auto channel = o->r.Channel(exit_code);
-      if (!channel) return;
-      auto stub = v1::MapService::NewStub(channel);
+      auto stub = o->r.Stub<v1::MapService>(exit_code);
+      if (!stub) return;
       v1::ListMapsRequest req;
       v1::ListMapsResponse resp;
       auto ctx = o->r.Ctx();

@@ -5,11 +5,17 @@
 // jq and pandas read them as they are.
 #pragma once
 
+#include <grpcpp/grpcpp.h>
+
 #include <nlohmann/json.hpp>
 
 #include "vigil/v1/vigil.pb.h"
 
 namespace vigil {
+
+// "INVALID_ARGUMENT", ...: the gRPC code's canonical name ("UNKNOWN" for a
+// value outside the 17 codes), as REST errors, /metrics and logs show it.
+const char* StatusCodeName(grpc::StatusCode code);
 
 // "queued", "running", "done", "cancelled", "failed" ("unknown" otherwise).
 const char* SweepStateName(v1::SweepState s);

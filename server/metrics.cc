@@ -2,13 +2,11 @@
 
 #include <cstdio>
 
+#include "proto/api_json.h"
+
 namespace vigil::server {
 namespace {
 
-const char* const kCodeNames[Metrics::kCodes] = {
-    "OK",        "CANCELLED",         "UNKNOWN",        "INVALID_ARGUMENT", "DEADLINE_EXCEEDED", "NOT_FOUND",
-    "ALREADY_EXISTS", "PERMISSION_DENIED", "RESOURCE_EXHAUSTED", "FAILED_PRECONDITION", "ABORTED",
-    "OUT_OF_RANGE", "UNIMPLEMENTED", "INTERNAL", "UNAVAILABLE", "DATA_LOSS", "UNAUTHENTICATED"};
 const char* const kApiNames[2] = {"grpc", "rest"};
 
 int CodeIndex(grpc::StatusCode code) {
@@ -136,7 +134,8 @@ std::string Metrics::Render(const ExperimentStore::Totals& t, const StoreStats& 
   for (int a = 0; a < 2; ++a) {
     for (int c = 0; c < kCodes; ++c) {
       const std::int64_t n = calls_[a][c].load();
-      if (n > 0) put("vigil_requests_total{api=\"%s\",code=\"%s\"} %lld\n", kApiNames[a], kCodeNames[c],
+      if (n > 0) put("vigil_requests_total{api=\"%s\",code=\"%s\"} %lld\n", kApiNames[a],
+                     StatusCodeName(static_cast<grpc::StatusCode>(c)),
                      static_cast<long long>(n));
     }
   }

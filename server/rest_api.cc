@@ -19,27 +19,6 @@ using Json = nlohmann::json;
 
 constexpr const char* kJson = "application/json";
 
-const char* CodeName(grpc::StatusCode c) {
-  static const char* const names[] = {"OK",
-                                      "CANCELLED",
-                                      "UNKNOWN",
-                                      "INVALID_ARGUMENT",
-                                      "DEADLINE_EXCEEDED",
-                                      "NOT_FOUND",
-                                      "ALREADY_EXISTS",
-                                      "PERMISSION_DENIED",
-                                      "RESOURCE_EXHAUSTED",
-                                      "FAILED_PRECONDITION",
-                                      "ABORTED",
-                                      "OUT_OF_RANGE",
-                                      "UNIMPLEMENTED",
-                                      "INTERNAL",
-                                      "UNAVAILABLE",
-                                      "DATA_LOSS",
-                                      "UNAUTHENTICATED"};
-  const int i = static_cast<int>(c);
-  return i >= 0 && i <= 16 ? names[i] : "UNKNOWN";
-}
 
 // The gRPC code a finished HTTP response stands for (for the metrics).
 grpc::StatusCode CodeOfHttp(int status) {
@@ -67,7 +46,7 @@ std::string Dump(const Json& j) { return j.dump(-1, ' ', false, Json::error_hand
 
 void SendError(Response& res, grpc::StatusCode code, const std::string& message, int http = 0) {
   res.status = http ? http : HttpStatusOf(code);
-  Json e = {{"code", CodeName(code)}, {"http", res.status}, {"message", message}};
+  Json e = {{"code", StatusCodeName(code)}, {"http", res.status}, {"message", message}};
   if (const std::string f = FieldOf(message); !f.empty()) e["field"] = f;
   res.set_content(Dump(Json{{"error", e}}), kJson);
 }
@@ -147,7 +126,7 @@ void StreamEvents(Response& res,
                                      auto send = [&](const std::string& e) { return sink.write(e.data(), e.size()); };
                                      const grpc::Status st = follow(send);
                                      if (!st.ok()) {
-                                       send(Event("error", {{"code", CodeName(st.error_code())},
+                                       send(Event("error", {{"code", StatusCodeName(st.error_code())},
                                                             {"message", st.error_message()}}));
                                      }
                                      sink.done();

@@ -45,6 +45,7 @@
 
 #include "core/trial.h"
 #include "core/trial_table.h"
+#include "proto/api_json.h"
 #include "proto/rpc_credentials.h"
 #include "worker/telemetry_stream.h"
 
@@ -67,13 +68,7 @@ bool Retryable(const grpc::Status& s) {
 }
 
 std::string Describe(const grpc::Status& s) {
-  static const char* const kNames[] = {
-      "OK",        "CANCELLED",      "UNKNOWN",           "INVALID_ARGUMENT",   "DEADLINE_EXCEEDED",
-      "NOT_FOUND", "ALREADY_EXISTS", "PERMISSION_DENIED", "RESOURCE_EXHAUSTED", "FAILED_PRECONDITION",
-      "ABORTED",   "OUT_OF_RANGE",   "UNIMPLEMENTED",     "INTERNAL",           "UNAVAILABLE",
-      "DATA_LOSS", "UNAUTHENTICATED"};
-  const int code = static_cast<int>(s.error_code());
-  std::string name = code >= 0 && code <= 16 ? kNames[code] : std::to_string(code);
+  const std::string name = StatusCodeName(s.error_code());
   return s.error_message().empty() ? name : name + ": " + s.error_message();
 }
 
