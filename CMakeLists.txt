@@ -70,3 +70,9 @@ if(VIGIL_BUILD_BENCH)
   find_package(benchmark REQUIRED CONFIG)
   add_subdirectory(bench)
 endif()
+
+# `cmake --install build --prefix DIR`: the three programs in bin/, the page
+# in share/vigil/web (where vigild finds it by default).
+include(GNUInstallDirs)
+install(TARGETS vigild vigil-worker vigil RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+install(DIRECTORY web/ DESTINATION ${CMAKE_INSTALL_DATADIR}/vigil/web)

@@ -2,22 +2,18 @@
 //
 // Free cells are coloured by RSSI on a fixed dBm scale [lo, hi] (values
 // outside are clamped), so pictures of different sources compare directly;
-// occupied cells are black and the source cell is marked white. PNG goes
-// through libpng; PGM is written by hand (it is a header and bytes).
+// occupied cells are black and the source cell is marked white. PNG is
+// core/raster.h's picture; PGM is written by hand (it is a header and bytes).
 #pragma once
 
 #include <string>
 
 #include "core/occupancy_grid.h"
+#include "core/raster.h"
 #include "core/signal_map.h"
 #include "core/status.h"
 
 namespace vigil {
-
-struct HeatmapScale {
-  double lo_dbm = -90.0;  // the default sensing floor
-  double hi_dbm = -20.0;  // the default found threshold
-};
 
 // Writes `path` as PNG or PGM, by its extension (.png / .pgm).
 Status WriteHeatmap(const SignalMap& map, const OccupancyGrid& grid, const HeatmapScale& scale,

@@ -20,6 +20,7 @@ add_library(vigil_core
   analysis.cc
   analysis_report.cc
   trial_world.cc
+  raster.cc
   trial.cc
   patrol_registry.cc
   patrol_sebs.cc
@@ -30,7 +31,7 @@ add_library(vigil_core
 )
 target_include_directories(vigil_core PUBLIC ${CMAKE_SOURCE_DIR})
 find_package(Boost 1.74 REQUIRED CONFIG COMPONENTS headers)  # Boost.Math's distributions
-target_link_libraries(vigil_core PRIVATE yaml-cpp Boost::headers PUBLIC nlohmann_json::nlohmann_json Threads::Threads)
+target_link_libraries(vigil_core PRIVATE yaml-cpp Boost::headers PNG::PNG PUBLIC nlohmann_json::nlohmann_json Threads::Threads)
 
 # vigil_catalog: finds maps on the search path and reads their files.
 add_library(vigil_catalog map_catalog.cc)
@@ -58,8 +59,9 @@ if(VIGIL_BUILD_TESTS)
     stats_test.cc
     sweep_spec_test.cc
     trial_table_test.cc
+    raster_test.cc
     analysis_test.cc
   )
-  target_link_libraries(core_tests PRIVATE vigil_core nlohmann_json::nlohmann_json GTest::gtest_main)
+  target_link_libraries(core_tests PRIVATE vigil_core PNG::PNG nlohmann_json::nlohmann_json GTest::gtest_main)
   gtest_discover_tests(core_tests DISCOVERY_TIMEOUT 60)
 endif()

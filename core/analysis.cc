@@ -327,4 +327,47 @@ AnalysisReport Analyze(std::span<const TrialRow> rows, const AnalysisOptions& op
   return rep;
 }
 
+std::vector<ConfigurationPoint> ConfigurationPoints(std::span<const TrialRow> rows) {
+  std::map<std::pair<std::string, int>, GroupRange> ranges;
+  for (const TrialRow& r : rows) {
+    auto [it, fresh] = ranges.try_emplace({r.map, r.n});
+    GroupRange& g = it->second;
+    if (fresh) g = {r.map, r.n, 0, r.idleness, r.idleness, r.ttf, r.ttf};
+    g.idleness_min = std::min(g.idleness_min, r.idleness);
+    g.idleness_max = std::max(g.idleness_max, r.idleness);
+    g.ttf_min = std::min(g.ttf_min, r.ttf);
+    g.ttf_max = std::max(g.ttf_max, r.ttf);
+  }
+  // The key orders as the result is sorted: PM true first (hence !pm).
+  using Key = std::tuple<bool, std::string, std::string, int, int, double, std::string, std::string>;
+  struct Values {
+    std::vector<double> idle, ttf;
+  };
+  std::map<Key, Values> configs;
+  for (const TrialRow& r : rows) {
+    const GroupRange& g = ranges.at({r.map, r.n});
+    Values& v = configs[{!r.pm, r.algorithm, r.map, r.n, r.k, RangeKey(r.comm_range), r.comm_range, r.source}];
+    v.idle.push_back(MinMaxNormalise(r.idleness, g.idleness_min, g.idleness_max));
+    v.ttf.push_back(MinMaxNormalise(r.ttf, g.ttf_min, g.ttf_max));
+  }
+  std::vector<ConfigurationPoint> out;
+  out.reserve(configs.size());
+  for (auto& [key, v] : configs) {
+    ConfigurationPoint p;
+    p.pm = !std::get<0>(key);
+    p.algorithm = std::get<1>(key);
+    p.map = std::get<2>(key);
+    p.n = std::get<3>(key);
+    p.k = std::get<4>(key);
+    p.comm_range = std::get<6>(key);
+    p.source = std::get<7>(key);
+    p.distribution = DistributionOf(p.k, p.n);
+    p.trials = static_cast<int>(v.idle.size());
+    p.median_idleness = MedianInPlace(v.idle);
+    p.median_ttf = MedianInPlace(v.ttf);
+    out.push_back(std::move(p));
+  }
+  return out;
+}
+
 }  // namespace vigil

@@ -99,6 +99,23 @@ struct AnalysisReport {
 
 AnalysisReport Analyze(std::span<const TrialRow> rows, const AnalysisOptions& options = {});
 
+// Every configuration — all parameters but the repeat — with the medians of
+// its trials' idleness and TTF, normalised as step 1 normalises them (within
+// the configuration's (map, N) over all `rows`). For plots of every
+// configuration beside the distribution medians. Sorted by (pm true first,
+// algorithm, map, n, k, comm_range, source).
+struct ConfigurationPoint {
+  bool pm = false;
+  std::string algorithm;
+  Distribution distribution = Distribution::kAllPatrol;
+  std::string map;
+  int n = 0, k = 0;
+  std::string comm_range, source;
+  int trials = 0;
+  double median_idleness = 0, median_ttf = 0;  // normalised
+};
+std::vector<ConfigurationPoint> ConfigurationPoints(std::span<const TrialRow> rows);
+
 // Step 4 on its own, for any points: flags of the non-dominated points (a
 // duplicate of a front point is on the front too) and the index of the knee
 // (the lowest index among equally near points); -1 for no points.

@@ -748,5 +748,42 @@ TEST(AnalysisReportTest, CsvRowsHaveTheHeaderFieldCount) {
   EXPECT_EQ(sections, (std::map<std::string, int>{{"pareto", 7}, {"mann_whitney", 10}, {"success", 10}, {"fisher", 8}}));
 }
 
+TEST(ConfigurationPointsTest, MediansOfRepeatsNormalisedWithinTheGroup) {
+  // Two configurations of one (map, N) differing only in k, three repeats
+  // each, and one of another group that must not change their range.
+  std::vector<TrialRow> rows;
+  for (double v : {10.0, 30.0, 20.0}) rows.push_back(Row("m", 4, 1, "pso", true, v, v * 2));
+  for (double v : {50.0, 40.0, 60.0}) rows.push_back(Row("m", 4, 3, "pso", true, v, v * 2));
+  rows.push_back(Row("other", 6, 3, "pso", false, 1000, 1000));
+  for (int i = 0; i < 3; ++i) rows[i].repeat = rows[i + 3].repeat = i;
+
+  const std::vector<ConfigurationPoint> c = ConfigurationPoints(rows);
+  ASSERT_EQ(c.size(), 3u);
+  // PM true first; then by map, n, k.
+  EXPECT_TRUE(c[0].pm);
+  EXPECT_EQ(c[0].k, 1);
+  EXPECT_EQ(c[1].k, 3);
+  EXPECT_FALSE(c[2].pm);
+  EXPECT_EQ(c[0].trials, 3);
+  EXPECT_EQ(c[0].distribution, D::kPatrolSkew);
+  EXPECT_EQ(c[1].distribution, D::kSearchSkew);
+  // Group "m"/4 spans idleness 10..60: medians 20 and 50 normalise to 0.2, 0.8.
+  EXPECT_DOUBLE_EQ(c[0].median_idleness, 0.2);
+  EXPECT_DOUBLE_EQ(c[1].median_idleness, 0.8);
+  EXPECT_DOUBLE_EQ(c[0].median_ttf, 0.2);
+  // A group of one trial normalises to 0.
+  EXPECT_DOUBLE_EQ(c[2].median_idleness, 0.0);
+}
+
+TEST(ConfigurationPointsTest, CommRangesOrderNumericallyWithGlobalLast) {
+  std::vector<TrialRow> rows;
+  for (const char* r : {"global", "8", "1.5"}) rows.push_back(Row("m", 4, 2, "pso", true, 1, 1, false, r));
+  const std::vector<ConfigurationPoint> c = ConfigurationPoints(rows);
+  ASSERT_EQ(c.size(), 3u);
+  EXPECT_EQ(c[0].comm_range, "1.5");
+  EXPECT_EQ(c[1].comm_range, "8");
+  EXPECT_EQ(c[2].comm_range, "global");
+}
+
 }  // namespace
 }  // namespace vigil

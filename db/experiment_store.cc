@@ -257,6 +257,8 @@ struct ExperimentStore::Rep {
   Result<std::vector<TrialRow>> Results(std::int64_t sweep_id);
   Result<std::vector<std::pair<std::int64_t, std::string>>> CsvChunk(std::int64_t sweep_id, std::int64_t after);
   Result<TrialState> GetTrial(std::int64_t sweep_id, std::int64_t index);
+  Result<std::vector<TrialSummary>> ListTrials(std::int64_t sweep_id);
+  Result<std::vector<WorkerRecord>> ListWorkers(int limit);
   Result<StoreSettings> Settings();
   Result<Totals> CountTotals(std::int64_t since_ms);
 };
@@ -723,6 +725,57 @@ Result<TrialState> ExperimentStore::Rep::GetTrial(std::int64_t sweep_id, std::in
   return t;
 }
 
+Result<std::vector<TrialSummary>> ExperimentStore::Rep::ListTrials(std::int64_t sweep_id) {
+  RETURN_IF_ERROR(SweepStateOf(sweep_id).status());
+  ASSIGN_OR_RETURN(Stmt st, Prepare("SELECT idx, state, worker_id, attempts, idleness, ttf, found FROM trials "
+                                    "WHERE sweep_id = ? ORDER BY idx"));
+  st.Bind(sweep_id);
+  std::vector<TrialSummary> out;
+  for (;;) {
+    ASSIGN_OR_RETURN(bool row, st.Step());
+    if (!row) break;
+    TrialSummary t;
+    t.index = st.Int(0);
+    std::optional<TrialPhase> phase = ParseTrialPhase(st.Text(1));
+    if (!phase) return Status::IoError(path + ": trial has unknown state '" + st.Text(1) + "'");
+    t.state = *phase;
+    t.worker_id = st.IsNull(2) ? 0 : st.Int(2);
+    t.attempts = static_cast<int>(st.Int(3));
+    t.done = t.state == TrialPhase::kDone;
+    if (t.done) {
+      t.idleness = st.Real(4);
+      t.ttf = st.Real(5);
+      t.found = st.Int(6) != 0;
+    }
+    out.push_back(t);
+  }
+  return out;
+}
+
+Result<std::vector<WorkerRecord>> ExperimentStore::Rep::ListWorkers(int limit) {
+  // The count reads the partial index of leased trials only.
+  ASSIGN_OR_RETURN(Stmt st, Prepare("SELECT w.id, w.name, w.host, w.threads, w.registered_ms, w.last_seen_ms, "
+                                    "  (SELECT count(*) FROM trials t WHERE t.state = 'leased' "
+                                    "     AND t.worker_id = w.id) "
+                                    "FROM workers w ORDER BY w.last_seen_ms DESC, w.id DESC LIMIT ?"));
+  st.Bind(static_cast<std::int64_t>(limit));
+  std::vector<WorkerRecord> out;
+  for (;;) {
+    ASSIGN_OR_RETURN(bool row, st.Step());
+    if (!row) break;
+    WorkerRecord w;
+    w.id = st.Int(0);
+    w.name = st.Text(1);
+    w.host = st.Text(2);
+    w.threads = static_cast<int>(st.Int(3));
+    w.registered_ms = st.Int(4);
+    w.last_seen_ms = st.Int(5);
+    w.leased = st.Int(6);
+    out.push_back(std::move(w));
+  }
+  return out;
+}
+
 Result<ExperimentStore::Totals> ExperimentStore::Rep::CountTotals(std::int64_t since_ms) {
   Totals t;
   {
@@ -1029,6 +1082,20 @@ Result<TrialState> ExperimentStore::GetTrial(std::int64_t sweep_id, std::int64_t
   std::lock_guard<std::mutex> lock(rep_->mu);
   Result<TrialState> r = rep_->GetTrial(sweep_id, index);
   if (!r.ok()) return r.status().WithPrefix("get trial: ");
+  return r;
+}
+
+Result<std::vector<TrialSummary>> ExperimentStore::ListTrials(std::int64_t sweep_id) {
+  std::lock_guard<std::mutex> lock(rep_->mu);
+  Result<std::vector<TrialSummary>> r = rep_->ListTrials(sweep_id);
+  if (!r.ok()) return r.status().WithPrefix("list trials: ");
+  return r;
+}
+
+Result<std::vector<WorkerRecord>> ExperimentStore::ListWorkers(int limit) {
+  std::lock_guard<std::mutex> lock(rep_->mu);
+  Result<std::vector<WorkerRecord>> r = rep_->ListWorkers(limit);
+  if (!r.ok()) return r.status().WithPrefix("list workers: ");
   return r;
 }
 

@@ -86,6 +86,26 @@ struct TrialState {
   std::string csv_line;               // done only
 };
 
+// A trial's state and outcome, as the trial table shows it.
+struct TrialSummary {
+  std::int64_t index = 0;
+  TrialPhase state = TrialPhase::kQueued;
+  std::int64_t worker_id = 0;  // the holder or finisher; 0 for none
+  int attempts = 0;
+  bool done = false;           // the outcome fields hold the result
+  double idleness = 0, ttf = 0;
+  bool found = false;
+};
+
+// A registered worker and the trials it holds now.
+struct WorkerRecord {
+  std::int64_t id = 0;
+  std::string name, host;
+  int threads = 0;
+  std::int64_t registered_ms = 0, last_seen_ms = 0;
+  std::int64_t leased = 0;
+};
+
 // Counters since Open.
 struct StoreStats {
   std::int64_t expired_leases = 0;     // leases returned to the queue by Claim
@@ -179,6 +199,10 @@ class ExperimentStore {
   // during the export may or may not be included.
   Status ForEachCsvLine(std::int64_t sweep_id, const std::function<bool(const std::string& line)>& line);
   Result<TrialState> GetTrial(std::int64_t sweep_id, std::int64_t index);
+  // Every trial of the sweep in index order: state, holder and outcome.
+  Result<std::vector<TrialSummary>> ListTrials(std::int64_t sweep_id);
+  // The `limit` most recently heard workers, most recent first.
+  Result<std::vector<WorkerRecord>> ListWorkers(int limit);
 
   StoreStats Stats();
   Result<StoreSettings> Settings();

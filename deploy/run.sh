@@ -53,6 +53,7 @@ for w in 1 2; do
   pids+=($!)
 done
 echo "vigild on $listen, REST on http://$http_listen/api/v1 (database var/vigil.db, token in var/token), 2 workers; logs in var/run/"
+echo "Dashboard: http://$http_listen/  (paste the token from var/token when it asks)"
 
 export VIGIL_SERVER="$listen"
 id=$(build/client/vigil submit --preset demo --watch | tail -n 1)
@@ -68,5 +69,6 @@ echo "vigild keeps serving on $listen with 2 workers. Submit more with"
 echo "  VIGIL_SERVER=$listen VIGIL_TOKEN_FILE=var/token build/client/vigil submit SPEC.json --watch"
 echo "or over REST:"
 echo "  curl -H \"Authorization: Bearer \$(cat var/token)\" http://$http_listen/api/v1/sweeps"
+echo "or in a browser: http://$http_listen/ (token: var/token)."
 echo "Stop everything with Ctrl-C."
 wait

@@ -1,14 +1,33 @@
 # vigild: the server. Depends on core/, db/ and the generated API, never the
-# reverse.
-add_executable(vigild
-  vigild_main.cc
+# reverse. Everything but main() is the library vigil_server, so that its
+# unit tests link the same code.
+add_library(vigil_server STATIC
   server_state.cc
   sweep_service.cc
   worker_service.cc
   trial_service.cc
+  trial_replay.cc
+  trial_table_view.cc
+  worker_activity.cc
   map_service.cc
   metrics.cc
+  rest_util.cc
   rest_api.cc
+  rest_sweeps.cc
+  rest_trials.cc
+  rest_maps.cc
+  rest_workers.cc
 )
-target_link_libraries(vigild PRIVATE vigil_db vigil_catalog vigil_proto vigil_rpc PkgConfig::HTTPLIB gRPC::grpc++_reflection
-  spdlog::spdlog CLI11::CLI11 nlohmann_json::nlohmann_json)
+target_link_libraries(vigil_server PUBLIC vigil_db vigil_catalog vigil_proto vigil_rpc PkgConfig::HTTPLIB
+  spdlog::spdlog nlohmann_json::nlohmann_json)
+
+add_executable(vigild vigild_main.cc)
+target_link_libraries(vigild PRIVATE vigil_server gRPC::grpc++_reflection CLI11::CLI11)
+# A build serves the source tree's web/ (an install, share/vigil/web).
+target_compile_definitions(vigild PRIVATE VIGIL_SOURCE_WEB_DIR="${CMAKE_SOURCE_DIR}/web")
+
+if(VIGIL_BUILD_TESTS)
+  add_executable(server_tests rest_util_test.cc trial_table_view_test.cc worker_activity_test.cc)
+  target_link_libraries(server_tests PRIVATE vigil_server GTest::gtest_main)
+  gtest_discover_tests(server_tests DISCOVERY_TIMEOUT 60)
+endif()

@@ -8,7 +8,10 @@
 //   {"error": {"code": "INVALID_ARGUMENT", "http": 400,
 //              "message": "/maps/0/map: unknown map 'x'", "field": "/maps/0/map"}}
 // Live streams (a sweep's progress, a trial's telemetry) are Server-Sent
-// Events over the same loops as the gRPC streams.
+// Events over the same loops as the gRPC streams. The routes live in one
+// table per resource (server/rest_routes.h); this class owns the HTTP
+// server: its limits, the token check, the error shape, and the page's
+// static files (--web-root), which need no token.
 //
 // Each connection holds one thread of a fixed pool while it is open (that
 // is cpp-httplib's model), so the pool is sized for many pollers and live
@@ -30,7 +33,8 @@ namespace vigil::server {
 
 class RestApi {
  public:
-  RestApi(ServerState& state, SweepServiceImpl& sweeps, TrialServiceImpl& trials, MapServiceImpl& maps);
+  RestApi(ServerState& state, SweepServiceImpl& sweeps, TrialServiceImpl& trials, WorkerServiceImpl& workers,
+          MapServiceImpl& maps);
   ~RestApi();  // Stop()s
   RestApi(const RestApi&) = delete;
   RestApi& operator=(const RestApi&) = delete;
@@ -46,15 +50,10 @@ class RestApi {
   ServerState& s_;
   SweepServiceImpl& sweeps_;
   TrialServiceImpl& trials_;
+  WorkerServiceImpl& workers_;
   MapServiceImpl& maps_;
   std::unique_ptr<httplib::Server> http_;
   std::thread thread_;
 };
-
-// The HTTP status for a gRPC status code (INVALID_ARGUMENT -> 400, ...).
-int HttpStatusOf(grpc::StatusCode code);
-// The field an error message names: the text before its first ": " when
-// that is one word (a JSON path like "/maps/0/map", or "preset"); else "".
-std::string FieldOf(const std::string& message);
 
 }  // namespace vigil::server

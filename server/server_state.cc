@@ -121,7 +121,19 @@ bool TelemetryHub::Watched(Key key) const {
 ServerState::ServerState(ServerOptions options, std::unique_ptr<ExperimentStore> store)
     : options_(std::move(options)),
       store_(std::move(store)),
-      catalog_(MapCatalog::StandardSearchPath(options_.map_dirs)) {}
+      catalog_(MapCatalog::StandardSearchPath(options_.map_dirs)),
+      worlds_([this](const std::string& name) { return Map(name); }) {}
+
+Result<std::shared_ptr<const MapBundle>> ServerState::Map(const std::string& name) {
+  {
+    std::lock_guard lock(maps_mu_);
+    if (auto it = maps_.find(name); it != maps_.end()) return it->second;
+  }
+  auto b = catalog_.Load(name);  // outside the lock: a big map takes a while
+  if (!b.ok()) return b.status();
+  std::lock_guard lock(maps_mu_);
+  return maps_.try_emplace(name, b.value()).first->second;
+}
 
 Result<SweepSpec> ServerState::ValidateSpec(const std::string& spec_json) const {
   MapSourcesLookup lookup = [this](const std::string& map) -> std::optional<std::vector<std::string>> {

@@ -11,6 +11,7 @@
 #include <map>
 #include <memory>
 #include <mutex>
+#include <semaphore>
 #include <set>
 #include <tuple>
 #include <string>
@@ -20,8 +21,11 @@
 #include "core/map_catalog.h"
 #include "core/status.h"
 #include "core/sweep_spec.h"
+#include "core/world_cache.h"
 #include "db/experiment_store.h"
 #include "server/metrics.h"
+#include "server/trial_table_view.h"
+#include "server/worker_activity.h"
 #include "vigil/v1/vigil.pb.h"
 
 namespace vigil::server {
@@ -39,6 +43,7 @@ struct ServerOptions {
   std::string tls_cert, tls_key;          // PEM files; both or neither
   std::string http_listen = "127.0.0.1:8080";  // REST/JSON API; "" : off
   std::int64_t max_request_bytes = 4 << 20;    // a gRPC message or REST body
+  std::string web_root;                        // the page's files; "" : no page
 };
 
 // Frames of one watched trial, from SendTelemetry to WatchTrial.
@@ -71,6 +76,31 @@ class ServerState {
   const MapCatalog& catalog() const { return catalog_; }
   TelemetryHub& hub() { return hub_; }
   Metrics& metrics() { return metrics_; }
+  TrialTableCache& tables() { return tables_; }
+  WorkerActivity& activity() { return activity_; }
+
+  // A map by name from the catalog, loaded once (failures are not kept, so
+  // a map fixed on disk loads at the next call).
+  Result<std::shared_ptr<const MapBundle>> Map(const std::string& name);
+  // Worlds (map + source + signal model) for replays, built once each.
+  WorldCache& worlds() { return worlds_; }
+
+  // Replays run at once at most; a ReplaySlot holds one while it lives.
+  static constexpr int kReplaySlots = 2;
+  class ReplaySlot {
+   public:
+    explicit ReplaySlot(ServerState& s) : s_(s), held_(s.replay_slots_.try_acquire()) {}
+    ~ReplaySlot() {
+      if (held_) s_.replay_slots_.release();
+    }
+    ReplaySlot(const ReplaySlot&) = delete;
+    ReplaySlot& operator=(const ReplaySlot&) = delete;
+    bool held() const { return held_; }
+
+   private:
+    ServerState& s_;
+    bool held_;
+  };
 
   // OK when the call may proceed: no token is configured, or the call's
   // metadata carries it. A null context is an in-process caller that has
@@ -104,6 +134,12 @@ class ServerState {
   MapCatalog catalog_;
   TelemetryHub hub_;
   Metrics metrics_;
+  TrialTableCache tables_;
+  WorkerActivity activity_;
+  std::mutex maps_mu_;
+  std::map<std::string, std::shared_ptr<const MapBundle>> maps_;
+  WorldCache worlds_;
+  std::counting_semaphore<kReplaySlots> replay_slots_{kReplaySlots};
   std::mutex mu_;
   std::map<std::int64_t, std::shared_ptr<const SweepPlan>> plans_;
   struct CachedReport {

@@ -41,6 +41,7 @@ class WorkerServiceImpl final : public v1::WorkerService::Service {
                              v1::ReleaseTrialsResponse*) override;
   grpc::Status SendTelemetry(grpc::ServerContext*, grpc::ServerReader<v1::TelemetryFrame>*,
                              v1::SendTelemetryResponse*) override;
+  grpc::Status ListWorkers(grpc::ServerContext*, const v1::ListWorkersRequest*, v1::ListWorkersResponse*) override;
 
  private:
   ServerState& s_;
@@ -52,6 +53,8 @@ class TrialServiceImpl final : public v1::TrialService::Service {
   grpc::Status GetTrial(grpc::ServerContext*, const v1::GetTrialRequest*, v1::GetTrialResponse*) override;
   grpc::Status WatchTrial(grpc::ServerContext*, const v1::WatchTrialRequest*,
                           grpc::ServerWriter<v1::TelemetryFrame>*) override;
+  grpc::Status ReplayTrial(grpc::ServerContext*, const v1::ReplayTrialRequest*,
+                           grpc::ServerWriter<v1::ReplayEvent>*) override;
 
  private:
   ServerState& s_;

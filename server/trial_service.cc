@@ -2,6 +2,7 @@
 // trial is what makes its worker send frames (the worker learns it from
 // its next heartbeat, or from the lease when the trial starts later).
 #include "server/services.h"
+#include "server/trial_replay.h"
 
 namespace vigil::server {
 namespace {
@@ -61,26 +62,7 @@ grpc::Status TrialServiceImpl::GetTrial(grpc::ServerContext* ctx, const v1::GetT
   resp->set_worker(t->worker_id ? std::to_string(t->worker_id) : "");
   resp->set_attempts(t->attempts);
   resp->set_last_error(t->last_error);
-  if (t->row) {
-    v1::TrialResult* r = resp->mutable_result();
-    r->set_sweep_id(req->sweep_id());
-    r->set_index(req->index());
-    std::string line = t->csv_line;
-    while (!line.empty() && (line.back() == '\n' || line.back() == '\r')) line.pop_back();
-    r->set_csv_line(line);
-    r->set_map(t->row->map);
-    r->set_n(t->row->n);
-    r->set_k(t->row->k);
-    r->set_algorithm(t->row->algorithm);
-    r->set_comm_range(t->row->comm_range);
-    r->set_pm(t->row->pm);
-    r->set_source(t->row->source);
-    r->set_repeat(t->row->repeat);
-    r->set_seed(t->row->seed);
-    r->set_idleness(t->row->idleness);
-    r->set_ttf(static_cast<int>(t->row->ttf));
-    r->set_found(t->row->found);
-  }
+  if (t->row) FillTrialResult(req->sweep_id(), req->index(), *t->row, t->csv_line, resp->mutable_result());
   return grpc::Status::OK;
 }
 
@@ -131,6 +113,25 @@ grpc::Status TrialServiceImpl::WatchTrial(grpc::ServerContext* ctx, const v1::Wa
   if (grpc::Status a = s_.Admit(ctx); !a.ok()) return a;
   return FollowTrial(s_, req->sweep_id(), req->index(),
                      [&](const v1::TelemetryFrame& f) { return !ctx->IsCancelled() && out->Write(f); });
+}
+
+grpc::Status TrialServiceImpl::ReplayTrial(grpc::ServerContext* ctx, const v1::ReplayTrialRequest* req,
+                                           grpc::ServerWriter<v1::ReplayEvent>* out) {
+  if (grpc::Status a = s_.Admit(ctx); !a.ok()) return a;
+  if (grpc::Status c = CheckTrial(s_, req->sweep_id(), req->index()); !c.ok()) return c;
+  v1::ReplayEvent event;
+  v1::ReplayOutcome outcome;
+  grpc::Status st = server::ReplayTrial(
+      s_, req->sweep_id(), req->index(),
+      [&](const v1::TelemetryFrame& f) {
+        *event.mutable_frame() = f;
+        return !ctx->IsCancelled() && out->Write(event);
+      },
+      &outcome);
+  if (!st.ok() || ctx->IsCancelled()) return st;
+  *event.mutable_outcome() = outcome;
+  out->Write(event);
+  return grpc::Status::OK;
 }
 
 }  // namespace vigil::server

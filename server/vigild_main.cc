@@ -13,6 +13,7 @@
 
 #include <CLI/CLI.hpp>
 #include <csignal>
+#include <filesystem>
 #include <thread>
 
 #include "proto/rpc_credentials.h"
@@ -20,6 +21,20 @@
 #include "server/services.h"
 
 namespace {
+
+// The page's files when --web-root is not given: an install's
+// share/vigil/web beside bin/, else the source tree's web/ (a build).
+std::string DefaultWebRoot() {
+  std::error_code ec;
+  const std::filesystem::path exe = std::filesystem::read_symlink("/proc/self/exe", ec);
+  if (!ec) {
+    const std::filesystem::path installed = exe.parent_path().parent_path() / "share" / "vigil" / "web";
+    if (std::filesystem::is_regular_file(installed / "index.html", ec)) return installed.string();
+  }
+  const std::filesystem::path source = VIGIL_SOURCE_WEB_DIR;
+  if (std::filesystem::is_regular_file(source / "index.html", ec)) return source.string();
+  return "";
+}
 
 bool IsLoopback(const std::string& listen) {
   const std::string host = listen.substr(0, listen.rfind(':'));
@@ -58,6 +73,11 @@ int main(int argc, char** argv) {
   app.add_option("--max-request-bytes", o.max_request_bytes, "Largest gRPC message or REST body accepted")
       ->check(CLI::Range(std::int64_t{4096}, std::int64_t{1} << 30))
       ->capture_default_str();
+  std::string web_root;
+  app.add_option("--web-root", web_root,
+                 "Folder of the web page served at / on --http-listen (default: the installed share/vigil/web, "
+                 "else the source tree's web/)")
+      ->check(CLI::ExistingDirectory);
   app.add_option("--log-level", log_level, "trace, debug, info, warn, error")->capture_default_str();
   try {
     app.parse(argc, argv);
@@ -76,6 +96,7 @@ int main(int argc, char** argv) {
     return 2;
   }
   o.token = token.value();
+  o.web_root = web_root.empty() ? DefaultWebRoot() : web_root;
   auto creds = vigil::ServerCredentials(o.tls_cert, o.tls_key);
   if (!creds.ok()) {
     spdlog::error("{}", creds.status().message());
@@ -128,7 +149,7 @@ int main(int argc, char** argv) {
   }
   std::unique_ptr<server::RestApi> rest;
   if (!o.http_listen.empty()) {
-    rest = std::make_unique<server::RestApi>(state, sweeps, trials, maps);
+    rest = std::make_unique<server::RestApi>(state, sweeps, trials, workers, maps);
     auto http_port = rest->Start(o.http_listen);
     if (!http_port.ok()) {
       spdlog::error("{}", http_port.status().message());
@@ -137,6 +158,12 @@ int main(int argc, char** argv) {
     }
     const std::string http_host = o.http_listen.substr(0, o.http_listen.rfind(':'));
     spdlog::info("REST API on http://{}:{}/api/v1", http_host, http_port.value());
+    if (o.web_root.empty()) {
+      spdlog::warn("no web page to serve (no share/vigil/web, no source web/; --web-root DIR)");
+    } else {
+      spdlog::info("dashboard on {}://{}:{}/ (files from {})", o.tls_cert.empty() ? "http" : "https", http_host,
+                   http_port.value(), o.web_root);
+    }
     std::printf("rest api on %s:%d\n", http_host.c_str(), http_port.value());
   }
   // The real address (an ephemeral ":0" becomes a port): tests read it.

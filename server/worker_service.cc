@@ -138,6 +138,7 @@ grpc::Status WorkerServiceImpl::ReportResults(grpc::ServerContext* ctx, const v1
     resp->set_stored(stored);
     resp->set_duplicates(duplicates);
     s_.metrics().CountStored(stored, now);
+    s_.activity().Stored(req->worker_id(), stored, now);
   }
   for (const v1::TrialFailure& f : req->failures()) {
     spdlog::warn("sweep {} trial {} failed on worker {}: {}", f.sweep_id(), f.index(), req->worker_id(), f.error());
@@ -167,6 +168,29 @@ grpc::Status WorkerServiceImpl::SendTelemetry(grpc::ServerContext* ctx, grpc::Se
   if (grpc::Status a = s_.Admit(ctx); !a.ok()) return a;
   v1::TelemetryFrame frame;
   while (in->Read(&frame)) s_.hub().Publish(frame);
+  return grpc::Status::OK;
+}
+
+grpc::Status WorkerServiceImpl::ListWorkers(grpc::ServerContext* ctx, const v1::ListWorkersRequest*,
+                                            v1::ListWorkersResponse* resp) {
+  if (grpc::Status a = s_.Admit(ctx); !a.ok()) return a;
+  auto workers = s_.store().ListWorkers(200);
+  if (!workers.ok()) return ToGrpc(workers.status());
+  const std::int64_t now = ServerState::NowMs();
+  for (const WorkerRecord& w : workers.value()) {
+    v1::WorkerInfo* out = resp->add_workers();
+    out->set_id(w.id);
+    out->set_name(w.name);
+    out->set_host(w.host);
+    out->set_threads(w.threads);
+    out->set_registered_unix_ms(w.registered_ms);
+    out->set_last_heard_unix_ms(w.last_seen_ms);
+    out->set_connected(now - w.last_seen_ms <= s_.options().lease_ms);
+    out->set_leased(w.leased);
+    const WorkerActivity::Figures f = s_.activity().Of(w.id, now);
+    out->set_done(f.done);
+    out->set_trials_per_second(f.per_second);
+  }
   return grpc::Status::OK;
 }
 

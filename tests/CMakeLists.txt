@@ -45,4 +45,8 @@ if(TARGET vigild AND TARGET vigil-worker)
   # refused with the right code and a message naming the field, the server
   # keeps serving, and the database is left as it was.
   vigil_process_test(bad_input_tests bad_input_test.cc 120 vigil_proto PkgConfig::HTTPLIB SQLite::SQLite3)
+  # The REST routes behind the web page, with a real worker, and replays
+  # checked against `vigil sim --telemetry`.
+  vigil_process_test(web_api_tests web_api_test.cc 300 PkgConfig::HTTPLIB)
+  target_compile_definitions(web_api_tests PRIVATE VIGIL_WEB_ROOT="${CMAKE_SOURCE_DIR}/web")
 endif()

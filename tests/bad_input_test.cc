@@ -36,6 +36,7 @@
 #include <vector>
 
 #include "tests/process.h"
+#include "tests/vigild_process.h"
 #include "tests/test_util.h"
 #include "vigil/v1/vigil.grpc.pb.h"
 
@@ -45,6 +46,7 @@ namespace {
 using Json = nlohmann::json;
 using test_util::Process;
 using test_util::ScratchDir;
+using test_util::Vigild;
 
 const std::string kVigild = VIGILD_PATH;
 const std::string kMaps = VIGIL_SHARED_MAPS_DIR;
@@ -199,40 +201,6 @@ std::vector<SpecCase> SpecCases() {
 bool HasLine(const std::string& text, const std::string& prefix) {
   return text.rfind(prefix, 0) == 0 || text.find("\n" + prefix) != std::string::npos;
 }
-
-// host:port -> port.
-int PortOf(const std::string& address) { return std::atoi(address.substr(address.rfind(':') + 1).c_str()); }
-
-class Vigild {
- public:
-  Vigild(const ScratchDir& dir, const std::vector<std::string>& extra) : db_(dir.str() + "/vigil.db") {
-    std::vector<std::string> argv = {kVigild,      "--listen", "127.0.0.1:0", "--http-listen", "127.0.0.1:0",
-                                     "--db",       db_,        "--maps",      kMaps,           "--max-trials",
-                                     "1000",       "--max-request-bytes", "65536"};
-    argv.insert(argv.end(), extra.begin(), extra.end());
-    proc_ = std::make_unique<Process>(argv, dir.str() + "/vigild.log");
-  }
-  // Waits for the two addresses vigild prints on stdout.
-  bool Start() {
-    if (!proc_->WaitForLog("\nlistening on ")) return false;
-    std::istringstream in(proc_->Log());
-    for (std::string line; std::getline(in, line);) {
-      if (line.rfind("rest api on ", 0) == 0) rest_ = line.substr(12);
-      if (line.rfind("listening on ", 0) == 0) grpc_ = line.substr(13);
-    }
-    return !rest_.empty() && !grpc_.empty();
-  }
-  bool running() { return proc_->running(); }
-  std::string Log() const { return proc_->Log(); }
-  const std::string& db() const { return db_; }
-  const std::string& grpc_address() const { return grpc_; }
-  int rest_port() const { return PortOf(rest_); }
-
- private:
-  std::string db_;
-  std::unique_ptr<Process> proc_;
-  std::string rest_, grpc_;
-};
 
 // What the database holds, as text: everything but workers' liveness.
 std::string Snapshot(const std::string& path) {
@@ -551,7 +519,10 @@ struct RestCase {
 class BadInputTest : public ::testing::Test {
  protected:
   void Start(const std::vector<std::string>& extra = {}, const std::string& token = "") {
-    server_ = std::make_unique<Vigild>(dir_, extra);
+    // Small limits, so that going over them is cheap.
+    std::vector<std::string> args = {"--max-trials", "1000", "--max-request-bytes", "65536"};
+    args.insert(args.end(), extra.begin(), extra.end());
+    server_ = std::make_unique<Vigild>(dir_, args);
     ASSERT_TRUE(server_->Start()) << server_->Log();
     grpc_ = std::make_unique<GrpcApi>(server_->grpc_address());
     grpc_->token = token;
@@ -894,7 +865,9 @@ TEST_F(BadInputTest, RestRefusesEachMalformedRequestNamingTheFieldAndStoresNothi
   // Routes.
   cases.push_back({"unknown route", "GET", "/api/v1/nope", "", 404, missing, "path", {"/api/v1/nope"}});
   cases.push_back({"unknown version", "GET", "/api/v2/sweeps", "", 404, missing, "path", {}});
-  cases.push_back({"the root", "GET", "/", "", 404, missing, "path", {}});
+  // "/" is the web page now (web_api_test.cc); a file that is not in it is a
+  // JSON 404 like any unknown route.
+  cases.push_back({"a file the page lacks", "GET", "/no-such-page.html", "", 404, missing, "path", {"/no-such-page.html"}});
   cases.push_back({"DELETE a sweep (no such route)", "DELETE", sweep, "", 404, missing, "path", {"DELETE"}});
   cases.push_back({"PUT a sweep (no such route)", "PUT", sweep, good, 404, missing, "path", {"PUT"}});
   cases.push_back({"GET on :cancel", "GET", sweep + ":cancel", "", 404, missing, "path", {}});

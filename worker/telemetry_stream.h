@@ -23,6 +23,7 @@
 #include <string>
 
 #include "core/telemetry.h"
+#include "proto/telemetry_proto.h"
 #include "vigil/v1/vigil.grpc.pb.h"
 
 namespace vigil::worker {
@@ -86,8 +87,5 @@ class LateTelemetry : public TelemetrySink {
   std::shared_ptr<const std::atomic<bool>> watched_;
   std::optional<TelemetryStream> stream_;
 };
-
-// Copies a core frame into a protocol frame (clears `out` first).
-void ToProto(const StepFrame& frame, v1::TelemetryFrame& out);
 
 }  // namespace vigil::worker

@@ -1,0 +1,46 @@
+// The REST API's routes, one table per resource (docs/API.md):
+//
+//   SweepRoutes   /api/v1/presets, /api/v1/sweeps[...]: create, expand, get,
+//                 list, cancel, progress events, results, CSV, configurations
+//   TrialRoutes   /api/v1/sweeps/{id}/trials[...]: the table page, one trial,
+//                 live telemetry, replay
+//   MapRoutes     /api/v1/maps[...]: list, one map's geometry, rasters
+//   WorkerRoutes  /api/v1/workers
+//
+// RestApi registers every table behind the token check. A route turns the
+// request into the gRPC request message and calls the service in-process
+// where a gRPC method exists, so that validation and messages are the same.
+#pragma once
+
+#include <httplib.h>
+
+#include <string>
+#include <vector>
+
+#include "server/services.h"
+
+namespace vigil::server {
+
+struct RestRoute {
+  enum class Method { kGet, kPost };
+  Method method;
+  std::string pattern;  // a cpp-httplib route: a regex matched against the whole path
+  httplib::Server::Handler handler;
+};
+using RouteTable = std::vector<RestRoute>;
+
+// What routes call: the shared state and the four services.
+struct RestContext {
+  ServerState& state;
+  SweepServiceImpl& sweeps;
+  TrialServiceImpl& trials;
+  WorkerServiceImpl& workers;
+  MapServiceImpl& maps;
+};
+
+RouteTable SweepRoutes(RestContext& c);
+RouteTable TrialRoutes(RestContext& c);
+RouteTable MapRoutes(RestContext& c);
+RouteTable WorkerRoutes(RestContext& c);
+
+}  // namespace vigil::server

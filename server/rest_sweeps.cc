@@ -1,0 +1,234 @@
+// REST routes of sweeps and presets (docs/API.md, "REST routes").
+#include <spdlog/spdlog.h>
+
+#include "core/analysis.h"
+#include "core/trial_table.h"
+#include "proto/api_json.h"
+#include "server/rest_routes.h"
+#include "server/rest_util.h"
+
+namespace vigil::server {
+namespace {
+
+using httplib::Request;
+using httplib::Response;
+using M = RestRoute::Method;
+
+// The spec text of a create or expand request: the body, or ?preset=NAME;
+// false (after a 400) when it is neither or both.
+bool SpecOfRequest(const Request& q, Response& res, std::string& text, bool& is_preset) {
+  is_preset = q.has_param("preset");
+  if (is_preset && !q.body.empty()) {
+    SendError(res, grpc::StatusCode::INVALID_ARGUMENT, "preset: give a spec as the body or ?preset=NAME, not both");
+    return false;
+  }
+  if (!is_preset && q.body.empty()) {
+    SendError(res, grpc::StatusCode::INVALID_ARGUMENT, "body: empty; send a sweep spec (JSON) or use ?preset=NAME");
+    return false;
+  }
+  text = is_preset ? q.get_param_value("preset") : q.body;
+  return true;
+}
+
+Json ConfigurationToJson(const ConfigurationPoint& p) {
+  return {{"pm", p.pm},
+          {"algorithm", p.algorithm},
+          {"distribution", DistributionName(p.distribution)},
+          {"map", p.map},
+          {"n", p.n},
+          {"k", p.k},
+          {"comm_range", p.comm_range},
+          {"source", p.source},
+          {"trials", p.trials},
+          {"idleness", p.median_idleness},
+          {"ttf", p.median_ttf}};
+}
+
+}  // namespace
+
+RouteTable SweepRoutes(RestContext& c) {
+  RouteTable t;
+  ServerState& s = c.state;
+  SweepServiceImpl& sweeps = c.sweeps;
+
+  // The built-in specs, for the page's "start from a preset".
+  t.push_back({M::kGet, "/api/v1/presets", [&s](const Request&, Response& res) {
+                 Json list = Json::array();
+                 for (const std::string& name : PresetNames()) {
+                   const std::string text = PresetSpecJson(name).value_or("{}");
+                   Json p = {{"name", name}, {"spec", Json::parse(text, nullptr, false)}};
+                   if (auto spec = s.ValidateSpec(text); spec.ok()) {
+                     p["trials"] = SweepPlan(spec.value()).size();
+                   } else {
+                     p["error"] = spec.status().message();  // a map this server lacks
+                   }
+                   list.push_back(std::move(p));
+                 }
+                 SendJson(res, {{"presets", list}});
+               }});
+
+  t.push_back({M::kGet, "/api/v1/sweeps", [&sweeps](const Request& q, Response& res) {
+                 v1::ListSweepsRequest req;
+                 std::int64_t size = 100;
+                 if (q.has_param("page_size") &&
+                     !ParseInt(q.get_param_value("page_size"), "page_size", 1, 1000, size, res)) {
+                   return;
+                 }
+                 req.set_page_size(static_cast<int>(size));
+                 req.set_page_token(q.get_param_value("page_token"));
+                 v1::ListSweepsResponse resp;
+                 if (grpc::Status st = sweeps.ListSweeps(nullptr, &req, &resp); !st.ok()) return SendError(res, st);
+                 Json list = Json::array();
+                 for (const v1::Sweep& sw : resp.sweeps()) list.push_back(SweepToJson(sw));
+                 SendJson(res, {{"sweeps", list}, {"next_page_token", resp.next_page_token()}});
+               }});
+
+  // The body is the sweep spec itself (docs/SWEEPS.md), validated by the
+  // same code as gRPC's CreateSweep; ?preset=NAME instead of a body.
+  t.push_back({M::kPost, "/api/v1/sweeps", [&sweeps](const Request& q, Response& res) {
+                 std::string text;
+                 bool is_preset = false;
+                 if (!SpecOfRequest(q, res, text, is_preset)) return;
+                 v1::CreateSweepRequest req;
+                 if (is_preset) {
+                   req.set_preset(text);
+                 } else {
+                   req.set_spec_json(text);
+                 }
+                 bool record = false;
+                 if (q.has_param("record_telemetry") &&
+                     !ParseBool(q.get_param_value("record_telemetry"), "record_telemetry", record, res)) {
+                   return;
+                 }
+                 req.set_record_telemetry(record);
+                 v1::CreateSweepResponse resp;
+                 if (grpc::Status st = sweeps.CreateSweep(nullptr, &req, &resp); !st.ok()) return SendError(res, st);
+                 res.set_header("Location", "/api/v1/sweeps/" + std::to_string(resp.sweep().id()));
+                 SendJson(res, {{"sweep", SweepToJson(resp.sweep())}}, 201);
+               }});
+
+  // What a spec would queue, per (map, N), validated as create validates
+  // it; nothing is stored.
+  t.push_back({M::kPost, "/api/v1/sweeps:expand", [&s](const Request& q, Response& res) {
+                 std::string text;
+                 bool is_preset = false;
+                 if (!SpecOfRequest(q, res, text, is_preset)) return;
+                 if (is_preset) {
+                   auto p = PresetSpecJson(text);
+                   if (!p) {
+                     return SendError(res, grpc::StatusCode::INVALID_ARGUMENT,
+                                      "preset: unknown preset '" + text.substr(0, 64) + "' (known: demo, paper)");
+                   }
+                   text = *p;
+                 }
+                 auto spec = s.ValidateSpec(text);
+                 if (!spec.ok()) return SendError(res, ToGrpc(spec.status()));
+                 const SweepPlan plan(spec.value());
+                 Json groups = Json::array();
+                 for (const SweepPlan::Block& b : plan.blocks()) {
+                   groups.push_back({{"map", b.map}, {"n", b.n}, {"trials", b.count}});
+                 }
+                 SendJson(res, {{"name", spec->name}, {"total", plan.size()}, {"groups", groups}});
+               }});
+
+  t.push_back({M::kGet, R"(/api/v1/sweeps/([^/:]+))", [&sweeps](const Request& q, Response& res) {
+                 std::int64_t id = 0;
+                 if (!ParseInt(q.matches[1], "id", 1, kMaxId, id, res)) return;
+                 v1::GetSweepRequest req;
+                 req.set_id(id);
+                 v1::GetSweepResponse resp;
+                 if (grpc::Status st = sweeps.GetSweep(nullptr, &req, &resp); !st.ok()) return SendError(res, st);
+                 Json j = SweepToJson(resp.sweep());
+                 j["spec"] = Json::parse(resp.sweep().spec_json(), nullptr, false);
+                 SendJson(res, {{"sweep", j}});
+               }});
+
+  auto cancel = [&sweeps](const Request& q, Response& res) {
+    std::int64_t id = 0;
+    if (!ParseInt(q.matches[1], "id", 1, kMaxId, id, res)) return;
+    v1::CancelSweepRequest req;
+    req.set_id(id);
+    v1::CancelSweepResponse resp;
+    if (grpc::Status st = sweeps.CancelSweep(nullptr, &req, &resp); !st.ok()) return SendError(res, st);
+    SendJson(res, {{"sweep", SweepToJson(resp.sweep())}, {"done_before_cancel", resp.done_before_cancel()}});
+  };
+  t.push_back({M::kPost, R"(/api/v1/sweeps/([^/:]+):cancel)", cancel});
+  t.push_back({M::kPost, R"(/api/v1/sweeps/([^/:]+)/cancel)", cancel});
+
+  t.push_back({M::kGet, R"(/api/v1/sweeps/([^/:]+)/results)", [&sweeps](const Request& q, Response& res) {
+                 std::int64_t id = 0, bootstrap = 0;
+                 std::uint64_t seed = 0;
+                 if (!ParseInt(q.matches[1], "id", 1, kMaxId, id, res)) return;
+                 if (q.has_param("bootstrap") &&
+                     !ParseInt(q.get_param_value("bootstrap"), "bootstrap", 0, 1'000'000, bootstrap, res)) {
+                   return;
+                 }
+                 if (q.has_param("seed") && !ParseUint(q.get_param_value("seed"), "seed", seed, res)) return;
+                 v1::GetSweepResultsRequest req;
+                 req.set_id(id);
+                 req.set_bootstrap(static_cast<int>(bootstrap));
+                 req.set_seed(seed);
+                 v1::GetSweepResultsResponse resp;
+                 if (grpc::Status st = sweeps.GetSweepResults(nullptr, &req, &resp); !st.ok()) {
+                   return SendError(res, st);
+                 }
+                 SendJson(res, {{"trials", resp.trials()}, {"report", Json::parse(resp.report_json(), nullptr, false)}});
+               }});
+
+  // Every configuration's medians, for the faint points of the Pareto plot.
+  t.push_back({M::kGet, R"(/api/v1/sweeps/([^/:]+)/configurations)", [&s](const Request& q, Response& res) {
+                 std::int64_t id = 0;
+                 if (!ParseInt(q.matches[1], "id", 1, kMaxId, id, res)) return;
+                 auto rows = s.store().Results(id);
+                 if (!rows.ok()) return SendSweepError(res, id, rows.status());
+                 Json list = Json::array();
+                 for (const ConfigurationPoint& p : ConfigurationPoints(rows.value())) {
+                   list.push_back(ConfigurationToJson(p));
+                 }
+                 SendJson(res, {{"trials", rows->size()}, {"configurations", list}});
+               }});
+
+  // The trial table, as `vigil export` writes it; streamed from the store.
+  t.push_back({M::kGet, R"(/api/v1/sweeps/([^/:]+)/results\.csv)", [&s](const Request& q, Response& res) {
+                 std::int64_t id = 0;
+                 if (!ParseInt(q.matches[1], "id", 1, kMaxId, id, res)) return;
+                 auto info = s.store().GetSweep(id);
+                 if (!info.ok()) return SendSweepError(res, id, info.status());
+                 res.set_header("Content-Disposition",
+                                "attachment; filename=\"sweep-" + std::to_string(id) + ".csv\"");
+                 res.set_chunked_content_provider("text/csv", [&s, id](std::size_t, httplib::DataSink& sink) {
+                   const std::string header = TrialCsvHeader();
+                   bool ok = sink.write(header.data(), header.size());
+                   if (ok) {
+                     std::string chunk;
+                     Status st = s.store().ForEachCsvLine(id, [&](const std::string& line) {
+                       chunk += line;
+                       if (chunk.size() >= (64 << 10)) {
+                         ok = sink.write(chunk.data(), chunk.size());
+                         chunk.clear();
+                       }
+                       return ok;
+                     });
+                     if (ok && !chunk.empty()) ok = sink.write(chunk.data(), chunk.size());
+                     if (!st.ok()) spdlog::warn("REST export of sweep {}: {}", id, st.message());
+                   }
+                   if (ok) sink.done();
+                   return ok;
+                 });
+               }});
+
+  // Progress as Server-Sent Events ("progress"), until the sweep finishes.
+  t.push_back({M::kGet, R"(/api/v1/sweeps/([^/:]+)/events)", [&s](const Request& q, Response& res) {
+                 std::int64_t id = 0;
+                 if (!ParseInt(q.matches[1], "id", 1, kMaxId, id, res)) return;
+                 if (auto info = s.store().GetSweep(id); !info.ok()) return SendSweepError(res, id, info.status());
+                 StreamEvents(res, [&s, id](const EventSender& send) {
+                   return FollowSweep(s, id, [&](const v1::SweepProgress& p) {
+                     return send(Event("progress", ProgressToJson(p)));
+                   });
+                 });
+               }});
+  return t;
+}
+
+}  // namespace vigil::server

@@ -1,0 +1,161 @@
+// REST routes of one sweep's trials: the table page, one trial, its live
+// telemetry and its replay (docs/API.md, "REST routes").
+#include "proto/api_json.h"
+#include "server/rest_routes.h"
+#include "server/rest_util.h"
+#include "server/trial_replay.h"
+
+namespace vigil::server {
+namespace {
+
+using httplib::Request;
+using httplib::Response;
+using M = RestRoute::Method;
+
+// The path's sweep id and trial index, checked against the sweep: false
+// after a 400 or 404 naming "id" or "index".
+bool TrialOfPath(ServerState& s, const Request& q, Response& res, std::int64_t& id, std::int64_t& index,
+                 SweepInfo* info_out = nullptr) {
+  if (!ParseInt(q.matches[1], "id", 1, kMaxId, id, res)) return false;
+  if (!ParseInt(q.matches[2], "index", 0, kMaxId, index, res)) return false;
+  auto info = s.store().GetSweep(id);
+  if (!info.ok()) {
+    SendSweepError(res, id, info.status());
+    return false;
+  }
+  if (index >= info->total) {
+    SendError(res, grpc::StatusCode::NOT_FOUND,
+              "index: sweep " + std::to_string(id) + " has trials 0.." + std::to_string(info->total - 1));
+    return false;
+  }
+  if (info_out) *info_out = std::move(info.value());
+  return true;
+}
+
+}  // namespace
+
+RouteTable TrialRoutes(RestContext& c) {
+  RouteTable t;
+  ServerState& s = c.state;
+  TrialServiceImpl& trials = c.trials;
+
+  // One page of the trial table, sorted and filtered on the server.
+  t.push_back({M::kGet, R"(/api/v1/sweeps/([^/:]+)/trials)", [&s](const Request& q, Response& res) {
+                 std::int64_t id = 0, offset = 0, size = 50;
+                 if (!ParseInt(q.matches[1], "id", 1, kMaxId, id, res)) return;
+                 if (q.has_param("page_size") &&
+                     !ParseInt(q.get_param_value("page_size"), "page_size", 1, 1000, size, res)) {
+                   return;
+                 }
+                 if (q.has_param("offset") && q.has_param("page_token")) {
+                   return SendError(res, grpc::StatusCode::INVALID_ARGUMENT,
+                                    "page_token: give offset or page_token, not both");
+                 }
+                 if (q.has_param("offset") && !ParseInt(q.get_param_value("offset"), "offset", 0, kMaxId, offset, res)) {
+                   return;
+                 }
+                 // The token is the next page's offset; opaque to clients.
+                 if (q.has_param("page_token") && !q.get_param_value("page_token").empty() &&
+                     !ParseInt(q.get_param_value("page_token"), "page_token", 0, kMaxId, offset, res)) {
+                   return;
+                 }
+                 auto query = ParseTableQuery(q.get_param_value("order_by"), q.get_param_value("filter"));
+                 if (!query.ok()) return SendError(res, ToGrpc(query.status()));
+                 auto rows = s.tables().Get(s, id);
+                 if (!rows.ok()) return SendSweepError(res, id, rows.status());
+                 const TablePage page = QueryTable(*rows.value(), query.value(), offset, static_cast<int>(size));
+                 Json list = Json::array();
+                 for (const TableRow* r : page.rows) list.push_back(TableRowToJson(*r));
+                 const std::int64_t next = offset + static_cast<std::int64_t>(page.rows.size());
+                 SendJson(res, {{"total_size", page.total},
+                                {"offset", offset},
+                                {"trials", list},
+                                {"next_page_token", next < page.total ? std::to_string(next) : ""},
+                                {"columns", TableColumnNames()}});
+               }});
+
+  t.push_back({M::kGet, R"(/api/v1/sweeps/([^/:]+)/trials/([^/:]+))", [&s, &trials](const Request& q, Response& res) {
+                 std::int64_t id = 0, index = 0;
+                 if (!TrialOfPath(s, q, res, id, index)) return;
+                 v1::GetTrialRequest req;
+                 req.set_sweep_id(id);
+                 req.set_index(index);
+                 v1::GetTrialResponse resp;
+                 if (grpc::Status st = trials.GetTrial(nullptr, &req, &resp); !st.ok()) return SendError(res, st);
+                 SendJson(res, {{"trial", TrialToJson(resp)}});
+               }});
+
+  // Live telemetry as Server-Sent Events ("frame"), from now to the end.
+  t.push_back({M::kGet, R"(/api/v1/sweeps/([^/:]+)/trials/([^/:]+)/telemetry)", [&s](const Request& q, Response& res) {
+                 std::int64_t id = 0, index = 0;
+                 if (!TrialOfPath(s, q, res, id, index)) return;
+                 auto tr = s.store().GetTrial(id, index);
+                 if (!tr.ok()) return SendError(res, ToGrpc(tr.status()));
+                 if (tr->state == TrialPhase::kDone || tr->state == TrialPhase::kFailed) {
+                   return SendError(res, grpc::StatusCode::FAILED_PRECONDITION,
+                                    "index: trial " + std::to_string(index) +
+                                        " has finished; its telemetry is only live (replay it: .../replay)");
+                 }
+                 StreamEvents(res, [&s, id, index](const EventSender& send) {
+                   return FollowTrial(s, id, index, [&](const v1::TelemetryFrame& f) {
+                     return send(Event("frame", FrameToJson(f)));
+                   });
+                 });
+               }});
+
+  // A done trial re-run from its parameters and seed: every frame, then the
+  // outcome beside the stored one. Frames go out in 64 KiB writes, the first
+  // one alone so that the page can draw it at once.
+  t.push_back({M::kGet, R"(/api/v1/sweeps/([^/:]+)/trials/([^/:]+)/replay)", [&s](const Request& q, Response& res) {
+                 std::int64_t id = 0, index = 0;
+                 if (!TrialOfPath(s, q, res, id, index)) return;
+                 auto tr = s.store().GetTrial(id, index);
+                 if (!tr.ok()) return SendError(res, ToGrpc(tr.status()));
+                 if (tr->state != TrialPhase::kDone) {
+                   return SendError(res, grpc::StatusCode::FAILED_PRECONDITION,
+                                    "index: trial " + std::to_string(index) + " is " + ToString(tr->state) +
+                                        "; only a done trial can be replayed (follow a running one: .../telemetry)");
+                 }
+                 res.set_header("Cache-Control", "no-cache");
+                 res.set_chunked_content_provider(
+                     "text/event-stream", [&s, id, index](std::size_t, httplib::DataSink& sink) {
+                       std::string buffer;
+                       bool first = true, open = true;
+                       auto flush = [&] {
+                         if (open && !buffer.empty()) open = sink.write(buffer.data(), buffer.size());
+                         buffer.clear();
+                         return open;
+                       };
+                       v1::ReplayOutcome outcome;
+                       const grpc::Status st = ReplayTrial(
+                           s, id, index,
+                           [&](const v1::TelemetryFrame& f) {
+                             buffer += Event("frame", FrameToJson(f));
+                             if (first || buffer.size() >= (64 << 10)) {
+                               first = false;
+                               return flush();
+                             }
+                             return open;
+                           },
+                           &outcome);
+                       if (st.ok()) {
+                         Json stored = {{"idleness", outcome.stored().idleness()},
+                                        {"ttf", outcome.stored().ttf()},
+                                        {"found", outcome.stored().found()},
+                                        {"csv_line", outcome.stored().csv_line()}};
+                         Json replayed = {{"idleness", outcome.replayed().idleness()},
+                                          {"ttf", outcome.replayed().ttf()},
+                                          {"found", outcome.replayed().found()},
+                                          {"csv_line", outcome.replayed().csv_line()}};
+                         buffer += Event("outcome", {{"match", outcome.match()}, {"stored", stored}, {"replayed", replayed}});
+                       } else {
+                         buffer += Event("error", {{"code", StatusCodeName(st.error_code())}, {"message", st.error_message()}});
+                       }
+                       if (flush()) sink.done();
+                       return open;
+                     });
+               }});
+  return t;
+}
+
+}  // namespace vigil::server

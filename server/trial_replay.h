@@ -1,0 +1,35 @@
+// ReplayTrial: a finished trial run again inside vigild, from its stored
+// parameters and seed, with every step's frame streamed to the caller.
+//
+// A trial is a pure function of its parameters and seed, so the re-run must
+// reproduce the stored outcome bit for bit: the replay compares the trial
+// table line it produces with the stored one, byte for byte, and reports a
+// difference as a mismatch (never hides it). That is what lets the page show
+// any of a sweep's trials step by step without vigil ever storing telemetry.
+//
+// A replay takes a core for as long as the trial runs (milliseconds) plus the
+// time its caller takes to read the frames; at most ServerState's replay
+// slots run at once and a caller beyond them gets RESOURCE_EXHAUSTED.
+#pragma once
+
+#include <grpcpp/grpcpp.h>
+
+#include <cstdint>
+#include <functional>
+
+#include "server/server_state.h"
+#include "vigil/v1/vigil.pb.h"
+
+namespace vigil::server {
+
+// `frame` gets each step's frame (false once the caller has gone: the rest
+// is not sent); on OK, `outcome` holds the comparison.
+grpc::Status ReplayTrial(ServerState& s, std::int64_t sweep_id, std::int64_t index,
+                         const std::function<bool(const v1::TelemetryFrame&)>& frame, v1::ReplayOutcome* outcome);
+
+// The API's TrialResult of a stored or replayed trial (csv_line without its
+// newline).
+void FillTrialResult(std::int64_t sweep_id, std::int64_t index, const TrialRow& row, const std::string& csv_line,
+                     v1::TrialResult* out);
+
+}  // namespace vigil::server

@@ -1,0 +1,104 @@
+// TrialTableView: a sweep's trial table as the web page pages through it —
+// every trial in any state, with its parameters (decoded from the sweep's
+// plan) and its outcome (from the store) — sorted and filtered on any
+// column on the server, so that no browser ever holds a sweep's 87,480 rows.
+//
+// A query costs O(rows): filter, then nth_element twice to cut the page out
+// and a sort of the page alone, so the thousandth page costs what the first
+// does. The rows themselves are built once per sweep and kept by
+// TrialTableCache until the sweep's counts change (at most once a second
+// while it runs).
+#pragma once
+
+#include <cstdint>
+#include <map>
+#include <memory>
+#include <mutex>
+#include <nlohmann/json.hpp>
+#include <string>
+#include <vector>
+
+#include "core/analysis.h"
+#include "core/status.h"
+#include "db/experiment_store.h"
+
+namespace vigil::server {
+
+class ServerState;
+
+enum class TableColumn {
+  kIndex, kState, kMap, kN, kK, kAlgorithm, kCommRange, kPm, kSource, kRepeat, kSeed,
+  kDistribution, kIdleness, kTtf, kFound, kWorker, kAttempts,
+};
+// The names, in the order above: "index", "state", ..., "attempts".
+const std::vector<std::string>& TableColumnNames();
+
+struct TableRow {
+  std::int64_t index = 0;
+  TrialPhase state = TrialPhase::kQueued;
+  std::string map;
+  int n = 0, k = 0;
+  std::string algorithm;
+  double comm_range = 0;        // metres; +inf for "global"
+  std::string comm_range_text;  // as the trial table writes it
+  bool pm = false;
+  std::string source;
+  int repeat = 0;
+  std::uint64_t seed = 0;
+  Distribution distribution = Distribution::kAllPatrol;
+  bool done = false;  // the outcomes below hold the result
+  double idleness = 0, ttf = 0;
+  bool found = false;
+  std::string worker;  // the holder's or finisher's name; "" for none
+  int attempts = 0;
+};
+
+struct FilterTerm {
+  enum class Op { kEq, kNe, kLt, kLe, kGt, kGe, kContains };
+  TableColumn column;
+  Op op;
+  std::string text;   // the value as given
+  double number = 0;  // numeric and boolean columns (true = 1)
+};
+
+struct TableQuery {
+  TableColumn order = TableColumn::kIndex;
+  bool descending = false;
+  std::vector<FilterTerm> filter;
+};
+
+// Parses `order_by` ("ttf", "ttf desc", "ttf asc") and `filter` (terms
+// "COL OP VALUE" separated by ';', OP one of = != < <= > >= ~). Errors are
+// InvalidArgument naming the parameter and the term ("filter: 'ttf>x': 'x'
+// is not a number").
+Result<TableQuery> ParseTableQuery(const std::string& order_by, const std::string& filter);
+
+// The rows matching q.filter, in q's order (ties and nulls: by index; rows
+// without an outcome sort after those with one when ordering by an outcome,
+// either way), from `offset`, at most `limit` of them; `total` matches.
+struct TablePage {
+  std::int64_t total = 0;
+  std::vector<const TableRow*> rows;
+};
+TablePage QueryTable(const std::vector<TableRow>& rows, const TableQuery& q, std::int64_t offset, int limit);
+
+nlohmann::json TableRowToJson(const TableRow& r);
+
+// The rows of recently viewed sweeps, rebuilt when a sweep's trial counts
+// change, and then at most once a second. Holds at most kSweeps sweeps.
+class TrialTableCache {
+ public:
+  static constexpr std::size_t kSweeps = 4;
+  Result<std::shared_ptr<const std::vector<TableRow>>> Get(ServerState& s, std::int64_t sweep_id);
+
+ private:
+  struct Entry {
+    std::int64_t version = -1;  // done + failed + leased counts, folded
+    std::int64_t built_ms = 0, used_ms = 0;
+    std::shared_ptr<const std::vector<TableRow>> rows;
+  };
+  std::mutex mu_;
+  std::map<std::int64_t, Entry> entries_;
+};
+
+}  // namespace vigil::server

@@ -1,0 +1,140 @@
+#include "server/trial_table_view.h"
+
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+
+namespace vigil::server {
+namespace {
+
+std::vector<TableRow> Rows(int count) {
+  std::vector<TableRow> rows;
+  for (int i = 0; i < count; ++i) {
+    TableRow r;
+    r.index = i;
+    r.algorithm = i % 3 == 0 ? "pso" : i % 3 == 1 ? "ecoli" : "hcpso";
+    r.n = 12;
+    r.k = i % 13;
+    r.distribution = DistributionOf(r.k, r.n);
+    r.comm_range = i % 4 == 3 ? INFINITY : 1.5 * (i % 4 + 1);
+    r.seed = 0xFFFFFFFFFFFFFF00ull + static_cast<std::uint64_t>(i);  // beyond a double's integers
+    r.done = i % 5 != 4;  // every fifth not done yet
+    r.state = r.done ? TrialPhase::kDone : TrialPhase::kQueued;
+    r.ttf = (i * 37) % 101;  // many ties
+    r.found = r.ttf < 50;
+    rows.push_back(r);
+  }
+  return rows;
+}
+
+std::vector<std::int64_t> Indices(const TablePage& p) {
+  std::vector<std::int64_t> v;
+  for (const TableRow* r : p.rows) v.push_back(r->index);
+  return v;
+}
+
+TEST(TableQueryTest, ParsesOrderAndFilter) {
+  auto q = ParseTableQuery("ttf desc", "algorithm=hcpso; ttf>=10 ;found=true;distribution~Skew;comm_range=global");
+  ASSERT_TRUE(q.ok()) << q.status().message();
+  EXPECT_EQ(q->order, TableColumn::kTtf);
+  EXPECT_TRUE(q->descending);
+  ASSERT_EQ(q->filter.size(), 5u);
+  EXPECT_EQ(q->filter[1].op, FilterTerm::Op::kGe);
+  EXPECT_EQ(q->filter[1].number, 10);
+  EXPECT_EQ(q->filter[3].op, FilterTerm::Op::kContains);
+  EXPECT_TRUE(std::isinf(q->filter[4].number));
+  EXPECT_TRUE(ParseTableQuery("", "").ok());
+  EXPECT_TRUE(ParseTableQuery("index asc", ";;").ok());
+}
+
+TEST(TableQueryTest, BadInputNamesTheParameterAndTerm) {
+  struct Case {
+    const char *order, *filter, *message;
+  } cases[] = {
+      {"nope", "", "order_by: 'nope' is not a column"},
+      {"ttf sideways", "", "order_by: 'sideways' is not asc or desc"},
+      {"", "ttf>x", "filter: 'ttf>x': 'x' is not a number"},
+      {"", "colour=red", "filter: 'colour=red': 'colour' is not a column"},
+      {"", "ttf", "filter: 'ttf' is not COLUMN OP VALUE"},
+      {"", "found=yes", "filter: 'found=yes': 'yes' is not true or false"},
+      {"", "found>true", "found takes = or != only"},
+      {"", "ttf~3", "'~' (contains) is for text columns"},
+      {"", "seed=-4", "'-4' is not an unsigned 64-bit integer"},
+  };
+  for (const Case& c : cases) {
+    auto q = ParseTableQuery(c.order, c.filter);
+    ASSERT_FALSE(q.ok()) << c.filter;
+    EXPECT_NE(q.status().message().find(c.message), std::string::npos) << q.status().message();
+  }
+}
+
+TEST(TableQueryTest, PagesCutFromTheFullOrder) {
+  const std::vector<TableRow> rows = Rows(500);
+  auto q = ParseTableQuery("ttf desc", "");
+  ASSERT_TRUE(q.ok());
+  // The whole order in one page, then the same order in pages of 37.
+  const TablePage all = QueryTable(rows, q.value(), 0, 1000);
+  ASSERT_EQ(all.total, 500);
+  ASSERT_EQ(all.rows.size(), 500u);
+  std::vector<std::int64_t> paged;
+  for (std::int64_t off = 0; off < 500; off += 37) {
+    const TablePage p = QueryTable(rows, q.value(), off, 37);
+    EXPECT_EQ(p.total, 500);
+    for (std::int64_t i : Indices(p)) paged.push_back(i);
+  }
+  EXPECT_EQ(paged, Indices(all));
+  // Descending ttf, ties by index; rows without an outcome last.
+  for (std::size_t i = 1; i < all.rows.size(); ++i) {
+    const TableRow &a = *all.rows[i - 1], &b = *all.rows[i];
+    if (a.done && b.done) {
+      EXPECT_TRUE(a.ttf > b.ttf || (a.ttf == b.ttf && a.index < b.index)) << i;
+    } else {
+      EXPECT_FALSE(!a.done && b.done) << "a row without an outcome before one with";
+    }
+  }
+  EXPECT_FALSE(all.rows.back()->done);
+  // Past the end: the total, no rows.
+  EXPECT_TRUE(QueryTable(rows, q.value(), 900, 10).rows.empty());
+}
+
+TEST(TableQueryTest, FiltersCombine) {
+  const std::vector<TableRow> rows = Rows(300);
+  auto q = ParseTableQuery("index", "algorithm=hcpso;ttf<50;comm_range!=global");
+  ASSERT_TRUE(q.ok());
+  const TablePage p = QueryTable(rows, q.value(), 0, 1000);
+  std::int64_t expected = 0;
+  for (const TableRow& r : rows) {
+    expected += r.algorithm == "hcpso" && r.done && r.ttf < 50 && !std::isinf(r.comm_range);
+  }
+  EXPECT_EQ(p.total, expected);
+  EXPECT_GT(p.total, 0);
+  for (const TableRow* r : p.rows) {
+    EXPECT_EQ(r->algorithm, "hcpso");
+    EXPECT_LT(r->ttf, 50);
+    EXPECT_TRUE(r->done);
+  }
+  // Seeds compare exactly, beyond a double's 2^53.
+  auto s = ParseTableQuery("", "seed=" + std::to_string(rows[7].seed));
+  ASSERT_TRUE(s.ok());
+  EXPECT_EQ(Indices(QueryTable(rows, s.value(), 0, 10)), std::vector<std::int64_t>{7});
+  auto d = ParseTableQuery("", "distribution~Skew");
+  ASSERT_TRUE(d.ok());
+  for (const TableRow* r : QueryTable(rows, d.value(), 0, 1000).rows) {
+    EXPECT_TRUE(r->distribution == Distribution::kPatrolSkew || r->distribution == Distribution::kSearchSkew);
+  }
+}
+
+TEST(TableQueryTest, RowJsonHasNullOutcomesUntilDone) {
+  std::vector<TableRow> rows = Rows(5);
+  const auto done = TableRowToJson(rows[0]);
+  EXPECT_TRUE(done["ttf"].is_number());
+  EXPECT_EQ(done["seed_text"], std::to_string(rows[0].seed));
+  const auto queued = TableRowToJson(rows[4]);
+  EXPECT_TRUE(queued["ttf"].is_null());
+  EXPECT_TRUE(queued["found"].is_null());
+  EXPECT_EQ(queued["state"], "queued");
+}
+
+}  // namespace
+}  // namespace vigil::server

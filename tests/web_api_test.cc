@@ -1,0 +1,341 @@
+// The REST routes behind the web page (docs/WEB_CONTRACT.md), for real: a
+// vigild with a token and a vigil-worker on loopback run the demo sweep
+// once; the tests then read it the way the page does — the static files,
+// presets and expansion, the worker list, the trial table's paging,
+// sorting and filtering, configurations, map pictures — and replay trials,
+// checking that a replay's frames are the frames `vigil sim --telemetry`
+// writes for the same parameters and that its outcome is the stored one.
+#include <gtest/gtest.h>
+#include <httplib.h>
+
+#include <algorithm>
+#include <chrono>
+#include <fstream>
+#include <map>
+#include <nlohmann/json.hpp>
+#include <set>
+#include <sstream>
+#include <thread>
+
+#include "tests/process.h"
+#include "tests/test_util.h"
+#include "tests/vigild_process.h"
+
+namespace vigil {
+namespace {
+
+using Json = nlohmann::json;
+using test_util::Process;
+using test_util::ScratchDir;
+using test_util::Vigild;
+
+const std::string kToken = "web-api-test-token";
+
+struct Reply {
+  int status = 0;
+  std::string body, content_type;
+  httplib::Headers headers;
+  Json json() const { return Json::parse(body, nullptr, false); }
+};
+
+// Server-Sent Events as (name, data) pairs.
+std::vector<std::pair<std::string, Json>> ParseEvents(const std::string& text) {
+  std::vector<std::pair<std::string, Json>> out;
+  std::istringstream in(text);
+  std::string line, name;
+  while (std::getline(in, line)) {
+    if (line.rfind("event: ", 0) == 0) name = line.substr(7);
+    if (line.rfind("data: ", 0) == 0) out.emplace_back(name, Json::parse(line.substr(6), nullptr, false));
+  }
+  return out;
+}
+
+// A number as `vigil sim --telemetry` writes it.
+std::string Digits9(const Json& v) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.9g", v.get<double>());
+  return buf;
+}
+
+class WebApiTest : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    dir_ = new ScratchDir();
+    const std::string token_file = dir_->Write("token", kToken + "\n");
+    server_ = new Vigild(*dir_, {"--token-file", token_file, "--web-root", VIGIL_WEB_ROOT});
+    ASSERT_TRUE(server_->Start()) << server_->Log();
+    worker_ = new Process({VIGIL_WORKER_PATH, "--server", server_->grpc_address(), "--threads", "2", "--token-file",
+                           token_file, "--map-path", VIGIL_SHARED_MAPS_DIR, "--name", "web-api-worker"},
+                          dir_->str() + "/worker.log");
+    Reply r = Call("POST", "/api/v1/sweeps?preset=demo");
+    ASSERT_EQ(r.status, 201) << r.body;
+    sweep_ = r.json()["sweep"]["id"].get<std::int64_t>();
+    // Wait for the state, not for a time.
+    const auto end = std::chrono::steady_clock::now() + std::chrono::seconds(240);
+    std::string state;
+    while (std::chrono::steady_clock::now() < end) {
+      state = Call("GET", "/api/v1/sweeps/" + std::to_string(sweep_)).json()["sweep"].value("state", "");
+      if (state == "done") break;
+      std::this_thread::sleep_for(std::chrono::milliseconds(100));
+    }
+    ASSERT_EQ(state, "done") << worker_->Log();
+  }
+  static void TearDownTestSuite() {
+    delete worker_;
+    delete server_;
+    delete dir_;
+  }
+
+  static Reply Call(const std::string& method, const std::string& target, const std::string& body = "",
+                    bool with_token = true) {
+    httplib::Client cli("127.0.0.1", server_->rest_port());
+    cli.set_read_timeout(60, 0);
+    httplib::Headers h;
+    if (with_token) h.emplace("Authorization", "Bearer " + kToken);
+    auto res = method == "POST" ? cli.Post(target, h, body, "application/json") : cli.Get(target, h);
+    Reply r;
+    if (!res) return r;
+    r.status = res->status;
+    r.body = res->body;
+    r.content_type = res->get_header_value("Content-Type");
+    r.headers = res->headers;
+    return r;
+  }
+  static std::string Sweep() { return "/api/v1/sweeps/" + std::to_string(sweep_); }
+
+  static ScratchDir* dir_;
+  static Vigild* server_;
+  static Process* worker_;
+  static std::int64_t sweep_;
+};
+ScratchDir* WebApiTest::dir_ = nullptr;
+Vigild* WebApiTest::server_ = nullptr;
+Process* WebApiTest::worker_ = nullptr;
+std::int64_t WebApiTest::sweep_ = 0;
+
+TEST_F(WebApiTest, ThePageIsServedWithoutTheTokenAndTheApiIsNot) {
+  Reply page = Call("GET", "/", "", false);
+  ASSERT_EQ(page.status, 200);
+  EXPECT_NE(page.content_type.find("text/html"), std::string::npos);
+  EXPECT_NE(page.body.find("type=\"module\""), std::string::npos) << page.body.substr(0, 400);
+  const auto csp = page.headers.find("Content-Security-Policy");
+  ASSERT_NE(csp, page.headers.end());
+  EXPECT_NE(csp->second.find("default-src 'self'"), std::string::npos);
+  Reply js = Call("GET", "/app.js", "", false);
+  EXPECT_EQ(js.status, 200);
+  EXPECT_NE(js.content_type.find("javascript"), std::string::npos) << js.content_type;
+  // Nothing outside the web root.
+  EXPECT_NE(Call("GET", "/../CMakeLists.txt", "", false).status, 200);
+  EXPECT_NE(Call("GET", "/%2e%2e/CMakeLists.txt", "", false).status, 200);
+  Reply api = Call("GET", "/api/v1/workers", "", false);
+  EXPECT_EQ(api.status, 401);
+  EXPECT_EQ(api.json()["error"]["message"], "unauthenticated");
+}
+
+TEST_F(WebApiTest, PresetsAndExpansionStoreNothing) {
+  Reply presets = Call("GET", "/api/v1/presets");
+  ASSERT_EQ(presets.status, 200);
+  const Json listed = presets.json();
+  std::map<std::string, std::int64_t> trials;
+  Json demo;
+  for (const Json& p : listed["presets"]) {
+    trials[p["name"]] = p.value("trials", -1);
+    if (p["name"] == "demo") demo = p["spec"];
+  }
+  EXPECT_EQ(trials["demo"], 252);
+  EXPECT_EQ(trials["paper"], 87480);
+
+  const std::size_t sweeps_before = Call("GET", "/api/v1/sweeps").json()["sweeps"].size();
+  Reply paper = Call("POST", "/api/v1/sweeps:expand?preset=paper");
+  ASSERT_EQ(paper.status, 200) << paper.body;
+  EXPECT_EQ(paper.json()["total"], 87480);
+  std::int64_t sum = 0;
+  const Json groups = paper.json()["groups"];
+  for (const Json& g : groups) sum += g["trials"].get<std::int64_t>();
+  EXPECT_EQ(sum, 87480);
+  EXPECT_EQ(groups.size(), 4u);
+
+  // The demo's own spec, valid but for its map.
+  Json bad = demo;
+  bad["maps"][0]["map"] = "no-such-map";
+  Reply refused = Call("POST", "/api/v1/sweeps:expand", bad.dump());
+  EXPECT_EQ(refused.status, 400);
+  EXPECT_EQ(refused.json()["error"]["field"], "/maps/0/map") << refused.body;
+  EXPECT_EQ(Call("GET", "/api/v1/sweeps").json()["sweeps"].size(), sweeps_before);
+}
+
+TEST_F(WebApiTest, WorkersAreListedWithWhatTheyDid) {
+  Reply r = Call("GET", "/api/v1/workers");
+  ASSERT_EQ(r.status, 200) << r.body;
+  const Json list = r.json()["workers"];
+  ASSERT_EQ(list.size(), 1u) << r.body;
+  EXPECT_EQ(list[0]["name"], "web-api-worker");
+  EXPECT_EQ(list[0]["threads"], 2);
+  EXPECT_EQ(list[0]["done"], 252);
+  EXPECT_TRUE(list[0]["connected"].get<bool>());
+  EXPECT_EQ(list[0]["leased"], 0);
+}
+
+TEST_F(WebApiTest, TheTrialTablePagesSortsAndFilters) {
+  // Every index exactly once across the pages the tokens chain.
+  std::set<std::int64_t> seen;
+  std::string token;
+  int pages = 0;
+  do {
+    Reply r = Call("GET", Sweep() + "/trials?page_size=100" + (token.empty() ? "" : "&page_token=" + token));
+    ASSERT_EQ(r.status, 200) << r.body;
+    EXPECT_EQ(r.json()["total_size"], 252);
+    const Json page = r.json();
+    for (const Json& row : page["trials"]) EXPECT_TRUE(seen.insert(row["index"].get<std::int64_t>()).second);
+    token = r.json()["next_page_token"];
+    ASSERT_LT(++pages, 10);
+  } while (!token.empty());
+  EXPECT_EQ(seen.size(), 252u);
+  EXPECT_EQ(pages, 3);
+
+  Reply sorted = Call("GET", Sweep() + "/trials?page_size=1000&order_by=ttf%20desc");
+  ASSERT_EQ(sorted.status, 200);
+  const Json rows = sorted.json()["trials"];
+  ASSERT_EQ(rows.size(), 252u);
+  for (std::size_t i = 1; i < rows.size(); ++i) {
+    EXPECT_GE(rows[i - 1]["ttf"].get<double>(), rows[i]["ttf"].get<double>()) << i;
+  }
+  // The table's outcome is the stored one.
+  const Json first = rows[0];
+  const Json stored = Call("GET", Sweep() + "/trials/" + std::to_string(first["index"].get<std::int64_t>())).json();
+  EXPECT_EQ(stored["trial"]["result"]["ttf"].get<double>(), first["ttf"].get<double>());
+  EXPECT_EQ(stored["trial"]["result"]["found"], first["found"]);
+
+  Reply hc = Call("GET", Sweep() + "/trials?page_size=1000&filter=algorithm%3Dhcpso%3Bfound%3Dtrue");
+  ASSERT_EQ(hc.status, 200) << hc.body;
+  std::int64_t found_hcpso = 0;
+  const Json all = Call("GET", Sweep() + "/trials?page_size=1000").json();
+  for (const Json& row : all["trials"]) {
+    found_hcpso += row["algorithm"] == "hcpso" && row["found"] == true;
+  }
+  EXPECT_EQ(hc.json()["total_size"], found_hcpso);
+  EXPECT_GT(found_hcpso, 0);
+  const Json hc_rows = hc.json()["trials"];
+  for (const Json& row : hc_rows) {
+    EXPECT_EQ(row["algorithm"], "hcpso");
+    EXPECT_EQ(row["found"], true);
+  }
+
+  Reply bad = Call("GET", Sweep() + "/trials?filter=ttf%3Ex");
+  EXPECT_EQ(bad.status, 400);
+  EXPECT_EQ(bad.json()["error"]["field"], "filter");
+  EXPECT_NE(bad.json()["error"]["message"].get<std::string>().find("'x' is not a number"), std::string::npos);
+  EXPECT_EQ(Call("GET", Sweep() + "/trials?order_by=colour").json()["error"]["field"], "order_by");
+  EXPECT_EQ(Call("GET", Sweep() + "/trials?page_size=0").json()["error"]["field"], "page_size");
+  EXPECT_EQ(Call("GET", "/api/v1/sweeps/999/trials").status, 404);
+}
+
+TEST_F(WebApiTest, ConfigurationsAggregateTheRepeats) {
+  Reply r = Call("GET", Sweep() + "/configurations");
+  ASSERT_EQ(r.status, 200) << r.body;
+  const Json list = r.json()["configurations"];
+  ASSERT_EQ(list.size(), 252u / 3);  // the demo has 3 repeats
+  for (const Json& c : list) {
+    EXPECT_EQ(c["trials"], 3);
+    EXPECT_GE(c["idleness"].get<double>(), 0.0);
+    EXPECT_LE(c["ttf"].get<double>(), 1.0);
+  }
+}
+
+TEST_F(WebApiTest, MapGeometryAndPictures) {
+  Reply m = Call("GET", "/api/v1/maps/cumberland");
+  ASSERT_EQ(m.status, 200) << m.body;
+  const Json map = m.json()["map"];
+  EXPECT_EQ(map["width"], 688);
+  EXPECT_EQ(map["height"], 499);
+  EXPECT_EQ(map["nodes"].size(), 40u);
+  EXPECT_EQ(map["sources"].size(), 3u);
+  // A PNG's size is in its IHDR: big-endian width and height at bytes 16-23.
+  auto size_of = [](const std::string& png) {
+    auto be = [&](int at) {
+      return (static_cast<unsigned char>(png[at]) << 24) | (static_cast<unsigned char>(png[at + 1]) << 16) |
+             (static_cast<unsigned char>(png[at + 2]) << 8) | static_cast<unsigned char>(png[at + 3]);
+    };
+    return png.size() > 24 ? std::make_pair(be(16), be(20)) : std::make_pair(0, 0);
+  };
+  for (const char* path : {"/api/v1/maps/cumberland/occupancy.png", "/api/v1/maps/cumberland/signal.png",
+                                  "/api/v1/maps/cumberland/signal.png?source=obstructed"}) {
+    Reply png = Call("GET", path);
+    ASSERT_EQ(png.status, 200) << path << png.body;
+    EXPECT_EQ(png.content_type, "image/png");
+    EXPECT_EQ(size_of(png.body), std::make_pair(688, 499)) << path;
+  }
+  Reply no_source = Call("GET", "/api/v1/maps/cumberland/signal.png?source=nowhere");
+  EXPECT_EQ(no_source.status, 404);
+  EXPECT_EQ(no_source.json()["error"]["field"], "source");
+  EXPECT_EQ(Call("GET", "/api/v1/maps/atlantis").json()["error"]["field"], "name");
+  EXPECT_EQ(Call("GET", "/api/v1/maps/..").status, 400);
+}
+
+TEST_F(WebApiTest, AReplayIsTheTrialAgainBitForBit) {
+  // A searching trial (k > 0) late in the sweep.
+  Reply page = Call("GET", Sweep() + "/trials?page_size=1&filter=k%3E%3D3%3Balgorithm%3Dhcpso%3Bfound%3Dtrue");
+  ASSERT_EQ(page.status, 200) << page.body;
+  ASSERT_EQ(page.json()["trials"].size(), 1u);
+  const std::int64_t index = page.json()["trials"][0]["index"];
+  const std::string trial_path = Sweep() + "/trials/" + std::to_string(index);
+  const Json trial = Call("GET", trial_path).json()["trial"];
+  ASSERT_EQ(trial["state"], "done");
+
+  Reply replay = Call("GET", trial_path + "/replay");
+  ASSERT_EQ(replay.status, 200) << replay.body;
+  EXPECT_NE(replay.content_type.find("text/event-stream"), std::string::npos);
+  const auto events = ParseEvents(replay.body);
+  ASSERT_FALSE(events.empty());
+  std::vector<Json> frames;
+  for (const auto& [name, data] : events) {
+    if (name == "frame") frames.push_back(data);
+  }
+  ASSERT_EQ(frames.size(), 2000u);
+  EXPECT_EQ(frames.front()["step"], 1);
+  EXPECT_TRUE(frames.back()["last"].get<bool>());
+  ASSERT_EQ(events.back().first, "outcome") << events.back().second.dump();
+  const Json outcome = events.back().second;
+  EXPECT_TRUE(outcome["match"].get<bool>()) << outcome.dump();
+  EXPECT_EQ(outcome["stored"]["csv_line"], trial["result"]["csv_line"]);
+  EXPECT_EQ(outcome["replayed"]["csv_line"], trial["result"]["csv_line"]);
+
+  // The same parameters through `vigil sim`: the same robots at every step
+  // (its NDJSON writes 9 significant digits: compare at those).
+  const std::string config = dir_->Write("trial.json", trial["params"].dump());
+  const std::string ndjson = dir_->str() + "/trial.ndjson";
+  auto sim = test_util::RunCommand(std::string(VIGIL_CLI_PATH) + " sim --config " + config + " --map-path " +
+                                   VIGIL_SHARED_MAPS_DIR + " --telemetry " + ndjson);
+  ASSERT_EQ(sim.exit_code, 0) << sim.out;
+  std::ifstream in(ndjson);
+  std::string line;
+  std::size_t step = 0;
+  while (std::getline(in, line)) {
+    const Json f = Json::parse(line);
+    ASSERT_LT(step, frames.size());
+    const Json& g = frames[step++];
+    ASSERT_EQ(f["step"], g["step"]);
+    ASSERT_EQ(f["robots"].size(), g["robots"].size());
+    for (std::size_t r = 0; r < f["robots"].size(); ++r) {
+      ASSERT_EQ(Digits9(f["robots"][r]["x"]), Digits9(g["robots"][r]["x"])) << "step " << step;
+      ASSERT_EQ(Digits9(f["robots"][r]["y"]), Digits9(g["robots"][r]["y"])) << "step " << step;
+      ASSERT_EQ(f["robots"][r]["mode"], g["robots"][r]["mode"]) << "step " << step;
+    }
+    ASSERT_EQ(f["found"], g["found"]) << "step " << step;
+  }
+  EXPECT_EQ(step, frames.size());
+
+  // The gRPC method behind it answers as well: checked by the 409 below
+  // sharing its message.
+  Reply cancelled = Call("POST", "/api/v1/sweeps?preset=demo");
+  ASSERT_EQ(cancelled.status, 201);
+  const std::string other = "/api/v1/sweeps/" + std::to_string(cancelled.json()["sweep"]["id"].get<std::int64_t>());
+  ASSERT_EQ(Call("POST", other + ":cancel").status, 200);
+  Reply refused = Call("GET", other + "/trials/251/replay");
+  EXPECT_EQ(refused.status, 409) << refused.body;
+  EXPECT_EQ(refused.json()["error"]["field"], "index");
+  EXPECT_EQ(Call("GET", Sweep() + "/trials/252/replay").status, 404);
+}
+
+}  // namespace
+}  // namespace vigil
