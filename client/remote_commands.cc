@@ -420,18 +420,53 @@ void RegisterRemoteCommands(CLI::App& app, int& exit_code) {
       std::string id;
       std::int64_t index = 0;
       bool follow = false;
+      bool replay = false;
     };
     auto o = std::make_shared<O>();
-    CLI::App* c = app.add_subcommand("trial", "One trial's state and outcome; --follow streams its live telemetry");
+    CLI::App* c = app.add_subcommand(
+        "trial", "One trial's state and outcome; --follow streams its live telemetry, --replay re-runs a done one");
     o->r.Add(*c);
     c->add_option("sweep", o->id, "Sweep id")->required();
     c->add_option("index", o->index, "Trial index in the sweep")->required();
     c->add_flag("--follow", o->follow, "Print telemetry frames (NDJSON) while the trial runs");
+    c->add_flag("--replay", o->replay,
+                "Have vigild re-run the done trial: every frame (NDJSON), then the outcome beside the stored one; "
+                "exit 1 if they differ")
+        ->excludes("--follow");
     c->final_callback([o, &exit_code] {
       std::int64_t id = 0;
       if ((exit_code = ParseId(o->id, id)) != kExitOk) return;
       auto stub = o->r.Stub<v1::TrialService>(exit_code);
       if (!stub) return;
+      if (o->replay) {
+        auto ctx = o->r.Ctx(0);
+        v1::ReplayTrialRequest req;
+        req.set_sweep_id(id);
+        req.set_index(o->index);
+        auto reader = stub->ReplayTrial(ctx.get(), req);
+        v1::ReplayEvent e;
+        bool match = false, outcome = false;
+        while (reader->Read(&e)) {
+          if (e.has_frame()) {
+            std::printf("%s\n", FrameToJson(e.frame()).dump().c_str());
+          } else if (e.has_outcome()) {
+            outcome = true;
+            match = e.outcome().match();
+            nlohmann::json j = {{"match", match},
+                                {"stored", e.outcome().stored().csv_line()},
+                                {"replayed", e.outcome().replayed().csv_line()}};
+            std::printf("%s\n", j.dump().c_str());
+          }
+        }
+        grpc::Status st = reader->Finish();
+        if (!st.ok()) {
+          exit_code = RpcFail(st);
+          return;
+        }
+        if (outcome && !match) std::fprintf(stderr, "vigil: the replay's outcome differs from the stored one\n");
+        exit_code = outcome && match ? kExitOk : kExitFailure;
+        return;
+      }
       if (o->follow) {
         auto ctx = o->r.Ctx(0);
         v1::WatchTrialRequest req;

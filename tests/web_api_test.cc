@@ -325,8 +325,21 @@ TEST_F(WebApiTest, AReplayIsTheTrialAgainBitForBit) {
   }
   EXPECT_EQ(step, frames.size());
 
-  // The gRPC method behind it answers as well: checked by the 409 below
-  // sharing its message.
+  // The gRPC method behind it, through the CLI: the same frames, the same
+  // verdict.
+  auto cli = test_util::RunCommand(std::string(VIGIL_CLI_PATH) + " trial " + std::to_string(sweep_) + " " +
+                                   std::to_string(index) + " --replay --server " + server_->grpc_address() +
+                                   " --token-file " + dir_->str() + "/token");
+  ASSERT_EQ(cli.exit_code, 0) << cli.out.substr(0, 500);
+  std::vector<std::string> lines;
+  std::istringstream cli_out(cli.out);
+  for (std::string l; std::getline(cli_out, l);) lines.push_back(l);
+  ASSERT_EQ(lines.size(), 2001u);
+  EXPECT_EQ(Json::parse(lines[599])["robots"], frames[599]["robots"]);
+  const Json verdict = Json::parse(lines.back());
+  EXPECT_TRUE(verdict["match"].get<bool>());
+  EXPECT_EQ(verdict["stored"], trial["result"]["csv_line"]);
+
   Reply cancelled = Call("POST", "/api/v1/sweeps?preset=demo");
   ASSERT_EQ(cancelled.status, 201);
   const std::string other = "/api/v1/sweeps/" + std::to_string(cancelled.json()["sweep"]["id"].get<std::int64_t>());
