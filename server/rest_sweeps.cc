@@ -1,6 +1,10 @@
 // REST routes of sweeps and presets (docs/API.md, "REST routes").
 #include <spdlog/spdlog.h>
 
+#include <map>
+#include <memory>
+#include <mutex>
+
 #include "core/analysis.h"
 #include "core/trial_table.h"
 #include "proto/api_json.h"
@@ -43,6 +47,26 @@ Json ConfigurationToJson(const ConfigurationPoint& p) {
           {"idleness", p.median_idleness},
           {"ttf", p.median_ttf}};
 }
+
+// The configurations' answer per sweep, kept while no result arrives (a
+// finished paper sweep's takes a second to compute and 1 MB to hold).
+class ConfigurationCache {
+ public:
+  std::shared_ptr<const std::string> Find(std::int64_t sweep, std::int64_t done) {
+    std::lock_guard lock(mu_);
+    auto it = bodies_.find(sweep);
+    return it != bodies_.end() && it->second.first == done ? it->second.second : nullptr;
+  }
+  void Put(std::int64_t sweep, std::int64_t done, std::shared_ptr<const std::string> body) {
+    std::lock_guard lock(mu_);
+    if (bodies_.size() >= 4 && !bodies_.count(sweep)) bodies_.erase(bodies_.begin());
+    bodies_[sweep] = {done, std::move(body)};
+  }
+
+ private:
+  std::mutex mu_;
+  std::map<std::int64_t, std::pair<std::int64_t, std::shared_ptr<const std::string>>> bodies_;
+};
 
 }  // namespace
 
@@ -176,16 +200,27 @@ RouteTable SweepRoutes(RestContext& c) {
                }});
 
   // Every configuration's medians, for the faint points of the Pareto plot.
-  t.push_back({M::kGet, R"(/api/v1/sweeps/([^/:]+)/configurations)", [&s](const Request& q, Response& res) {
+  auto configurations = std::make_shared<ConfigurationCache>();
+  t.push_back({M::kGet, R"(/api/v1/sweeps/([^/:]+)/configurations)",
+               [&s, configurations](const Request& q, Response& res) {
                  std::int64_t id = 0;
                  if (!ParseInt(q.matches[1], "id", 1, kMaxId, id, res)) return;
-                 auto rows = s.store().Results(id);
-                 if (!rows.ok()) return SendSweepError(res, id, rows.status());
-                 Json list = Json::array();
-                 for (const ConfigurationPoint& p : ConfigurationPoints(rows.value())) {
-                   list.push_back(ConfigurationToJson(p));
+                 auto info = s.store().GetSweep(id);
+                 if (!info.ok()) return SendSweepError(res, id, info.status());
+                 auto body = configurations->Find(id, info->done);
+                 if (!body) {
+                   auto rows = s.store().Results(id);
+                   if (!rows.ok()) return SendSweepError(res, id, rows.status());
+                   Json list = Json::array();
+                   for (const ConfigurationPoint& p : ConfigurationPoints(rows.value())) {
+                     list.push_back(ConfigurationToJson(p));
+                   }
+                   // Keyed by the count read before the rows: a result stored
+                   // in between only makes the next call compute again.
+                   body = std::make_shared<const std::string>(Dump({{"trials", rows->size()}, {"configurations", list}}));
+                   configurations->Put(id, info->done, body);
                  }
-                 SendJson(res, {{"trials", rows->size()}, {"configurations", list}});
+                 res.set_content(*body, kJsonType);
                }});
 
   // The trial table, as `vigil export` writes it; streamed from the store.

@@ -3,7 +3,7 @@
 #include <algorithm>
 #include <charconv>
 #include <cmath>
-#include <functional>
+#include <string_view>
 
 #include "core/sweep_spec.h"
 #include "core/trial_params.h"
@@ -125,27 +125,22 @@ bool Matches(const TableRow& r, const FilterTerm& t) {
   return false;
 }
 
-// A strict weak order on rows for q (a total one: ties by index).
-std::function<bool(const TableRow*, const TableRow*)> Order(const TableQuery& q) {
-  const C c = q.order;
-  const bool desc = q.descending;
-  const Kind kind = KindOf(c);
-  return [c, desc, kind](const TableRow* a, const TableRow* b) {
-    if (IsOutcome(c) && a->done != b->done) return a->done;  // rows without an outcome last
-    if (!IsOutcome(c) || a->done) {
-      int cmp = 0;
-      if (kind == Kind::kText) {
-        cmp = TextOf(*a, c).compare(TextOf(*b, c));
-      } else if (c == C::kSeed) {
-        cmp = a->seed < b->seed ? -1 : a->seed > b->seed ? 1 : 0;
-      } else {
-        const double x = NumberOf(*a, c), y = NumberOf(*b, c);
-        cmp = x < y ? -1 : x > y ? 1 : 0;
-      }
-      if (cmp != 0) return desc ? cmp > 0 : cmp < 0;
-    }
-    return a->index < b->index;
-  };
+// A row's place in q's order as plain numbers, so that the selections
+// compare PODs, not rows: `key` (negated for a descending order), then the
+// index (ascending either way). Text columns are ranked by their values'
+// order among the rows; seeds, which a double cannot hold exactly, use
+// `seed_key` instead.
+struct SortKey {
+  double key;
+  std::uint64_t seed_key;
+  std::int64_t index;
+  const TableRow* row;
+};
+
+bool operator<(const SortKey& a, const SortKey& b) {
+  if (a.key != b.key) return a.key < b.key;
+  if (a.seed_key != b.seed_key) return a.seed_key < b.seed_key;
+  return a.index < b.index;
 }
 
 }  // namespace
@@ -267,13 +262,45 @@ TablePage QueryTable(const std::vector<TableRow>& rows, const TableQuery& q, std
   const std::size_t from = static_cast<std::size_t>(std::clamp<std::int64_t>(offset, 0, page.total));
   const std::size_t to = std::min(match.size(), from + static_cast<std::size_t>(std::max(limit, 0)));
   if (from >= to) return page;
-  const auto less = Order(q);
+
+  // Rows without the outcome being ordered by go last, in index order
+  // (rows are in index order already).
+  const C c = q.order;
+  const double sign = q.descending ? -1 : 1;
+  std::vector<SortKey> keys;
+  std::vector<const TableRow*> last;
+  keys.reserve(match.size());
+  std::map<std::string_view, double> ranks;  // a text column's values, then their ranks
+  if (KindOf(c) == Kind::kText) {
+    for (const TableRow* r : match) ranks.emplace(TextOf(*r, c), 0);
+    double rank = 0;
+    for (auto& [text, value] : ranks) value = rank++;
+  }
+  for (const TableRow* r : match) {
+    if (IsOutcome(c) && !r->done) {
+      last.push_back(r);
+      continue;
+    }
+    SortKey k{0, 0, r->index, r};
+    if (KindOf(c) == Kind::kText) {
+      k.key = sign * ranks.at(TextOf(*r, c));
+    } else if (c == C::kSeed) {
+      k.seed_key = q.descending ? ~r->seed : r->seed;
+    } else {
+      k.key = sign * NumberOf(*r, c);
+    }
+    keys.push_back(k);
+  }
   // Everything before `from` sorts before the page, everything after `to`
   // after it: two selections and a sort of the page alone.
-  if (from > 0) std::nth_element(match.begin(), match.begin() + from, match.end(), less);
-  if (to < match.size()) std::nth_element(match.begin() + from, match.begin() + to, match.end(), less);
-  std::sort(match.begin() + from, match.begin() + to, less);
-  page.rows.assign(match.begin() + from, match.begin() + to);
+  const std::size_t sorted_to = std::min(to, keys.size());
+  if (from < sorted_to) {
+    if (from > 0) std::nth_element(keys.begin(), keys.begin() + from, keys.end());
+    if (sorted_to < keys.size()) std::nth_element(keys.begin() + from, keys.begin() + sorted_to, keys.end());
+    std::sort(keys.begin() + from, keys.begin() + sorted_to);
+    for (std::size_t i = from; i < sorted_to; ++i) page.rows.push_back(keys[i].row);
+  }
+  for (std::size_t i = std::max(from, keys.size()); i < to; ++i) page.rows.push_back(last[i - keys.size()]);
   return page;
 }
 
