@@ -22,7 +22,12 @@ PACKAGES=(
   python3-grpcio python3-grpc-tools         # client/python and its test against a real vigild
   grpc-proto                                # health.proto, reflection.proto for that test's probes
   openssl curl                              # the TLS test's certificate; the README's REST examples
+  chromium                                  # tests/web: the browser tests (driven by playwright-core)
 )
+# tests/web runs on node + npm; a machine that has them (e.g. from
+# NodeSource) keeps its own, Debian's are installed only where none is.
+command -v node >/dev/null 2>&1 || PACKAGES+=(nodejs)
+command -v npm >/dev/null 2>&1 || PACKAGES+=(npm)
 
 missing=()
 for p in "${PACKAGES[@]}"; do

@@ -5,5 +5,13 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 
 bash deploy/build.sh
+# The browser tests' npm modules (tests/web/package-lock.json): `npm ci` only
+# when the lockfile changed since the last install, so a warm run skips it.
+lock_hash=$(sha256sum tests/web/package-lock.json | cut -d' ' -f1)
+stamp=tests/web/node_modules/.vigil-lock-sha256
+if [ "$(cat "$stamp" 2>/dev/null)" != "$lock_hash" ] || [ ! -d tests/web/node_modules/playwright-core ]; then
+  (cd tests/web && npm ci --no-audit --no-fund)
+  echo "$lock_hash" > "$stamp"
+fi
 cd build
 ctest --output-on-failure -j "${VIGIL_JOBS:-$(nproc)}" --timeout 300

@@ -15,6 +15,16 @@ namespace vigil::server {
 using httplib::Request;
 using httplib::Response;
 
+namespace {
+
+void OfferGzipOnly(Request& req) {
+  auto it = req.headers.find("Accept-Encoding");
+  if (it == req.headers.end()) return;
+  it->second = it->second.find("gzip") != std::string::npos ? "gzip" : "identity";
+}
+
+}  // namespace
+
 RestApi::RestApi(ServerState& state, SweepServiceImpl& sweeps, TrialServiceImpl& trials, WorkerServiceImpl& workers,
                  MapServiceImpl& maps)
     : s_(state), sweeps_(sweeps), trials_(trials), workers_(workers), maps_(maps) {
@@ -101,6 +111,11 @@ void RestApi::Routes() {
   // its 413: refusing it unread would leave a client that is still sending
   // with a broken pipe instead of the answer.
   h.set_pre_routing_handler([](const Request& req, Response& res) {
+    // Debian's cpp-httplib answers "Accept-Encoding: br" with Brotli at its
+    // top quality: half a second for a 100 kB script or report. Only gzip
+    // (fast, and taken by every browser) is left on offer. The request is a
+    // mutable object httplib hands over as const.
+    OfferGzipOnly(const_cast<Request&>(req));
     if (!req.has_header("Content-Length")) return httplib::Server::HandlerResponse::Unhandled;
     const std::string text = req.get_header_value("Content-Length");
     std::uint64_t length = 0;

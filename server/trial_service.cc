@@ -103,6 +103,17 @@ grpc::Status FollowTrial(ServerState& s, std::int64_t sweep_id, std::int64_t ind
       std::lock_guard lock(sub->mu);
       if (sub->frames.empty()) break;
     }
+    // A queued trial of a sweep that was cancelled will never run: say so
+    // rather than wait for ever.
+    if (now.ok() && now->state == TrialPhase::kQueued) {
+      auto sweep = s.store().GetSweep(sweep_id);
+      if (sweep.ok() && sweep->state == SweepState::kCancelled) {
+        s.hub().Unsubscribe(key, sub);
+        return grpc::Status(grpc::StatusCode::FAILED_PRECONDITION,
+                            "id: sweep " + std::to_string(sweep_id) + " was cancelled; trial " +
+                                std::to_string(index) + " will not run");
+      }
+    }
   }
   s.hub().Unsubscribe(key, sub);
   return grpc::Status::OK;

@@ -1,0 +1,97 @@
+// Small DOM helpers. Every server string reaches the page through
+// textContent (h() children, setText) — never innerHTML — so a sweep named
+// "<img onerror=…>" is shown as text, not run.
+
+// h('td', {class: 'num', dataset: {col: 'ttf'}}, 'text', childNode, ...)
+// Attributes: class, dataset, style (object), on* (listeners), a boolean
+// false/null/undefined skips the attribute; everything else is setAttribute.
+export function h(tag, attrs, ...children) {
+  const el = document.createElement(tag);
+  if (attrs) {
+    for (const [k, v] of Object.entries(attrs)) {
+      if (v === false || v === null || v === undefined) continue;
+      if (k === 'class') el.className = v;
+      else if (k === 'dataset') Object.assign(el.dataset, v);
+      else if (k === 'style' && typeof v === 'object') Object.assign(el.style, v);
+      else if (k.startsWith('on') && typeof v === 'function') el.addEventListener(k.slice(2), v);
+      else if (k === 'value') el.value = v;
+      else if (k === 'checked' || k === 'disabled' || k === 'selected' || k === 'hidden') el[k] = !!v;
+      else el.setAttribute(k, v === true ? '' : String(v));
+    }
+  }
+  append(el, children);
+  return el;
+}
+
+function append(el, children) {
+  for (const c of children) {
+    if (c === null || c === undefined || c === false) continue;
+    if (Array.isArray(c)) append(el, c);
+    else if (c instanceof Node) el.appendChild(c);
+    else el.appendChild(document.createTextNode(String(c)));
+  }
+}
+
+export function clear(el) {
+  while (el.firstChild) el.removeChild(el.firstChild);
+  return el;
+}
+
+// Replaces el's children.
+export function fill(el, ...children) {
+  clear(el);
+  append(el, children);
+  return el;
+}
+
+export function setText(el, text) {
+  if (el.textContent !== text) el.textContent = text;
+}
+
+// The red error box with the server's message (or nothing for err = null).
+// A 401 is the token dialog's business: the box just says so.
+export function showError(box, err, prefix) {
+  if (!err) {
+    box.hidden = true;
+    clear(box);
+    return;
+  }
+  box.hidden = false;
+  const msg = err.status === 401 ? 'unauthenticated — sign in with the token'
+                                 : (err.message || String(err));
+  fill(box, prefix ? h('strong', null, prefix + ': ') : null, msg);
+}
+
+export function errorBox(id) {
+  return h('div', {class: 'error-box', id, role: 'alert', hidden: true});
+}
+
+export function loading(text = 'Loading…') {
+  return h('div', {class: 'loading'}, h('span', {class: 'spinner'}), text);
+}
+
+export function empty(text, ...rest) {
+  return h('div', {class: 'empty'}, text, ...rest);
+}
+
+// A progress bar: returns {el, set(done, total, failed)}.
+export function progressBar() {
+  const bar = h('div', {class: 'bar-done'});
+  const fail = h('div', {class: 'bar-failed'});
+  const el = h('div', {class: 'progress-bar', role: 'progressbar', 'aria-valuemin': 0}, bar, fail);
+  return {
+    el,
+    set(done, total, failed = 0) {
+      const t = total > 0 ? total : 1;
+      bar.style.width = (100 * Math.min(done, t) / t) + '%';
+      fail.style.width = (100 * Math.min(failed, t) / t) + '%';
+      el.setAttribute('aria-valuemax', String(total));
+      el.setAttribute('aria-valuenow', String(done));
+    },
+  };
+}
+
+// A state word as a coloured badge.
+export function stateBadge(state) {
+  return h('span', {class: 'badge state-' + String(state).replace(/[^a-z]/g, '')}, String(state));
+}
