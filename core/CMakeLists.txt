@@ -10,6 +10,7 @@ add_library(vigil_core
   path_planner.cc
   signal_map.cc
   map_bundle.cc
+  map_file_set.cc
   trial_params.cc
   goal_rule.cc
   sweep_spec.cc
@@ -31,7 +32,9 @@ add_library(vigil_core
 )
 target_include_directories(vigil_core PUBLIC ${CMAKE_SOURCE_DIR})
 find_package(Boost 1.74 REQUIRED CONFIG COMPONENTS headers)  # Boost.Math's distributions
-target_link_libraries(vigil_core PRIVATE yaml-cpp Boost::headers PNG::PNG PUBLIC nlohmann_json::nlohmann_json Threads::Threads)
+find_package(OpenSSL 3 REQUIRED COMPONENTS Crypto)            # SHA-256 of map files (libcrypto only)
+target_link_libraries(vigil_core PRIVATE yaml-cpp Boost::headers PNG::PNG OpenSSL::Crypto
+                      PUBLIC nlohmann_json::nlohmann_json Threads::Threads)
 
 # vigil_catalog: finds maps on the search path and reads their files.
 add_library(vigil_catalog map_catalog.cc)
@@ -50,6 +53,7 @@ if(VIGIL_BUILD_TESTS)
     path_planner_test.cc
     signal_map_test.cc
     map_bundle_test.cc
+    map_file_set_test.cc
     random_test.cc
     trial_params_test.cc
     patrol_sebs_test.cc

@@ -49,7 +49,8 @@ Result<std::shared_ptr<const MapBundle>> AssembleMapBundle(std::string name,
                                                            std::string description,
                                                            MapFiles files, OccupancyGrid grid,
                                                            PatrolGraph graph,
-                                                           std::vector<SourceSpec> sources) {
+                                                           std::vector<SourceSpec> sources,
+                                                           std::string sha256) {
   const std::string gf = files.graph;  // a copy: `files` moves into the bundle
   if (graph.image_width != grid.width() || graph.image_height != grid.height()) {
     return Status::InvalidArgument(
@@ -65,6 +66,7 @@ Result<std::shared_ptr<const MapBundle>> AssembleMapBundle(std::string name,
   auto b = std::shared_ptr<MapBundle>(new MapBundle());
   b->name_ = std::move(name);
   b->description_ = std::move(description);
+  b->sha256_ = std::move(sha256);
   b->files_ = std::move(files);
   b->grid_ = std::move(grid);
   b->graph_ = std::move(graph);

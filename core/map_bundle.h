@@ -45,6 +45,17 @@ struct SourceSpec {
   std::string where;
 };
 
+class MapBundle;
+
+// Builds a bundle from its parsed parts and checks that they fit together
+// (see the file comment). `sha256` is the content hash of the files the
+// parts were parsed from (MapContentSha256 in core/map_files.h), kept for
+// the trial table; "" when the parts were not read from files (tests).
+Result<std::shared_ptr<const MapBundle>> AssembleMapBundle(std::string name, std::string description,
+                                                           MapFiles files, OccupancyGrid grid,
+                                                           PatrolGraph graph, std::vector<SourceSpec> sources,
+                                                           std::string sha256 = "");
+
 class MapBundle {
  public:
   const std::string& name() const { return name_; }
@@ -55,6 +66,9 @@ class MapBundle {
   const FreeSpace& free_space() const { return *free_space_; }
   const JumpTable& jump_table() const { return *jump_table_; }
   const std::vector<SignalSource>& sources() const { return sources_; }
+  // The lowercase hex SHA-256 of the map's files (core/map_files.h says
+  // over what, in which order); every trial result records it.
+  const std::string& sha256() const { return sha256_; }
 
   // Null when the bundle has no source of that name.
   const SignalSource* FindSource(const std::string& name) const;
@@ -64,8 +78,9 @@ class MapBundle {
   Result<SignalSource> MakeSource(const std::string& name, Point p, const std::string& what) const;
 
  private:
-  friend Result<std::shared_ptr<const MapBundle>> AssembleMapBundle(
-      std::string, std::string, MapFiles, OccupancyGrid, PatrolGraph, std::vector<SourceSpec>);
+  friend Result<std::shared_ptr<const MapBundle>> AssembleMapBundle(std::string, std::string, MapFiles,
+                                                                    OccupancyGrid, PatrolGraph,
+                                                                    std::vector<SourceSpec>, std::string);
   MapBundle() = default;
 
   std::string name_;
@@ -76,12 +91,7 @@ class MapBundle {
   std::unique_ptr<FreeSpace> free_space_;  // points into grid_: the bundle never moves
   std::unique_ptr<JumpTable> jump_table_;
   std::vector<SignalSource> sources_;
+  std::string sha256_;
 };
-
-Result<std::shared_ptr<const MapBundle>> AssembleMapBundle(std::string name,
-                                                           std::string description,
-                                                           MapFiles files, OccupancyGrid grid,
-                                                           PatrolGraph graph,
-                                                           std::vector<SourceSpec> sources);
 
 }  // namespace vigil

@@ -1,8 +1,10 @@
 // MapCatalog: finds maps by name on a search path and loads them from disk.
 //
 // This is the one part of the core that touches files (library
-// vigil_catalog); everything it reads goes through the pure parsers, so the
-// simulation itself never does I/O. A map is named by its file stem and
+// vigil_catalog): it finds and reads a map's files, and BuildMapBundle
+// (core/map_file_set.h) makes the bundle from their bytes — the same code a
+// worker runs on a copy fetched from vigild — so the simulation itself never
+// does I/O. A map is named by its file stem and
 // looked up, folder by folder along the path, in the folder itself and in
 // its subfolders one level down:
 //
@@ -23,6 +25,7 @@
 #include <vector>
 
 #include "core/map_bundle.h"
+#include "core/map_file_set.h"
 #include "core/status.h"
 
 namespace vigil {
@@ -43,11 +46,15 @@ class MapCatalog {
   // Reads, parses and validates the map; errors name the file and line.
   Result<std::shared_ptr<const MapBundle>> Load(const std::string& name) const;
 
+  // Finds and reads the map's files without checking more of them than it
+  // needs to find the others (the scenario's file names, the YAML's image);
+  // `where`, when given, gets their paths. Load() is BuildMapBundle of this.
+  Result<MapFileSet> ReadFiles(const std::string& name, MapFiles* where = nullptr) const;
+
  private:
   std::vector<std::string> path_;
 };
 
-// True for names MapCatalog accepts.
-bool IsValidMapName(const std::string& name);
+// IsValidMapName (core/map_file_set.h) says which names it accepts.
 
 }  // namespace vigil

@@ -17,7 +17,9 @@ Result<std::shared_ptr<const TrialWorld>> TrialWorld::Make(std::shared_ptr<const
   w->visit_radius_ = params.visit_radius;
   const Point at = grid.cell_center(source.cell);
   if (cache) {
-    auto m = cache->Get(bundle->name(), grid, at, w->signal_params_);
+    // Name and content hash: two versions of a map (a worker given a new
+    // copy) are two grids.
+    auto m = cache->Get(bundle->name() + "@" + bundle->sha256(), grid, at, w->signal_params_);
     if (!m.ok()) return m.status();
     w->signal_ = m.value();
   } else {

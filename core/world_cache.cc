@@ -14,13 +14,27 @@ bool ParsePoint(const std::string& text, Point& out) {
 }
 
 Result<std::shared_ptr<const TrialWorld>> WorldCache::Get(const TrialParams& p) {
-  const Key key{p.map, p.source, p.tx_power, p.frequency, p.wall_loss, p.visit_radius};
   std::lock_guard lock(mu_);  // building a world takes ~0.1 s, once: a plain lock is enough
-  if (auto it = worlds_.find(key); it != worlds_.end()) return it->second;
   auto b = bundles_.find(p.map);
-  if (b == bundles_.end()) b = bundles_.emplace(p.map, loader_(p.map)).first;
-  if (!b->second.ok()) return b->second.status();
-  const auto& bundle = b->second.value();
+  if (b == bundles_.end()) {
+    Result<std::shared_ptr<const MapBundle>> loaded = loader_(p.map);
+    if (!loaded.ok()) return loaded.status();
+    b = bundles_.emplace(p.map, std::move(loaded).value()).first;
+  }
+  return GetLocked(b->second, p);
+}
+
+Result<std::shared_ptr<const TrialWorld>> WorldCache::Get(const std::shared_ptr<const MapBundle>& bundle,
+                                                          const TrialParams& p) {
+  std::lock_guard lock(mu_);
+  return GetLocked(bundle, p);
+}
+
+Result<std::shared_ptr<const TrialWorld>> WorldCache::GetLocked(const std::shared_ptr<const MapBundle>& bundle,
+                                                                const TrialParams& p) {
+  const Key key{bundle->name() + "\n" + bundle->sha256(), p.source, p.tx_power, p.frequency, p.wall_loss,
+                p.visit_radius};
+  if (auto it = worlds_.find(key); it != worlds_.end()) return it->second;
   SignalSource source;
   if (p.source.empty()) {
     if (bundle->sources().empty()) return Status::InvalidArgument("source: map '" + p.map + "' names no sources");

@@ -1,6 +1,9 @@
 // WorldCache: one TrialWorld per (map, source, physics) per process, shared
 // by every thread that runs trials of it. Maps come from a loader the
-// caller supplies (a MapCatalog in practice), so the core stays free of I/O.
+// caller supplies (a MapCatalog in practice), or as a bundle the caller
+// already holds (a worker, whose maps are pinned to content hashes), so the
+// core stays free of I/O. A map is its name and content hash: a bundle of
+// the same name with other bytes gets worlds of its own.
 #pragma once
 
 #include <functional>
@@ -24,14 +27,21 @@ class WorldCache {
   explicit WorldCache(Loader loader) : loader_(std::move(loader)) {}
 
   // The world for params.map / params.source (a source name, or X,Y in
-  // metres) with params' signal model and visit radius. Thread-safe.
+  // metres) with params' signal model and visit radius. The map is loaded
+  // once; a load that fails is not kept, so a map fixed (or fetched) later
+  // loads at the next call. Thread-safe.
   Result<std::shared_ptr<const TrialWorld>> Get(const TrialParams& params);
+  // The same on `bundle` (params.map is not looked up).
+  Result<std::shared_ptr<const TrialWorld>> Get(const std::shared_ptr<const MapBundle>& bundle,
+                                                const TrialParams& params);
 
  private:
   using Key = std::tuple<std::string, std::string, double, double, double, double>;
   Loader loader_;
   std::mutex mu_;
-  std::map<std::string, Result<std::shared_ptr<const MapBundle>>> bundles_;
+  Result<std::shared_ptr<const TrialWorld>> GetLocked(const std::shared_ptr<const MapBundle>& bundle,
+                                                      const TrialParams& params);
+  std::map<std::string, std::shared_ptr<const MapBundle>> bundles_;
   std::map<Key, std::shared_ptr<const TrialWorld>> worlds_;
   SignalMapCache signals_;
 };
