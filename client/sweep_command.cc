@@ -142,7 +142,9 @@ int RunSweep(const RunOptions& o) {
         failed = true;
         return;
       }
-      lines[q] = TrialCsvLine(t.index, t.params, t.repeat, r.value());
+      // The map's content hash: the same files give vigild's workers the
+      // same hash, so this table equals the service's row for row.
+      lines[q] = TrialCsvLine(t.index, t.params, t.repeat, r.value(), world.value()->bundle().sha256());
       ++done;
     }
   };

@@ -127,10 +127,11 @@ std::string TrialCsvHeader() {
   for (const ParamInfo& info : TrialParamInfo()) {
     if (!IsAnalysisColumn(info.name)) h += std::string(",") + info.name;
   }
-  return h + ",node_idleness\n";
+  return h + ",node_idleness,map_sha256\n";
 }
 
-std::string TrialCsvLine(std::uint64_t index, const TrialParams& p, int repeat, const TrialResult& r) {
+std::string TrialCsvLine(std::uint64_t index, const TrialParams& p, int repeat, const TrialResult& r,
+                         const std::string& map_sha256) {
   std::string s;
   s.reserve(512);
   auto add = [&](const std::string& v) {
@@ -173,6 +174,7 @@ std::string TrialCsvLine(std::uint64_t index, const TrialParams& p, int repeat, 
     nodes += Real(v);
   }
   add(nodes);
+  add(map_sha256);
   return s + "\n";
 }
 
@@ -206,6 +208,7 @@ Result<std::vector<TrialRow>> ParseTrialCsv(std::string_view text, const std::st
     return Status::InvalidArgument(source + ":" + std::to_string(header_line) + ": missing column(s) " + missing);
   }
   const std::size_t width = fields.size();
+  const auto sha_col = col.find("map_sha256");  // optional: tables before it lack it
   std::vector<TrialRow> rows;
   while (pos < text.size()) {
     ++line;
@@ -258,6 +261,7 @@ Result<std::vector<TrialRow>> ParseTrialCsv(std::string_view text, const std::st
     if (!ParseWhole(f("ttf"), whole) || whole < 0) return bad("ttf", "a whole number of steps >= 0");
     r.ttf = static_cast<double>(whole);
     if (!ParseBool(f("found"), r.found)) return bad("found", "true or false");
+    if (sha_col != col.end()) r.map_sha256 = fields[sha_col->second];
     rows.push_back(std::move(r));
   }
   return rows;

@@ -5,8 +5,10 @@
 //   map,n,k,algorithm,comm_range,pm,source,repeat,seed,idleness,ttf,found
 // (comm_range in metres or "global"; pm and found "true"/"false"; ttf in
 // steps), then the other outcomes, then every other trial parameter, then
-// the per-node idleness as one ';'-separated field. It loads in pandas with
-// pd.read_csv(path) and no arguments.
+// the per-node idleness as one ';'-separated field, and last map_sha256, the
+// content hash of the map files the trial ran on (core/map_file_set.h): last,
+// so that readers of the older tables, which ended at node_idleness, keep
+// working. It loads in pandas with pd.read_csv(path) and no arguments.
 //
 // The reader accepts any CSV with at least the twelve analysis columns, in
 // any order (a file exported from pandas or another machine), and names the
@@ -38,14 +40,18 @@ struct TrialRow {
   double idleness = 0;
   double ttf = 0;
   bool found = false;
+  std::string map_sha256;  // the map's content hash; "" when unknown (a CSV without the column)
 };
 
+// Every field but map_sha256, which the caller knows from the map it ran on.
 TrialRow MakeTrialRow(const TrialParams& p, int repeat, const TrialResult& r);
 
 // The header line (with '\n').
 std::string TrialCsvHeader();
-// One CSV line (with '\n') for a trial.
-std::string TrialCsvLine(std::uint64_t index, const TrialParams& p, int repeat, const TrialResult& r);
+// One CSV line (with '\n') for a trial run on the map whose content hash is
+// map_sha256 (MapBundle::sha256()).
+std::string TrialCsvLine(std::uint64_t index, const TrialParams& p, int repeat, const TrialResult& r,
+                         const std::string& map_sha256);
 
 // The fields of one CSV record (RFC 4180 quoting; a trailing newline is
 // ignored), as TrialCsvLine writes them.

@@ -96,6 +96,9 @@ std::string Error(const std::string& text) {
 
 // --- writing ---------------------------------------------------------------
 
+// A map content hash (any 64 hex digits do here).
+const std::string kSha = "9f86d081884c7d659a2feaa0c55ad015a3bf4f1b2b0b822cd15d6c15b0f00a08";
+
 TEST(TrialCsvTest, HeaderStartsWithTheAnalysisColumns) {
   const std::string header = TrialCsvHeader();
   EXPECT_EQ(header.rfind("map,n,k,algorithm,comm_range,pm,source,repeat,seed,idleness,ttf,found,", 0), 0u)
@@ -119,17 +122,22 @@ TEST(TrialCsvTest, HeaderHasEveryParameterAndOutcomeOnce) {
   // The outcomes of TrialResult beyond idleness, ttf and found.
   const std::vector<std::string> outcomes = {"onset", "found_step", "found_by", "max_idleness", "search_steps"};
   for (const std::string& o : outcomes) EXPECT_TRUE(unique.count(o)) << o;
-  EXPECT_EQ(cols.back(), "node_idleness");
+  // The map's hash last (added after node_idleness, so older readers that
+  // take columns by position up to node_idleness still work).
+  ASSERT_GE(cols.size(), 2u);
+  EXPECT_EQ(cols[cols.size() - 2], "node_idleness");
+  EXPECT_EQ(cols.back(), "map_sha256");
   // Nothing else but the trial index.
   EXPECT_TRUE(unique.count("index"));
-  EXPECT_EQ(cols.size(), 12 + params_elsewhere + outcomes.size() + 1 /*index*/ + 1 /*node_idleness*/);
+  EXPECT_EQ(cols.size(),
+            12 + params_elsewhere + outcomes.size() + 1 /*index*/ + 1 /*node_idleness*/ + 1 /*map_sha256*/);
 }
 
 TEST(TrialCsvTest, LineHasTheHeaderFieldsAndItsValues) {
   const TrialParams p = Params();
   const TrialResult r = Result1();
   const std::vector<std::string> cols = SplitCsv(Chomp(TrialCsvHeader()));
-  const std::vector<std::string> fields = SplitCsv(Chomp(TrialCsvLine(42, p, 3, r)));
+  const std::vector<std::string> fields = SplitCsv(Chomp(TrialCsvLine(42, p, 3, r, kSha)));
   ASSERT_EQ(fields.size(), cols.size());
   auto at = [&](const std::string& c) {
     const auto it = std::find(cols.begin(), cols.end(), c);
@@ -157,13 +165,14 @@ TEST(TrialCsvTest, LineHasTheHeaderFieldsAndItsValues) {
   EXPECT_EQ(at("steps"), "2000");
   EXPECT_EQ(at("g2"), "100");
   EXPECT_EQ(at("node_idleness"), "1.5;2.25;3");
+  EXPECT_EQ(at("map_sha256"), kSha);
 
   // Not found: the found step is empty, the field count unchanged.
   TrialResult miss = r;
   miss.found = false;
   miss.found_step = -1;
   miss.found_by = "";
-  const std::vector<std::string> f2 = SplitCsv(Chomp(TrialCsvLine(0, p, 0, miss)));
+  const std::vector<std::string> f2 = SplitCsv(Chomp(TrialCsvLine(0, p, 0, miss, kSha)));
   EXPECT_EQ(f2.size(), cols.size());
 }
 
@@ -179,7 +188,7 @@ TEST(TrialCsvTest, LineRoundTripsThroughTheReader) {
   miss.found_step = -1;
   miss.found_by = "";
   miss.ttf = 1550;
-  const std::string csv = TrialCsvHeader() + TrialCsvLine(0, p, 3, r) + TrialCsvLine(1, q, 0, miss);
+  const std::string csv = TrialCsvHeader() + TrialCsvLine(0, p, 3, r, kSha) + TrialCsvLine(1, q, 0, miss, "");
   Result<std::vector<TrialRow>> rows = Parse(csv);
   ASSERT_TRUE(rows.ok()) << rows.status().message();
   ASSERT_EQ(rows->size(), 2u);
@@ -207,6 +216,8 @@ TEST(TrialCsvTest, LineRoundTripsThroughTheReader) {
   EXPECT_TRUE(rows.value()[1].pm);
   EXPECT_FALSE(rows.value()[1].found);
   EXPECT_EQ(rows.value()[1].ttf, 1550);
+  EXPECT_EQ(rows.value()[0].map_sha256, kSha);
+  EXPECT_EQ(rows.value()[1].map_sha256, "");
 }
 
 TEST(TrialCsvTest, SourceGivenAsCoordinatesSurvivesTheCsv) {
@@ -214,7 +225,7 @@ TEST(TrialCsvTest, SourceGivenAsCoordinatesSurvivesTheCsv) {
   // split the field.
   TrialParams p = Params();
   p.source = "1.5,2";
-  const std::string line = TrialCsvLine(0, p, 0, Result1());
+  const std::string line = TrialCsvLine(0, p, 0, Result1(), kSha);
   EXPECT_EQ(SplitCsv(Chomp(line)).size(), SplitCsv(Chomp(TrialCsvHeader())).size()) << line;
   Result<std::vector<TrialRow>> rows = Parse(TrialCsvHeader() + line);
   ASSERT_TRUE(rows.ok()) << rows.status().message();
