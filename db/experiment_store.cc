@@ -242,7 +242,8 @@ struct ExperimentStore::Rep {
   Status CheckWorker(std::int64_t worker_id);
   Result<std::int64_t> ReclaimExpired(std::int64_t now_ms, int max_attempts);
   Result<std::vector<Lease>> Claim(std::int64_t worker_id, int max_trials, std::int64_t lease_ms,
-                                   std::int64_t now_ms, int max_attempts);
+                                   std::int64_t now_ms, int max_attempts, WorkerHealth* paused);
+  Result<WorkerHealth> Health(std::int64_t worker_id);
   Result<std::vector<Lease>> Heartbeat(std::int64_t worker_id, const std::vector<Lease>& held,
                                        std::int64_t lease_ms, std::int64_t now_ms);
   Result<std::vector<ReportStatus>> Report(std::int64_t worker_id, const std::vector<TrialOutcome>& outcomes,
@@ -250,6 +251,10 @@ struct ExperimentStore::Rep {
   Status Fail(std::int64_t worker_id, std::int64_t sweep_id, std::int64_t index, const std::string& error,
               int max_attempts, std::int64_t now_ms);
   Status Release(std::int64_t worker_id, const std::vector<Lease>& leases);
+  Status ReleaseLocked(std::int64_t worker_id, const std::vector<Lease>& leases);
+  Result<WorkerHealth> ReportWorkerError(std::int64_t worker_id, const std::vector<Lease>& leases,
+                                         const std::string& error, const WorkerErrorPolicy& policy,
+                                         std::int64_t now_ms);
   Result<std::int64_t> Cancel(std::int64_t sweep_id, std::int64_t now_ms);
   Status FinishIfComplete(std::int64_t sweep_id, std::int64_t now_ms);
   Result<SweepState> SweepStateOf(std::int64_t sweep_id);
@@ -311,10 +316,12 @@ TrialRow ReadRow(const Stmt& st, int c) {
   r.idleness = st.Real(c + 9);
   r.ttf = st.Real(c + 10);
   r.found = st.Int(c + 11) != 0;
+  r.map_sha256 = st.Text(c + 12);  // NULL (results stored before version 2) reads as ""
   return r;
 }
 
-#define VIGIL_ROW_COLUMNS "map, n, k, algorithm, comm_range, pm, source, repeat, seed, idleness, ttf, found"
+#define VIGIL_ROW_COLUMNS \
+  "map, n, k, algorithm, comm_range, pm, source, repeat, seed, idleness, ttf, found, map_sha256"
 #define VIGIL_SWEEP_COLUMNS                                                                        \
   "s.id, s.name, s.state, s.total, s.created_ms, s.finished_ms, s.record_telemetry, s.spec_json, " \
   "c.queued, c.leased, c.done, c.failed"
@@ -420,9 +427,23 @@ Result<std::int64_t> ExperimentStore::Rep::ReclaimExpired(std::int64_t now_ms, i
   return changed + static_cast<std::int64_t>(st.Changes());
 }
 
+Result<WorkerHealth> ExperimentStore::Rep::Health(std::int64_t worker_id) {
+  ASSIGN_OR_RETURN(Stmt st, Prepare("SELECT errors, recent_errors, last_error, last_error_ms, paused_until_ms "
+                                    "FROM workers WHERE id = ?"));
+  ASSIGN_OR_RETURN(bool row, st.Bind(worker_id).Step());
+  if (!row) return NoWorker(worker_id);
+  WorkerHealth h;
+  h.errors = st.Int(0);
+  h.recent_errors = static_cast<int>(st.Int(1));
+  h.last_error = st.Text(2);
+  h.last_error_ms = st.IsNull(3) ? 0 : st.Int(3);
+  h.paused_until_ms = st.Int(4);
+  return h;
+}
+
 Result<std::vector<Lease>> ExperimentStore::Rep::Claim(std::int64_t worker_id, int max_trials,
                                                        std::int64_t lease_ms, std::int64_t now_ms,
-                                                       int max_attempts) {
+                                                       int max_attempts, WorkerHealth* paused) {
   if (max_trials < 1) return Status::InvalidArgument("max_trials must be >= 1, got " + std::to_string(max_trials));
   if (lease_ms < 1) return Status::InvalidArgument("lease_ms must be >= 1, got " + std::to_string(lease_ms));
   Txn txn(db, path, /*durable=*/false);
@@ -430,9 +451,19 @@ Result<std::vector<Lease>> ExperimentStore::Rep::Claim(std::int64_t worker_id, i
   RETURN_IF_ERROR(TouchWorker(worker_id, now_ms));
   ASSIGN_OR_RETURN(std::int64_t expired, ReclaimExpired(now_ms, max_attempts));
 
+  // A worker that keeps failing gets nothing until its pause ends; the
+  // expired leases above are reclaimed all the same, for the others.
+  ASSIGN_OR_RETURN(WorkerHealth health, Health(worker_id));
+  if (health.paused_until_ms > now_ms) {
+    RETURN_IF_ERROR(txn.Commit());
+    stats.expired_leases += expired;
+    if (paused != nullptr) *paused = std::move(health);
+    return std::vector<Lease>();
+  }
+
   std::vector<std::int64_t> sweeps;
   {
-    ASSIGN_OR_RETURN(Stmt st, Prepare("SELECT id FROM sweeps WHERE state IN ('queued', 'running') ORDER BY id"));
+      ASSIGN_OR_RETURN(Stmt st, Prepare("SELECT id FROM sweeps WHERE state IN ('queued', 'running') ORDER BY id"));
     for (;;) {
       ASSIGN_OR_RETURN(bool row, st.Step());
       if (!row) break;
@@ -440,26 +471,43 @@ Result<std::vector<Lease>> ExperimentStore::Rep::Claim(std::int64_t worker_id, i
     }
   }
   std::vector<Lease> leases;
-  for (std::int64_t sweep : sweeps) {
-    const int want = max_trials - static_cast<int>(leases.size());
-    if (want <= 0) break;
-    const std::size_t before = leases.size();
-    {
-      ASSIGN_OR_RETURN(Stmt st, Prepare("UPDATE trials SET state = 'leased', worker_id = ?1, "
-                                        "  lease_expires_ms = ?2, attempts = attempts + 1 "
-                                        "WHERE sweep_id = ?3 AND idx IN (SELECT idx FROM trials "
-                                        "  WHERE sweep_id = ?3 AND state = 'queued' ORDER BY idx LIMIT ?4) "
-                                        "RETURNING idx, attempts"));
-      st.Bind(worker_id).Bind(now_ms + lease_ms).Bind(sweep).Bind(want);
-      for (;;) {
-        ASSIGN_OR_RETURN(bool row, st.Step());
-        if (!row) break;
-        leases.push_back(Lease{sweep, st.Int(0), static_cast<int>(st.Int(1))});
+  std::vector<std::int64_t> started;
+  // Two passes: first the trials this worker has not failed, then (only if
+  // that left room) those whose own error it reported — so that another
+  // worker, if there is one, confirms or refutes the error first, while a
+  // lone worker still retries them up to max_attempts.
+  for (int pass = 0; pass < 2 && static_cast<int>(leases.size()) < max_trials; ++pass) {
+    for (std::int64_t sweep : sweeps) {
+      const int want = max_trials - static_cast<int>(leases.size());
+      if (want <= 0) break;
+      const std::size_t before = leases.size();
+      {
+        ASSIGN_OR_RETURN(Stmt st, pass == 0 ? Prepare("UPDATE trials SET state = 'leased', worker_id = ?1, "
+                                                      "  lease_expires_ms = ?2, attempts = attempts + 1 "
+                                                      "WHERE sweep_id = ?3 AND idx IN (SELECT idx FROM trials "
+                                                      "  WHERE sweep_id = ?3 AND state = 'queued' "
+                                                      "    AND error_worker_id IS NOT ?1 ORDER BY idx LIMIT ?4) "
+                                                      "RETURNING idx, attempts")
+                                            : Prepare("UPDATE trials SET state = 'leased', worker_id = ?1, "
+                                                      "  lease_expires_ms = ?2, attempts = attempts + 1 "
+                                                      "WHERE sweep_id = ?3 AND idx IN (SELECT idx FROM trials "
+                                                      "  WHERE sweep_id = ?3 AND state = 'queued' "
+                                                      "  ORDER BY idx LIMIT ?4) "
+                                                      "RETURNING idx, attempts"));
+        st.Bind(worker_id).Bind(now_ms + lease_ms).Bind(sweep).Bind(want);
+        for (;;) {
+          ASSIGN_OR_RETURN(bool row, st.Step());
+          if (!row) break;
+          leases.push_back(Lease{sweep, st.Int(0), static_cast<int>(st.Int(1))});
+        }
       }
+      if (leases.size() == before) continue;
+      std::sort(leases.begin() + static_cast<std::ptrdiff_t>(before), leases.end(),
+                [](const Lease& a, const Lease& b) { return a.index < b.index; });
+      started.push_back(sweep);
     }
-    if (leases.size() == before) continue;
-    std::sort(leases.begin() + static_cast<std::ptrdiff_t>(before), leases.end(),
-              [](const Lease& a, const Lease& b) { return a.index < b.index; });
+  }
+  for (std::int64_t sweep : started) {
     ASSIGN_OR_RETURN(Stmt st, Prepare("UPDATE sweeps SET state = 'running' WHERE id = ? AND state = 'queued'"));
     RETURN_IF_ERROR(st.Bind(sweep).Run());
   }
@@ -500,11 +548,16 @@ Result<std::vector<ReportStatus>> ExperimentStore::Rep::Report(std::int64_t work
       ASSIGN_OR_RETURN(Stmt st, Prepare("UPDATE trials SET state = 'done', worker_id = ?, lease_expires_ms = NULL, "
                                         "  map = ?, n = ?, k = ?, algorithm = ?, comm_range = ?, pm = ?, "
                                         "  source = ?, repeat = ?, seed = ?, idleness = ?, ttf = ?, found = ?, "
-                                        "  csv_line = ?, finished_ms = ? "
+                                        "  map_sha256 = ?, csv_line = ?, finished_ms = ? "
                                         "WHERE sweep_id = ? AND idx = ? AND state <> 'done'"));
       const TrialRow& r = o.row;
       st.Bind(worker_id).Bind(r.map).Bind(r.n).Bind(r.k).Bind(r.algorithm).Bind(r.comm_range).Bind(r.pm);
       st.Bind(r.source).Bind(r.repeat).Bind(SeedToDb(r.seed)).Bind(r.idleness).Bind(r.ttf).Bind(r.found);
+      if (r.map_sha256.empty()) {
+        st.BindNull();
+      } else {
+        st.Bind(r.map_sha256);
+      }
       st.Bind(o.csv_line).Bind(now_ms).Bind(o.sweep_id).Bind(o.index);
       RETURN_IF_ERROR(st.Run());
       if (st.Changes() == 1) {
@@ -517,6 +570,12 @@ Result<std::vector<ReportStatus>> ExperimentStore::Rep::Report(std::int64_t work
     ASSIGN_OR_RETURN(bool exists, st.Bind(o.sweep_id).Bind(o.index).Step());
     out.push_back(exists ? ReportStatus::kDuplicate : ReportStatus::kUnknown);
     if (exists) ++dups;
+  }
+  if (!touched.empty() || dups > 0) {
+    // The worker ran trials to the end: whatever failed it before is over.
+    ASSIGN_OR_RETURN(Stmt st, Prepare("UPDATE workers SET recent_errors = 0, paused_until_ms = 0 "
+                                      "WHERE id = ? AND (recent_errors <> 0 OR paused_until_ms <> 0)"));
+    RETURN_IF_ERROR(st.Bind(worker_id).Run());
   }
   for (std::int64_t sweep : touched) {
     {
@@ -539,9 +598,10 @@ Status ExperimentStore::Rep::Fail(std::int64_t worker_id, std::int64_t sweep_id,
   RETURN_IF_ERROR(txn.Begin());
   RETURN_IF_ERROR(TouchWorker(worker_id, now_ms));
   std::string state;
-  std::int64_t holder = 0, attempts = 0;
+  std::int64_t holder = 0, attempts = 0, first = 0;
   {
-    ASSIGN_OR_RETURN(Stmt st, Prepare("SELECT state, worker_id, attempts FROM trials WHERE sweep_id = ? AND idx = ?"));
+    ASSIGN_OR_RETURN(Stmt st, Prepare("SELECT state, worker_id, attempts, error_worker_id FROM trials "
+                                      "WHERE sweep_id = ? AND idx = ?"));
     ASSIGN_OR_RETURN(bool found, st.Bind(sweep_id).Bind(index).Step());
     if (!found) {
       return Status::NotFound("no trial " + std::to_string(index) + " in sweep " + std::to_string(sweep_id));
@@ -549,17 +609,26 @@ Status ExperimentStore::Rep::Fail(std::int64_t worker_id, std::int64_t sweep_id,
     state = st.Text(0);
     holder = st.IsNull(1) ? 0 : st.Int(1);
     attempts = st.Int(2);
+    first = st.IsNull(3) ? 0 : st.Int(3);
   }
   if (state == "leased" && holder == worker_id) {
-    if (attempts >= max_attempts) {
+    // Two workers agreeing is what makes an error the trial's own: one
+    // worker alone might misjudge its own trouble as the trial's.
+    const bool confirmed = first != 0 && first != worker_id;
+    if (confirmed || attempts >= max_attempts) {
+      const std::string why = confirmed ? error + " (failed on workers " + std::to_string(first) + " and " +
+                                              std::to_string(worker_id) + ")"
+                                        : error;
       ASSIGN_OR_RETURN(Stmt st, Prepare("UPDATE trials SET state = 'failed', lease_expires_ms = NULL, "
                                         "  last_error = ?, finished_ms = ? WHERE sweep_id = ? AND idx = ?"));
-      RETURN_IF_ERROR(st.Bind(error).Bind(now_ms).Bind(sweep_id).Bind(index).Run());
+      RETURN_IF_ERROR(st.Bind(why).Bind(now_ms).Bind(sweep_id).Bind(index).Run());
       RETURN_IF_ERROR(FinishIfComplete(sweep_id, now_ms));
     } else {
       ASSIGN_OR_RETURN(Stmt st, Prepare("UPDATE trials SET state = 'queued', worker_id = NULL, "
-                                        "  lease_expires_ms = NULL, last_error = ? WHERE sweep_id = ? AND idx = ?"));
-      RETURN_IF_ERROR(st.Bind(error).Bind(sweep_id).Bind(index).Run());
+                                        "  lease_expires_ms = NULL, last_error = ?, "
+                                        "  error_worker_id = coalesce(error_worker_id, ?) "
+                                        "WHERE sweep_id = ? AND idx = ?"));
+      RETURN_IF_ERROR(st.Bind(error).Bind(worker_id).Bind(sweep_id).Bind(index).Run());
     }
   } else if (state != "done") {
     ASSIGN_OR_RETURN(Stmt st, Prepare("UPDATE trials SET last_error = ? WHERE sweep_id = ? AND idx = ?"));
@@ -568,10 +637,7 @@ Status ExperimentStore::Rep::Fail(std::int64_t worker_id, std::int64_t sweep_id,
   return txn.Commit();
 }
 
-Status ExperimentStore::Rep::Release(std::int64_t worker_id, const std::vector<Lease>& leases) {
-  Txn txn(db, path, /*durable=*/false);
-  RETURN_IF_ERROR(txn.Begin());
-  RETURN_IF_ERROR(CheckWorker(worker_id));
+Status ExperimentStore::Rep::ReleaseLocked(std::int64_t worker_id, const std::vector<Lease>& leases) {
   for (const Lease& l : leases) {
     ASSIGN_OR_RETURN(Stmt st, Prepare("UPDATE trials SET state = 'queued', worker_id = NULL, "
                                       "  lease_expires_ms = NULL, attempts = attempts - 1 "
@@ -579,7 +645,46 @@ Status ExperimentStore::Rep::Release(std::int64_t worker_id, const std::vector<L
                                       "  AND attempts = ?"));
     RETURN_IF_ERROR(st.Bind(l.sweep_id).Bind(l.index).Bind(worker_id).Bind(l.attempt).Run());
   }
+  return Status::Ok();
+}
+
+Status ExperimentStore::Rep::Release(std::int64_t worker_id, const std::vector<Lease>& leases) {
+  Txn txn(db, path, /*durable=*/false);
+  RETURN_IF_ERROR(txn.Begin());
+  RETURN_IF_ERROR(CheckWorker(worker_id));
+  RETURN_IF_ERROR(ReleaseLocked(worker_id, leases));
   return txn.Commit();
+}
+
+Result<WorkerHealth> ExperimentStore::Rep::ReportWorkerError(std::int64_t worker_id, const std::vector<Lease>& leases,
+                                                             const std::string& error,
+                                                             const WorkerErrorPolicy& policy, std::int64_t now_ms) {
+  Txn txn(db, path, /*durable=*/false);
+  RETURN_IF_ERROR(txn.Begin());
+  RETURN_IF_ERROR(TouchWorker(worker_id, now_ms));
+  // The trials were not at fault: back to the queue as if never leased.
+  RETURN_IF_ERROR(ReleaseLocked(worker_id, leases));
+  int recent = 0;
+  {
+    ASSIGN_OR_RETURN(Stmt st, Prepare("UPDATE workers SET errors = errors + 1, recent_errors = recent_errors + 1, "
+                                      "  last_error = ?, last_error_ms = ? WHERE id = ? RETURNING recent_errors"));
+    ASSIGN_OR_RETURN(bool row, st.Bind(error).Bind(now_ms).Bind(worker_id).Step());
+    if (!row) return NoWorker(worker_id);
+    recent = static_cast<int>(st.Int(0));
+    ASSIGN_OR_RETURN(bool more, st.Step());  // runs the statement to its end
+    (void)more;
+  }
+  if (policy.pause_after > 0 && recent >= policy.pause_after) {
+    // pause_ms, doubled for every error past pause_after, up to the cap.
+    const int doublings = std::min(recent - policy.pause_after, 30);
+    const std::int64_t pause = std::min(policy.pause_ms << doublings, policy.max_pause_ms);
+    ASSIGN_OR_RETURN(Stmt st, Prepare("UPDATE workers SET paused_until_ms = ? WHERE id = ?"));
+    RETURN_IF_ERROR(st.Bind(now_ms + pause).Bind(worker_id).Run());
+  }
+  ASSIGN_OR_RETURN(WorkerHealth health, Health(worker_id));
+  RETURN_IF_ERROR(txn.Commit());
+  ++stats.worker_errors;
+  return health;
 }
 
 Result<std::int64_t> ExperimentStore::Rep::Cancel(std::int64_t sweep_id, std::int64_t now_ms) {
@@ -756,7 +861,8 @@ Result<std::vector<WorkerRecord>> ExperimentStore::Rep::ListWorkers(int limit) {
   // The count reads the partial index of leased trials only.
   ASSIGN_OR_RETURN(Stmt st, Prepare("SELECT w.id, w.name, w.host, w.threads, w.registered_ms, w.last_seen_ms, "
                                     "  (SELECT count(*) FROM trials t WHERE t.state = 'leased' "
-                                    "     AND t.worker_id = w.id) "
+                                    "     AND t.worker_id = w.id), "
+                                    "  w.errors, w.recent_errors, w.last_error, w.last_error_ms, w.paused_until_ms "
                                     "FROM workers w ORDER BY w.last_seen_ms DESC, w.id DESC LIMIT ?"));
   st.Bind(static_cast<std::int64_t>(limit));
   std::vector<WorkerRecord> out;
@@ -771,6 +877,11 @@ Result<std::vector<WorkerRecord>> ExperimentStore::Rep::ListWorkers(int limit) {
     w.registered_ms = st.Int(4);
     w.last_seen_ms = st.Int(5);
     w.leased = st.Int(6);
+    w.health.errors = st.Int(7);
+    w.health.recent_errors = static_cast<int>(st.Int(8));
+    w.health.last_error = st.Text(9);
+    w.health.last_error_ms = st.IsNull(10) ? 0 : st.Int(10);
+    w.health.paused_until_ms = st.Int(11);
     out.push_back(std::move(w));
   }
   return out;
@@ -789,9 +900,13 @@ Result<ExperimentStore::Totals> ExperimentStore::Rep::CountTotals(std::int64_t s
       t.failed = st.Int(3);
     }
   }
-  ASSIGN_OR_RETURN(Stmt st, Prepare("SELECT count(*) FROM workers WHERE last_seen_ms >= ?"));
+  ASSIGN_OR_RETURN(Stmt st, Prepare("SELECT count(*), coalesce(sum(recent_errors > 0), 0) FROM workers "
+                                    "WHERE last_seen_ms >= ?"));
   ASSIGN_OR_RETURN(bool row, st.Bind(since_ms).Step());
-  if (row) t.workers_seen = st.Int(0);
+  if (row) {
+    t.workers_seen = st.Int(0);
+    t.workers_unhealthy = st.Int(1);
+  }
   return t;
 }
 
@@ -982,10 +1097,10 @@ Status ExperimentStore::TouchWorker(std::int64_t worker_id, std::int64_t now_ms)
 }
 
 Result<std::vector<Lease>> ExperimentStore::Claim(std::int64_t worker_id, int max_trials, std::int64_t lease_ms,
-                                                  std::int64_t now_ms, int max_attempts) {
+                                                  std::int64_t now_ms, int max_attempts, WorkerHealth* paused) {
   std::lock_guard<std::mutex> lock(rep_->mu);
   if (Status w = rep_->Writable(); !w.ok()) return w.WithPrefix("claim: ");
-  Result<std::vector<Lease>> r = rep_->Claim(worker_id, max_trials, lease_ms, now_ms, max_attempts);
+  Result<std::vector<Lease>> r = rep_->Claim(worker_id, max_trials, lease_ms, now_ms, max_attempts, paused);
   if (!r.ok()) return r.status().WithPrefix("claim: ");
   return r;
 }
@@ -1023,6 +1138,16 @@ Status ExperimentStore::Release(std::int64_t worker_id, const std::vector<Lease>
   std::lock_guard<std::mutex> lock(rep_->mu);
   if (Status w = rep_->Writable(); !w.ok()) return w.WithPrefix("release: ");
   return rep_->Release(worker_id, leases).WithPrefix("release: ");
+}
+
+Result<WorkerHealth> ExperimentStore::ReportWorkerError(std::int64_t worker_id, const std::vector<Lease>& leases,
+                                                        const std::string& error, const WorkerErrorPolicy& policy,
+                                                        std::int64_t now_ms) {
+  std::lock_guard<std::mutex> lock(rep_->mu);
+  if (Status w = rep_->Writable(); !w.ok()) return w.WithPrefix("worker error: ");
+  Result<WorkerHealth> r = rep_->ReportWorkerError(worker_id, leases, error, policy, now_ms);
+  if (!r.ok()) return r.status().WithPrefix("worker error: ");
+  return r;
 }
 
 Result<std::int64_t> ExperimentStore::Cancel(std::int64_t sweep_id, std::int64_t now_ms) {

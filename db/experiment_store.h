@@ -10,6 +10,14 @@
 // A committed call is never lost when vigild crashes; a call that had not
 // committed left no trace, so its trials are simply run again.
 //
+// Two kinds of error are kept apart. A trial's own error (Fail: its
+// parameters cannot run) fails the trial once two different workers have
+// reported one, or once it has had max_attempts leases. A worker's
+// environment error (ReportWorkerError: a map it cannot get, no memory)
+// gives the leases back without counting them against the trials, and is
+// counted against the worker instead: after a few in a row Claim gives it
+// nothing for a while, until a result of it is stored again.
+//
 // Only vigild opens the file, and one ExperimentStore per process. Every
 // method is thread-safe (one connection behind an internal mutex), returns
 // errors as values and never throws. SQLite errors become a Status that
@@ -49,7 +57,8 @@ struct Lease {
 };
 
 // One finished trial as a worker reports it; csv_line is TrialCsvLine's
-// output (with its '\n'), kept verbatim for export.
+// output (with its '\n'), kept verbatim for export; row.map_sha256 is stored
+// in its own column ("" as NULL).
 struct TrialOutcome {
   std::int64_t sweep_id = 0;
   std::int64_t index = 0;
@@ -97,19 +106,41 @@ struct TrialSummary {
   bool found = false;
 };
 
-// A registered worker and the trials it holds now.
+// How a worker is doing, by the environment errors it reported.
+struct WorkerHealth {
+  std::int64_t errors = 0;           // environment errors in all
+  int recent_errors = 0;             // in a row, since its last stored result
+  std::string last_error;            // the latest one, "" if none
+  std::int64_t last_error_ms = 0;    // when; 0 if never
+  std::int64_t paused_until_ms = 0;  // Claim gives it nothing before this; 0: never paused
+  // No environment error since its last stored result (or ever).
+  bool healthy() const { return recent_errors == 0; }
+};
+
+// When Claim stops leasing to a worker that keeps failing: after
+// pause_after environment errors in a row, for pause_ms, doubling with each
+// further error up to max_pause_ms. A stored result of the worker ends it.
+struct WorkerErrorPolicy {
+  int pause_after = 3;
+  std::int64_t pause_ms = 1000;
+  std::int64_t max_pause_ms = 60000;
+};
+
+// A registered worker, the trials it holds now, and its health.
 struct WorkerRecord {
   std::int64_t id = 0;
   std::string name, host;
   int threads = 0;
   std::int64_t registered_ms = 0, last_seen_ms = 0;
   std::int64_t leased = 0;
+  WorkerHealth health;
 };
 
 // Counters since Open.
 struct StoreStats {
   std::int64_t expired_leases = 0;     // leases returned to the queue by Claim
   std::int64_t duplicate_reports = 0;  // reports of trials that were already done
+  std::int64_t worker_errors = 0;      // environment errors reported by workers (ReportWorkerError)
 };
 
 // What the open connection is actually running with (for vigild's startup
@@ -155,9 +186,13 @@ class ExperimentStore {
   // once they have had max_attempts leases; 0 means no limit), then leases
   // up to max_trials queued trials of queued or running sweeps (oldest
   // sweep first, lowest index first) to the worker until now_ms + lease_ms.
-  // Empty when nothing is queued.
+  // A trial whose own error this worker reported goes to it again only when
+  // no other trial is queued (another worker should confirm the error).
+  // Empty when nothing is queued, and when the worker is paused for its
+  // environment errors (paused_until_ms > now_ms): then `paused`, if given,
+  // gets its health, which says why and until when.
   Result<std::vector<Lease>> Claim(std::int64_t worker_id, int max_trials, std::int64_t lease_ms,
-                                   std::int64_t now_ms, int max_attempts = 0);
+                                   std::int64_t now_ms, int max_attempts = 0, WorkerHealth* paused = nullptr);
 
   // Extends the leases in `held` that this worker still holds to now_ms +
   // lease_ms (a lease whose time ran out still counts until the next Claim
@@ -168,19 +203,35 @@ class ExperimentStore {
 
   // Stores results, one transaction for the batch, one status per outcome
   // in order. A trial that is not done yet takes the result whoever leased
-  // it (trials are deterministic), even after its sweep was cancelled.
+  // it (trials are deterministic), even after its sweep was cancelled. A
+  // worker with a result stored (or already stored) is healthy again: its
+  // errors in a row and its pause end.
   Result<std::vector<ReportStatus>> Report(std::int64_t worker_id, const std::vector<TrialOutcome>& outcomes,
                                            std::int64_t now_ms);
 
-  // A trial this worker holds failed: it is queued again, or failed for good
-  // once it has had max_attempts leases. A trial the worker no longer holds
-  // only gets last_error (unless done); its state is not touched.
+  // A trial this worker holds failed by its own fault (its parameters cannot
+  // run): it is queued again, or failed for good once a second, different
+  // worker reports an error for it or it has had max_attempts leases. A
+  // trial the worker no longer holds only gets last_error (unless done); its
+  // state is not touched.
   Status Fail(std::int64_t worker_id, std::int64_t sweep_id, std::int64_t index, const std::string& error,
               int max_attempts, std::int64_t now_ms);
 
   // Gives back leases this worker holds without running them: queued again,
   // and the lease is not counted as an attempt. Others are ignored.
   Status Release(std::int64_t worker_id, const std::vector<Lease>& leases);
+
+  // The worker could not run these leases for a reason of its own (an
+  // environment error: a missing map, a map hash it cannot match, a failed
+  // fetch, no memory). They are released as by Release — never a failure or
+  // an attempt of the trials — and the error is counted against the worker
+  // (errors, recent_errors, last_error); with recent_errors at or past
+  // policy.pause_after, Claim gives it nothing until the pause ends. No
+  // leases is fine: an error that cost no trial (a result refused for its
+  // map hash). Returns the worker's health after it.
+  Result<WorkerHealth> ReportWorkerError(std::int64_t worker_id, const std::vector<Lease>& leases,
+                                         const std::string& error, const WorkerErrorPolicy& policy,
+                                         std::int64_t now_ms);
 
   // Stops handing out the sweep's trials and returns how many are done. A
   // queued or running sweep becomes cancelled; its leased trials return to
@@ -212,6 +263,7 @@ class ExperimentStore {
   struct Totals {
     std::int64_t queued = 0, leased = 0, done = 0, failed = 0;
     std::int64_t workers_seen = 0;
+    std::int64_t workers_unhealthy = 0;  // of those, the ones with recent_errors > 0
   };
   Result<Totals> CountTotals(std::int64_t since_ms);
 

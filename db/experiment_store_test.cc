@@ -38,8 +38,10 @@ TrialRow RowFor(std::int64_t idx, int variant = 0) {
   r.map = "cumberland";
   r.n = 12;
   r.k = static_cast<int>(idx % 13);
-  r.algorithm = variant == 0 ? "pso" : "ecoli";
-  r.comm_range = idx % 2 == 0 ? "4" : "global";
+  // Built as strings, not assigned from char pointers: GCC 12 warns
+  // (-Wrestrict, a known false positive) about the latter once inlined here.
+  r.algorithm = std::string(variant == 0 ? "pso" : "ecoli");
+  r.comm_range = std::string(idx % 2 == 0 ? "4" : "global");
   r.pm = idx % 3 == 0;
   r.source = "open";
   r.repeat = static_cast<int>(idx);
@@ -1064,6 +1066,209 @@ TEST_F(StoreTest, SweepTooLargeForTheFreeSpaceIsRefused) {
   ASSERT_TRUE(all.ok());
   EXPECT_TRUE(all->empty());
   EXPECT_GT(MustCreate(*store, 10), 0);
+}
+
+
+// ---- version 2: map hashes, and a worker's faults apart from its trials' -------
+
+// A database written by a vigild of schema version 1, with a sweep, a
+// worker and a stored result, opened by this one: upgraded in place, the
+// rows kept, the new columns empty.
+TEST_F(StoreTest, UpgradesAVersionOneDatabaseKeepingItsRows) {
+  fs::create_directories(fs::path(path_).parent_path());
+  {
+    RawDb raw(path_);
+    raw.Exec("PRAGMA journal_mode = WAL");
+    const std::vector<Migration> v1(SchemaMigrations().begin(), SchemaMigrations().begin() + 1);
+    Result<int> r = ApplyMigrations(raw.get(), v1, path_, 0);
+    ASSERT_TRUE(r.ok()) << r.status().message();
+    ASSERT_EQ(r.value(), 1);
+    raw.Exec("INSERT INTO sweeps (id, name, spec_json, state, total, created_ms) VALUES (1, 'old', '{}', 'running', 2, 5)");
+    raw.Exec("INSERT INTO sweep_counts (sweep_id, queued) VALUES (1, 2)");
+    raw.Exec("INSERT INTO trials (sweep_id, idx) VALUES (1, 0), (1, 1)");
+    raw.Exec("INSERT INTO workers (id, name, host, threads, registered_ms, last_seen_ms) VALUES (1, 'w', 'h', 1, 5, 5)");
+    raw.Exec("UPDATE trials SET state = 'done', worker_id = 1, map = 'cumberland', n = 6, k = 1, algorithm = 'pso', "
+             "comm_range = '4', pm = 1, source = 'open', repeat = 0, seed = 9, idleness = 1.5, ttf = 10, found = 1, "
+             "csv_line = 'old line\n', finished_ms = 6 WHERE idx = 0");
+  }
+  auto store = OpenStore();
+  ASSERT_TRUE(store);
+  EXPECT_EQ(store->Settings()->schema_version, 2);
+  Result<TrialState> t = store->GetTrial(1, 0);
+  ASSERT_TRUE(t.ok()) << t.status().message();
+  ASSERT_TRUE(t->row.has_value());
+  EXPECT_EQ(t->row->map, "cumberland");
+  EXPECT_EQ(t->row->map_sha256, "");  // stored before there were hashes
+  EXPECT_EQ(t->csv_line, "old line\n");
+  Result<std::vector<WorkerRecord>> workers = store->ListWorkers(10);
+  ASSERT_TRUE(workers.ok());
+  ASSERT_EQ(workers->size(), 1u);
+  EXPECT_TRUE(workers->front().health.healthy());
+  EXPECT_EQ(workers->front().health.errors, 0);
+  // And it works on: the second trial is claimed and stored with its hash.
+  std::vector<Lease> l = MustClaim(*store, 1, 5, 1000, 100);
+  ASSERT_EQ(l, (std::vector<Lease>{{1, 1, 1}}));
+  TrialOutcome o = OutcomeFor(1, 1);
+  o.row.map_sha256 = std::string(64, 'a');
+  EXPECT_EQ(MustReport(*store, 1, {o}, 200), std::vector<ReportStatus>{ReportStatus::kStored});
+  EXPECT_EQ(MustGet(*store, 1).state, SweepState::kDone);
+}
+
+TEST_F(StoreTest, StoresEachResultsMapHash) {
+  auto store = OpenStore();
+  ASSERT_TRUE(store);
+  const std::int64_t s = MustCreate(*store, 2);
+  const std::int64_t w = MustRegister(*store, "w");
+  ASSERT_EQ(MustClaim(*store, w, 2, 1000, 0).size(), 2u);
+  TrialOutcome a = OutcomeFor(s, 0), b = OutcomeFor(s, 1);
+  a.row.map_sha256 = std::string(64, 'e');
+  EXPECT_EQ(MustReport(*store, w, {a, b}, 10), (std::vector<ReportStatus>{ReportStatus::kStored, ReportStatus::kStored}));
+  EXPECT_EQ(store->GetTrial(s, 0)->row->map_sha256, std::string(64, 'e'));
+  EXPECT_EQ(store->GetTrial(s, 1)->row->map_sha256, "");
+  Result<std::vector<TrialRow>> rows = store->Results(s);
+  ASSERT_TRUE(rows.ok());
+  ASSERT_EQ(rows->size(), 2u);
+  EXPECT_EQ(rows->at(0).map_sha256, std::string(64, 'e'));
+  RawDb raw(path_);
+  EXPECT_EQ(raw.Int("SELECT count(*) FROM trials WHERE map_sha256 IS NULL"), 1);  // "" is stored as NULL
+}
+
+// A trial's own error is confirmed by a second worker: then it fails at
+// once, long before max_attempts; meanwhile the worker that reported it is
+// given other trials first.
+TEST_F(StoreTest, TrialFailsAfterErrorsOnTwoDifferentWorkers) {
+  auto store = OpenStore();
+  ASSERT_TRUE(store);
+  const std::int64_t s = MustCreate(*store, 2);
+  const std::int64_t w1 = MustRegister(*store, "w1");
+  const std::int64_t w2 = MustRegister(*store, "w2");
+  ASSERT_EQ(MustClaim(*store, w1, 1, 1000, 0), (std::vector<Lease>{{s, 0, 1}}));
+  ASSERT_TRUE(store->Fail(w1, s, 0, "k: 13 exceeds n", 10, 10).ok());
+  EXPECT_EQ(store->GetTrial(s, 0)->state, TrialPhase::kQueued);
+  // w1 gets trial 1, although trial 0 has the lower index...
+  ASSERT_EQ(MustClaim(*store, w1, 1, 1000, 20), (std::vector<Lease>{{s, 1, 1}}));
+  // ...and w2 gets trial 0, and hits the same error: failed for good.
+  ASSERT_EQ(MustClaim(*store, w2, 5, 1000, 30), (std::vector<Lease>{{s, 0, 2}}));
+  ASSERT_TRUE(store->Fail(w2, s, 0, "k: 13 exceeds n", 10, 40).ok());
+  Result<TrialState> t = store->GetTrial(s, 0);
+  ASSERT_TRUE(t.ok());
+  EXPECT_EQ(t->state, TrialPhase::kFailed);
+  EXPECT_EQ(t->attempts, 2);
+  EXPECT_EQ(t->last_error, "k: 13 exceeds n (failed on workers " + std::to_string(w1) + " and " +
+                               std::to_string(w2) + ")");
+  EXPECT_EQ(t->finished_ms, 40);
+  ASSERT_TRUE(store->Report(w1, {OutcomeFor(s, 1)}, 50).ok());
+  EXPECT_EQ(MustGet(*store, s).state, SweepState::kFailed);
+}
+
+// One worker alone: its errors of a trial count up to max_attempts (the
+// trial comes back to it once nothing else is queued), and only then fail it.
+TEST_F(StoreTest, ErrorsOnOneWorkerFailATrialOnlyAtMaxAttempts) {
+  auto store = OpenStore();
+  ASSERT_TRUE(store);
+  const std::int64_t s = MustCreate(*store, 1);
+  const std::int64_t w = MustRegister(*store, "w");
+  for (int attempt = 1; attempt <= 3; ++attempt) {
+    ASSERT_EQ(MustClaim(*store, w, 4, 1000, attempt * 100), (std::vector<Lease>{{s, 0, attempt}}));
+    ASSERT_TRUE(store->Fail(w, s, 0, "bad parameters", 3, attempt * 100 + 10).ok());
+    EXPECT_EQ(store->GetTrial(s, 0)->state, attempt < 3 ? TrialPhase::kQueued : TrialPhase::kFailed);
+  }
+  EXPECT_EQ(store->GetTrial(s, 0)->last_error, "bad parameters");
+  EXPECT_EQ(MustGet(*store, s).state, SweepState::kFailed);
+}
+
+// An environment error gives the leases back without charging the trials:
+// no attempt, no failure, however often it happens (more often than
+// max_attempts here); the worker carries the error.
+TEST_F(StoreTest, WorkerErrorReleasesTheLeasesAndNeverFailsTheTrial) {
+  auto store = OpenStore();
+  ASSERT_TRUE(store);
+  const std::int64_t s = MustCreate(*store, 2);
+  const std::int64_t w = MustRegister(*store, "w");
+  const WorkerErrorPolicy no_pause{/*pause_after=*/0, 1000, 1000};
+  for (int i = 1; i <= 5; ++i) {
+    std::vector<Lease> l = MustClaim(*store, w, 2, 1000, i * 100);
+    ASSERT_EQ(l, (std::vector<Lease>{{s, 0, 1}, {s, 1, 1}})) << "round " << i;  // attempt 1 every time
+    Result<WorkerHealth> h = store->ReportWorkerError(w, l, "map cumberland: cannot fetch it", no_pause, i * 100 + 5);
+    ASSERT_TRUE(h.ok()) << h.status().message();
+    EXPECT_EQ(h->errors, i);
+    EXPECT_EQ(h->recent_errors, i);
+    EXPECT_FALSE(h->healthy());
+  }
+  Result<TrialState> t = store->GetTrial(s, 0);
+  ASSERT_TRUE(t.ok());
+  EXPECT_EQ(t->state, TrialPhase::kQueued);
+  EXPECT_EQ(t->attempts, 0);
+  EXPECT_EQ(t->last_error, "");  // the trial was not at fault
+  const SweepInfo info = MustGet(*store, s);
+  EXPECT_EQ(info.queued, 2);
+  EXPECT_EQ(info.failed, 0);
+  EXPECT_EQ(store->Stats().worker_errors, 5);
+  Result<std::vector<WorkerRecord>> workers = store->ListWorkers(10);
+  ASSERT_TRUE(workers.ok());
+  EXPECT_EQ(workers->front().health.last_error, "map cumberland: cannot fetch it");
+  EXPECT_EQ(workers->front().health.last_error_ms, 505);
+  EXPECT_EQ(workers->front().health.paused_until_ms, 0);
+  // Leases it does not hold are not released; an unknown worker is NotFound.
+  const std::int64_t other = MustRegister(*store, "other");
+  std::vector<Lease> l = MustClaim(*store, other, 1, 1000, 600);
+  ASSERT_TRUE(store->ReportWorkerError(w, l, "x", no_pause, 610).ok());
+  EXPECT_EQ(store->GetTrial(s, 0)->state, TrialPhase::kLeased);
+  EXPECT_EQ(store->ReportWorkerError(4242, {}, "x", no_pause, 620).status().code(), Status::Code::kNotFound);
+}
+
+// A worker that keeps failing is given nothing for a while — longer with
+// every further error, up to the cap — while other workers claim as usual;
+// a stored result of it makes it healthy again.
+TEST_F(StoreTest, FailingWorkerIsPausedUntilItsPauseEndsOrAResultIsStored) {
+  auto store = OpenStore();
+  ASSERT_TRUE(store);
+  const std::int64_t s = MustCreate(*store, 10);
+  const std::int64_t bad = MustRegister(*store, "bad");
+  const std::int64_t good = MustRegister(*store, "good");
+  const WorkerErrorPolicy policy{/*pause_after=*/2, /*pause_ms=*/1000, /*max_pause_ms=*/4000};
+  auto fail_once = [&](std::int64_t now) {
+    std::vector<Lease> l = MustClaim(*store, bad, 1, 100000, now);
+    EXPECT_EQ(l.size(), 1u);
+    Result<WorkerHealth> h = store->ReportWorkerError(bad, l, "out of memory", policy, now);
+    EXPECT_TRUE(h.ok()) << h.status().message();
+    return h.ok() ? h.value() : WorkerHealth();
+  };
+  EXPECT_EQ(fail_once(1000).paused_until_ms, 0);  // one error: not yet
+  EXPECT_EQ(fail_once(2000).paused_until_ms, 3000);  // the second: 1 s
+
+  WorkerHealth paused;
+  Result<std::vector<Lease>> c = store->Claim(bad, 5, 100000, 2500, 0, &paused);
+  ASSERT_TRUE(c.ok()) << c.status().message();
+  EXPECT_TRUE(c->empty()) << "a paused worker was given trials";
+  EXPECT_EQ(paused.paused_until_ms, 3000);
+  EXPECT_EQ(paused.recent_errors, 2);
+  EXPECT_EQ(paused.last_error, "out of memory");
+  EXPECT_EQ(MustClaim(*store, good, 1, 100000, 2500).size(), 1u);  // others are served
+  Result<ExperimentStore::Totals> totals = store->CountTotals(0);
+  ASSERT_TRUE(totals.ok());
+  EXPECT_EQ(totals->workers_seen, 2);
+  EXPECT_EQ(totals->workers_unhealthy, 1);
+
+  EXPECT_EQ(fail_once(3000).paused_until_ms, 5000);   // paused over: claims again; third error, 2 s
+  EXPECT_EQ(fail_once(5000).paused_until_ms, 9000);   // 4 s
+  EXPECT_EQ(fail_once(9000).paused_until_ms, 13000);  // 8 s, capped at 4 s
+
+  // It reports a result (of a trial it held from before): healthy again.
+  std::vector<Lease> held = MustClaim(*store, good, 1, 100000, 9100);
+  ASSERT_EQ(held.size(), 1u);
+  EXPECT_EQ(MustReport(*store, bad, {OutcomeFor(s, held[0].index)}, 9200),
+            std::vector<ReportStatus>{ReportStatus::kStored});
+  Result<std::vector<WorkerRecord>> workers = store->ListWorkers(10);
+  ASSERT_TRUE(workers.ok());
+  for (const WorkerRecord& r : workers.value()) {
+    if (r.id != bad) continue;
+    EXPECT_TRUE(r.health.healthy());
+    EXPECT_EQ(r.health.paused_until_ms, 0);
+    EXPECT_EQ(r.health.errors, 5);  // the total stays
+    EXPECT_EQ(r.health.last_error, "out of memory");
+  }
+  EXPECT_EQ(MustClaim(*store, bad, 1, 100000, 9300).size(), 1u);
 }
 
 }  // namespace

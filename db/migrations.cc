@@ -97,8 +97,30 @@ WHEN OLD.state <> NEW.state BEGIN
 END;
 )sql";
 
+// Version 2 (issue 11): a worker's own faults apart from its trials'.
+//  - trials.map_sha256: the content hash of the map a result ran on (also
+//    the last field of its csv_line); NULL for results stored before.
+//  - trials.error_worker_id: the first worker that reported the trial's own
+//    error; a second, different worker reporting one fails the trial.
+//  - workers: environment errors (a map that cannot be had, no memory...)
+//    in all and in a row since the worker's last stored result, the latest
+//    one, and until when Claim gives the worker nothing.
+// ADD COLUMN only: existing rows keep their values, new columns start NULL
+// or 0, and no table is rebuilt (a paper-sized database upgrades at once).
+constexpr const char* kV2 = R"sql(
+ALTER TABLE trials ADD COLUMN map_sha256 TEXT;
+ALTER TABLE trials ADD COLUMN error_worker_id INTEGER REFERENCES workers (id);
+
+ALTER TABLE workers ADD COLUMN errors          INTEGER NOT NULL DEFAULT 0;
+ALTER TABLE workers ADD COLUMN recent_errors   INTEGER NOT NULL DEFAULT 0;
+ALTER TABLE workers ADD COLUMN last_error      TEXT;
+ALTER TABLE workers ADD COLUMN last_error_ms   INTEGER;
+ALTER TABLE workers ADD COLUMN paused_until_ms INTEGER NOT NULL DEFAULT 0;
+)sql";
+
 const std::vector<Migration> kMigrations = {
     {1, kV1},
+    {2, kV2},
 };
 
 // Runs `sql` (possibly several statements); on failure the Status.
