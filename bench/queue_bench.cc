@@ -41,13 +41,18 @@ int main(int argc, char** argv) {
     vigil::v1::ClaimTrialsResponse leases;
     if (!stub->ClaimTrials(&cc, claim, &leases).ok()) return 1;
     if (leases.leases_size() == 0) break;
+    // vigild stores a result only when it names vigild's hash of the map,
+    // also as the CSV line's last field.
+    const std::string sha = leases.map_sha256().count("cumberland") ? leases.map_sha256().at("cumberland") : "";
+    const std::string line_with_sha = line + "," + sha;
     vigil::v1::ReportResultsRequest report;
     report.set_worker_id(worker.worker_id());
     for (const auto& l : leases.leases()) {
       auto* r = report.add_results();
       r->set_sweep_id(l.sweep_id());
       r->set_index(l.index());
-      r->set_csv_line(line);
+      r->set_csv_line(line_with_sha);
+      r->set_map_sha256(sha);
       r->set_map("cumberland");
       r->set_n(6);
       r->set_k(3);

@@ -103,7 +103,26 @@ nlohmann::json MapToJson(const v1::MapInfo& m) {
   }
   return {{"name", m.name()},         {"description", m.description()}, {"width_m", m.width_m()},
           {"height_m", m.height_m()}, {"resolution", m.resolution()},   {"nodes", m.nodes()},
-          {"edges", m.edges()},       {"sources", std::move(sources)}};
+          {"edges", m.edges()},       {"sources", std::move(sources)}, {"sha256", m.sha256()}};
+}
+
+nlohmann::json WorkerToJson(const v1::WorkerInfo& w) {
+  return {{"id", w.id()},
+          {"name", w.name()},
+          {"host", w.host()},
+          {"threads", w.threads()},
+          {"registered_unix_ms", w.registered_unix_ms()},
+          {"last_heard_unix_ms", w.last_heard_unix_ms()},
+          {"connected", w.connected()},
+          {"leased", w.leased()},
+          {"done", w.done()},
+          {"trials_per_second", w.trials_per_second()},
+          {"healthy", w.healthy()},
+          {"recent_errors", w.recent_errors()},
+          {"errors", w.errors()},
+          {"last_error", w.last_error()},
+          {"last_error_unix_ms", w.last_error_unix_ms()},
+          {"paused_until_unix_ms", w.paused_until_unix_ms()}};
 }
 
 }  // namespace vigil

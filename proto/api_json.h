@@ -27,5 +27,6 @@ nlohmann::json ProgressToJson(const v1::SweepProgress& p);
 nlohmann::json TrialToJson(const v1::GetTrialResponse& t);
 nlohmann::json FrameToJson(const v1::TelemetryFrame& f);
 nlohmann::json MapToJson(const v1::MapInfo& m);
+nlohmann::json WorkerToJson(const v1::WorkerInfo& w);  // REST /api/v1/workers and `vigil workers`
 
 }  // namespace vigil

@@ -27,7 +27,9 @@ target_link_libraries(vigild PRIVATE vigil_server gRPC::grpc++_reflection CLI11:
 target_compile_definitions(vigild PRIVATE VIGIL_SOURCE_WEB_DIR="${CMAKE_SOURCE_DIR}/web")
 
 if(VIGIL_BUILD_TESTS)
-  add_executable(server_tests rest_util_test.cc trial_table_view_test.cc worker_activity_test.cc)
+  add_executable(server_tests rest_util_test.cc trial_table_view_test.cc worker_activity_test.cc
+                              worker_service_test.cc)
   target_link_libraries(server_tests PRIVATE vigil_server GTest::gtest_main)
+  target_compile_definitions(server_tests PRIVATE VIGIL_SHARED_MAPS_DIR="${VIGIL_SHARED_MAPS_DIR}")
   gtest_discover_tests(server_tests DISCOVERY_TIMEOUT 60)
 endif()

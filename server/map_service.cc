@@ -1,4 +1,10 @@
-// MapService: the maps on the server's map path, loaded and validated.
+// MapService: the maps on the server's map path, loaded and validated, and
+// their files for workers. A worker that lacks a map (or whose copy has
+// another content hash) fetches it here; the bytes are the ones vigild
+// itself runs and hashes (ServerState keeps them with the bundle), so the
+// worker's copy and the server's cannot differ.
+#include <spdlog/spdlog.h>
+
 #include "server/services.h"
 
 namespace vigil::server {
@@ -30,7 +36,43 @@ grpc::Status MapServiceImpl::ListMaps(grpc::ServerContext* ctx, const v1::ListMa
       src->set_y(s.position.y);
       src->set_note(s.note);
     }
+    m->set_sha256(bundle.sha256());
   }
+  return grpc::Status::OK;
+}
+
+grpc::Status MapServiceImpl::GetMapBundle(grpc::ServerContext* ctx, const v1::GetMapBundleRequest* req,
+                                          v1::GetMapBundleResponse* resp) {
+  if (grpc::Status a = s_.Admit(ctx); !a.ok()) return a;
+  if (!IsValidMapName(req->name())) {
+    return grpc::Status(grpc::StatusCode::INVALID_ARGUMENT,
+                        "name: '" + req->name().substr(0, 64) +
+                            "' is not a map name (letters, digits, '_', '-', '.'; maps are named, never a path)");
+  }
+  auto files = s_.BundleFiles(req->name());
+  if (!files.ok()) {
+    // Not UNAVAILABLE even for a read error: to a worker that means "the
+    // server is unreachable, retry", and retrying will not mend the file.
+    const bool missing = files.status().code() == Status::Code::kNotFound;
+    return grpc::Status(missing ? grpc::StatusCode::NOT_FOUND : grpc::StatusCode::FAILED_PRECONDITION,
+                        "name: " + std::string(missing ? "" : "map '" + req->name() + "' does not load here: ") +
+                            files.status().message());
+  }
+  const MapFileSet& f = *files.value();
+  resp->set_name(f.map);
+  resp->set_sha256(s_.MapSha256(f.map));
+  auto add = [resp](const char* role, const MapFile& file) {
+    v1::MapFile* out = resp->add_files();
+    out->set_role(role);
+    out->set_name(file.name);
+    out->set_content(file.bytes);
+  };
+  if (f.scenario) add("scenario", *f.scenario);
+  add("yaml", f.yaml);
+  add("image", f.image);
+  add("graph", f.graph);
+  spdlog::info("map {} sent to {} ({} bytes, sha256 {})", f.map, ctx != nullptr ? ctx->peer() : "in-process",
+               resp->ByteSizeLong(), resp->sha256());
   return grpc::Status::OK;
 }
 

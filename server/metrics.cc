@@ -118,6 +118,13 @@ std::string Metrics::Render(const ExperimentStore::Totals& t, const StoreStats& 
   out += "# HELP vigil_workers_connected Workers heard from within the last lease period.\n"
          "# TYPE vigil_workers_connected gauge\n";
   put("vigil_workers_connected %lld\n", static_cast<long long>(t.workers_seen));
+  out += "# HELP vigil_workers_unhealthy Of those, workers with an environment error since their last stored result.\n"
+         "# TYPE vigil_workers_unhealthy gauge\n";
+  put("vigil_workers_unhealthy %lld\n", static_cast<long long>(t.workers_unhealthy));
+  out += "# HELP vigil_worker_errors_total Environment errors workers reported (a map they cannot get, no memory, "
+         "...) and results refused for their map hash; never charged to the trials.\n"
+         "# TYPE vigil_worker_errors_total counter\n";
+  put("vigil_worker_errors_total %lld\n", static_cast<long long>(store.worker_errors));
   out += "# HELP vigil_expired_leases_total Leases that ran out and went back to the queue (or failed their trial).\n"
          "# TYPE vigil_expired_leases_total counter\n";
   put("vigil_expired_leases_total %lld\n", static_cast<long long>(store.expired_leases));

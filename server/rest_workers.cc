@@ -1,4 +1,5 @@
 // REST route of the workers vigild knows (docs/API.md, "REST routes").
+#include "proto/api_json.h"
 #include "server/rest_routes.h"
 #include "server/rest_util.h"
 
@@ -12,18 +13,7 @@ RouteTable WorkerRoutes(RestContext& c) {
                  v1::ListWorkersResponse resp;
                  if (grpc::Status st = workers.ListWorkers(nullptr, &req, &resp); !st.ok()) return SendError(res, st);
                  Json list = Json::array();
-                 for (const v1::WorkerInfo& w : resp.workers()) {
-                   list.push_back({{"id", w.id()},
-                                   {"name", w.name()},
-                                   {"host", w.host()},
-                                   {"threads", w.threads()},
-                                   {"registered_unix_ms", w.registered_unix_ms()},
-                                   {"last_heard_unix_ms", w.last_heard_unix_ms()},
-                                   {"connected", w.connected()},
-                                   {"leased", w.leased()},
-                                   {"done", w.done()},
-                                   {"trials_per_second", w.trials_per_second()}});
-                 }
+                 for (const v1::WorkerInfo& w : resp.workers()) list.push_back(WorkerToJson(w));
                  SendJson(res, {{"workers", list}});
                }});
   return t;

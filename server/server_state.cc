@@ -124,15 +124,38 @@ ServerState::ServerState(ServerOptions options, std::unique_ptr<ExperimentStore>
       catalog_(MapCatalog::StandardSearchPath(options_.map_dirs)),
       worlds_([this](const std::string& name) { return Map(name); }) {}
 
-Result<std::shared_ptr<const MapBundle>> ServerState::Map(const std::string& name) {
+Result<ServerState::LoadedMap> ServerState::Load(const std::string& name) {
   {
     std::lock_guard lock(maps_mu_);
     if (auto it = maps_.find(name); it != maps_.end()) return it->second;
   }
-  auto b = catalog_.Load(name);  // outside the lock: a big map takes a while
-  if (!b.ok()) return b.status();
+  // Outside the lock: a big map takes a while. The bundle is built from the
+  // bytes kept, so what is hashed, run and sent is one and the same.
+  MapFiles where;
+  auto files = catalog_.ReadFiles(name, &where);
+  if (!files.ok()) return files.status();
+  auto bundle = BuildMapBundle(files.value(), std::move(where));
+  if (!bundle.ok()) return bundle.status();
+  LoadedMap loaded{std::make_shared<const MapFileSet>(std::move(files).value()), bundle.value()};
   std::lock_guard lock(maps_mu_);
-  return maps_.try_emplace(name, b.value()).first->second;
+  return maps_.try_emplace(name, std::move(loaded)).first->second;
+}
+
+Result<std::shared_ptr<const MapBundle>> ServerState::Map(const std::string& name) {
+  auto m = Load(name);
+  if (!m.ok()) return m.status();
+  return m->bundle;
+}
+
+Result<std::shared_ptr<const MapFileSet>> ServerState::BundleFiles(const std::string& name) {
+  auto m = Load(name);
+  if (!m.ok()) return m.status();
+  return m->files;
+}
+
+std::string ServerState::MapSha256(const std::string& name) {
+  auto m = Load(name);
+  return m.ok() ? m->bundle->sha256() : std::string();
 }
 
 Result<SweepSpec> ServerState::ValidateSpec(const std::string& spec_json) const {

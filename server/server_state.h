@@ -37,6 +37,7 @@ struct ServerOptions {
   std::int64_t lease_ms = 30000;      // a claim is held this long without a heartbeat
   std::int64_t heartbeat_ms = 5000;   // workers heartbeat this often
   int max_attempts = 3;               // a trial that fails this often is failed
+  WorkerErrorPolicy worker_errors;    // when a worker that keeps failing gets no trials
   std::uint64_t max_trials_per_sweep = 10'000'000;
   int default_bootstrap = 10000;
   std::string token;                      // "" : no authentication
@@ -82,6 +83,11 @@ class ServerState {
   // A map by name from the catalog, loaded once (failures are not kept, so
   // a map fixed on disk loads at the next call).
   Result<std::shared_ptr<const MapBundle>> Map(const std::string& name);
+  // The bytes that map was built from, kept with it: what GetMapBundle
+  // sends, so a worker's copy is the very one vigild runs and hashes.
+  Result<std::shared_ptr<const MapFileSet>> BundleFiles(const std::string& name);
+  // Its content hash; "" when the map does not load.
+  std::string MapSha256(const std::string& name);
   // Worlds (map + source + signal model) for replays, built once each.
   WorldCache& worlds() { return worlds_; }
 
@@ -136,8 +142,13 @@ class ServerState {
   Metrics metrics_;
   TrialTableCache tables_;
   WorkerActivity activity_;
+  struct LoadedMap {
+    std::shared_ptr<const MapFileSet> files;
+    std::shared_ptr<const MapBundle> bundle;
+  };
+  Result<LoadedMap> Load(const std::string& name);
   std::mutex maps_mu_;
-  std::map<std::string, std::shared_ptr<const MapBundle>> maps_;
+  std::map<std::string, LoadedMap> maps_;
   WorldCache worlds_;
   std::counting_semaphore<kReplaySlots> replay_slots_{kReplaySlots};
   std::mutex mu_;

@@ -73,6 +73,7 @@ class MapServiceImpl final : public v1::MapService::Service {
  public:
   explicit MapServiceImpl(ServerState& s) : s_(s) {}
   grpc::Status ListMaps(grpc::ServerContext*, const v1::ListMapsRequest*, v1::ListMapsResponse*) override;
+  grpc::Status GetMapBundle(grpc::ServerContext*, const v1::GetMapBundleRequest*, v1::GetMapBundleResponse*) override;
 
  private:
   ServerState& s_;

@@ -58,6 +58,7 @@ void FillTrialResult(std::int64_t sweep_id, std::int64_t index, const TrialRow& 
   r->set_source(row.source);
   r->set_repeat(row.repeat);
   r->set_seed(row.seed);
+  r->set_map_sha256(row.map_sha256);
   r->set_idleness(row.idleness);
   r->set_ttf(static_cast<int>(row.ttf));
   r->set_found(row.found);
@@ -93,8 +94,10 @@ grpc::Status ReplayTrial(ServerState& s, std::int64_t sweep_id, std::int64_t ind
   sender.set_last_step(trial.params.steps);
   const Result<TrialResult> r = RunTrial(*world.value(), trial.params, &sender);
   if (!r.ok()) return ToGrpc(r.status());
-  const std::string line = TrialCsvLine(static_cast<std::uint64_t>(index), trial.params, trial.repeat, r.value());
-  const TrialRow row = MakeTrialRow(trial.params, trial.repeat, r.value());
+  const std::string line = TrialCsvLine(static_cast<std::uint64_t>(index), trial.params, trial.repeat, r.value(),
+                                        world.value()->bundle().sha256());
+  TrialRow row = MakeTrialRow(trial.params, trial.repeat, r.value());
+  row.map_sha256 = world.value()->bundle().sha256();
   FillTrialResult(sweep_id, index, *stored->row, stored->csv_line, outcome->mutable_stored());
   FillTrialResult(sweep_id, index, row, line, outcome->mutable_replayed());
   outcome->set_match(WithoutNewline(line) == WithoutNewline(stored->csv_line));

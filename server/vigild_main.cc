@@ -63,6 +63,16 @@ int main(int argc, char** argv) {
       ->check(CLI::Range(1, 100))
       ->capture_default_str();
   app.add_option("--max-trials", o.max_trials_per_sweep, "Most trials one sweep may have")->capture_default_str();
+  app.add_option("--worker-pause-after", o.worker_errors.pause_after,
+                 "Environment errors in a row (a map it cannot get, no memory...) after which a worker gets no "
+                 "trials for a while (0: never)")
+      ->check(CLI::Range(0, 1000))
+      ->capture_default_str();
+  app.add_option("--worker-pause-ms", o.worker_errors.pause_ms,
+                 "The first such pause; it doubles with each further error, up to 60 s, and ends at the worker's "
+                 "next stored result")
+      ->check(CLI::Range(std::int64_t{1}, std::int64_t{3600000}))
+      ->capture_default_str();
   std::string token_file;
   app.add_option("--token-file", token_file,
                  "File holding the bearer token every call must carry (else $VIGIL_TOKEN_FILE, $VIGIL_TOKEN; "
@@ -85,6 +95,7 @@ int main(int argc, char** argv) {
     return app.exit(e) == 0 ? 0 : 2;
   }
   spdlog::set_level(spdlog::level::from_str(log_level));
+  o.worker_errors.max_pause_ms = std::max<std::int64_t>(60000, o.worker_errors.pause_ms);
   if (o.heartbeat_ms >= o.lease_ms) {
     spdlog::error("--heartbeat-ms ({}) must be shorter than --lease-ms ({})", o.heartbeat_ms, o.lease_ms);
     return 2;

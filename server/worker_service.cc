@@ -1,13 +1,45 @@
 // WorkerService: what vigil-worker processes call. A claim hands out each
-// trial's full parameters, decoded from its sweep's plan, so a worker needs
-// nothing but the maps.
+// trial's full parameters, decoded from its sweep's plan, and the content
+// hash of each map they run on, so a worker needs nothing but the server:
+// a map it lacks it fetches (MapService.GetMapBundle), and a result is
+// stored only if it ran on vigild's own copy of the map.
+//
+// A worker's environment errors come as ReleaseTrials with worker_error:
+// the trials go back to the queue uncharged and the worker is charged
+// (ExperimentStore::ReportWorkerError), which after a few in a row makes
+// ClaimTrials give it nothing for a while, with the reason.
 #include <spdlog/spdlog.h>
 
+#include <map>
+
+#include "core/map_file_set.h"
 #include "core/trial_table.h"
 #include "server/services.h"
 
 namespace vigil::server {
 namespace {
+
+constexpr std::size_t kMaxErrorText = 2000;
+
+// The map of trial `index` of `plan`: the block that holds it.
+const std::string* MapOfTrial(const SweepPlan& plan, std::int64_t index) {
+  if (index < 0) return nullptr;
+  for (const SweepPlan::Block& b : plan.blocks()) {
+    const auto i = static_cast<std::uint64_t>(index);
+    if (i >= b.first && i < b.first + b.count) return &b.map;
+  }
+  return nullptr;
+}
+
+bool EndsWith(const std::string& s, const std::string& tail) {
+  return s.size() >= tail.size() && s.compare(s.size() - tail.size(), tail.size(), tail) == 0;
+}
+
+std::string Seconds(std::int64_t ms) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.1f s", static_cast<double>(ms) / 1000.0);
+  return buf;
+}
 
 // A store error about the caller: an unknown worker is named as the
 // request's worker_id field (NOT_FOUND tells a worker to register again).
@@ -32,7 +64,7 @@ grpc::Status WorkerServiceImpl::RegisterWorker(grpc::ServerContext* ctx, const v
   auto id = s_.store().RegisterWorker(req->name(), req->host(), req->threads(), ServerState::NowMs());
   if (!id.ok()) return ToGrpc(id.status());
   spdlog::info("worker {} registered: {} on {} ({} threads) from {}", id.value(), req->name(), req->host(),
-               req->threads(), ctx->peer());
+               req->threads(), ctx != nullptr ? ctx->peer() : "in-process");
   resp->set_worker_id(id.value());
   resp->set_lease_ms(s_.options().lease_ms);
   resp->set_heartbeat_ms(s_.options().heartbeat_ms);
@@ -47,10 +79,19 @@ grpc::Status WorkerServiceImpl::ClaimTrials(grpc::ServerContext* ctx, const v1::
   }
   const std::int64_t now = ServerState::NowMs();
   if (Status t = s_.store().TouchWorker(req->worker_id(), now); !t.ok()) return WorkerError(t);
+  WorkerHealth paused;
   auto leases = s_.store().Claim(req->worker_id(), req->max_trials(), s_.options().lease_ms, now,
-                                   s_.options().max_attempts);
+                                 s_.options().max_attempts, &paused);
   if (!leases.ok()) return ToGrpc(leases.status());
   resp->set_lease_expires_unix_ms(now + s_.options().lease_ms);
+  if (paused.paused_until_ms > now) {
+    resp->set_retry_after_ms(paused.paused_until_ms - now);
+    resp->set_paused_reason("worker " + std::to_string(req->worker_id()) + " gets no trials for " +
+                            Seconds(paused.paused_until_ms - now) + ": " + std::to_string(paused.recent_errors) +
+                            " environment errors in a row, the last: " + paused.last_error);
+    return grpc::Status::OK;
+  }
+  auto& hashes = *resp->mutable_map_sha256();
   for (const Lease& l : leases.value()) {
     auto plan = s_.Plan(l.sweep_id);
     if (!plan.ok()) {
@@ -64,6 +105,11 @@ grpc::Status WorkerServiceImpl::ClaimTrials(grpc::ServerContext* ctx, const v1::
     out->set_index(l.index);
     out->set_attempt(l.attempt);
     out->set_params_json(ParamsJson(t.params, t.repeat));
+    if (hashes.count(t.params.map) == 0) {
+      // Once per map per claim; ServerState hashes a map once per process.
+      std::string sha = s_.MapSha256(t.params.map);
+      if (!sha.empty()) hashes[t.params.map] = std::move(sha);
+    }
     out->set_send_telemetry((info.ok() && info->record_telemetry) || s_.hub().Watched({l.sweep_id, l.index}));
   }
   return grpc::Status::OK;
@@ -96,7 +142,28 @@ grpc::Status WorkerServiceImpl::ReportResults(grpc::ServerContext* ctx, const v1
   const std::int64_t now = ServerState::NowMs();
   std::vector<TrialOutcome> outcomes;
   outcomes.reserve(req->results_size());
+  // A result must have run on vigild's copy of its map: the hash it names
+  // and its CSV line's last field are both vigild's. (Results of trials the
+  // store does not know, or of maps vigild cannot load, are not checked.)
+  std::map<std::string, std::string> expected;  // map -> hash, this call
+  std::string refused;
+  int refused_count = 0;
   for (const v1::TrialResult& r : req->results()) {
+    if (auto plan = s_.Plan(r.sweep_id()); plan.ok()) {
+      if (const std::string* map = MapOfTrial(*plan.value(), r.index())) {
+        auto it = expected.find(*map);
+        if (it == expected.end()) it = expected.emplace(*map, s_.MapSha256(*map)).first;
+        const std::string& want = it->second;
+        if (!want.empty() && (r.map_sha256() != want || !EndsWith(r.csv_line(), "," + want))) {
+          if (++refused_count == 1) {
+            refused = "results: sweep " + std::to_string(r.sweep_id()) + " trial " + std::to_string(r.index()) +
+                      " ran on map " + *map + " with sha256 '" + r.map_sha256().substr(0, 64) +
+                      "', but vigild's copy is " + want;
+          }
+          continue;
+        }
+      }
+    }
     TrialOutcome o;
     o.sweep_id = r.sweep_id();
     o.index = r.index();
@@ -112,6 +179,7 @@ grpc::Status WorkerServiceImpl::ReportResults(grpc::ServerContext* ctx, const v1
     o.row.idleness = r.idleness();
     o.row.ttf = r.ttf();
     o.row.found = r.found();
+    o.row.map_sha256 = r.map_sha256();
     o.csv_line = r.csv_line() + "\n";
     outcomes.push_back(std::move(o));
   }
@@ -140,6 +208,17 @@ grpc::Status WorkerServiceImpl::ReportResults(grpc::ServerContext* ctx, const v1
     s_.metrics().CountStored(stored, now);
     s_.activity().Stored(req->worker_id(), stored, now);
   }
+  if (refused_count > 0) {
+    // Not stored: their leases run out and the trials run again. Counted
+    // against the worker, which ran them on a map it should not have.
+    const std::string what = refused + (refused_count > 1 ? " (and " + std::to_string(refused_count - 1) +
+                                                                 " more); not stored"
+                                                           : "; not stored");
+    spdlog::warn("worker {}: {}", req->worker_id(), what);
+    auto h = s_.store().ReportWorkerError(req->worker_id(), {}, what.substr(0, kMaxErrorText),
+                                          s_.options().worker_errors, now);
+    if (!h.ok()) return WorkerError(h.status());
+  }
   for (const v1::TrialFailure& f : req->failures()) {
     spdlog::warn("sweep {} trial {} failed on worker {}: {}", f.sweep_id(), f.index(), req->worker_id(), f.error());
     Status s = s_.store().Fail(req->worker_id(), f.sweep_id(), f.index(), f.error().substr(0, 2000),
@@ -160,7 +239,18 @@ grpc::Status WorkerServiceImpl::ReleaseTrials(grpc::ServerContext* ctx, const v1
   if (grpc::Status a = s_.Admit(ctx); !a.ok()) return a;
   std::vector<Lease> leases;
   for (const v1::TrialRef& r : req->trials()) leases.push_back({r.sweep_id(), r.index(), r.attempt()});
-  return WorkerError(s_.store().Release(req->worker_id(), leases));
+  if (req->worker_error().empty()) return WorkerError(s_.store().Release(req->worker_id(), leases));
+  // The worker's own fault: the trials are given back uncharged, the
+  // worker is charged.
+  const std::int64_t now = ServerState::NowMs();
+  auto h = s_.store().ReportWorkerError(req->worker_id(), leases, req->worker_error().substr(0, kMaxErrorText),
+                                        s_.options().worker_errors, now);
+  if (!h.ok()) return WorkerError(h.status());
+  spdlog::warn("worker {} gave back {} trial(s) for an error of its own ({} in a row{}): {}", req->worker_id(),
+               leases.size(), h->recent_errors,
+               h->paused_until_ms > now ? "; no trials for it for " + Seconds(h->paused_until_ms - now) : "",
+               req->worker_error().substr(0, kMaxErrorText));
+  return grpc::Status::OK;
 }
 
 grpc::Status WorkerServiceImpl::SendTelemetry(grpc::ServerContext* ctx, grpc::ServerReader<v1::TelemetryFrame>* in,
@@ -190,6 +280,12 @@ grpc::Status WorkerServiceImpl::ListWorkers(grpc::ServerContext* ctx, const v1::
     const WorkerActivity::Figures f = s_.activity().Of(w.id, now);
     out->set_done(f.done);
     out->set_trials_per_second(f.per_second);
+    out->set_healthy(w.health.healthy());
+    out->set_recent_errors(w.health.recent_errors);
+    out->set_errors(w.health.errors);
+    out->set_last_error(w.health.last_error);
+    out->set_last_error_unix_ms(w.health.last_error_ms);
+    out->set_paused_until_unix_ms(w.health.paused_until_ms > now ? w.health.paused_until_ms : 0);
   }
   return grpc::Status::OK;
 }

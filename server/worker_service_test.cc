@@ -1,0 +1,201 @@
+// WorkerService and MapService called in-process (no sockets; a null
+// context is an admitted caller) on a real store in a temporary folder and
+// the real Cumberland files: claims carry map hashes, GetMapBundle serves
+// the bytes behind them, results on another copy of a map are refused, and
+// a worker's own errors are charged to it, not to its trials.
+#include <gtest/gtest.h>
+#include <spdlog/spdlog.h>
+#include <unistd.h>
+
+#include <filesystem>
+
+#include "core/map_file_set.h"
+#include "server/services.h"
+
+namespace vigil::server {
+namespace {
+
+namespace fs = std::filesystem;
+
+constexpr const char* kSpec = R"({"name": "t", "base_seed": 1, "repeats": 1,
+  "maps": [{"map": "cumberland", "n": [6], "sources": ["open"]}], "grid": {"k": [1, 2, 3]}})";
+
+class WorkerServiceTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    spdlog::set_level(spdlog::level::off);
+    dir_ = fs::temp_directory_path() / ("vigil_worker_service_" + std::to_string(getpid()) + "_" +
+                                        ::testing::UnitTest::GetInstance()->current_test_info()->name());
+    fs::remove_all(dir_);
+    ServerOptions o;
+    o.db_path = (dir_ / "vigil.db").string();
+    o.map_dirs = {VIGIL_SHARED_MAPS_DIR};
+    o.worker_errors = {/*pause_after=*/2, /*pause_ms=*/60000, /*max_pause_ms=*/60000};
+    auto store = ExperimentStore::Open(o.db_path);
+    ASSERT_TRUE(store.ok()) << store.status().message();
+    state_ = std::make_unique<ServerState>(o, std::move(store).value());
+    workers_ = std::make_unique<WorkerServiceImpl>(*state_);
+    maps_ = std::make_unique<MapServiceImpl>(*state_);
+    auto id = state_->store().CreateSweep("t", kSpec, 3, false, ServerState::NowMs());
+    ASSERT_TRUE(id.ok()) << id.status().message();
+    sweep_ = id.value();
+    worker_ = Register("w");
+  }
+  void TearDown() override {
+    maps_.reset();
+    workers_.reset();
+    state_.reset();
+    std::error_code ec;
+    fs::remove_all(dir_, ec);
+  }
+  std::int64_t Register(const std::string& name) {
+    v1::RegisterWorkerRequest req;
+    req.set_name(name);
+    v1::RegisterWorkerResponse resp;
+    EXPECT_TRUE(workers_->RegisterWorker(nullptr, &req, &resp).ok());
+    return resp.worker_id();
+  }
+  v1::ClaimTrialsResponse Claim(std::int64_t worker, int n) {
+    v1::ClaimTrialsRequest req;
+    req.set_worker_id(worker);
+    req.set_max_trials(n);
+    v1::ClaimTrialsResponse resp;
+    const grpc::Status s = workers_->ClaimTrials(nullptr, &req, &resp);
+    EXPECT_TRUE(s.ok()) << s.error_message();
+    return resp;
+  }
+  // A result for trial `index`, as if run on the map whose hash is `sha`.
+  v1::ReportResultsResponse Report(std::int64_t index, const std::string& sha) {
+    v1::ReportResultsRequest req;
+    req.set_worker_id(worker_);
+    v1::TrialResult* r = req.add_results();
+    r->set_sweep_id(sweep_);
+    r->set_index(index);
+    r->set_map("cumberland");
+    r->set_n(6);
+    r->set_csv_line("cumberland,6,1,..." + std::string(",") + sha);
+    r->set_map_sha256(sha);
+    v1::ReportResultsResponse resp;
+    const grpc::Status s = workers_->ReportResults(nullptr, &req, &resp);
+    EXPECT_TRUE(s.ok()) << s.error_message();
+    return resp;
+  }
+  v1::WorkerInfo Info(std::int64_t worker) {
+    v1::ListWorkersRequest req;
+    v1::ListWorkersResponse resp;
+    EXPECT_TRUE(workers_->ListWorkers(nullptr, &req, &resp).ok());
+    for (const v1::WorkerInfo& w : resp.workers()) {
+      if (w.id() == worker) return w;
+    }
+    ADD_FAILURE() << "no worker " << worker;
+    return {};
+  }
+
+  fs::path dir_;
+  std::unique_ptr<ServerState> state_;
+  std::unique_ptr<WorkerServiceImpl> workers_;
+  std::unique_ptr<MapServiceImpl> maps_;
+  std::int64_t sweep_ = 0, worker_ = 0;
+};
+
+TEST_F(WorkerServiceTest, ClaimsCarryTheMapHashAndGetMapBundleServesTheBytesBehindIt) {
+  const v1::ClaimTrialsResponse c = Claim(worker_, 2);
+  ASSERT_EQ(c.leases_size(), 2);
+  ASSERT_EQ(c.map_sha256().count("cumberland"), 1u);
+  const std::string sha = c.map_sha256().at("cumberland");
+  EXPECT_TRUE(IsSha256Hex(sha)) << sha;
+  EXPECT_EQ(sha, state_->MapSha256("cumberland"));
+
+  v1::GetMapBundleRequest req;
+  req.set_name("cumberland");
+  v1::GetMapBundleResponse resp;
+  ASSERT_TRUE(maps_->GetMapBundle(nullptr, &req, &resp).ok());
+  EXPECT_EQ(resp.sha256(), sha);
+  ASSERT_EQ(resp.files_size(), 4);
+  MapFileSet set;
+  set.map = resp.name();
+  set.scenario = MapFile{resp.files(0).name(), resp.files(0).content()};
+  set.yaml = {resp.files(1).name(), resp.files(1).content()};
+  set.image = {resp.files(2).name(), resp.files(2).content()};
+  set.graph = {resp.files(3).name(), resp.files(3).content()};
+  EXPECT_EQ(resp.files(0).role(), "scenario");
+  EXPECT_EQ(resp.files(2).role(), "image");
+  EXPECT_EQ(resp.files(2).name(), "cumberland.pgm");
+  EXPECT_EQ(MapContentSha256(set), sha) << "the bytes sent are not the bytes hashed";
+  auto rebuilt = BuildMapBundle(set);
+  ASSERT_TRUE(rebuilt.ok()) << rebuilt.status().message();
+  EXPECT_EQ(rebuilt.value()->sources().size(), 3u);
+
+  req.set_name("atlantis");
+  EXPECT_EQ(maps_->GetMapBundle(nullptr, &req, &resp).error_code(), grpc::StatusCode::NOT_FOUND);
+  req.set_name("../cumberland");
+  const grpc::Status bad = maps_->GetMapBundle(nullptr, &req, &resp);
+  EXPECT_EQ(bad.error_code(), grpc::StatusCode::INVALID_ARGUMENT);
+  EXPECT_EQ(bad.error_message().rfind("name: ", 0), 0u) << bad.error_message();
+}
+
+TEST_F(WorkerServiceTest, AResultRunOnAnotherCopyOfTheMapIsNotStoredAndCountsAgainstTheWorker) {
+  const v1::ClaimTrialsResponse c = Claim(worker_, 3);
+  ASSERT_EQ(c.leases_size(), 3);
+  const std::string sha = c.map_sha256().at("cumberland");
+  EXPECT_EQ(Report(0, std::string(64, 'b')).stored(), 0);  // another copy
+  EXPECT_EQ(Report(1, "").stored(), 0);                    // none named
+  auto t = state_->store().GetTrial(sweep_, 0);
+  ASSERT_TRUE(t.ok());
+  EXPECT_EQ(t->state, TrialPhase::kLeased);
+  v1::WorkerInfo w = Info(worker_);
+  EXPECT_FALSE(w.healthy());
+  EXPECT_EQ(w.errors(), 2);
+  EXPECT_NE(w.last_error().find("vigild's copy is " + sha), std::string::npos) << w.last_error();
+  EXPECT_EQ(state_->store().Stats().worker_errors, 2);
+
+  // On vigild's copy: stored, with its hash, and the worker is healthy again.
+  EXPECT_EQ(Report(2, sha).stored(), 1);
+  t = state_->store().GetTrial(sweep_, 2);
+  ASSERT_TRUE(t.ok());
+  ASSERT_TRUE(t->row.has_value());
+  EXPECT_EQ(t->row->map_sha256, sha);
+  w = Info(worker_);
+  EXPECT_TRUE(w.healthy());
+  EXPECT_EQ(w.recent_errors(), 0);
+  EXPECT_EQ(w.errors(), 2);
+}
+
+TEST_F(WorkerServiceTest, AWorkersOwnErrorsReleaseItsTrialsUnchargedThenItsClaimsArePausedWithAReason) {
+  for (int round = 1; round <= 2; ++round) {
+    const v1::ClaimTrialsResponse c = Claim(worker_, 3);
+    ASSERT_EQ(c.leases_size(), 3) << "round " << round;
+    v1::ReleaseTrialsRequest req;
+    req.set_worker_id(worker_);
+    for (const v1::TrialLease& l : c.leases()) {
+      v1::TrialRef* r = req.add_trials();
+      r->set_sweep_id(l.sweep_id());
+      r->set_index(l.index());
+      r->set_attempt(l.attempt());
+      EXPECT_EQ(l.attempt(), 1) << "a release with an error counted as an attempt";
+    }
+    req.set_worker_error("map cumberland: out of memory on this worker");
+    v1::ReleaseTrialsResponse resp;
+    ASSERT_TRUE(workers_->ReleaseTrials(nullptr, &req, &resp).ok());
+  }
+  auto info = state_->store().GetSweep(sweep_);
+  ASSERT_TRUE(info.ok());
+  EXPECT_EQ(info->queued, 3);
+  EXPECT_EQ(info->failed, 0);
+  const v1::WorkerInfo w = Info(worker_);
+  EXPECT_FALSE(w.healthy());
+  EXPECT_EQ(w.recent_errors(), 2);
+  EXPECT_EQ(w.last_error(), "map cumberland: out of memory on this worker");
+  EXPECT_GT(w.paused_until_unix_ms(), ServerState::NowMs());
+
+  // Two in a row: paused. Nothing for it, and it is told why; others are served.
+  const v1::ClaimTrialsResponse paused = Claim(worker_, 3);
+  EXPECT_EQ(paused.leases_size(), 0);
+  EXPECT_NE(paused.paused_reason().find("gets no trials for"), std::string::npos) << paused.paused_reason();
+  EXPECT_NE(paused.paused_reason().find("out of memory"), std::string::npos) << paused.paused_reason();
+  EXPECT_GT(paused.retry_after_ms(), 0);
+  EXPECT_EQ(Claim(Register("other"), 3).leases_size(), 3);
+}
+
+}  // namespace
+}  // namespace vigil::server
