@@ -31,6 +31,12 @@
 // backoff while the server is unreachable; results wait in the outbox
 // meanwhile (their leases may expire, which is harmless: trials are
 // deterministic and the server keeps the first result it gets).
+//
+// A worker's own errors (worker.h): the pool thread that meets one moves
+// its trial and every queued trial to faulty_ — they would most likely meet
+// it too — and the claim thread gives them back with the error, then waits
+// out a capped exponential backoff before it claims again. Running trials
+// (other threads, other maps) finish as usual.
 #include "worker/worker.h"
 
 #include "core/params_json.h"
@@ -72,22 +78,37 @@ std::string Describe(const grpc::Status& s) {
   return s.error_message().empty() ? name : name + ": " + s.error_message();
 }
 
-// 100 ms, 200 ms, ... up to the cap, each drawn uniformly from [d/2, d] so
-// that workers that lost the server together do not return in lockstep.
+// d/2 plus a random part of d/2 (d/2 .. d), so that workers that lost the
+// server together do not return in lockstep. The jitter needs no exact
+// distribution, and std::*_distribution differs between standard
+// libraries, which vigil avoids everywhere.
+std::chrono::milliseconds Jitter(std::chrono::milliseconds d) {
+  thread_local std::mt19937_64 rng{std::random_device{}()};
+  const std::uint64_t half = static_cast<std::uint64_t>(std::max<std::int64_t>(d.count(), 0)) / 2;
+  return std::chrono::milliseconds(static_cast<std::int64_t>(half + rng() % (half + 1)));
+}
+
+// 100 ms, 200 ms, ... up to the cap, each jittered.
 class Backoff {
  public:
   Backoff(std::chrono::milliseconds initial, std::chrono::milliseconds max) : next_(initial), max_(max) {}
   std::chrono::milliseconds Next() {
-    thread_local std::mt19937_64 rng{std::random_device{}()};
     const auto d = next_;
     next_ = std::min(next_ * 2, max_);
-    std::uniform_int_distribution<std::int64_t> jitter(d.count() / 2, d.count());
-    return std::chrono::milliseconds(jitter(rng));
+    return Jitter(d);
   }
 
  private:
   std::chrono::milliseconds next_, max_;
 };
+
+// The n-th wait (n >= 1) after errors of the worker's own: initial, twice
+// that, ... up to max, jittered.
+std::chrono::milliseconds ErrorBackoff(int n, std::chrono::milliseconds initial, std::chrono::milliseconds max) {
+  std::chrono::milliseconds d = initial;
+  for (int i = 1; i < n && d < max; ++i) d *= 2;
+  return Jitter(std::min(d, max));
+}
 
 v1::TrialRef MakeRef(std::int64_t sweep_id, std::int64_t index, int attempt) {
   v1::TrialRef r;
@@ -125,14 +146,19 @@ Status ParseLeaseParams(std::string_view json, TrialParams& p, int& repeat) {
 
 struct Worker::Outcome {
   bool ok = false;
+  bool worker_fault = false;  // not ok, and not the trial's fault: give it back (failure.error says why)
   v1::TrialResult result;
   v1::TrialFailure failure;
 };
 
 Worker::Worker(WorkerOptions options)
     : opts_(std::move(options)),
-      catalog_(opts_.map_path),
-      worlds_([this](const std::string& m) { return catalog_.Load(m); }) {
+      maps_(opts_.map_path, opts_.cache_dir,
+            [this](const std::string& name, std::string* sha256) { return FetchMap(name, sha256); }),
+      // Bundles come from maps_, pinned to their hashes; never loaded by name.
+      worlds_([](const std::string& m) -> Result<std::shared_ptr<const MapBundle>> {
+        return Status::NotFound("map " + m + ": not loaded by name here");
+      }) {
   grpc::ChannelArguments args;
   // gRPC's own reconnect backoff defaults to 1 s growing to 120 s; keep it
   // in step with ours so a returning server is noticed within seconds.
@@ -143,6 +169,20 @@ Worker::Worker(WorkerOptions options)
   channel_ = grpc::CreateCustomChannel(
       opts_.server, opts_.credentials ? opts_.credentials : grpc::InsecureChannelCredentials(), args);
   stub_ = v1::WorkerService::NewStub(channel_);
+  // Maps on a channel of their own, whose message limit is the map limit:
+  // gRPC refuses a larger map before it is in memory. (A distinct argument
+  // keeps gRPC from sharing the other channel's connection and its limit.)
+  // (Fresh arguments: a second SetMaxReceiveMessageSize on a copy would not
+  // replace the first.)
+  grpc::ChannelArguments map_args;
+  map_args.SetInt(GRPC_ARG_INITIAL_RECONNECT_BACKOFF_MS, static_cast<int>(opts_.backoff_initial.count()));
+  map_args.SetInt(GRPC_ARG_MIN_RECONNECT_BACKOFF_MS, static_cast<int>(opts_.backoff_initial.count()));
+  map_args.SetInt(GRPC_ARG_MAX_RECONNECT_BACKOFF_MS, static_cast<int>(opts_.backoff_max.count()));
+  map_args.SetMaxReceiveMessageSize(static_cast<int>(std::min<std::int64_t>(opts_.max_map_bytes + 4096, INT32_MAX)));
+  map_args.SetString("vigil.channel", "maps");
+  map_channel_ = grpc::CreateCustomChannel(
+      opts_.server, opts_.credentials ? opts_.credentials : grpc::InsecureChannelCredentials(), map_args);
+  map_stub_ = v1::MapService::NewStub(map_channel_);
 }
 
 Worker::~Worker() {
@@ -181,13 +221,14 @@ void Worker::Fatal(const std::string& message) {
 
 // ---------------------------------------------------------------- RPCs
 
-grpc::Status Worker::Call(const char* what, const Rpc& rpc, const GiveUp& give_up, bool reregister) {
+grpc::Status Worker::Call(const char* what, const Rpc& rpc, const GiveUp& give_up, bool reregister,
+                          std::chrono::milliseconds timeout) {
   Backoff backoff(opts_.backoff_initial, opts_.backoff_max);
   bool just_registered = false;
   for (int failures = 0;; ++failures) {
     const std::int64_t id = worker_id_.load();
     grpc::ClientContext ctx;
-    ctx.set_deadline(std::chrono::system_clock::now() + opts_.rpc_timeout);
+    ctx.set_deadline(std::chrono::system_clock::now() + (timeout.count() > 0 ? timeout : opts_.rpc_timeout));
     if (!opts_.token.empty()) ctx.AddMetadata("authorization", BearerValue(opts_.token));
     const grpc::Status s = rpc(ctx, id);
     if (s.ok()) {
@@ -251,10 +292,11 @@ grpc::Status Worker::Reregister(std::int64_t stale_id, const GiveUp& give_up) {
   return Register(give_up);
 }
 
-void Worker::Release(std::vector<v1::TrialRef> refs, const GiveUp& give_up) {
+void Worker::Release(std::vector<v1::TrialRef> refs, const GiveUp& give_up, const std::string& worker_error) {
   if (refs.empty()) return;
   v1::ReleaseTrialsRequest req;
   for (v1::TrialRef& r : refs) *req.add_trials() = std::move(r);
+  req.set_worker_error(worker_error);
   const grpc::Status s = Call(
       "ReleaseTrials",
       [&](grpc::ClientContext& ctx, std::int64_t id) {
@@ -264,12 +306,63 @@ void Worker::Release(std::vector<v1::TrialRef> refs, const GiveUp& give_up) {
       },
       give_up);
   if (s.ok()) {
-    spdlog::info("released {} trial(s) unrun", req.trials_size());
+    if (worker_error.empty()) {
+      spdlog::info("released {} trial(s) unrun", req.trials_size());
+    } else {
+      spdlog::warn("gave back {} trial(s) for an error of this worker: {}", req.trials_size(), worker_error);
+    }
     std::lock_guard lock(mu_);
     stats_.released += req.trials_size();
   } else {
     spdlog::warn("could not release {} trial(s) ({}); their leases will expire", req.trials_size(), Describe(s));
   }
+}
+
+Result<MapFileSet> Worker::FetchMap(const std::string& name, std::string* sha256) {
+  v1::GetMapBundleRequest req;
+  req.set_name(name);
+  v1::GetMapBundleResponse resp;
+  // A few tries while the server is unreachable, not for ever: the trial
+  // waits meanwhile, and an unreachable server is this worker's problem.
+  int tries = 0;
+  const grpc::Status s = Call(
+      "GetMapBundle", [&](grpc::ClientContext& ctx, std::int64_t) { return map_stub_->GetMapBundle(&ctx, req, &resp); },
+      [this, &tries] { return stop_ || ++tries >= 5; }, /*reregister=*/false, opts_.map_timeout);
+  if (!s.ok()) {
+    switch (s.error_code()) {
+      case grpc::StatusCode::NOT_FOUND:            // vigild has no such map
+      case grpc::StatusCode::FAILED_PRECONDITION:  // it has one that does not load
+      case grpc::StatusCode::UNIMPLEMENTED:        // a vigild that serves no maps
+        return Status::NotFound(Describe(s));
+      case grpc::StatusCode::RESOURCE_EXHAUSTED:
+        return Status::IoError(Describe(s) + " (the map is larger than this worker accepts, --max-map-bytes " +
+                               std::to_string(opts_.max_map_bytes) + ")");
+      default:
+        return Status::IoError(Describe(s));
+    }
+  }
+  MapFileSet set;
+  set.map = resp.name();
+  if (set.map != name) return Status::IoError("vigild sent map '" + set.map.substr(0, 64) + "' for '" + name + "'");
+  std::set<std::string> seen;
+  for (v1::MapFile& f : *resp.mutable_files()) {
+    MapFile* into = f.role() == "scenario" ? &set.scenario.emplace()
+                    : f.role() == "yaml"   ? &set.yaml
+                    : f.role() == "image"  ? &set.image
+                    : f.role() == "graph"  ? &set.graph
+                                           : nullptr;
+    if (into == nullptr || !seen.insert(f.role()).second) {
+      return Status::IoError("vigild sent map " + name + " with a file of role '" + f.role().substr(0, 32) + "'" +
+                             (into ? " twice" : ""));
+    }
+    into->name = f.name();
+    into->bytes = std::move(*f.mutable_content());
+  }
+  for (const char* role : {"yaml", "image", "graph"}) {
+    if (!seen.count(role)) return Status::IoError("vigild sent map " + name + " without its " + role + " file");
+  }
+  *sha256 = resp.sha256();
+  return set;
 }
 
 // ---------------------------------------------------------------- threads
@@ -294,8 +387,10 @@ Status Worker::Run() {
   ClaimLoop();
   Shutdown();
   std::lock_guard lock(mu_);
-  spdlog::info("worker done: {} claimed, {} run, {} failed, {} dropped, {} released, {} reported", stats_.claimed,
-               stats_.run, stats_.failed, stats_.dropped, stats_.released, stats_.reported);
+  spdlog::info("worker done: {} claimed, {} run, {} failed, {} dropped, {} released, {} reported, {} given back "
+               "for errors of this worker",
+               stats_.claimed, stats_.run, stats_.failed, stats_.dropped, stats_.released, stats_.reported,
+               stats_.worker_errors);
   return fatal_;
 }
 
@@ -304,8 +399,25 @@ void Worker::ClaimLoop() {
     int want = 0;
     {
       std::unique_lock lock(mu_);
-      cv_.wait(lock, [&] { return stop_ || queue_.size() < static_cast<std::size_t>(opts_.threads); });
+      cv_.wait(lock, [&] {
+        return stop_ || !faulty_.empty() || queue_.size() < static_cast<std::size_t>(opts_.threads);
+      });
       if (stop_) return;
+      if (!faulty_.empty()) {
+        // An error of our own: give the trials back with it, then wait
+        // before asking for more (the map may come back, memory free up).
+        std::vector<v1::TrialRef> refs = std::move(faulty_);
+        faulty_.clear();
+        const std::string error = faulty_error_;
+        const int in_row = errors_in_row_;
+        const auto delay = ErrorBackoff(in_row, opts_.error_backoff_initial, opts_.error_backoff_max);
+        lock.unlock();
+        Release(std::move(refs), [this] { return stop_now_; }, error);
+        spdlog::warn("backing off {} ms after an error of this worker ({} in a row)", delay.count(), in_row);
+        lock.lock();
+        cv_.wait_for(lock, delay, [this] { return stop_; });
+        continue;
+      }
       want = opts_.batch;
       if (opts_.max_trials > 0) {
         if (stats_.claimed >= opts_.max_trials) return;
@@ -328,6 +440,14 @@ void Worker::ClaimLoop() {
       return;  // given up because we are stopping, or fatal
     }
     std::unique_lock lock(mu_);
+    for (const auto& [map, sha] : resp.map_sha256()) map_sha256_[map] = sha;
+    if (resp.leases_size() == 0 && !resp.paused_reason().empty()) {
+      // vigild gives us nothing for a while because of our errors: wait it out.
+      const auto wait = std::max(opts_.idle_poll, std::chrono::milliseconds(resp.retry_after_ms()));
+      spdlog::warn("vigild: {} (asking again in {} ms)", resp.paused_reason(), wait.count());
+      cv_.wait_for(lock, wait, [this] { return stop_; });
+      continue;
+    }
     if (resp.leases_size() == 0) {
       if (opts_.once) {
         spdlog::info("no trials queued; finishing (--once)");
@@ -377,6 +497,15 @@ void Worker::Shutdown() {
   // Wait for the trials held to be done; once stopped, the ones not started
   // are given back instead (a Stop() may come at any point of this wait).
   for (bool said = false;;) {
+    if (!faulty_.empty()) {
+      std::vector<v1::TrialRef> refs = std::move(faulty_);
+      faulty_.clear();
+      const std::string error = faulty_error_;
+      lock.unlock();
+      Release(std::move(refs), [this] { return stop_now_; }, error);
+      lock.lock();
+      continue;
+    }
     if (stop_ && !queue_.empty()) {
       std::vector<v1::TrialRef> unstarted;
       for (const v1::TrialLease& l : queue_) unstarted.push_back(MakeRef(l.sweep_id(), l.index(), l.attempt()));
@@ -386,7 +515,7 @@ void Worker::Shutdown() {
       lock.lock();
       continue;
     }
-    if (stop_now_ || (queue_.empty() && running_.empty())) break;
+    if (stop_now_ || (queue_.empty() && running_.empty() && faulty_.empty())) break;
     if (stop_ && !said) {
       spdlog::info("waiting for {} running trial(s) to finish", running_.size());
       said = true;
@@ -438,10 +567,30 @@ void Worker::PoolLoop() {
     watch_flags_.erase(key);
     cv_.notify_all();
     if (stop_now_) continue;  // abandoned: its lease was released
+    if (o.worker_fault && stop_) {
+      // Most likely the fetch gave up because we are stopping: not an
+      // error, just a trial given back unrun with the queued ones.
+      queue_.push_front(lease);
+      continue;
+    }
+    if (o.worker_fault) {
+      // Ours, not the trial's: it goes back, and so does every queued trial
+      // (they would most likely meet the same error); the claim thread
+      // sends them and backs off.
+      ++stats_.worker_errors;
+      ++errors_in_row_;
+      faulty_.push_back(MakeRef(key.first, key.second, attempt));
+      for (const v1::TrialLease& l : queue_) faulty_.push_back(MakeRef(l.sweep_id(), l.index(), l.attempt()));
+      queue_.clear();
+      faulty_error_ = o.failure.error();
+      cv_.notify_all();
+      continue;
+    }
     if (results_.empty() && failures_.empty()) oldest_ = std::chrono::steady_clock::now();
     unreported_[key] = attempt;
     if (o.ok) {
       ++stats_.run;
+      errors_in_row_ = 0;
       results_.push_back(std::move(o.result));
     } else {
       ++stats_.failed;
@@ -453,6 +602,22 @@ void Worker::PoolLoop() {
 
 Worker::Outcome Worker::RunOne(const v1::TrialLease& lease, std::shared_ptr<const std::atomic<bool>> watched,
                                bool& streamed) {
+  try {
+    return RunBody(lease, std::move(watched), streamed);
+  } catch (const std::bad_alloc&) {
+    // Memory is this machine's, not the trial's: another worker may have more.
+    spdlog::warn("sweep {} trial {}: out of memory", lease.sweep_id(), lease.index());
+    Outcome o;
+    o.worker_fault = true;
+    o.failure.set_sweep_id(lease.sweep_id());
+    o.failure.set_index(lease.index());
+    o.failure.set_error("out of memory on this worker");
+    return o;
+  }
+}
+
+Worker::Outcome Worker::RunBody(const v1::TrialLease& lease, std::shared_ptr<const std::atomic<bool>> watched,
+                                bool& streamed) {
   Outcome o;
   auto fail = [&](const Status& s) {
     spdlog::warn("sweep {} trial {}: {}", lease.sweep_id(), lease.index(), s.message());
@@ -461,10 +626,22 @@ Worker::Outcome Worker::RunOne(const v1::TrialLease& lease, std::shared_ptr<cons
     o.failure.set_error(s.message());
     return o;
   };
+  auto ours = [&](const Status& s) {
+    o.worker_fault = true;
+    return fail(s);
+  };
   TrialParams p;
   int repeat = 0;
   if (Status s = ParseLeaseParams(lease.params_json(), p, repeat); !s.ok()) return fail(s);
-  auto world = worlds_.Get(p);
+  std::string sha256;
+  {
+    std::lock_guard lock(mu_);
+    if (auto it = map_sha256_.find(p.map); it != map_sha256_.end()) sha256 = it->second;
+  }
+  MapFault fault = MapFault::kNone;
+  auto bundle = maps_.Get(p.map, sha256, &fault);
+  if (!bundle.ok()) return fault == MapFault::kTrial ? fail(bundle.status()) : ours(bundle.status());
+  auto world = worlds_.Get(bundle.value(), p);
   if (!world.ok()) return fail(world.status());
   LateTelemetry telemetry(*stub_, lease.sweep_id(), lease.index(), opts_.telemetry_timeout, opts_.token,
                           std::move(watched));
@@ -482,7 +659,8 @@ Worker::Outcome Worker::RunOne(const v1::TrialLease& lease, std::shared_ptr<cons
   v1::TrialResult& out = o.result;
   out.set_sweep_id(lease.sweep_id());
   out.set_index(lease.index());
-  std::string line = TrialCsvLine(static_cast<std::uint64_t>(lease.index()), p, repeat, r.value());
+  const std::string& map_sha256 = bundle.value()->sha256();
+  std::string line = TrialCsvLine(static_cast<std::uint64_t>(lease.index()), p, repeat, r.value(), map_sha256);
   if (!line.empty() && line.back() == '\n') line.pop_back();
   out.set_csv_line(std::move(line));
   out.set_map(row.map);
@@ -497,6 +675,7 @@ Worker::Outcome Worker::RunOne(const v1::TrialLease& lease, std::shared_ptr<cons
   out.set_idleness(row.idleness);
   out.set_ttf(static_cast<int>(row.ttf));
   out.set_found(row.found);
+  out.set_map_sha256(map_sha256);
   o.ok = true;
   return o;
 }
@@ -577,6 +756,7 @@ void Worker::HeartbeatLoop() {
             for (const v1::TrialLease& l : queue_) *req.add_held() = MakeRef(l.sweep_id(), l.index(), l.attempt());
             for (const auto& [k, attempt] : running_) *req.add_held() = MakeRef(k.first, k.second, attempt);
             for (const auto& [k, attempt] : unreported_) *req.add_held() = MakeRef(k.first, k.second, attempt);
+            for (const v1::TrialRef& r : faulty_) *req.add_held() = r;
           }
           resp.Clear();
           return stub_->Heartbeat(&ctx, req, &resp);

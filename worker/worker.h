@@ -20,11 +20,11 @@
 #include <utility>
 #include <vector>
 
-#include "core/map_catalog.h"
 #include "core/status.h"
 #include "core/trial_params.h"
 #include "core/world_cache.h"
 #include "vigil/v1/vigil.grpc.pb.h"
+#include "worker/map_supply.h"
 
 namespace vigil::worker {
 
@@ -36,7 +36,9 @@ struct WorkerOptions {
   int batch = 4;                           // trials asked for per claim
   std::int64_t max_trials = 0;             // > 0: claim no more than this many in all, then finish
   bool once = false;                       // finish when a claim returns nothing
-  std::vector<std::string> map_path;       // the whole map search path
+  std::vector<std::string> map_path;       // local maps (an override of vigild's), the whole search path; empty: none
+  std::string cache_dir;                   // keep maps fetched from vigild here ("" : in memory only)
+  std::int64_t max_map_bytes = 256 << 20;  // the largest map (all its files) accepted from vigild
   std::string token;                       // vigild's bearer token, "" for none
   std::shared_ptr<grpc::ChannelCredentials> credentials;  // null: plaintext
 
@@ -48,13 +50,17 @@ struct WorkerOptions {
   std::chrono::milliseconds backoff_initial{100};          // first retry delay, doubling...
   std::chrono::milliseconds backoff_max{5'000};            // ...up to this
   std::chrono::milliseconds idle_poll{1'000};              // wait after a claim returned nothing
+  std::chrono::milliseconds error_backoff_initial{1'000};  // after an error of this worker's own, doubling...
+  std::chrono::milliseconds error_backoff_max{60'000};     // ...up to this, until a trial runs again
+  std::chrono::milliseconds map_timeout{120'000};          // deadline of a map fetch (maps can be large)
 };
 
 // Counters since construction, for logs and tests.
 struct WorkerStats {
   std::int64_t claimed = 0;    // leases received (duplicates of held trials not counted)
   std::int64_t run = 0;        // trials run to the end
-  std::int64_t failed = 0;     // trials reported as failures (bad params, map, ...)
+  std::int64_t failed = 0;     // trials reported as failures: their own error (bad params, a map nobody has)
+  std::int64_t worker_errors = 0;  // trials given back for an error of this worker's own (see Worker)
   std::int64_t dropped = 0;    // queued trials dropped unrun because their lease was lost
   std::int64_t released = 0;   // leases given back unrun
   std::int64_t reported = 0;   // results and failures the server acknowledged
@@ -64,12 +70,26 @@ struct WorkerStats {
 
 // A Worker serves one vigild. Run() registers, then claims trials in
 // batches, runs them on `threads` threads sharing one WorldCache, and
-// reports results (and failures: bad parameters, a map that does not load)
-// in batches, while a heartbeat thread keeps its leases alive, drops queued
-// trials whose lease was lost and learns which trials are watched (those,
-// and leases with send_telemetry, stream their telemetry; others have no
-// sink and pay nothing). Whether a trial is watched is settled when it
-// starts: one that becomes watched while running sends no telemetry.
+// reports results in batches, while a heartbeat thread keeps its leases
+// alive, drops queued trials whose lease was lost and learns which trials
+// are watched (those, and leases with send_telemetry, stream their
+// telemetry; others have no sink and pay nothing). Whether a trial is
+// watched is settled when it starts: one that becomes watched while running
+// sends no telemetry.
+//
+// Maps come from a MapSupply pinned to the hashes each claim carries: a
+// local copy (map_path) if its hash is vigild's, else the cache folder, else
+// vigild itself. Each result names the hash of the map it ran on.
+//
+// Errors are sorted by whose fault they are. A trial's own (its parameters
+// cannot run; a map that exists nowhere) is reported as a failure with the
+// reason. An error of this worker's own (a map it cannot get or check, no
+// memory) is not the trial's: the trial, and the trials queued behind it,
+// are given back with the error (ReleaseTrials' worker_error), and the
+// worker backs off before claiming again (error_backoff_initial, doubling
+// to error_backoff_max; a trial that runs ends it). vigild, for its part,
+// stops leasing to a worker that keeps failing: a claim then returns
+// nothing and a reason, which is logged and waited out.
 //
 // When vigild is unreachable (UNAVAILABLE, DEADLINE_EXCEEDED, or CANCELLED
 // by a server shutting down) every call is retried with exponential backoff
@@ -127,21 +147,27 @@ class Worker {
   // Runs one trial; `streamed` says whether its telemetry was sent (it is
   // when `watched` is true at the start or turns true while it runs).
   Outcome RunOne(const v1::TrialLease& lease, std::shared_ptr<const std::atomic<bool>> watched, bool& streamed);
-  void Release(std::vector<v1::TrialRef> refs, const GiveUp& give_up);
+  Outcome RunBody(const v1::TrialLease& lease, std::shared_ptr<const std::atomic<bool>> watched, bool& streamed);
+  void Release(std::vector<v1::TrialRef> refs, const GiveUp& give_up, const std::string& worker_error = "");
+  // vigild's copy of a map (MapSupply's Fetch).
+  Result<MapFileSet> FetchMap(const std::string& name, std::string* sha256);
   void Fatal(const std::string& message);
 
   // Calls `rpc` with a fresh deadline until it succeeds, fails with a
   // status that is not worth retrying, or give_up() holds between attempts.
   // NOT_FOUND means the server forgot this worker: register again, retry.
-  grpc::Status Call(const char* what, const Rpc& rpc, const GiveUp& give_up, bool reregister = true);
+  grpc::Status Call(const char* what, const Rpc& rpc, const GiveUp& give_up, bool reregister = true,
+                    std::chrono::milliseconds timeout = std::chrono::milliseconds(0));
   grpc::Status Register(const GiveUp& give_up);
   grpc::Status Reregister(std::int64_t stale_id, const GiveUp& give_up);
 
   const WorkerOptions opts_;
-  MapCatalog catalog_;
-  WorldCache worlds_;
   std::shared_ptr<grpc::Channel> channel_;
   std::unique_ptr<v1::WorkerService::Stub> stub_;
+  std::shared_ptr<grpc::Channel> map_channel_;  // its own, to bound a map's size (max_map_bytes)
+  std::unique_ptr<v1::MapService::Stub> map_stub_;
+  MapSupply maps_;
+  WorldCache worlds_;
 
   std::mutex reg_mu_;  // serialises (re-)registration; taken before mu_, never while holding it
   std::atomic<std::int64_t> worker_id_{0};
@@ -156,6 +182,10 @@ class Worker {
   std::map<Key, std::shared_ptr<std::atomic<bool>>> watch_flags_;  // running: is it watched?
   std::vector<v1::TrialResult> results_;  // the outbox...
   std::vector<v1::TrialFailure> failures_;
+  std::map<std::string, std::string> map_sha256_;  // map -> content hash, from the latest claims
+  std::vector<v1::TrialRef> faulty_;               // to give back for an error of our own...
+  std::string faulty_error_;                       // ...this one
+  int errors_in_row_ = 0;                          // our own errors since a trial last ran
   std::chrono::steady_clock::time_point oldest_;  // ...and when its oldest entry arrived
   bool stop_ = false;                             // no more claims (Stop(), a fatal error)
   bool stop_now_ = false;                         // do not wait for anything

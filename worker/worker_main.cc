@@ -101,9 +101,17 @@ int main(int argc, char** argv) {
       ->check(CLI::Range(1, 4096))
       ->capture_default_str();
   app.add_option("--map-path", map_dirs,
-                 "Folder to search for maps (repeatable; before VIGIL_MAP_PATH and the built-in maps/)")
+                 "Folder of local maps, used instead of vigild's copy when the content hashes agree (repeatable; "
+                 "then VIGIL_MAP_PATH and the built-in maps/). Without it and VIGIL_MAP_PATH every map comes "
+                 "from vigild")
       ->check(CLI::ExistingDirectory)
       ->take_all();
+  app.add_option("--cache-dir", o.cache_dir,
+                 "Keep maps fetched from vigild in this folder, so a restarted worker need not fetch them again "
+                 "(re-checked against vigild's hash at every start)");
+  app.add_option("--max-map-bytes", o.max_map_bytes, "The largest map (all its files) accepted from vigild")
+      ->check(CLI::Range(std::int64_t{1024}, std::int64_t{2000} << 20))
+      ->capture_default_str();
   app.add_option("--name", o.name, "Name shown by the server (default: HOSTNAME-PID)")->capture_default_str();
   app.add_option("--batch", batch, "Trials per claim (default: 4 x threads)")->check(CLI::Range(1, 10000));
   app.add_option("--max-trials", o.max_trials, "Claim at most N trials in all, run them and exit (default: no limit)")
@@ -136,7 +144,12 @@ int main(int argc, char** argv) {
   }
   o.token = token.value();
   o.credentials = creds.value();
-  o.map_path = vigil::MapCatalog::StandardSearchPath(map_dirs);
+  // Local maps only when asked for: vigild's copies are the reference, and
+  // a worker needs nothing but the server (docs/MAPS.md).
+  const char* env_maps = std::getenv("VIGIL_MAP_PATH");
+  if (!map_dirs.empty() || (env_maps != nullptr && *env_maps != '\0')) {
+    o.map_path = vigil::MapCatalog::StandardSearchPath(map_dirs);
+  }
 
   spdlog::set_default_logger(spdlog::stderr_color_mt("vigil-worker"));
   spdlog::set_level(spdlog::level::from_str(log_level));

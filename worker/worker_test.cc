@@ -20,6 +20,7 @@
 #include <vector>
 
 #include "core/map_catalog.h"
+#include "core/map_file_set.h"
 #include "core/trial.h"
 #include "core/trial_table.h"
 #include "core/world_cache.h"
@@ -54,6 +55,14 @@ struct FakeState {
   std::set<Key> lost_sent, watched_sent;
   std::map<Key, std::set<int>> held_attempts;  // the attempts heartbeats held
   int registrations = 0, claims = 0, heartbeats = 0, reports = 0;
+  // Maps: the hashes claims carry, and the fake MapService's copy.
+  std::map<std::string, std::string> map_sha256;       // sent with every claim
+  std::unique_ptr<MapCatalog> map_files;                // what GetMapBundle serves (null: NOT_FOUND)
+  grpc::StatusCode map_error = grpc::StatusCode::OK;    // else GetMapBundle fails with this
+  int map_fetches = 0;
+  std::vector<std::string> release_errors;              // ReleaseTrials' worker_error, in order
+  std::vector<std::chrono::steady_clock::time_point> claim_times, release_times;
+  std::int64_t pause_ms = 0;  // > 0: every claim is refused as paused, for this long
   int largest_report = 0;  // results + failures in one ReportResults
 
   std::size_t Finished() const {  // trials with a result or a failure
@@ -91,6 +100,14 @@ class FakeWorkerService final : public v1::WorkerService::Service {
     std::lock_guard lock(s_->mu);
     if (!s_->workers.count(req->worker_id())) return Unknown(req->worker_id());
     ++s_->claims;
+    s_->claim_times.push_back(std::chrono::steady_clock::now());
+    for (const auto& [map, sha] : s_->map_sha256) (*resp->mutable_map_sha256())[map] = sha;
+    if (s_->pause_ms > 0) {
+      resp->set_paused_reason("worker paused by the test");
+      resp->set_retry_after_ms(s_->pause_ms);
+      s_->cv.notify_all();
+      return grpc::Status::OK;
+    }
     for (int i = 0; i < req->max_trials() && !s_->pending.empty(); ++i) {
       *resp->add_leases() = s_->pending.front();
       s_->pending.pop_front();
@@ -143,6 +160,10 @@ class FakeWorkerService final : public v1::WorkerService::Service {
     std::lock_guard lock(s_->mu);
     if (!s_->workers.count(req->worker_id())) return Unknown(req->worker_id());
     for (const v1::TrialRef& r : req->trials()) s_->released.emplace_back(r.sweep_id(), r.index());
+    if (!req->worker_error().empty()) {
+      s_->release_errors.push_back(req->worker_error());
+      s_->release_times.push_back(std::chrono::steady_clock::now());
+    }
     s_->cv.notify_all();
     return grpc::Status::OK;
   }
@@ -165,12 +186,46 @@ class FakeWorkerService final : public v1::WorkerService::Service {
   std::shared_ptr<FakeState> s_;
 };
 
+// GetMapBundle from state->map_files, as vigild serves its maps.
+class FakeMapService final : public v1::MapService::Service {
+ public:
+  explicit FakeMapService(std::shared_ptr<FakeState> s) : s_(std::move(s)) {}
+  grpc::Status GetMapBundle(grpc::ServerContext*, const v1::GetMapBundleRequest* req,
+                            v1::GetMapBundleResponse* resp) override {
+    std::lock_guard lock(s_->mu);
+    ++s_->map_fetches;
+    s_->cv.notify_all();
+    if (s_->map_error != grpc::StatusCode::OK) return grpc::Status(s_->map_error, "injected");
+    if (!s_->map_files) return grpc::Status(grpc::StatusCode::NOT_FOUND, "name: no map " + req->name());
+    auto files = s_->map_files->ReadFiles(req->name());
+    if (!files.ok()) return grpc::Status(grpc::StatusCode::NOT_FOUND, "name: " + files.status().message());
+    resp->set_name(req->name());
+    resp->set_sha256(MapContentSha256(files.value()));
+    auto add = [resp](const char* role, const MapFile& f) {
+      v1::MapFile* out = resp->add_files();
+      out->set_role(role);
+      out->set_name(f.name);
+      out->set_content(f.bytes);
+    };
+    if (files->scenario) add("scenario", *files->scenario);
+    add("yaml", files->yaml);
+    add("image", files->image);
+    add("graph", files->graph);
+    return grpc::Status::OK;
+  }
+
+ private:
+  std::shared_ptr<FakeState> s_;
+};
+
 class FakeServer {
  public:
-  explicit FakeServer(std::shared_ptr<FakeState> state, int port = 0) : state_(std::move(state)), service_(state_) {
+  explicit FakeServer(std::shared_ptr<FakeState> state, int port = 0)
+      : state_(std::move(state)), service_(state_), maps_(state_) {
     grpc::ServerBuilder b;
     b.AddListeningPort("127.0.0.1:" + std::to_string(port), grpc::InsecureServerCredentials(), &port_);
     b.RegisterService(&service_);
+    b.RegisterService(&maps_);
     server_ = b.BuildAndStart();
   }
   ~FakeServer() {
@@ -183,6 +238,7 @@ class FakeServer {
  private:
   std::shared_ptr<FakeState> state_;
   FakeWorkerService service_;
+  FakeMapService maps_;
   std::unique_ptr<grpc::Server> server_;
   int port_ = 0;
 };
@@ -241,7 +297,16 @@ WorkerOptions TestOptions(const std::string& address) {
   o.backoff_initial = 20ms;
   o.backoff_max = 200ms;
   o.idle_poll = 20ms;
+  o.error_backoff_initial = 200ms;
+  o.error_backoff_max = 400ms;
   return o;
+}
+
+// The content hash of a map on the test's map path.
+std::string ShaOf(const std::string& map) {
+  auto files = MapCatalog(MapPath()).ReadFiles(map);
+  EXPECT_TRUE(files.ok()) << files.status().message();
+  return files.ok() ? MapContentSha256(files.value()) : "";
 }
 
 // Run() on its own thread, so a hang fails the test instead of blocking it.
@@ -296,7 +361,7 @@ Expected RunInProcess(std::int64_t index, const Params& params, bool telemetry =
   auto r = RunTrial(*world.value(), p, telemetry ? &rec : nullptr);
   EXPECT_TRUE(r.ok()) << r.status().message();
   Expected e;
-  e.csv_line = TrialCsvLine(static_cast<std::uint64_t>(index), p, repeat, r.value());
+  e.csv_line = TrialCsvLine(static_cast<std::uint64_t>(index), p, repeat, r.value(), world.value()->bundle().sha256());
   e.csv_line.pop_back();
   e.row = MakeTrialRow(p, repeat, r.value());
   e.frames = std::move(rec.frames);
@@ -684,6 +749,100 @@ TEST_F(WorkerTest, RefusedRegistrationIsFatal) {
   EXPECT_FALSE(s.ok());
   EXPECT_NE(s.message().find("UNIMPLEMENTED"), std::string::npos) << s.message();
   server->Shutdown(std::chrono::system_clock::now());
+}
+
+
+TEST_F(WorkerTest, WithoutLocalMapsFetchesEachMapOnceAndReportsItsHash) {
+  std::map<std::int64_t, Params> trials;
+  for (std::int64_t i = 0; i < 8; ++i) {
+    trials[i] = Short(i % 2 ? "cumberland" : "office", i);
+    state_->pending.push_back(MakeLease(i, trials[i]));
+  }
+  state_->map_sha256 = {{"office", ShaOf("office")}, {"cumberland", ShaOf("cumberland")}};
+  state_->map_files = std::make_unique<MapCatalog>(MapPath());
+  FakeServer server(state_);
+  WorkerOptions o = TestOptions(server.address());
+  o.map_path.clear();  // nothing of its own: every map from the server
+  Worker w(o);
+  ASSERT_TRUE(Running(w).Wait().ok());
+
+  std::lock_guard lock(state_->mu);
+  EXPECT_EQ(state_->map_fetches, 2);  // once per map per process
+  EXPECT_TRUE(state_->failures.empty());
+  EXPECT_TRUE(state_->release_errors.empty());
+  ASSERT_EQ(state_->results.size(), trials.size());
+  for (const auto& [i, params] : trials) {
+    const v1::TrialResult& r = state_->results[{kSweep, i}].at(0);
+    EXPECT_EQ(r.map_sha256(), state_->map_sha256.at(params.at("map"))) << "trial " << i;
+    EXPECT_EQ(r.csv_line(), RunInProcess(i, params).csv_line) << "trial " << i;  // ends with the same hash
+  }
+}
+
+TEST_F(WorkerTest, ErrorOfItsOwnGivesTheTrialsBackWithTheReasonAndBacksOff) {
+  // The claim names a hash the local copy does not have, and the server's
+  // copy cannot be had: this worker's problem, not the trials'.
+  for (std::int64_t i = 0; i < 3; ++i) state_->pending.push_back(MakeLease(i, Short("office", i)));
+  state_->map_sha256 = {{"office", std::string(64, 'a')}};
+  state_->map_error = grpc::StatusCode::RESOURCE_EXHAUSTED;
+  FakeServer server(state_);
+  WorkerOptions o = TestOptions(server.address());
+  o.threads = 1;
+  o.batch = 3;
+  o.once = false;
+  Worker w(o);
+  Running run(w);
+  // Given back, then (after the back-off) claimed again: the fake hands the
+  // released trials out no more, so the second claim finds nothing.
+  ASSERT_TRUE(state_->WaitFor([&] { return state_->release_errors.size() >= 1 && state_->claims >= 2; }, 30s));
+  w.Stop();
+  ASSERT_TRUE(run.Wait().ok());
+
+  std::lock_guard lock(state_->mu);
+  EXPECT_TRUE(state_->failures.empty()) << "an error of the worker was charged to a trial";
+  EXPECT_TRUE(state_->results.empty());
+  ASSERT_EQ(state_->release_errors.size(), 1u);
+  EXPECT_NE(state_->release_errors[0].find("map office"), std::string::npos) << state_->release_errors[0];
+  EXPECT_NE(state_->release_errors[0].find("RESOURCE_EXHAUSTED"), std::string::npos) << state_->release_errors[0];
+  // The running trial and the two queued behind it, in one release.
+  std::set<Key> released(state_->released.begin(), state_->released.end());
+  EXPECT_EQ(released, (std::set<Key>{{kSweep, 0}, {kSweep, 1}, {kSweep, 2}}));
+  // It waited at least half the first back-off (200 ms, jittered) before it claimed again.
+  ASSERT_GE(state_->claim_times.size(), 2u);
+  EXPECT_GE(state_->claim_times[1] - state_->release_times[0], 100ms);
+  EXPECT_EQ(w.stats().worker_errors, 1);
+  EXPECT_EQ(w.stats().failed, 0);
+}
+
+TEST_F(WorkerTest, AMapTheServerDoesNotHaveIsTheTrialsFault) {
+  state_->pending = {MakeLease(0, Short("atlantis", 0)), MakeLease(1, Short("office", 1))};
+  FakeServer server(state_);  // no map_files: GetMapBundle says NOT_FOUND
+  Worker w(TestOptions(server.address()));
+  ASSERT_TRUE(Running(w).Wait().ok());
+  std::lock_guard lock(state_->mu);
+  const Key atlantis{kSweep, 0};
+  ASSERT_EQ(state_->failures.count(atlantis), 1u);
+  EXPECT_NE(state_->failures[atlantis][0].find("no map atlantis"), std::string::npos) << state_->failures[atlantis][0];
+  EXPECT_TRUE(state_->release_errors.empty());
+  EXPECT_EQ(state_->results.count({kSweep, 1}), 1u);
+}
+
+TEST_F(WorkerTest, WaitsOutAPauseTheServerGivesIt) {
+  state_->pause_ms = 300;  // every claim: nothing, and "ask again in 300 ms"
+  state_->pending = {MakeLease(0, Short("office", 0))};
+  FakeServer server(state_);
+  WorkerOptions o = TestOptions(server.address());
+  o.once = false;
+  o.idle_poll = 1ms;  // without the pause it would ask every millisecond
+  Worker w(o);
+  Running run(w);
+  ASSERT_TRUE(state_->WaitFor([&] { return state_->claims >= 3; }, 10s));
+  w.Stop();
+  ASSERT_TRUE(run.Wait().ok());
+  std::lock_guard lock(state_->mu);
+  for (std::size_t i = 1; i < state_->claim_times.size(); ++i) {
+    EXPECT_GE(state_->claim_times[i] - state_->claim_times[i - 1], 300ms) << "claim " << i;
+  }
+  EXPECT_TRUE(state_->results.empty());
 }
 
 }  // namespace
