@@ -54,6 +54,7 @@ int RunLocalMaps(const MapPathOptions& path, const std::string& format) {
                      {"nodes", b.graph().size()},
                      {"edges", edges},
                      {"sources", sources},
+                     {"sha256", b.sha256()},
                      {"files", {{"scenario", b.files().scenario}, {"yaml", b.files().yaml},
                                 {"image", b.files().image}, {"graph", b.files().graph}}}});
     }

@@ -1,11 +1,12 @@
 // The commands that talk to vigild over gRPC: submit, list, status, watch,
-// results, export, cancel, trial, maps. Each is a thin wrapper over one or
+// results, export, cancel, trial, workers, maps. Each is a thin wrapper over one or
 // two calls of proto/vigil/v1/vigil.proto; the server does the work.
 //
 // The server address comes from --server, else VIGIL_SERVER, else
 // 127.0.0.1:50051. A server that cannot be reached exits 5.
 #include <grpcpp/grpcpp.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -473,6 +474,74 @@ void RegisterRemoteCommands(CLI::App& app, int& exit_code) {
         j["found"] = resp.result().found();
       }
       std::printf("%s\n", j.dump(2).c_str());
+      exit_code = kExitOk;
+    });
+  }
+  // workers
+  {
+    struct O {
+      Remote r;
+      std::string format = "table";
+    };
+    auto o = std::make_shared<O>();
+    CLI::App* c = app.add_subcommand(
+        "workers", "The workers vigild knows, most recently heard first: threads, rate, last heard, health");
+    o->r.Add(*c);
+    c->add_option("--format", o->format, "table or json")->check(CLI::IsMember({"table", "json"}));
+    c->final_callback([o, &exit_code] {
+      auto stub = o->r.Stub<v1::WorkerService>(exit_code);
+      if (!stub) return;
+      v1::ListWorkersRequest req;
+      v1::ListWorkersResponse resp;
+      auto ctx = o->r.Ctx();
+      grpc::Status st = stub->ListWorkers(ctx.get(), req, &resp);
+      if (!st.ok()) {
+        exit_code = RpcFail(st);
+        return;
+      }
+      if (o->format == "json") {
+        nlohmann::json all = nlohmann::json::array();
+        for (const v1::WorkerInfo& w : resp.workers()) all.push_back(WorkerToJson(w));
+        std::printf("%s\n", all.dump(2).c_str());
+        exit_code = kExitOk;
+        return;
+      }
+      const std::int64_t now = std::chrono::duration_cast<std::chrono::milliseconds>(
+                                   std::chrono::system_clock::now().time_since_epoch())
+                                   .count();
+      auto ago = [now](std::int64_t ms) {
+        char buf[32];
+        const double s = std::max<std::int64_t>(0, now - ms) / 1000.0;
+        if (s < 120) {
+          std::snprintf(buf, sizeof buf, "%.1f s ago", s);
+        } else if (s < 7200) {
+          std::snprintf(buf, sizeof buf, "%.0f min ago", s / 60);
+        } else {
+          std::snprintf(buf, sizeof buf, "%.0f h ago", s / 3600);
+        }
+        return std::string(buf);
+      };
+      std::printf("%5s  %-20s %-16s %7s %9s  %-13s %s\n", "id", "name", "host", "threads", "trials/s", "last heard",
+                  "health");
+      for (const v1::WorkerInfo& w : resp.workers()) {
+        std::string health = "ok";
+        if (!w.healthy()) {
+          health = "unhealthy: " + std::to_string(w.recent_errors()) + " error(s) in a row";
+          if (w.paused_until_unix_ms() > now) {
+            char buf[48];
+            std::snprintf(buf, sizeof buf, ", no trials for %.1f s", (w.paused_until_unix_ms() - now) / 1000.0);
+            health += buf;
+          }
+          health += "; last: " + w.last_error();
+        } else if (w.errors() > 0) {
+          health = "ok (" + std::to_string(w.errors()) + " error(s) before its last result)";
+        }
+        std::printf("%5lld  %-20s %-16s %7d %9.1f  %-13s %s\n", static_cast<long long>(w.id()), w.name().c_str(),
+                    w.host().c_str(), w.threads(), w.trials_per_second(),
+                    (w.connected() ? ago(w.last_heard_unix_ms()) : ago(w.last_heard_unix_ms()) + "*").c_str(),
+                    health.c_str());
+      }
+      if (resp.workers_size() == 0) std::printf("(no workers have registered)\n");
       exit_code = kExitOk;
     });
   }
