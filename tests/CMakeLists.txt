@@ -26,6 +26,7 @@ function(vigil_process_test name source timeout)
   target_include_directories(${name} PRIVATE ${CMAKE_SOURCE_DIR})
   target_compile_definitions(${name} PRIVATE
     VIGIL_SHARED_MAPS_DIR="${VIGIL_SHARED_MAPS_DIR}"
+    VIGIL_PROJECT_MAPS_DIR="${CMAKE_SOURCE_DIR}/maps"
     VIGIL_CLI_PATH="$<TARGET_FILE:vigil>"
     VIGILD_PATH="$<TARGET_FILE:vigild>"
     VIGIL_WORKER_PATH="$<TARGET_FILE:vigil-worker>")
@@ -41,6 +42,9 @@ if(TARGET vigild AND TARGET vigil-worker)
   # restarted, a read-only database folder, a full disk (a small tmpfs:
   # needs root, skipped otherwise). About 5-15 s per scenario.
   vigil_process_test(fault_tests fault_test.cc 300 vigil_core)
+  # Maps from vigild (issue 11): a worker with no maps, a local copy whose
+  # hash differs, and a worker that cannot get the map beside healthy ones.
+  vigil_process_test(map_fetch_tests map_fetch_test.cc 600 vigil_catalog)
   # Malformed requests through both front doors (gRPC and REST): each is
   # refused with the right code and a message naming the field, the server
   # keeps serving, and the database is left as it was.

@@ -414,10 +414,19 @@ struct GrpcApi {
     v1::ReportResultsResponse resp;
     return workers->ReportResults(ctx.get(), req, &resp);
   }
-  grpc::Status Release(std::int64_t worker, std::int64_t sweep, std::int64_t index) const {
+  grpc::Status GetMapBundle(const std::string& name) const {
+    auto ctx = Ctx();
+    v1::GetMapBundleRequest req;
+    req.set_name(name);
+    v1::GetMapBundleResponse resp;
+    return maps->GetMapBundle(ctx.get(), req, &resp);
+  }
+  grpc::Status Release(std::int64_t worker, std::int64_t sweep, std::int64_t index,
+                       const std::string& worker_error = "") const {
     auto ctx = Ctx();
     v1::ReleaseTrialsRequest req;
     req.set_worker_id(worker);
+    req.set_worker_error(worker_error);
     v1::TrialRef* r = req.add_trials();
     r->set_sweep_id(sweep);
     r->set_index(index);
@@ -757,6 +766,18 @@ TEST_F(BadInputTest, GrpcRefusesEachMalformedRequestNamingTheFieldAndStoresNothi
                    StatusCode::NOT_FOUND, {"worker 987654"}});
   cases.push_back({"ReleaseTrials: unknown worker", [&g, s] { return g.Release(kUnknownId, s, 0); },
                    StatusCode::NOT_FOUND, {"worker 987654"}});
+  cases.push_back({"ReleaseTrials: an unknown worker's own error",
+                   [&g, s] { return g.Release(kUnknownId, s, 0, "map cumberland: out of memory"); },
+                   StatusCode::NOT_FOUND, {"worker 987654"}});
+  // Maps are named, never given as paths; the name field is what is wrong.
+  cases.push_back({"GetMapBundle: a path", [&g] { return g.GetMapBundle("../../etc/passwd"); },
+                   StatusCode::INVALID_ARGUMENT, {"name: ", "not a map name"}});
+  cases.push_back({"GetMapBundle: an absolute path", [&g] { return g.GetMapBundle("/etc/passwd"); },
+                   StatusCode::INVALID_ARGUMENT, {"name: "}});
+  cases.push_back({"GetMapBundle: no name", [&g] { return g.GetMapBundle(""); }, StatusCode::INVALID_ARGUMENT,
+                   {"name: "}});
+  cases.push_back({"GetMapBundle: an unknown map", [&g] { return g.GetMapBundle("atlantis"); },
+                   StatusCode::NOT_FOUND, {"name: ", "atlantis"}});
   cases.push_back({"ReportResults: unknown worker",
                    [&g, s] {
                      int stored = 0;

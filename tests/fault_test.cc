@@ -55,16 +55,21 @@
 
 #include "core/trial_table.h"
 #include "tests/process.h"
+#include "tests/process_checks.h"
 #include "tests/test_util.h"
 
 namespace vigil {
 namespace {
 
 namespace fs = std::filesystem;
+using test_util::HttpGet;
+using test_util::ParseTable;
 using test_util::Process;
 using test_util::ReadAll;
 using test_util::RunCommand;
 using test_util::ScratchDir;
+using test_util::Table;
+using test_util::WaitFor;
 using Clock = std::chrono::steady_clock;
 
 const std::string kVigil = VIGIL_CLI_PATH;
@@ -82,78 +87,6 @@ std::string Spec(const std::string& name, int repeats, int steps = 2000, int bas
   "fixed": {"steps": )" + std::to_string(steps) + R"(, "comm_range": 4}})";
 }
 int SpecTrials(int repeats) { return 7 * 3 * 2 * repeats; }
-
-
-// A trial table: the header and each record by its "index" column. A
-// repeated index or a record without one is listed in `problems`.
-struct Table {
-  std::string header;
-  std::map<long long, std::string> rows;
-  std::vector<std::string> problems;
-};
-
-Table ParseTable(const std::string& csv) {
-  Table t;
-  std::istringstream in(csv);
-  std::string line;
-  if (!std::getline(in, t.header)) {
-    t.problems.push_back("empty file");
-    return t;
-  }
-  const std::vector<std::string> names = SplitCsvRecord(t.header);
-  const auto it = std::find(names.begin(), names.end(), "index");
-  if (it == names.end()) {
-    t.problems.push_back("no index column in " + t.header);
-    return t;
-  }
-  const std::size_t col = static_cast<std::size_t>(it - names.begin());
-  while (std::getline(in, line)) {
-    if (line.empty()) continue;
-    const std::vector<std::string> f = SplitCsvRecord(line);
-    if (f.size() <= col) {
-      t.problems.push_back("short record: " + line.substr(0, 80));
-      continue;
-    }
-    const long long idx = std::atoll(f[col].c_str());
-    if (!t.rows.emplace(idx, line).second) t.problems.push_back("index " + f[col] + " appears twice");
-  }
-  return t;
-}
-
-// A plain HTTP/1.0 GET on loopback; the body, or "" on any failure.
-std::string HttpGet(int port, const std::string& path) {
-  const int fd = socket(AF_INET, SOCK_STREAM, 0);
-  if (fd < 0) return "";
-  sockaddr_in a{};
-  a.sin_family = AF_INET;
-  a.sin_port = htons(static_cast<std::uint16_t>(port));
-  a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
-  timeval tv{10, 0};
-  setsockopt(fd, SOL_SOCKET, SO_RCVTIMEO, &tv, sizeof tv);
-  std::string response;
-  if (connect(fd, reinterpret_cast<sockaddr*>(&a), sizeof a) == 0) {
-    const std::string req = "GET " + path + " HTTP/1.0\r\nHost: 127.0.0.1\r\n\r\n";
-    if (send(fd, req.data(), req.size(), MSG_NOSIGNAL) == static_cast<ssize_t>(req.size())) {
-      char buf[4096];
-      for (ssize_t n; (n = recv(fd, buf, sizeof buf, 0)) > 0;) response.append(buf, static_cast<std::size_t>(n));
-    }
-  }
-  close(fd);
-  const std::size_t body = response.find("\r\n\r\n");
-  if (response.rfind("HTTP/1.", 0) != 0 || response.find(" 200 ") == std::string::npos || body == std::string::npos) {
-    return "";
-  }
-  return response.substr(body + 4);
-}
-
-bool WaitFor(const std::function<bool()>& done, int seconds, int poll_ms = 50) {
-  const auto end = Clock::now() + std::chrono::seconds(seconds);
-  for (;;) {
-    if (done()) return true;
-    if (Clock::now() > end) return false;
-    std::this_thread::sleep_for(std::chrono::milliseconds(poll_ms));
-  }
-}
 
 // The random moments' seed: fixed, so a run can be replayed, unless
 // $VIGIL_FAULT_SEED gives another (to explore, or to replay a printed one).
