@@ -17,6 +17,7 @@ PACKAGES=(
   protobuf-compiler protobuf-compiler-grpc  # generates the API's C++ from proto/
   libspdlog-dev                             # vigild's and vigil-worker's logs
   libsqlite3-dev                            # vigild's experiment queue and results (db/)
+  libssl-dev                                # SHA-256 content hashes of map files (libcrypto only)
   python3 python3-jsonschema                # checks the sweep-spec JSON Schema against vigil's validator
   libcpp-httplib-dev                        # vigild's REST/JSON API
   python3-grpcio python3-grpc-tools         # client/python and its test against a real vigild

@@ -10,9 +10,11 @@
 # VIGIL_LISTEN (default 127.0.0.1:50051) sets the gRPC address and
 # VIGIL_HTTP_LISTEN (default 127.0.0.1:8080) the REST/JSON API's. A bearer
 # token is made once in var/token (mode 600) and required of every call;
-# the workers and the CLI read it through VIGIL_TOKEN_FILE. patrolling_sim's
-# maps (Cumberland among them) are read from ../shared/maps when that folder
-# exists beside the checkout; VIGIL_MAP_PATH adds others.
+# the workers and the CLI read it through VIGIL_TOKEN_FILE. vigild reads
+# patrolling_sim's maps (Cumberland among them) from ../shared/maps when that
+# folder exists beside the checkout; VIGIL_MAP_PATH adds others. The workers
+# need only the server and the token: they fetch the maps from vigild and
+# keep them in var/worker-maps.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
@@ -49,7 +51,7 @@ for _ in $(seq 100); do
 done
 for w in 1 2; do
   build/worker/vigil-worker --server "$listen" --threads 1 --name "worker-$w" \
-    ${maps:+--map-path "$shared"} > "var/run/worker-$w.log" 2>&1 &
+    --cache-dir var/worker-maps > "var/run/worker-$w.log" 2>&1 &
   pids+=($!)
 done
 echo "vigild on $listen, REST on http://$http_listen/api/v1 (database var/vigil.db, token in var/token), 2 workers; logs in var/run/"
