@@ -9,9 +9,11 @@ cd "$(dirname "$0")/.."
 build="${1:-build}"
 tmp=$(mktemp -d)
 trap 'kill $(jobs -p) 2>/dev/null || true; rm -rf "$tmp"' EXIT
-"$build/server/vigild" --db "$tmp/v.db" --listen 127.0.0.1:0 --maps ../shared/maps/patrolling_sim > "$tmp/log" 2>&1 &
-for _ in $(seq 100); do grep -q "listening on" "$tmp/log" && break; sleep 0.1; done
-addr=$(grep -o "127.0.0.1:[0-9]*" "$tmp/log" | head -1)
+"$build/server/vigild" --db "$tmp/v.db" --listen 127.0.0.1:0 --http-listen '' --maps ../shared/maps/patrolling_sim \
+  > "$tmp/log" 2>&1 &
+for _ in $(seq 100); do grep -q "^listening on" "$tmp/log" && break; sleep 0.1; done
+# The gRPC address vigild prints on stdout (its log names other addresses too).
+addr=$(sed -n 's/^listening on //p' "$tmp/log" | head -1)
 cat > "$tmp/spec.json" <<'JSON'
 {"name": "queue", "base_seed": 1, "repeats": 40,
  "maps": [{"map": "cumberland", "n": [6, 12], "sources": ["open", "corner", "obstructed"]}],
