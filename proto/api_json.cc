@@ -68,7 +68,11 @@ nlohmann::json TrialToJson(const v1::GetTrialResponse& t) {
   if (!t.last_error().empty()) j["last_error"] = t.last_error();
   if (t.has_result()) {
     const v1::TrialResult& r = t.result();
-    j["result"] = {{"idleness", r.idleness()}, {"ttf", r.ttf()}, {"found", r.found()}, {"csv_line", r.csv_line()}};
+    j["result"] = {{"idleness", r.idleness()},
+                   {"ttf", r.ttf()},
+                   {"found", r.found()},
+                   {"csv_line", r.csv_line()},
+                   {"map_sha256", r.map_sha256()}};
   }
   return j;
 }

@@ -88,7 +88,7 @@ grpc::Status WorkerServiceImpl::ClaimTrials(grpc::ServerContext* ctx, const v1::
     resp->set_retry_after_ms(paused.paused_until_ms - now);
     resp->set_paused_reason("worker " + std::to_string(req->worker_id()) + " gets no trials for " +
                             Seconds(paused.paused_until_ms - now) + ": " + std::to_string(paused.recent_errors) +
-                            " environment errors in a row, the last: " + paused.last_error);
+                            " error(s) of its own in a row, the last: " + paused.last_error);
     return grpc::Status::OK;
   }
   auto& hashes = *resp->mutable_map_sha256();
