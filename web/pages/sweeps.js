@@ -37,7 +37,7 @@ export function mount(root) {
     h('thead', null, h('tr', null,
       h('th', null, 'Name'), h('th', null, 'Host'), h('th', {class: 'num'}, 'Threads'),
       h('th', {class: 'num'}, 'Trials/s'), h('th', {class: 'num'}, 'Leased'), h('th', {class: 'num'}, 'Done'),
-      h('th', null, 'Last heard'))),
+      h('th', null, 'Last heard'), h('th', null, 'Health'))),
     wbody);
   const workersBody = h('div', null, loading('Loading workers…'));
   const goneToggle = h('input', {type: 'checkbox', onchange: (e) => { showGone = e.target.checked; renderWorkers(); }});
@@ -199,7 +199,13 @@ export function mount(root) {
       h('td', {class: 'rate num'}, fmtRate(w.trials_per_second)),
       h('td', {class: 'leased num'}, String(w.leased ?? '')),
       h('td', {class: 'done num'}, String(w.done ?? '')),
-      h('td', {class: 'heard nowrap', dataset: {ms: w.last_heard_unix_ms}}, fmtAgo(w.last_heard_unix_ms, now)))));
+      h('td', {class: 'heard nowrap', dataset: {ms: w.last_heard_unix_ms}}, fmtAgo(w.last_heard_unix_ms, now)),
+      // A worker's own errors (a map it cannot get, no memory) are charged to
+      // it, never to its trials; vigild pauses one that keeps failing.
+      h('td', {class: 'health', title: w.last_error || ''},
+        w.healthy === false
+          ? h('span', {class: 'badge state-failed'}, `unhealthy · ${w.recent_errors} error${w.recent_errors === 1 ? '' : 's'}`)
+          : h('span', {class: 'badge state-done'}, 'ok')))));
   }
 
   async function loadWorkers() {
