@@ -20,14 +20,6 @@ namespace vigil {
 namespace fs = std::filesystem;
 namespace {
 
-Result<std::string> ReadFile(const fs::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  if (!in) return Status::IoError(p.string() + ": cannot open: " + std::strerror(errno));
-  std::ostringstream ss;
-  ss << in.rdbuf();
-  if (in.bad()) return Status::IoError(p.string() + ": read failed");
-  return ss.str();
-}
 
 bool IsFile(const fs::path& p) {
   std::error_code ec;
@@ -124,7 +116,7 @@ Result<MapFileSet> MapCatalog::ReadFiles(const std::string& name, MapFiles* wher
   set.map = name;
   MapFiles files;
   auto read = [](const fs::path& p, MapFile& into) -> Status {
-    Result<std::string> bytes = ReadFile(p);
+    Result<std::string> bytes = ReadFileBytes(p.string());
     if (!bytes.ok()) return bytes.status();
     into.name = p.filename().string();
     into.bytes = std::move(bytes).value();
@@ -175,6 +167,15 @@ Result<MapFileSet> MapCatalog::ReadFiles(const std::string& name, MapFiles* wher
   if (Status s = read(files.graph, set.graph); !s.ok()) return s;
   if (where_out != nullptr) *where_out = std::move(files);
   return set;
+}
+
+Result<std::string> ReadFileBytes(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) return Status::IoError(path + ": cannot open: " + std::strerror(errno));
+  std::ostringstream ss;
+  ss << in.rdbuf();
+  if (in.bad()) return Status::IoError(path + ": read failed");
+  return ss.str();
 }
 
 }  // namespace vigil

@@ -57,4 +57,7 @@ class MapCatalog {
 
 // IsValidMapName (core/map_file_set.h) says which names it accepts.
 
+// A whole file's bytes; IoError naming the path ("cannot open: ...").
+Result<std::string> ReadFileBytes(const std::string& path);
+
 }  // namespace vigil

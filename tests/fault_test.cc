@@ -226,33 +226,10 @@ class FaultTest : public ::testing::Test {
   // record is the one-process run's record of that index.
   void ExpectExactlyOnceAndSameAsLocalRun(std::int64_t id, const std::string& spec, int total) {
     SCOPED_TRACE("sweep " + std::to_string(id));
-    const auto s = CliStatus(id);
-    EXPECT_EQ(s.value("state", ""), "done") << s.dump();
-    EXPECT_EQ(s.value("done", -1), total) << s.dump();
-    EXPECT_EQ(s.value("failed", -1), 0) << s.dump();
     const std::string file = dir_.str() + "/export-" + std::to_string(id) + ".csv";
     const auto r = Cli("export " + std::to_string(id) + " --out " + file);
     ASSERT_EQ(r.exit_code, 0) << r.out;
-    const std::string exported_text = ReadAll(file);
-    const Table exported = ParseTable(exported_text);
-    EXPECT_TRUE(exported.problems.empty()) << ::testing::PrintToString(exported.problems);
-    EXPECT_EQ(std::count(exported_text.begin(), exported_text.end(), '\n'), total + 1) << "one line per trial";
-    ASSERT_EQ(static_cast<int>(exported.rows.size()), total);
-    EXPECT_EQ(exported.rows.begin()->first, 0);
-    EXPECT_EQ(exported.rows.rbegin()->first, total - 1);
-
-    const Table& local = LocalRun(spec);
-    ASSERT_TRUE(local.problems.empty()) << ::testing::PrintToString(local.problems);
-    ASSERT_EQ(local.rows.size(), exported.rows.size());
-    EXPECT_EQ(exported.header, local.header);
-    int differ = 0;
-    for (const auto& [idx, line] : local.rows) {
-      auto it = exported.rows.find(idx);
-      if (it == exported.rows.end() || it->second != line) {
-        if (++differ <= 3) ADD_FAILURE() << "trial " << idx << " differs from the one-process run";
-      }
-    }
-    EXPECT_EQ(differ, 0);
+    test_util::ExpectExportIsLocalRun(CliStatus(id), ReadAll(file), LocalRun(spec), total);
   }
   const Table& LocalRun(const std::string& spec) {
     auto it = local_runs_.find(spec);

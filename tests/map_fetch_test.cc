@@ -179,34 +179,15 @@ class MapFetchTest : public ::testing::Test {
   // column vigild's hash of the map.
   void ExpectExactlyOnceAndSameAsLocalRun(std::int64_t id, const std::string& spec_args, int total) {
     SCOPED_TRACE("sweep " + std::to_string(id));
-    const auto s = Status(id);
-    EXPECT_EQ(s.value("state", ""), "done") << s.dump();
-    EXPECT_EQ(s.value("done", -1), total) << s.dump();
-    EXPECT_EQ(s.value("failed", -1), 0) << s.dump();
     const std::string file = dir_.str() + "/export-" + std::to_string(id) + ".csv";
     const auto r = Cli("export " + std::to_string(id) + " --out " + file);
     ASSERT_EQ(r.exit_code, 0) << r.out;
     const std::string text = ReadAll(file);
+    test_util::ExpectExportIsLocalRun(Status(id), text, LocalRun(spec_args), total);
     const Table exported = ParseTable(text);
-    EXPECT_TRUE(exported.problems.empty()) << ::testing::PrintToString(exported.problems);
-    EXPECT_EQ(std::count(text.begin(), text.end(), '\n'), total + 1) << "one line per trial";
-    ASSERT_EQ(static_cast<int>(exported.rows.size()), total);
-    EXPECT_EQ(exported.rows.begin()->first, 0);
-    EXPECT_EQ(exported.rows.rbegin()->first, total - 1);
-    const Table& local = LocalRun(spec_args);
-    ASSERT_TRUE(local.problems.empty()) << ::testing::PrintToString(local.problems);
-    EXPECT_EQ(exported.header, local.header);
     ASSERT_TRUE(exported.header.size() > 11 &&
                 exported.header.compare(exported.header.size() - 11, 11, ",map_sha256") == 0)
         << exported.header;
-    int differ = 0;
-    for (const auto& [idx, line] : local.rows) {
-      auto e = exported.rows.find(idx);
-      if (e == exported.rows.end() || e->second != line) {
-        if (++differ <= 3) ADD_FAILURE() << "trial " << idx << " differs from the one-process run";
-      }
-    }
-    EXPECT_EQ(differ, 0);
     const std::string sha = ServerSha("cumberland");
     ASSERT_TRUE(IsSha256Hex(sha)) << sha;
     int other_hash = 0;

@@ -8,10 +8,13 @@
 #include <sys/socket.h>
 #include <unistd.h>
 
+#include <gtest/gtest.h>
+
 #include <algorithm>
 #include <chrono>
 #include <functional>
 #include <map>
+#include <nlohmann/json.hpp>
 #include <sstream>
 #include <string>
 #include <thread>
@@ -91,6 +94,34 @@ inline Table ParseTable(const std::string& csv) {
     if (!t.rows.emplace(idx, line).second) t.problems.push_back("index " + f[col] + " appears twice");
   }
   return t;
+}
+
+// "Exactly once, identical to the one-process run": `status` (vigil status
+// --format json) says done with `total` results and none failed; the export
+// has one line per trial, every index 0..total-1 once, the same header as
+// `local`, and each record equal to `local`'s.
+inline void ExpectExportIsLocalRun(const nlohmann::json& status, const std::string& exported_text, const Table& local,
+                                   int total) {
+  EXPECT_EQ(status.value("state", ""), "done") << status.dump();
+  EXPECT_EQ(status.value("done", -1), total) << status.dump();
+  EXPECT_EQ(status.value("failed", -1), 0) << status.dump();
+  const Table exported = ParseTable(exported_text);
+  EXPECT_TRUE(exported.problems.empty()) << ::testing::PrintToString(exported.problems);
+  EXPECT_EQ(std::count(exported_text.begin(), exported_text.end(), '\n'), total + 1) << "one line per trial";
+  ASSERT_EQ(static_cast<int>(exported.rows.size()), total);
+  EXPECT_EQ(exported.rows.begin()->first, 0);
+  EXPECT_EQ(exported.rows.rbegin()->first, total - 1);
+  ASSERT_TRUE(local.problems.empty()) << ::testing::PrintToString(local.problems);
+  ASSERT_EQ(local.rows.size(), exported.rows.size());
+  EXPECT_EQ(exported.header, local.header);
+  int differ = 0;
+  for (const auto& [idx, line] : local.rows) {
+    auto it = exported.rows.find(idx);
+    if (it == exported.rows.end() || it->second != line) {
+      if (++differ <= 3) ADD_FAILURE() << "trial " << idx << " differs from the one-process run";
+    }
+  }
+  EXPECT_EQ(differ, 0);
 }
 
 }  // namespace vigil::test_util

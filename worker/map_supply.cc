@@ -31,14 +31,6 @@ constexpr const char* kManifest = "vigil-map.json";
 
 std::string Short(const std::string& sha) { return sha.empty() ? "(none)" : sha; }
 
-Result<std::string> ReadWhole(const fs::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  if (!in) return Status::IoError(p.string() + ": cannot open: " + std::strerror(errno));
-  std::ostringstream ss;
-  ss << in.rdbuf();
-  if (in.bad()) return Status::IoError(p.string() + ": read failed");
-  return ss.str();
-}
 
 Status WriteWhole(const fs::path& p, const std::string& bytes) {
   std::ofstream out(p, std::ios::binary | std::ios::trunc);
@@ -189,7 +181,7 @@ Result<std::shared_ptr<const MapBundle>> MapSupply::FromCache(const std::string&
     spdlog::warn("map {}: the cached copy in {} is not usable ({}); fetching it again", name, dir.string(), why);
     return Status::InvalidArgument(why);
   };
-  Result<std::string> text = ReadWhole(dir / kManifest);
+  Result<std::string> text = ReadFileBytes((dir / kManifest).string());
   if (!text.ok()) return fail(text.status().message());
   MapFileSet set;
   set.map = name;
@@ -198,7 +190,7 @@ Result<std::shared_ptr<const MapBundle>> MapSupply::FromCache(const std::string&
     for (const auto& f : j.at("files")) {
       const std::string role = f.at("role").get<std::string>(), file = f.at("name").get<std::string>();
       if (!IsBareFileName(file)) return fail("the manifest names '" + file + "'");
-      Result<std::string> bytes = ReadWhole(dir / file);
+      Result<std::string> bytes = ReadFileBytes((dir / file).string());
       if (!bytes.ok()) return fail(bytes.status().message());
       MapFile* into = role == "scenario" ? &set.scenario.emplace()
                       : role == "yaml"   ? &set.yaml
