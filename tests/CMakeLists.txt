@@ -54,4 +54,6 @@ if(TARGET vigild AND TARGET vigil-worker)
   vigil_process_test(web_api_tests web_api_test.cc 300 PkgConfig::HTTPLIB)
   target_compile_definitions(web_api_tests PRIVATE VIGIL_WEB_ROOT="${CMAKE_SOURCE_DIR}/web")
   add_subdirectory(web)
+  # deploy/Dockerfile and docker-compose.yml for real, with podman.
+  add_subdirectory(container)
 endif()

@@ -1,0 +1,12 @@
+# The container deployment, for real: builds deploy/Dockerfile with podman
+# (on a debian:bookworm made by debootstrap), runs deploy/docker-compose.yml
+# with podman-compose (vigild and 2 workers), runs the demo sweep through it
+# from this build's CLI while a worker is killed, and compares the result
+# with `vigil sweep run --preset demo`; then down and up again. It installs
+# podman and friends (Debian packages) when missing, needs root, and takes
+# ~3-15 minutes (cold: debootstrap and compiling inside the image);
+# RUN_SERIAL because the image build wants both cores.
+add_test(NAME container_deploy_test
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/run_test.sh
+                 ${CMAKE_SOURCE_DIR} ${VIGIL_SHARED_MAPS_DIR} $<TARGET_FILE:vigil>)
+set_tests_properties(container_deploy_test PROPERTIES TIMEOUT 1200 RUN_SERIAL TRUE)
