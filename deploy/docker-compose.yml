@@ -2,7 +2,7 @@
 # file on the named volume vigil-data) and scalable workers. From deploy/:
 #
 #   mkdir -p ../var/compose                              # the token's folder (yours)
-#   docker compose up -d --build --scale worker=4        # or: VIGIL_WORKERS=4 podman-compose up -d
+#   docker compose up -d --build --scale worker=4        # podman-compose: export VIGIL_WORKERS=4; podman-compose up -d
 #   export VIGIL_SERVER=127.0.0.1:50051 VIGIL_TOKEN_FILE=../var/compose/token
 #   ../build/client/vigil submit --preset demo --watch   # or: docker compose exec vigild vigil list
 #   docker compose down                                  # the database stays on the volume

@@ -3,8 +3,9 @@
 # with podman-compose (vigild and 2 workers), runs the demo sweep through it
 # from this build's CLI while a worker is killed, and compares the result
 # with `vigil sweep run --preset demo`; then down and up again. It installs
-# podman and friends (Debian packages) when missing, needs root, and takes
-# ~3-15 minutes (cold: debootstrap and compiling inside the image);
+# podman and friends (Debian packages) when missing and needs root. Measured
+# on 2 cores: ~70 s warm, ~3.5 min without the image but with a warm ccache,
+# ~12 min from nothing (debootstrap, compiling inside the image);
 # RUN_SERIAL because the image build wants both cores.
 add_test(NAME container_deploy_test
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/run_test.sh
