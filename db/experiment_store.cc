@@ -796,12 +796,21 @@ Result<std::vector<std::pair<std::int64_t, std::string>>> ExperimentStore::Rep::
                                                                                           std::int64_t after) {
   ASSIGN_OR_RETURN(Stmt st, Prepare("SELECT idx, csv_line FROM trials WHERE sweep_id = ? AND state = 'done' "
                                     "AND idx > ? ORDER BY idx LIMIT ?"));
+  static const std::size_t kFields = SplitCsvRecord(TrialCsvHeader()).size();
   st.Bind(sweep_id).Bind(after).Bind(kExportChunk);
   std::vector<std::pair<std::int64_t, std::string>> lines;
   for (;;) {
     ASSIGN_OR_RETURN(bool row, st.Step());
     if (!row) break;
-    lines.emplace_back(st.Int(0), st.Text(1));
+    std::string line = st.Text(1);
+    // A result stored before schema version 2 has no map_sha256 field (the
+    // last): its line gets an empty one, so that it still fits today's
+    // header (the export and the analysis of an upgraded database).
+    if (SplitCsvRecord(line).size() + 1 == kFields) {
+      while (!line.empty() && (line.back() == '\n' || line.back() == '\r')) line.pop_back();
+      line += ",\n";
+    }
+    lines.emplace_back(st.Int(0), std::move(line));
   }
   return lines;
 }

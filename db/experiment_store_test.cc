@@ -1076,6 +1076,8 @@ TEST_F(StoreTest, SweepTooLargeForTheFreeSpaceIsRefused) {
 // rows kept, the new columns empty.
 TEST_F(StoreTest, UpgradesAVersionOneDatabaseKeepingItsRows) {
   fs::create_directories(fs::path(path_).parent_path());
+  // A line as version 1 wrote it: every field of today's header but the last.
+  const std::string old_line = std::string(SplitCsvRecord(TrialCsvHeader()).size() - 2, ',') + "\n";
   {
     RawDb raw(path_);
     raw.Exec("PRAGMA journal_mode = WAL");
@@ -1089,7 +1091,7 @@ TEST_F(StoreTest, UpgradesAVersionOneDatabaseKeepingItsRows) {
     raw.Exec("INSERT INTO workers (id, name, host, threads, registered_ms, last_seen_ms) VALUES (1, 'w', 'h', 1, 5, 5)");
     raw.Exec("UPDATE trials SET state = 'done', worker_id = 1, map = 'cumberland', n = 6, k = 1, algorithm = 'pso', "
              "comm_range = '4', pm = 1, source = 'open', repeat = 0, seed = 9, idleness = 1.5, ttf = 10, found = 1, "
-             "csv_line = 'old line\n', finished_ms = 6 WHERE idx = 0");
+             "csv_line = '" + old_line + "', finished_ms = 6 WHERE idx = 0");
   }
   auto store = OpenStore();
   ASSERT_TRUE(store);
@@ -1099,7 +1101,7 @@ TEST_F(StoreTest, UpgradesAVersionOneDatabaseKeepingItsRows) {
   ASSERT_TRUE(t->row.has_value());
   EXPECT_EQ(t->row->map, "cumberland");
   EXPECT_EQ(t->row->map_sha256, "");  // stored before there were hashes
-  EXPECT_EQ(t->csv_line, "old line\n");
+  EXPECT_EQ(t->csv_line, old_line);
   Result<std::vector<WorkerRecord>> workers = store->ListWorkers(10);
   ASSERT_TRUE(workers.ok());
   ASSERT_EQ(workers->size(), 1u);
@@ -1112,6 +1114,16 @@ TEST_F(StoreTest, UpgradesAVersionOneDatabaseKeepingItsRows) {
   o.row.map_sha256 = std::string(64, 'a');
   EXPECT_EQ(MustReport(*store, 1, {o}, 200), std::vector<ReportStatus>{ReportStatus::kStored});
   EXPECT_EQ(MustGet(*store, 1).state, SweepState::kDone);
+  // The export fits today's header: the old line gets an empty map_sha256
+  // field, the new one is as reported.
+  std::vector<std::string> lines;
+  ASSERT_TRUE(store->ForEachCsvLine(1, [&](const std::string& line) {
+                      lines.push_back(line);
+                      return true;
+                    }).ok());
+  ASSERT_EQ(lines.size(), 2u);
+  EXPECT_EQ(lines[0], old_line.substr(0, old_line.size() - 1) + ",\n");
+  EXPECT_EQ(lines[1], o.csv_line);
 }
 
 TEST_F(StoreTest, StoresEachResultsMapHash) {
