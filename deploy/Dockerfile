@@ -32,13 +32,17 @@ RUN --mount=type=cache,id=vigil-build-apt-cache,target=/var/cache/apt \
       libgrpc++-dev libprotobuf-dev protobuf-compiler protobuf-compiler-grpc \
       libspdlog-dev libsqlite3-dev libssl-dev libcpp-httplib-dev
 
-# Where the sources sit in this stage. The container test passes the host
+# Where the sources are compiled. The container test passes the host
 # checkout's own path (with deploy/build.sh's flags), so that compiler
 # commands equal the host build's and the host's ccache can answer them.
+# The COPY layers always go to /usr/src/vigil and the RUN below moves them:
+# buildah keys a WORKDIR or COPY layer on the instruction's text, not on the
+# ARG's value, so "WORKDIR ${VIGIL_SRC_DIR}" reused a layer built for another
+# path and left the sources somewhere else (a RUN is keyed on the values).
 ARG VIGIL_SRC_DIR=/usr/src/vigil
 ARG VIGIL_WERROR=ON
 ARG VIGIL_JOBS=
-WORKDIR ${VIGIL_SRC_DIR}
+WORKDIR /usr/src/vigil
 # Only what the three programs are built from (.dockerignore keeps the rest
 # out of the context), so a change to tests/ or docs/ keeps this layer.
 COPY CMakeLists.txt ./
@@ -54,6 +58,8 @@ COPY maps maps/
 # /ccache-host (podman build --volume DIR:/ccache-host), that one.
 RUN --mount=type=cache,id=vigil-ccache,target=/root/.cache/ccache \
     if [ -d /ccache-host ]; then export CCACHE_DIR=/ccache-host; fi \
+ && if [ "$VIGIL_SRC_DIR" != /usr/src/vigil ]; then \
+      mkdir -p "$VIGIL_SRC_DIR" && cp -a . "$VIGIL_SRC_DIR"/ && cd "$VIGIL_SRC_DIR"; fi \
  && export CCACHE_STATSLOG=/tmp/ccache-stats.log \
  && cmake -S . -B build -DCMAKE_BUILD_TYPE=Release -DVIGIL_WERROR=${VIGIL_WERROR} \
       -DVIGIL_BUILD_TESTS=OFF -DVIGIL_BUILD_BENCH=OFF \
