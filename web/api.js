@@ -143,6 +143,7 @@ export async function downloadFile(path, filename, opts = {}) {
 // handled in slices of about SLICE_MS, yielding in between, so the first
 // frame is drawn and the page stays responsive while the rest is parsed.
 const SLICE_MS = 12;
+const PIECE_BYTES = 64 * 1024;
 const yieldNow = () => new Promise((r) => setTimeout(r, 0));
 // After a stream's first event: let the page paint it before parsing on.
 const yieldPaint = () => new Promise((r) => requestAnimationFrame(() => setTimeout(r, 0)));
@@ -173,27 +174,36 @@ async function readEvents(res, onEvent, signal, skip) {
     try { parsed = JSON.parse(data); } catch (_) { parsed = data; }
     onEvent(name, parsed);
   };
+  let t0 = performance.now();
   for (;;) {
     if (signal && signal.aborted) { reader.cancel().catch(() => {}); return; }
     const {value, done} = await reader.read();
     if (done) break;
-    buf += decoder.decode(value, {stream: true});
-    // Normalise CRLF once per chunk so block splitting sees "\n\n".
-    if (buf.indexOf('\r') >= 0) buf = buf.replace(/\r\n?/g, '\n');
-    // Scan with a moving start and cut the buffer once per chunk: a replay
-    // sends thousands of frames in a few large chunks.
-    let start = 0, cut, t0 = performance.now();
-    while ((cut = buf.indexOf('\n\n', start)) >= 0) {
-      flush(buf.slice(start, cut));
-      start = cut + 2;
-      if (!painted || performance.now() - t0 > SLICE_MS) {
-        if (painted) await yieldNow();
-        else { painted = true; await yieldPaint(); }
-        if (signal && signal.aborted) { reader.cancel().catch(() => {}); return; }
-        t0 = performance.now();
+    // A chunk can be megabytes (a prefetched replay buffers while the page
+    // changes): decode and scan it in pieces, so the first frame waits for
+    // one piece, not for the whole chunk's text.
+    for (let off = 0; off < value.length; off += PIECE_BYTES) {
+      buf += decoder.decode(value.subarray(off, off + PIECE_BYTES), {stream: true});
+      // Normalise CRLF once per piece so block splitting sees "\n\n"; a
+      // trailing CR waits for the next piece (it may be a CRLF's half).
+      if (buf.indexOf('\r') >= 0) {
+        const cr = buf.endsWith('\r');
+        buf = (cr ? buf.slice(0, -1) : buf).replace(/\r\n?/g, '\n') + (cr ? '\r' : '');
       }
+      // Scan with a moving start and cut the buffer once per piece.
+      let start = 0, cut;
+      while ((cut = buf.indexOf('\n\n', start)) >= 0) {
+        flush(buf.slice(start, cut));
+        start = cut + 2;
+        if (!painted || performance.now() - t0 > SLICE_MS) {
+          if (painted) await yieldNow();
+          else { painted = true; await yieldPaint(); }
+          if (signal && signal.aborted) { reader.cancel().catch(() => {}); return; }
+          t0 = performance.now();
+        }
+      }
+      if (start) buf = buf.slice(start);
     }
-    if (start) buf = buf.slice(start);
   }
   buf += decoder.decode();
   if (buf.trim()) flush(buf);

@@ -6,6 +6,7 @@
 // viewer's ?step=) without a remount.
 
 import {hasToken, setToken, clearToken, onUnauthenticated} from './api.js';
+import {setRouter} from './dom.js';
 import * as sweepsPage from './pages/sweeps.js';
 import * as newSweepPage from './pages/new_sweep.js';
 import * as sweepPage from './pages/sweep.js';
@@ -25,6 +26,7 @@ const dialog = document.getElementById('token-dialog');
 const tokenInput = document.getElementById('token-input');
 const authError = document.getElementById('auth-error');
 let current = null;   // {path, view}
+let renderedHash = null;   // the hash last rendered (navigate() renders before its hashchange)
 
 function parseHash() {
   const raw = location.hash.replace(/^#/, '') || '/sweeps';
@@ -42,6 +44,8 @@ function unmount() {
 }
 
 function render(force = false) {
+  if (!force && location.hash === renderedHash) return;
+  renderedHash = location.hash;
   const {path, query} = parseHash();
   let match = null, route = null;
   for (const r of ROUTES) {
@@ -109,4 +113,5 @@ document.getElementById('logout').addEventListener('click', () => {
 onUnauthenticated((message) => openTokenDialog(message || 'unauthenticated'));
 
 window.addEventListener('hashchange', () => render(false));
+setRouter(() => render(false));
 render(true);

@@ -95,3 +95,14 @@ export function progressBar() {
 export function stateBadge(state) {
   return h('span', {class: 'badge state-' + String(state).replace(/[^a-z]/g, '')}, String(state));
 }
+
+// Goes to a hash route now, in this task, rather than at the hashchange
+// event, which comes a task later (behind whatever the page is busy with:
+// the row click that opens a replay has just started its stream).
+let router = null;
+export function setRouter(render) { router = render; }
+export function navigate(hash) {
+  if (location.hash === hash) return;
+  location.hash = hash;
+  if (router) router();
+}

@@ -80,6 +80,7 @@ export class MapView {
     this.drawn = [];          // reused {id, x, y, px, py, color} per robot
     this.drawnCount = 0;
     this.idleMax = 1;
+    this.staticDirty = true;
   }
 
   // Canvas pixel size from its CSS box; returns true when it changed.
@@ -102,8 +103,10 @@ export class MapView {
       this.nodePx[2 * i] = this.ox + (nodes[i].x - this.map.origin_x) * this.s;
       this.nodePx[2 * i + 1] = this.oy + (this.hm - (nodes[i].y - this.map.origin_y)) * this.s;
     }
-    this.buildSprites();
-    this.buildStatic();
+    // Sprites and the static layer only when the size changed (a
+    // ResizeObserver calls this on every layout); the layer is rebuilt at
+    // the next draw, once however many changes came before it.
+    if (changed || !this.sheet) { this.buildSprites(); this.staticDirty = true; }
     return changed;
   }
 
@@ -153,17 +156,17 @@ export class MapView {
   setImages({occupancy, signal}) {
     if (occupancy !== undefined) this.occupancy = occupancy;
     if (signal !== undefined) this.signal = signal;
-    this.buildStatic();
+    this.staticDirty = true;
   }
 
   setHeat(on) {
     this.heat = on;
-    this.buildStatic();
+    this.staticDirty = true;
   }
 
   setSourceOpt(sources) {
     this.opts.sources = sources;
-    this.buildStatic();
+    this.staticDirty = true;
   }
 
   nodeRadius() { return Math.max(2.5 * this.dpr, Math.min(6 * this.dpr, 0.28 * this.s)); }
@@ -178,6 +181,7 @@ export class MapView {
   }
 
   buildStatic() {
+    this.staticDirty = false;
     const c = this.layer;
     const w = this.canvas.width, hh = this.canvas.height;
     if (c.width !== w || c.height !== hh) { c.width = w; c.height = hh; }
@@ -246,6 +250,7 @@ export class MapView {
 
   // The static layer alone (maps page).
   drawStatic() {
+    if (this.staticDirty) this.buildStatic();
     this.ctx.drawImage(this.layer, 0, 0);
   }
 
@@ -255,6 +260,7 @@ export class MapView {
   drawFrame(frame, next, t, source, found) {
     const ctx = this.ctx;
     const dpr = this.dpr;
+    if (this.staticDirty) this.buildStatic();
     ctx.drawImage(this.layer, 0, 0);
     if (!frame) {
       this.drawnCount = 0;

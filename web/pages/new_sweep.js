@@ -8,7 +8,7 @@
 // show a selection, not colours).
 
 import {api, apiPost} from '../api.js';
-import {h, fill, showError, errorBox, loading} from '../dom.js';
+import {h, fill, showError, errorBox, loading, navigate} from '../dom.js';
 
 export function mount(root) {
   const ctl = new AbortController();
@@ -170,7 +170,7 @@ export function mount(root) {
     try {
       const q = telemetry.checked ? '?record_telemetry=true' : '';
       const res = await apiPost('/api/v1/sweeps' + q, editor.value, {signal: ctl.signal});
-      location.hash = '#/sweeps/' + res.sweep.id;
+      navigate('#/sweeps/' + res.sweep.id);
     } catch (e) {
       if (e.name !== 'AbortError') showSpecError(e, 'Submit');
     }

@@ -7,8 +7,8 @@
 // match "hcpso"), click a row to open the trial. The CSV button downloads
 // results.csv through fetch + Blob so the token stays in a header.
 
-import {api, downloadFile, noteTrialState, prefetchEvents} from '../api.js';
-import {h, fill, setText, showError, errorBox, stateBadge} from '../dom.js';
+import {api, downloadFile, getMap, noteTrialState, prefetchEvents} from '../api.js';
+import {h, fill, setText, showError, errorBox, stateBadge, navigate} from '../dom.js';
 import {fmtIdle, fmtInt, algorithmName} from '../format.js';
 
 const TEXT = 'text', NUM = 'num', BOOL = 'bool';
@@ -143,7 +143,17 @@ export function trialTable(sweepId, {signal, pageSize = 50} = {}) {
   function open(index, state, map) {
     noteTrialState(sweepId, index, state, map);
     if (state === 'done') prefetchEvents(`/api/v1/sweeps/${sweepId}/trials/${index}/replay`);
-    location.hash = `#/sweeps/${sweepId}/trials/${index}`;
+    navigate(`#/sweeps/${sweepId}/trials/${index}`);
+  }
+
+  // The maps of the rows shown, fetched and decoded while the page is idle,
+  // so a click on a row draws the trial without waiting for its map.
+  const prefetchedMaps = new Set();
+  function prefetchMaps(rows) {
+    const names = [...new Set(rows.map((r) => r.map).filter((m) => m && !prefetchedMaps.has(m)))];
+    if (!names.length) return;
+    const go = () => { for (const m of names) { prefetchedMaps.add(m); getMap(m).catch(() => prefetchedMaps.delete(m)); } };
+    if (window.requestIdleCallback) requestIdleCallback(go, {timeout: 1000}); else setTimeout(go, 200);
   }
 
   async function load() {
@@ -178,6 +188,7 @@ export function trialTable(sweepId, {signal, pageSize = 50} = {}) {
           if (c.col === 'found' && r.found === true) td.classList.add('yes');
           return td;
         }))) : [emptyRow]);
+      prefetchMaps(rows);
       setText(count, total ? `${offset + 1}–${offset + rows.length} of ${total}` : '0 of 0');
       prev.disabled = offset <= 0;
       next.disabled = offset + rows.length >= total;

@@ -21,6 +21,7 @@ import {timeSeries} from '../charts.js';
 const SPEEDS = ['0.25', '0.5', '1', '2', '4', '8', '16'];
 const DEFAULT_SPEED = '16';
 const CHART_MS = 300;
+const CHART_BUILD_MS = 600;
 // Frames kept in memory (about 4 KB each with N = 20): a live view drops
 // the oldest beyond it, a replay keeps the first ones and says so.
 const MAX_FRAMES = 20000;
@@ -130,14 +131,29 @@ export function mount(root, {params, query}) {
 
   // ------------------------------------------------------------ charts
   const fmtDbm = (v) => (v === null || v === undefined ? '' : String(Math.round(v)));
-  const idleChart = timeSeries(idleChartBox, {label: 'mean idleness', color: '#2563eb', yLabel: 'steps', onSeek: seekTo});
-  const rssiChart = timeSeries(rssiChartBox, {label: 'best RSSI', color: '#ea580c', yLabel: 'dBm', fmt: fmtDbm, onSeek: seekTo});
-
+  // The charts are built once the first frame is on screen (or after
+  // CHART_BUILD_MS without one): building two uPlots costs a layout and
+  // tens of milliseconds that would otherwise stand before the first frame.
+  let idleChart = null, rssiChart = null, chartsQueued = false;
   const rssiEmpty = h('div', {class: 'plot-empty', hidden: true}, 'No robot has sensed the signal.');
-  rssiChartBox.append(rssiEmpty);
+  function buildCharts() {
+    if (idleChart || destroyed) return;
+    idleChart = timeSeries(idleChartBox, {label: 'mean idleness', color: '#2563eb', yLabel: 'steps', onSeek: seekTo});
+    rssiChart = timeSeries(rssiChartBox, {label: 'best RSSI', color: '#ea580c', yLabel: 'dBm', fmt: fmtDbm, onSeek: seekTo});
+    rssiChartBox.append(rssiEmpty);
+    flushCharts();
+    if (frames[cur]) { idleChart.setStep(frames[cur].step); rssiChart.setStep(frames[cur].step); }
+  }
+  function chartsAfterPaint() {
+    if (chartsQueued) return;
+    chartsQueued = true;
+    requestAnimationFrame(() => requestAnimationFrame(() => setTimeout(buildCharts, 0)));
+  }
+  const chartFallback = setTimeout(buildCharts, CHART_BUILD_MS);
   function flushCharts() {
     chartTimer = 0;
     lastChart = performance.now();
+    if (!idleChart) return;
     idleChart.setData(xs, idleMean);
     rssiChart.setData(xs, teamRssi);
     rssiEmpty.hidden = !xs.length || fRssi.some((v) => v !== null);
@@ -278,8 +294,7 @@ export function mount(root, {params, query}) {
       setText(stepLabel, `step ${f.step} / ${total}`);
       if (banner.hidden === found) banner.hidden = !found;
       if (found) setText(banner, foundBefore ? `Source found (before step ${foundStep})` : `Source found at step ${foundStep}`);
-      idleChart.setStep(f.step);
-      rssiChart.setStep(f.step);
+      if (idleChart) { idleChart.setStep(f.step); rssiChart.setStep(f.step); } else chartsAfterPaint();
       setText(idleNow, fIdle[cur] !== null && fIdle[cur] !== undefined ? `· ${fmtIdle(fIdle[cur])} at step ${f.step}` : '');
       setText(rssiNow, fRssi[cur] !== null && fRssi[cur] !== undefined ? `· ${fRssi[cur].toFixed(1)} at step ${f.step}` : '· none sensed yet');
     }
@@ -723,8 +738,8 @@ export function mount(root, {params, query}) {
       if (liveTimer) clearInterval(liveTimer);
       ro.disconnect();
       document.removeEventListener('keydown', onKey);
-      idleChart.destroy();
-      rssiChart.destroy();
+      clearTimeout(chartFallback);
+      if (idleChart) { idleChart.destroy(); rssiChart.destroy(); }
       if (window.vigilViewer === hooks) delete window.vigilViewer;
     },
   };
