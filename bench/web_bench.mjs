@@ -8,7 +8,11 @@
 //   (b) a trial-table page, GET /trials with sort and filter, timed from
 //       node over 20 requests — budget 50 ms;
 //   (c) a replay's first frame after the click on its row, Cumberland N = 20
-//       — budget 300 ms;
+//       — budget 300 ms; measured twice: through Playwright, whose Network
+//       domain makes DevTools keep and decode every response body (the
+//       replay is 8 MB, about 150 ms of the page's main thread), and (c')
+//       in a Chromium driven over bare CDP (Target/Page/Runtime only), as a
+//       browser without DevTools attached runs the page;
 //   (d) the viewer's frames/s at 16x on that trial, from requestAnimationFrame
 //       timestamps over about 5 s of play.
 // Usage: node bench/web_bench.mjs [--db FILE] [--runs N] [--play-seconds S]
@@ -141,6 +145,71 @@ async function firstFrame(browser, svc, id) {
   return { ms, page };
 }
 
+// (c') The same click in a Chromium of its own driven over bare CDP: no
+// Network domain, so no DevTools copy of the replay's body. Each run a new
+// tab: token into sessionStorage, open the sweep, wait for its row, then
+// one Runtime.evaluate clicks the row and resolves on the first frame.
+async function firstFrameBareCdp(svc, id, n) {
+  if (typeof WebSocket !== 'function') throw new Error("(c') needs node --experimental-websocket (bench/web_bench.sh passes it)");
+  const { spawn } = await import('node:child_process');
+  const profile = fs.mkdtempSync(`${os.tmpdir()}/vigil-bench-chromium-`);
+  const ch = spawn(cfg.chromium, ['--headless=new', '--no-sandbox', '--disable-gpu', '--disable-quic', '--no-first-run',
+    '--disable-background-networking', '--disable-component-update', '--disable-sync', '--remote-debugging-port=0',
+    '--window-size=1400,1000', `--user-data-dir=${profile}`, 'about:blank'], { stdio: ['ignore', 'ignore', 'pipe'] });
+  try {
+    const wsUrl = await new Promise((resolve, reject) => {
+      let text = '';
+      const timer = setTimeout(() => reject(new Error(`chromium printed no DevTools address: ${text.slice(-500)}`)), 30000);
+      ch.stderr.on('data', (d) => { text += d; const m = /DevTools listening on (ws:\S+)/.exec(text); if (m) { clearTimeout(timer); resolve(m[1]); } });
+      ch.on('exit', (code) => reject(new Error(`chromium exited (${code}): ${text.slice(-500)}`)));
+    });
+    const ws = new WebSocket(wsUrl);
+    await new Promise((resolve, reject) => { ws.addEventListener('open', resolve); ws.addEventListener('error', reject); });
+    let seq = 0;
+    const pending = new Map();
+    ws.addEventListener('message', (m) => { const d = JSON.parse(m.data); if (d.id && pending.has(d.id)) { pending.get(d.id)(d); pending.delete(d.id); } });
+    const send = (method, params = {}, sessionId) => new Promise((resolve, reject) => {
+      const i = ++seq;
+      pending.set(i, (d) => (d.error ? reject(new Error(`${method}: ${d.error.message}`)) : resolve(d.result)));
+      ws.send(JSON.stringify({ id: i, method, params, sessionId }));
+    });
+    const evaluate = async (sid, expression) => {
+      const r = await send('Runtime.evaluate', { expression, awaitPromise: true, returnByValue: true }, sid);
+      if (r.exceptionDetails) throw new Error(`page: ${r.exceptionDetails.exception?.description || r.exceptionDetails.text}`);
+      return r.result.value;
+    };
+    const until = (cond, ms = 30000) => `new Promise((resolve, reject) => { const t0 = performance.now();
+      const poll = () => (${cond}) ? resolve(true) : performance.now() - t0 > ${ms} ? reject(new Error(${JSON.stringify(cond)})) : setTimeout(poll, 20); poll(); })`;
+    const out = [];
+    for (let i = 0; i < n; ++i) {
+      const { targetId } = await send('Target.createTarget', { url: 'about:blank' });
+      const { sessionId: sid } = await send('Target.attachToTarget', { targetId, flatten: true });
+      await send('Page.navigate', { url: `${svc.base}/` }, sid);
+      await evaluate(sid, until("document.readyState === 'complete'"));
+      await evaluate(sid, `sessionStorage.setItem('vigil.token', ${JSON.stringify(svc.token)}); true`);
+      await send('Page.navigate', { url: `${svc.base}/#/sweeps/${id}` }, sid);
+      await evaluate(sid, until(`document.querySelector('#trial-table tbody tr[data-index="0"]')`));
+      out.push(await evaluate(sid, `new Promise((resolve) => {
+        let click = null;
+        document.addEventListener('click', () => { if (click === null) click = performance.now(); }, true);
+        const tick = () => {
+          const v = window.vigilViewer;
+          if (click !== null && v && v.frames > 0 && v.drawnRobots().length > 0) { resolve(performance.now() - click); return; }
+          requestAnimationFrame(tick);
+        };
+        requestAnimationFrame(tick);
+        document.querySelector('#trial-table tbody tr[data-index="0"]').click();
+      })`));
+      await send('Target.closeTarget', { targetId });
+    }
+    ws.close();
+    return out;
+  } finally {
+    if (ch.exitCode === null && ch.signalCode === null) await new Promise((resolve) => { ch.once('exit', resolve); ch.kill(); });
+    fs.rmSync(profile, { recursive: true, force: true, maxRetries: 5 });
+  }
+}
+
 // (d) Frames/s while playing at 16x, from rAF timestamps over `seconds`.
 async function playFps(page, seconds) {
   await page.waitForFunction(() => window.vigilViewer.verified !== null, null, { timeout: 60000 });
@@ -187,6 +256,7 @@ try {
   }
   const d = await playFps(last, playSeconds);
   await last.closeAll();
+  const c2 = await firstFrameBareCdp(svc, n20, runs);
 
   const span = (d.ts[d.ts.length - 1] - d.ts[0]) / 1000;
   const fps = (d.ts.length - 1) / span;
@@ -199,9 +269,10 @@ try {
   console.log(`(a) /results arrived -> both Pareto plots drawn    1000 ms${fmt(median(am))} ms${fmt(Math.max(...am))} ms  ${am.length}`);
   console.log(`(b) trial-table page (GET /trials, sort+filter)      50 ms${fmt(median(b))} ms${fmt(Math.max(...b))} ms  ${b.length}`);
   console.log(`(c) click on row -> first replay frame drawn        300 ms${fmt(median(c))} ms${fmt(Math.max(...c))} ms  ${c.length}`);
+  console.log(`(c') the same, in a Chromium over bare CDP         300 ms${fmt(median(c2))} ms${fmt(Math.max(...c2))} ms  ${c2.length}`);
   console.log(`(d) viewer at 16x, N = 20: frames/s                    —  ${fmt(fps)} fps (longest frame ${Math.max(...gaps).toFixed(1)} ms, ${stepsPerS.toFixed(1)} steps/s, ${span.toFixed(1)} s)`);
   const list = (xs) => xs.map((x) => x.toFixed(0)).join(' ');
-  console.log(`\n(a) runs: ${list(am)} ms; (b) slowest: ${slowest.ms.toFixed(1)} ms for ${decodeURIComponent(slowest.q)}; (c) runs: ${list(c)} ms`);
+  console.log(`\n(a) runs: ${list(am)} ms; (b) slowest: ${slowest.ms.toFixed(1)} ms for ${decodeURIComponent(slowest.q)}; (c) runs: ${list(c)} ms; (c') runs: ${list(c2)} ms`);
   console.log(`load average during the run: ${os.loadavg().map((x) => x.toFixed(1)).join(' ')} (2 cores)`);
 } finally {
   if (browser) await browser.close().catch(() => {});

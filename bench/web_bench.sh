@@ -22,4 +22,5 @@ export VIGIL_WORKER_PATH=$PWD/$build/worker/vigil-worker
 export VIGIL_CLI_PATH=$PWD/$build/client/vigil
 export VIGIL_MAPS_DIR=${VIGIL_MAPS_DIR:-$(cd .. && pwd)/shared/maps/patrolling_sim}
 export VIGIL_WEB_ROOT=${VIGIL_WEB_ROOT:-$PWD/web}
-exec node bench/web_bench.mjs "$@"
+# --experimental-websocket: (c') drives a Chromium over bare CDP (node 20).
+exec node --experimental-websocket --disable-warning=ExperimentalWarning bench/web_bench.mjs "$@"
