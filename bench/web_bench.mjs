@@ -269,7 +269,7 @@ try {
   console.log(`(a) /results arrived -> both Pareto plots drawn    1000 ms${fmt(median(am))} ms${fmt(Math.max(...am))} ms  ${am.length}`);
   console.log(`(b) trial-table page (GET /trials, sort+filter)      50 ms${fmt(median(b))} ms${fmt(Math.max(...b))} ms  ${b.length}`);
   console.log(`(c) click on row -> first replay frame drawn        300 ms${fmt(median(c))} ms${fmt(Math.max(...c))} ms  ${c.length}`);
-  console.log(`(c') the same, in a Chromium over bare CDP         300 ms${fmt(median(c2))} ms${fmt(Math.max(...c2))} ms  ${c2.length}`);
+  console.log(`(c') the same, in a Chromium over bare CDP          300 ms${fmt(median(c2))} ms${fmt(Math.max(...c2))} ms  ${c2.length}`);
   console.log(`(d) viewer at 16x, N = 20: frames/s                    —  ${fmt(fps)} fps (longest frame ${Math.max(...gaps).toFixed(1)} ms, ${stepsPerS.toFixed(1)} steps/s, ${span.toFixed(1)} s)`);
   const list = (xs) => xs.map((x) => x.toFixed(0)).join(' ');
   console.log(`\n(a) runs: ${list(am)} ms; (b) slowest: ${slowest.ms.toFixed(1)} ms for ${decodeURIComponent(slowest.q)}; (c) runs: ${list(c)} ms; (c') runs: ${list(c2)} ms`);
