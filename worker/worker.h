@@ -72,10 +72,11 @@ struct WorkerStats {
 // batches, runs them on `threads` threads sharing one WorldCache, and
 // reports results in batches, while a heartbeat thread keeps its leases
 // alive, drops queued trials whose lease was lost and learns which trials
-// are watched (those, and leases with send_telemetry, stream their
-// telemetry; others have no sink and pay nothing). Whether a trial is
-// watched is settled when it starts: one that becomes watched while running
-// sends no telemetry.
+// are watched. Every trial runs with a LateTelemetry sink
+// (telemetry_stream.h) that costs one flag read per step until the trial is
+// watched: a lease with send_telemetry, or a trial watched when it starts,
+// streams from its first step; one that becomes watched while running (a
+// heartbeat names it) opens its stream then and sends every later step.
 //
 // Maps come from a MapSupply pinned to the hashes each claim carries: a
 // local copy (map_path) if its hash is vigild's, else the cache folder, else
