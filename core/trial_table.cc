@@ -2,7 +2,10 @@
 
 #include <array>
 #include <charconv>
+#include <cerrno>
 #include <cmath>
+#include <cstdlib>
+#include <limits>
 #include <cstdio>
 #include <map>
 #include <set>
@@ -176,6 +179,110 @@ std::string TrialCsvLine(std::uint64_t index, const TrialParams& p, int repeat, 
   add(nodes);
   add(map_sha256);
   return s + "\n";
+}
+
+namespace {
+
+// Strict readers for CheckTrialCsvLine: the whole field, nothing else.
+bool ReadInt(const std::string& f, int& out) {
+  if (f.empty() || f.size() > 10) return false;
+  char* end = nullptr;
+  errno = 0;
+  const long v = std::strtol(f.c_str(), &end, 10);
+  if (errno != 0 || *end != '\0' || v < std::numeric_limits<int>::min() || v > std::numeric_limits<int>::max()) {
+    return false;
+  }
+  out = static_cast<int>(v);
+  return true;
+}
+bool ReadReal(const std::string& f, double& out) {
+  if (f.empty() || f.size() > 40) return false;
+  char* end = nullptr;
+  out = std::strtod(f.c_str(), &end);
+  return *end == '\0' && std::isfinite(out);
+}
+
+}  // namespace
+
+std::string TrialCsvReal(double v) { return Real(v); }
+
+Result<TrialResult> CheckTrialCsvLine(std::string_view line, std::uint64_t index, const TrialParams& p, int repeat,
+                                      const std::string& map_sha256) {
+  if (line.find_first_of("\r\n") != std::string_view::npos) {
+    return Status::InvalidArgument("csv_line: holds a line break (one result is one line)");
+  }
+  const std::vector<std::string> names = SplitCsvRecord(TrialCsvHeader());
+  const std::vector<std::string> f = SplitCsvRecord(line);
+  if (f.size() != names.size()) {
+    return Status::InvalidArgument("csv_line: " + std::to_string(f.size()) + " fields, a trial line has " +
+                                   std::to_string(names.size()));
+  }
+  auto col = [&](std::string_view name) -> const std::string& {
+    for (std::size_t i = 0; i < names.size(); ++i) {
+      if (names[i] == name) return f[i];
+    }
+    static const std::string kNone;
+    return kNone;
+  };
+  auto bad = [&](std::string_view name, std::string_view why) {
+    std::string v = col(name).substr(0, 40);
+    return Status::InvalidArgument("csv_line: column '" + std::string(name) + "': '" + v + "' " + std::string(why));
+  };
+  TrialResult r;
+  if (!ReadReal(col("idleness"), r.idleness) || r.idleness < 0) return bad("idleness", "is not a number >= 0");
+  if (!ReadReal(col("max_idleness"), r.max_idleness) || r.max_idleness < r.idleness) {
+    return bad("max_idleness", "is not a number >= idleness");
+  }
+  if (!ReadInt(col("onset"), r.onset) || r.onset < 0 || r.onset > p.steps) {
+    return bad("onset", "is not a step in 0.." + std::to_string(p.steps));
+  }
+  const std::string& found = col("found");
+  if (found != "true" && found != "false") return bad("found", "is not true or false");
+  r.found = found == "true";
+  if (!ReadInt(col("ttf"), r.ttf) || r.ttf < 0 || r.ttf > p.steps - r.onset) {
+    return bad("ttf", "is not a number of steps in 0.." + std::to_string(p.steps - r.onset));
+  }
+  if (r.found) {
+    if (!ReadInt(col("found_step"), r.found_step) || r.found_step < r.onset || r.found_step > p.steps) {
+      return bad("found_step", "is not a step in onset..steps");
+    }
+    if (col("found_by") != "searcher" && col("found_by") != "patroller") {
+      return bad("found_by", "is not searcher or patroller");
+    }
+    r.found_by = col("found_by");
+  }
+  // TTF is found_step - onset, or steps - onset when not found (censored).
+  if (r.ttf != (r.found ? r.found_step : p.steps) - r.onset) {
+    return bad("ttf", r.found ? "is not found_step - onset" : "is not steps - onset (the source was not found)");
+  }
+  if (!ReadInt(col("search_steps"), r.search_steps) || r.search_steps < 0) {
+    return bad("search_steps", "is not a whole number >= 0");
+  }
+  const std::string& nodes = col("node_idleness");
+  for (std::size_t at = 0; !nodes.empty() && at <= nodes.size();) {
+    std::size_t semi = nodes.find(';', at);
+    if (semi == std::string::npos) semi = nodes.size();
+    double v = 0;
+    if (!ReadReal(nodes.substr(at, semi - at), v) || v < 0) return bad("node_idleness", "holds a value that is not >= 0");
+    r.node_idleness.push_back(v);
+    at = semi + 1;
+  }
+  // Everything else — the parameters, the index, the hash, and the way each
+  // number is written — must be what this build writes for the planned trial.
+  const std::string want = TrialCsvLine(index, p, repeat, r, map_sha256);
+  const std::vector<std::string> w = SplitCsvRecord(want);
+  for (std::size_t i = 0; i < names.size(); ++i) {
+    if (f[i] != w[i]) {
+      return Status::InvalidArgument("csv_line: column '" + names[i] + "': '" + f[i].substr(0, 70) +
+                                     "', but trial " + std::to_string(index) + " as planned has '" +
+                                     w[i].substr(0, 70) + "'");
+    }
+  }
+  if (want.compare(0, want.size() - 1, line) != 0) {
+    return Status::InvalidArgument("csv_line: not written as this build writes trial " + std::to_string(index) +
+                                   " (quoting)");
+  }
+  return r;
 }
 
 Result<std::vector<TrialRow>> ParseTrialCsv(std::string_view text, const std::string& source) {

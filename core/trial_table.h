@@ -53,6 +53,20 @@ std::string TrialCsvHeader();
 std::string TrialCsvLine(std::uint64_t index, const TrialParams& p, int repeat, const TrialResult& r,
                          const std::string& map_sha256);
 
+// A real number as the table writes it (10 significant digits).
+std::string TrialCsvReal(double v);
+
+// What vigild checks of a result a worker reports: that `line` (without its
+// newline) is exactly the line TrialCsvLine writes for trial `index` as the
+// sweep planned it (params `p`, `repeat`) on the map whose hash is
+// map_sha256, with outcomes a trial of those params can have (finite,
+// non-negative, steps within 0..p.steps, found_step and found_by as found
+// says). Returns the outcomes read back from the line; InvalidArgument
+// naming the first wrong column otherwise. A line that passes cannot break
+// a later read of the table: it is one record, parsed by ParseTrialCsv.
+Result<TrialResult> CheckTrialCsvLine(std::string_view line, std::uint64_t index, const TrialParams& p, int repeat,
+                                      const std::string& map_sha256);
+
 // The fields of one CSV record (RFC 4180 quoting; a trailing newline is
 // ignored), as TrialCsvLine writes them.
 std::vector<std::string> SplitCsvRecord(std::string_view line);

@@ -176,6 +176,75 @@ TEST(TrialCsvTest, LineHasTheHeaderFieldsAndItsValues) {
   EXPECT_EQ(f2.size(), cols.size());
 }
 
+// A worker's reported line is checked against the planned trial: the line
+// this build writes passes and gives its outcomes back; every way of
+// poisoning the table is refused, naming the column.
+TEST(CheckTrialCsvLineTest, TheLineThisBuildWritesPassesAndReadsBack) {
+  const TrialParams p = Params();
+  const TrialResult r = Result1();
+  auto got = CheckTrialCsvLine(Chomp(TrialCsvLine(42, p, 3, r, kSha)), 42, p, 3, kSha);
+  ASSERT_TRUE(got.ok()) << got.status().message();
+  EXPECT_EQ(got->idleness, r.idleness);
+  EXPECT_EQ(got->ttf, r.ttf);
+  EXPECT_EQ(got->found_step, r.found_step);
+  EXPECT_EQ(got->found_by, r.found_by);
+  EXPECT_EQ(got->node_idleness, r.node_idleness);
+
+  TrialResult miss = r;
+  miss.found = false;
+  miss.found_step = -1;
+  miss.found_by = "";
+  miss.ttf = p.steps - miss.onset;
+  auto got2 = CheckTrialCsvLine(Chomp(TrialCsvLine(0, p, 0, miss, kSha)), 0, p, 0, kSha);
+  ASSERT_TRUE(got2.ok()) << got2.status().message();
+  EXPECT_FALSE(got2->found);
+}
+
+TEST(CheckTrialCsvLineTest, PoisonedLinesAreRefusedNamingTheColumn) {
+  const TrialParams p = Params();
+  const TrialResult r = Result1();
+  const std::string good = Chomp(TrialCsvLine(42, p, 3, r, kSha));
+  auto with = [&](const std::string& col, const std::string& value) {
+    const std::vector<std::string> cols = SplitCsv(Chomp(TrialCsvHeader()));
+    std::vector<std::string> f = SplitCsv(good);
+    f[std::find(cols.begin(), cols.end(), col) - cols.begin()] = value;
+    std::string line;
+    for (const std::string& v : f) line += (line.empty() ? "" : ",") + v;
+    return line;
+  };
+  struct Case {
+    std::string what, line, message;
+  };
+  const std::vector<Case> cases = {
+      {"one field", "x", "1 fields"},
+      {"a second row injected", good + "\n" + good, "line break"},
+      {"a carriage return", good + "\r", "line break"},
+      {"non-numeric idleness", with("idleness", "abc"), "column 'idleness'"},
+      {"negative idleness", with("idleness", "-1"), "column 'idleness'"},
+      {"idleness nan", with("idleness", "nan"), "column 'idleness'"},
+      {"idleness written otherwise", with("idleness", "107.250"), "column 'idleness'"},
+      {"ttf past the trial", with("ttf", "99999"), "column 'ttf'"},
+      {"ttf not found_step - onset", with("ttf", "300"), "column 'ttf'"},
+      {"ttf not a number", with("ttf", "1e3"), "column 'ttf'"},
+      {"found neither true nor false", with("found", "yes"), "column 'found'"},
+      {"found_step before onset", with("found_step", "10"), "column 'found_step'"},
+      {"found_by unknown", with("found_by", "oracle"), "column 'found_by'"},
+      {"another map", with("map", "cumberland"), "column 'map'"},
+      {"another seed", with("seed", "5"), "column 'seed'"},
+      {"another index", with("index", "43"), "column 'index'"},
+      {"another k", with("k", "6"), "column 'k'"},
+      {"another map hash", with("map_sha256", std::string(64, 'e')), "column 'map_sha256'"},
+      {"a bad node idleness", with("node_idleness", "1.5;x;3"), "column 'node_idleness'"},
+      {"max below mean", with("max_idleness", "1"), "column 'max_idleness'"},
+      {"onset past the end", with("onset", "2001"), "column 'onset'"},
+  };
+  for (const Case& c : cases) {
+    auto got = CheckTrialCsvLine(c.line, 42, p, 3, kSha);
+    ASSERT_FALSE(got.ok()) << c.what;
+    EXPECT_TRUE(Contains(got.status().message(), c.message)) << c.what;
+  }
+}
+
 TEST(TrialCsvTest, LineRoundTripsThroughTheReader) {
   const TrialParams p = Params();
   const TrialResult r = Result1();

@@ -145,9 +145,18 @@ grpc::Status WorkerServiceImpl::ReportResults(grpc::ServerContext* ctx, const v1
   // A result must have run on vigild's copy of its map: the hash it names
   // and its CSV line's last field are both vigild's. (Results of trials the
   // store does not know, or of maps vigild cannot load, are not checked.)
+  // And its line and fields must be those of the trial as planned, with
+  // outcomes such a trial can have (CheckTrialCsvLine): a stored result is
+  // final (the first one wins), so a bad one would break the sweep's results
+  // and export for good.
   std::map<std::string, std::string> expected;  // map -> hash, this call
   std::string refused;
   int refused_count = 0;
+  auto refuse = [&](const v1::TrialResult& r, const std::string& why) {
+    if (++refused_count == 1) {
+      refused = "results: sweep " + std::to_string(r.sweep_id()) + " trial " + std::to_string(r.index()) + ": " + why;
+    }
+  };
   for (const v1::TrialResult& r : req->results()) {
     if (auto plan = s_.Plan(r.sweep_id()); plan.ok()) {
       if (const std::string* map = MapOfTrial(*plan.value(), r.index())) {
@@ -155,11 +164,33 @@ grpc::Status WorkerServiceImpl::ReportResults(grpc::ServerContext* ctx, const v1
         if (it == expected.end()) it = expected.emplace(*map, s_.MapSha256(*map)).first;
         const std::string& want = it->second;
         if (!want.empty() && (r.map_sha256() != want || !EndsWith(r.csv_line(), "," + want))) {
-          if (++refused_count == 1) {
-            refused = "results: sweep " + std::to_string(r.sweep_id()) + " trial " + std::to_string(r.index()) +
-                      " ran on map " + *map + " with sha256 '" + r.map_sha256().substr(0, 64) +
-                      "', but vigild's copy is " + want;
-          }
+          refuse(r, "ran on map " + *map + " with sha256 '" + r.map_sha256().substr(0, 64) + "', but vigild's copy is " +
+                        want);
+          continue;
+        }
+        const SweepTrial t = plan.value()->Trial(static_cast<std::uint64_t>(r.index()));
+        auto checked = CheckTrialCsvLine(r.csv_line(), t.index, t.params, t.repeat,
+                                         want.empty() ? r.map_sha256() : want);
+        if (!checked.ok()) {
+          refuse(r, checked.status().message());
+          continue;
+        }
+        const TrialRow row = MakeTrialRow(t.params, t.repeat, checked.value());
+        const char* field = r.map() != row.map                      ? "map"
+                            : r.n() != row.n                        ? "n"
+                            : r.k() != row.k                        ? "k"
+                            : r.algorithm() != row.algorithm        ? "algorithm"
+                            : r.comm_range() != row.comm_range      ? "comm_range"
+                            : r.pm() != row.pm                      ? "pm"
+                            : r.source() != row.source              ? "source"
+                            : r.repeat() != row.repeat              ? "repeat"
+                            : r.seed() != row.seed                  ? "seed"
+                            : TrialCsvReal(r.idleness()) != TrialCsvReal(row.idleness) ? "idleness"
+                            : r.ttf() != row.ttf                    ? "ttf"
+                            : r.found() != row.found                ? "found"
+                                                                    : nullptr;
+        if (field) {
+          refuse(r, std::string(field) + ": differs from its csv_line");
           continue;
         }
       }

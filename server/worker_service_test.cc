@@ -10,6 +10,8 @@
 #include <filesystem>
 
 #include "core/map_file_set.h"
+#include "core/sweep_spec.h"
+#include "core/trial_table.h"
 #include "server/services.h"
 
 namespace vigil::server {
@@ -64,16 +66,39 @@ class WorkerServiceTest : public ::testing::Test {
     EXPECT_TRUE(s.ok()) << s.error_message();
     return resp;
   }
-  // A result for trial `index`, as if run on the map whose hash is `sha`.
+  // A result for trial `index`, as if run on the map whose hash is `sha`:
+  // well formed for the planned trial (vigild checks that, not the numbers'
+  // truth), the source not found.
   v1::ReportResultsResponse Report(std::int64_t index, const std::string& sha) {
+    auto plan = state_->Plan(sweep_);
+    EXPECT_TRUE(plan.ok());
+    const SweepTrial t = plan.value()->Trial(static_cast<std::uint64_t>(index));
+    TrialResult outcome;
+    outcome.idleness = 12.5;
+    outcome.max_idleness = 40;
+    outcome.onset = 300;
+    outcome.ttf = t.params.steps - outcome.onset;
+    const TrialRow row = MakeTrialRow(t.params, t.repeat, outcome);
     v1::ReportResultsRequest req;
     req.set_worker_id(worker_);
     v1::TrialResult* r = req.add_results();
     r->set_sweep_id(sweep_);
     r->set_index(index);
-    r->set_map("cumberland");
-    r->set_n(6);
-    r->set_csv_line("cumberland,6,1,..." + std::string(",") + sha);
+    r->set_map(row.map);
+    r->set_n(row.n);
+    r->set_k(row.k);
+    r->set_algorithm(row.algorithm);
+    r->set_comm_range(row.comm_range);
+    r->set_pm(row.pm);
+    r->set_source(row.source);
+    r->set_repeat(row.repeat);
+    r->set_seed(row.seed);
+    r->set_idleness(row.idleness);
+    r->set_ttf(static_cast<int>(row.ttf));
+    r->set_found(row.found);
+    std::string line = TrialCsvLine(t.index, t.params, t.repeat, outcome, sha);
+    line.pop_back();  // the newline
+    r->set_csv_line(line);
     r->set_map_sha256(sha);
     v1::ReportResultsResponse resp;
     const grpc::Status s = workers_->ReportResults(nullptr, &req, &resp);

@@ -26,7 +26,9 @@
 #include <sys/time.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
+#include <fstream>
 #include <functional>
 #include <map>
 #include <memory>
@@ -914,6 +916,122 @@ TEST_F(BadInputTest, RestRefusesEachMalformedRequestNamingTheFieldAndStoresNothi
       << "every refused REST request counts once";
   // The REST API calls the services in-process: nothing counted twice.
   EXPECT_EQ(Rejected("grpc") - rejected_grpc, 0);
+  EXPECT_TRUE(server_->running());
+}
+
+// A worker that reports a poisoned result (issue 12, case 8): a line that is
+// not a trial's, a line with a second row injected, a non-numeric field, an
+// outcome no trial can have, fields that disagree with the line. Each is
+// refused before it is stored (the trial stays leased, so it can run again),
+// the sweep's results and export keep working, and the genuine line — from
+// `vigil sweep run` of the same spec — is then stored as it is.
+TEST_F(BadInputTest, PoisonedResultsAreRefusedAndTheSweepStaysReadable) {
+  ASSERT_NO_FATAL_FAILURE(Start());
+  const std::string csv = dir_.str() + "/local.csv";
+  {
+    std::ofstream(dir_.str() + "/spec.json") << BaseSpec().dump();
+    const auto again = test_util::RunCommand(std::string(VIGIL_CLI_PATH) + " sweep run " + dir_.str() +
+                                             "/spec.json --out " + csv + " --quiet --map-path " + kMaps);
+    ASSERT_EQ(again.exit_code, 0) << again.out;
+  }
+  std::vector<std::string> lines;
+  {
+    std::ifstream in(csv);
+    for (std::string l; std::getline(in, l);) lines.push_back(l);
+  }
+  ASSERT_EQ(lines.size(), 2u) << "header and one trial";
+  const std::string genuine = lines[1];
+  // The table's lines here have no quoted fields (source "open").
+  auto split = [](const std::string& l) {
+    std::vector<std::string> out(1);
+    for (char c : l) {
+      if (c == ',') out.emplace_back();
+      else out.back().push_back(c);
+    }
+    return out;
+  };
+  ASSERT_EQ(genuine.find('"'), std::string::npos) << genuine;
+  const std::vector<std::string> cols = split(lines[0]), fields = split(genuine);
+  auto field = [&](const std::string& c) { return fields[std::find(cols.begin(), cols.end(), c) - cols.begin()]; };
+  auto with = [&](const std::string& c, const std::string& v) {
+    std::vector<std::string> f = fields;
+    f[std::find(cols.begin(), cols.end(), c) - cols.begin()] = v;
+    std::string l;
+    for (const std::string& x : f) l += (l.empty() ? "" : ",") + x;
+    return l;
+  };
+
+  int leases = 0;
+  ASSERT_TRUE(grpc_->Claim(worker_, 1, &leases).ok());
+  ASSERT_EQ(leases, 1);
+  // The proto's fields as a genuine worker sets them; only csv_line varies
+  // (and, in the last case, a field that disagrees with it).
+  auto report = [&](const std::string& line, int ttf_field = -1) {
+    v1::ReportResultsRequest req;
+    req.set_worker_id(worker_);
+    v1::TrialResult* r = req.add_results();
+    r->set_sweep_id(sweep_);
+    r->set_index(0);
+    r->set_map(field("map"));
+    r->set_n(std::stoi(field("n")));
+    r->set_k(std::stoi(field("k")));
+    r->set_algorithm(field("algorithm"));
+    r->set_comm_range(field("comm_range"));
+    r->set_pm(field("pm") == "true");
+    r->set_source(field("source"));
+    r->set_repeat(std::stoi(field("repeat")));
+    r->set_seed(std::stoull(field("seed")));
+    r->set_idleness(std::stod(field("idleness")));
+    r->set_ttf(ttf_field >= 0 ? ttf_field : std::stoi(field("ttf")));
+    r->set_found(field("found") == "true");
+    r->set_map_sha256(field("map_sha256"));
+    r->set_csv_line(line);
+    auto ctx = grpc_->Ctx();
+    v1::ReportResultsResponse resp;
+    const grpc::Status st = grpc_->workers->ReportResults(ctx.get(), req, &resp);
+    EXPECT_TRUE(st.ok()) << st.error_message();
+    return resp.stored() + resp.duplicates();
+  };
+  auto readable = [&] {
+    v1::GetSweepResultsRequest req;
+    req.set_id(sweep_);
+    req.set_bootstrap(100);
+    auto ctx = grpc_->Ctx();
+    v1::GetSweepResultsResponse resp;
+    const grpc::Status st = grpc_->sweeps->GetSweepResults(ctx.get(), req, &resp);
+    const RestReply csv_reply = Rest("GET", "/api/v1/sweeps/" + std::to_string(sweep_) + "/results.csv");
+    return st.ok() && csv_reply.status == 200 ? csv_reply.body : "unreadable: " + st.error_message();
+  };
+  const std::string sha = field("map_sha256");
+  struct Case {
+    std::string what, line;
+    int ttf = -1;
+  };
+  const std::vector<Case> cases = {
+      {"a line that is not a trial's", "x," + sha},
+      {"a second row injected", genuine + "\n" + with("idleness", "0.5")},
+      {"a non-numeric ttf", with("ttf", "abc")},
+      {"an idleness below zero", with("idleness", "-3")},
+      {"another trial's seed", with("seed", "12345")},
+      {"a ttf past the trial's steps", with("ttf", "999999")},
+      {"fields that disagree with the line", genuine, std::stoi(field("ttf")) + 1},
+  };
+  for (const Case& c : cases) {
+    EXPECT_EQ(report(c.line, c.ttf), 0) << c.what << ": stored";
+    v1::GetTrialResponse t;
+    auto ctx = grpc_->Ctx();
+    v1::GetTrialRequest req;
+    req.set_sweep_id(sweep_);
+    req.set_index(0);
+    ASSERT_TRUE(grpc_->trials->GetTrial(ctx.get(), req, &t).ok());
+    EXPECT_EQ(t.state(), v1::TRIAL_STATE_LEASED) << c.what << ": the trial is no longer waiting for its result";
+    EXPECT_EQ(readable().rfind("unreadable", 0), std::string::npos) << c.what << ": " << readable();
+  }
+  EXPECT_NE(server_->Log().find("not stored"), std::string::npos) << "refusals are logged";
+  // The genuine line is stored, and it is what the export gives back.
+  EXPECT_EQ(report(genuine), 1);
+  const std::string exported = readable();
+  EXPECT_NE(exported.find(genuine + "\n"), std::string::npos) << exported;
   EXPECT_TRUE(server_->running());
 }
 
