@@ -13,13 +13,15 @@ add_library(vigil_server STATIC
   metrics.cc
   rest_util.cc
   rest_api.cc
+  rest_server.cc
   rest_sweeps.cc
   rest_trials.cc
   rest_maps.cc
   rest_workers.cc
 )
+find_package(OpenSSL REQUIRED)  # rest_server.cc's own TLS connections
 target_link_libraries(vigil_server PUBLIC vigil_db vigil_catalog vigil_proto vigil_rpc PkgConfig::HTTPLIB
-  spdlog::spdlog nlohmann_json::nlohmann_json)
+  OpenSSL::SSL spdlog::spdlog nlohmann_json::nlohmann_json)
 
 add_executable(vigild vigild_main.cc)
 target_link_libraries(vigild PRIVATE vigil_server gRPC::grpc++_reflection CLI11::CLI11)

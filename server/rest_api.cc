@@ -3,11 +3,14 @@
 #include <httplib.h>
 #include <spdlog/spdlog.h>
 
+#include <strings.h>
+
 #include <charconv>
 #include <filesystem>
 
 #include "proto/rpc_credentials.h"
 #include "server/rest_routes.h"
+#include "server/rest_server.h"
 #include "server/rest_util.h"
 
 namespace vigil::server {
@@ -23,18 +26,87 @@ void OfferGzipOnly(Request& req) {
   it->second = it->second.find("gzip") != std::string::npos ? "gzip" : "identity";
 }
 
+// A body follows the headers (RFC 9112, 6.3: a request with neither header
+// has none).
+bool HasBody(const Request& req) {
+  return req.has_header("Transfer-Encoding") ||
+         (req.has_header("Content-Length") && req.get_header_value("Content-Length") != "0");
+}
+
+std::string TooLarge(std::int64_t limit) {
+  return "body: larger than the limit of " + std::to_string(limit) + " bytes (--max-request-bytes)";
+}
+
+// Reads a POST's body into req.body, held to `limit` bytes however it is
+// sent (Content-Length, chunked, compressed: the decoded bytes count);
+// false after answering. The route handlers read req.body as before; the
+// request is a mutable object httplib hands over as const.
+bool ReadBody(const Request& req, Response& res, const httplib::ContentReader& reader, std::int64_t limit) {
+  const bool chunked = req.has_header("Transfer-Encoding");
+  auto refuse = [&](grpc::StatusCode code, const std::string& message, int http) {
+    SendError(res, code, message, http);
+    LimitedHttpServer::CloseAfter(res);  // what is left unread would be taken for the next request
+    return false;
+  };
+  if (chunked && req.has_header("Content-Length")) {
+    return refuse(grpc::StatusCode::INVALID_ARGUMENT, "Transfer-Encoding: not with a Content-Length", 400);
+  }
+  if (chunked && strcasecmp(req.get_header_value("Transfer-Encoding").c_str(), "chunked") != 0) {
+    return refuse(grpc::StatusCode::INVALID_ARGUMENT,
+                  "Transfer-Encoding: '" + req.get_header_value("Transfer-Encoding").substr(0, 40) +
+                      "' is not supported (only chunked)",
+                  400);
+  }
+  if (req.is_multipart_form_data()) {
+    return refuse(grpc::StatusCode::INVALID_ARGUMENT, "Content-Type: multipart/form-data is not accepted", 415);
+  }
+  std::string body;
+  bool over = false;
+  const bool ok = reader([&](const char* data, std::size_t n) {
+    if (body.size() + n > static_cast<std::size_t>(limit)) {
+      over = true;
+      return false;
+    }
+    body.append(data, n);
+    return true;
+  });
+  if (!ok) {
+    const LimitedHttpServer::Cut cut = LimitedHttpServer::LastCut();
+    if (over || cut == LimitedHttpServer::Cut::kBodyBytes) {
+      return refuse(grpc::StatusCode::RESOURCE_EXHAUSTED, TooLarge(limit), 413);
+    }
+    if (cut == LimitedHttpServer::Cut::kBodyDeadline) {
+      return refuse(grpc::StatusCode::DEADLINE_EXCEEDED, "body: not received in time", 408);
+    }
+    if (res.status == 413) {
+      // A declared length over the limit, which httplib has read past (so
+      // the connection can go on): the error handler's 413.
+      LimitedHttpServer::BodyIn();
+      return false;
+    }
+    return refuse(grpc::StatusCode::INVALID_ARGUMENT, "body: malformed or cut short", 400);
+  }
+  LimitedHttpServer::BodyIn();
+  const_cast<Request&>(req).body = std::move(body);
+  return true;
+}
+
 }  // namespace
 
 RestApi::RestApi(ServerState& state, SweepServiceImpl& sweeps, TrialServiceImpl& trials, WorkerServiceImpl& workers,
                  MapServiceImpl& maps)
     : s_(state), sweeps_(sweeps), trials_(trials), workers_(workers), maps_(maps) {
   const ServerOptions& o = state.options();
+  HttpLimits limits;
+  limits.threads = static_cast<std::size_t>(o.http_threads);
+  // Twice as many may wait for a thread as are served; more are refused
+  // at once (with the default 256 threads, 768 connections in all, within
+  // the usual limit of 1024 open files).
+  limits.queue = 2 * limits.threads;
+  limits.header_timeout = std::chrono::milliseconds(o.http_header_timeout_ms);
+  limits.body_bytes = static_cast<std::size_t>(o.max_request_bytes);
   // With TLS configured for gRPC, HTTPS with the same certificate.
-  if (!o.tls_cert.empty()) {
-    http_ = std::make_unique<httplib::SSLServer>(o.tls_cert.c_str(), o.tls_key.c_str());
-  } else {
-    http_ = std::make_unique<httplib::Server>();
-  }
+  http_ = std::make_unique<LimitedHttpServer>(limits, o.tls_cert, o.tls_key);
   Routes();
 }
 
@@ -63,7 +135,7 @@ Result<int> RestApi::Start(const std::string& listen) {
 }
 
 void RestApi::Stop() {
-  if (http_) http_->stop();
+  if (http_) http_->Stop();
   if (thread_.joinable()) thread_.join();
 }
 
@@ -72,26 +144,30 @@ void RestApi::Routes() {
   // Pollers keep connections alive; each holds a thread while it does.
   // 256 threads: a poller per lab member's script and a live stream per
   // open browser tab, with room to spare; a thread is mostly an idle stack.
-  h.new_task_queue = [] { return new httplib::ThreadPool(256); };
+  // (--http-threads, default 256; the pool, its queue, the deadlines and
+  // keep-alive are LimitedHttpServer's.)
   h.set_payload_max_length(static_cast<std::size_t>(s_.options().max_request_bytes));
-  // A kept-alive connection holds its thread, so it is closed after 100
-  // requests: a client beyond the pool's size then waits for one turn, not
-  // for ever (the client reconnects at once).
-  h.set_keep_alive_max_count(100);
   // Responses go out as two writes (headers, body); without TCP_NODELAY,
   // Nagle and the client's delayed ACK hold the body back ~40 ms per call.
   h.set_tcp_nodelay(true);
-  h.set_read_timeout(30, 0);
   h.set_logger([this](const Request&, const Response& res) { s_.metrics().CountCall(Api::kRest, CodeOfHttp(res.status)); });
   // Responses httplib makes itself (no route, a body over the limit, a
   // malformed request) get the same error shape as ours.
   h.set_error_handler([this](const Request& req, Response& res) {
     if (!res.body.empty()) return;
-    if (res.status == 413) {
-      SendError(res, grpc::StatusCode::RESOURCE_EXHAUSTED,
-                "body: larger than the limit of " + std::to_string(s_.options().max_request_bytes) +
-                    " bytes (--max-request-bytes)",
-                413);
+    // A limit of LimitedHttpServer's cut the request short.
+    const LimitedHttpServer::Cut cut = LimitedHttpServer::LastCut();
+    if (cut == LimitedHttpServer::Cut::kHeaderDeadline) {
+      SendError(res, grpc::StatusCode::DEADLINE_EXCEEDED,
+                "request: headers not received in time (" + std::to_string(s_.options().http_header_timeout_ms) +
+                    " ms, --http-header-timeout-ms; 1 s while other connections wait for a thread)",
+                408);
+    } else if (cut == LimitedHttpServer::Cut::kHeaderBytes) {
+      SendError(res, grpc::StatusCode::RESOURCE_EXHAUSTED, "request: headers larger than 64 KiB", 431);
+    } else if (cut == LimitedHttpServer::Cut::kBodyDeadline) {
+      SendError(res, grpc::StatusCode::DEADLINE_EXCEEDED, "body: not received in time", 408);
+    } else if (res.status == 413 || cut == LimitedHttpServer::Cut::kBodyBytes) {
+      SendError(res, grpc::StatusCode::RESOURCE_EXHAUSTED, TooLarge(s_.options().max_request_bytes), 413);
     } else if (res.status == 404) {
       SendError(res, grpc::StatusCode::NOT_FOUND, "path: no route " + req.method + " " + req.path.substr(0, 200), 404);
     } else if (res.status >= 500) {
@@ -105,12 +181,24 @@ void RestApi::Routes() {
 
   // A Content-Length that is not a byte count is refused as soon as the
   // headers are in: httplib would take "lots" for 0 and "-5" for 2^64 - 5
-  // (and wait for that much). Whatever was sent after the headers is then
-  // read as the next request, and refused as malformed. A body declared
-  // over the limit is left to httplib, which reads and discards it before
-  // its 413: refusing it unread would leave a client that is still sending
-  // with a broken pipe instead of the answer.
+  // (and wait for that much). The connection is closed after the answer:
+  // where its body ends is unknown. A body declared
+  // over the limit is left to httplib, which reads and discards it (within
+  // the body deadline) before its 413: refusing it unread would leave a
+  // client that is still sending with a broken pipe instead of the answer.
+  // That is for callers with the token; without it nothing of a body is
+  // read (post_guard below).
   h.set_pre_routing_handler([](const Request& req, Response& res) {
+    // The headers are in: the body's deadline starts.
+    LimitedHttpServer::HeadersIn(req);
+    // Only GET, HEAD and POST have routes. Any other method's body is not
+    // read at all (httplib would buffer it whole before its 404).
+    if (req.method != "GET" && req.method != "HEAD" && req.method != "POST") {
+      SendError(res, grpc::StatusCode::NOT_FOUND, "path: no route " + req.method + " " + req.path.substr(0, 200),
+                404);
+      if (HasBody(req)) LimitedHttpServer::CloseAfter(res);
+      return httplib::Server::HandlerResponse::Handled;
+    }
     // Debian's cpp-httplib answers "Accept-Encoding: br" with Brotli at its
     // top quality: half a second for a 100 kB script or report. Only gzip
     // (fast, and taken by every browser) is left on offer. The request is a
@@ -125,6 +213,7 @@ void RestApi::Routes() {
     }
     SendError(res, grpc::StatusCode::INVALID_ARGUMENT,
               "Content-Length: '" + text.substr(0, 40) + "' is not a byte count", 400);
+    LimitedHttpServer::CloseAfter(res);
     return httplib::Server::HandlerResponse::Handled;
   });
 
@@ -142,14 +231,34 @@ void RestApi::Routes() {
   });
 
   // Every route but /healthz needs the token when one is configured.
-  auto guard = [this](httplib::Server::Handler route) {
-    return [this, route = std::move(route)](const Request& req, Response& res) {
-      const std::string& token = s_.options().token;
-      if (!token.empty() && !BearerMatches(req.get_header_value("Authorization"), token)) {
-        res.set_header("WWW-Authenticate", "Bearer");
-        SendError(res, grpc::StatusCode::UNAUTHENTICATED, "unauthenticated");
+  auto admitted = [this](const Request& req, Response& res) {
+    const std::string& token = s_.options().token;
+    if (!token.empty() && !BearerMatches(req.get_header_value("Authorization"), token)) {
+      res.set_header("WWW-Authenticate", "Bearer");
+      SendError(res, grpc::StatusCode::UNAUTHENTICATED, "unauthenticated");
+      return false;
+    }
+    return true;
+  };
+  auto guard = [admitted](httplib::Server::Handler route) {
+    return [admitted, route = std::move(route)](const Request& req, Response& res) {
+      LimitedHttpServer::BodyIn();  // a GET has none
+      if (admitted(req, res)) route(req, res);
+    };
+  };
+  // A POST's body is read by the route, after the token check: a caller
+  // without the token gets its 401 with nothing of the body read (and the
+  // connection closed, the body unread), and every body is held to
+  // --max-request-bytes as it comes in, chunked or not (httplib itself
+  // would buffer a chunked body whole before any handler ran).
+  auto post_guard = [this, admitted](httplib::Server::Handler route) {
+    return [this, admitted, route = std::move(route)](const Request& req, Response& res,
+                                                      const httplib::ContentReader& reader) {
+      if (!admitted(req, res)) {
+        if (HasBody(req)) LimitedHttpServer::CloseAfter(res);
         return;
       }
+      if (!ReadBody(req, res, reader, s_.options().max_request_bytes)) return;
       route(req, res);
     };
   };
@@ -175,10 +284,18 @@ void RestApi::Routes() {
       if (r.method == RestRoute::Method::kGet) {
         h.Get(r.pattern, guard(std::move(r.handler)));
       } else {
-        h.Post(r.pattern, guard(std::move(r.handler)));
+        h.Post(r.pattern, httplib::Server::HandlerWithContentReader(post_guard(std::move(r.handler))));
       }
     }
   }
+  // Any other POST: a 404 without reading its body (httplib would read it
+  // whole first).
+  h.Post(".*", httplib::Server::HandlerWithContentReader(
+                   [](const Request& req, Response& res, const httplib::ContentReader&) {
+                     SendError(res, grpc::StatusCode::NOT_FOUND, "path: no route POST " + req.path.substr(0, 200),
+                               404);
+                     if (HasBody(req)) LimitedHttpServer::CloseAfter(res);
+                   }));
 
   // The page: static files, no token (it must load to ask for one; every
   // call it makes carries the token). httplib serves a file before it tries

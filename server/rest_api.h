@@ -15,7 +15,8 @@
 //
 // Each connection holds one thread of a fixed pool while it is open (that
 // is cpp-httplib's model), so the pool is sized for many pollers and live
-// streams at once.
+// streams at once; LimitedHttpServer (server/rest_server.h) bounds how long
+// a slow or idle client may hold one, how many wait, and every body.
 #pragma once
 
 #include <memory>
@@ -25,11 +26,9 @@
 #include "core/status.h"
 #include "server/services.h"
 
-namespace httplib {
-class Server;
-}
-
 namespace vigil::server {
+
+class LimitedHttpServer;
 
 class RestApi {
  public:
@@ -52,7 +51,7 @@ class RestApi {
   TrialServiceImpl& trials_;
   WorkerServiceImpl& workers_;
   MapServiceImpl& maps_;
-  std::unique_ptr<httplib::Server> http_;
+  std::unique_ptr<LimitedHttpServer> http_;
   std::thread thread_;
 };
 

@@ -34,8 +34,10 @@ grpc::StatusCode CodeOfHttp(int status) {
     case 403: return grpc::StatusCode::PERMISSION_DENIED;
     case 404: return grpc::StatusCode::NOT_FOUND;
     case 405: return grpc::StatusCode::UNIMPLEMENTED;
+    case 408: return grpc::StatusCode::DEADLINE_EXCEEDED;
     case 409: return grpc::StatusCode::FAILED_PRECONDITION;
-    case 413: return grpc::StatusCode::RESOURCE_EXHAUSTED;
+    case 413:
+    case 431: return grpc::StatusCode::RESOURCE_EXHAUSTED;
     case 429: return grpc::StatusCode::RESOURCE_EXHAUSTED;
     case 501: return grpc::StatusCode::UNIMPLEMENTED;
     case 503: return grpc::StatusCode::UNAVAILABLE;

@@ -44,6 +44,8 @@ struct ServerOptions {
   std::string tls_cert, tls_key;          // PEM files; both or neither
   std::string http_listen = "127.0.0.1:8080";  // REST/JSON API; "" : off
   std::int64_t max_request_bytes = 4 << 20;    // a gRPC message or REST body
+  int http_threads = 256;                      // REST connections served at once
+  std::int64_t http_header_timeout_ms = 10000; // a REST request's headers must be in by then
   std::string web_root;                        // the page's files; "" : no page
 };
 

@@ -83,6 +83,14 @@ int main(int argc, char** argv) {
   app.add_option("--max-request-bytes", o.max_request_bytes, "Largest gRPC message or REST body accepted")
       ->check(CLI::Range(std::int64_t{4096}, std::int64_t{1} << 30))
       ->capture_default_str();
+  app.add_option("--http-threads", o.http_threads,
+                 "REST connections served at once (as many more may wait; beyond that, 503)")
+      ->check(CLI::Range(2, 4096))
+      ->capture_default_str();
+  app.add_option("--http-header-timeout-ms", o.http_header_timeout_ms,
+                 "A REST request's line and headers must arrive within this (the body within 60 s)")
+      ->check(CLI::Range(std::int64_t{100}, std::int64_t{600000}))
+      ->capture_default_str();
   std::string web_root;
   app.add_option("--web-root", web_root,
                  "Folder of the web page served at / on --http-listen (default: the installed share/vigil/web, "

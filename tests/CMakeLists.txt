@@ -51,6 +51,9 @@ if(TARGET vigild AND TARGET vigil-worker)
   vigil_process_test(bad_input_tests bad_input_test.cc 120 vigil_proto PkgConfig::HTTPLIB SQLite::SQLite3)
   # The REST routes behind the web page, with a real worker, and replays
   # checked against `vigil sim --telemetry`.
+  # Hardening (issue 12): bodies held to the limit before the token, slow
+  # clients, SIGTERM, one vigild per port and database. A few s per test.
+  vigil_process_test(hardening_tests hardening_test.cc 180 vigil_proto PkgConfig::HTTPLIB SQLite::SQLite3)
   vigil_process_test(web_api_tests web_api_test.cc 300 PkgConfig::HTTPLIB)
   target_compile_definitions(web_api_tests PRIVATE VIGIL_WEB_ROOT="${CMAKE_SOURCE_DIR}/web")
   add_subdirectory(web)

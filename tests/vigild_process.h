@@ -18,9 +18,15 @@ inline int PortOf(const std::string& address) { return std::atoi(address.substr(
 
 class Vigild {
  public:
+  // The vigild these tests run: the build's, or $VIGIL_TEST_VIGILD (to run
+  // a test against another build, e.g. to see it fail before a fix).
+  static std::string Binary() {
+    const char* other = std::getenv("VIGIL_TEST_VIGILD");
+    return other && *other ? other : VIGILD_PATH;
+  }
   // `extra` follows the loopback ports, the database in `dir` and --maps.
   Vigild(const ScratchDir& dir, const std::vector<std::string>& extra) : db_(dir.str() + "/vigil.db") {
-    std::vector<std::string> argv = {VIGILD_PATH, "--listen", "127.0.0.1:0", "--http-listen", "127.0.0.1:0",
+    std::vector<std::string> argv = {Binary(), "--listen", "127.0.0.1:0", "--http-listen", "127.0.0.1:0",
                                      "--db",      db_,        "--maps",      VIGIL_SHARED_MAPS_DIR};
     argv.insert(argv.end(), extra.begin(), extra.end());
     proc_ = std::make_unique<Process>(argv, dir.str() + "/vigild.log");
@@ -36,6 +42,7 @@ class Vigild {
     return !rest_.empty() && !grpc_.empty();
   }
   bool running() { return proc_->running(); }
+  pid_t pid() const { return proc_->pid(); }
   std::string Log() const { return proc_->Log(); }
   const std::string& db() const { return db_; }
   const std::string& grpc_address() const { return grpc_; }
