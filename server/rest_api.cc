@@ -43,6 +43,10 @@ std::string TooLarge(std::int64_t limit) {
 // request is a mutable object httplib hands over as const.
 bool ReadBody(const Request& req, Response& res, const httplib::ContentReader& reader, std::int64_t limit) {
   const bool chunked = req.has_header("Transfer-Encoding");
+  if (!chunked && !req.has_header("Content-Length")) {
+    LimitedHttpServer::BodyIn();
+    return true;
+  }
   auto refuse = [&](grpc::StatusCode code, const std::string& message, int http) {
     SendError(res, code, message, http);
     LimitedHttpServer::CloseAfter(res);  // what is left unread would be taken for the next request

@@ -186,6 +186,24 @@ TEST_F(HardeningTest, ChunkedBodiesAreHeldToTheLimitBeforeAndAfterTheToken) {
   EXPECT_EQ(Json::parse(list->body)["sweeps"].size(), 1u) << list->body.substr(0, 400);
 }
 
+// Issue 12, item 14: POST …:cancel with no body (no Content-Length either,
+// as `curl -X POST` sends it) waited for a body until the read timed out.
+TEST_F(HardeningTest, PostWithNoBodyAtAllIsAnEmptyBody) {
+  ASSERT_NO_FATAL_FAILURE(Start());
+  httplib::Client cli("127.0.0.1", server_->rest_port());
+  auto created = cli.Post("/api/v1/sweeps", {{"Authorization", "Bearer " + kToken}}, Spec(), "application/json");
+  ASSERT_TRUE(created);
+  ASSERT_EQ(created->status, 201) << created->body;
+  const int fd = Connect(server_->rest_port());
+  ASSERT_GE(fd, 0);
+  ASSERT_TRUE(SendAll(fd, "POST /api/v1/sweeps/1:cancel HTTP/1.1\r\nHost: x\r\nAuthorization: Bearer " + kToken +
+                              "\r\n\r\n"));
+  const std::string reply = ReadReply(fd, 5000);
+  close(fd);
+  ASSERT_EQ(StatusOf(reply), 200) << reply.substr(0, 400);
+  EXPECT_NE(reply.find("\"state\":\"cancelled\""), std::string::npos) << reply.substr(0, 400);
+}
+
 // Issue 12, item 2: 300 sockets sending a header byte a second took every
 // REST thread. Here: twice as many slow sockets as threads, each reopened
 // as soon as vigild drops it, while an authorised client keeps calling.
