@@ -4,8 +4,9 @@
 // and the same API as REST/JSON (server/rest_api.h) on a second port.
 // With a token configured every call must carry it (health and /healthz
 // excepted: they say "serving" and nothing else).
-// SIGTERM or SIGINT stops it cleanly: in-flight calls get a few seconds to
-// finish; anything not committed by then is simply redone by the workers.
+// SIGTERM or SIGINT stops it cleanly and in order: no new connections,
+// in-flight calls get a few seconds to finish (anything not committed by
+// then is simply redone by the workers), then the database is closed.
 #include <grpcpp/ext/proto_server_reflection_plugin.h>
 #include <grpcpp/grpcpp.h>
 #include <grpcpp/health_check_service_interface.h>
@@ -45,6 +46,18 @@ bool IsLoopback(const std::string& listen) {
 
 int main(int argc, char** argv) {
   using namespace vigil;
+  // SIGTERM and SIGINT are taken by one thread with sigwait (below), never
+  // by a handler. They are blocked first of all: every thread inherits the
+  // mask of the thread that starts it, and gRPC starts its own threads as
+  // soon as anything of it is touched (the credentials below already do). A
+  // thread left without the mask would take the signal's default action
+  // and kill vigild on the spot (exit 143, no shutdown).
+  sigset_t signals;
+  sigemptyset(&signals);
+  sigaddset(&signals, SIGTERM);
+  sigaddset(&signals, SIGINT);
+  pthread_sigmask(SIG_BLOCK, &signals, nullptr);
+
   server::ServerOptions o;
   std::string log_level = "info";
   CLI::App app{"vigild — the vigil experiment server"};
@@ -125,13 +138,6 @@ int main(int argc, char** argv) {
     spdlog::warn("listening beyond loopback without a token: anyone who can reach the port can submit sweeps");
   }
 
-  // Signals are taken by one thread with sigwait, never in a handler.
-  sigset_t signals;
-  sigemptyset(&signals);
-  sigaddset(&signals, SIGTERM);
-  sigaddset(&signals, SIGINT);
-  pthread_sigmask(SIG_BLOCK, &signals, nullptr);
-
   auto store = ExperimentStore::Open(o.db_path);
   if (!store.ok()) {
     spdlog::error("{}", store.status().message());
@@ -142,65 +148,79 @@ int main(int argc, char** argv) {
                  "writable again (no restart needed)",
                  o.db_path);
   }
-  server::ServerState state(o, std::move(store).value());
-  server::SweepServiceImpl sweeps(state);
-  server::WorkerServiceImpl workers(state);
-  server::TrialServiceImpl trials(state);
-  server::MapServiceImpl maps(state);
+  // Everything that serves lives in this block, so that it is gone, in
+  // order, before the last line is logged: the front doors first, then the
+  // services, then the state and its database (closed last, after every
+  // write has finished).
+  {
+    server::ServerState state(o, std::move(store).value());
+    server::SweepServiceImpl sweeps(state);
+    server::WorkerServiceImpl workers(state);
+    server::TrialServiceImpl trials(state);
+    server::MapServiceImpl maps(state);
 
-  grpc::EnableDefaultHealthCheckService(true);
-  grpc::reflection::InitProtoReflectionServerBuilderPlugin();
-  grpc::ServerBuilder builder;
-  int port = 0;
-  builder.AddListeningPort(o.listen, creds.value(), &port);
-  builder.SetMaxReceiveMessageSize(static_cast<int>(o.max_request_bytes));  // larger is RESOURCE_EXHAUSTED
-  std::vector<std::unique_ptr<grpc::experimental::ServerInterceptorFactoryInterface>> interceptors;
-  interceptors.push_back(server::CallCounterFactory(state.metrics()));
-  builder.experimental().SetInterceptorCreators(std::move(interceptors));
-  builder.RegisterService(&sweeps);
-  builder.RegisterService(&workers);
-  builder.RegisterService(&trials);
-  builder.RegisterService(&maps);
-  std::unique_ptr<grpc::Server> server = builder.BuildAndStart();
-  if (!server || port == 0) {
-    spdlog::error("cannot listen on {}", o.listen);
-    return 1;
-  }
-  std::unique_ptr<server::RestApi> rest;
-  if (!o.http_listen.empty()) {
-    rest = std::make_unique<server::RestApi>(state, sweeps, trials, workers, maps);
-    auto http_port = rest->Start(o.http_listen);
-    if (!http_port.ok()) {
-      spdlog::error("{}", http_port.status().message());
-      server->Shutdown();
+    grpc::EnableDefaultHealthCheckService(true);
+    grpc::reflection::InitProtoReflectionServerBuilderPlugin();
+    grpc::ServerBuilder builder;
+    int port = 0;
+    builder.AddListeningPort(o.listen, creds.value(), &port);
+    builder.SetMaxReceiveMessageSize(static_cast<int>(o.max_request_bytes));  // larger is RESOURCE_EXHAUSTED
+    std::vector<std::unique_ptr<grpc::experimental::ServerInterceptorFactoryInterface>> interceptors;
+    interceptors.push_back(server::CallCounterFactory(state.metrics()));
+    builder.experimental().SetInterceptorCreators(std::move(interceptors));
+    builder.RegisterService(&sweeps);
+    builder.RegisterService(&workers);
+    builder.RegisterService(&trials);
+    builder.RegisterService(&maps);
+    std::unique_ptr<grpc::Server> server = builder.BuildAndStart();
+    if (!server || port == 0) {
+      spdlog::error("cannot listen on {}", o.listen);
       return 1;
     }
-    const std::string http_host = o.http_listen.substr(0, o.http_listen.rfind(':'));
-    spdlog::info("REST API on http://{}:{}/api/v1", http_host, http_port.value());
-    if (o.web_root.empty()) {
-      spdlog::warn("no web page to serve (no share/vigil/web, no source web/; --web-root DIR)");
-    } else {
-      spdlog::info("dashboard on {}://{}:{}/ (files from {})", o.tls_cert.empty() ? "http" : "https", http_host,
-                   http_port.value(), o.web_root);
+    std::unique_ptr<server::RestApi> rest;
+    if (!o.http_listen.empty()) {
+      rest = std::make_unique<server::RestApi>(state, sweeps, trials, workers, maps);
+      auto http_port = rest->Start(o.http_listen);
+      if (!http_port.ok()) {
+        spdlog::error("{}", http_port.status().message());
+        server->Shutdown();
+        return 1;
+      }
+      const std::string http_host = o.http_listen.substr(0, o.http_listen.rfind(':'));
+      spdlog::info("REST API on http://{}:{}/api/v1", http_host, http_port.value());
+      if (o.web_root.empty()) {
+        spdlog::warn("no web page to serve (no share/vigil/web, no source web/; --web-root DIR)");
+      } else {
+        spdlog::info("dashboard on {}://{}:{}/ (files from {})", o.tls_cert.empty() ? "http" : "https", http_host,
+                     http_port.value(), o.web_root);
+      }
+      std::printf("rest api on %s:%d\n", http_host.c_str(), http_port.value());
     }
-    std::printf("rest api on %s:%d\n", http_host.c_str(), http_port.value());
-  }
-  // The real address (an ephemeral ":0" becomes a port): tests read it.
-  const std::string host = o.listen.substr(0, o.listen.rfind(':'));
-  spdlog::info("vigild listening on {}:{} (database {}, lease {} ms, {}, {})", host, port, o.db_path, o.lease_ms,
-               o.token.empty() ? "no token" : "token required", o.tls_cert.empty() ? "plaintext" : "TLS");
-  std::printf("listening on %s:%d\n", host.c_str(), port);
-  std::fflush(stdout);
+    // The real address (an ephemeral ":0" becomes a port): tests read it.
+    const std::string host = o.listen.substr(0, o.listen.rfind(':'));
+    spdlog::info("vigild listening on {}:{} (database {}, lease {} ms, {}, {})", host, port, o.db_path, o.lease_ms,
+                 o.token.empty() ? "no token" : "token required", o.tls_cert.empty() ? "plaintext" : "TLS");
+    std::printf("listening on %s:%d\n", host.c_str(), port);
+    std::fflush(stdout);
 
-  std::thread waiter([&] {
-    int sig = 0;
-    sigwait(&signals, &sig);
-    spdlog::info("signal {}: shutting down", sig);
-    if (rest) rest->Stop();
-    server->Shutdown(std::chrono::system_clock::now() + std::chrono::seconds(5));
-  });
-  server->Wait();
-  waiter.join();
+    std::thread waiter([&] {
+      int sig = 0;
+      sigwait(&signals, &sig);
+      spdlog::info("signal {}: shutting down", sig);
+      // No new REST connections, open ones cut (a live stream would
+      // otherwise hold the pool's join for ever); requests being handled
+      // finish first.
+      if (rest) rest->Stop();
+      // No new gRPC calls; calls in flight get 5 s to finish, then are
+      // cancelled (a worker redoes whatever was not committed).
+      server->Shutdown(std::chrono::system_clock::now() + std::chrono::seconds(5));
+    });
+    server->Wait();
+    waiter.join();
+    rest.reset();
+    server.reset();
+    spdlog::info("servers stopped; closing the database");
+  }
   spdlog::info("vigild stopped");
   return 0;
 }

@@ -92,6 +92,22 @@ std::string ReadReply(int fd, int ms) {
   return in;
 }
 
+// What arrives on `fd` until it holds `text` (or `ms` pass, or the peer
+// closes).
+std::string ReadUntil(int fd, const std::string& text, int ms) {
+  std::string in;
+  const auto end = Clock::now() + std::chrono::milliseconds(ms);
+  char buf[4096];
+  while (in.find(text) == std::string::npos && Clock::now() < end) {
+    pollfd p{fd, POLLIN, 0};
+    if (poll(&p, 1, 50) <= 0) continue;
+    const ssize_t n = recv(fd, buf, sizeof buf, 0);
+    if (n <= 0) break;
+    in.append(buf, static_cast<std::size_t>(n));
+  }
+  return in;
+}
+
 int StatusOf(const std::string& reply) {
   return reply.rfind("HTTP/1.1 ", 0) == 0 ? std::atoi(reply.substr(9, 3).c_str()) : -1;
 }
@@ -267,6 +283,36 @@ TEST_F(HardeningTest, SlowClientsDoNotStarveAnAuthorisedClient) {
   slowloris.join();
   EXPECT_GE(answered, 2);
   EXPECT_TRUE(server_->running());
+}
+
+// Issue 12, item 4: SIGTERM killed vigild (exit 143, no shutdown line),
+// because gRPC's threads were started before the signals were blocked.
+TEST(VigildSignalTest, SigtermStopsVigildCleanlyEveryTime) {
+  for (int attempt = 0; attempt < 3; ++attempt) {
+    SCOPED_TRACE("attempt " + std::to_string(attempt));
+    ScratchDir dir;
+    Vigild server(dir, {});
+    ASSERT_TRUE(server.Start()) << server.Log();
+    // A live event stream stays open through the shutdown: a sweep no
+    // worker runs never ends on its own.
+    httplib::Client cli("127.0.0.1", server.rest_port());
+    auto created = cli.Post("/api/v1/sweeps", Spec(), "application/json");
+    ASSERT_TRUE(created);
+    ASSERT_EQ(created->status, 201) << created->body;
+    const int fd = Connect(server.rest_port());
+    ASSERT_GE(fd, 0);
+    ASSERT_TRUE(SendAll(fd, "GET /api/v1/sweeps/1/events HTTP/1.1\r\nHost: x\r\n\r\n"));
+    const std::string first = ReadUntil(fd, "event: progress", 10000);
+    ASSERT_NE(first.find("event: progress"), std::string::npos) << first;
+
+    server.Kill(SIGTERM);
+    EXPECT_EQ(server.Wait(15), 0) << server.Log();
+    close(fd);
+    const std::string log = server.Log();
+    EXPECT_NE(log.find("shutting down"), std::string::npos) << log;
+    EXPECT_NE(log.find("closing the database"), std::string::npos) << log;
+    EXPECT_NE(log.find("vigild stopped"), std::string::npos) << log;
+  }
 }
 
 }  // namespace

@@ -43,6 +43,9 @@ class Vigild {
   }
   bool running() { return proc_->running(); }
   pid_t pid() const { return proc_->pid(); }
+  void Kill(int sig) const { proc_->Kill(sig); }
+  // Exit code (or 128 + signal); -1 if still running after `seconds`.
+  int Wait(int seconds) { return proc_->Wait(seconds); }
   std::string Log() const { return proc_->Log(); }
   const std::string& db() const { return db_; }
   const std::string& grpc_address() const { return grpc_; }
