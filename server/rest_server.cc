@@ -288,6 +288,13 @@ class ConnectionStream : public httplib::Stream {
 LimitedHttpServer::LimitedHttpServer(HttpLimits limits, const std::string& tls_cert, const std::string& tls_key)
     : limits_(limits), waiting_(std::make_shared<std::atomic<std::size_t>>(0)) {
   new_task_queue = [this] { return new BoundedPool(limits_.threads, limits_.queue, waiting_); };
+  // httplib's default sets SO_REUSEPORT, which lets a second vigild bind
+  // the same port and take half the connections: only SO_REUSEADDR here
+  // (a restart may bind while old connections are in TIME_WAIT).
+  set_socket_options([](socket_t sock) {
+    int yes = 1;
+    setsockopt(sock, SOL_SOCKET, SO_REUSEADDR, &yes, sizeof yes);
+  });
   if (!tls_cert.empty()) {
     tls_ = std::make_unique<Tls>();
     tls_->ctx = SSL_CTX_new(TLS_server_method());

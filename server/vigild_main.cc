@@ -7,13 +7,20 @@
 // SIGTERM or SIGINT stops it cleanly and in order: no new connections,
 // in-flight calls get a few seconds to finish (anything not committed by
 // then is simply redone by the workers), then the database is closed.
+// One vigild per database (a lock file beside it) and per port.
 #include <grpcpp/ext/proto_server_reflection_plugin.h>
 #include <grpcpp/grpcpp.h>
 #include <grpcpp/health_check_service_interface.h>
 #include <spdlog/spdlog.h>
 
+#include <fcntl.h>
+#include <sys/file.h>
+#include <unistd.h>
+
 #include <CLI/CLI.hpp>
+#include <cerrno>
 #include <csignal>
+#include <cstring>
 #include <filesystem>
 #include <thread>
 
@@ -41,6 +48,56 @@ bool IsLoopback(const std::string& listen) {
   const std::string host = listen.substr(0, listen.rfind(':'));
   return host == "127.0.0.1" || host == "localhost" || host == "[::1]" || host == "::1";
 }
+
+// An exclusive flock on DB.lock beside the database, held while vigild
+// runs (the kernel drops it when the process ends, however it ends). A side
+// file, not the database itself: SQLite's own locks are fcntl locks on it,
+// and flock must not meet them where one is emulated by the other (NFS).
+class DatabaseLock {
+ public:
+  DatabaseLock() = default;
+  DatabaseLock(const DatabaseLock&) = delete;
+  DatabaseLock& operator=(const DatabaseLock&) = delete;
+  ~DatabaseLock() {
+    if (fd_ >= 0) close(fd_);
+  }
+
+  vigil::Status Acquire(const std::string& db_path) {
+    const std::string path = db_path + ".lock";
+    std::error_code ec;
+    const auto folder = std::filesystem::path(db_path).parent_path();
+    if (!folder.empty()) std::filesystem::create_directories(folder, ec);
+    fd_ = open(path.c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0644);
+    // A read-only folder (vigild then serves reads only) can still hold a
+    // lock file made before; a lock needs no write access.
+    if (fd_ < 0) fd_ = open(path.c_str(), O_RDONLY | O_CLOEXEC);
+    if (fd_ < 0) {
+      spdlog::warn("{}: cannot open ({}); nothing stops a second vigild on this database", path,
+                   std::strerror(errno));
+      return vigil::Status::Ok();
+    }
+    if (flock(fd_, LOCK_EX | LOCK_NB) != 0) {
+      const int err = errno;
+      char pid[32] = {};
+      (void)!pread(fd_, pid, sizeof pid - 1, 0);
+      std::string holder(pid);
+      holder = holder.substr(0, holder.find('\n'));
+      if (err == EWOULDBLOCK) {
+        return vigil::Status::IoError(
+            "--db " + db_path + ": in use by another vigild" + (holder.empty() ? "" : " (pid " + holder + ")") +
+            "; its lock " + path + " is held. One vigild per database.");
+      }
+      return vigil::Status::IoError(path + ": cannot lock: " + std::strerror(err));
+    }
+    // Who holds it, for the message above (best effort).
+    const std::string me = std::to_string(getpid()) + "\n";
+    if (ftruncate(fd_, 0) == 0) (void)!pwrite(fd_, me.data(), me.size(), 0);
+    return vigil::Status::Ok();
+  }
+
+ private:
+  int fd_ = -1;
+};
 
 }  // namespace
 
@@ -138,6 +195,14 @@ int main(int argc, char** argv) {
     spdlog::warn("listening beyond loopback without a token: anyone who can reach the port can submit sweeps");
   }
 
+  // Only one vigild per database: a second one would hand out the same
+  // trials twice and race the first on every write.
+  DatabaseLock lock;
+  if (Status st = lock.Acquire(o.db_path); !st.ok()) {
+    spdlog::error("{}", st.message());
+    return 1;
+  }
+
   auto store = ExperimentStore::Open(o.db_path);
   if (!store.ok()) {
     spdlog::error("{}", store.status().message());
@@ -164,6 +229,9 @@ int main(int argc, char** argv) {
     grpc::ServerBuilder builder;
     int port = 0;
     builder.AddListeningPort(o.listen, creds.value(), &port);
+    // gRPC sets SO_REUSEPORT by default, and then a second vigild binds the
+    // same port and takes part of the calls: a port in use must fail.
+    builder.AddChannelArgument(GRPC_ARG_ALLOW_REUSEPORT, 0);
     builder.SetMaxReceiveMessageSize(static_cast<int>(o.max_request_bytes));  // larger is RESOURCE_EXHAUSTED
     std::vector<std::unique_ptr<grpc::experimental::ServerInterceptorFactoryInterface>> interceptors;
     interceptors.push_back(server::CallCounterFactory(state.metrics()));
@@ -174,7 +242,8 @@ int main(int argc, char** argv) {
     builder.RegisterService(&maps);
     std::unique_ptr<grpc::Server> server = builder.BuildAndStart();
     if (!server || port == 0) {
-      spdlog::error("cannot listen on {}", o.listen);
+      spdlog::error("cannot listen on {} (--listen): the port is in use, or the address is not this host's",
+                    o.listen);
       return 1;
     }
     std::unique_ptr<server::RestApi> rest;

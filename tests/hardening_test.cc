@@ -315,5 +315,45 @@ TEST(VigildSignalTest, SigtermStopsVigildCleanlyEveryTime) {
   }
 }
 
+// Issue 12, item 5: a second vigild on the same ports and database started
+// (SO_REUSEPORT), and the two shared the calls and raced on the database.
+TEST(VigildExclusiveTest, SecondVigildOnTheSamePortsOrDatabaseIsRefused) {
+  ScratchDir dir, other;
+  Vigild first(dir, {});
+  ASSERT_TRUE(first.Start()) << first.Log();
+  const std::string grpc_port = std::to_string(test_util::PortOf(first.grpc_address()));
+  const std::string rest_port = std::to_string(first.rest_port());
+  auto second = [&](const std::string& db, const std::string& listen, const std::string& http) {
+    auto p = std::make_unique<Process>(std::vector<std::string>{Vigild::Binary(), "--db", db, "--listen", listen,
+                                                                "--http-listen", http, "--maps",
+                                                                VIGIL_SHARED_MAPS_DIR},
+                                       other.str() + "/second-" + std::to_string(getpid()) + "-" +
+                                           std::to_string(Clock::now().time_since_epoch().count()) + ".log");
+    const int code = p->Wait(20);
+    return std::make_pair(code, p->Log());
+  };
+  const std::string other_db = other.str() + "/other.db";
+  auto [code_db, log_db] = second(first.db(), "127.0.0.1:0", "127.0.0.1:0");
+  EXPECT_EQ(code_db, 1) << log_db;
+  EXPECT_NE(log_db.find("in use by another vigild"), std::string::npos) << log_db;
+  EXPECT_NE(log_db.find(first.db()), std::string::npos) << log_db;
+
+  auto [code_grpc, log_grpc] = second(other_db, "127.0.0.1:" + grpc_port, "127.0.0.1:0");
+  EXPECT_EQ(code_grpc, 1) << log_grpc;
+  EXPECT_NE(log_grpc.find("cannot listen on 127.0.0.1:" + grpc_port), std::string::npos) << log_grpc;
+
+  auto [code_rest, log_rest] = second(other.str() + "/third.db", "127.0.0.1:0", "127.0.0.1:" + rest_port);
+  EXPECT_EQ(code_rest, 1) << log_rest;
+  EXPECT_NE(log_rest.find("--http-listen: cannot bind 127.0.0.1:" + rest_port), std::string::npos) << log_rest;
+
+  // The first one is untouched, and its database is free again once it
+  // has stopped.
+  EXPECT_TRUE(first.running());
+  httplib::Client cli("127.0.0.1", first.rest_port());
+  auto r = cli.Get("/api/v1/sweeps");
+  ASSERT_TRUE(r);
+  EXPECT_EQ(r->status, 200);
+}
+
 }  // namespace
 }  // namespace vigil
