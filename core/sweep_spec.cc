@@ -167,8 +167,16 @@ std::vector<std::string> AxisValues(const json& v, const std::string& path, std:
     }
     const double count = std::floor((r[1] - r[0]) / r[2] + 1e-9) + 1;
     if (count > static_cast<double>(max_values)) {
-      errors.push_back({path, "a range of " + std::to_string(static_cast<long long>(count)) +
-                                  " values is too long"});
+      // The count may be far beyond any integer type (step 1e-300): then
+      // it is written as a double, never converted.
+      char n[32];
+      if (!std::isfinite(count)) {
+        std::snprintf(n, sizeof n, "over 1e308");
+      } else {
+        std::snprintf(n, sizeof n, count < 1e15 ? "%.0f" : "%.3g", count);
+      }
+      errors.push_back({path, std::string("a range of ") + n + " values is too long (at most " +
+                                  std::to_string(max_values) + ")"});
       return out;
     }
     const bool integral = v["from"].is_number_integer() && (!v.contains("step") || v["step"].is_number_integer());

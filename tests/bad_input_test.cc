@@ -160,6 +160,10 @@ std::vector<SpecCase> SpecCases() {
   c.push_back({"range with step 0",
                With([](Json& j) { j["grid"]["comm_range"] = {{"from", 1}, {"to", 2}, {"step", 0}}; }),
                "/grid/comm_range/step", {"> 0"}});
+  // Issue 12: 1e300 values were reported as "-9223372036854775808 values".
+  c.push_back({"range with step 1e-300",
+               With([](Json& j) { j["grid"]["comm_range"] = {{"from", 1}, {"to", 2}, {"step", 1e-300}}; }),
+               "/grid/comm_range", {"a range of 1e+300 values is too long"}});
   // Limits.
   c.push_back({"grid over the trial limit",
                With([](Json& j) {
