@@ -245,7 +245,14 @@ RouteTable SweepRoutes(RestContext& c) {
                        return ok;
                      });
                      if (ok && !chunk.empty()) ok = sink.write(chunk.data(), chunk.size());
-                     if (!st.ok()) spdlog::warn("REST export of sweep {}: {}", id, st.message());
+                     if (!st.ok()) {
+                       // The 200 and part of the table are out already. Ending
+                       // the stream normally would hand the client a truncated
+                       // CSV as if it were whole; returning false aborts it
+                       // (no last chunk: every HTTP client reports an error).
+                       spdlog::error("REST export of sweep {}: {}; the response is aborted", id, st.message());
+                       return false;
+                     }
                    }
                    if (ok) sink.done();
                    return ok;

@@ -355,5 +355,59 @@ TEST(VigildExclusiveTest, SecondVigildOnTheSamePortsOrDatabaseIsRefused) {
   EXPECT_EQ(r->status, 200);
 }
 
+// One statement on the database through a connection of the test's own.
+void Sql(const std::string& db, const std::string& sql) {
+  sqlite3* c = nullptr;
+  ASSERT_EQ(sqlite3_open_v2(db.c_str(), &c, SQLITE_OPEN_READWRITE, nullptr), SQLITE_OK);
+  sqlite3_busy_timeout(c, 10000);
+  char* err = nullptr;
+  const int rc = sqlite3_exec(c, sql.c_str(), nullptr, nullptr, &err);
+  EXPECT_EQ(rc, SQLITE_OK) << sql << ": " << (err ? err : "");
+  sqlite3_free(err);
+  sqlite3_close(c);
+}
+
+// Found reading the code: /results.csv logged a store error mid-stream and
+// then ended the response normally, so the client had a truncated CSV with
+// HTTP 200 and no way to tell. The stream must be aborted instead. The
+// store fails for real: its trials table is renamed away by a connection
+// of the test's own, which the sweep itself (GetSweep, before the stream
+// starts) does not need, and the export (after the header line is out)
+// does.
+TEST_F(HardeningTest, ResultsCsvIsAbortedWhenTheStoreFailsMidStream) {
+  ASSERT_NO_FATAL_FAILURE(Start());
+  httplib::Client cli("127.0.0.1", server_->rest_port());
+  const httplib::Headers auth = {{"Authorization", "Bearer " + kToken}};
+  auto created = cli.Post("/api/v1/sweeps", auth, Spec(), "application/json");
+  ASSERT_TRUE(created);
+  ASSERT_EQ(created->status, 201) << created->body;
+  auto whole = Get("/api/v1/sweeps/1/results.csv");
+  ASSERT_TRUE(whole);
+  ASSERT_EQ(whole->status, 200);
+
+  Sql(server_->db(), "ALTER TABLE trials RENAME TO trials_away");
+  const int fd = Connect(server_->rest_port());
+  ASSERT_GE(fd, 0);
+  ASSERT_TRUE(SendAll(fd, "GET /api/v1/sweeps/1/results.csv HTTP/1.1\r\nHost: x\r\nAuthorization: Bearer " + kToken +
+                              "\r\n\r\n"));
+  const std::string in = ReadReply(fd, 10000);  // until vigild closes
+  close(fd);
+  auto broken = Get("/api/v1/sweeps/1/results.csv");
+  EXPECT_FALSE(broken) << "httplib's client took the aborted CSV for a whole one";
+  Sql(server_->db(), "ALTER TABLE trials_away RENAME TO trials");
+  ASSERT_EQ(StatusOf(in), 200) << in.substr(0, 300);
+  EXPECT_NE(in.find(whole->body.substr(0, whole->body.find('\n'))), std::string::npos)
+      << "the header line was not sent: " << in.substr(0, 600);
+  // No last chunk: the client knows the table is not whole.
+  EXPECT_FALSE(in.size() >= 5 && in.compare(in.size() - 5, 5, "0\r\n\r\n") == 0)
+      << "the CSV ended as if it were whole: " << in.substr(0, 600);
+  EXPECT_NE(server_->Log().find("the response is aborted"), std::string::npos) << server_->Log();
+  // Once the store is back, the table is whole again.
+  auto again = Get("/api/v1/sweeps/1/results.csv");
+  ASSERT_TRUE(again);
+  EXPECT_EQ(again->status, 200);
+  EXPECT_EQ(again->body, whole->body);
+}
+
 }  // namespace
 }  // namespace vigil
