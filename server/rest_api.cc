@@ -267,7 +267,15 @@ void RestApi::Routes() {
     };
   };
 
-  h.Get("/healthz", [](const Request&, Response& res) { SendJson(res, {{"status", "SERVING"}}); });
+  // No token needed: it says whether vigild can do its work (the database
+  // answers and can be written), and what is wrong if not; 503 then, so
+  // that `curl -f` and container health checks see it.
+  h.Get("/healthz", [this](const Request&, Response& res) {
+    LimitedHttpServer::BodyIn();
+    const ServerState::Health health = s_.CheckHealth();
+    SendJson(res, {{"status", health.serving ? "SERVING" : "NOT_SERVING"}, {"database", health.database}},
+             health.serving ? 200 : 503);
+  });
 
   h.Get("/metrics", guard([this](const Request&, Response& res) {
           const std::int64_t now = ServerState::NowMs();

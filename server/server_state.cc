@@ -1,7 +1,14 @@
 #include "server/server_state.h"
 
+#include <fcntl.h>
+#include <spdlog/spdlog.h>
+#include <unistd.h>
+
 #include <algorithm>
+#include <cerrno>
 #include <chrono>
+#include <cstring>
+#include <filesystem>
 #include <nlohmann/json.hpp>
 #include <sstream>
 
@@ -23,6 +30,42 @@ grpc::Status ServerState::Admit(const grpc::ServerContext* ctx) const {
     return grpc::Status::OK;
   }
   return grpc::Status(grpc::StatusCode::UNAUTHENTICATED, "unauthenticated");
+}
+
+ServerState::Health ServerState::CheckHealth() {
+  std::lock_guard lock(health_mu_);
+  const std::int64_t now = NowMs();
+  if (health_checked_ms_ >= 0 && now - health_checked_ms_ < 500) return health_;
+  const bool first = health_checked_ms_ < 0;
+  health_checked_ms_ = now;
+  Health h;
+  if (auto settings = store_->Settings(); !settings.ok()) {
+    h.database = "unreadable: " + settings.status().message();
+  } else {
+    h.serving = true;
+    h.database = "ok";
+    // The check ExperimentStore makes before each write (faccessat with the
+    // effective ids: root may write a folder without write bits, nobody a
+    // read-only file system), so that health says what a write would meet.
+    const std::filesystem::path db = options_.db_path;
+    const std::string folder = db.parent_path().empty() ? "." : db.parent_path().string();
+    for (const std::string& p : {folder, db.string()}) {
+      if (faccessat(AT_FDCWD, p.c_str(), W_OK, AT_EACCESS) != 0 && errno != ENOENT) {
+        h.serving = false;
+        h.database = "read-only: " + p + ": " + std::strerror(errno);
+        break;
+      }
+    }
+  }
+  if (h.serving != health_.serving && !first) {
+    if (h.serving) {
+      spdlog::info("health: serving again (database {})", h.database);
+    } else {
+      spdlog::warn("health: not serving (database {})", h.database);
+    }
+  }
+  health_ = h;
+  return h;
 }
 
 grpc::Status ToGrpc(const Status& s) {

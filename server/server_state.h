@@ -116,6 +116,18 @@ class ServerState {
   // Refusals are UNAUTHENTICATED and say nothing more.
   grpc::Status Admit(const grpc::ServerContext* ctx) const;
 
+  // What /healthz and the gRPC health service report. Serving means the
+  // database answers a query and can be written (new sweeps, claims and
+  // results can be stored); a read-only database still serves reads, but
+  // is not serving in this sense, because the queue cannot move.
+  struct Health {
+    bool serving = false;
+    std::string database;  // "ok", or what is wrong ("read-only: ...", "unreadable: ...")
+  };
+  // Checked at most every 500 ms, whoever asks (it is open to callers
+  // without the token).
+  Health CheckHealth();
+
   // Parses and validates a spec against the server's maps and limits.
   Result<SweepSpec> ValidateSpec(const std::string& spec_json) const;
   // The sweep's plan, parsed once from its stored spec.
@@ -165,6 +177,9 @@ class ServerState {
   std::map<std::tuple<std::int64_t, int, std::uint64_t>, CachedReport> reports_;
   std::mutex report_mu_;  // one analysis at a time
   std::map<std::int64_t, std::deque<std::pair<std::int64_t, std::int64_t>>> samples_;
+  std::mutex health_mu_;
+  Health health_;
+  std::int64_t health_checked_ms_ = -1;
 };
 
 // Status -> grpc::Status with the same meaning.

@@ -3,7 +3,8 @@
 // proto/vigil/v1/vigil.proto, the standard health service and reflection,
 // and the same API as REST/JSON (server/rest_api.h) on a second port.
 // With a token configured every call must carry it (health and /healthz
-// excepted: they say "serving" and nothing else).
+// excepted: they say whether vigild is serving, i.e. its database answers
+// and can be written, and what is wrong if not).
 // SIGTERM or SIGINT stops it cleanly and in order: no new connections,
 // in-flight calls get a few seconds to finish (anything not committed by
 // then is simply redone by the workers), then the database is closed.
@@ -19,9 +20,11 @@
 
 #include <CLI/CLI.hpp>
 #include <cerrno>
+#include <condition_variable>
 #include <csignal>
 #include <cstring>
 #include <filesystem>
+#include <mutex>
 #include <thread>
 
 #include "proto/rpc_credentials.h"
@@ -272,6 +275,22 @@ int main(int argc, char** argv) {
     std::printf("listening on %s:%d\n", host.c_str(), port);
     std::fflush(stdout);
 
+    // The gRPC health service says what /healthz says (ServerState::Health),
+    // checked every second.
+    std::mutex health_mu;
+    std::condition_variable health_cv;
+    bool stopping = false;
+    std::thread health([&] {
+      grpc::HealthCheckServiceInterface* service = server->GetHealthCheckService();
+      std::unique_lock lock(health_mu);
+      while (!stopping) {
+        lock.unlock();
+        const bool serving = state.CheckHealth().serving;
+        if (service) service->SetServingStatus(serving);
+        lock.lock();
+        health_cv.wait_for(lock, std::chrono::seconds(1), [&] { return stopping; });
+      }
+    });
     std::thread waiter([&] {
       int sig = 0;
       sigwait(&signals, &sig);
@@ -286,6 +305,12 @@ int main(int argc, char** argv) {
     });
     server->Wait();
     waiter.join();
+    {
+      std::lock_guard lock(health_mu);
+      stopping = true;
+    }
+    health_cv.notify_all();
+    health.join();
     rest.reset();
     server.reset();
     spdlog::info("servers stopped; closing the database");

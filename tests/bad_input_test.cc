@@ -999,11 +999,11 @@ TEST_F(BadInputTest, MissingOrWrongTokenIsUnauthenticatedAndSaysNothingMore) {
   EXPECT_EQ(Snapshot(server_->db()), initial_) << "the batch changed the database";
   EXPECT_EQ(Rejected("grpc") - rejected_grpc, static_cast<std::int64_t>(grpc_cases.size()));
   EXPECT_EQ(Rejected("rest") - rejected_rest, static_cast<std::int64_t>(rest_cases.size()));
-  // /healthz needs no token and says only that the server is serving.
+  // /healthz needs no token and says only whether the server is serving.
   const httplib::Headers nothing = no_headers;
   const RestReply h = Rest("GET", "/healthz", "", &nothing);
   EXPECT_EQ(h.status, 200);
-  EXPECT_EQ(Json::parse(h.body, nullptr, false), Json({{"status", "SERVING"}}));
+  EXPECT_EQ(Json::parse(h.body, nullptr, false), Json({{"status", "SERVING"}, {"database", "ok"}}));
 }
 
 }  // namespace

@@ -409,5 +409,68 @@ TEST_F(HardeningTest, ResultsCsvIsAbortedWhenTheStoreFailsMidStream) {
   EXPECT_EQ(again->body, whole->body);
 }
 
+// The gRPC health service's Check, without generated stubs: the request is
+// an empty message, the response field 1 the status (1 SERVING, 2 NOT).
+int GrpcHealth(const std::string& address) {
+  auto channel = grpc::CreateChannel(address, grpc::InsecureChannelCredentials());
+  grpc::ClientContext ctx;
+  ctx.set_deadline(std::chrono::system_clock::now() + std::chrono::seconds(5));
+  grpc::Slice empty;
+  grpc::ByteBuffer request(&empty, 1), response;
+  const grpc::Status st = grpc::internal::BlockingUnaryCall<grpc::ByteBuffer, grpc::ByteBuffer>(
+      channel.get(), grpc::internal::RpcMethod("/grpc.health.v1.Health/Check", grpc::internal::RpcMethod::NORMAL_RPC),
+      &ctx, request, &response);
+  if (!st.ok()) return -1;
+  std::vector<grpc::Slice> slices;
+  if (!response.Dump(&slices).ok()) return -1;
+  std::string bytes;
+  for (const grpc::Slice& sl : slices) bytes.append(reinterpret_cast<const char*>(sl.begin()), sl.size());
+  return bytes.size() == 2 && bytes[0] == 0x08 ? bytes[1] : 0;
+}
+
+// Found reading the code: /healthz said SERVING without checking anything.
+// Now it and the gRPC health service say whether the database answers and
+// can be written. A read-only bind mount of the database's folder needs
+// root; skipped otherwise.
+TEST_F(HardeningTest, HealthSaysWhetherTheDatabaseCanBeWritten) {
+  ASSERT_NO_FATAL_FAILURE(Start());
+  auto health = [&] {
+    httplib::Client cli("127.0.0.1", server_->rest_port());
+    auto r = cli.Get("/healthz");  // no token needed
+    return r ? std::make_pair(r->status, Json::parse(r->body, nullptr, false)) : std::make_pair(-1, Json());
+  };
+  auto [status, body] = health();
+  EXPECT_EQ(status, 200);
+  EXPECT_EQ(body, Json({{"status", "SERVING"}, {"database", "ok"}}));
+  EXPECT_EQ(GrpcHealth(server_->grpc_address()), 1);
+
+  const std::string folder = dir_.str();
+  if (mount(folder.c_str(), folder.c_str(), nullptr, MS_BIND, nullptr) != 0) {
+    GTEST_SKIP() << "cannot bind-mount a folder read-only: " << std::strerror(errno);
+  }
+  const bool ro = mount(nullptr, folder.c_str(), nullptr, MS_REMOUNT | MS_BIND | MS_RDONLY, nullptr) == 0;
+  auto wait_for = [&](int want_http, int want_grpc) {
+    const auto end = Clock::now() + std::chrono::seconds(10);
+    while (Clock::now() < end) {
+      if (health().first == want_http && GrpcHealth(server_->grpc_address()) == want_grpc) return true;
+      std::this_thread::sleep_for(std::chrono::milliseconds(100));
+    }
+    return false;
+  };
+  if (ro) {
+    EXPECT_TRUE(wait_for(503, 2)) << health().second.dump();
+    const Json j = health().second;
+    EXPECT_EQ(j.value("status", ""), "NOT_SERVING");
+    EXPECT_EQ(j.value("database", "").rfind("read-only: ", 0), 0u) << j.dump();
+    // Reads go on all the same.
+    auto list = Get("/api/v1/sweeps");
+    ASSERT_TRUE(list);
+    EXPECT_EQ(list->status, 200);
+  }
+  ASSERT_EQ(umount2(folder.c_str(), MNT_DETACH), 0) << std::strerror(errno);
+  ASSERT_TRUE(ro) << "cannot remount read-only";
+  EXPECT_TRUE(wait_for(200, 1)) << health().second.dump();
+}
+
 }  // namespace
 }  // namespace vigil
