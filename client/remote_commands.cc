@@ -18,6 +18,7 @@
 #include <thread>
 
 #include "client/cli_common.h"
+#include "core/printable.h"
 #include "core/trial_table.h"
 #include "proto/api_json.h"
 #include "proto/rpc_credentials.h"
@@ -72,7 +73,7 @@ struct Remote {
 };
 
 int RpcFail(const grpc::Status& s) {
-  std::fprintf(stderr, "vigil: %s\n", s.error_message().c_str());
+  std::fprintf(stderr, "vigil: %s\n", TerminalSafe(s.error_message(), true).c_str());
   switch (s.error_code()) {
     case grpc::StatusCode::INVALID_ARGUMENT:
     case grpc::StatusCode::FAILED_PRECONDITION:
@@ -179,7 +180,7 @@ void RegisterRemoteCommands(CLI::App& app, int& exit_code) {
         exit_code = RpcFail(st);
         return;
       }
-      std::fprintf(stderr, "sweep '%s' submitted: %lld trials\n", resp.sweep().name().c_str(),
+      std::fprintf(stderr, "sweep '%s' submitted: %lld trials\n", TerminalSafe(resp.sweep().name()).c_str(),
                    static_cast<long long>(resp.sweep().total()));
       if (o->watch) exit_code = Watch(*stub, o->r, resp.sweep().id());
       std::printf("%lld\n", static_cast<long long>(resp.sweep().id()));
@@ -212,7 +213,7 @@ void RegisterRemoteCommands(CLI::App& app, int& exit_code) {
           if (*format == "json") {
             all.push_back(SweepToJson(s));
           } else {
-            std::printf("%6lld  %-20s %-10s %9lld %9lld %7lld\n", static_cast<long long>(s.id()), s.name().c_str(),
+            std::printf("%6lld  %-20s %-10s %9lld %9lld %7lld\n", static_cast<long long>(s.id()), TerminalSafe(s.name()).c_str(),
                         SweepStateName(s.state()), static_cast<long long>(s.done()), static_cast<long long>(s.total()),
                         static_cast<long long>(s.failed()));
           }
@@ -255,7 +256,7 @@ void RegisterRemoteCommands(CLI::App& app, int& exit_code) {
         std::printf("%s\n", SweepToJson(s).dump(2).c_str());
       } else {
         std::printf("sweep %lld '%s': %s, %lld of %lld done, %lld leased, %lld queued, %lld failed\n",
-                    static_cast<long long>(s.id()), s.name().c_str(), SweepStateName(s.state()),
+                    static_cast<long long>(s.id()), TerminalSafe(s.name()).c_str(), SweepStateName(s.state()),
                     static_cast<long long>(s.done()), static_cast<long long>(s.total()),
                     static_cast<long long>(s.leased()), static_cast<long long>(s.queued()),
                     static_cast<long long>(s.failed()));
@@ -571,10 +572,10 @@ void RegisterRemoteCommands(CLI::App& app, int& exit_code) {
         } else if (w.errors() > 0) {
           health = "ok (" + std::to_string(w.errors()) + " error(s) before its last result)";
         }
-        std::printf("%5lld  %-20s %-16s %7d %9.1f  %-13s %s\n", static_cast<long long>(w.id()), w.name().c_str(),
-                    w.host().c_str(), w.threads(), w.trials_per_second(),
+        std::printf("%5lld  %-20s %-16s %7d %9.1f  %-13s %s\n", static_cast<long long>(w.id()), TerminalSafe(w.name()).c_str(),
+                    TerminalSafe(w.host()).c_str(), w.threads(), w.trials_per_second(),
                     (w.connected() ? ago(w.last_heard_unix_ms()) : ago(w.last_heard_unix_ms()) + "*").c_str(),
-                    health.c_str());
+                    TerminalSafe(health).c_str());
       }
       if (resp.workers_size() == 0) std::printf("(no workers have registered)\n");
       exit_code = kExitOk;
@@ -619,7 +620,7 @@ void RegisterRemoteCommands(CLI::App& app, int& exit_code) {
       }
       for (const v1::MapInfo& m : resp.maps()) {
         if (!m.error().empty()) {
-          std::printf("%-14s invalid: %s\n", m.name().c_str(), m.error().c_str());
+          std::printf("%-14s invalid: %s\n", TerminalSafe(m.name()).c_str(), TerminalSafe(m.error(), true).c_str());
           continue;
         }
         std::string sources;

@@ -9,6 +9,7 @@
 #include <set>
 
 #include "core/params_json.h"
+#include "core/printable.h"
 #include "core/random.h"
 
 namespace vigil {
@@ -250,6 +251,10 @@ std::vector<SpecError> ValidateSweepSpec(std::string_view text, const MapSources
   if (!j.contains("name") || !j["name"].is_string() || j["name"].get<std::string>().empty() ||
       j["name"].get<std::string>().size() > 200) {
     errors.push_back({"/name", "required, a non-empty string of at most 200 characters"});
+  } else if (const std::string c = FirstControl(j["name"].get<std::string>()); !c.empty()) {
+    // A name is printed by `vigil list` and `status` and shown by the page:
+    // escapes in it would be instructions to the terminal.
+    errors.push_back({"/name", "must not contain control characters (" + c + ")"});
   } else {
     spec.name = j["name"].get<std::string>();
   }

@@ -13,6 +13,7 @@
 #include <map>
 
 #include "core/map_file_set.h"
+#include "core/printable.h"
 #include "core/trial_table.h"
 #include "server/services.h"
 
@@ -57,6 +58,13 @@ grpc::Status WorkerServiceImpl::RegisterWorker(grpc::ServerContext* ctx, const v
   if (grpc::Status a = s_.Admit(ctx); !a.ok()) return a;
   if (req->name().size() > 200 || req->host().size() > 200) {
     return grpc::Status(grpc::StatusCode::INVALID_ARGUMENT, "name/host: at most 200 characters");
+  }
+  // Both are printed by `vigil workers` and shown by the page.
+  if (const std::string c = FirstControl(req->name()); !c.empty()) {
+    return grpc::Status(grpc::StatusCode::INVALID_ARGUMENT, "name: must not contain control characters (" + c + ")");
+  }
+  if (const std::string c = FirstControl(req->host()); !c.empty()) {
+    return grpc::Status(grpc::StatusCode::INVALID_ARGUMENT, "host: must not contain control characters (" + c + ")");
   }
   if (req->threads() < 0 || req->threads() > 4096) {
     return grpc::Status(grpc::StatusCode::INVALID_ARGUMENT, "threads: must be between 0 and 4096");

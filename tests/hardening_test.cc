@@ -367,6 +367,44 @@ void Sql(const std::string& db, const std::string& sql) {
   sqlite3_close(c);
 }
 
+// Issue 12, item 13: a sweep named with terminal escapes, U+202E or NUL
+// was stored, and `vigil list` and `status` printed it raw.
+TEST_F(HardeningTest, NamesWithControlCharactersAreRefusedAndTheCliEscapesWhatItPrints) {
+  ASSERT_NO_FATAL_FAILURE(Start());
+  httplib::Client cli("127.0.0.1", server_->rest_port());
+  const httplib::Headers auth = {{"Authorization", "Bearer " + kToken}};
+  const std::vector<std::pair<std::string, std::string>> names = {
+      {"x\x1b[2Jy", "U+001B"}, {"evil\xe2\x80\xaegpj.exe", "U+202E"}, {std::string("a\0b", 3), "U+0000"},
+      {"two\nlines", "U+000A"}, {"c1\xc2\x9b" "31m", "U+009B"}};
+  for (const auto& [name, code] : names) {
+    Json spec = Json::parse(Spec());
+    spec["name"] = name;
+    auto r = cli.Post("/api/v1/sweeps", auth, spec.dump(), "application/json");
+    ASSERT_TRUE(r);
+    EXPECT_EQ(r->status, 400) << code << ": " << r->body;
+    const Json e = Json::parse(r->body, nullptr, false)["error"];
+    EXPECT_EQ(e.value("field", ""), "/name") << r->body;
+    EXPECT_NE(e.value("message", "").find(code), std::string::npos) << r->body;
+  }
+  // Plain Unicode is a name like any other.
+  Json fine = Json::parse(Spec());
+  fine["name"] = "Büro – Flur 2";
+  auto ok = cli.Post("/api/v1/sweeps", auth, fine.dump(), "application/json");
+  ASSERT_TRUE(ok);
+  EXPECT_EQ(ok->status, 201) << ok->body;
+
+  // A name stored before names were checked is printed escaped.
+  Sql(server_->db(), "UPDATE sweeps SET name = 'pre' || char(27) || '[2J' || char(8238) || 'x' WHERE id = 1");
+  const std::string server = " --server " + server_->grpc_address() + " --token-file " + dir_.str() + "/token";
+  for (const std::string& command : {std::string("list"), std::string("status 1")}) {
+    const auto out = test_util::RunCommand(std::string(VIGIL_CLI_PATH) + " " + command + server);
+    EXPECT_EQ(out.exit_code, 0) << out.out;
+    EXPECT_EQ(out.out.find('\x1b'), std::string::npos) << command << " printed an escape: " << out.out;
+    EXPECT_EQ(out.out.find("\xe2\x80\xae"), std::string::npos) << command << " printed U+202E: " << out.out;
+    EXPECT_NE(out.out.find("pre\\u{1B}[2J\\u{202E}x"), std::string::npos) << command << ": " << out.out;
+  }
+}
+
 // Found reading the code: /results.csv logged a store error mid-stream and
 // then ended the response normally, so the client had a truncated CSV with
 // HTTP 200 and no way to tell. The stream must be aborted instead. The
