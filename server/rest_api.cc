@@ -244,10 +244,15 @@ void RestApi::Routes() {
     }
     return true;
   };
+  // The route calls the services in-process, with a null ServerContext:
+  // they admit that only inside the InProcessAdmission held here, after
+  // the token check.
   auto guard = [admitted](httplib::Server::Handler route) {
     return [admitted, route = std::move(route)](const Request& req, Response& res) {
       LimitedHttpServer::BodyIn();  // a GET has none
-      if (admitted(req, res)) route(req, res);
+      if (!admitted(req, res)) return;
+      ServerState::InProcessAdmission in_process;
+      route(req, res);
     };
   };
   // A POST's body is read by the route, after the token check: a caller
@@ -263,6 +268,7 @@ void RestApi::Routes() {
         return;
       }
       if (!ReadBody(req, res, reader, s_.options().max_request_bytes)) return;
+      ServerState::InProcessAdmission in_process;
       route(req, res);
     };
   };

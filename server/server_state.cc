@@ -22,8 +22,21 @@ std::int64_t ServerState::NowMs() {
       .count();
 }
 
+namespace {
+thread_local bool t_in_process_admitted = false;
+}  // namespace
+
+ServerState::InProcessAdmission::InProcessAdmission() : outer_(t_in_process_admitted) {
+  t_in_process_admitted = true;
+}
+ServerState::InProcessAdmission::~InProcessAdmission() { t_in_process_admitted = outer_; }
+
 grpc::Status ServerState::Admit(const grpc::ServerContext* ctx) const {
-  if (ctx == nullptr || options_.token.empty()) return grpc::Status::OK;
+  if (ctx == nullptr) {
+    return t_in_process_admitted ? grpc::Status::OK
+                                 : grpc::Status(grpc::StatusCode::UNAUTHENTICATED, "unauthenticated");
+  }
+  if (options_.token.empty()) return grpc::Status::OK;
   const auto& md = ctx->client_metadata();
   auto it = md.find("authorization");
   if (it != md.end() && BearerMatches(std::string_view(it->second.data(), it->second.size()), options_.token)) {

@@ -111,10 +111,23 @@ class ServerState {
   };
 
   // OK when the call may proceed: no token is configured, or the call's
-  // metadata carries it. A null context is an in-process caller that has
-  // been admitted already (the REST API, which checks its own header).
+  // metadata carries it. A null context is an in-process call: admitted
+  // only inside an InProcessAdmission on the calling thread (the REST API
+  // holds one once it has checked the request's own header), so that a
+  // path that forgot its check is refused rather than waved through.
   // Refusals are UNAUTHENTICATED and say nothing more.
   grpc::Status Admit(const grpc::ServerContext* ctx) const;
+  // While one lives, Admit(nullptr) on this thread is OK.
+  class InProcessAdmission {
+   public:
+    InProcessAdmission();
+    ~InProcessAdmission();
+    InProcessAdmission(const InProcessAdmission&) = delete;
+    InProcessAdmission& operator=(const InProcessAdmission&) = delete;
+
+   private:
+    bool outer_;
+  };
 
   // What /healthz and the gRPC health service report. Serving means the
   // database answers a query and can be written (new sweeps, claims and

@@ -1,5 +1,5 @@
 // WorkerService and MapService called in-process (no sockets; a null
-// context is an admitted caller) on a real store in a temporary folder and
+// context inside an InProcessAdmission, as the REST API calls them) on a real store in a temporary folder and
 // the real Cumberland files: claims carry map hashes, GetMapBundle serves
 // the bytes behind them, results on another copy of a map are refused, and
 // a worker's own errors are charged to it, not to its trials.
@@ -8,6 +8,7 @@
 #include <unistd.h>
 
 #include <filesystem>
+#include <thread>
 
 #include "core/map_file_set.h"
 #include "server/services.h"
@@ -91,6 +92,7 @@ class WorkerServiceTest : public ::testing::Test {
     return {};
   }
 
+  ServerState::InProcessAdmission admitted_;  // every call here is in-process
   fs::path dir_;
   std::unique_ptr<ServerState> state_;
   std::unique_ptr<WorkerServiceImpl> workers_;
@@ -195,6 +197,41 @@ TEST_F(WorkerServiceTest, AWorkersOwnErrorsReleaseItsTrialsUnchargedThenItsClaim
   EXPECT_NE(paused.paused_reason().find("out of memory"), std::string::npos) << paused.paused_reason();
   EXPECT_GT(paused.retry_after_ms(), 0);
   EXPECT_EQ(Claim(Register("other"), 3).leases_size(), 3);
+}
+
+// Issue 12: Admit(nullptr) was OK for any caller, so an in-process path
+// that forgot its own token check would have been waved through. A null
+// context is admitted only inside an InProcessAdmission, token or not.
+TEST(AdmitTest, ANullContextIsAdmittedOnlyInsideAnInProcessAdmission) {
+  spdlog::set_level(spdlog::level::off);
+  const fs::path dir = fs::temp_directory_path() / ("vigil_admit_" + std::to_string(getpid()));
+  fs::remove_all(dir);
+  for (const std::string token : {"", "secret"}) {
+    ServerOptions o;
+    o.db_path = (dir / ("vigil" + token + ".db")).string();
+    o.map_dirs = {VIGIL_SHARED_MAPS_DIR};
+    o.token = token;
+    auto store = ExperimentStore::Open(o.db_path);
+    ASSERT_TRUE(store.ok()) << store.status().message();
+    ServerState state(o, std::move(store).value());
+    EXPECT_EQ(state.Admit(nullptr).error_code(), grpc::StatusCode::UNAUTHENTICATED) << "token '" << token << "'";
+    {
+      ServerState::InProcessAdmission admitted;
+      EXPECT_TRUE(state.Admit(nullptr).ok());
+      {
+        ServerState::InProcessAdmission nested;
+      }
+      EXPECT_TRUE(state.Admit(nullptr).ok()) << "a nested admission ended the outer one";
+    }
+    EXPECT_EQ(state.Admit(nullptr).error_code(), grpc::StatusCode::UNAUTHENTICATED) << "token '" << token << "'";
+    // And on another thread, none is held.
+    ServerState::InProcessAdmission here;
+    grpc::StatusCode there = grpc::StatusCode::OK;
+    std::thread([&] { there = state.Admit(nullptr).error_code(); }).join();
+    EXPECT_EQ(there, grpc::StatusCode::UNAUTHENTICATED);
+  }
+  std::error_code ec;
+  fs::remove_all(dir, ec);
 }
 
 }  // namespace
