@@ -202,6 +202,27 @@ TEST_F(HardeningTest, ChunkedBodiesAreHeldToTheLimitBeforeAndAfterTheToken) {
   EXPECT_EQ(Json::parse(list->body)["sweeps"].size(), 1u) << list->body.substr(0, 400);
 }
 
+// Issue 12, item 1, "for every body": a compressed body is held to the
+// limit by its decoded bytes (httplib decompresses it before any handler),
+// else 64 KiB of gzip would stand for megabytes.
+TEST_F(HardeningTest, CompressedBodiesAreHeldToTheLimitByTheirDecodedBytes) {
+  ASSERT_NO_FATAL_FAILURE(Start({"--max-request-bytes", "65536"}));
+  httplib::Client cli("127.0.0.1", server_->rest_port());
+  cli.set_compress(true);  // Content-Encoding: gzip
+  cli.set_read_timeout(10, 0);
+  const httplib::Headers auth = {{"Authorization", "Bearer " + kToken}};
+  auto big = cli.Post("/api/v1/sweeps", auth, Spec(1 << 20), "application/json");
+  ASSERT_TRUE(big) << httplib::to_string(big.error());
+  EXPECT_EQ(big->status, 413) << big->body.substr(0, 400);
+  EXPECT_EQ(Json::parse(big->body, nullptr, false)["error"].value("field", ""), "body") << big->body.substr(0, 400);
+  auto small = cli.Post("/api/v1/sweeps", auth, Spec(1000), "application/json");
+  ASSERT_TRUE(small) << httplib::to_string(small.error());
+  EXPECT_EQ(small->status, 201) << small->body.substr(0, 400);
+  auto list = Get("/api/v1/sweeps");
+  ASSERT_TRUE(list);
+  EXPECT_EQ(Json::parse(list->body)["sweeps"].size(), 1u) << list->body.substr(0, 400);
+}
+
 // Issue 12, item 14: POST …:cancel with no body (no Content-Length either,
 // as `curl -X POST` sends it) waited for a body until the read timed out.
 TEST_F(HardeningTest, PostWithNoBodyAtAllIsAnEmptyBody) {
