@@ -44,6 +44,8 @@ struct ServerOptions {
   std::string tls_cert, tls_key;          // PEM files; both or neither
   std::string http_listen = "127.0.0.1:8080";  // REST/JSON API; "" : off
   std::int64_t max_request_bytes = 4 << 20;    // a gRPC message or REST body
+  int http_threads = 256;                      // REST connections served at once
+  std::int64_t http_header_timeout_ms = 10000; // a REST request's headers must be in by then
   std::string web_root;                        // the page's files; "" : no page
 };
 
@@ -109,10 +111,35 @@ class ServerState {
   };
 
   // OK when the call may proceed: no token is configured, or the call's
-  // metadata carries it. A null context is an in-process caller that has
-  // been admitted already (the REST API, which checks its own header).
+  // metadata carries it. A null context is an in-process call: admitted
+  // only inside an InProcessAdmission on the calling thread (the REST API
+  // holds one once it has checked the request's own header), so that a
+  // path that forgot its check is refused rather than waved through.
   // Refusals are UNAUTHENTICATED and say nothing more.
   grpc::Status Admit(const grpc::ServerContext* ctx) const;
+  // While one lives, Admit(nullptr) on this thread is OK.
+  class InProcessAdmission {
+   public:
+    InProcessAdmission();
+    ~InProcessAdmission();
+    InProcessAdmission(const InProcessAdmission&) = delete;
+    InProcessAdmission& operator=(const InProcessAdmission&) = delete;
+
+   private:
+    bool outer_;
+  };
+
+  // What /healthz and the gRPC health service report. Serving means the
+  // database answers a query and can be written (new sweeps, claims and
+  // results can be stored); a read-only database still serves reads, but
+  // is not serving in this sense, because the queue cannot move.
+  struct Health {
+    bool serving = false;
+    std::string database;  // "ok", or what is wrong ("read-only: ...", "unreadable: ...")
+  };
+  // Checked at most every 500 ms, whoever asks (it is open to callers
+  // without the token).
+  Health CheckHealth();
 
   // Parses and validates a spec against the server's maps and limits.
   Result<SweepSpec> ValidateSpec(const std::string& spec_json) const;
@@ -163,6 +190,9 @@ class ServerState {
   std::map<std::tuple<std::int64_t, int, std::uint64_t>, CachedReport> reports_;
   std::mutex report_mu_;  // one analysis at a time
   std::map<std::int64_t, std::deque<std::pair<std::int64_t, std::int64_t>>> samples_;
+  std::mutex health_mu_;
+  Health health_;
+  std::int64_t health_checked_ms_ = -1;
 };
 
 // Status -> grpc::Status with the same meaning.

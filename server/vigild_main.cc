@@ -3,17 +3,28 @@
 // proto/vigil/v1/vigil.proto, the standard health service and reflection,
 // and the same API as REST/JSON (server/rest_api.h) on a second port.
 // With a token configured every call must carry it (health and /healthz
-// excepted: they say "serving" and nothing else).
-// SIGTERM or SIGINT stops it cleanly: in-flight calls get a few seconds to
-// finish; anything not committed by then is simply redone by the workers.
+// excepted: they say whether vigild is serving, i.e. its database answers
+// and can be written, and what is wrong if not).
+// SIGTERM or SIGINT stops it cleanly and in order: no new connections,
+// in-flight calls get a few seconds to finish (anything not committed by
+// then is simply redone by the workers), then the database is closed.
+// One vigild per database (a lock file beside it) and per port.
 #include <grpcpp/ext/proto_server_reflection_plugin.h>
 #include <grpcpp/grpcpp.h>
 #include <grpcpp/health_check_service_interface.h>
 #include <spdlog/spdlog.h>
 
+#include <fcntl.h>
+#include <sys/file.h>
+#include <unistd.h>
+
 #include <CLI/CLI.hpp>
+#include <cerrno>
+#include <condition_variable>
 #include <csignal>
+#include <cstring>
 #include <filesystem>
+#include <mutex>
 #include <thread>
 
 #include "proto/rpc_credentials.h"
@@ -41,10 +52,72 @@ bool IsLoopback(const std::string& listen) {
   return host == "127.0.0.1" || host == "localhost" || host == "[::1]" || host == "::1";
 }
 
+// An exclusive flock on DB.lock beside the database, held while vigild
+// runs (the kernel drops it when the process ends, however it ends). A side
+// file, not the database itself: SQLite's own locks are fcntl locks on it,
+// and flock must not meet them where one is emulated by the other (NFS).
+class DatabaseLock {
+ public:
+  DatabaseLock() = default;
+  DatabaseLock(const DatabaseLock&) = delete;
+  DatabaseLock& operator=(const DatabaseLock&) = delete;
+  ~DatabaseLock() {
+    if (fd_ >= 0) close(fd_);
+  }
+
+  vigil::Status Acquire(const std::string& db_path) {
+    const std::string path = db_path + ".lock";
+    std::error_code ec;
+    const auto folder = std::filesystem::path(db_path).parent_path();
+    if (!folder.empty()) std::filesystem::create_directories(folder, ec);
+    fd_ = open(path.c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0644);
+    // A read-only folder (vigild then serves reads only) can still hold a
+    // lock file made before; a lock needs no write access.
+    if (fd_ < 0) fd_ = open(path.c_str(), O_RDONLY | O_CLOEXEC);
+    if (fd_ < 0) {
+      spdlog::warn("{}: cannot open ({}); nothing stops a second vigild on this database", path,
+                   std::strerror(errno));
+      return vigil::Status::Ok();
+    }
+    if (flock(fd_, LOCK_EX | LOCK_NB) != 0) {
+      const int err = errno;
+      char pid[32] = {};
+      (void)!pread(fd_, pid, sizeof pid - 1, 0);
+      std::string holder(pid);
+      holder = holder.substr(0, holder.find('\n'));
+      if (err == EWOULDBLOCK) {
+        return vigil::Status::IoError(
+            "--db " + db_path + ": in use by another vigild" + (holder.empty() ? "" : " (pid " + holder + ")") +
+            "; its lock " + path + " is held. One vigild per database.");
+      }
+      return vigil::Status::IoError(path + ": cannot lock: " + std::strerror(err));
+    }
+    // Who holds it, for the message above (best effort).
+    const std::string me = std::to_string(getpid()) + "\n";
+    if (ftruncate(fd_, 0) == 0) (void)!pwrite(fd_, me.data(), me.size(), 0);
+    return vigil::Status::Ok();
+  }
+
+ private:
+  int fd_ = -1;
+};
+
 }  // namespace
 
 int main(int argc, char** argv) {
   using namespace vigil;
+  // SIGTERM and SIGINT are taken by one thread with sigwait (below), never
+  // by a handler. They are blocked first of all: every thread inherits the
+  // mask of the thread that starts it, and gRPC starts its own threads as
+  // soon as anything of it is touched (the credentials below already do). A
+  // thread left without the mask would take the signal's default action
+  // and kill vigild on the spot (exit 143, no shutdown).
+  sigset_t signals;
+  sigemptyset(&signals);
+  sigaddset(&signals, SIGTERM);
+  sigaddset(&signals, SIGINT);
+  pthread_sigmask(SIG_BLOCK, &signals, nullptr);
+
   server::ServerOptions o;
   std::string log_level = "info";
   CLI::App app{"vigild — the vigil experiment server"};
@@ -83,6 +156,14 @@ int main(int argc, char** argv) {
   app.add_option("--max-request-bytes", o.max_request_bytes, "Largest gRPC message or REST body accepted")
       ->check(CLI::Range(std::int64_t{4096}, std::int64_t{1} << 30))
       ->capture_default_str();
+  app.add_option("--http-threads", o.http_threads,
+                 "REST connections served at once (as many more may wait; beyond that, 503)")
+      ->check(CLI::Range(2, 4096))
+      ->capture_default_str();
+  app.add_option("--http-header-timeout-ms", o.http_header_timeout_ms,
+                 "A REST request's line and headers must arrive within this (the body within 60 s)")
+      ->check(CLI::Range(std::int64_t{100}, std::int64_t{600000}))
+      ->capture_default_str();
   std::string web_root;
   app.add_option("--web-root", web_root,
                  "Folder of the web page served at / on --http-listen (default: the installed share/vigil/web, "
@@ -117,12 +198,13 @@ int main(int argc, char** argv) {
     spdlog::warn("listening beyond loopback without a token: anyone who can reach the port can submit sweeps");
   }
 
-  // Signals are taken by one thread with sigwait, never in a handler.
-  sigset_t signals;
-  sigemptyset(&signals);
-  sigaddset(&signals, SIGTERM);
-  sigaddset(&signals, SIGINT);
-  pthread_sigmask(SIG_BLOCK, &signals, nullptr);
+  // Only one vigild per database: a second one would hand out the same
+  // trials twice and race the first on every write.
+  DatabaseLock lock;
+  if (Status st = lock.Acquire(o.db_path); !st.ok()) {
+    spdlog::error("{}", st.message());
+    return 1;
+  }
 
   auto store = ExperimentStore::Open(o.db_path);
   if (!store.ok()) {
@@ -134,65 +216,105 @@ int main(int argc, char** argv) {
                  "writable again (no restart needed)",
                  o.db_path);
   }
-  server::ServerState state(o, std::move(store).value());
-  server::SweepServiceImpl sweeps(state);
-  server::WorkerServiceImpl workers(state);
-  server::TrialServiceImpl trials(state);
-  server::MapServiceImpl maps(state);
+  // Everything that serves lives in this block, so that it is gone, in
+  // order, before the last line is logged: the front doors first, then the
+  // services, then the state and its database (closed last, after every
+  // write has finished).
+  {
+    server::ServerState state(o, std::move(store).value());
+    server::SweepServiceImpl sweeps(state);
+    server::WorkerServiceImpl workers(state);
+    server::TrialServiceImpl trials(state);
+    server::MapServiceImpl maps(state);
 
-  grpc::EnableDefaultHealthCheckService(true);
-  grpc::reflection::InitProtoReflectionServerBuilderPlugin();
-  grpc::ServerBuilder builder;
-  int port = 0;
-  builder.AddListeningPort(o.listen, creds.value(), &port);
-  builder.SetMaxReceiveMessageSize(static_cast<int>(o.max_request_bytes));  // larger is RESOURCE_EXHAUSTED
-  std::vector<std::unique_ptr<grpc::experimental::ServerInterceptorFactoryInterface>> interceptors;
-  interceptors.push_back(server::CallCounterFactory(state.metrics()));
-  builder.experimental().SetInterceptorCreators(std::move(interceptors));
-  builder.RegisterService(&sweeps);
-  builder.RegisterService(&workers);
-  builder.RegisterService(&trials);
-  builder.RegisterService(&maps);
-  std::unique_ptr<grpc::Server> server = builder.BuildAndStart();
-  if (!server || port == 0) {
-    spdlog::error("cannot listen on {}", o.listen);
-    return 1;
-  }
-  std::unique_ptr<server::RestApi> rest;
-  if (!o.http_listen.empty()) {
-    rest = std::make_unique<server::RestApi>(state, sweeps, trials, workers, maps);
-    auto http_port = rest->Start(o.http_listen);
-    if (!http_port.ok()) {
-      spdlog::error("{}", http_port.status().message());
-      server->Shutdown();
+    grpc::EnableDefaultHealthCheckService(true);
+    grpc::reflection::InitProtoReflectionServerBuilderPlugin();
+    grpc::ServerBuilder builder;
+    int port = 0;
+    builder.AddListeningPort(o.listen, creds.value(), &port);
+    // gRPC sets SO_REUSEPORT by default, and then a second vigild binds the
+    // same port and takes part of the calls: a port in use must fail.
+    builder.AddChannelArgument(GRPC_ARG_ALLOW_REUSEPORT, 0);
+    builder.SetMaxReceiveMessageSize(static_cast<int>(o.max_request_bytes));  // larger is RESOURCE_EXHAUSTED
+    std::vector<std::unique_ptr<grpc::experimental::ServerInterceptorFactoryInterface>> interceptors;
+    interceptors.push_back(server::CallCounterFactory(state.metrics()));
+    builder.experimental().SetInterceptorCreators(std::move(interceptors));
+    builder.RegisterService(&sweeps);
+    builder.RegisterService(&workers);
+    builder.RegisterService(&trials);
+    builder.RegisterService(&maps);
+    std::unique_ptr<grpc::Server> server = builder.BuildAndStart();
+    if (!server || port == 0) {
+      spdlog::error("cannot listen on {} (--listen): the port is in use, or the address is not this host's",
+                    o.listen);
       return 1;
     }
-    const std::string http_host = o.http_listen.substr(0, o.http_listen.rfind(':'));
-    spdlog::info("REST API on http://{}:{}/api/v1", http_host, http_port.value());
-    if (o.web_root.empty()) {
-      spdlog::warn("no web page to serve (no share/vigil/web, no source web/; --web-root DIR)");
-    } else {
-      spdlog::info("dashboard on {}://{}:{}/ (files from {})", o.tls_cert.empty() ? "http" : "https", http_host,
-                   http_port.value(), o.web_root);
+    std::unique_ptr<server::RestApi> rest;
+    if (!o.http_listen.empty()) {
+      rest = std::make_unique<server::RestApi>(state, sweeps, trials, workers, maps);
+      auto http_port = rest->Start(o.http_listen);
+      if (!http_port.ok()) {
+        spdlog::error("{}", http_port.status().message());
+        server->Shutdown();
+        return 1;
+      }
+      const std::string http_host = o.http_listen.substr(0, o.http_listen.rfind(':'));
+      spdlog::info("REST API on http://{}:{}/api/v1", http_host, http_port.value());
+      if (o.web_root.empty()) {
+        spdlog::warn("no web page to serve (no share/vigil/web, no source web/; --web-root DIR)");
+      } else {
+        spdlog::info("dashboard on {}://{}:{}/ (files from {})", o.tls_cert.empty() ? "http" : "https", http_host,
+                     http_port.value(), o.web_root);
+      }
+      std::printf("rest api on %s:%d\n", http_host.c_str(), http_port.value());
     }
-    std::printf("rest api on %s:%d\n", http_host.c_str(), http_port.value());
-  }
-  // The real address (an ephemeral ":0" becomes a port): tests read it.
-  const std::string host = o.listen.substr(0, o.listen.rfind(':'));
-  spdlog::info("vigild listening on {}:{} (database {}, lease {} ms, {}, {})", host, port, o.db_path, o.lease_ms,
-               o.token.empty() ? "no token" : "token required", o.tls_cert.empty() ? "plaintext" : "TLS");
-  std::printf("listening on %s:%d\n", host.c_str(), port);
-  std::fflush(stdout);
+    // The real address (an ephemeral ":0" becomes a port): tests read it.
+    const std::string host = o.listen.substr(0, o.listen.rfind(':'));
+    spdlog::info("vigild listening on {}:{} (database {}, lease {} ms, {}, {})", host, port, o.db_path, o.lease_ms,
+                 o.token.empty() ? "no token" : "token required", o.tls_cert.empty() ? "plaintext" : "TLS");
+    std::printf("listening on %s:%d\n", host.c_str(), port);
+    std::fflush(stdout);
 
-  std::thread waiter([&] {
-    int sig = 0;
-    sigwait(&signals, &sig);
-    spdlog::info("signal {}: shutting down", sig);
-    if (rest) rest->Stop();
-    server->Shutdown(std::chrono::system_clock::now() + std::chrono::seconds(5));
-  });
-  server->Wait();
-  waiter.join();
+    // The gRPC health service says what /healthz says (ServerState::Health),
+    // checked every second.
+    std::mutex health_mu;
+    std::condition_variable health_cv;
+    bool stopping = false;
+    std::thread health([&] {
+      grpc::HealthCheckServiceInterface* service = server->GetHealthCheckService();
+      std::unique_lock lock(health_mu);
+      while (!stopping) {
+        lock.unlock();
+        const bool serving = state.CheckHealth().serving;
+        if (service) service->SetServingStatus(serving);
+        lock.lock();
+        health_cv.wait_for(lock, std::chrono::seconds(1), [&] { return stopping; });
+      }
+    });
+    std::thread waiter([&] {
+      int sig = 0;
+      sigwait(&signals, &sig);
+      spdlog::info("signal {}: shutting down", sig);
+      // No new REST connections, open ones cut (a live stream would
+      // otherwise hold the pool's join for ever); requests being handled
+      // finish first.
+      if (rest) rest->Stop();
+      // No new gRPC calls; calls in flight get 5 s to finish, then are
+      // cancelled (a worker redoes whatever was not committed).
+      server->Shutdown(std::chrono::system_clock::now() + std::chrono::seconds(5));
+    });
+    server->Wait();
+    waiter.join();
+    {
+      std::lock_guard lock(health_mu);
+      stopping = true;
+    }
+    health_cv.notify_all();
+    health.join();
+    rest.reset();
+    server.reset();
+    spdlog::info("servers stopped; closing the database");
+  }
   spdlog::info("vigild stopped");
   return 0;
 }

@@ -162,6 +162,10 @@ std::vector<SpecCase> SpecCases() {
   c.push_back({"range with step 0",
                With([](Json& j) { j["grid"]["comm_range"] = {{"from", 1}, {"to", 2}, {"step", 0}}; }),
                "/grid/comm_range/step", {"> 0"}});
+  // Issue 12: 1e300 values were reported as "-9223372036854775808 values".
+  c.push_back({"range with step 1e-300",
+               With([](Json& j) { j["grid"]["comm_range"] = {{"from", 1}, {"to", 2}, {"step", 1e-300}}; }),
+               "/grid/comm_range", {"a range of 1e+300 values is too long"}});
   // Limits.
   c.push_back({"grid over the trial limit",
                With([](Json& j) {
@@ -1113,11 +1117,11 @@ TEST_F(BadInputTest, MissingOrWrongTokenIsUnauthenticatedAndSaysNothingMore) {
   EXPECT_EQ(Snapshot(server_->db()), initial_) << "the batch changed the database";
   EXPECT_EQ(Rejected("grpc") - rejected_grpc, static_cast<std::int64_t>(grpc_cases.size()));
   EXPECT_EQ(Rejected("rest") - rejected_rest, static_cast<std::int64_t>(rest_cases.size()));
-  // /healthz needs no token and says only that the server is serving.
+  // /healthz needs no token and says only whether the server is serving.
   const httplib::Headers nothing = no_headers;
   const RestReply h = Rest("GET", "/healthz", "", &nothing);
   EXPECT_EQ(h.status, 200);
-  EXPECT_EQ(Json::parse(h.body, nullptr, false), Json({{"status", "SERVING"}}));
+  EXPECT_EQ(Json::parse(h.body, nullptr, false), Json({{"status", "SERVING"}, {"database", "ok"}}));
 }
 
 }  // namespace
