@@ -396,17 +396,35 @@ Status ExperimentStore::Rep::CheckWorker(std::int64_t worker_id) {
 
 Result<std::int64_t> ExperimentStore::Rep::ReclaimExpired(std::int64_t now_ms, int max_attempts) {
   std::int64_t changed = 0;
+  // Each expired lease's worker joins the trial's expired_workers (once).
+  {
+    ASSIGN_OR_RETURN(Stmt st, Prepare("UPDATE trials SET "
+                                      "  expired_workers = COALESCE(expired_workers, ',') || worker_id || ',' "
+                                      "WHERE state = 'leased' AND lease_expires_ms < ?1 "
+                                      "  AND instr(COALESCE(expired_workers, ','), ',' || worker_id || ',') = 0"));
+    RETURN_IF_ERROR(st.Bind(now_ms).Run());
+  }
   if (max_attempts > 0) {
-    // A trial whose every lease ran out (a trial that kills its worker, say)
-    // fails for good instead of going round the workers for ever.
+    // A trial that lost its lease on max_attempts different workers (a
+    // trial that kills whatever runs it: each restart is a new worker)
+    // fails for good instead of going round the workers for ever. One
+    // worker that vanishes again and again (claims it never got, a flaky
+    // host) is not evidence against the trial; 3 × max_attempts expiries
+    // in all still end it, so nothing goes round for ever.
     std::vector<std::int64_t> sweeps;
     {
-      ASSIGN_OR_RETURN(Stmt st, Prepare("UPDATE trials SET state = 'failed', "
-                                        "  last_error = 'lease of worker ' || worker_id || ' expired (attempt ' || "
-                                        "    attempts || ' of ' || ?2 || ')', "
-                                        "  lease_expires_ms = NULL, finished_ms = ?1 "
-                                        "WHERE state = 'leased' AND lease_expires_ms < ?1 AND attempts >= ?2 "
-                                        "RETURNING sweep_id"));
+      ASSIGN_OR_RETURN(Stmt st,
+                       Prepare("UPDATE trials SET state = 'failed', "
+                               "  last_error = 'lease of worker ' || worker_id || ' expired: leases on ' || "
+                               "    (length(expired_workers) - length(replace(expired_workers, ',', '')) - 1) || "
+                               "    ' different workers (' || replace(trim(expired_workers, ','), ',', ', ') || "
+                               "    ') ran out, attempt ' || attempts || ' (the limit: ' || ?2 || "
+                               "    ' workers, or ' || (3 * ?2) || ' attempts)', "
+                               "  lease_expires_ms = NULL, finished_ms = ?1 "
+                               "WHERE state = 'leased' AND lease_expires_ms < ?1 "
+                               "  AND ((length(expired_workers) - length(replace(expired_workers, ',', '')) - 1) >= ?2 "
+                               "       OR attempts >= 3 * ?2) "
+                               "RETURNING sweep_id"));
       st.Bind(now_ms).Bind(max_attempts);
       for (;;) {
         ASSIGN_OR_RETURN(bool row, st.Step());

@@ -379,22 +379,25 @@ TEST_F(StoreTest, ClaimsOldestSweepLowestIndexFirst) {
   EXPECT_EQ(MustGet(*store, a).leased, 4);
 }
 
-TEST_F(StoreTest, TrialWhoseLeasesAllExpireFailsAfterMaxAttempts) {
+TEST_F(StoreTest, TrialWhoseLeasesExpireOnMaxAttemptsWorkersFails) {
   auto store = OpenStore();
   ASSERT_TRUE(store);
   const std::int64_t s = MustCreate(*store, 2);
-  const std::int64_t w = MustRegister(*store, "w");
-  // Trial 0 is leased and abandoned three times (a trial that kills its
-  // worker); trial 1 is run at the first try.
+  // Trial 0 is leased and abandoned by three workers in turn (a trial that
+  // kills whatever runs it: each restart registers a new worker); trial 1
+  // is run at the first try.
   std::int64_t now = 10000;
+  std::vector<std::int64_t> lost;
   for (int attempt = 1; attempt <= 3; ++attempt) {
-    Result<std::vector<Lease>> l = store->Claim(w, 1, 1000, now, 3);
+    lost.push_back(MustRegister(*store, "w" + std::to_string(attempt)));
+    Result<std::vector<Lease>> l = store->Claim(lost.back(), 1, 1000, now, 3);
     ASSERT_TRUE(l.ok()) << l.status().message();
     ASSERT_EQ(l->size(), 1u);
     EXPECT_EQ(l->front(), (Lease{s, 0, attempt}));
     now += 2000;  // the lease runs out
   }
-  // The third expiry fails it for good; the claim goes on to trial 1.
+  const std::int64_t w = MustRegister(*store, "w");
+  // The third worker's expiry fails it for good; the claim goes on to trial 1.
   Result<std::vector<Lease>> l = store->Claim(w, 5, 1000, now, 3);
   ASSERT_TRUE(l.ok()) << l.status().message();
   EXPECT_EQ(l.value(), (std::vector<Lease>{{s, 1, 1}}));
@@ -402,7 +405,9 @@ TEST_F(StoreTest, TrialWhoseLeasesAllExpireFailsAfterMaxAttempts) {
   ASSERT_TRUE(t.ok());
   EXPECT_EQ(t->state, TrialPhase::kFailed);
   EXPECT_EQ(t->attempts, 3);
-  EXPECT_TRUE(Contains(t->last_error, "expired (attempt 3 of 3)")) << t->last_error;
+  EXPECT_TRUE(Contains(t->last_error, "leases on 3 different workers (" + std::to_string(lost[0]) + ", " +
+                                          std::to_string(lost[1]) + ", " + std::to_string(lost[2]) + ") ran out"))
+      << t->last_error;
   EXPECT_EQ(store->Stats().expired_leases, 3);
   // The sweep finishes once its last trial is done: one failed, one done.
   EXPECT_EQ(MustReport(*store, w, {OutcomeFor(s, 1, 1)}, now + 10), std::vector<ReportStatus>{ReportStatus::kStored});
@@ -411,6 +416,50 @@ TEST_F(StoreTest, TrialWhoseLeasesAllExpireFailsAfterMaxAttempts) {
   EXPECT_EQ(info.done, 1);
   EXPECT_NE(info.state, SweepState::kRunning);
   EXPECT_NE(info.state, SweepState::kQueued);
+}
+
+// Issue 12, case 11: three claims of one worker that vanished (a claim whose
+// caller gave up, a flaky host) are not evidence against the trial. It goes
+// back to the queue each time, another worker runs it, and only 3 × the
+// limit of expiries in all would end it.
+TEST_F(StoreTest, OneWorkerLosingATrialAgainAndAgainDoesNotFailIt) {
+  auto store = OpenStore();
+  ASSERT_TRUE(store);
+  const std::int64_t s = MustCreate(*store, 1);
+  const std::int64_t flaky = MustRegister(*store, "flaky");
+  std::int64_t now = 10000;
+  for (int attempt = 1; attempt <= 5; ++attempt) {
+    Result<std::vector<Lease>> l = store->Claim(flaky, 1, 1000, now, 3);
+    ASSERT_TRUE(l.ok()) << l.status().message();
+    ASSERT_EQ(l.value(), (std::vector<Lease>{{s, 0, attempt}})) << "attempt " << attempt;
+    now += 2000;
+  }
+  const std::int64_t good = MustRegister(*store, "good");
+  std::vector<Lease> l = MustClaim(*store, good, 1, 1000, now);
+  ASSERT_EQ(l, (std::vector<Lease>{{s, 0, 6}}));
+  Result<TrialState> t = store->GetTrial(s, 0);
+  ASSERT_TRUE(t.ok());
+  EXPECT_EQ(t->state, TrialPhase::kLeased);
+  EXPECT_EQ(MustReport(*store, good, {OutcomeFor(s, 0, 6)}, now + 10), std::vector<ReportStatus>{ReportStatus::kStored});
+  EXPECT_EQ(MustGet(*store, s).done, 1);
+
+  // Bounded all the same: a second trial lost 9 times by the one worker fails.
+  const std::int64_t s2 = MustCreate(*store, 1);
+  for (int attempt = 1; attempt <= 9; ++attempt) {
+    now += 2000;
+    Result<std::vector<Lease>> l2 = store->Claim(flaky, 1, 1000, now, 3);
+    ASSERT_TRUE(l2.ok()) << l2.status().message();
+    ASSERT_EQ(l2.value(), (std::vector<Lease>{{s2, 0, attempt}})) << "attempt " << attempt;
+  }
+  now += 2000;
+  Result<std::vector<Lease>> none = store->Claim(flaky, 1, 1000, now, 3);
+  ASSERT_TRUE(none.ok()) << none.status().message();
+  EXPECT_TRUE(none->empty());
+  t = store->GetTrial(s2, 0);
+  ASSERT_TRUE(t.ok());
+  EXPECT_EQ(t->state, TrialPhase::kFailed);
+  EXPECT_TRUE(Contains(t->last_error, "leases on 1 different workers (" + std::to_string(flaky) + ") ran out, attempt 9"))
+      << t->last_error;
 }
 
 TEST_F(StoreTest, WithoutALimitExpiredLeasesAreRequeuedForEver) {
@@ -1095,7 +1144,7 @@ TEST_F(StoreTest, UpgradesAVersionOneDatabaseKeepingItsRows) {
   }
   auto store = OpenStore();
   ASSERT_TRUE(store);
-  EXPECT_EQ(store->Settings()->schema_version, 2);
+  EXPECT_EQ(store->Settings()->schema_version, ExperimentStore::LatestSchemaVersion());
   Result<TrialState> t = store->GetTrial(1, 0);
   ASSERT_TRUE(t.ok()) << t.status().message();
   ASSERT_TRUE(t->row.has_value());

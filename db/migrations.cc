@@ -118,9 +118,19 @@ ALTER TABLE workers ADD COLUMN last_error_ms   INTEGER;
 ALTER TABLE workers ADD COLUMN paused_until_ms INTEGER NOT NULL DEFAULT 0;
 )sql";
 
+// Version 3 (issue 12): a worker that vanishes is not evidence against the
+// trial it held.
+//  - trials.expired_workers: the workers whose lease on the trial ran out,
+//    as ",3,7,"; a trial fails for its expiries only once --max-attempts
+//    different workers lost it (or after 3 × --max-attempts expiries).
+constexpr const char* kV3 = R"sql(
+ALTER TABLE trials ADD COLUMN expired_workers TEXT;
+)sql";
+
 const std::vector<Migration> kMigrations = {
     {1, kV1},
     {2, kV2},
+    {3, kV3},
 };
 
 // Runs `sql` (possibly several statements); on failure the Status.
