@@ -12,6 +12,9 @@
 
 namespace vigil {
 
+const char* UnitName(AnalysisUnit u) { return u == AnalysisUnit::kConfiguration ? "configuration" : "trial"; }
+const char* AggregateName(Aggregate a) { return a == Aggregate::kMean ? "mean" : "median"; }
+
 const char* DistributionName(Distribution d) {
   switch (d) {
     case Distribution::kAllPatrol:
@@ -72,6 +75,7 @@ struct Stratum {
   Distribution distribution;
   bool pm;
   std::vector<double> idle, ttf;  // normalised, trial order
+  int trials = 0;                  // trials behind the values
   std::vector<double> idle_sorted, ttf_sorted;
   std::vector<std::uint32_t> idle_rank, ttf_rank;
 };
@@ -143,11 +147,60 @@ void MarkFront(const std::vector<int>& members, const std::vector<double>& mx, c
 
 }  // namespace
 
-AnalysisReport Analyze(std::span<const TrialRow> rows, const AnalysisOptions& options) {
+std::vector<TrialRow> AggregateConfigurations(std::span<const TrialRow> rows, Aggregate aggregate) {
+  // Keyed by every parameter but the repeat (and the seed, which follows
+  // from the repeat); ranges compare numerically so 1.5 sorts before 10.
+  using Key = std::tuple<std::string, int, int, std::string, double, std::string, bool, std::string>;
+  struct Values {
+    std::vector<double> idle, ttf;
+    int found = 0;
+    const TrialRow* first = nullptr;
+  };
+  std::map<Key, Values> configs;
+  for (const TrialRow& r : rows) {
+    Values& v = configs[{r.map, r.n, r.k, r.algorithm, RangeKey(r.comm_range), r.comm_range, r.pm, r.source}];
+    if (!v.first) v.first = &r;
+    v.idle.push_back(r.idleness);
+    v.ttf.push_back(r.ttf);
+    v.found += r.found;
+  }
+  auto value = [aggregate](std::vector<double>& x) {
+    if (aggregate == Aggregate::kMedian) return MedianInPlace(x);
+    // Summed in sorted order so the mean does not depend on the order the
+    // repeats arrived in (a running sweep's results come in any order).
+    std::sort(x.begin(), x.end());
+    return std::accumulate(x.begin(), x.end(), 0.0) / static_cast<double>(x.size());
+  };
+  std::vector<TrialRow> out;
+  out.reserve(configs.size());
+  for (auto& [_, v] : configs) {
+    TrialRow c = *v.first;
+    const int repeats = static_cast<int>(v.idle.size());
+    c.repeat = repeats;
+    c.seed = 0;
+    c.idleness = value(v.idle);
+    c.ttf = value(v.ttf);
+    c.found = 2 * v.found > repeats;
+    out.push_back(std::move(c));
+  }
+  return out;
+}
+
+AnalysisReport Analyze(std::span<const TrialRow> input, const AnalysisOptions& options) {
   AnalysisReport rep;
-  rep.trials = static_cast<int>(rows.size());
+  rep.trials = static_cast<int>(input.size());
   rep.bootstrap = options.bootstrap;
   rep.seed = options.seed;
+  rep.unit = options.unit;
+  rep.aggregate = options.aggregate;
+  // Under the configuration unit every step below runs on one row per
+  // configuration; `weight` is how many trials a row stands for.
+  std::vector<TrialRow> aggregated;
+  const bool by_config = options.unit == AnalysisUnit::kConfiguration;
+  if (by_config) aggregated = AggregateConfigurations(input, options.aggregate);
+  const std::span<const TrialRow> rows = by_config ? std::span<const TrialRow>(aggregated) : input;
+  auto weight = [by_config](const TrialRow& r) { return by_config ? r.repeat : 1; };
+  rep.units = static_cast<int>(rows.size());
 
   // Step 1: min-max per (map, N).
   std::map<std::pair<std::string, int>, GroupRange> ranges;
@@ -155,9 +208,10 @@ AnalysisReport Analyze(std::span<const TrialRow> rows, const AnalysisOptions& op
     auto [it, fresh] = ranges.try_emplace({r.map, r.n});
     GroupRange& g = it->second;
     if (fresh) {
-      g = {r.map, r.n, 0, r.idleness, r.idleness, r.ttf, r.ttf};
+      g = {r.map, r.n, 0, 0, r.idleness, r.idleness, r.ttf, r.ttf};
     }
-    ++g.trials;
+    g.trials += weight(r);
+    ++g.units;
     g.idleness_min = std::min(g.idleness_min, r.idleness);
     g.idleness_max = std::max(g.idleness_max, r.idleness);
     g.ttf_min = std::min(g.ttf_min, r.ttf);
@@ -173,6 +227,13 @@ AnalysisReport Analyze(std::span<const TrialRow> rows, const AnalysisOptions& op
   };
   std::map<CellKey, Stratum, decltype(cell_order)> by_key(cell_order);
   std::map<std::tuple<bool, std::string, int, std::string>, SuccessRate> success;
+  // Step 6 per communication range: the normalised values of every
+  // (PM, algorithm, range, distribution): keyed by !pm so PM true comes
+  // first, as everywhere in the report, and ranges in numeric order.
+  struct Values {
+    std::vector<double> idle, ttf;
+  };
+  std::map<std::tuple<bool, std::string, double, std::string, int>, Values> by_range;
   for (const TrialRow& r : rows) {
     const GroupRange& g = ranges.at({r.map, r.n});
     const Distribution d = DistributionOf(r.k, r.n);
@@ -182,12 +243,17 @@ AnalysisReport Analyze(std::span<const TrialRow> rows, const AnalysisOptions& op
     c.pm = r.pm;
     c.idle.push_back(MinMaxNormalise(r.idleness, g.idleness_min, g.idleness_max));
     c.ttf.push_back(MinMaxNormalise(r.ttf, g.ttf_min, g.ttf_max));
+    c.trials += weight(r);
+    Values& v = by_range[{!r.pm, r.algorithm, RangeKey(r.comm_range), r.comm_range, static_cast<int>(d)}];
+    v.idle.push_back(c.idle.back());
+    v.ttf.push_back(c.ttf.back());
     SuccessRate& s = success[{r.pm, r.algorithm, static_cast<int>(d), r.comm_range}];
     s.algorithm = r.algorithm;
     s.distribution = d;
     s.pm = r.pm;
     s.comm_range = r.comm_range;
-    ++s.trials;
+    s.trials += weight(r);
+    ++s.units;
     s.found += r.found;
   }
   std::vector<Stratum> cells;
@@ -210,7 +276,8 @@ AnalysisReport Analyze(std::span<const TrialRow> rows, const AnalysisOptions& op
     p.algorithm = cells[i].algorithm;
     p.distribution = cells[i].distribution;
     p.pm = cells[i].pm;
-    p.trials = static_cast<int>(cells[i].idle.size());
+    p.trials = cells[i].trials;
+    p.units = static_cast<int>(cells[i].idle.size());
     p.median_idleness = mx[i];
     p.median_ttf = my[i];
     p.on_front = front[i];
@@ -300,6 +367,33 @@ AnalysisReport Analyze(std::span<const TrialRow> rows, const AnalysisOptions& op
     }
   }
 
+  // Step 6 within each communication range as well: the paper's own U
+  // values fit these groups (docs/STATISTICS.md, "The paper's unit").
+  for (auto a = by_range.begin(); a != by_range.end(); ++a) {
+    for (auto b = std::next(a); b != by_range.end(); ++b) {
+      const auto& [not_pm, alg, range_key, range, d1] = a->first;
+      if (std::get<0>(b->first) != not_pm || std::get<1>(b->first) != alg || std::get<2>(b->first) != range_key ||
+          std::get<3>(b->first) != range) {
+        break;
+      }
+      for (const char* metric : {"idleness", "ttf"}) {
+        const bool idle = metric[0] == 'i';
+        RankTest t;
+        t.metric = metric;
+        t.algorithm = alg;
+        t.pm = !not_pm;
+        t.comm_range = range;
+        t.group1 = static_cast<Distribution>(d1);
+        t.group2 = static_cast<Distribution>(std::get<4>(b->first));
+        std::vector<double> x = idle ? a->second.idle : a->second.ttf, y = idle ? b->second.idle : b->second.ttf;
+        t.result = MannWhitneyU(x, y);
+        t.median1 = MedianInPlace(x);
+        t.median2 = MedianInPlace(y);
+        rep.range_rank_tests.push_back(t);
+      }
+    }
+  }
+
   // Step 7.
   std::vector<SuccessRate> rates;
   for (auto& [_, s] : success) rates.push_back(s);
@@ -320,7 +414,7 @@ AnalysisReport Analyze(std::span<const TrialRow> rows, const AnalysisOptions& op
       t.comm_range = a.comm_range;
       t.group1 = a.distribution;
       t.group2 = b.distribution;
-      t.result = FisherExact(a.found, a.trials - a.found, b.found, b.trials - b.found);
+      t.result = FisherExact(a.found, a.units - a.found, b.found, b.units - b.found);
       rep.success_tests.push_back(t);
     }
   }
@@ -332,7 +426,7 @@ std::vector<ConfigurationPoint> ConfigurationPoints(std::span<const TrialRow> ro
   for (const TrialRow& r : rows) {
     auto [it, fresh] = ranges.try_emplace({r.map, r.n});
     GroupRange& g = it->second;
-    if (fresh) g = {r.map, r.n, 0, r.idleness, r.idleness, r.ttf, r.ttf};
+    if (fresh) g = {r.map, r.n, 0, 0, r.idleness, r.idleness, r.ttf, r.ttf};
     g.idleness_min = std::min(g.idleness_min, r.idleness);
     g.idleness_max = std::max(g.idleness_max, r.idleness);
     g.ttf_min = std::min(g.ttf_min, r.ttf);

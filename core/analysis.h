@@ -35,16 +35,40 @@ const char* DistributionName(Distribution d);  // "All Patrol", ..., "50/50", ..
 // For odd N no k is exactly N/2, so there is no 50/50.
 Distribution DistributionOf(int k, int n);
 
+// The unit of analysis: what one value in steps 1-7 is. kTrial (the
+// default) analyses every trial; kConfiguration first collapses each
+// configuration (every parameter but the repeat) into one value per metric,
+// the median or mean of its repeats, and then runs every step on those
+// values: min-max over the configurations of a (map, N), medians over the
+// configurations of a cell, a bootstrap that resamples configurations, and
+// Mann-Whitney and Fisher counting configurations. docs/STATISTICS.md says
+// which unit the paper's own numbers fit.
+enum class AnalysisUnit { kTrial = 0, kConfiguration };
+enum class Aggregate { kMedian = 0, kMean };
+const char* UnitName(AnalysisUnit u);       // "trial", "configuration"
+const char* AggregateName(Aggregate a);     // "median", "mean"
+
 struct AnalysisOptions {
   int bootstrap = 10000;   // resamples; 0 skips step 5
   std::uint64_t seed = 1;  // the bootstrap's seed
   int threads = 0;         // 0: the machine's cores
+  AnalysisUnit unit = AnalysisUnit::kTrial;
+  Aggregate aggregate = Aggregate::kMedian;  // over repeats; kConfiguration only
 };
 
-struct GroupRange {  // step 1
+// The configuration unit's input: one row per configuration (sorted by map,
+// n, k, algorithm, comm_range, pm, source), its idleness and TTF the median
+// or mean of its repeats' raw values, `found` true when more than half of
+// its repeats found the source (for an odd number of repeats the median of
+// the 0/1 values; the mean is a rate and Fisher needs a yes or no),
+// `repeat` the number of repeats it stands for and `seed` 0.
+std::vector<TrialRow> AggregateConfigurations(std::span<const TrialRow> rows, Aggregate aggregate);
+
+struct GroupRange {  // step 1, over the group's units
   std::string map;
   int n = 0;
-  int trials = 0;
+  int trials = 0;  // trials in the group
+  int units = 0;   // values in the group: trials, or configurations
   double idleness_min = 0, idleness_max = 0, ttf_min = 0, ttf_max = 0;
 };
 
@@ -52,7 +76,8 @@ struct ParetoPoint {  // steps 3-5, one (algorithm, distribution, PM) cell
   std::string algorithm;
   Distribution distribution;
   bool pm = false;
-  int trials = 0;
+  int trials = 0;  // trials behind the cell
+  int units = 0;   // values in the cell: trials, or configurations
   double median_idleness = 0, median_ttf = 0;  // normalised
   bool on_front = false, knee = false;          // among all algorithms of this PM
   bool on_algorithm_front = false, algorithm_knee = false;  // among this algorithm's points
@@ -64,6 +89,7 @@ struct RankTest {  // step 6
   std::string metric;  // "idleness" or "ttf" (normalised)
   std::string algorithm;
   bool pm = false;
+  std::string comm_range;  // range_rank_tests only; "" when pooled over ranges
   Distribution group1, group2;
   double median1 = 0, median2 = 0;
   MannWhitneyResult result;
@@ -74,8 +100,9 @@ struct SuccessRate {  // step 7
   Distribution distribution;
   bool pm = false;
   std::string comm_range;
-  int trials = 0, found = 0;
-  double rate() const { return trials ? static_cast<double>(found) / trials : 0; }
+  int trials = 0;           // trials behind the cell
+  int units = 0, found = 0;  // units (trials or configurations), and those that found the source
+  double rate() const { return units ? static_cast<double>(found) / units : 0; }
 };
 
 struct SuccessTest {  // step 7: group 1 = (found, not found) of group1
@@ -88,11 +115,17 @@ struct SuccessTest {  // step 7: group 1 = (found, not found) of group1
 
 struct AnalysisReport {
   int trials = 0;
+  AnalysisUnit unit = AnalysisUnit::kTrial;
+  Aggregate aggregate = Aggregate::kMedian;
+  int units = 0;  // values analysed: == trials, or the number of configurations
   int bootstrap = 0;
   std::uint64_t seed = 0;
   std::vector<GroupRange> groups;
   std::vector<ParetoPoint> points;  // sorted: pm (true first), algorithm, distribution
   std::vector<RankTest> rank_tests;
+  // The same tests within each (PM, algorithm, communication range), sorted
+  // by PM (true first), algorithm, range (numeric, global last), group 1.
+  std::vector<RankTest> range_rank_tests;
   std::vector<SuccessRate> success;
   std::vector<SuccessTest> success_tests;
 };

@@ -38,13 +38,26 @@ nlohmann::json Num(double v) { return std::isfinite(v) ? nlohmann::json(v) : nlo
 std::string ReportTable(const AnalysisReport& r) {
   std::string out;
   char line[512];
+  const bool by_config = r.unit == AnalysisUnit::kConfiguration;
   std::snprintf(line, sizeof line, "vigil analysis: %d trials in %zu (map, N) groups; bootstrap %d resamples (seed %llu)\n",
                 r.trials, r.groups.size(), r.bootstrap, static_cast<unsigned long long>(r.seed));
   out += line;
+  if (by_config) {
+    std::snprintf(line, sizeof line,
+                  "unit: configuration — %d configurations, each the %s of its repeats; every count below "
+                  "counts configurations\n",
+                  r.units, AggregateName(r.aggregate));
+    out += line;
+  }
   for (const GroupRange& g : r.groups) {
     std::snprintf(line, sizeof line, "  %-12s N=%-3d %6d trials  idleness %.2f..%.2f  ttf %.0f..%.0f\n",
                   g.map.c_str(), g.n, g.trials, g.idleness_min, g.idleness_max, g.ttf_min, g.ttf_max);
     out += line;
+    if (by_config) {
+      out.pop_back();
+      std::snprintf(line, sizeof line, "  (%d configurations)\n", g.units);
+      out += line;
+    }
   }
   for (bool pm : {true, false}) {
     bool any = false;
@@ -52,13 +65,14 @@ std::string ReportTable(const AnalysisReport& r) {
     if (!any) continue;
     out += "\nPM = " + std::string(PmName(pm)) +
            ": medians of normalised idleness and TTF (0 best), Pareto front over all algorithms\n";
-    std::snprintf(line, sizeof line, "  %-8s %-12s %7s %8s %8s %6s %5s %9s %8s\n", "algo", "distribution", "trials",
+    std::snprintf(line, sizeof line, "  %-8s %-12s %7s %8s %8s %6s %5s %9s %8s\n", "algo", "distribution",
+                  by_config ? "configs" : "trials",
                   "idleness", "ttf", "front", "knee", "P(front)", "P(knee)");
     out += line;
     for (const ParetoPoint& p : r.points) {
       if (p.pm != pm) continue;
       std::snprintf(line, sizeof line, "  %-8s %-12s %7d %8.3f %8.3f %6s %5s %9s %8s\n", p.algorithm.c_str(),
-                    DistributionName(p.distribution), p.trials, p.median_idleness, p.median_ttf,
+                    DistributionName(p.distribution), p.units, p.median_idleness, p.median_ttf,
                     p.on_front ? "yes" : "", p.knee ? "KNEE" : "", Pct(p.front_rate).c_str(),
                     Pct(p.knee_rate).c_str());
       out += line;
@@ -141,15 +155,18 @@ std::string ReportTable(const AnalysisReport& r) {
 std::string ReportJson(const AnalysisReport& r) {
   nlohmann::json j;
   j["trials"] = r.trials;
+  j["unit"] = UnitName(r.unit);
+  j["units"] = r.units;  // values analysed: trials, or configurations
+  if (r.unit == AnalysisUnit::kConfiguration) j["aggregate"] = AggregateName(r.aggregate);
   j["bootstrap"] = {{"resamples", r.bootstrap}, {"seed", r.seed}};
   for (const GroupRange& g : r.groups) {
-    j["groups"].push_back({{"map", g.map}, {"n", g.n}, {"trials", g.trials},
+    j["groups"].push_back({{"map", g.map}, {"n", g.n}, {"trials", g.trials}, {"units", g.units},
                            {"idleness_min", g.idleness_min}, {"idleness_max", g.idleness_max},
                            {"ttf_min", g.ttf_min}, {"ttf_max", g.ttf_max}});
   }
   for (const ParetoPoint& p : r.points) {
     j["points"].push_back({{"pm", p.pm}, {"algorithm", p.algorithm}, {"distribution", DistributionName(p.distribution)},
-                           {"trials", p.trials}, {"median_idleness", p.median_idleness}, {"median_ttf", p.median_ttf},
+                           {"trials", p.trials}, {"units", p.units}, {"median_idleness", p.median_idleness}, {"median_ttf", p.median_ttf},
                            {"pareto", p.on_front}, {"knee", p.knee}, {"pareto_rate", p.front_rate},
                            {"knee_rate", p.knee_rate}, {"algorithm_pareto", p.on_algorithm_front},
                            {"algorithm_knee", p.algorithm_knee}, {"algorithm_pareto_rate", p.algorithm_front_rate},
@@ -162,9 +179,16 @@ std::string ReportJson(const AnalysisReport& r) {
                                  {"p", t.result.p}, {"exact", t.result.exact}, {"rank_biserial", t.result.rank_biserial},
                                  {"median1", t.median1}, {"median2", t.median2}});
   }
+  for (const RankTest& t : r.range_rank_tests) {
+    j["mann_whitney_by_range"].push_back(
+        {{"pm", t.pm}, {"algorithm", t.algorithm}, {"comm_range", t.comm_range}, {"metric", t.metric},
+         {"group1", DistributionName(t.group1)}, {"group2", DistributionName(t.group2)}, {"n1", t.result.n1},
+         {"n2", t.result.n2}, {"u", t.result.u1}, {"z", t.result.z}, {"p", t.result.p}, {"exact", t.result.exact},
+         {"rank_biserial", t.result.rank_biserial}, {"median1", t.median1}, {"median2", t.median2}});
+  }
   for (const SuccessRate& s : r.success) {
     j["success"].push_back({{"pm", s.pm}, {"algorithm", s.algorithm}, {"distribution", DistributionName(s.distribution)},
-                            {"comm_range", s.comm_range}, {"trials", s.trials}, {"found", s.found}, {"rate", s.rate()}});
+                            {"comm_range", s.comm_range}, {"trials", s.trials}, {"units", s.units}, {"found", s.found}, {"rate", s.rate()}});
   }
   for (const SuccessTest& t : r.success_tests) {
     const FisherResult& f = t.result;
@@ -173,7 +197,7 @@ std::string ReportJson(const AnalysisReport& r) {
                            {"n1", f.a + f.b}, {"n2", f.c + f.d}, {"found1", f.a}, {"found2", f.c},
                            {"odds_ratio", Num(f.odds_ratio)}, {"p", f.p}});
   }
-  for (const char* key : {"groups", "points", "mann_whitney", "success", "fisher"}) {
+  for (const char* key : {"groups", "points", "mann_whitney", "mann_whitney_by_range", "success", "fisher"}) {
     if (!j.contains(key)) j[key] = nlohmann::json::array();
   }
   return j.dump(2) + "\n";
@@ -184,7 +208,9 @@ std::string ReportCsv(const AnalysisReport& r) {
   std::string out =
       "section,pm,algorithm,distribution,comm_range,metric,group1,group2,n1,n2,statistic,p,effect_size,"
       "median_idleness,median_ttf,pareto,knee,pareto_rate,knee_rate,algorithm_pareto,algorithm_knee,"
-      "algorithm_pareto_rate,algorithm_knee_rate,trials,found,rate\n";
+      "algorithm_pareto_rate,algorithm_knee_rate,trials,found,rate,unit,units\n";
+  // unit: what n1, n2, found and units count (trials or configurations).
+  const std::string unit = UnitName(r.unit);
   auto num = [](double v) { return std::isfinite(v) ? F("%.10g", v) : std::string(std::isnan(v) ? "nan" : "inf"); };
   auto b = [](bool v) { return std::string(v ? "true" : "false"); };
   for (const ParetoPoint& p : r.points) {
@@ -192,22 +218,29 @@ std::string ReportCsv(const AnalysisReport& r) {
            num(p.median_idleness) + "," + num(p.median_ttf) + "," + b(p.on_front) + "," + b(p.knee) + "," +
            num(p.front_rate) + "," + num(p.knee_rate) + "," + b(p.on_algorithm_front) + "," + b(p.algorithm_knee) +
            "," + num(p.algorithm_front_rate) + "," + num(p.algorithm_knee_rate) + "," + std::to_string(p.trials) +
-           ",,\n";
+           ",,," + unit + "," + std::to_string(p.units) + "\n";
   }
   for (const RankTest& t : r.rank_tests) {
     out += "mann_whitney," + b(t.pm) + "," + t.algorithm + ",,," + t.metric + "," + DistributionName(t.group1) + "," +
            DistributionName(t.group2) + "," + std::to_string(t.result.n1) + "," + std::to_string(t.result.n2) + "," +
-           num(t.result.u1) + "," + num(t.result.p) + "," + num(t.result.rank_biserial) + ",,,,,,,,,,,,,\n";
+           num(t.result.u1) + "," + num(t.result.p) + "," + num(t.result.rank_biserial) + ",,,,,,,,,,,,,," + unit + ",\n";
+  }
+  for (const RankTest& t : r.range_rank_tests) {
+    out += "mann_whitney_by_range," + b(t.pm) + "," + t.algorithm + ",," + t.comm_range + "," + t.metric + "," +
+           DistributionName(t.group1) + "," + DistributionName(t.group2) + "," + std::to_string(t.result.n1) + "," +
+           std::to_string(t.result.n2) + "," + num(t.result.u1) + "," + num(t.result.p) + "," +
+           num(t.result.rank_biserial) + ",,,,,,,,,,,,,," + unit + ",\n";
   }
   for (const SuccessRate& s : r.success) {
     out += "success," + b(s.pm) + "," + s.algorithm + "," + DistributionName(s.distribution) + "," + s.comm_range +
-           ",,,,,,,,,,,,,,,,,,," + std::to_string(s.trials) + "," + std::to_string(s.found) + "," + num(s.rate()) + "\n";
+           ",,,,,,,,,,,,,,,,,,," + std::to_string(s.trials) + "," + std::to_string(s.found) + "," + num(s.rate()) + "," + unit + "," +
+           std::to_string(s.units) + "\n";
   }
   for (const SuccessTest& t : r.success_tests) {
     const FisherResult& f = t.result;
     out += "fisher," + b(t.pm) + "," + t.algorithm + ",," + t.comm_range + ",found," + DistributionName(t.group1) +
            "," + DistributionName(t.group2) + "," + std::to_string(f.a + f.b) + "," + std::to_string(f.c + f.d) + "," +
-           num(f.odds_ratio) + "," + num(f.p) + "," + num(f.odds_ratio) + ",,,,,,,,,,,,,\n";
+           num(f.odds_ratio) + "," + num(f.p) + "," + num(f.odds_ratio) + ",,,,,,,,,,,,,," + unit + ",\n";
   }
   return out;
 }

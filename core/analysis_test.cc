@@ -585,6 +585,44 @@ TEST(AnalysisTest, RankTestsBetweenDistributionsWithinPmAndAlgorithm) {
   EXPECT_EQ(q->result.n2, 1);
 }
 
+TEST(AnalysisTest, RankTestsWithinEachCommunicationRange) {
+  const AnalysisReport r = HandReport();
+  // Pairs within (PM, algorithm, range): pso PM true has 3 distributions at
+  // 2.5 m and 3 at global (3 + 3 pairs), ecoli PM true 2 at 2.5 m (1), pso PM
+  // false 2 at 2.5 m (1): 8 pairs x 2 metrics.
+  ASSERT_EQ(r.range_rank_tests.size(), 16u);
+  auto find = [&](bool pm, const std::string& range, const std::string& metric, D g1, D g2) -> const RankTest* {
+    for (const RankTest& t : r.range_rank_tests) {
+      if (t.pm == pm && t.algorithm == "pso" && t.comm_range == range && t.metric == metric && t.group1 == g1 &&
+          t.group2 == g2) {
+        return &t;
+      }
+    }
+    return nullptr;
+  };
+  // 2.5 m: All Patrol idleness {0 (r1), 0.1 (r2)} vs Patrol Skew {0.25 (r4),
+  // 0.25 (r5), 0 (r7)}: 0 = 0 counts 1/2, 0.1 > 0 counts 1: U1 = 1.5.
+  const RankTest* a = find(true, "2.5", "idleness", D::kAllPatrol, D::kPatrolSkew);
+  ASSERT_NE(a, nullptr);
+  EXPECT_EQ(a->result.n1, 2);
+  EXPECT_EQ(a->result.n2, 3);
+  EXPECT_DOUBLE_EQ(a->result.u1, 1.5);
+  EXPECT_DOUBLE_EQ(a->median1, 0.05);
+  EXPECT_DOUBLE_EQ(a->median2, 0.25);
+  // Global: one trial each, All Patrol r3 (0.2, 0.7) vs Patrol Skew r6
+  // (0.5, 0.25): TTF first larger, U1 = 1 = n1 n2.
+  const RankTest* g = find(true, "global", "ttf", D::kAllPatrol, D::kPatrolSkew);
+  ASSERT_NE(g, nullptr);
+  EXPECT_EQ(g->result.n1, 1);
+  EXPECT_EQ(g->result.u1, 1);
+  // Sorted: PM true first, ranges numerically with global after 2.5.
+  EXPECT_TRUE(r.range_rank_tests.front().pm);
+  EXPECT_FALSE(r.range_rank_tests.back().pm);
+  EXPECT_LT(a - r.range_rank_tests.data(), g - r.range_rank_tests.data());
+  // The pooled tests carry no range.
+  for (const RankTest& t : r.rank_tests) EXPECT_EQ(t.comm_range, "");
+}
+
 // --- success rates and Fisher's test -------------------------------------------
 
 const SuccessRate* FindRate(const AnalysisReport& r, bool pm, const std::string& alg, D d, const std::string& range) {
@@ -738,14 +776,18 @@ TEST(AnalysisReportTest, CsvRowsHaveTheHeaderFieldCount) {
   ASSERT_FALSE(lines.empty());
   auto fields = [](const std::string& l) { return std::count(l.begin(), l.end(), ',') + 1; };
   const auto width = fields(lines[0]);
-  // 7 points, 10 rank tests, 10 success rates, 8 Fisher tests.
-  EXPECT_EQ(lines.size(), 1u + 7 + 10 + 10 + 8);
+  // 7 points, 10 rank tests, 16 per range, 10 success rates, 8 Fisher tests.
+  EXPECT_EQ(lines.size(), 1u + 7 + 10 + 16 + 10 + 8);
   std::map<std::string, int> sections;
   for (std::size_t i = 1; i < lines.size(); ++i) {
     EXPECT_EQ(fields(lines[i]), width) << "line " << i + 1 << ": " << lines[i];
     ++sections[lines[i].substr(0, lines[i].find(','))];
   }
-  EXPECT_EQ(sections, (std::map<std::string, int>{{"pareto", 7}, {"mann_whitney", 10}, {"success", 10}, {"fisher", 8}}));
+  EXPECT_EQ(sections, (std::map<std::string, int>{{"pareto", 7},
+                                                  {"mann_whitney", 10},
+                                                  {"mann_whitney_by_range", 16},
+                                                  {"success", 10},
+                                                  {"fisher", 8}}));
 }
 
 TEST(ConfigurationPointsTest, MediansOfRepeatsNormalisedWithinTheGroup) {
@@ -783,6 +825,272 @@ TEST(ConfigurationPointsTest, CommRangesOrderNumericallyWithGlobalLast) {
   EXPECT_EQ(c[0].comm_range, "1.5");
   EXPECT_EQ(c[1].comm_range, "8");
   EXPECT_EQ(c[2].comm_range, "global");
+}
+
+// --- the configuration unit ------------------------------------------------------
+
+// One (map, N) = (a, 6), pso, PM true, 2.5 m, source open; three repeats of
+// four configurations, plus a fifth trial of k = 0 at another source:
+//   C0 k0 open   idleness {10, 30, 11}  TTF {500, 500, 400}  found 0 of 3
+//   C1 k1        idleness {12, 14, 40}  TTF {100, 300, 200}  found 2 of 3
+//   C2 k2        idleness {13, 13, 16}  TTF {100, 100, 400}  found 3 of 3
+//   C6 k6        idleness {20, 20, 20}  TTF {0, 60, 30}      found 1 of 3
+//   C0' k0 west  idleness {11}          TTF {450}            found 0 of 1
+// Medians: C0 (11, 500), C1 (14, 200), C2 (13, 100), C6 (20, 30), C0' (11, 450).
+// Means:   C0 (17, 466.67), C1 (22, 200), C2 (14, 200), C6 (20, 30), C0' (11, 450).
+std::vector<TrialRow> RepeatRows() {
+  std::vector<TrialRow> rows;
+  auto add = [&rows](int k, const std::string& source, std::vector<double> idle, std::vector<double> ttf,
+                     std::vector<bool> found) {
+    for (std::size_t i = 0; i < idle.size(); ++i) {
+      TrialRow r = Row("a", 6, k, "pso", true, idle[i], ttf[i], found[i], "2.5");
+      r.source = source;
+      r.repeat = static_cast<int>(i);
+      r.seed = 100 + i;
+      rows.push_back(r);
+    }
+  };
+  // Interleaved on purpose: aggregation must not depend on the row order.
+  add(6, "open", {20, 20, 20}, {0, 60, 30}, {true, false, false});
+  add(1, "open", {12, 14, 40}, {100, 300, 200}, {true, true, false});
+  add(0, "west", {11}, {450}, {false});
+  add(0, "open", {10, 30, 11}, {500, 500, 400}, {false, false, false});
+  add(2, "open", {13, 13, 16}, {100, 100, 400}, {true, true, true});
+  return rows;
+}
+
+TEST(ConfigurationUnitTest, AggregateConfigurationsByHand) {
+  const std::vector<TrialRow> rows = RepeatRows();
+  const std::vector<TrialRow> med = AggregateConfigurations(rows, Aggregate::kMedian);
+  ASSERT_EQ(med.size(), 5u);
+  // Sorted by (map, n, k, algorithm, range, pm, source).
+  const struct {
+    int k;
+    const char* source;
+    int repeats;
+    double idle_median, ttf_median, idle_mean, ttf_mean;
+    bool found;
+  } want[] = {
+      {0, "open", 3, 11, 500, 17, 1400.0 / 3, false}, {0, "west", 1, 11, 450, 11, 450, false},
+      {1, "open", 3, 14, 200, 22, 200, true},          {2, "open", 3, 13, 100, 14, 200, true},
+      {6, "open", 3, 20, 30, 20, 30, false},
+  };
+  const std::vector<TrialRow> mean = AggregateConfigurations(rows, Aggregate::kMean);
+  ASSERT_EQ(mean.size(), 5u);
+  for (std::size_t i = 0; i < 5; ++i) {
+    SCOPED_TRACE(i);
+    EXPECT_EQ(med[i].k, want[i].k);
+    EXPECT_EQ(med[i].source, want[i].source);
+    EXPECT_EQ(med[i].repeat, want[i].repeats);  // how many trials it stands for
+    EXPECT_EQ(med[i].seed, 0u);
+    EXPECT_DOUBLE_EQ(med[i].idleness, want[i].idle_median);
+    EXPECT_DOUBLE_EQ(med[i].ttf, want[i].ttf_median);
+    EXPECT_DOUBLE_EQ(mean[i].idleness, want[i].idle_mean);
+    EXPECT_DOUBLE_EQ(mean[i].ttf, want[i].ttf_mean);
+    // Found by a majority of repeats, whichever the aggregate.
+    EXPECT_EQ(med[i].found, want[i].found);
+    EXPECT_EQ(mean[i].found, want[i].found);
+  }
+  // Exactly half is not a majority.
+  std::vector<TrialRow> half = {Row("a", 6, 1, "pso", true, 1, 1, true), Row("a", 6, 1, "pso", true, 1, 1, false)};
+  EXPECT_FALSE(AggregateConfigurations(half, Aggregate::kMedian)[0].found);
+  EXPECT_TRUE(AggregateConfigurations({}, Aggregate::kMean).empty());
+}
+
+AnalysisReport RepeatReport(Aggregate a, int bootstrap = 0) {
+  const std::vector<TrialRow> rows = RepeatRows();
+  AnalysisOptions o;
+  o.unit = AnalysisUnit::kConfiguration;
+  o.aggregate = a;
+  o.bootstrap = bootstrap;
+  o.threads = 1;
+  return Analyze(rows, o);
+}
+
+TEST(ConfigurationUnitTest, NormalisesMediansAndCountsConfigurations) {
+  const AnalysisReport r = RepeatReport(Aggregate::kMedian);
+  EXPECT_EQ(r.trials, 13);
+  EXPECT_EQ(r.units, 5);
+  EXPECT_EQ(r.unit, AnalysisUnit::kConfiguration);
+  // Min-max over the configurations' medians (idleness 11..20, TTF 30..500),
+  // not over the trials (10..40, 0..500).
+  ASSERT_EQ(r.groups.size(), 1u);
+  EXPECT_EQ(r.groups[0].trials, 13);
+  EXPECT_EQ(r.groups[0].units, 5);
+  EXPECT_EQ(r.groups[0].idleness_min, 11);
+  EXPECT_EQ(r.groups[0].idleness_max, 20);
+  EXPECT_EQ(r.groups[0].ttf_min, 30);
+  EXPECT_EQ(r.groups[0].ttf_max, 500);
+  // Normalised: C0 (0, 1), C0' (0, 42/47), C1 (1/3, 17/47), C2 (2/9, 7/47), C6 (1, 0).
+  const ParetoPoint* ap = FindPoint(r, true, "pso", D::kAllPatrol);
+  const ParetoPoint* ps = FindPoint(r, true, "pso", D::kPatrolSkew);
+  const ParetoPoint* as = FindPoint(r, true, "pso", D::kAllSearch);
+  ASSERT_TRUE(ap && ps && as);
+  EXPECT_EQ(ap->units, 2);
+  EXPECT_EQ(ap->trials, 4);
+  EXPECT_DOUBLE_EQ(ap->median_idleness, 0);
+  EXPECT_DOUBLE_EQ(ap->median_ttf, (1 + 42.0 / 47) / 2);
+  EXPECT_EQ(ps->units, 2);
+  EXPECT_EQ(ps->trials, 6);
+  EXPECT_DOUBLE_EQ(ps->median_idleness, (1.0 / 3 + 2.0 / 9) / 2);
+  EXPECT_DOUBLE_EQ(ps->median_ttf, 12.0 / 47);
+  EXPECT_DOUBLE_EQ(as->median_idleness, 1);
+  EXPECT_DOUBLE_EQ(as->median_ttf, 0);
+  // Knee: Patrol Skew (0.278, 0.255) is nearer the origin than (0, 0.947)
+  // or (1, 0).
+  EXPECT_TRUE(ps->knee);
+
+  // Mann-Whitney on configuration values: Patrol Skew idleness {1/3, 2/9}
+  // against All Patrol {0, 0}: every pair has the first (All Patrol)
+  // smaller, U1 = 0 of n1 n2 = 4.
+  const RankTest* t = FindRank(r, true, "pso", "idleness", D::kAllPatrol, D::kPatrolSkew);
+  ASSERT_NE(t, nullptr);
+  EXPECT_EQ(t->result.n1, 2);
+  EXPECT_EQ(t->result.n2, 2);
+  EXPECT_EQ(t->result.u1, 0);
+  EXPECT_EQ(t->result.rank_biserial, -1);
+  // TTF: All Patrol {1, 42/47} vs All Search {0}: U1 = 2 = n1 n2.
+  const RankTest* q = FindRank(r, true, "pso", "ttf", D::kAllPatrol, D::kAllSearch);
+  ASSERT_NE(q, nullptr);
+  EXPECT_EQ(q->result.u1, 2);
+
+  // Success and Fisher count configurations found by a majority: Patrol Skew
+  // 2 of 2 (C1 2/3, C2 3/3), All Search 0 of 1 (C6 1/3).
+  const SuccessRate* sps = FindRate(r, true, "pso", D::kPatrolSkew, "2.5");
+  const SuccessRate* sas = FindRate(r, true, "pso", D::kAllSearch, "2.5");
+  ASSERT_TRUE(sps && sas);
+  EXPECT_EQ(sps->units, 2);
+  EXPECT_EQ(sps->found, 2);
+  EXPECT_EQ(sps->trials, 6);
+  EXPECT_EQ(sas->units, 1);
+  EXPECT_EQ(sas->found, 0);
+  bool seen = false;
+  for (const SuccessTest& f : r.success_tests) {
+    if (f.group1 != D::kPatrolSkew || f.group2 != D::kAllSearch) continue;
+    seen = true;
+    EXPECT_EQ(f.result.a, 2);
+    EXPECT_EQ(f.result.b, 0);
+    EXPECT_EQ(f.result.c, 0);
+    EXPECT_EQ(f.result.d, 1);
+  }
+  EXPECT_TRUE(seen);
+
+  // The trial unit on the same rows counts trials: Patrol Skew 5 of 6 found.
+  const AnalysisReport tr = Analyze(RepeatRows(), AnalysisOptions{.bootstrap = 0});
+  EXPECT_EQ(tr.units, 13);
+  EXPECT_EQ(FindRate(tr, true, "pso", D::kPatrolSkew, "2.5")->found, 5);
+  EXPECT_EQ(tr.groups[0].idleness_min, 10);
+  EXPECT_EQ(tr.groups[0].idleness_max, 40);
+}
+
+TEST(ConfigurationUnitTest, MeanAggregateNormalisesTheMeans) {
+  const AnalysisReport r = RepeatReport(Aggregate::kMean);
+  EXPECT_EQ(r.aggregate, Aggregate::kMean);
+  // Means of idleness 11..22: Patrol Skew = C1 (1), C2 (3/11): median 7/11.
+  EXPECT_EQ(r.groups[0].idleness_min, 11);
+  EXPECT_EQ(r.groups[0].idleness_max, 22);
+  EXPECT_DOUBLE_EQ(FindPoint(r, true, "pso", D::kPatrolSkew)->median_idleness, (1 + 3.0 / 11) / 2);
+}
+
+// Cells whose configurations all have the same median but whose repeats
+// scatter: resampling configurations cannot move a cell's median, so the
+// configuration bootstrap is exact, while resampling trials is not.
+std::vector<TrialRow> ScatteredRepeats() {
+  std::vector<TrialRow> rows;
+  for (int k : {0, 3, 6}) {
+    for (const char* source : {"s1", "s2", "s3", "s4"}) {
+      // Idleness rises and TTF falls with k; the repeats' middle value is the
+      // configuration's median, the outer two scatter widely.
+      const double idle = 10 + 5 * k, ttf = 400 - 50 * k;
+      const double spread[] = {-40, 0, 40};
+      for (int i = 0; i < 3; ++i) {
+        const double s = spread[(i + k + source[1]) % 3];
+        TrialRow r = Row("m", 6, k, "pso", true, idle + s, ttf - 5 * s, true);
+        r.source = source;
+        r.repeat = i;
+        rows.push_back(r);
+      }
+    }
+  }
+  return rows;
+}
+
+TEST(ConfigurationUnitTest, BootstrapResamplesConfigurationsReproducibly) {
+  const std::vector<TrialRow> rows = ScatteredRepeats();
+  auto run = [&](AnalysisUnit u, std::uint64_t seed, int threads) {
+    AnalysisOptions o;
+    o.unit = u;
+    o.bootstrap = 500;
+    o.seed = seed;
+    o.threads = threads;
+    return Analyze(rows, o);
+  };
+  const AnalysisReport c = run(AnalysisUnit::kConfiguration, 5, 1);
+  ASSERT_EQ(c.points.size(), 3u);
+  for (const ParetoPoint& p : c.points) {
+    SCOPED_TRACE(DistributionName(p.distribution));
+    EXPECT_EQ(p.units, 4);
+    EXPECT_EQ(p.trials, 12);
+    // Every resample reproduces the point estimate.
+    EXPECT_EQ(p.knee_rate, p.knee ? 1.0 : 0.0);
+    EXPECT_EQ(p.front_rate, p.on_front ? 1.0 : 0.0);
+  }
+  // Resampling trials does move the medians: some rate is strictly between.
+  bool between = false;
+  for (const ParetoPoint& p : run(AnalysisUnit::kTrial, 5, 1).points) {
+    between |= (p.knee_rate > 0 && p.knee_rate < 1) || (p.front_rate > 0 && p.front_rate < 1);
+  }
+  EXPECT_TRUE(between);
+
+  // Reproducible by seed, whatever the thread count, on data where the
+  // configuration medians do scatter.
+  const std::vector<TrialRow> noisy = NoisyRows();
+  std::vector<TrialRow> repeated;
+  for (std::size_t i = 0; i < noisy.size(); ++i) {
+    TrialRow r = noisy[i];
+    // 3 configurations of 3 repeats per cell. (Not "s" + to_string: GCC 12
+    // flags that with a false -Wrestrict at -O3.)
+    static const char* const kSources[] = {"s0", "s1", "s2"};
+    r.source = kSources[i % 3];
+    r.repeat = static_cast<int>(i / 3 % 3);
+    repeated.push_back(r);
+  }
+  auto noisy_run = [&](std::uint64_t seed, int threads) {
+    AnalysisOptions o;
+    o.unit = AnalysisUnit::kConfiguration;
+    o.bootstrap = 400;
+    o.seed = seed;
+    o.threads = threads;
+    return Rates(Analyze(repeated, o));
+  };
+  const std::vector<double> a = noisy_run(1, 1);
+  EXPECT_EQ(noisy_run(1, 3), a);
+  EXPECT_NE(noisy_run(2, 1), a);
+  bool borderline = false;
+  for (double v : a) borderline |= v > 0 && v < 1;
+  EXPECT_TRUE(borderline);
+}
+
+TEST(ConfigurationUnitTest, ReportsNameTheUnit) {
+  const AnalysisReport r = RepeatReport(Aggregate::kMedian);
+  const std::string t = ReportTable(r);
+  EXPECT_TRUE(Contains(t, "unit: configuration"));
+  EXPECT_TRUE(Contains(t, "5 configurations, each the median of its repeats"));
+  EXPECT_TRUE(Contains(t, "configs"));
+  const nlohmann::json j = nlohmann::json::parse(ReportJson(r));
+  EXPECT_EQ(j["unit"], "configuration");
+  EXPECT_EQ(j["aggregate"], "median");
+  EXPECT_EQ(j["units"], 5);
+  EXPECT_EQ(j["trials"], 13);
+  for (const auto& p : j["points"]) EXPECT_TRUE(p.contains("units"));
+  const nlohmann::json tj = nlohmann::json::parse(ReportJson(HandReport()));
+  EXPECT_EQ(tj["unit"], "trial");
+  EXPECT_FALSE(tj.contains("aggregate"));
+  EXPECT_EQ(tj["units"], 16);
+  const std::vector<std::string> lines = Lines(ReportCsv(r));
+  ASSERT_GT(lines.size(), 1u);
+  EXPECT_TRUE(Contains(lines[0], ",unit,units"));
+  EXPECT_TRUE(Contains(lines[1], ",configuration,"));
 }
 
 }  // namespace
