@@ -75,6 +75,22 @@ TEST(SweepCli, RunWritesACsvThatAnalyzeReads) {
   EXPECT_EQ(j["points"].size(), 20u);
   // Reproducible with the seed.
   EXPECT_EQ(RunCommand(kVigil + " analyze " + csv + " --format json --bootstrap 200 --seed 4").out, json.out);
+
+  // The configuration unit: the spec's repeats collapse into configurations.
+  auto cj = RunCommand(kVigil + " analyze " + csv + " --format json --bootstrap 100 --unit configuration");
+  ASSERT_EQ(cj.exit_code, 0) << cj.out;
+  const auto c = nlohmann::json::parse(cj.out);
+  EXPECT_EQ(c["unit"], "configuration");
+  EXPECT_EQ(c["aggregate"], "median");
+  EXPECT_EQ(c["trials"], 40);
+  EXPECT_EQ(c["units"], 20);  // 2 repeats of each of 5 k x 2 algorithms x 2 PM
+  // Bad pairs are refused, naming the flag.
+  auto bad = RunCommand(kVigil + " analyze " + csv + " --aggregate mean");
+  EXPECT_NE(bad.exit_code, 0);
+  EXPECT_NE(bad.out.find("--aggregate mean: only with --unit configuration"), std::string::npos) << bad.out;
+  auto bad_unit = RunCommand(kVigil + " analyze " + csv + " --unit repeat");
+  EXPECT_NE(bad_unit.exit_code, 0);
+  EXPECT_NE(bad_unit.out.find("--unit"), std::string::npos) << bad_unit.out;
 }
 
 TEST(SweepCli, AnalyzeNamesTheLineAndColumnOfABadRow) {
