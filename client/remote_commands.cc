@@ -289,6 +289,7 @@ void RegisterRemoteCommands(CLI::App& app, int& exit_code) {
       std::string format = "table";
       int bootstrap = 0;
       std::uint64_t seed = 0;
+      std::string unit, aggregate;
     };
     auto o = std::make_shared<O>();
     CLI::App* c = app.add_subcommand("results", "The aggregated results: Pareto front and knee per PM, tests");
@@ -297,6 +298,10 @@ void RegisterRemoteCommands(CLI::App& app, int& exit_code) {
     c->add_option("--format", o->format, "table, json or csv")->check(CLI::IsMember({"table", "json", "csv"}));
     c->add_option("--bootstrap", o->bootstrap, "Bootstrap resamples (default: the server's, 10000)");
     c->add_option("--seed", o->seed, "Bootstrap seed (default 1)");
+    c->add_option("--unit", o->unit, "trial (default) or configuration, as vigil analyze --unit")
+        ->check(CLI::IsMember({"trial", "configuration"}));
+    c->add_option("--aggregate", o->aggregate, "With --unit configuration: median (default) or mean")
+        ->check(CLI::IsMember({"median", "mean"}));
     c->final_callback([o, &exit_code] {
       std::int64_t id = 0;
       if ((exit_code = ParseId(o->id, id)) != kExitOk) return;
@@ -310,6 +315,8 @@ void RegisterRemoteCommands(CLI::App& app, int& exit_code) {
       v1::GetSweepResultsRequest req;
       req.set_id(id);
       req.set_bootstrap(o->bootstrap);
+      req.set_unit(o->unit);  // the server checks the pair (aggregate only with configuration)
+      req.set_aggregate(o->aggregate);
       req.set_seed(o->seed);
       v1::GetSweepResultsResponse resp;
       auto ctx = o->r.Ctx(300);

@@ -192,6 +192,9 @@ RouteTable SweepRoutes(RestContext& c) {
                  req.set_id(id);
                  req.set_bootstrap(static_cast<int>(bootstrap));
                  req.set_seed(seed);
+                 // Checked, with errors naming the field, by GetSweepResults.
+                 if (q.has_param("unit")) req.set_unit(q.get_param_value("unit"));
+                 if (q.has_param("aggregate")) req.set_aggregate(q.get_param_value("aggregate"));
                  v1::GetSweepResultsResponse resp;
                  if (grpc::Status st = sweeps.GetSweepResults(nullptr, &req, &resp); !st.ok()) {
                    return SendError(res, st);

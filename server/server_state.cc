@@ -186,10 +186,13 @@ Result<std::shared_ptr<const SweepPlan>> ServerState::Plan(std::int64_t sweep_id
   return plan;
 }
 
-Result<ServerState::Report> ServerState::Results(std::int64_t sweep_id, int bootstrap, std::uint64_t seed) {
+Result<ServerState::Report> ServerState::Results(std::int64_t sweep_id, int bootstrap, std::uint64_t seed,
+                                                 AnalysisUnit unit, Aggregate aggregate) {
   auto info = store_->GetSweep(sweep_id);
   if (!info.ok()) return info.status();
-  const auto key = std::make_tuple(sweep_id, bootstrap, seed);
+  // The aggregate changes nothing under the trial unit: one cache entry.
+  if (unit == AnalysisUnit::kTrial) aggregate = Aggregate::kMedian;
+  const auto key = std::make_tuple(sweep_id, bootstrap, seed, unit, aggregate);
   const std::int64_t now = NowMs();
   const bool finished = info->state == SweepState::kDone || info->state == SweepState::kCancelled ||
                         info->state == SweepState::kFailed;
@@ -237,6 +240,8 @@ Result<ServerState::Report> ServerState::Results(std::int64_t sweep_id, int boot
     AnalysisOptions o;
     o.bootstrap = bootstrap;
     o.seed = seed;
+    o.unit = unit;
+    o.aggregate = aggregate;
     const AnalysisReport a = Analyze(rows.value(), o);
     r.json = ReportJson(a);
     r.table = ReportTable(a);

@@ -127,7 +127,8 @@ class ServerState {
     std::int64_t trials = 0;
     std::string json, table;
   };
-  Result<Report> Results(std::int64_t sweep_id, int bootstrap, std::uint64_t seed);
+  Result<Report> Results(std::int64_t sweep_id, int bootstrap, std::uint64_t seed,
+                         AnalysisUnit unit = AnalysisUnit::kTrial, Aggregate aggregate = Aggregate::kMedian);
 
   // Trials per second over the last ~10 s of a sweep (from GetSweep calls).
   double Rate(const SweepInfo& s);
@@ -160,7 +161,7 @@ class ServerState {
     Report report;
   };
   std::mutex cache_mu_;  // guards reports_
-  std::map<std::tuple<std::int64_t, int, std::uint64_t>, CachedReport> reports_;
+  std::map<std::tuple<std::int64_t, int, std::uint64_t, AnalysisUnit, Aggregate>, CachedReport> reports_;
   std::mutex report_mu_;  // one analysis at a time
   std::map<std::int64_t, std::deque<std::pair<std::int64_t, std::int64_t>>> samples_;
 };

@@ -223,7 +223,26 @@ grpc::Status SweepServiceImpl::GetSweepResults(grpc::ServerContext* ctx, const v
   }
   const int bootstrap = req->bootstrap() > 0 ? req->bootstrap() : s_.options().default_bootstrap;
   const std::uint64_t seed = req->seed() > 0 ? req->seed() : 1;
-  auto r = s_.Results(req->id(), bootstrap, seed);
+  AnalysisUnit unit = AnalysisUnit::kTrial;
+  if (req->unit() == "configuration") {
+    unit = AnalysisUnit::kConfiguration;
+  } else if (!req->unit().empty() && req->unit() != "trial") {
+    return grpc::Status(grpc::StatusCode::INVALID_ARGUMENT,
+                        "unit: must be trial or configuration, got '" + req->unit() + "'");
+  }
+  Aggregate aggregate = Aggregate::kMedian;
+  if (req->aggregate() == "mean") {
+    aggregate = Aggregate::kMean;
+  } else if (!req->aggregate().empty() && req->aggregate() != "median") {
+    return grpc::Status(grpc::StatusCode::INVALID_ARGUMENT,
+                        "aggregate: must be median or mean, got '" + req->aggregate() + "'");
+  }
+  // As `vigil analyze`: an aggregate under the trial unit would be ignored
+  // silently, so it is refused.
+  if (!req->aggregate().empty() && unit != AnalysisUnit::kConfiguration) {
+    return grpc::Status(grpc::StatusCode::INVALID_ARGUMENT, "aggregate: only with unit configuration");
+  }
+  auto r = s_.Results(req->id(), bootstrap, seed, unit, aggregate);
   if (!r.ok()) return SweepError("id", req->id(), r.status());
   resp->set_trials(r->trials);
   resp->set_report_json(r->json);

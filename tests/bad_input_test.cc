@@ -876,6 +876,11 @@ TEST_F(BadInputTest, RestRefusesEachMalformedRequestNamingTheFieldAndStoresNothi
   cases.push_back({"results ?bootstrap= (empty)", "GET", sweep + "/results?bootstrap=", "", 400, bad, "bootstrap",
                    {}});
   cases.push_back({"results ?seed=x", "GET", sweep + "/results?seed=x", "", 400, bad, "seed", {"'x'"}});
+  cases.push_back({"results ?unit=repeat", "GET", sweep + "/results?unit=repeat", "", 400, bad, "unit", {"'repeat'"}});
+  cases.push_back({"results ?unit=configuration&aggregate=max", "GET",
+                   sweep + "/results?unit=configuration&aggregate=max", "", 400, bad, "aggregate", {"'max'"}});
+  cases.push_back({"results ?aggregate=mean without unit=configuration", "GET", sweep + "/results?aggregate=mean", "",
+                   400, bad, "aggregate", {"unit configuration"}});
   cases.push_back({"results ?seed=-1", "GET", sweep + "/results?seed=-1", "", 400, bad, "seed", {"'-1'"}});
   cases.push_back({"results ?seed=%FF (invalid UTF-8)", "GET", sweep + "/results?seed=%FF", "", 400, bad, "seed", {}});
   cases.push_back({"list ?page_size=0", "GET", "/api/v1/sweeps?page_size=0", "", 400, bad, "page_size", {"'0'"}});

@@ -142,6 +142,13 @@ TEST_F(ServiceTest, TwoWorkersCompleteASweepExactlyOnceAndResultsMatchAnalyze) {
   auto offline = RunCommand(kVigil + " analyze " + dir_.str() + "/export.csv --format json --bootstrap 300 --seed 5");
   ASSERT_EQ(offline.exit_code, 0) << offline.out;
   EXPECT_EQ(served, offline.out);
+  // And under the configuration unit.
+  const std::string config_args = " --format json --bootstrap 200 --seed 3 --unit configuration --aggregate mean";
+  const std::string served_config = Cli("results " + std::to_string(id) + config_args);
+  auto offline_config = RunCommand(kVigil + " analyze " + dir_.str() + "/export.csv" + config_args);
+  ASSERT_EQ(offline_config.exit_code, 0) << offline_config.out;
+  EXPECT_EQ(served_config, offline_config.out);
+  EXPECT_NE(served_config.find("\"unit\": \"configuration\""), std::string::npos);
 }
 
 TEST_F(ServiceTest, KilledWorkersTrialsComeBackAfterTheLease) {

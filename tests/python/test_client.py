@@ -227,6 +227,12 @@ class SweepEndToEndTest(VigildTestCase):
         cli_report = json.loads(self.cli("results", str(sid), "--format", "json", "--bootstrap", "200",
                                          "--seed", "5"))
         self.assertEqual(results["report"], cli_report)
+        by_config = c.results(sid, bootstrap=100, seed=5, unit="configuration", aggregate="mean")
+        self.assertEqual(by_config["report"]["unit"], "configuration")
+        self.assertEqual(by_config["report"]["aggregate"], "mean")
+        self.assertEqual(by_config["report"], json.loads(self.cli(
+            "results", str(sid), "--format", "json", "--bootstrap", "100", "--seed", "5", "--unit", "configuration",
+            "--aggregate", "mean")))
 
         # The CSV, header from the server: it must be `vigil export`'s file
         # byte for byte, and a local run's too (trials are pure functions of

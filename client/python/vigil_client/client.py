@@ -213,11 +213,15 @@ class Client:
             pass
         return self.get(sweep_id)
 
-    def results(self, sweep_id: int, bootstrap: int = 0, seed: int = 0) -> dict:
+    def results(self, sweep_id: int, bootstrap: int = 0, seed: int = 0, unit: str = "",
+                aggregate: str = "") -> dict:
         """The paper's analysis of the stored results: {"trials": N,
         "report": the parsed report_json (None while N is 0), "table": the
-        terminal table}. bootstrap 0: the server's default; seed 0: 1."""
-        req = self._pb2.GetSweepResultsRequest(id=sweep_id, bootstrap=bootstrap, seed=seed)
+        terminal table}. bootstrap 0: the server's default; seed 0: 1.
+        unit "trial" (also "") or "configuration"; aggregate "median" (also
+        "") or "mean", only with unit "configuration" (docs/STATISTICS.md)."""
+        req = self._pb2.GetSweepResultsRequest(id=sweep_id, bootstrap=bootstrap, seed=seed, unit=unit,
+                                               aggregate=aggregate)
         # The bootstrap over a large sweep takes a while on the server.
         resp = self._call(self._sweeps.GetSweepResults, req, timeout=max(self.timeout, 300))
         return {
