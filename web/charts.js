@@ -237,8 +237,9 @@ function rangeOrder(a, b) {
 }
 
 // Success rate by communication range, one line per distribution.
-// update(rows) takes {distribution, comm_range, trials, found} rows (one PM,
-// already pooled or picked by algorithm).
+// update(rows) takes {distribution, comm_range, trials, units, found} rows
+// (one PM, already pooled or picked by algorithm); the rate is found / units
+// (units are trials or, under the configuration unit, configurations).
 export function successChart(container, {height = 300, title = ''} = {}) {
   let cats = [];
   let byDist = new Map();   // distribution -> counts per category
@@ -275,7 +276,7 @@ export function successChart(container, {height = 300, title = ''} = {}) {
         const arr = byDist.get(r.distribution);
         if (!arr) continue;
         const c = arr[cats.indexOf(String(r.comm_range))];
-        c.trials += r.trials; c.found += r.found;
+        c.trials += r.units ?? r.trials; c.found += r.found;
       }
       const xs = cats.map((_, i) => i);
       u.setData([xs, ...DISTRIBUTIONS.map((d) => byDist.get(d).map((c) => (c.trials ? c.found / c.trials : null)))]);

@@ -50,6 +50,13 @@ export function mount(root, {params}) {
   // Zoomed by default: the medians crowd near the origin on a 0..1 square
   // (the paper crops its axes too); unticked shows the whole 0..1 range.
   const zoomPareto = h('input', {type: 'checkbox', id: 'pareto-zoom', checked: true});
+  // The unit of analysis (docs/STATISTICS.md): every trial (the paper's unit
+  // for its tests, and the default), or each configuration's repeats
+  // aggregated first. The value is the query string /results gets.
+  const resultsUnit = h('select', {id: 'results-unit', 'aria-label': 'unit of analysis'},
+    h('option', {value: ''}, 'per trial'),
+    h('option', {value: 'unit=configuration'}, 'per configuration (median of repeats)'),
+    h('option', {value: 'unit=configuration&aggregate=mean'}, 'per configuration (mean of repeats)'));
   const paretoBox = {true: h('div', {id: 'pareto-pm-true', class: 'plot-box', dataset: {points: '0', knee: ''}}),
     false: h('div', {id: 'pareto-pm-false', class: 'plot-box', dataset: {points: '0', knee: ''}})};
   const kneeText = {true: h('div', {class: 'plot-caption'}), false: h('div', {class: 'plot-caption'})};
@@ -77,6 +84,8 @@ export function mount(root, {params}) {
         h('div', {class: 'panel-head'}, h('h2', null, 'Pareto fronts: idleness vs time to find'),
           resultsNote, h('span', {class: 'spacer'}),
           h('span', {class: 'chart-controls'},
+            h('label', {title: 'What one value is: a trial, or a configuration (all parameters but the repeat) ' +
+              'whose repeats are aggregated first; the figures, tests and success rates all follow'}, 'Unit ', resultsUnit),
             h('label', {class: 'check', title: 'Fit both axes to the points instead of 0..1 (or drag a box on a plot; double-click resets)'},
               zoomPareto, 'zoom to the points'),
             h('label', {class: 'check', title: 'Every configuration (all parameters but the repeat) as a faint dot'},
@@ -190,9 +199,11 @@ export function mount(root, {params}) {
       successCharts[pm].update(mine);
       successCharts[pm].message(mine.length ? '' : `No finished trials with PM = ${pm} yet.`);
     }
+    const byConfig = report.unit === 'configuration';
     setText(successCaption,
-      (a ? `${algorithmName(a)} only` : 'All algorithms pooled (trials and finds summed)') +
-      ': share of trials whose source was found, per distribution. ' +
+      (a ? `${algorithmName(a)} only` : `All algorithms pooled (${byConfig ? 'configurations' : 'trials'} and finds summed)`) +
+      (byConfig ? ': share of configurations whose source was found in more than half of their repeats, per distribution. '
+        : ': share of trials whose source was found, per distribution. ') +
       (a === 'pso' ? 'PSO is the only algorithm whose search depends on communication. ' : '') +
       'Hover for counts.');
   }
@@ -213,15 +224,26 @@ export function mount(root, {params}) {
     else paintFigures();
   });
 
+  let resultsAgain = false;  // the unit changed while a report was loading
+  resultsUnit.addEventListener('change', () => loadResults());
+
   async function loadResults() {
-    if (resultsBusy) return;
+    if (resultsBusy) {
+      resultsAgain = true;
+      return;
+    }
     resultsBusy = true;
+    resultsAgain = false;
     try {
-      const res = await api(`/api/v1/sweeps/${id}/results`, {signal: ctl.signal});
+      const query = resultsUnit.value;
+      const res = await api(`/api/v1/sweeps/${id}/results${query ? '?' + query : ''}`, {signal: ctl.signal});
+      if (query !== resultsUnit.value) return;  // changed meanwhile: the finally block reloads
       showError(resultsErr, null);
       report = res.report || {};
       const b = report.bootstrap || {};
-      setText(resultsNote, `${res.trials ?? report.trials ?? 0} trials analysed` +
+      const units = report.unit === 'configuration'
+        ? ` as ${report.units ?? 0} configurations (${report.aggregate || 'median'} of repeats)` : '';
+      setText(resultsNote, `${res.trials ?? report.trials ?? 0} trials analysed${units}` +
         (b.resamples ? ` · ${b.resamples} bootstrap resamples` : '') +
         (sweep && LIVE.has(sweep.state) ? ' · updating while the sweep runs' : ''));
       paintFigures();
@@ -235,6 +257,7 @@ export function mount(root, {params}) {
       }
     } finally {
       resultsBusy = false;
+      if (resultsAgain) loadResults();
     }
   }
 

@@ -67,6 +67,26 @@ export default (ctx) => {
         assert.ok(await el.locator('canvas').count() > 0, `#pareto-pm-${pm} holds no canvas (uPlot)`);
       }
       await screenshot(page, 'sweep-pareto');
+
+      // The configuration unit: the page asks for it and draws that report.
+      const seen = results.length;
+      await page.selectOption('#results-unit', 'unit=configuration&aggregate=mean');
+      await waitFor(() => results.slice(seen).some((r) => r.includes('unit=configuration')),
+        { timeout: 15000, what: 'the page to GET /results?unit=configuration&aggregate=mean' });
+      const asked = results.slice(seen).find((r) => r.includes('unit=configuration'));
+      const byConfig = (await svc.get(asked)).report;
+      assert.equal(byConfig.unit, 'configuration');
+      assert.equal(byConfig.aggregate, 'mean');
+      assert.ok(byConfig.units > 0 && byConfig.units < byConfig.trials, `units ${byConfig.units} of ${byConfig.trials} trials`);
+      await waitFor(async () => (await textOf(page, '#results-note')).includes(`as ${byConfig.units} configurations (mean of repeats)`),
+        { timeout: 10000, what: async () => `#results-note to name the configurations (it says ${await textOf(page, '#results-note')})` });
+      for (const pm of [true, false]) {
+        const points = byConfig.points.filter((p) => String(p.pm) === String(pm));
+        const knee = points.find((p) => p.knee);
+        await waitFor(async () => (await attrOf(page, `#pareto-pm-${pm}`, 'data-knee')) === `${knee.algorithm}|${knee.distribution}`,
+          { timeout: 10000, what: async () => `#pareto-pm-${pm} data-knee to be the configuration report's (it is ${await attrOf(page, `#pareto-pm-${pm}`, 'data-knee')})` });
+      }
+      await screenshot(page, 'sweep-pareto-configuration');
       assert.equal(pageErrorsText(page), '');
     } finally {
       await page.closeAll();
