@@ -421,7 +421,15 @@ AnalysisReport Analyze(std::span<const TrialRow> input, const AnalysisOptions& o
   return rep;
 }
 
-std::vector<ConfigurationPoint> ConfigurationPoints(std::span<const TrialRow> rows) {
+std::vector<ConfigurationPoint> ConfigurationPoints(std::span<const TrialRow> input, AnalysisUnit unit,
+                                                    Aggregate aggregate) {
+  // Under the configuration unit, the code below runs on one row per
+  // configuration: its "median" is that row's value and the extremes are
+  // the configurations'; `repeat` says how many trials the row stands for.
+  std::vector<TrialRow> aggregated;
+  const bool by_config = unit == AnalysisUnit::kConfiguration;
+  if (by_config) aggregated = AggregateConfigurations(input, aggregate);
+  const std::span<const TrialRow> rows = by_config ? std::span<const TrialRow>(aggregated) : input;
   std::map<std::pair<std::string, int>, GroupRange> ranges;
   for (const TrialRow& r : rows) {
     auto [it, fresh] = ranges.try_emplace({r.map, r.n});
@@ -436,6 +444,7 @@ std::vector<ConfigurationPoint> ConfigurationPoints(std::span<const TrialRow> ro
   using Key = std::tuple<bool, std::string, std::string, int, int, double, std::string, std::string>;
   struct Values {
     std::vector<double> idle, ttf;
+    int trials = 0;
   };
   std::map<Key, Values> configs;
   for (const TrialRow& r : rows) {
@@ -443,6 +452,7 @@ std::vector<ConfigurationPoint> ConfigurationPoints(std::span<const TrialRow> ro
     Values& v = configs[{!r.pm, r.algorithm, r.map, r.n, r.k, RangeKey(r.comm_range), r.comm_range, r.source}];
     v.idle.push_back(MinMaxNormalise(r.idleness, g.idleness_min, g.idleness_max));
     v.ttf.push_back(MinMaxNormalise(r.ttf, g.ttf_min, g.ttf_max));
+    v.trials += by_config ? r.repeat : 1;
   }
   std::vector<ConfigurationPoint> out;
   out.reserve(configs.size());
@@ -456,7 +466,7 @@ std::vector<ConfigurationPoint> ConfigurationPoints(std::span<const TrialRow> ro
     p.comm_range = std::get<6>(key);
     p.source = std::get<7>(key);
     p.distribution = DistributionOf(p.k, p.n);
-    p.trials = static_cast<int>(v.idle.size());
+    p.trials = v.trials;
     p.median_idleness = MedianInPlace(v.idle);
     p.median_ttf = MedianInPlace(v.ttf);
     out.push_back(std::move(p));

@@ -147,7 +147,12 @@ struct ConfigurationPoint {
   int trials = 0;
   double median_idleness = 0, median_ttf = 0;  // normalised
 };
-std::vector<ConfigurationPoint> ConfigurationPoints(std::span<const TrialRow> rows);
+// Under AnalysisUnit::kConfiguration the values are those the analysis uses
+// then: each configuration's median or mean of its raw repeats, min-max
+// normalised over the configurations of its (map, N).
+std::vector<ConfigurationPoint> ConfigurationPoints(std::span<const TrialRow> rows,
+                                                    AnalysisUnit unit = AnalysisUnit::kTrial,
+                                                    Aggregate aggregate = Aggregate::kMedian);
 
 // Step 4 on its own, for any points: flags of the non-dominated points (a
 // duplicate of a front point is on the front too) and the index of the knee

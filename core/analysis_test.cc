@@ -1071,6 +1071,29 @@ TEST(ConfigurationUnitTest, BootstrapResamplesConfigurationsReproducibly) {
   EXPECT_TRUE(borderline);
 }
 
+TEST(ConfigurationUnitTest, ConfigurationPointsAreTheAnalysedValues) {
+  // RepeatRows' medians normalised over the configurations (idleness 11..20,
+  // TTF 30..500), as the analysis normalises them; the trial unit's
+  // extremes are the trials' (10..40, 0..500).
+  const std::vector<ConfigurationPoint> c = ConfigurationPoints(RepeatRows(), AnalysisUnit::kConfiguration);
+  ASSERT_EQ(c.size(), 5u);
+  // Sorted by k, then source: C0 open, C0' west, C1, C2, C6.
+  EXPECT_EQ(c[0].trials, 3);
+  EXPECT_DOUBLE_EQ(c[0].median_ttf, 1);
+  EXPECT_EQ(c[1].source, "west");
+  EXPECT_EQ(c[1].trials, 1);
+  EXPECT_DOUBLE_EQ(c[1].median_ttf, 42.0 / 47);
+  EXPECT_DOUBLE_EQ(c[2].median_idleness, 1.0 / 3);
+  EXPECT_DOUBLE_EQ(c[4].median_idleness, 1);
+  const std::vector<ConfigurationPoint> t = ConfigurationPoints(RepeatRows());
+  ASSERT_EQ(t.size(), 5u);
+  EXPECT_DOUBLE_EQ(t[2].median_idleness, 4.0 / 30);  // (14 - 10) / (40 - 10)
+  // Means: C1 (22 - 11) / (22 - 11) = 1.
+  const std::vector<ConfigurationPoint> m =
+      ConfigurationPoints(RepeatRows(), AnalysisUnit::kConfiguration, Aggregate::kMean);
+  EXPECT_DOUBLE_EQ(m[2].median_idleness, 1);
+}
+
 TEST(ConfigurationUnitTest, ReportsNameTheUnit) {
   const AnalysisReport r = RepeatReport(Aggregate::kMedian);
   const std::string t = ReportTable(r);

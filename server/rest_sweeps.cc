@@ -50,23 +50,46 @@ Json ConfigurationToJson(const ConfigurationPoint& p) {
 
 // The configurations' answer per sweep, kept while no result arrives (a
 // finished paper sweep's takes a second to compute and 1 MB to hold).
+// Keyed by sweep and unit/aggregate ("", "configuration/median", ...).
 class ConfigurationCache {
  public:
-  std::shared_ptr<const std::string> Find(std::int64_t sweep, std::int64_t done) {
+  using Key = std::pair<std::int64_t, std::string>;
+  std::shared_ptr<const std::string> Find(const Key& key, std::int64_t done) {
     std::lock_guard lock(mu_);
-    auto it = bodies_.find(sweep);
+    auto it = bodies_.find(key);
     return it != bodies_.end() && it->second.first == done ? it->second.second : nullptr;
   }
-  void Put(std::int64_t sweep, std::int64_t done, std::shared_ptr<const std::string> body) {
+  void Put(const Key& key, std::int64_t done, std::shared_ptr<const std::string> body) {
     std::lock_guard lock(mu_);
-    if (bodies_.size() >= 4 && !bodies_.count(sweep)) bodies_.erase(bodies_.begin());
-    bodies_[sweep] = {done, std::move(body)};
+    if (bodies_.size() >= 4 && !bodies_.count(key)) bodies_.erase(bodies_.begin());
+    bodies_[key] = {done, std::move(body)};
   }
 
  private:
   std::mutex mu_;
-  std::map<std::int64_t, std::pair<std::int64_t, std::shared_ptr<const std::string>>> bodies_;
+  std::map<Key, std::pair<std::int64_t, std::shared_ptr<const std::string>>> bodies_;
 };
+
+// ?unit= and ?aggregate= as GetSweepResults takes them (same errors).
+bool ParseUnit(const Request& q, AnalysisUnit& unit, Aggregate& aggregate, Response& res) {
+  const std::string u = q.has_param("unit") ? q.get_param_value("unit") : "";
+  const std::string a = q.has_param("aggregate") ? q.get_param_value("aggregate") : "";
+  if (u != "" && u != "trial" && u != "configuration") {
+    SendError(res, grpc::StatusCode::INVALID_ARGUMENT, "unit: must be trial or configuration, got '" + u + "'");
+    return false;
+  }
+  if (a != "" && a != "median" && a != "mean") {
+    SendError(res, grpc::StatusCode::INVALID_ARGUMENT, "aggregate: must be median or mean, got '" + a + "'");
+    return false;
+  }
+  unit = u == "configuration" ? AnalysisUnit::kConfiguration : AnalysisUnit::kTrial;
+  if (!a.empty() && unit != AnalysisUnit::kConfiguration) {
+    SendError(res, grpc::StatusCode::INVALID_ARGUMENT, "aggregate: only with unit configuration");
+    return false;
+  }
+  aggregate = a == "mean" ? Aggregate::kMean : Aggregate::kMedian;
+  return true;
+}
 
 }  // namespace
 
@@ -208,20 +231,25 @@ RouteTable SweepRoutes(RestContext& c) {
                [&s, configurations](const Request& q, Response& res) {
                  std::int64_t id = 0;
                  if (!ParseInt(q.matches[1], "id", 1, kMaxId, id, res)) return;
+                 AnalysisUnit unit = AnalysisUnit::kTrial;
+                 Aggregate aggregate = Aggregate::kMedian;
+                 if (!ParseUnit(q, unit, aggregate, res)) return;
                  auto info = s.store().GetSweep(id);
                  if (!info.ok()) return SendSweepError(res, id, info.status());
-                 auto body = configurations->Find(id, info->done);
+                 const ConfigurationCache::Key key{
+                     id, unit == AnalysisUnit::kTrial ? "" : std::string(AggregateName(aggregate))};
+                 auto body = configurations->Find(key, info->done);
                  if (!body) {
                    auto rows = s.store().Results(id);
                    if (!rows.ok()) return SendSweepError(res, id, rows.status());
                    Json list = Json::array();
-                   for (const ConfigurationPoint& p : ConfigurationPoints(rows.value())) {
+                   for (const ConfigurationPoint& p : ConfigurationPoints(rows.value(), unit, aggregate)) {
                      list.push_back(ConfigurationToJson(p));
                    }
                    // Keyed by the count read before the rows: a result stored
                    // in between only makes the next call compute again.
                    body = std::make_shared<const std::string>(Dump({{"trials", rows->size()}, {"configurations", list}}));
-                   configurations->Put(id, info->done, body);
+                   configurations->Put(key, info->done, body);
                  }
                  res.set_content(*body, kJsonType);
                }});

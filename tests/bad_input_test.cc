@@ -876,6 +876,10 @@ TEST_F(BadInputTest, RestRefusesEachMalformedRequestNamingTheFieldAndStoresNothi
   cases.push_back({"results ?bootstrap= (empty)", "GET", sweep + "/results?bootstrap=", "", 400, bad, "bootstrap",
                    {}});
   cases.push_back({"results ?seed=x", "GET", sweep + "/results?seed=x", "", 400, bad, "seed", {"'x'"}});
+  cases.push_back({"configurations ?unit=repeat", "GET", sweep + "/configurations?unit=repeat", "", 400, bad, "unit",
+                   {"'repeat'"}});
+  cases.push_back({"configurations ?aggregate=mean without unit=configuration", "GET",
+                   sweep + "/configurations?aggregate=mean", "", 400, bad, "aggregate", {}});
   cases.push_back({"results ?unit=repeat", "GET", sweep + "/results?unit=repeat", "", 400, bad, "unit", {"'repeat'"}});
   cases.push_back({"results ?unit=configuration&aggregate=max", "GET",
                    sweep + "/results?unit=configuration&aggregate=max", "", 400, bad, "aggregate", {"'max'"}});

@@ -209,9 +209,13 @@ export function mount(root, {params}) {
   }
   successAlgo.addEventListener('change', paintSuccess);
 
+  // The faint dots follow the unit too: under the configuration unit they
+  // are the very values the markers' medians are taken over.
   async function loadConfigs() {
     try {
-      const res = await api(`/api/v1/sweeps/${id}/configurations`, {signal: ctl.signal});
+      const query = resultsUnit.value;
+      const res = await api(`/api/v1/sweeps/${id}/configurations${query ? '?' + query : ''}`, {signal: ctl.signal});
+      if (query !== resultsUnit.value) return;  // the unit changed meanwhile; its own load follows
       configs = res.configurations || [];
       paintFigures();
     } catch (e) {
@@ -225,7 +229,13 @@ export function mount(root, {params}) {
   });
 
   let resultsAgain = false;  // the unit changed while a report was loading
-  resultsUnit.addEventListener('change', () => loadResults());
+  resultsUnit.addEventListener('change', () => {
+    loadResults();
+    if (configs) {
+      configs = null;
+      if (showConfigs.checked) loadConfigs();
+    }
+  });
 
   async function loadResults() {
     if (resultsBusy) {

@@ -40,10 +40,11 @@ export default (ctx) => {
     const { svc, browser } = ctx;
     const id = await ctx.demoSweep();
     const page = await openPage(browser, { token: svc.token });
-    const results = [];
+    const results = [], configurations = [];
     page.on('response', (r) => {
       const u = new URL(r.url());
       if (u.pathname === `/api/v1/sweeps/${id}/results`) results.push(u.pathname + u.search);
+      if (u.pathname === `/api/v1/sweeps/${id}/configurations`) configurations.push(u.pathname + u.search);
     });
     try {
       await page.goto(`${svc.base}/#/sweeps/${id}`);
@@ -86,6 +87,10 @@ export default (ctx) => {
         await waitFor(async () => (await attrOf(page, `#pareto-pm-${pm}`, 'data-knee')) === `${knee.algorithm}|${knee.distribution}`,
           { timeout: 10000, what: async () => `#pareto-pm-${pm} data-knee to be the configuration report's (it is ${await attrOf(page, `#pareto-pm-${pm}`, 'data-knee')})` });
       }
+      // Every configuration's dot, as the configuration unit sees it.
+      await page.locator('#show-configurations').check();
+      await waitFor(() => configurations.some((r) => r.includes('unit=configuration&aggregate=mean')),
+        { timeout: 15000, what: 'the page to GET /configurations?unit=configuration&aggregate=mean' });
       await screenshot(page, 'sweep-pareto-configuration');
       assert.equal(pageErrorsText(page), '');
     } finally {
