@@ -14,6 +14,16 @@ target_compile_definitions(integration_tests PRIVATE
 add_dependencies(integration_tests vigil)
 gtest_discover_tests(integration_tests DISCOVERY_TIMEOUT 60)
 
+# Outcome and telemetry goldens (issue 13): a stratified sample of the paper
+# preset and a few telemetry streams against tests/data/, byte for byte.
+add_executable(trial_golden_tests trial_golden_test.cc)
+target_link_libraries(trial_golden_tests PRIVATE vigil_catalog GTest::gtest_main)
+target_compile_definitions(trial_golden_tests PRIVATE
+  VIGIL_SHARED_MAPS_DIR="${VIGIL_SHARED_MAPS_DIR}"
+  VIGIL_PROJECT_MAPS_DIR="${CMAKE_SOURCE_DIR}/maps"
+  VIGIL_TEST_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data")
+gtest_discover_tests(trial_golden_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 120)
+
 # The sweep-spec schema in docs/ and the validator must agree.
 add_test(NAME sweep_spec_schema_matches_validator
          COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/sweep_schema_check.py
