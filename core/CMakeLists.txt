@@ -45,6 +45,7 @@ target_compile_definitions(vigil_catalog PRIVATE
 if(VIGIL_BUILD_TESTS)
   # Unit tests live beside the code they test (x.cc, x_test.cc).
   add_executable(core_tests
+    occupancy_grid_test.cc
     pgm_image_test.cc
     map_yaml_test.cc
     patrol_graph_test.cc

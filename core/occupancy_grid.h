@@ -66,12 +66,26 @@ class OccupancyGrid {
             origin_.y + (c.y + 0.5) * resolution_};
   }
   // The cell that contains world point p; a point outside the grid (or NaN)
-  // gives a cell outside it, never a wrapped one.
-  Cell cell_of(Point p) const;
+  // gives a cell outside it, never a wrapped one. Inline: a trial asks it for
+  // every robot every step.
+  Cell cell_of(Point p) const {
+    return {Axis((p.x - origin_.x) / resolution_, width_), Axis((p.y - origin_.y) / resolution_, height_)};
+  }
 
   int free_cell_count() const;
 
  private:
+  // floor(v) clamped to [-1, size]; -1 for NaN. Clamping first keeps a NaN,
+  // infinite or huge coordinate from undefined behaviour. Inside the clamp,
+  // truncation plus one correction is floor: std::floor is a libm call on
+  // baseline x86-64 (no SSE4.1 roundsd), and cost a fifth of a trial.
+  static int Axis(double v, int size) {
+    if (!(v >= -1.0)) return -1;  // also NaN
+    if (v > size) return size;
+    const int i = static_cast<int>(v);
+    return i - (v < i);
+  }
+
   int width_ = 0;
   int height_ = 0;
   double resolution_ = 1.0;

@@ -1,11 +1,23 @@
-// The trial loop. Robots are plain structs in one vector, and each phase of
-// a step is a loop over them (see trial.h for the phase order). Everything
-// that does not change during a trial (routes, signal, visit cells) is in
-// the TrialWorld; everything here is the trial's own state.
+// The trial loop. Robots are plain structs in one vector (no heap storage of
+// their own: SEBS beliefs are rows of the trial's tables, search paths live
+// in per-robot buffers of the trial), and each phase of a step is a loop
+// over them (see trial.h for the phase order). Everything that does not
+// change during a trial (routes, signal, visit cells) is in the TrialWorld;
+// everything here is the trial's own state.
+//
+// Most steps of most robots are patrol moves along precomputed routes, so
+// the per-step work is kept to what can change the outcome (issue 13):
+// nothing is exchanged while no robot knows anything worth sending, a
+// route's step lengths come from the world, and true idleness is integrated
+// per node between visits instead of summed per node per step. Each of these
+// computes the same floating-point values, in the same order, as the plain
+// per-step loop did; tests/trial_golden_test.cc holds outcomes and telemetry
+// to that.
 #include "core/trial.h"
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <limits>
 #include <memory>
 
@@ -62,10 +74,16 @@ struct Robot {
   Point pos;
   Cell cell;
 
-  // Where it is going: a route of the world, or a path of its own.
-  const std::vector<Point>* path = nullptr;
-  std::size_t path_i = 0;
-  std::vector<Point> own_path;
+  // Where it is going: a route of the world, or the robot's own path (the
+  // trial's own_paths_[id]). steps, when not null, holds the length of each
+  // leg of the path (steps[i] = |path[i] - path[i-1]|, i >= 1), and
+  // at_point says the robot stands exactly on path[path_i - 1], so the next
+  // leg's length is steps[path_i]: the same sqrt of the same operands.
+  const Point* path = nullptr;
+  const double* steps = nullptr;
+  int path_n = 0;
+  int path_i = 0;
+  bool at_point = false;
   int target_node = -1;  // patrol/return: the node the path ends at
   bool has_goal = false;
   Point goal;
@@ -79,12 +97,7 @@ struct Robot {
   SearchMemory memory;
   int search_since = 0;
 
-  // SEBS beliefs: the step of the last visit it heard of, per node, and the
-  // node each other robot last said it was heading for (-1: none).
-  std::vector<int> heard_visit;
-  std::vector<int> intention;
-
-  bool arrived() const { return path == nullptr || path_i >= path->size(); }
+  bool arrived() const { return path == nullptr || path_i >= path_n; }
 };
 
 class Trial {
@@ -101,7 +114,9 @@ class Trial {
         search_rng_(DeriveSeed(p.seed, kSearchStream)),
         planner_(ThreadPlanner(world.bundle())),
         range2_(p.global_comm() ? std::numeric_limits<double>::infinity()
-                                : p.comm_range * p.comm_range) {}
+                                : p.comm_range * p.comm_range),
+        period_(search_->period(p)),
+        window_from_(std::max(p.idleness_from, 1)) {}
 
   TrialResult Run();
 
@@ -112,6 +127,8 @@ class Trial {
   void DecideModes(int t);
   void Move(int t);
   void CountVisits(int t);
+  void Visit(int node, int t);
+  void Settle(int node, int until);
   void Accumulate(int t);
   void EmitTelemetry(int t);
 
@@ -122,10 +139,15 @@ class Trial {
   void UpdateSearchGoal(Robot& r);
   void PlanTo(Robot& r, Cell goal);
   void Advance(Robot& r);
-  bool InRange(const Robot& a, const Robot& b) const {
-    const double dx = a.pos.x - b.pos.x, dy = a.pos.y - b.pos.y;
+  bool InRange(Point a, Point b) const {
+    const double dx = a.x - b.x, dy = a.y - b.y;
     return dx * dx + dy * dy <= range2_;
   }
+  // SEBS beliefs of robot i. With global SEBS messages every robot hears
+  // every message, its own included, so all robots hold the same beliefs
+  // and share one row.
+  int* heard_visit(int i) { return &heard_visit_[p_.sebs_global ? 0 : static_cast<std::size_t>(i) * graph_.size()]; }
+  int* intention(int i) { return &intention_[p_.sebs_global ? 0 : static_cast<std::size_t>(i) * p_.n]; }
 
   const TrialWorld& w_;
   const OccupancyGrid& grid_;
@@ -137,29 +159,43 @@ class Trial {
   Rng patrol_rng_, search_rng_;
   PathPlanner& planner_;
   double range2_;
+  int period_;
+  int window_from_;  // the first step of the idleness window (step 0 is set-up)
 
   std::vector<Robot> robots_;
+  std::vector<std::vector<Point>> own_paths_;  // per robot: its search or return path
   int onset_ = 0;
   bool found_ = false;
   int found_step_ = -1;
   std::string found_by_;
+  // Some robot knows an estimate or that the anomaly is found. Until then an
+  // exchange cannot change anything a robot knows, and nobody searches, so
+  // nobody needs the heard positions: Communicate does nothing.
+  bool anyone_knows_ = false;
 
-  // Communication scratch, reused every step.
+  // Communication: the state each robot had at the start of the phase.
   std::vector<Estimate> snap_best_;
   std::vector<char> snap_found_;
-  std::vector<int> heard_;       // neighbour ids, robot by robot
-  std::vector<int> heard_from_;  // robots_[i]'s neighbours: heard_[heard_from_[i] .. heard_from_[i+1])
+  std::vector<Point> snap_pos_;
   std::vector<Point> neighbour_pos_;
 
-  // SEBS scratch.
+  // SEBS: beliefs (see heard_visit()/intention()) and scratch.
+  std::vector<int> heard_visit_;
+  std::vector<int> intention_;
   std::vector<double> belief_;
   std::vector<int> intended_;
 
-  // True idleness.
+  // True idleness. A node's idleness t - last_visit_ grows by one per step
+  // between visits, so its sum over the window is an arithmetic series per
+  // gap, added when the gap closes (Settle); the mean over nodes at step t
+  // is (m t - sum of last_visit_) / m, kept by last_sum_. Every term is a
+  // whole number below 2^53, so the sums are exact and equal the per-step
+  // double sums they replace.
   std::vector<int> last_visit_;
-  std::vector<double> node_sum_;
+  std::vector<std::int64_t> node_sum_;
+  std::int64_t last_sum_ = 0;
   double idle_sum_ = 0;
-  double idle_max_ = 0;
+  int idle_max_ = 0;
   int window_steps_ = 0;
   int search_steps_ = 0;
 
@@ -181,6 +217,10 @@ void Trial::Setup() {
     std::swap(ids[i], ids[j]);
   }
   robots_.resize(p_.n);
+  own_paths_.resize(p_.n);
+  const int rows = p_.sebs_global ? 1 : p_.n;
+  heard_visit_.assign(static_cast<std::size_t>(rows) * m, 0);
+  intention_.assign(static_cast<std::size_t>(rows) * p_.n, -1);
   for (int i = 0; i < p_.n; ++i) {
     Robot& r = robots_[i];
     r.id = i;
@@ -188,20 +228,17 @@ void Trial::Setup() {
     const int node = static_cast<int>(static_cast<long long>(i) * m / p_.n);
     r.pos = graph_.nodes[node].position;
     r.cell = graph_.nodes[node].cell;
-    r.heard_visit.assign(m, 0);
-    r.intention.assign(p_.n, -1);
     r.target_node = node;
   }
   for (int i = 0; i < p_.k; ++i) robots_[ids[i]].role = Role::kSearcher;
 
   last_visit_.assign(m, 0);
-  node_sum_.assign(m, 0.0);
+  node_sum_.assign(m, 0);
   belief_.resize(m);
   intended_.resize(m);
   snap_best_.resize(p_.n);
   snap_found_.resize(p_.n);
-  heard_from_.resize(p_.n + 1);
-  heard_.reserve(static_cast<std::size_t>(p_.n) * p_.n);
+  snap_pos_.resize(p_.n);
   if (sink_) {
     frames_.resize(p_.n);
     node_idle_.resize(m);
@@ -212,29 +249,40 @@ void Trial::Setup() {
 }
 
 void Trial::Broadcast(const Robot& from, int node_visited, int next, int t) {
-  for (Robot& o : robots_) {
-    if (&o != &from && !p_.sebs_global && !InRange(from, o)) continue;
-    if (node_visited >= 0) o.heard_visit[node_visited] = t;
-    o.intention[from.id] = next;
+  if (p_.sebs_global) {  // everyone hears it: the one shared row
+    if (node_visited >= 0) heard_visit(0)[node_visited] = t;
+    intention(0)[from.id] = next;
+    return;
+  }
+  for (const Robot& o : robots_) {
+    if (&o != &from && !InRange(from.pos, o.pos)) continue;
+    if (node_visited >= 0) heard_visit(o.id)[node_visited] = t;
+    intention(o.id)[from.id] = next;
   }
 }
 
 void Trial::Arrive(Robot& r, int node, int t) {
   r.mode = Mode::kPatrol;
+  const int* heard = heard_visit(r.id);
   for (int n = 0; n < graph_.size(); ++n) {
-    belief_[n] = t - std::max(r.heard_visit[n], n == node ? t : r.heard_visit[n]);
+    belief_[n] = t - std::max(heard[n], n == node ? t : heard[n]);
     intended_[n] = 0;
   }
+  const int* intends = intention(r.id);
   for (int j = 0; j < p_.n; ++j) {
-    if (j != r.id && r.intention[j] >= 0) ++intended_[r.intention[j]];
+    if (j != r.id && intends[j] >= 0) ++intended_[intends[j]];
   }
   PatrolView view{&graph_, node, belief_, intended_, p_.n, &p_};
   const int next = patrol_->ChooseNext(view, patrol_rng_);
   const auto& edges = graph_.nodes[node].edges;
   int e = 0;
   while (edges[e].to != next) ++e;
-  r.path = &w_.route(node, e);
+  const TrialWorld::Route& route = w_.route(node, e);
+  r.path = route.points.data();
+  r.steps = route.steps.data();
+  r.path_n = static_cast<int>(route.points.size());
   r.path_i = 0;
+  r.at_point = false;  // the first leg starts wherever the robot stands
   r.target_node = next;
   r.has_goal = true;
   r.goal = graph_.nodes[next].position;
@@ -249,6 +297,7 @@ void Trial::Sense(int t) {
     const double v = w_.signal().rssi(r.cell);
     if (!(v >= p_.sensing_floor)) continue;
     r.reading = v;
+    anyone_knows_ = true;
     if (v > r.own_best.rssi) r.own_best = {r.pos, v};
     if (v > r.known_best.rssi) r.known_best = {r.pos, v};
     if (v >= p_.found_threshold) {
@@ -263,23 +312,27 @@ void Trial::Sense(int t) {
 }
 
 void Trial::Communicate() {
+  if (!anyone_knows_) return;
   const int n = p_.n;
   for (int i = 0; i < n; ++i) {
     snap_best_[i] = robots_[i].known_best;
     snap_found_[i] = robots_[i].knows_found;
+    snap_pos_[i] = robots_[i].pos;
   }
-  heard_.clear();
+  // Robot i takes j's estimate when it is better than the best i knows so
+  // far (j in id order, so the first of equal bests wins) and j's found
+  // flag. The range is tested only for a pair where j has something i lacks:
+  // the same merges as testing every pair.
   for (int i = 0; i < n; ++i) {
-    heard_from_[i] = static_cast<int>(heard_.size());
     Robot& r = robots_[i];
     for (int j = 0; j < n; ++j) {
-      if (j == i || !InRange(r, robots_[j])) continue;
-      heard_.push_back(j);
-      if (snap_best_[j].rssi > r.known_best.rssi) r.known_best = snap_best_[j];
-      if (snap_found_[j]) r.knows_found = true;
+      const bool better = snap_best_[j].rssi > r.known_best.rssi;
+      const bool news = snap_found_[j] && !r.knows_found;
+      if (!(better || news) || j == i || !InRange(snap_pos_[i], snap_pos_[j])) continue;
+      if (better) r.known_best = snap_best_[j];
+      if (news) r.knows_found = true;
     }
   }
-  heard_from_[n] = static_cast<int>(heard_.size());
 }
 
 void Trial::DecideModes(int t) {
@@ -325,7 +378,8 @@ void Trial::StartReturn(Robot& r) {
 // and cuts no corner (it is then a shortest path: max(|dx|,|dy|) steps, of
 // which min(|dx|,|dy|) diagonal), else A*.
 void Trial::PlanTo(Robot& r, Cell goal) {
-  r.own_path.clear();
+  std::vector<Point>& own = own_paths_[r.id];
+  own.clear();
   bool clear = true;
   Cell prev = r.cell;
   ForEachLineCell(r.cell, goal, [&](int x, int y) {
@@ -336,21 +390,28 @@ void Trial::PlanTo(Robot& r, Cell goal) {
       clear = false;
       return;
     }
-    if (!(c == r.cell)) r.own_path.push_back(grid_.cell_center(c));
+    if (!(c == r.cell)) own.push_back(grid_.cell_center(c));
     prev = c;
   });
   if (!clear) {
-    r.own_path.clear();
+    own.clear();
     const GridPath path = planner_.Plan(r.cell, goal);
-    for (std::size_t i = 1; i < path.cells.size(); ++i) r.own_path.push_back(grid_.cell_center(path.cells[i]));
+    for (std::size_t i = 1; i < path.cells.size(); ++i) own.push_back(grid_.cell_center(path.cells[i]));
   }
-  r.path = &r.own_path;
+  r.path = own.data();
+  r.steps = nullptr;  // measured as the robot goes: most of a search path is replanned before it is walked
+  r.path_n = static_cast<int>(own.size());
   r.path_i = 0;
+  r.at_point = false;
 }
 
 void Trial::UpdateSearchGoal(Robot& r) {
+  // The robots it heard this step (in range at the start of the phase), at
+  // their positions now, as the exchange would have told it.
   neighbour_pos_.clear();
-  for (int k = heard_from_[r.id]; k < heard_from_[r.id + 1]; ++k) neighbour_pos_.push_back(robots_[heard_[k]].pos);
+  for (int j = 0; j < p_.n; ++j) {
+    if (j != r.id && InRange(snap_pos_[r.id], snap_pos_[j])) neighbour_pos_.push_back(robots_[j].pos);
+  }
   SearchView view{r.pos, r.reading, r.own_best, r.known_best, neighbour_pos_, &p_};
   const Proposal prop = search_->Propose(view, r.memory, search_rng_);
   r.memory.last_reading = r.reading;
@@ -370,18 +431,28 @@ void Trial::UpdateSearchGoal(Robot& r) {
 void Trial::Advance(Robot& r) {
   if (r.arrived()) return;
   double left = p_.speed;
-  const std::vector<Point>& path = *r.path;
-  while (left > 0 && r.path_i < path.size()) {
-    const Point q = path[r.path_i];
+  while (left > 0 && r.path_i < r.path_n) {
+    const Point q = r.path[r.path_i];
+    if (r.at_point && r.steps) {
+      const double d = r.steps[r.path_i];
+      if (d <= left) {
+        r.pos = q;
+        left -= d;
+        ++r.path_i;
+        continue;
+      }
+    }
     const double dx = q.x - r.pos.x, dy = q.y - r.pos.y;
     const double d = std::sqrt(dx * dx + dy * dy);
     if (d <= left) {
       r.pos = q;
       left -= d;
       ++r.path_i;
+      r.at_point = true;
     } else {
       r.pos = {r.pos.x + dx / d * left, r.pos.y + dy / d * left};
       left = 0;
+      r.at_point = false;
     }
   }
   r.cell = grid_.cell_of(r.pos);
@@ -396,7 +467,7 @@ void Trial::Move(int t) {
         break;
       case Mode::kSearch:
         ++search_steps_;
-        if ((t - r.search_since) % search_->period(p_) == 0) UpdateSearchGoal(r);
+        if ((t - r.search_since) % period_ == 0) UpdateSearchGoal(r);
         Advance(r);
         break;
       case Mode::kReturn:
@@ -411,31 +482,40 @@ void Trial::Move(int t) {
   }
 }
 
+// Adds node's idleness over the steps from its last visit up to `until`
+// (exclusive) that lie in the window: t - last for t = last .. until - 1.
+void Trial::Settle(int node, int until) {
+  const int last = last_visit_[node];
+  const int lo = std::max(last, window_from_), hi = until - 1;
+  if (lo > hi) return;
+  const std::int64_t a = lo - last, b = hi - last;
+  node_sum_[node] += (a + b) * (b - a + 1) / 2;
+  idle_max_ = std::max(idle_max_, hi - last);
+}
+
+void Trial::Visit(int node, int t) {
+  const int last = last_visit_[node];
+  if (last == t) return;
+  Settle(node, t);
+  last_sum_ += t - last;
+  last_visit_[node] = t;
+}
+
 void Trial::CountVisits(int t) {
   for (const Robot& r : robots_) {
     const int v = w_.visit_node(r.cell);
     if (v >= 0) {
-      last_visit_[v] = t;
-    } else if (v == -2) {  // several nodes close together: check each
-      const Point c = grid_.cell_center(r.cell);
-      for (const PatrolNode& n : graph_.nodes) {
-        if (std::hypot(n.position.x - c.x, n.position.y - c.y) <= w_.visit_radius()) last_visit_[n.id] = t;
-      }
+      Visit(v, t);
+    } else if (v != -1) {  // several nodes close together
+      for (int n : w_.visit_group(v)) Visit(n, t);
     }
   }
 }
 
 void Trial::Accumulate(int t) {
-  if (t < p_.idleness_from) return;
-  double sum = 0, mx = 0;
-  for (int n = 0; n < graph_.size(); ++n) {
-    const double idle = t - last_visit_[n];
-    node_sum_[n] += idle;
-    sum += idle;
-    mx = std::max(mx, idle);
-  }
-  idle_sum_ += sum / graph_.size();
-  idle_max_ = std::max(idle_max_, mx);
+  if (t < window_from_) return;
+  const int m = graph_.size();
+  idle_sum_ += static_cast<double>(static_cast<std::int64_t>(m) * t - last_sum_) / m;
   ++window_steps_;
 }
 
@@ -470,11 +550,15 @@ TrialResult Trial::Run() {
     Accumulate(t);
     if (sink_ && sink_->active()) EmitTelemetry(t);
   }
+  const int m = graph_.size();
+  for (int n = 0; n < m; ++n) Settle(n, p_.steps + 1);
   TrialResult out;
   out.idleness = window_steps_ ? idle_sum_ / window_steps_ : 0;
   out.max_idleness = idle_max_;
-  out.node_idleness.resize(graph_.size());
-  for (int n = 0; n < graph_.size(); ++n) out.node_idleness[n] = window_steps_ ? node_sum_[n] / window_steps_ : 0;
+  out.node_idleness.resize(m);
+  for (int n = 0; n < m; ++n) {
+    out.node_idleness[n] = window_steps_ ? static_cast<double>(node_sum_[n]) / window_steps_ : 0;
+  }
   out.onset = onset_;
   out.found = found_;
   out.found_step = found_step_;

@@ -1,6 +1,8 @@
 #include "core/trial_world.h"
 
 #include <cmath>
+#include <limits>
+#include <map>
 
 #include "core/path_planner.h"
 
@@ -38,15 +40,24 @@ Result<std::shared_ptr<const TrialWorld>> TrialWorld::Make(std::shared_ptr<const
         return Status::InvalidArgument("no path along edge " + std::to_string(n.id) + " -> " +
                                        std::to_string(e.to));
       }
-      std::vector<Point> pts;
-      pts.reserve(p.cells.size());
-      for (std::size_t i = 1; i < p.cells.size(); ++i) pts.push_back(grid.cell_center(p.cells[i]));
-      if (pts.empty()) pts.push_back(g.nodes[e.to].position);  // two nodes in one cell
-      w->routes_[n.id].push_back(std::move(pts));
+      TrialWorld::Route route;
+      route.points.reserve(p.cells.size());
+      for (std::size_t i = 1; i < p.cells.size(); ++i) route.points.push_back(grid.cell_center(p.cells[i]));
+      if (route.points.empty()) route.points.push_back(g.nodes[e.to].position);  // two nodes in one cell
+      route.steps.assign(route.points.size(), std::numeric_limits<double>::quiet_NaN());
+      for (std::size_t i = 1; i < route.points.size(); ++i) {
+        const double dx = route.points[i].x - route.points[i - 1].x;
+        const double dy = route.points[i].y - route.points[i - 1].y;
+        route.steps[i] = std::sqrt(dx * dx + dy * dy);
+      }
+      w->routes_[n.id].push_back(std::move(route));
     }
   }
 
+  // Which nodes each cell's centre is within the visit radius of; cells of
+  // more than one node get a group (rare: nodes closer than two radii).
   w->visit_.assign(grid.cell_count(), -1);
+  std::map<int, std::vector<int>> several;  // cell index -> its nodes, in id order
   const double r = params.visit_radius;
   const int reach = static_cast<int>(std::ceil(r / grid.resolution())) + 1;
   for (const PatrolNode& n : g.nodes) {
@@ -56,10 +67,24 @@ Result<std::shared_ptr<const TrialWorld>> TrialWorld::Make(std::shared_ptr<const
         if (!grid.contains(c)) continue;
         const Point p = grid.cell_center(c);
         if (std::hypot(p.x - n.position.x, p.y - n.position.y) > r) continue;
-        int& slot = w->visit_[grid.index(c)];
-        slot = slot == -1 ? n.id : -2;
+        const int i = grid.index(c);
+        int& slot = w->visit_[i];
+        if (slot == -1) {
+          slot = n.id;
+        } else {
+          auto& nodes = several[i];
+          if (nodes.empty()) nodes.push_back(slot);
+          nodes.push_back(n.id);
+          slot = -2;
+        }
       }
     }
+  }
+  w->group_start_.push_back(0);
+  for (const auto& [cell, nodes] : several) {
+    w->visit_[cell] = -2 - static_cast<int>(w->group_start_.size() - 1);
+    w->groups_.insert(w->groups_.end(), nodes.begin(), nodes.end());
+    w->group_start_.push_back(w->groups_.size());
   }
   w->bundle_ = std::move(bundle);
   return std::shared_ptr<const TrialWorld>(std::move(w));

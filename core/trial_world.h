@@ -8,6 +8,7 @@
 #pragma once
 
 #include <memory>
+#include <span>
 #include <vector>
 
 #include "core/map_bundle.h"
@@ -31,13 +32,27 @@ class TrialWorld {
   const SignalParams& signal_params() const { return signal_params_; }
   double visit_radius() const { return visit_radius_; }
 
-  // The cell centres from node `from` (exclusive) to node `to` (inclusive)
-  // along a shortest path; `edge` indexes graph().nodes[from].edges.
-  const std::vector<Point>& route(int from, int edge) const { return routes_[from][edge]; }
+  // The path along one patrol edge: the cell centres from node `from`
+  // (exclusive) to node `to` (inclusive) along a shortest path, never empty.
+  // steps[i] = |points[i] - points[i-1]| for i >= 1, computed as a robot
+  // walking the route computes it (sqrt(dx*dx + dy*dy)), so the trial can
+  // take a leg's length from here instead of measuring it; steps[0] is NaN
+  // (the first leg starts wherever the robot stands).
+  struct Route {
+    std::vector<Point> points;
+    std::vector<double> steps;
+  };
+  // `edge` indexes graph().nodes[from].edges.
+  const Route& route(int from, int edge) const { return routes_[from][edge]; }
 
-  // The node whose visit radius holds cell c's centre; -1 for none, -2 when
-  // several do (then check each node: see VisitedNodes).
+  // The node whose visit radius holds cell c's centre; -1 for none; a value
+  // <= -2 when several do, to be passed to visit_group.
   int visit_node(Cell c) const { return visit_[bundle_->grid().index(c)]; }
+  // The nodes (in id order) of a visit_node value <= -2.
+  std::span<const int> visit_group(int visit) const {
+    const std::size_t g = -2 - visit;
+    return {groups_.data() + group_start_[g], groups_.data() + group_start_[g + 1]};
+  }
 
  private:
   TrialWorld() = default;
@@ -46,8 +61,10 @@ class TrialWorld {
   SignalSource source_;
   SignalParams signal_params_;
   double visit_radius_ = 0;
-  std::vector<std::vector<std::vector<Point>>> routes_;
+  std::vector<std::vector<Route>> routes_;
   std::vector<int> visit_;
+  std::vector<int> groups_;            // the node lists of all groups, one after the other
+  std::vector<std::size_t> group_start_;  // group g is groups_[group_start_[g] .. group_start_[g + 1])
 };
 
 }  // namespace vigil
