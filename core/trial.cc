@@ -48,21 +48,21 @@ namespace {
 // The A* planner's buffers are the size of the map (about 7 MB on
 // Cumberland); allocating and clearing them per trial would cost more than
 // the trial. Each thread keeps one planner and reuses it while it runs
-// trials on the same map.
-PathPlanner& ThreadPlanner(const MapBundle& b) {
+// trials on the same map bundle. The slot holds the bundle weakly: a
+// bundle freed and another allocated at the same address (a benchmark that
+// builds its world again, a worker that reloads a map) must get a new
+// planner, not one that points into the freed bundle's jump table. Keyed
+// on addresses, it did: trial_bench crashed in PathPlanner::Search.
+PathPlanner& ThreadPlanner(const std::shared_ptr<const MapBundle>& b) {
   struct Slot {
-    const OccupancyGrid* grid = nullptr;
-    const FreeSpace* space = nullptr;
-    int cells = 0;
+    std::weak_ptr<const MapBundle> bundle;
     std::unique_ptr<PathPlanner> planner;
   };
   thread_local Slot slot;
-  if (!slot.planner || slot.grid != &b.grid() || slot.space != &b.free_space() ||
-      slot.cells != b.grid().cell_count()) {
-    slot.planner = std::make_unique<PathPlanner>(b.grid(), &b.free_space(), &b.jump_table());
-    slot.grid = &b.grid();
-    slot.space = &b.free_space();
-    slot.cells = b.grid().cell_count();
+  if (!slot.planner || slot.bundle.lock() != b) {
+    slot.planner.reset();
+    slot.planner = std::make_unique<PathPlanner>(b->grid(), &b->free_space(), &b->jump_table());
+    slot.bundle = b;
   }
   return *slot.planner;
 }
@@ -84,6 +84,7 @@ struct Robot {
   int path_n = 0;
   int path_i = 0;
   bool at_point = false;
+  bool cell_stale = false;  // moved this step; Move computes cell for all such robots at once
   int target_node = -1;  // patrol/return: the node the path ends at
   bool has_goal = false;
   Point goal;
@@ -112,7 +113,7 @@ class Trial {
         patrol_(FindPatrolStrategy(p.patrol)),
         patrol_rng_(DeriveSeed(p.seed, kPatrolStream)),
         search_rng_(DeriveSeed(p.seed, kSearchStream)),
-        planner_(ThreadPlanner(world.bundle())),
+        planner_(ThreadPlanner(world.bundle_ptr())),
         range2_(p.global_comm() ? std::numeric_limits<double>::infinity()
                                 : p.comm_range * p.comm_range),
         period_(search_->period(p)),
@@ -175,8 +176,9 @@ class Trial {
 
   // Communication: the state each robot had at the start of the phase.
   std::vector<Estimate> snap_best_;
-  std::vector<char> snap_found_;
   std::vector<Point> snap_pos_;
+  std::vector<int> by_best_;    // robot ids, best estimate first (see Communicate)
+  std::vector<int> found_ids_;  // robots that knew "found" at the start of the phase
   std::vector<Point> neighbour_pos_;
 
   // SEBS: beliefs (see heard_visit()/intention()) and scratch.
@@ -237,8 +239,10 @@ void Trial::Setup() {
   belief_.resize(m);
   intended_.resize(m);
   snap_best_.resize(p_.n);
-  snap_found_.resize(p_.n);
   snap_pos_.resize(p_.n);
+  by_best_.resize(p_.n);
+  for (int i = 0; i < p_.n; ++i) by_best_[i] = i;
+  found_ids_.reserve(p_.n);
   if (sink_) {
     frames_.resize(p_.n);
     node_idle_.resize(m);
@@ -314,23 +318,45 @@ void Trial::Sense(int t) {
 void Trial::Communicate() {
   if (!anyone_knows_) return;
   const int n = p_.n;
+  found_ids_.clear();
   for (int i = 0; i < n; ++i) {
     snap_best_[i] = robots_[i].known_best;
-    snap_found_[i] = robots_[i].knows_found;
     snap_pos_[i] = robots_[i].pos;
+    if (robots_[i].knows_found) found_ids_.push_back(i);
   }
-  // Robot i takes j's estimate when it is better than the best i knows so
-  // far (j in id order, so the first of equal bests wins) and j's found
-  // flag. The range is tested only for a pair where j has something i lacks:
-  // the same merges as testing every pair.
+  // by_best_: the robots by the estimate they hold, best first, equal RSSI
+  // by id. Insertion sort from the previous step's order, which is nearly
+  // always still right.
+  auto before = [this](int a, int b) {
+    return snap_best_[a].rssi > snap_best_[b].rssi || (snap_best_[a].rssi == snap_best_[b].rssi && a < b);
+  };
+  for (int a = 1; a < n; ++a) {
+    const int id = by_best_[a];
+    int b = a;
+    for (; b > 0 && before(id, by_best_[b - 1]); --b) by_best_[b] = by_best_[b - 1];
+    by_best_[b] = id;
+  }
+  // Merging every heard estimate in id order, a better one replacing the
+  // best so far, leaves the best heard one, the lowest id among equals: the
+  // first robot in range in by_best_ order, if its estimate beats the
+  // robot's own. So the scan stops at the first robot in range, or at the
+  // first estimate that is no better; most robots test one or two pairs.
   for (int i = 0; i < n; ++i) {
     Robot& r = robots_[i];
-    for (int j = 0; j < n; ++j) {
-      const bool better = snap_best_[j].rssi > r.known_best.rssi;
-      const bool news = snap_found_[j] && !r.knows_found;
-      if (!(better || news) || j == i || !InRange(snap_pos_[i], snap_pos_[j])) continue;
-      if (better) r.known_best = snap_best_[j];
-      if (news) r.knows_found = true;
+    const double own = snap_best_[i].rssi;
+    for (int j : by_best_) {
+      if (!(snap_best_[j].rssi > own)) break;
+      if (j != i && InRange(snap_pos_[i], snap_pos_[j])) {
+        r.known_best = snap_best_[j];
+        break;
+      }
+    }
+    if (r.knows_found) continue;
+    for (int j : found_ids_) {
+      if (j != i && InRange(snap_pos_[i], snap_pos_[j])) {
+        r.knows_found = true;
+        break;
+      }
     }
   }
 }
@@ -427,7 +453,7 @@ void Trial::UpdateSearchGoal(Robot& r) {
 }
 
 // Moves up to `speed` metres along the robot's path; arriving at the end
-// of a path ends the step's movement.
+// of a path ends the step's movement. The robot's cell is left to Move.
 void Trial::Advance(Robot& r) {
   if (r.arrived()) return;
   double left = p_.speed;
@@ -455,7 +481,7 @@ void Trial::Advance(Robot& r) {
       r.at_point = false;
     }
   }
-  r.cell = grid_.cell_of(r.pos);
+  r.cell_stale = true;
 }
 
 void Trial::Move(int t) {
@@ -475,10 +501,20 @@ void Trial::Move(int t) {
         if (r.arrived()) {
           r.pos = graph_.nodes[r.target_node].position;
           r.cell = graph_.nodes[r.target_node].cell;
+          r.cell_stale = false;
           Arrive(r, r.target_node, t);
         }
         break;
     }
+  }
+  // The cells of the robots that moved, in a loop of its own: nothing in the
+  // loop above reads the cell of a robot after it moved, and here the
+  // divisions of different robots overlap instead of waiting for each
+  // robot's move.
+  for (Robot& r : robots_) {
+    if (!r.cell_stale) continue;
+    r.cell = grid_.cell_of(r.pos);
+    r.cell_stale = false;
   }
 }
 

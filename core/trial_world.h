@@ -27,6 +27,7 @@ class TrialWorld {
                                                         SignalMapCache* cache = nullptr);
 
   const MapBundle& bundle() const { return *bundle_; }
+  const std::shared_ptr<const MapBundle>& bundle_ptr() const { return bundle_; }
   const SignalMap& signal() const { return *signal_; }
   const SignalSource& source() const { return source_; }
   const SignalParams& signal_params() const { return signal_params_; }
