@@ -14,14 +14,34 @@
 
 namespace vigil {
 
-double SebsProbability(double gain, int others_intending, int team_size, const TrialParams& p) {
-  double prob = gain < p.g2 ? p.g1 * std::exp(std::log(1.0 / p.g1) / p.g2 * gain) : 1.0;
+namespace {
+
+// SEBS's constants for one choice, computed once instead of per neighbour
+// (a log and two exp2 per neighbour were most of an arrival's cost). Each
+// is the same expression SebsProbability evaluates, so the same value.
+struct SebsTerms {
+  double rate;     // ln(1/G1) / G2
+  double two_r;    // 2^R - 1
+};
+
+SebsTerms Terms(int team_size, const TrialParams& p) {
+  return {std::log(1.0 / p.g1) / p.g2, std::exp2(static_cast<double>(team_size)) - 1.0};
+}
+
+double Probability(double gain, int others_intending, int team_size, const SebsTerms& k, const TrialParams& p) {
+  double prob = gain < p.g2 ? p.g1 * std::exp(k.rate * gain) : 1.0;
   if (others_intending > 0) {
     // 2^(R-c) / (2^R - 1), computed as a ratio so large teams do not overflow.
     const double r = team_size, c = others_intending;
-    prob *= std::exp2(r - c) / (std::exp2(r) - 1.0);
+    prob *= std::exp2(r - c) / k.two_r;
   }
   return prob;
+}
+
+}  // namespace
+
+double SebsProbability(double gain, int others_intending, int team_size, const TrialParams& p) {
+  return Probability(gain, others_intending, team_size, Terms(team_size, p), p);
 }
 
 namespace {
@@ -32,6 +52,7 @@ class Sebs final : public PatrolStrategy {
     const auto& edges = view.graph->nodes[view.at].edges;
     if (edges.size() == 1) return edges[0].to;
     const TrialParams& p = *view.params;
+    const SebsTerms terms = Terms(view.team_size, p);
     double best = -1;
     int ties = 0;
     int choice = edges[0].to;
@@ -39,7 +60,7 @@ class Sebs final : public PatrolStrategy {
     // with probability 1/k, which picks uniformly among all ties.
     for (const PatrolEdge& e : edges) {
       const double gain = view.idleness[e.to] / std::max<double>(e.cost_px, p.edge_min);
-      const double prob = SebsProbability(gain, view.intended[e.to], view.team_size, p);
+      const double prob = Probability(gain, view.intended[e.to], view.team_size, terms, p);
       if (prob > best) {
         best = prob;
         choice = e.to;

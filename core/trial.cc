@@ -267,11 +267,13 @@ void Trial::Broadcast(const Robot& from, int node_visited, int next, int t) {
 
 void Trial::Arrive(Robot& r, int node, int t) {
   r.mode = Mode::kPatrol;
+  // Believed idleness: steps since the last visit it heard of; none at the
+  // node it stands on (heard visits are never later than t).
   const int* heard = heard_visit(r.id);
-  for (int n = 0; n < graph_.size(); ++n) {
-    belief_[n] = t - std::max(heard[n], n == node ? t : heard[n]);
-    intended_[n] = 0;
-  }
+  const int m = graph_.size();
+  for (int n = 0; n < m; ++n) belief_[n] = t - heard[n];
+  belief_[node] = 0;
+  std::fill(intended_.begin(), intended_.end(), 0);
   const int* intends = intention(r.id);
   for (int j = 0; j < p_.n; ++j) {
     if (j != r.id && intends[j] >= 0) ++intended_[intends[j]];
@@ -454,34 +456,56 @@ void Trial::UpdateSearchGoal(Robot& r) {
 
 // Moves up to `speed` metres along the robot's path; arriving at the end
 // of a path ends the step's movement. The robot's cell is left to Move.
+//
+// Each leg is measured as sqrt(dx*dx + dy*dy) from where the robot stands
+// to the next point; on a route, a leg that starts on a path point has that
+// length in the world's table already, so after the first leg of a step the
+// loop only subtracts. `left` goes through the same subtractions either way.
 void Trial::Advance(Robot& r) {
   if (r.arrived()) return;
+  r.cell_stale = true;
   double left = p_.speed;
-  while (left > 0 && r.path_i < r.path_n) {
-    const Point q = r.path[r.path_i];
-    if (r.at_point && r.steps) {
-      const double d = r.steps[r.path_i];
-      if (d <= left) {
-        r.pos = q;
-        left -= d;
-        ++r.path_i;
-        continue;
+  const Point* path = r.path;
+  const double* steps = r.steps;
+  const int n = r.path_n;
+  int i = r.path_i;
+  Point pos = r.pos;
+  if (!(r.at_point && steps)) {
+    // The first leg, from wherever the robot stands; own paths go this
+    // way leg by leg.
+    while (true) {
+      const Point q = path[i];
+      const double dx = q.x - pos.x, dy = q.y - pos.y;
+      const double d = std::sqrt(dx * dx + dy * dy);
+      if (!(d <= left)) {
+        r.pos = {pos.x + dx / d * left, pos.y + dy / d * left};
+        r.path_i = i;
+        r.at_point = false;
+        return;
       }
-    }
-    const double dx = q.x - r.pos.x, dy = q.y - r.pos.y;
-    const double d = std::sqrt(dx * dx + dy * dy);
-    if (d <= left) {
-      r.pos = q;
+      pos = q;
       left -= d;
-      ++r.path_i;
-      r.at_point = true;
-    } else {
-      r.pos = {r.pos.x + dx / d * left, r.pos.y + dy / d * left};
-      left = 0;
-      r.at_point = false;
+      ++i;
+      if (steps || !(left > 0) || i >= n) break;
     }
   }
-  r.cell_stale = true;
+  // The robot stands on path[i - 1].
+  if (steps) {
+    while (left > 0 && i < n && steps[i] <= left) left -= steps[i++];
+    if (left > 0 && i < n) {
+      // The last leg, part way: steps[i] is this leg's sqrt.
+      const Point from = path[i - 1], q = path[i];
+      const double dx = q.x - from.x, dy = q.y - from.y, d = steps[i];
+      r.pos = {from.x + dx / d * left, from.y + dy / d * left};
+      r.path_i = i;
+      r.at_point = false;
+      return;
+    }
+    pos = path[i - 1];
+  }
+  r.pos = pos;
+  r.path_i = i;
+  r.at_point = true;
 }
 
 void Trial::Move(int t) {
@@ -516,6 +540,13 @@ void Trial::Move(int t) {
     r.cell = grid_.cell_of(r.pos);
     r.cell_stale = false;
   }
+  // The signal map is 4 bytes a cell (1.4 MB on Cumberland): ask for the
+  // robots' cells now, so the misses overlap each other and the visit count
+  // instead of stalling the next step's sensing one robot at a time.
+  if (t + 1 >= onset_ && !found_) {
+    const float* signal = w_.signal().values().data();
+    for (const Robot& r : robots_) __builtin_prefetch(signal + grid_.index(r.cell));
+  }
 }
 
 // Adds node's idleness over the steps from its last visit up to `until`
@@ -539,7 +570,7 @@ void Trial::Visit(int node, int t) {
 
 void Trial::CountVisits(int t) {
   for (const Robot& r : robots_) {
-    const int v = w_.visit_node(r.cell);
+    const int v = w_.visit_node(grid_.index(r.cell));
     if (v >= 0) {
       Visit(v, t);
     } else if (v != -1) {  // several nodes close together

@@ -86,6 +86,10 @@ Result<std::shared_ptr<const TrialWorld>> TrialWorld::Make(std::shared_ptr<const
     w->groups_.insert(w->groups_.end(), nodes.begin(), nodes.end());
     w->group_start_.push_back(w->groups_.size());
   }
+  w->near_.assign((w->visit_.size() + 63) / 64, 0);
+  for (std::size_t i = 0; i < w->visit_.size(); ++i) {
+    if (w->visit_[i] != -1) w->near_[i >> 6] |= std::uint64_t{1} << (i & 63);
+  }
   w->bundle_ = std::move(bundle);
   return std::shared_ptr<const TrialWorld>(std::move(w));
 }

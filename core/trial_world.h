@@ -7,6 +7,7 @@
 // every trial of that (map, source, physics) shares it across threads.
 #pragma once
 
+#include <cstdint>
 #include <memory>
 #include <span>
 #include <vector>
@@ -48,7 +49,13 @@ class TrialWorld {
 
   // The node whose visit radius holds cell c's centre; -1 for none; a value
   // <= -2 when several do, to be passed to visit_group.
-  int visit_node(Cell c) const { return visit_[bundle_->grid().index(c)]; }
+  int visit_node(Cell c) const { return visit_node(bundle_->grid().index(c)); }
+  int visit_node(int cell_index) const {
+    // The bitmap (a bit per cell, 43 kB on Cumberland) stays in cache; the
+    // table (4 bytes per cell) would miss it on nearly every robot-step.
+    if (!(near_[cell_index >> 6] >> (cell_index & 63) & 1)) return -1;
+    return visit_[cell_index];
+  }
   // The nodes (in id order) of a visit_node value <= -2.
   std::span<const int> visit_group(int visit) const {
     const std::size_t g = -2 - visit;
@@ -64,6 +71,7 @@ class TrialWorld {
   double visit_radius_ = 0;
   std::vector<std::vector<Route>> routes_;
   std::vector<int> visit_;
+  std::vector<std::uint64_t> near_;    // bit i: visit_[i] != -1
   std::vector<int> groups_;            // the node lists of all groups, one after the other
   std::vector<std::size_t> group_start_;  // group g is groups_[group_start_[g] .. group_start_[g + 1])
 };
