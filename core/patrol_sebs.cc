@@ -8,6 +8,7 @@
 //
 // A node with one neighbour goes there directly (no random draw).
 #include <cmath>
+#include <limits>
 #include <vector>
 
 #include "core/patrol_strategy.h"
@@ -25,7 +26,21 @@ struct SebsTerms {
 };
 
 SebsTerms Terms(int team_size, const TrialParams& p) {
-  return {std::log(1.0 / p.g1) / p.g2, std::exp2(static_cast<double>(team_size)) - 1.0};
+  // The last parameters seen by this thread: a sweep's trials share them,
+  // so the log is taken once per thread, not once per arrival.
+  thread_local double g1 = std::numeric_limits<double>::quiet_NaN(), g2 = g1, rate = 0;
+  thread_local int r = -1;
+  thread_local double two_r = 0;
+  if (!(p.g1 == g1 && p.g2 == g2)) {
+    rate = std::log(1.0 / p.g1) / p.g2;
+    g1 = p.g1;
+    g2 = p.g2;
+  }
+  if (team_size != r) {
+    two_r = std::exp2(static_cast<double>(team_size)) - 1.0;
+    r = team_size;
+  }
+  return {rate, two_r};
 }
 
 double Probability(double gain, int others_intending, int team_size, const SebsTerms& k, const TrialParams& p) {

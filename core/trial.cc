@@ -78,7 +78,8 @@ struct Robot {
   // trial's own_paths_[id]). steps, when not null, holds the length of each
   // leg of the path (steps[i] = |path[i] - path[i-1]|, i >= 1), and
   // at_point says the robot stands exactly on path[path_i - 1], so the next
-  // leg's length is steps[path_i]: the same sqrt of the same operands.
+  // leg's length is steps[path_i]: the same sqrt of the same operands
+  // (TrialWorld::Route::steps).
   const Point* path = nullptr;
   const double* steps = nullptr;
   int path_n = 0;
@@ -173,6 +174,7 @@ class Trial {
   // exchange cannot change anything a robot knows, and nobody searches, so
   // nobody needs the heard positions: Communicate does nothing.
   bool anyone_knows_ = false;
+  bool settled_ = false;  // nothing can change by exchange any more (see Communicate)
 
   // Communication: the state each robot had at the start of the phase.
   std::vector<Estimate> snap_best_;
@@ -285,7 +287,7 @@ void Trial::Arrive(Robot& r, int node, int t) {
   while (edges[e].to != next) ++e;
   const TrialWorld::Route& route = w_.route(node, e);
   r.path = route.points.data();
-  r.steps = route.steps.data();
+  r.steps = route.steps.empty() ? nullptr : route.steps.data();
   r.path_n = static_cast<int>(route.points.size());
   r.path_i = 0;
   r.at_point = false;  // the first leg starts wherever the robot stands
@@ -318,7 +320,7 @@ void Trial::Sense(int t) {
 }
 
 void Trial::Communicate() {
-  if (!anyone_knows_) return;
+  if (!anyone_knows_ || settled_) return;
   const int n = p_.n;
   found_ids_.clear();
   for (int i = 0; i < n; ++i) {
@@ -360,6 +362,17 @@ void Trial::Communicate() {
         break;
       }
     }
+  }
+  // Once the anomaly is found nobody senses any more, so estimates change
+  // only by exchange; when every robot knows it is found and all hold
+  // estimates of the same RSSI, no exchange can change anything again (a
+  // robot takes only a strictly better one), and nobody searches.
+  if (found_) {
+    bool same = true;
+    for (int i = 0; i < n && same; ++i) {
+      same = robots_[i].knows_found && robots_[i].known_best.rssi == robots_[0].known_best.rssi;
+    }
+    settled_ = same;
   }
 }
 
@@ -491,7 +504,9 @@ void Trial::Advance(Robot& r) {
   }
   // The robot stands on path[i - 1].
   if (steps) {
-    while (left > 0 && i < n && steps[i] <= left) left -= steps[i++];
+    // Legs are longer than 0, so a leg fits only while distance is left,
+    // and steps[n] = infinity ends the walk at the path's end.
+    while (steps[i] <= left) left -= steps[i++];
     if (left > 0 && i < n) {
       // The last leg, part way: steps[i] is this leg's sqrt.
       const Point from = path[i - 1], q = path[i];

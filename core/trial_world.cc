@@ -44,11 +44,18 @@ Result<std::shared_ptr<const TrialWorld>> TrialWorld::Make(std::shared_ptr<const
       route.points.reserve(p.cells.size());
       for (std::size_t i = 1; i < p.cells.size(); ++i) route.points.push_back(grid.cell_center(p.cells[i]));
       if (route.points.empty()) route.points.push_back(g.nodes[e.to].position);  // two nodes in one cell
-      route.steps.assign(route.points.size(), std::numeric_limits<double>::quiet_NaN());
+      route.steps.assign(route.points.size() + 1, std::numeric_limits<double>::quiet_NaN());
+      route.steps.back() = std::numeric_limits<double>::infinity();
       for (std::size_t i = 1; i < route.points.size(); ++i) {
         const double dx = route.points[i].x - route.points[i - 1].x;
         const double dy = route.points[i].y - route.points[i - 1].y;
         route.steps[i] = std::sqrt(dx * dx + dy * dy);
+        // Consecutive cells of a path differ, so every leg is longer than
+        // zero; the trial's walk relies on it (a zero leg would be taken
+        // with no distance left). Should one ever not be, the route is
+        // measured as it is walked.
+        if (!(route.steps[i] > 0)) route.steps.clear();
+        if (route.steps.empty()) break;
       }
       w->routes_[n.id].push_back(std::move(route));
     }

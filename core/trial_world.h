@@ -36,10 +36,12 @@ class TrialWorld {
 
   // The path along one patrol edge: the cell centres from node `from`
   // (exclusive) to node `to` (inclusive) along a shortest path, never empty.
-  // steps[i] = |points[i] - points[i-1]| for i >= 1, computed as a robot
-  // walking the route computes it (sqrt(dx*dx + dy*dy)), so the trial can
-  // take a leg's length from here instead of measuring it; steps[0] is NaN
-  // (the first leg starts wherever the robot stands).
+  // steps[i] = |points[i] - points[i-1]| > 0 for 1 <= i < size, computed
+  // as a robot walking the route computes it (sqrt(dx*dx + dy*dy)), so the
+  // trial can take a leg's length from here instead of measuring it;
+  // steps[0] is NaN (the first leg starts wherever the robot stands) and
+  // steps[size] is +infinity, a sentinel that ends the walk. Empty when
+  // some leg would be 0 (never on a real path): then nothing is known.
   struct Route {
     std::vector<Point> points;
     std::vector<double> steps;
