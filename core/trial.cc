@@ -23,6 +23,7 @@
 
 #include "core/goal_rule.h"
 #include "core/grid_line.h"
+#include "core/path_walk.h"
 #include "core/path_planner.h"
 #include "core/patrol_strategy.h"
 #include "core/random.h"
@@ -75,16 +76,13 @@ struct Robot {
   Cell cell;
 
   // Where it is going: a route of the world, or the robot's own path (the
-  // trial's own_paths_[id]). steps, when not null, holds the length of each
-  // leg of the path (steps[i] = |path[i] - path[i-1]|, i >= 1), and
-  // at_point says the robot stands exactly on path[path_i - 1], so the next
-  // leg's length is steps[path_i]: the same sqrt of the same operands
-  // (TrialWorld::Route::steps).
-  const Point* path = nullptr;
-  const double* steps = nullptr;
-  int path_n = 0;
-  int path_i = 0;
-  bool at_point = false;
+  // trial's own_paths_[id]), walked by WalkStep.
+  PathWalk walk;
+  // On a route it entered from the start node's cell centre: the route's
+  // precomputed positions and cells (TrialWorld::Route::walk), replayed
+  // instead of walked; replay_k is the next step's entry.
+  const TrialWorld::Route* replay = nullptr;
+  int replay_k = 0;
   bool cell_stale = false;  // moved this step; Move computes cell for all such robots at once
   int target_node = -1;  // patrol/return: the node the path ends at
   bool has_goal = false;
@@ -99,7 +97,7 @@ struct Robot {
   SearchMemory memory;
   int search_since = 0;
 
-  bool arrived() const { return path == nullptr || path_i >= path_n; }
+  bool arrived() const { return replay ? replay_k >= static_cast<int>(replay->walk.size()) : walk.done(); }
 };
 
 class Trial {
@@ -286,11 +284,16 @@ void Trial::Arrive(Robot& r, int node, int t) {
   int e = 0;
   while (edges[e].to != next) ++e;
   const TrialWorld::Route& route = w_.route(node, e);
-  r.path = route.points.data();
-  r.steps = route.steps.empty() ? nullptr : route.steps.data();
-  r.path_n = static_cast<int>(route.points.size());
-  r.path_i = 0;
-  r.at_point = false;  // the first leg starts wherever the robot stands
+  r.walk.path = route.points.data();
+  r.walk.steps = route.steps.empty() ? nullptr : route.steps.data();
+  r.walk.n = static_cast<int>(route.points.size());
+  r.walk.i = 0;
+  r.walk.at_point = false;  // the first leg starts wherever the robot stands
+  // Robots that came along a route stand on the node's cell centre, where
+  // the route's replay starts (bit for bit: then the walk is the same).
+  const bool replay = r.pos == route.start && p_.speed == w_.walk_speed() && !route.walk.empty();
+  r.replay = replay ? &route : nullptr;
+  r.replay_k = 0;
   r.target_node = next;
   r.has_goal = true;
   r.goal = graph_.nodes[next].position;
@@ -391,7 +394,8 @@ void Trial::StartSearch(Robot& r, int t) {
   r.mode = Mode::kSearch;
   r.search_since = t;
   r.memory = SearchMemory{};
-  r.path = nullptr;
+  r.walk.path = nullptr;
+  r.replay = nullptr;
   r.has_goal = false;
   r.target_node = -1;
   Broadcast(r, -1, -1, t);  // "I am no longer heading anywhere on the graph"
@@ -439,11 +443,12 @@ void Trial::PlanTo(Robot& r, Cell goal) {
     const GridPath path = planner_.Plan(r.cell, goal);
     for (std::size_t i = 1; i < path.cells.size(); ++i) own.push_back(grid_.cell_center(path.cells[i]));
   }
-  r.path = own.data();
-  r.steps = nullptr;  // measured as the robot goes: most of a search path is replanned before it is walked
-  r.path_n = static_cast<int>(own.size());
-  r.path_i = 0;
-  r.at_point = false;
+  r.walk.path = own.data();
+  r.walk.steps = nullptr;  // measured as the robot goes: most of a search path is replanned before it is walked
+  r.walk.n = static_cast<int>(own.size());
+  r.walk.i = 0;
+  r.walk.at_point = false;
+  r.replay = nullptr;
 }
 
 void Trial::UpdateSearchGoal(Robot& r) {
@@ -457,7 +462,7 @@ void Trial::UpdateSearchGoal(Robot& r) {
   const Proposal prop = search_->Propose(view, r.memory, search_rng_);
   r.memory.last_reading = r.reading;
   if (prop.stay) {
-    r.path = nullptr;
+    r.walk.path = nullptr;
     r.has_goal = false;
     return;
   }
@@ -467,60 +472,18 @@ void Trial::UpdateSearchGoal(Robot& r) {
   PlanTo(r, goal);
 }
 
-// Moves up to `speed` metres along the robot's path; arriving at the end
-// of a path ends the step's movement. The robot's cell is left to Move.
-//
-// Each leg is measured as sqrt(dx*dx + dy*dy) from where the robot stands
-// to the next point; on a route, a leg that starts on a path point has that
-// length in the world's table already, so after the first leg of a step the
-// loop only subtracts. `left` goes through the same subtractions either way.
+// Moves the robot one step along its path (see path_walk.h); its cell is
+// left to Move.
 void Trial::Advance(Robot& r) {
   if (r.arrived()) return;
+  if (r.replay) {
+    const int k = r.replay_k++;
+    r.pos = r.replay->walk[k];
+    r.cell = r.replay->walk_cells[k];
+    return;
+  }
+  r.pos = WalkStep(r.walk, r.pos, p_.speed);
   r.cell_stale = true;
-  double left = p_.speed;
-  const Point* path = r.path;
-  const double* steps = r.steps;
-  const int n = r.path_n;
-  int i = r.path_i;
-  Point pos = r.pos;
-  if (!(r.at_point && steps)) {
-    // The first leg, from wherever the robot stands; own paths go this
-    // way leg by leg.
-    while (true) {
-      const Point q = path[i];
-      const double dx = q.x - pos.x, dy = q.y - pos.y;
-      const double d = std::sqrt(dx * dx + dy * dy);
-      if (!(d <= left)) {
-        r.pos = {pos.x + dx / d * left, pos.y + dy / d * left};
-        r.path_i = i;
-        r.at_point = false;
-        return;
-      }
-      pos = q;
-      left -= d;
-      ++i;
-      if (steps || !(left > 0) || i >= n) break;
-    }
-  }
-  // The robot stands on path[i - 1].
-  if (steps) {
-    // Legs are longer than 0, so a leg fits only while distance is left,
-    // and steps[n] = infinity ends the walk at the path's end.
-    while (steps[i] <= left) left -= steps[i++];
-    if (left > 0 && i < n) {
-      // The last leg, part way: steps[i] is this leg's sqrt.
-      const Point from = path[i - 1], q = path[i];
-      const double dx = q.x - from.x, dy = q.y - from.y, d = steps[i];
-      r.pos = {from.x + dx / d * left, from.y + dy / d * left};
-      r.path_i = i;
-      r.at_point = false;
-      return;
-    }
-    pos = path[i - 1];
-  }
-  r.pos = pos;
-  r.path_i = i;
-  r.at_point = true;
 }
 
 void Trial::Move(int t) {

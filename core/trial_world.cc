@@ -5,6 +5,7 @@
 #include <map>
 
 #include "core/path_planner.h"
+#include "core/path_walk.h"
 
 namespace vigil {
 
@@ -17,6 +18,7 @@ Result<std::shared_ptr<const TrialWorld>> TrialWorld::Make(std::shared_ptr<const
   w->source_ = source;
   w->signal_params_ = params.signal();
   w->visit_radius_ = params.visit_radius;
+  w->walk_speed_ = params.speed;
   const Point at = grid.cell_center(source.cell);
   if (cache) {
     // Name and content hash: two versions of a map (a worker given a new
@@ -56,6 +58,15 @@ Result<std::shared_ptr<const TrialWorld>> TrialWorld::Make(std::shared_ptr<const
         // measured as it is walked.
         if (!(route.steps[i] > 0)) route.steps.clear();
         if (route.steps.empty()) break;
+      }
+      route.start = grid.cell_center(n.cell);
+      if (!route.steps.empty()) {
+        PathWalk walk{route.points.data(), route.steps.data(), static_cast<int>(route.points.size())};
+        for (Point pos = route.start; !walk.done();) {
+          pos = WalkStep(walk, pos, params.speed);
+          route.walk.push_back(pos);
+          route.walk_cells.push_back(grid.cell_of(pos));
+        }
       }
       w->routes_[n.id].push_back(std::move(route));
     }

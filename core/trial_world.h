@@ -33,6 +33,8 @@ class TrialWorld {
   const SignalSource& source() const { return source_; }
   const SignalParams& signal_params() const { return signal_params_; }
   double visit_radius() const { return visit_radius_; }
+  // The speed the routes' walks were computed for (params.speed).
+  double walk_speed() const { return walk_speed_; }
 
   // The path along one patrol edge: the cell centres from node `from`
   // (exclusive) to node `to` (inclusive) along a shortest path, never empty.
@@ -42,9 +44,20 @@ class TrialWorld {
   // steps[0] is NaN (the first leg starts wherever the robot stands) and
   // steps[size] is +infinity, a sentinel that ends the walk. Empty when
   // some leg would be 0 (never on a real path): then nothing is known.
+  //
+  // A robot that enters the route standing on `start`, the cell centre of
+  // the start node's cell (as every robot does that arrived along a route),
+  // moves along it the same way every time at walk_speed(): walk[k] and
+  // walk_cells[k] are its position and cell after k + 1 steps, the last
+  // entry the route's end. Computed by the trial's own WalkStep
+  // (core/path_walk.h), so a trial can replay them bit for bit instead of
+  // walking. Empty when steps is.
   struct Route {
     std::vector<Point> points;
     std::vector<double> steps;
+    Point start;
+    std::vector<Point> walk;
+    std::vector<Cell> walk_cells;
   };
   // `edge` indexes graph().nodes[from].edges.
   const Route& route(int from, int edge) const { return routes_[from][edge]; }
@@ -71,6 +84,7 @@ class TrialWorld {
   SignalSource source_;
   SignalParams signal_params_;
   double visit_radius_ = 0;
+  double walk_speed_ = 0;
   std::vector<std::vector<Route>> routes_;
   std::vector<int> visit_;
   std::vector<std::uint64_t> near_;    // bit i: visit_[i] != -1
