@@ -179,6 +179,9 @@ class Trial {
   std::vector<Point> snap_pos_;
   std::vector<int> by_best_;    // robot ids, best estimate first (see Communicate)
   std::vector<int> found_ids_;  // robots that knew "found" at the start of the phase
+  std::vector<int> by_x_;       // robot ids by x at the start of the phase
+  std::vector<std::uint64_t> hears_;  // bit j of hears_[i]: i and j are in range (when masks_valid_)
+  bool masks_valid_ = false;
   std::vector<Point> neighbour_pos_;
 
   // SEBS: beliefs (see heard_visit()/intention()) and scratch.
@@ -243,6 +246,8 @@ void Trial::Setup() {
   by_best_.resize(p_.n);
   for (int i = 0; i < p_.n; ++i) by_best_[i] = i;
   found_ids_.reserve(p_.n);
+  by_x_ = by_best_;
+  hears_.resize(p_.n);
   if (sink_) {
     frames_.resize(p_.n);
     node_idle_.resize(m);
@@ -343,6 +348,36 @@ void Trial::Communicate() {
     for (; b > 0 && before(id, by_best_[b - 1]); --b) by_best_[b] = by_best_[b - 1];
     by_best_[b] = id;
   }
+  // Who hears whom, as a bit mask per robot (teams of up to 64, with a
+  // range): a sweep over the robots in order of x, which tests only pairs
+  // closer than the range along x. A pair is skipped only when dx*dx alone
+  // exceeds range2_, and then dx*dx + dy*dy does too, so the masks hold
+  // exactly the pairs InRange accepts.
+  const bool masks = !p_.global_comm() && n <= 64;
+  if (masks) {
+    for (int a = 1; a < n; ++a) {
+      const int id = by_x_[a];
+      int b = a;
+      for (; b > 0 && snap_pos_[id].x < snap_pos_[by_x_[b - 1]].x; --b) by_x_[b] = by_x_[b - 1];
+      by_x_[b] = id;
+    }
+    std::fill(hears_.begin(), hears_.end(), 0);
+    for (int a = 0; a < n; ++a) {
+      const int i = by_x_[a];
+      const Point pi = snap_pos_[i];
+      for (int b = a + 1; b < n; ++b) {
+        const int j = by_x_[b];
+        const double dx = snap_pos_[j].x - pi.x;
+        if (dx * dx > range2_) break;  // and so is every robot further along x
+        if (InRange(pi, snap_pos_[j])) {
+          hears_[i] |= std::uint64_t{1} << j;
+          hears_[j] |= std::uint64_t{1} << i;
+        }
+      }
+    }
+  }
+  masks_valid_ = masks;
+  auto hears = [&](int i, int j) { return masks ? (hears_[i] >> j & 1) != 0 : InRange(snap_pos_[i], snap_pos_[j]); };
   // Merging every heard estimate in id order, a better one replacing the
   // best so far, leaves the best heard one, the lowest id among equals: the
   // first robot in range in by_best_ order, if its estimate beats the
@@ -353,14 +388,14 @@ void Trial::Communicate() {
     const double own = snap_best_[i].rssi;
     for (int j : by_best_) {
       if (!(snap_best_[j].rssi > own)) break;
-      if (j != i && InRange(snap_pos_[i], snap_pos_[j])) {
+      if (j != i && hears(i, j)) {
         r.known_best = snap_best_[j];
         break;
       }
     }
     if (r.knows_found) continue;
     for (int j : found_ids_) {
-      if (j != i && InRange(snap_pos_[i], snap_pos_[j])) {
+      if (j != i && hears(i, j)) {
         r.knows_found = true;
         break;
       }
@@ -456,7 +491,8 @@ void Trial::UpdateSearchGoal(Robot& r) {
   // their positions now, as the exchange would have told it.
   neighbour_pos_.clear();
   for (int j = 0; j < p_.n; ++j) {
-    if (j != r.id && InRange(snap_pos_[r.id], snap_pos_[j])) neighbour_pos_.push_back(robots_[j].pos);
+    const bool heard = masks_valid_ ? (hears_[r.id] >> j & 1) != 0 : InRange(snap_pos_[r.id], snap_pos_[j]);
+    if (j != r.id && heard) neighbour_pos_.push_back(robots_[j].pos);
   }
   SearchView view{r.pos, r.reading, r.own_best, r.known_best, neighbour_pos_, &p_};
   const Proposal prop = search_->Propose(view, r.memory, search_rng_);
