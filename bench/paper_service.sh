@@ -23,9 +23,9 @@ t0=$(now)
 t1=$(now)
 local_s=$(calc "$t1 - $t0")
 
-"$build/server/vigild" --db "$tmp/v.db" --listen 127.0.0.1:0 --maps "$maps" > "$tmp/vigild.log" 2>&1 &
+"$build/server/vigild" --db "$tmp/v.db" --listen 127.0.0.1:0 --http-listen 127.0.0.1:0 --maps "$maps" > "$tmp/vigild.log" 2>&1 &
 for _ in $(seq 100); do grep -q "listening on" "$tmp/vigild.log" && break; sleep 0.1; done
-addr=$(grep -o "127.0.0.1:[0-9]*" "$tmp/vigild.log" | head -1)
+addr=$(grep -o "^listening on 127.0.0.1:[0-9]*" "$tmp/vigild.log" | grep -o "127.0.0.1:[0-9]*" | head -1)
 for w in 1 2; do
   "$build/worker/vigil-worker" --server "$addr" --threads 1 --name "w$w" --map-path "$maps" > "$tmp/w$w.log" 2>&1 &
 done
