@@ -6,13 +6,13 @@
 // everything here is the trial's own state.
 //
 // Most steps of most robots are patrol moves along precomputed routes, so
-// the per-step work is kept to what can change the outcome (issue 13):
-// nothing is exchanged while no robot knows anything worth sending, a
-// route's step lengths come from the world, and true idleness is integrated
-// per node between visits instead of summed per node per step. Each of these
-// computes the same floating-point values, in the same order, as the plain
-// per-step loop did; tests/trial_golden_test.cc holds outcomes and telemetry
-// to that.
+// the per-step work is kept to what can change the outcome (issue 13): a
+// robot on a route replays positions the world walked once, nothing is
+// exchanged while no robot knows anything worth sending (or once nothing
+// can change), and true idleness is integrated per node between visits
+// instead of summed per node per step. Each of these computes the same
+// floating-point values, in the same order, as the plain per-step loop did;
+// tests/trial_golden_test.cc holds outcomes and telemetry to that.
 #include "core/trial.h"
 
 #include <algorithm>
