@@ -7,7 +7,9 @@
 // every trial of that (map, source, physics) shares it across threads.
 #pragma once
 
+#include <cstdint>
 #include <memory>
+#include <span>
 #include <vector>
 
 #include "core/map_bundle.h"
@@ -26,18 +28,54 @@ class TrialWorld {
                                                         SignalMapCache* cache = nullptr);
 
   const MapBundle& bundle() const { return *bundle_; }
+  const std::shared_ptr<const MapBundle>& bundle_ptr() const { return bundle_; }
   const SignalMap& signal() const { return *signal_; }
   const SignalSource& source() const { return source_; }
   const SignalParams& signal_params() const { return signal_params_; }
   double visit_radius() const { return visit_radius_; }
+  // The speed the routes' walks were computed for (params.speed).
+  double walk_speed() const { return walk_speed_; }
 
-  // The cell centres from node `from` (exclusive) to node `to` (inclusive)
-  // along a shortest path; `edge` indexes graph().nodes[from].edges.
-  const std::vector<Point>& route(int from, int edge) const { return routes_[from][edge]; }
+  // The path along one patrol edge: the cell centres from node `from`
+  // (exclusive) to node `to` (inclusive) along a shortest path, never empty.
+  // steps[i] = |points[i] - points[i-1]| > 0 for 1 <= i < size, computed
+  // as a robot walking the route computes it (sqrt(dx*dx + dy*dy)), so the
+  // trial can take a leg's length from here instead of measuring it;
+  // steps[0] is NaN (the first leg starts wherever the robot stands) and
+  // steps[size] is +infinity, a sentinel that ends the walk. Empty when
+  // some leg would be 0 (never on a real path): then nothing is known.
+  //
+  // A robot that enters the route standing on `start`, the cell centre of
+  // the start node's cell (as every robot does that arrived along a route),
+  // moves along it the same way every time at walk_speed(): walk[k] and
+  // walk_cells[k] are its position and cell after k + 1 steps, the last
+  // entry the route's end. Computed by the trial's own WalkStep
+  // (core/path_walk.h), so a trial can replay them bit for bit instead of
+  // walking. Empty when steps is.
+  struct Route {
+    std::vector<Point> points;
+    std::vector<double> steps;
+    Point start;
+    std::vector<Point> walk;
+    std::vector<Cell> walk_cells;
+  };
+  // `edge` indexes graph().nodes[from].edges.
+  const Route& route(int from, int edge) const { return routes_[from][edge]; }
 
-  // The node whose visit radius holds cell c's centre; -1 for none, -2 when
-  // several do (then check each node: see VisitedNodes).
-  int visit_node(Cell c) const { return visit_[bundle_->grid().index(c)]; }
+  // The node whose visit radius holds cell c's centre; -1 for none; a value
+  // <= -2 when several do, to be passed to visit_group.
+  int visit_node(Cell c) const { return visit_node(bundle_->grid().index(c)); }
+  int visit_node(int cell_index) const {
+    // The bitmap (a bit per cell, 43 kB on Cumberland) stays in cache; the
+    // table (4 bytes per cell) would miss it on nearly every robot-step.
+    if (!(near_[cell_index >> 6] >> (cell_index & 63) & 1)) return -1;
+    return visit_[cell_index];
+  }
+  // The nodes (in id order) of a visit_node value <= -2.
+  std::span<const int> visit_group(int visit) const {
+    const std::size_t g = -2 - visit;
+    return {groups_.data() + group_start_[g], groups_.data() + group_start_[g + 1]};
+  }
 
  private:
   TrialWorld() = default;
@@ -46,8 +84,12 @@ class TrialWorld {
   SignalSource source_;
   SignalParams signal_params_;
   double visit_radius_ = 0;
-  std::vector<std::vector<std::vector<Point>>> routes_;
+  double walk_speed_ = 0;
+  std::vector<std::vector<Route>> routes_;
   std::vector<int> visit_;
+  std::vector<std::uint64_t> near_;    // bit i: visit_[i] != -1
+  std::vector<int> groups_;            // the node lists of all groups, one after the other
+  std::vector<std::size_t> group_start_;  // group g is groups_[group_start_[g] .. group_start_[g + 1])
 };
 
 }  // namespace vigil
