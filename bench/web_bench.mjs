@@ -206,7 +206,13 @@ async function firstFrameBareCdp(svc, id, n) {
     return out;
   } finally {
     if (ch.exitCode === null && ch.signalCode === null) await new Promise((resolve) => { ch.once('exit', resolve); ch.kill(); });
-    fs.rmSync(profile, { recursive: true, force: true, maxRetries: 5 });
+    // Chromium's helper processes may still write the profile for a moment.
+    for (let i = 0; ; ++i) {
+      try { fs.rmSync(profile, { recursive: true, force: true }); break; } catch (e) {
+        if (i >= 20) { log(`left ${profile}: ${e.message}`); break; }
+        await new Promise((r) => setTimeout(r, 250));
+      }
+    }
   }
 }
 
