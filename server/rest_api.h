@@ -1,10 +1,12 @@
 // RestApi: vigild's REST/JSON API (docs/API.md), served by cpp-httplib on
 // its own port beside gRPC. It is a second front door to the same services,
-// not a second implementation: each route turns the request into the gRPC
-// request message, calls the service method in-process (a null
-// ServerContext: the route has checked the token itself), and turns the
-// response or status into JSON. So validation, limits and error messages are
-// the gRPC ones, word for word; errors come as
+// not a second implementation: most routes turn the request into the gRPC
+// request message, call the service method in-process (under an
+// InProcessAdmission: the route has checked the token itself), and turn the
+// response or status into JSON, so validation and limits are the gRPC ones.
+// Some routes read the store or the caches directly and word their own
+// errors (path and query values, the 409s of /telemetry and /replay,
+// /results.csv, /healthz; docs/API.md lists them). Errors come as
 //   {"error": {"code": "INVALID_ARGUMENT", "http": 400,
 //              "message": "/maps/0/map: unknown map 'x'", "field": "/maps/0/map"}}
 // Live streams (a sweep's progress, a trial's telemetry) are Server-Sent
