@@ -14,6 +14,7 @@
 #include "core/sweep_spec.h"
 #include "core/trial_table.h"
 #include "server/services.h"
+#include "server/trial_replay.h"
 
 namespace vigil::server {
 namespace {
@@ -79,28 +80,11 @@ class WorkerServiceTest : public ::testing::Test {
     outcome.max_idleness = 40;
     outcome.onset = 300;
     outcome.ttf = t.params.steps - outcome.onset;
-    const TrialRow row = MakeTrialRow(t.params, t.repeat, outcome);
+    TrialRow row = MakeTrialRow(t.params, t.repeat, outcome);
+    row.map_sha256 = sha;
     v1::ReportResultsRequest req;
     req.set_worker_id(worker_);
-    v1::TrialResult* r = req.add_results();
-    r->set_sweep_id(sweep_);
-    r->set_index(index);
-    r->set_map(row.map);
-    r->set_n(row.n);
-    r->set_k(row.k);
-    r->set_algorithm(row.algorithm);
-    r->set_comm_range(row.comm_range);
-    r->set_pm(row.pm);
-    r->set_source(row.source);
-    r->set_repeat(row.repeat);
-    r->set_seed(row.seed);
-    r->set_idleness(row.idleness);
-    r->set_ttf(static_cast<int>(row.ttf));
-    r->set_found(row.found);
-    std::string line = TrialCsvLine(t.index, t.params, t.repeat, outcome, sha);
-    line.pop_back();  // the newline
-    r->set_csv_line(line);
-    r->set_map_sha256(sha);
+    FillTrialResult(sweep_, index, row, TrialCsvLine(t.index, t.params, t.repeat, outcome, sha), req.add_results());
     v1::ReportResultsResponse resp;
     const grpc::Status s = workers_->ReportResults(nullptr, &req, &resp);
     EXPECT_TRUE(s.ok()) << s.error_message();
