@@ -15,7 +15,7 @@ namespace vigil {
 
 class Status {
  public:
-  enum class Code { kOk, kInvalidArgument, kNotFound, kIoError };
+  enum class Code { kOk, kInvalidArgument, kNotFound, kIoError, kCancelled };
 
   Status() = default;
   static Status Ok() { return Status(); }
@@ -27,6 +27,11 @@ class Status {
   }
   static Status IoError(std::string msg) {
     return Status(Code::kIoError, std::move(msg));
+  }
+  // Someone asked for the work to stop (a cancelled sweep): not an error of
+  // the input, and not a result either.
+  static Status Cancelled(std::string msg) {
+    return Status(Code::kCancelled, std::move(msg));
   }
 
   bool ok() const { return code_ == Code::kOk; }

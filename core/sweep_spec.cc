@@ -691,4 +691,24 @@ std::vector<std::string> PresetNames() {
   return out;
 }
 
+LongestTrial LongestTrialOf(const SweepSpec& spec) {
+  LongestTrial out{TrialParams{}.steps, ""};
+  auto consider = [&](const std::string& value, const std::string& path) {
+    TrialParams p;
+    if (SetTrialParam(p, "steps", value).ok() && p.steps >= out.steps) out = {p.steps, path};
+  };
+  for (const auto& [param, value] : spec.fixed) {
+    if (param == "steps") {
+      out = {0, ""};
+      consider(value, "/fixed/steps");
+    }
+  }
+  for (const SweepAxis& a : spec.axes) {
+    if (a.param != "steps") continue;
+    out = {0, ""};
+    for (std::size_t i = 0; i < a.values.size(); ++i) consider(a.values[i], "/grid/steps/" + std::to_string(i));
+  }
+  return out;
+}
+
 }  // namespace vigil

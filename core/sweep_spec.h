@@ -61,6 +61,15 @@ struct SweepLimits {
   std::uint64_t max_trials = 10'000'000;
 };
 
+// The steps of the spec's longest trial (a "steps" grid axis, a fixed value,
+// or TrialParams' default), with the spec path that gives it ("" for the
+// default). Servers bound trial length with it. The spec must be valid.
+struct LongestTrial {
+  int steps = 0;
+  std::string path;
+};
+LongestTrial LongestTrialOf(const SweepSpec& spec);
+
 // Parses and validates a spec; on failure every error is listed, one
 // "path: message" per line. With a lookup, maps and sources are checked and
 // "sources": "all" is expanded; without one, "all" is refused.

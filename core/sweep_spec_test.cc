@@ -569,6 +569,22 @@ TEST(SweepSpecTest, CombinationsNoTrialCanRunAreRefused) {
   EXPECT_TRUE(errors.empty()) << Render(errors);
 }
 
+TEST(SweepSpecTest, LongestTrialComesFromTheGridTheFixedValuesOrTheDefault) {
+  SpecText s;
+  LongestTrial l = LongestTrialOf(Parse(s.str()));
+  EXPECT_EQ(l.steps, TrialParams{}.steps);
+  EXPECT_EQ(l.path, "");
+  s.extra = R"(, "fixed": {"steps": 1500})";
+  l = LongestTrialOf(Parse(s.str()));
+  EXPECT_EQ(l.steps, 1500);
+  EXPECT_EQ(l.path, "/fixed/steps");
+  s.extra = "";
+  s.grid = R"({"k": [0], "steps": [3000, 90000, 2000]})";
+  l = LongestTrialOf(Parse(s.str()));
+  EXPECT_EQ(l.steps, 90000);
+  EXPECT_EQ(l.path, "/grid/steps/1");
+}
+
 TEST(SweepSpecTest, TrialLimit) {
   // 1 map x 1 n x 1 source x 2 k x 2 algorithms x 2 ranges x 2 repeats = 16.
   SpecText s;

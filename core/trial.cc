@@ -20,6 +20,7 @@
 #include <cstdint>
 #include <limits>
 #include <memory>
+#include <optional>
 
 #include "core/goal_rule.h"
 #include "core/grid_line.h"
@@ -102,12 +103,13 @@ struct Robot {
 
 class Trial {
  public:
-  Trial(const TrialWorld& world, const TrialParams& p, TelemetrySink* sink)
+  Trial(const TrialWorld& world, const TrialParams& p, TelemetrySink* sink, TrialControl* control)
       : w_(world),
         grid_(world.bundle().grid()),
         graph_(world.bundle().graph()),
         p_(p),
         sink_(sink),
+        control_(control),
         search_(FindSearchAlgorithm(p.algorithm)),
         patrol_(FindPatrolStrategy(p.patrol)),
         patrol_rng_(DeriveSeed(p.seed, kPatrolStream)),
@@ -118,7 +120,8 @@ class Trial {
         period_(search_->period(p)),
         window_from_(std::max(p.idleness_from, 1)) {}
 
-  TrialResult Run();
+  // Empty when the control stopped the trial before its last step.
+  std::optional<TrialResult> Run();
 
  private:
   void Setup();
@@ -154,6 +157,7 @@ class Trial {
   const PatrolGraph& graph_;
   const TrialParams& p_;
   TelemetrySink* sink_;
+  TrialControl* control_;  // null: run to the end
   const SearchAlgorithm* search_;
   const PatrolStrategy* patrol_;
   Rng patrol_rng_, search_rng_;
@@ -620,9 +624,10 @@ void Trial::EmitTelemetry(int t) {
   sink_->OnStep(frame);
 }
 
-TrialResult Trial::Run() {
+std::optional<TrialResult> Trial::Run() {
   Setup();
   for (int t = 1; t <= p_.steps; ++t) {
+    if (control_ && control_->stop.load(std::memory_order_relaxed)) return std::nullopt;
     Sense(t);
     Communicate();
     DecideModes(t);
@@ -630,6 +635,7 @@ TrialResult Trial::Run() {
     CountVisits(t);
     Accumulate(t);
     if (sink_ && sink_->active()) EmitTelemetry(t);
+    if (control_) control_->steps_done.store(t, std::memory_order_relaxed);
   }
   const int m = graph_.size();
   for (int n = 0; n < m; ++n) Settle(n, p_.steps + 1);
@@ -654,7 +660,8 @@ TrialResult Trial::Run() {
 
 }  // namespace
 
-Result<TrialResult> RunTrial(const TrialWorld& world, const TrialParams& params, TelemetrySink* sink) {
+Result<TrialResult> RunTrial(const TrialWorld& world, const TrialParams& params, TelemetrySink* sink,
+                             TrialControl* control) {
   if (Status s = params.Validate(); !s.ok()) return s;
   if (!(params.signal() == world.signal_params())) {
     return Status::InvalidArgument("tx_power/frequency/wall_loss: differ from the world's signal map");
@@ -662,8 +669,13 @@ Result<TrialResult> RunTrial(const TrialWorld& world, const TrialParams& params,
   if (params.visit_radius != world.visit_radius()) {
     return Status::InvalidArgument("visit_radius: differs from the world's");
   }
-  Trial trial(world, params, sink);
-  return trial.Run();
+  Trial trial(world, params, sink, control);
+  std::optional<TrialResult> r = trial.Run();
+  if (!r) {
+    return Status::Cancelled("stopped after step " + std::to_string(control->steps_done.load()) + " of " +
+                             std::to_string(params.steps));
+  }
+  return std::move(*r);
 }
 
 }  // namespace vigil

@@ -19,6 +19,7 @@
 
 #include "core/status.h"
 #include "core/telemetry.h"
+#include "core/trial_control.h"
 #include "core/trial_params.h"
 #include "core/trial_world.h"
 
@@ -38,9 +39,11 @@ struct TrialResult {
 };
 
 // Fails (InvalidArgument naming the field) when params are invalid or do not
-// fit the world (its signal model or visit radius differ).
+// fit the world (its signal model or visit radius differ), and with
+// Cancelled when `control` (optional) asks it to stop; `control->steps_done`
+// follows the trial step by step (trial_control.h).
 Result<TrialResult> RunTrial(const TrialWorld& world, const TrialParams& params,
-                             TelemetrySink* sink = nullptr);
+                             TelemetrySink* sink = nullptr, TrialControl* control = nullptr);
 
 // The seed streams a trial splits its seed into (docs/MODEL.md).
 enum SeedStream : std::uint64_t { kSetupStream = 1, kPatrolStream = 2, kSearchStream = 3 };

@@ -1046,6 +1046,61 @@ TEST(TrialTest, SinkThatTurnsActiveMidTrialGetsTheRestOfTheFrames) {
   EXPECT_EQ(Serialise(late.frames), Serialise(tail));
 }
 
+// A sink that asks the trial's control to stop once it has seen a given step,
+// as a worker's heartbeat thread does when the trial's sweep is cancelled.
+class StoppingRecorder : public Recorder {
+ public:
+  StoppingRecorder(TrialControl& control, int at) : control_(control), at_(at) {}
+  void OnStep(const StepFrame& f) override {
+    Recorder::OnStep(f);
+    EXPECT_EQ(control_.steps_done.load(), f.step - 1);  // counted before the step
+    if (f.step == at_) control_.stop = true;
+  }
+
+ private:
+  TrialControl& control_;
+  int at_;
+};
+
+TEST(TrialTest, AControlStopsTheTrialBetweenStepsAndFollowsItsProgress) {
+  auto world = RealWorld("cumberland", "open");
+  ASSERT_NE(world, nullptr);
+  TrialParams p;
+  p.seed = 7;
+  p.steps = 900;
+  const Recorded full = RunChecked(*world, p);
+
+  // A control nobody stops changes nothing and ends at the last step.
+  TrialControl idle;
+  Recorder rec;
+  Result<TrialResult> same = RunTrial(*world, p, &rec, &idle);
+  ASSERT_TRUE(same.ok());
+  ExpectSameResult(full.result, same.value());
+  EXPECT_EQ(Serialise(rec.frames), Serialise(full.frames));
+  EXPECT_EQ(idle.steps_done.load(), 900);
+
+  // Stopped during step 300: step 300 completes, step 301 never begins.
+  TrialControl control;
+  StoppingRecorder stopping(control, 300);
+  Result<TrialResult> stopped = RunTrial(*world, p, &stopping, &control);
+  ASSERT_FALSE(stopped.ok());
+  EXPECT_EQ(stopped.status().code(), Status::Code::kCancelled);
+  EXPECT_EQ(stopped.status().message(), "stopped after step 300 of 900");
+  ASSERT_EQ(stopping.frames.size(), 300u);
+  EXPECT_EQ(control.steps_done.load(), 300);
+  const std::vector<Frame> head(full.frames.begin(), full.frames.begin() + 300);
+  EXPECT_EQ(Serialise(stopping.frames), Serialise(head));  // what ran, ran as it would have
+
+  // Stopped before it began: no step at all.
+  TrialControl early;
+  early.stop = true;
+  Recorder none;
+  Result<TrialResult> never = RunTrial(*world, p, &none, &early);
+  ASSERT_FALSE(never.ok());
+  EXPECT_EQ(never.status().message(), "stopped after step 0 of 900");
+  EXPECT_TRUE(none.frames.empty());
+}
+
 TEST(TrialTest, DeterministicForEveryAlgorithmInParallel) {
   auto world = RealWorld("office", "obstructed");
   ASSERT_NE(world, nullptr);

@@ -1192,6 +1192,11 @@ Result<SweepInfo> ExperimentStore::GetSweep(std::int64_t sweep_id) {
   return std::move(r.value().front());
 }
 
+Result<SweepState> ExperimentStore::StateOf(std::int64_t sweep_id) {
+  std::lock_guard<std::mutex> lock(rep_->mu);
+  return rep_->SweepStateOf(sweep_id);
+}
+
 Result<std::vector<SweepInfo>> ExperimentStore::ListSweeps() {
   std::lock_guard<std::mutex> lock(rep_->mu);
   Result<std::vector<SweepInfo>> r = rep_->Sweeps(std::nullopt);

@@ -241,6 +241,9 @@ class ExperimentStore {
 
   Result<SweepInfo> GetSweep(std::int64_t sweep_id);
   Result<std::vector<SweepInfo>> ListSweeps();  // by id
+  // Only the state: one row read, however big the sweep's spec (NotFound if
+  // there is no such sweep).
+  Result<SweepState> StateOf(std::int64_t sweep_id);
 
   // The done trials' rows, in index order.
   Result<std::vector<TrialRow>> Results(std::int64_t sweep_id);

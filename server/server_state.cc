@@ -91,6 +91,8 @@ grpc::Status ToGrpc(const Status& s) {
       return grpc::Status(grpc::StatusCode::NOT_FOUND, s.message());
     case Status::Code::kIoError:
       return grpc::Status(grpc::StatusCode::UNAVAILABLE, s.message());
+    case Status::Code::kCancelled:
+      return grpc::Status(grpc::StatusCode::CANCELLED, s.message());
   }
   return grpc::Status(grpc::StatusCode::INTERNAL, s.message());
 }

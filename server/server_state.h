@@ -39,6 +39,7 @@ struct ServerOptions {
   int max_attempts = 3;               // a trial that fails this often is failed
   WorkerErrorPolicy worker_errors;    // when a worker that keeps failing gets no trials
   std::uint64_t max_trials_per_sweep = 10'000'000;
+  int max_trial_steps = 1'000'000;    // a new sweep's longest trial (the paper's run 2,000)
   int default_bootstrap = 10000;
   std::string token;                      // "" : no authentication
   std::string tls_cert, tls_key;          // PEM files; both or neither

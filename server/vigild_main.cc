@@ -136,6 +136,11 @@ int main(int argc, char** argv) {
       ->check(CLI::Range(1, 100))
       ->capture_default_str();
   app.add_option("--max-trials", o.max_trials_per_sweep, "Most trials one sweep may have")->capture_default_str();
+  app.add_option("--max-trial-steps", o.max_trial_steps,
+                 "Most steps one trial of a new sweep may have (a trial runs on a worker until it ends or its "
+                 "sweep is cancelled)")
+      ->check(CLI::Range(1, 10'000'000))
+      ->capture_default_str();
   app.add_option("--worker-pause-after", o.worker_errors.pause_after,
                  "Environment errors in a row (a map it cannot get, no memory...) after which a worker gets no "
                  "trials for a while (0: never)")

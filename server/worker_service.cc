@@ -132,11 +132,19 @@ grpc::Status WorkerServiceImpl::Heartbeat(grpc::ServerContext* ctx, const v1::He
   for (const v1::TrialRef& r : req->held()) held.push_back({r.sweep_id(), r.index(), r.attempt()});
   auto lost = s_.store().Heartbeat(req->worker_id(), held, s_.options().lease_ms, now);
   if (!lost.ok()) return ToGrpc(lost.status());
+  std::map<std::int64_t, bool> stopped;  // sweep -> cancelled or gone; one read per sweep
   for (const Lease& l : lost.value()) {
     v1::TrialRef* r = resp->add_lost();
     r->set_sweep_id(l.sweep_id);
     r->set_index(l.index);
     r->set_attempt(l.attempt);
+    auto [it, fresh] = stopped.try_emplace(l.sweep_id, false);
+    if (fresh) {
+      Result<SweepState> state = s_.store().StateOf(l.sweep_id);
+      it->second = state.ok() ? state.value() == SweepState::kCancelled
+                              : state.status().code() == Status::Code::kNotFound;
+    }
+    if (it->second) *resp->add_cancelled() = *r;
   }
   for (const v1::TrialRef& r : req->held()) {
     if (s_.hub().Watched({r.sweep_id(), r.index()})) *resp->add_watched() = r;

@@ -26,6 +26,7 @@
 #include <vector>
 
 #include "tests/process.h"
+#include "tests/process_checks.h"
 #include "tests/test_util.h"
 #include "tests/vigild_process.h"
 
@@ -529,6 +530,76 @@ TEST_F(HardeningTest, HealthSaysWhetherTheDatabaseCanBeWritten) {
   ASSERT_EQ(umount2(folder.c_str(), MNT_DETACH), 0) << std::strerror(errno);
   ASSERT_TRUE(ro) << "cannot remount read-only";
   EXPECT_TRUE(wait_for(200, 1)) << health().second.dump();
+}
+
+// Issue 12, item 9: a cancelled sweep's running trial ran on to its end
+// (10^7 steps: minutes to hours) while the worker's other leases sat unrun
+// and expired. The worker must stop it between two steps once a heartbeat
+// says its sweep was cancelled, report nothing for it, and go on with the
+// next sweep on the same (one) thread.
+TEST_F(HardeningTest, CancelStopsARunningTrialAndItsWorkerGoesOn) {
+  ASSERT_NO_FATAL_FAILURE(Start({"--max-trial-steps", "10000000", "--heartbeat-ms", "100"}));
+  httplib::Client cli("127.0.0.1", server_->rest_port());
+  const httplib::Headers auth = {{"Authorization", "Bearer " + kToken}};
+  Json endless = Json::parse(Spec());
+  endless["name"] = "endless";
+  endless["fixed"] = {{"steps", 10000000}};
+  auto a = cli.Post("/api/v1/sweeps", auth, endless.dump(), "application/json");
+  ASSERT_TRUE(a);
+  ASSERT_EQ(a->status, 201) << a->body;
+  Process worker({VIGIL_WORKER_PATH, "--server", server_->grpc_address(), "--threads", "1", "--token-file",
+                  dir_.str() + "/token", "--map-path", VIGIL_SHARED_MAPS_DIR, "--log-level", "debug"},
+                 dir_.str() + "/worker.log");
+  auto sweep = [&](int id) {
+    auto r = Get("/api/v1/sweeps/" + std::to_string(id));
+    return r && r->status == 200 ? Json::parse(r->body, nullptr, false)["sweep"] : Json::object();
+  };
+  ASSERT_TRUE(test_util::WaitFor([&] { return sweep(1).value("leased", 0) == 1; }, 60)) << worker.Log();
+  auto c = cli.Post("/api/v1/sweeps/1:cancel", auth, "", "application/json");
+  ASSERT_TRUE(c);
+  ASSERT_EQ(c->status, 200) << c->body;
+  // The worker says it stopped the trial midway, not at its end.
+  ASSERT_TRUE(worker.WaitForLog("sweep 1 trial 0: sweep cancelled; trial stopped after step ", 60)) << worker.Log();
+  const std::string log = worker.Log();
+  const std::size_t at = log.find("stopped after step ") + 19;
+  EXPECT_LT(std::atoll(log.c_str() + at), 10000000) << log;
+  EXPECT_NE(log.find(" of 10000000", at), std::string::npos) << log;
+  // The same thread runs the next sweep, and nothing was stored for the stopped trial.
+  auto b = cli.Post("/api/v1/sweeps", auth, Spec(), "application/json");
+  ASSERT_TRUE(b);
+  ASSERT_EQ(b->status, 201) << b->body;
+  ASSERT_TRUE(test_util::WaitFor([&] { return sweep(2).value("state", "") == "done"; }, 60)) << worker.Log();
+  const Json one = sweep(1);
+  EXPECT_EQ(one.value("state", ""), "cancelled") << one.dump();
+  EXPECT_EQ(one.value("done", -1), 0) << one.dump();
+  EXPECT_EQ(one.value("leased", -1), 0) << one.dump();
+}
+
+// Issue 12, item 9: trial length is bounded on vigild (--max-trial-steps),
+// for new sweeps; the error names the spec path of the longest trial.
+TEST_F(HardeningTest, TrialsLongerThanTheServersLimitAreRefused) {
+  ASSERT_NO_FATAL_FAILURE(Start({"--max-trial-steps", "50000"}));
+  httplib::Client cli("127.0.0.1", server_->rest_port());
+  const httplib::Headers auth = {{"Authorization", "Bearer " + kToken}};
+  Json fixed = Json::parse(Spec());
+  fixed["fixed"] = {{"steps", 50001}};
+  Json grid = Json::parse(Spec());
+  grid["grid"]["steps"] = {2000, 60000};
+  for (const auto& [spec, path] : {std::pair{fixed, std::string("/fixed/steps")}, {grid, "/grid/steps/1"}}) {
+    auto r = cli.Post("/api/v1/sweeps", auth, spec.dump(), "application/json");
+    ASSERT_TRUE(r);
+    EXPECT_EQ(r->status, 400) << r->body;
+    const Json e = Json::parse(r->body, nullptr, false)["error"];
+    EXPECT_EQ(e.value("field", ""), path) << r->body;
+    EXPECT_NE(e.value("message", "").find("over this server's limit of 50000"), std::string::npos) << r->body;
+  }
+  auto list = Get("/api/v1/sweeps");
+  ASSERT_TRUE(list);
+  EXPECT_TRUE(Json::parse(list->body)["sweeps"].empty()) << list->body;  // nothing stored
+  fixed["fixed"]["steps"] = 50000;  // at the limit: fine
+  auto ok = cli.Post("/api/v1/sweeps", auth, fixed.dump(), "application/json");
+  ASSERT_TRUE(ok);
+  EXPECT_EQ(ok->status, 201) << ok->body;
 }
 
 }  // namespace

@@ -147,6 +147,7 @@ Status ParseLeaseParams(std::string_view json, TrialParams& p, int& repeat) {
 struct Worker::Outcome {
   bool ok = false;
   bool worker_fault = false;  // not ok, and not the trial's fault: give it back (failure.error says why)
+  bool stopped = false;       // not ok: its control stopped it (its sweep was cancelled, or Stop(now))
   v1::TrialResult result;
   v1::TrialFailure failure;
 };
@@ -196,7 +197,10 @@ Worker::~Worker() {
 
 void Worker::Stop(bool now) {
   std::lock_guard lock(mu_);
-  if (stop_ || now) stop_now_ = true;  // a second Stop() means now
+  if (stop_ || now) {
+    stop_now_ = true;  // a second Stop() means now
+    for (auto& [key, control] : controls_) control->stop = true;
+  }
   stop_ = true;
   cv_.notify_all();
 }
@@ -211,11 +215,21 @@ bool Worker::busy() const {
   return !running_.empty();
 }
 
+std::vector<TrialProgress> Worker::running() const {
+  std::lock_guard lock(mu_);
+  std::vector<TrialProgress> out;
+  for (const auto& [key, control] : controls_) {
+    out.push_back({key.first, key.second, control->steps_done.load(std::memory_order_relaxed)});
+  }
+  return out;
+}
+
 void Worker::Fatal(const std::string& message) {
   spdlog::error("{}", message);
   std::lock_guard lock(mu_);
   if (fatal_.ok()) fatal_ = Status::IoError(message);
   stop_ = stop_now_ = true;
+  for (auto& [key, control] : controls_) control->stop = true;
   cv_.notify_all();
 }
 
@@ -258,6 +272,7 @@ grpc::Status Worker::Call(const char* what, const Rpc& rpc, const GiveUp& give_u
       spdlog::debug("{}: {}; retrying in {} ms", what, Describe(s), delay.count());
     }
     std::unique_lock lock(mu_);
+    ++stats_.retried;
     const std::int64_t back = server_back_;
     cv_.wait_for(lock, delay, [&] { return give_up() || server_back_ != back; });
     if (give_up()) return s;
@@ -387,10 +402,10 @@ Status Worker::Run() {
   ClaimLoop();
   Shutdown();
   std::lock_guard lock(mu_);
-  spdlog::info("worker done: {} claimed, {} run, {} failed, {} dropped, {} released, {} reported, {} given back "
-               "for errors of this worker",
-               stats_.claimed, stats_.run, stats_.failed, stats_.dropped, stats_.released, stats_.reported,
-               stats_.worker_errors);
+  spdlog::info("worker done: {} claimed, {} run, {} failed, {} stopped midway, {} dropped, {} released, "
+               "{} reported, {} given back for errors of this worker",
+               stats_.claimed, stats_.run, stats_.failed, stats_.stopped, stats_.dropped, stats_.released,
+               stats_.reported, stats_.worker_errors);
   return fatal_;
 }
 
@@ -557,16 +572,28 @@ void Worker::PoolLoop() {
     running_[key] = lease.attempt();
     auto watched = std::make_shared<std::atomic<bool>>(lease.send_telemetry() || watched_.count(key) > 0);
     watch_flags_[key] = watched;
+    auto control = std::make_shared<TrialControl>();
+    if (stop_now_) control->stop = true;
+    controls_[key] = control;
     cv_.notify_all();  // the claimer may want more
     lock.unlock();
+    spdlog::debug("sweep {} trial {} started", key.first, key.second);
     bool streamed = false;
-    Outcome o = RunOne(lease, watched, streamed);
+    Outcome o = RunOne(lease, watched, *control, streamed);
     lock.lock();
     const int attempt = running_[key];  // lease.attempt(), or a later lease of it (ClaimLoop)
     running_.erase(key);
     watch_flags_.erase(key);
+    controls_.erase(key);
     cv_.notify_all();
+    if (o.stopped) ++stats_.stopped;
     if (stop_now_) continue;  // abandoned: its lease was released
+    if (o.stopped) {
+      // Its sweep was cancelled: vigild queued the trial again (for a
+      // resumed sweep, say) and wants no result of this lease.
+      spdlog::info("sweep {} trial {}: sweep cancelled; trial {}", key.first, key.second, o.failure.error());
+      continue;
+    }
     if (o.worker_fault && stop_) {
       // Most likely the fetch gave up because we are stopping: not an
       // error, just a trial given back unrun with the queued ones.
@@ -601,9 +628,9 @@ void Worker::PoolLoop() {
 }
 
 Worker::Outcome Worker::RunOne(const v1::TrialLease& lease, std::shared_ptr<const std::atomic<bool>> watched,
-                               bool& streamed) {
+                               TrialControl& control, bool& streamed) {
   try {
-    return RunBody(lease, std::move(watched), streamed);
+    return RunBody(lease, std::move(watched), control, streamed);
   } catch (const std::bad_alloc&) {
     // Memory is this machine's, not the trial's: another worker may have more.
     spdlog::warn("sweep {} trial {}: out of memory", lease.sweep_id(), lease.index());
@@ -617,7 +644,7 @@ Worker::Outcome Worker::RunOne(const v1::TrialLease& lease, std::shared_ptr<cons
 }
 
 Worker::Outcome Worker::RunBody(const v1::TrialLease& lease, std::shared_ptr<const std::atomic<bool>> watched,
-                                bool& streamed) {
+                                TrialControl& control, bool& streamed) {
   Outcome o;
   auto fail = [&](const Status& s) {
     spdlog::warn("sweep {} trial {}: {}", lease.sweep_id(), lease.index(), s.message());
@@ -645,13 +672,18 @@ Worker::Outcome Worker::RunBody(const v1::TrialLease& lease, std::shared_ptr<con
   if (!world.ok()) return fail(world.status());
   LateTelemetry telemetry(*stub_, lease.sweep_id(), lease.index(), opts_.telemetry_timeout, opts_.token,
                           std::move(watched));
-  const Result<TrialResult> r = RunTrial(*world.value(), p, &telemetry);
+  const Result<TrialResult> r = RunTrial(*world.value(), p, &telemetry, &control);
   streamed = telemetry.opened();
   if (streamed) {
     const grpc::Status ts = telemetry.Finish();
     if (!ts.ok()) {
       spdlog::warn("sweep {} trial {}: telemetry stream: {}", lease.sweep_id(), lease.index(), Describe(ts));
     }
+  }
+  if (!r.ok() && r.status().code() == Status::Code::kCancelled) {
+    o.stopped = true;
+    o.failure.set_error(r.status().message());
+    return o;
   }
   if (!r.ok()) return fail(r.status());
   spdlog::debug("sweep {} trial {} done", lease.sweep_id(), lease.index());
@@ -780,6 +812,9 @@ void Worker::HeartbeatLoop() {
         spdlog::info("sweep {} trial {}: lease lost while running; its result is reported anyway", key.first,
                      key.second);
       }
+    }
+    for (const v1::TrialRef& ref : resp.cancelled()) {
+      if (auto c = controls_.find({ref.sweep_id(), ref.index()}); c != controls_.end()) c->second->stop = true;
     }
     watched_.clear();
     for (const v1::TrialRef& ref : resp.watched()) watched_.emplace(ref.sweep_id(), ref.index());

@@ -21,6 +21,7 @@
 #include <vector>
 
 #include "core/status.h"
+#include "core/trial_control.h"
 #include "core/trial_params.h"
 #include "core/world_cache.h"
 #include "vigil/v1/vigil.grpc.pb.h"
@@ -66,13 +67,23 @@ struct WorkerStats {
   std::int64_t reported = 0;   // results and failures the server acknowledged
   std::int64_t abandoned = 0;  // results never acknowledged (given up on, or refused)
   std::int64_t telemetry_streams = 0;
+  std::int64_t stopped = 0;    // running trials stopped midway: their sweep was cancelled, or Stop(now)
+  std::int64_t retried = 0;    // calls that failed for an unreachable server and were tried again
+};
+
+// A running trial and how far it has got.
+struct TrialProgress {
+  std::int64_t sweep_id = 0;
+  std::int64_t index = 0;
+  int steps_done = 0;
 };
 
 // A Worker serves one vigild. Run() registers, then claims trials in
 // batches, runs them on `threads` threads sharing one WorldCache, and
 // reports results in batches, while a heartbeat thread keeps its leases
-// alive, drops queued trials whose lease was lost and learns which trials
-// are watched. Every trial runs with a LateTelemetry sink
+// alive, drops queued trials whose lease was lost, stops running trials
+// whose sweep was cancelled (between two steps; nothing is reported for
+// them) and learns which trials are watched. Every trial runs with a LateTelemetry sink
 // (telemetry_stream.h) that costs one flag read per step until the trial is
 // watched: a lease with send_telemetry, or a trial watched when it starts,
 // streams from its first step; one that becomes watched while running (a
@@ -105,9 +116,9 @@ struct WorkerStats {
 //    running trials finish and their results are reported;
 //  - after Stop(/*now=*/true) (or a second Stop()): at once — the leases of
 //    queued and running trials are released, results already finished get
-//    one attempt to be reported, and running trials are abandoned (their
-//    threads still run until the trial ends; busy() says so, and the
-//    destructor waits for them, so a process in a hurry calls _Exit);
+//    one attempt to be reported, and running trials are stopped at their
+//    next step and abandoned (busy() is true until their threads have seen
+//    the stop; the destructor waits for that);
 //  - with options.once, when a claim returns nothing and the trials held
 //    are done and reported; with options.max_trials, when that many have
 //    been claimed, run and reported.
@@ -115,7 +126,7 @@ struct WorkerStats {
 // server refused to register the worker or to hand out trials (not
 // "unavailable": the wrong server, a bad request).
 //
-// Thread safety: Stop(), stats() and busy() may be called from any thread
+// Thread safety: Stop(), stats(), busy() and running() may be called from any thread
 // at any time (also before Run(), which then returns at once). Run() is
 // called once. Stop() takes a mutex, so it must not be called from a signal
 // handler (use a self-pipe or sigwait thread).
@@ -131,6 +142,7 @@ class Worker {
 
   WorkerStats stats() const;
   bool busy() const;  // some trial is still running
+  std::vector<TrialProgress> running() const;  // the trials running now, in (sweep, index) order
 
  private:
   using Key = std::pair<std::int64_t, std::int64_t>;  // (sweep_id, index)
@@ -147,8 +159,11 @@ class Worker {
 
   // Runs one trial; `streamed` says whether its telemetry was sent (it is
   // when `watched` is true at the start or turns true while it runs).
-  Outcome RunOne(const v1::TrialLease& lease, std::shared_ptr<const std::atomic<bool>> watched, bool& streamed);
-  Outcome RunBody(const v1::TrialLease& lease, std::shared_ptr<const std::atomic<bool>> watched, bool& streamed);
+  // `control` stops it between steps and follows its progress.
+  Outcome RunOne(const v1::TrialLease& lease, std::shared_ptr<const std::atomic<bool>> watched,
+                 TrialControl& control, bool& streamed);
+  Outcome RunBody(const v1::TrialLease& lease, std::shared_ptr<const std::atomic<bool>> watched,
+                  TrialControl& control, bool& streamed);
   void Release(std::vector<v1::TrialRef> refs, const GiveUp& give_up, const std::string& worker_error = "");
   // vigild's copy of a map (MapSupply's Fetch).
   Result<MapFileSet> FetchMap(const std::string& name, std::string* sha256);
@@ -181,6 +196,7 @@ class Worker {
   std::map<Key, int> unreported_;         // finished, not yet acknowledged -> attempt
   std::set<Key> watched_;                 // from the latest heartbeat
   std::map<Key, std::shared_ptr<std::atomic<bool>>> watch_flags_;  // running: is it watched?
+  std::map<Key, std::shared_ptr<TrialControl>> controls_;          // running: stop it, how far it got
   std::vector<v1::TrialResult> results_;  // the outbox...
   std::vector<v1::TrialFailure> failures_;
   std::map<std::string, std::string> map_sha256_;  // map -> content hash, from the latest claims

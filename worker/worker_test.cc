@@ -78,6 +78,17 @@ struct FakeState {
   }
 };
 
+// Polls `pred` (state of the worker itself, which has no condition variable
+// for tests) until it holds; false after `timeout`.
+template <typename Pred>
+bool Eventually(Pred pred, std::chrono::milliseconds timeout = 30s) {
+  for (auto end = std::chrono::steady_clock::now() + timeout; !pred();) {
+    if (std::chrono::steady_clock::now() > end) return false;
+    std::this_thread::sleep_for(1ms);
+  }
+  return true;
+}
+
 class FakeWorkerService final : public v1::WorkerService::Service {
  public:
   explicit FakeWorkerService(std::shared_ptr<FakeState> s) : s_(std::move(s)) {}
@@ -589,10 +600,9 @@ TEST_F(WorkerTest, WatchedTrialFromHeartbeatStreamsTelemetry) {
 }
 
 TEST_F(WorkerTest, TrialWatchedAfterItStartedStreamsItsRemainingSteps) {
-  // Trial 0, short, warms the office world so trial 1 starts stepping as
-  // soon as it is picked up. Trial 1 is long enough (tens of milliseconds)
-  // for a 10 ms heartbeat to catch it running, short enough that the frames
-  // it then streams stay few.
+  // Trial 1 is long enough for the test to see it past its first steps
+  // before anyone watches it, short enough that the frames it then streams
+  // stay few.
   Params medium = Long();
   medium["steps"] = "60000";
   state_->pending = {MakeLease(0, Short("office", 0)), MakeLease(1, medium)};
@@ -601,11 +611,13 @@ TEST_F(WorkerTest, TrialWatchedAfterItStartedStreamsItsRemainingSteps) {
   o.threads = 1;
   Worker w(o);
   Running run(w);
-  for (auto t0 = std::chrono::steady_clock::now();
-       !(w.stats().run > 0 && w.busy()) && std::chrono::steady_clock::now() - t0 < 30s;) {
-    std::this_thread::sleep_for(1ms);
-  }
-  ASSERT_TRUE(w.busy());
+  int seen_at = 0;  // trial 1's steps done when the watch begins
+  ASSERT_TRUE(Eventually([&] {
+    for (const TrialProgress& t : w.running()) {
+      if (t.index == 1) seen_at = t.steps_done;
+    }
+    return seen_at >= 10;
+  })) << "trial 1 never got going";
   {
     std::lock_guard lock(state_->mu);
     state_->watch = {{kSweep, 1}};  // someone starts watching the running trial
@@ -617,7 +629,7 @@ TEST_F(WorkerTest, TrialWatchedAfterItStartedStreamsItsRemainingSteps) {
   EXPECT_EQ(state_->frames.count({kSweep, 0}), 0u);
   const auto& got = state_->frames[{kSweep, 1}];
   ASSERT_FALSE(got.empty());
-  EXPECT_GT(got.front().step(), 1);  // it joined mid-trial
+  EXPECT_GT(got.front().step(), seen_at);  // it joined mid-trial
   for (std::size_t i = 1; i < got.size(); ++i) {
     ASSERT_EQ(got[i].step(), got[i - 1].step() + 1) << "frame " << i;  // then every step
   }
@@ -671,7 +683,10 @@ TEST_F(WorkerTest, SecondStopReturnsAtOnceAndReleasesTheRunningTrialToo) {
   w.Stop();
   w.Stop();
   ASSERT_TRUE(run.Wait().ok());
-  EXPECT_TRUE(w.busy());  // trial 0 still runs; it was abandoned
+  // Trial 0 (a million steps) was abandoned and stopped at its next step.
+  EXPECT_TRUE(Eventually([&] { return !w.busy(); }));
+  EXPECT_EQ(w.stats().stopped, 1);
+  EXPECT_EQ(w.stats().run, 0);
 
   std::lock_guard lock(state_->mu);
   std::set<Key> released(state_->released.begin(), state_->released.end());
@@ -702,7 +717,12 @@ TEST_F(WorkerTest, KeepsResultsWhileTheServerIsDownAndRegistersAgain) {
     before = state_->Finished();
     state_->workers.clear();  // the new server has forgotten every worker
   }
-  std::this_thread::sleep_for(300ms);
+  // Down until the worker has met the outage and run a trial meanwhile.
+  const WorkerStats down = w.stats();
+  ASSERT_TRUE(Eventually([&] {
+    const WorkerStats now = w.stats();
+    return now.retried > down.retried && now.run > down.run;
+  })) << "the worker never noticed the outage";
   server = std::make_unique<FakeServer>(state_, port);
   ASSERT_EQ(server->port(), port);
   ASSERT_TRUE(run.Wait().ok());
@@ -728,7 +748,8 @@ TEST_F(WorkerTest, WaitsForAServerThatIsNotUpYet) {
   state_->pending = {MakeLease(0, Short("office", 0))};
   Worker w(TestOptions("127.0.0.1:" + std::to_string(port)));
   Running run(w);
-  std::this_thread::sleep_for(300ms);
+  // Up only once the worker has tried and been refused at least once.
+  ASSERT_TRUE(Eventually([&] { return w.stats().retried > 0; }));
   FakeServer server(state_, port);
   ASSERT_EQ(server.port(), port);
   ASSERT_TRUE(run.Wait().ok());

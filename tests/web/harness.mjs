@@ -151,7 +151,8 @@ export class Service {
     this.db = db;
     this.server = new Child([this.cfg.vigild, '--db', db, '--listen', '127.0.0.1:0', '--http-listen', '127.0.0.1:0',
       '--maps', this.cfg.maps, '--web-root', this.cfg.webRoot, '--token-file', this.tokenFile,
-      '--lease-ms', '3000', '--heartbeat-ms', '300'], path.join(this.dir, 'vigild.log'));
+      '--lease-ms', '3000', '--heartbeat-ms', '300',
+      '--max-trial-steps', '10000000'], path.join(this.dir, 'vigild.log'));  // live.mjs's long trial
     const grpc = await this.server.waitForLog(/listening on (127\.0\.0\.1:\d+)/);
     const rest = this.server.text().match(/rest api on (127\.0\.0\.1:\d+)/);
     if (!rest) throw new Error(`vigild logged no "rest api on": ${this.server.tail()}`);
