@@ -168,10 +168,10 @@ class FaultTest : public ::testing::Test {
     ASSERT_EQ(server_->Wait(), 128 + SIGKILL);
   }
 
-  Process& StartWorker(const std::string& name) {
-    workers_.push_back(std::make_unique<Process>(
-        std::vector<std::string>{kWorker, "--server", address_, "--threads", "1", "--map-path", kMaps, "--name", name},
-        dir_.str() + "/" + name + ".log"));
+  Process& StartWorker(const std::string& name, const std::vector<std::string>& extra = {}) {
+    std::vector<std::string> argv{kWorker, "--server", address_, "--threads", "1", "--map-path", kMaps, "--name", name};
+    argv.insert(argv.end(), extra.begin(), extra.end());
+    workers_.push_back(std::make_unique<Process>(argv, dir_.str() + "/" + name + ".log"));
     return *workers_.back();
   }
   std::string WorkerLogs() const {
@@ -425,14 +425,14 @@ TEST_F(FaultTest, FrozenWorkersLateReportsAreDuplicatesNotCountedTwice) {
   const int total = 12;
   const std::int64_t id = Submit(spec);
   ASSERT_GT(id, 0);
-  Process& frozen = StartWorker("frozen");
+  Process& frozen = StartWorker("frozen", {"--log-level", "debug"});
   // It is the only worker: trials leased are its own. It holds them until
   // reported, a batch of four at a time, each trial running about a second.
   ASSERT_TRUE(WaitFor([&] { return Status(id).value("leased", 0) > 0; }, 60)) << Status(id).dump() << frozen.Log();
-  // A moment for the worker to start the first of them (it takes
-  // microseconds; not frozen before, the claim alone could be dropped
-  // unrun at SIGCONT, and there would be nothing to report twice).
-  std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  // Frozen once it has started the first of them (not frozen before, the
+  // claim alone could be dropped unrun at SIGCONT, and there would be
+  // nothing to report twice).
+  ASSERT_TRUE(frozen.WaitForLog(" trial 0 started", 60)) << frozen.Log();
   frozen.Kill(SIGSTOP);
   const auto at_freeze = Status(id);
   std::cout << "[ info ] frozen with " << at_freeze.value("leased", 0) << " leased, " << at_freeze.value("done", 0)

@@ -11,6 +11,7 @@
 #include <sstream>
 
 #include "tests/process.h"
+#include "tests/process_checks.h"
 #include "tests/test_util.h"
 
 namespace vigil {
@@ -20,6 +21,7 @@ using test_util::Process;
 using test_util::ReadAll;
 using test_util::RunCommand;
 using test_util::ScratchDir;
+using test_util::WaitFor;
 
 const std::string kVigil = VIGIL_CLI_PATH;
 const std::string kVigild = VIGILD_PATH;
@@ -173,9 +175,12 @@ TEST_F(ServiceTest, KilledServerRestartsOnTheSameDatabaseAndNothingIsLostOrDoubl
   const std::string spec = Spec(12);
   const std::int64_t id = Submit(spec);
   ASSERT_TRUE(WaitDoneAtLeast(id, 60)) << Status(id).dump();
+  const std::size_t a_seen = a->Log().size(), b_seen = b->Log().size();
   server_->Kill(SIGKILL);
   server_->Wait();
-  std::this_thread::sleep_for(std::chrono::milliseconds(500));
+  // Down until both workers have met the outage (a call failed, retried).
+  auto met_outage = [](Process& w, std::size_t from) { return w.Log().find("retrying in", from) != std::string::npos; };
+  ASSERT_TRUE(WaitFor([&] { return met_outage(*a, a_seen) && met_outage(*b, b_seen); }, 60)) << a->Log() << b->Log();
   StartServer(addr);  // same file, same port: the workers reconnect
   ASSERT_TRUE(WaitDone(id)) << Status(id).dump() << server_->Log();
   EXPECT_EQ(Status(id)["done"], 504);
