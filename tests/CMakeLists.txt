@@ -69,4 +69,6 @@ if(TARGET vigild AND TARGET vigil-worker)
   add_subdirectory(web)
   # deploy/Dockerfile and docker-compose.yml for real, with podman.
   add_subdirectory(container)
+  # deploy/slurm's batch script for real, on a Slurm the test starts.
+  add_subdirectory(slurm)
 endif()
