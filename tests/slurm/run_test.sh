@@ -24,6 +24,8 @@
 #    serve until its limit): the script's `--signal=TERM@300` must make its
 #    worker stop and exit 0 before the limit, so B ends COMPLETED 0:0, not
 #    TIMEOUT. A_1 ends COMPLETED 0:0 when nothing is left (--once).
+#    Before all that, a job with a missing token file must fail (exit 2)
+#    with an error naming VIGIL_TOKEN_FILE.
 # 4. The sweep is done with no failure, one row per trial, and its export
 #    equals `vigil sweep run` of the same spec in one process.
 # Everything it started is stopped by pid at the end (jobs scancel-ed
@@ -188,10 +190,11 @@ PartitionName=vigiltest Nodes=$node Default=YES MaxTime=INFINITE State=UP
 EOF
 slurmctld -D -i >"$work/log/slurmctld.out" 2>&1 &
 ctld_pid=$!
-slurmd -D >"$work/log/slurmd.out" 2>&1 &
-slurmd_pid=$!
 ctld_up() { grep -q 'Running as primary controller' "$work/log/slurmctld.log"; }
 wait_for 60 "slurmctld started" ctld_up
+# Only now: a slurmd that finds no slurmctld retries its registration late.
+slurmd -D >"$work/log/slurmd.out" 2>&1 &
+slurmd_pid=$!
 node_idle() { [ "$(sinfo -h -n "$node" -o %T)" = idle ]; }
 wait_for 60 "node $node idle in sinfo" node_idle
 log "slurmctld (pid $ctld_pid) and slurmd (pid $slurmd_pid): node $node, $cpus CPUs, idle"
@@ -242,8 +245,20 @@ id=$("$cli" submit "$work/spec.json" | tail -n 1)
 total=$(status_field "$id" total)
 log "sweep $id: the demo with $(json "d['fixed']['steps']" <"$work/spec.json") steps per trial, $total trials"
 
-# ------------------------------------------------------------ job A: an array of 2
 submit_jobs() { sbatch --parsable --output="$work/jobs/%x-%A_%a.out" "$@" "$script" | cut -d';' -f1; }
+job_log() { ls "$work"/jobs/"$1"-"$2"_*.out; }
+
+# ------------------------------------------------------------ a bad token file
+# The script refuses it before starting anything, naming the variable.
+bad=$(VIGIL_TOKEN_FILE="$work/no-such-token" submit_jobs --job-name=vigil-bad)
+wait_for 60 "job $bad ended" job_gone "$bad"
+grep -q "VIGIL_TOKEN_FILE=$work/no-such-token: no such readable file" "$(job_log vigil-bad "$bad")" ||
+  { cat "$(job_log vigil-bad "$bad")"; fail "job $bad: no error naming VIGIL_TOKEN_FILE"; }
+[ "$(job_field "$bad" JobState)" = FAILED ] && [ "$(job_field "$bad" ExitCode)" = 2:0 ] ||
+  fail "job $bad with a bad token file ended $(job_field "$bad" JobState) $(job_field "$bad" ExitCode), not FAILED 2:0"
+log "job $bad with a missing token file: FAILED 2:0, '$(cat "$(job_log vigil-bad "$bad")")'"
+
+# ------------------------------------------------------------ job A: an array of 2
 a=$(submit_jobs --array=0-1 --job-name=vigil-a)
 log "sbatch --array=0-1 $script: job $a"
 wait_for 60 "job ${a}_0 running" job_running "${a}_0"
@@ -265,8 +280,7 @@ b_name=$(worker_name "$b")
 log "sbatch --time=1 $script: job $b (runs once a CPU is free)"
 wait_for 60 "job ${a}_0 gone from squeue" job_gone "${a}_0"
 wait_for 160 "job $b ended" job_gone "$b"
-b_out="$work/jobs/vigil-b-${b}_4294967294.out"
-[ -f "$b_out" ] || b_out=$(ls "$work"/jobs/vigil-b-"$b"*.out)
+b_out=$(job_log vigil-b "$b")
 grep -q 'SIGTERM: finishing the running trials' "$b_out" || { cat "$b_out"; fail "job $b's worker got no SIGTERM before its time limit"; }
 grep -q 'worker done:' "$b_out" || { cat "$b_out"; fail "job $b's worker did not finish cleanly"; }
 grep -q "the workers exited, srun 0" "$b_out" || { cat "$b_out"; fail "job $b: srun did not return 0"; }
