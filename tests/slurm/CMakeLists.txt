@@ -4,6 +4,9 @@
 # the demo sweep with longer trials, workers started only by sbatch, one
 # array job cancelled midway, one job stopped by its time limit's
 # --signal, and the export compared with a one-process run. Needs root.
+# Measured on this 2-core machine shared with other builds (load 8-10):
+# 96-108 s, of which the sweep ~45 s and the one-process reference ~20 s;
+# 200-250 s at load 12-14 under `nice`.
 # RUN_SERIAL: its jobs take both CPUs of the one node, and a loaded machine
 # makes the midway cancel and the time limit's signal land late.
 add_test(NAME slurm_deploy_test
