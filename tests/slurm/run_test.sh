@@ -78,15 +78,15 @@ chmod 755 "$work"
 export SLURM_CONF="$work/slurm.conf"
 munged_pid="" ctld_pid="" slurmd_pid="" vigild_pid=""
 stop_pid() {  # stop_pid PID NAME: SIGTERM, then SIGKILL after 15 s.
-  local pid=$1 name=$2 i
+  local pid=$1 name=$2
   [ -n "$pid" ] && kill -0 "$pid" 2>/dev/null || return 0
   kill -TERM "$pid" 2>/dev/null || true
-  for i in $(seq 150); do kill -0 "$pid" 2>/dev/null || return 0; sleep 0.1; done
+  for _ in $(seq 150); do kill -0 "$pid" 2>/dev/null || return 0; sleep 0.1; done
   echo "slurm-test: $name (pid $pid) ignored SIGTERM; killing it" >&2
   kill -KILL "$pid" 2>/dev/null || true
 }
 cleanup() {
-  local rc=$? i
+  local rc=$?
   set +e
   if [ $rc -ne 0 ]; then
     for f in "$work"/jobs/*.out "$work"/log/slurmctld.log "$work"/log/slurmd.log "$work"/vigild.log; do
@@ -97,7 +97,7 @@ cleanup() {
   if [ -n "$ctld_pid" ] && kill -0 "$ctld_pid" 2>/dev/null; then
     # Our cluster's jobs only (SLURM_CONF): cancel them, wait for their steps.
     scancel --quiet --user=root 2>/dev/null
-    for i in $(seq 300); do
+    for _ in $(seq 300); do
       [ -z "$(squeue -h -o %A 2>/dev/null)" ] && break
       sleep 0.2
     done
@@ -218,7 +218,7 @@ rest() { curl -fsS -H "Authorization: Bearer $(cat "$VIGIL_TOKEN_FILE")" "http:/
 # json EXPR: evaluates EXPR on the JSON document on stdin (as `d`).
 json() { python3 -c "import json,sys; d=json.load(sys.stdin); print($1)"; }
 status_field() { "$cli" status "$1" --format json | json "d['$2']"; }
-sweep_done() { [ "$(status_field "$1" state)" = done ]; }
+sweep_done() { [ "$(status_field "$1" state)" = "done" ]; }
 job_field() { scontrol -o show job "$1" | tr ' ' '\n' | sed -n "s/^$2=//p"; }
 job_state() { squeue -h -j "$1" -o %T 2>/dev/null; }
 job_running() { [ "$(job_state "$1")" = RUNNING ]; }
@@ -293,7 +293,7 @@ wait_for 300 "sweep $id done" sweep_done "$id"
 wait_for 60 "job ${a}_1 ended (--once)" job_gone "${a}_1"
 sweep_secs=$(elapsed)
 [ "$(status_field "$id" failed)" = 0 ] || fail "sweep $id has failed trials"
-[ "$(status_field "$id" done)" = "$total" ] || fail "sweep $id: $(status_field "$id" done) of $total done"
+[ "$(status_field "$id" "done")" = "$total" ] || fail "sweep $id: $(status_field "$id" "done") of $total done"
 [ "$(job_field "${a}_1" JobState)" = COMPLETED ] || fail "job ${a}_1 ended $(job_field "${a}_1" JobState), not COMPLETED"
 [ "$(job_field "${a}_1" ExitCode)" = 0:0 ] || fail "job ${a}_1 exit code $(job_field "${a}_1" ExitCode), not 0:0"
 [ "$(job_field "${a}_0" JobState)" = CANCELLED ] || fail "job ${a}_0 ended $(job_field "${a}_0" JobState), not CANCELLED"
