@@ -1,9 +1,8 @@
 // The commands that talk to vigild over gRPC: submit, list, status, watch,
 // results, export, cancel, trial, workers, maps. Each is a thin wrapper over one or
 // two calls of proto/vigil/v1/vigil.proto; the server does the work.
-//
-// The server address comes from --server, else VIGIL_SERVER, else
-// 127.0.0.1:50051. A server that cannot be reached exits 5.
+// How they reach vigild (client/remote.h): --server, else VIGIL_SERVER,
+// else 127.0.0.1:50051. A server that cannot be reached exits 5.
 #include <grpcpp/grpcpp.h>
 
 #include <algorithm>
@@ -18,6 +17,7 @@
 #include <thread>
 
 #include "client/cli_common.h"
+#include "client/remote.h"
 #include "core/printable.h"
 #include "core/trial_table.h"
 #include "proto/api_json.h"
@@ -26,69 +26,6 @@
 
 namespace vigil::cli {
 namespace {
-
-constexpr int kExitUnavailable = 5;       // vigild cannot be reached
-constexpr int kExitUnauthenticated = 6;   // vigild refused the token (or its absence)
-
-// Where and how to reach vigild: the options every remote command takes.
-// Channel() reads the token and TLS files once; Ctx() makes each call's
-// context, carrying the token and a deadline (0: none, for streams).
-struct Remote {
-  std::string server, token_file, tls_ca;
-  std::string token;
-  void Add(CLI::App& cmd) {
-    cmd.add_option("--server", server, "vigild address (default: $VIGIL_SERVER or 127.0.0.1:50051)");
-    cmd.add_option("--token-file", token_file, "File holding vigild's token (else $VIGIL_TOKEN_FILE, $VIGIL_TOKEN)");
-    cmd.add_option("--tls-ca", tls_ca, "PEM CA certificate: talk TLS to vigild (else $VIGIL_TLS_CA)");
-  }
-  // Null, with exit_code set after printing why, when the token or CA file
-  // is unusable.
-  std::shared_ptr<grpc::Channel> Channel(int& exit_code) {
-    std::string addr = server;
-    if (addr.empty()) {
-      const char* env = std::getenv("VIGIL_SERVER");
-      addr = env && *env ? env : "127.0.0.1:50051";
-    }
-    auto t = LoadToken(token_file);
-    auto creds = ClientChannelCredentials(tls_ca);
-    if (!t.ok() || !creds.ok()) {
-      exit_code = Fail(!t.ok() ? t.status() : creds.status());
-      return nullptr;
-    }
-    token = t.value();
-    return grpc::CreateChannel(addr, creds.value());
-  }
-  // A stub of Service on Channel(); null under the same conditions.
-  template <typename Service>
-  std::unique_ptr<typename Service::Stub> Stub(int& exit_code) {
-    auto channel = Channel(exit_code);
-    return channel ? Service::NewStub(channel) : nullptr;
-  }
-  std::unique_ptr<grpc::ClientContext> Ctx(int seconds = 30) const {
-    auto c = std::make_unique<grpc::ClientContext>();
-    if (seconds > 0) c->set_deadline(std::chrono::system_clock::now() + std::chrono::seconds(seconds));
-    if (!token.empty()) c->AddMetadata("authorization", BearerValue(token));
-    return c;
-  }
-};
-
-int RpcFail(const grpc::Status& s) {
-  std::fprintf(stderr, "vigil: %s\n", TerminalSafe(s.error_message(), true).c_str());
-  switch (s.error_code()) {
-    case grpc::StatusCode::INVALID_ARGUMENT:
-    case grpc::StatusCode::FAILED_PRECONDITION:
-      return kExitBadInput;
-    case grpc::StatusCode::NOT_FOUND:
-      return kExitNotFound;
-    case grpc::StatusCode::UNAVAILABLE:
-    case grpc::StatusCode::DEADLINE_EXCEEDED:
-      return kExitUnavailable;
-    case grpc::StatusCode::UNAUTHENTICATED:
-      return kExitUnauthenticated;
-    default:
-      return kExitFailure;
-  }
-}
 
 // One progress line: done/total, rate, ETA, failures.
 void PrintProgress(const v1::SweepProgress& p, bool tty) {
@@ -351,37 +288,28 @@ void RegisterRemoteCommands(CLI::App& app, int& exit_code) {
       if ((exit_code = ParseId(o->id, id)) != kExitOk) return;
       auto stub = o->r.Stub<v1::SweepService>(exit_code);
       if (!stub) return;
-      // The server's header (it wrote the rows), and an unknown id refused
-      // before any file is made.
-      v1::GetSweepRequest get;
-      get.set_id(id);
-      v1::GetSweepResponse sweep;
-      auto get_ctx = o->r.Ctx();
-      if (grpc::Status st = stub->GetSweep(get_ctx.get(), get, &sweep); !st.ok()) {
-        exit_code = RpcFail(st);
-        return;
-      }
       // Written beside the target and renamed when whole: a broken stream
-      // never leaves a short file that looks complete.
+      // never leaves a short file that looks complete. The file is opened
+      // only once the sweep is known, so an unknown id makes no file.
       const std::string part = o->out + ".part";
-      std::FILE* f = std::fopen(part.c_str(), "w");
-      if (!f) {
+      std::FILE* f = nullptr;
+      bool open_failed = false;
+      long long rows = 0;
+      grpc::Status st = StreamSweepCsv(*stub, o->r, id, [&](std::string_view text) {
+        if (!f && !open_failed) {
+          f = std::fopen(part.c_str(), "w");
+          open_failed = !f;
+        }
+        if (f) std::fwrite(text.data(), 1, text.size(), f);
+      }, rows);
+      if (open_failed) {
         exit_code = Fail(Status::IoError("--out " + o->out + ": cannot write"));
         return;
       }
-      std::fputs(sweep.csv_header().empty() ? TrialCsvHeader().c_str() : sweep.csv_header().c_str(), f);
-      v1::StreamTrialResultsRequest req;
-      req.set_sweep_id(id);
-      auto ctx = o->r.Ctx(600);
-      auto reader = stub->StreamTrialResults(ctx.get(), req);
-      v1::TrialResult r;
-      long long rows = 0;
-      while (reader->Read(&r)) {
-        std::fputs(r.csv_line().c_str(), f);
-        std::fputc('\n', f);
-        ++rows;
+      if (!f) {  // GetSweep failed: nothing was written
+        exit_code = RpcFail(st);
+        return;
       }
-      grpc::Status st = reader->Finish();
       const bool closed = std::fclose(f) == 0;
       if (!st.ok() || !closed || std::rename(part.c_str(), o->out.c_str()) != 0) {
         std::remove(part.c_str());
