@@ -1,5 +1,11 @@
 # vigil_core: the simulation, free of I/O and networking. Parsers take bytes
 # already in memory; nothing here opens a file or a socket.
+
+# The paper's numbers (docs/paper-numbers.json) are compiled in, so that
+# `vigil report` works from any folder; editing the file re-runs CMake.
+file(READ ${CMAKE_SOURCE_DIR}/docs/paper-numbers.json VIGIL_PAPER_NUMBERS_JSON)
+configure_file(paper_numbers_builtin.cc.in ${CMAKE_CURRENT_BINARY_DIR}/paper_numbers_builtin.cc @ONLY)
+set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/docs/paper-numbers.json)
 add_library(vigil_core
   occupancy_grid.cc
   pgm_image.cc
@@ -20,6 +26,10 @@ add_library(vigil_core
   stats.cc
   analysis.cc
   analysis_report.cc
+  paper_claims.cc
+  svg_chart.cc
+  reproduction_report.cc
+  ${CMAKE_CURRENT_BINARY_DIR}/paper_numbers_builtin.cc
   trial_world.cc
   raster.cc
   trial.cc
@@ -66,6 +76,8 @@ if(VIGIL_BUILD_TESTS)
     trial_table_test.cc
     raster_test.cc
     analysis_test.cc
+    paper_claims_test.cc
+    svg_chart_test.cc
   )
   target_link_libraries(core_tests PRIVATE vigil_core PNG::PNG nlohmann_json::nlohmann_json GTest::gtest_main)
   gtest_discover_tests(core_tests DISCOVERY_TIMEOUT 60)
