@@ -7,6 +7,7 @@ add_executable(vigil
   sim_command.cc
   sweep_command.cc
   analyze_command.cc
+  report_command.cc
   remote.cc
   remote_commands.cc
   telemetry_writer.cc

@@ -40,6 +40,7 @@ void RegisterSignalCommand(CLI::App& app, int& exit_code);
 void RegisterSimCommand(CLI::App& app, int& exit_code);
 void RegisterSweepCommand(CLI::App& app, int& exit_code);
 void RegisterAnalyzeCommand(CLI::App& app, int& exit_code);
+void RegisterReportCommand(CLI::App& app, int& exit_code);
 // submit, list, status, watch, results, export, cancel, trial, maps.
 void RegisterRemoteCommands(CLI::App& app, int& exit_code);
 

@@ -15,6 +15,7 @@ int main(int argc, char** argv) {
   vigil::cli::RegisterSimCommand(app, exit_code);
   vigil::cli::RegisterSweepCommand(app, exit_code);
   vigil::cli::RegisterAnalyzeCommand(app, exit_code);
+  vigil::cli::RegisterReportCommand(app, exit_code);
   vigil::cli::RegisterRemoteCommands(app, exit_code);
   try {
     app.parse(argc, argv);

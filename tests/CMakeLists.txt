@@ -5,12 +5,14 @@ add_executable(integration_tests
   signal_cli_test.cc
   sim_cli_test.cc
   sweep_cli_test.cc
+  report_cli_test.cc
 )
 target_link_libraries(integration_tests PRIVATE vigil_catalog nlohmann_json::nlohmann_json GTest::gtest_main)
 target_compile_definitions(integration_tests PRIVATE
   VIGIL_SHARED_MAPS_DIR="${VIGIL_SHARED_MAPS_DIR}"
   VIGIL_PROJECT_MAPS_DIR="${CMAKE_SOURCE_DIR}/maps"
-  VIGIL_CLI_PATH="$<TARGET_FILE:vigil>")
+  VIGIL_CLI_PATH="$<TARGET_FILE:vigil>"
+  VIGIL_PAPER_NUMBERS="${CMAKE_SOURCE_DIR}/docs/paper-numbers.json")
 add_dependencies(integration_tests vigil)
 gtest_discover_tests(integration_tests DISCOVERY_TIMEOUT 60)
 

@@ -5,6 +5,7 @@
 // their parameters, so the bytes must match whatever happened on the way.
 #include <gtest/gtest.h>
 
+#include <filesystem>
 #include <nlohmann/json.hpp>
 #include <regex>
 #include <set>
@@ -149,6 +150,38 @@ TEST_F(ServiceTest, TwoWorkersCompleteASweepExactlyOnceAndResultsMatchAnalyze) {
   ASSERT_EQ(offline_config.exit_code, 0) << offline_config.out;
   EXPECT_EQ(served_config, offline_config.out);
   EXPECT_NE(served_config.find("\"unit\": \"configuration\""), std::string::npos);
+}
+
+// `vigil report --sweep ID` fetches the trials as `vigil export` does: its
+// page and table are those of the report of the exported CSV, but for the
+// line that says where the data came from. An unknown sweep writes nothing.
+TEST_F(ServiceTest, ReportOfASweepIsTheReportOfItsExport) {
+  StartServer();
+  auto w = StartWorker("w1");
+  const std::string spec = Spec(2);
+  const std::int64_t id = Submit(spec);
+  ASSERT_TRUE(WaitDone(id)) << Status(id).dump();
+  int code = 0;
+  std::string out = Cli("report --sweep " + std::to_string(id) + " --out " + dir_.str() + "/remote --bootstrap 100", &code);
+  ASSERT_EQ(code, 0) << out;
+  EXPECT_NE(out.find(": 84 trials;"), std::string::npos) << out;
+  out = Cli("export " + std::to_string(id) + " --out " + dir_.str() + "/export.csv", &code);
+  ASSERT_EQ(code, 0) << out;
+  auto local = RunCommand(kVigil + " report " + dir_.str() + "/export.csv --out " + dir_.str() + "/local --bootstrap 100");
+  ASSERT_EQ(local.exit_code, 0) << local.out;
+  auto same_but_source = [&](const std::string& file, const std::string& remote_src, const std::string& local_src) {
+    std::string a = ReadAll(dir_.str() + "/remote/" + file), b = ReadAll(dir_.str() + "/local/" + file);
+    ASSERT_NE(a.find(remote_src), std::string::npos) << file;
+    a.replace(a.find(remote_src), remote_src.size(), local_src);
+    EXPECT_TRUE(a == b) << file << " differs between the remote and the local report";
+  };
+  const std::string exported = dir_.str() + "/export.csv";
+  same_but_source("comparison.json", "\"source\": \"sweep " + std::to_string(id) + "\"", "\"source\": \"" + exported + "\"");
+  same_but_source("index.html", "Data: sweep " + std::to_string(id) + " &mdash;", "Data: " + exported + " &mdash;");
+
+  out = Cli("report --sweep 999 --out " + dir_.str() + "/none --bootstrap 0", &code);
+  EXPECT_EQ(code, 4) << out;
+  EXPECT_FALSE(std::filesystem::exists(dir_.str() + "/none/index.html"));
 }
 
 TEST_F(ServiceTest, KilledWorkersTrialsComeBackAfterTheLease) {
