@@ -93,7 +93,7 @@ ClaimCase RankCase(const PaperClaim& c, const RankTest& t) {
       return out;
     case ClaimKind::kMwP: {
       const double p = m.p / 2;  // one-sided, in the observed direction
-      out.value = "p=" + PText(p);
+      out.value = p < 0.001 ? "p<0.001" : "p=" + PText(p);
       out.verdict = PVerdict(c, p);
       return out;
     }
@@ -329,7 +329,7 @@ ClaimResult EvaluateClaim(const PaperClaim& c, const AnalysisReport& r) {
         const bool forward = t.group1 == c.group && t.group2 == c.against;
         const bool backward = t.group1 == c.against && t.group2 == c.group;
         if (!forward && !backward) continue;
-        if (c.kind == ClaimKind::kFisherP) return single("p=" + PText(t.result.p), PVerdict(c, t.result.p));
+        if (c.kind == ClaimKind::kFisherP) return single(t.result.p < 0.001 ? "p<0.001" : "p=" + PText(t.result.p), PVerdict(c, t.result.p));
         double odds = t.result.odds_ratio;
         if (backward) odds = odds == 0 ? INFINITY : 1 / odds;
         if (std::isnan(odds)) return single("undefined (no successes or failures)", Verdict::kNotAvailable);

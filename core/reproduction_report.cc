@@ -521,14 +521,15 @@ Reproduction BuildReproduction(std::span<const TrialRow> rows, const PaperNumber
        "lands near 0 and the distribution medians crowd together on the idleness axis. Where the maxima come "
        "from:</p>\n";
   h += SqueezeSection(rows, trial);
-  h += "<p><b>What to make of it.</b> Min-max is a per-group affine map: it keeps the order of trials within a "
-       "group, so the tests (rank-based) and the order of the medians on each axis mean what they meant before. What "
-       "it does not keep is the scale: a normalised idleness here is comparable with the paper's figure only if "
-       "the maxima are alike, and a knee found by Euclidean distance weighs the two axes by these scales, "
-       "so a squeezed idleness axis pulls the knee towards the lowest TTF. Compare orders and fronts with the paper, "
-       "not distances. Those stuck teams are a property of the model (docs/MODEL.md: searchers never give up; "
-       "PSO's stand-still rule), not of the analysis; vigil keeps the paper's normalisation and offers no other by "
-       "default.</p>\n";
+  h += "<p><b>What to make of it.</b> Min-max maps each group's idleness onto 0..1 by that group's own extremes. "
+       "Within a group it keeps the order of the trials, but every cell above pools the groups (all maps and N), so "
+       "a group whose maximum lies far out adds values squeezed towards 0, and the pooled medians, tests and knees "
+       "depend on how far out each group's maximum lies. The knee, the front point nearest the origin, also weighs "
+       "the two axes by these scales: with idleness squeezed into a few hundredths while TTF spreads over tenths, "
+       "the distance is almost the TTF alone, which pulls the knee towards the searcher-heavy end of the front. "
+       "Compare orders and fronts with the paper's figure, not distances. The trials that set the maxima are a "
+       "property of the model (docs/MODEL.md: searchers never give up, PSO's stand-still rule), not of the "
+       "analysis; vigil keeps the paper's normalisation and offers no other.</p>\n";
   h += "</body></html>\n";
   out.html = std::move(h);
   out.json = j.dump(2) + "\n";
