@@ -3,6 +3,8 @@
 # unit tests link the same code.
 add_library(vigil_server STATIC
   server_state.cc
+  analysis_pool.cc
+  report_cache.cc
   sweep_service.cc
   worker_service.cc
   trial_service.cc
@@ -30,7 +32,7 @@ target_compile_definitions(vigild PRIVATE VIGIL_SOURCE_WEB_DIR="${CMAKE_SOURCE_D
 
 if(VIGIL_BUILD_TESTS)
   add_executable(server_tests rest_util_test.cc trial_table_view_test.cc worker_activity_test.cc
-                              worker_service_test.cc)
+                              worker_service_test.cc report_cache_test.cc analysis_pool_test.cc)
   target_link_libraries(server_tests PRIVATE vigil_server GTest::gtest_main)
   target_compile_definitions(server_tests PRIVATE VIGIL_SHARED_MAPS_DIR="${VIGIL_SHARED_MAPS_DIR}")
   gtest_discover_tests(server_tests DISCOVERY_TIMEOUT 60)
