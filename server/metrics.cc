@@ -146,6 +146,16 @@ std::string Metrics::Render(const ExperimentStore::Totals& t, const StoreStats& 
                      static_cast<long long>(n));
     }
   }
+  out += "# HELP vigil_open_streams Live streams open now (progress and telemetry watches, following results).\n"
+         "# TYPE vigil_open_streams gauge\n";
+  for (int a = 0; a < 2; ++a) {
+    put("vigil_open_streams{api=\"%s\"} %lld\n", kApiNames[a], static_cast<long long>(open_streams_[a].load()));
+  }
+  out += "# HELP vigil_telemetry_watchers Telemetry watchers subscribed now.\n# TYPE vigil_telemetry_watchers gauge\n";
+  put("vigil_telemetry_watchers %lld\n", static_cast<long long>(watchers_.load()));
+  out += "# HELP vigil_report_cache_bytes Bytes of computed analyses kept (--report-cache-bytes).\n"
+         "# TYPE vigil_report_cache_bytes gauge\n";
+  put("vigil_report_cache_bytes %lld\n", static_cast<long long>(report_cache_bytes_.load()));
   return out;
 }
 

@@ -33,6 +33,13 @@ class Metrics {
   // Results newly stored (not duplicates), at time now_ms.
   void CountStored(std::int64_t n, std::int64_t now_ms);
 
+  // Gauges kept by their owners as they change: open live streams per
+  // API, telemetry watchers, the report cache's bytes.
+  void AddOpenStreams(Api api, int delta) { open_streams_[static_cast<int>(api)] += delta; }
+  void AddWatchers(int delta) { watchers_ += delta; }
+  void SetReportCacheBytes(std::int64_t bytes) { report_cache_bytes_ = bytes; }
+  std::int64_t open_streams(Api api) const { return open_streams_[static_cast<int>(api)]; }
+
   // Stored results per second over the 10 whole seconds before now_ms.
   double TrialsPerSecond(std::int64_t now_ms) const;
   std::int64_t calls(Api api, grpc::StatusCode code) const;
@@ -47,6 +54,9 @@ class Metrics {
  private:
   std::array<std::array<std::atomic<std::int64_t>, kCodes>, 2> calls_{};
   std::atomic<std::int64_t> stored_{0};
+  std::array<std::atomic<std::int64_t>, 2> open_streams_{};
+  std::atomic<std::int64_t> watchers_{0};
+  std::atomic<std::int64_t> report_cache_bytes_{0};
   // Stored results per second, a ring of 16 one-second buckets; each bucket
   // remembers which second it holds so a stale one reads as zero.
   struct Bucket {

@@ -348,6 +348,22 @@ void LimitedHttpServer::CloseAfter(httplib::Response& res) {
   if (Connection* c = t_conn) c->close = true;
 }
 
+bool LimitedHttpServer::ClientGone() {
+  Connection* c = t_conn;
+  if (!c) return false;
+  pollfd p{c->fd, POLLIN | POLLRDHUP, 0};
+  if (poll(&p, 1, 0) <= 0) return false;
+  if (p.revents & (POLLERR | POLLHUP | POLLRDHUP | POLLNVAL)) return true;
+  if (p.revents & POLLIN) {
+    // Bytes after the request (a pipelined one, a TLS alert) are not a
+    // goodbye; an end of stream is.
+    char byte;
+    const ssize_t n = recv(c->fd, &byte, 1, MSG_PEEK | MSG_DONTWAIT);
+    return n == 0 || (n < 0 && errno != EAGAIN && errno != EWOULDBLOCK && errno != EINTR);
+  }
+  return false;
+}
+
 LimitedHttpServer::Cut LimitedHttpServer::LastCut() { return t_conn ? t_conn->cut : Cut::kNone; }
 
 bool LimitedHttpServer::process_and_close_socket(socket_t sock) {

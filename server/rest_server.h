@@ -67,6 +67,11 @@ class LimitedHttpServer : public httplib::Server {
   // the connection is closed after this response (a body left unread
   // would be taken for the next request);
   static void CloseAfter(httplib::Response& res);
+  // whether the client has closed or reset the connection (a stream asks
+  // while it has nothing to write: a write would find out only once the
+  // socket's buffer is full). A client that shuts down its sending side
+  // counts as gone: nothing can follow on a stream's connection;
+  static bool ClientGone();
   // why the last read failed, if it was a limit of ours.
   enum class Cut { kNone, kHeaderDeadline, kBodyDeadline, kHeaderBytes, kBodyBytes };
   static Cut LastCut();

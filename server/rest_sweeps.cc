@@ -207,7 +207,7 @@ RouteTable SweepRoutes(RestContext& c) {
                  std::uint64_t seed = 0;
                  if (!ParseInt(q.matches[1], "id", 1, kMaxId, id, res)) return;
                  if (q.has_param("bootstrap") &&
-                     !ParseInt(q.get_param_value("bootstrap"), "bootstrap", 0, 1'000'000, bootstrap, res)) {
+                     !ParseInt(q.get_param_value("bootstrap"), "bootstrap", 0, INT32_MAX, bootstrap, res)) {
                    return;
                  }
                  if (q.has_param("seed") && !ParseUint(q.get_param_value("seed"), "seed", seed, res)) return;
@@ -215,7 +215,8 @@ RouteTable SweepRoutes(RestContext& c) {
                  req.set_id(id);
                  req.set_bootstrap(static_cast<int>(bootstrap));
                  req.set_seed(seed);
-                 // Checked, with errors naming the field, by GetSweepResults.
+                 // Checked, with errors naming the field (and --max-bootstrap), by
+                 // GetSweepResults.
                  if (q.has_param("unit")) req.set_unit(q.get_param_value("unit"));
                  if (q.has_param("aggregate")) req.set_aggregate(q.get_param_value("aggregate"));
                  v1::GetSweepResultsResponse resp;
@@ -295,10 +296,10 @@ RouteTable SweepRoutes(RestContext& c) {
                  std::int64_t id = 0;
                  if (!ParseInt(q.matches[1], "id", 1, kMaxId, id, res)) return;
                  if (auto info = s.store().GetSweep(id); !info.ok()) return SendSweepError(res, id, info.status());
-                 StreamEvents(res, [&s, id](const EventSender& send) {
-                   return FollowSweep(s, id, [&](const v1::SweepProgress& p) {
-                     return send(Event("progress", ProgressToJson(p)));
-                   });
+                 StreamEvents(s, res, [&s, id](const EventSender& send, const ClientGone& gone) {
+                   return FollowSweep(
+                       s, id, [&](const v1::SweepProgress& p) { return send(Event("progress", ProgressToJson(p))); },
+                       gone);
                  });
                }});
   return t;

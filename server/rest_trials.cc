@@ -96,10 +96,10 @@ RouteTable TrialRoutes(RestContext& c) {
                                     "index: trial " + std::to_string(index) +
                                         " has finished; its telemetry is only live (replay it: .../replay)");
                  }
-                 StreamEvents(res, [&s, id, index](const EventSender& send) {
-                   return FollowTrial(s, id, index, [&](const v1::TelemetryFrame& f) {
-                     return send(Event("frame", FrameToJson(f)));
-                   });
+                 StreamEvents(s, res, [&s, id, index](const EventSender& send, const ClientGone& gone) {
+                   return FollowTrial(
+                       s, id, index, [&](const v1::TelemetryFrame& f) { return send(Event("frame", FrameToJson(f))); },
+                       gone);
                  });
                }});
 

@@ -1,8 +1,11 @@
 #include "server/rest_util.h"
 
 #include <charconv>
+#include <chrono>
+#include <memory>
 
 #include "proto/api_json.h"
+#include "server/rest_server.h"
 #include "server/server_state.h"
 
 namespace vigil::server {
@@ -124,21 +127,38 @@ std::string Event(const char* name, const Json& data) {
   return std::string("event: ") + name + "\ndata: " + Dump(data) + "\n\n";
 }
 
-void StreamEvents(httplib::Response& res, std::function<grpc::Status(const EventSender& send)> follow) {
+void StreamEvents(ServerState& s, httplib::Response& res, StreamFollower follow) {
+  auto slot = std::make_shared<ServerState::StreamSlot>(s, Api::kRest);
+  if (!slot->held()) {
+    res.set_header("Retry-After", "1");
+    return SendError(res, grpc::StatusCode::RESOURCE_EXHAUSTED, slot->Refusal(), 503);
+  }
   res.set_header("Cache-Control", "no-cache");
-  res.set_chunked_content_provider("text/event-stream",
-                                   [follow = std::move(follow)](std::size_t, httplib::DataSink& sink) {
-                                     EventSender send = [&](const std::string& e) {
-                                       return sink.write(e.data(), e.size());
-                                     };
-                                     const grpc::Status st = follow(send);
-                                     if (!st.ok()) {
-                                       send(Event("error", {{"code", StatusCodeName(st.error_code())},
-                                                            {"message", st.error_message()}}));
-                                     }
-                                     sink.done();
-                                     return true;
-                                   });
+  // The slot lives as long as the provider, i.e. until the response is
+  // done with (httplib destroys it with the Response).
+  res.set_chunked_content_provider(
+      "text/event-stream", [slot, follow = std::move(follow)](std::size_t, httplib::DataSink& sink) {
+        using Clock = std::chrono::steady_clock;
+        constexpr auto kKeepAlive = std::chrono::seconds(15);
+        auto last_write = Clock::now();
+        bool broken = false;
+        EventSender send = [&](const std::string& e) {
+          last_write = Clock::now();
+          if (!sink.write(e.data(), e.size())) broken = true;
+          return !broken;
+        };
+        auto gone = [&] {
+          if (broken || LimitedHttpServer::ClientGone()) return true;
+          if (Clock::now() - last_write >= kKeepAlive) send(": keep-alive\n\n");
+          return broken;
+        };
+        const grpc::Status st = follow(send, gone);
+        if (!st.ok() && !broken) {
+          send(Event("error", {{"code", StatusCodeName(st.error_code())}, {"message", st.error_message()}}));
+        }
+        if (!broken) sink.done();
+        return !broken;
+      });
 }
 
 }  // namespace vigil::server

@@ -54,7 +54,15 @@ std::string Event(const char* name, const Json& data);
 // Answers with a Server-Sent Events stream: `follow` sends each event
 // through `send` (false once the client has gone) and returns how the
 // stream ended; an error ends it with an "error" event {code, message}.
+// `gone` says whether the client has closed or reset its connection (it
+// also writes an SSE comment, ": keep-alive", every 15 s without events,
+// for proxies and to find a peer that vanished without a word); `follow`
+// asks it while it has nothing to send. The stream holds a REST stream
+// slot (ServerState::StreamSlot) while it is open; without a free one the
+// answer is 503 RESOURCE_EXHAUSTED naming --max-streams.
 using EventSender = std::function<bool(const std::string& event)>;
-void StreamEvents(httplib::Response& res, std::function<grpc::Status(const EventSender& send)> follow);
+using StreamFollower = std::function<grpc::Status(const EventSender& send, const std::function<bool()>& gone)>;
+class ServerState;
+void StreamEvents(ServerState& s, httplib::Response& res, StreamFollower follow);
 
 }  // namespace vigil::server

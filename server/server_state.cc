@@ -139,31 +139,59 @@ std::shared_ptr<TelemetryHub::Subscription> TelemetryHub::Subscribe(Key key) {
   auto s = std::make_shared<Subscription>();
   std::lock_guard lock(mu_);
   subs_[key].push_back(s);
+  metrics_.AddWatchers(1);
   return s;
+}
+
+void TelemetryHub::Erase(Key key, const std::shared_ptr<Subscription>& s) {
+  auto it = subs_.find(key);
+  if (it == subs_.end()) return;
+  auto& v = it->second;
+  const auto before = v.size();
+  v.erase(std::remove(v.begin(), v.end(), s), v.end());
+  metrics_.AddWatchers(-static_cast<int>(before - v.size()));
+  if (v.empty()) subs_.erase(it);
 }
 
 void TelemetryHub::Unsubscribe(Key key, const std::shared_ptr<Subscription>& s) {
   std::lock_guard lock(mu_);
-  auto it = subs_.find(key);
-  if (it == subs_.end()) return;
-  auto& v = it->second;
-  v.erase(std::remove(v.begin(), v.end(), s), v.end());
-  if (v.empty()) subs_.erase(it);
+  Erase(key, s);
 }
 
 void TelemetryHub::Publish(const v1::TelemetryFrame& frame) {
+  const Key key{frame.sweep_id(), frame.index()};
   std::vector<std::shared_ptr<Subscription>> targets;
   {
     std::lock_guard lock(mu_);
-    auto it = subs_.find({frame.sweep_id(), frame.index()});
+    auto it = subs_.find(key);
     if (it == subs_.end()) return;
     targets = it->second;
   }
+  const std::size_t size = frame.ByteSizeLong();
   for (auto& s : targets) {
-    std::lock_guard lock(s->mu);
-    if (s->frames.size() < 10000) s->frames.push_back(frame);  // a slow watcher loses frames, not memory
-    if (frame.last()) s->closed = true;
-    s->cv.notify_all();
+    bool overflowed = false;
+    {
+      std::lock_guard lock(s->mu);
+      if (s->overflowed) continue;
+      if (s->bytes + size > budget_) {
+        // A watcher this far behind is not reading: its queue goes now, and
+        // its stream ends saying so, instead of holding the frames for ever.
+        s->overflowed = overflowed = true;
+        std::deque<v1::TelemetryFrame>().swap(s->frames);
+        s->bytes = 0;
+      } else {
+        s->frames.push_back(frame);
+        s->bytes += size;
+      }
+      if (frame.last()) s->closed = true;
+      s->cv.notify_all();
+    }
+    if (overflowed) {
+      // No longer a watcher: if it was the only one, the worker stops
+      // sending at its next heartbeat.
+      std::lock_guard lock(mu_);
+      Erase(key, s);
+    }
   }
 }
 
@@ -172,13 +200,69 @@ bool TelemetryHub::Watched(Key key) const {
   return subs_.count(key) > 0;
 }
 
+void TelemetryHub::CancelSweep(std::int64_t sweep_id) {
+  std::vector<std::shared_ptr<Subscription>> targets;
+  {
+    std::lock_guard lock(mu_);
+    for (auto it = subs_.lower_bound({sweep_id, INT64_MIN}); it != subs_.end() && it->first.first == sweep_id; ++it) {
+      targets.insert(targets.end(), it->second.begin(), it->second.end());
+    }
+  }
+  for (auto& s : targets) {
+    std::lock_guard lock(s->mu);
+    s->cancelled = true;
+    s->cv.notify_all();
+  }
+}
+
+// --- Stream slots ------------------------------------------------------------
+
+int ServerState::StreamLimit(Api api) const {
+  if (api == Api::kGrpc) return options_.max_streams;
+  return std::max(1, std::min(options_.max_streams, options_.http_threads / 2));
+}
+
+ServerState::StreamSlot::StreamSlot(ServerState& s, Api api) : s_(s), api_(api) {
+  std::atomic<int>& open = s_.streams_[static_cast<int>(api)];
+  const int limit = s_.StreamLimit(api);
+  int now = open.load();
+  held_ = false;
+  while (now < limit) {
+    if (open.compare_exchange_weak(now, now + 1)) {
+      held_ = true;
+      s_.metrics_.AddOpenStreams(api, 1);
+      break;
+    }
+  }
+}
+
+ServerState::StreamSlot::~StreamSlot() {
+  if (!held_) return;
+  --s_.streams_[static_cast<int>(api_)];
+  s_.metrics_.AddOpenStreams(api_, -1);
+}
+
+std::string ServerState::StreamSlot::Refusal() const {
+  const int limit = s_.StreamLimit(api_);
+  return api_ == Api::kGrpc
+             ? "streams: " + std::to_string(limit) + " live streams are open on gRPC, the most vigild serves at once "
+               "(--max-streams); retry when one has closed"
+             : "streams: " + std::to_string(limit) + " live streams are open on REST, the most vigild serves at "
+               "once (--max-streams, at most half of --http-threads); retry when one has closed";
+}
+
 // --- ServerState -------------------------------------------------------------
 
 ServerState::ServerState(ServerOptions options, std::unique_ptr<ExperimentStore> store)
     : options_(std::move(options)),
       store_(std::move(store)),
       catalog_(MapCatalog::StandardSearchPath(options_.map_dirs)),
-      worlds_([this](const std::string& name) { return Map(name); }) {}
+      hub_(static_cast<std::size_t>(options_.watch_buffer_bytes), metrics_),
+      worlds_([this](const std::string& name) { return Map(name); }),
+      reports_(static_cast<std::size_t>(options_.report_cache_bytes)),
+      // Four waiting per thread: enough for a page's burst of calls, few
+      // enough that a flood of distinct requests is refused at once.
+      analysis_(options_.analysis_threads, 4 * static_cast<std::size_t>(std::max(1, options_.analysis_threads))) {}
 
 Result<ServerState::LoadedMap> ServerState::Load(const std::string& name) {
   {
@@ -243,53 +327,83 @@ Result<std::shared_ptr<const SweepPlan>> ServerState::Plan(std::int64_t sweep_id
 }
 
 Result<ServerState::Report> ServerState::Results(std::int64_t sweep_id, int bootstrap, std::uint64_t seed,
-                                                 AnalysisUnit unit, Aggregate aggregate) {
+                                                 AnalysisUnit unit, Aggregate aggregate,
+                                                 const std::function<bool()>& abandoned) {
   auto info = store_->GetSweep(sweep_id);
   if (!info.ok()) return info.status();
   // The aggregate changes nothing under the trial unit: one cache entry.
   if (unit == AnalysisUnit::kTrial) aggregate = Aggregate::kMedian;
-  const auto key = std::make_tuple(sweep_id, bootstrap, seed, unit, aggregate);
+  const ReportCache::Key key{sweep_id, bootstrap, seed, unit, aggregate};
   const std::int64_t now = NowMs();
   const bool finished = info->state == SweepState::kDone || info->state == SweepState::kCancelled ||
                         info->state == SweepState::kFailed;
   // Fresh enough: nothing new, or (while running) computed in the last 5 s.
-  auto fresh = [&](const CachedReport& c) {
-    return c.done == info->done || (!finished && c.done >= 0 && now - c.computed_ms < 5000);
+  auto fresh = [&](const ReportCache::Entry& c) {
+    return c.done == info->done || (!finished && now - c.computed_ms < 5000);
   };
+  std::shared_future<Result<Report>> pending;
   {
     std::lock_guard lock(cache_mu_);
-    const CachedReport& c = reports_[key];
-    // While another caller refreshes a running sweep's report, the last one
-    // (at most one analysis old) is served rather than waited for. A
-    // finished sweep's report is always its final one.
-    if (fresh(c) || (!finished && c.done >= 0 && c.refreshing)) return c.report;
+    const ReportCache::Entry* c = reports_.Find(key);
+    if (c && fresh(*c)) return c->report;
+    // While a running sweep's report is recomputed, the last one (at most
+    // one analysis old) is served rather than waited for. A finished
+    // sweep's report is always its final one.
+    const bool serve_last = c && !finished;
+    if (auto it = analysing_.find(key); it != analysing_.end()) {
+      if (serve_last) return c->report;
+      pending = it->second;
+    } else {
+      auto promise = std::make_shared<std::promise<Result<Report>>>();
+      pending = promise->get_future().share();
+      analysing_.emplace(key, pending);
+      const std::int64_t done = info->done;
+      const bool queued = analysis_.Submit([this, key, done, now, promise] {
+        Result<Report> r = Analyse(std::get<0>(key), std::get<1>(key), std::get<2>(key), std::get<3>(key),
+                                   std::get<4>(key));
+        {
+          std::lock_guard lock(cache_mu_);
+          if (r.ok()) {
+            reports_.Put(key, ReportCache::Entry{done, now, r.value()});
+            metrics_.SetReportCacheBytes(static_cast<std::int64_t>(reports_.bytes()));
+          }
+          analysing_.erase(key);
+        }
+        promise->set_value(std::move(r));
+      });
+      if (!queued) {
+        analysing_.erase(key);
+        if (serve_last) return c->report;
+        return Status::IoError("results: " + std::to_string(analysis_.queue_limit()) + " analyses are already " +
+                               "waiting for the " + std::to_string(analysis_.threads()) +
+                               " analysis threads (--analysis-threads); retry shortly");
+      }
+      if (serve_last) return c->report;
+    }
   }
-  std::lock_guard one(report_mu_);  // one analysis at a time: each uses every core
-  {
-    std::lock_guard lock(cache_mu_);
-    CachedReport& c = reports_[key];
-    if (fresh(c)) return c.report;  // someone refreshed it while we waited
-    c.refreshing = true;
+  while (pending.wait_for(std::chrono::milliseconds(100)) != std::future_status::ready) {
+    if (abandoned && abandoned()) return Status::IoError("results: the caller went away");
   }
-  auto done_refreshing = [&] {
-    std::lock_guard lock(cache_mu_);
-    reports_[key].refreshing = false;
-  };
+  try {
+    return pending.get();
+  } catch (const std::future_error&) {
+    return Status::IoError("results: vigild is stopping");
+  }
+}
+
+// On a pool thread: one analysis, on this thread alone (the pool's size
+// is what bounds the cores analyses take; the counts do not depend on it).
+Result<ServerState::Report> ServerState::Analyse(std::int64_t sweep_id, int bootstrap, std::uint64_t seed,
+                                                 AnalysisUnit unit, Aggregate aggregate) {
   // Analyse what `vigil export` would write, so the two always agree.
   std::string csv = TrialCsvHeader();
   Status s = store_->ForEachCsvLine(sweep_id, [&csv](const std::string& line) {
     csv += line;
     return true;
   });
-  if (!s.ok()) {
-    done_refreshing();
-    return s;
-  }
+  if (!s.ok()) return s;
   auto rows = ParseTrialCsv(csv, "sweep " + std::to_string(sweep_id));
-  if (!rows.ok()) {
-    done_refreshing();
-    return rows.status();
-  }
+  if (!rows.ok()) return rows.status();
   Report r;
   r.trials = static_cast<std::int64_t>(rows->size());
   if (!rows->empty()) {
@@ -298,17 +412,17 @@ Result<ServerState::Report> ServerState::Results(std::int64_t sweep_id, int boot
     o.seed = seed;
     o.unit = unit;
     o.aggregate = aggregate;
+    o.threads = 1;
     const AnalysisReport a = Analyze(rows.value(), o);
     r.json = ReportJson(a);
     r.table = ReportTable(a);
   }
-  std::lock_guard lock(cache_mu_);
-  CachedReport& c = reports_[key];
-  c.done = info->done;
-  c.computed_ms = now;
-  c.report = r;
-  c.refreshing = false;
   return r;
+}
+
+std::size_t ServerState::ReportCacheBytes() {
+  std::lock_guard lock(cache_mu_);
+  return reports_.bytes();
 }
 
 double ServerState::Rate(const SweepInfo& s) {

@@ -6,8 +6,12 @@
 
 #include <grpcpp/grpcpp.h>
 
+#include <array>
+#include <atomic>
 #include <condition_variable>
 #include <deque>
+#include <functional>
+#include <future>
 #include <map>
 #include <memory>
 #include <mutex>
@@ -23,7 +27,9 @@
 #include "core/sweep_spec.h"
 #include "core/world_cache.h"
 #include "db/experiment_store.h"
+#include "server/analysis_pool.h"
 #include "server/metrics.h"
+#include "server/report_cache.h"
 #include "server/trial_table_view.h"
 #include "server/worker_activity.h"
 #include "vigil/v1/vigil.pb.h"
@@ -47,25 +53,48 @@ struct ServerOptions {
   int http_threads = 256;                      // REST connections served at once
   std::int64_t http_header_timeout_ms = 10000; // a REST request's headers must be in by then
   std::string web_root;                        // the page's files; "" : no page
+  // Memory and threads (docs/ARCHITECTURE.md, "Memory bounds").
+  int max_streams = 128;                       // live streams open at once, per front door
+  std::int64_t watch_buffer_bytes = 8 << 20;   // telemetry frames one watcher may fall behind
+  std::int64_t report_cache_bytes = 32 << 20;  // computed analyses kept
+  int analysis_threads = 2;                    // analyses run at once, one thread each
+  int max_bootstrap = 20000;                   // resamples one results request may ask for
 };
 
-// Frames of one watched trial, from SendTelemetry to WatchTrial.
+// Frames of one watched trial, from SendTelemetry to WatchTrial. Each
+// watcher's queue is held to a budget of bytes (--watch-buffer-bytes): a
+// watcher that falls further behind (a client that does not read) loses
+// its queue and is told so (`overflowed`); its stream then ends with
+// RESOURCE_EXHAUSTED rather than going on with a silent gap. Frames are
+// counted by their encoded size.
 class TelemetryHub {
  public:
   struct Subscription {
     std::mutex mu;
     std::condition_variable cv;
     std::deque<v1::TelemetryFrame> frames;
-    bool closed = false;
+    std::size_t bytes = 0;     // of `frames`
+    bool closed = false;       // the trial's last frame is in
+    bool overflowed = false;   // fell more than the budget behind; frames were lost
+    bool cancelled = false;    // its sweep was cancelled
   };
   using Key = std::pair<std::int64_t, std::int64_t>;  // (sweep, index)
+
+  TelemetryHub(std::size_t budget_bytes, Metrics& metrics) : budget_(budget_bytes), metrics_(metrics) {}
 
   std::shared_ptr<Subscription> Subscribe(Key key);
   void Unsubscribe(Key key, const std::shared_ptr<Subscription>& s);
   void Publish(const v1::TelemetryFrame& frame);
   bool Watched(Key key) const;
+  // Wakes every watcher of the sweep's trials with `cancelled` set.
+  void CancelSweep(std::int64_t sweep_id);
+  std::size_t budget() const { return budget_; }
 
  private:
+  void Erase(Key key, const std::shared_ptr<Subscription>& s);  // mu_ held
+
+  const std::size_t budget_;
+  Metrics& metrics_;
   mutable std::mutex mu_;
   std::map<Key, std::vector<std::shared_ptr<Subscription>>> subs_;
 };
@@ -110,6 +139,28 @@ class ServerState {
     bool held_;
   };
 
+  // A live stream (a progress or telemetry watch, a following results
+  // stream) holds a StreamSlot of its front door while it is open. At most
+  // --max-streams are open on gRPC, and on REST at most that or half of
+  // --http-threads, whichever is fewer, so that streams never hold every
+  // REST thread; a stream beyond it is refused (RESOURCE_EXHAUSTED, 503).
+  class StreamSlot {
+   public:
+    StreamSlot(ServerState& s, Api api);
+    ~StreamSlot();
+    StreamSlot(const StreamSlot&) = delete;
+    StreamSlot& operator=(const StreamSlot&) = delete;
+    bool held() const { return held_; }
+    // What a refused stream is told.
+    std::string Refusal() const;
+
+   private:
+    ServerState& s_;
+    Api api_;
+    bool held_;
+  };
+  int StreamLimit(Api api) const;
+
   // OK when the call may proceed: no token is configured, or the call's
   // metadata carries it. A null context is an in-process call: admitted
   // only inside an InProcessAdmission on the calling thread (the REST API
@@ -150,12 +201,18 @@ class ServerState {
   // of its exported CSV computes it; recomputed only when results arrived
   // since, and at most every 5 s while the sweep runs; while one caller
   // recomputes a running sweep's report, the others get the previous one.
-  struct Report {
-    std::int64_t trials = 0;
-    std::string json, table;
-  };
+  // Analyses run on the AnalysisPool (--analysis-threads), never on the
+  // caller's thread; callers of one key share one analysis. When the
+  // pool's queue is full the answer is an IoError (UNAVAILABLE: retry)
+  // naming --analysis-threads. Reports are kept in a ReportCache of
+  // --report-cache-bytes. `abandoned`, polled while waiting, lets a caller
+  // that has gone stop waiting (the analysis still completes and is kept).
+  using Report = AnalysisReportText;
   Result<Report> Results(std::int64_t sweep_id, int bootstrap, std::uint64_t seed,
-                         AnalysisUnit unit = AnalysisUnit::kTrial, Aggregate aggregate = Aggregate::kMedian);
+                         AnalysisUnit unit = AnalysisUnit::kTrial, Aggregate aggregate = Aggregate::kMedian,
+                         const std::function<bool()>& abandoned = {});
+  // The bytes the report cache holds now.
+  std::size_t ReportCacheBytes();
 
   // Trials per second over the last ~10 s of a sweep (from GetSweep calls).
   double Rate(const SweepInfo& s);
@@ -166,8 +223,8 @@ class ServerState {
   ServerOptions options_;
   std::unique_ptr<ExperimentStore> store_;
   MapCatalog catalog_;
-  TelemetryHub hub_;
   Metrics metrics_;
+  TelemetryHub hub_;
   TrialTableCache tables_;
   WorkerActivity activity_;
   struct LoadedMap {
@@ -181,19 +238,19 @@ class ServerState {
   std::counting_semaphore<kReplaySlots> replay_slots_{kReplaySlots};
   std::mutex mu_;
   std::map<std::int64_t, std::shared_ptr<const SweepPlan>> plans_;
-  struct CachedReport {
-    std::int64_t done = -1;
-    std::int64_t computed_ms = 0;
-    bool refreshing = false;  // an analysis of it is running
-    Report report;
-  };
-  std::mutex cache_mu_;  // guards reports_
-  std::map<std::tuple<std::int64_t, int, std::uint64_t, AnalysisUnit, Aggregate>, CachedReport> reports_;
-  std::mutex report_mu_;  // one analysis at a time
+  Result<Report> Analyse(std::int64_t sweep_id, int bootstrap, std::uint64_t seed, AnalysisUnit unit,
+                         Aggregate aggregate);
+  std::mutex cache_mu_;  // guards reports_ and analysing_
+  ReportCache reports_;
+  std::map<ReportCache::Key, std::shared_future<Result<Report>>> analysing_;  // queued or running
+  std::array<std::atomic<int>, 2> streams_{};  // open, by Api
   std::map<std::int64_t, std::deque<std::pair<std::int64_t, std::int64_t>>> samples_;
   std::mutex health_mu_;
   Health health_;
   std::int64_t health_checked_ms_ = -1;
+  // Last: its threads run analyses that use everything above, so it is
+  // destroyed (and joined) first.
+  AnalysisPool analysis_;
 };
 
 // Status -> grpc::Status with the same meaning.

@@ -61,13 +61,19 @@ class TrialServiceImpl final : public v1::TrialService::Service {
 };
 
 // The streams behind WatchSweep and WatchTrial, for any transport: `write`
-// gets each message and returns false once the client has gone.
+// gets each message and returns false once the client has gone; `gone`
+// is asked at least every 500 ms while nothing is written (a watch of a
+// trial that never runs writes nothing), and true ends the stream too.
 // FollowSweep sends progress when it changes (and every 2 s regardless)
 // until the sweep finishes; FollowTrial sends a trial's frames from now to
-// its end, and refuses a trial that has finished.
-grpc::Status FollowSweep(ServerState& s, std::int64_t id, const std::function<bool(const v1::SweepProgress&)>& write);
+// its end, refuses a trial that has finished, and ends with
+// FAILED_PRECONDITION when the sweep is cancelled, RESOURCE_EXHAUSTED
+// when the watcher fell --watch-buffer-bytes behind.
+using ClientGone = std::function<bool()>;
+grpc::Status FollowSweep(ServerState& s, std::int64_t id, const std::function<bool(const v1::SweepProgress&)>& write,
+                         const ClientGone& gone);
 grpc::Status FollowTrial(ServerState& s, std::int64_t sweep_id, std::int64_t index,
-                         const std::function<bool(const v1::TelemetryFrame&)>& write);
+                         const std::function<bool(const v1::TelemetryFrame&)>& write, const ClientGone& gone);
 
 class MapServiceImpl final : public v1::MapService::Service {
  public:

@@ -2,6 +2,7 @@
 #include <spdlog/spdlog.h>
 
 #include <charconv>
+#include <optional>
 #include <thread>
 
 #include "core/sweep_spec.h"
@@ -176,12 +177,14 @@ grpc::Status SweepServiceImpl::CancelSweep(grpc::ServerContext* ctx, const v1::C
   auto info = s_.store().GetSweep(req->id());
   if (!info.ok()) return SweepError("id", req->id(), info.status());
   spdlog::info("sweep {} cancelled with {} of {} trials done", req->id(), done.value(), info->total);
+  s_.hub().CancelSweep(req->id());  // its trials' watchers end now, not at their next look at the store
   ToProto(info.value(), resp->mutable_sweep());
   resp->set_done_before_cancel(done.value());
   return grpc::Status::OK;
 }
 
-grpc::Status FollowSweep(ServerState& s, std::int64_t id, const std::function<bool(const v1::SweepProgress&)>& write) {
+grpc::Status FollowSweep(ServerState& s, std::int64_t id, const std::function<bool(const v1::SweepProgress&)>& write,
+                         const ClientGone& gone) {
   std::int64_t last_done = -1, last_failed = -1;
   int last_state = -1;
   if (grpc::Status c = CheckId("id", id); !c.ok()) return c;
@@ -204,22 +207,31 @@ grpc::Status FollowSweep(ServerState& s, std::int64_t id, const std::function<bo
     }
     if (Finished(info.value())) return grpc::Status::OK;
     std::this_thread::sleep_for(std::chrono::milliseconds(250));
+    if (gone()) return grpc::Status::OK;
   }
 }
 
 grpc::Status SweepServiceImpl::WatchSweep(grpc::ServerContext* ctx, const v1::WatchSweepRequest* req,
                                           grpc::ServerWriter<v1::SweepProgress>* out) {
   if (grpc::Status a = s_.Admit(ctx); !a.ok()) return a;
-  return FollowSweep(s_, req->id(), [&](const v1::SweepProgress& p) { return !ctx->IsCancelled() && out->Write(p); });
+  ServerState::StreamSlot slot(s_, Api::kGrpc);
+  if (!slot.held()) return grpc::Status(grpc::StatusCode::RESOURCE_EXHAUSTED, slot.Refusal());
+  return FollowSweep(
+      s_, req->id(), [&](const v1::SweepProgress& p) { return !ctx->IsCancelled() && out->Write(p); },
+      [ctx] { return ctx->IsCancelled(); });
 }
 
 grpc::Status SweepServiceImpl::GetSweepResults(grpc::ServerContext* ctx, const v1::GetSweepResultsRequest* req,
                                                v1::GetSweepResultsResponse* resp) {
   if (grpc::Status a = s_.Admit(ctx); !a.ok()) return a;
   if (grpc::Status c = CheckId("id", req->id()); !c.ok()) return c;
-  if (req->bootstrap() < 0 || req->bootstrap() > 1000000) {
+  const int max_bootstrap = s_.options().max_bootstrap;
+  if (req->bootstrap() < 0 || req->bootstrap() > max_bootstrap) {
     return grpc::Status(grpc::StatusCode::INVALID_ARGUMENT,
-                        "bootstrap: must be between 0 and 1000000, got " + std::to_string(req->bootstrap()));
+                        "bootstrap: must be between 0 and " + std::to_string(max_bootstrap) +
+                            " (--max-bootstrap; 0: the default, " + std::to_string(s_.options().default_bootstrap) +
+                            "), got " + std::to_string(req->bootstrap()) +
+                            "; `vigil analyze` of the export has no limit");
   }
   const int bootstrap = req->bootstrap() > 0 ? req->bootstrap() : s_.options().default_bootstrap;
   const std::uint64_t seed = req->seed() > 0 ? req->seed() : 1;
@@ -242,7 +254,9 @@ grpc::Status SweepServiceImpl::GetSweepResults(grpc::ServerContext* ctx, const v
   if (!req->aggregate().empty() && unit != AnalysisUnit::kConfiguration) {
     return grpc::Status(grpc::StatusCode::INVALID_ARGUMENT, "aggregate: only with unit configuration");
   }
-  auto r = s_.Results(req->id(), bootstrap, seed, unit, aggregate);
+  ClientGone abandoned;
+  if (ctx) abandoned = [ctx] { return ctx->IsCancelled(); };
+  auto r = s_.Results(req->id(), bootstrap, seed, unit, aggregate, abandoned);
   if (!r.ok()) return SweepError("id", req->id(), r.status());
   resp->set_trials(r->trials);
   resp->set_report_json(r->json);
@@ -256,6 +270,11 @@ grpc::Status SweepServiceImpl::StreamTrialResults(grpc::ServerContext* ctx, cons
   if (grpc::Status c = CheckId("sweep_id", req->sweep_id()); !c.ok()) return c;
   auto info = s_.store().GetSweep(req->sweep_id());
   if (!info.ok()) return SweepError("sweep_id", req->sweep_id(), info.status());
+  std::optional<ServerState::StreamSlot> slot;
+  if (req->follow()) {
+    slot.emplace(s_, Api::kGrpc);
+    if (!slot->held()) return grpc::Status(grpc::StatusCode::RESOURCE_EXHAUSTED, slot->Refusal());
+  }
   // Each result once: stored ones in index order, then (follow) new ones as
   // they are stored, whatever their index.
   std::vector<char> sent(static_cast<std::size_t>(std::max<std::int64_t>(info->total, 0)), 0);

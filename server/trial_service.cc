@@ -67,7 +67,7 @@ grpc::Status TrialServiceImpl::GetTrial(grpc::ServerContext* ctx, const v1::GetT
 }
 
 grpc::Status FollowTrial(ServerState& s, std::int64_t sweep_id, std::int64_t index,
-                         const std::function<bool(const v1::TelemetryFrame&)>& write) {
+                         const std::function<bool(const v1::TelemetryFrame&)>& write, const ClientGone& gone) {
   if (grpc::Status c = CheckTrial(s, sweep_id, index); !c.ok()) return c;
   auto t = s.store().GetTrial(sweep_id, index);
   if (!t.ok()) return ToGrpc(t.status());
@@ -78,24 +78,42 @@ grpc::Status FollowTrial(ServerState& s, std::int64_t sweep_id, std::int64_t ind
   }
   const TelemetryHub::Key key{sweep_id, index};
   auto sub = s.hub().Subscribe(key);
+  auto end = [&](grpc::Status st) {
+    s.hub().Unsubscribe(key, sub);
+    return st;
+  };
+  const grpc::Status cancelled(grpc::StatusCode::FAILED_PRECONDITION,
+                               "id: sweep " + std::to_string(sweep_id) + " was cancelled; trial " +
+                                   std::to_string(index) + " will not run");
   for (;;) {
     std::deque<v1::TelemetryFrame> batch;
-    bool closed = false;
+    bool closed = false, overflowed = false, sweep_cancelled = false;
     {
       std::unique_lock lock(sub->mu);
-      sub->cv.wait_for(lock, std::chrono::milliseconds(500), [&] { return !sub->frames.empty() || sub->closed; });
+      // Woken by a frame, the last one, an overflow or a cancel; else every
+      // 500 ms, to see whether the client is still there.
+      sub->cv.wait_for(lock, std::chrono::milliseconds(500), [&] {
+        return !sub->frames.empty() || sub->closed || sub->overflowed || sub->cancelled;
+      });
       batch.swap(sub->frames);
+      sub->bytes = 0;
       closed = sub->closed;
+      overflowed = sub->overflowed;
+      sweep_cancelled = sub->cancelled;
     }
-    bool gone = false;
     for (const auto& f : batch) {
-      if (!write(f)) {
-        gone = true;
-        break;
-      }
+      if (!write(f)) return end(grpc::Status::OK);
     }
-    if (gone || (closed && batch.empty())) break;
+    if (overflowed) {
+      return end(grpc::Status(grpc::StatusCode::RESOURCE_EXHAUSTED,
+                              "watch: this watcher fell more than " + std::to_string(s.hub().budget()) +
+                                  " bytes of frames behind (--watch-buffer-bytes) and frames were lost; watch "
+                                  "again to follow the trial from now"));
+    }
+    if (closed && batch.empty()) break;
     if (closed) continue;  // drain, then stop
+    if (sweep_cancelled) return end(cancelled);
+    if (gone()) return end(grpc::Status::OK);
     // The trial may end on a worker that never sent frames (it finished
     // before it heard of the watch).
     auto now = s.store().GetTrial(sweep_id, index);
@@ -103,27 +121,26 @@ grpc::Status FollowTrial(ServerState& s, std::int64_t sweep_id, std::int64_t ind
       std::lock_guard lock(sub->mu);
       if (sub->frames.empty()) break;
     }
-    // A queued trial of a sweep that was cancelled will never run: say so
-    // rather than wait for ever.
+    // A queued trial of a sweep that was cancelled (before this watch, or
+    // by another vigild on an earlier run) will never run: say so rather
+    // than wait for ever.
     if (now.ok() && now->state == TrialPhase::kQueued) {
       auto sweep = s.store().GetSweep(sweep_id);
-      if (sweep.ok() && sweep->state == SweepState::kCancelled) {
-        s.hub().Unsubscribe(key, sub);
-        return grpc::Status(grpc::StatusCode::FAILED_PRECONDITION,
-                            "id: sweep " + std::to_string(sweep_id) + " was cancelled; trial " +
-                                std::to_string(index) + " will not run");
-      }
+      if (sweep.ok() && sweep->state == SweepState::kCancelled) return end(cancelled);
     }
   }
-  s.hub().Unsubscribe(key, sub);
-  return grpc::Status::OK;
+  return end(grpc::Status::OK);
 }
 
 grpc::Status TrialServiceImpl::WatchTrial(grpc::ServerContext* ctx, const v1::WatchTrialRequest* req,
                                           grpc::ServerWriter<v1::TelemetryFrame>* out) {
   if (grpc::Status a = s_.Admit(ctx); !a.ok()) return a;
-  return FollowTrial(s_, req->sweep_id(), req->index(),
-                     [&](const v1::TelemetryFrame& f) { return !ctx->IsCancelled() && out->Write(f); });
+  ServerState::StreamSlot slot(s_, Api::kGrpc);
+  if (!slot.held()) return grpc::Status(grpc::StatusCode::RESOURCE_EXHAUSTED, slot.Refusal());
+  return FollowTrial(
+      s_, req->sweep_id(), req->index(),
+      [&](const v1::TelemetryFrame& f) { return !ctx->IsCancelled() && out->Write(f); },
+      [ctx] { return ctx->IsCancelled(); });
 }
 
 grpc::Status TrialServiceImpl::ReplayTrial(grpc::ServerContext* ctx, const v1::ReplayTrialRequest* req,

@@ -164,6 +164,28 @@ int main(int argc, char** argv) {
                  "A REST request's line and headers must arrive within this (the body within 60 s)")
       ->check(CLI::Range(std::int64_t{100}, std::int64_t{600000}))
       ->capture_default_str();
+  app.add_option("--max-streams", o.max_streams,
+                 "Live streams (progress and telemetry watches, following results) open at once on each of gRPC "
+                 "and REST (on REST at most half of --http-threads); beyond it, RESOURCE_EXHAUSTED / 503")
+      ->check(CLI::Range(1, 100000))
+      ->capture_default_str();
+  app.add_option("--watch-buffer-bytes", o.watch_buffer_bytes,
+                 "Telemetry a watcher may fall behind (frames' encoded bytes); beyond it its stream ends with "
+                 "RESOURCE_EXHAUSTED")
+      ->check(CLI::Range(std::int64_t{65536}, std::int64_t{1} << 32))
+      ->capture_default_str();
+  app.add_option("--report-cache-bytes", o.report_cache_bytes,
+                 "Computed analyses kept for results calls, least recently used dropped first")
+      ->check(CLI::Range(std::int64_t{0}, std::int64_t{1} << 36))
+      ->capture_default_str();
+  app.add_option("--analysis-threads", o.analysis_threads,
+                 "Analyses run at once, one thread each (as many more times four may wait; beyond that, "
+                 "UNAVAILABLE / 503)")
+      ->check(CLI::Range(1, 256))
+      ->capture_default_str();
+  app.add_option("--max-bootstrap", o.max_bootstrap, "Most bootstrap resamples one results call may ask for")
+      ->check(CLI::Range(1, 100000000))
+      ->capture_default_str();
   std::string web_root;
   app.add_option("--web-root", web_root,
                  "Folder of the web page served at / on --http-listen (default: the installed share/vigil/web, "
@@ -177,6 +199,7 @@ int main(int argc, char** argv) {
   }
   spdlog::set_level(spdlog::level::from_str(log_level));
   o.worker_errors.max_pause_ms = std::max<std::int64_t>(60000, o.worker_errors.pause_ms);
+  if (o.default_bootstrap > o.max_bootstrap) o.default_bootstrap = o.max_bootstrap;
   if (o.heartbeat_ms >= o.lease_ms) {
     spdlog::error("--heartbeat-ms ({}) must be shorter than --lease-ms ({})", o.heartbeat_ms, o.lease_ms);
     return 2;
