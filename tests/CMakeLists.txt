@@ -64,6 +64,10 @@ if(TARGET vigild AND TARGET vigil-worker)
   # Hardening (issue 12): bodies held to the limit before the token, slow
   # clients, SIGTERM, one vigild per port and database. A few s per test.
   vigil_process_test(hardening_tests hardening_test.cc 180 vigil_proto PkgConfig::HTTPLIB SQLite::SQLite3)
+  # Hardening (issue 12), items 3 and 12: watches that end when their
+  # client goes, streams that never hold every REST thread, telemetry and
+  # report caches bounded in bytes, analyses off the request threads.
+  vigil_process_test(watch_memory_tests watch_memory_test.cc 300 vigil_proto vigil_core PkgConfig::HTTPLIB)
   vigil_process_test(web_api_tests web_api_test.cc 300 PkgConfig::HTTPLIB)
   target_compile_definitions(web_api_tests PRIVATE VIGIL_WEB_ROOT="${CMAKE_SOURCE_DIR}/web")
   add_subdirectory(web)
