@@ -121,9 +121,9 @@ grpc::Status FollowTrial(ServerState& s, std::int64_t sweep_id, std::int64_t ind
       std::lock_guard lock(sub->mu);
       if (sub->frames.empty()) break;
     }
-    // A queued trial of a sweep that was cancelled (before this watch, or
-    // by another vigild on an earlier run) will never run: say so rather
-    // than wait for ever.
+    // A queued trial of a sweep cancelled before this watch began (the
+    // cancel woke only the watchers there were) will never run: say so
+    // rather than wait for ever.
     if (now.ok() && now->state == TrialPhase::kQueued) {
       auto sweep = s.store().GetSweep(sweep_id);
       if (sweep.ok() && sweep->state == SweepState::kCancelled) return end(cancelled);
