@@ -15,6 +15,7 @@ int Fail(const Status& s) {
     case Status::Code::kNotFound:
       return kExitNotFound;
     case Status::Code::kIoError:
+    case Status::Code::kCancelled:
       return kExitFailure;
   }
   return kExitFailure;

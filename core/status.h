@@ -15,7 +15,9 @@ namespace vigil {
 
 class Status {
  public:
-  enum class Code { kOk, kInvalidArgument, kNotFound, kIoError };
+  // kCancelled: the caller gave up (a deadline passed, a client went away)
+  // and the call did nothing.
+  enum class Code { kOk, kInvalidArgument, kNotFound, kIoError, kCancelled };
 
   Status() = default;
   static Status Ok() { return Status(); }
@@ -27,6 +29,9 @@ class Status {
   }
   static Status IoError(std::string msg) {
     return Status(Code::kIoError, std::move(msg));
+  }
+  static Status Cancelled(std::string msg) {
+    return Status(Code::kCancelled, std::move(msg));
   }
 
   bool ok() const { return code_ == Code::kOk; }

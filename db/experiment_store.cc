@@ -79,6 +79,11 @@ constexpr int kExportChunk = 1024;
 // practical purposes, and the results of the sweeps already running need it.
 constexpr std::uint64_t kSweepReserveBytes = 4u << 20;
 constexpr std::uint64_t kSweepBytesPerTrial = 128;
+// CreateSweep inserts a sweep's trials this many per transaction and lets go
+// of the store between them: about 30 ms each here, so a claim or heartbeat
+// waits that long at most behind a 9-million-trial sweep being stored,
+// instead of the whole 18 s (docs/STORAGE.md, "Accepting a sweep").
+constexpr std::int64_t kCreateChunk = 16384;
 
 std::int64_t WallClockMs() {
   using namespace std::chrono;
@@ -234,15 +239,24 @@ struct ExperimentStore::Rep {
   Status RoomForSweep(std::int64_t trials);
 
   // Operations, called with mu held; errors without the operation's name.
-  Result<std::int64_t> CreateSweep(const std::string& name, const std::string& spec_json, std::int64_t total,
-                                   bool record_telemetry, std::int64_t now_ms);
+  // CreateSweep's steps: the sweep and its spec; trials [from, to); its
+  // counts, which make it visible; or, on failure, its removal.
+  Result<std::int64_t> BeginSweep(const std::string& name, const std::string& spec_json, std::int64_t total,
+                                  bool record_telemetry, std::int64_t now_ms);
+  Status InsertTrials(std::int64_t sweep_id, std::int64_t from, std::int64_t to);
+  Status FinishSweep(std::int64_t sweep_id, std::int64_t total);
+  Status DropTrials(std::int64_t sweep_id, std::int64_t from, std::int64_t to);
+  Status DropUnfinishedSweep(std::int64_t sweep_id);
+  // Sweeps a crash left half-inserted (no sweep_counts row): their ids.
+  Result<std::vector<std::int64_t>> UnfinishedSweeps();
   Result<std::int64_t> RegisterWorker(const std::string& name, const std::string& host, int threads,
                                       std::int64_t now_ms);
   Status TouchWorker(std::int64_t worker_id, std::int64_t now_ms);
   Status CheckWorker(std::int64_t worker_id);
   Result<std::int64_t> ReclaimExpired(std::int64_t now_ms, int max_attempts);
   Result<std::vector<Lease>> Claim(std::int64_t worker_id, int max_trials, std::int64_t lease_ms,
-                                   std::int64_t now_ms, int max_attempts, WorkerHealth* paused);
+                                   std::int64_t now_ms, int max_attempts, WorkerHealth* paused,
+                                   const std::function<bool()>& gave_up);
   Result<WorkerHealth> Health(std::int64_t worker_id);
   Result<std::vector<Lease>> Heartbeat(std::int64_t worker_id, const std::vector<Lease>& held,
                                        std::int64_t lease_ms, std::int64_t now_ms);
@@ -258,7 +272,7 @@ struct ExperimentStore::Rep {
   Result<std::int64_t> Cancel(std::int64_t sweep_id, std::int64_t now_ms);
   Status FinishIfComplete(std::int64_t sweep_id, std::int64_t now_ms);
   Result<SweepState> SweepStateOf(std::int64_t sweep_id);
-  Result<std::vector<SweepInfo>> Sweeps(std::optional<std::int64_t> only);
+  Result<std::vector<SweepInfo>> Sweeps(std::optional<std::int64_t> only, SweepView view);
   Result<std::vector<TrialRow>> Results(std::int64_t sweep_id);
   Result<std::vector<std::pair<std::int64_t, std::string>>> CsvChunk(std::int64_t sweep_id, std::int64_t after);
   Result<TrialState> GetTrial(std::int64_t sweep_id, std::int64_t index);
@@ -323,49 +337,107 @@ TrialRow ReadRow(const Stmt& st, int c) {
 #define VIGIL_ROW_COLUMNS \
   "map, n, k, algorithm, comm_range, pm, source, repeat, seed, idleness, ttf, found, map_sha256"
 #define VIGIL_SWEEP_COLUMNS                                                                        \
-  "s.id, s.name, s.state, s.total, s.created_ms, s.finished_ms, s.record_telemetry, s.spec_json, " \
+  "s.id, s.name, s.state, s.total, s.created_ms, s.finished_ms, s.record_telemetry, " \
   "c.queued, c.leased, c.done, c.failed"
 
 }  // namespace
 
 // ---- writes ----------------------------------------------------------------
 
-Result<std::int64_t> ExperimentStore::Rep::CreateSweep(const std::string& name, const std::string& spec_json,
-                                                       std::int64_t total, bool record_telemetry,
-                                                       std::int64_t now_ms) {
+// A sweep is visible (to Sweeps, SweepStateOf, Claim, Report...) once its
+// sweep_counts row exists: FinishSweep inserts that row, durably, after the
+// last trial. Until then the sweep is being inserted, and nothing else can
+// see or change it.
+Result<std::int64_t> ExperimentStore::Rep::BeginSweep(const std::string& name, const std::string& spec_json,
+                                                      std::int64_t total, bool record_telemetry,
+                                                      std::int64_t now_ms) {
   if (total < 1) {
     return Status::InvalidArgument("a sweep needs at least one trial, got " + std::to_string(total));
   }
   // Checked first: SQLite alone would often accept a small sweep on a full
   // disk (into WAL space it already holds) and fail later, at random.
   RETURN_IF_ERROR(RoomForSweep(total));
-  Txn txn(db, path, /*durable=*/true);
+  // Not fsynced: FinishSweep's durable commit covers everything before it.
+  Txn txn(db, path, /*durable=*/false);
   RETURN_IF_ERROR(txn.Begin());
   std::int64_t id = 0;
   {
-    ASSIGN_OR_RETURN(Stmt st, Prepare("INSERT INTO sweeps (name, spec_json, state, total, created_ms, "
-                                      "record_telemetry) VALUES (?, ?, 'queued', ?, ?, ?)"));
-    RETURN_IF_ERROR(st.Bind(name).Bind(spec_json).Bind(total).Bind(now_ms).Bind(record_telemetry).Run());
+    ASSIGN_OR_RETURN(Stmt st, Prepare("INSERT INTO sweeps (name, state, total, created_ms, record_telemetry) "
+                                      "VALUES (?, 'queued', ?, ?, ?)"));
+    RETURN_IF_ERROR(st.Bind(name).Bind(total).Bind(now_ms).Bind(record_telemetry).Run());
     id = sqlite3_last_insert_rowid(db);
   }
   {
-    // One statement generates the indices inside SQLite: about four times
-    // faster than stepping an INSERT per row (87,480 rows in ~0.15 s).
-    ASSIGN_OR_RETURN(Stmt st, Prepare("WITH RECURSIVE i (n) AS (SELECT 0 UNION ALL SELECT n + 1 FROM i "
-                                      "  WHERE n + 1 < ?2) "
-                                      "INSERT INTO trials (sweep_id, idx) SELECT ?1, n FROM i"));
-    RETURN_IF_ERROR(st.Bind(id).Bind(total).Run());
-    if (st.Changes() != total) {
-      return Status::IoError("stored " + std::to_string(st.Changes()) + " of " + std::to_string(total) + " trials");
-    }
-  }
-  {
-    // From here on the trigger on trials keeps the counts.
-    ASSIGN_OR_RETURN(Stmt st, Prepare("INSERT INTO sweep_counts (sweep_id, queued) VALUES (?, ?)"));
-    RETURN_IF_ERROR(st.Bind(id).Bind(total).Run());
+    ASSIGN_OR_RETURN(Stmt st, Prepare("INSERT INTO sweep_specs (sweep_id, spec_json) VALUES (?, ?)"));
+    RETURN_IF_ERROR(st.Bind(id).Bind(spec_json).Run());
   }
   RETURN_IF_ERROR(txn.Commit());
   return id;
+}
+
+Status ExperimentStore::Rep::InsertTrials(std::int64_t sweep_id, std::int64_t from, std::int64_t to) {
+  Txn txn(db, path, /*durable=*/false);
+  RETURN_IF_ERROR(txn.Begin());
+  // One statement generates the indices inside SQLite: about four times
+  // faster than stepping an INSERT per row (87,480 rows in ~0.15 s).
+  {
+    ASSIGN_OR_RETURN(Stmt st, Prepare("WITH RECURSIVE i (n) AS (SELECT ?2 UNION ALL SELECT n + 1 FROM i "
+                                      "  WHERE n + 1 < ?3) "
+                                      "INSERT INTO trials (sweep_id, idx) SELECT ?1, n FROM i"));
+    RETURN_IF_ERROR(st.Bind(sweep_id).Bind(from).Bind(to).Run());
+    if (st.Changes() != to - from) {
+      return Status::IoError("stored " + std::to_string(st.Changes()) + " of " + std::to_string(to - from) +
+                             " trials");
+    }
+  }
+  return txn.Commit();
+}
+
+Status ExperimentStore::Rep::FinishSweep(std::int64_t sweep_id, std::int64_t total) {
+  Txn txn(db, path, /*durable=*/true);
+  RETURN_IF_ERROR(txn.Begin());
+  {
+    // From here on the trigger on trials keeps the counts.
+    ASSIGN_OR_RETURN(Stmt st, Prepare("INSERT INTO sweep_counts (sweep_id, queued) VALUES (?, ?)"));
+    RETURN_IF_ERROR(st.Bind(sweep_id).Bind(total).Run());
+  }
+  return txn.Commit();
+}
+
+Status ExperimentStore::Rep::DropTrials(std::int64_t sweep_id, std::int64_t from, std::int64_t to) {
+  Txn txn(db, path, /*durable=*/false);
+  RETURN_IF_ERROR(txn.Begin());
+  {
+    // Only a sweep still being inserted: never one that is visible.
+    ASSIGN_OR_RETURN(Stmt st, Prepare("DELETE FROM trials WHERE sweep_id = ?1 AND idx >= ?2 AND idx < ?3 "
+                                      "  AND ?1 NOT IN (SELECT sweep_id FROM sweep_counts)"));
+    RETURN_IF_ERROR(st.Bind(sweep_id).Bind(from).Bind(to).Run());
+  }
+  return txn.Commit();
+}
+
+Status ExperimentStore::Rep::DropUnfinishedSweep(std::int64_t sweep_id) {
+  Txn txn(db, path, /*durable=*/false);
+  RETURN_IF_ERROR(txn.Begin());
+  {
+    // Its spec and any trials left go by ON DELETE CASCADE.
+    ASSIGN_OR_RETURN(Stmt st, Prepare("DELETE FROM sweeps WHERE id = ?1 "
+                                      "  AND ?1 NOT IN (SELECT sweep_id FROM sweep_counts)"));
+    RETURN_IF_ERROR(st.Bind(sweep_id).Run());
+  }
+  return txn.Commit();
+}
+
+Result<std::vector<std::int64_t>> ExperimentStore::Rep::UnfinishedSweeps() {
+  std::vector<std::int64_t> ids;
+  ASSIGN_OR_RETURN(Stmt st, Prepare("SELECT id FROM sweeps WHERE id NOT IN (SELECT sweep_id FROM sweep_counts) "
+                                    "ORDER BY id"));
+  for (;;) {
+    ASSIGN_OR_RETURN(bool row, st.Step());
+    if (!row) break;
+    ids.push_back(st.Int(0));
+  }
+  return ids;
 }
 
 Result<std::int64_t> ExperimentStore::Rep::RegisterWorker(const std::string& name, const std::string& host,
@@ -461,7 +533,8 @@ Result<WorkerHealth> ExperimentStore::Rep::Health(std::int64_t worker_id) {
 
 Result<std::vector<Lease>> ExperimentStore::Rep::Claim(std::int64_t worker_id, int max_trials,
                                                        std::int64_t lease_ms, std::int64_t now_ms,
-                                                       int max_attempts, WorkerHealth* paused) {
+                                                       int max_attempts, WorkerHealth* paused,
+                                                       const std::function<bool()>& gave_up) {
   if (max_trials < 1) return Status::InvalidArgument("max_trials must be >= 1, got " + std::to_string(max_trials));
   if (lease_ms < 1) return Status::InvalidArgument("lease_ms must be >= 1, got " + std::to_string(lease_ms));
   Txn txn(db, path, /*durable=*/false);
@@ -481,7 +554,9 @@ Result<std::vector<Lease>> ExperimentStore::Rep::Claim(std::int64_t worker_id, i
 
   std::vector<std::int64_t> sweeps;
   {
-      ASSIGN_OR_RETURN(Stmt st, Prepare("SELECT id FROM sweeps WHERE state IN ('queued', 'running') ORDER BY id"));
+    // Joined with sweep_counts: a sweep still being inserted is not offered.
+    ASSIGN_OR_RETURN(Stmt st, Prepare("SELECT s.id FROM sweeps s JOIN sweep_counts c ON c.sweep_id = s.id "
+                                      "WHERE s.state IN ('queued', 'running') ORDER BY s.id"));
     for (;;) {
       ASSIGN_OR_RETURN(bool row, st.Step());
       if (!row) break;
@@ -529,6 +604,12 @@ Result<std::vector<Lease>> ExperimentStore::Rep::Claim(std::int64_t worker_id, i
     ASSIGN_OR_RETURN(Stmt st, Prepare("UPDATE sweeps SET state = 'running' WHERE id = ? AND state = 'queued'"));
     RETURN_IF_ERROR(st.Bind(sweep).Run());
   }
+  // A caller that gave up while this claim waited for the store would never
+  // hear of these leases; rolled back, they stay queued for the others.
+  if (gave_up && gave_up()) {
+    return Status::Cancelled("the caller gave up (deadline passed or cancelled) before the claim committed; "
+                             "nothing was leased");
+  }
   RETURN_IF_ERROR(txn.Commit());
   stats.expired_leases += expired;
   return leases;
@@ -567,7 +648,8 @@ Result<std::vector<ReportStatus>> ExperimentStore::Rep::Report(std::int64_t work
                                         "  map = ?, n = ?, k = ?, algorithm = ?, comm_range = ?, pm = ?, "
                                         "  source = ?, repeat = ?, seed = ?, idleness = ?, ttf = ?, found = ?, "
                                         "  map_sha256 = ?, csv_line = ?, finished_ms = ? "
-                                        "WHERE sweep_id = ? AND idx = ? AND state <> 'done'"));
+                                        "WHERE sweep_id = ? AND idx = ? AND state <> 'done' "
+                                        "  AND sweep_id IN (SELECT sweep_id FROM sweep_counts)"));
       const TrialRow& r = o.row;
       st.Bind(worker_id).Bind(r.map).Bind(r.n).Bind(r.k).Bind(r.algorithm).Bind(r.comm_range).Bind(r.pm);
       st.Bind(r.source).Bind(r.repeat).Bind(SeedToDb(r.seed)).Bind(r.idleness).Bind(r.ttf).Bind(r.found);
@@ -584,7 +666,8 @@ Result<std::vector<ReportStatus>> ExperimentStore::Rep::Report(std::int64_t work
         continue;
       }
     }
-    ASSIGN_OR_RETURN(Stmt st, Prepare("SELECT 1 FROM trials WHERE sweep_id = ? AND idx = ?"));
+    ASSIGN_OR_RETURN(Stmt st, Prepare("SELECT 1 FROM trials WHERE sweep_id = ? AND idx = ? "
+                                      "  AND sweep_id IN (SELECT sweep_id FROM sweep_counts)"));
     ASSIGN_OR_RETURN(bool exists, st.Bind(o.sweep_id).Bind(o.index).Step());
     out.push_back(exists ? ReportStatus::kDuplicate : ReportStatus::kUnknown);
     if (exists) ++dups;
@@ -753,7 +836,9 @@ Status ExperimentStore::Rep::FinishIfComplete(std::int64_t sweep_id, std::int64_
 // ---- reads -----------------------------------------------------------------
 
 Result<SweepState> ExperimentStore::Rep::SweepStateOf(std::int64_t sweep_id) {
-  ASSIGN_OR_RETURN(Stmt st, Prepare("SELECT state FROM sweeps WHERE id = ?"));
+  // A sweep still being inserted (no counts yet) does not exist for anyone.
+  ASSIGN_OR_RETURN(Stmt st, Prepare("SELECT s.state FROM sweeps s JOIN sweep_counts c ON c.sweep_id = s.id "
+                                    "WHERE s.id = ?"));
   ASSIGN_OR_RETURN(bool row, st.Bind(sweep_id).Step());
   if (!row) return NoSweep(sweep_id);
   std::optional<SweepState> s = ParseSweepState(st.Text(0));
@@ -763,12 +848,18 @@ Result<SweepState> ExperimentStore::Rep::SweepStateOf(std::int64_t sweep_id) {
   return *s;
 }
 
-Result<std::vector<SweepInfo>> ExperimentStore::Rep::Sweeps(std::optional<std::int64_t> only) {
+Result<std::vector<SweepInfo>> ExperimentStore::Rep::Sweeps(std::optional<std::int64_t> only, SweepView view) {
   std::vector<SweepInfo> out;
-  ASSIGN_OR_RETURN(Stmt st, only ? Prepare("SELECT " VIGIL_SWEEP_COLUMNS " FROM sweeps s "
-                                           "JOIN sweep_counts c ON c.sweep_id = s.id WHERE s.id = ?")
-                                 : Prepare("SELECT " VIGIL_SWEEP_COLUMNS " FROM sweeps s "
-                                           "JOIN sweep_counts c ON c.sweep_id = s.id ORDER BY s.id"));
+  // The spec (up to 1 MiB) only when asked for: a list or a progress poll
+  // never reads it (schema v4 keeps it in its own table for that reason).
+  const bool with_spec = only && view == SweepView::kWithSpec;
+  ASSIGN_OR_RETURN(Stmt st, with_spec ? Prepare("SELECT " VIGIL_SWEEP_COLUMNS ", p.spec_json FROM sweeps s "
+                                                "JOIN sweep_counts c ON c.sweep_id = s.id "
+                                                "LEFT JOIN sweep_specs p ON p.sweep_id = s.id WHERE s.id = ?")
+                            : only    ? Prepare("SELECT " VIGIL_SWEEP_COLUMNS " FROM sweeps s "
+                                                "JOIN sweep_counts c ON c.sweep_id = s.id WHERE s.id = ?")
+                                      : Prepare("SELECT " VIGIL_SWEEP_COLUMNS " FROM sweeps s "
+                                                "JOIN sweep_counts c ON c.sweep_id = s.id ORDER BY s.id"));
   if (only) st.Bind(*only);
   for (;;) {
     ASSIGN_OR_RETURN(bool row, st.Step());
@@ -785,11 +876,11 @@ Result<std::vector<SweepInfo>> ExperimentStore::Rep::Sweeps(std::optional<std::i
     s.created_ms = st.Int(4);
     s.finished_ms = st.IsNull(5) ? 0 : st.Int(5);
     s.record_telemetry = st.Int(6) != 0;
-    s.spec_json = st.Text(7);
-    s.queued = st.Int(8);
-    s.leased = st.Int(9);
-    s.done = st.Int(10);
-    s.failed = st.Int(11);
+    s.queued = st.Int(7);
+    s.leased = st.Int(8);
+    s.done = st.Int(9);
+    s.failed = st.Int(10);
+    if (with_spec) s.spec_json = st.Text(11);
     out.push_back(std::move(s));
   }
   if (only && out.empty()) return NoSweep(*only);
@@ -834,11 +925,11 @@ Result<std::vector<std::pair<std::int64_t, std::string>>> ExperimentStore::Rep::
 }
 
 Result<TrialState> ExperimentStore::Rep::GetTrial(std::int64_t sweep_id, std::int64_t index) {
+  RETURN_IF_ERROR(SweepStateOf(sweep_id).status());  // a sweep being inserted has no trials yet
   ASSIGN_OR_RETURN(Stmt st, Prepare("SELECT state, worker_id, lease_expires_ms, attempts, last_error, finished_ms, "
                                     "csv_line, " VIGIL_ROW_COLUMNS " FROM trials WHERE sweep_id = ? AND idx = ?"));
   ASSIGN_OR_RETURN(bool row, st.Bind(sweep_id).Bind(index).Step());
   if (!row) {
-    RETURN_IF_ERROR(SweepStateOf(sweep_id).status());
     return Status::NotFound("no trial " + std::to_string(index) + " in sweep " + std::to_string(sweep_id));
   }
   TrialState t;
@@ -1095,17 +1186,66 @@ Result<std::unique_ptr<ExperimentStore>> ExperimentStore::Open(const std::string
   if (!settings->foreign_keys) {
     return fail(Status::IoError("this SQLite library does not enforce foreign keys"));
   }
+  // A CreateSweep that a crash interrupted never answered its caller: what
+  // it had inserted goes (a read-only file keeps it, hidden, until the next
+  // writable Open).
+  if (!settings->read_only) {
+    Result<std::vector<std::int64_t>> unfinished = rep->UnfinishedSweeps();
+    if (!unfinished.ok()) return fail(unfinished.status());
+    for (std::int64_t id : unfinished.value()) {
+      if (Status d = rep->DropUnfinishedSweep(id); !d.ok()) {
+        return fail(d.WithPrefix("removing a sweep a crash left half-stored: "));
+      }
+    }
+  }
   return std::unique_ptr<ExperimentStore>(new ExperimentStore(std::move(rep)));
 }
 
 Result<std::int64_t> ExperimentStore::CreateSweep(const std::string& name, const std::string& spec_json,
                                                   std::int64_t total_trials, bool record_telemetry,
-                                                  std::int64_t now_ms) {
-  std::lock_guard<std::mutex> lock(rep_->mu);
-  if (Status w = rep_->Writable(); !w.ok()) return w.WithPrefix("create sweep: ");
-  Result<std::int64_t> r = rep_->CreateSweep(name, spec_json, total_trials, record_telemetry, now_ms);
-  if (!r.ok()) return r.status().WithPrefix("create sweep: ");
-  return r;
+                                                  std::int64_t now_ms, const std::function<bool()>& gave_up) {
+  std::int64_t id = 0;
+  {
+    std::lock_guard<std::mutex> lock(rep_->mu);
+    if (Status w = rep_->Writable(); !w.ok()) return w.WithPrefix("create sweep: ");
+    Result<std::int64_t> r = rep_->BeginSweep(name, spec_json, total_trials, record_telemetry, now_ms);
+    if (!r.ok()) return r.status().WithPrefix("create sweep: ");
+    id = r.value();
+  }
+  // The trials in chunks, the store unlocked between them: every other call
+  // gets its turn while a big sweep is stored.
+  Status s;
+  std::int64_t inserted = 0;
+  while (s.ok() && inserted < total_trials) {
+    if (gave_up && gave_up()) {
+      s = Status::Cancelled("the caller gave up (deadline passed or cancelled) after " + std::to_string(inserted) +
+                            " of " + std::to_string(total_trials) + " trials; nothing was kept");
+      break;
+    }
+    const std::int64_t to = std::min(total_trials, inserted + kCreateChunk);
+    std::lock_guard<std::mutex> lock(rep_->mu);
+    s = rep_->Writable();
+    if (s.ok()) s = rep_->InsertTrials(id, inserted, to);
+    if (s.ok()) inserted = to;
+  }
+  if (s.ok()) {
+    std::lock_guard<std::mutex> lock(rep_->mu);
+    s = rep_->Writable();
+    if (s.ok()) s = rep_->FinishSweep(id, total_trials);
+    if (s.ok()) return id;
+  }
+  // Nothing half-stored: the trials inserted so far go, a chunk at a time as
+  // they came, then the sweep. Should that fail too (the disk went away),
+  // the next Open removes what is left; until then nothing can see it.
+  for (std::int64_t to = inserted; to > 0; to -= kCreateChunk) {
+    std::lock_guard<std::mutex> lock(rep_->mu);
+    if (!rep_->DropTrials(id, std::max<std::int64_t>(0, to - kCreateChunk), to).ok()) break;
+  }
+  {
+    std::lock_guard<std::mutex> lock(rep_->mu);
+    (void)rep_->DropUnfinishedSweep(id);
+  }
+  return s.WithPrefix("create sweep: ");
 }
 
 Result<std::int64_t> ExperimentStore::RegisterWorker(const std::string& name, const std::string& host, int threads,
@@ -1124,10 +1264,11 @@ Status ExperimentStore::TouchWorker(std::int64_t worker_id, std::int64_t now_ms)
 }
 
 Result<std::vector<Lease>> ExperimentStore::Claim(std::int64_t worker_id, int max_trials, std::int64_t lease_ms,
-                                                  std::int64_t now_ms, int max_attempts, WorkerHealth* paused) {
+                                                  std::int64_t now_ms, int max_attempts, WorkerHealth* paused,
+                                                  const std::function<bool()>& gave_up) {
   std::lock_guard<std::mutex> lock(rep_->mu);
   if (Status w = rep_->Writable(); !w.ok()) return w.WithPrefix("claim: ");
-  Result<std::vector<Lease>> r = rep_->Claim(worker_id, max_trials, lease_ms, now_ms, max_attempts, paused);
+  Result<std::vector<Lease>> r = rep_->Claim(worker_id, max_trials, lease_ms, now_ms, max_attempts, paused, gave_up);
   if (!r.ok()) return r.status().WithPrefix("claim: ");
   return r;
 }
@@ -1185,16 +1326,16 @@ Result<std::int64_t> ExperimentStore::Cancel(std::int64_t sweep_id, std::int64_t
   return r;
 }
 
-Result<SweepInfo> ExperimentStore::GetSweep(std::int64_t sweep_id) {
+Result<SweepInfo> ExperimentStore::GetSweep(std::int64_t sweep_id, SweepView view) {
   std::lock_guard<std::mutex> lock(rep_->mu);
-  Result<std::vector<SweepInfo>> r = rep_->Sweeps(sweep_id);
+  Result<std::vector<SweepInfo>> r = rep_->Sweeps(sweep_id, view);
   if (!r.ok()) return r.status().WithPrefix("get sweep: ");
   return std::move(r.value().front());
 }
 
 Result<std::vector<SweepInfo>> ExperimentStore::ListSweeps() {
   std::lock_guard<std::mutex> lock(rep_->mu);
-  Result<std::vector<SweepInfo>> r = rep_->Sweeps(std::nullopt);
+  Result<std::vector<SweepInfo>> r = rep_->Sweeps(std::nullopt, SweepView::kBasic);
   if (!r.ok()) return r.status().WithPrefix("list sweeps: ");
   return r;
 }

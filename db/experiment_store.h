@@ -2,7 +2,8 @@
 // one SQLite file (docs/STORAGE.md has the schema and the state diagram).
 //
 // A sweep is accepted atomically: CreateSweep stores the sweep and all of
-// its trials, queued, or stores nothing. Workers Claim queued trials under
+// its trials, queued, or stores nothing; no other call sees it before it is
+// whole, though they all run while it is being stored. Workers Claim queued trials under
 // time-limited leases, extend them with Heartbeat, and Report results; a
 // lease that expires returns its trial to the queue. The first result
 // reported for a trial is stored and the trial is done; any later report of
@@ -81,8 +82,13 @@ struct SweepInfo {
   std::int64_t created_ms = 0;
   std::int64_t finished_ms = 0;  // 0 while queued or running
   bool record_telemetry = false;
-  std::string spec_json;
+  std::string spec_json;  // only with SweepView::kWithSpec; else ""
 };
+
+// How much of a sweep GetSweep reads. A spec can be large (up to 1 MiB):
+// only planning a sweep and GetSweep's FULL view need it, never a list, a
+// progress poll or a claim.
+enum class SweepView { kBasic, kWithSpec };
 
 struct TrialState {
   TrialPhase state = TrialPhase::kQueued;
@@ -174,9 +180,16 @@ class ExperimentStore {
   ExperimentStore& operator=(const ExperimentStore&) = delete;
 
   // Stores the sweep and its trials 0..total_trials-1, queued; returns the
-  // sweep id. One transaction: on any failure nothing is stored.
+  // sweep id. The trials go in chunks, each its own transaction with the
+  // store unlocked between them, so other calls are not held up by a big
+  // sweep; the sweep exists for no other call (get, list, claim, report,
+  // cancel) until its last chunk has committed, durably. On any failure,
+  // or when `gave_up` (asked between chunks) says the caller went away,
+  // what was inserted is removed and nothing is stored; after a crash
+  // mid-way, the next Open removes it.
   Result<std::int64_t> CreateSweep(const std::string& name, const std::string& spec_json,
-                                   std::int64_t total_trials, bool record_telemetry, std::int64_t now_ms);
+                                   std::int64_t total_trials, bool record_telemetry, std::int64_t now_ms,
+                                   const std::function<bool()>& gave_up = {});
 
   Result<std::int64_t> RegisterWorker(const std::string& name, const std::string& host, int threads,
                                       std::int64_t now_ms);
@@ -190,9 +203,13 @@ class ExperimentStore {
   // no other trial is queued (another worker should confirm the error).
   // Empty when nothing is queued, and when the worker is paused for its
   // environment errors (paused_until_ms > now_ms): then `paused`, if given,
-  // gets its health, which says why and until when.
+  // gets its health, which says why and until when. `gave_up`, asked just
+  // before the commit, says whether the caller went away meanwhile (its
+  // deadline passed while the claim waited for the store): then the claim
+  // rolls back and leases nothing (Status::Cancelled).
   Result<std::vector<Lease>> Claim(std::int64_t worker_id, int max_trials, std::int64_t lease_ms,
-                                   std::int64_t now_ms, int max_attempts = 0, WorkerHealth* paused = nullptr);
+                                   std::int64_t now_ms, int max_attempts = 0, WorkerHealth* paused = nullptr,
+                                   const std::function<bool()>& gave_up = {});
 
   // Extends the leases in `held` that this worker still holds to now_ms +
   // lease_ms (a lease whose time ran out still counts until the next Claim
@@ -239,8 +256,8 @@ class ExperimentStore {
   // stay. Cancelling a finished sweep changes nothing.
   Result<std::int64_t> Cancel(std::int64_t sweep_id, std::int64_t now_ms);
 
-  Result<SweepInfo> GetSweep(std::int64_t sweep_id);
-  Result<std::vector<SweepInfo>> ListSweeps();  // by id
+  Result<SweepInfo> GetSweep(std::int64_t sweep_id, SweepView view = SweepView::kBasic);
+  Result<std::vector<SweepInfo>> ListSweeps();  // by id, without specs
 
   // The done trials' rows, in index order.
   Result<std::vector<TrialRow>> Results(std::int64_t sweep_id);

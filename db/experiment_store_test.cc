@@ -270,7 +270,7 @@ TEST_F(StoreTest, OpenNamesAFolderItCannotCreate) {
 
 // ---- sweeps -----------------------------------------------------------------
 
-TEST_F(StoreTest, CreatesPaperSizedSweepInOneTransaction) {
+TEST_F(StoreTest, CreatesPaperSizedSweep) {
   auto store = OpenStore();
   ASSERT_TRUE(store);
   const auto t0 = std::chrono::steady_clock::now();
@@ -280,7 +280,13 @@ TEST_F(StoreTest, CreatesPaperSizedSweepInOneTransaction) {
   SweepInfo s = MustGet(*store, id.value());
   const auto t2 = std::chrono::steady_clock::now();
   EXPECT_EQ(s.name, "paper");
-  EXPECT_EQ(s.spec_json, R"({"name":"paper"})");
+  EXPECT_EQ(s.spec_json, "");  // the basic view
+  EXPECT_EQ(store->GetSweep(id.value(), SweepView::kWithSpec)->spec_json, R"({"name":"paper"})");
+  {
+    RawDb raw(path_);
+    EXPECT_EQ(raw.Int("SELECT count(*) FROM trials WHERE sweep_id = " + std::to_string(id.value())), 87480);
+    EXPECT_EQ(raw.Int("SELECT max(idx) FROM trials WHERE sweep_id = " + std::to_string(id.value())), 87479);
+  }
   EXPECT_EQ(s.state, SweepState::kQueued);
   EXPECT_EQ(s.total, 87480);
   EXPECT_EQ(s.queued, 87480);
@@ -319,6 +325,126 @@ TEST_F(StoreTest, FailedCreateSweepStoresNothing) {
   // The store is not left broken: the same call now succeeds.
   const std::int64_t ok = MustCreate(*store, 10000);
   EXPECT_EQ(MustGet(*store, ok).queued, 10000);
+}
+
+TEST_F(StoreTest, BigSweepIsStoredInChunksThatOtherCallsRunBetween) {
+  // Item 10 of issue 12: one transaction for a 9-million-trial sweep held
+  // the store for 18 s. Now other calls run between chunks, and none of
+  // them sees the sweep before it is whole.
+  auto store = OpenStore();
+  ASSERT_TRUE(store);
+  const std::int64_t small = MustCreate(*store, 3);
+  const std::int64_t w = MustRegister(*store, "w");
+  const std::int64_t next = small + 1;  // the id the big sweep gets
+  int between = 0;
+  bool big_seen = false;
+  std::vector<Lease> claimed;
+  Result<std::int64_t> id = store->CreateSweep("big", R"({"name":"big"})", 50000, false, 1000, [&] {
+    // Called between chunks with the store unlocked: these run now.
+    ++between;
+    Result<std::vector<SweepInfo>> all = store->ListSweeps();
+    EXPECT_TRUE(all.ok());
+    for (const SweepInfo& s : all.value()) big_seen |= s.id == next;
+    big_seen |= store->GetSweep(next).ok();
+    EXPECT_EQ(store->Cancel(next, 1500).status().code(), Status::Code::kNotFound);
+    EXPECT_EQ(store->GetTrial(next, 0).status().code(), Status::Code::kNotFound);
+    Result<std::vector<ReportStatus>> r = store->Report(w, {OutcomeFor(next, 7)}, 1500);
+    EXPECT_TRUE(r.ok() && r.value() == std::vector<ReportStatus>{ReportStatus::kUnknown});
+    for (const Lease& l : MustClaim(*store, w, 2, 1000, 1500)) claimed.push_back(l);
+    return false;
+  });
+  ASSERT_TRUE(id.ok()) << id.status().message();
+  EXPECT_EQ(id.value(), next);
+  EXPECT_GE(between, 3);  // 50,000 trials: several chunks
+  EXPECT_FALSE(big_seen);
+  // Claims between the chunks got the small sweep's trials, never the big one's.
+  ASSERT_EQ(claimed.size(), 3u);
+  for (const Lease& l : claimed) EXPECT_EQ(l.sweep_id, small);
+  const SweepInfo big = MustGet(*store, next);
+  EXPECT_EQ(big.queued, 50000);
+  EXPECT_EQ(big.done, 0);
+  RawDb raw(path_);
+  EXPECT_EQ(raw.Int("SELECT count(*) FROM trials WHERE sweep_id = " + std::to_string(next)), 50000);
+  EXPECT_EQ(raw.Int("SELECT max(idx) FROM trials WHERE sweep_id = " + std::to_string(next)), 49999);
+}
+
+TEST_F(StoreTest, CreateSweepWhoseCallerGaveUpStoresNothing) {
+  auto store = OpenStore();
+  ASSERT_TRUE(store);
+  int between = 0;
+  Result<std::int64_t> id = store->CreateSweep("gone", "{}", 50000, false, 1000, [&] { return ++between == 3; });
+  ASSERT_FALSE(id.ok());
+  EXPECT_EQ(id.status().code(), Status::Code::kCancelled);
+  EXPECT_TRUE(Contains(id.status().message(), "gave up")) << id.status().message();
+  EXPECT_TRUE(store->ListSweeps()->empty());
+  {
+    RawDb raw(path_);
+    EXPECT_EQ(raw.Int("SELECT count(*) FROM sweeps"), 0);
+    EXPECT_EQ(raw.Int("SELECT count(*) FROM sweep_specs"), 0);
+    EXPECT_EQ(raw.Int("SELECT count(*) FROM trials"), 0);
+  }
+  EXPECT_EQ(MustGet(*store, MustCreate(*store, 10)).queued, 10);
+}
+
+TEST_F(StoreTest, OpenRemovesASweepACrashLeftHalfStored) {
+  std::int64_t kept = 0;
+  {
+    auto store = OpenStore();
+    ASSERT_TRUE(store);
+    kept = MustCreate(*store, 5);
+  }
+  {
+    // What a vigild killed between two chunks leaves: the sweep, its spec
+    // and some trials, but no counts.
+    RawDb raw(path_);
+    raw.Exec("INSERT INTO sweeps (id, name, state, total, created_ms) VALUES (9, 'half', 'queued', 100, 5)");
+    raw.Exec("INSERT INTO sweep_specs (sweep_id, spec_json) VALUES (9, '{}')");
+    raw.Exec("INSERT INTO trials (sweep_id, idx) VALUES (9, 0), (9, 1), (9, 2)");
+  }
+  auto store = OpenStore();
+  ASSERT_TRUE(store);
+  Result<std::vector<SweepInfo>> all = store->ListSweeps();
+  ASSERT_TRUE(all.ok());
+  ASSERT_EQ(all->size(), 1u);
+  EXPECT_EQ(all->front().id, kept);
+  RawDb raw(path_);
+  EXPECT_EQ(raw.Int("SELECT count(*) FROM sweeps WHERE id = 9"), 0);
+  EXPECT_EQ(raw.Int("SELECT count(*) FROM sweep_specs WHERE sweep_id = 9"), 0);
+  EXPECT_EQ(raw.Int("SELECT count(*) FROM trials WHERE sweep_id = 9"), 0);
+  EXPECT_EQ(raw.Int("SELECT count(*) FROM trials"), 5);
+}
+
+TEST_F(StoreTest, ClaimWhoseCallerGaveUpLeasesNothing) {
+  auto store = OpenStore();
+  ASSERT_TRUE(store);
+  const std::int64_t s = MustCreate(*store, 5);
+  const std::int64_t w = MustRegister(*store, "w");
+  Result<std::vector<Lease>> gone = store->Claim(w, 3, 1000, 2000, 0, nullptr, [] { return true; });
+  ASSERT_FALSE(gone.ok());
+  EXPECT_EQ(gone.status().code(), Status::Code::kCancelled);
+  EXPECT_TRUE(Contains(gone.status().message(), "nothing was leased")) << gone.status().message();
+  const SweepInfo info = MustGet(*store, s);
+  EXPECT_EQ(info.leased, 0);
+  EXPECT_EQ(info.queued, 5);
+  EXPECT_EQ(info.state, SweepState::kQueued);
+  EXPECT_EQ(store->GetTrial(s, 0)->attempts, 0);
+  // The next claim gets the same trials, as first attempts.
+  EXPECT_EQ(MustClaim(*store, w, 3, 1000, 2100), (std::vector<Lease>{{s, 0, 1}, {s, 1, 1}, {s, 2, 1}}));
+}
+
+TEST_F(StoreTest, SpecIsReadOnlyByTheViewThatAsksForIt) {
+  auto store = OpenStore();
+  ASSERT_TRUE(store);
+  const std::string spec = R"({"name":"s","description":")" + std::string(100000, 'x') + R"("})";
+  Result<std::int64_t> id = store->CreateSweep("s", spec, 4, false, 1000);
+  ASSERT_TRUE(id.ok()) << id.status().message();
+  EXPECT_EQ(MustGet(*store, id.value()).spec_json, "");
+  EXPECT_EQ(store->GetSweep(id.value(), SweepView::kWithSpec)->spec_json, spec);
+  Result<std::vector<SweepInfo>> all = store->ListSweeps();
+  ASSERT_TRUE(all.ok());
+  ASSERT_EQ(all->size(), 1u);
+  EXPECT_EQ(all->front().spec_json, "");
+  EXPECT_EQ(all->front().total, 4);
 }
 
 TEST_F(StoreTest, RefusesEmptySweep) {
@@ -389,7 +515,7 @@ TEST_F(StoreTest, TrialWhoseLeasesExpireOnMaxAttemptsWorkersFails) {
   std::int64_t now = 10000;
   std::vector<std::int64_t> lost;
   for (int attempt = 1; attempt <= 3; ++attempt) {
-    lost.push_back(MustRegister(*store, "w" + std::to_string(attempt)));
+    lost.push_back(MustRegister(*store, std::string("w").append(std::to_string(attempt))));
     Result<std::vector<Lease>> l = store->Claim(lost.back(), 1, 1000, now, 3);
     ASSERT_TRUE(l.ok()) << l.status().message();
     ASSERT_EQ(l->size(), 1u);
@@ -1145,6 +1271,7 @@ TEST_F(StoreTest, UpgradesAVersionOneDatabaseKeepingItsRows) {
   auto store = OpenStore();
   ASSERT_TRUE(store);
   EXPECT_EQ(store->Settings()->schema_version, ExperimentStore::LatestSchemaVersion());
+  EXPECT_EQ(store->GetSweep(1, SweepView::kWithSpec)->spec_json, "{}");  // moved to sweep_specs (v4)
   Result<TrialState> t = store->GetTrial(1, 0);
   ASSERT_TRUE(t.ok()) << t.status().message();
   ASSERT_TRUE(t->row.has_value());

@@ -127,10 +127,25 @@ constexpr const char* kV3 = R"sql(
 ALTER TABLE trials ADD COLUMN expired_workers TEXT;
 )sql";
 
+// Version 4 (issue 12, item 7): a sweep's spec in a table of its own.
+// sweeps.spec_json sat before the columns every progress read needs
+// (state, total, ...), so with a 10 MB spec each such read walked 10 MB of
+// overflow pages, and every claim, list and watch slowed down. The spec is
+// now read only by the calls that need it (planning, GetSweep's FULL view).
+constexpr const char* kV4 = R"sql(
+CREATE TABLE sweep_specs (
+  sweep_id  INTEGER PRIMARY KEY REFERENCES sweeps (id) ON DELETE CASCADE,
+  spec_json TEXT    NOT NULL
+);
+INSERT INTO sweep_specs (sweep_id, spec_json) SELECT id, spec_json FROM sweeps;
+ALTER TABLE sweeps DROP COLUMN spec_json;
+)sql";
+
 const std::vector<Migration> kMigrations = {
     {1, kV1},
     {2, kV2},
     {3, kV3},
+    {4, kV4},
 };
 
 // Runs `sql` (possibly several statements); on failure the Status.

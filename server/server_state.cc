@@ -91,6 +91,8 @@ grpc::Status ToGrpc(const Status& s) {
       return grpc::Status(grpc::StatusCode::NOT_FOUND, s.message());
     case Status::Code::kIoError:
       return grpc::Status(grpc::StatusCode::UNAVAILABLE, s.message());
+    case Status::Code::kCancelled:
+      return grpc::Status(grpc::StatusCode::CANCELLED, s.message());
   }
   return grpc::Status(grpc::StatusCode::INTERNAL, s.message());
 }
@@ -232,7 +234,7 @@ Result<std::shared_ptr<const SweepPlan>> ServerState::Plan(std::int64_t sweep_id
     std::lock_guard lock(mu_);
     if (auto it = plans_.find(sweep_id); it != plans_.end()) return it->second;
   }
-  auto info = store_->GetSweep(sweep_id);
+  auto info = store_->GetSweep(sweep_id, SweepView::kWithSpec);
   if (!info.ok()) return info.status();
   auto spec = ValidateSpec(info->spec_json);
   if (!spec.ok()) return Status::InvalidArgument("sweep " + std::to_string(sweep_id) + ": stored spec no longer valid: " + spec.status().message());
