@@ -205,6 +205,38 @@ std::string Rule(const Status& s) {
 
 const std::set<std::string> kPerMap = {"map", "n", "source"};
 
+// The field a TrialParams message names: "onset_max: ..." -> "onset_max".
+std::string FieldOf(const Status& s) { return s.message().substr(0, s.message().find(':')); }
+
+// One side of a rule between fields over a grid: the axis of the field and
+// the index of its extreme value, or no axis (the value is fixed).
+struct RuleSide {
+  const SweepAxis* axis = nullptr;
+  std::size_t value = 0;
+};
+
+// The axis of `field` and its largest (or smallest) value, compared as
+// numbers: the rules relate numeric fields only.
+RuleSide Extreme(const std::vector<SweepAxis>& axes, const TrialParams& base, const std::string& field,
+                 bool largest) {
+  RuleSide side;
+  for (const SweepAxis& a : axes) {
+    if (a.param == field) side.axis = &a;
+  }
+  if (side.axis == nullptr) return side;
+  double best = 0;
+  for (std::size_t i = 0; i < side.axis->values.size(); ++i) {
+    TrialParams p = base;
+    SetTrialParam(p, field, side.axis->values[i]);
+    const double v = std::strtod(FormatTrialParam(p, field).c_str(), nullptr);
+    if (i == 0 || (largest ? v > best : v < best)) {
+      best = v;
+      side.value = i;
+    }
+  }
+  return side;
+}
+
 }  // namespace
 
 std::vector<SpecError> ValidateSweepSpec(std::string_view text, const MapSourcesLookup& lookup,
@@ -261,9 +293,18 @@ std::vector<SpecError> ValidateSweepSpec(std::string_view text, const MapSources
   if (j.contains("description")) {
     if (!j["description"].is_string()) {
       errors.push_back({"/description", "must be a string"});
+    } else if (j["description"].get_ref<const std::string&>().size() > kMaxDescriptionBytes) {
+      errors.push_back({"/description", "at most " + std::to_string(kMaxDescriptionBytes) + " bytes, got " +
+                                            std::to_string(j["description"].get_ref<const std::string&>().size())});
     } else {
       spec.description = j["description"].get<std::string>();
     }
+  }
+  // After the description, which is the usual reason, so that it is named.
+  if (text.size() > limits.max_spec_bytes) {
+    errors.push_back({"", "the spec is " + std::to_string(text.size()) + " bytes, over the limit of " +
+                              std::to_string(limits.max_spec_bytes) +
+                              " (a spec is stored with its sweep; give long axes as ranges)"});
   }
   if (!j.contains("base_seed")) {
     errors.push_back({"/base_seed", "required, an unsigned 64-bit integer"});
@@ -309,36 +350,29 @@ std::vector<SpecError> ValidateSweepSpec(std::string_view text, const MapSources
       }
     }
   }
-  // The fixed values together (onset_max against steps, say). Blame the
-  // field the rule names if it is fixed, else the fixed value without which
-  // the rule holds.
+  // Each fixed value on its own range (the rules between fields are checked
+  // once the grid is known: a rule may relate a fixed value to an axis).
   bool base_valid = true;
+  auto is_fixed = [&](const std::string& name) {
+    for (const auto& f : spec.fixed) {
+      if (f.first == name) return true;
+    }
+    return false;
+  };
   {
     TrialParams probe = base;
     probe.k = 0;
-    if (Status s = probe.Validate(); !s.ok()) {
+    if (Status s = probe.ValidateEach(); !s.ok()) {
       base_valid = false;
-      const std::string field = s.message().substr(0, s.message().find(':'));
-      std::string blamed;
-      for (const auto& [name, _] : spec.fixed) {
-        if (name == field) blamed = name;
-      }
-      for (std::size_t i = 0; blamed.empty() && i < spec.fixed.size(); ++i) {
-        TrialParams without;
-        for (std::size_t q = 0; q < spec.fixed.size(); ++q) {
-          if (q != i) SetTrialParam(without, spec.fixed[q].first, spec.fixed[q].second);
-        }
-        without.k = 0;
-        if (without.Validate().ok()) blamed = spec.fixed[i].first;
-      }
-      errors.push_back({blamed.empty() ? "/fixed" : "/fixed/" + blamed,
-                        blamed == field ? Rule(s) : s.message()});
+      const std::string field = FieldOf(s);
+      errors.push_back({is_fixed(field) ? "/fixed/" + field : "/fixed", is_fixed(field) ? Rule(s) : s.message()});
     }
   }
 
   // Grid axes.
   bool k_given = false;
   bool axes_valid = true;
+  std::set<std::string> listed_axes;  // axes given as a list (their values have paths of their own)
   std::string k_path = "/grid/k";
   if (!j.contains("grid")) {
     errors.push_back({"/grid", "required: an object of parameter: values (use {} for none)"});
@@ -392,6 +426,7 @@ std::vector<SpecError> ValidateSweepSpec(std::string_view text, const MapSources
         continue;
       }
       SweepAxis axis{name, {}};
+      if (it->is_array()) listed_axes.insert(name);
       const std::vector<std::string> values = AxisValues(*it, path, errors, 100000);
       for (std::size_t i = 0; i < values.size(); ++i) {
         const std::string vpath = it->is_array() ? path + "/" + std::to_string(i) : path;
@@ -400,10 +435,10 @@ std::vector<SpecError> ValidateSweepSpec(std::string_view text, const MapSources
           errors.push_back({vpath, Rule(s)});
           continue;
         }
-        // With valid fixed values, a failure is this value's doing (k and n
-        // are set per map).
+        // Its own range only: a failure is this value's doing. Rules
+        // between fields come below, over the whole grid.
         probe.k = 0;
-        if (Status s = probe.Validate(); base_valid && !s.ok()) {
+        if (Status s = probe.ValidateEach(); base_valid && !s.ok()) {
           const bool own = s.message().rfind(name + ":", 0) == 0;
           errors.push_back({vpath, own ? Rule(s) : s.message()});
           axes_valid = false;
@@ -418,30 +453,42 @@ std::vector<SpecError> ValidateSweepSpec(std::string_view text, const MapSources
       spec.axes.push_back(std::move(axis));
     }
     if (!k_given) errors.push_back({k_path, "required: \"all\", a list or a range"});
-    // Rules between parameters (steps vs onset_max, say) can only be checked
-    // on combinations: check every combination of the axes with the fixed
-    // values, once per distinct error.
-    std::size_t combos = 1;
-    for (const SweepAxis& a : spec.axes) combos = a.values.empty() ? 0 : std::min<std::size_t>(combos * a.values.size(), 1'000'001);
-    if (base_valid && axes_valid && combos <= 1'000'000) {
-      std::set<std::string> reported;
-      std::vector<std::size_t> digit(spec.axes.size(), 0);
-      for (std::size_t c = 0; c < combos; ++c) {
+    // Rules between parameters (onset_max < steps, say) over every
+    // combination of the grid, without enumerating it: each rule relates
+    // two fields monotonically (TrialParamRules), so it holds for every
+    // combination iff it holds for the largest `lower` with the smallest
+    // `upper`, whatever the grid's size. k against n is checked per map
+    // below.
+    // (An axis left without values has its error already.)
+    const bool every_axis_has_values = std::none_of(spec.axes.begin(), spec.axes.end(),
+                                                    [](const SweepAxis& a) { return a.values.empty(); });
+    if (base_valid && axes_valid && every_axis_has_values) {
+      for (const ParamRule& rule : TrialParamRules()) {
+        const std::string lower = rule.lower, upper = rule.upper;
+        if (lower == "k" || lower == "n" || upper == "k" || upper == "n") continue;
+        const RuleSide lo = Extreme(spec.axes, base, lower, /*largest=*/true);
+        const RuleSide up = Extreme(spec.axes, base, upper, /*largest=*/false);
         TrialParams probe = base;
-        probe.k = 0;
-        std::string where;
-        for (std::size_t a = 0; a < spec.axes.size(); ++a) {
-          SetTrialParam(probe, spec.axes[a].param, spec.axes[a].values[digit[a]]);
-          where += (where.empty() ? "" : ", ") + spec.axes[a].param + " = " + spec.axes[a].values[digit[a]];
+        if (lo.axis) SetTrialParam(probe, lower, lo.axis->values[lo.value]);
+        if (up.axis) SetTrialParam(probe, upper, up.axis->values[up.value]);
+        const Status s = rule.check(probe);
+        if (s.ok()) continue;
+        const std::string field = FieldOf(s);  // the one the message names
+        if (!lo.axis && !up.axis) {
+          // Both fixed (or one a default): blame a fixed one, the named first.
+          const std::string other = field == lower ? upper : lower;
+          const std::string blamed = is_fixed(field) ? field : is_fixed(other) ? other : "";
+          errors.push_back({blamed.empty() ? "/fixed" : "/fixed/" + blamed, blamed == field ? Rule(s) : s.message()});
+          continue;
         }
-        if (Status s = probe.Validate(); !s.ok() && reported.insert(s.message()).second) {
-          errors.push_back({spec.axes.empty() ? "/fixed" : "/grid",
-                            s.message() + (where.empty() ? "" : " (with " + where + ")")});
-        }
-        for (std::size_t a = spec.axes.size(); a-- > 0;) {  // next combination
-          if (++digit[a] < spec.axes[a].values.size()) break;
-          digit[a] = 0;
-        }
+        // Blame the axis the message names, else the other, at the value
+        // that breaks the rule.
+        const RuleSide& at = ((field == lower && lo.axis) || !up.axis) ? lo : up;
+        const std::string blamed = at.axis->param;
+        const std::string vpath = "/grid/" + blamed + (listed_axes.count(blamed) ? "/" + std::to_string(at.value) : "");
+        errors.push_back({vpath, (blamed == field ? Rule(s) : s.message()) + " (with " + lower + " = " +
+                                     FormatTrialParam(probe, lower) + ", " + upper + " = " +
+                                     FormatTrialParam(probe, upper) + ")"});
       }
     }
   }

@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cstdint>
+#include <cstdlib>
 #include <optional>
 #include <set>
 #include <string>
@@ -567,6 +568,82 @@ TEST(SweepSpecTest, CombinationsNoTrialCanRunAreRefused) {
   s.extra = R"(, "fixed": {"steps": 500, "onset_min": 100, "onset_max": 200, "idleness_from": 50})";
   errors = Errors(s.str());
   EXPECT_TRUE(errors.empty()) << Render(errors);
+}
+
+TEST(SweepSpecTest, RulesBetweenAxesAreCheckedBeyondAMillionCombinations) {
+  // 1,000 steps x 1,100 onset_max values: 1.1 million combinations, of
+  // which every one with onset_max >= steps cannot run. Each value is fine
+  // on its own (against the defaults); only their combinations are not.
+  SpecText s;
+  s.grid = R"({"k": [0], "steps": {"from": 1000, "to": 1999}, "onset_max": {"from": 500, "to": 1599}})";
+  std::vector<SpecError> errors = Errors(s.str());
+  EXPECT_TRUE(HasError(errors, "/grid/onset_max",
+                       "1599 must be before the last step (1000) (with onset_max = 1599, steps = 1000)"))
+      << Render(errors);
+  EXPECT_EQ(errors.size(), 1u) << Render(errors);
+  // One onset_max short of the smallest steps everywhere: all 1.1 M are fine.
+  s.grid = R"({"k": [0], "steps": {"from": 1000, "to": 1999}, "onset_max": {"from": 500, "to": 999}})";
+  errors = Errors(s.str());
+  EXPECT_TRUE(errors.empty()) << Render(errors);
+}
+
+TEST(SweepSpecTest, RulesBetweenAxesUseTheAxesValuesNotTheDefaults) {
+  // steps 100 is fine when the onset window and idleness_from are axes
+  // that fit it: no combination uses the defaults (onset 400..600).
+  SpecText s;
+  s.grid = R"({"k": [0], "steps": [2000, 100], "onset_min": [10], "onset_max": [50, 60], "idleness_from": [20]})";
+  std::vector<SpecError> errors = Errors(s.str());
+  EXPECT_TRUE(errors.empty()) << Render(errors);
+  // A fixed value against an axis: the axis value that breaks it is named
+  // by its index.
+  s.grid = R"({"k": [0], "onset_max": [450, 600, 480]})";
+  s.extra = R"(, "fixed": {"steps": 500})";
+  errors = Errors(s.str());
+  EXPECT_TRUE(HasError(errors, "/grid/onset_max/1", "600 must be before the last step (500)")) << Render(errors);
+  EXPECT_EQ(errors.size(), 1u) << Render(errors);
+  // A rule whose named field is not an axis blames the axis that breaks it.
+  s.grid = R"({"k": [0], "sensing_floor": [-95, -10]})";
+  s.extra = "";
+  errors = Errors(s.str());
+  EXPECT_TRUE(HasError(errors, "/grid/sensing_floor/1", "found_threshold: must not be below sensing_floor (-10)"))
+      << Render(errors);
+}
+
+TEST(SweepSpecTest, EveryRuleBetweenFieldsIsCheckedOverTheGrid) {
+  // Each rule of TrialParamRules, broken by one pair of axis values among
+  // otherwise fine ones: the grid check finds it (k against n is per map).
+  for (const ParamRule& rule : TrialParamRules()) {
+    const std::string lower = rule.lower, upper = rule.upper;
+    if (lower == "k" || upper == "n") continue;
+    // Values that fit the defaults, and one pair that breaks the rule.
+    TrialParams d;
+    const double lo = std::strtod(FormatTrialParam(d, lower).c_str(), nullptr);
+    const double up = std::strtod(FormatTrialParam(d, upper).c_str(), nullptr);
+    ASSERT_LE(lo, up) << lower << " " << upper;
+    const long long gap = static_cast<long long>(up - lo) + 1;
+    SpecText s;
+    s.grid = "{\"k\": [0], \"" + lower + "\": [" + FormatTrialParam(d, lower) + ", " +
+             std::to_string(static_cast<long long>(lo) + gap) + "], \"" + upper + "\": [" +
+             FormatTrialParam(d, upper) + "]}";
+    const std::vector<SpecError> errors = Errors(s.str());
+    EXPECT_FALSE(errors.empty()) << s.grid;
+    EXPECT_TRUE(HasErrorUnder(errors, "/grid/")) << s.grid << "\n" << Render(errors);
+  }
+}
+
+TEST(SweepSpecTest, DescriptionAndSpecSizeAreBounded) {
+  SpecText s;
+  s.extra = ", \"description\": \"" + std::string(kMaxDescriptionBytes, 'd') + "\"";
+  EXPECT_TRUE(Errors(s.str()).empty());
+  s.extra = ", \"description\": \"" + std::string(kMaxDescriptionBytes + 1, 'd') + "\"";
+  EXPECT_TRUE(HasError(Errors(s.str()), "/description", "at most 10000 bytes, got 10001"));
+  // The whole text too, whatever makes it long (here, whitespace).
+  SweepLimits limits;
+  limits.max_spec_bytes = 4096;
+  s.extra = std::string(5000, ' ');
+  const std::vector<SpecError> errors = Errors(s.str(), limits);
+  ASSERT_EQ(errors.size(), 1u) << Render(errors);
+  EXPECT_TRUE(HasError(errors, "", "over the limit of 4096"));
 }
 
 TEST(SweepSpecTest, TrialLimit) {

@@ -16,15 +16,59 @@ std::string Num(double v) {
   return buf;
 }
 
+Status Bad(const std::string& field, const std::string& rule) {
+  return Status::InvalidArgument(field + ": " + rule);
+}
+
 }  // namespace
 
-Status TrialParams::Validate() const {
-  auto bad = [](const std::string& field, const std::string& rule) {
-    return Status::InvalidArgument(field + ": " + rule);
+const std::vector<ParamRule>& TrialParamRules() {
+  static const std::vector<ParamRule> rules = {
+      {"k", "n",
+       [](const TrialParams& p) {
+         return p.k > p.n ? Bad("k", std::to_string(p.k) + " exceeds n = " + std::to_string(p.n)) : Status::Ok();
+       }},
+      {"sensing_floor", "found_threshold",
+       [](const TrialParams& p) {
+         return p.found_threshold < p.sensing_floor
+                    ? Bad("found_threshold", "must not be below sensing_floor (" + Num(p.sensing_floor) + ")")
+                    : Status::Ok();
+       }},
+      {"onset_min", "onset_max",
+       [](const TrialParams& p) {
+         return p.onset_max < p.onset_min
+                    ? Bad("onset_max", "must be >= onset_min (" + std::to_string(p.onset_min) + ")")
+                    : Status::Ok();
+       }},
+      {"onset_max", "steps",  // strictly below
+       [](const TrialParams& p) {
+         return p.onset_max >= p.steps ? Bad("onset_max", std::to_string(p.onset_max) +
+                                                              " must be before the last step (" +
+                                                              std::to_string(p.steps) + ")")
+                                       : Status::Ok();
+       }},
+      {"idleness_from", "steps",
+       [](const TrialParams& p) {
+         return p.idleness_from > p.steps
+                    ? Bad("idleness_from", "must be between 0 and steps (" + std::to_string(p.steps) + ")")
+                    : Status::Ok();
+       }},
   };
+  return rules;
+}
+
+Status TrialParams::Validate() const {
+  if (Status s = ValidateEach(); !s.ok()) return s;
+  for (const ParamRule& r : TrialParamRules()) {
+    if (Status s = r.check(*this); !s.ok()) return s;
+  }
+  return Status::Ok();
+}
+
+Status TrialParams::ValidateEach() const {
+  auto bad = Bad;
   if (n < 1 || n > 1000) return bad("n", "must be between 1 and 1000, got " + std::to_string(n));
   if (k < 0) return bad("k", "must be >= 0, got " + std::to_string(k));
-  if (k > n) return bad("k", std::to_string(k) + " exceeds n = " + std::to_string(n));
   if (!FindSearchAlgorithm(algorithm)) {
     return bad("algorithm", "unknown '" + algorithm + "' (known: " + SearchAlgorithmNames() + ")");
   }
@@ -56,18 +100,10 @@ Status TrialParams::Validate() const {
                          Positive{"repulsion_cutoff", repulsion_cutoff}}) {
     if (!std::isfinite(v)) return bad(name, "must be a finite number, got " + Num(v));
   }
-  if (found_threshold < sensing_floor) {
-    return bad("found_threshold", "must not be below sensing_floor (" + Num(sensing_floor) + ")");
-  }
   if (pso_period < 1) return bad("pso_period", "must be >= 1 step");
   if (ecoli_period < 1) return bad("ecoli_period", "must be >= 1 step");
   if (onset_min < 0) return bad("onset_min", "must be >= 0");
-  if (onset_max < onset_min) return bad("onset_max", "must be >= onset_min (" + std::to_string(onset_min) + ")");
-  if (onset_max >= steps) {
-    return bad("onset_max", std::to_string(onset_max) + " must be before the last step (" +
-                                std::to_string(steps) + ")");
-  }
-  if (idleness_from < 0 || idleness_from > steps) {
+  if (idleness_from < 0) {
     return bad("idleness_from", "must be between 0 and steps (" + std::to_string(steps) + ")");
   }
   return Status::Ok();

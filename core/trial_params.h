@@ -79,7 +79,25 @@ struct TrialParams {
   // Checks every field on its own and against the others (not against a
   // map); the message names the field: "k: 13 exceeds n = 12".
   Status Validate() const;
+  // Only the checks of each field on its own (ranges, known names): the
+  // rules between fields are TrialParamRules(). Validate() is this, then
+  // the rules in order.
+  Status ValidateEach() const;
 };
+
+// A rule between two numeric parameters: `lower` must not exceed `upper`
+// (or stay below it, where the rule says so). Every rule that relates
+// fields is one of these, and each is monotone: it fails for some pair of
+// values iff it fails for the largest `lower` with the smallest `upper`.
+// That is what lets a sweep check a grid of any size against them without
+// enumerating it (core/sweep_spec.cc). A new rule between fields must be
+// of this form, or the sweep check must learn it.
+struct ParamRule {
+  const char* lower;
+  const char* upper;
+  Status (*check)(const TrialParams&);  // Validate's message when it fails
+};
+const std::vector<ParamRule>& TrialParamRules();
 
 // The parameters by name, for everything that reads or writes them as text
 // (command-line flags, JSON files, CSV columns): one table, so a new

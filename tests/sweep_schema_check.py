@@ -50,10 +50,12 @@ bad = [dict(base, bogus=1),
        dict(base, grid={"algorithm": ["pso"]}),
        dict(base, grid=dict(base["grid"], algorithm=[])),
        dict(base, grid=dict(base["grid"], comm_range={"from": 1, "to": 2, "step": 0})),
-       dict(base, fixed={"k": 3})]
+       dict(base, fixed={"k": 3}),
+       dict(base, description="d" * 10001)]
 # Refused by vigil only: rules about values that a schema cannot know.
 vigil_only = [dict(base, grid=dict(base["grid"], k=[7])),
               dict(base, fixed={"steps": 500}),  # the onset window (400..600) would not fit
+              dict(base, grid=dict(base["grid"], onset_max=[500, 2500])),  # 2500 is past steps (2000)
               dict(base, grid=dict(base["grid"], algorithm=["aco"])),
               dict(base, grid=dict(base["grid"], comm_range=[-1])),
               dict(base, maps=[{"map": "cumberland", "n": [6], "sources": ["basement"]}])]
