@@ -244,6 +244,7 @@ void RegisterRemoteCommands(CLI::App& app, int& exit_code) {
       if (!stub) return;
       v1::GetSweepRequest req;
       req.set_id(id);
+      req.set_view(v1::SWEEP_VIEW_BASIC);  // the counts; the spec is not printed
       v1::GetSweepResponse resp;
       auto ctx = o->r.Ctx();
       grpc::Status st = stub->GetSweep(ctx.get(), req, &resp);
@@ -355,6 +356,7 @@ void RegisterRemoteCommands(CLI::App& app, int& exit_code) {
       // before any file is made.
       v1::GetSweepRequest get;
       get.set_id(id);
+      get.set_view(v1::SWEEP_VIEW_BASIC);
       v1::GetSweepResponse sweep;
       auto get_ctx = o->r.Ctx();
       if (grpc::Status st = stub->GetSweep(get_ctx.get(), get, &sweep); !st.ok()) {

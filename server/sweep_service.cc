@@ -2,6 +2,7 @@
 #include <spdlog/spdlog.h>
 
 #include <charconv>
+#include <chrono>
 #include <thread>
 
 #include "core/sweep_spec.h"
@@ -114,11 +115,16 @@ grpc::Status SweepServiceImpl::CreateSweep(grpc::ServerContext* ctx, const v1::C
   auto spec = s_.ValidateSpec(text);
   if (!spec.ok()) return grpc::Status(ToGrpc(spec.status()).error_code(), Bounded(spec.status().message()));
   const SweepPlan plan(spec.value());
+  // A caller that gave up (its deadline passed) while a big sweep was being
+  // stored gets nothing stored: it would never learn the sweep's id.
+  auto gave_up = [ctx] {
+    return ctx != nullptr && (ctx->IsCancelled() || ctx->deadline() <= std::chrono::system_clock::now());
+  };
   auto id = s_.store().CreateSweep(spec->name, text, static_cast<std::int64_t>(plan.size()), req->record_telemetry(),
-                                   ServerState::NowMs());
+                                   ServerState::NowMs(), gave_up);
   if (!id.ok()) return ToGrpc(id.status());
   spdlog::info("sweep {} '{}' accepted: {} trials", id.value(), spec->name, plan.size());
-  auto info = s_.store().GetSweep(id.value());
+  auto info = s_.store().GetSweep(id.value(), SweepView::kWithSpec);
   if (!info.ok()) return ToGrpc(info.status());
   ToProto(info.value(), resp->mutable_sweep());
   return grpc::Status::OK;
@@ -128,7 +134,13 @@ grpc::Status SweepServiceImpl::GetSweep(grpc::ServerContext* ctx, const v1::GetS
                                         v1::GetSweepResponse* resp) {
   if (grpc::Status a = s_.Admit(ctx); !a.ok()) return a;
   if (grpc::Status c = CheckId("id", req->id()); !c.ok()) return c;
-  auto info = s_.store().GetSweep(req->id());
+  if (!v1::SweepView_IsValid(req->view())) {
+    return grpc::Status(grpc::StatusCode::INVALID_ARGUMENT,
+                        "view: must be SWEEP_VIEW_BASIC or SWEEP_VIEW_FULL (or unset: FULL), got " +
+                            std::to_string(req->view()));
+  }
+  auto info = s_.store().GetSweep(req->id(), req->view() == v1::SWEEP_VIEW_BASIC ? SweepView::kBasic
+                                                                                 : SweepView::kWithSpec);
   if (!info.ok()) return SweepError("id", req->id(), info.status());
   ToProto(info.value(), resp->mutable_sweep());
   resp->set_csv_header(TrialCsvHeader());

@@ -10,6 +10,7 @@
 // ClaimTrials give it nothing for a while, with the reason.
 #include <spdlog/spdlog.h>
 
+#include <chrono>
 #include <map>
 
 #include "core/map_file_set.h"
@@ -88,8 +89,13 @@ grpc::Status WorkerServiceImpl::ClaimTrials(grpc::ServerContext* ctx, const v1::
   const std::int64_t now = ServerState::NowMs();
   if (Status t = s_.store().TouchWorker(req->worker_id(), now); !t.ok()) return WorkerError(t);
   WorkerHealth paused;
+  // A claim that waited for the store past its caller's deadline leases
+  // nothing: its caller will never hear of the leases (issue 12, item 10).
+  auto gave_up = [ctx] {
+    return ctx != nullptr && (ctx->IsCancelled() || ctx->deadline() <= std::chrono::system_clock::now());
+  };
   auto leases = s_.store().Claim(req->worker_id(), req->max_trials(), s_.options().lease_ms, now,
-                                 s_.options().max_attempts, &paused);
+                                 s_.options().max_attempts, &paused, gave_up);
   if (!leases.ok()) return ToGrpc(leases.status());
   resp->set_lease_expires_unix_ms(now + s_.options().lease_ms);
   if (paused.paused_until_ms > now) {
@@ -100,13 +106,18 @@ grpc::Status WorkerServiceImpl::ClaimTrials(grpc::ServerContext* ctx, const v1::
     return grpc::Status::OK;
   }
   auto& hashes = *resp->mutable_map_sha256();
+  std::map<std::int64_t, bool> record_telemetry;  // per sweep, read once per claim
   for (const Lease& l : leases.value()) {
     auto plan = s_.Plan(l.sweep_id);
     if (!plan.ok()) {
       s_.store().Fail(req->worker_id(), l.sweep_id, l.index, plan.status().message(), 1, now);
       continue;
     }
-    auto info = s_.store().GetSweep(l.sweep_id);
+    auto rec = record_telemetry.find(l.sweep_id);
+    if (rec == record_telemetry.end()) {
+      auto info = s_.store().GetSweep(l.sweep_id);
+      rec = record_telemetry.emplace(l.sweep_id, info.ok() && info->record_telemetry).first;
+    }
     const SweepTrial t = plan.value()->Trial(static_cast<std::uint64_t>(l.index));
     v1::TrialLease* out = resp->add_leases();
     out->set_sweep_id(l.sweep_id);
@@ -118,7 +129,14 @@ grpc::Status WorkerServiceImpl::ClaimTrials(grpc::ServerContext* ctx, const v1::
       std::string sha = s_.MapSha256(t.params.map);
       if (!sha.empty()) hashes[t.params.map] = std::move(sha);
     }
-    out->set_send_telemetry((info.ok() && info->record_telemetry) || s_.hub().Watched({l.sweep_id, l.index}));
+    out->set_send_telemetry(rec->second || s_.hub().Watched({l.sweep_id, l.index}));
+  }
+  // Gone while the response was built (after the commit): give the leases
+  // back at once rather than leave them to expire.
+  if (gave_up()) {
+    (void)s_.store().Release(req->worker_id(), leases.value());
+    return grpc::Status(grpc::StatusCode::CANCELLED, "the caller gave up before the claim was answered; "
+                                                     "its leases were given back");
   }
   return grpc::Status::OK;
 }

@@ -124,7 +124,7 @@ class Client:
         return name[len("SWEEP_STATE_"):].lower() if name != "SWEEP_STATE_UNSPECIFIED" else "unknown"
 
     def _sweep(self, s) -> dict:
-        return {
+        d = {
             "id": s.id,
             "name": s.name,
             "state": self._state_name(s.state),
@@ -136,8 +136,12 @@ class Client:
             "created_unix_ms": s.created_unix_ms,
             "finished_unix_ms": s.finished_unix_ms,
             "record_telemetry": s.record_telemetry,
-            "spec_json": _text(s.spec_json),
         }
+        # Only submit() and get() carry the spec (vigild leaves it out of
+        # lists and progress, docs/API.md "Sweep views").
+        if s.spec_json:
+            d["spec_json"] = _text(s.spec_json)
+        return d
 
     # ------------------------------------------------------------ sweeps
 
