@@ -64,6 +64,9 @@ if(TARGET vigild AND TARGET vigil-worker)
   # Hardening (issue 12): bodies held to the limit before the token, slow
   # clients, SIGTERM, one vigild per port and database. A few s per test.
   vigil_process_test(hardening_tests hardening_test.cc 180 vigil_proto PkgConfig::HTTPLIB SQLite::SQLite3)
+  # Big sweeps (issue 12, items 6, 7, 10): grids too large to enumerate,
+  # specs of a megabyte, claims while a million trials are stored.
+  vigil_process_test(big_sweep_tests big_sweep_test.cc 240 vigil_proto PkgConfig::HTTPLIB SQLite::SQLite3)
   vigil_process_test(web_api_tests web_api_test.cc 300 PkgConfig::HTTPLIB)
   target_compile_definitions(web_api_tests PRIVATE VIGIL_WEB_ROOT="${CMAKE_SOURCE_DIR}/web")
   add_subdirectory(web)

@@ -1,0 +1,321 @@
+// Big sweeps against a real vigild (issue 12, items 6, 7 and 10): specs
+// whose grid is too large to enumerate, specs of a megabyte, and sweeps of
+// a million trials being stored while workers claim. A real vigild on
+// loopback ports, its SQLite file read through a connection of the test's
+// own, gRPC through the generated stubs and REST through cpp-httplib. Each
+// test says what went wrong before. Sizes are asserted in bytes, never
+// times; every wait is for a condition, and bounded.
+#include <grpcpp/grpcpp.h>
+#include <gtest/gtest.h>
+#include <httplib.h>
+#include <sqlite3.h>
+
+#include <atomic>
+#include <chrono>
+#include <cstdio>
+#include <memory>
+#include <nlohmann/json.hpp>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "tests/process.h"
+#include "tests/test_util.h"
+#include "tests/vigild_process.h"
+#include "vigil/v1/vigil.grpc.pb.h"
+
+namespace vigil {
+namespace {
+
+using Json = nlohmann::json;
+using test_util::ScratchDir;
+using test_util::Vigild;
+
+const std::string kToken = "big-sweep-test-token";
+
+// A spec on cumberland (N = 6, source open) with this grid and repeats.
+Json Spec(const std::string& name, const Json& grid, int repeats = 1) {
+  return Json{{"name", name},
+              {"base_seed", 1},
+              {"repeats", repeats},
+              {"maps", Json::array({Json{{"map", "cumberland"}, {"n", {6}}, {"sources", {"open"}}}})},
+              {"grid", grid}};
+}
+
+// One integer from the database, through a read-only connection of the test's own.
+long long SqlInt(const std::string& db, const std::string& sql) {
+  sqlite3* c = nullptr;
+  long long v = -1;
+  if (sqlite3_open_v2(db.c_str(), &c, SQLITE_OPEN_READONLY, nullptr) == SQLITE_OK) {
+    sqlite3_busy_timeout(c, 10000);
+    sqlite3_stmt* st = nullptr;
+    if (sqlite3_prepare_v2(c, sql.c_str(), -1, &st, nullptr) == SQLITE_OK && sqlite3_step(st) == SQLITE_ROW) {
+      v = sqlite3_column_int64(st, 0);
+    }
+    sqlite3_finalize(st);
+  }
+  sqlite3_close(c);
+  return v;
+}
+
+class BigSweepTest : public ::testing::Test {
+ protected:
+  void Start(const std::vector<std::string>& extra = {}) {
+    std::vector<std::string> args = {"--token-file", dir_.Write("token", kToken + "\n")};
+    args.insert(args.end(), extra.begin(), extra.end());
+    server_ = std::make_unique<Vigild>(dir_, args);
+    ASSERT_TRUE(server_->Start()) << server_->Log();
+    grpc::ChannelArguments ch;
+    ch.SetMaxReceiveMessageSize(64 << 20);  // so that an oversized answer is seen and measured, not refused
+    ch.SetMaxSendMessageSize(64 << 20);
+    channel_ = grpc::CreateCustomChannel(server_->grpc_address(), grpc::InsecureChannelCredentials(), ch);
+    sweeps_ = v1::SweepService::NewStub(channel_);
+    workers_ = v1::WorkerService::NewStub(channel_);
+  }
+  std::unique_ptr<grpc::ClientContext> Ctx(std::chrono::milliseconds deadline = std::chrono::seconds(60)) const {
+    auto c = std::make_unique<grpc::ClientContext>();
+    c->set_deadline(std::chrono::system_clock::now() + deadline);
+    c->AddMetadata("authorization", "Bearer " + kToken);
+    return c;
+  }
+  grpc::Status Create(const std::string& spec, std::int64_t* id = nullptr) {
+    v1::CreateSweepRequest req;
+    req.set_spec_json(spec);
+    v1::CreateSweepResponse resp;
+    auto ctx = Ctx();
+    grpc::Status st = sweeps_->CreateSweep(ctx.get(), req, &resp);
+    if (id) *id = resp.sweep().id();
+    return st;
+  }
+  std::int64_t Register() {
+    v1::RegisterWorkerRequest req;
+    req.set_name("test");
+    req.set_host("loopback");
+    req.set_threads(1);
+    v1::RegisterWorkerResponse resp;
+    auto ctx = Ctx();
+    EXPECT_TRUE(workers_->RegisterWorker(ctx.get(), req, &resp).ok());
+    return resp.worker_id();
+  }
+  std::string Cli(const std::string& command) {
+    return std::string(VIGIL_CLI_PATH) + " " + command + " --server " + server_->grpc_address() + " --token-file " +
+           dir_.str() + "/token";
+  }
+  long long Sweeps() { return SqlInt(server_->db(), "SELECT count(*) FROM sweeps"); }
+
+  ScratchDir dir_;
+  std::unique_ptr<Vigild> server_;
+  std::shared_ptr<grpc::Channel> channel_;
+  std::unique_ptr<v1::SweepService::Stub> sweeps_;
+  std::unique_ptr<v1::WorkerService::Stub> workers_;
+};
+
+// Item 6: the check of combinations between grid axes was skipped above
+// 10^6 combinations, so a 1.2 M-trial spec of which 300 k trials could not
+// run (onset_max >= steps) was accepted (201) and its trials failed one by
+// one. Every combination is checked now, without enumerating them.
+TEST_F(BigSweepTest, GridOfMoreThanAMillionCombinationsWithInvalidOnesIsRefusedNamingTheField) {
+  ASSERT_NO_FATAL_FAILURE(Start());
+  // 1,000 steps x 1,200 onset_max: 1.2 M combinations, 1.2 M trials; those
+  // with onset_max >= steps (about 300 k) cannot run.
+  const Json bad = Spec("combinations", {{"k", {2}},
+                                         {"steps", {{"from", 1000}, {"to", 1999}}},
+                                         {"onset_max", {{"from", 500}, {"to", 1699}}}});
+  httplib::Client cli("127.0.0.1", server_->rest_port());
+  cli.set_read_timeout(120, 0);
+  const httplib::Headers auth = {{"Authorization", "Bearer " + kToken}};
+  auto r = cli.Post("/api/v1/sweeps", auth, bad.dump(), "application/json");
+  ASSERT_TRUE(r);
+  EXPECT_EQ(r->status, 400) << r->body.substr(0, 500);
+  const Json e = Json::parse(r->body, nullptr, false)["error"];
+  EXPECT_EQ(e.value("field", ""), "/grid/onset_max") << r->body;
+  EXPECT_NE(e.value("message", "").find("1699 must be before the last step (1000)"), std::string::npos) << r->body;
+  // Nothing stored, and the server keeps serving.
+  EXPECT_EQ(Sweeps(), 0);
+  EXPECT_EQ(SqlInt(server_->db(), "SELECT count(*) FROM trials"), 0);
+  auto list = cli.Get("/api/v1/sweeps", auth);
+  ASSERT_TRUE(list);
+  EXPECT_EQ(list->status, 200);
+  // The same grid with every onset before the shortest trial is accepted
+  // (checked by /expand, which stores nothing).
+  const Json fine = Spec("combinations", {{"k", {2}},
+                                          {"steps", {{"from", 1000}, {"to", 1999}}},
+                                          {"onset_max", {{"from", 500}, {"to", 999}}}});
+  auto ok = cli.Post("/api/v1/sweeps:expand", auth, fine.dump(), "application/json");
+  ASSERT_TRUE(ok);
+  EXPECT_EQ(ok->status, 200) << ok->body.substr(0, 500);
+  EXPECT_EQ(Json::parse(ok->body, nullptr, false).value("total", 0), 500000) << ok->body.substr(0, 500);
+}
+
+// Item 7: two legal sweeps with 4 MB descriptions made ListSweeps larger
+// than gRPC's 4 MB default, so `vigil list` failed for everyone; a 10 MB
+// one broke status, watch and export, and claiming from it took 5.3 s.
+// Descriptions are bounded (10,000 bytes) and specs too (1 MiB); and the
+// spec is only in the answers that ask for it (CreateSweep, GetSweep's
+// FULL view), never in a list, a watch, a cancel or a claim.
+TEST_F(BigSweepTest, BigSpecsStayOutOfListWatchAndClaimAndDescriptionsAreBounded) {
+  ASSERT_NO_FATAL_FAILURE(Start({"--max-request-bytes", "12000000"}));
+  // A 4 MB description: refused by its field, nothing stored.
+  Json huge = Spec("described", {{"k", {2}}});
+  huge["description"] = std::string(4'000'000, 'd');
+  grpc::Status st = Create(huge.dump());
+  EXPECT_EQ(st.error_code(), grpc::StatusCode::INVALID_ARGUMENT);
+  EXPECT_NE(st.error_message().find("/description: at most 10000 bytes, got 4000000"), std::string::npos)
+      << st.error_message().substr(0, 300);
+  // A 10 MB spec, whatever makes it long: refused as a whole.
+  Json padded_too_far = Spec("padded", {{"k", {2}}});
+  st = Create(padded_too_far.dump() + std::string(10'000'000, ' '));
+  EXPECT_EQ(st.error_code(), grpc::StatusCode::INVALID_ARGUMENT);
+  EXPECT_NE(st.error_message().find("over the limit of 1048576"), std::string::npos)
+      << st.error_message().substr(0, 300);
+  EXPECT_EQ(Sweeps(), 0);
+
+  // Two legal sweeps of almost 1 MiB each (a full description, and
+  // whitespace: legal JSON the store keeps byte for byte).
+  std::vector<std::string> specs;
+  for (const char* name : {"first", "second"}) {
+    Json j = Spec(name, {{"k", {2}}});
+    j["description"] = std::string(10'000, 'd');
+    std::string text = j.dump();
+    text.insert(text.size() - 1, std::string((1 << 20) - 64 - text.size(), ' '));
+    specs.push_back(text);
+    std::int64_t id = 0;
+    st = Create(text, &id);
+    ASSERT_TRUE(st.ok()) << st.error_message().substr(0, 300);
+  }
+  ASSERT_EQ(Sweeps(), 2);
+
+  // ListSweeps: both sweeps, a few hundred bytes.
+  {
+    v1::ListSweepsRequest req;
+    v1::ListSweepsResponse resp;
+    auto ctx = Ctx();
+    ASSERT_TRUE(sweeps_->ListSweeps(ctx.get(), req, &resp).ok());
+    ASSERT_EQ(resp.sweeps_size(), 2);
+    EXPECT_LT(resp.ByteSizeLong(), 1024u);
+  }
+  // GetSweep: the spec, exactly as sent, by default; not in the BASIC view.
+  {
+    v1::GetSweepRequest req;
+    req.set_id(1);
+    v1::GetSweepResponse full;
+    auto ctx = Ctx();
+    ASSERT_TRUE(sweeps_->GetSweep(ctx.get(), req, &full).ok());
+    EXPECT_EQ(full.sweep().spec_json(), specs[0]);
+    req.set_view(v1::SWEEP_VIEW_BASIC);
+    v1::GetSweepResponse basic;
+    auto ctx2 = Ctx();
+    ASSERT_TRUE(sweeps_->GetSweep(ctx2.get(), req, &basic).ok());
+    EXPECT_EQ(basic.sweep().spec_json(), "");
+    EXPECT_EQ(basic.sweep().total(), 1);
+    EXPECT_LT(basic.ByteSizeLong(), 4096u);  // the CSV header and the counts
+  }
+  // WatchSweep's first message.
+  {
+    v1::WatchSweepRequest req;
+    req.set_id(2);
+    auto ctx = Ctx();
+    auto reader = sweeps_->WatchSweep(ctx.get(), req);
+    v1::SweepProgress p;
+    ASSERT_TRUE(reader->Read(&p));
+    EXPECT_EQ(p.sweep().id(), 2);
+    EXPECT_LT(p.ByteSizeLong(), 1024u);
+    ctx->TryCancel();
+  }
+  // A claim: one lease of the first sweep, its parameters and a map hash.
+  {
+    v1::ClaimTrialsRequest req;
+    req.set_worker_id(Register());
+    req.set_max_trials(1);
+    v1::ClaimTrialsResponse resp;
+    auto ctx = Ctx();
+    ASSERT_TRUE(workers_->ClaimTrials(ctx.get(), req, &resp).ok());
+    ASSERT_EQ(resp.leases_size(), 1);
+    EXPECT_EQ(resp.leases(0).sweep_id(), 1);
+    EXPECT_LT(resp.ByteSizeLong(), 4096u);
+  }
+  // And the CLI, with gRPC's default 4 MB limit on what it receives.
+  for (const std::string& command : {std::string("list"), std::string("status 2")}) {
+    const auto out = test_util::RunCommand(Cli(command));
+    EXPECT_EQ(out.exit_code, 0) << command << ": " << out.out.substr(0, 500);
+    EXPECT_NE(out.out.find("second"), std::string::npos) << command << ": " << out.out.substr(0, 500);
+  }
+  // The REST view of one sweep still carries the spec, for the page.
+  httplib::Client cli("127.0.0.1", server_->rest_port());
+  auto one = cli.Get("/api/v1/sweeps/1", {{"Authorization", "Bearer " + kToken}});
+  ASSERT_TRUE(one);
+  EXPECT_EQ(one->status, 200);
+  EXPECT_EQ(Json::parse(one->body, nullptr, false)["sweep"]["spec"].value("name", ""), "first");
+}
+
+// Item 10: a 9 M-trial CreateSweep held the store for 18.5 s in one
+// transaction. Claims waited behind it past their deadlines, and a claim
+// whose caller had given up still committed: its leases were orphaned
+// (held for nobody until they expired). Now the trials go in chunks that
+// let other calls through, and a claim whose caller gave up leases
+// nothing. The test claims one trial at a time, with a 1 s deadline, from
+// a small sweep while a 1 M-trial sweep is being stored, and checks that
+// every trial leased was leased to a claim that got its answer.
+TEST_F(BigSweepTest, ClaimsDuringABigCreateSweepLeaseOnlyWhatTheirCallersReceive) {
+  ASSERT_NO_FATAL_FAILURE(Start());
+  std::int64_t small = 0;
+  ASSERT_TRUE(Create(Spec("small", {{"k", {2}}}, 500).dump(), &small).ok());
+  const std::int64_t worker = Register();
+
+  std::atomic<bool> created{false};
+  grpc::Status create_status;
+  std::int64_t big = 0;
+  std::thread creator([&] {
+    create_status = Create(Spec("big", {{"k", {2}}}, 1'000'000).dump(), &big);
+    created = true;
+  });
+  int received = 0, gave_up = 0, claims_while_storing = 0, ok_while_storing = 0;
+  double slowest_ms = 0;
+  for (int i = 0; i < 400 && !created; ++i) {
+    const bool storing = SqlInt(server_->db(), "SELECT count(*) FROM sweeps") == 2;  // begun, not yet answered
+    v1::ClaimTrialsRequest req;
+    req.set_worker_id(worker);
+    req.set_max_trials(1);
+    v1::ClaimTrialsResponse resp;
+    auto ctx = Ctx(std::chrono::milliseconds(1000));
+    const auto t0 = std::chrono::steady_clock::now();
+    const grpc::Status st = workers_->ClaimTrials(ctx.get(), req, &resp);
+    slowest_ms = std::max(slowest_ms, std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
+    if (st.ok()) {
+      received += resp.leases_size();
+      for (const v1::TrialLease& l : resp.leases()) EXPECT_EQ(l.sweep_id(), small);
+    } else {
+      EXPECT_EQ(st.error_code(), grpc::StatusCode::DEADLINE_EXCEEDED) << st.error_message();
+      ++gave_up;
+    }
+    if (storing && !created) {
+      ++claims_while_storing;
+      ok_while_storing += st.ok();
+    }
+  }
+  creator.join();
+  ASSERT_TRUE(create_status.ok()) << create_status.error_message();
+  // Reported, not asserted: how claims fared while the sweep was stored.
+  std::printf("[ info ] claims while storing: %d (%d answered), gave up: %d, slowest: %.0f ms\n",
+              claims_while_storing, ok_while_storing, gave_up, slowest_ms);
+
+  // What the store holds: exactly the leases the claims' callers received.
+  // (A claim that committed after its caller gave up would show here as a
+  // leased trial nobody got.) Asked after the create, through the store.
+  v1::GetSweepRequest get;
+  get.set_id(small);
+  get.set_view(v1::SWEEP_VIEW_BASIC);
+  v1::GetSweepResponse s;
+  auto ctx = Ctx();
+  ASSERT_TRUE(sweeps_->GetSweep(ctx.get(), get, &s).ok());
+  EXPECT_EQ(s.sweep().leased(), received) << gave_up << " claims gave up";
+  EXPECT_EQ(SqlInt(server_->db(), "SELECT count(*) FROM trials WHERE state = 'leased'"), received);
+  EXPECT_EQ(SqlInt(server_->db(), "SELECT sum(attempts) FROM trials"), received);
+  // The big sweep is whole.
+  EXPECT_EQ(SqlInt(server_->db(), "SELECT count(*) FROM trials WHERE sweep_id = " + std::to_string(big)), 1'000'000);
+  EXPECT_EQ(SqlInt(server_->db(), "SELECT queued FROM sweep_counts WHERE sweep_id = " + std::to_string(big)),
+            1'000'000);
+}
+
+}  // namespace
+}  // namespace vigil
