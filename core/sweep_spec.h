@@ -13,6 +13,7 @@
 // sweep that contains it.
 #pragma once
 
+#include <cstddef>
 #include <cstdint>
 #include <functional>
 #include <optional>
@@ -59,10 +60,18 @@ using MapSourcesLookup = std::function<std::optional<std::vector<std::string>>(c
 
 struct SweepLimits {
   std::uint64_t max_trials = 10'000'000;
+  // The spec's text is stored with its sweep and sent back by GetSweep: a
+  // few KB in practice; long axes fit as ranges.
+  std::size_t max_spec_bytes = 1 << 20;
 };
 
+// A description is a note for people, stored and shown with its sweep.
+constexpr std::size_t kMaxDescriptionBytes = 10'000;
+
 // Parses and validates a spec; on failure every error is listed, one
-// "path: message" per line. With a lookup, maps and sources are checked and
+// "path: message" per line. Rules between parameters (onset_max < steps)
+// are checked for every combination of the grid, however many there are,
+// without enumerating them (TrialParamRules). With a lookup, maps and sources are checked and
 // "sources": "all" is expanded; without one, "all" is refused.
 Result<SweepSpec> ParseSweepSpec(std::string_view json, const MapSourcesLookup& maps,
                                  const SweepLimits& limits = {});
