@@ -209,6 +209,12 @@ TEST_F(BigSweepTest, BigSpecsStayOutOfListWatchAndClaimAndDescriptionsAreBounded
     EXPECT_EQ(basic.sweep().spec_json(), "");
     EXPECT_EQ(basic.sweep().total(), 1);
     EXPECT_LT(basic.ByteSizeLong(), 4096u);  // the CSV header and the counts
+    req.set_view(static_cast<v1::SweepView>(7));
+    auto ctx3 = Ctx();
+    v1::GetSweepResponse none;
+    const grpc::Status bad_view = sweeps_->GetSweep(ctx3.get(), req, &none);
+    EXPECT_EQ(bad_view.error_code(), grpc::StatusCode::INVALID_ARGUMENT);
+    EXPECT_EQ(bad_view.error_message().rfind("view: ", 0), 0u) << bad_view.error_message();
   }
   // WatchSweep's first message.
   {
