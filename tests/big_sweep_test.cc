@@ -11,8 +11,10 @@
 #include <sqlite3.h>
 
 #include <atomic>
+#include <csignal>
 #include <chrono>
 #include <cstdio>
+#include <filesystem>
 #include <memory>
 #include <nlohmann/json.hpp>
 #include <string>
@@ -321,6 +323,50 @@ TEST_F(BigSweepTest, ClaimsDuringABigCreateSweepLeaseOnlyWhatTheirCallersReceive
   EXPECT_EQ(SqlInt(server_->db(), "SELECT count(*) FROM trials WHERE sweep_id = " + std::to_string(big)), 1'000'000);
   EXPECT_EQ(SqlInt(server_->db(), "SELECT queued FROM sweep_counts WHERE sweep_id = " + std::to_string(big)),
             1'000'000);
+}
+
+}  // namespace
+}  // namespace vigil
+
+namespace vigil {
+namespace {
+
+// Item 10, the other side of the chunks: a vigild killed while a big sweep
+// is being stored leaves a sweep without its counts, some of its trials
+// and its spec; the next vigild on the file removes them before serving,
+// since the caller never learnt the sweep's id.
+TEST_F(BigSweepTest, SweepHalfStoredWhenVigildIsKilledIsRemovedAtTheNextStart) {
+  ASSERT_NO_FATAL_FAILURE(Start());
+  std::thread creator([&] { Create(Spec("big", {{"k", {2}}}, 1'000'000).dump()); });
+  // Wait until the sweep is begun and some trials are in, then kill.
+  const std::string db = server_->db();
+  bool begun = false;
+  for (int i = 0; i < 600 && !begun; ++i) {
+    begun = SqlInt(db, "SELECT count(*) FROM trials") > 0 &&
+            SqlInt(db, "SELECT count(*) FROM sweep_counts") == 0;
+    if (!begun) std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  }
+  server_->Kill(SIGKILL);
+  EXPECT_NE(server_->Wait(10), -1);
+  creator.join();
+  ASSERT_TRUE(begun) << "never saw the sweep half stored";
+  ASSERT_EQ(SqlInt(db, "SELECT count(*) FROM sweeps"), 1);  // what the kill left
+  ASSERT_EQ(SqlInt(db, "SELECT count(*) FROM sweep_counts"), 0);
+
+  std::filesystem::remove(dir_.str() + "/vigild.log");  // so that Start() reads the new vigild's addresses
+  ASSERT_NO_FATAL_FAILURE(Start());
+  EXPECT_EQ(SqlInt(db, "SELECT count(*) FROM sweeps"), 0);
+  EXPECT_EQ(SqlInt(db, "SELECT count(*) FROM sweep_specs"), 0);
+  EXPECT_EQ(SqlInt(db, "SELECT count(*) FROM trials"), 0);
+  v1::ListSweepsRequest req;
+  v1::ListSweepsResponse resp;
+  auto ctx = Ctx();
+  ASSERT_TRUE(sweeps_->ListSweeps(ctx.get(), req, &resp).ok());
+  EXPECT_EQ(resp.sweeps_size(), 0);
+  // And it takes sweeps as before.
+  std::int64_t id = 0;
+  EXPECT_TRUE(Create(Spec("after", {{"k", {2}}}, 3).dump(), &id).ok());
+  EXPECT_GE(id, 1);
 }
 
 }  // namespace
