@@ -65,6 +65,7 @@ grpc::Status StreamSweepCsv(v1::SweepService::Stub& stub, const Remote& remote, 
   // before anything is written.
   v1::GetSweepRequest get;
   get.set_id(id);
+  get.set_view(v1::SWEEP_VIEW_BASIC);  // not the spec: it can be a megabyte
   v1::GetSweepResponse sweep;
   auto get_ctx = remote.Ctx();
   if (grpc::Status st = stub.GetSweep(get_ctx.get(), get, &sweep); !st.ok()) return st;

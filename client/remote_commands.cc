@@ -181,6 +181,7 @@ void RegisterRemoteCommands(CLI::App& app, int& exit_code) {
       if (!stub) return;
       v1::GetSweepRequest req;
       req.set_id(id);
+      req.set_view(v1::SWEEP_VIEW_BASIC);  // the counts; the spec is not printed
       v1::GetSweepResponse resp;
       auto ctx = o->r.Ctx();
       grpc::Status st = stub->GetSweep(ctx.get(), req, &resp);

@@ -15,6 +15,9 @@ namespace vigil {
 
 class Status {
  public:
+  // kCancelled: the caller gave up (a deadline passed, a client went away)
+  // and the call did nothing, or someone asked for the work to stop (a
+  // cancelled sweep's trial): not an error of the input, nor a result.
   enum class Code { kOk, kInvalidArgument, kNotFound, kIoError, kCancelled };
 
   Status() = default;
@@ -28,8 +31,6 @@ class Status {
   static Status IoError(std::string msg) {
     return Status(Code::kIoError, std::move(msg));
   }
-  // Someone asked for the work to stop (a cancelled sweep): not an error of
-  // the input, and not a result either.
   static Status Cancelled(std::string msg) {
     return Status(Code::kCancelled, std::move(msg));
   }

@@ -318,7 +318,7 @@ Result<std::shared_ptr<const SweepPlan>> ServerState::Plan(std::int64_t sweep_id
     std::lock_guard lock(mu_);
     if (auto it = plans_.find(sweep_id); it != plans_.end()) return it->second;
   }
-  auto info = store_->GetSweep(sweep_id);
+  auto info = store_->GetSweep(sweep_id, SweepView::kWithSpec);
   if (!info.ok()) return info.status();
   auto spec = ValidateSpec(info->spec_json);
   if (!spec.ok()) return Status::InvalidArgument("sweep " + std::to_string(sweep_id) + ": stored spec no longer valid: " + spec.status().message());

@@ -70,6 +70,9 @@ if(TARGET vigild AND TARGET vigil-worker)
   # client goes, streams that never hold every REST thread, telemetry and
   # report caches bounded in bytes, analyses off the request threads.
   vigil_process_test(watch_memory_tests watch_memory_test.cc 300 vigil_proto vigil_core PkgConfig::HTTPLIB)
+  # Big sweeps (issue 12, items 6, 7, 10): grids too large to enumerate,
+  # specs of a megabyte, claims while a million trials are stored.
+  vigil_process_test(big_sweep_tests big_sweep_test.cc 240 vigil_proto PkgConfig::HTTPLIB SQLite::SQLite3)
   vigil_process_test(web_api_tests web_api_test.cc 300 PkgConfig::HTTPLIB)
   target_compile_definitions(web_api_tests PRIVATE VIGIL_WEB_ROOT="${CMAKE_SOURCE_DIR}/web")
   add_subdirectory(web)
