@@ -8,6 +8,7 @@ add_library(vigil_server STATIC
   trial_service.cc
   trial_replay.cc
   trial_table_view.cc
+  trial_table_cache.cc
   worker_activity.cc
   map_service.cc
   metrics.cc
