@@ -59,6 +59,7 @@ struct FilterTerm {
   Op op;
   std::string text;   // the value as given
   double number = 0;  // numeric and boolean columns (true = 1)
+  std::uint64_t seed = 0;  // the seed column, exactly (a double holds 2^53)
 };
 
 struct TableQuery {

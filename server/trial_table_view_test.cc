@@ -98,6 +98,19 @@ TEST(TableQueryTest, PagesCutFromTheFullOrder) {
   EXPECT_TRUE(QueryTable(rows, q.value(), 900, 10).rows.empty());
 }
 
+// Seeds order exactly too, beyond a double's 2^53, with < <= > >=.
+TEST(TableQueryTest, SeedBoundsCompareExactly) {
+  const std::vector<TableRow> rows = Rows(10);
+  // The bound used to be kept as a double, rounded up to 2^64 and cast
+  // back: undefined behaviour (fuzz/corpus/rest_request/crash-seed-bound).
+  auto below = ParseTableQuery("", "seed<" + std::to_string(rows[2].seed));
+  ASSERT_TRUE(below.ok());
+  EXPECT_EQ(Indices(QueryTable(rows, below.value(), 0, 10)), (std::vector<std::int64_t>{0, 1}));
+  auto at_least = ParseTableQuery("", "seed>=" + std::to_string(rows[rows.size() - 2].seed));
+  ASSERT_TRUE(at_least.ok());
+  EXPECT_EQ(QueryTable(rows, at_least.value(), 0, 10).total, 2);
+}
+
 TEST(TableQueryTest, FiltersCombine) {
   const std::vector<TableRow> rows = Rows(300);
   auto q = ParseTableQuery("index", "algorithm=hcpso;ttf<50;comm_range!=global");
