@@ -82,6 +82,11 @@ Result<MapScenario> ParseMapScenario(std::string_view text, const std::string& f
     j = nlohmann::json::parse(text);
   } catch (const nlohmann::json::parse_error& e) {
     return Status::InvalidArgument(file + ":" + LineCol(text, e.byte) + ": not valid JSON");
+  } catch (const nlohmann::json::exception&) {
+    // Not a syntax error but still unreadable: a number too large for a
+    // double (1e400) is out_of_range.406, which used to escape (found by
+    // fuzz/map_scenario_fuzz.cc).
+    return Status::InvalidArgument(file + ": not valid JSON: a number too large");
   }
   auto err = [&](const std::string& ptr, const std::string& msg) {
     return Status::InvalidArgument(file + ": " + ptr + ": " + msg);

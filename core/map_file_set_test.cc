@@ -185,5 +185,16 @@ TEST(ParseMapScenarioTest, NamesTheFileAndPointer) {
   EXPECT_TRUE(Contains(r.status().message(), "a.json: /sources/0/y: required"));
 }
 
+// fuzz/corpus/map_scenario/crash-number-overflow: a number too large for a
+// double made nlohmann::json throw out_of_range, which escaped the parser.
+TEST(ParseMapScenarioTest, NumberTooLargeIsAnErrorNotAnException) {
+  Result<MapScenario> r = Status::InvalidArgument("not run");
+  ASSERT_NO_THROW(r = ParseMapScenario(R"({"occupancy": "a.yaml", "graph": "a.graph",
+      "sources": [{"name": "s", "x": 1e400, "y": 1}]})", "a.json"));
+  ASSERT_FALSE(r.ok());
+  EXPECT_TRUE(Contains(r.status().message(), "a.json: not valid JSON: a number too large"))
+      << r.status().message();
+}
+
 }  // namespace
 }  // namespace vigil
