@@ -28,6 +28,27 @@ if(VIGIL_WERROR)
   add_compile_options(-Werror)
 endif()
 
+# VIGIL_FUZZ=ON (with clang): only the libFuzzer targets in fuzz/ and the
+# parsers they reach, instrumented with ASan and UBSan; no gRPC, no tests.
+# A separate build folder: fuzz/run.sh and deploy/test.sh use build-fuzz/.
+option(VIGIL_FUZZ "Build only the libFuzzer targets in fuzz/ (needs clang)" OFF)
+if(VIGIL_FUZZ)
+  if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+    message(FATAL_ERROR "VIGIL_FUZZ needs clang: -DCMAKE_CXX_COMPILER=clang++")
+  endif()
+  add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -fno-sanitize-recover=undefined -g)
+  add_link_options(-fsanitize=address,undefined)
+  find_package(nlohmann_json 3 REQUIRED CONFIG)
+  find_package(yaml-cpp REQUIRED CONFIG)
+  find_package(PNG REQUIRED)
+  find_package(Threads REQUIRED)
+  set(VIGIL_BUILD_TESTS OFF)
+  set(VIGIL_BUILTIN_MAPS_DIR "${CMAKE_SOURCE_DIR}/maps" CACHE PATH "Folder of the maps shipped with vigil")
+  add_subdirectory(core)
+  add_subdirectory(fuzz)
+  return()
+endif()
+
 # Every library comes from a Debian 12 package, found through its CMake
 # package or pkg-config (docs/DEPENDENCIES.md says why each is here).
 find_package(nlohmann_json 3 REQUIRED CONFIG)
