@@ -24,6 +24,7 @@ PACKAGES=(
   grpc-proto                                # health.proto, reflection.proto for that test's probes
   openssl curl                              # the TLS test's certificate; the README's REST examples
   chromium                                  # tests/web: the browser tests (driven by playwright-core)
+  clang                                     # fuzz/: libFuzzer with ASan and UBSan (deploy/test.sh runs it)
 )
 # tests/web runs on node + npm; a machine that has them (e.g. from
 # NodeSource) keeps its own, Debian's are installed only where none is.

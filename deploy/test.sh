@@ -1,5 +1,6 @@
 #!/usr/bin/env bash
-# Builds vigil and runs every test (GoogleTest suites registered with CTest).
+# Builds vigil and runs every test (GoogleTest suites registered with CTest),
+# then every fuzz target for 15 s (fuzz/run.sh).
 # This is the README's test command; .ci/run calls exactly this.
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -13,5 +14,7 @@ if [ "$(cat "$stamp" 2>/dev/null)" != "$lock_hash" ] || [ ! -d tests/web/node_mo
   (cd tests/web && npm ci --no-audit --no-fund)
   echo "$lock_hash" > "$stamp"
 fi
-cd build
-ctest --output-on-failure -j "${VIGIL_JOBS:-$(nproc)}" --timeout 300
+(cd build && ctest --output-on-failure -j "${VIGIL_JOBS:-$(nproc)}" --timeout 300)
+# Every libFuzzer target for a short, bounded run from the committed corpus
+# (clang build in build-fuzz/; docs/FUZZING.md). A finding fails CI.
+bash fuzz/run.sh "${VIGIL_FUZZ_SECONDS:-15}"
