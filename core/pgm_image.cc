@@ -1,5 +1,6 @@
 #include "core/pgm_image.h"
 
+#include <algorithm>
 #include <cctype>
 #include <charconv>
 #include <limits>
@@ -94,7 +95,8 @@ Result<PgmImage> ParsePgm(std::string_view bytes, const std::string& source) {
   img.height = static_cast<int>(header[1]);
   img.maxval = static_cast<int>(header[2]);
   const std::size_t n = static_cast<std::size_t>(img.width) * img.height;
-  img.pixels.resize(n);
+  // The pixels are allocated only as far as the bytes present can fill
+  // them: a 20-byte header must not claim 800 MB (found by fuzz/pgm_fuzz.cc).
 
   if (binary) {
     if (!tok.ConsumeSingleWhitespace()) {
@@ -109,6 +111,7 @@ Result<PgmImage> ParsePgm(std::string_view bytes, const std::string& source) {
                                      std::to_string(img.height) + " pixels, found " +
                                      std::to_string(have));
     }
+    img.pixels.resize(n);
     const auto* p = reinterpret_cast<const unsigned char*>(bytes.data() + tok.pos());
     for (std::size_t i = 0; i < n; ++i) {
       std::uint16_t v = bpp == 1 ? p[i] : static_cast<std::uint16_t>(p[2 * i] << 8 | p[2 * i + 1]);
@@ -120,6 +123,7 @@ Result<PgmImage> ParsePgm(std::string_view bytes, const std::string& source) {
       img.pixels[i] = v;
     }
   } else {
+    img.pixels.reserve(std::min(n, (bytes.size() - tok.pos()) / 2 + 1));  // a value and a separator
     for (std::size_t i = 0; i < n; ++i) {
       std::string_view t = tok.Next();
       if (t.empty()) {
@@ -131,7 +135,7 @@ Result<PgmImage> ParsePgm(std::string_view bytes, const std::string& source) {
         return err(tok.line(), "bad pixel value '" + std::string(t.substr(0, 16)) +
                                    "': expected an integer in 0.." + std::to_string(img.maxval));
       }
-      img.pixels[i] = static_cast<std::uint16_t>(v);
+      img.pixels.push_back(static_cast<std::uint16_t>(v));
     }
   }
   return img;

@@ -2,6 +2,11 @@
 
 #include <gtest/gtest.h>
 
+#include <sys/resource.h>
+#include <unistd.h>
+
+#include <cstdio>
+#include <cstdlib>
 #include <initializer_list>
 #include <string>
 
@@ -158,6 +163,28 @@ TEST(PgmImageTest, RejectsTruncatedP5Data) {
                 {"short16.pgm", "truncated"});
   // The header ends at maxval with nothing after it.
   ExpectInvalid(ParsePgm("P5 2 2 255", "nows.pgm"), {"nows.pgm"});
+}
+
+// Parses `header` under an address space limit 256 MB above what the
+// process uses now; exits 0 when that is a "truncated pixel data" error.
+[[noreturn]] void ParseUnderMemoryLimitAndExit(const char* header) {
+  std::size_t pages = 0;
+  std::FILE* f = std::fopen("/proc/self/statm", "r");
+  if (f == nullptr || std::fscanf(f, "%zu", &pages) != 1) std::_Exit(2);
+  std::fclose(f);
+  const rlim_t limit = pages * static_cast<rlim_t>(sysconf(_SC_PAGESIZE)) + (rlim_t{256} << 20);
+  const rlimit rl{limit, limit};
+  if (setrlimit(RLIMIT_AS, &rl) != 0) std::_Exit(3);
+  auto r = ParsePgm(header, "huge.pgm");
+  std::_Exit(!r.ok() && r.status().message().find("truncated pixel data") != std::string::npos ? 0 : 1);
+}
+
+// A header that claims 20000 x 20000 pixels with no data behind it is an
+// error without the 800 MB a full image would take: the parse used to die
+// of std::bad_alloc under the limit (fuzz/corpus/pgm/huge-header-no-data).
+TEST(PgmImageTest, HugeHeaderWithoutDataAllocatesNothing) {
+  EXPECT_EXIT(ParseUnderMemoryLimitAndExit("P5 20000 20000 255\n"), ::testing::ExitedWithCode(0), "");
+  EXPECT_EXIT(ParseUnderMemoryLimitAndExit("P2 20000 20000 255\n7 "), ::testing::ExitedWithCode(0), "");
 }
 
 TEST(PgmImageTest, RejectsP5PixelAboveMaxval) {
