@@ -116,9 +116,24 @@ RouteTable TrialRoutes(RestContext& c) {
                                     "index: trial " + std::to_string(index) + " is " + ToString(tr->state) +
                                         "; only a done trial can be replayed (follow a running one: .../telemetry)");
                  }
+                 // ?from=A&to=B: only the frames of steps A..B (to = 0: the last).
+                 ReplayRange range;
+                 if (q.has_param("from") || q.has_param("to")) {
+                   auto plan = s.Plan(id);
+                   if (!plan.ok()) return SendError(res, ToGrpc(plan.status()));
+                   const int steps = plan.value()->Trial(static_cast<std::uint64_t>(index)).params.steps;
+                   std::int64_t from = 1, to = 0;
+                   if (q.has_param("from") && !ParseInt(q.get_param_value("from"), "from", 1, steps, from, res)) return;
+                   if (q.has_param("to") && !ParseInt(q.get_param_value("to"), "to", 0, steps, to, res)) return;
+                   if (to != 0 && to < from) {
+                     return SendError(res, grpc::StatusCode::INVALID_ARGUMENT,
+                                      "to: " + std::to_string(to) + " is before from (" + std::to_string(from) + ")");
+                   }
+                   range = {static_cast<int>(from), static_cast<int>(to)};
+                 }
                  res.set_header("Cache-Control", "no-cache");
                  res.set_chunked_content_provider(
-                     "text/event-stream", [&s, id, index](std::size_t, httplib::DataSink& sink) {
+                     "text/event-stream", [&s, id, index, range](std::size_t, httplib::DataSink& sink) {
                        std::string buffer;
                        bool first = true, open = true;
                        auto flush = [&] {
@@ -127,6 +142,8 @@ RouteTable TrialRoutes(RestContext& c) {
                          return open;
                        };
                        v1::ReplayOutcome outcome;
+                       bool whole = false;
+                       int steps = 0;
                        const grpc::Status st = ReplayTrial(
                            s, id, index,
                            [&](const v1::TelemetryFrame& f) {
@@ -137,8 +154,11 @@ RouteTable TrialRoutes(RestContext& c) {
                              }
                              return open;
                            },
-                           &outcome);
-                       if (st.ok()) {
+                           &outcome, range, &whole, &steps);
+                       if (st.ok() && !whole) {
+                         // A head: the rest is another request away.
+                         buffer += Event("more", {{"to", range.to}, {"steps", steps}});
+                       } else if (st.ok()) {
                          Json stored = {{"idleness", outcome.stored().idleness()},
                                         {"ttf", outcome.stored().ttf()},
                                         {"found", outcome.stored().found()},

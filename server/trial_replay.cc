@@ -2,6 +2,8 @@
 
 #include <spdlog/spdlog.h>
 
+#include <algorithm>
+
 #include "core/trial.h"
 #include "core/trial_table.h"
 #include "proto/telemetry_proto.h"
@@ -9,16 +11,24 @@
 namespace vigil::server {
 namespace {
 
-// Sends each step's frame until the caller goes; after that the trial runs
-// on without frames (it must finish for the outcome, and takes milliseconds).
+// Sends the frames of steps from..to until the caller goes; after that the
+// trial runs on without frames (it must finish for the outcome, and takes
+// milliseconds). A range that ends before the last step stops the trial
+// through its control once the range's last frame is out.
 class FrameSender : public TelemetrySink {
  public:
-  FrameSender(std::int64_t sweep_id, std::int64_t index, const std::function<bool(const v1::TelemetryFrame&)>& send)
-      : send_(send) {
+  FrameSender(std::int64_t sweep_id, std::int64_t index, const std::function<bool(const v1::TelemetryFrame&)>& send,
+              int from, int to, int last_step, TrialControl& control)
+      : send_(send), from_(from), to_(to), last_step_(last_step), control_(control) {
     frame_.set_sweep_id(sweep_id);
     frame_.set_index(index);
   }
-  bool active() const override { return !gone_; }
+  // Asked once before each step (core/telemetry.h): the step about to run
+  // is the one after those done.
+  bool active() const override {
+    const int step = control_.steps_done.load(std::memory_order_relaxed) + 1;
+    return !gone_ && step >= from_ && step <= to_;
+  }
   void OnStep(const StepFrame& f) override {
     const std::int64_t sweep = frame_.sweep_id(), index = frame_.index();
     ToProto(f, frame_);
@@ -26,14 +36,14 @@ class FrameSender : public TelemetrySink {
     frame_.set_index(index);
     frame_.set_last(f.step == last_step_);
     if (!send_(frame_)) gone_ = true;
+    if (f.step == to_ && to_ < last_step_) control_.stop = true;
   }
-  void set_last_step(int step) { last_step_ = step; }
-  bool gone() const { return gone_; }
 
  private:
   const std::function<bool(const v1::TelemetryFrame&)>& send_;
   v1::TelemetryFrame frame_;
-  int last_step_ = -1;
+  const int from_, to_, last_step_;
+  TrialControl& control_;
   bool gone_ = false;
 };
 
@@ -65,7 +75,9 @@ void FillTrialResult(std::int64_t sweep_id, std::int64_t index, const TrialRow& 
 }
 
 grpc::Status ReplayTrial(ServerState& s, std::int64_t sweep_id, std::int64_t index,
-                         const std::function<bool(const v1::TelemetryFrame&)>& frame, v1::ReplayOutcome* outcome) {
+                         const std::function<bool(const v1::TelemetryFrame&)>& frame, v1::ReplayOutcome* outcome,
+                         ReplayRange range, bool* whole, int* steps) {
+  if (whole) *whole = false;
   auto plan = s.Plan(sweep_id);
   if (!plan.ok()) return ToGrpc(plan.status());
   if (index < 0 || static_cast<std::uint64_t>(index) >= plan.value()->size()) {
@@ -81,6 +93,19 @@ grpc::Status ReplayTrial(ServerState& s, std::int64_t sweep_id, std::int64_t ind
                             "; only a done trial can be replayed (follow a running one live)");
   }
   const SweepTrial trial = plan.value()->Trial(static_cast<std::uint64_t>(index));
+  const int last = trial.params.steps;
+  if (steps) *steps = last;
+  const int to = range.to == 0 ? last : std::min(range.to, last);
+  const std::string steps_text = "trial " + std::to_string(index) + " has steps 1.." + std::to_string(last);
+  if (range.from < 1 || range.from > last) {
+    return grpc::Status(grpc::StatusCode::INVALID_ARGUMENT,
+                        "from: step " + std::to_string(range.from) + " is not a step of it; " + steps_text);
+  }
+  if (range.to < 0 || (range.to != 0 && range.to < range.from)) {
+    return grpc::Status(grpc::StatusCode::INVALID_ARGUMENT, "to: step " + std::to_string(range.to) +
+                                                                " is before from (" + std::to_string(range.from) +
+                                                                "); " + steps_text + " (0: the last)");
+  }
   auto world = s.worlds().Get(trial.params);
   if (!world.ok()) return ToGrpc(world.status());
 
@@ -90,10 +115,12 @@ grpc::Status ReplayTrial(ServerState& s, std::int64_t sweep_id, std::int64_t ind
                         "replay: " + std::to_string(ServerState::kReplaySlots) +
                             " replays are running already; try again in a moment");
   }
-  FrameSender sender(sweep_id, index, frame);
-  sender.set_last_step(trial.params.steps);
-  const Result<TrialResult> r = RunTrial(*world.value(), trial.params, &sender);
+  TrialControl control;
+  FrameSender sender(sweep_id, index, frame, range.from, to, last, control);
+  const Result<TrialResult> r = RunTrial(*world.value(), trial.params, &sender, &control);
+  if (!r.ok() && r.status().code() == Status::Code::kCancelled && to < last) return grpc::Status::OK;  // a head
   if (!r.ok()) return ToGrpc(r.status());
+  if (whole) *whole = true;
   const std::string line = TrialCsvLine(static_cast<std::uint64_t>(index), trial.params, trial.repeat, r.value(),
                                         world.value()->bundle().sha256());
   TrialRow row = MakeTrialRow(trial.params, trial.repeat, r.value());

@@ -22,10 +22,23 @@
 
 namespace vigil::server {
 
-// `frame` gets each step's frame (false once the caller has gone: the rest
-// is not sent); on OK, `outcome` holds the comparison.
+// The steps whose frames a replay sends: from..to, both counted from 1;
+// to = 0 means the trial's last step.
+struct ReplayRange {
+  int from = 1;
+  int to = 0;
+};
+
+// `frame` gets each step's frame in `range` (false once the caller has gone:
+// the rest is not sent). A range that reaches the last step runs the whole
+// trial, and on OK `outcome` holds the comparison and `*whole` is true. One
+// that ends earlier stops the trial after its last frame: there is no
+// outcome and `*whole` is false (a page asks for the first frames alone so
+// that it can draw them before the rest arrives). `steps` (optional) gets
+// the trial's length.
 grpc::Status ReplayTrial(ServerState& s, std::int64_t sweep_id, std::int64_t index,
-                         const std::function<bool(const v1::TelemetryFrame&)>& frame, v1::ReplayOutcome* outcome);
+                         const std::function<bool(const v1::TelemetryFrame&)>& frame, v1::ReplayOutcome* outcome,
+                         ReplayRange range = {}, bool* whole = nullptr, int* steps = nullptr);
 
 // The API's TrialResult of a stored or replayed trial (csv_line without its
 // newline).

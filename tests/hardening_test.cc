@@ -27,6 +27,7 @@
 
 #include "tests/process.h"
 #include "tests/process_checks.h"
+#include "tests/raw_socket.h"
 #include "tests/test_util.h"
 #include "tests/vigild_process.h"
 
@@ -38,6 +39,10 @@ using Json = nlohmann::json;
 using test_util::Process;
 using test_util::ScratchDir;
 using test_util::Vigild;
+using test_util::Connect;
+using test_util::Rss;
+using test_util::SendAll;
+using test_util::StatusOf;
 
 const std::string kToken = "hardening-test-token";
 
@@ -47,27 +52,6 @@ std::string Spec(std::size_t pad = 0) {
     "maps": [{"map": "cumberland", "n": [6], "sources": ["open"]}], "grid": {"k": [2]}})");
   if (pad) j["description"] = std::string(pad, 'x');
   return j.dump();
-}
-
-int Connect(int port) {
-  const int fd = socket(AF_INET, SOCK_STREAM, 0);
-  sockaddr_in a{};
-  a.sin_family = AF_INET;
-  a.sin_port = htons(static_cast<std::uint16_t>(port));
-  a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
-  if (fd >= 0 && connect(fd, reinterpret_cast<sockaddr*>(&a), sizeof a) == 0) return fd;
-  if (fd >= 0) close(fd);
-  return -1;
-}
-
-bool SendAll(int fd, const std::string& bytes) {
-  std::size_t off = 0;
-  while (off < bytes.size()) {
-    const ssize_t n = send(fd, bytes.data() + off, bytes.size() - off, MSG_NOSIGNAL);
-    if (n <= 0) return false;
-    off += static_cast<std::size_t>(n);
-  }
-  return true;
 }
 
 // What arrives on `fd` within `ms` or until the peer closes, or a whole
@@ -96,30 +80,7 @@ std::string ReadReply(int fd, int ms) {
 // What arrives on `fd` until it holds `text` (or `ms` pass, or the peer
 // closes).
 std::string ReadUntil(int fd, const std::string& text, int ms) {
-  std::string in;
-  const auto end = Clock::now() + std::chrono::milliseconds(ms);
-  char buf[4096];
-  while (in.find(text) == std::string::npos && Clock::now() < end) {
-    pollfd p{fd, POLLIN, 0};
-    if (poll(&p, 1, 50) <= 0) continue;
-    const ssize_t n = recv(fd, buf, sizeof buf, 0);
-    if (n <= 0) break;
-    in.append(buf, static_cast<std::size_t>(n));
-  }
-  return in;
-}
-
-int StatusOf(const std::string& reply) {
-  return reply.rfind("HTTP/1.1 ", 0) == 0 ? std::atoi(reply.substr(9, 3).c_str()) : -1;
-}
-
-// The resident memory of a process, in bytes.
-std::int64_t Rss(pid_t pid) {
-  std::ifstream in("/proc/" + std::to_string(pid) + "/status");
-  for (std::string line; std::getline(in, line);) {
-    if (line.rfind("VmRSS:", 0) == 0) return std::atoll(line.c_str() + 6) * 1024;
-  }
-  return -1;
+  return test_util::ReadUntil(fd, text, Clock::now() + std::chrono::milliseconds(ms));
 }
 
 std::string Chunked(const std::string& data) {

@@ -244,9 +244,20 @@ TEST_F(ServiceTest, TrialFollowPrintsTelemetryOfARunningTrial) {
   ASSERT_GT(id, 0);
   Process follow({kVigil, "trial", std::to_string(id), "0", "--follow", "--server", address_},
                  dir_.str() + "/follow.log");
-  std::this_thread::sleep_for(std::chrono::milliseconds(500));
+  // The worker starts once vigild counts the watch (so the lease carries send_telemetry).
+  const int rest_port = std::atoi(rest_address_.substr(rest_address_.rfind(':') + 1).c_str());
+  ASSERT_TRUE(WaitFor([&] {
+    return test_util::HttpGet(rest_port, "/metrics").find("\nvigil_telemetry_watchers 1\n") != std::string::npos;
+  }, 30)) << test_util::HttpGet(rest_port, "/metrics");
   auto w = StartWorker("w1");
-  ASSERT_TRUE(follow.WaitForLog("\"step\":", 60)) << follow.Log() << w->Log();
+  std::string first_line;  // the first whole frame printed
+  ASSERT_TRUE(WaitFor([&] {
+    const std::string log = follow.Log();
+    first_line = log.substr(0, log.find('\n'));
+    return log.find('\n') != std::string::npos && first_line.find("\"step\":") != std::string::npos;
+  }, 60)) << follow.Log() << w->Log();
+  // Watched before it started: the stream begins at the first step.
+  EXPECT_TRUE(std::regex_search(first_line, std::regex("\"step\":1[,}]"))) << first_line.substr(0, 300);
   follow.Kill(SIGTERM);
 }
 

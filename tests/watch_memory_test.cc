@@ -28,6 +28,7 @@
 
 #include "tests/process.h"
 #include "tests/process_checks.h"
+#include "tests/raw_socket.h"
 #include "tests/test_util.h"
 #include "tests/vigild_process.h"
 #include "vigil/v1/vigil.grpc.pb.h"
@@ -41,6 +42,11 @@ using test_util::Process;
 using test_util::ScratchDir;
 using test_util::Vigild;
 using test_util::WaitFor;
+using test_util::Connect;
+using test_util::ReadUntil;
+using test_util::Rss;
+using test_util::SendAll;
+using test_util::StatusOf;
 
 const std::string kToken = "watch-memory-test-token";
 
@@ -59,58 +65,11 @@ std::string ResultsSpec() {
     "fixed": {"steps": 700, "comm_range": 4}})";
 }
 
-int Connect(int port) {
-  const int fd = socket(AF_INET, SOCK_STREAM, 0);
-  sockaddr_in a{};
-  a.sin_family = AF_INET;
-  a.sin_port = htons(static_cast<std::uint16_t>(port));
-  a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
-  if (fd >= 0 && connect(fd, reinterpret_cast<sockaddr*>(&a), sizeof a) == 0) return fd;
-  if (fd >= 0) close(fd);
-  return -1;
-}
-
-bool SendAll(int fd, const std::string& bytes) {
-  std::size_t off = 0;
-  while (off < bytes.size()) {
-    const ssize_t n = send(fd, bytes.data() + off, bytes.size() - off, MSG_NOSIGNAL);
-    if (n <= 0) return false;
-    off += static_cast<std::size_t>(n);
-  }
-  return true;
-}
-
-// What arrives on `fd` until it holds `text`, the peer closes, or `end`.
-std::string ReadUntil(int fd, const std::string& text, Clock::time_point end) {
-  std::string in;
-  char buf[4096];
-  while (in.find(text) == std::string::npos && Clock::now() < end) {
-    pollfd p{fd, POLLIN, 0};
-    if (poll(&p, 1, 50) <= 0) continue;
-    const ssize_t n = recv(fd, buf, sizeof buf, 0);
-    if (n <= 0) break;
-    in.append(buf, static_cast<std::size_t>(n));
-  }
-  return in;
-}
-
 // Closes with a reset (SO_LINGER 0), as a killed client's kernel would.
 void Reset(int fd) {
   linger l{1, 0};
   setsockopt(fd, SOL_SOCKET, SO_LINGER, &l, sizeof l);
   close(fd);
-}
-
-int StatusOf(const std::string& reply) {
-  return reply.rfind("HTTP/1.1 ", 0) == 0 ? std::atoi(reply.substr(9, 3).c_str()) : -1;
-}
-
-std::int64_t Rss(pid_t pid) {
-  std::ifstream in("/proc/" + std::to_string(pid) + "/status");
-  for (std::string line; std::getline(in, line);) {
-    if (line.rfind("VmRSS:", 0) == 0) return std::atoll(line.c_str() + 6) * 1024;
-  }
-  return -1;
 }
 
 int Threads(pid_t pid) {

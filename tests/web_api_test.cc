@@ -350,5 +350,47 @@ TEST_F(WebApiTest, AReplayIsTheTrialAgainBitForBit) {
   EXPECT_EQ(Call("GET", Sweep() + "/trials/252/replay").status, 404);
 }
 
+// The page asks for a replay's first frames alone (?to=), then the rest
+// (?from=): together they are the whole replay, byte for byte, with the
+// outcome only at the end of the rest.
+TEST_F(WebApiTest, AReplayInTwoPartsIsTheWholeReplay) {
+  const std::string trial = Sweep() + "/trials/7";
+  Reply whole = Call("GET", trial + "/replay");
+  ASSERT_EQ(whole.status, 200) << whole.body;
+  Reply head = Call("GET", trial + "/replay?to=60");
+  ASSERT_EQ(head.status, 200) << head.body;
+  Reply rest = Call("GET", trial + "/replay?from=61");
+  ASSERT_EQ(rest.status, 200) << rest.body;
+  const auto w = ParseEvents(whole.body), h = ParseEvents(head.body), r = ParseEvents(rest.body);
+  ASSERT_EQ(h.size(), 61u);
+  for (std::size_t i = 0; i < 60; ++i) {
+    ASSERT_EQ(h[i].first, "frame");
+    ASSERT_EQ(h[i].second.dump(), w[i].second.dump()) << "step " << i + 1;
+  }
+  EXPECT_EQ(h.back().first, "more");  // no outcome: the re-run stopped after step 60
+  EXPECT_EQ(h.back().second, (Json{{"to", 60}, {"steps", 2000}}));
+  ASSERT_EQ(r.size(), w.size() - 60);
+  for (std::size_t i = 0; i < r.size(); ++i) {
+    ASSERT_EQ(r[i].first, w[i + 60].first);
+    ASSERT_EQ(r[i].second.dump(), w[i + 60].second.dump()) << "event " << i + 60;
+  }
+  EXPECT_EQ(r.front().second["step"], 61);
+  EXPECT_EQ(r.back().first, "outcome");
+  EXPECT_TRUE(r.back().second["match"].get<bool>());
+  // A middle range: frames only, then "more".
+  const auto mid = ParseEvents(Call("GET", trial + "/replay?from=100&to=102").body);
+  ASSERT_EQ(mid.size(), 4u);
+  EXPECT_EQ(mid[0].second.dump(), w[99].second.dump());
+  EXPECT_EQ(mid[2].second.dump(), w[101].second.dump());
+  EXPECT_EQ(mid[3].first, "more");
+  // Bad ranges are refused before the stream starts, naming the field.
+  for (const auto& [query, field] : std::vector<std::pair<std::string, std::string>>{
+           {"from=0", "from"}, {"from=2001", "from"}, {"to=2001", "to"}, {"from=9&to=8", "to"}, {"to=x", "to"}}) {
+    Reply bad = Call("GET", trial + "/replay?" + query);
+    EXPECT_EQ(bad.status, 400) << query << ": " << bad.body;
+    EXPECT_EQ(bad.json()["error"]["field"], field) << query << ": " << bad.body;
+  }
+}
+
 }  // namespace
 }  // namespace vigil

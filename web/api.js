@@ -209,6 +209,13 @@ async function readEvents(res, onEvent, signal, skip) {
   if (buf.trim()) flush(buf);
 }
 
+// A replay comes in two requests: its first REPLAY_HEAD frames alone, small
+// enough to arrive, parse and draw at once, then (?from=) the rest, which
+// for N = 20 is megabytes. The head's stream ends with a "more" event.
+export const REPLAY_HEAD = 60;
+export const replayPath = (trialBase, from = 1) =>
+  from === 1 ? `${trialBase}/replay?to=${REPLAY_HEAD}` : `${trialBase}/replay?from=${from}`;
+
 // A stream asked for ahead of its page: the trial table starts a done
 // trial's replay on the row's click, so vigild is already re-running it
 // while the page changes; the viewer's openEvents takes it over. One not

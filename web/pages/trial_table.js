@@ -7,7 +7,7 @@
 // match "hcpso"), click a row to open the trial. The CSV button downloads
 // results.csv through fetch + Blob so the token stays in a header.
 
-import {api, downloadFile, getMap, noteTrialState, prefetchEvents} from '../api.js';
+import {api, downloadFile, getMap, noteTrialState, prefetchEvents, replayPath} from '../api.js';
 import {h, fill, setText, showError, errorBox, stateBadge, navigate} from '../dom.js';
 import {fmtIdle, fmtInt, algorithmName} from '../format.js';
 
@@ -142,7 +142,7 @@ export function trialTable(sweepId, {signal, pageSize = 50} = {}) {
 
   function open(index, state, map) {
     noteTrialState(sweepId, index, state, map);
-    if (state === 'done') prefetchEvents(`/api/v1/sweeps/${sweepId}/trials/${index}/replay`);
+    if (state === 'done') prefetchEvents(replayPath(`/api/v1/sweeps/${sweepId}/trials/${index}`));
     navigate(`#/sweeps/${sweepId}/trials/${index}`);
   }
 

@@ -12,7 +12,7 @@
 // one simulated second per second), blending robot positions between steps.
 // The time series get setData a few times a second and a moved cursor line.
 
-import {api, openEvents, getMap, getSignal, trialStateHint} from '../api.js';
+import {api, openEvents, getMap, getSignal, trialStateHint, replayPath} from '../api.js';
 import {h, fill, setText, showError, errorBox, loading, stateBadge, empty} from '../dom.js';
 import {fmtIdle, fmtInt, fmtNum, algorithmName} from '../format.js';
 import {MapView, ROBOT_COLORS, ROBOT_LEGEND, rampCss, SIGNAL_CSS} from '../map_draw.js';
@@ -459,15 +459,22 @@ export function mount(root, {params, query}) {
   }
 
   // ------------------------------------------------------------ streams
-  function startReplay() {
+  // The head (the first frames) first, then from the step after it: see
+  // replayPath in api.js.
+  function startReplay(from = 1) {
     mode = 'replay';
-    verified = null;
-    setStatus('replaying', 'status-replaying');
-    stream = openEvents(`${base}/replay`, {
+    if (from === 1) {
+      verified = null;
+      setStatus('replaying', 'status-replaying');
+    }
+    let more = 0;   // the head ended here: the rest starts at more + 1
+    stream = openEvents(replayPath(base, from), {
       signal: ctl.signal,
       skip: (name) => capped && name === 'frame',
       onEvent: (name, data) => {
-        if (name === 'frame') {
+        if (name === 'more') {
+          more = data.to;
+        } else if (name === 'frame') {
           if (data === null) { received++; return; }   // past the cap: counted only
           addFrame(data);
           if (!capped && (received % 50 === 0 || data.last)) setText(detail, `${received} frames`);
@@ -487,6 +494,7 @@ export function mount(root, {params, query}) {
         }
       },
       onEnd: () => {
+        if (more && !destroyed && !ctl.signal.aborted) { startReplay(more + 1); return; }
         streamDone = true;
         flushCharts();
         paintInfo();
