@@ -284,10 +284,13 @@ TEST_F(MapFetchTest, BrokenWorkerIsShownUnhealthyAndEveryTrialEndsDoneOnce) {
   ASSERT_NO_FATAL_FAILURE(StartServer({"--worker-pause-after", "1", "--worker-pause-ms", "4000"}));
   const std::string corrupt = CorruptCopy("corrupt");
   Process& broken = StartWorker("broken", {"--map-path", corrupt, "--max-map-bytes", "2048"});
-  Process& healthy = StartWorker("healthy");
-  Process& mismatch = StartWorker("mismatch", {"--map-path", corrupt});
   const std::int64_t id = SubmitArgs("--preset demo");
   ASSERT_GT(id, 0);
+  // The others start once the broken one has met its error: started all at
+  // once, the healthy ones could finish the demo before it claimed anything.
+  ASSERT_TRUE(WaitFor([&] { return Contains(broken.Log(), "gave back "); }, 60)) << broken.Log();
+  Process& healthy = StartWorker("healthy");
+  Process& mismatch = StartWorker("mismatch", {"--map-path", corrupt});
   ASSERT_TRUE(WaitDone(id)) << Status(id).dump();
   ExpectExactlyOnceAndSameAsLocalRun(id, "--preset demo", kDemoTrials);
 
