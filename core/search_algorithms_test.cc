@@ -205,6 +205,26 @@ TEST(EcoliTest, FirstHeadingOnTheBestFollowsTheVelocityElseIsRandom) {
   for (int q : quadrant) EXPECT_NEAR(q / static_cast<double>(draws), 0.25, 0.03);
 }
 
+TEST(EcoliTest, FirstHeadingRandomIgnoresTheEstimate) {
+  EcoliCase c;
+  c.params.ecoli_first_heading = "random";
+  const SearchView v = c.View(-60);  // the known best is 6 m east, 2 m south
+  Rng rng(3), predict(3);
+  int quadrant[4] = {0, 0, 0, 0};
+  const int draws = 8000;
+  for (int i = 0; i < draws; ++i) {
+    SearchMemory m;
+    ProposeEcoli(v, m, rng);
+    const double h = 2 * kPi * predict.Uniform();
+    const double u = predict.Uniform();
+    const double want = h + (u < 0.25 ? kPi / 4 : u < 0.5 ? -kPi / 4 : 0.0);
+    ASSERT_NEAR(AngleDiff(m.heading, want), 0.0, 1e-9);
+    const double a = m.heading < 0 ? m.heading + 2 * kPi : m.heading;
+    ++quadrant[std::min(3, static_cast<int>(a / (kPi / 2)))];
+  }
+  for (int q : quadrant) EXPECT_NEAR(q / static_cast<double>(draws), 0.25, 0.03);
+}
+
 // --------------------------------------------------------------------- PSO
 
 struct PsoCase {
@@ -407,6 +427,36 @@ TEST(PsoTest, RepulsionAloneMeansStandingStill) {
   p = c.Run({}, -60, {0, 0}, &m);
   EXPECT_FALSE(p.stay);
   EXPECT_EQ(p.goal, x);
+}
+
+TEST(PsoTest, StandStillOutweighsStandsWheneverRepulsionIsStronger) {
+  RepulsionCase c;
+  c.params.stand_still = "outweighs";
+  const Point x = c.x;
+  SearchMemory m;
+  // Repulsion 0.9 against a pull of 0.5: under "alone" the goal is deflected
+  // (see above); under "outweighs" the robot stands still.
+  Proposal p = c.Run({{x.x + 0.2, x.y}}, -60, {0.5, 0}, &m);
+  EXPECT_TRUE(p.stay);
+  EXPECT_EQ(p.goal, x);
+  EXPECT_EQ(m.velocity, (Point{0, 0}));
+  // Repulsion 0.5 (1 m away) against a pull of 1.5: the pull wins, x + v + rep.
+  p = c.Run({{x.x, x.y - 1.0}}, -60, {1.5, 0}, &m);
+  EXPECT_FALSE(p.stay);
+  EXPECT_NEAR(p.goal.x, x.x + 1.5, 1e-12);
+  EXPECT_NEAR(p.goal.y, x.y + 0.5, 1e-12);
+}
+
+TEST(PsoTest, StandStillNeverLetsRepulsionMoveARobotWithNoPull) {
+  RepulsionCase c;
+  c.params.stand_still = "never";
+  const Point x = c.x;
+  SearchMemory m;
+  // No pull, a neighbour 1 m south: pushed 0.5 m north instead of standing.
+  const Proposal p = c.Run({{x.x, x.y - 1.0}}, -60, {0, 0}, &m);
+  EXPECT_FALSE(p.stay);
+  EXPECT_NEAR(p.goal.x, x.x, 1e-12);
+  EXPECT_NEAR(p.goal.y, x.y + 0.5, 1e-12);
 }
 
 TEST(PsoTest, RepulsionIsIncludedInTheClamp) {

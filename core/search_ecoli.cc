@@ -7,6 +7,8 @@
 // The first heading points at the best estimate the robot knows (the reason
 // it started searching); when it stands on it, along the robot's PSO
 // velocity (HC-PSO hands over a moving robot), else uniformly at random.
+// ecoli_first_heading = random makes it uniformly random always (the
+// sensitivity study's alternative reading).
 #include <cmath>
 #include <numbers>
 
@@ -22,7 +24,9 @@ Proposal ProposeEcoli(const SearchView& view, SearchMemory& memory, Rng& rng) {
     memory.has_heading = true;
     const double dx = view.known_best.position.x - x.x, dy = view.known_best.position.y - x.y;
     const Point v = memory.velocity;
-    if (std::hypot(dx, dy) > 1e-9) {
+    if (p.ecoli_first_heading == "random") {
+      memory.heading = 2 * kPi * rng.Uniform();
+    } else if (std::hypot(dx, dy) > 1e-9) {
       memory.heading = std::atan2(dy, dx);
     } else if (std::hypot(v.x, v.y) > 1e-9) {
       memory.heading = std::atan2(v.y, v.x);

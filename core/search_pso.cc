@@ -39,7 +39,15 @@ Proposal ProposePso(const SearchView& view, SearchMemory& memory, Rng& rng) {
       rep.y += m * dy / d;
     }
   }
-  if (std::hypot(v.x, v.y) < p.pso_min_attraction && (rep.x != 0 || rep.y != 0)) {
+  // stand_still: "alone" (default) as above; "outweighs" reads "the goal is
+  // the result of repulsion" as "repulsion is the stronger term"; "never"
+  // lets repulsion always add.
+  const bool repelled = rep.x != 0 || rep.y != 0;
+  const double pull = std::hypot(v.x, v.y);
+  const bool stand = p.stand_still == "alone"       ? pull < p.pso_min_attraction && repelled
+                     : p.stand_still == "outweighs" ? repelled && std::hypot(rep.x, rep.y) > pull
+                                                    : false;
+  if (stand) {
     memory.velocity = {0, 0};
     return {x, true};
   }

@@ -578,8 +578,16 @@ std::uint64_t TrialSeed(std::uint64_t base_seed, const TrialParams& params, int 
       h *= 0x100000001b3ULL;
     }
   };
+  // Parameters added after this scheme was fixed enter the hash only when
+  // they differ from their default, so adding one leaves every existing
+  // trial's seed as it was.
+  static const TrialParams defaults;
   for (const ParamInfo& info : TrialParamInfo()) {
     if (std::string_view(info.name) == "seed") continue;
+    if (IsLateTrialParam(info.name) &&
+        FormatTrialParam(params, info.name) == FormatTrialParam(defaults, info.name)) {
+      continue;
+    }
     feed(info.name);
     feed("=");
     feed(FormatTrialParam(params, info.name));

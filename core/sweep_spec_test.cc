@@ -316,6 +316,30 @@ TEST(SweepSpecTest, TrialSeedDependsOnEveryParameterButTheSeed) {
   q = p;
   q.source = "corner";
   EXPECT_NE(TrialSeed(5, q, 0), s);
+  // Parameters added later change the seed only away from their default.
+  q = p;
+  q.stand_still = "never";
+  EXPECT_NE(TrialSeed(5, q, 0), s);
+  q = p;
+  q.ecoli_first_heading = "random";
+  EXPECT_NE(TrialSeed(5, q, 0), s);
+  q = p;
+  q.return_target = "path";
+  EXPECT_NE(TrialSeed(5, q, 0), s);
+}
+
+constexpr std::uint64_t kSeedBeforeLateParameters = 9704818458611897047ULL;
+
+TEST(SweepSpecTest, LaterParametersAtTheirDefaultKeepTheOldSeed) {
+  // The seed of this trial before stand_still, ecoli_first_heading and
+  // return_target existed (computed at commit 344916d); adding them at their
+  // defaults must not move it, or every committed sweep's trials would change.
+  TrialParams p;
+  p.map = "cumberland";
+  p.source = "open";
+  p.n = 6;
+  p.k = 2;
+  EXPECT_EQ(TrialSeed(5, p, 0), kSeedBeforeLateParameters);
 }
 
 // --- k and numeric ranges -------------------------------------------------

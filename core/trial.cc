@@ -441,11 +441,18 @@ void Trial::StartSearch(Robot& r, int t) {
 }
 
 void Trial::StartReturn(Robot& r) {
-  // The nearest node by straight-line distance; A* takes it there.
+  // The nearest node by straight-line distance (return_target = straight)
+  // or by grid path length (path: one A* per node, once per return); A*
+  // takes it there.
+  const bool by_path = p_.return_target == "path";
   int best = 0;
   double best_d = std::numeric_limits<double>::infinity();
   for (const PatrolNode& n : graph_.nodes) {
-    const double d = std::hypot(n.position.x - r.pos.x, n.position.y - r.pos.y);
+    double d = std::hypot(n.position.x - r.pos.x, n.position.y - r.pos.y);
+    if (by_path) {
+      const GridPath path = planner_.Plan(r.cell, n.cell);
+      d = path.found() ? path.length_cells : std::numeric_limits<double>::infinity();
+    }
     if (d < best_d) {
       best_d = d;
       best = n.id;

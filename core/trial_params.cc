@@ -60,6 +60,15 @@ Status TrialParams::Validate() const {
     return bad("found_threshold", "must not be below sensing_floor (" + Num(sensing_floor) + ")");
   }
   if (pso_period < 1) return bad("pso_period", "must be >= 1 step");
+  if (stand_still != "alone" && stand_still != "outweighs" && stand_still != "never") {
+    return bad("stand_still", "must be alone, outweighs or never, got '" + stand_still + "'");
+  }
+  if (ecoli_first_heading != "estimate" && ecoli_first_heading != "random") {
+    return bad("ecoli_first_heading", "must be estimate or random, got '" + ecoli_first_heading + "'");
+  }
+  if (return_target != "straight" && return_target != "path") {
+    return bad("return_target", "must be straight or path, got '" + return_target + "'");
+  }
   if (ecoli_period < 1) return bad("ecoli_period", "must be >= 1 step");
   if (onset_min < 0) return bad("onset_min", "must be >= 0");
   if (onset_max < onset_min) return bad("onset_max", "must be >= onset_min (" + std::to_string(onset_min) + ")");
@@ -131,6 +140,11 @@ const std::vector<Field>& Fields() {
       VIGIL_FIELD(tx_power, Kind::kDouble, "transmitter power, dBm"),
       VIGIL_FIELD(frequency, Kind::kDouble, "transmitter frequency, Hz"),
       VIGIL_FIELD(wall_loss, Kind::kDouble, "loss per occupied cell crossed, dB"),
+      // Added after the sweep seed scheme was fixed: at their defaults they
+      // do not enter a trial's seed (see TrialSeed, core/sweep_spec.cc).
+      VIGIL_FIELD(stand_still, Kind::kString, "PSO stands still instead of following repulsion: alone, outweighs, never"),
+      VIGIL_FIELD(ecoli_first_heading, Kind::kString, "ECOLI's first heading: estimate or random"),
+      VIGIL_FIELD(return_target, Kind::kString, "node a searcher returns to: straight (nearest by distance) or path"),
   };
   return fields;
 }
@@ -165,6 +179,10 @@ std::string FormatDouble(double v) {
 }
 
 }  // namespace
+
+bool IsLateTrialParam(std::string_view name) {
+  return name == "stand_still" || name == "ecoli_first_heading" || name == "return_target";
+}
 
 const std::vector<ParamInfo>& TrialParamInfo() {
   static const std::vector<ParamInfo> infos = [] {

@@ -50,10 +50,22 @@ struct TrialParams {
   double max_velocity = 2.0;        // m per update (choice: one update's travel)
   double pso_min_attraction = 0.01; // m per update: a weaker pull counts as none (stand-still rule)
   int pso_period = 5;               // steps between goal updates (choice)
+  // When a robot stands still instead of following repulsion (docs/MODEL.md):
+  // "alone" (choice): only when the swarm exerts no pull (|v| < pso_min_attraction);
+  // "outweighs": whenever repulsion is stronger than the pull; "never": repulsion always adds.
+  std::string stand_still = "alone";
 
   // --- search: E. coli chemotaxis ---
   double ecoli_step = 2.0;        // m ahead per run (choice)
   int ecoli_period = 5;           // steps between tumbles (choice)
+  // ECOLI's first heading: "estimate" (choice): towards the estimate that
+  // started the search (else the PSO velocity, else random); "random": uniformly random.
+  std::string ecoli_first_heading = "estimate";
+
+  // --- return ---
+  // The node a searcher returns to once the source is found: "straight"
+  // (choice): nearest in straight-line distance; "path": nearest by grid path length.
+  std::string return_target = "straight";
 
   // --- sensing, signal and time ---
   double sensing_floor = -90.0;   // dBm: nothing weaker is sensed
@@ -89,6 +101,13 @@ struct ParamInfo {
   const char* help;
 };
 const std::vector<ParamInfo>& TrialParamInfo();
+
+// Parameters added after the trial CSV layout and the sweep seed scheme were
+// fixed (stand_still, ecoli_first_heading, return_target): they are not
+// columns of the trial table (so every stored and committed CSV line keeps
+// its bytes, and lines stored by an older vigild still fit the header), and
+// they enter a trial's seed only when they differ from their default.
+bool IsLateTrialParam(std::string_view name);
 
 // Sets one parameter from text ("4", "global", "true", "0x2a" is refused);
 // the error names the parameter. Range checks are Validate()'s.

@@ -92,6 +92,12 @@ TEST(TrialParamsTest, ValidateNamesTheField) {
   ExpectInvalid([](TrialParams& p) { p.k = -1; }, "k");
   ExpectInvalid([](TrialParams& p) { p.n = 0; p.k = 0; }, "n");
   ExpectInvalid([](TrialParams& p) { p.algorithm = "sa"; }, "algorithm", {"'sa'", "pso", "ecoli", "hcpso"});
+  ExpectInvalid([](TrialParams& p) { p.stand_still = "sometimes"; }, "stand_still",
+                {"'sometimes'", "alone", "outweighs", "never"});
+  ExpectInvalid([](TrialParams& p) { p.ecoli_first_heading = "north"; }, "ecoli_first_heading",
+                {"'north'", "estimate", "random"});
+  ExpectInvalid([](TrialParams& p) { p.return_target = "home"; }, "return_target",
+                {"'home'", "straight", "path"});
   ExpectInvalid([](TrialParams& p) { p.algorithm = ""; }, "algorithm");
   ExpectInvalid([](TrialParams& p) { p.algorithm = "PSO"; }, "algorithm");  // names are exact
   ExpectInvalid([](TrialParams& p) { p.patrol = "random"; }, "patrol", {"'random'", "sebs"});
@@ -160,7 +166,8 @@ const std::vector<std::string> kAllFields = {
     "c1", "c2", "inertia", "repulsion_strength", "repulsion_radius", "repulsion_cutoff",
     "max_velocity", "pso_min_attraction", "pso_period", "ecoli_step", "ecoli_period",
     "sensing_floor", "found_threshold", "visit_radius", "onset_min", "onset_max",
-    "idleness_from", "speed", "tx_power", "frequency", "wall_loss"};
+    "idleness_from", "speed", "tx_power", "frequency", "wall_loss",
+    "stand_still", "ecoli_first_heading", "return_target"};
 
 TEST(TrialParamsTest, InfoTableListsEveryFieldOnce) {
   std::set<std::string> names;

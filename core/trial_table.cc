@@ -128,7 +128,7 @@ std::string TrialCsvHeader() {
   for (const char* c : kAnalysisColumns) h += std::string(h.empty() ? "" : ",") + c;
   for (const char* c : kOutcomeColumns) h += std::string(",") + c;
   for (const ParamInfo& info : TrialParamInfo()) {
-    if (!IsAnalysisColumn(info.name)) h += std::string(",") + info.name;
+    if (!IsAnalysisColumn(info.name) && !IsLateTrialParam(info.name)) h += std::string(",") + info.name;
   }
   return h + ",node_idleness,map_sha256\n";
 }
@@ -169,7 +169,7 @@ std::string TrialCsvLine(std::uint64_t index, const TrialParams& p, int repeat, 
   add(Real(r.max_idleness));
   add(std::to_string(r.search_steps));
   for (const ParamInfo& info : TrialParamInfo()) {
-    if (!IsAnalysisColumn(info.name)) add(FormatTrialParam(p, info.name));
+    if (!IsAnalysisColumn(info.name) && !IsLateTrialParam(info.name)) add(FormatTrialParam(p, info.name));
   }
   std::string nodes;
   for (double v : r.node_idleness) {

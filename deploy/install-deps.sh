@@ -23,6 +23,7 @@ PACKAGES=(
   python3-grpcio python3-grpc-tools         # client/python and its test against a real vigild
   grpc-proto                                # health.proto, reflection.proto for that test's probes
   openssl curl                              # the TLS test's certificate; the README's REST examples
+  jq                                        # bench/sensitivity.sh: a spec = the paper preset + one override
   chromium                                  # tests/web: the browser tests (driven by playwright-core)
   slurm-wlm munge                           # tests/slurm: deploy/slurm's batch script on a real Slurm
 )

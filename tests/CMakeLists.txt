@@ -31,6 +31,12 @@ add_test(NAME sweep_spec_schema_matches_validator
          COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/sweep_schema_check.py
                  $<TARGET_FILE:vigil> ${CMAKE_SOURCE_DIR}/docs/sweep-spec.schema.json ${VIGIL_SHARED_MAPS_DIR})
 
+# The sensitivity study's script on a tiny sweep (issue 14).
+add_test(NAME sensitivity_script
+         COMMAND /bin/bash ${CMAKE_CURRENT_SOURCE_DIR}/sensitivity_test.sh
+                 $<TARGET_FILE:vigil> ${VIGIL_SHARED_MAPS_DIR} ${CMAKE_SOURCE_DIR}/maps)
+set_tests_properties(sensitivity_script PROPERTIES TIMEOUT 300)
+
 # Tests that run the real vigild, vigil-worker and vigil on loopback.
 function(vigil_process_test name source timeout)
   add_executable(${name} ${source})
