@@ -17,7 +17,8 @@
 #   the summary measures flips against); none given: all built-in ones below.
 #   A folder that already has comparison.json is kept (resumable; and a
 #   default/ made some other way, e.g. filtered from a full sweep, is used).
-# Env: VIGIL (the vigil binary; default build/client/vigil), SPEC (a spec
+# Env: VIGIL (the vigil binary; default build/client/vigil), VIGIL_MAP_PATH
+#   (default: ../shared/maps/patrolling_sim beside the checkout), SPEC (a spec
 #   file to start from instead of the paper preset), REPEATS (5), THREADS
 #   (2), BOOTSTRAP (1000 resamples; the report's knee and front rates).
 set -euo pipefail
@@ -28,6 +29,12 @@ vigil=${VIGIL:-build/client/vigil}
 repeats=${REPEATS:-5}
 threads=${THREADS:-2}
 bootstrap=${BOOTSTRAP:-1000}
+# patrolling_sim's maps from ../shared beside the checkout, as the README says,
+# unless VIGIL_MAP_PATH says otherwise.
+checkout=$(cd "$(dirname "$0")/.." && pwd)
+if [[ -z ${VIGIL_MAP_PATH:-} && -d $checkout/../shared/maps/patrolling_sim ]]; then
+  export VIGIL_MAP_PATH=$checkout/../shared/maps/patrolling_sim:$checkout/maps
+fi
 
 builtin=(
   default default_b
