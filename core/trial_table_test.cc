@@ -114,8 +114,14 @@ TEST(TrialCsvTest, HeaderHasEveryParameterAndOutcomeOnce) {
   const std::set<std::string> analysis(std::begin(kAnalysis), std::end(kAnalysis));
   // Every trial parameter is a column (those among the analysis columns
   // exactly once, at the front).
+  // The late parameters (issue 14's model choices) are not columns: at
+  // their defaults they leave the table as it was (docs/SWEEPS.md).
   std::size_t params_elsewhere = 0;
   for (const ParamInfo& info : TrialParamInfo()) {
+    if (IsLateTrialParam(info.name)) {
+      EXPECT_FALSE(unique.count(info.name)) << info.name;
+      continue;
+    }
     EXPECT_TRUE(unique.count(info.name)) << info.name;
     if (!analysis.count(info.name)) ++params_elsewhere;
   }
