@@ -67,6 +67,7 @@ if(VIGIL_BUILD_TESTS)
     map_file_set_test.cc
     random_test.cc
     trial_params_test.cc
+    params_json_test.cc
     patrol_sebs_test.cc
     search_algorithms_test.cc
     goal_rule_test.cc

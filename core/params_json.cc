@@ -1,5 +1,9 @@
 #include "core/params_json.h"
 
+#include <algorithm>
+#include <cstdio>
+#include <vector>
+
 #include <cmath>
 
 namespace vigil {
@@ -34,6 +38,61 @@ Status ApplyParamsJson(std::string_view json, TrialParams& p, const std::string&
     if (Status s = SetTrialParam(p, it.key(), *text); !s.ok()) return s.WithPrefix(where + ": /");
   }
   return Status::Ok();
+}
+
+namespace {
+
+// A JSON string literal as nlohmann::json::dump writes it (no ASCII
+// escaping): quote, backslash and control characters escaped.
+void AppendJsonString(std::string& out, std::string_view v) {
+  out += '"';
+  for (const char ch : v) {
+    const auto c = static_cast<unsigned char>(ch);
+    switch (c) {
+      case '"': out += "\\\""; break;
+      case '\\': out += "\\\\"; break;
+      case '\b': out += "\\b"; break;
+      case '\f': out += "\\f"; break;
+      case '\n': out += "\\n"; break;
+      case '\r': out += "\\r"; break;
+      case '\t': out += "\\t"; break;
+      default:
+        if (c < 0x20) {
+          char buf[8];
+          std::snprintf(buf, sizeof buf, "\\u%04x", c);
+          out += buf;
+        } else {
+          out += ch;
+        }
+    }
+  }
+  out += '"';
+}
+
+}  // namespace
+
+std::string TrialParamsJson(const TrialParams& p, int repeat) {
+  // The keys in the order a JSON object of std::map writes them.
+  static const std::vector<std::string> keys = [] {
+    std::vector<std::string> k;
+    for (const ParamInfo& info : TrialParamInfo()) k.push_back(info.name);
+    k.push_back("repeat");
+    std::sort(k.begin(), k.end());
+    return k;
+  }();
+  std::string out;
+  out.reserve(1536);
+  out += '{';
+  for (const std::string& key : keys) {
+    const bool is_repeat = key == "repeat";
+    if (is_repeat && repeat < 0) continue;
+    if (out.size() > 1) out += ',';
+    AppendJsonString(out, key);
+    out += ':';
+    AppendJsonString(out, is_repeat ? std::to_string(repeat) : FormatTrialParam(p, key));
+  }
+  out += '}';
+  return out;
 }
 
 }  // namespace vigil

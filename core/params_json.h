@@ -29,4 +29,10 @@ using ExtraParam = std::function<Status(const std::string& key, const std::strin
 Status ApplyParamsJson(std::string_view json, TrialParams& p, const std::string& where,
                        const ExtraParam& extra = {});
 
+// Every parameter of `p` as a JSON object of strings (FormatTrialParam's
+// text), keys in byte order, no spaces, plus "repeat" when repeat >= 0:
+// what a lease carries (ApplyParamsJson reads it back). Written directly,
+// not through a JSON document: vigild writes one per trial it hands out.
+std::string TrialParamsJson(const TrialParams& p, int repeat = -1);
+
 }  // namespace vigil

@@ -3,6 +3,8 @@
 #include <charconv>
 #include <cmath>
 #include <cstdio>
+#include <cstring>
+#include <unordered_map>
 
 #include "core/search_algorithm.h"
 #include "core/patrol_strategy.h"
@@ -187,11 +189,18 @@ const std::vector<Field>& Fields() {
 
 #undef VIGIL_FIELD
 
+// By name through a hash table: vigild formats and checks every trial it
+// hands out and every result it stores (each a pass over all the fields),
+// tens of thousands a second, where a scan of the list per field cost more
+// than the formatting.
 const Field* FindField(std::string_view name) {
-  for (const Field& f : Fields()) {
-    if (name == f.info.name) return &f;
-  }
-  return nullptr;
+  static const std::unordered_map<std::string_view, const Field*> by_name = [] {
+    std::unordered_map<std::string_view, const Field*> m;
+    for (const Field& f : Fields()) m.emplace(f.info.name, &f);
+    return m;
+  }();
+  const auto it = by_name.find(name);
+  return it == by_name.end() ? nullptr : it->second;
 }
 
 // Parses all of `s`; `out` is untouched unless it succeeds.
@@ -206,12 +215,21 @@ bool ParseWhole(std::string_view s, T& out) {
 }
 
 std::string FormatDouble(double v) {
+  // A sweep's trials share a few values per parameter, and vigild formats
+  // them for every trial it hands out or checks: remember the text of the
+  // values seen last (by their bits, so the text is exactly what the
+  // formatting below gives).
+  thread_local std::unordered_map<std::uint64_t, std::string> seen;
+  std::uint64_t bits = 0;
+  std::memcpy(&bits, &v, sizeof bits);
+  if (auto it = seen.find(bits); it != seen.end()) return it->second;
+  if (seen.size() >= 4096) seen.clear();
   // The shortest of %.15g / %.17g that reads back exactly.
   char buf[40];
   std::snprintf(buf, sizeof buf, "%.15g", v);
   double back = 0;
   if (!ParseWhole(std::string_view(buf), back) || back != v) std::snprintf(buf, sizeof buf, "%.17g", v);
-  return buf;
+  return seen.emplace(bits, buf).first->second;
 }
 
 }  // namespace

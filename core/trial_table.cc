@@ -9,6 +9,7 @@
 #include <cstdio>
 #include <map>
 #include <set>
+#include <unordered_map>
 
 namespace vigil {
 namespace {
@@ -211,16 +212,21 @@ Result<TrialResult> CheckTrialCsvLine(std::string_view line, std::uint64_t index
   if (line.find_first_of("\r\n") != std::string_view::npos) {
     return Status::InvalidArgument("csv_line: holds a line break (one result is one line)");
   }
-  const std::vector<std::string> names = SplitCsvRecord(TrialCsvHeader());
+  // The header's columns and where each is, once: vigild checks every
+  // result it is sent, tens of thousands a second.
+  static const std::vector<std::string> names = SplitCsvRecord(TrialCsvHeader());
+  static const std::unordered_map<std::string_view, std::size_t> where = [] {
+    std::unordered_map<std::string_view, std::size_t> m;
+    for (std::size_t i = 0; i < names.size(); ++i) m.emplace(names[i], i);
+    return m;
+  }();
   const std::vector<std::string> f = SplitCsvRecord(line);
   if (f.size() != names.size()) {
     return Status::InvalidArgument("csv_line: " + std::to_string(f.size()) + " fields, a trial line has " +
                                    std::to_string(names.size()));
   }
   auto col = [&](std::string_view name) -> const std::string& {
-    for (std::size_t i = 0; i < names.size(); ++i) {
-      if (names[i] == name) return f[i];
-    }
+    if (auto it = where.find(name); it != where.end()) return f[it->second];
     static const std::string kNone;
     return kNone;
   };
@@ -270,6 +276,8 @@ Result<TrialResult> CheckTrialCsvLine(std::string_view line, std::uint64_t index
   // Everything else — the parameters, the index, the hash, and the way each
   // number is written — must be what this build writes for the planned trial.
   const std::string want = TrialCsvLine(index, p, repeat, r, map_sha256);
+  if (want.size() == line.size() + 1 && want.compare(0, line.size(), line) == 0) return r;
+  // It differs: say where.
   const std::vector<std::string> w = SplitCsvRecord(want);
   for (std::size_t i = 0; i < names.size(); ++i) {
     if (f[i] != w[i]) {
