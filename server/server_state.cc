@@ -1,5 +1,7 @@
 #include "server/server_state.h"
 
+#include "core/params_json.h"
+
 #include <fcntl.h>
 #include <spdlog/spdlog.h>
 #include <unistd.h>
@@ -128,12 +130,7 @@ void ToProto(const SweepInfo& s, v1::Sweep* out) {
   out->set_spec_json(s.spec_json);
 }
 
-std::string ParamsJson(const TrialParams& p, int repeat) {
-  nlohmann::json j = nlohmann::json::object();
-  for (const ParamInfo& info : TrialParamInfo()) j[info.name] = FormatTrialParam(p, info.name);
-  if (repeat >= 0) j["repeat"] = std::to_string(repeat);
-  return j.dump();
-}
+std::string ParamsJson(const TrialParams& p, int repeat) { return TrialParamsJson(p, repeat); }
 
 // --- TelemetryHub ------------------------------------------------------------
 

@@ -87,16 +87,17 @@ grpc::Status WorkerServiceImpl::ClaimTrials(grpc::ServerContext* ctx, const v1::
     return grpc::Status(grpc::StatusCode::INVALID_ARGUMENT, "max_trials: must be between 1 and 10000");
   }
   const std::int64_t now = ServerState::NowMs();
-  if (Status t = s_.store().TouchWorker(req->worker_id(), now); !t.ok()) return WorkerError(t);
   WorkerHealth paused;
   // A claim that waited for the store past its caller's deadline leases
   // nothing: its caller will never hear of the leases (issue 12, item 10).
   auto gave_up = [ctx] {
     return ctx != nullptr && (ctx->IsCancelled() || ctx->deadline() <= std::chrono::system_clock::now());
   };
+  // The claim's transaction also marks the worker seen (and finds it
+  // unknown: NOT_FOUND), so a claim is one commit, not two.
   auto leases = s_.store().Claim(req->worker_id(), req->max_trials(), s_.options().lease_ms, now,
                                  s_.options().max_attempts, &paused, gave_up);
-  if (!leases.ok()) return ToGrpc(leases.status());
+  if (!leases.ok()) return WorkerError(leases.status());
   resp->set_lease_expires_unix_ms(now + s_.options().lease_ms);
   if (paused.paused_until_ms > now) {
     resp->set_retry_after_ms(paused.paused_until_ms - now);
@@ -145,11 +146,10 @@ grpc::Status WorkerServiceImpl::Heartbeat(grpc::ServerContext* ctx, const v1::He
                                           v1::HeartbeatResponse* resp) {
   if (grpc::Status a = s_.Admit(ctx); !a.ok()) return a;
   const std::int64_t now = ServerState::NowMs();
-  if (Status t = s_.store().TouchWorker(req->worker_id(), now); !t.ok()) return WorkerError(t);
   std::vector<Lease> held;
   for (const v1::TrialRef& r : req->held()) held.push_back({r.sweep_id(), r.index(), r.attempt()});
-  auto lost = s_.store().Heartbeat(req->worker_id(), held, s_.options().lease_ms, now);
-  if (!lost.ok()) return ToGrpc(lost.status());
+  auto lost = s_.store().Heartbeat(req->worker_id(), held, s_.options().lease_ms, now);  // marks it seen too
+  if (!lost.ok()) return WorkerError(lost.status());
   std::map<std::int64_t, bool> stopped;  // sweep -> cancelled or gone; one read per sweep
   for (const Lease& l : lost.value()) {
     v1::TrialRef* r = resp->add_lost();
