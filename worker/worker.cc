@@ -3,11 +3,13 @@
 // Threads (all share one mutex, mu_, and one condition variable):
 //   - Run()'s thread claims: whenever fewer than `threads` claimed trials
 //     are waiting it asks for `batch` more, so the pool never runs dry and
-//     the worker holds at most about batch + threads leases;
+//     the worker holds at most about batch + threads leases; with
+//     queue_ahead, claims are sized to the worker's measured speed instead
+//     (below);
 //   - `threads` pool threads each take one trial from the queue at a time,
 //     run it outside the lock (the WorldCache is shared: a map's world is
 //     built once per process) and put the result in the outbox;
-//   - the reporter sends the outbox when it holds report_every (50) entries
+//   - the reporter sends the outbox when it holds report_every (500) entries
 //     or its oldest entry has waited report_interval (200 ms);
 //   - the heartbeat thread extends the leases of every trial held (queued,
 //     running, or finished and not yet acknowledged), drops queued trials
@@ -25,7 +27,20 @@
 // trial would be hundreds of RPCs (and SQLite transactions, each with a
 // sync) per second per worker; the server stores a batch in one
 // transaction. 200 ms bounds how stale progress looks to a watcher, and
-// 50 bounds the size of a batch.
+// 500 the size of a batch (about 300 kB). It was 50: a paper trial takes
+// 0.7 ms, so a worker thread reported 30 times a second, and each of those
+// transactions cost vigild more than the 50 rows in it (issue 15).
+//
+// Why size claims by speed (queue_ahead, vigil-worker's default): with a
+// fixed batch the claim for the next trials goes out when the last queued
+// one starts, so a claim's round trip (a few ms through gRPC and a SQLite
+// commit on a busy machine) must be shorter than one trial or the pool
+// waits. Paper trials take about 0.7 ms: with batches of 4 the two workers
+// of the paper preset stood idle a third of the time (efficiency 0.64). A
+// queue of queue_ahead's worth of work, topped up when half is left, keeps
+// the claim off the critical path and the claims few (each a transaction
+// on vigild), while the work a worker holds when the sweep runs out, and
+// the others may wait for, stays about queue_ahead.
 //
 // Failures: every RPC has a deadline and is retried with capped exponential
 // backoff while the server is unreachable; results wait in the outbox
@@ -414,9 +429,7 @@ void Worker::ClaimLoop() {
     int want = 0;
     {
       std::unique_lock lock(mu_);
-      cv_.wait(lock, [&] {
-        return stop_ || !faulty_.empty() || queue_.size() < static_cast<std::size_t>(opts_.threads);
-      });
+      cv_.wait(lock, [&] { return stop_ || !faulty_.empty() || queue_.size() < LowWater(); });
       if (stop_) return;
       if (!faulty_.empty()) {
         // An error of our own: give the trials back with it, then wait
@@ -433,7 +446,7 @@ void Worker::ClaimLoop() {
         cv_.wait_for(lock, delay, [this] { return stop_; });
         continue;
       }
-      want = opts_.batch;
+      want = ClaimSize();
       if (opts_.max_trials > 0) {
         if (stats_.claimed >= opts_.max_trials) return;
         want = static_cast<int>(std::min<std::int64_t>(want, opts_.max_trials - stats_.claimed));
@@ -503,6 +516,26 @@ void Worker::ClaimLoop() {
     spdlog::debug("claimed {} trial(s)", added);
     cv_.notify_all();
   }
+}
+
+double Worker::TrialsPerSecond() const {
+  return trial_seconds_ > 0 ? opts_.threads / trial_seconds_ : 0;
+}
+
+std::size_t Worker::LowWater() const {
+  const double rate = TrialsPerSecond();
+  const auto threads = static_cast<std::size_t>(opts_.threads);
+  if (opts_.queue_ahead.count() <= 0 || rate <= 0) return threads;
+  const double half = rate * static_cast<double>(opts_.queue_ahead.count()) / 2000.0;
+  return std::max(threads, static_cast<std::size_t>(std::min(half, 10000.0)));
+}
+
+int Worker::ClaimSize() const {
+  const double rate = TrialsPerSecond();
+  if (opts_.queue_ahead.count() <= 0 || rate <= 0) return opts_.batch;
+  const double ahead = rate * static_cast<double>(opts_.queue_ahead.count()) / 1000.0;
+  const double want = std::min(ahead, 10000.0) - static_cast<double>(queue_.size());
+  return std::clamp(static_cast<int>(want), opts_.batch, 10000);
 }
 
 void Worker::Shutdown() {
@@ -579,8 +612,11 @@ void Worker::PoolLoop() {
     lock.unlock();
     spdlog::debug("sweep {} trial {} started", key.first, key.second);
     bool streamed = false;
+    const auto started = std::chrono::steady_clock::now();
     Outcome o = RunOne(lease, watched, *control, streamed);
+    const double took = std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
     lock.lock();
+    if (o.ok) trial_seconds_ = trial_seconds_ > 0 ? 0.9 * trial_seconds_ + 0.1 * took : took;
     const int attempt = running_[key];  // lease.attempt(), or a later lease of it (ClaimLoop)
     running_.erase(key);
     watch_flags_.erase(key);

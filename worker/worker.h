@@ -34,7 +34,12 @@ struct WorkerOptions {
   std::string name;                        // how the server lists this worker
   std::string host;                        // this machine, for the server's records
   int threads = 1;                         // trials run at once
-  int batch = 4;                           // trials asked for per claim
+  int batch = 4;                           // trials asked for per claim (at least)
+  // > 0: claims are sized to the worker's speed (trials per second, from the
+  // trials it ran): it keeps about this much work queued, claiming again
+  // when half of it is left, and asks for at least `batch`. 0: a claim of
+  // `batch` whenever fewer than `threads` trials wait.
+  std::chrono::milliseconds queue_ahead{0};
   std::int64_t max_trials = 0;             // > 0: claim no more than this many in all, then finish
   bool once = false;                       // finish when a claim returns nothing
   std::vector<std::string> map_path;       // local maps (an override of vigild's), the whole search path; empty: none
@@ -44,7 +49,7 @@ struct WorkerOptions {
   std::shared_ptr<grpc::ChannelCredentials> credentials;  // null: plaintext
 
   // Timing; the defaults are the production values, tests shorten them.
-  int report_every = 50;                                   // results per report, at most...
+  int report_every = 500;                                  // results per report, at most...
   std::chrono::milliseconds report_interval{200};          // ...or the oldest has waited this long
   std::chrono::milliseconds rpc_timeout{10'000};           // deadline of every unary call
   std::chrono::milliseconds telemetry_timeout{3'600'000};  // deadline of a telemetry stream
@@ -156,6 +161,11 @@ class Worker {
   void ReportLoop();
   void HeartbeatLoop();
   void Shutdown();
+  // Claim sizing, with mu_ held: the queue length below which the claimer
+  // asks for more, how many it asks for, and the speed they come from.
+  std::size_t LowWater() const;
+  int ClaimSize() const;
+  double TrialsPerSecond() const;
 
   // Runs one trial; `streamed` says whether its telemetry was sent (it is
   // when `watched` is true at the start or turns true while it runs).
@@ -203,6 +213,7 @@ class Worker {
   std::vector<v1::TrialRef> faulty_;               // to give back for an error of our own...
   std::string faulty_error_;                       // ...this one
   int errors_in_row_ = 0;                          // our own errors since a trial last ran
+  double trial_seconds_ = 0;                       // a running mean of one trial's wall time; 0: none yet
   std::chrono::steady_clock::time_point oldest_;  // ...and when its oldest entry arrived
   bool stop_ = false;                             // no more claims (Stop(), a fatal error)
   bool stop_now_ = false;                         // do not wait for anything

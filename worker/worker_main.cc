@@ -113,7 +113,13 @@ int main(int argc, char** argv) {
       ->check(CLI::Range(std::int64_t{1024}, std::int64_t{2000} << 20))
       ->capture_default_str();
   app.add_option("--name", o.name, "Name shown by the server (default: HOSTNAME-PID)")->capture_default_str();
-  app.add_option("--batch", batch, "Trials per claim (default: 4 x threads)")->check(CLI::Range(1, 10000));
+  app.add_option("--batch", batch, "Trials per claim, at least (default: 4 x threads)")->check(CLI::Range(1, 10000));
+  int queue_ahead_ms = 500;
+  app.add_option("--queue-ahead-ms", queue_ahead_ms,
+                 "Size claims to this worker's speed: keep about this much work queued, claiming again when half "
+                 "is left (0: a claim of --batch whenever fewer than --threads trials wait)")
+      ->check(CLI::Range(0, 60000))
+      ->capture_default_str();
   app.add_option("--max-trials", o.max_trials, "Claim at most N trials in all, run them and exit (default: no limit)")
       ->check(CLI::Range(std::int64_t{1}, std::int64_t{1} << 62));
   app.add_flag("--once", o.once, "Exit when a claim returns nothing (after finishing the trials held)");
@@ -136,6 +142,7 @@ int main(int argc, char** argv) {
     return kExitUsage;
   }
   o.batch = batch > 0 ? batch : std::min(10000, 4 * o.threads);
+  o.queue_ahead = std::chrono::milliseconds(queue_ahead_ms);
   auto token = vigil::LoadToken(token_file);
   auto creds = vigil::ClientChannelCredentials(tls_ca);
   if (!token.ok() || !creds.ok()) {

@@ -6,6 +6,7 @@
 #include <gtest/gtest.h>
 #include <spdlog/spdlog.h>
 
+#include <algorithm>
 #include <chrono>
 #include <condition_variable>
 #include <deque>
@@ -64,6 +65,7 @@ struct FakeState {
   std::vector<std::chrono::steady_clock::time_point> claim_times, release_times;
   std::int64_t pause_ms = 0;  // > 0: every claim is refused as paused, for this long
   int largest_report = 0;  // results + failures in one ReportResults
+  std::vector<int> claim_sizes;  // max_trials of every claim, in order
 
   std::size_t Finished() const {  // trials with a result or a failure
     std::set<Key> keys;
@@ -111,6 +113,7 @@ class FakeWorkerService final : public v1::WorkerService::Service {
     std::lock_guard lock(s_->mu);
     if (!s_->workers.count(req->worker_id())) return Unknown(req->worker_id());
     ++s_->claims;
+    s_->claim_sizes.push_back(req->max_trials());
     s_->claim_times.push_back(std::chrono::steady_clock::now());
     for (const auto& [map, sha] : s_->map_sha256) (*resp->mutable_map_sha256())[map] = sha;
     if (s_->pause_ms > 0) {
@@ -477,6 +480,43 @@ TEST_F(WorkerTest, ReportsInBatchesOfAtMostReportEvery) {
   EXPECT_EQ(state_->Finished(), 22u);
   EXPECT_EQ(state_->largest_report, 4);
   EXPECT_EQ(state_->reports, 6);  // 5 x 4, then the last 2 when the worker finishes
+}
+
+TEST_F(WorkerTest, ClaimsSizedBySpeedAskForTheQueueAheadsWorthOnceTheSpeedIsKnown) {
+  for (std::int64_t i = 0; i < 60; ++i) state_->pending.push_back(MakeLease(i, Short("office", i)));
+  FakeServer server(state_);
+  WorkerOptions o = TestOptions(server.address());
+  o.threads = 1;
+  o.batch = 1;
+  o.queue_ahead = 600s;  // far more than the 60 trials take, on any machine
+  Worker w(o);
+  ASSERT_TRUE(Running(w).Wait().ok());
+  std::lock_guard lock(state_->mu);
+  EXPECT_EQ(state_->Finished(), 60u);
+  ASSERT_GE(state_->claim_sizes.size(), 2u);
+  // Before any trial has run the speed is unknown: the batch.
+  EXPECT_EQ(state_->claim_sizes[0], 1);
+  // Once a trial has run, the speed says 600 s of work is more than all
+  // that is left: the rest comes in one claim. (Before that, a claim made
+  // while the first trial runs is the batch too; last comes the claim that
+  // finds nothing.)
+  EXPECT_GT(*std::max_element(state_->claim_sizes.begin(), state_->claim_sizes.end()), 50);
+  EXPECT_LE(state_->claims, 5);
+}
+
+TEST_F(WorkerTest, WithoutQueueAheadEveryClaimIsTheBatch) {
+  for (std::int64_t i = 0; i < 12; ++i) state_->pending.push_back(MakeLease(i, Short("office", i)));
+  FakeServer server(state_);
+  WorkerOptions o = TestOptions(server.address());
+  o.threads = 1;
+  o.batch = 2;
+  o.queue_ahead = 0ms;
+  Worker w(o);
+  ASSERT_TRUE(Running(w).Wait().ok());
+  std::lock_guard lock(state_->mu);
+  EXPECT_EQ(state_->Finished(), 12u);
+  for (int size : state_->claim_sizes) EXPECT_EQ(size, 2);
+  EXPECT_GE(state_->claims, 6);
 }
 
 TEST_F(WorkerTest, BadTrialsAreReportedAsFailuresAndTheWorkerCarriesOn) {
