@@ -16,7 +16,7 @@ target_link_libraries(analysis_bench PRIVATE vigil_core benchmark::benchmark)
 
 # Queue throughput through vigild: run bench/queue_bench.sh.
 add_executable(queue_bench queue_bench.cc)
-target_link_libraries(queue_bench PRIVATE vigil_proto CLI11::CLI11)
+target_link_libraries(queue_bench PRIVATE vigil_worker CLI11::CLI11)
 
 # Many clients polling status and results over gRPC and REST while workers
 # run a sweep (issue 6): run bench/load_bench.sh.

@@ -7,6 +7,7 @@
 #
 #   bash bench/paper_service.sh [BUILD_DIR]
 #
+# VIGILD and VIGIL_WORKER name other binaries to measure (an older build).
 # All 87,480 trials, twice: about 6 minutes on 2 cores. Run it on an
 # otherwise idle machine.
 set -euo pipefail
@@ -23,19 +24,28 @@ t0=$(now)
 t1=$(now)
 local_s=$(calc "$t1 - $t0")
 
-"$build/server/vigild" --db "$tmp/v.db" --listen 127.0.0.1:0 --http-listen '' --maps "$maps" \
+"${VIGILD:-$build/server/vigild}" --db "$tmp/v.db" --listen 127.0.0.1:0 --http-listen '' --maps "$maps" \
   > "$tmp/vigild.log" 2>&1 &
+vigild_pid=$!
 for _ in $(seq 100); do grep -q "^listening on" "$tmp/vigild.log" && break; sleep 0.1; done
 # The gRPC address vigild prints on stdout: the first address in its log was
 # REST's (the default 127.0.0.1:8080), which the workers then dialled.
 addr=$(sed -n 's/^listening on //p' "$tmp/vigild.log" | head -1)
+worker_pids=()
 for w in 1 2; do
-  "$build/worker/vigil-worker" --server "$addr" --threads 1 --name "w$w" --map-path "$maps" > "$tmp/w$w.log" 2>&1 &
+  "${VIGIL_WORKER:-$build/worker/vigil-worker}" --server "$addr" --threads 1 --name "w$w" --map-path "$maps" \
+    > "$tmp/w$w.log" 2>&1 &
+  worker_pids+=($!)
 done
 t2=$(now)
 id=$("$build/client/vigil" submit --preset paper --watch --server "$addr" | tail -n 1)
 t3=$(now)
 service_s=$(calc "$t3 - $t2")
+# CPU seconds (user + system) each process spent so far: where the service's
+# time went besides the trials.
+cpu() { awk -v hz="$(getconf CLK_TCK)" '{printf "%.1f", ($14 + $15) / hz}' "/proc/$1/stat"; }
+vigild_cpu=$(cpu "$vigild_pid")
+workers_cpu="$(cpu "${worker_pids[0]}") + $(cpu "${worker_pids[1]}")"
 "$build/client/vigil" export "$id" --out "$tmp/service.csv" --server "$addr"
 
 same=$(python3 - "$tmp/local.csv" "$tmp/service.csv" <<'PY'
@@ -50,4 +60,5 @@ PY
 echo "local (1 process, 2 threads): ${local_s} s"
 echo "service (vigild + 2 workers of 1 thread): ${service_s} s"
 echo "efficiency: $(calc "$local_s / $service_s")"
+echo "CPU during the service run: vigild ${vigild_cpu} s, workers ${workers_cpu} s"
 echo "tables: $same"

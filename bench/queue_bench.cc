@@ -1,77 +1,145 @@
-// Queue throughput through vigild (issue 5 budget: claim plus report,
-// batched, >= 5,000 trials per second). Acts as a worker that runs nothing:
-// it claims batches, reports a result for each trial straight away, and
-// times how many trials per second pass through the server and its SQLite
-// store. Run by bench/queue_bench.sh, which starts vigild on a scratch
-// database and submits a sweep first.
-//   queue_bench --server ADDR --sweep ID [--batch 100]
+// Queue throughput through vigild (issue 15): claim plus report, batched,
+// with --workers simulated workers that run nothing. Each is a thread with
+// its own gRPC channel and its own worker registration, as separate
+// vigil-worker processes would be: it claims a batch, makes each trial's
+// result without running it (a valid, never-found outcome of the trial as
+// planned, so that vigild's checks accept it exactly as a real one) and
+// reports them, then claims again, until a claim returns nothing. The
+// figure is stored results per second of wall time, from the first claim to
+// the last report; the results the simulated workers make themselves cost
+// CPU on the same machine, which is what a worker does too (its trial aside).
+// Run by bench/queue_bench.sh, which starts vigild and submits a sweep.
+//   queue_bench --server ADDR [--workers 1] [--batch 100]
 #include <grpcpp/grpcpp.h>
 
 #include <CLI/CLI.hpp>
+#include <atomic>
 #include <chrono>
 #include <cstdio>
+#include <map>
+#include <thread>
+#include <vector>
 
+#include "core/trial_table.h"
 #include "vigil/v1/vigil.grpc.pb.h"
+#include "worker/worker.h"
 
-int main(int argc, char** argv) {
-  std::string server = "127.0.0.1:50051";
-  std::int64_t sweep = 1;
-  int batch = 100;
-  CLI::App app{"vigild queue throughput"};
-  app.add_option("--server", server);
-  app.add_option("--sweep", sweep);
-  app.add_option("--batch", batch);
-  CLI11_PARSE(app, argc, argv);
-  auto stub = vigil::v1::WorkerService::NewStub(grpc::CreateChannel(server, grpc::InsecureChannelCredentials()));
+namespace {
+
+struct Totals {
+  std::atomic<long long> stored{0}, refused{0}, claims{0};
+  std::atomic<bool> failed{false};
+};
+
+// A result for `lease` that vigild stores: the outcome of a trial in which
+// nobody ever found the source and every node had idleness 1.
+bool MakeResult(const vigil::v1::TrialLease& lease, const std::map<std::string, std::string>& hashes,
+                vigil::v1::TrialResult& out) {
+  vigil::TrialParams p;
+  int repeat = 0;
+  if (!vigil::worker::ParseLeaseParams(lease.params_json(), p, repeat).ok()) return false;
+  const auto known = hashes.find(p.map);
+  const std::string sha = known == hashes.end() ? "" : known->second;
+  vigil::TrialResult r;
+  r.idleness = 1;
+  r.max_idleness = 1;
+  r.onset = p.onset_min;
+  r.found = false;
+  r.ttf = p.steps - p.onset_min;
+  const vigil::TrialRow row = vigil::MakeTrialRow(p, repeat, r);
+  std::string line = vigil::TrialCsvLine(static_cast<std::uint64_t>(lease.index()), p, repeat, r, sha);
+  line.pop_back();  // its '\n'
+  out.set_sweep_id(lease.sweep_id());
+  out.set_index(lease.index());
+  out.set_csv_line(std::move(line));
+  out.set_map_sha256(sha);
+  out.set_map(row.map);
+  out.set_n(row.n);
+  out.set_k(row.k);
+  out.set_algorithm(row.algorithm);
+  out.set_comm_range(row.comm_range);
+  out.set_pm(row.pm);
+  out.set_source(row.source);
+  out.set_repeat(row.repeat);
+  out.set_seed(row.seed);
+  out.set_idleness(row.idleness);
+  out.set_ttf(row.ttf);
+  out.set_found(row.found);
+  return true;
+}
+
+void SimulatedWorker(const std::string& server, int id, int batch, Totals& totals) {
+  auto stub = vigil::v1::WorkerService::NewStub(grpc::CreateCustomChannel(
+      server, grpc::InsecureChannelCredentials(), [id] {
+        grpc::ChannelArguments args;
+        args.SetInt("vigil.bench.worker", id);  // a channel (and connection) of its own
+        args.SetMaxReceiveMessageSize(64 << 20);
+        return args;
+      }()));
   grpc::ClientContext rc;
   vigil::v1::RegisterWorkerRequest reg;
-  reg.set_name("queue_bench");
+  reg.set_name("queue_bench-" + std::to_string(id));
+  reg.set_threads(1);
   vigil::v1::RegisterWorkerResponse worker;
-  if (!stub->RegisterWorker(&rc, reg, &worker).ok()) return 1;
-  const std::string line =
-      "cumberland,6,3,pso,4,true,open,0,1,30.5,120,true,0,450,570,searcher,200,300,2000,sebs,0.1,100,1,true,1,2.5,"
-      "0.7,1,2,-30,2,0.01,5,2,5,-90,-20,0.5,400,600,250,0.4,20,2400000000,4,1;2;3";
-  const auto t0 = std::chrono::steady_clock::now();
-  long long trials = 0;
+  if (!stub->RegisterWorker(&rc, reg, &worker).ok()) {
+    totals.failed = true;
+    return;
+  }
+  std::map<std::string, std::string> sha;  // map -> vigild's hash
   for (;;) {
     grpc::ClientContext cc;
     vigil::v1::ClaimTrialsRequest claim;
     claim.set_worker_id(worker.worker_id());
     claim.set_max_trials(batch);
     vigil::v1::ClaimTrialsResponse leases;
-    if (!stub->ClaimTrials(&cc, claim, &leases).ok()) return 1;
-    if (leases.leases_size() == 0) break;
-    // vigild stores a result only when it names vigild's hash of the map,
-    // also as the CSV line's last field.
-    const std::string sha = leases.map_sha256().count("cumberland") ? leases.map_sha256().at("cumberland") : "";
-    const std::string line_with_sha = line + "," + sha;
+    if (grpc::Status s = stub->ClaimTrials(&cc, claim, &leases); !s.ok()) {
+      std::fprintf(stderr, "worker %d: ClaimTrials: %s\n", id, s.error_message().c_str());
+      totals.failed = true;
+      return;
+    }
+    ++totals.claims;
+    if (leases.leases_size() == 0) return;
+    for (const auto& [map, h] : leases.map_sha256()) sha[map] = h;
     vigil::v1::ReportResultsRequest report;
     report.set_worker_id(worker.worker_id());
     for (const auto& l : leases.leases()) {
-      auto* r = report.add_results();
-      r->set_sweep_id(l.sweep_id());
-      r->set_index(l.index());
-      r->set_csv_line(line_with_sha);
-      r->set_map_sha256(sha);
-      r->set_map("cumberland");
-      r->set_n(6);
-      r->set_k(3);
-      r->set_algorithm("pso");
-      r->set_comm_range("4");
-      r->set_pm(true);
-      r->set_source("open");
-      r->set_idleness(30.5);
-      r->set_ttf(120);
-      r->set_found(true);
+      if (!MakeResult(l, sha, *report.add_results())) {
+        totals.failed = true;
+        return;
+      }
     }
     grpc::ClientContext pc;
     vigil::v1::ReportResultsResponse stored;
-    if (!stub->ReportResults(&pc, report, &stored).ok()) return 1;
-    trials += stored.stored();
+    if (grpc::Status s = stub->ReportResults(&pc, report, &stored); !s.ok()) {
+      std::fprintf(stderr, "worker %d: ReportResults: %s\n", id, s.error_message().c_str());
+      totals.failed = true;
+      return;
+    }
+    totals.stored += stored.stored();
+    totals.refused += report.results_size() - stored.stored() - stored.duplicates();
   }
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  std::string server = "127.0.0.1:50051";
+  int workers = 1;
+  int batch = 100;
+  CLI::App app{"vigild queue throughput: simulated workers that run nothing"};
+  app.add_option("--server", server, "vigild's gRPC address");
+  app.add_option("--workers", workers, "simulated workers, one thread and channel each")->check(CLI::Range(1, 1024));
+  app.add_option("--batch", batch, "trials per claim")->check(CLI::Range(1, 10000));
+  CLI11_PARSE(app, argc, argv);
+  Totals totals;
+  const auto t0 = std::chrono::steady_clock::now();
+  std::vector<std::thread> threads;
+  for (int i = 0; i < workers; ++i) threads.emplace_back(SimulatedWorker, server, i, batch, std::ref(totals));
+  for (auto& t : threads) t.join();
   const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  std::printf("%lld trials claimed and reported through vigild in %.2f s: %.0f trials/s (batch %d)\n", trials, s,
-              trials / s, batch);
-  (void)sweep;
-  return 0;
+  std::printf("%lld trials claimed and reported through vigild in %.2f s: %.0f trials/s "
+              "(%d workers, batch %d, %lld claims, %lld refused)\n",
+              totals.stored.load(), s, totals.stored / s, workers, batch, totals.claims.load(),
+              totals.refused.load());
+  return totals.failed || totals.refused > 0 ? 1 : 0;
 }
