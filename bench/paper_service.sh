@@ -5,7 +5,7 @@
 # `vigil sweep run --preset paper --threads 2`, their ratio (the efficiency)
 # and whether the two trial tables agree row for row.
 #
-#   bash bench/paper_service.sh [BUILD_DIR]
+#   [REPEATS=N] [VIGILD=path] [VIGIL_WORKER=path] bash bench/paper_service.sh [BUILD_DIR]
 #
 # VIGILD and VIGIL_WORKER name other binaries to measure (an older build).
 # All 87,480 trials, twice: about 6 minutes on 2 cores. Run it on an
@@ -19,8 +19,16 @@ trap 'kill $(jobs -p) 2>/dev/null || true; rm -rf "$tmp"' EXIT
 now() { date +%s.%N; }
 calc() { python3 -c "print(round($1, 3))"; }
 
+# REPEATS: the preset with fewer repeats per configuration (15 in the paper),
+# for a quicker comparison of builds.
+if [[ -n ${REPEATS:-} ]]; then
+  "$build/client/vigil" sweep preset paper | jq --argjson r "$REPEATS" '.repeats = $r' > "$tmp/spec.json"
+  spec=("$tmp/spec.json")
+else
+  spec=(--preset paper)
+fi
 t0=$(now)
-"$build/client/vigil" sweep run --preset paper --threads 2 --map-path "$maps" --out "$tmp/local.csv" --quiet
+"$build/client/vigil" sweep run "${spec[@]}" --threads 2 --map-path "$maps" --out "$tmp/local.csv" --quiet
 t1=$(now)
 local_s=$(calc "$t1 - $t0")
 
@@ -38,7 +46,7 @@ for w in 1 2; do
   worker_pids+=($!)
 done
 t2=$(now)
-id=$("$build/client/vigil" submit --preset paper --watch --server "$addr" | tail -n 1)
+id=$("$build/client/vigil" submit "${spec[@]}" --watch --server "$addr" 2> "$tmp/watch.log" | tail -n 1)
 t3=$(now)
 service_s=$(calc "$t3 - $t2")
 # CPU seconds (user + system) each process spent so far: where the service's

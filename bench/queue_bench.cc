@@ -28,6 +28,7 @@ namespace {
 
 struct Totals {
   std::atomic<long long> stored{0}, refused{0}, claims{0};
+  std::atomic<long long> claim_bytes{0}, report_bytes{0};  // protobuf payloads, both ways
   std::atomic<bool> failed{false};
 };
 
@@ -98,6 +99,7 @@ void SimulatedWorker(const std::string& server, int id, int batch, Totals& total
       return;
     }
     ++totals.claims;
+    totals.claim_bytes += static_cast<long long>(leases.ByteSizeLong());
     if (leases.leases_size() == 0) return;
     for (const auto& [map, h] : leases.map_sha256()) sha[map] = h;
     vigil::v1::ReportResultsRequest report;
@@ -108,6 +110,7 @@ void SimulatedWorker(const std::string& server, int id, int batch, Totals& total
         return;
       }
     }
+    totals.report_bytes += static_cast<long long>(report.ByteSizeLong());
     grpc::ClientContext pc;
     vigil::v1::ReportResultsResponse stored;
     if (grpc::Status s = stub->ReportResults(&pc, report, &stored); !s.ok()) {
@@ -137,9 +140,11 @@ int main(int argc, char** argv) {
   for (int i = 0; i < workers; ++i) threads.emplace_back(SimulatedWorker, server, i, batch, std::ref(totals));
   for (auto& t : threads) t.join();
   const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  const double per = totals.stored > 0 ? 1.0 / static_cast<double>(totals.stored) : 0;
   std::printf("%lld trials claimed and reported through vigild in %.2f s: %.0f trials/s "
-              "(%d workers, batch %d, %lld claims, %lld refused)\n",
+              "(%d workers, batch %d, %lld claims, %lld refused; %.0f + %.0f payload bytes per trial)\n",
               totals.stored.load(), s, totals.stored / s, workers, batch, totals.claims.load(),
-              totals.refused.load());
+              totals.refused.load(), static_cast<double>(totals.claim_bytes) * per,
+              static_cast<double>(totals.report_bytes) * per);
   return totals.failed || totals.refused > 0 ? 1 : 0;
 }
