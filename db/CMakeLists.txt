@@ -2,6 +2,8 @@
 # links it; SQLite stays a private detail behind ExperimentStore.
 add_library(vigil_db
   experiment_store.cc
+  lease_queue.cc
+  store_reads.cc
   migrations.cc
   sqlite_status.cc
 )
