@@ -2,7 +2,7 @@
 find_package(spdlog REQUIRED)
 
 # Everything but main(), so the tests run the same code.
-add_library(vigil_worker STATIC worker.cc map_supply.cc telemetry_stream.cc)
+add_library(vigil_worker STATIC worker.cc rpc_retry.cc result_outbox.cc map_supply.cc telemetry_stream.cc)
 target_link_libraries(vigil_worker
   PUBLIC vigil_catalog vigil_proto vigil_rpc Threads::Threads
   PRIVATE spdlog::spdlog nlohmann_json::nlohmann_json)

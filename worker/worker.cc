@@ -42,6 +42,10 @@
 // on vigild), while the work a worker holds when the sweep runs out, and
 // the others may wait for, stays about queue_ahead.
 //
+// The file is the worker's life cycle, its claims, its pool and its
+// heartbeats; rpc_retry.{h,cc} are its calls to vigild and how they are
+// retried, result_outbox.cc the reporter.
+//
 // Failures: every RPC has a deadline and is retried with capped exponential
 // backoff while the server is unreachable; results wait in the outbox
 // meanwhile (their leases may expire, which is harmless: trials are
@@ -68,62 +72,12 @@
 #include "core/trial_table.h"
 #include "proto/api_json.h"
 #include "proto/rpc_credentials.h"
+#include "worker/rpc_retry.h"
 #include "worker/telemetry_stream.h"
 
 namespace vigil::worker {
 
 namespace {
-
-// The server is unreachable, slow or going away. The worker never cancels
-// its own unary calls, so CANCELLED means the server cancelled the call
-// (a server shutting down does that to the calls in flight).
-bool Retryable(const grpc::Status& s) {
-  switch (s.error_code()) {
-    case grpc::StatusCode::UNAVAILABLE:
-    case grpc::StatusCode::DEADLINE_EXCEEDED:
-    case grpc::StatusCode::CANCELLED:
-      return true;
-    default:
-      return false;
-  }
-}
-
-std::string Describe(const grpc::Status& s) {
-  const std::string name = StatusCodeName(s.error_code());
-  return s.error_message().empty() ? name : name + ": " + s.error_message();
-}
-
-// d/2 plus a random part of d/2 (d/2 .. d), so that workers that lost the
-// server together do not return in lockstep. The jitter needs no exact
-// distribution, and std::*_distribution differs between standard
-// libraries, which vigil avoids everywhere.
-std::chrono::milliseconds Jitter(std::chrono::milliseconds d) {
-  thread_local std::mt19937_64 rng{std::random_device{}()};
-  const std::uint64_t half = static_cast<std::uint64_t>(std::max<std::int64_t>(d.count(), 0)) / 2;
-  return std::chrono::milliseconds(static_cast<std::int64_t>(half + rng() % (half + 1)));
-}
-
-// 100 ms, 200 ms, ... up to the cap, each jittered.
-class Backoff {
- public:
-  Backoff(std::chrono::milliseconds initial, std::chrono::milliseconds max) : next_(initial), max_(max) {}
-  std::chrono::milliseconds Next() {
-    const auto d = next_;
-    next_ = std::min(next_ * 2, max_);
-    return Jitter(d);
-  }
-
- private:
-  std::chrono::milliseconds next_, max_;
-};
-
-// The n-th wait (n >= 1) after errors of the worker's own: initial, twice
-// that, ... up to max, jittered.
-std::chrono::milliseconds ErrorBackoff(int n, std::chrono::milliseconds initial, std::chrono::milliseconds max) {
-  std::chrono::milliseconds d = initial;
-  for (int i = 1; i < n && d < max; ++i) d *= 2;
-  return Jitter(std::min(d, max));
-}
 
 v1::TrialRef MakeRef(std::int64_t sweep_id, std::int64_t index, int attempt) {
   v1::TrialRef r;
@@ -247,155 +201,6 @@ void Worker::Fatal(const std::string& message) {
   for (auto& [key, control] : controls_) control->stop = true;
   cv_.notify_all();
 }
-
-// ---------------------------------------------------------------- RPCs
-
-grpc::Status Worker::Call(const char* what, const Rpc& rpc, const GiveUp& give_up, bool reregister,
-                          std::chrono::milliseconds timeout) {
-  Backoff backoff(opts_.backoff_initial, opts_.backoff_max);
-  bool just_registered = false;
-  for (int failures = 0;; ++failures) {
-    const std::int64_t id = worker_id_.load();
-    grpc::ClientContext ctx;
-    ctx.set_deadline(std::chrono::system_clock::now() + (timeout.count() > 0 ? timeout : opts_.rpc_timeout));
-    if (!opts_.token.empty()) ctx.AddMetadata("authorization", BearerValue(opts_.token));
-    const grpc::Status s = rpc(ctx, id);
-    if (s.ok()) {
-      if (failures > 0) {
-        spdlog::info("{}: succeeded after {} failed attempt(s)", what, failures);
-        std::lock_guard lock(mu_);
-        ++server_back_;  // the server is back: the other threads retry now
-        cv_.notify_all();
-      }
-      return s;
-    }
-    const bool unknown_worker = reregister && s.error_code() == grpc::StatusCode::NOT_FOUND;
-    // NOT_FOUND right after registering again is about something else.
-    if (unknown_worker && just_registered) return s;
-    if (!Retryable(s) && !unknown_worker) return s;
-    if (unknown_worker) {
-      const grpc::Status r = Reregister(id, give_up);
-      if (!r.ok()) return r;
-      just_registered = true;
-      continue;
-    }
-    just_registered = false;
-    const auto delay = backoff.Next();
-    if (failures == 0) {
-      spdlog::warn("{}: {}; retrying in {} ms", what, Describe(s), delay.count());
-    } else {
-      spdlog::debug("{}: {}; retrying in {} ms", what, Describe(s), delay.count());
-    }
-    std::unique_lock lock(mu_);
-    ++stats_.retried;
-    const std::int64_t back = server_back_;
-    cv_.wait_for(lock, delay, [&] { return give_up() || server_back_ != back; });
-    if (give_up()) return s;
-  }
-}
-
-grpc::Status Worker::Register(const GiveUp& give_up) {
-  v1::RegisterWorkerRequest req;
-  req.set_name(opts_.name);
-  req.set_host(opts_.host);
-  req.set_threads(opts_.threads);
-  v1::RegisterWorkerResponse resp;
-  const grpc::Status s = Call(
-      "RegisterWorker", [&](grpc::ClientContext& ctx, std::int64_t) { return stub_->RegisterWorker(&ctx, req, &resp); },
-      give_up,
-      /*reregister=*/false);
-  if (!s.ok()) return s;
-  const std::int64_t heartbeat_ms = resp.heartbeat_ms() > 0 ? resp.heartbeat_ms()
-                                    : resp.lease_ms() > 0   ? std::max<std::int64_t>(1, resp.lease_ms() / 3)
-                                                            : 1000;
-  heartbeat_ms_ = heartbeat_ms;
-  worker_id_ = resp.worker_id();
-  spdlog::info("registered with {} as worker {} ({}, {} threads; lease {} ms, heartbeat {} ms)", opts_.server,
-               resp.worker_id(), opts_.name, opts_.threads, resp.lease_ms(), heartbeat_ms);
-  return s;
-}
-
-grpc::Status Worker::Reregister(std::int64_t stale_id, const GiveUp& give_up) {
-  std::lock_guard reg(reg_mu_);
-  if (worker_id_ != stale_id) return grpc::Status::OK;  // another thread already did
-  spdlog::warn("the server does not know worker {}; registering again", stale_id);
-  return Register(give_up);
-}
-
-void Worker::Release(std::vector<v1::TrialRef> refs, const GiveUp& give_up, const std::string& worker_error) {
-  if (refs.empty()) return;
-  v1::ReleaseTrialsRequest req;
-  for (v1::TrialRef& r : refs) *req.add_trials() = std::move(r);
-  req.set_worker_error(worker_error);
-  const grpc::Status s = Call(
-      "ReleaseTrials",
-      [&](grpc::ClientContext& ctx, std::int64_t id) {
-        req.set_worker_id(id);
-        v1::ReleaseTrialsResponse resp;
-        return stub_->ReleaseTrials(&ctx, req, &resp);
-      },
-      give_up);
-  if (s.ok()) {
-    if (worker_error.empty()) {
-      spdlog::info("released {} trial(s) unrun", req.trials_size());
-    } else {
-      spdlog::warn("gave back {} trial(s) for an error of this worker: {}", req.trials_size(), worker_error);
-    }
-    std::lock_guard lock(mu_);
-    stats_.released += req.trials_size();
-  } else {
-    spdlog::warn("could not release {} trial(s) ({}); their leases will expire", req.trials_size(), Describe(s));
-  }
-}
-
-Result<MapFileSet> Worker::FetchMap(const std::string& name, std::string* sha256) {
-  v1::GetMapBundleRequest req;
-  req.set_name(name);
-  v1::GetMapBundleResponse resp;
-  // A few tries while the server is unreachable, not for ever: the trial
-  // waits meanwhile, and an unreachable server is this worker's problem.
-  int tries = 0;
-  const grpc::Status s = Call(
-      "GetMapBundle", [&](grpc::ClientContext& ctx, std::int64_t) { return map_stub_->GetMapBundle(&ctx, req, &resp); },
-      [this, &tries] { return stop_ || ++tries >= 5; }, /*reregister=*/false, opts_.map_timeout);
-  if (!s.ok()) {
-    switch (s.error_code()) {
-      case grpc::StatusCode::NOT_FOUND:            // vigild has no such map
-      case grpc::StatusCode::FAILED_PRECONDITION:  // it has one that does not load
-      case grpc::StatusCode::UNIMPLEMENTED:        // a vigild that serves no maps
-        return Status::NotFound(Describe(s));
-      case grpc::StatusCode::RESOURCE_EXHAUSTED:
-        return Status::IoError(Describe(s) + " (the map is larger than this worker accepts, --max-map-bytes " +
-                               std::to_string(opts_.max_map_bytes) + ")");
-      default:
-        return Status::IoError(Describe(s));
-    }
-  }
-  MapFileSet set;
-  set.map = resp.name();
-  if (set.map != name) return Status::IoError("vigild sent map '" + set.map.substr(0, 64) + "' for '" + name + "'");
-  std::set<std::string> seen;
-  for (v1::MapFile& f : *resp.mutable_files()) {
-    MapFile* into = f.role() == "scenario" ? &set.scenario.emplace()
-                    : f.role() == "yaml"   ? &set.yaml
-                    : f.role() == "image"  ? &set.image
-                    : f.role() == "graph"  ? &set.graph
-                                           : nullptr;
-    if (into == nullptr || !seen.insert(f.role()).second) {
-      return Status::IoError("vigild sent map " + name + " with a file of role '" + f.role().substr(0, 32) + "'" +
-                             (into ? " twice" : ""));
-    }
-    into->name = f.name();
-    into->bytes = std::move(*f.mutable_content());
-  }
-  for (const char* role : {"yaml", "image", "graph"}) {
-    if (!seen.count(role)) return Status::IoError("vigild sent map " + name + " without its " + role + " file");
-  }
-  *sha256 = resp.sha256();
-  return set;
-}
-
-// ---------------------------------------------------------------- threads
 
 Status Worker::Run() {
   {
@@ -746,61 +551,6 @@ Worker::Outcome Worker::RunBody(const v1::TrialLease& lease, std::shared_ptr<con
   out.set_map_sha256(map_sha256);
   o.ok = true;
   return o;
-}
-
-void Worker::ReportLoop() {
-  std::unique_lock lock(mu_);
-  for (;;) {
-    const std::size_t n = results_.size() + failures_.size();
-    const bool due = n >= static_cast<std::size_t>(opts_.report_every) ||
-                     (n > 0 && (report_exit_ || std::chrono::steady_clock::now() >= oldest_ + opts_.report_interval));
-    if (!due) {
-      if (n == 0 && report_exit_) return;
-      if (n == 0) {
-        cv_.wait(lock);
-      } else {
-        cv_.wait_until(lock, oldest_ + opts_.report_interval);
-      }
-      continue;
-    }
-    // At most report_every per call, also after an outage left thousands.
-    v1::ReportResultsRequest req;
-    std::vector<Key> keys;
-    const std::size_t max = static_cast<std::size_t>(std::max(1, opts_.report_every));
-    const std::size_t nr = std::min(results_.size(), max), nf = std::min(failures_.size(), max - nr);
-    for (std::size_t i = 0; i < nr; ++i) {
-      keys.emplace_back(results_[i].sweep_id(), results_[i].index());
-      *req.add_results() = std::move(results_[i]);
-    }
-    for (std::size_t i = 0; i < nf; ++i) {
-      keys.emplace_back(failures_[i].sweep_id(), failures_[i].index());
-      *req.add_failures() = std::move(failures_[i]);
-    }
-    results_.erase(results_.begin(), results_.begin() + static_cast<std::ptrdiff_t>(nr));
-    failures_.erase(failures_.begin(), failures_.begin() + static_cast<std::ptrdiff_t>(nf));
-    lock.unlock();
-    v1::ReportResultsResponse resp;
-    const grpc::Status s = Call(
-        "ReportResults",
-        [&](grpc::ClientContext& ctx, std::int64_t id) {
-          req.set_worker_id(id);
-          return stub_->ReportResults(&ctx, req, &resp);
-        },
-        [this] { return stop_now_; });
-    lock.lock();
-    for (const Key& k : keys) unreported_.erase(k);
-    if (s.ok()) {
-      stats_.reported += static_cast<std::int64_t>(keys.size());
-      spdlog::debug("reported {} result(s), {} failure(s): {} stored, {} duplicate(s)", req.results_size(),
-                    req.failures_size(), resp.stored(), resp.duplicates());
-    } else {
-      // Given up (stopping at once) or refused: the leases will expire and
-      // the trials run again elsewhere.
-      stats_.abandoned += static_cast<std::int64_t>(keys.size());
-      spdlog::error("ReportResults: {}; {} result(s) not reported", Describe(s), keys.size());
-    }
-    cv_.notify_all();
-  }
 }
 
 void Worker::HeartbeatLoop() {
