@@ -212,7 +212,12 @@ async function readEvents(res, onEvent, signal, skip) {
 // A replay comes in two requests: its first REPLAY_HEAD frames alone, small
 // enough to arrive, parse and draw at once, then (?from=) the rest, which
 // for N = 20 is megabytes. The head's stream ends with a "more" event.
-export const REPLAY_HEAD = 60;
+// One frame (4 kB with N = 20): the rest is asked for as soon as it is
+// drawn and its first frames follow within milliseconds, while a longer
+// head only makes the first frame wait for more bytes (through DevTools,
+// as in the browser tests, every byte of a response is also copied and
+// decoded on the page's thread: 60 frames cost tens of milliseconds).
+export const REPLAY_HEAD = 1;
 export const replayPath = (trialBase, from = 1) =>
   from === 1 ? `${trialBase}/replay?to=${REPLAY_HEAD}` : `${trialBase}/replay?from=${from}`;
 
@@ -318,12 +323,13 @@ export function getMap(name) {
   });
 }
 
-// What the trial table last showed of a trial ({state, map}): the viewer
-// opened from a row can start its replay and map without waiting for GET
-// trial. A done trial stays done, so the hint cannot mislead.
+// What the trial table last showed of a trial ({state, map, source}): the
+// viewer opened from a row can start its replay and draw its map (with the
+// source) without waiting for GET trial. A done trial stays done, so the
+// hint cannot mislead.
 const trialStates = new Map();
-export function noteTrialState(sweepId, index, state, map) {
-  trialStates.set(`${sweepId}/${index}`, {state, map});
+export function noteTrialState(sweepId, index, state, map, source) {
+  trialStates.set(`${sweepId}/${index}`, {state, map, source});
 }
 export function trialStateHint(sweepId, index) {
   return trialStates.get(`${sweepId}/${index}`);

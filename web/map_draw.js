@@ -3,6 +3,11 @@
 // a static layer (occupancy, signal heat map, patrol edges, sources) drawn
 // once per resize or toggle into an offscreen canvas, and a per-frame pass
 // that blits it and draws only nodes (coloured by idleness) and robots.
+// The offscreen canvas is not made before the first frame: a canvas's first
+// drawing call allocates and clears its backing store, which costs as much
+// as drawing the static layer itself (and several times that on a loaded
+// machine), so the first frames paint the static layer straight onto the
+// visible canvas and the offscreen one is built when the page is idle.
 // Everything is in canvas (backing-store) pixels; the per-frame pass uses
 // precomputed colour strings and reused objects so a 16× replay allocates
 // next to nothing per animation frame.
@@ -81,6 +86,8 @@ export class MapView {
     this.drawnCount = 0;
     this.idleMax = 1;
     this.staticDirty = true;
+    this.layerBuilt = false;   // the offscreen layer has been drawn once
+    this.layerQueued = false;
   }
 
   // Canvas pixel size from its CSS box; returns true when it changed.
@@ -165,8 +172,11 @@ export class MapView {
   }
 
   setSourceOpt(sources) {
+    const a = this.opts.sources, b = sources;
+    const same = a === b || (a && b && typeof a === 'object' && typeof b === 'object' &&
+      a.name === b.name && a.x === b.x && a.y === b.y);
     this.opts.sources = sources;
-    this.staticDirty = true;
+    if (!same) this.staticDirty = true;
   }
 
   nodeRadius() { return Math.max(2.5 * this.dpr, Math.min(6 * this.dpr, 0.28 * this.s)); }
@@ -180,12 +190,44 @@ export class MapView {
     return all.filter((s) => s.name === want);
   }
 
+  // The offscreen layer, drawn now.
   buildStatic() {
     this.staticDirty = false;
+    this.layerBuilt = true;
     const c = this.layer;
     const w = this.canvas.width, hh = this.canvas.height;
     if (c.width !== w || c.height !== hh) { c.width = w; c.height = hh; }
-    const ctx = c.getContext('2d');
+    this.paintStatic(c.getContext('2d'));
+  }
+
+  // The offscreen layer once the page is idle (it is first needed by the
+  // frames after the first: see the top of this file).
+  queueLayer() {
+    if (this.layerQueued) return;
+    this.layerQueued = true;
+    const build = () => {
+      this.layerQueued = false;
+      if (!this.layerBuilt || this.staticDirty) this.buildStatic();
+    };
+    if (window.requestIdleCallback) requestIdleCallback(build, {timeout: 300}); else setTimeout(build, 50);
+  }
+
+  // The static layer on the visible canvas (ctx) when there is no
+  // offscreen one yet, else a blit of that.
+  blitStatic(ctx) {
+    if (!this.layerBuilt) {
+      this.paintStatic(ctx);
+      this.queueLayer();
+      return;
+    }
+    if (this.staticDirty) this.buildStatic();
+    ctx.drawImage(this.layer, 0, 0);
+  }
+
+  // Occupancy, heat map, edges, sources (and nodes on the maps page) on
+  // ctx, a canvas of the visible one's size.
+  paintStatic(ctx) {
+    const w = this.canvas.width, hh = this.canvas.height;
     const dpr = this.dpr;
     ctx.setTransform(1, 0, 0, 1, 0, 0);
     ctx.fillStyle = '#e7eaee';
@@ -246,12 +288,12 @@ export class MapView {
       }
     }
     ctx.textAlign = 'left';
+    ctx.setTransform(1, 0, 0, 1, 0, 0);
   }
 
   // The static layer alone (maps page).
   drawStatic() {
-    if (this.staticDirty) this.buildStatic();
-    this.ctx.drawImage(this.layer, 0, 0);
+    this.blitStatic(this.ctx);
   }
 
   // One frame: frame (FRAME), optionally blended toward `next` by t in [0,1)
@@ -260,8 +302,7 @@ export class MapView {
   drawFrame(frame, next, t, source, found) {
     const ctx = this.ctx;
     const dpr = this.dpr;
-    if (this.staticDirty) this.buildStatic();
-    ctx.drawImage(this.layer, 0, 0);
+    this.blitStatic(ctx);
     if (!frame) {
       this.drawnCount = 0;
       for (let i = 0; i < this.map.nodes.length; i++) this.sprite(ctx, this.plainIndex, this.nodePx[2 * i], this.nodePx[2 * i + 1]);

@@ -140,11 +140,20 @@ export function trialTable(sweepId, {signal, pageSize = 50} = {}) {
     load();
   }
 
-  function open(index, state, map) {
-    noteTrialState(sweepId, index, state, map);
-    if (state === 'done') prefetchEvents(replayPath(`/api/v1/sweeps/${sweepId}/trials/${index}`));
-    navigate(`#/sweeps/${sweepId}/trials/${index}`);
+  // A done trial's replay starts at the press of the button on its row
+  // (the click comes tens of milliseconds later, at the release), and
+  // vigild re-runs it while the page changes; the viewer takes the stream.
+  function prefetch(r) {
+    noteTrialState(sweepId, r.index, r.state, r.map, r.source);
+    if (r.state === 'done') prefetchEvents(replayPath(`/api/v1/sweeps/${sweepId}/trials/${r.index}`));
   }
+  function open(r) {
+    prefetch(r);
+    navigate(`#/sweeps/${sweepId}/trials/${r.index}`);
+  }
+  const pressed = (r) => (e) => {
+    if (e.button === 0 && !e.ctrlKey && !e.metaKey && !e.shiftKey) prefetch(r);
+  };
 
   // The maps of the rows shown, fetched and decoded while the page is idle,
   // so a click on a row draws the trial without waiting for its map.
@@ -172,7 +181,7 @@ export function trialTable(sweepId, {signal, pageSize = 50} = {}) {
         load();
         return;
       }
-      fill(tbody, rows.length ? rows.map((r) => h('tr', {dataset: {index: r.index}, class: 'clickable', onclick: () => open(r.index, r.state, r.map)},
+      fill(tbody, rows.length ? rows.map((r) => h('tr', {dataset: {index: r.index}, class: 'clickable', onpointerdown: pressed(r), onclick: () => open(r)},
         COLUMNS.map((c) => {
           const text = cellText(c.col, r);
           const td = h('td', {dataset: {col: c.col}, class: c.type === NUM ? 'num' : ''});
@@ -181,7 +190,7 @@ export function trialTable(sweepId, {signal, pageSize = 50} = {}) {
             e.stopPropagation();
             if (e.ctrlKey || e.metaKey || e.shiftKey) return;   // a new tab: let the link be
             e.preventDefault();
-            open(r.index, r.state, r.map);
+            open(r);
           }}, text));
           else if (c.col === 'algorithm') { td.textContent = text; td.title = algorithmName(text); }
           else td.textContent = text;

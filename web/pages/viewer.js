@@ -21,7 +21,11 @@ import {timeSeries} from '../charts.js';
 const SPEEDS = ['0.25', '0.5', '1', '2', '4', '8', '16'];
 const DEFAULT_SPEED = '16';
 const CHART_MS = 300;
-const CHART_BUILD_MS = 600;
+// Work that can wait for the first frame waits for it at most this long.
+const DEFER_MS = 600;
+// A replay's first frame usually comes within this long of the map: until
+// then the map alone is not drawn (the frame draws it), after it it is.
+const PLACEHOLDER_MS = 400;
 // Frames kept in memory (about 4 KB each with N = 20): a live view drops
 // the oldest beyond it, a replay keeps the first ones and says so.
 const MAX_FRAMES = 20000;
@@ -51,6 +55,12 @@ export function mount(root, {params, query}) {
   const xs = [], idleMean = [], teamRssi = [];  // chart series, a null where steps are missing
   let capped = false, foundBefore = false, received = 0, spacing = 0;
   let destroyed = false;
+  // User Timing marks of the way to the first frame (bench/web_first_frame.mjs
+  // reads them): vigil:viewer-mounted, vigil:map-ready, vigil:first-event,
+  // vigil:first-frame.
+  let markedFirst = false;
+  let placeholderDue = false;
+  const placeholderTimer = setTimeout(() => { placeholderDue = true; if (!frames.length) drawNow(); }, PLACEHOLDER_MS);
 
   // ------------------------------------------------------------ DOM
   const status = h('span', {id: 'viewer-status'}, 'loading');
@@ -129,12 +139,43 @@ export function mount(root, {params, query}) {
   const hint = trialStateHint(sweepId, index) || {};
   if (hint.state === 'done') startReplay();
 
+  // ------------------------------------------------------------ deferred
+  // What can wait until the first frame is on screen (the charts; the
+  // trial's details while a replay is starting) runs two animation frames
+  // after it, or after DEFER_MS without one: building two uPlots costs a
+  // layout and tens of milliseconds, and the details panel a layout, that
+  // would otherwise stand before the first frame.
+  const deferred = [];
+  let firstShown = false, deferQueued = false;
+  function afterFirstFrame(fn) {
+    if (firstShown) fn(); else deferred.push(fn);
+  }
+  function runDeferred() {
+    if (firstShown || destroyed) return;
+    firstShown = true;
+    clearTimeout(deferFallback);
+    for (const fn of deferred.splice(0)) {
+      try { fn(); } catch (e) { console.warn(e); }
+    }
+  }
+  function firstFrameDrawn() {
+    if (deferQueued) return;
+    deferQueued = true;
+    requestAnimationFrame(() => requestAnimationFrame(() => setTimeout(runDeferred, 0)));
+  }
+  const deferFallback = setTimeout(runDeferred, DEFER_MS);
+  // The details, now or (a replay whose first frame is on its way) after it.
+  let infoQueued = false;
+  function paintInfoSoon() {
+    if (mode !== 'replay' || frames.length || firstShown) { paintInfo(); return; }
+    if (infoQueued) return;
+    infoQueued = true;
+    afterFirstFrame(() => { infoQueued = false; paintInfo(); });
+  }
+
   // ------------------------------------------------------------ charts
   const fmtDbm = (v) => (v === null || v === undefined ? '' : String(Math.round(v)));
-  // The charts are built once the first frame is on screen (or after
-  // CHART_BUILD_MS without one): building two uPlots costs a layout and
-  // tens of milliseconds that would otherwise stand before the first frame.
-  let idleChart = null, rssiChart = null, chartsQueued = false;
+  let idleChart = null, rssiChart = null;
   const rssiEmpty = h('div', {class: 'plot-empty', hidden: true}, 'No robot has sensed the signal.');
   function buildCharts() {
     if (idleChart || destroyed) return;
@@ -144,12 +185,7 @@ export function mount(root, {params, query}) {
     flushCharts();
     if (frames[cur]) { idleChart.setStep(frames[cur].step); rssiChart.setStep(frames[cur].step); }
   }
-  function chartsAfterPaint() {
-    if (chartsQueued) return;
-    chartsQueued = true;
-    requestAnimationFrame(() => requestAnimationFrame(() => setTimeout(buildCharts, 0)));
-  }
-  const chartFallback = setTimeout(buildCharts, CHART_BUILD_MS);
+  afterFirstFrame(buildCharts);
   function flushCharts() {
     chartTimer = 0;
     lastChart = performance.now();
@@ -282,10 +318,13 @@ export function mount(root, {params, query}) {
 
   function drawNow() {
     if (!view) return;
+    // A replay about to deliver its first frame: that frame draws the map.
+    if (!frames.length && mode === 'replay' && !streamDone && !placeholderDue) return;
     const f = frames[cur];
     const nxt = frac > 0 ? frames[cur + 1] : null;
     const found = f && foundStep !== null && f.step >= foundStep;
     view.drawFrame(f || null, nxt, frac, source, found);
+    if (f && !markedFirst) { markedFirst = true; performance.mark('vigil:first-frame'); firstFrameDrawn(); }
     if (f) {
       if (Number(timeline.max) !== frames[frames.length - 1].step) timeline.max = String(frames[frames.length - 1].step);
       if (Number(timeline.min) !== frames[0].step) timeline.min = String(frames[0].step);
@@ -294,7 +333,7 @@ export function mount(root, {params, query}) {
       setText(stepLabel, `step ${f.step} / ${total}`);
       if (banner.hidden === found) banner.hidden = !found;
       if (found) setText(banner, foundBefore ? `Source found (before step ${foundStep})` : `Source found at step ${foundStep}`);
-      if (idleChart) { idleChart.setStep(f.step); rssiChart.setStep(f.step); } else chartsAfterPaint();
+      if (idleChart) { idleChart.setStep(f.step); rssiChart.setStep(f.step); }
       setText(idleNow, fIdle[cur] !== null && fIdle[cur] !== undefined ? `· ${fmtIdle(fIdle[cur])} at step ${f.step}` : '');
       setText(rssiNow, fRssi[cur] !== null && fRssi[cur] !== undefined ? `· ${fRssi[cur].toFixed(1)} at step ${f.step}` : '· none sensed yet');
     }
@@ -476,6 +515,7 @@ export function mount(root, {params, query}) {
           more = data.to;
         } else if (name === 'frame') {
           if (data === null) { received++; return; }   // past the cap: counted only
+          if (!received) performance.mark('vigil:first-event');
           addFrame(data);
           if (!capped && (received % 50 === 0 || data.last)) setText(detail, `${received} frames`);
         } else if (name === 'outcome') {
@@ -676,17 +716,20 @@ export function mount(root, {params, query}) {
     layout();
     if (heatToggle.checked) heatToggle.dispatchEvent(new Event('change'));
     drawNow();
+    performance.mark('vigil:map-ready');
   }
 
   // The trial's source (params.source: a name, "x,y", or empty = the map's first).
+  // Until GET trial answers, the trial table's hint names it, so the first
+  // frame has its star (and GET trial's answer does not redraw the map).
   function pickSource() {
-    if (!map || !trial) return;
-    const p = trial.params || {};
-    const m = /^\s*(-?[\d.]+)\s*,\s*(-?[\d.]+)\s*$/.exec(p.source || '');
-    source = p.source ? (map.sources || []).find((s) => s.name === p.source) || null : (map.sources || [])[0] || null;
+    const name = trial ? ((trial.params || {}).source ?? '') : hint.source;
+    if (!map || name === undefined || name === null) return;
+    const m = /^\s*(-?[\d.]+)\s*,\s*(-?[\d.]+)\s*$/.exec(name || '');
+    source = name ? (map.sources || []).find((s) => s.name === name) || null : (map.sources || [])[0] || null;
     if (!source && m) source = {name: '', x: Number(m[1]), y: Number(m[2])};
     if (view) { view.setSourceOpt(source); drawNow(); }
-    paintInfo();
+    if (trial) paintInfoSoon();
   }
 
   (async () => {
@@ -696,7 +739,7 @@ export function mount(root, {params, query}) {
       trial = res.trial;
       const p = trial.params || {};
       if (p.idleness_from) idleFrom = Number(p.idleness_from) || idleFrom;
-      paintInfo();
+      paintInfoSoon();
       if (mode) { /* replaying already, from the hint */ } else if (trial.state === 'done') startReplay();
       else if (trial.state === 'queued' || trial.state === 'leased') startLive(trial.state);
       else {
@@ -729,6 +772,7 @@ export function mount(root, {params, query}) {
     frameAt(s) { const i = indexOfStep(Number(s)); return i >= 0 && frames[i].step === Number(s) ? frames[i] : (i >= 0 ? frames[i] : null); },
   };
   window.vigilViewer = hooks;
+  performance.mark('vigil:viewer-mounted');
 
   return {
     update(q) {
@@ -746,7 +790,8 @@ export function mount(root, {params, query}) {
       if (liveTimer) clearInterval(liveTimer);
       ro.disconnect();
       document.removeEventListener('keydown', onKey);
-      clearTimeout(chartFallback);
+      clearTimeout(deferFallback);
+      clearTimeout(placeholderTimer);
       if (idleChart) { idleChart.destroy(); rssiChart.destroy(); }
       if (window.vigilViewer === hooks) delete window.vigilViewer;
     },
