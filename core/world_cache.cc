@@ -30,6 +30,11 @@ Result<std::shared_ptr<const TrialWorld>> WorldCache::Get(const std::shared_ptr<
   return GetLocked(bundle, p);
 }
 
+std::size_t WorldCache::size() {
+  std::lock_guard lock(mu_);
+  return worlds_.size();
+}
+
 Result<std::shared_ptr<const TrialWorld>> WorldCache::GetLocked(const std::shared_ptr<const MapBundle>& bundle,
                                                                 const TrialParams& p) {
   const Key key{bundle->name() + "\n" + bundle->sha256(), p.source, p.tx_power, p.frequency, p.wall_loss,

@@ -34,6 +34,8 @@ class WorldCache {
   // The same on `bundle` (params.map is not looked up).
   Result<std::shared_ptr<const TrialWorld>> Get(const std::shared_ptr<const MapBundle>& bundle,
                                                 const TrialParams& params);
+  // How many worlds it holds.
+  std::size_t size();
 
  private:
   using Key = std::tuple<std::string, std::string, double, double, double, double>;

@@ -156,6 +156,9 @@ std::string Metrics::Render(const ExperimentStore::Totals& t, const StoreStats& 
   out += "# HELP vigil_report_cache_bytes Bytes of computed analyses kept (--report-cache-bytes).\n"
          "# TYPE vigil_report_cache_bytes gauge\n";
   put("vigil_report_cache_bytes %lld\n", static_cast<long long>(report_cache_bytes_.load()));
+  out += "# HELP vigil_replay_worlds Worlds (map, source, signal model) built for replays and kept.\n"
+         "# TYPE vigil_replay_worlds gauge\n";
+  put("vigil_replay_worlds %lld\n", static_cast<long long>(replay_worlds_.load()));
   return out;
 }
 

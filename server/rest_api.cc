@@ -290,6 +290,7 @@ void RestApi::Routes() {
             SendError(res, ToGrpc(totals.status()));
             return;
           }
+          s_.metrics().SetReplayWorlds(static_cast<std::int64_t>(s_.worlds().size()));
           res.set_content(s_.metrics().Render(totals.value(), s_.store().Stats(), now),
                           "text/plain; version=0.0.4; charset=utf-8");
         }));

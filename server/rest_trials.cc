@@ -65,7 +65,13 @@ RouteTable TrialRoutes(RestContext& c) {
                  if (!rows.ok()) return SendSweepError(res, id, rows.status());
                  const TablePage page = QueryTable(*rows.value(), query.value(), offset, static_cast<int>(size));
                  Json list = Json::array();
-                 for (const TableRow* r : page.rows) list.push_back(TableRowToJson(*r));
+                 std::vector<std::int64_t> done;
+                 for (const TableRow* r : page.rows) {
+                   list.push_back(TableRowToJson(*r));
+                   if (r->state == TrialPhase::kDone) done.push_back(r->index);
+                 }
+                 // A click on a row replays it: its world is built meanwhile.
+                 s.WarmReplayWorlds(id, done);
                  const std::int64_t next = offset + static_cast<std::int64_t>(page.rows.size());
                  SendJson(res, {{"total_size", page.total},
                                 {"offset", offset},

@@ -7,6 +7,7 @@
 #include <algorithm>
 #include <cerrno>
 #include <chrono>
+#include <cstdio>
 #include <cstring>
 #include <filesystem>
 #include <nlohmann/json.hpp>
@@ -326,6 +327,38 @@ Result<std::shared_ptr<const SweepPlan>> ServerState::Plan(std::int64_t sweep_id
   std::lock_guard lock(mu_);
   plans_.emplace(sweep_id, plan);
   return plan;
+}
+
+void ServerState::WarmReplayWorlds(std::int64_t sweep_id, const std::vector<std::int64_t>& indices) {
+  if (indices.empty()) return;
+  auto plan = Plan(sweep_id);
+  if (!plan.ok()) return;
+  std::vector<std::pair<std::string, TrialParams>> todo;
+  {
+    std::lock_guard lock(warm_mu_);
+    for (std::int64_t index : indices) {
+      if (index < 0 || static_cast<std::uint64_t>(index) >= plan.value()->size()) continue;
+      TrialParams p = plan.value()->Trial(static_cast<std::uint64_t>(index)).params;
+      // What tells one world from another (WorldCache's key, by map name).
+      char model[128];
+      std::snprintf(model, sizeof model, "%.17g|%.17g|%.17g|%.17g", p.tx_power, p.frequency, p.wall_loss,
+                    p.visit_radius);
+      std::string key = p.map + "\n" + p.source + "\n" + model;
+      if (!warm_asked_.insert(key).second) continue;
+      todo.emplace_back(std::move(key), std::move(p));
+      if (todo.size() >= static_cast<std::size_t>(kWarmPerCall)) break;
+    }
+  }
+  for (auto& [key, p] : todo) {
+    const bool queued = warmer_.Submit([this, p = std::move(p)] {
+      auto world = worlds_.Get(p);
+      if (!world.ok()) spdlog::debug("replay world of map '{}' not built ahead: {}", p.map, world.status().message());
+    });
+    if (!queued) {  // a full queue: asked again by a later page
+      std::lock_guard lock(warm_mu_);
+      warm_asked_.erase(key);
+    }
+  }
 }
 
 Result<ServerState::Report> ServerState::Results(std::int64_t sweep_id, int bootstrap, std::uint64_t seed,

@@ -122,6 +122,15 @@ class ServerState {
   std::string MapSha256(const std::string& name);
   // Worlds (map + source + signal model) for replays, built once each.
   WorldCache& worlds() { return worlds_; }
+  // Builds the worlds of these done trials of the sweep on a thread of its
+  // own, so that the first replay of one of them does not wait for its
+  // world (~0.1 s of a core for Cumberland's signal map, several times that
+  // on a loaded machine): the trial table calls it for the rows it serves.
+  // At most kWarmPerCall new worlds a call, each asked for once; returns
+  // at once. Queued builds that have not started when the server stops
+  // are dropped.
+  static constexpr int kWarmPerCall = 4;
+  void WarmReplayWorlds(std::int64_t sweep_id, const std::vector<std::int64_t>& indices);
 
   // Replays run at once at most; a ReplaySlot holds one while it lives.
   static constexpr int kReplaySlots = 2;
@@ -249,9 +258,12 @@ class ServerState {
   std::mutex health_mu_;
   Health health_;
   std::int64_t health_checked_ms_ = -1;
-  // Last: its threads run analyses that use everything above, so it is
-  // destroyed (and joined) first.
+  std::mutex warm_mu_;
+  std::set<std::string> warm_asked_;  // world keys WarmReplayWorlds has queued
+  // Last: their threads run analyses and world builds that use everything
+  // above, so they are destroyed (and joined) first.
   AnalysisPool analysis_;
+  AnalysisPool warmer_{1, 2 * kWarmPerCall};  // WarmReplayWorlds's one thread
 };
 
 // Status -> grpc::Status with the same meaning.

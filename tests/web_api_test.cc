@@ -392,5 +392,64 @@ TEST_F(WebApiTest, AReplayInTwoPartsIsTheWholeReplay) {
   }
 }
 
+// A trial-table page has vigild build the replay worlds of its done rows
+// (map, source, signal model) on a thread of its own, before any replay,
+// so a click on a row does not wait for a signal map: vigild holds no world
+// until the page is served, one after it, and the replay then needs no
+// other (the one built is the replay's). Its own vigild: the suite's has
+// replayed trials already.
+TEST(WebApiWarmTest, ATrialTablePageBuildsItsRowsReplayWorlds) {
+  ScratchDir dir;
+  const std::string token_file = dir.Write("token", kToken + "\n");
+  Vigild server(dir, {"--token-file", token_file});
+  ASSERT_TRUE(server.Start()) << server.Log();
+  auto call = [&](const std::string& method, const std::string& target, const std::string& body = "") {
+    httplib::Client cli("127.0.0.1", server.rest_port());
+    cli.set_read_timeout(60, 0);
+    httplib::Headers h{{"Authorization", "Bearer " + kToken}};
+    auto res = method == "POST" ? cli.Post(target, h, body, "application/json") : cli.Get(target, h);
+    return res ? std::make_pair(res->status, res->body) : std::make_pair(0, std::string());
+  };
+  auto worlds = [&]() {
+    const std::string m = call("GET", "/metrics").second;
+    const auto at = m.find("\nvigil_replay_worlds ");
+    return at == std::string::npos ? -1 : std::atoi(m.c_str() + at + 21);
+  };
+  const auto [code, created] = call("POST", "/api/v1/sweeps",
+                                    R"({"name": "warm", "base_seed": 3, "repeats": 2,
+                                        "maps": [{"map": "office", "n": [4], "sources": ["corner"]}],
+                                        "grid": {"k": [2], "algorithm": ["pso"], "comm_range": [4], "pm": [true]},
+                                        "fixed": {"steps": 700}})");
+  ASSERT_EQ(code, 201) << created;
+  const std::string sweep = "/api/v1/sweeps/" + std::to_string(Json::parse(created)["sweep"]["id"].get<std::int64_t>());
+  Process worker({VIGIL_WORKER_PATH, "--server", server.grpc_address(), "--threads", "1", "--token-file", token_file,
+                  "--map-path", VIGIL_SHARED_MAPS_DIR, "--name", "warm-worker"},
+                 dir.str() + "/worker.log");
+  std::string state;
+  for (auto end = std::chrono::steady_clock::now() + std::chrono::seconds(120);
+       state != "done" && std::chrono::steady_clock::now() < end;) {
+    state = Json::parse(call("GET", sweep).second, nullptr, false)["sweep"].value("state", "");
+    if (state != "done") std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  }
+  ASSERT_EQ(state, "done") << worker.Log();
+  EXPECT_EQ(worlds(), 0);  // the worker's trials built nothing in vigild
+
+  const auto [page_code, page] = call("GET", sweep + "/trials");
+  ASSERT_EQ(page_code, 200) << page;
+  ASSERT_EQ(Json::parse(page)["trials"].size(), 2u);
+  int held = 0;
+  for (auto end = std::chrono::steady_clock::now() + std::chrono::seconds(60);
+       held < 1 && std::chrono::steady_clock::now() < end;) {
+    held = worlds();
+    if (held < 1) std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  }
+  EXPECT_EQ(held, 1) << "/metrics vigil_replay_worlds after the trial table's page; vigild:\n" << server.Log();
+
+  const auto [replay_code, replay] = call("GET", sweep + "/trials/1/replay?to=1");
+  ASSERT_EQ(replay_code, 200) << replay;
+  EXPECT_EQ(ParseEvents(replay).front().first, "frame") << replay;
+  EXPECT_EQ(worlds(), 1) << "the replay needed a world other than the one built for it";
+}
+
 }  // namespace
 }  // namespace vigil
