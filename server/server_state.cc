@@ -2,6 +2,8 @@
 
 #include <fcntl.h>
 #include <spdlog/spdlog.h>
+#include <sys/resource.h>
+#include <sys/syscall.h>
 #include <unistd.h>
 
 #include <algorithm>
@@ -351,6 +353,11 @@ void ServerState::WarmReplayWorlds(std::int64_t sweep_id, const std::vector<std:
   }
   for (auto& [key, p] : todo) {
     const bool queued = warmer_.Submit([this, p = std::move(p)] {
+      // At the lowest priority (Linux: per thread): a build ahead must not
+      // slow the requests being served now, trial-table pages included.
+      static thread_local const bool lowered =
+          setpriority(PRIO_PROCESS, static_cast<id_t>(syscall(SYS_gettid)), 19) == 0;
+      (void)lowered;
       auto world = worlds_.Get(p);
       if (!world.ok()) spdlog::debug("replay world of map '{}' not built ahead: {}", p.map, world.status().message());
     });

@@ -126,8 +126,8 @@ class ServerState {
   // own, so that the first replay of one of them does not wait for its
   // world (~0.1 s of a core for Cumberland's signal map, several times that
   // on a loaded machine): the trial table calls it for the rows it serves.
-  // At most kWarmPerCall new worlds a call, each asked for once; returns
-  // at once. Queued builds that have not started when the server stops
+  // At most kWarmPerCall new worlds a call, each asked for once, built at
+  // the lowest CPU priority; returns at once. Queued builds that have not started when the server stops
   // are dropped.
   static constexpr int kWarmPerCall = 4;
   void WarmReplayWorlds(std::int64_t sweep_id, const std::vector<std::int64_t>& indices);
