@@ -17,9 +17,10 @@ if [[ ! -d tests/web/node_modules/playwright-core ]]; then
   echo "web_bench.sh: tests/web/node_modules is missing: (cd tests/web && npm ci)" >&2
   exit 2
 fi
-export VIGILD_PATH=$PWD/$build/server/vigild
-export VIGIL_WORKER_PATH=$PWD/$build/worker/vigil-worker
-export VIGIL_CLI_PATH=$PWD/$build/client/vigil
+[[ $build == /* ]] || build=$PWD/$build   # BUILD_DIR may be absolute (an old build kept elsewhere)
+export VIGILD_PATH=$build/server/vigild
+export VIGIL_WORKER_PATH=$build/worker/vigil-worker
+export VIGIL_CLI_PATH=$build/client/vigil
 export VIGIL_MAPS_DIR=${VIGIL_MAPS_DIR:-$(cd .. && pwd)/shared/maps/patrolling_sim}
 export VIGIL_WEB_ROOT=${VIGIL_WEB_ROOT:-$PWD/web}
 # --experimental-websocket: (c') drives a Chromium over bare CDP (node 20).
