@@ -129,16 +129,16 @@ try {
   }
   const f = (x) => (x === null || x === undefined ? '     —' : x.toFixed(0).padStart(6));
   for (const { name, rows } of variants) {
-  console.log(`\n${name}:`);
-  console.log('run  total | head: start  sent first   end | trial first | mounted mapReady 1st-event 1st-frame | long tasks (at+ms)');
-  rows.forEach((r, i) => {
-    console.log(`${String(i + 1).padStart(3)} ${f(r.total)} | ${f(r.head?.start)}${f(r.head?.sent)}${f(r.head?.first)}${f(r.head?.end)} | ${f(r.trial?.first)} |` +
-      ` ${f(r.mounted)}  ${f(r.mapReady)}    ${f(r.firstEvent)}    ${f(r.firstFrame)} | ${r.long.map((x) => `${x[0].toFixed(0)}+${x[1].toFixed(0)}`).join(' ')}`);
-  });
-  const med = (g) => median(rows.map(g).filter((x) => x !== null && x !== undefined));
-  console.log(`med ${f(med((r) => r.total))} | ${f(med((r) => r.head?.start))}${f(med((r) => r.head?.sent))}${f(med((r) => r.head?.first))}${f(med((r) => r.head?.end))} | ${f(med((r) => r.trial?.first))} |` +
-    ` ${f(med((r) => r.mounted))}  ${f(med((r) => r.mapReady))}    ${f(med((r) => r.firstEvent))}    ${f(med((r) => r.firstFrame))} |`);
-  console.log(`rAF times after the click, last run: ${rows[rows.length - 1].rafs.map((t) => t.toFixed(0)).join(' ')}`);
+    console.log(`\n${name}:`);
+    console.log('run  total | head: start  sent first   end | trial first | mounted mapReady 1st-event 1st-frame | long tasks (at+ms)');
+    rows.forEach((r, i) => {
+      console.log(`${String(i + 1).padStart(3)} ${f(r.total)} | ${f(r.head?.start)}${f(r.head?.sent)}${f(r.head?.first)}${f(r.head?.end)} | ${f(r.trial?.first)} |` +
+        ` ${f(r.mounted)}  ${f(r.mapReady)}    ${f(r.firstEvent)}    ${f(r.firstFrame)} | ${r.long.map((x) => `${x[0].toFixed(0)}+${x[1].toFixed(0)}`).join(' ')}`);
+    });
+    const med = (g) => median(rows.map(g).filter((x) => x !== null && x !== undefined));
+    console.log(`med ${f(med((r) => r.total))} | ${f(med((r) => r.head?.start))}${f(med((r) => r.head?.sent))}${f(med((r) => r.head?.first))}${f(med((r) => r.head?.end))} | ${f(med((r) => r.trial?.first))} |` +
+      ` ${f(med((r) => r.mounted))}  ${f(med((r) => r.mapReady))}    ${f(med((r) => r.firstEvent))}    ${f(med((r) => r.firstFrame))} |`);
+    console.log(`rAF times after the click, last run: ${rows[rows.length - 1].rafs.map((t) => t.toFixed(0)).join(' ')}`);
   }
   if (variants.length > 1) {
     const m = variants.map((v) => median(v.rows.map((r) => r.total)));
