@@ -27,9 +27,17 @@ bool IsAnalysisColumn(std::string_view name) {
 }
 
 std::string Real(double v) {
+  // std::to_chars with a precision writes exactly what printf's "%.10g"
+  // writes (the standard defines it so), several times faster: a result
+  // has one of these per patrol node, and vigild writes them again to check
+  // every result it is sent.
   char buf[32];
-  std::snprintf(buf, sizeof buf, "%.10g", v);
-  return buf;
+  const auto [end, ec] = std::to_chars(buf, buf + sizeof buf, v, std::chars_format::general, 10);
+  if (ec != std::errc()) {
+    std::snprintf(buf, sizeof buf, "%.10g", v);
+    return buf;
+  }
+  return std::string(buf, end);
 }
 
 // One CSV record; quotes as RFC 4180 (a field may be quoted, "" is a quote).

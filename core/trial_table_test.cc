@@ -3,7 +3,11 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <cmath>
 #include <cstdint>
+#include <cstdio>
+#include <cstring>
+#include <limits>
 #include <set>
 #include <string>
 #include <vector>
@@ -458,6 +462,40 @@ TEST(TrialCsvTest, UnterminatedQuote) {
   const std::string e = Error(kHeader + "m,6,0,pso,4,true,\"open,0,1,1,1,true\n");
   EXPECT_TRUE(Contains(e, "t.csv:2:"));
   EXPECT_TRUE(Contains(e, "unterminated"));
+}
+
+}  // namespace
+}  // namespace vigil
+
+namespace vigil {
+namespace {
+
+// TrialCsvReal writes with std::to_chars; the tables it writes must stay
+// byte for byte what printf's "%.10g" wrote before (and what every stored
+// table holds).
+TEST(TrialCsvRealTest, WritesExactlyWhatPrintfWrites) {
+  auto printf10 = [](double v) {
+    char buf[64];
+    std::snprintf(buf, sizeof buf, "%.10g", v);
+    return std::string(buf);
+  };
+  std::vector<double> values = {0.0, -0.0, 1.0, -1.0, 0.1, 1.5, 2.25, 1e-300, 4.9e-324, 1e300, 123456789012.0,
+                                1234567890.0, 0.000123456789012, 99999.999995, 1e10, 1e-5, 0.0001,
+                                std::numeric_limits<double>::max(), std::numeric_limits<double>::infinity(),
+                                -std::numeric_limits<double>::infinity()};
+  std::uint64_t x = 0x9E3779B97F4A7C15ull;  // splitmix64: a fixed, portable sequence of bit patterns
+  for (int i = 0; i < 20000; ++i) {
+    x += 0x9E3779B97F4A7C15ull;
+    std::uint64_t z = x;
+    z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
+    z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
+    z ^= z >> 31;
+    double d = 0;
+    std::memcpy(&d, &z, sizeof d);
+    if (std::isfinite(d)) values.push_back(d);
+    values.push_back(static_cast<double>(z % 100000000) / 1e4);  // idleness-like values
+  }
+  for (double v : values) ASSERT_EQ(TrialCsvReal(v), printf10(v)) << "bits of a value that differs";
 }
 
 }  // namespace
