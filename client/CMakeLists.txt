@@ -10,6 +10,11 @@ add_executable(vigil
   report_command.cc
   remote.cc
   remote_commands.cc
+  submit_command.cc
+  sweep_commands.cc
+  results_commands.cc
+  trial_command.cc
+  workers_command.cc
   telemetry_writer.cc
   heatmap_image.cc
 )

@@ -41,7 +41,8 @@ void RegisterSimCommand(CLI::App& app, int& exit_code);
 void RegisterSweepCommand(CLI::App& app, int& exit_code);
 void RegisterAnalyzeCommand(CLI::App& app, int& exit_code);
 void RegisterReportCommand(CLI::App& app, int& exit_code);
-// submit, list, status, watch, results, export, cancel, trial, maps.
+// submit, list, status, watch, results, export, cancel, trial, workers,
+// maps: the commands that ask vigild (remote_commands.cc, client/remote.h).
 void RegisterRemoteCommands(CLI::App& app, int& exit_code);
 
 // `vigil maps --local`: lists and validates the maps on `path`; returns the

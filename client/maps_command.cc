@@ -1,12 +1,18 @@
-// `vigil maps --local`: every map on this machine's search path, loaded and
-// validated, with its size, patrol graph and named sources. A map that
-// fails to load is listed with its error, and the exit code says so. (Plain
-// `vigil maps` asks vigild: remote_commands.cc.)
+// `vigil maps`: the maps vigild can run (MapService.ListMaps), with their
+// sources; with --local (or --map-path) every map on this machine's search
+// path instead, loaded and validated, with its size, patrol graph and named
+// sources. A local map that fails to load is listed with its error, and the
+// exit code says so. One file for both because they are one subcommand.
 #include <cstdio>
 #include <memory>
 #include <nlohmann/json.hpp>
+#include <string>
 
 #include "client/cli_common.h"
+#include "client/remote.h"
+#include "core/printable.h"
+#include "proto/api_json.h"
+#include "vigil/v1/vigil.grpc.pb.h"
 
 namespace vigil::cli {
 
@@ -61,6 +67,55 @@ int RunLocalMaps(const MapPathOptions& path, const std::string& format) {
   }
   if (format == "json") std::printf("%s\n", out.dump(2).c_str());
   return failures ? kExitBadInput : kExitOk;
+}
+
+namespace {
+
+struct MapsOptions {
+  Remote remote;
+  MapPathOptions path;
+  bool local = false;
+  std::string format = "table";
+};
+
+int RunMaps(MapsOptions& o) {
+  if (o.local || !o.path.dirs.empty()) return RunLocalMaps(o.path, o.format);
+  int code = kExitOk;
+  auto stub = o.remote.Stub<v1::MapService>(code);
+  if (!stub) return code;
+  v1::ListMapsRequest req;
+  v1::ListMapsResponse resp;
+  code = CallRemote(o.remote, 30, [&](grpc::ClientContext* ctx) { return stub->ListMaps(ctx, req, &resp); });
+  if (code != kExitOk) return code;
+  if (o.format == "json") {
+    nlohmann::json all = nlohmann::json::array();
+    for (const v1::MapInfo& m : resp.maps()) all.push_back(MapToJson(m));
+    std::printf("%s\n", all.dump(2).c_str());
+    return kExitOk;
+  }
+  for (const v1::MapInfo& m : resp.maps()) {
+    if (!m.error().empty()) {
+      std::printf("%-14s invalid: %s\n", TerminalSafe(m.name()).c_str(), TerminalSafe(m.error(), true).c_str());
+      continue;
+    }
+    std::string sources;
+    for (const auto& s : m.sources()) sources += (sources.empty() ? "" : ", ") + s.name();
+    std::printf("%-14s %5.1f x %5.1f m %4d nodes  %s\n", m.name().c_str(), m.width_m(), m.height_m(), m.nodes(),
+                sources.c_str());
+  }
+  return kExitOk;
+}
+
+}  // namespace
+
+void RegisterMapsCommand(CLI::App& app, int& exit_code) {
+  auto o = std::make_shared<MapsOptions>();
+  CLI::App* c = AddRemoteCommand(
+      app, exit_code, "maps",
+      "The maps vigild can run, with their sources; --local: list and validate this machine's map path", o, RunMaps);
+  c->add_flag("--local", o->local, "List, load and validate the maps on the local map path instead");
+  o->path.Add(*c);
+  c->add_option("--format", o->format, "table or json")->check(CLI::IsMember({"table", "json"}));
 }
 
 }  // namespace vigil::cli

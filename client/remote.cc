@@ -1,8 +1,12 @@
+// How a `vigil` command reaches vigild, and the set-up every remote command
+// shares (client/remote.h says what each piece promises).
 #include "client/remote.h"
 
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
+#include <exception>
+#include <string>
 
 #include "client/cli_common.h"
 #include "core/printable.h"
@@ -38,6 +42,21 @@ std::unique_ptr<grpc::ClientContext> Remote::Ctx(int seconds) const {
   if (seconds > 0) c->set_deadline(std::chrono::system_clock::now() + std::chrono::seconds(seconds));
   if (!token.empty()) c->AddMetadata("authorization", BearerValue(token));
   return c;
+}
+
+void AddSweepIdArgument(CLI::App& cmd, std::string& id, const std::string& name) {
+  cmd.add_option(name, id, "Sweep id")->required();
+}
+
+int ParseSweepId(const std::string& text, std::int64_t& id) {
+  try {
+    std::size_t used = 0;
+    id = std::stoll(text, &used);
+    if (used == text.size() && id > 0) return kExitOk;
+  } catch (const std::exception&) {
+  }
+  std::fprintf(stderr, "vigil: sweep id '%s' is not a positive integer\n", text.c_str());
+  return kExitUsage;
 }
 
 int RpcFail(const grpc::Status& s) {

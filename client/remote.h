@@ -1,8 +1,14 @@
 // Remote: how a `vigil` command reaches vigild — the options every remote
 // command takes (--server, --token-file, --tls-ca), the channel, each call's
 // context with the token — and the mapping of a failed call to an exit code.
-// Shared by the remote commands (remote_commands.cc) and `vigil report
+// Shared by the remote commands (one file per command or family, wired in
+// the order of `vigil --help` by remote_commands.cc) and `vigil report
 // --sweep` (report_command.cc).
+//
+// The set-up every remote command repeats lives here once: the subcommand
+// with its Remote options and exit code (AddRemoteCommand), the sweep id
+// argument and its parse (AddSweepIdArgument, ParseSweepId), and one unary
+// call with its context and error mapping (CallRemote).
 //
 // The server address comes from --server, else VIGIL_SERVER, else
 // 127.0.0.1:50051.
@@ -18,6 +24,7 @@
 
 #include <CLI/CLI.hpp>
 
+#include "client/cli_common.h"
 #include "vigil/v1/vigil.grpc.pb.h"
 
 namespace vigil::cli {
@@ -51,5 +58,50 @@ int RpcFail(const grpc::Status& s);
 // called at all.
 grpc::Status StreamSweepCsv(v1::SweepService::Stub& stub, const Remote& remote, std::int64_t id,
                             const std::function<void(std::string_view)>& sink, long long& rows);
+
+// Adds subcommand `name` to `app` with the Remote options of
+// `options->remote` (first, so that every remote command's help starts
+// alike). When it runs, `run(*options)` returns its exit code, which is
+// stored in `exit_code`. Returns the subcommand, for its own options.
+template <typename Options, typename Run>
+CLI::App* AddRemoteCommand(CLI::App& app, int& exit_code, const std::string& name, const std::string& help,
+                           std::shared_ptr<Options> options, Run run) {
+  CLI::App* cmd = app.add_subcommand(name, help);
+  options->remote.Add(*cmd);
+  cmd->final_callback([options, run, &exit_code] { exit_code = run(*options); });
+  return cmd;
+}
+
+// The required positional argument holding a sweep id as typed; parsed
+// when the command runs (ParseSweepId), so that its error is vigil's own.
+void AddSweepIdArgument(CLI::App& cmd, std::string& id, const std::string& name = "id");
+
+// `text` as a sweep id: kExitOk and `id` set, or kExitUsage after printing
+// that it is not a positive integer.
+int ParseSweepId(const std::string& text, std::int64_t& id);
+
+// One unary call: `call(ctx)` makes it on a fresh context of `remote` (the
+// token; a deadline of `seconds`, 0 for none). kExitOk when it succeeded;
+// else prints why and returns its exit code (RpcFail).
+template <typename Call>
+int CallRemote(const Remote& remote, int seconds, Call&& call) {
+  auto ctx = remote.Ctx(seconds);
+  const grpc::Status st = call(ctx.get());
+  return st.ok() ? kExitOk : RpcFail(st);
+}
+
+// Each adds one remote subcommand (its own file, named for it);
+// RegisterRemoteCommands (cli_common.h) calls them in the order of
+// `vigil --help`.
+void RegisterSubmitCommand(CLI::App& app, int& exit_code);   // submit_command.cc
+void RegisterWatchCommand(CLI::App& app, int& exit_code);    // submit_command.cc
+void RegisterListCommand(CLI::App& app, int& exit_code);     // sweep_commands.cc
+void RegisterStatusCommand(CLI::App& app, int& exit_code);   // sweep_commands.cc
+void RegisterCancelCommand(CLI::App& app, int& exit_code);   // sweep_commands.cc
+void RegisterResultsCommand(CLI::App& app, int& exit_code);  // results_commands.cc
+void RegisterExportCommand(CLI::App& app, int& exit_code);   // results_commands.cc
+void RegisterTrialCommand(CLI::App& app, int& exit_code);    // trial_command.cc
+void RegisterWorkersCommand(CLI::App& app, int& exit_code);  // workers_command.cc
+void RegisterMapsCommand(CLI::App& app, int& exit_code);     // maps_command.cc
 
 }  // namespace vigil::cli
