@@ -3,6 +3,15 @@
 # unit tests link the same code.
 add_library(vigil_server STATIC
   server_state.cc
+  api_convert.cc
+  auth.cc
+  call_slots.cc
+  health_check.cc
+  map_cache.cc
+  sweep_plans.cc
+  sweep_rates.cc
+  sweep_reports.cc
+  telemetry_hub.cc
   analysis_pool.cc
   report_cache.cc
   sweep_service.cc
@@ -33,7 +42,8 @@ target_compile_definitions(vigild PRIVATE VIGIL_SOURCE_WEB_DIR="${CMAKE_SOURCE_D
 
 if(VIGIL_BUILD_TESTS)
   add_executable(server_tests rest_util_test.cc trial_table_view_test.cc worker_activity_test.cc
-                              worker_service_test.cc report_cache_test.cc analysis_pool_test.cc)
+                              worker_service_test.cc report_cache_test.cc analysis_pool_test.cc
+                              auth_test.cc)
   target_link_libraries(server_tests PRIVATE vigil_server GTest::gtest_main)
   target_compile_definitions(server_tests PRIVATE VIGIL_SHARED_MAPS_DIR="${VIGIL_SHARED_MAPS_DIR}")
   gtest_discover_tests(server_tests DISCOVERY_TIMEOUT 60)

@@ -1,104 +1,42 @@
-// ServerState: what vigild's four services share — the experiment store,
-// the map catalog, each sweep's expansion plan, the cache of aggregated
-// results, and the hub that carries live telemetry from workers to
-// watchers. One per process; every method is thread-safe.
+// ServerState: what vigild's four services and its REST API share, one per
+// process. It owns the experiment store and one object per concern, each
+// in its own file: the options (server_options.h), the map catalog and the
+// maps loaded from it (map_cache.h), each sweep's plan (sweep_plans.h),
+// the reports (sweep_reports.h), the live-telemetry hub
+// (telemetry_hub.h), admission by token (auth.h), the stream and replay
+// slots (call_slots.h), health (health_check.h), the sweeps' rates
+// (sweep_rates.h), metrics and worker activity. Its methods are the
+// services' one way to reach them; every one is thread-safe.
 #pragma once
 
 #include <grpcpp/grpcpp.h>
 
-#include <array>
-#include <atomic>
-#include <condition_variable>
-#include <deque>
+#include <cstdint>
 #include <functional>
-#include <future>
-#include <map>
 #include <memory>
-#include <mutex>
-#include <semaphore>
-#include <set>
-#include <tuple>
 #include <string>
-#include <vector>
 
-#include "core/analysis.h"
 #include "core/map_catalog.h"
+#include "core/analysis.h"
 #include "core/status.h"
 #include "core/sweep_spec.h"
 #include "core/world_cache.h"
 #include "db/experiment_store.h"
-#include "server/analysis_pool.h"
+#include "server/api_convert.h"
+#include "server/auth.h"
+#include "server/call_slots.h"
+#include "server/health_check.h"
+#include "server/map_cache.h"
 #include "server/metrics.h"
-#include "server/report_cache.h"
+#include "server/server_options.h"
+#include "server/sweep_plans.h"
+#include "server/sweep_rates.h"
+#include "server/sweep_reports.h"
+#include "server/telemetry_hub.h"
 #include "server/trial_table_view.h"
 #include "server/worker_activity.h"
-#include "vigil/v1/vigil.pb.h"
 
 namespace vigil::server {
-
-struct ServerOptions {
-  std::string db_path = "./var/vigil.db";
-  std::string listen = "127.0.0.1:50051";
-  std::vector<std::string> map_dirs;
-  std::int64_t lease_ms = 30000;      // a claim is held this long without a heartbeat
-  std::int64_t heartbeat_ms = 5000;   // workers heartbeat this often
-  int max_attempts = 3;               // a trial that fails this often is failed
-  WorkerErrorPolicy worker_errors;    // when a worker that keeps failing gets no trials
-  std::uint64_t max_trials_per_sweep = 10'000'000;
-  int max_trial_steps = 1'000'000;    // a new sweep's longest trial (the paper's run 2,000)
-  int default_bootstrap = 10000;
-  std::string token;                      // "" : no authentication
-  std::string tls_cert, tls_key;          // PEM files; both or neither
-  std::string http_listen = "127.0.0.1:8080";  // REST/JSON API; "" : off
-  std::int64_t max_request_bytes = 4 << 20;    // a gRPC message or REST body
-  int http_threads = 256;                      // REST connections served at once
-  std::int64_t http_header_timeout_ms = 10000; // a REST request's headers must be in by then
-  std::string web_root;                        // the page's files; "" : no page
-  // Memory and threads (docs/ARCHITECTURE.md, "Memory bounds").
-  int max_streams = 128;                       // live streams open at once, per front door
-  std::int64_t watch_buffer_bytes = 8 << 20;   // telemetry frames one watcher may fall behind
-  std::int64_t report_cache_bytes = 32 << 20;  // computed analyses kept
-  int analysis_threads = 2;                    // analyses run at once, one thread each
-  int max_bootstrap = 20000;                   // resamples one results request may ask for
-};
-
-// Frames of one watched trial, from SendTelemetry to WatchTrial. Each
-// watcher's queue is held to a budget of bytes (--watch-buffer-bytes): a
-// watcher that falls further behind (a client that does not read) loses
-// its queue and is told so (`overflowed`); its stream then ends with
-// RESOURCE_EXHAUSTED rather than going on with a silent gap. Frames are
-// counted by their encoded size.
-class TelemetryHub {
- public:
-  struct Subscription {
-    std::mutex mu;
-    std::condition_variable cv;
-    std::deque<v1::TelemetryFrame> frames;
-    std::size_t bytes = 0;     // of `frames`
-    bool closed = false;       // the trial's last frame is in
-    bool overflowed = false;   // fell more than the budget behind; frames were lost
-    bool cancelled = false;    // its sweep was cancelled
-  };
-  using Key = std::pair<std::int64_t, std::int64_t>;  // (sweep, index)
-
-  TelemetryHub(std::size_t budget_bytes, Metrics& metrics) : budget_(budget_bytes), metrics_(metrics) {}
-
-  std::shared_ptr<Subscription> Subscribe(Key key);
-  void Unsubscribe(Key key, const std::shared_ptr<Subscription>& s);
-  void Publish(const v1::TelemetryFrame& frame);
-  bool Watched(Key key) const;
-  // Wakes every watcher of the sweep's trials with `cancelled` set.
-  void CancelSweep(std::int64_t sweep_id);
-  std::size_t budget() const { return budget_; }
-
- private:
-  void Erase(Key key, const std::shared_ptr<Subscription>& s);  // mu_ held
-
-  const std::size_t budget_;
-  Metrics& metrics_;
-  mutable std::mutex mu_;
-  std::map<Key, std::vector<std::shared_ptr<Subscription>>> subs_;
-};
 
 class ServerState {
  public:
@@ -112,8 +50,7 @@ class ServerState {
   TrialTableCache& tables() { return tables_; }
   WorkerActivity& activity() { return activity_; }
 
-  // A map by name from the catalog, loaded once (failures are not kept, so
-  // a map fixed on disk loads at the next call).
+  // A map by name, loaded once (MapCache).
   Result<std::shared_ptr<const MapBundle>> Map(const std::string& name);
   // The bytes that map was built from, kept with it: what GetMapBundle
   // sends, so a worker's copy is the very one vigild runs and hashes.
@@ -124,100 +61,51 @@ class ServerState {
   WorldCache& worlds() { return worlds_; }
 
   // Replays run at once at most; a ReplaySlot holds one while it lives.
-  static constexpr int kReplaySlots = 2;
-  class ReplaySlot {
+  static constexpr int kReplaySlots = ReplaySlots::kSlots;
+  class ReplaySlot : public ReplaySlots::Slot {
    public:
-    explicit ReplaySlot(ServerState& s) : s_(s), held_(s.replay_slots_.try_acquire()) {}
-    ~ReplaySlot() {
-      if (held_) s_.replay_slots_.release();
-    }
-    ReplaySlot(const ReplaySlot&) = delete;
-    ReplaySlot& operator=(const ReplaySlot&) = delete;
-    bool held() const { return held_; }
-
-   private:
-    ServerState& s_;
-    bool held_;
+    explicit ReplaySlot(ServerState& s) : ReplaySlots::Slot(s.replays_) {}
   };
 
-  // A live stream (a progress or telemetry watch, a following results
-  // stream) holds a StreamSlot of its front door while it is open. At most
-  // --max-streams are open on gRPC, and on REST at most that or half of
-  // --http-threads, whichever is fewer, so that streams never hold every
-  // REST thread; a stream beyond it is refused (RESOURCE_EXHAUSTED, 503).
-  class StreamSlot {
+  // A live stream holds a StreamSlot of its front door while it is open
+  // (call_slots.h: --max-streams, and on REST at most half of
+  // --http-threads); held() is false when the door is full.
+  class StreamSlot : public StreamSlots::Slot {
    public:
-    StreamSlot(ServerState& s, Api api);
-    ~StreamSlot();
-    StreamSlot(const StreamSlot&) = delete;
-    StreamSlot& operator=(const StreamSlot&) = delete;
-    bool held() const { return held_; }
-    // What a refused stream is told.
-    std::string Refusal() const;
-
-   private:
-    ServerState& s_;
-    Api api_;
-    bool held_;
+    StreamSlot(ServerState& s, Api api) : StreamSlots::Slot(s.streams_, api) {}
   };
-  int StreamLimit(Api api) const;
+  int StreamLimit(Api api) const { return streams_.Limit(api); }
 
-  // OK when the call may proceed: no token is configured, or the call's
-  // metadata carries it. A null context is an in-process call: admitted
-  // only inside an InProcessAdmission on the calling thread (the REST API
-  // holds one once it has checked the request's own header), so that a
-  // path that forgot its check is refused rather than waved through.
-  // Refusals are UNAUTHENTICATED and say nothing more.
-  grpc::Status Admit(const grpc::ServerContext* ctx) const;
-  // While one lives, Admit(nullptr) on this thread is OK.
-  class InProcessAdmission {
-   public:
-    InProcessAdmission();
-    ~InProcessAdmission();
-    InProcessAdmission(const InProcessAdmission&) = delete;
-    InProcessAdmission& operator=(const InProcessAdmission&) = delete;
+  // OK when the call may proceed under --token (auth.h: a null context is
+  // an in-process call, admitted only inside an InProcessAdmission).
+  grpc::Status Admit(const grpc::ServerContext* ctx) const { return AdmitCall(ctx, options_.token); }
+  using InProcessAdmission = vigil::server::InProcessAdmission;
 
-   private:
-    bool outer_;
-  };
-
-  // What /healthz and the gRPC health service report. Serving means the
-  // database answers a query and can be written (new sweeps, claims and
-  // results can be stored); a read-only database still serves reads, but
-  // is not serving in this sense, because the queue cannot move.
-  struct Health {
-    bool serving = false;
-    std::string database;  // "ok", or what is wrong ("read-only: ...", "unreadable: ...")
-  };
-  // Checked at most every 500 ms, whoever asks (it is open to callers
-  // without the token).
-  Health CheckHealth();
+  // What /healthz and the gRPC health service report (health_check.h).
+  using Health = DatabaseHealth;
+  Health CheckHealth() { return health_.Check(NowMs()); }
 
   // Parses and validates a spec against the server's maps and limits.
   Result<SweepSpec> ValidateSpec(const std::string& spec_json) const;
-  // The sweep's plan, parsed once from its stored spec.
-  Result<std::shared_ptr<const SweepPlan>> Plan(std::int64_t sweep_id);
+  // The sweep's plan, parsed once from its stored spec (sweep_plans.h).
+  Result<std::shared_ptr<const SweepPlan>> Plan(std::int64_t sweep_id) { return plans_.Get(sweep_id); }
 
   // The analysis of a sweep's stored results, exactly as `vigil analyze`
-  // of its exported CSV computes it; recomputed only when results arrived
-  // since, and at most every 5 s while the sweep runs; while one caller
-  // recomputes a running sweep's report, the others get the previous one.
-  // Analyses run on the AnalysisPool (--analysis-threads), never on the
-  // caller's thread; callers of one key share one analysis. When the
-  // pool's queue is full the answer is an IoError (UNAVAILABLE: retry)
-  // naming --analysis-threads. Reports are kept in a ReportCache of
-  // --report-cache-bytes. `abandoned`, polled while waiting, lets a caller
-  // that has gone stop waiting (the analysis still completes and is kept).
+  // of its exported CSV computes it, on the analysis threads and cached
+  // (sweep_reports.h says when it is recomputed and when refused).
   using Report = AnalysisReportText;
   Result<Report> Results(std::int64_t sweep_id, int bootstrap, std::uint64_t seed,
                          AnalysisUnit unit = AnalysisUnit::kTrial, Aggregate aggregate = Aggregate::kMedian,
-                         const std::function<bool()>& abandoned = {});
+                         const std::function<bool()>& abandoned = {}) {
+    return reports_.Get(sweep_id, bootstrap, seed, unit, aggregate, NowMs(), abandoned);
+  }
   // The bytes the report cache holds now.
-  std::size_t ReportCacheBytes();
+  std::size_t ReportCacheBytes() { return reports_.CacheBytes(); }
 
   // Trials per second over the last ~10 s of a sweep (from GetSweep calls).
-  double Rate(const SweepInfo& s);
+  double Rate(const SweepInfo& s) { return rates_.Rate(s, NowMs()); }
 
+  // The wall clock in Unix milliseconds, as every part of vigild reads it.
   static std::int64_t NowMs();
 
  private:
@@ -228,38 +116,16 @@ class ServerState {
   TelemetryHub hub_;
   TrialTableCache tables_;
   WorkerActivity activity_;
-  struct LoadedMap {
-    std::shared_ptr<const MapFileSet> files;
-    std::shared_ptr<const MapBundle> bundle;
-  };
-  Result<LoadedMap> Load(const std::string& name);
-  std::mutex maps_mu_;
-  std::map<std::string, LoadedMap> maps_;
+  MapCache maps_;
   WorldCache worlds_;
-  std::counting_semaphore<kReplaySlots> replay_slots_{kReplaySlots};
-  std::mutex mu_;
-  std::map<std::int64_t, std::shared_ptr<const SweepPlan>> plans_;
-  Result<Report> Analyse(std::int64_t sweep_id, int bootstrap, std::uint64_t seed, AnalysisUnit unit,
-                         Aggregate aggregate);
-  std::mutex cache_mu_;  // guards reports_ and analysing_
-  ReportCache reports_;
-  std::map<ReportCache::Key, std::shared_future<Result<Report>>> analysing_;  // queued or running
-  std::array<std::atomic<int>, 2> streams_{};  // open, by Api
-  std::map<std::int64_t, std::deque<std::pair<std::int64_t, std::int64_t>>> samples_;
-  std::mutex health_mu_;
-  Health health_;
-  std::int64_t health_checked_ms_ = -1;
-  // Last: its threads run analyses that use everything above, so it is
-  // destroyed (and joined) first.
-  AnalysisPool analysis_;
+  ReplaySlots replays_;
+  StreamSlots streams_;
+  HealthCheck health_;
+  SweepPlanCache plans_;
+  SweepRates rates_;
+  // Last: its analysis threads use the store and metrics above, so it is
+  // destroyed (and its threads joined) first.
+  SweepReports reports_;
 };
-
-// Status -> grpc::Status with the same meaning.
-grpc::Status ToGrpc(const Status& s);
-// SweepInfo -> the API's Sweep.
-void ToProto(const SweepInfo& s, v1::Sweep* out);
-// Every parameter of a trial as a JSON object of name -> text, plus the
-// trial's "repeat" within its sweep when repeat >= 0.
-std::string ParamsJson(const TrialParams& p, int repeat = -1);
 
 }  // namespace vigil::server

@@ -208,40 +208,5 @@ TEST_F(WorkerServiceTest, AWorkersOwnErrorsReleaseItsTrialsUnchargedThenItsClaim
   EXPECT_EQ(Claim(Register("other"), 3).leases_size(), 3);
 }
 
-// Issue 12: Admit(nullptr) was OK for any caller, so an in-process path
-// that forgot its own token check would have been waved through. A null
-// context is admitted only inside an InProcessAdmission, token or not.
-TEST(AdmitTest, ANullContextIsAdmittedOnlyInsideAnInProcessAdmission) {
-  spdlog::set_level(spdlog::level::off);
-  const fs::path dir = fs::temp_directory_path() / ("vigil_admit_" + std::to_string(getpid()));
-  fs::remove_all(dir);
-  for (const std::string token : {"", "secret"}) {
-    ServerOptions o;
-    o.db_path = (dir / ("vigil" + token + ".db")).string();
-    o.map_dirs = {VIGIL_SHARED_MAPS_DIR};
-    o.token = token;
-    auto store = ExperimentStore::Open(o.db_path);
-    ASSERT_TRUE(store.ok()) << store.status().message();
-    ServerState state(o, std::move(store).value());
-    EXPECT_EQ(state.Admit(nullptr).error_code(), grpc::StatusCode::UNAUTHENTICATED) << "token '" << token << "'";
-    {
-      ServerState::InProcessAdmission admitted;
-      EXPECT_TRUE(state.Admit(nullptr).ok());
-      {
-        ServerState::InProcessAdmission nested;
-      }
-      EXPECT_TRUE(state.Admit(nullptr).ok()) << "a nested admission ended the outer one";
-    }
-    EXPECT_EQ(state.Admit(nullptr).error_code(), grpc::StatusCode::UNAUTHENTICATED) << "token '" << token << "'";
-    // And on another thread, none is held.
-    ServerState::InProcessAdmission here;
-    grpc::StatusCode there = grpc::StatusCode::OK;
-    std::thread([&] { there = state.Admit(nullptr).error_code(); }).join();
-    EXPECT_EQ(there, grpc::StatusCode::UNAUTHENTICATED);
-  }
-  std::error_code ec;
-  fs::remove_all(dir, ec);
-}
-
 }  // namespace
 }  // namespace vigil::server
