@@ -4,7 +4,8 @@ project(vigil VERSION 0.1.0 LANGUAGES CXX)
 # vigil: a simulation service for heterogeneous multi-robot patrol and
 # emitter search. Layout mirrors the architecture (see README and
 # docs/ARCHITECTURE.md): core/ is the simulation library and depends on no
-# other part; client/ is the `vigil` command line.
+# other part; catalog/ reads map files for it; client/ is the `vigil`
+# command line.
 
 set(CMAKE_CXX_STANDARD 20)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
@@ -77,6 +78,7 @@ if(VIGIL_BUILD_TESTS)
 endif()
 
 add_subdirectory(core)
+add_subdirectory(catalog)
 add_subdirectory(proto)
 add_subdirectory(db)
 add_subdirectory(client)

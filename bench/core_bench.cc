@@ -8,7 +8,7 @@
 #include <cstdio>
 #include <cstdlib>
 
-#include "core/map_catalog.h"
+#include "catalog/map_catalog.h"
 #include "core/path_planner.h"
 #include "core/signal_map.h"
 

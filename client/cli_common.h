@@ -8,7 +8,7 @@
 #include <string>
 #include <vector>
 
-#include "core/map_catalog.h"
+#include "catalog/map_catalog.h"
 #include "core/status.h"
 
 namespace vigil::cli {

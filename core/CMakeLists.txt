@@ -1,5 +1,6 @@
 # vigil_core: the simulation, free of I/O and networking. Parsers take bytes
-# already in memory; nothing here opens a file or a socket.
+# already in memory; nothing here opens a file or a socket (the map files
+# are read by catalog/, library vigil_catalog, which links this one).
 
 # The paper's numbers (docs/paper-numbers.json) are compiled in, so that
 # `vigil report` works from any folder; editing the file re-runs CMake.
@@ -45,12 +46,6 @@ find_package(Boost 1.74 REQUIRED CONFIG COMPONENTS headers)  # Boost.Math's dist
 find_package(OpenSSL 3 REQUIRED COMPONENTS Crypto)            # SHA-256 of map files (libcrypto only)
 target_link_libraries(vigil_core PRIVATE yaml-cpp Boost::headers PNG::PNG OpenSSL::Crypto
                       PUBLIC nlohmann_json::nlohmann_json Threads::Threads)
-
-# vigil_catalog: finds maps on the search path and reads their files.
-add_library(vigil_catalog map_catalog.cc)
-target_link_libraries(vigil_catalog PUBLIC vigil_core PRIVATE nlohmann_json::nlohmann_json)
-target_compile_definitions(vigil_catalog PRIVATE
-  VIGIL_BUILTIN_MAPS_DIR="${VIGIL_BUILTIN_MAPS_DIR}")
 
 if(VIGIL_BUILD_TESTS)
   # Unit tests live beside the code they test (x.cc, x_test.cc).

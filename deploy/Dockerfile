@@ -48,6 +48,7 @@ WORKDIR /usr/src/vigil
 COPY CMakeLists.txt ./
 COPY proto proto/
 COPY core core/
+COPY catalog catalog/
 COPY db db/
 COPY client client/
 COPY worker worker/

@@ -11,7 +11,7 @@
 #include <mutex>
 #include <string>
 
-#include "core/map_catalog.h"
+#include "catalog/map_catalog.h"
 #include "core/map_bundle.h"
 #include "core/map_file_set.h"
 #include "core/status.h"

@@ -3,7 +3,7 @@
 // per cell, made once per map (or map and source) and kept.
 #include <mutex>
 
-#include "core/map_catalog.h"
+#include "catalog/map_catalog.h"
 #include "core/raster.h"
 #include "proto/api_json.h"
 #include "server/rest_routes.h"

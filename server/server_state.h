@@ -16,7 +16,7 @@
 #include <memory>
 #include <string>
 
-#include "core/map_catalog.h"
+#include "catalog/map_catalog.h"
 #include "core/analysis.h"
 #include "core/status.h"
 #include "core/sweep_spec.h"

@@ -1,6 +1,5 @@
 # Integration tests: real files on disk, the real `vigil` binary.
 add_executable(integration_tests
-  map_catalog_test.cc
   shipped_maps_test.cc
   signal_cli_test.cc
   sim_cli_test.cc

@@ -18,7 +18,7 @@
 #include <regex>
 #include <sstream>
 
-#include "core/map_catalog.h"
+#include "catalog/map_catalog.h"
 #include "core/map_file_set.h"
 #include "tests/process.h"
 #include "tests/process_checks.h"

@@ -5,7 +5,7 @@
 #include <cmath>
 #include <filesystem>
 
-#include "core/map_catalog.h"
+#include "catalog/map_catalog.h"
 #include "core/signal_map.h"
 
 namespace vigil {

@@ -6,7 +6,7 @@
 #include <string>
 #include <vector>
 
-#include "core/map_catalog.h"
+#include "catalog/map_catalog.h"
 #include "core/pgm_image.h"
 #include "core/signal_map.h"
 #include "tests/test_util.h"

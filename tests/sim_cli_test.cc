@@ -9,7 +9,7 @@
 #include <vector>
 #include <string>
 
-#include "core/map_catalog.h"
+#include "catalog/map_catalog.h"
 #include "tests/test_util.h"
 
 namespace vigil {

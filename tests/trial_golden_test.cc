@@ -28,7 +28,7 @@
 #include <thread>
 #include <vector>
 
-#include "core/map_catalog.h"
+#include "catalog/map_catalog.h"
 #include "core/map_file_set.h"
 #include "core/random.h"
 #include "core/sweep_spec.h"

@@ -14,7 +14,7 @@
 #include <vector>
 
 #include "core/map_bundle.h"
-#include "core/map_catalog.h"
+#include "catalog/map_catalog.h"
 #include "core/map_file_set.h"
 #include "core/status.h"
 

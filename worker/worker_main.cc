@@ -19,7 +19,7 @@
 #include <thread>
 #include <vector>
 
-#include "core/map_catalog.h"
+#include "catalog/map_catalog.h"
 #include "proto/rpc_credentials.h"
 #include "worker/worker.h"
 

@@ -19,7 +19,7 @@
 #include <thread>
 #include <vector>
 
-#include "core/map_catalog.h"
+#include "catalog/map_catalog.h"
 #include "core/map_file_set.h"
 #include "core/trial.h"
 #include "core/trial_table.h"

@@ -2,7 +2,7 @@
 // every kind of broken map a user can hand it. Each broken-input test checks
 // that the error names the file and the line or node, so a person can go
 // straight to the mistake.
-#include "core/map_catalog.h"
+#include "catalog/map_catalog.h"
 
 #include <gtest/gtest.h>
 #include <stdlib.h>

@@ -1,4 +1,8 @@
-#include "core/map_catalog.h"
+// Why the files are read whole into a MapFileSet before anything is parsed:
+// the bytes read are the bytes hashed and built (BuildMapBundle), so a map
+// loaded here and one fetched from vigild by its hash are the same map.
+// Every error names the file (and, from the parsers, the line or node).
+#include "catalog/map_catalog.h"
 
 #include <algorithm>
 #include <cerrno>

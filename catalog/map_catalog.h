@@ -1,10 +1,10 @@
 // MapCatalog: finds maps by name on a search path and loads them from disk.
 //
-// This is the one part of the core that touches files (library
-// vigil_catalog): it finds and reads a map's files, and BuildMapBundle
-// (core/map_file_set.h) makes the bundle from their bytes — the same code a
-// worker runs on a copy fetched from vigild — so the simulation itself never
-// does I/O. A map is named by its file stem and
+// It reads files, so it lives outside core/ (folder catalog/, library
+// vigil_catalog, which links vigil_core; core links nothing of it): it
+// finds and reads a map's files, and BuildMapBundle (core/map_file_set.h)
+// makes the bundle from their bytes — the same code a worker runs on a copy
+// fetched from vigild — so the simulation itself never does I/O. A map is named by its file stem and
 // looked up, folder by folder along the path, in the folder itself and in
 // its subfolders one level down:
 //
