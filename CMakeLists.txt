@@ -28,6 +28,11 @@ if(VIGIL_WERROR)
   add_compile_options(-Werror)
 endif()
 
+# VIGIL_SANITIZE=address (ASan+UBSan) or thread (TSan): everything but the
+# generated gRPC code instrumented, in its own build folder (build-asan/,
+# build-tsan/; docs/DEVELOPERS.md). Not with VIGIL_FUZZ.
+include(tests/sanitizers/sanitizers.cmake)
+
 # VIGIL_FUZZ=ON (with clang): only the libFuzzer targets in fuzz/ and the
 # parsers they reach, instrumented with ASan and UBSan; no gRPC, no tests.
 # A separate build folder: fuzz/run.sh and deploy/test.sh use build-fuzz/.
@@ -48,6 +53,8 @@ if(VIGIL_FUZZ)
   add_subdirectory(fuzz)
   return()
 endif()
+
+vigil_sanitize_flags()
 
 # Every library comes from a Debian 12 package, found through its CMake
 # package or pkg-config (docs/DEPENDENCIES.md says why each is here).
@@ -91,6 +98,8 @@ if(VIGIL_BUILD_BENCH)
   find_package(benchmark REQUIRED CONFIG)
   add_subdirectory(bench)
 endif()
+
+vigil_sanitize_executables()
 
 # `cmake --install build --prefix DIR`: the three programs in bin/, the page
 # in share/vigil/web (where vigild finds it by default).

@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # Builds vigil and runs every test (GoogleTest suites registered with CTest),
-# then every fuzz target for 15 s (fuzz/run.sh).
+# then the suites under ASan+UBSan and TSan (tests/sanitizers/run.sh), then
+# every fuzz target for 15 s (fuzz/run.sh).
 # This is the README's test command; .ci/run calls exactly this.
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -15,6 +16,14 @@ if [ "$(cat "$stamp" 2>/dev/null)" != "$lock_hash" ] || [ ! -d tests/web/node_mo
   echo "$lock_hash" > "$stamp"
 fi
 (cd build && ctest --output-on-failure -j "${VIGIL_JOBS:-$(nproc)}" --timeout 300)
+# The suites again under AddressSanitizer + UBSan (build-asan/) and under
+# ThreadSanitizer (build-tsan/; the suites with threads), one after the
+# other; a report in any process fails CI (docs/DEVELOPERS.md).
+# VIGIL_SANITIZERS=0 skips them, e.g. for a quick local run.
+if [ "${VIGIL_SANITIZERS:-1}" != 0 ]; then
+  bash tests/sanitizers/run.sh address
+  bash tests/sanitizers/run.sh thread
+fi
 # Every libFuzzer target for a short, bounded run from the committed corpus
 # (clang build in build-fuzz/; docs/FUZZING.md). A finding fails CI.
 bash fuzz/run.sh "${VIGIL_FUZZ_SECONDS:-15}"

@@ -3,6 +3,11 @@
 add_library(vigil_proto STATIC vigil/v1/vigil.proto)
 target_link_libraries(vigil_proto PUBLIC protobuf::libprotobuf gRPC::grpc++)
 target_include_directories(vigil_proto PUBLIC ${CMAKE_CURRENT_BINARY_DIR})
+# A sanitized build compiles it with the main build's flags: not ours, not
+# instrumented, and so answered by ccache (tests/sanitizers/sanitizers.cmake).
+if(VIGIL_SANITIZE)
+  set_property(TARGET vigil_proto PROPERTY COMPILE_OPTIONS ${VIGIL_PLAIN_COMPILE_OPTIONS})
+endif()
 # Generated code is not ours to warn about.
 target_compile_options(vigil_proto PRIVATE -w)
 protobuf_generate(TARGET vigil_proto LANGUAGE cpp IMPORT_DIRS ${CMAKE_CURRENT_SOURCE_DIR})

@@ -81,9 +81,15 @@ if(TARGET vigild AND TARGET vigil-worker)
   vigil_process_test(big_sweep_tests big_sweep_test.cc 240 vigil_proto PkgConfig::HTTPLIB SQLite::SQLite3)
   vigil_process_test(web_api_tests web_api_test.cc 300 PkgConfig::HTTPLIB)
   target_compile_definitions(web_api_tests PRIVATE VIGIL_WEB_ROOT="${CMAKE_SOURCE_DIR}/web")
-  add_subdirectory(web)
-  # deploy/Dockerfile and docker-compose.yml for real, with podman.
-  add_subdirectory(container)
-  # deploy/slurm's batch script for real, on a Slurm the test starts.
-  add_subdirectory(slurm)
+  # Not in a sanitized build: the browser, container and Slurm tests drive
+  # the same vigild and vigil-worker paths as the suites above, through
+  # Chromium, an image built from the sources and Slurm, which would cost
+  # minutes and add nothing a sanitizer sees (docs/DEVELOPERS.md).
+  if(NOT VIGIL_SANITIZE)
+    add_subdirectory(web)
+    # deploy/Dockerfile and docker-compose.yml for real, with podman.
+    add_subdirectory(container)
+    # deploy/slurm's batch script for real, on a Slurm the test starts.
+    add_subdirectory(slurm)
+  endif()
 endif()

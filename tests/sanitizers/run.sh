@@ -1,0 +1,49 @@
+#!/usr/bin/env bash
+# Builds vigil with a sanitizer in its own folder and runs the test suites
+# there (docs/DEVELOPERS.md, "Sanitizers"):
+#
+#   bash tests/sanitizers/run.sh address [CTEST ARGS...]   # ASan + UBSan, build-asan/
+#   bash tests/sanitizers/run.sh thread  [CTEST ARGS...]   # TSan, build-tsan/
+#
+# Every program of such a build writes its reports to DIR/sanitizer-logs/
+# (tests/sanitizers/sanitizer_defaults.cc.in), the vigild and vigil-worker
+# processes the tests start included. The run fails if a suite fails or if
+# any report is there afterwards, and prints each report. deploy/test.sh
+# runs both after the main suites.
+set -euo pipefail
+cd "$(dirname "$0")/../.."
+
+kind="${1:-}"
+[ $# -gt 0 ] && shift
+case "$kind" in
+  address) dir=build-asan ;;
+  thread) dir=build-tsan ;;
+  *) echo "usage: bash tests/sanitizers/run.sh address|thread [CTEST ARGS...]" >&2; exit 2 ;;
+esac
+JOBS="${VIGIL_JOBS:-$(nproc)}"
+
+export CCACHE_BASEDIR="${CCACHE_BASEDIR:-$(cd .. && pwd)}"
+# No bench/: benchmarks are not run here. The browser, container and Slurm
+# tests are left out by tests/CMakeLists.txt.
+cmake -S . -B "$dir" -DCMAKE_BUILD_TYPE=Release -DVIGIL_WERROR=ON -DVIGIL_SANITIZE="$kind" \
+      -DVIGIL_BUILD_BENCH=OFF >/dev/null
+cmake --build "$dir" -j "$JOBS"
+
+logs="$dir/sanitizer-logs"
+mkdir -p "$logs"
+rm -f "$logs"/*
+status=0
+(cd "$dir" && ctest --output-on-failure -j "$JOBS" --timeout 600 "$@") || status=$?
+
+shopt -s nullglob
+reports=("$logs"/*)
+if [ ${#reports[@]} -gt 0 ]; then
+  echo "sanitize $kind: ${#reports[@]} report(s) in $logs:" >&2
+  for r in "${reports[@]}"; do
+    echo "==== $r" >&2
+    cat "$r" >&2
+  done
+  status=1
+fi
+[ $status -eq 0 ] && echo "sanitize $kind: suites passed, no report"
+exit $status
