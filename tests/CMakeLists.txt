@@ -1,3 +1,7 @@
+# A TSan build (tests/sanitizers/run.sh thread) leaves out the suites of
+# one thread: the CLI's local commands and the trial goldens, pure
+# computation that ASan covers and TSan would run 5-15 times slower.
+if(NOT VIGIL_SANITIZE STREQUAL "thread")
 # Integration tests: real files on disk, the real `vigil` binary.
 add_executable(integration_tests
   map_catalog_test.cc
@@ -36,6 +40,7 @@ add_test(NAME sensitivity_script
          COMMAND /bin/bash ${CMAKE_CURRENT_SOURCE_DIR}/sensitivity_test.sh
                  $<TARGET_FILE:vigil> ${VIGIL_SHARED_MAPS_DIR} ${CMAKE_SOURCE_DIR}/maps)
 set_tests_properties(sensitivity_script PROPERTIES TIMEOUT 300)
+endif()
 
 # Tests that run the real vigild, vigil-worker and vigil on loopback.
 function(vigil_process_test name source timeout)

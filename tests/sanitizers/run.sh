@@ -15,9 +15,18 @@ cd "$(dirname "$0")/../.."
 
 kind="${1:-}"
 [ $# -gt 0 ] && shift
+# Under TSan, the suites that run one thread are left out: the trial's and
+# the search algorithms' unit tests here, and (not even built:
+# tests/CMakeLists.txt) the CLI's local commands and the trial goldens.
+# They are one thread of pure computation, 5-15 times slower under TSan,
+# and ASan runs them.
+exclude=()
 case "$kind" in
   address) dir=build-asan ;;
-  thread) dir=build-tsan ;;
+  thread)
+    dir=build-tsan
+    exclude=(-E '^(TrialTest|PsoTest|EcoliTest|HcPsoTest|PatrolSebsTest)\.')
+    ;;
   *) echo "usage: bash tests/sanitizers/run.sh address|thread [CTEST ARGS...]" >&2; exit 2 ;;
 esac
 JOBS="${VIGIL_JOBS:-$(nproc)}"
@@ -33,7 +42,7 @@ logs="$dir/sanitizer-logs"
 mkdir -p "$logs"
 rm -f "$logs"/*
 status=0
-(cd "$dir" && ctest --output-on-failure -j "$JOBS" --timeout 600 "$@") || status=$?
+(cd "$dir" && ctest --output-on-failure -j "$JOBS" --timeout 600 "${exclude[@]}" "$@") || status=$?
 
 shopt -s nullglob
 reports=("$logs"/*)
