@@ -1,3 +1,11 @@
+# gcc 12 at -O1 with a sanitizer warns "may be used uninitialized" inside
+# libstdc++'s <regex> (std::function moved in _NFA::_M_insert_subexpr_end),
+# which four of these tests include: a false positive of that combination
+# only; build/ keeps the warning as an error.
+if(VIGIL_SANITIZE)
+  add_compile_options(-Wno-maybe-uninitialized)
+endif()
+
 # A TSan build (tests/sanitizers/run.sh thread) leaves out the suites of
 # one thread: the CLI's local commands and the trial goldens, pure
 # computation that ASan covers and TSan would run 5-15 times slower.
