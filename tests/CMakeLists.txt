@@ -1,3 +1,15 @@
+# gcc 12 at -O1 with a sanitizer warns "may be used uninitialized" inside
+# libstdc++'s <regex> (std::function moved in _NFA::_M_insert_subexpr_end),
+# which four of these tests include: a false positive of that combination
+# only; build/ keeps the warning as an error.
+if(VIGIL_SANITIZE)
+  add_compile_options(-Wno-maybe-uninitialized)
+endif()
+
+# A TSan build (tests/sanitizers/run.sh thread) leaves out the suites of
+# one thread: the CLI's local commands and the trial goldens, pure
+# computation that ASan covers and TSan would run 5-15 times slower.
+if(NOT VIGIL_SANITIZE STREQUAL "thread")
 # Integration tests: real files on disk, the real `vigil` binary.
 add_executable(integration_tests
   shipped_maps_test.cc
@@ -35,6 +47,7 @@ add_test(NAME sensitivity_script
          COMMAND /bin/bash ${CMAKE_CURRENT_SOURCE_DIR}/sensitivity_test.sh
                  $<TARGET_FILE:vigil> ${VIGIL_SHARED_MAPS_DIR} ${CMAKE_SOURCE_DIR}/maps)
 set_tests_properties(sensitivity_script PROPERTIES TIMEOUT 300)
+endif()
 
 # Tests that run the real vigild, vigil-worker and vigil on loopback.
 function(vigil_process_test name source timeout)
@@ -80,9 +93,15 @@ if(TARGET vigild AND TARGET vigil-worker)
   vigil_process_test(big_sweep_tests big_sweep_test.cc 240 vigil_proto PkgConfig::HTTPLIB SQLite::SQLite3)
   vigil_process_test(web_api_tests web_api_test.cc 300 PkgConfig::HTTPLIB)
   target_compile_definitions(web_api_tests PRIVATE VIGIL_WEB_ROOT="${CMAKE_SOURCE_DIR}/web")
-  add_subdirectory(web)
-  # deploy/Dockerfile and docker-compose.yml for real, with podman.
-  add_subdirectory(container)
-  # deploy/slurm's batch script for real, on a Slurm the test starts.
-  add_subdirectory(slurm)
+  # Not in a sanitized build: the browser, container and Slurm tests drive
+  # the same vigild and vigil-worker paths as the suites above, through
+  # Chromium, an image built from the sources and Slurm, which would cost
+  # minutes and add nothing a sanitizer sees (docs/DEVELOPERS.md).
+  if(NOT VIGIL_SANITIZE)
+    add_subdirectory(web)
+    # deploy/Dockerfile and docker-compose.yml for real, with podman.
+    add_subdirectory(container)
+    # deploy/slurm's batch script for real, on a Slurm the test starts.
+    add_subdirectory(slurm)
+  endif()
 endif()
