@@ -23,3 +23,10 @@ target_link_libraries(queue_bench PRIVATE vigil_proto CLI11::CLI11)
 add_executable(load_bench load_bench.cc)
 target_link_libraries(load_bench PRIVATE vigil_rpc vigil_proto PkgConfig::HTTPLIB nlohmann_json::nlohmann_json
   Threads::Threads CLI11::CLI11)
+
+# Fixed trial work (seeds 1..COUNT) for callgrind's instruction counts.
+add_executable(trial_count trial_count.cc)
+target_link_libraries(trial_count PRIVATE vigil_catalog)
+target_compile_definitions(trial_count PRIVATE
+  VIGIL_SHARED_MAPS_DIR="${CMAKE_SOURCE_DIR}/../shared/maps/patrolling_sim"
+  VIGIL_PROJECT_MAPS_DIR="${CMAKE_SOURCE_DIR}/maps")

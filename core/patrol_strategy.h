@@ -4,6 +4,9 @@
 // beliefs (idleness of every node as far as it has heard, and how many other
 // robots it believes are heading for each node) and returns a neighbour of
 // `at`. Like SearchAlgorithm it is stateless: the trial owns the beliefs.
+// The beliefs are indexed by node id but filled only at `at`'s neighbours
+// (and `at`), the nodes a choice can be about: a strategy reads no other
+// entry.
 // Registering one is a line in core/patrol_strategies.def.
 #pragma once
 
@@ -19,8 +22,8 @@ namespace vigil {
 struct PatrolView {
   const PatrolGraph* graph = nullptr;
   int at = 0;                          // the node just reached
-  std::span<const double> idleness;    // believed idleness per node, in steps
-  std::span<const int> intended;       // other robots believed heading for each node
+  std::span<const double> idleness;    // believed idleness per node, in steps (at's neighbours only)
+  std::span<const int> intended;       // other robots believed heading there (at's neighbours only)
   int team_size = 1;                   // R in SEBS
   const TrialParams* params = nullptr;
 };

@@ -16,6 +16,7 @@
 #include "core/trial.h"
 
 #include <algorithm>
+#include <bit>
 #include <cmath>
 #include <cstdint>
 #include <limits>
@@ -84,6 +85,10 @@ struct Robot {
   // instead of walked; replay_k is the next step's entry.
   const TrialWorld::Route* replay = nullptr;
   int replay_k = 0;
+  // The strongest signal the robot can sense on the cells of its replay
+  // (the route's max_rssi), +infinity when it is not replaying one.
+  double sense_bound = std::numeric_limits<double>::infinity();
+  bool skip_sense = false;  // this step's reading can change nothing (set by Move: SensingIsMoot)
   bool cell_stale = false;  // moved this step; Move computes cell for all such robots at once
   int target_node = -1;  // patrol/return: the node the path ends at
   bool has_goal = false;
@@ -129,12 +134,17 @@ class Trial {
   void Communicate();
   void DecideModes(int t);
   void Move(int t);
-  void CountVisits(int t);
   void Visit(int node, int t);
   void Settle(int node, int until);
   void Accumulate(int t);
   void EmitTelemetry(int t);
 
+  void LearnFound(Robot& r) {
+    if (r.knows_found) return;
+    r.knows_found = true;
+    if (r.role == Role::kSearcher) --unaware_searchers_;
+  }
+  bool SensingIsMoot(const Robot& r) const;
   void Arrive(Robot& r, int node, int t);
   void Broadcast(const Robot& from, int node_visited, int next, int t);
   void StartSearch(Robot& r, int t);
@@ -151,6 +161,18 @@ class Trial {
   // and share one row.
   int* heard_visit(int i) { return &heard_visit_[p_.sebs_global ? 0 : static_cast<std::size_t>(i) * graph_.size()]; }
   int* intention(int i) { return &intention_[p_.sebs_global ? 0 : static_cast<std::size_t>(i) * p_.n]; }
+  // How many robots row i's intentions send to each node (intention(i)'s
+  // values counted, kept by SetIntention).
+  int* intention_count(int i) {
+    return &intention_count_[p_.sebs_global ? 0 : static_cast<std::size_t>(i) * graph_.size()];
+  }
+  void SetIntention(int row, int robot, int node) {
+    int& slot = intention(row)[robot];
+    int* count = intention_count(row);
+    if (slot >= 0) --count[slot];
+    slot = node;
+    if (node >= 0) ++count[node];
+  }
 
   const TrialWorld& w_;
   const OccupancyGrid& grid_;
@@ -177,6 +199,7 @@ class Trial {
   // nobody needs the heard positions: Communicate does nothing.
   bool anyone_knows_ = false;
   bool settled_ = false;  // nothing can change by exchange any more (see Communicate)
+  int unaware_searchers_ = 0;  // searchers that do not know the anomaly is found
 
   // Communication: the state each robot had at the start of the phase.
   std::vector<Estimate> snap_best_;
@@ -191,6 +214,7 @@ class Trial {
   // SEBS: beliefs (see heard_visit()/intention()) and scratch.
   std::vector<int> heard_visit_;
   std::vector<int> intention_;
+  std::vector<int> intention_count_;
   std::vector<double> belief_;
   std::vector<int> intended_;
 
@@ -230,6 +254,7 @@ void Trial::Setup() {
   const int rows = p_.sebs_global ? 1 : p_.n;
   heard_visit_.assign(static_cast<std::size_t>(rows) * m, 0);
   intention_.assign(static_cast<std::size_t>(rows) * p_.n, -1);
+  intention_count_.assign(static_cast<std::size_t>(rows) * m, 0);
   for (int i = 0; i < p_.n; ++i) {
     Robot& r = robots_[i];
     r.id = i;
@@ -240,6 +265,7 @@ void Trial::Setup() {
     r.target_node = node;
   }
   for (int i = 0; i < p_.k; ++i) robots_[ids[i]].role = Role::kSearcher;
+  unaware_searchers_ = p_.k;
 
   last_visit_.assign(m, 0);
   node_sum_.assign(m, 0);
@@ -264,32 +290,33 @@ void Trial::Setup() {
 void Trial::Broadcast(const Robot& from, int node_visited, int next, int t) {
   if (p_.sebs_global) {  // everyone hears it: the one shared row
     if (node_visited >= 0) heard_visit(0)[node_visited] = t;
-    intention(0)[from.id] = next;
+    SetIntention(0, from.id, next);
     return;
   }
   for (const Robot& o : robots_) {
     if (&o != &from && !InRange(from.pos, o.pos)) continue;
     if (node_visited >= 0) heard_visit(o.id)[node_visited] = t;
-    intention(o.id)[from.id] = next;
+    SetIntention(o.id, from.id, next);
   }
 }
 
 void Trial::Arrive(Robot& r, int node, int t) {
   r.mode = Mode::kPatrol;
-  // Believed idleness: steps since the last visit it heard of; none at the
-  // node it stands on (heard visits are never later than t).
+  // At the node's neighbours, the only entries a strategy reads (see
+  // PatrolView): believed idleness, steps since the last visit it heard of
+  // (none at the node it stands on: heard visits are never later than t),
+  // and how many other robots it believes are heading there.
   const int* heard = heard_visit(r.id);
-  const int m = graph_.size();
-  for (int n = 0; n < m; ++n) belief_[n] = t - heard[n];
-  belief_[node] = 0;
-  std::fill(intended_.begin(), intended_.end(), 0);
-  const int* intends = intention(r.id);
-  for (int j = 0; j < p_.n; ++j) {
-    if (j != r.id && intends[j] >= 0) ++intended_[intends[j]];
+  const int* counts = intention_count(r.id);
+  const int own = intention(r.id)[r.id];
+  const auto& edges = graph_.nodes[node].edges;
+  for (const PatrolEdge& e : edges) {
+    belief_[e.to] = t - heard[e.to];
+    intended_[e.to] = counts[e.to] - (own == e.to);
   }
+  belief_[node] = 0;
   PatrolView view{&graph_, node, belief_, intended_, p_.n, &p_};
   const int next = patrol_->ChooseNext(view, patrol_rng_);
-  const auto& edges = graph_.nodes[node].edges;
   int e = 0;
   while (edges[e].to != next) ++e;
   const TrialWorld::Route& route = w_.route(node, e);
@@ -303,17 +330,39 @@ void Trial::Arrive(Robot& r, int node, int t) {
   const bool replay = r.pos == route.start && p_.speed == w_.walk_speed() && !route.walk.empty();
   r.replay = replay ? &route : nullptr;
   r.replay_k = 0;
+  // It stands on the route's first cell (its position is that cell's
+  // centre), so every cell it senses on the replay is one of the route's.
+  r.sense_bound = replay && r.cell == route.start_cell ? static_cast<double>(route.max_rssi)
+                                                        : std::numeric_limits<double>::infinity();
   r.target_node = next;
   r.has_goal = true;
   r.goal = graph_.nodes[next].position;
   Broadcast(r, node, next, t);
 }
 
+// Whether r's reading this step can change nothing that anything reads.
+// It stands on a cell of its route's replay (sense_bound, the route's
+// max_rssi, bounds what it can sense there), and either the route has no
+// signal above the floor (the
+// reading is none whatever the cell: exact, telemetry included), or, with
+// no telemetry and nothing on the route reaching found_threshold, no one
+// reads what it would learn: no searcher is left that does not know the
+// anomaly is found (estimates feed only those), or the robot is a
+// patroller whose known estimate is already at least as strong (then a
+// patroller's reading and own best are read by telemetry only, and its
+// known estimate cannot change).
+bool Trial::SensingIsMoot(const Robot& r) const {
+  const double top = r.sense_bound;  // +infinity off a replay: never moot
+  if (top < p_.sensing_floor) return true;
+  if (sink_ || top >= p_.found_threshold) return false;
+  return unaware_searchers_ == 0 || (r.role == Role::kPatroller && top <= r.known_best.rssi);
+}
+
 void Trial::Sense(int t) {
   const bool on = t >= onset_ && !found_;
   for (Robot& r : robots_) {
     r.reading = kNoReading;
-    if (!on || (r.role == Role::kPatroller && !p_.pm)) continue;
+    if (!on || (r.role == Role::kPatroller && !p_.pm) || r.skip_sense) continue;
     const double v = w_.signal().rssi(r.cell);
     if (!(v >= p_.sensing_floor)) continue;
     r.reading = v;
@@ -321,7 +370,7 @@ void Trial::Sense(int t) {
     if (v > r.own_best.rssi) r.own_best = {r.pos, v};
     if (v > r.known_best.rssi) r.known_best = {r.pos, v};
     if (v >= p_.found_threshold) {
-      r.knows_found = true;
+      LearnFound(r);
       if (!found_) {  // robots are visited in id order: the lowest id wins a tie
         found_ = true;
         found_step_ = t;
@@ -333,24 +382,17 @@ void Trial::Sense(int t) {
 
 void Trial::Communicate() {
   if (!anyone_knows_ || settled_) return;
+  // What an exchange changes (known_best, knows_found, and the neighbours a
+  // searcher hears) is read only by searchers that do not yet know the
+  // anomaly is found (DecideModes, UpdateSearchGoal) and by telemetry. A
+  // searcher that knows it stays so and never searches again; so without a
+  // sink, once no such searcher is left (from the start when k = 0), no
+  // exchange can change the outcome.
+  if (!sink_ && unaware_searchers_ == 0) return;
   const int n = p_.n;
-  found_ids_.clear();
   for (int i = 0; i < n; ++i) {
     snap_best_[i] = robots_[i].known_best;
     snap_pos_[i] = robots_[i].pos;
-    if (robots_[i].knows_found) found_ids_.push_back(i);
-  }
-  // by_best_: the robots by the estimate they hold, best first, equal RSSI
-  // by id. Insertion sort from the previous step's order, which is nearly
-  // always still right.
-  auto before = [this](int a, int b) {
-    return snap_best_[a].rssi > snap_best_[b].rssi || (snap_best_[a].rssi == snap_best_[b].rssi && a < b);
-  };
-  for (int a = 1; a < n; ++a) {
-    const int id = by_best_[a];
-    int b = a;
-    for (; b > 0 && before(id, by_best_[b - 1]); --b) by_best_[b] = by_best_[b - 1];
-    by_best_[b] = id;
   }
   // Who hears whom, as a bit mask per robot (teams of up to 64, with a
   // range): a sweep over the robots in order of x, which tests only pairs
@@ -358,7 +400,10 @@ void Trial::Communicate() {
   // exceeds range2_, and then dx*dx + dy*dy does too, so the masks hold
   // exactly the pairs InRange accepts.
   const bool masks = !p_.global_comm() && n <= 64;
+  masks_valid_ = masks;
   if (masks) {
+    std::uint64_t found_mask = 0;
+    for (int i = 0; i < n; ++i) found_mask |= std::uint64_t{robots_[i].knows_found} << i;
     for (int a = 1; a < n; ++a) {
       const int id = by_x_[a];
       int b = a;
@@ -379,29 +424,63 @@ void Trial::Communicate() {
         }
       }
     }
-  }
-  masks_valid_ = masks;
-  auto hears = [&](int i, int j) { return masks ? (hears_[i] >> j & 1) != 0 : InRange(snap_pos_[i], snap_pos_[j]); };
-  // Merging every heard estimate in id order, a better one replacing the
-  // best so far, leaves the best heard one, the lowest id among equals: the
-  // first robot in range in by_best_ order, if its estimate beats the
-  // robot's own. So the scan stops at the first robot in range, or at the
-  // first estimate that is no better; most robots test one or two pairs.
-  for (int i = 0; i < n; ++i) {
-    Robot& r = robots_[i];
-    const double own = snap_best_[i].rssi;
-    for (int j : by_best_) {
-      if (!(snap_best_[j].rssi > own)) break;
-      if (j != i && hears(i, j)) {
-        r.known_best = snap_best_[j];
-        break;
+    // Merging every heard estimate in id order, a better one replacing the
+    // best so far, leaves the best heard one, the lowest id among equals:
+    // over the robot's neighbours in id order, the first strictly better
+    // than all before it and than its own. Most robots hear nobody.
+    for (int i = 0; i < n; ++i) {
+      const std::uint64_t heard = hears_[i];
+      if (heard == 0) continue;
+      Robot& r = robots_[i];
+      int best = -1;
+      double best_rssi = snap_best_[i].rssi;
+      for (std::uint64_t rest = heard; rest != 0; rest &= rest - 1) {
+        const int j = std::countr_zero(rest);
+        if (snap_best_[j].rssi > best_rssi) {
+          best_rssi = snap_best_[j].rssi;
+          best = j;
+        }
       }
+      if (best >= 0) r.known_best = snap_best_[best];
+      if (!r.knows_found && (heard & found_mask) != 0) LearnFound(r);
     }
-    if (r.knows_found) continue;
-    for (int j : found_ids_) {
-      if (j != i && hears(i, j)) {
-        r.knows_found = true;
-        break;
+  } else {
+    found_ids_.clear();
+    for (int i = 0; i < n; ++i) {
+      if (robots_[i].knows_found) found_ids_.push_back(i);
+    }
+    // by_best_: the robots by the estimate they hold, best first, equal RSSI
+    // by id. Insertion sort from the previous step's order, which is nearly
+    // always still right.
+    auto before = [this](int a, int b) {
+      return snap_best_[a].rssi > snap_best_[b].rssi || (snap_best_[a].rssi == snap_best_[b].rssi && a < b);
+    };
+    for (int a = 1; a < n; ++a) {
+      const int id = by_best_[a];
+      int b = a;
+      for (; b > 0 && before(id, by_best_[b - 1]); --b) by_best_[b] = by_best_[b - 1];
+      by_best_[b] = id;
+    }
+    // The best heard estimate, the lowest id among equals, is the first
+    // robot in range in by_best_ order, if its estimate beats the robot's
+    // own. So the scan stops at the first robot in range, or at the first
+    // estimate that is no better.
+    for (int i = 0; i < n; ++i) {
+      Robot& r = robots_[i];
+      const double own = snap_best_[i].rssi;
+      for (int j : by_best_) {
+        if (!(snap_best_[j].rssi > own)) break;
+        if (j != i && InRange(snap_pos_[i], snap_pos_[j])) {
+          r.known_best = snap_best_[j];
+          break;
+        }
+      }
+      if (r.knows_found) continue;
+      for (int j : found_ids_) {
+        if (j != i && InRange(snap_pos_[i], snap_pos_[j])) {
+          LearnFound(r);
+          break;
+        }
       }
     }
   }
@@ -435,6 +514,7 @@ void Trial::StartSearch(Robot& r, int t) {
   r.memory = SearchMemory{};
   r.walk.path = nullptr;
   r.replay = nullptr;
+  r.sense_bound = std::numeric_limits<double>::infinity();
   r.has_goal = false;
   r.target_node = -1;
   Broadcast(r, -1, -1, t);  // "I am no longer heading anywhere on the graph"
@@ -495,6 +575,7 @@ void Trial::PlanTo(Robot& r, Cell goal) {
   r.walk.i = 0;
   r.walk.at_point = false;
   r.replay = nullptr;
+  r.sense_bound = std::numeric_limits<double>::infinity();
 }
 
 void Trial::UpdateSearchGoal(Robot& r) {
@@ -537,6 +618,15 @@ void Trial::Move(int t) {
   for (Robot& r : robots_) {
     switch (r.mode) {
       case Mode::kPatrol:
+        if (r.replay) {
+          // Most robot-steps: the replay's next entry (a patrolling robot
+          // never stands at its replay's end: it arrives on reaching it).
+          const int k = r.replay_k++;
+          r.pos = r.replay->walk[k];
+          r.cell = r.replay->walk_cells[k];
+          if (r.replay_k == static_cast<int>(r.replay->walk.size())) Arrive(r, r.target_node, t);
+          break;
+        }
         Advance(r);
         if (r.arrived()) Arrive(r, r.target_node, t);
         break;
@@ -556,21 +646,32 @@ void Trial::Move(int t) {
         break;
     }
   }
-  // The cells of the robots that moved, in a loop of its own: nothing in the
-  // loop above reads the cell of a robot after it moved, and here the
-  // divisions of different robots overlap instead of waiting for each
-  // robot's move.
+  // Then, robot by robot: the cell of a robot that walked (nothing in the
+  // loop above reads a robot's cell after it moved, and here the divisions
+  // of different robots overlap instead of waiting for each robot's move),
+  // the visit it makes, and what the next step's sensing needs. The signal
+  // map is 4 bytes a cell (1.4 MB on Cumberland): the robots' cells are
+  // asked for now, so the misses overlap each other instead of stalling the
+  // sensing one robot at a time. Nothing between here and the next Sense
+  // changes what SensingIsMoot reads.
+  const bool sense_next = t + 1 >= onset_ && !found_;
+  const float* signal = w_.signal().values().data();
   for (Robot& r : robots_) {
-    if (!r.cell_stale) continue;
-    r.cell = grid_.cell_of(r.pos);
-    r.cell_stale = false;
-  }
-  // The signal map is 4 bytes a cell (1.4 MB on Cumberland): ask for the
-  // robots' cells now, so the misses overlap each other and the visit count
-  // instead of stalling the next step's sensing one robot at a time.
-  if (t + 1 >= onset_ && !found_) {
-    const float* signal = w_.signal().values().data();
-    for (const Robot& r : robots_) __builtin_prefetch(signal + grid_.index(r.cell));
+    if (r.cell_stale) {
+      r.cell = grid_.cell_of(r.pos);
+      r.cell_stale = false;
+    }
+    const int index = grid_.index(r.cell);
+    if (sense_next) {
+      r.skip_sense = SensingIsMoot(r);
+      if (!r.skip_sense) __builtin_prefetch(signal + index);
+    }
+    const int v = w_.visit_node(index);
+    if (v >= 0) {
+      Visit(v, t);
+    } else if (v != -1) {  // several nodes close together
+      for (int n : w_.visit_group(v)) Visit(n, t);
+    }
   }
 }
 
@@ -591,17 +692,6 @@ void Trial::Visit(int node, int t) {
   Settle(node, t);
   last_sum_ += t - last;
   last_visit_[node] = t;
-}
-
-void Trial::CountVisits(int t) {
-  for (const Robot& r : robots_) {
-    const int v = w_.visit_node(grid_.index(r.cell));
-    if (v >= 0) {
-      Visit(v, t);
-    } else if (v != -1) {  // several nodes close together
-      for (int n : w_.visit_group(v)) Visit(n, t);
-    }
-  }
 }
 
 void Trial::Accumulate(int t) {
@@ -638,8 +728,7 @@ std::optional<TrialResult> Trial::Run() {
     Sense(t);
     Communicate();
     DecideModes(t);
-    Move(t);
-    CountVisits(t);
+    Move(t);  // and count the visits
     Accumulate(t);
     if (sink_ && sink_->active()) EmitTelemetry(t);
     if (control_) control_->steps_done.store(t, std::memory_order_relaxed);

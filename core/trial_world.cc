@@ -60,6 +60,7 @@ Result<std::shared_ptr<const TrialWorld>> TrialWorld::Make(std::shared_ptr<const
         if (route.steps.empty()) break;
       }
       route.start = grid.cell_center(n.cell);
+      route.start_cell = n.cell;
       if (!route.steps.empty()) {
         PathWalk walk{route.points.data(), route.steps.data(), static_cast<int>(route.points.size())};
         for (Point pos = route.start; !walk.done();) {
@@ -67,6 +68,14 @@ Result<std::shared_ptr<const TrialWorld>> TrialWorld::Make(std::shared_ptr<const
           route.walk.push_back(pos);
           route.walk_cells.push_back(grid.cell_of(pos));
         }
+        // NaN (no signal) never compares greater, so it is left out.
+        const SignalMap& signal = *w->signal_;
+        auto take = [&route, &signal](Cell c) {
+          const float v = signal.rssi(c);
+          if (v > route.max_rssi) route.max_rssi = v;
+        };
+        take(route.start_cell);
+        for (Cell c : route.walk_cells) take(c);
       }
       w->routes_[n.id].push_back(std::move(route));
     }

@@ -8,6 +8,7 @@
 #pragma once
 
 #include <cstdint>
+#include <limits>
 #include <memory>
 #include <span>
 #include <vector>
@@ -52,12 +53,19 @@ class TrialWorld {
   // entry the route's end. Computed by the trial's own WalkStep
   // (core/path_walk.h), so a trial can replay them bit for bit instead of
   // walking. Empty when steps is.
+  //
+  // max_rssi is the strongest signal in any cell a robot on the replay
+  // senses (start_cell, the start node's, and walk_cells); -infinity when
+  // there is none (occupied cells have none). A trial uses it to skip
+  // sensing that cannot tell the robot anything (see Trial::SensingIsMoot).
   struct Route {
     std::vector<Point> points;
     std::vector<double> steps;
     Point start;
+    Cell start_cell;
     std::vector<Point> walk;
     std::vector<Cell> walk_cells;
+    float max_rssi = -std::numeric_limits<float>::infinity();
   };
   // `edge` indexes graph().nodes[from].edges.
   const Route& route(int from, int edge) const { return routes_[from][edge]; }
