@@ -85,11 +85,16 @@ struct Robot {
   // instead of walked; replay_k is the next step's entry.
   const TrialWorld::Route* replay = nullptr;
   int replay_k = 0;
+  int replay_n = 0;  // replay->walk.size()
   // The strongest signal the robot can sense on the cells of its replay
   // (the route's max_rssi), +infinity when it is not replaying one.
   double sense_bound = std::numeric_limits<double>::infinity();
-  bool skip_sense = false;  // this step's reading can change nothing (set by Move: SensingIsMoot)
+  // Whether Sense takes a reading: it can measure (a searcher, or PM), and
+  // while on a replay, the reading could change something (SensingIsMoot,
+  // evaluated on arrival: what it tests only moves towards moot).
+  bool senses = false;
   bool cell_stale = false;  // moved this step; Move computes cell for all such robots at once
+  bool visit_counted = false;  // this step's visit is counted (Move, on a replay)
   int target_node = -1;  // patrol/return: the node the path ends at
   bool has_goal = false;
   Point goal;
@@ -135,6 +140,7 @@ class Trial {
   void DecideModes(int t);
   void Move(int t);
   void Visit(int node, int t);
+  void CountVisit(int visit, int t);
   void Settle(int node, int until);
   void Accumulate(int t);
   void EmitTelemetry(int t);
@@ -145,6 +151,7 @@ class Trial {
     if (r.role == Role::kSearcher) --unaware_searchers_;
   }
   bool SensingIsMoot(const Robot& r) const;
+  bool CanSense(const Robot& r) const { return r.role == Role::kSearcher || p_.pm; }
   void Arrive(Robot& r, int node, int t);
   void Broadcast(const Robot& from, int node_visited, int next, int t);
   void StartSearch(Robot& r, int t);
@@ -189,6 +196,7 @@ class Trial {
   int window_from_;  // the first step of the idleness window (step 0 is set-up)
 
   std::vector<Robot> robots_;
+  std::vector<int> searcher_ids_;  // in id order
   std::vector<std::vector<Point>> own_paths_;  // per robot: its search or return path
   int onset_ = 0;
   bool found_ = false;
@@ -199,6 +207,7 @@ class Trial {
   // nobody needs the heard positions: Communicate does nothing.
   bool anyone_knows_ = false;
   bool settled_ = false;  // nothing can change by exchange any more (see Communicate)
+  bool readings_live_ = false;  // some robot may hold a reading (Sense)
   int unaware_searchers_ = 0;  // searchers that do not know the anomaly is found
 
   // Communication: the state each robot had at the start of the phase.
@@ -265,6 +274,9 @@ void Trial::Setup() {
     r.target_node = node;
   }
   for (int i = 0; i < p_.k; ++i) robots_[ids[i]].role = Role::kSearcher;
+  for (const Robot& r : robots_) {
+    if (r.role == Role::kSearcher) searcher_ids_.push_back(r.id);
+  }
   unaware_searchers_ = p_.k;
 
   last_visit_.assign(m, 0);
@@ -334,6 +346,8 @@ void Trial::Arrive(Robot& r, int node, int t) {
   // centre), so every cell it senses on the replay is one of the route's.
   r.sense_bound = replay && r.cell == route.start_cell ? static_cast<double>(route.max_rssi)
                                                         : std::numeric_limits<double>::infinity();
+  r.replay_n = replay ? static_cast<int>(route.walk.size()) : 0;
+  r.senses = CanSense(r) && !SensingIsMoot(r);
   r.target_node = next;
   r.has_goal = true;
   r.goal = graph_.nodes[next].position;
@@ -359,10 +373,19 @@ bool Trial::SensingIsMoot(const Robot& r) const {
 }
 
 void Trial::Sense(int t) {
-  const bool on = t >= onset_ && !found_;
+  if (!(t >= onset_ && !found_)) {
+    // Nothing to sense: before onset every reading is still none; on the
+    // step after the anomaly is found they are cleared once.
+    if (readings_live_) {
+      for (Robot& r : robots_) r.reading = kNoReading;
+      readings_live_ = false;
+    }
+    return;
+  }
+  readings_live_ = true;
   for (Robot& r : robots_) {
     r.reading = kNoReading;
-    if (!on || (r.role == Role::kPatroller && !p_.pm) || r.skip_sense) continue;
+    if (!r.senses) continue;
     const double v = w_.signal().rssi(r.cell);
     if (!(v >= p_.sensing_floor)) continue;
     r.reading = v;
@@ -498,8 +521,8 @@ void Trial::Communicate() {
 }
 
 void Trial::DecideModes(int t) {
-  for (Robot& r : robots_) {
-    if (r.role != Role::kSearcher) continue;
+  for (int id : searcher_ids_) {
+    Robot& r = robots_[id];
     if (r.mode == Mode::kPatrol && r.known_best.valid() && !r.knows_found) {
       StartSearch(r, t);
     } else if (r.mode == Mode::kSearch && r.knows_found) {
@@ -515,6 +538,7 @@ void Trial::StartSearch(Robot& r, int t) {
   r.walk.path = nullptr;
   r.replay = nullptr;
   r.sense_bound = std::numeric_limits<double>::infinity();
+  r.senses = CanSense(r);
   r.has_goal = false;
   r.target_node = -1;
   Broadcast(r, -1, -1, t);  // "I am no longer heading anywhere on the graph"
@@ -576,6 +600,7 @@ void Trial::PlanTo(Robot& r, Cell goal) {
   r.walk.at_point = false;
   r.replay = nullptr;
   r.sense_bound = std::numeric_limits<double>::infinity();
+  r.senses = CanSense(r);
 }
 
 void Trial::UpdateSearchGoal(Robot& r) {
@@ -621,10 +646,15 @@ void Trial::Move(int t) {
         if (r.replay) {
           // Most robot-steps: the replay's next entry (a patrolling robot
           // never stands at its replay's end: it arrives on reaching it).
+          // Its visit is counted here too: visits are independent of each
+          // other and of everything else in this loop.
+          const TrialWorld::Route& route = *r.replay;
           const int k = r.replay_k++;
-          r.pos = r.replay->walk[k];
-          r.cell = r.replay->walk_cells[k];
-          if (r.replay_k == static_cast<int>(r.replay->walk.size())) Arrive(r, r.target_node, t);
+          r.pos = route.walk[k];
+          r.cell = route.walk_cells[k];
+          r.visit_counted = true;
+          if (const int v = route.walk_visit[k]; v != -1) CountVisit(v, t);
+          if (r.replay_k == r.replay_n) Arrive(r, r.target_node, t);
           break;
         }
         Advance(r);
@@ -649,11 +679,10 @@ void Trial::Move(int t) {
   // Then, robot by robot: the cell of a robot that walked (nothing in the
   // loop above reads a robot's cell after it moved, and here the divisions
   // of different robots overlap instead of waiting for each robot's move),
-  // the visit it makes, and what the next step's sensing needs. The signal
-  // map is 4 bytes a cell (1.4 MB on Cumberland): the robots' cells are
-  // asked for now, so the misses overlap each other instead of stalling the
-  // sensing one robot at a time. Nothing between here and the next Sense
-  // changes what SensingIsMoot reads.
+  // the visit it makes, unless counted above, and the signal the next
+  // step's sensing reads. The signal map is 4 bytes a cell (1.4 MB on
+  // Cumberland): asked for now, the misses overlap each other instead of
+  // stalling the sensing one robot at a time.
   const bool sense_next = t + 1 >= onset_ && !found_;
   const float* signal = w_.signal().values().data();
   for (Robot& r : robots_) {
@@ -662,16 +691,22 @@ void Trial::Move(int t) {
       r.cell_stale = false;
     }
     const int index = grid_.index(r.cell);
-    if (sense_next) {
-      r.skip_sense = SensingIsMoot(r);
-      if (!r.skip_sense) __builtin_prefetch(signal + index);
+    if (sense_next && r.senses) __builtin_prefetch(signal + index);
+    if (r.visit_counted) {
+      r.visit_counted = false;
+    } else if (const int v = w_.visit_node(index); v != -1) {
+      CountVisit(v, t);
     }
-    const int v = w_.visit_node(index);
-    if (v >= 0) {
-      Visit(v, t);
-    } else if (v != -1) {  // several nodes close together
-      for (int n : w_.visit_group(v)) Visit(n, t);
-    }
+  }
+}
+
+// A visit_node value other than -1: one node, or a group of nodes close
+// together.
+void Trial::CountVisit(int visit, int t) {
+  if (visit >= 0) {
+    Visit(visit, t);
+  } else {
+    for (int n : w_.visit_group(visit)) Visit(n, t);
   }
 }
 

@@ -117,6 +117,11 @@ Result<std::shared_ptr<const TrialWorld>> TrialWorld::Make(std::shared_ptr<const
   for (std::size_t i = 0; i < w->visit_.size(); ++i) {
     if (w->visit_[i] != -1) w->near_[i >> 6] |= std::uint64_t{1} << (i & 63);
   }
+  for (auto& routes : w->routes_) {
+    for (TrialWorld::Route& route : routes) {
+      for (Cell c : route.walk_cells) route.walk_visit.push_back(w->visit_node(grid.index(c)));
+    }
+  }
   w->bundle_ = std::move(bundle);
   return std::shared_ptr<const TrialWorld>(std::move(w));
 }

@@ -54,6 +54,9 @@ class TrialWorld {
   // (core/path_walk.h), so a trial can replay them bit for bit instead of
   // walking. Empty when steps is.
   //
+  // walk_visit[k] is visit_node(walk_cells[k]), so a replaying robot
+  // counts its visits without looking its cell up.
+  //
   // max_rssi is the strongest signal in any cell a robot on the replay
   // senses (start_cell, the start node's, and walk_cells); -infinity when
   // there is none (occupied cells have none). A trial uses it to skip
@@ -65,6 +68,7 @@ class TrialWorld {
     Cell start_cell;
     std::vector<Point> walk;
     std::vector<Cell> walk_cells;
+    std::vector<int> walk_visit;
     float max_rssi = -std::numeric_limits<float>::infinity();
   };
   // `edge` indexes graph().nodes[from].edges.
