@@ -1013,6 +1013,61 @@ TEST(TrialTest, DeterministicOnCumberland) {
   EXPECT_NE(Serialise(a.result), Serialise(d.result));
 }
 
+// Without a sink a trial skips work nothing would read (issue 13): the
+// exchange once no searcher is left that does not know the anomaly is found
+// (all along when k = 0), and readings on routes whose signal cannot tell
+// a robot anything. With a sink it does all of it. Both must give the same
+// outcome, in every regime the skips depend on.
+TEST(TrialTest, WorkSkippedWithoutASinkDoesNotChangeTheOutcome) {
+  auto world = RealWorld("cumberland", "open");
+  ASSERT_NE(world, nullptr);
+  int found = 0;
+  for (int k : {0, 1, 6}) {
+    for (bool pm : {true, false}) {
+      for (double range : {4.0, TrialParams::kGlobal}) {
+        for (bool sebs_global : {true, false}) {
+          TrialParams p;
+          p.k = k;
+          p.pm = pm;
+          p.comm_range = range;
+          p.sebs_global = sebs_global;
+          p.steps = 1200;
+          p.seed = 11 + k;
+          SCOPED_TRACE(testing::Message() << "k " << k << " pm " << pm << " range " << range << " sebs_global "
+                                          << sebs_global);
+          Result<TrialResult> plain = RunTrial(*world, p);
+          ASSERT_TRUE(plain.ok());
+          const Recorded watched = RunChecked(*world, p);
+          ExpectSameResult(plain.value(), watched.result);
+          found += plain.value().found;
+        }
+      }
+    }
+  }
+  EXPECT_GT(found, 0);  // some of these trials find the anomaly, so the skips after "found" ran too
+}
+
+// SEBS messages that reach only robots in range, with an unlimited range,
+// reach everyone: each robot's beliefs (its own rows of visits and
+// intentions, and their counts) then equal the one shared row of global
+// messages, and so does every choice.
+TEST(TrialTest, LocalSebsMessagesWithGlobalRangeAreGlobal) {
+  auto world = RealWorld("cumberland", "open");
+  ASSERT_NE(world, nullptr);
+  for (int k : {0, 6}) {
+    TrialParams p;
+    p.k = k;
+    p.comm_range = TrialParams::kGlobal;
+    p.seed = 5;
+    p.sebs_global = true;
+    Result<TrialResult> shared = RunTrial(*world, p);
+    p.sebs_global = false;
+    Result<TrialResult> own = RunTrial(*world, p);
+    ASSERT_TRUE(shared.ok() && own.ok());
+    ExpectSameResult(shared.value(), own.value());
+  }
+}
+
 // A sink that is inactive until a given step, as a worker's is for a trial
 // someone starts watching while it runs.
 class LateRecorder : public Recorder {
