@@ -7,12 +7,16 @@
 //
 // Most steps of most robots are patrol moves along precomputed routes, so
 // the per-step work is kept to what can change the outcome (issue 13): a
-// robot on a route replays positions the world walked once, nothing is
-// exchanged while no robot knows anything worth sending (or once nothing
-// can change), and true idleness is integrated per node between visits
-// instead of summed per node per step. Each of these computes the same
-// floating-point values, in the same order, as the plain per-step loop did;
-// tests/trial_golden_test.cc holds outcomes and telemetry to that.
+// robot on a route replays positions (and visits) the world walked once,
+// nothing is exchanged while no robot knows anything worth sending, once
+// nothing can change, or (without telemetry) once no searcher is left to
+// read it, a reading is skipped where the route's signal cannot tell the
+// robot anything, SEBS's beliefs are filled at the neighbours only, and
+// true idleness is integrated per node between visits instead of summed
+// per node per step. Each of these leaves every value an outcome or the
+// telemetry reads as the plain per-step loop computed it, bit for bit (a
+// skipped value is one nothing reads); tests/trial_golden_test.cc holds
+// outcomes and telemetry to that.
 #include "core/trial.h"
 
 #include <algorithm>
