@@ -32,7 +32,15 @@ endif()
 # VIGIL_SANITIZE=address (ASan+UBSan) or thread (TSan): everything but the
 # generated gRPC code instrumented, in its own build folder (build-asan/,
 # build-tsan/; docs/DEVELOPERS.md). Not with VIGIL_FUZZ.
-include(tests/sanitizers/sanitizers.cmake)
+# (The container image's build context has no tests/: nothing to sanitize.)
+if(EXISTS "${CMAKE_SOURCE_DIR}/tests/sanitizers/sanitizers.cmake")
+  include(tests/sanitizers/sanitizers.cmake)
+else()
+  macro(vigil_sanitize_flags)
+  endmacro()
+  macro(vigil_sanitize_executables)
+  endmacro()
+endif()
 
 # VIGIL_FUZZ=ON (with clang): only the libFuzzer targets in fuzz/ and the
 # parsers they reach, instrumented with ASan and UBSan; no gRPC, no tests.

@@ -14,7 +14,7 @@
 #include <cstring>
 #include <ctime>
 
-#include "core/map_catalog.h"
+#include "catalog/map_catalog.h"
 #include "core/trial.h"
 
 namespace vigil {

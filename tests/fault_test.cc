@@ -168,6 +168,14 @@ class FaultTest : public ::testing::Test {
     ASSERT_EQ(server_->Wait(), 128 + SIGKILL);
   }
 
+  // Workers that call vigild every few trials (a claim of --batch whenever
+  // their queue runs dry), as they did before claims were sized to a
+  // worker's speed: these tests kill and restart things at moments of
+  // their own and need every worker to be talking to vigild then. A worker
+  // with its default half second of work queued can sit out a 100 ms
+  // outage, or finish a small sweep between two kills.
+  static std::vector<std::string> Chatty() { return {"--queue-ahead-ms", "0"}; }
+
   Process& StartWorker(const std::string& name, const std::vector<std::string>& extra = {}) {
     std::vector<std::string> argv{kWorker, "--server", address_, "--threads", "1", "--map-path", kMaps, "--name", name};
     argv.insert(argv.end(), extra.begin(), extra.end());
@@ -334,7 +342,7 @@ TEST_F(FaultTest, WorkersKilledAtRandomMomentsSweepCompletesExactlyOnce) {
   const unsigned seed = Seed(20261214);
   std::mt19937 rng(seed);
   std::cout << "[ info ] seed " << seed << "\n";
-  std::vector<Process*> live = {&StartWorker("w0"), &StartWorker("w1")};
+  std::vector<Process*> live = {&StartWorker("w0", Chatty()), &StartWorker("w1", Chatty())};
   const int repeats = 16, total = SpecTrials(repeats);
   const std::string spec = Spec("kills", repeats);
   const std::int64_t id = Submit(spec);
@@ -357,7 +365,7 @@ TEST_F(FaultTest, WorkersKilledAtRandomMomentsSweepCompletesExactlyOnce) {
     last = before.value("done", std::int64_t{0});
     std::cout << "[ info ] kill " << ++kills << " (moment " << moments[i] << "): worker " << v << " at " << last
               << "/" << total << " done, " << before.value("leased", 0) << " leased\n";
-    live[v] = &StartWorker("r" + std::to_string(i));
+    live[v] = &StartWorker("r" + std::to_string(i), Chatty());
   }
   EXPECT_GE(kills, 4);
   ASSERT_TRUE(WaitDone(id)) << Status(id).dump() << ReadAll(server_log_);
@@ -377,8 +385,8 @@ TEST_F(FaultTest, ServerKilledAndRestartedTwiceWorkersReconnect) {
   const unsigned seed = Seed(6);
   std::mt19937 rng(seed);
   std::cout << "[ info ] seed " << seed << "\n";
-  Process& a = StartWorker("w0");
-  Process& b = StartWorker("w1");
+  Process& a = StartWorker("w0", Chatty());
+  Process& b = StartWorker("w1", Chatty());
   const int repeats = 16, total = SpecTrials(repeats);
   const std::string spec = Spec("restarts", repeats);
   const std::int64_t id = Submit(spec);

@@ -203,8 +203,11 @@ TEST_F(ServiceTest, KilledWorkersTrialsComeBackAfterTheLease) {
 TEST_F(ServiceTest, KilledServerRestartsOnTheSameDatabaseAndNothingIsLostOrDoubled) {
   StartServer();
   const std::string addr = address_;
-  auto a = StartWorker("w1");
-  auto b = StartWorker("w2");
+  // Workers that call vigild every few trials, so that both meet the
+  // outage (a worker with its default half second of work queued can sit
+  // out a short one): what this test checks is that they ride it out.
+  auto a = StartWorker("w1", {"--queue-ahead-ms", "0"});
+  auto b = StartWorker("w2", {"--queue-ahead-ms", "0"});
   const std::string spec = Spec(12);
   const std::int64_t id = Submit(spec);
   ASSERT_TRUE(WaitDoneAtLeast(id, 60)) << Status(id).dump();
