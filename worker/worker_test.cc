@@ -643,8 +643,12 @@ TEST_F(WorkerTest, TrialWatchedAfterItStartedStreamsItsRemainingSteps) {
   // Trial 1 is long enough for the test to see it past its first steps
   // before anyone watches it, short enough that the frames it then streams
   // stay few.
+  // Trials got 3x cheaper (issue 13): 60,000 steps ran in under 100 ms,
+  // which a 10 ms heartbeat could miss on a busy machine. Twice the steps,
+  // and heartbeats every 2 ms, keep the trial running well past the watch.
   Params medium = Long();
-  medium["steps"] = "60000";
+  medium["steps"] = "120000";
+  state_->heartbeat_ms = 2;
   state_->pending = {MakeLease(0, Short("office", 0)), MakeLease(1, medium)};
   FakeServer server(state_);
   WorkerOptions o = TestOptions(server.address());
@@ -673,7 +677,7 @@ TEST_F(WorkerTest, TrialWatchedAfterItStartedStreamsItsRemainingSteps) {
   for (std::size_t i = 1; i < got.size(); ++i) {
     ASSERT_EQ(got[i].step(), got[i - 1].step() + 1) << "frame " << i;  // then every step
   }
-  EXPECT_EQ(got.back().step(), 60000);
+  EXPECT_EQ(got.back().step(), 120000);
   EXPECT_TRUE(got.back().last());
   EXPECT_EQ(state_->results.count({kSweep, 1}), 1u);
   EXPECT_EQ(w.stats().telemetry_streams, 1);
