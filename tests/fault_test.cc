@@ -484,8 +484,8 @@ TEST_F(FaultTest, ReadOnlyDatabaseFolderRefusesWritesKeepsReadsAndRecovers) {
   }
   ASSERT_NO_FATAL_FAILURE(StartServer());
   const std::string address = address_;
-  StartWorker("w0");
-  StartWorker("w1");
+  StartWorker("w0", Chatty());
+  StartWorker("w1", Chatty());
   const std::string first = Spec("before", 2, 2000, 1), running = Spec("running", 16, 2000, 2),
                     later = Spec("later", 2, 2000, 3);
   const std::int64_t s1 = Submit(first);
