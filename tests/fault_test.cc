@@ -344,7 +344,9 @@ TEST_F(FaultTest, WorkersKilledAtRandomMomentsSweepCompletesExactlyOnce) {
   std::cout << "[ info ] seed " << seed << "\n";
   std::vector<Process*> live = {&StartWorker("w0", Chatty()), &StartWorker("w1", Chatty())};
   const int repeats = 16, total = SpecTrials(repeats);
-  const std::string spec = Spec("kills", repeats);
+  // 20,000 steps: a few seconds of sweep, so five kills with progress
+  // between them fit in it on a fast machine too.
+  const std::string spec = Spec("kills", repeats, 20000);
   const std::int64_t id = Submit(spec);
   ASSERT_GT(id, 0);
 
@@ -388,7 +390,9 @@ TEST_F(FaultTest, ServerKilledAndRestartedTwiceWorkersReconnect) {
   Process& a = StartWorker("w0", Chatty());
   Process& b = StartWorker("w1", Chatty());
   const int repeats = 16, total = SpecTrials(repeats);
-  const std::string spec = Spec("restarts", repeats);
+  // 20,000 steps (about 10 ms a trial here): with 2,000 the whole sweep ran
+  // in half a second and ended between the two kills.
+  const std::string spec = Spec("restarts", repeats, 20000);
   const std::int64_t id = Submit(spec);
   ASSERT_GT(id, 0);
   // Two moments, and each time a random time down, up to beyond the lease
