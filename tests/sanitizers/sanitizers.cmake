@@ -26,9 +26,11 @@ macro(vigil_sanitize_flags)
     message(FATAL_ERROR "VIGIL_SANITIZE is '${VIGIL_SANITIZE}': use address, thread or nothing")
   endif()
   if(VIGIL_SANITIZE)
-    # -O1 -g: fast enough for the process tests, and reports with lines.
+    # -O1 -g1: fast enough for the process tests, and reports with lines
+    # (-g1 is line tables and function names: what a report needs, at a
+    # fraction of -g's compile time on the cold CI build).
     # They follow the build type's -O3, so they win.
-    add_compile_options(${VIGIL_SANITIZER_FLAGS} -fno-omit-frame-pointer -O1 -g)
+    add_compile_options(${VIGIL_SANITIZER_FLAGS} -fno-omit-frame-pointer -O1 -g1)
     add_link_options(${VIGIL_SANITIZER_FLAGS})
     # Reports go to files here (one per process: PREFIX.PID), so that a
     # report of a vigild or vigil-worker that a test started is kept even

@@ -14,7 +14,10 @@
 #    Every Slurm command reads that file through SLURM_CONF; /etc/slurm is
 #    not touched (checked at the end, with /etc/munge).
 # 3. vigild on loopback; the demo sweep with one repeat (84 trials) and
-#    400x longer trials (steps), so that a job can be cancelled midway.
+#    2000x longer trials (4 M steps, ~0.6 s here), so that a job can be
+#    cancelled midway and still hold a trial it has not finished when its
+#    SIGTERM lands (at 400x, 0.12 s trials, the worker had finished the
+#    trials the probe saw before scancel reached it).
 #    The workers are started only by sbatch, through the script: an array
 #    of 2 (A_0, A_1; one CPU each, so both CPUs are taken). Once A_0's
 #    worker has finished a trial and holds two more, A_0 is scancel-ed
@@ -202,7 +205,7 @@ log "slurmctld (pid $ctld_pid) and slurmd (pid $slurmd_pid): node $node, $cpus C
 # ------------------------------------------------------------ vigild
 (umask 077 && od -An -tx1 -N24 /dev/urandom | tr -d ' \n' >"$work/token")
 "$vigild_bin" --db "$work/vigil.db" --listen 127.0.0.1:0 --http-listen 127.0.0.1:0 --maps "$maps" \
-  --token-file "$work/token" --lease-ms 10000 >"$work/vigild.log" 2>&1 &
+  --token-file "$work/token" --lease-ms 10000 --max-trial-steps 10000000 >"$work/vigild.log" 2>&1 &
 vigild_pid=$!
 vigild_up() { grep -q '^listening on ' "$work/vigild.log" && grep -q '^rest api on ' "$work/vigild.log"; }
 wait_for 30 "vigild listening" vigild_up
@@ -237,7 +240,7 @@ import json, sys
 spec = json.load(open(sys.argv[1]))
 spec["name"] = "demo-slurm"
 spec["repeats"] = 1
-spec["fixed"]["steps"] = 400 * spec["fixed"]["steps"]  # long enough to cancel a job midway
+spec["fixed"]["steps"] = 2000 * spec["fixed"]["steps"]  # long enough to cancel a job midway
 json.dump(spec, open(sys.argv[2], "w"), indent=1)
 EOF
 id=$("$cli" submit "$work/spec.json" | tail -n 1)
