@@ -21,6 +21,7 @@
 #include <vector>
 
 #include "core/trial_table.h"
+#include "proto/trial_result_proto.h"
 #include "vigil/v1/vigil.grpc.pb.h"
 #include "worker/worker.h"
 
@@ -47,25 +48,10 @@ bool MakeResult(const vigil::v1::TrialLease& lease, const std::map<std::string, 
   r.onset = p.onset_min;
   r.found = false;
   r.ttf = p.steps - p.onset_min;
-  const vigil::TrialRow row = vigil::MakeTrialRow(p, repeat, r);
-  std::string line = vigil::TrialCsvLine(static_cast<std::uint64_t>(lease.index()), p, repeat, r, sha);
-  line.pop_back();  // its '\n'
-  out.set_sweep_id(lease.sweep_id());
-  out.set_index(lease.index());
-  out.set_csv_line(std::move(line));
-  out.set_map_sha256(sha);
-  out.set_map(row.map);
-  out.set_n(row.n);
-  out.set_k(row.k);
-  out.set_algorithm(row.algorithm);
-  out.set_comm_range(row.comm_range);
-  out.set_pm(row.pm);
-  out.set_source(row.source);
-  out.set_repeat(row.repeat);
-  out.set_seed(row.seed);
-  out.set_idleness(row.idleness);
-  out.set_ttf(row.ttf);
-  out.set_found(row.found);
+  vigil::TrialRow row = vigil::MakeTrialRow(p, repeat, r);
+  row.map_sha256 = sha;
+  vigil::FillTrialResult(lease.sweep_id(), lease.index(), row,
+                         vigil::TrialCsvLine(static_cast<std::uint64_t>(lease.index()), p, repeat, r, sha), &out);
   return true;
 }
 

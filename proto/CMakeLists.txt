@@ -17,7 +17,8 @@ protobuf_generate(TARGET vigil_proto LANGUAGE grpc
   IMPORT_DIRS ${CMAKE_CURRENT_SOURCE_DIR})
 
 # What vigild, vigil-worker and vigil share about the API beyond its stubs:
-# token and TLS handling, the JSON form of its messages, telemetry frames.
-add_library(vigil_rpc STATIC rpc_credentials.cc api_json.cc telemetry_proto.cc)
+# token and TLS handling, the JSON form of its messages, telemetry frames
+# and trial results as messages.
+add_library(vigil_rpc STATIC rpc_credentials.cc api_json.cc telemetry_proto.cc trial_result_proto.cc)
 target_link_libraries(vigil_rpc PUBLIC vigil_core vigil_proto gRPC::grpc++ nlohmann_json::nlohmann_json)
 target_include_directories(vigil_rpc PUBLIC ${CMAKE_SOURCE_DIR})

@@ -7,6 +7,7 @@
 #include "core/trial.h"
 #include "core/trial_table.h"
 #include "proto/telemetry_proto.h"
+#include "proto/trial_result_proto.h"
 
 namespace vigil::server {
 namespace {
@@ -53,26 +54,6 @@ std::string WithoutNewline(std::string s) {
 }
 
 }  // namespace
-
-void FillTrialResult(std::int64_t sweep_id, std::int64_t index, const TrialRow& row, const std::string& csv_line,
-                     v1::TrialResult* r) {
-  r->set_sweep_id(sweep_id);
-  r->set_index(index);
-  r->set_csv_line(WithoutNewline(csv_line));
-  r->set_map(row.map);
-  r->set_n(row.n);
-  r->set_k(row.k);
-  r->set_algorithm(row.algorithm);
-  r->set_comm_range(row.comm_range);
-  r->set_pm(row.pm);
-  r->set_source(row.source);
-  r->set_repeat(row.repeat);
-  r->set_seed(row.seed);
-  r->set_map_sha256(row.map_sha256);
-  r->set_idleness(row.idleness);
-  r->set_ttf(static_cast<int>(row.ttf));
-  r->set_found(row.found);
-}
 
 grpc::Status ReplayTrial(ServerState& s, std::int64_t sweep_id, std::int64_t index,
                          const std::function<bool(const v1::TelemetryFrame&)>& frame, v1::ReplayOutcome* outcome,

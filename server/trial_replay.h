@@ -40,9 +40,4 @@ grpc::Status ReplayTrial(ServerState& s, std::int64_t sweep_id, std::int64_t ind
                          const std::function<bool(const v1::TelemetryFrame&)>& frame, v1::ReplayOutcome* outcome,
                          ReplayRange range = {}, bool* whole = nullptr, int* steps = nullptr);
 
-// The API's TrialResult of a stored or replayed trial (csv_line without its
-// newline).
-void FillTrialResult(std::int64_t sweep_id, std::int64_t index, const TrialRow& row, const std::string& csv_line,
-                     v1::TrialResult* out);
-
 }  // namespace vigil::server

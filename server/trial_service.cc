@@ -3,6 +3,7 @@
 // its next heartbeat, or from the lease when the trial starts later).
 #include "server/services.h"
 #include "server/trial_replay.h"
+#include "proto/trial_result_proto.h"
 
 namespace vigil::server {
 namespace {

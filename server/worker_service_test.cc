@@ -15,6 +15,7 @@
 #include "core/trial_table.h"
 #include "server/services.h"
 #include "server/trial_replay.h"
+#include "proto/trial_result_proto.h"
 
 namespace vigil::server {
 namespace {

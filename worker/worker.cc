@@ -72,6 +72,7 @@
 #include "core/trial_table.h"
 #include "proto/api_json.h"
 #include "proto/rpc_credentials.h"
+#include "proto/trial_result_proto.h"
 #include "worker/rpc_retry.h"
 #include "worker/telemetry_stream.h"
 
@@ -528,27 +529,11 @@ Worker::Outcome Worker::RunBody(const v1::TrialLease& lease, std::shared_ptr<con
   }
   if (!r.ok()) return fail(r.status());
   spdlog::debug("sweep {} trial {} done", lease.sweep_id(), lease.index());
-  const TrialRow row = MakeTrialRow(p, repeat, r.value());
-  v1::TrialResult& out = o.result;
-  out.set_sweep_id(lease.sweep_id());
-  out.set_index(lease.index());
-  const std::string& map_sha256 = bundle.value()->sha256();
-  std::string line = TrialCsvLine(static_cast<std::uint64_t>(lease.index()), p, repeat, r.value(), map_sha256);
-  if (!line.empty() && line.back() == '\n') line.pop_back();
-  out.set_csv_line(std::move(line));
-  out.set_map(row.map);
-  out.set_n(row.n);
-  out.set_k(row.k);
-  out.set_algorithm(row.algorithm);
-  out.set_comm_range(row.comm_range);
-  out.set_pm(row.pm);
-  out.set_source(row.source);
-  out.set_repeat(row.repeat);
-  out.set_seed(row.seed);
-  out.set_idleness(row.idleness);
-  out.set_ttf(static_cast<int>(row.ttf));
-  out.set_found(row.found);
-  out.set_map_sha256(map_sha256);
+  TrialRow row = MakeTrialRow(p, repeat, r.value());
+  row.map_sha256 = bundle.value()->sha256();
+  FillTrialResult(lease.sweep_id(), lease.index(), row,
+                  TrialCsvLine(static_cast<std::uint64_t>(lease.index()), p, repeat, r.value(), row.map_sha256),
+                  &o.result);
   o.ok = true;
   return o;
 }

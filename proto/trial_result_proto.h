@@ -1,0 +1,19 @@
+// A trial's row and CSV line as the API's TrialResult: the one conversion
+// behind the results a worker reports, the stored results vigild serves,
+// and those it replays, so the three agree field for field.
+#pragma once
+
+#include <cstdint>
+#include <string>
+
+#include "core/trial_table.h"
+#include "vigil/v1/vigil.pb.h"
+
+namespace vigil {
+
+// Fills every field of `out` from `row` (map_sha256 included) and
+// `csv_line`, which is stored without its trailing newline.
+void FillTrialResult(std::int64_t sweep_id, std::int64_t index, const TrialRow& row, std::string csv_line,
+                     v1::TrialResult* out);
+
+}  // namespace vigil
