@@ -12,12 +12,15 @@ namespace {
 // Jobs run on the pool's threads, never the caller's, at most `threads`
 // at once; the queue beyond them is bounded and a job past it is refused.
 TEST(AnalysisPoolTest, RunsOnItsOwnThreadsAndRefusesBeyondTheQueue) {
-  AnalysisPool pool(2, 3);
   std::promise<void> release;
   std::shared_future<void> gate = release.get_future().share();
   std::atomic<int> running{0}, most{0}, started{0};
   std::mutex mu;
   std::set<std::thread::id> ids;
+  // Declared after what its jobs use, so that it is destroyed first: its
+  // threads are joined while the last job may still be leaving gate.wait()
+  // (declared first, TSan caught the promise freed under that wait).
+  AnalysisPool pool(2, 3);
   auto job = [&] {
     {
       std::lock_guard lock(mu);

@@ -22,6 +22,13 @@ macro(vigil_sanitize_flags)
     set(VIGIL_SANITIZER_FLAGS -fsanitize=address,undefined -fno-sanitize-recover=undefined)
   elseif(VIGIL_SANITIZE STREQUAL "thread")
     set(VIGIL_SANITIZER_FLAGS -fsanitize=thread)
+    # Headers must see the libraries as they were built, uninstrumented:
+    # protobuf's MapFieldBase has two more members when __SANITIZE_THREAD__
+    # is defined (map_field.h), so our inline code and Debian's
+    # libprotobuf disagreed on its layout and ClaimTrials crashed in
+    # Map::count (absl's and gRPC's headers switch on it too). VIGIL_TSAN
+    # tells sanitizer_defaults.cc which options to compile in.
+    set(VIGIL_SANITIZER_COMPILE_ONLY -U__SANITIZE_THREAD__ -DVIGIL_TSAN=1)
   elseif(NOT VIGIL_SANITIZE STREQUAL "")
     message(FATAL_ERROR "VIGIL_SANITIZE is '${VIGIL_SANITIZE}': use address, thread or nothing")
   endif()
@@ -30,7 +37,7 @@ macro(vigil_sanitize_flags)
     # (-g1 is line tables and function names: what a report needs, at a
     # fraction of -g's compile time on the cold CI build).
     # They follow the build type's -O3, so they win.
-    add_compile_options(${VIGIL_SANITIZER_FLAGS} -fno-omit-frame-pointer -O1 -g1)
+    add_compile_options(${VIGIL_SANITIZER_FLAGS} ${VIGIL_SANITIZER_COMPILE_ONLY} -fno-omit-frame-pointer -O1 -g1)
     add_link_options(${VIGIL_SANITIZER_FLAGS})
     # Reports go to files here (one per process: PREFIX.PID), so that a
     # report of a vigild or vigil-worker that a test started is kept even
