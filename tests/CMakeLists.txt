@@ -2,8 +2,11 @@
 # libstdc++'s <regex> (std::function moved in _NFA::_M_insert_subexpr_end),
 # which four of these tests include: a false positive of that combination
 # only; build/ keeps the warning as an error.
+# VIGIL_SANITIZED: for the budgets a sanitizer's allocator breaks (RSS,
+# tests/raw_socket.h).
 if(VIGIL_SANITIZE)
   add_compile_options(-Wno-maybe-uninitialized)
+  add_compile_definitions(VIGIL_SANITIZED=1)
 endif()
 
 # A TSan build (tests/sanitizers/run.sh thread) leaves out the suites of

@@ -135,7 +135,9 @@ TEST_F(HardeningTest, ChunkedBodiesAreHeldToTheLimitBeforeAndAfterTheToken) {
     }
   }
   const std::int64_t grown = Rss(pid()) - rss_before;
-  EXPECT_LT(grown, 16 << 20) << "vigild's memory grew by " << grown << " bytes for a refused body";
+  if (test_util::kRssBudgetsHold) {
+    EXPECT_LT(grown, 16 << 20) << "vigild's memory grew by " << grown << " bytes for a refused body";
+  }
 
   // With the token: a chunked spec over the limit is 413, naming the body.
   auto post_chunked = [&](const std::string& body, std::size_t piece) {
@@ -471,7 +473,9 @@ TEST_F(HardeningTest, HealthSaysWhetherTheDatabaseCanBeWritten) {
   }
   const bool ro = mount(nullptr, folder.c_str(), nullptr, MS_REMOUNT | MS_BIND | MS_RDONLY, nullptr) == 0;
   auto wait_for = [&](int want_http, int want_grpc) {
-    const auto end = Clock::now() + std::chrono::seconds(10);
+    // 60 s: each try opens a gRPC channel, seconds under TSan on a busy
+    // machine (10 s was seen to run out there).
+    const auto end = Clock::now() + std::chrono::seconds(60);
     while (Clock::now() < end) {
       if (health().first == want_http && GrpcHealth(server_->grpc_address()) == want_grpc) return true;
       std::this_thread::sleep_for(std::chrono::milliseconds(100));

@@ -69,4 +69,16 @@ inline std::int64_t Rss(pid_t pid) {
   return -1;
 }
 
+// Whether RSS budgets mean anything in this build. Under a sanitizer
+// (VIGIL_SANITIZED: tests/sanitizers/sanitizers.cmake) they do not: ASan
+// keeps freed blocks in quarantine, TSan's allocator and shadow pages count
+// in VmRSS (a refused chunked body "grew" vigild by 266 MiB under TSan).
+// Those tests still run what they are about; only the byte budget is left
+// to the main build.
+#ifdef VIGIL_SANITIZED
+inline constexpr bool kRssBudgetsHold = false;
+#else
+inline constexpr bool kRssBudgetsHold = true;
+#endif
+
 }  // namespace vigil::test_util

@@ -420,8 +420,10 @@ TEST_F(WatchMemoryTest, ATelemetryWatcherThatDoesNotReadIsHeldToItsByteBudget) {
   const std::int64_t grown = Rss(pid()) - rss_before;
   // Measured: 10-62 MiB (the budget, the frames being written, gRPC's
   // buffers), 216 MiB before the fix.
-  EXPECT_LT(grown, std::int64_t{100} << 20) << "vigild grew by " << (grown >> 20) << " MiB for " << kFrames
-                                           << " MiB of frames to a watcher that does not read";
+  if (test_util::kRssBudgetsHold) {
+    EXPECT_LT(grown, std::int64_t{100} << 20) << "vigild grew by " << (grown >> 20) << " MiB for " << kFrames
+                                             << " MiB of frames to a watcher that does not read";
+  }
   // Reading again: what was queued, then the end and its reason. Only the
   // tail is kept (the frames are megabytes of JSON).
   std::string tail;
@@ -507,8 +509,10 @@ TEST_F(ResultsMemoryTest, DistinctResultsRequestsStayWithinTheReportCacheBudget)
   // than the JSON answer's size each).
   const std::int64_t unbounded = static_cast<std::int64_t>(report_bytes) * kRequests;
   ASSERT_GT(unbounded, std::int64_t{24} << 20) << "reports too small for this test to tell: " << report_bytes;
-  EXPECT_LT(grown, std::int64_t{12} << 20) << "vigild grew by " << (grown >> 20) << " MiB over " << kRequests
-                                           << " distinct requests of a " << report_bytes << "-byte report";
+  if (test_util::kRssBudgetsHold) {
+    EXPECT_LT(grown, std::int64_t{12} << 20) << "vigild grew by " << (grown >> 20) << " MiB over " << kRequests
+                                             << " distinct requests of a " << report_bytes << "-byte report";
+  }
   const double cached = Metric("vigil_report_cache_bytes");
   EXPECT_GT(cached, 0);
   EXPECT_LE(cached, kBudget);
