@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <deque>
 #include <numbers>
 #include <string>
 #include <utility>
@@ -230,16 +231,22 @@ TEST(EcoliTest, FirstHeadingRandomIgnoresTheEstimate) {
 struct PsoCase {
   TrialParams params;
   Point x{10.0, 5.0};
+  // A view holds its neighbours by reference (a span); the case keeps a
+  // copy of every list it was given, so that `View({{...}})` of a
+  // temporary stays valid as long as the case (ASan caught ProposePso
+  // reading a temporary's freed vector).
   SearchView View(const std::vector<Point>& neighbours, double own_rssi = -60) const {
+    const std::vector<Point>& kept = lists.emplace_back(neighbours);
     SearchView v;
     v.position = x;
     v.reading = -62;
     v.own_best = {{x.x - 1.5, x.y + 2.0}, own_rssi};
     v.known_best = {{x.x + 4.0, x.y - 3.0}, -40};
-    v.neighbours = neighbours;
+    v.neighbours = kept;
     v.params = &params;
     return v;
   }
+  mutable std::deque<std::vector<Point>> lists;  // a deque: earlier lists never move
 };
 
 TEST(PsoTest, VelocityIsTheStandardUpdate) {

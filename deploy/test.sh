@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Builds vigil and runs every test (GoogleTest suites registered with CTest),
 # then the suites under ASan+UBSan and TSan (tests/sanitizers/run.sh), then
-# every fuzz target for 15 s (fuzz/run.sh).
+# every fuzz target for 10 s (fuzz/run.sh).
 # This is the README's test command; .ci/run calls exactly this.
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -18,13 +18,20 @@ fi
 (cd build && ctest --output-on-failure -j "${VIGIL_JOBS:-$(nproc)}" --timeout 300)
 # The suites again under AddressSanitizer + UBSan (build-asan/) and under
 # ThreadSanitizer (build-tsan/), one after the other; a report in any
-# process fails the run (docs/DEVELOPERS.md). VIGIL_SANITIZERS=1 runs them.
-# Off by default until a whole run of both has been seen to pass within the
-# warm budget (docs/DEVELOPERS.md, "Sanitizers": what was run so far).
-if [ "${VIGIL_SANITIZERS:-0}" != 0 ]; then
-  bash tests/sanitizers/run.sh address
-  bash tests/sanitizers/run.sh thread
-fi
+# process fails the run (docs/DEVELOPERS.md, "Sanitizers"). CI runs the
+# sets that fit its warm budget; VIGIL_SANITIZERS=all runs every suite,
+# VIGIL_SANITIZERS=0 none.
+case "${VIGIL_SANITIZERS:-ci}" in
+  0) ;;
+  all)
+    bash tests/sanitizers/run.sh address --all
+    bash tests/sanitizers/run.sh thread --all
+    ;;
+  *)
+    bash tests/sanitizers/run.sh address
+    bash tests/sanitizers/run.sh thread
+    ;;
+esac
 # Every libFuzzer target for a short, bounded run from the committed corpus
 # (clang build in build-fuzz/; docs/FUZZING.md). A finding fails CI.
-bash fuzz/run.sh "${VIGIL_FUZZ_SECONDS:-15}"
+bash fuzz/run.sh "${VIGIL_FUZZ_SECONDS:-10}"

@@ -178,8 +178,11 @@ TEST_F(WatchMemoryTest, SseWatchesResetByTheirClientsEndAndNeverHoldTheRestThrea
   }
   // Every one is answered: 200 and a stream, or 503 at once.
   const auto end = Clock::now() + std::chrono::seconds(10);
-  int streaming = 0, refused = 0;
-  std::string a_refusal;
+  // A refusal is the stream bound's (RESOURCE_EXHAUSTED, naming
+  // --max-streams), or, when the sockets come faster than the pool takes
+  // them (seen under TSan), the full connection queue's "too many
+  // connections"; at least one must be the stream bound's.
+  int streaming = 0, refused = 0, by_stream_bound = 0;
   for (int fd : fds) {
     const std::string head = ReadUntil(fd, "\r\n\r\n", end);
     const int status = StatusOf(head);
@@ -187,14 +190,19 @@ TEST_F(WatchMemoryTest, SseWatchesResetByTheirClientsEndAndNeverHoldTheRestThrea
       ++streaming;
     } else if (status == 503) {
       ++refused;
-      a_refusal = head + ReadUntil(fd, "}}", end);
+      const std::string refusal = head + ReadUntil(fd, "}}", end);
+      if (refusal.find("RESOURCE_EXHAUSTED") != std::string::npos) {
+        ++by_stream_bound;
+        EXPECT_NE(refusal.find("--max-streams"), std::string::npos) << refusal;
+      } else {
+        EXPECT_NE(refusal.find("too many connections"), std::string::npos) << refusal;
+      }
     }
   }
   EXPECT_LE(streaming, kStreamBound);
   EXPECT_GE(streaming, 1);
   EXPECT_EQ(streaming + refused, kWatches) << "some watches got no answer within 10 s";
-  EXPECT_NE(a_refusal.find("RESOURCE_EXHAUSTED"), std::string::npos) << a_refusal;
-  EXPECT_NE(a_refusal.find("--max-streams"), std::string::npos) << a_refusal;
+  EXPECT_GE(by_stream_bound, 1) << "no watch was refused by the stream bound";
 
   // The open streams leave the rest of the pool to everyone else.
   auto health = Get("/healthz", 5);

@@ -2,8 +2,8 @@
 # Builds vigil with a sanitizer in its own folder and runs the test suites
 # there (docs/DEVELOPERS.md, "Sanitizers"):
 #
-#   bash tests/sanitizers/run.sh address [CTEST ARGS...]   # ASan + UBSan, build-asan/
-#   bash tests/sanitizers/run.sh thread  [CTEST ARGS...]   # TSan, build-tsan/
+#   bash tests/sanitizers/run.sh address [--all] [CTEST ARGS...]   # ASan + UBSan, build-asan/
+#   bash tests/sanitizers/run.sh thread  [--all] [CTEST ARGS...]   # TSan, build-tsan/
 #
 # Every program of such a build writes its reports to DIR/sanitizer-logs/
 # (tests/sanitizers/sanitizer_defaults.cc.in), the vigild and vigil-worker
@@ -15,20 +15,44 @@ cd "$(dirname "$0")/../.."
 
 kind="${1:-}"
 [ $# -gt 0 ] && shift
-# Under TSan, the suites that run one thread are left out: the trial's and
-# the search algorithms' unit tests here, and (not even built:
+all=0
+if [ "${1:-}" = --all ]; then
+  all=1
+  shift
+fi
+# Under TSan, the suites that run one thread are always left out: the
+# trial's and the search algorithms' unit tests here, and (not even built:
 # tests/CMakeLists.txt) the CLI's local commands and the trial goldens.
 # They are one thread of pure computation, 5-15 times slower under TSan,
 # and ASan runs them.
-exclude=()
+#
+# Without --all (what deploy/test.sh, so CI, runs) the suites whose time
+# is mostly trials run in vigil-worker or `vigil sweep run` are left out
+# too, to keep the warm CI run within its budget (docs/DEVELOPERS.md,
+# "Sanitizers": measured times per suite). What stays covers every part
+# with threads (the store, the worker, vigild's services, watches and
+# streams, REST's pools, signals) and every parser of what clients send.
+# --all runs every suite of the build.
+single_thread='TrialTest|PsoTest|EcoliTest|HcPsoTest|PatrolSebsTest'
 case "$kind" in
-  address) dir=build-asan ;;
+  address)
+    dir=build-asan
+    heavy='FaultTest|ResultsMemoryTest|TrialGolden|MapFetchTest|python_client'
+    ;;
   thread)
     dir=build-tsan
-    exclude=(-E '^(TrialTest|PsoTest|EcoliTest|HcPsoTest|PatrolSebsTest)\.')
+    heavy='FaultTest|MapFetchTest|BadInputTest|ResultsMemoryTest|WebApiTest|BigSweepTest|python_client'
     ;;
-  *) echo "usage: bash tests/sanitizers/run.sh address|thread [CTEST ARGS...]" >&2; exit 2 ;;
+  *) echo "usage: bash tests/sanitizers/run.sh address|thread [--all] [CTEST ARGS...]" >&2; exit 2 ;;
 esac
+exclude=()
+if [ "$kind" = thread ] && [ $all = 1 ]; then
+  exclude=(-E "^($single_thread)\\.")
+elif [ "$kind" = thread ]; then
+  exclude=(-E "^($single_thread)\\.|^($heavy)(\\.|\$)")
+elif [ $all = 0 ]; then
+  exclude=(-E "^($heavy)(\\.|\$)")
+fi
 JOBS="${VIGIL_JOBS:-$(nproc)}"
 
 export CCACHE_BASEDIR="${CCACHE_BASEDIR:-$(cd .. && pwd)}"
