@@ -20,9 +20,9 @@ void Worker::ReportLoop() {
     if (!due) {
       if (n == 0 && report_exit_) return;
       if (n == 0) {
-        cv_.wait(lock);
+        report_cv_.wait(lock);
       } else {
-        cv_.wait_until(lock, oldest_ + opts_.report_interval);
+        report_cv_.wait_until(lock, oldest_ + opts_.report_interval);
       }
       continue;
     }

@@ -28,7 +28,7 @@ grpc::Status Worker::Call(const char* what, const Rpc& rpc, const GiveUp& give_u
         spdlog::info("{}: succeeded after {} failed attempt(s)", what, failures);
         std::lock_guard lock(mu_);
         ++server_back_;  // the server is back: the other threads retry now
-        cv_.notify_all();
+        WakeAll();
       }
       return s;
     }
@@ -72,6 +72,7 @@ grpc::Status Worker::Register(const GiveUp& give_up) {
                                     : resp.lease_ms() > 0   ? std::max<std::int64_t>(1, resp.lease_ms() / 3)
                                                             : 1000;
   heartbeat_ms_ = heartbeat_ms;
+  accepts_outcomes_ = resp.accepts_outcomes();
   worker_id_ = resp.worker_id();
   spdlog::info("registered with {} as worker {} ({}, {} threads; lease {} ms, heartbeat {} ms)", opts_.server,
                resp.worker_id(), opts_.name, opts_.threads, resp.lease_ms(), heartbeat_ms);

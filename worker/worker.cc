@@ -1,6 +1,7 @@
 // Worker design.
 //
-// Threads (all share one mutex, mu_, and one condition variable):
+// Threads (all share one mutex, mu_; each kind waits on a condition
+// variable of its own, see "Waking" below):
 //   - Run()'s thread claims: whenever fewer than `threads` claimed trials
 //     are waiting it asks for `batch` more, so the pool never runs dry and
 //     the worker holds at most about batch + threads leases; with
@@ -41,6 +42,17 @@
 // the claim off the critical path and the claims few (each a transaction
 // on vigild), while the work a worker holds when the sweep runs out, and
 // the others may wait for, stays about queue_ahead.
+//
+// Waking: a pool thread changes the queue, the running set and the outbox
+// once or twice per trial, so it wakes only a thread whose condition it may
+// have made true: the claimer when the queue fell below low water, the
+// reporter when the outbox became non-empty or full, Shutdown() once it is
+// waiting. With one condition variable notified by every change, each
+// trial woke every thread (the claimer, the reporter and the heartbeat:
+// about six context switches a trial), which cost the paper preset's
+// workers about 10% more CPU than the same trials in one process (issue 13).
+// The rare changes (stop, an error of our own, a claim's or a heartbeat's
+// answer) WakeAll().
 //
 // The file is the worker's life cycle, its claims, its pool and its
 // heartbeats; rpc_retry.{h,cc} are its calls to vigild and how they are
@@ -172,7 +184,14 @@ void Worker::Stop(bool now) {
     for (auto& [key, control] : controls_) control->stop = true;
   }
   stop_ = true;
+  WakeAll();
+}
+
+void Worker::WakeAll() {
   cv_.notify_all();
+  claim_cv_.notify_all();
+  work_cv_.notify_all();
+  report_cv_.notify_all();
 }
 
 WorkerStats Worker::stats() const {
@@ -200,7 +219,7 @@ void Worker::Fatal(const std::string& message) {
   if (fatal_.ok()) fatal_ = Status::IoError(message);
   stop_ = stop_now_ = true;
   for (auto& [key, control] : controls_) control->stop = true;
-  cv_.notify_all();
+  WakeAll();
 }
 
 Status Worker::Run() {
@@ -235,7 +254,7 @@ void Worker::ClaimLoop() {
     int want = 0;
     {
       std::unique_lock lock(mu_);
-      cv_.wait(lock, [&] { return stop_ || !faulty_.empty() || queue_.size() < LowWater(); });
+      claim_cv_.wait(lock, [&] { return stop_ || !faulty_.empty() || queue_.size() < LowWater(); });
       if (stop_) return;
       if (!faulty_.empty()) {
         // An error of our own: give the trials back with it, then wait
@@ -249,7 +268,7 @@ void Worker::ClaimLoop() {
         Release(std::move(refs), [this] { return stop_now_; }, error);
         spdlog::warn("backing off {} ms after an error of this worker ({} in a row)", delay.count(), in_row);
         lock.lock();
-        cv_.wait_for(lock, delay, [this] { return stop_; });
+        claim_cv_.wait_for(lock, delay, [this] { return stop_; });
         continue;
       }
       want = ClaimSize();
@@ -279,7 +298,7 @@ void Worker::ClaimLoop() {
       // vigild gives us nothing for a while because of our errors: wait it out.
       const auto wait = std::max(opts_.idle_poll, std::chrono::milliseconds(resp.retry_after_ms()));
       spdlog::warn("vigild: {} (asking again in {} ms)", resp.paused_reason(), wait.count());
-      cv_.wait_for(lock, wait, [this] { return stop_; });
+      claim_cv_.wait_for(lock, wait, [this] { return stop_; });
       continue;
     }
     if (resp.leases_size() == 0) {
@@ -288,7 +307,7 @@ void Worker::ClaimLoop() {
         return;
       }
       spdlog::debug("no trials queued; asking again in {} ms", opts_.idle_poll.count());
-      cv_.wait_for(lock, opts_.idle_poll, [this] { return stop_; });
+      claim_cv_.wait_for(lock, opts_.idle_poll, [this] { return stop_; });
       continue;
     }
     int added = 0;
@@ -320,7 +339,7 @@ void Worker::ClaimLoop() {
     }
     stats_.claimed += added;
     spdlog::debug("claimed {} trial(s)", added);
-    cv_.notify_all();
+    WakeAll();
   }
 }
 
@@ -347,7 +366,7 @@ int Worker::ClaimSize() const {
 void Worker::Shutdown() {
   std::unique_lock lock(mu_);
   pool_exit_ = true;
-  cv_.notify_all();
+  WakeAll();
   // Wait for the trials held to be done; once stopped, the ones not started
   // are given back instead (a Stop() may come at any point of this wait).
   for (bool said = false;;) {
@@ -389,12 +408,12 @@ void Worker::Shutdown() {
   }
   lock.lock();
   report_exit_ = true;
-  cv_.notify_all();
+  WakeAll();
   lock.unlock();
   reporter_.join();
   lock.lock();
   heartbeat_exit_ = true;
-  cv_.notify_all();
+  WakeAll();
   lock.unlock();
   heartbeat_.join();
 }
@@ -403,7 +422,7 @@ void Worker::PoolLoop() {
   std::unique_lock lock(mu_);
   for (;;) {
     // Once stopped, start nothing new: Shutdown() releases what is queued.
-    cv_.wait(lock, [this] { return stop_ || pool_exit_ || !queue_.empty(); });
+    work_cv_.wait(lock, [this] { return stop_ || pool_exit_ || !queue_.empty(); });
     if (stop_ || queue_.empty()) return;
     const v1::TrialLease lease = std::move(queue_.front());
     queue_.pop_front();
@@ -414,7 +433,7 @@ void Worker::PoolLoop() {
     auto control = std::make_shared<TrialControl>();
     if (stop_now_) control->stop = true;
     controls_[key] = control;
-    cv_.notify_all();  // the claimer may want more
+    if (queue_.size() < LowWater()) claim_cv_.notify_one();  // the claimer may want more
     lock.unlock();
     spdlog::debug("sweep {} trial {} started", key.first, key.second);
     bool streamed = false;
@@ -427,7 +446,10 @@ void Worker::PoolLoop() {
     running_.erase(key);
     watch_flags_.erase(key);
     controls_.erase(key);
-    cv_.notify_all();
+    // Shutdown() waits for the running trials only once one of these is set.
+    if (pool_exit_ || stop_) cv_.notify_all();
+    // The speed (LowWater) changed.
+    if (queue_.size() < LowWater()) claim_cv_.notify_one();
     if (o.stopped) ++stats_.stopped;
     if (stop_now_) continue;  // abandoned: its lease was released
     if (o.stopped) {
@@ -452,7 +474,7 @@ void Worker::PoolLoop() {
       for (const v1::TrialLease& l : queue_) faulty_.push_back(MakeRef(l.sweep_id(), l.index(), l.attempt()));
       queue_.clear();
       faulty_error_ = o.failure.error();
-      cv_.notify_all();
+      WakeAll();
       continue;
     }
     if (results_.empty() && failures_.empty()) oldest_ = std::chrono::steady_clock::now();
@@ -465,6 +487,10 @@ void Worker::PoolLoop() {
       ++stats_.failed;
       failures_.push_back(std::move(o.failure));
     }
+    // The reporter waits without a timeout while the outbox is empty, and
+    // until the oldest entry's interval ends while it is not full.
+    const std::size_t outbox = results_.size() + failures_.size();
+    if (outbox == 1 || outbox >= static_cast<std::size_t>(std::max(1, opts_.report_every))) report_cv_.notify_one();
     if (streamed) ++stats_.telemetry_streams;
   }
 }
@@ -529,11 +555,15 @@ Worker::Outcome Worker::RunBody(const v1::TrialLease& lease, std::shared_ptr<con
   }
   if (!r.ok()) return fail(r.status());
   spdlog::debug("sweep {} trial {} done", lease.sweep_id(), lease.index());
-  TrialRow row = MakeTrialRow(p, repeat, r.value());
-  row.map_sha256 = bundle.value()->sha256();
-  FillTrialResult(lease.sweep_id(), lease.index(), row,
-                  TrialCsvLine(static_cast<std::uint64_t>(lease.index()), p, repeat, r.value(), row.map_sha256),
-                  &o.result);
+  if (accepts_outcomes_) {
+    FillTrialOutcome(lease.sweep_id(), lease.index(), r.value(), bundle.value()->sha256(), &o.result);
+  } else {
+    TrialRow row = MakeTrialRow(p, repeat, r.value());
+    row.map_sha256 = bundle.value()->sha256();
+    FillTrialResult(lease.sweep_id(), lease.index(), row,
+                    TrialCsvLine(static_cast<std::uint64_t>(lease.index()), p, repeat, r.value(), row.map_sha256),
+                    &o.result);
+  }
   o.ok = true;
   return o;
 }
@@ -593,7 +623,7 @@ void Worker::HeartbeatLoop() {
     for (auto& [key, flag] : watch_flags_) {
       if (watched_.count(key)) flag->store(true, std::memory_order_relaxed);
     }
-    cv_.notify_all();
+    WakeAll();  // queued trials may have been dropped
   }
 }
 

@@ -178,6 +178,7 @@ class Worker {
   // vigild's copy of a map (MapSupply's Fetch).
   Result<MapFileSet> FetchMap(const std::string& name, std::string* sha256);
   void Fatal(const std::string& message);
+  void WakeAll();  // with mu_ held: every waiter checks its condition again
 
   // Calls `rpc` with a fresh deadline until it succeeds, fails with a
   // status that is not worth retrying, or give_up() holds between attempts.
@@ -198,9 +199,17 @@ class Worker {
   std::mutex reg_mu_;  // serialises (re-)registration; taken before mu_, never while holding it
   std::atomic<std::int64_t> worker_id_{0};
   std::atomic<std::int64_t> heartbeat_ms_{1000};
+  // vigild takes results as numbers (TrialResult.outcome) rather than CSV
+  // lines: it writes the line itself and need not parse ours.
+  std::atomic<bool> accepts_outcomes_{false};
 
   mutable std::mutex mu_;
-  std::condition_variable cv_;            // every change below is notify_all()ed
+  // Who waits for what (worker.cc, "Waking"): a change a waiter may be
+  // waiting for notifies its variable; WakeAll() notifies all four.
+  std::condition_variable cv_;        // Shutdown(), the heartbeat's pause, the retries' backoff
+  std::condition_variable claim_cv_;  // the claimer: the queue below low water, faulty_, stop_
+  std::condition_variable work_cv_;   // the pool threads: a queued trial, stop_, pool_exit_
+  std::condition_variable report_cv_;  // the reporter: the outbox due, report_exit_
   std::deque<v1::TrialLease> queue_;      // claimed, not started
   std::map<Key, int> running_;            // started, not finished -> attempt
   std::map<Key, int> unreported_;         // finished, not yet acknowledged -> attempt
