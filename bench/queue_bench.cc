@@ -35,7 +35,9 @@ struct Totals {
 
 // A result for `lease` that vigild stores: the outcome of a trial in which
 // nobody ever found the source and every node had idleness 1.
-bool MakeResult(const vigil::v1::TrialLease& lease, const std::map<std::string, std::string>& hashes,
+// Sent as numbers to a vigild that accepts_outcomes, as vigil-worker does;
+// else as the CSV line and row.
+bool MakeResult(const vigil::v1::TrialLease& lease, const std::map<std::string, std::string>& hashes, bool outcomes,
                 vigil::v1::TrialResult& out) {
   vigil::TrialParams p;
   int repeat = 0;
@@ -48,6 +50,10 @@ bool MakeResult(const vigil::v1::TrialLease& lease, const std::map<std::string, 
   r.onset = p.onset_min;
   r.found = false;
   r.ttf = p.steps - p.onset_min;
+  if (outcomes) {
+    vigil::FillTrialOutcome(lease.sweep_id(), lease.index(), r, sha, &out);
+    return true;
+  }
   vigil::TrialRow row = vigil::MakeTrialRow(p, repeat, r);
   row.map_sha256 = sha;
   vigil::FillTrialResult(lease.sweep_id(), lease.index(), row,
@@ -91,7 +97,7 @@ void SimulatedWorker(const std::string& server, int id, int batch, Totals& total
     vigil::v1::ReportResultsRequest report;
     report.set_worker_id(worker.worker_id());
     for (const auto& l : leases.leases()) {
-      if (!MakeResult(l, sha, *report.add_results())) {
+      if (!MakeResult(l, sha, worker.accepts_outcomes(), *report.add_results())) {
         totals.failed = true;
         return;
       }

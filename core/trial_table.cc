@@ -215,6 +215,36 @@ bool ReadReal(const std::string& f, double& out) {
 
 std::string TrialCsvReal(double v) { return Real(v); }
 
+std::optional<OutcomeFault> FindOutcomeFault(const TrialResult& r, const TrialParams& p) {
+  auto fault = [](std::string field, std::string why) { return OutcomeFault{std::move(field), std::move(why)}; };
+  if (!std::isfinite(r.idleness) || r.idleness < 0) return fault("idleness", "is not a number >= 0");
+  if (!std::isfinite(r.max_idleness) || r.max_idleness < r.idleness) {
+    return fault("max_idleness", "is not a number >= idleness");
+  }
+  if (r.onset < 0 || r.onset > p.steps) return fault("onset", "is not a step in 0.." + std::to_string(p.steps));
+  if (r.ttf < 0 || r.ttf > p.steps - r.onset) {
+    return fault("ttf", "is not a number of steps in 0.." + std::to_string(p.steps - r.onset));
+  }
+  if (r.found) {
+    if (r.found_step < r.onset || r.found_step > p.steps) return fault("found_step", "is not a step in onset..steps");
+    if (r.found_by != "searcher" && r.found_by != "patroller") {
+      return fault("found_by", "is not searcher or patroller");
+    }
+  } else {
+    if (r.found_step != -1) return fault("found_step", "is not -1 (the source was not found)");
+    if (!r.found_by.empty()) return fault("found_by", "is not empty (the source was not found)");
+  }
+  // TTF is found_step - onset, or steps - onset when not found (censored).
+  if (r.ttf != (r.found ? r.found_step : p.steps) - r.onset) {
+    return fault("ttf", r.found ? "is not found_step - onset" : "is not steps - onset (the source was not found)");
+  }
+  if (r.search_steps < 0) return fault("search_steps", "is not a whole number >= 0");
+  for (double v : r.node_idleness) {
+    if (!std::isfinite(v) || v < 0) return fault("node_idleness", "holds a value that is not >= 0");
+  }
+  return std::nullopt;
+}
+
 Result<TrialResult> CheckTrialCsvLine(std::string_view line, std::uint64_t index, const TrialParams& p, int repeat,
                                       const std::string& map_sha256) {
   if (line.find_first_of("\r\n") != std::string_view::npos) {
@@ -243,44 +273,31 @@ Result<TrialResult> CheckTrialCsvLine(std::string_view line, std::uint64_t index
     return Status::InvalidArgument("csv_line: column '" + std::string(name) + "': '" + v + "' " + std::string(why));
   };
   TrialResult r;
-  if (!ReadReal(col("idleness"), r.idleness) || r.idleness < 0) return bad("idleness", "is not a number >= 0");
-  if (!ReadReal(col("max_idleness"), r.max_idleness) || r.max_idleness < r.idleness) {
-    return bad("max_idleness", "is not a number >= idleness");
-  }
-  if (!ReadInt(col("onset"), r.onset) || r.onset < 0 || r.onset > p.steps) {
-    return bad("onset", "is not a step in 0.." + std::to_string(p.steps));
-  }
+  // Each field as a number first; then whether the numbers can be a trial's.
+  if (!ReadReal(col("idleness"), r.idleness)) return bad("idleness", "is not a number >= 0");
+  if (!ReadReal(col("max_idleness"), r.max_idleness)) return bad("max_idleness", "is not a number >= idleness");
+  if (!ReadInt(col("onset"), r.onset)) return bad("onset", "is not a step in 0.." + std::to_string(p.steps));
   const std::string& found = col("found");
   if (found != "true" && found != "false") return bad("found", "is not true or false");
   r.found = found == "true";
-  if (!ReadInt(col("ttf"), r.ttf) || r.ttf < 0 || r.ttf > p.steps - r.onset) {
-    return bad("ttf", "is not a number of steps in 0.." + std::to_string(p.steps - r.onset));
-  }
+  if (!ReadInt(col("ttf"), r.ttf)) return bad("ttf", "is not a whole number of steps");
   if (r.found) {
-    if (!ReadInt(col("found_step"), r.found_step) || r.found_step < r.onset || r.found_step > p.steps) {
-      return bad("found_step", "is not a step in onset..steps");
-    }
-    if (col("found_by") != "searcher" && col("found_by") != "patroller") {
-      return bad("found_by", "is not searcher or patroller");
-    }
+    if (!ReadInt(col("found_step"), r.found_step)) return bad("found_step", "is not a step in onset..steps");
     r.found_by = col("found_by");
   }
-  // TTF is found_step - onset, or steps - onset when not found (censored).
-  if (r.ttf != (r.found ? r.found_step : p.steps) - r.onset) {
-    return bad("ttf", r.found ? "is not found_step - onset" : "is not steps - onset (the source was not found)");
-  }
-  if (!ReadInt(col("search_steps"), r.search_steps) || r.search_steps < 0) {
-    return bad("search_steps", "is not a whole number >= 0");
-  }
+  // Not found: found_step and found_by stay -1 and "", and the comparison
+  // with the line as written below requires their columns to be empty.
+  if (!ReadInt(col("search_steps"), r.search_steps)) return bad("search_steps", "is not a whole number >= 0");
   const std::string& nodes = col("node_idleness");
   for (std::size_t at = 0; !nodes.empty() && at <= nodes.size();) {
     std::size_t semi = nodes.find(';', at);
     if (semi == std::string::npos) semi = nodes.size();
     double v = 0;
-    if (!ReadReal(nodes.substr(at, semi - at), v) || v < 0) return bad("node_idleness", "holds a value that is not >= 0");
+    if (!ReadReal(nodes.substr(at, semi - at), v)) return bad("node_idleness", "holds a value that is not >= 0");
     r.node_idleness.push_back(v);
     at = semi + 1;
   }
+  if (const std::optional<OutcomeFault> fault = FindOutcomeFault(r, p)) return bad(fault->field, fault->why);
   // Everything else — the parameters, the index, the hash, and the way each
   // number is written — must be what this build writes for the planned trial.
   const std::string want = TrialCsvLine(index, p, repeat, r, map_sha256);

@@ -16,6 +16,7 @@
 #pragma once
 
 #include <cstdint>
+#include <optional>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -66,6 +67,19 @@ std::string TrialCsvReal(double v);
 // a later read of the table: it is one record, parsed by ParseTrialCsv.
 Result<TrialResult> CheckTrialCsvLine(std::string_view line, std::uint64_t index, const TrialParams& p, int repeat,
                                       const std::string& map_sha256);
+
+// Why an outcome is not one a trial of params `p` can have: the first wrong
+// field ("idleness", "ttf", ...) and what is wrong with it. Finite values
+// >= 0 (max_idleness >= idleness), onset in 0..p.steps, search_steps >= 0;
+// found: found_step in onset..steps and found_by "searcher" or "patroller";
+// not found: found_step -1 and found_by ""; ttf = found_step - onset, or
+// steps - onset when not found (censored). Both CheckTrialCsvLine and the
+// outcomes workers report as numbers (issue 13) are held to it.
+struct OutcomeFault {
+  std::string field;
+  std::string why;
+};
+std::optional<OutcomeFault> FindOutcomeFault(const TrialResult& r, const TrialParams& p);
 
 // The fields of one CSV record (RFC 4180 quoting; a trailing newline is
 // ignored), as TrialCsvLine writes them.

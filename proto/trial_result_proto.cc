@@ -25,4 +25,35 @@ void FillTrialResult(std::int64_t sweep_id, std::int64_t index, const TrialRow& 
   out->set_found(row.found);
 }
 
+void FillTrialOutcome(std::int64_t sweep_id, std::int64_t index, const TrialResult& r, const std::string& map_sha256,
+                      v1::TrialResult* out) {
+  out->set_sweep_id(sweep_id);
+  out->set_index(index);
+  out->set_map_sha256(map_sha256);
+  v1::TrialOutcomeValues* o = out->mutable_outcome();
+  o->set_idleness(r.idleness);
+  o->set_max_idleness(r.max_idleness);
+  o->mutable_node_idleness()->Assign(r.node_idleness.begin(), r.node_idleness.end());
+  o->set_onset(r.onset);
+  o->set_found(r.found);
+  o->set_found_step(r.found_step);
+  o->set_ttf(r.ttf);
+  o->set_found_by(r.found_by);
+  o->set_search_steps(r.search_steps);
+}
+
+TrialResult OutcomeOf(const v1::TrialOutcomeValues& o) {
+  TrialResult r;
+  r.idleness = o.idleness();
+  r.max_idleness = o.max_idleness();
+  r.node_idleness.assign(o.node_idleness().begin(), o.node_idleness().end());
+  r.onset = o.onset();
+  r.found = o.found();
+  r.found_step = o.found_step();
+  r.ttf = o.ttf();
+  r.found_by = o.found_by();
+  r.search_steps = o.search_steps();
+  return r;
+}
+
 }  // namespace vigil

@@ -6,6 +6,7 @@
 #include <cstdint>
 #include <string>
 
+#include "core/trial.h"
 #include "core/trial_table.h"
 #include "vigil/v1/vigil.pb.h"
 
@@ -15,5 +16,13 @@ namespace vigil {
 // `csv_line`, which is stored without its trailing newline.
 void FillTrialResult(std::int64_t sweep_id, std::int64_t index, const TrialRow& row, std::string csv_line,
                      v1::TrialResult* out);
+
+// A worker's report of trial `index` as numbers (TrialResult.outcome), for
+// a vigild that accepts_outcomes: sweep_id, index, map_sha256 and the
+// outcome, nothing else.
+void FillTrialOutcome(std::int64_t sweep_id, std::int64_t index, const TrialResult& r, const std::string& map_sha256,
+                      v1::TrialResult* out);
+// The outcome reported that way, as the core's TrialResult (no searchers).
+TrialResult OutcomeOf(const v1::TrialOutcomeValues& o);
 
 }  // namespace vigil

@@ -16,6 +16,7 @@
 #include "core/map_file_set.h"
 #include "core/printable.h"
 #include "core/trial_table.h"
+#include "proto/trial_result_proto.h"
 #include "server/services.h"
 
 namespace vigil::server {
@@ -77,6 +78,7 @@ grpc::Status WorkerServiceImpl::RegisterWorker(grpc::ServerContext* ctx, const v
   resp->set_worker_id(id.value());
   resp->set_lease_ms(s_.options().lease_ms);
   resp->set_heartbeat_ms(s_.options().heartbeat_ms);
+  resp->set_accepts_outcomes(true);
   return grpc::Status::OK;
 }
 
@@ -192,6 +194,39 @@ grpc::Status WorkerServiceImpl::ReportResults(grpc::ServerContext* ctx, const v1
     }
   };
   for (const v1::TrialResult& r : req->results()) {
+    if (r.has_outcome()) {
+      // Numbers only: vigild writes the line and the row from the trial as
+      // planned, once the numbers are ones such a trial can have.
+      auto plan = s_.Plan(r.sweep_id());
+      const std::string* map = plan.ok() ? MapOfTrial(*plan.value(), r.index()) : nullptr;
+      if (map == nullptr) {
+        spdlog::warn("result for unknown trial {}/{} from worker {} ignored", r.sweep_id(), r.index(),
+                     req->worker_id());
+        continue;
+      }
+      auto it = expected.find(*map);
+      if (it == expected.end()) it = expected.emplace(*map, s_.MapSha256(*map)).first;
+      const std::string& want = it->second;
+      if (!want.empty() && r.map_sha256() != want) {
+        refuse(r, "ran on map " + *map + " with sha256 '" + r.map_sha256().substr(0, 64) + "', but vigild's copy is " +
+                      want);
+        continue;
+      }
+      const SweepTrial t = plan.value()->Trial(static_cast<std::uint64_t>(r.index()));
+      const TrialResult outcome = OutcomeOf(r.outcome());
+      if (const std::optional<OutcomeFault> fault = FindOutcomeFault(outcome, t.params)) {
+        refuse(r, "outcome." + fault->field + ": " + fault->why);
+        continue;
+      }
+      TrialOutcome o;
+      o.sweep_id = r.sweep_id();
+      o.index = r.index();
+      o.row = MakeTrialRow(t.params, t.repeat, outcome);
+      o.row.map_sha256 = want.empty() ? r.map_sha256() : want;
+      o.csv_line = TrialCsvLine(t.index, t.params, t.repeat, outcome, o.row.map_sha256);
+      outcomes.push_back(std::move(o));
+      continue;
+    }
     if (auto plan = s_.Plan(r.sweep_id()); plan.ok()) {
       if (const std::string* map = MapOfTrial(*plan.value(), r.index())) {
         auto it = expected.find(*map);

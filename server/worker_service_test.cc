@@ -7,7 +7,9 @@
 #include <spdlog/spdlog.h>
 #include <unistd.h>
 
+#include <cmath>
 #include <filesystem>
+#include <functional>
 #include <thread>
 
 #include "core/map_file_set.h"
@@ -207,6 +209,115 @@ TEST_F(WorkerServiceTest, AWorkersOwnErrorsReleaseItsTrialsUnchargedThenItsClaim
   EXPECT_NE(paused.paused_reason().find("out of memory"), std::string::npos) << paused.paused_reason();
   EXPECT_GT(paused.retry_after_ms(), 0);
   EXPECT_EQ(Claim(Register("other"), 3).leases_size(), 3);
+}
+
+// Results reported as numbers (TrialResult.outcome, what vigil-worker sends
+// since vigild says accepts_outcomes): vigild writes the line and the row
+// from the trial as planned, exactly what the worker would have written,
+// and refuses numbers no trial of those parameters can have.
+TEST_F(WorkerServiceTest, ResultsReportedAsNumbersAreStoredAsThePlannedTrialsLineOrRefusedByField) {
+  v1::RegisterWorkerRequest reg;
+  reg.set_name("numbers");
+  v1::RegisterWorkerResponse registered;
+  ASSERT_TRUE(workers_->RegisterWorker(nullptr, &reg, &registered).ok());
+  EXPECT_TRUE(registered.accepts_outcomes());
+  const std::string sha = state_->MapSha256("cumberland");
+  auto plan = state_->Plan(sweep_);
+  ASSERT_TRUE(plan.ok());
+  auto found = [&](std::int64_t index) {
+    const SweepTrial t = plan.value()->Trial(static_cast<std::uint64_t>(index));
+    TrialResult r;
+    r.idleness = 12.345678901234;
+    r.max_idleness = 40.5;
+    r.node_idleness = {1.5, 0, 33.25};
+    r.onset = 300;
+    r.found = true;
+    r.found_step = 900;
+    r.ttf = 600;
+    r.found_by = "searcher";
+    r.search_steps = 4242;
+    EXPECT_LE(r.found_step, t.params.steps);
+    return r;
+  };
+  auto report = [&](std::int64_t index, const TrialResult& r, const std::string& map_sha) {
+    v1::ReportResultsRequest req;
+    req.set_worker_id(worker_);
+    FillTrialOutcome(sweep_, index, r, map_sha, req.add_results());
+    EXPECT_FALSE(req.results(0).has_outcome() && !req.results(0).csv_line().empty());
+    v1::ReportResultsResponse resp;
+    const grpc::Status s = workers_->ReportResults(nullptr, &req, &resp);
+    EXPECT_TRUE(s.ok()) << s.error_message();
+    return resp.stored();
+  };
+
+  // Stored: the line is byte for byte TrialCsvLine's of the planned trial.
+  ASSERT_EQ(report(0, found(0), sha), 1);
+  auto trial = state_->store().GetTrial(sweep_, 0);
+  ASSERT_TRUE(trial.ok());
+  ASSERT_EQ(trial->state, TrialPhase::kDone);
+  const SweepTrial t0 = plan.value()->Trial(0);
+  EXPECT_EQ(trial->csv_line, TrialCsvLine(0, t0.params, t0.repeat, found(0), sha));
+  ASSERT_TRUE(trial->row.has_value());
+  EXPECT_EQ(trial->row->k, t0.params.k);
+  EXPECT_EQ(trial->row->seed, t0.params.seed);
+  EXPECT_EQ(trial->row->ttf, 600);
+  EXPECT_TRUE(trial->row->found);
+  EXPECT_EQ(trial->row->map_sha256, sha);
+
+  // Refused, each naming its field; nothing stored, the worker is charged.
+  struct Bad {
+    const char* field;
+    std::function<void(TrialResult&)> spoil;
+  };
+  const std::vector<Bad> bad = {
+      {"outcome.idleness", [](TrialResult& r) { r.idleness = std::nan(""); }},
+      {"outcome.max_idleness", [](TrialResult& r) { r.max_idleness = 1; }},
+      {"outcome.onset", [](TrialResult& r) { r.onset = -1; }},
+      {"outcome.ttf", [](TrialResult& r) { r.ttf = 601; }},
+      {"outcome.found_step", [](TrialResult& r) { r.found = false; }},
+      {"outcome.found_by", [](TrialResult& r) { r.found_by = "x\ny"; }},
+      {"outcome.search_steps", [](TrialResult& r) { r.search_steps = -5; }},
+      {"outcome.node_idleness", [](TrialResult& r) { r.node_idleness.push_back(INFINITY); }},
+  };
+  for (const Bad& b : bad) {
+    TrialResult r = found(1);
+    b.spoil(r);
+    EXPECT_EQ(report(1, r, sha), 0) << b.field;
+    const v1::WorkerInfo w = Info(worker_);
+    EXPECT_NE(w.last_error().find(std::string("trial 1: ") + b.field + ":"), std::string::npos)
+        << b.field << " / " << w.last_error();
+  }
+  // Another copy of the map: refused too.
+  EXPECT_EQ(report(1, found(1), std::string(64, 'a')), 0);
+  EXPECT_NE(Info(worker_).last_error().find("but vigild's copy is " + sha), std::string::npos);
+  auto still = state_->store().GetTrial(sweep_, 1);
+  ASSERT_TRUE(still.ok());
+  EXPECT_NE(still->state, TrialPhase::kDone);
+
+  // Not found, censored: stored with empty found_step and found_by columns.
+  TrialResult censored = found(2);
+  censored.found = false;
+  censored.found_step = -1;
+  censored.found_by = "";
+  censored.ttf = plan.value()->Trial(2).params.steps - censored.onset;
+  ASSERT_EQ(report(2, censored, sha), 1);
+  auto t2 = state_->store().GetTrial(sweep_, 2);
+  ASSERT_TRUE(t2.ok());
+  const std::vector<std::string> fields = SplitCsvRecord(t2->csv_line);
+  const std::vector<std::string> names = SplitCsvRecord(TrialCsvHeader());
+  ASSERT_EQ(fields.size(), names.size());
+  for (std::size_t i = 0; i < names.size(); ++i) {
+    if (names[i] == "found_step" || names[i] == "found_by") {
+      EXPECT_EQ(fields[i], "") << names[i];
+    }
+    if (names[i] == "found") {
+      EXPECT_EQ(fields[i], "false");
+    }
+  }
+  // A trial the sweep does not have: ignored, not stored, not charged.
+  const std::int64_t errors = Info(worker_).errors();
+  EXPECT_EQ(report(99, found(0), sha), 0);
+  EXPECT_EQ(Info(worker_).errors(), errors);
 }
 
 }  // namespace
