@@ -3,6 +3,7 @@
 # unit tests link the same code.
 add_library(vigil_server STATIC
   server_state.cc
+  claim_waits.cc
   api_convert.cc
   auth.cc
   call_slots.cc

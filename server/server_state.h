@@ -29,6 +29,7 @@
 #include "server/api_convert.h"
 #include "server/auth.h"
 #include "server/call_slots.h"
+#include "server/claim_waits.h"
 #include "server/health_check.h"
 #include "server/map_cache.h"
 #include "server/metrics.h"
@@ -53,6 +54,11 @@ class ServerState {
   Metrics& metrics() { return metrics_; }
   TrialTableCache& tables() { return tables_; }
   WorkerActivity& activity() { return activity_; }
+  // Where claims that found nothing wait for trials (claim_waits.h).
+  ClaimWaits& claim_waits() { return claim_waits_; }
+  // Claims waiting for trials at once (claim_waits.h): each holds a gRPC
+  // thread; more idle workers than this poll as before.
+  static constexpr int kMaxClaimWaits = 64;
 
   // A map by name, loaded once (MapCache).
   Result<std::shared_ptr<const MapBundle>> Map(const std::string& name);
@@ -129,6 +135,7 @@ class ServerState {
   TelemetryHub hub_;
   TrialTableCache tables_;
   WorkerActivity activity_;
+  ClaimWaits claim_waits_{kMaxClaimWaits};
   MapCache maps_;
   WorldCache worlds_;
   ReplaySlots replays_;

@@ -132,6 +132,7 @@ grpc::Status SweepServiceImpl::CreateSweep(grpc::ServerContext* ctx, const v1::C
                                    ServerState::NowMs(), gave_up);
   if (!id.ok()) return ToGrpc(id.status());
   spdlog::info("sweep {} '{}' accepted: {} trials", id.value(), spec->name, plan.size());
+  s_.claim_waits().Notify();  // idle workers' waiting claims take its trials now
   auto info = s_.store().GetSweep(id.value(), SweepView::kWithSpec);
   if (!info.ok()) return ToGrpc(info.status());
   ToProto(info.value(), resp->mutable_sweep());

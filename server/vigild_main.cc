@@ -327,6 +327,8 @@ int main(int argc, char** argv) {
       // otherwise hold the pool's join for ever); requests being handled
       // finish first.
       if (rest) rest->Stop();
+      // Claims waiting for trials answer now, not when their wait ends.
+      state.claim_waits().Stop();
       // No new gRPC calls; calls in flight get 5 s to finish, then are
       // cancelled (a worker redoes whatever was not committed).
       server->Shutdown(std::chrono::system_clock::now() + std::chrono::seconds(5));

@@ -88,17 +88,42 @@ grpc::Status WorkerServiceImpl::ClaimTrials(grpc::ServerContext* ctx, const v1::
   if (req->max_trials() < 1 || req->max_trials() > 10000) {
     return grpc::Status(grpc::StatusCode::INVALID_ARGUMENT, "max_trials: must be between 1 and 10000");
   }
-  const std::int64_t now = ServerState::NowMs();
+  std::int64_t now = ServerState::NowMs();
   WorkerHealth paused;
   // A claim that waited for the store past its caller's deadline leases
   // nothing: its caller will never hear of the leases (issue 12, item 10).
   auto gave_up = [ctx] {
     return ctx != nullptr && (ctx->IsCancelled() || ctx->deadline() <= std::chrono::system_clock::now());
   };
+  if (req->wait_ms() < 0) return grpc::Status(grpc::StatusCode::INVALID_ARGUMENT, "wait_ms: must be >= 0");
   // The claim's transaction also marks the worker seen (and finds it
   // unknown: NOT_FOUND), so a claim is one commit, not two.
+  ClaimWaits& waits = s_.claim_waits();
+  std::uint64_t generation = waits.Generation();
   auto leases = s_.store().Claim(req->worker_id(), req->max_trials(), s_.options().lease_ms, now,
                                  s_.options().max_attempts, &paused, gave_up);
+  if (leases.ok() && leases->empty() && paused.paused_until_ms <= now && req->wait_ms() > 0) {
+    // Nothing queued: wait for trials, in slices so that a caller that went
+    // away is noticed, and ending 100 ms before its deadline so that the
+    // answer still reaches it.
+    const auto start = std::chrono::steady_clock::now();
+    auto until = start + std::chrono::milliseconds(std::min(req->wait_ms(), 5000));
+    if (ctx != nullptr) {
+      until = std::min(until, start + (ctx->deadline() - std::chrono::system_clock::now()) -
+                                  std::chrono::milliseconds(100));
+    }
+    while (std::chrono::steady_clock::now() < until && !gave_up()) {
+      const auto slice = std::min(until, std::chrono::steady_clock::now() + std::chrono::milliseconds(200));
+      const ClaimWaits::End end = waits.Wait(generation, slice);
+      if (end == ClaimWaits::End::kRefused) break;
+      if (end == ClaimWaits::End::kTimedOut) continue;
+      generation = waits.Generation();
+      now = ServerState::NowMs();
+      leases = s_.store().Claim(req->worker_id(), req->max_trials(), s_.options().lease_ms, now,
+                                s_.options().max_attempts, &paused, gave_up);
+      if (!leases.ok() || !leases->empty() || paused.paused_until_ms > now) break;
+    }
+  }
   if (!leases.ok()) return WorkerError(leases.status());
   resp->set_lease_expires_unix_ms(now + s_.options().lease_ms);
   if (paused.paused_until_ms > now) {
@@ -138,6 +163,7 @@ grpc::Status WorkerServiceImpl::ClaimTrials(grpc::ServerContext* ctx, const v1::
   // back at once rather than leave them to expire.
   if (gave_up()) {
     (void)s_.store().Release(req->worker_id(), leases.value());
+    s_.claim_waits().Notify();
     return grpc::Status(grpc::StatusCode::CANCELLED, "the caller gave up before the claim was answered; "
                                                      "its leases were given back");
   }
@@ -331,6 +357,7 @@ grpc::Status WorkerServiceImpl::ReportResults(grpc::ServerContext* ctx, const v1
       return ToGrpc(s);
     }
   }
+  if (req->failures_size() > 0) s_.claim_waits().Notify();  // a failed trial may be queued again
   return grpc::Status::OK;
 }
 
@@ -339,13 +366,18 @@ grpc::Status WorkerServiceImpl::ReleaseTrials(grpc::ServerContext* ctx, const v1
   if (grpc::Status a = s_.Admit(ctx); !a.ok()) return a;
   std::vector<Lease> leases;
   for (const v1::TrialRef& r : req->trials()) leases.push_back({r.sweep_id(), r.index(), r.attempt()});
-  if (req->worker_error().empty()) return WorkerError(s_.store().Release(req->worker_id(), leases));
+  if (req->worker_error().empty()) {
+    const Status released = s_.store().Release(req->worker_id(), leases);
+    if (released.ok()) s_.claim_waits().Notify();
+    return WorkerError(released);
+  }
   // The worker's own fault: the trials are given back uncharged, the
   // worker is charged.
   const std::int64_t now = ServerState::NowMs();
   auto h = s_.store().ReportWorkerError(req->worker_id(), leases, req->worker_error().substr(0, kMaxErrorText),
                                         s_.options().worker_errors, now);
   if (!h.ok()) return WorkerError(h.status());
+  if (!leases.empty()) s_.claim_waits().Notify();
   spdlog::warn("worker {} gave back {} trial(s) for an error of its own ({} in a row{}): {}", req->worker_id(),
                leases.size(), h->recent_errors,
                h->paused_until_ms > now ? "; no trials for it for " + Seconds(h->paused_until_ms - now) : "",

@@ -10,6 +10,7 @@
 #include <cmath>
 #include <filesystem>
 #include <functional>
+#include <future>
 #include <thread>
 
 #include "core/map_file_set.h"
@@ -318,6 +319,86 @@ TEST_F(WorkerServiceTest, ResultsReportedAsNumbersAreStoredAsThePlannedTrialsLin
   const std::int64_t errors = Info(worker_).errors();
   EXPECT_EQ(report(99, found(0), sha), 0);
   EXPECT_EQ(Info(worker_).errors(), errors);
+}
+
+// A claim that finds nothing queued waits (wait_ms) for trials: trials given
+// back, or a new sweep, are leased to it at once rather than at the
+// worker's next poll; vigild's shutdown ends the wait.
+class ClaimWaitTest : public WorkerServiceTest {
+ protected:
+  // ClaimTrials on a thread of its own, asked to wait up to 20 s.
+  std::future<v1::ClaimTrialsResponse> WaitingClaim(std::int64_t worker) {
+    return std::async(std::launch::async, [this, worker] {
+      ServerState::InProcessAdmission admitted;  // per thread
+      v1::ClaimTrialsRequest req;
+      req.set_worker_id(worker);
+      req.set_max_trials(10);
+      req.set_wait_ms(20000);
+      v1::ClaimTrialsResponse resp;
+      const grpc::Status s = workers_->ClaimTrials(nullptr, &req, &resp);
+      EXPECT_TRUE(s.ok()) << s.error_message();
+      return resp;
+    });
+  }
+  // True once `n` claims are waiting (polled; false after 10 s).
+  bool Waiting(int n) {
+    for (int i = 0; i < 2000; ++i) {
+      if (state_->claim_waits().waiting() == n) return true;
+      std::this_thread::sleep_for(std::chrono::milliseconds(5));
+    }
+    return false;
+  }
+};
+
+TEST_F(ClaimWaitTest, AWaitingClaimTakesTrialsGivenBackAndANewSweepsTrialsAtOnce) {
+  const v1::ClaimTrialsResponse all = Claim(worker_, 3);
+  ASSERT_EQ(all.leases_size(), 3);
+  const std::int64_t idle = Register("idle");
+
+  // Trials given back: the waiting claim gets them.
+  auto first = WaitingClaim(idle);
+  ASSERT_TRUE(Waiting(1)) << "the claim did not wait for trials";
+  v1::ReleaseTrialsRequest release;
+  release.set_worker_id(worker_);
+  v1::TrialRef* ref = release.add_trials();
+  ref->set_sweep_id(sweep_);
+  ref->set_index(all.leases(1).index());
+  ref->set_attempt(all.leases(1).attempt());
+  v1::ReleaseTrialsResponse released;
+  ASSERT_TRUE(workers_->ReleaseTrials(nullptr, &release, &released).ok());
+  ASSERT_EQ(first.wait_for(std::chrono::seconds(10)), std::future_status::ready) << "the wait did not end";
+  const v1::ClaimTrialsResponse got = first.get();
+  ASSERT_EQ(got.leases_size(), 1);
+  EXPECT_EQ(got.leases(0).index(), all.leases(1).index());
+  EXPECT_EQ(state_->claim_waits().waiting(), 0);
+
+  // A new sweep: the waiting claim leases its trials.
+  auto second = WaitingClaim(idle);
+  ASSERT_TRUE(Waiting(1));
+  SweepServiceImpl sweeps(*state_);
+  v1::CreateSweepRequest create;
+  create.set_spec_json(kSpec);
+  v1::CreateSweepResponse created;
+  const grpc::Status s = sweeps.CreateSweep(nullptr, &create, &created);
+  ASSERT_TRUE(s.ok()) << s.error_message();
+  ASSERT_EQ(second.wait_for(std::chrono::seconds(10)), std::future_status::ready) << "the wait did not end";
+  const v1::ClaimTrialsResponse fresh = second.get();
+  ASSERT_EQ(fresh.leases_size(), 3);
+  EXPECT_EQ(fresh.leases(0).sweep_id(), created.sweep().id());
+}
+
+TEST_F(ClaimWaitTest, ShutdownEndsEveryWaitAndLaterClaimsAnswerAtOnce) {
+  ASSERT_EQ(Claim(worker_, 3).leases_size(), 3);
+  auto waiting = WaitingClaim(Register("idle"));
+  ASSERT_TRUE(Waiting(1));
+  state_->claim_waits().Stop();
+  ASSERT_EQ(waiting.wait_for(std::chrono::seconds(10)), std::future_status::ready) << "Stop() did not end the wait";
+  EXPECT_EQ(waiting.get().leases_size(), 0);
+  // After Stop() a claim asked to wait answers at once: it never waits.
+  auto after = WaitingClaim(Register("late"));
+  ASSERT_EQ(after.wait_for(std::chrono::seconds(10)), std::future_status::ready);
+  EXPECT_EQ(after.get().leases_size(), 0);
+  EXPECT_EQ(state_->claim_waits().waiting(), 0);
 }
 
 }  // namespace

@@ -279,6 +279,11 @@ void Worker::ClaimLoop() {
     }
     v1::ClaimTrialsRequest req;
     req.set_max_trials(want);
+    // With nothing queued vigild holds the claim until trials are (up to
+    // idle_poll), so a new sweep starts here when it is stored; --once
+    // wants to know at once.
+    if (!opts_.once) req.set_wait_ms(static_cast<int>(std::min<std::int64_t>(opts_.idle_poll.count(), 5000)));
+    const auto asked = std::chrono::steady_clock::now();
     v1::ClaimTrialsResponse resp;
     const grpc::Status s = Call(
         "ClaimTrials",
@@ -306,8 +311,12 @@ void Worker::ClaimLoop() {
         spdlog::info("no trials queued; finishing (--once)");
         return;
       }
-      spdlog::debug("no trials queued; asking again in {} ms", opts_.idle_poll.count());
-      claim_cv_.wait_for(lock, opts_.idle_poll, [this] { return stop_; });
+      // Whatever of idle_poll the claim did not wait already (all of it,
+      // from a vigild that answers at once).
+      const auto rest = opts_.idle_poll - std::chrono::duration_cast<std::chrono::milliseconds>(
+                                              std::chrono::steady_clock::now() - asked);
+      spdlog::debug("no trials queued; asking again in {} ms", std::max<std::int64_t>(0, rest.count()));
+      if (rest.count() > 0) claim_cv_.wait_for(lock, rest, [this] { return stop_; });
       continue;
     }
     int added = 0;

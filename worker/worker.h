@@ -55,7 +55,7 @@ struct WorkerOptions {
   std::chrono::milliseconds telemetry_timeout{3'600'000};  // deadline of a telemetry stream
   std::chrono::milliseconds backoff_initial{100};          // first retry delay, doubling...
   std::chrono::milliseconds backoff_max{5'000};            // ...up to this
-  std::chrono::milliseconds idle_poll{1'000};              // wait after a claim returned nothing
+  std::chrono::milliseconds idle_poll{1'000};              // how long a claim waits for trials (vigild holds it), or after one returned nothing
   std::chrono::milliseconds error_backoff_initial{1'000};  // after an error of this worker's own, doubling...
   std::chrono::milliseconds error_backoff_max{60'000};     // ...up to this, until a trial runs again
   std::chrono::milliseconds map_timeout{120'000};          // deadline of a map fetch (maps can be large)
