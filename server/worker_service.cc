@@ -109,8 +109,12 @@ grpc::Status WorkerServiceImpl::ClaimTrials(grpc::ServerContext* ctx, const v1::
     const auto start = std::chrono::steady_clock::now();
     auto until = start + std::chrono::milliseconds(std::min(req->wait_ms(), 5000));
     if (ctx != nullptr) {
-      until = std::min(until, start + (ctx->deadline() - std::chrono::system_clock::now()) -
-                                  std::chrono::milliseconds(100));
+      // Without a deadline, deadline() is the largest time point: no bound.
+      const auto left = ctx->deadline() - std::chrono::system_clock::now();
+      if (left < std::chrono::milliseconds(5100)) {
+        until = std::min(until, start + std::chrono::duration_cast<std::chrono::steady_clock::duration>(left) -
+                                    std::chrono::milliseconds(100));
+      }
     }
     while (std::chrono::steady_clock::now() < until && !gave_up()) {
       const auto slice = std::min(until, std::chrono::steady_clock::now() + std::chrono::milliseconds(200));
