@@ -29,6 +29,8 @@ namespace vigil::server {
 class ClaimWaits {
  public:
   explicit ClaimWaits(int max_waiting) : max_waiting_(max_waiting) {}
+  // The longest a claim waits (ClaimTrialsRequest.wait_ms is capped to it).
+  static constexpr int kMaxWaitMs = 5000;
 
   // Take it before the claim whose emptiness the wait is about.
   std::uint64_t Generation();

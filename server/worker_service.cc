@@ -88,7 +88,7 @@ grpc::Status WorkerServiceImpl::ClaimTrials(grpc::ServerContext* ctx, const v1::
   if (req->max_trials() < 1 || req->max_trials() > 10000) {
     return grpc::Status(grpc::StatusCode::INVALID_ARGUMENT, "max_trials: must be between 1 and 10000");
   }
-  std::int64_t now = ServerState::NowMs();
+  std::int64_t now = 0;  // when the latest claim ran
   WorkerHealth paused;
   // A claim that waited for the store past its caller's deadline leases
   // nothing: its caller will never hear of the leases (issue 12, item 10).
@@ -99,33 +99,33 @@ grpc::Status WorkerServiceImpl::ClaimTrials(grpc::ServerContext* ctx, const v1::
   // The claim's transaction also marks the worker seen (and finds it
   // unknown: NOT_FOUND), so a claim is one commit, not two.
   ClaimWaits& waits = s_.claim_waits();
-  std::uint64_t generation = waits.Generation();
-  auto leases = s_.store().Claim(req->worker_id(), req->max_trials(), s_.options().lease_ms, now,
-                                 s_.options().max_attempts, &paused, gave_up);
-  if (leases.ok() && leases->empty() && paused.paused_until_ms <= now && req->wait_ms() > 0) {
+  std::uint64_t generation = 0;
+  Result<std::vector<Lease>> leases = std::vector<Lease>{};
+  auto claim = [&] {
+    generation = waits.Generation();  // before the claim: a Notify() after it is not missed
+    now = ServerState::NowMs();
+    leases = s_.store().Claim(req->worker_id(), req->max_trials(), s_.options().lease_ms, now,
+                              s_.options().max_attempts, &paused, gave_up);
+    return leases.ok() && leases->empty() && paused.paused_until_ms <= now;  // nothing to give
+  };
+  if (claim() && req->wait_ms() > 0) {
     // Nothing queued: wait for trials, in slices so that a caller that went
     // away is noticed, and ending 100 ms before its deadline so that the
-    // answer still reaches it.
+    // answer still reaches it (without a deadline, deadline() is the
+    // largest time point: no bound).
     const auto start = std::chrono::steady_clock::now();
-    auto until = start + std::chrono::milliseconds(std::min(req->wait_ms(), 5000));
+    auto wait = std::chrono::duration_cast<std::chrono::steady_clock::duration>(
+        std::chrono::milliseconds(std::min(req->wait_ms(), ClaimWaits::kMaxWaitMs)));
     if (ctx != nullptr) {
-      // Without a deadline, deadline() is the largest time point: no bound.
-      const auto left = ctx->deadline() - std::chrono::system_clock::now();
-      if (left < std::chrono::milliseconds(5100)) {
-        until = std::min(until, start + std::chrono::duration_cast<std::chrono::steady_clock::duration>(left) -
-                                    std::chrono::milliseconds(100));
-      }
+      const auto left = ctx->deadline() - std::chrono::system_clock::now() - std::chrono::milliseconds(100);
+      if (left < wait) wait = std::chrono::duration_cast<std::chrono::steady_clock::duration>(left);
     }
+    const auto until = start + wait;
     while (std::chrono::steady_clock::now() < until && !gave_up()) {
       const auto slice = std::min(until, std::chrono::steady_clock::now() + std::chrono::milliseconds(200));
       const ClaimWaits::End end = waits.Wait(generation, slice);
       if (end == ClaimWaits::End::kRefused) break;
-      if (end == ClaimWaits::End::kTimedOut) continue;
-      generation = waits.Generation();
-      now = ServerState::NowMs();
-      leases = s_.store().Claim(req->worker_id(), req->max_trials(), s_.options().lease_ms, now,
-                                s_.options().max_attempts, &paused, gave_up);
-      if (!leases.ok() || !leases->empty() || paused.paused_until_ms > now) break;
+      if (end == ClaimWaits::End::kQueued && !claim()) break;
     }
   }
   if (!leases.ok()) return WorkerError(leases.status());
@@ -223,6 +223,15 @@ grpc::Status WorkerServiceImpl::ReportResults(grpc::ServerContext* ctx, const v1
       refused = "results: sweep " + std::to_string(r.sweep_id()) + " trial " + std::to_string(r.index()) + ": " + why;
     }
   };
+  // vigild's hash of `map` ("" when it cannot load it), once per call.
+  auto hash_of = [&](const std::string& map) -> const std::string& {
+    auto it = expected.find(map);
+    if (it == expected.end()) it = expected.emplace(map, s_.MapSha256(map)).first;
+    return it->second;
+  };
+  auto refuse_copy = [&](const v1::TrialResult& r, const std::string& map, const std::string& want) {
+    refuse(r, "ran on map " + map + " with sha256 '" + r.map_sha256().substr(0, 64) + "', but vigild's copy is " + want);
+  };
   for (const v1::TrialResult& r : req->results()) {
     if (r.has_outcome()) {
       // Numbers only: vigild writes the line and the row from the trial as
@@ -234,12 +243,9 @@ grpc::Status WorkerServiceImpl::ReportResults(grpc::ServerContext* ctx, const v1
                      req->worker_id());
         continue;
       }
-      auto it = expected.find(*map);
-      if (it == expected.end()) it = expected.emplace(*map, s_.MapSha256(*map)).first;
-      const std::string& want = it->second;
+      const std::string& want = hash_of(*map);
       if (!want.empty() && r.map_sha256() != want) {
-        refuse(r, "ran on map " + *map + " with sha256 '" + r.map_sha256().substr(0, 64) + "', but vigild's copy is " +
-                      want);
+        refuse_copy(r, *map, want);
         continue;
       }
       const SweepTrial t = plan.value()->Trial(static_cast<std::uint64_t>(r.index()));
@@ -259,12 +265,9 @@ grpc::Status WorkerServiceImpl::ReportResults(grpc::ServerContext* ctx, const v1
     }
     if (auto plan = s_.Plan(r.sweep_id()); plan.ok()) {
       if (const std::string* map = MapOfTrial(*plan.value(), r.index())) {
-        auto it = expected.find(*map);
-        if (it == expected.end()) it = expected.emplace(*map, s_.MapSha256(*map)).first;
-        const std::string& want = it->second;
+        const std::string& want = hash_of(*map);
         if (!want.empty() && (r.map_sha256() != want || !EndsWith(r.csv_line(), "," + want))) {
-          refuse(r, "ran on map " + *map + " with sha256 '" + r.map_sha256().substr(0, 64) + "', but vigild's copy is " +
-                        want);
+          refuse_copy(r, *map, want);
           continue;
         }
         const SweepTrial t = plan.value()->Trial(static_cast<std::uint64_t>(r.index()));
