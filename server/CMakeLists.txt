@@ -45,7 +45,7 @@ if(VIGIL_BUILD_TESTS)
   add_executable(server_tests rest_util_test.cc trial_table_view_test.cc worker_activity_test.cc
                               worker_service_test.cc report_cache_test.cc analysis_pool_test.cc
                               auth_test.cc)
-  target_link_libraries(server_tests PRIVATE vigil_server GTest::gtest_main)
+  target_link_libraries(server_tests PRIVATE vigil_server vigil_worker GTest::gtest_main)  # vigil_worker: PlanSweep, as a worker decodes a claim
   target_compile_definitions(server_tests PRIVATE VIGIL_SHARED_MAPS_DIR="${VIGIL_SHARED_MAPS_DIR}")
   gtest_discover_tests(server_tests DISCOVERY_TIMEOUT 60)
 endif()

@@ -51,17 +51,18 @@ std::string ServerState::MapSha256(const std::string& name) {
   return m.ok() ? m->bundle->sha256() : std::string();
 }
 
+std::optional<std::vector<std::string>> ServerState::SourcesOf(const std::string& map) const {
+  auto b = catalog_.Load(map);
+  if (!b.ok()) return std::nullopt;
+  std::vector<std::string> names;
+  for (const SignalSource& s : b.value()->sources()) names.push_back(s.name);
+  return names;
+}
+
 Result<SweepSpec> ServerState::ValidateSpec(const std::string& spec_json) const {
-  MapSourcesLookup lookup = [this](const std::string& map) -> std::optional<std::vector<std::string>> {
-    auto b = catalog_.Load(map);
-    if (!b.ok()) return std::nullopt;
-    std::vector<std::string> names;
-    for (const SignalSource& s : b.value()->sources()) names.push_back(s.name);
-    return names;
-  };
   SweepLimits limits;
   limits.max_trials = options_.max_trials_per_sweep;
-  return ParseSweepSpec(spec_json, lookup, limits);
+  return ParseSweepSpec(spec_json, [this](const std::string& map) { return SourcesOf(map); }, limits);
 }
 
 void ServerState::WarmReplayWorlds(std::int64_t sweep_id, const std::vector<std::int64_t>& indices) {

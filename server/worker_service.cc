@@ -1,6 +1,10 @@
-// WorkerService: what vigil-worker processes call. A claim hands out each
-// trial's full parameters, decoded from its sweep's plan, and the content
-// hash of each map they run on, so a worker needs nothing but the server:
+// WorkerService: what vigil-worker processes call. A claim hands out
+// ranges of trial indices with the plan of each sweep they belong to (the
+// stored spec and its maps' source names, once per worker and sweep), from
+// which the worker decodes every trial's parameters as vigild does; to a
+// worker that does not take ranges, each trial's parameters. With them
+// comes the content hash of each map they run on, so a worker needs
+// nothing but the server:
 // a map it lacks it fetches (MapService.GetMapBundle), and a result is
 // stored only if it ran on vigild's own copy of the map.
 //
@@ -12,6 +16,7 @@
 
 #include <chrono>
 #include <map>
+#include <set>
 
 #include "core/map_file_set.h"
 #include "core/printable.h"
@@ -138,30 +143,86 @@ grpc::Status WorkerServiceImpl::ClaimTrials(grpc::ServerContext* ctx, const v1::
     return grpc::Status::OK;
   }
   auto& hashes = *resp->mutable_map_sha256();
-  std::map<std::int64_t, bool> record_telemetry;  // per sweep, read once per claim
-  for (const Lease& l : leases.value()) {
-    auto plan = s_.Plan(l.sweep_id);
-    if (!plan.ok()) {
-      s_.store().Fail(req->worker_id(), l.sweep_id, l.index, plan.status().message(), 1, now);
-      continue;
+  auto hash_map = [&](const std::string& map) {
+    if (hashes.count(map) != 0) return;
+    // Once per map per claim; ServerState hashes a map once per process.
+    std::string sha = s_.MapSha256(map);
+    if (!sha.empty()) hashes[map] = std::move(sha);
+  };
+  // Each sweep's plan and whether it records telemetry, read once per claim.
+  struct SweepOfClaim {
+    Result<std::shared_ptr<const SweepPlan>> plan = Status::NotFound("");
+    bool record_telemetry = false;
+  };
+  std::map<std::int64_t, SweepOfClaim> sweeps;
+  auto sweep_of = [&](std::int64_t id) -> const SweepOfClaim& {
+    auto it = sweeps.find(id);
+    if (it != sweeps.end()) return it->second;
+    SweepOfClaim c{s_.Plan(id), false};
+    if (auto info = s_.store().GetSweep(id); info.ok()) c.record_telemetry = info->record_telemetry;
+    return sweeps.emplace(id, std::move(c)).first->second;
+  };
+  if (req->accepts_ranges()) {
+    const std::set<std::int64_t> planned(req->planned_sweeps().begin(), req->planned_sweeps().end());
+    v1::TrialRange* run = nullptr;  // the range the next lease may extend
+    for (const Lease& l : leases.value()) {
+      const SweepOfClaim& sweep = sweep_of(l.sweep_id);
+      if (!sweep.plan.ok()) {
+        s_.store().Fail(req->worker_id(), l.sweep_id, l.index, sweep.plan.status().message(), 1, now);
+        run = nullptr;
+        continue;
+      }
+      const bool telemetry = sweep.record_telemetry || s_.hub().Watched({l.sweep_id, l.index});
+      if (run != nullptr && run->sweep_id() == l.sweep_id && run->first() + run->count() == l.index &&
+          run->attempt() == l.attempt && run->send_telemetry() == telemetry) {
+        run->set_count(run->count() + 1);
+        continue;
+      }
+      run = resp->add_ranges();
+      run->set_sweep_id(l.sweep_id);
+      run->set_first(l.index);
+      run->set_count(1);
+      run->set_attempt(l.attempt);
+      run->set_send_telemetry(telemetry);
+      const SweepPlan& plan = *sweep.plan.value();
+      run->set_first_seed(plan.Trial(static_cast<std::uint64_t>(l.index)).params.seed);
+      if (planned.count(l.sweep_id) == 0 && resp->plans().count(l.sweep_id) == 0) {
+        auto info = s_.store().GetSweep(l.sweep_id, SweepView::kWithSpec);
+        if (!info.ok()) return WorkerError(info.status());
+        v1::SweepPlanSource& source = (*resp->mutable_plans())[l.sweep_id];
+        source.set_spec_json(info->spec_json);
+        source.set_total(static_cast<std::int64_t>(plan.size()));
+        for (const SweepMap& m : plan.spec().maps) {
+          if (auto names = s_.SourcesOf(m.map)) {
+            auto& out = (*source.mutable_map_sources())[m.map];
+            out.mutable_names()->Assign(names->begin(), names->end());
+          }
+        }
+      }
     }
-    auto rec = record_telemetry.find(l.sweep_id);
-    if (rec == record_telemetry.end()) {
-      auto info = s_.store().GetSweep(l.sweep_id);
-      rec = record_telemetry.emplace(l.sweep_id, info.ok() && info->record_telemetry).first;
+    // The maps each range runs on: the plan's blocks it overlaps.
+    for (const v1::TrialRange& r : resp->ranges()) {
+      const auto first = static_cast<std::uint64_t>(r.first()), end = first + static_cast<std::uint64_t>(r.count());
+      for (const SweepPlan::Block& b : sweeps.at(r.sweep_id()).plan.value()->blocks()) {
+        if (b.first < end && first < b.first + b.count) hash_map(b.map);
+      }
     }
-    const SweepTrial t = plan.value()->Trial(static_cast<std::uint64_t>(l.index));
-    v1::TrialLease* out = resp->add_leases();
-    out->set_sweep_id(l.sweep_id);
-    out->set_index(l.index);
-    out->set_attempt(l.attempt);
-    out->set_params_json(ParamsJson(t.params, t.repeat));
-    if (hashes.count(t.params.map) == 0) {
-      // Once per map per claim; ServerState hashes a map once per process.
-      std::string sha = s_.MapSha256(t.params.map);
-      if (!sha.empty()) hashes[t.params.map] = std::move(sha);
+  } else {
+    for (const Lease& l : leases.value()) {
+      const SweepOfClaim& sweep = sweep_of(l.sweep_id);
+      if (!sweep.plan.ok()) {
+        s_.store().Fail(req->worker_id(), l.sweep_id, l.index, sweep.plan.status().message(), 1, now);
+        continue;
+      }
+      const SweepTrial t = sweep.plan.value()->Trial(static_cast<std::uint64_t>(l.index));
+      v1::TrialLease* out = resp->add_leases();
+      out->set_sweep_id(l.sweep_id);
+      out->set_index(l.index);
+      out->set_attempt(l.attempt);
+      out->set_params_json(ParamsJson(t.params, t.repeat));
+      hash_map(t.params.map);
+      out->set_send_telemetry(sweep.record_telemetry || s_.hub().Watched({l.sweep_id, l.index}));
     }
-    out->set_send_telemetry(rec->second || s_.hub().Watched({l.sweep_id, l.index}));
   }
   // Gone while the response was built (after the commit): give the leases
   // back at once rather than leave them to expire.

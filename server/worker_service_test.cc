@@ -14,11 +14,13 @@
 #include <thread>
 
 #include "core/map_file_set.h"
+#include "core/params_json.h"
 #include "core/sweep_spec.h"
 #include "core/trial_table.h"
 #include "server/services.h"
 #include "server/trial_replay.h"
 #include "proto/trial_result_proto.h"
+#include "worker/worker.h"
 
 namespace vigil::server {
 namespace {
@@ -210,6 +212,68 @@ TEST_F(WorkerServiceTest, AWorkersOwnErrorsReleaseItsTrialsUnchargedThenItsClaim
   EXPECT_NE(paused.paused_reason().find("out of memory"), std::string::npos) << paused.paused_reason();
   EXPECT_GT(paused.retry_after_ms(), 0);
   EXPECT_EQ(Claim(Register("other"), 3).leases_size(), 3);
+}
+
+// Claims in ranges (what vigil-worker asks for): runs of consecutive trials
+// at one attempt, each with the seed vigild plans for its first trial, and
+// each sweep's plan once, from which the worker decodes every trial exactly
+// as the one-lease-per-trial form would have sent it.
+TEST_F(WorkerServiceTest, RangeClaimsSplitAtAttemptsAndCarryEachSweepsPlanOnceDecodingAsLeasesWould) {
+  auto claim = [&](std::int64_t worker, int n, std::vector<std::int64_t> planned) {
+    v1::ClaimTrialsRequest req;
+    req.set_worker_id(worker);
+    req.set_max_trials(n);
+    req.set_accepts_ranges(true);
+    for (std::int64_t id : planned) req.add_planned_sweeps(id);
+    v1::ClaimTrialsResponse resp;
+    const grpc::Status s = workers_->ClaimTrials(nullptr, &req, &resp);
+    EXPECT_TRUE(s.ok()) << s.error_message();
+    EXPECT_EQ(resp.leases_size(), 0) << "leases for a worker that takes ranges";
+    return resp;
+  };
+  auto plan = state_->Plan(sweep_);
+  ASSERT_TRUE(plan.ok());
+  const v1::ClaimTrialsResponse first = claim(worker_, 3, {});
+  ASSERT_EQ(first.ranges_size(), 1);
+  const v1::TrialRange& r = first.ranges(0);
+  EXPECT_EQ(r.sweep_id(), sweep_);
+  EXPECT_EQ(r.first(), 0);
+  EXPECT_EQ(r.count(), 3);
+  EXPECT_EQ(r.attempt(), 1);
+  EXPECT_EQ(r.first_seed(), plan.value()->Trial(0).params.seed);
+  EXPECT_FALSE(r.send_telemetry());
+  EXPECT_EQ(first.map_sha256().at("cumberland"), state_->MapSha256("cumberland"));
+  ASSERT_EQ(first.plans().count(sweep_), 1u);
+  const v1::SweepPlanSource& source = first.plans().at(sweep_);
+  EXPECT_EQ(source.spec_json(), kSpec);
+  EXPECT_EQ(source.total(), 3);
+  ASSERT_EQ(source.map_sources().count("cumberland"), 1u);
+  const auto& names = source.map_sources().at("cumberland").names();
+  EXPECT_EQ(std::vector<std::string>(names.begin(), names.end()), state_->SourcesOf("cumberland").value());
+
+  // Decoded by the worker's PlanSweep: the parameters a lease would carry.
+  auto decoded = worker::PlanSweep(sweep_, source);
+  ASSERT_TRUE(decoded.ok()) << decoded.status().message();
+  for (std::uint64_t i = 0; i < 3; ++i) {
+    const SweepTrial mine = decoded.value()->Trial(i), theirs = plan.value()->Trial(i);
+    EXPECT_EQ(TrialParamsJson(mine.params, mine.repeat), ParamsJson(theirs.params, theirs.repeat)) << "trial " << i;
+  }
+
+  // Trial 1 failed once by its own fault (attempt 1 spent), 0 and 2 given
+  // back uncharged: the next claim is three runs, 1 at attempt 2, and no
+  // plan for a worker that says it has it.
+  ASSERT_TRUE(state_->store().Fail(worker_, sweep_, 1, "bad", 5, ServerState::NowMs()).ok());
+  ASSERT_TRUE(state_->store().Release(worker_, {{sweep_, 0, 1}, {sweep_, 2, 1}}).ok());
+  const std::int64_t other = Register("other");
+  const v1::ClaimTrialsResponse again = claim(other, 3, {sweep_});
+  ASSERT_EQ(again.ranges_size(), 3);
+  for (int i = 0; i < 3; ++i) {
+    EXPECT_EQ(again.ranges(i).first(), i);
+    EXPECT_EQ(again.ranges(i).count(), 1);
+    EXPECT_EQ(again.ranges(i).attempt(), i == 1 ? 2 : 1) << "range " << i;
+    EXPECT_EQ(again.ranges(i).first_seed(), plan.value()->Trial(static_cast<std::uint64_t>(i)).params.seed);
+  }
+  EXPECT_EQ(again.plans_size(), 0) << "a plan sent to a worker that has it";
 }
 
 // Results reported as numbers (TrialResult.outcome, what vigil-worker sends

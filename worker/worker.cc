@@ -76,6 +76,7 @@
 #include <spdlog/spdlog.h>
 
 #include <algorithm>
+#include <limits>
 #include <nlohmann/json.hpp>
 #include <optional>
 #include <random>
@@ -104,6 +105,11 @@ v1::TrialRef MakeRef(std::int64_t sweep_id, std::int64_t index, int attempt) {
 // matches any attempt.
 bool SameLease(const v1::TrialRef& ref, int attempt) { return ref.attempt() == 0 || ref.attempt() == attempt; }
 
+// Plans kept for sweeps a claim may lease again; the oldest go first (a
+// trial queued still holds its plan).
+constexpr std::size_t kMaxPlans = 16;
+
+
 }  // namespace
 
 Status ParseLeaseParams(std::string_view json, TrialParams& p, int& repeat) {
@@ -124,6 +130,30 @@ Status ParseLeaseParams(std::string_view json, TrialParams& p, int& repeat) {
   });
   if (!s.ok()) return s;
   return p.Validate();
+}
+
+// No limits of our own: vigild applied its limits when it accepted the sweep.
+Result<std::shared_ptr<const SweepPlan>> PlanSweep(std::int64_t sweep_id, const v1::SweepPlanSource& source) {
+  MapSourcesLookup lookup = [&source](const std::string& map) -> std::optional<std::vector<std::string>> {
+    auto it = source.map_sources().find(map);
+    if (it == source.map_sources().end()) return std::nullopt;
+    return std::vector<std::string>(it->second.names().begin(), it->second.names().end());
+  };
+  SweepLimits limits;
+  limits.max_trials = std::numeric_limits<std::uint64_t>::max();
+  limits.max_spec_bytes = std::numeric_limits<std::size_t>::max();
+  auto spec = ParseSweepSpec(source.spec_json(), lookup, limits);
+  if (!spec.ok()) {
+    return Status::InvalidArgument("sweep " + std::to_string(sweep_id) + ": its spec does not parse here: " +
+                                   spec.status().message());
+  }
+  auto plan = std::make_shared<const SweepPlan>(std::move(spec).value());
+  if (plan->size() != static_cast<std::uint64_t>(source.total())) {
+    return Status::InvalidArgument("sweep " + std::to_string(sweep_id) + ": planned here as " +
+                                   std::to_string(plan->size()) + " trials, by vigild as " +
+                                   std::to_string(source.total()));
+  }
+  return plan;
 }
 
 struct Worker::Outcome {
@@ -252,6 +282,7 @@ Status Worker::Run() {
 void Worker::ClaimLoop() {
   for (;;) {
     int want = 0;
+    v1::ClaimTrialsRequest req;
     {
       std::unique_lock lock(mu_);
       claim_cv_.wait(lock, [&] { return stop_ || !faulty_.empty() || queue_.size() < LowWater(); });
@@ -276,8 +307,11 @@ void Worker::ClaimLoop() {
         if (stats_.claimed >= opts_.max_trials) return;
         want = static_cast<int>(std::min<std::int64_t>(want, opts_.max_trials - stats_.claimed));
       }
+      req.set_accepts_ranges(ranges_);
+      if (ranges_) {
+        for (const auto& [sweep, plan] : plans_) req.add_planned_sweeps(sweep);
+      }
     }
-    v1::ClaimTrialsRequest req;
     req.set_max_trials(want);
     // With nothing queued vigild holds the claim until trials are (up to
     // idle_poll), so a new sweep starts here when it is stored; --once
@@ -297,16 +331,20 @@ void Worker::ClaimLoop() {
       if (!Retryable(s)) Fatal("ClaimTrials: " + Describe(s));
       return;  // given up because we are stopping, or fatal
     }
+    // New sweeps' plans, parsed before the lock is taken.
+    std::map<std::int64_t, Result<std::shared_ptr<const SweepPlan>>> fresh;
+    for (const auto& [sweep, source] : resp.plans()) fresh.emplace(sweep, PlanSweep(sweep, source));
     std::unique_lock lock(mu_);
     for (const auto& [map, sha] : resp.map_sha256()) map_sha256_[map] = sha;
-    if (resp.leases_size() == 0 && !resp.paused_reason().empty()) {
+    const bool none = resp.leases_size() == 0 && resp.ranges_size() == 0;
+    if (none && !resp.paused_reason().empty()) {
       // vigild gives us nothing for a while because of our errors: wait it out.
       const auto wait = std::max(opts_.idle_poll, std::chrono::milliseconds(resp.retry_after_ms()));
       spdlog::warn("vigild: {} (asking again in {} ms)", resp.paused_reason(), wait.count());
       claim_cv_.wait_for(lock, wait, [this] { return stop_; });
       continue;
     }
-    if (resp.leases_size() == 0) {
+    if (none) {
       if (opts_.once) {
         spdlog::info("no trials queued; finishing (--once)");
         return;
@@ -319,37 +357,87 @@ void Worker::ClaimLoop() {
       if (rest.count() > 0) claim_cv_.wait_for(lock, rest, [this] { return stop_; });
       continue;
     }
-    int added = 0;
-    for (v1::TrialLease& l : *resp.mutable_leases()) {
-      const Key key{l.sweep_id(), l.index()};
-      auto queued = std::find_if(queue_.begin(), queue_.end(), [&](const v1::TrialLease& q) {
-        return q.sweep_id() == key.first && q.index() == key.second;
-      });
-      if (queued != queue_.end()) {
-        *queued = std::move(l);  // leased to us again (the old lease expired): keep the new attempt
-        continue;
-      }
-      // Already running or done here (our old lease expired, say while the
-      // server was away, and the trial came back to us): the result we
-      // report settles it. Keep the new attempt so that the heartbeats
-      // extend the lease the server now knows; with the old one they would
-      // be told it is lost, the new lease would run out too and count as
-      // yet another attempt (up to failing the trial for good).
-      if (auto r = running_.find(key); r != running_.end()) {
-        r->second = l.attempt();
-        continue;
-      }
-      if (auto u = unreported_.find(key); u != unreported_.end()) {
-        u->second = l.attempt();
-        continue;
-      }
-      queue_.push_back(std::move(l));
-      ++added;
-    }
+    std::vector<v1::TrialRef> unplannable;
+    const int added = Enqueue(resp, fresh, unplannable);
     stats_.claimed += added;
     spdlog::debug("claimed {} trial(s)", added);
     WakeAll();
+    if (!unplannable.empty()) {
+      // Given back uncharged; the next claims ask for trials one by one.
+      lock.unlock();
+      Release(std::move(unplannable), [this] { return stop_now_; });
+    }
   }
+}
+
+int Worker::Enqueue(v1::ClaimTrialsResponse& resp,
+                    std::map<std::int64_t, Result<std::shared_ptr<const SweepPlan>>>& fresh,
+                    std::vector<v1::TrialRef>& unplannable) {
+  // Where each queued trial is, to find the ones leased to us again.
+  std::map<Key, std::size_t> where;
+  for (std::size_t i = 0; i < queue_.size(); ++i) where.emplace(Key{queue_[i].sweep_id, queue_[i].index}, i);
+  int added = 0;
+  auto add = [&](Queued&& t) {
+    const Key key{t.sweep_id, t.index};
+    if (auto q = where.find(key); q != where.end()) {
+      queue_[q->second] = std::move(t);  // leased to us again (the old lease expired): keep the new attempt
+      return;
+    }
+    // Already running or done here (our old lease expired, say while the
+    // server was away, and the trial came back to us): the result we
+    // report settles it. Keep the new attempt so that the heartbeats
+    // extend the lease the server now knows; with the old one they would
+    // be told it is lost, the new lease would run out too and count as
+    // yet another attempt (up to failing the trial for good).
+    if (auto r = running_.find(key); r != running_.end()) {
+      r->second = t.attempt;
+      return;
+    }
+    if (auto u = unreported_.find(key); u != unreported_.end()) {
+      u->second = t.attempt;
+      return;
+    }
+    where.emplace(key, queue_.size());
+    queue_.push_back(std::move(t));
+    ++added;
+  };
+  for (v1::TrialLease& l : *resp.mutable_leases()) {
+    add(Queued{l.sweep_id(), l.index(), l.attempt(), l.send_telemetry(), nullptr, std::move(*l.mutable_params_json())});
+  }
+  for (auto& [sweep, plan] : fresh) {
+    if (plan.ok()) plans_[sweep] = plan.value();
+  }
+  for (const v1::TrialRange& r : resp.ranges()) {
+    std::shared_ptr<const SweepPlan> plan;
+    std::string why;
+    if (auto f = fresh.find(r.sweep_id()); f != fresh.end() && !f->second.ok()) {
+      why = f->second.status().message();
+    } else if (auto known = plans_.find(r.sweep_id()); known == plans_.end()) {
+      why = "sweep " + std::to_string(r.sweep_id()) + ": vigild sent no plan";
+    } else if (r.first() < 0 || r.count() < 1 ||
+               static_cast<std::uint64_t>(r.first()) + static_cast<std::uint64_t>(r.count()) > known->second->size()) {
+      why = "sweep " + std::to_string(r.sweep_id()) + ": trials " + std::to_string(r.first()) + " + " +
+            std::to_string(r.count()) + " are not all in its plan of " + std::to_string(known->second->size());
+    } else if (known->second->Trial(static_cast<std::uint64_t>(r.first())).params.seed != r.first_seed()) {
+      why = "sweep " + std::to_string(r.sweep_id()) + ": trial " + std::to_string(r.first()) +
+            " has another seed here than on vigild (vigil versions that expand specs differently?)";
+    } else {
+      plan = known->second;
+    }
+    if (!plan) {
+      if (ranges_) spdlog::warn("{}; asking vigild for trials one by one from now on", why);
+      ranges_ = false;
+      for (std::int64_t i = 0; i < std::max(0, r.count()) && i < 10000; ++i) {
+        unplannable.push_back(MakeRef(r.sweep_id(), r.first() + i, r.attempt()));
+      }
+      continue;
+    }
+    for (std::int64_t i = r.first(); i < r.first() + r.count(); ++i) {
+      add(Queued{r.sweep_id(), i, r.attempt(), r.send_telemetry(), plan, {}});
+    }
+  }
+  while (plans_.size() > kMaxPlans) plans_.erase(plans_.begin());
+  return added;
 }
 
 double Worker::TrialsPerSecond() const {
@@ -390,7 +478,7 @@ void Worker::Shutdown() {
     }
     if (stop_ && !queue_.empty()) {
       std::vector<v1::TrialRef> unstarted;
-      for (const v1::TrialLease& l : queue_) unstarted.push_back(MakeRef(l.sweep_id(), l.index(), l.attempt()));
+      for (const Queued& t : queue_) unstarted.push_back(MakeRef(t.sweep_id, t.index, t.attempt));
       queue_.clear();
       lock.unlock();
       Release(std::move(unstarted), [this] { return stop_now_; });
@@ -433,11 +521,11 @@ void Worker::PoolLoop() {
     // Once stopped, start nothing new: Shutdown() releases what is queued.
     work_cv_.wait(lock, [this] { return stop_ || pool_exit_ || !queue_.empty(); });
     if (stop_ || queue_.empty()) return;
-    const v1::TrialLease lease = std::move(queue_.front());
+    const Queued trial = std::move(queue_.front());
     queue_.pop_front();
-    const Key key{lease.sweep_id(), lease.index()};
-    running_[key] = lease.attempt();
-    auto watched = std::make_shared<std::atomic<bool>>(lease.send_telemetry() || watched_.count(key) > 0);
+    const Key key{trial.sweep_id, trial.index};
+    running_[key] = trial.attempt;
+    auto watched = std::make_shared<std::atomic<bool>>(trial.send_telemetry || watched_.count(key) > 0);
     watch_flags_[key] = watched;
     auto control = std::make_shared<TrialControl>();
     if (stop_now_) control->stop = true;
@@ -447,11 +535,11 @@ void Worker::PoolLoop() {
     spdlog::debug("sweep {} trial {} started", key.first, key.second);
     bool streamed = false;
     const auto started = std::chrono::steady_clock::now();
-    Outcome o = RunOne(lease, watched, *control, streamed);
+    Outcome o = RunOne(trial, watched, *control, streamed);
     const double took = std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
     lock.lock();
     if (o.ok) trial_seconds_ = trial_seconds_ > 0 ? 0.9 * trial_seconds_ + 0.1 * took : took;
-    const int attempt = running_[key];  // lease.attempt(), or a later lease of it (ClaimLoop)
+    const int attempt = running_[key];  // trial.attempt, or a later lease of it (ClaimLoop)
     running_.erase(key);
     watch_flags_.erase(key);
     controls_.erase(key);
@@ -470,7 +558,7 @@ void Worker::PoolLoop() {
     if (o.worker_fault && stop_) {
       // Most likely the fetch gave up because we are stopping: not an
       // error, just a trial given back unrun with the queued ones.
-      queue_.push_front(lease);
+      queue_.push_front(trial);
       continue;
     }
     if (o.worker_fault) {
@@ -480,7 +568,7 @@ void Worker::PoolLoop() {
       ++stats_.worker_errors;
       ++errors_in_row_;
       faulty_.push_back(MakeRef(key.first, key.second, attempt));
-      for (const v1::TrialLease& l : queue_) faulty_.push_back(MakeRef(l.sweep_id(), l.index(), l.attempt()));
+      for (const Queued& t : queue_) faulty_.push_back(MakeRef(t.sweep_id, t.index, t.attempt));
       queue_.clear();
       faulty_error_ = o.failure.error();
       WakeAll();
@@ -504,29 +592,29 @@ void Worker::PoolLoop() {
   }
 }
 
-Worker::Outcome Worker::RunOne(const v1::TrialLease& lease, std::shared_ptr<const std::atomic<bool>> watched,
+Worker::Outcome Worker::RunOne(const Queued& lease, std::shared_ptr<const std::atomic<bool>> watched,
                                TrialControl& control, bool& streamed) {
   try {
     return RunBody(lease, std::move(watched), control, streamed);
   } catch (const std::bad_alloc&) {
     // Memory is this machine's, not the trial's: another worker may have more.
-    spdlog::warn("sweep {} trial {}: out of memory", lease.sweep_id(), lease.index());
+    spdlog::warn("sweep {} trial {}: out of memory", lease.sweep_id, lease.index);
     Outcome o;
     o.worker_fault = true;
-    o.failure.set_sweep_id(lease.sweep_id());
-    o.failure.set_index(lease.index());
+    o.failure.set_sweep_id(lease.sweep_id);
+    o.failure.set_index(lease.index);
     o.failure.set_error("out of memory on this worker");
     return o;
   }
 }
 
-Worker::Outcome Worker::RunBody(const v1::TrialLease& lease, std::shared_ptr<const std::atomic<bool>> watched,
+Worker::Outcome Worker::RunBody(const Queued& lease, std::shared_ptr<const std::atomic<bool>> watched,
                                 TrialControl& control, bool& streamed) {
   Outcome o;
   auto fail = [&](const Status& s) {
-    spdlog::warn("sweep {} trial {}: {}", lease.sweep_id(), lease.index(), s.message());
-    o.failure.set_sweep_id(lease.sweep_id());
-    o.failure.set_index(lease.index());
+    spdlog::warn("sweep {} trial {}: {}", lease.sweep_id, lease.index, s.message());
+    o.failure.set_sweep_id(lease.sweep_id);
+    o.failure.set_index(lease.index);
     o.failure.set_error(s.message());
     return o;
   };
@@ -536,7 +624,14 @@ Worker::Outcome Worker::RunBody(const v1::TrialLease& lease, std::shared_ptr<con
   };
   TrialParams p;
   int repeat = 0;
-  if (Status s = ParseLeaseParams(lease.params_json(), p, repeat); !s.ok()) return fail(s);
+  if (lease.plan) {
+    SweepTrial t = lease.plan->Trial(static_cast<std::uint64_t>(lease.index));
+    p = std::move(t.params);
+    repeat = t.repeat;
+    if (Status s = p.Validate(); !s.ok()) return fail(s);
+  } else if (Status s = ParseLeaseParams(lease.params_json, p, repeat); !s.ok()) {
+    return fail(s);
+  }
   std::string sha256;
   {
     std::lock_guard lock(mu_);
@@ -547,14 +642,14 @@ Worker::Outcome Worker::RunBody(const v1::TrialLease& lease, std::shared_ptr<con
   if (!bundle.ok()) return fault == MapFault::kTrial ? fail(bundle.status()) : ours(bundle.status());
   auto world = worlds_.Get(bundle.value(), p);
   if (!world.ok()) return fail(world.status());
-  LateTelemetry telemetry(*stub_, lease.sweep_id(), lease.index(), opts_.telemetry_timeout, opts_.token,
+  LateTelemetry telemetry(*stub_, lease.sweep_id, lease.index, opts_.telemetry_timeout, opts_.token,
                           std::move(watched));
   const Result<TrialResult> r = RunTrial(*world.value(), p, &telemetry, &control);
   streamed = telemetry.opened();
   if (streamed) {
     const grpc::Status ts = telemetry.Finish();
     if (!ts.ok()) {
-      spdlog::warn("sweep {} trial {}: telemetry stream: {}", lease.sweep_id(), lease.index(), Describe(ts));
+      spdlog::warn("sweep {} trial {}: telemetry stream: {}", lease.sweep_id, lease.index, Describe(ts));
     }
   }
   if (!r.ok() && r.status().code() == Status::Code::kCancelled) {
@@ -563,14 +658,14 @@ Worker::Outcome Worker::RunBody(const v1::TrialLease& lease, std::shared_ptr<con
     return o;
   }
   if (!r.ok()) return fail(r.status());
-  spdlog::debug("sweep {} trial {} done", lease.sweep_id(), lease.index());
+  spdlog::debug("sweep {} trial {} done", lease.sweep_id, lease.index);
   if (accepts_outcomes_) {
-    FillTrialOutcome(lease.sweep_id(), lease.index(), r.value(), bundle.value()->sha256(), &o.result);
+    FillTrialOutcome(lease.sweep_id, lease.index, r.value(), bundle.value()->sha256(), &o.result);
   } else {
     TrialRow row = MakeTrialRow(p, repeat, r.value());
     row.map_sha256 = bundle.value()->sha256();
-    FillTrialResult(lease.sweep_id(), lease.index(), row,
-                    TrialCsvLine(static_cast<std::uint64_t>(lease.index()), p, repeat, r.value(), row.map_sha256),
+    FillTrialResult(lease.sweep_id, lease.index, row,
+                    TrialCsvLine(static_cast<std::uint64_t>(lease.index), p, repeat, r.value(), row.map_sha256),
                     &o.result);
   }
   o.ok = true;
@@ -595,7 +690,7 @@ void Worker::HeartbeatLoop() {
             std::lock_guard lock(mu_);
             req.Clear();
             req.set_worker_id(id);
-            for (const v1::TrialLease& l : queue_) *req.add_held() = MakeRef(l.sweep_id(), l.index(), l.attempt());
+            for (const Queued& t : queue_) *req.add_held() = MakeRef(t.sweep_id, t.index, t.attempt);
             for (const auto& [k, attempt] : running_) *req.add_held() = MakeRef(k.first, k.second, attempt);
             for (const auto& [k, attempt] : unreported_) *req.add_held() = MakeRef(k.first, k.second, attempt);
             for (const v1::TrialRef& r : faulty_) *req.add_held() = r;
@@ -609,19 +704,26 @@ void Worker::HeartbeatLoop() {
       continue;
     }
     std::lock_guard lock(mu_);
+    // One pass over the queue, however many were lost (a cancelled sweep:
+    // all of its trials queued here).
+    std::map<Key, const v1::TrialRef*> lost;
     for (const v1::TrialRef& ref : resp.lost()) {
       const Key key{ref.sweep_id(), ref.index()};
-      auto q = std::find_if(queue_.begin(), queue_.end(), [&](const v1::TrialLease& l) {
-        return l.sweep_id() == key.first && l.index() == key.second && SameLease(ref, l.attempt());
-      });
-      if (q != queue_.end()) {
-        spdlog::info("sweep {} trial {}: lease lost; dropped unrun", key.first, key.second);
-        queue_.erase(q);
-        ++stats_.dropped;
-      } else if (running_.count(key)) {
+      lost.emplace(key, &ref);
+      if (running_.count(key)) {
         spdlog::info("sweep {} trial {}: lease lost while running; its result is reported anyway", key.first,
                      key.second);
       }
+    }
+    if (!lost.empty()) {
+      const std::size_t before = queue_.size();
+      std::erase_if(queue_, [&](const Queued& t) {
+        auto it = lost.find({t.sweep_id, t.index});
+        if (it == lost.end() || !SameLease(*it->second, t.attempt)) return false;
+        spdlog::info("sweep {} trial {}: lease lost; dropped unrun", t.sweep_id, t.index);
+        return true;
+      });
+      stats_.dropped += static_cast<std::int64_t>(before - queue_.size());
     }
     for (const v1::TrialRef& ref : resp.cancelled()) {
       if (auto c = controls_.find({ref.sweep_id(), ref.index()}); c != controls_.end()) c->second->stop = true;

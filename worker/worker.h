@@ -21,6 +21,7 @@
 #include <vector>
 
 #include "core/status.h"
+#include "core/sweep_spec.h"
 #include "core/trial_control.h"
 #include "core/trial_params.h"
 #include "core/world_cache.h"
@@ -154,6 +155,15 @@ class Worker {
   using Rpc = std::function<grpc::Status(grpc::ClientContext& ctx, std::int64_t worker_id)>;
   using GiveUp = std::function<bool()>;  // evaluated with mu_ held
   struct Outcome;
+  // A trial claimed and not started: its lease, and where its parameters
+  // come from: its sweep's plan (a range lease), else the lease's JSON.
+  struct Queued {
+    std::int64_t sweep_id = 0, index = 0;
+    int attempt = 0;
+    bool send_telemetry = false;
+    std::shared_ptr<const SweepPlan> plan;
+    std::string params_json;
+  };
 
   // The threads.
   void ClaimLoop();  // Run()'s own thread
@@ -170,10 +180,16 @@ class Worker {
   // Runs one trial; `streamed` says whether its telemetry was sent (it is
   // when `watched` is true at the start or turns true while it runs).
   // `control` stops it between steps and follows its progress.
-  Outcome RunOne(const v1::TrialLease& lease, std::shared_ptr<const std::atomic<bool>> watched,
-                 TrialControl& control, bool& streamed);
-  Outcome RunBody(const v1::TrialLease& lease, std::shared_ptr<const std::atomic<bool>> watched,
-                  TrialControl& control, bool& streamed);
+  Outcome RunOne(const Queued& trial, std::shared_ptr<const std::atomic<bool>> watched, TrialControl& control,
+                 bool& streamed);
+  Outcome RunBody(const Queued& trial, std::shared_ptr<const std::atomic<bool>> watched, TrialControl& control,
+                  bool& streamed);
+  // A claim's answer, with mu_ held: its trials queued, ranges decoded by
+  // the plans kept and the `fresh` ones (parsed from resp.plans); returns
+  // how many are new here. The trials of a range this worker cannot plan as
+  // vigild does go to `unplannable` (and ranges_ ends).
+  int Enqueue(v1::ClaimTrialsResponse& resp, std::map<std::int64_t, Result<std::shared_ptr<const SweepPlan>>>& fresh,
+              std::vector<v1::TrialRef>& unplannable);
   void Release(std::vector<v1::TrialRef> refs, const GiveUp& give_up, const std::string& worker_error = "");
   // vigild's copy of a map (MapSupply's Fetch).
   Result<MapFileSet> FetchMap(const std::string& name, std::string* sha256);
@@ -202,6 +218,9 @@ class Worker {
   // vigild takes results as numbers (TrialResult.outcome) rather than CSV
   // lines: it writes the line itself and need not parse ours.
   std::atomic<bool> accepts_outcomes_{false};
+  // Claims ask for ranges of trials decoded from their sweeps' plans; false
+  // once a plan of ours disagreed with vigild's (then leases with params).
+  bool ranges_ = true;
 
   mutable std::mutex mu_;
   // Who waits for what (worker.cc, "Waking"): a change a waiter may be
@@ -210,7 +229,8 @@ class Worker {
   std::condition_variable claim_cv_;  // the claimer: the queue below low water, faulty_, stop_
   std::condition_variable work_cv_;   // the pool threads: a queued trial, stop_, pool_exit_
   std::condition_variable report_cv_;  // the reporter: the outbox due, report_exit_
-  std::deque<v1::TrialLease> queue_;      // claimed, not started
+  std::deque<Queued> queue_;              // claimed, not started
+  std::map<std::int64_t, std::shared_ptr<const SweepPlan>> plans_;  // sweeps planned here (a few, newest kept)
   std::map<Key, int> running_;            // started, not finished -> attempt
   std::map<Key, int> unreported_;         // finished, not yet acknowledged -> attempt
   std::set<Key> watched_;                 // from the latest heartbeat
@@ -243,5 +263,11 @@ class Worker {
 // parameter: it is the trial's repeat number (0 when absent), which the
 // result row carries.
 Status ParseLeaseParams(std::string_view json, TrialParams& p, int& repeat);
+
+// A sweep planned as vigild plans it, from a claim's SweepPlanSource: its
+// stored spec parsed against the maps' source names vigild sent; an error
+// names the sweep and says why (the spec does not parse here, or it plans
+// another count of trials than vigild's `total`).
+Result<std::shared_ptr<const SweepPlan>> PlanSweep(std::int64_t sweep_id, const v1::SweepPlanSource& source);
 
 }  // namespace vigil::worker

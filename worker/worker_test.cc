@@ -22,6 +22,8 @@
 
 #include "catalog/map_catalog.h"
 #include "core/map_file_set.h"
+#include "core/params_json.h"
+#include "core/sweep_spec.h"
 #include "core/trial.h"
 #include "core/trial_table.h"
 #include "core/world_cache.h"
@@ -66,6 +68,13 @@ struct FakeState {
   std::int64_t pause_ms = 0;  // > 0: every claim is refused as paused, for this long
   int largest_report = 0;  // results + failures in one ReportResults
   std::vector<int> claim_sizes;  // max_trials of every claim, in order
+  // Ranges: handed out one per claim to a worker that accepts_ranges, with
+  // the plan of their sweep unless the claim lists it as planned.
+  std::deque<v1::TrialRange> pending_ranges;
+  std::map<std::int64_t, v1::SweepPlanSource> plans;
+  std::vector<bool> claim_ranges;                      // accepts_ranges of every claim, in order
+  std::vector<std::set<std::int64_t>> claim_planned;   // planned_sweeps of every claim
+  std::map<std::int64_t, int> plans_sent;              // sweep -> how many times its plan went out
 
   std::size_t Finished() const {  // trials with a result or a failure
     std::set<Key> keys;
@@ -119,6 +128,19 @@ class FakeWorkerService final : public v1::WorkerService::Service {
     if (s_->pause_ms > 0) {
       resp->set_paused_reason("worker paused by the test");
       resp->set_retry_after_ms(s_->pause_ms);
+      s_->cv.notify_all();
+      return grpc::Status::OK;
+    }
+    s_->claim_ranges.push_back(req->accepts_ranges());
+    s_->claim_planned.emplace_back(req->planned_sweeps().begin(), req->planned_sweeps().end());
+    if (req->accepts_ranges() && !s_->pending_ranges.empty()) {
+      const v1::TrialRange r = s_->pending_ranges.front();
+      s_->pending_ranges.pop_front();
+      *resp->add_ranges() = r;
+      if (!s_->claim_planned.back().count(r.sweep_id()) && s_->plans.count(r.sweep_id())) {
+        (*resp->mutable_plans())[r.sweep_id()] = s_->plans[r.sweep_id()];
+        ++s_->plans_sent[r.sweep_id()];
+      }
       s_->cv.notify_all();
       return grpc::Status::OK;
     }
@@ -465,6 +487,125 @@ TEST_F(WorkerTest, ReportsEveryTrialOnceAsTheCoreComputesIt) {
   EXPECT_EQ(st.telemetry_streams, 0);
 }
 
+// A sweep of 12 short trials on both maps, as vigild would send its plan.
+constexpr const char* kRangeSpec = R"({"name": "ranges", "base_seed": 5, "repeats": 2,
+  "maps": [{"map": "office", "n": [6], "sources": "all"}, {"map": "cumberland", "n": [6], "sources": ["open"]}],
+  "grid": {"k": [1, 2]}, "fixed": {"steps": 600, "onset_min": 100, "onset_max": 200}})";
+
+v1::SweepPlanSource RangeSpecSource() {
+  v1::SweepPlanSource source;
+  source.set_spec_json(kRangeSpec);
+  MapCatalog catalog(MapPath());
+  std::uint64_t total = 0;
+  auto spec = ParseSweepSpec(kRangeSpec, [&](const std::string& map) -> std::optional<std::vector<std::string>> {
+    auto b = catalog.Load(map);
+    if (!b.ok()) return std::nullopt;
+    std::vector<std::string> names;
+    for (const SignalSource& src : b.value()->sources()) names.push_back(src.name);
+    auto& out = (*source.mutable_map_sources())[map];
+    out.mutable_names()->Assign(names.begin(), names.end());
+    return names;
+  });
+  EXPECT_TRUE(spec.ok()) << spec.status().message();
+  if (spec.ok()) total = SweepPlan(spec.value()).size();
+  source.set_total(static_cast<std::int64_t>(total));
+  return source;
+}
+
+v1::TrialRange MakeRange(std::int64_t first, int count, std::uint64_t first_seed) {
+  v1::TrialRange r;
+  r.set_sweep_id(kSweep);
+  r.set_first(first);
+  r.set_count(count);
+  r.set_attempt(1);
+  r.set_first_seed(first_seed);
+  return r;
+}
+
+// The parameters of trial i as a lease would carry them.
+Params LeaseParamsOf(const SweepTrial& t) {
+  Params p = nlohmann::json::parse(TrialParamsJson(t.params, t.repeat)).get<Params>();
+  return p;
+}
+
+TEST_F(WorkerTest, RangesRunTheTrialsTheirSweepsPlanSaysAndEachPlanComesOnce) {
+  const v1::SweepPlanSource source = RangeSpecSource();
+  auto plan = PlanSweep(kSweep, source);
+  ASSERT_TRUE(plan.ok()) << plan.status().message();
+  const SweepPlan& p = *plan.value();
+  ASSERT_GE(p.size(), 12u);
+  state_->plans[kSweep] = source;
+  // Three claims: trials 0-4, 5-5, 6-end; each range is one claim.
+  state_->pending_ranges = {MakeRange(0, 5, p.Trial(0).params.seed), MakeRange(5, 1, p.Trial(5).params.seed),
+                            MakeRange(6, static_cast<int>(p.size()) - 6, p.Trial(6).params.seed)};
+  FakeServer server(state_);
+  WorkerOptions o = TestOptions(server.address());
+  o.threads = 1;  // a claim after each range has started
+  o.batch = 1;
+  Worker w(o);
+  ASSERT_TRUE(Running(w).Wait().ok());
+
+  std::lock_guard lock(state_->mu);
+  EXPECT_TRUE(state_->failures.empty());
+  EXPECT_TRUE(state_->pending_ranges.empty());
+  EXPECT_EQ(state_->plans_sent[kSweep], 1) << "the worker asked for a plan it had";
+  ASSERT_GE(state_->claim_planned.size(), 2u);
+  EXPECT_EQ(state_->claim_planned[0].count(kSweep), 0u);
+  EXPECT_EQ(state_->claim_planned[1].count(kSweep), 1u) << "the second claim does not say the sweep is planned";
+  for (bool r : state_->claim_ranges) EXPECT_TRUE(r);
+  ASSERT_EQ(state_->results.size(), p.size());
+  for (std::uint64_t i = 0; i < p.size(); ++i) {
+    const auto& got = state_->results[{kSweep, static_cast<std::int64_t>(i)}];
+    ASSERT_EQ(got.size(), 1u) << "trial " << i;
+    // The same line as the trial sent with its parameters as a lease.
+    EXPECT_EQ(got[0].csv_line(), RunInProcess(static_cast<std::int64_t>(i), LeaseParamsOf(p.Trial(i))).csv_line)
+        << "trial " << i;
+  }
+  EXPECT_EQ(w.stats().claimed, static_cast<std::int64_t>(p.size()));
+}
+
+TEST_F(WorkerTest, ARangeItsPlanDisagreesWithIsGivenBackAndTrialsComeAsLeasesFromThenOn) {
+  const v1::SweepPlanSource source = RangeSpecSource();
+  auto plan = PlanSweep(kSweep, source);
+  ASSERT_TRUE(plan.ok()) << plan.status().message();
+  state_->plans[kSweep] = source;
+  // vigild's seed for trial 0 is not ours: another vigil's expansion.
+  state_->pending_ranges = {MakeRange(0, 4, plan.value()->Trial(0).params.seed + 1)};
+  for (std::int64_t i = 0; i < 4; ++i) state_->pending.push_back(MakeLease(i, LeaseParamsOf(plan.value()->Trial(i))));
+  FakeServer server(state_);
+  Worker w(TestOptions(server.address()));
+  ASSERT_TRUE(Running(w).Wait().ok());
+
+  std::lock_guard lock(state_->mu);
+  EXPECT_EQ(state_->released, (std::vector<Key>{{kSweep, 0}, {kSweep, 1}, {kSweep, 2}, {kSweep, 3}}));
+  EXPECT_TRUE(state_->release_errors.empty()) << "a plan that disagrees is not an error of the worker's";
+  ASSERT_GE(state_->claim_ranges.size(), 2u);
+  EXPECT_TRUE(state_->claim_ranges[0]);
+  for (std::size_t c = 1; c < state_->claim_ranges.size(); ++c) EXPECT_FALSE(state_->claim_ranges[c]) << "claim " << c;
+  EXPECT_EQ(state_->results.size(), 4u) << "the trials did not run as leases";
+  EXPECT_EQ(w.stats().run, 4);
+}
+
+TEST(PlanSweepTest, PlansAsTheSourceSaysOrNamesTheSweepAndWhy) {
+  v1::SweepPlanSource source = RangeSpecSource();
+  auto plan = PlanSweep(3, source);
+  ASSERT_TRUE(plan.ok()) << plan.status().message();
+  EXPECT_EQ(plan.value()->size(), static_cast<std::uint64_t>(source.total()));
+
+  v1::SweepPlanSource more = source;
+  more.set_total(source.total() + 1);
+  auto wrong = PlanSweep(3, more);
+  ASSERT_FALSE(wrong.ok());
+  EXPECT_NE(wrong.status().message().find("sweep 3"), std::string::npos) << wrong.status().message();
+  EXPECT_NE(wrong.status().message().find(std::to_string(source.total() + 1)), std::string::npos);
+
+  v1::SweepPlanSource no_map = source;
+  no_map.mutable_map_sources()->erase("cumberland");
+  auto missing = PlanSweep(3, no_map);
+  ASSERT_FALSE(missing.ok());
+  EXPECT_NE(missing.status().message().find("cumberland"), std::string::npos) << missing.status().message();
+}
+
 TEST_F(WorkerTest, ReportsInBatchesOfAtMostReportEvery) {
   for (std::int64_t i = 0; i < 22; ++i) {
     state_->pending.push_back(i == 5 ? RawLease(i, "{}x") : MakeLease(i, Short("office", i)));
@@ -742,7 +883,7 @@ TEST_F(WorkerTest, KeepsResultsWhileTheServerIsDownAndRegistersAgain) {
   std::map<std::int64_t, Params> trials;
   for (std::int64_t i = 0; i < 16; ++i) {
     trials[i] = Short("office", i);
-    trials[i]["steps"] = "30000";  // tens of ms each
+    trials[i]["steps"] = "300000";  // tens of ms each (2-3 ms at 30,000 steps: all 16 were reported before the outage)
     state_->pending.push_back(MakeLease(i, trials[i]));
   }
   auto server = std::make_unique<FakeServer>(state_);
