@@ -212,48 +212,14 @@ Result<std::unique_ptr<ExperimentStore>> ExperimentStore::Open(const std::string
 Result<std::int64_t> ExperimentStore::CreateSweep(const std::string& name, const std::string& spec_json,
                                                   std::int64_t total_trials, bool record_telemetry,
                                                   std::int64_t now_ms, const std::function<bool()>& gave_up) {
-  std::int64_t id = 0;
-  {
-    std::lock_guard<std::mutex> lock(rep_->mu);
-    if (Status w = rep_->Writable(); !w.ok()) return w.WithPrefix("create sweep: ");
-    Result<std::int64_t> r = rep_->BeginSweep(name, spec_json, total_trials, record_telemetry, now_ms);
-    if (!r.ok()) return r.status().WithPrefix("create sweep: ");
-    id = r.value();
+  if (gave_up && gave_up()) {
+    return Status::Cancelled("create sweep: the caller gave up (deadline passed or cancelled); nothing was stored");
   }
-  // The trials in chunks, the store unlocked between them: every other call
-  // gets its turn while a big sweep is stored.
-  Status s;
-  std::int64_t inserted = 0;
-  while (s.ok() && inserted < total_trials) {
-    if (gave_up && gave_up()) {
-      s = Status::Cancelled("the caller gave up (deadline passed or cancelled) after " + std::to_string(inserted) +
-                            " of " + std::to_string(total_trials) + " trials; nothing was kept");
-      break;
-    }
-    const std::int64_t to = std::min(total_trials, inserted + kCreateChunk);
-    std::lock_guard<std::mutex> lock(rep_->mu);
-    s = rep_->Writable();
-    if (s.ok()) s = rep_->InsertTrials(id, inserted, to);
-    if (s.ok()) inserted = to;
-  }
-  if (s.ok()) {
-    std::lock_guard<std::mutex> lock(rep_->mu);
-    s = rep_->Writable();
-    if (s.ok()) s = rep_->FinishSweep(id, total_trials);
-    if (s.ok()) return id;
-  }
-  // Nothing half-stored: the trials inserted so far go, a chunk at a time as
-  // they came, then the sweep. Should that fail too (the disk went away),
-  // the next Open removes what is left; until then nothing can see it.
-  for (std::int64_t to = inserted; to > 0; to -= kCreateChunk) {
-    std::lock_guard<std::mutex> lock(rep_->mu);
-    if (!rep_->DropTrials(id, std::max<std::int64_t>(0, to - kCreateChunk), to).ok()) break;
-  }
-  {
-    std::lock_guard<std::mutex> lock(rep_->mu);
-    (void)rep_->DropUnfinishedSweep(id);
-  }
-  return s.WithPrefix("create sweep: ");
+  std::lock_guard<std::mutex> lock(rep_->mu);
+  if (Status w = rep_->Writable(); !w.ok()) return w.WithPrefix("create sweep: ");
+  Result<std::int64_t> r = rep_->InsertSweep(name, spec_json, total_trials, record_telemetry, now_ms);
+  if (!r.ok()) return r.status().WithPrefix("create sweep: ");
+  return r;
 }
 
 Result<std::int64_t> ExperimentStore::RegisterWorker(const std::string& name, const std::string& host, int threads,

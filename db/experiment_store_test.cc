@@ -103,18 +103,42 @@ class RawDb {
   sqlite3* db_ = nullptr;
 };
 
-// The sweeps whose kept counts differ from the trial rows they count
-// ("" when all agree). Every test checks this at its end.
+// The sweeps whose kept counts differ from the trials they count ("" when
+// all agree), and what breaks the layout of rows and ranges: a row at or
+// above next_idx, ranges that overlap or reach past it, a trial below it
+// with neither a row nor a range. Every test checks this at its end.
 std::string CountMismatches(const std::string& path) {
   RawDb raw(path);
   if (raw.Int("SELECT count(*) FROM sqlite_master WHERE name = 'sweep_counts'") != 1) return "";  // not a vigil file
   const char* kCount = "(SELECT count(*) FROM trials t WHERE t.sweep_id = c.sweep_id AND t.state = '";
+  // Trials of ranges without a row: leased.
+  const char* kInRanges = "(SELECT coalesce(sum(r.end_idx - r.first_idx - (SELECT count(*) FROM trials t "
+                          "  WHERE t.sweep_id = r.sweep_id AND t.idx >= r.first_idx AND t.idx < r.end_idx)), 0) "
+                          "FROM lease_ranges r WHERE r.sweep_id = c.sweep_id)";
+  const char* kNeverLeased = "(SELECT s.total - s.next_idx FROM sweeps s WHERE s.id = c.sweep_id)";
   const std::string sql = std::string("SELECT group_concat(sweep_id) FROM sweep_counts c WHERE ") + "queued <> " +
-                          kCount + "queued') OR leased <> " + kCount + "leased') OR done <> " + kCount +
-                          "done') OR failed <> " + kCount + "failed')";
+                          kCount + "queued') + " + kNeverLeased + " OR leased <> " + kCount + "leased') + " +
+                          kInRanges + " OR done <> " + kCount + "done') OR failed <> " + kCount + "failed')";
   std::string bad = raw.Text(sql);
   if (raw.Int("SELECT count(*) FROM sweeps WHERE id NOT IN (SELECT sweep_id FROM sweep_counts)") != 0) {
     bad += " (sweeps without counts)";
+  }
+  if (raw.Int("SELECT count(*) FROM trials t JOIN sweeps s ON s.id = t.sweep_id WHERE t.idx >= s.next_idx") != 0) {
+    bad += " (rows at or above next_idx)";
+  }
+  if (raw.Int("SELECT count(*) FROM lease_ranges r JOIN sweeps s ON s.id = r.sweep_id "
+              "WHERE r.end_idx > s.next_idx") != 0) {
+    bad += " (ranges past next_idx)";
+  }
+  if (raw.Int("SELECT count(*) FROM lease_ranges a JOIN lease_ranges b ON a.sweep_id = b.sweep_id AND a.id < b.id "
+              "  AND a.first_idx < b.end_idx AND b.first_idx < a.end_idx") != 0) {
+    bad += " (overlapping ranges)";
+  }
+  // Below next_idx every trial has a row or a range.
+  if (raw.Int("SELECT count(*) FROM sweep_counts c JOIN sweeps s ON s.id = c.sweep_id WHERE "
+              "  (SELECT count(*) FROM trials t WHERE t.sweep_id = s.id) + " + std::string(kInRanges) +
+              "  <> s.next_idx") != 0) {
+    bad += " (trials below next_idx with neither a row nor a range)";
   }
   return bad;
 }
@@ -283,10 +307,13 @@ TEST_F(StoreTest, CreatesPaperSizedSweep) {
   EXPECT_EQ(s.spec_json, "");  // the basic view
   EXPECT_EQ(store->GetSweep(id.value(), SweepView::kWithSpec)->spec_json, R"({"name":"paper"})");
   {
+    // No row per trial: they are all queued above next_idx (schema 5).
     RawDb raw(path_);
-    EXPECT_EQ(raw.Int("SELECT count(*) FROM trials WHERE sweep_id = " + std::to_string(id.value())), 87480);
-    EXPECT_EQ(raw.Int("SELECT max(idx) FROM trials WHERE sweep_id = " + std::to_string(id.value())), 87479);
+    EXPECT_EQ(raw.Int("SELECT count(*) FROM trials"), 0);
+    EXPECT_EQ(raw.Int("SELECT next_idx FROM sweeps WHERE id = " + std::to_string(id.value())), 0);
   }
+  EXPECT_EQ(store->GetTrial(id.value(), 87479)->state, TrialPhase::kQueued);
+  EXPECT_EQ(store->GetTrial(id.value(), 87480).status().code(), Status::Code::kNotFound);
   EXPECT_EQ(s.state, SweepState::kQueued);
   EXPECT_EQ(s.total, 87480);
   EXPECT_EQ(s.queued, 87480);
@@ -304,7 +331,8 @@ TEST_F(StoreTest, FailedCreateSweepStoresNothing) {
   { ASSERT_TRUE(OpenStore()); }
   {
     RawDb raw(path_);
-    raw.Exec("CREATE TRIGGER fail_midway BEFORE INSERT ON trials WHEN NEW.idx = 4321 "
+    // The sweep's last insert, after its row and its spec.
+    raw.Exec("CREATE TRIGGER fail_midway BEFORE INSERT ON sweep_counts "
              "BEGIN SELECT RAISE(ABORT, 'injected failure'); END");
   }
   auto store = OpenStore();
@@ -319,7 +347,7 @@ TEST_F(StoreTest, FailedCreateSweepStoresNothing) {
   {
     RawDb raw(path_);
     EXPECT_EQ(raw.Int("SELECT count(*) FROM sweeps"), 0);
-    EXPECT_EQ(raw.Int("SELECT count(*) FROM trials"), 0);
+    EXPECT_EQ(raw.Int("SELECT count(*) FROM sweep_specs"), 0);
     raw.Exec("DROP TRIGGER fail_midway");
   }
   // The store is not left broken: the same call now succeeds.
@@ -327,52 +355,41 @@ TEST_F(StoreTest, FailedCreateSweepStoresNothing) {
   EXPECT_EQ(MustGet(*store, ok).queued, 10000);
 }
 
-TEST_F(StoreTest, BigSweepIsStoredInChunksThatOtherCallsRunBetween) {
-  // Item 10 of issue 12: one transaction for a 9-million-trial sweep held
-  // the store for 18 s. Now other calls run between chunks, and none of
-  // them sees the sweep before it is whole.
+TEST_F(StoreTest, BigSweepIsStoredAtOnceAndLeasedInRanges) {
+  // Item 10 of issue 12: one transaction of 9 million trial rows held the
+  // store for 18 s; chunks of rows fixed that. Since schema 5 a sweep's
+  // trials have no rows until they are leased in ranges and report: a
+  // sweep of any size is three rows.
   auto store = OpenStore();
   ASSERT_TRUE(store);
-  const std::int64_t small = MustCreate(*store, 3);
+  const auto t0 = std::chrono::steady_clock::now();
+  const std::int64_t big = MustCreate(*store, 9'000'000);
+  std::cout << "[ info ] CreateSweep(9,000,000): "
+            << std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count() << " ms\n";
   const std::int64_t w = MustRegister(*store, "w");
-  const std::int64_t next = small + 1;  // the id the big sweep gets
-  int between = 0;
-  bool big_seen = false;
-  std::vector<Lease> claimed;
-  Result<std::int64_t> id = store->CreateSweep("big", R"({"name":"big"})", 50000, false, 1000, [&] {
-    // Called between chunks with the store unlocked: these run now.
-    ++between;
-    Result<std::vector<SweepInfo>> all = store->ListSweeps();
-    EXPECT_TRUE(all.ok());
-    for (const SweepInfo& s : all.value()) big_seen |= s.id == next;
-    big_seen |= store->GetSweep(next).ok();
-    EXPECT_EQ(store->Cancel(next, 1500).status().code(), Status::Code::kNotFound);
-    EXPECT_EQ(store->GetTrial(next, 0).status().code(), Status::Code::kNotFound);
-    Result<std::vector<ReportStatus>> r = store->Report(w, {OutcomeFor(next, 7)}, 1500);
-    EXPECT_TRUE(r.ok() && r.value() == std::vector<ReportStatus>{ReportStatus::kUnknown});
-    for (const Lease& l : MustClaim(*store, w, 2, 1000, 1500)) claimed.push_back(l);
-    return false;
-  });
-  ASSERT_TRUE(id.ok()) << id.status().message();
-  EXPECT_EQ(id.value(), next);
-  EXPECT_GE(between, 3);  // 50,000 trials: several chunks
-  EXPECT_FALSE(big_seen);
-  // Claims between the chunks got the small sweep's trials, never the big one's.
-  ASSERT_EQ(claimed.size(), 3u);
-  for (const Lease& l : claimed) EXPECT_EQ(l.sweep_id, small);
-  const SweepInfo big = MustGet(*store, next);
-  EXPECT_EQ(big.queued, 50000);
-  EXPECT_EQ(big.done, 0);
+  const std::vector<Lease> got = MustClaim(*store, w, 5000, 1000, 10);
+  ASSERT_EQ(got.size(), 5000u);
+  for (std::size_t i = 0; i < got.size(); ++i) EXPECT_EQ(got[i], (Lease{big, static_cast<std::int64_t>(i), 1}));
+  const SweepInfo s = MustGet(*store, big);
+  EXPECT_EQ(s.queued, 9'000'000 - 5000);
+  EXPECT_EQ(s.leased, 5000);
   RawDb raw(path_);
-  EXPECT_EQ(raw.Int("SELECT count(*) FROM trials WHERE sweep_id = " + std::to_string(next)), 50000);
-  EXPECT_EQ(raw.Int("SELECT max(idx) FROM trials WHERE sweep_id = " + std::to_string(next)), 49999);
+  EXPECT_EQ(raw.Int("SELECT count(*) FROM trials"), 0);
+  EXPECT_EQ(raw.Int("SELECT count(*) FROM lease_ranges"), 1);
+  EXPECT_EQ(raw.Int("SELECT next_idx FROM sweeps WHERE id = " + std::to_string(big)), 5000);
+  Result<TrialState> t = store->GetTrial(big, 4999);
+  ASSERT_TRUE(t.ok());
+  EXPECT_EQ(t->state, TrialPhase::kLeased);
+  EXPECT_EQ(t->worker_id, w);
+  EXPECT_EQ(t->lease_expires_ms, 1010);
+  EXPECT_EQ(store->GetTrial(big, 5000)->state, TrialPhase::kQueued);
 }
 
 TEST_F(StoreTest, CreateSweepWhoseCallerGaveUpStoresNothing) {
   auto store = OpenStore();
   ASSERT_TRUE(store);
   int between = 0;
-  Result<std::int64_t> id = store->CreateSweep("gone", "{}", 50000, false, 1000, [&] { return ++between == 3; });
+  Result<std::int64_t> id = store->CreateSweep("gone", "{}", 50000, false, 1000, [&] { return ++between == 1; });
   ASSERT_FALSE(id.ok());
   EXPECT_EQ(id.status().code(), Status::Code::kCancelled);
   EXPECT_TRUE(Contains(id.status().message(), "gave up")) << id.status().message();
@@ -394,8 +411,8 @@ TEST_F(StoreTest, OpenRemovesASweepACrashLeftHalfStored) {
     kept = MustCreate(*store, 5);
   }
   {
-    // What a vigild killed between two chunks leaves: the sweep, its spec
-    // and some trials, but no counts.
+    // What a vigild older than schema 5 killed between two chunks of trial
+    // rows left: the sweep, its spec and some trials, but no counts.
     RawDb raw(path_);
     raw.Exec("INSERT INTO sweeps (id, name, state, total, created_ms) VALUES (9, 'half', 'queued', 100, 5)");
     raw.Exec("INSERT INTO sweep_specs (sweep_id, spec_json) VALUES (9, '{}')");
@@ -411,7 +428,8 @@ TEST_F(StoreTest, OpenRemovesASweepACrashLeftHalfStored) {
   EXPECT_EQ(raw.Int("SELECT count(*) FROM sweeps WHERE id = 9"), 0);
   EXPECT_EQ(raw.Int("SELECT count(*) FROM sweep_specs WHERE sweep_id = 9"), 0);
   EXPECT_EQ(raw.Int("SELECT count(*) FROM trials WHERE sweep_id = 9"), 0);
-  EXPECT_EQ(raw.Int("SELECT count(*) FROM trials"), 5);
+  EXPECT_EQ(raw.Int("SELECT count(*) FROM trials"), 0);  // the kept sweep's trials have no rows yet
+  EXPECT_EQ(MustGet(*store, kept).queued, 5);
 }
 
 TEST_F(StoreTest, ClaimWhoseCallerGaveUpLeasesNothing) {

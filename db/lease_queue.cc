@@ -1,20 +1,42 @@
-// The lease queue's writes: sweeps stored in chunks, workers registered,
-// claims, heartbeats, results, failures, releases and cancels, each one
-// BEGIN IMMEDIATE transaction (Txn) with the store's mutex held.
+// The lease queue's writes: sweeps stored, workers registered, claims,
+// heartbeats, results, failures, releases and cancels, each one BEGIN
+// IMMEDIATE transaction (Txn) with the store's mutex held.
 //
-// A trial's queue state and its result live in one row. Storing a result is
-// "UPDATE ... SET state = 'done' ... WHERE state <> 'done'": the first
-// report changes the row, a later one changes nothing and is a duplicate.
-// Because a result is only ever written by that one statement inside a
-// committed transaction, "exactly once" holds across crashes too.
+// Trials are leased in ranges and have no row until they need one (schema
+// version 5, issue 15). A sweep's trials are, by index:
+//
+//   0 ............................ next_idx ................... total
+//   | leased before: each has a row,  | never leased: queued,       |
+//   | or is leased under the one      | no row                      |
+//   | lease_ranges row that covers it |                             |
+//
+// A claim takes the queued rows first (trials given back, failed once, or
+// whose lease ran out: the row statements below, as before ranges), then a
+// run of never-leased trials: next_idx moves up and one lease_ranges row is
+// written, whatever the run's length. A trial of a range gets a row when
+// its result is stored (INSERT) or when it leaves the range on its own: its
+// range expired, was released or cancelled, or the trial failed or was
+// given back alone (Materialize*: a 'leased' row as the range says, which
+// the row statements then treat as any leased trial). A row always says
+// the trial's state, whatever range still covers it; no trial at or above
+// next_idx has one.
+//
+// Storing a result is "UPDATE ... SET state = 'done' ... WHERE state <>
+// 'done'" for a trial with a row, and "INSERT OR IGNORE" for one leased in
+// a range: the first report writes the row, a later one changes nothing and
+// is a duplicate. Because a result is only ever written by those statements
+// inside a committed transaction, "exactly once" holds across crashes too.
 //
 // Sweep counts (queued/leased/done/failed) live in sweep_counts, updated by
-// a trigger on every change of a trial's state, in the same transaction. A
-// GROUP BY over the (sweep_id, state) index was measured at 6-15 ms for an
-// 87,480-trial sweep — fine once, too slow for vigild, which reads a sweep's
-// progress on every claim and every streaming poll; the trigger costs about
-// a microsecond per state change and cannot drift from the rows.
+// a trigger on every change of a row's state, in the same transaction, and
+// by ClaimRange and Report for the trials without rows (a range claimed:
+// queued -> leased; a result stored for a trial of a range: leased ->
+// done). A GROUP BY over the (sweep_id, state) index was measured at 6-15 ms
+// for an 87,480-trial sweep — fine once, too slow for vigild, which reads a
+// sweep's progress on every claim and every streaming poll. Every test of
+// the store checks the counts against the rows and ranges at its end.
 #include <algorithm>
+#include <map>
 #include <set>
 #include <string>
 #include <vector>
@@ -28,25 +50,26 @@ using namespace store_internal;
 // ---- writes ----------------------------------------------------------------
 
 // A sweep is visible (to Sweeps, SweepStateOf, Claim, Report...) once its
-// sweep_counts row exists: FinishSweep inserts that row, durably, after the
-// last trial. Until then the sweep is being inserted, and nothing else can
-// see or change it.
-Result<std::int64_t> ExperimentStore::Rep::BeginSweep(const std::string& name, const std::string& spec_json,
-                                                      std::int64_t total, bool record_telemetry,
-                                                      std::int64_t now_ms) {
+// sweep_counts row exists. InsertSweep writes it with the sweep, in one
+// durable transaction; a sweep without one is what a vigild older than
+// version 5 left when it was killed mid-way through its chunks of trial
+// rows, which Open removes.
+Result<std::int64_t> ExperimentStore::Rep::InsertSweep(const std::string& name, const std::string& spec_json,
+                                                       std::int64_t total, bool record_telemetry,
+                                                       std::int64_t now_ms) {
   if (total < 1) {
     return Status::InvalidArgument("a sweep needs at least one trial, got " + std::to_string(total));
   }
   // Checked first: SQLite alone would often accept a small sweep on a full
-  // disk (into WAL space it already holds) and fail later, at random.
+  // disk (into WAL space it already holds) and fail later, at random. The
+  // trials have no rows yet; their results will need the room.
   RETURN_IF_ERROR(RoomForSweep(total));
-  // Not fsynced: FinishSweep's durable commit covers everything before it.
-  Txn txn(db, path, /*durable=*/false);
+  Txn txn(db, path, /*durable=*/true);
   RETURN_IF_ERROR(txn.Begin());
   std::int64_t id = 0;
   {
-    ASSIGN_OR_RETURN(Stmt st, Prepare("INSERT INTO sweeps (name, state, total, created_ms, record_telemetry) "
-                                      "VALUES (?, 'queued', ?, ?, ?)"));
+    ASSIGN_OR_RETURN(Stmt st, Prepare("INSERT INTO sweeps (name, state, total, created_ms, record_telemetry, next_idx) "
+                                      "VALUES (?, 'queued', ?, ?, ?, 0)"));
     RETURN_IF_ERROR(st.Bind(name).Bind(total).Bind(now_ms).Bind(record_telemetry).Run());
     id = sqlite3_last_insert_rowid(db);
   }
@@ -54,49 +77,12 @@ Result<std::int64_t> ExperimentStore::Rep::BeginSweep(const std::string& name, c
     ASSIGN_OR_RETURN(Stmt st, Prepare("INSERT INTO sweep_specs (sweep_id, spec_json) VALUES (?, ?)"));
     RETURN_IF_ERROR(st.Bind(id).Bind(spec_json).Run());
   }
+  {
+    ASSIGN_OR_RETURN(Stmt st, Prepare("INSERT INTO sweep_counts (sweep_id, queued) VALUES (?, ?)"));
+    RETURN_IF_ERROR(st.Bind(id).Bind(total).Run());
+  }
   RETURN_IF_ERROR(txn.Commit());
   return id;
-}
-
-Status ExperimentStore::Rep::InsertTrials(std::int64_t sweep_id, std::int64_t from, std::int64_t to) {
-  Txn txn(db, path, /*durable=*/false);
-  RETURN_IF_ERROR(txn.Begin());
-  // One statement generates the indices inside SQLite: about four times
-  // faster than stepping an INSERT per row (87,480 rows in ~0.15 s).
-  {
-    ASSIGN_OR_RETURN(Stmt st, Prepare("WITH RECURSIVE i (n) AS (SELECT ?2 UNION ALL SELECT n + 1 FROM i "
-                                      "  WHERE n + 1 < ?3) "
-                                      "INSERT INTO trials (sweep_id, idx) SELECT ?1, n FROM i"));
-    RETURN_IF_ERROR(st.Bind(sweep_id).Bind(from).Bind(to).Run());
-    if (st.Changes() != to - from) {
-      return Status::IoError("stored " + std::to_string(st.Changes()) + " of " + std::to_string(to - from) +
-                             " trials");
-    }
-  }
-  return txn.Commit();
-}
-
-Status ExperimentStore::Rep::FinishSweep(std::int64_t sweep_id, std::int64_t total) {
-  Txn txn(db, path, /*durable=*/true);
-  RETURN_IF_ERROR(txn.Begin());
-  {
-    // From here on the trigger on trials keeps the counts.
-    ASSIGN_OR_RETURN(Stmt st, Prepare("INSERT INTO sweep_counts (sweep_id, queued) VALUES (?, ?)"));
-    RETURN_IF_ERROR(st.Bind(sweep_id).Bind(total).Run());
-  }
-  return txn.Commit();
-}
-
-Status ExperimentStore::Rep::DropTrials(std::int64_t sweep_id, std::int64_t from, std::int64_t to) {
-  Txn txn(db, path, /*durable=*/false);
-  RETURN_IF_ERROR(txn.Begin());
-  {
-    // Only a sweep still being inserted: never one that is visible.
-    ASSIGN_OR_RETURN(Stmt st, Prepare("DELETE FROM trials WHERE sweep_id = ?1 AND idx >= ?2 AND idx < ?3 "
-                                      "  AND ?1 NOT IN (SELECT sweep_id FROM sweep_counts)"));
-    RETURN_IF_ERROR(st.Bind(sweep_id).Bind(from).Bind(to).Run());
-  }
-  return txn.Commit();
 }
 
 Status ExperimentStore::Rep::DropUnfinishedSweep(std::int64_t sweep_id) {
@@ -151,6 +137,22 @@ Status ExperimentStore::Rep::CheckWorker(std::int64_t worker_id) {
 
 Result<std::int64_t> ExperimentStore::Rep::ReclaimExpired(std::int64_t now_ms, int max_attempts) {
   std::int64_t changed = 0;
+  // Expired ranges become leased rows that expired: the statements below
+  // then return them to the queue (or fail them) one by one, as any lease.
+  {
+    std::vector<RangeLease> expired;
+    {
+      ASSIGN_OR_RETURN(Stmt st, Prepare("SELECT id, sweep_id, first_idx, end_idx, worker_id, expires_ms "
+                                        "FROM lease_ranges WHERE expires_ms < ?"));
+      st.Bind(now_ms);
+      for (;;) {
+        ASSIGN_OR_RETURN(bool row, st.Step());
+        if (!row) break;
+        expired.push_back({st.Int(0), st.Int(1), st.Int(2), st.Int(3), st.Int(4), st.Int(5)});
+      }
+    }
+    for (const RangeLease& r : expired) RETURN_IF_ERROR(MaterializeRange(r));
+  }
   // Each expired lease's worker joins the trial's expired_workers (once).
   {
     ASSIGN_OR_RETURN(Stmt st, Prepare("UPDATE trials SET "
@@ -198,6 +200,75 @@ Result<std::int64_t> ExperimentStore::Rep::ReclaimExpired(std::int64_t now_ms, i
                                     "WHERE state = 'leased' AND lease_expires_ms < ?"));
   RETURN_IF_ERROR(st.Bind(now_ms).Run());
   return changed + static_cast<std::int64_t>(st.Changes());
+}
+
+Result<std::optional<ExperimentStore::Rep::RangeLease>> ExperimentStore::Rep::CoveringRange(std::int64_t sweep_id,
+                                                                                            std::int64_t index) {
+  ASSIGN_OR_RETURN(Stmt st, Prepare("SELECT id, sweep_id, first_idx, end_idx, worker_id, expires_ms "
+                                    "FROM lease_ranges WHERE sweep_id = ? AND first_idx <= ? "
+                                    "ORDER BY first_idx DESC LIMIT 1"));
+  ASSIGN_OR_RETURN(bool row, st.Bind(sweep_id).Bind(index).Step());
+  if (!row || st.Int(3) <= index) return std::optional<RangeLease>();
+  return std::optional<RangeLease>(RangeLease{st.Int(0), st.Int(1), st.Int(2), st.Int(3), st.Int(4), st.Int(5)});
+}
+
+Status ExperimentStore::Rep::MaterializeRange(const RangeLease& r) {
+  {
+    // Leased -> leased: the counts do not change.
+    ASSIGN_OR_RETURN(Stmt st, Prepare("WITH RECURSIVE i (n) AS (SELECT ?2 UNION ALL SELECT n + 1 FROM i "
+                                      "  WHERE n + 1 < ?3) "
+                                      "INSERT OR IGNORE INTO trials (sweep_id, idx, state, worker_id, "
+                                      "  lease_expires_ms, attempts) SELECT ?1, n, 'leased', ?4, ?5, ?6 FROM i"));
+    RETURN_IF_ERROR(st.Bind(r.sweep_id).Bind(r.first).Bind(r.end).Bind(r.worker_id).Bind(r.expires_ms)
+                        .Bind(static_cast<std::int64_t>(RangeLease::kAttempt)).Run());
+  }
+  ASSIGN_OR_RETURN(Stmt st, Prepare("DELETE FROM lease_ranges WHERE id = ?"));
+  return st.Bind(r.id).Run();
+}
+
+Result<bool> ExperimentStore::Rep::MaterializeTrial(std::int64_t sweep_id, std::int64_t index) {
+  {
+    ASSIGN_OR_RETURN(Stmt st, Prepare("SELECT 1 FROM trials WHERE sweep_id = ? AND idx = ?"));
+    ASSIGN_OR_RETURN(bool row, st.Bind(sweep_id).Bind(index).Step());
+    if (row) return true;
+  }
+  ASSIGN_OR_RETURN(std::optional<RangeLease> r, CoveringRange(sweep_id, index));
+  if (!r) return false;
+  ASSIGN_OR_RETURN(Stmt st, Prepare("INSERT INTO trials (sweep_id, idx, state, worker_id, lease_expires_ms, attempts) "
+                                    "VALUES (?, ?, 'leased', ?, ?, ?)"));
+  RETURN_IF_ERROR(st.Bind(sweep_id).Bind(index).Bind(r->worker_id).Bind(r->expires_ms)
+                      .Bind(static_cast<std::int64_t>(RangeLease::kAttempt)).Run());
+  return true;
+}
+
+Status ExperimentStore::Rep::ClaimRange(std::int64_t sweep_id, std::int64_t worker_id, int want,
+                                        std::int64_t expires_ms, std::vector<Lease>& leases) {
+  std::int64_t first = 0, total = 0;
+  {
+    ASSIGN_OR_RETURN(Stmt st, Prepare("SELECT next_idx, total FROM sweeps WHERE id = ?"));
+    ASSIGN_OR_RETURN(bool row, st.Bind(sweep_id).Step());
+    if (!row) return NoSweep(sweep_id);
+    first = st.Int(0);
+    total = st.Int(1);
+  }
+  const std::int64_t take = std::min<std::int64_t>(want, total - first);
+  if (take <= 0) return Status::Ok();
+  {
+    ASSIGN_OR_RETURN(Stmt st, Prepare("UPDATE sweeps SET next_idx = ? WHERE id = ?"));
+    RETURN_IF_ERROR(st.Bind(first + take).Bind(sweep_id).Run());
+  }
+  {
+    ASSIGN_OR_RETURN(Stmt st, Prepare("INSERT INTO lease_ranges (sweep_id, first_idx, end_idx, worker_id, "
+                                      "  expires_ms) VALUES (?, ?, ?, ?, ?)"));
+    RETURN_IF_ERROR(st.Bind(sweep_id).Bind(first).Bind(first + take).Bind(worker_id).Bind(expires_ms).Run());
+  }
+  {
+    ASSIGN_OR_RETURN(Stmt st, Prepare("UPDATE sweep_counts SET queued = queued - ?1, leased = leased + ?1 "
+                                      "WHERE sweep_id = ?2"));
+    RETURN_IF_ERROR(st.Bind(take).Bind(sweep_id).Run());
+  }
+  for (std::int64_t i = first; i < first + take; ++i) leases.push_back(Lease{sweep_id, i, RangeLease::kAttempt});
+  return Status::Ok();
 }
 
 Result<WorkerHealth> ExperimentStore::Rep::Health(std::int64_t worker_id) {
@@ -277,9 +348,12 @@ Result<std::vector<Lease>> ExperimentStore::Rep::Claim(std::int64_t worker_id, i
           leases.push_back(Lease{sweep, st.Int(0), static_cast<int>(st.Int(1))});
         }
       }
-      if (leases.size() == before) continue;
       std::sort(leases.begin() + static_cast<std::ptrdiff_t>(before), leases.end(),
                 [](const Lease& a, const Lease& b) { return a.index < b.index; });
+      // Then, above every trial with a row, a run of never-leased ones.
+      const int more = max_trials - static_cast<int>(leases.size());
+      if (pass == 0 && more > 0) RETURN_IF_ERROR(ClaimRange(sweep, worker_id, more, now_ms + lease_ms, leases));
+      if (leases.size() == before) continue;
       started.push_back(sweep);
     }
   }
@@ -305,11 +379,37 @@ Result<std::vector<Lease>> ExperimentStore::Rep::Heartbeat(std::int64_t worker_i
   RETURN_IF_ERROR(txn.Begin());
   RETURN_IF_ERROR(TouchWorker(worker_id, now_ms));
   std::vector<Lease> lost;
+  std::optional<RangeLease> extended;  // the range extended last: the held trials come in runs
   for (const Lease& l : held) {
-    ASSIGN_OR_RETURN(Stmt st, Prepare("UPDATE trials SET lease_expires_ms = ? WHERE sweep_id = ? AND idx = ? "
-                                      "AND state = 'leased' AND worker_id = ? AND attempts = ?"));
-    RETURN_IF_ERROR(st.Bind(now_ms + lease_ms).Bind(l.sweep_id).Bind(l.index).Bind(worker_id).Bind(l.attempt).Run());
-    if (st.Changes() == 0) lost.push_back(l);
+    {
+      ASSIGN_OR_RETURN(Stmt st, Prepare("UPDATE trials SET lease_expires_ms = ? WHERE sweep_id = ? AND idx = ? "
+                                        "AND state = 'leased' AND worker_id = ? AND attempts = ?"));
+      RETURN_IF_ERROR(
+          st.Bind(now_ms + lease_ms).Bind(l.sweep_id).Bind(l.index).Bind(worker_id).Bind(l.attempt).Run());
+      if (st.Changes() == 1) continue;
+    }
+    {
+      // A row in another state (done, queued, someone else's): lost.
+      ASSIGN_OR_RETURN(Stmt st, Prepare("SELECT 1 FROM trials WHERE sweep_id = ? AND idx = ?"));
+      ASSIGN_OR_RETURN(bool row, st.Bind(l.sweep_id).Bind(l.index).Step());
+      if (row) {
+        lost.push_back(l);
+        continue;
+      }
+    }
+    auto mine = [&](const RangeLease& r) {
+      return r.sweep_id == l.sweep_id && r.first <= l.index && l.index < r.end && r.worker_id == worker_id &&
+             l.attempt == RangeLease::kAttempt;
+    };
+    if (extended && mine(*extended)) continue;
+    ASSIGN_OR_RETURN(std::optional<RangeLease> r, CoveringRange(l.sweep_id, l.index));
+    if (!r || !mine(*r)) {
+      lost.push_back(l);
+      continue;
+    }
+    ASSIGN_OR_RETURN(Stmt st, Prepare("UPDATE lease_ranges SET expires_ms = ? WHERE id = ?"));
+    RETURN_IF_ERROR(st.Bind(now_ms + lease_ms).Bind(r->id).Run());
+    extended = r;
   }
   RETURN_IF_ERROR(txn.Commit());
   return lost;
@@ -324,8 +424,52 @@ Result<std::vector<ReportStatus>> ExperimentStore::Rep::Report(std::int64_t work
   std::vector<ReportStatus> out;
   out.reserve(outcomes.size());
   std::set<std::int64_t> touched;
+  std::map<std::int64_t, std::int64_t> from_ranges;  // sweep -> results stored for trials of ranges
   std::int64_t dups = 0;
+  // Each sweep's next_idx, read once per batch; -1 for a sweep that is not
+  // visible (unknown, or still being inserted by an older vigild).
+  std::map<std::int64_t, std::int64_t> next_of;
+  auto next_idx = [&](std::int64_t sweep) -> Result<std::int64_t> {
+    if (auto it = next_of.find(sweep); it != next_of.end()) return it->second;
+    ASSIGN_OR_RETURN(Stmt st, Prepare("SELECT s.next_idx FROM sweeps s JOIN sweep_counts c ON c.sweep_id = s.id "
+                                      "WHERE s.id = ?"));
+    ASSIGN_OR_RETURN(bool row, st.Bind(sweep).Step());
+    const std::int64_t n = row ? st.Int(0) : -1;
+    next_of.emplace(sweep, n);
+    return n;
+  };
   for (const TrialOutcome& o : outcomes) {
+    const TrialRow& r = o.row;
+    // The strings are bound without a copy: o outlives each statement.
+    auto bind_row = [&](Stmt& st) {
+      st.BindStatic(r.map).Bind(r.n).Bind(r.k).BindStatic(r.algorithm).BindStatic(r.comm_range).Bind(r.pm);
+      st.BindStatic(r.source).Bind(r.repeat).Bind(SeedToDb(r.seed)).Bind(r.idleness).Bind(r.ttf).Bind(r.found);
+      if (r.map_sha256.empty()) {
+        st.BindNull();
+      } else {
+        st.BindStatic(r.map_sha256);
+      }
+      st.BindStatic(o.csv_line).Bind(now_ms);
+    };
+    ASSIGN_OR_RETURN(std::int64_t next, next_idx(o.sweep_id));
+    if (o.index >= 0 && o.index < next) {
+      // Most results: a trial of a range, which has no row yet. (A range
+      // is always a trial's first lease.) A trial with a row is ignored
+      // here and updated below.
+      ASSIGN_OR_RETURN(Stmt st, Prepare("INSERT OR IGNORE INTO trials (sweep_id, idx, state, worker_id, attempts, "
+                                        "  map, n, k, algorithm, comm_range, pm, source, repeat, seed, idleness, "
+                                        "  ttf, found, map_sha256, csv_line, finished_ms) "
+                                        "VALUES (?, ?, 'done', ?, 1, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)"));
+      st.Bind(o.sweep_id).Bind(o.index).Bind(worker_id);
+      bind_row(st);
+      RETURN_IF_ERROR(st.Run());
+      if (st.Changes() == 1) {
+        out.push_back(ReportStatus::kStored);
+        touched.insert(o.sweep_id);
+        ++from_ranges[o.sweep_id];
+        continue;
+      }
+    }
     {
       ASSIGN_OR_RETURN(Stmt st, Prepare("UPDATE trials SET state = 'done', worker_id = ?, lease_expires_ms = NULL, "
                                         "  map = ?, n = ?, k = ?, algorithm = ?, comm_range = ?, pm = ?, "
@@ -333,15 +477,9 @@ Result<std::vector<ReportStatus>> ExperimentStore::Rep::Report(std::int64_t work
                                         "  map_sha256 = ?, csv_line = ?, finished_ms = ? "
                                         "WHERE sweep_id = ? AND idx = ? AND state <> 'done' "
                                         "  AND sweep_id IN (SELECT sweep_id FROM sweep_counts)"));
-      const TrialRow& r = o.row;
-      st.Bind(worker_id).Bind(r.map).Bind(r.n).Bind(r.k).Bind(r.algorithm).Bind(r.comm_range).Bind(r.pm);
-      st.Bind(r.source).Bind(r.repeat).Bind(SeedToDb(r.seed)).Bind(r.idleness).Bind(r.ttf).Bind(r.found);
-      if (r.map_sha256.empty()) {
-        st.BindNull();
-      } else {
-        st.Bind(r.map_sha256);
-      }
-      st.Bind(o.csv_line).Bind(now_ms).Bind(o.sweep_id).Bind(o.index);
+      st.Bind(worker_id);
+      bind_row(st);
+      st.Bind(o.sweep_id).Bind(o.index);
       RETURN_IF_ERROR(st.Run());
       if (st.Changes() == 1) {
         out.push_back(ReportStatus::kStored);
@@ -360,6 +498,12 @@ Result<std::vector<ReportStatus>> ExperimentStore::Rep::Report(std::int64_t work
     ASSIGN_OR_RETURN(Stmt st, Prepare("UPDATE workers SET recent_errors = 0, paused_until_ms = 0 "
                                       "WHERE id = ? AND (recent_errors <> 0 OR paused_until_ms <> 0)"));
     RETURN_IF_ERROR(st.Bind(worker_id).Run());
+  }
+  for (const auto& [sweep, n] : from_ranges) {
+    // Inserted rows: no trigger counted them.
+    ASSIGN_OR_RETURN(Stmt st, Prepare("UPDATE sweep_counts SET leased = leased - ?1, done = done + ?1 "
+                                      "WHERE sweep_id = ?2"));
+    RETURN_IF_ERROR(st.Bind(n).Bind(sweep).Run());
   }
   for (std::int64_t sweep : touched) {
     {
@@ -381,6 +525,17 @@ Status ExperimentStore::Rep::Fail(std::int64_t worker_id, std::int64_t sweep_id,
   Txn txn(db, path, /*durable=*/false);
   RETURN_IF_ERROR(txn.Begin());
   RETURN_IF_ERROR(TouchWorker(worker_id, now_ms));
+  // A trial of a range leaves it with a row; a queued trial that was never
+  // leased has none and keeps none (no row may sit at or above next_idx).
+  ASSIGN_OR_RETURN(bool has_row, MaterializeTrial(sweep_id, index));
+  if (!has_row) {
+    ASSIGN_OR_RETURN(Stmt st, Prepare("SELECT total FROM sweeps WHERE id = ?"));
+    ASSIGN_OR_RETURN(bool found, st.Bind(sweep_id).Step());
+    if (!found || index < 0 || index >= st.Int(0)) {
+      return Status::NotFound("no trial " + std::to_string(index) + " in sweep " + std::to_string(sweep_id));
+    }
+    return txn.Commit();
+  }
   std::string state;
   std::int64_t holder = 0, attempts = 0, first = 0;
   {
@@ -423,6 +578,10 @@ Status ExperimentStore::Rep::Fail(std::int64_t worker_id, std::int64_t sweep_id,
 
 Status ExperimentStore::Rep::ReleaseLocked(std::int64_t worker_id, const std::vector<Lease>& leases) {
   for (const Lease& l : leases) {
+    // A trial of a range leaves it (the statement below then checks it is
+    // this worker's); one never leased has no row and nothing to release.
+    ASSIGN_OR_RETURN(bool has_row, MaterializeTrial(l.sweep_id, l.index));
+    if (!has_row) continue;
     ASSIGN_OR_RETURN(Stmt st, Prepare("UPDATE trials SET state = 'queued', worker_id = NULL, "
                                       "  lease_expires_ms = NULL, attempts = attempts - 1 "
                                       "WHERE sweep_id = ? AND idx = ? AND state = 'leased' AND worker_id = ? "
@@ -480,6 +639,18 @@ Result<std::int64_t> ExperimentStore::Rep::Cancel(std::int64_t sweep_id, std::in
       ASSIGN_OR_RETURN(Stmt st, Prepare("UPDATE sweeps SET state = 'cancelled', finished_ms = ? WHERE id = ?"));
       RETURN_IF_ERROR(st.Bind(now_ms).Bind(sweep_id).Run());
     }
+    std::vector<RangeLease> ranges;
+    {
+      ASSIGN_OR_RETURN(Stmt st, Prepare("SELECT id, sweep_id, first_idx, end_idx, worker_id, expires_ms "
+                                        "FROM lease_ranges WHERE sweep_id = ?"));
+      st.Bind(sweep_id);
+      for (;;) {
+        ASSIGN_OR_RETURN(bool row, st.Step());
+        if (!row) break;
+        ranges.push_back({st.Int(0), st.Int(1), st.Int(2), st.Int(3), st.Int(4), st.Int(5)});
+      }
+    }
+    for (const RangeLease& r : ranges) RETURN_IF_ERROR(MaterializeRange(r));
     // An interrupted lease is not a failed attempt.
     ASSIGN_OR_RETURN(Stmt st, Prepare("UPDATE trials SET state = 'queued', worker_id = NULL, "
                                       "  lease_expires_ms = NULL, attempts = attempts - 1 "
@@ -511,6 +682,11 @@ Status ExperimentStore::Rep::FinishIfComplete(std::int64_t sweep_id, std::int64_
   }
   if (open) return Status::Ok();
   const SweepState target = any_failed ? SweepState::kFailed : SweepState::kDone;
+  {
+    // Every trial has a row now: the ranges cover nothing any more.
+    ASSIGN_OR_RETURN(Stmt st, Prepare("DELETE FROM lease_ranges WHERE sweep_id = ?"));
+    RETURN_IF_ERROR(st.Bind(sweep_id).Run());
+  }
   if (target == state) return Status::Ok();
   ASSIGN_OR_RETURN(Stmt st, Prepare("UPDATE sweeps SET state = ?, finished_ms = ? WHERE id = ?"));
   return st.Bind(std::string(ToString(target))).Bind(now_ms).Bind(sweep_id).Run();

@@ -141,11 +141,51 @@ INSERT INTO sweep_specs (sweep_id, spec_json) SELECT id, spec_json FROM sweeps;
 ALTER TABLE sweeps DROP COLUMN spec_json;
 )sql";
 
+// Version 5 (issue 15): trials leased in ranges, with no row until they
+// need one.
+//  - sweeps.next_idx: trials next_idx..total-1 have never been leased. A
+//    claim leases a run of them by moving next_idx and storing one
+//    lease_ranges row, instead of one UPDATE per trial; CreateSweep stores
+//    no trial rows at all.
+//  - lease_ranges: a live range lease, first_idx..end_idx-1 to one worker;
+//    always the trials' first lease (attempt 1): a trial leased again is
+//    leased by its row.
+//  - A trials row exists only for a trial below next_idx that has a result,
+//    failed, or fell out of its range (the range expired, was released or
+//    cancelled, or the trial failed or was given back on its own); a row
+//    always says the trial's state. A trial below next_idx without a row is
+//    leased under the range that covers it; one at or above is queued.
+//  - trials_by_state gives way to a partial index of the queued rows.
+// The sweeps stored before keep their rows: their next_idx is their total.
+constexpr const char* kV5 = R"sql(
+ALTER TABLE sweeps ADD COLUMN next_idx INTEGER NOT NULL DEFAULT 0;
+UPDATE sweeps SET next_idx = total;
+
+CREATE TABLE lease_ranges (
+  id         INTEGER PRIMARY KEY,
+  sweep_id   INTEGER NOT NULL REFERENCES sweeps (id) ON DELETE CASCADE,
+  first_idx  INTEGER NOT NULL CHECK (first_idx >= 0),
+  end_idx    INTEGER NOT NULL,
+  worker_id  INTEGER NOT NULL REFERENCES workers (id),
+  expires_ms INTEGER NOT NULL,
+  CHECK (end_idx > first_idx)
+);
+CREATE UNIQUE INDEX lease_ranges_by_first ON lease_ranges (sweep_id, first_idx);
+CREATE INDEX lease_ranges_by_expiry ON lease_ranges (expires_ms);
+
+-- Claims look for queued rows only, now a few; every other read by state
+-- walks a sweep's rows in index order anyway. A result stored no longer
+-- writes an index entry by state (a quarter of its cost).
+DROP INDEX trials_by_state;
+CREATE INDEX trials_queued ON trials (sweep_id, idx) WHERE state = 'queued';
+)sql";
+
 const std::vector<Migration> kMigrations = {
     {1, kV1},
     {2, kV2},
     {3, kV3},
     {4, kV4},
+    {5, kV5},
 };
 
 // Runs `sql` (possibly several statements); on failure the Status.

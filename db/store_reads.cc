@@ -108,7 +108,22 @@ Result<TrialState> ExperimentStore::Rep::GetTrial(std::int64_t sweep_id, std::in
                                     "csv_line, " VIGIL_ROW_COLUMNS " FROM trials WHERE sweep_id = ? AND idx = ?"));
   ASSIGN_OR_RETURN(bool row, st.Bind(sweep_id).Bind(index).Step());
   if (!row) {
-    return Status::NotFound("no trial " + std::to_string(index) + " in sweep " + std::to_string(sweep_id));
+    // No row: leased under a range, or never leased (lease_queue.cc).
+    ASSIGN_OR_RETURN(Stmt sw, Prepare("SELECT total, next_idx FROM sweeps WHERE id = ?"));
+    ASSIGN_OR_RETURN(bool found, sw.Bind(sweep_id).Step());
+    if (!found || index < 0 || index >= sw.Int(0)) {
+      return Status::NotFound("no trial " + std::to_string(index) + " in sweep " + std::to_string(sweep_id));
+    }
+    TrialState t;
+    if (index < sw.Int(1)) {
+      ASSIGN_OR_RETURN(std::optional<RangeLease> r, CoveringRange(sweep_id, index));
+      if (!r) return Status::IoError(path + ": trial " + std::to_string(index) + " has neither a row nor a range");
+      t.state = TrialPhase::kLeased;
+      t.worker_id = r->worker_id;
+      t.lease_expires_ms = r->expires_ms;
+      t.attempts = RangeLease::kAttempt;
+    }
+    return t;
   }
   TrialState t;
   std::optional<TrialPhase> phase = ParseTrialPhase(st.Text(0));
@@ -128,13 +143,52 @@ Result<TrialState> ExperimentStore::Rep::GetTrial(std::int64_t sweep_id, std::in
 
 Result<std::vector<TrialSummary>> ExperimentStore::Rep::ListTrials(std::int64_t sweep_id) {
   RETURN_IF_ERROR(SweepStateOf(sweep_id).status());
+  std::int64_t total = 0, next = 0;
+  {
+    ASSIGN_OR_RETURN(Stmt st, Prepare("SELECT total, next_idx FROM sweeps WHERE id = ?"));
+    ASSIGN_OR_RETURN(bool found, st.Bind(sweep_id).Step());
+    if (!found) return NoSweep(sweep_id);
+    total = st.Int(0);
+    next = st.Int(1);
+  }
+  // The trials without rows, in index order: those of ranges, then the
+  // never-leased ones from next_idx on.
+  std::vector<RangeLease> ranges;
+  {
+    ASSIGN_OR_RETURN(Stmt st, Prepare("SELECT id, sweep_id, first_idx, end_idx, worker_id, expires_ms "
+                                      "FROM lease_ranges WHERE sweep_id = ? ORDER BY first_idx"));
+    st.Bind(sweep_id);
+    for (;;) {
+      ASSIGN_OR_RETURN(bool row, st.Step());
+      if (!row) break;
+      ranges.push_back({st.Int(0), st.Int(1), st.Int(2), st.Int(3), st.Int(4), st.Int(5)});
+    }
+  }
+  std::vector<TrialSummary> out;
+  out.reserve(static_cast<std::size_t>(total));
+  std::size_t range = 0;
+  std::int64_t filled = 0;  // trials below this index are in `out`
+  auto fill_to = [&](std::int64_t end) {
+    for (; filled < end; ++filled) {
+      while (range < ranges.size() && ranges[range].end <= filled) ++range;
+      TrialSummary t;
+      t.index = filled;
+      if (range < ranges.size() && ranges[range].first <= filled && filled < next) {
+        t.state = TrialPhase::kLeased;
+        t.worker_id = ranges[range].worker_id;
+        t.attempts = RangeLease::kAttempt;
+      }
+      out.push_back(t);
+    }
+  };
   ASSIGN_OR_RETURN(Stmt st, Prepare("SELECT idx, state, worker_id, attempts, idleness, ttf, found FROM trials "
                                     "WHERE sweep_id = ? ORDER BY idx"));
   st.Bind(sweep_id);
-  std::vector<TrialSummary> out;
   for (;;) {
     ASSIGN_OR_RETURN(bool row, st.Step());
     if (!row) break;
+    fill_to(st.Int(0));
+    filled = st.Int(0) + 1;
     TrialSummary t;
     t.index = st.Int(0);
     std::optional<TrialPhase> phase = ParseTrialPhase(st.Text(1));
@@ -150,14 +204,19 @@ Result<std::vector<TrialSummary>> ExperimentStore::Rep::ListTrials(std::int64_t 
     }
     out.push_back(t);
   }
+  fill_to(total);
   return out;
 }
 
 Result<std::vector<WorkerRecord>> ExperimentStore::Rep::ListWorkers(int limit) {
-  // The count reads the partial index of leased trials only.
+  // The count reads the partial index of leased trials only, and for each
+  // of the worker's ranges the rows inside it (its trials that left it).
   ASSIGN_OR_RETURN(Stmt st, Prepare("SELECT w.id, w.name, w.host, w.threads, w.registered_ms, w.last_seen_ms, "
                                     "  (SELECT count(*) FROM trials t WHERE t.state = 'leased' "
-                                    "     AND t.worker_id = w.id), "
+                                    "     AND t.worker_id = w.id) + "
+                                    "  (SELECT coalesce(sum(r.end_idx - r.first_idx - (SELECT count(*) FROM trials t "
+                                    "     WHERE t.sweep_id = r.sweep_id AND t.idx >= r.first_idx "
+                                    "       AND t.idx < r.end_idx)), 0) FROM lease_ranges r WHERE r.worker_id = w.id), "
                                     "  w.errors, w.recent_errors, w.last_error, w.last_error_ms, w.paused_until_ms "
                                     "FROM workers w ORDER BY w.last_seen_ms DESC, w.id DESC LIMIT ?"));
   st.Bind(static_cast<std::int64_t>(limit));

@@ -41,17 +41,13 @@ namespace store_internal {
 constexpr int kBusyTimeoutMs = 5000;
 constexpr int kExportChunk = 1024;
 // CreateSweep needs this much free space on the database's disk, plus
-// kSweepBytesPerTrial for each trial (its queued row and index entries,
-// once in the WAL and once in the database). The reserve is one WAL's worth
-// (SQLite checkpoints at 1,000 pages, 4 MiB): a disk with less is full for
-// practical purposes, and the results of the sweeps already running need it.
+// kSweepBytesPerTrial for each trial (the row and index entries its result
+// will take, once in the WAL and once in the database; the trials have no
+// rows before). The reserve is one WAL's worth (SQLite checkpoints at 1,000
+// pages, 4 MiB): a disk with less is full for practical purposes, and the
+// results of the sweeps already running need it.
 constexpr std::uint64_t kSweepReserveBytes = 4u << 20;
 constexpr std::uint64_t kSweepBytesPerTrial = 128;
-// CreateSweep inserts a sweep's trials this many per transaction and lets go
-// of the store between them: about 30 ms each here, so a claim or heartbeat
-// waits that long at most behind a 9-million-trial sweep being stored,
-// instead of the whole 18 s (docs/STORAGE.md, "Accepting a sweep").
-constexpr std::int64_t kCreateChunk = 16384;
 
 inline std::int64_t WallClockMs() {
   using namespace std::chrono;
@@ -103,6 +99,12 @@ class Stmt {
   Stmt& Bind(const std::string& v) {
     return Check(sqlite3_bind_text(st_, ++next_, v.data(), static_cast<int>(v.size()), SQLITE_TRANSIENT));
   }
+  // Without a copy: `v` must outlive the statement's use (until this Stmt
+  // is destroyed); never a temporary.
+  Stmt& BindStatic(const std::string& v) {
+    return Check(sqlite3_bind_text(st_, ++next_, v.data(), static_cast<int>(v.size()), SQLITE_STATIC));
+  }
+  Stmt& BindStatic(std::string&&) = delete;
   Stmt& BindNull() { return Check(sqlite3_bind_null(st_, ++next_)); }
 
   // True with a row, false when done.
@@ -186,13 +188,10 @@ struct ExperimentStore::Rep {
   Status RoomForSweep(std::int64_t trials);
 
   // Operations, called with mu held; errors without the operation's name.
-  // CreateSweep's steps: the sweep and its spec; trials [from, to); its
-  // counts, which make it visible; or, on failure, its removal.
-  Result<std::int64_t> BeginSweep(const std::string& name, const std::string& spec_json, std::int64_t total,
-                                  bool record_telemetry, std::int64_t now_ms);
-  Status InsertTrials(std::int64_t sweep_id, std::int64_t from, std::int64_t to);
-  Status FinishSweep(std::int64_t sweep_id, std::int64_t total);
-  Status DropTrials(std::int64_t sweep_id, std::int64_t from, std::int64_t to);
+  // CreateSweep: the sweep, its spec and its counts (which make it
+  // visible), in one durable transaction; its trials need no rows.
+  Result<std::int64_t> InsertSweep(const std::string& name, const std::string& spec_json, std::int64_t total,
+                                   bool record_telemetry, std::int64_t now_ms);
   Status DropUnfinishedSweep(std::int64_t sweep_id);
   // Sweeps a crash left half-inserted (no sweep_counts row): their ids.
   Result<std::vector<std::int64_t>> UnfinishedSweeps();
@@ -201,6 +200,22 @@ struct ExperimentStore::Rep {
   Status TouchWorker(std::int64_t worker_id, std::int64_t now_ms);
   Status CheckWorker(std::int64_t worker_id);
   Result<std::int64_t> ReclaimExpired(std::int64_t now_ms, int max_attempts);
+  // Range leases (lease_queue.cc explains them). The range covering trial
+  // `index`, if any.
+  struct RangeLease {
+    static constexpr int kAttempt = 1;  // a range is always its trials' first lease
+    std::int64_t id = 0, sweep_id = 0, first = 0, end = 0, worker_id = 0, expires_ms = 0;
+  };
+  Result<std::optional<RangeLease>> CoveringRange(std::int64_t sweep_id, std::int64_t index);
+  // Every trial of the range without a row gets one, leased as the range
+  // says (so the row statements take it from there); the range goes.
+  Status MaterializeRange(const RangeLease& r);
+  // The trial's row, made from its range if it has none: false when it has
+  // neither (queued, never leased; or no such trial).
+  Result<bool> MaterializeTrial(std::int64_t sweep_id, std::int64_t index);
+  // Leases up to `want` never-leased trials of the sweep as one range.
+  Status ClaimRange(std::int64_t sweep_id, std::int64_t worker_id, int want, std::int64_t expires_ms,
+                    std::vector<Lease>& leases);
   Result<std::vector<Lease>> Claim(std::int64_t worker_id, int max_trials, std::int64_t lease_ms,
                                    std::int64_t now_ms, int max_attempts, WorkerHealth* paused,
                                    const std::function<bool()>& gave_up);
