@@ -1,6 +1,7 @@
 #include "core/sweep_spec.h"
 
 #include <algorithm>
+#include <atomic>
 #include <cstdio>
 #include <cstdlib>
 #include <cmath>
@@ -616,15 +617,27 @@ Result<SweepSpec> ParseSweepSpec(std::string_view json_text, const MapSourcesLoo
   return Status::InvalidArgument(msg);
 }
 
-std::uint64_t TrialSeed(std::uint64_t base_seed, const TrialParams& params, int repeat) {
-  // FNV-1a 64 over "name=value;" for every parameter but the seed.
+namespace {
+
+// FNV-1a 64, fed piece by piece.
+void Feed(std::uint64_t& h, std::string_view s) {
+  for (unsigned char c : s) {
+    h ^= c;
+    h *= 0x100000001b3ULL;
+  }
+}
+
+// The seed from the hash of every parameter but the seed (ParamsHash): the
+// repeat goes in last, so the trials of one configuration share the rest.
+std::uint64_t SeedOfHash(std::uint64_t base_seed, std::uint64_t h, int repeat) {
+  Feed(h, "repeat=" + std::to_string(repeat));
+  return DeriveSeed(base_seed, h);
+}
+
+// FNV-1a 64 over "name=value;" for every parameter but the seed.
+std::uint64_t ParamsHash(const TrialParams& params) {
   std::uint64_t h = 0xcbf29ce484222325ULL;
-  auto feed = [&](std::string_view s) {
-    for (unsigned char c : s) {
-      h ^= c;
-      h *= 0x100000001b3ULL;
-    }
-  };
+  auto feed = [&h](std::string_view s) { Feed(h, s); };
   // Parameters added after this scheme was fixed enter the hash only when
   // they differ from their default, so adding one leaves every existing
   // trial's seed as it was.
@@ -640,11 +653,33 @@ std::uint64_t TrialSeed(std::uint64_t base_seed, const TrialParams& params, int 
     feed(FormatTrialParam(params, info.name));
     feed(";");
   }
-  feed("repeat=" + std::to_string(repeat));
-  return DeriveSeed(base_seed, h);
+  return h;
 }
 
-SweepPlan::SweepPlan(SweepSpec spec) : spec_(std::move(spec)) {
+// Ids that tell plans apart in TrialCache (an address could be reused).
+std::atomic<std::uint64_t> next_plan_id{1};
+
+// The last configuration (every parameter but the repeat and the seed)
+// this thread decoded, and its hash. Trials are mostly decoded in index
+// order (a range, a report batch, an export), and the repeat is the
+// fastest-moving digit of the index: the paper's 15 repeats of a
+// configuration cost one parameter hash instead of 15, which was most of a
+// decode (issue 15).
+struct TrialCache {
+  std::uint64_t plan = 0;  // 0: empty
+  std::uint64_t config = 0;
+  TrialParams params;
+  std::uint64_t hash = 0;
+};
+thread_local TrialCache trial_cache;
+
+}  // namespace
+
+std::uint64_t TrialSeed(std::uint64_t base_seed, const TrialParams& params, int repeat) {
+  return SeedOfHash(base_seed, ParamsHash(params), repeat);
+}
+
+SweepPlan::SweepPlan(SweepSpec spec) : spec_(std::move(spec)), id_(next_plan_id++) {
   std::uint64_t per_k = spec_.repeats;
   for (const SweepAxis& a : spec_.axes) per_k *= a.values.size();
   for (const SweepMap& m : spec_.maps) {
@@ -658,6 +693,23 @@ SweepPlan::SweepPlan(SweepSpec spec) : spec_(std::move(spec)) {
 }
 
 SweepTrial SweepPlan::Trial(std::uint64_t index) const {
+  SweepTrial t;
+  t.index = index;
+  t.repeat = static_cast<int>(index % static_cast<std::uint64_t>(spec_.repeats));
+  const std::uint64_t config = index / static_cast<std::uint64_t>(spec_.repeats);
+  TrialCache& cache = trial_cache;
+  if (cache.plan != id_ || cache.config != config) {
+    cache.params = Configuration(index);
+    cache.hash = ParamsHash(cache.params);
+    cache.plan = id_;
+    cache.config = config;
+  }
+  t.params = cache.params;
+  t.params.seed = SeedOfHash(spec_.base_seed, cache.hash, t.repeat);
+  return t;
+}
+
+TrialParams SweepPlan::Configuration(std::uint64_t index) const {
   std::size_t b = 0;
   while (index >= blocks_[b].first + blocks_[b].count) ++b;
   std::uint64_t rest = index - blocks_[b].first;
@@ -670,14 +722,11 @@ SweepTrial SweepPlan::Trial(std::uint64_t index) const {
   const SweepMap& m = spec_.maps[mi];
   const int n = blocks_[b].n;
 
-  SweepTrial t;
-  t.index = index;
-  TrialParams& p = t.params;
+  TrialParams p;
   for (const auto& [name, value] : spec_.fixed) SetTrialParam(p, name, value);
   p.map = m.map;
   p.n = n;
   // Innermost first: repeat, axes (last axis fastest), k, source.
-  t.repeat = static_cast<int>(rest % spec_.repeats);
   rest /= spec_.repeats;
   for (auto a = spec_.axes.rbegin(); a != spec_.axes.rend(); ++a) {
     SetTrialParam(p, a->param, a->values[rest % a->values.size()]);
@@ -687,8 +736,7 @@ SweepTrial SweepPlan::Trial(std::uint64_t index) const {
   p.k = spec_.k_all ? static_cast<int>(rest % ks) : spec_.k[rest % ks];
   rest /= ks;
   p.source = m.sources[rest];
-  p.seed = TrialSeed(spec_.base_seed, p, t.repeat);
-  return t;
+  return p;
 }
 
 // --- presets ---------------------------------------------------------------

@@ -94,6 +94,7 @@ struct SweepTrial {
   TrialParams params;  // seed already derived
 };
 
+// Thread-safe: Trial() keeps its last decoded configuration per thread.
 class SweepPlan {
  public:
   explicit SweepPlan(SweepSpec spec);
@@ -111,7 +112,11 @@ class SweepPlan {
   const std::vector<Block>& blocks() const { return blocks_; }
 
  private:
+  // Trial `index`'s parameters but its seed (the repeat's configuration).
+  TrialParams Configuration(std::uint64_t index) const;
+
   SweepSpec spec_;
+  std::uint64_t id_;  // this plan among all, for a thread's cache of its last configuration
   std::vector<Block> blocks_;
   std::uint64_t total_ = 0;
 };

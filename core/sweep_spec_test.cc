@@ -3,14 +3,17 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <atomic>
 #include <cstdint>
 #include <cstdlib>
 #include <optional>
 #include <set>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include "core/analysis.h"
+#include "core/params_json.h"
 #include "core/trial_params.h"
 
 namespace vigil {
@@ -211,6 +214,42 @@ TEST(SweepSpecTest, TrialIsDeterministic) {
     EXPECT_EQ(Identity(a), Identity(c));
     EXPECT_EQ(a.params.seed, c.params.seed);
   }
+}
+
+// Trial() keeps the last configuration it decoded on each thread: in index
+// order, in any order, with two plans interleaved and on several threads,
+// every trial is the one its index says, seeded as TrialSeed says.
+TEST(SweepSpecTest, TrialsDecodeTheSameInAnyOrderPlanAndThread) {
+  const SweepPlan paper = Preset("paper");
+  const SweepPlan demo = Preset("demo");
+  auto same = [](const SweepTrial& a, const SweepTrial& b) {
+    return a.index == b.index && a.repeat == b.repeat &&
+           TrialParamsJson(a.params, a.repeat) == TrialParamsJson(b.params, b.repeat);
+  };
+  std::vector<SweepTrial> in_order;
+  for (std::uint64_t i = 0; i < paper.size(); ++i) in_order.push_back(paper.Trial(i));
+  for (std::uint64_t i = 0; i < paper.size(); i += 97) {
+    const SweepTrial& t = in_order[i];
+    ASSERT_EQ(t.params.seed, TrialSeed(paper.spec().base_seed, t.params, t.repeat)) << "trial " << i;
+  }
+  // Backwards, and a demo trial between every two: no trial may come from
+  // the cache of another configuration or plan.
+  for (std::uint64_t i = paper.size(); i-- > 0;) {
+    const SweepTrial d = demo.Trial(i % demo.size());
+    ASSERT_TRUE(same(paper.Trial(i), in_order[i])) << "trial " << i;
+    ASSERT_EQ(d.params.seed, TrialSeed(demo.spec().base_seed, d.params, d.repeat));
+  }
+  std::vector<std::thread> threads;
+  std::atomic<int> wrong{0};
+  for (int k = 0; k < 4; ++k) {
+    threads.emplace_back([&, k] {
+      for (std::uint64_t i = static_cast<std::uint64_t>(k); i < paper.size(); i += 7) {
+        if (!same(paper.Trial(i), in_order[i])) ++wrong;
+      }
+    });
+  }
+  for (std::thread& t : threads) t.join();
+  EXPECT_EQ(wrong.load(), 0);
 }
 
 TEST(SweepSpecTest, EveryIndexIsADistinctTrialWithADistinctSeed) {

@@ -42,7 +42,7 @@ target_link_libraries(vigild PRIVATE vigil_server gRPC::grpc++_reflection CLI11:
 target_compile_definitions(vigild PRIVATE VIGIL_SOURCE_WEB_DIR="${CMAKE_SOURCE_DIR}/web")
 
 if(VIGIL_BUILD_TESTS)
-  add_executable(server_tests rest_util_test.cc trial_table_view_test.cc worker_activity_test.cc
+  add_executable(server_tests rest_util_test.cc trial_table_view_test.cc worker_activity_test.cc map_cache_test.cc
                               worker_service_test.cc report_cache_test.cc analysis_pool_test.cc
                               auth_test.cc)
   target_link_libraries(server_tests PRIVATE vigil_server vigil_worker GTest::gtest_main)  # vigil_worker: PlanSweep, as a worker decodes a claim

@@ -1,6 +1,9 @@
-// A map is read and built outside the lock (a big map takes a while), so
-// two first calls may both build it; the first to finish is kept and both
-// return that one, so every caller sees a single copy.
+// A map is read and built outside the lock (a big map takes a while), once:
+// the first call for it builds it, and the calls that arrive meanwhile wait
+// for that build and get its result rather than build their own. Thirty-two
+// workers claiming together at the start of a sweep made thirty-two builds
+// of the same map (its jump table, free space...), a second of vigild's CPU
+// on 2 cores before the first trial was served (issue 15).
 #include "server/map_cache.h"
 
 #include <utility>
@@ -8,20 +11,39 @@
 namespace vigil::server {
 
 Result<MapCache::Entry> MapCache::Load(const std::string& name) {
+  std::promise<Result<Entry>> mine;
   {
-    std::lock_guard lock(mu_);
+    std::unique_lock lock(mu_);
     if (auto it = maps_.find(name); it != maps_.end()) return it->second;
+    if (auto it = loading_.find(name); it != loading_.end()) {
+      std::shared_future<Result<Entry>> theirs = it->second;
+      lock.unlock();
+      return theirs.get();
+    }
+    loading_.emplace(name, mine.get_future().share());
   }
-  // Outside the lock: a big map takes a while. The bundle is built from the
-  // bytes kept, so what is hashed, run and sent is one and the same.
-  MapFiles where;
-  auto files = catalog_.ReadFiles(name, &where);
-  if (!files.ok()) return files.status();
-  auto bundle = BuildMapBundle(files.value(), std::move(where));
-  if (!bundle.ok()) return bundle.status();
-  Entry loaded{std::make_shared<const MapFileSet>(std::move(files).value()), bundle.value()};
+  // The bundle is built from the bytes kept, so what is hashed, run and
+  // sent is one and the same.
+  auto build = [&]() -> Result<Entry> {
+    ++builds_;
+    MapFiles where;
+    auto files = catalog_.ReadFiles(name, &where);
+    if (!files.ok()) return files.status();
+    auto bundle = BuildMapBundle(files.value(), std::move(where));
+    if (!bundle.ok()) return bundle.status();
+    return Entry{std::make_shared<const MapFileSet>(std::move(files).value()), bundle.value()};
+  };
+  Result<Entry> loaded = Status::IoError("map " + name + ": not built");
+  try {
+    loaded = build();
+  } catch (const std::exception& e) {  // no memory: the waiters must hear of it too
+    loaded = Status::IoError("map " + name + ": " + e.what());
+  }
   std::lock_guard lock(mu_);
-  return maps_.try_emplace(name, std::move(loaded)).first->second;
+  if (loaded.ok()) maps_.emplace(name, loaded.value());  // a failure is not kept: the next call tries again
+  loading_.erase(name);
+  mine.set_value(loaded);
+  return loaded;
 }
 
 }  // namespace vigil::server

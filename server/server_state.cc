@@ -51,15 +51,17 @@ std::string ServerState::MapSha256(const std::string& name) {
   return m.ok() ? m->bundle->sha256() : std::string();
 }
 
-std::optional<std::vector<std::string>> ServerState::SourcesOf(const std::string& map) const {
-  auto b = catalog_.Load(map);
-  if (!b.ok()) return std::nullopt;
+std::optional<std::vector<std::string>> ServerState::SourcesOf(const std::string& map) {
+  // The copy vigild runs and serves (built once: a claim asks for every
+  // worker's first plan of a sweep).
+  auto m = maps_.Load(map);
+  if (!m.ok()) return std::nullopt;
   std::vector<std::string> names;
-  for (const SignalSource& s : b.value()->sources()) names.push_back(s.name);
+  for (const SignalSource& s : m->bundle->sources()) names.push_back(s.name);
   return names;
 }
 
-Result<SweepSpec> ServerState::ValidateSpec(const std::string& spec_json) const {
+Result<SweepSpec> ServerState::ValidateSpec(const std::string& spec_json) {
   SweepLimits limits;
   limits.max_trials = options_.max_trials_per_sweep;
   return ParseSweepSpec(spec_json, [this](const std::string& map) { return SourcesOf(map); }, limits);

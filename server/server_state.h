@@ -105,10 +105,10 @@ class ServerState {
   Health CheckHealth() { return health_.Check(NowMs()); }
 
   // Parses and validates a spec against the server's maps and limits.
-  Result<SweepSpec> ValidateSpec(const std::string& spec_json) const;
+  Result<SweepSpec> ValidateSpec(const std::string& spec_json);
   // The source names of a map as specs are checked against them; nullopt
   // for a map the server does not have (ValidateSpec's lookup).
-  std::optional<std::vector<std::string>> SourcesOf(const std::string& map) const;
+  std::optional<std::vector<std::string>> SourcesOf(const std::string& map);
   // The sweep's plan, parsed once from its stored spec (sweep_plans.h).
   Result<std::shared_ptr<const SweepPlan>> Plan(std::int64_t sweep_id) { return plans_.Get(sweep_id); }
 

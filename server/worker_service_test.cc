@@ -315,6 +315,8 @@ TEST_F(WorkerServiceTest, ResultsReportedAsNumbersAreStoredAsThePlannedTrialsLin
     return resp.stored();
   };
 
+  // Results are stored for trials that were leased (to anyone).
+  ASSERT_EQ(Claim(worker_, 3).leases_size(), 3);
   // Stored: the line is byte for byte TrialCsvLine's of the planned trial.
   ASSERT_EQ(report(0, found(0), sha), 1);
   auto trial = state_->store().GetTrial(sweep_, 0);

@@ -45,6 +45,15 @@ Json Spec(const std::string& name, const Json& grid, int repeats = 1) {
 }
 
 // One integer from the database, through a read-only connection of the test's own.
+// Runs `sql` on the file (no vigild on it): true when it ran.
+bool SqlExec(const std::string& db, const std::string& sql) {
+  sqlite3* c = nullptr;
+  bool ok = sqlite3_open(db.c_str(), &c) == SQLITE_OK &&
+            sqlite3_exec(c, sql.c_str(), nullptr, nullptr, nullptr) == SQLITE_OK;
+  sqlite3_close(c);
+  return ok;
+}
+
 long long SqlInt(const std::string& db, const std::string& sql) {
   sqlite3* c = nullptr;
   long long v = -1;
@@ -317,10 +326,14 @@ TEST_F(BigSweepTest, ClaimsDuringABigCreateSweepLeaseOnlyWhatTheirCallersReceive
   auto ctx = Ctx();
   ASSERT_TRUE(sweeps_->GetSweep(ctx.get(), get, &s).ok());
   EXPECT_EQ(s.sweep().leased(), received) << gave_up << " claims gave up";
-  EXPECT_EQ(SqlInt(server_->db(), "SELECT count(*) FROM trials WHERE state = 'leased'"), received);
-  EXPECT_EQ(SqlInt(server_->db(), "SELECT sum(attempts) FROM trials"), received);
-  // The big sweep is whole.
-  EXPECT_EQ(SqlInt(server_->db(), "SELECT count(*) FROM trials WHERE sweep_id = " + std::to_string(big)), 1'000'000);
+  // Leased in ranges (one per claim) or as rows: as many as were received.
+  EXPECT_EQ(SqlInt(server_->db(), "SELECT count(*) FROM trials WHERE state = 'leased'") +
+                SqlInt(server_->db(), "SELECT coalesce(sum(end_idx - first_idx), 0) FROM lease_ranges"),
+            received);
+  EXPECT_EQ(SqlInt(server_->db(), "SELECT next_idx FROM sweeps WHERE id = " + std::to_string(small)), received);
+  // The big sweep is whole: all queued, none leased, and no row per trial.
+  EXPECT_EQ(SqlInt(server_->db(), "SELECT count(*) FROM trials WHERE sweep_id = " + std::to_string(big)), 0);
+  EXPECT_EQ(SqlInt(server_->db(), "SELECT next_idx FROM sweeps WHERE id = " + std::to_string(big)), 0);
   EXPECT_EQ(SqlInt(server_->db(), "SELECT queued FROM sweep_counts WHERE sweep_id = " + std::to_string(big)),
             1'000'000);
 }
@@ -331,27 +344,21 @@ TEST_F(BigSweepTest, ClaimsDuringABigCreateSweepLeaseOnlyWhatTheirCallersReceive
 namespace vigil {
 namespace {
 
-// Item 10, the other side of the chunks: a vigild killed while a big sweep
-// is being stored leaves a sweep without its counts, some of its trials
-// and its spec; the next vigild on the file removes them before serving,
-// since the caller never learnt the sweep's id.
-TEST_F(BigSweepTest, SweepHalfStoredWhenVigildIsKilledIsRemovedAtTheNextStart) {
+// Item 10, the other side of the chunks: a vigild older than schema 5,
+// killed while a big sweep was being stored in chunks of trial rows, left a
+// sweep without its counts, some of its trials and its spec. The next vigild
+// on the file removes them before serving, since the caller never learnt
+// the sweep's id. (A sweep is one transaction now: no kill leaves half.)
+TEST_F(BigSweepTest, SweepAnOlderVigildLeftHalfStoredIsRemovedAtTheNextStart) {
   ASSERT_NO_FATAL_FAILURE(Start());
-  std::thread creator([&] { Create(Spec("big", {{"k", {2}}}, 1'000'000).dump()); });
-  // Wait until the sweep is begun and some trials are in, then kill.
   const std::string db = server_->db();
-  bool begun = false;
-  for (int i = 0; i < 600 && !begun; ++i) {
-    begun = SqlInt(db, "SELECT count(*) FROM trials") > 0 &&
-            SqlInt(db, "SELECT count(*) FROM sweep_counts") == 0;
-    if (!begun) std::this_thread::sleep_for(std::chrono::milliseconds(20));
-  }
-  server_->Kill(SIGKILL);
-  EXPECT_NE(server_->Wait(10), -1);
-  creator.join();
-  ASSERT_TRUE(begun) << "never saw the sweep half stored";
-  ASSERT_EQ(SqlInt(db, "SELECT count(*) FROM sweeps"), 1);  // what the kill left
-  ASSERT_EQ(SqlInt(db, "SELECT count(*) FROM sweep_counts"), 0);
+  server_->Kill(SIGTERM);
+  ASSERT_EQ(server_->Wait(10), 0);
+  ASSERT_TRUE(SqlExec(db, "INSERT INTO sweeps (id, name, state, total, created_ms, next_idx) "
+                          "VALUES (9, 'half', 'queued', 1000000, 5, 1000000); "
+                          "INSERT INTO sweep_specs (sweep_id, spec_json) VALUES (9, '{}'); "
+                          "INSERT INTO trials (sweep_id, idx) VALUES (9, 0), (9, 1), (9, 2)"));
+  ASSERT_EQ(SqlInt(db, "SELECT count(*) FROM trials"), 3);
 
   std::filesystem::remove(dir_.str() + "/vigild.log");  // so that Start() reads the new vigild's addresses
   ASSERT_NO_FATAL_FAILURE(Start());
