@@ -1,9 +1,11 @@
 // ExperimentStore: vigild's durable experiment queue and result table, in
 // one SQLite file (docs/STORAGE.md has the schema and the state diagram).
 //
-// A sweep is accepted atomically: CreateSweep stores the sweep and all of
-// its trials, queued, or stores nothing; no other call sees it before it is
-// whole, though they all run while it is being stored. Workers Claim queued trials under
+// A sweep is accepted atomically: CreateSweep stores the sweep with all of
+// its trials queued, or stores nothing. Trials are leased in ranges and
+// get a row of their own only when they need one (lease_queue.cc, and
+// docs/STORAGE.md for the layout), so a sweep of any size costs three rows
+// and a claim of thousands of trials one. Workers Claim queued trials under
 // time-limited leases, extend them with Heartbeat, and Report results; a
 // lease that expires returns its trial to the queue. The first result
 // reported for a trial is stored and the trial is done; any later report of
@@ -70,7 +72,7 @@ struct TrialOutcome {
 enum class ReportStatus {
   kStored,     // the trial's result: stored, the trial is done
   kDuplicate,  // the trial already had a result; nothing changed
-  kUnknown,    // no such sweep or trial index
+  kUnknown,    // no such sweep or trial index, or a trial never leased to anyone
 };
 
 struct SweepInfo {
@@ -179,14 +181,11 @@ class ExperimentStore {
   ExperimentStore(const ExperimentStore&) = delete;
   ExperimentStore& operator=(const ExperimentStore&) = delete;
 
-  // Stores the sweep and its trials 0..total_trials-1, queued; returns the
-  // sweep id. The trials go in chunks, each its own transaction with the
-  // store unlocked between them, so other calls are not held up by a big
-  // sweep; the sweep exists for no other call (get, list, claim, report,
-  // cancel) until its last chunk has committed, durably. On any failure,
-  // or when `gave_up` (asked between chunks) says the caller went away,
-  // what was inserted is removed and nothing is stored; after a crash
-  // mid-way, the next Open removes it.
+  // Stores the sweep and its trials 0..total_trials-1, queued, in one
+  // durable transaction of three rows whatever the count; returns the
+  // sweep id. On any failure, or when `gave_up` (asked first) says the
+  // caller went away, nothing is stored. (A sweep an older vigild left
+  // half-stored, without its counts, the next Open removes.)
   Result<std::int64_t> CreateSweep(const std::string& name, const std::string& spec_json,
                                    std::int64_t total_trials, bool record_telemetry, std::int64_t now_ms,
                                    const std::function<bool()>& gave_up = {});
@@ -220,7 +219,8 @@ class ExperimentStore {
 
   // Stores results, one transaction for the batch, one status per outcome
   // in order. A trial that is not done yet takes the result whoever leased
-  // it (trials are deterministic), even after its sweep was cancelled. A
+  // it (trials are deterministic), even after its sweep was cancelled; one
+  // that was never leased to anyone does not (kUnknown). A
   // worker with a result stored (or already stored) is healthy again: its
   // errors in a row and its pause end.
   Result<std::vector<ReportStatus>> Report(std::int64_t worker_id, const std::vector<TrialOutcome>& outcomes,

@@ -51,8 +51,9 @@ grpc::Status TelemetryStream::Finish() {
 
 LateTelemetry::LateTelemetry(v1::WorkerService::StubInterface& stub, std::int64_t sweep_id, std::int64_t index,
                              std::chrono::milliseconds timeout, std::string token,
-                             std::shared_ptr<const std::atomic<bool>> watched)
-    : stub_(stub),
+                             std::shared_ptr<const std::atomic<bool>> watched, int first_step)
+    : first_step_(first_step),
+      stub_(stub),
       sweep_id_(sweep_id),
       index_(index),
       timeout_(timeout),
@@ -60,6 +61,7 @@ LateTelemetry::LateTelemetry(v1::WorkerService::StubInterface& stub, std::int64_
       watched_(std::move(watched)) {}
 
 void LateTelemetry::OnStep(const StepFrame& frame) {
+  if (frame.step < first_step_) return;  // before the watcher joined
   if (!stream_) stream_.emplace(stub_, sweep_id_, index_, timeout_, token_);
   stream_->OnStep(frame);
 }

@@ -61,16 +61,16 @@ class TelemetryStream : public TelemetrySink {
   std::int64_t sent_ = 0;
 };
 
-// LateTelemetry: the sink a worker attaches to every trial it runs. It is
-// inactive — the trial fills no frames, one flag read per step — until
-// `watched` turns true, whether before the first step or halfway through
-// (a heartbeat says someone began to watch), and from then on streams every
-// frame through a TelemetryStream it opens on first use.
+// LateTelemetry: the sink of a trial a worker runs for someone who may
+// watch it. It is inactive — the trial fills no frames, one flag read per
+// step — until `watched` turns true, and from then on streams every frame
+// from `first_step` on through a TelemetryStream it opens on first use (a
+// trial run again for a watcher who joined at step first_step: worker.cc).
 class LateTelemetry : public TelemetrySink {
  public:
   LateTelemetry(v1::WorkerService::StubInterface& stub, std::int64_t sweep_id, std::int64_t index,
                 std::chrono::milliseconds timeout, std::string token,
-                std::shared_ptr<const std::atomic<bool>> watched);
+                std::shared_ptr<const std::atomic<bool>> watched, int first_step = 1);
 
   bool active() const override { return stream_.has_value() || watched_->load(std::memory_order_relaxed); }
   void OnStep(const StepFrame& frame) override;
@@ -80,6 +80,7 @@ class LateTelemetry : public TelemetrySink {
   grpc::Status Finish();
 
  private:
+  int first_step_;
   v1::WorkerService::StubInterface& stub_;
   std::int64_t sweep_id_, index_;
   std::chrono::milliseconds timeout_;

@@ -541,6 +541,7 @@ void Worker::PoolLoop() {
     if (o.ok) trial_seconds_ = trial_seconds_ > 0 ? 0.9 * trial_seconds_ + 0.1 * took : took;
     const int attempt = running_[key];  // trial.attempt, or a later lease of it (ClaimLoop)
     running_.erase(key);
+    cancelled_.erase(key);
     watch_flags_.erase(key);
     controls_.erase(key);
     // Shutdown() waits for the running trials only once one of these is set.
@@ -642,14 +643,43 @@ Worker::Outcome Worker::RunBody(const Queued& lease, std::shared_ptr<const std::
   if (!bundle.ok()) return fault == MapFault::kTrial ? fail(bundle.status()) : ours(bundle.status());
   auto world = worlds_.Get(bundle.value(), p);
   if (!world.ok()) return fail(world.status());
-  LateTelemetry telemetry(*stub_, lease.sweep_id, lease.index, opts_.telemetry_timeout, opts_.token,
-                          std::move(watched));
-  const Result<TrialResult> r = RunTrial(*world.value(), p, &telemetry, &control);
-  streamed = telemetry.opened();
-  if (streamed) {
-    const grpc::Status ts = telemetry.Finish();
-    if (!ts.ok()) {
-      spdlog::warn("sweep {} trial {}: telemetry stream: {}", lease.sweep_id, lease.index, Describe(ts));
+  // A trial nobody watches runs without a sink, so that it may skip what
+  // only telemetry reads (core/trial.cc); one watched from its start runs
+  // with it. A watch that begins midway stops the bare run (HeartbeatLoop)
+  // and the trial runs again with its sink, streaming from the step the
+  // watcher joined at: the same frames, bit for bit, as a run that had the
+  // sink all along, for a few milliseconds run twice.
+  const Key key{lease.sweep_id, lease.index};
+  int first_step = 1;
+  Result<TrialResult> r = Status::Cancelled("stopped before it started");
+  if (!watched->load(std::memory_order_relaxed)) {
+    {
+      std::lock_guard lock(mu_);
+      bare_.insert(key);
+    }
+    r = RunTrial(*world.value(), p, nullptr, &control);
+    std::lock_guard lock(mu_);
+    bare_.erase(key);
+    const bool for_watch = !r.ok() && r.status().code() == Status::Code::kCancelled &&
+                           watched->load(std::memory_order_relaxed) && !stop_now_ && !cancelled_.count(key);
+    if (!for_watch) {
+      streamed = false;
+    } else {
+      first_step = control.steps_done.load(std::memory_order_relaxed) + 1;
+      control.stop = false;
+      control.steps_done = 0;
+    }
+  }
+  if (!r.ok() && r.status().code() == Status::Code::kCancelled && control.stop == false) {
+    LateTelemetry telemetry(*stub_, lease.sweep_id, lease.index, opts_.telemetry_timeout, opts_.token,
+                            std::move(watched), first_step);
+    r = RunTrial(*world.value(), p, &telemetry, &control);
+    streamed = telemetry.opened();
+    if (streamed) {
+      const grpc::Status ts = telemetry.Finish();
+      if (!ts.ok()) {
+        spdlog::warn("sweep {} trial {}: telemetry stream: {}", lease.sweep_id, lease.index, Describe(ts));
+      }
     }
   }
   if (!r.ok() && r.status().code() == Status::Code::kCancelled) {
@@ -726,13 +756,21 @@ void Worker::HeartbeatLoop() {
       stats_.dropped += static_cast<std::int64_t>(before - queue_.size());
     }
     for (const v1::TrialRef& ref : resp.cancelled()) {
-      if (auto c = controls_.find({ref.sweep_id(), ref.index()}); c != controls_.end()) c->second->stop = true;
+      if (auto c = controls_.find({ref.sweep_id(), ref.index()}); c != controls_.end()) {
+        cancelled_.insert(c->first);
+        c->second->stop = true;
+      }
     }
     watched_.clear();
     for (const v1::TrialRef& ref : resp.watched()) watched_.emplace(ref.sweep_id(), ref.index());
-    // A trial already running starts streaming from its next step.
+    // A trial already running starts streaming from its next step; one
+    // running bare is stopped and runs again with its sink (RunBody).
     for (auto& [key, flag] : watch_flags_) {
-      if (watched_.count(key)) flag->store(true, std::memory_order_relaxed);
+      if (!watched_.count(key) || flag->load(std::memory_order_relaxed)) continue;
+      flag->store(true, std::memory_order_relaxed);
+      if (bare_.count(key)) {
+        if (auto c = controls_.find(key); c != controls_.end()) c->second->stop = true;
+      }
     }
     WakeAll();  // queued trials may have been dropped
   }

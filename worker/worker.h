@@ -236,6 +236,8 @@ class Worker {
   std::set<Key> watched_;                 // from the latest heartbeat
   std::map<Key, std::shared_ptr<std::atomic<bool>>> watch_flags_;  // running: is it watched?
   std::map<Key, std::shared_ptr<TrialControl>> controls_;          // running: stop it, how far it got
+  std::set<Key> bare_;       // running without a telemetry sink (nobody watched it when it started)
+  std::set<Key> cancelled_;  // running, and its sweep was cancelled (its stop is not for a watch)
   std::vector<v1::TrialResult> results_;  // the outbox...
   std::vector<v1::TrialFailure> failures_;
   std::map<std::string, std::string> map_sha256_;  // map -> content hash, from the latest claims

@@ -17,6 +17,7 @@
 #include <nlohmann/json.hpp>
 #include <set>
 #include <string>
+#include <functional>
 #include <thread>
 #include <vector>
 
@@ -370,15 +371,22 @@ struct Expected {
 
 class Recorder : public TelemetrySink {
  public:
+  // Only the frames `keep` says (all by default).
+  explicit Recorder(std::function<bool(int step)> keep = {}) : keep_(std::move(keep)) {}
   void OnStep(const StepFrame& f) override {
+    if (keep_ && !keep_(f.step)) return;
     frames.emplace_back();
     ToProto(f, frames.back());
   }
   std::vector<v1::TelemetryFrame> frames;
+
+ private:
+  std::function<bool(int)> keep_;
 };
 
 // The same trial run here, with the core alone.
-Expected RunInProcess(std::int64_t index, const Params& params, bool telemetry = false) {
+Expected RunInProcess(std::int64_t index, const Params& params, bool telemetry = false,
+                      std::function<bool(int step)> keep = {}) {
   static const MapCatalog catalog(MapPath());
   static WorldCache worlds([](const std::string& m) { return catalog.Load(m); });
   TrialParams p;
@@ -393,7 +401,7 @@ Expected RunInProcess(std::int64_t index, const Params& params, bool telemetry =
   EXPECT_TRUE(p.Validate().ok());
   auto world = worlds.Get(p);
   EXPECT_TRUE(world.ok()) << world.status().message();
-  Recorder rec;
+  Recorder rec(std::move(keep));
   auto r = RunTrial(*world.value(), p, telemetry ? &rec : nullptr);
   EXPECT_TRUE(r.ok()) << r.status().message();
   Expected e;
@@ -822,6 +830,24 @@ TEST_F(WorkerTest, TrialWatchedAfterItStartedStreamsItsRemainingSteps) {
   EXPECT_TRUE(got.back().last());
   EXPECT_EQ(state_->results.count({kSweep, 1}), 1u);
   EXPECT_EQ(w.stats().telemetry_streams, 1);
+  // The trial ran without telemetry until the watch began, then again with
+  // it: the frames are those of a run watched from the start, bit for bit
+  // (checked at the first, every 997th and the last step).
+  const int first = got.front().step();
+  auto sampled = [first](int step) { return step >= first && (step == first || step % 997 == 0 || step == 120000); };
+  const Expected e = RunInProcess(1, medium, /*telemetry=*/true, sampled);
+  std::vector<const v1::TelemetryFrame*> mine;
+  for (const v1::TelemetryFrame& f : got) {
+    if (sampled(f.step())) mine.push_back(&f);
+  }
+  ASSERT_EQ(mine.size(), e.frames.size());
+  for (std::size_t i = 0; i < mine.size(); ++i) {
+    v1::TelemetryFrame a = *mine[i], b = e.frames[i];
+    a.clear_sweep_id(), a.clear_index(), a.clear_last();
+    b.clear_sweep_id(), b.clear_index(), b.clear_last();
+    ASSERT_EQ(a.SerializeAsString(), b.SerializeAsString()) << "the frame of step " << mine[i]->step();
+  }
+  EXPECT_EQ(got[0].robots_size(), 12);
 }
 
 TEST_F(WorkerTest, StopFinishesRunningTrialsAndReleasesUnstartedLeases) {
