@@ -378,6 +378,13 @@ Result<ExperimentStore::Totals> ExperimentStore::CountTotals(std::int64_t since_
   return r;
 }
 
+Result<ExperimentStore::QueueShare> ExperimentStore::ShareOf(std::int64_t worker_id) {
+  std::lock_guard<std::mutex> lock(rep_->mu);
+  Result<QueueShare> r = rep_->ShareOf(worker_id);
+  if (!r.ok()) return r.status().WithPrefix("queue share: ");
+  return r;
+}
+
 StoreStats ExperimentStore::Stats() {
   std::lock_guard<std::mutex> lock(rep_->mu);
   return rep_->stats;

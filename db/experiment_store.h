@@ -287,6 +287,15 @@ class ExperimentStore {
   };
   Result<Totals> CountTotals(std::int64_t since_ms);
 
+  // What a fair share of the queue is made of: the trials queued in the
+  // sweeps claims serve, this worker's threads, and those of the other
+  // workers that hold leases (at least 1 each; NotFound for an unknown
+  // worker).
+  struct QueueShare {
+    std::int64_t queued = 0, own_threads = 0, other_threads = 0;
+  };
+  Result<QueueShare> ShareOf(std::int64_t worker_id);
+
  private:
   struct Rep;
   explicit ExperimentStore(std::unique_ptr<Rep> rep);

@@ -140,17 +140,9 @@ Result<std::int64_t> ExperimentStore::Rep::ReclaimExpired(std::int64_t now_ms, i
   // Expired ranges become leased rows that expired: the statements below
   // then return them to the queue (or fail them) one by one, as any lease.
   {
-    std::vector<RangeLease> expired;
-    {
-      ASSIGN_OR_RETURN(Stmt st, Prepare("SELECT id, sweep_id, first_idx, end_idx, worker_id, expires_ms "
-                                        "FROM lease_ranges WHERE expires_ms < ?"));
-      st.Bind(now_ms);
-      for (;;) {
-        ASSIGN_OR_RETURN(bool row, st.Step());
-        if (!row) break;
-        expired.push_back({st.Int(0), st.Int(1), st.Int(2), st.Int(3), st.Int(4), st.Int(5)});
-      }
-    }
+    ASSIGN_OR_RETURN(Stmt st, Prepare("SELECT " VIGIL_RANGE_COLUMNS " FROM lease_ranges WHERE expires_ms < ?"));
+    st.Bind(now_ms);
+    ASSIGN_OR_RETURN(std::vector<RangeLease> expired, ReadRanges(st));
     for (const RangeLease& r : expired) RETURN_IF_ERROR(MaterializeRange(r));
   }
   // Each expired lease's worker joins the trial's expired_workers (once).
@@ -202,14 +194,31 @@ Result<std::int64_t> ExperimentStore::Rep::ReclaimExpired(std::int64_t now_ms, i
   return changed + static_cast<std::int64_t>(st.Changes());
 }
 
+Result<std::vector<ExperimentStore::Rep::RangeLease>> ExperimentStore::Rep::ReadRanges(Stmt& st) {
+  std::vector<RangeLease> out;
+  for (;;) {
+    ASSIGN_OR_RETURN(bool row, st.Step());
+    if (!row) break;
+    out.push_back({st.Int(0), st.Int(1), st.Int(2), st.Int(3), st.Int(4), st.Int(5)});
+  }
+  return out;
+}
+
+Result<std::vector<ExperimentStore::Rep::RangeLease>> ExperimentStore::Rep::RangesOf(std::int64_t sweep_id) {
+  ASSIGN_OR_RETURN(Stmt st, Prepare("SELECT " VIGIL_RANGE_COLUMNS " FROM lease_ranges WHERE sweep_id = ? "
+                                    "ORDER BY first_idx"));
+  st.Bind(sweep_id);
+  return ReadRanges(st);
+}
+
 Result<std::optional<ExperimentStore::Rep::RangeLease>> ExperimentStore::Rep::CoveringRange(std::int64_t sweep_id,
                                                                                             std::int64_t index) {
-  ASSIGN_OR_RETURN(Stmt st, Prepare("SELECT id, sweep_id, first_idx, end_idx, worker_id, expires_ms "
-                                    "FROM lease_ranges WHERE sweep_id = ? AND first_idx <= ? "
-                                    "ORDER BY first_idx DESC LIMIT 1"));
-  ASSIGN_OR_RETURN(bool row, st.Bind(sweep_id).Bind(index).Step());
-  if (!row || st.Int(3) <= index) return std::optional<RangeLease>();
-  return std::optional<RangeLease>(RangeLease{st.Int(0), st.Int(1), st.Int(2), st.Int(3), st.Int(4), st.Int(5)});
+  ASSIGN_OR_RETURN(Stmt st, Prepare("SELECT " VIGIL_RANGE_COLUMNS " FROM lease_ranges "
+                                    "WHERE sweep_id = ? AND first_idx <= ? ORDER BY first_idx DESC LIMIT 1"));
+  st.Bind(sweep_id).Bind(index);
+  ASSIGN_OR_RETURN(std::vector<RangeLease> one, ReadRanges(st));
+  if (one.empty() || one[0].end <= index) return std::optional<RangeLease>();
+  return std::optional<RangeLease>(one[0]);
 }
 
 Status ExperimentStore::Rep::MaterializeRange(const RangeLease& r) {
@@ -239,6 +248,14 @@ Result<bool> ExperimentStore::Rep::MaterializeTrial(std::int64_t sweep_id, std::
   RETURN_IF_ERROR(st.Bind(sweep_id).Bind(index).Bind(r->worker_id).Bind(r->expires_ms)
                       .Bind(static_cast<std::int64_t>(RangeLease::kAttempt)).Run());
   return true;
+}
+
+Status ExperimentStore::Rep::DropSpentRanges(std::int64_t sweep_id, std::int64_t first, std::int64_t last) {
+  ASSIGN_OR_RETURN(Stmt st, Prepare("DELETE FROM lease_ranges WHERE sweep_id = ?1 AND first_idx <= ?3 "
+                                    "  AND end_idx > ?2 AND end_idx - first_idx = (SELECT count(*) FROM trials t "
+                                    "    WHERE t.sweep_id = ?1 AND t.idx >= lease_ranges.first_idx "
+                                    "      AND t.idx < lease_ranges.end_idx)"));
+  return st.Bind(sweep_id).Bind(first).Bind(last).Run();
 }
 
 Status ExperimentStore::Rep::ClaimRange(std::int64_t sweep_id, std::int64_t worker_id, int want,
@@ -425,6 +442,7 @@ Result<std::vector<ReportStatus>> ExperimentStore::Rep::Report(std::int64_t work
   out.reserve(outcomes.size());
   std::set<std::int64_t> touched;
   std::map<std::int64_t, std::int64_t> from_ranges;  // sweep -> results stored for trials of ranges
+  IndexSpans spans;  // of those
   std::int64_t dups = 0;
   // Each sweep's next_idx, read once per batch; -1 for a sweep that is not
   // visible (unknown, or still being inserted by an older vigild).
@@ -467,6 +485,7 @@ Result<std::vector<ReportStatus>> ExperimentStore::Rep::Report(std::int64_t work
         out.push_back(ReportStatus::kStored);
         touched.insert(o.sweep_id);
         ++from_ranges[o.sweep_id];
+        spans.Add(o.sweep_id, o.index);
         continue;
       }
     }
@@ -505,6 +524,7 @@ Result<std::vector<ReportStatus>> ExperimentStore::Rep::Report(std::int64_t work
                                       "WHERE sweep_id = ?2"));
     RETURN_IF_ERROR(st.Bind(n).Bind(sweep).Run());
   }
+  for (const auto& [sweep, span] : spans.spans()) RETURN_IF_ERROR(DropSpentRanges(sweep, span.first, span.second));
   for (std::int64_t sweep : touched) {
     {
       ASSIGN_OR_RETURN(Stmt st, Prepare("UPDATE sweeps SET state = 'running' WHERE id = ? AND state = 'queued'"));
@@ -528,6 +548,7 @@ Status ExperimentStore::Rep::Fail(std::int64_t worker_id, std::int64_t sweep_id,
   // A trial of a range leaves it with a row; a queued trial that was never
   // leased has none and keeps none (no row may sit at or above next_idx).
   ASSIGN_OR_RETURN(bool has_row, MaterializeTrial(sweep_id, index));
+  if (has_row) RETURN_IF_ERROR(DropSpentRanges(sweep_id, index, index));
   if (!has_row) {
     ASSIGN_OR_RETURN(Stmt st, Prepare("SELECT total FROM sweeps WHERE id = ?"));
     ASSIGN_OR_RETURN(bool found, st.Bind(sweep_id).Step());
@@ -577,7 +598,9 @@ Status ExperimentStore::Rep::Fail(std::int64_t worker_id, std::int64_t sweep_id,
 }
 
 Status ExperimentStore::Rep::ReleaseLocked(std::int64_t worker_id, const std::vector<Lease>& leases) {
+  IndexSpans spans;
   for (const Lease& l : leases) {
+    spans.Add(l.sweep_id, l.index);
     // A trial of a range leaves it (the statement below then checks it is
     // this worker's); one never leased has no row and nothing to release.
     ASSIGN_OR_RETURN(bool has_row, MaterializeTrial(l.sweep_id, l.index));
@@ -588,6 +611,7 @@ Status ExperimentStore::Rep::ReleaseLocked(std::int64_t worker_id, const std::ve
                                       "  AND attempts = ?"));
     RETURN_IF_ERROR(st.Bind(l.sweep_id).Bind(l.index).Bind(worker_id).Bind(l.attempt).Run());
   }
+  for (const auto& [sweep, span] : spans.spans()) RETURN_IF_ERROR(DropSpentRanges(sweep, span.first, span.second));
   return Status::Ok();
 }
 
@@ -639,17 +663,7 @@ Result<std::int64_t> ExperimentStore::Rep::Cancel(std::int64_t sweep_id, std::in
       ASSIGN_OR_RETURN(Stmt st, Prepare("UPDATE sweeps SET state = 'cancelled', finished_ms = ? WHERE id = ?"));
       RETURN_IF_ERROR(st.Bind(now_ms).Bind(sweep_id).Run());
     }
-    std::vector<RangeLease> ranges;
-    {
-      ASSIGN_OR_RETURN(Stmt st, Prepare("SELECT id, sweep_id, first_idx, end_idx, worker_id, expires_ms "
-                                        "FROM lease_ranges WHERE sweep_id = ?"));
-      st.Bind(sweep_id);
-      for (;;) {
-        ASSIGN_OR_RETURN(bool row, st.Step());
-        if (!row) break;
-        ranges.push_back({st.Int(0), st.Int(1), st.Int(2), st.Int(3), st.Int(4), st.Int(5)});
-      }
-    }
+    ASSIGN_OR_RETURN(std::vector<RangeLease> ranges, RangesOf(sweep_id));
     for (const RangeLease& r : ranges) RETURN_IF_ERROR(MaterializeRange(r));
     // An interrupted lease is not a failed attempt.
     ASSIGN_OR_RETURN(Stmt st, Prepare("UPDATE trials SET state = 'queued', worker_id = NULL, "

@@ -153,17 +153,7 @@ Result<std::vector<TrialSummary>> ExperimentStore::Rep::ListTrials(std::int64_t 
   }
   // The trials without rows, in index order: those of ranges, then the
   // never-leased ones from next_idx on.
-  std::vector<RangeLease> ranges;
-  {
-    ASSIGN_OR_RETURN(Stmt st, Prepare("SELECT id, sweep_id, first_idx, end_idx, worker_id, expires_ms "
-                                      "FROM lease_ranges WHERE sweep_id = ? ORDER BY first_idx"));
-    st.Bind(sweep_id);
-    for (;;) {
-      ASSIGN_OR_RETURN(bool row, st.Step());
-      if (!row) break;
-      ranges.push_back({st.Int(0), st.Int(1), st.Int(2), st.Int(3), st.Int(4), st.Int(5)});
-    }
-  }
+  ASSIGN_OR_RETURN(std::vector<RangeLease> ranges, RangesOf(sweep_id));
   std::vector<TrialSummary> out;
   out.reserve(static_cast<std::size_t>(total));
   std::size_t range = 0;
@@ -263,6 +253,24 @@ Result<ExperimentStore::Totals> ExperimentStore::Rep::CountTotals(std::int64_t s
     t.workers_unhealthy = st.Int(1);
   }
   return t;
+}
+
+Result<ExperimentStore::QueueShare> ExperimentStore::Rep::ShareOf(std::int64_t worker_id) {
+  // The holders: workers with a range (even one whose trials are all done,
+  // until it expires) or a leased row (the partial index of leased rows).
+  ASSIGN_OR_RETURN(Stmt st, Prepare("SELECT (SELECT max(threads, 1) FROM workers WHERE id = ?1), "
+                                    "  (SELECT coalesce(sum(c.queued), 0) FROM sweep_counts c JOIN sweeps s "
+                                    "     ON s.id = c.sweep_id WHERE s.state IN ('queued', 'running')), "
+                                    "  (SELECT coalesce(sum(max(w.threads, 1)), 0) FROM workers w WHERE w.id <> ?1 "
+                                    "     AND w.id IN (SELECT worker_id FROM lease_ranges UNION "
+                                    "       SELECT worker_id FROM trials WHERE state = 'leased'))"));
+  ASSIGN_OR_RETURN(bool row, st.Bind(worker_id).Step());
+  if (!row || st.IsNull(0)) return NoWorker(worker_id);
+  QueueShare q;
+  q.own_threads = st.Int(0);
+  q.queued = st.Int(1);
+  q.other_threads = st.Int(2);
+  return q;
 }
 
 Result<StoreSettings> ExperimentStore::Rep::Settings() {

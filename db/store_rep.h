@@ -11,7 +11,9 @@
 #include <cstdint>
 #include <filesystem>
 #include <mutex>
+#include <algorithm>
 #include <functional>
+#include <map>
 #include <optional>
 #include <string>
 #include <unordered_map>
@@ -34,6 +36,8 @@
   if (!tmp.ok()) return tmp.status();         \
   lhs = std::move(tmp).value()
 #define ASSIGN_OR_RETURN(lhs, expr) ASSIGN_OR_RETURN_IMPL(VIGIL_CONCAT(_result_, __LINE__), lhs, expr)
+// A RangeLease's columns of lease_ranges, in its fields' order.
+#define VIGIL_RANGE_COLUMNS "id, sweep_id, first_idx, end_idx, worker_id, expires_ms"
 
 namespace vigil {
 namespace store_internal {
@@ -68,6 +72,21 @@ inline std::optional<TrialPhase> ParseTrialPhase(const std::string& s) {
   }
   return std::nullopt;
 }
+
+// The lowest and highest trial index a call touched in each sweep: where
+// to look for ranges it spent (Rep::DropSpentRanges).
+class IndexSpans {
+ public:
+  void Add(std::int64_t sweep_id, std::int64_t index) {
+    auto [it, fresh] = spans_.try_emplace(sweep_id, index, index);
+    it->second.first = std::min(it->second.first, index);
+    it->second.second = std::max(it->second.second, index);
+  }
+  const std::map<std::int64_t, std::pair<std::int64_t, std::int64_t>>& spans() const { return spans_; }
+
+ private:
+  std::map<std::int64_t, std::pair<std::int64_t, std::int64_t>> spans_;
+};
 
 // Seeds are uint64; SQLite integers are int64. Same bits both ways.
 inline std::int64_t SeedToDb(std::uint64_t s) { return static_cast<std::int64_t>(s); }
@@ -207,12 +226,18 @@ struct ExperimentStore::Rep {
     std::int64_t id = 0, sweep_id = 0, first = 0, end = 0, worker_id = 0, expires_ms = 0;
   };
   Result<std::optional<RangeLease>> CoveringRange(std::int64_t sweep_id, std::int64_t index);
+  Result<std::vector<RangeLease>> RangesOf(std::int64_t sweep_id);  // by first index
+  // The rows of a statement that selects VIGIL_RANGE_COLUMNS.
+  static Result<std::vector<RangeLease>> ReadRanges(Stmt& st);
   // Every trial of the range without a row gets one, leased as the range
   // says (so the row statements take it from there); the range goes.
   Status MaterializeRange(const RangeLease& r);
   // The trial's row, made from its range if it has none: false when it has
   // neither (queued, never leased; or no such trial).
   Result<bool> MaterializeTrial(std::int64_t sweep_id, std::int64_t index);
+  // Deletes the ranges of the sweep that overlap first..last and whose
+  // trials all have rows now: they lease nothing any more.
+  Status DropSpentRanges(std::int64_t sweep_id, std::int64_t first, std::int64_t last);
   // Leases up to `want` never-leased trials of the sweep as one range.
   Status ClaimRange(std::int64_t sweep_id, std::int64_t worker_id, int want, std::int64_t expires_ms,
                     std::vector<Lease>& leases);
@@ -242,6 +267,7 @@ struct ExperimentStore::Rep {
   Result<std::vector<WorkerRecord>> ListWorkers(int limit);
   Result<StoreSettings> Settings();
   Result<Totals> CountTotals(std::int64_t since_ms);
+  Result<QueueShare> ShareOf(std::int64_t worker_id);
 };
 
 namespace store_internal {

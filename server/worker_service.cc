@@ -60,6 +60,21 @@ grpc::Status WorkerError(const Status& s) {
 
 }  // namespace
 
+// Guided self-scheduling: a claim gets at most its worker's share of what
+// is queued, by threads, among itself and the workers that hold leases (at
+// least one trial per thread of its own). While much is queued that
+// changes nothing; near a sweep's end the last trials go out in ever
+// smaller claims, so that no worker sits idle while another still holds a
+// full queue: with 500 ms of work queued per worker, the paper preset's two
+// workers finished up to half a second apart.
+int WorkerServiceImpl::FairShare(std::int64_t worker_id, int asked) {
+  auto share = s_.store().ShareOf(worker_id);
+  if (!share.ok()) return asked;  // the claim itself says what is wrong
+  const std::int64_t all = share->own_threads + share->other_threads;
+  const std::int64_t fair = (share->queued * share->own_threads + all - 1) / all;
+  return static_cast<int>(std::clamp<std::int64_t>(fair, std::min<std::int64_t>(asked, share->own_threads), asked));
+}
+
 grpc::Status WorkerServiceImpl::RegisterWorker(grpc::ServerContext* ctx, const v1::RegisterWorkerRequest* req,
                                                v1::RegisterWorkerResponse* resp) {
   if (grpc::Status a = s_.Admit(ctx); !a.ok()) return a;
@@ -109,8 +124,8 @@ grpc::Status WorkerServiceImpl::ClaimTrials(grpc::ServerContext* ctx, const v1::
   auto claim = [&] {
     generation = waits.Generation();  // before the claim: a Notify() after it is not missed
     now = ServerState::NowMs();
-    leases = s_.store().Claim(req->worker_id(), req->max_trials(), s_.options().lease_ms, now,
-                              s_.options().max_attempts, &paused, gave_up);
+    leases = s_.store().Claim(req->worker_id(), FairShare(req->worker_id(), req->max_trials()),
+                              s_.options().lease_ms, now, s_.options().max_attempts, &paused, gave_up);
     return leases.ok() && leases->empty() && paused.paused_until_ms <= now;  // nothing to give
   };
   if (claim() && req->wait_ms() > 0) {

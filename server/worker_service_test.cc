@@ -276,6 +276,35 @@ TEST_F(WorkerServiceTest, RangeClaimsSplitAtAttemptsAndCarryEachSweepsPlanOnceDe
   EXPECT_EQ(again.plans_size(), 0) << "a plan sent to a worker that has it";
 }
 
+// Guided self-scheduling: a claim gets at most its worker's share, by
+// threads, of what is queued among itself and the workers holding leases;
+// a worker alone gets what it asks for.
+TEST_F(WorkerServiceTest, ClaimsGetTheirWorkersShareOfWhatIsQueuedAmongTheWorkersHoldingLeases) {
+  constexpr const char* kBig = R"({"name": "big", "base_seed": 1, "repeats": 334,
+    "maps": [{"map": "cumberland", "n": [6], "sources": ["open"]}], "grid": {"k": [1, 2, 3]}})";
+  auto id = state_->store().CreateSweep("big", kBig, 1002, false, ServerState::NowMs());
+  ASSERT_TRUE(id.ok());
+  // The fixture's 3 trials and these 1,002: worker_ alone gets what it asks.
+  EXPECT_EQ(Claim(worker_, 600).leases_size(), 600);
+  // A worker of 3 threads, worker_ (1 thread) holding leases: 3/4 of the 405 left.
+  v1::RegisterWorkerRequest reg;
+  reg.set_name("three");
+  reg.set_threads(3);
+  v1::RegisterWorkerResponse three;
+  ASSERT_TRUE(workers_->RegisterWorker(nullptr, &reg, &three).ok());
+  EXPECT_EQ(Claim(three.worker_id(), 1000).leases_size(), 304);  // ceil(405 * 3 / 4)
+  EXPECT_EQ(Claim(worker_, 1000).leases_size(), 26);             // ceil(101 * 1 / 4)
+  EXPECT_EQ(Claim(three.worker_id(), 1000).leases_size(), 57);   // ceil(75 * 3 / 4)
+  // Then ever smaller claims, at least one trial each, to the last.
+  for (int left = 18; left > 0;) {
+    const int got = Claim(worker_, 1000).leases_size();
+    ASSERT_GE(got, 1) << left << " left";
+    ASSERT_LE(got, (left + 3) / 4) << left << " left";
+    left -= got;
+  }
+  EXPECT_EQ(Claim(worker_, 1000).leases_size(), 0);
+}
+
 // Results reported as numbers (TrialResult.outcome, what vigil-worker sends
 // since vigild says accepts_outcomes): vigild writes the line and the row
 // from the trial as planned, exactly what the worker would have written,
@@ -449,7 +478,8 @@ TEST_F(ClaimWaitTest, AWaitingClaimTakesTrialsGivenBackAndANewSweepsTrialsAtOnce
   ASSERT_TRUE(s.ok()) << s.error_message();
   ASSERT_EQ(second.wait_for(std::chrono::seconds(10)), std::future_status::ready) << "the wait did not end";
   const v1::ClaimTrialsResponse fresh = second.get();
-  ASSERT_EQ(fresh.leases_size(), 3);
+  // Its fair share of the 3: worker_ still holds leases (FairShare).
+  ASSERT_EQ(fresh.leases_size(), 2);
   EXPECT_EQ(fresh.leases(0).sweep_id(), created.sweep().id());
 }
 
