@@ -14,6 +14,10 @@ target_compile_definitions(trial_bench PRIVATE
 add_executable(analysis_bench analysis_bench.cc)
 target_link_libraries(analysis_bench PRIVATE vigil_core benchmark::benchmark)
 
+# The store alone: claims and reports of the paper preset, no gRPC.
+add_executable(store_bench store_bench.cc)
+target_link_libraries(store_bench PRIVATE vigil_db CLI11::CLI11)
+
 # Queue throughput through vigild: run bench/queue_bench.sh.
 add_executable(queue_bench queue_bench.cc)
 target_link_libraries(queue_bench PRIVATE vigil_worker CLI11::CLI11)
