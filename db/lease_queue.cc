@@ -258,17 +258,18 @@ Status ExperimentStore::Rep::DropSpentRanges(std::int64_t sweep_id, std::int64_t
   return st.Bind(sweep_id).Bind(first).Bind(last).Run();
 }
 
+Result<ExperimentStore::Rep::Extent> ExperimentStore::Rep::ExtentOf(std::int64_t sweep_id) {
+  ASSIGN_OR_RETURN(Stmt st, Prepare("SELECT total, next_idx FROM sweeps WHERE id = ?"));
+  ASSIGN_OR_RETURN(bool row, st.Bind(sweep_id).Step());
+  if (!row) return NoSweep(sweep_id);
+  return Extent{st.Int(0), st.Int(1)};
+}
+
 Status ExperimentStore::Rep::ClaimRange(std::int64_t sweep_id, std::int64_t worker_id, int want,
                                         std::int64_t expires_ms, std::vector<Lease>& leases) {
-  std::int64_t first = 0, total = 0;
-  {
-    ASSIGN_OR_RETURN(Stmt st, Prepare("SELECT next_idx, total FROM sweeps WHERE id = ?"));
-    ASSIGN_OR_RETURN(bool row, st.Bind(sweep_id).Step());
-    if (!row) return NoSweep(sweep_id);
-    first = st.Int(0);
-    total = st.Int(1);
-  }
-  const std::int64_t take = std::min<std::int64_t>(want, total - first);
+  ASSIGN_OR_RETURN(Extent extent, ExtentOf(sweep_id));
+  const std::int64_t first = extent.next;
+  const std::int64_t take = std::min<std::int64_t>(want, extent.total - first);
   if (take <= 0) return Status::Ok();
   {
     ASSIGN_OR_RETURN(Stmt st, Prepare("UPDATE sweeps SET next_idx = ? WHERE id = ?"));
@@ -550,9 +551,8 @@ Status ExperimentStore::Rep::Fail(std::int64_t worker_id, std::int64_t sweep_id,
   ASSIGN_OR_RETURN(bool has_row, MaterializeTrial(sweep_id, index));
   if (has_row) RETURN_IF_ERROR(DropSpentRanges(sweep_id, index, index));
   if (!has_row) {
-    ASSIGN_OR_RETURN(Stmt st, Prepare("SELECT total FROM sweeps WHERE id = ?"));
-    ASSIGN_OR_RETURN(bool found, st.Bind(sweep_id).Step());
-    if (!found || index < 0 || index >= st.Int(0)) {
+    Result<Extent> extent = ExtentOf(sweep_id);
+    if (!extent.ok() || index < 0 || index >= extent->total) {
       return Status::NotFound("no trial " + std::to_string(index) + " in sweep " + std::to_string(sweep_id));
     }
     return txn.Commit();

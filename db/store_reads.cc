@@ -109,13 +109,12 @@ Result<TrialState> ExperimentStore::Rep::GetTrial(std::int64_t sweep_id, std::in
   ASSIGN_OR_RETURN(bool row, st.Bind(sweep_id).Bind(index).Step());
   if (!row) {
     // No row: leased under a range, or never leased (lease_queue.cc).
-    ASSIGN_OR_RETURN(Stmt sw, Prepare("SELECT total, next_idx FROM sweeps WHERE id = ?"));
-    ASSIGN_OR_RETURN(bool found, sw.Bind(sweep_id).Step());
-    if (!found || index < 0 || index >= sw.Int(0)) {
+    Result<Extent> extent = ExtentOf(sweep_id);
+    if (!extent.ok() || index < 0 || index >= extent->total) {
       return Status::NotFound("no trial " + std::to_string(index) + " in sweep " + std::to_string(sweep_id));
     }
     TrialState t;
-    if (index < sw.Int(1)) {
+    if (index < extent->next) {
       ASSIGN_OR_RETURN(std::optional<RangeLease> r, CoveringRange(sweep_id, index));
       if (!r) return Status::IoError(path + ": trial " + std::to_string(index) + " has neither a row nor a range");
       t.state = TrialPhase::kLeased;
@@ -143,14 +142,8 @@ Result<TrialState> ExperimentStore::Rep::GetTrial(std::int64_t sweep_id, std::in
 
 Result<std::vector<TrialSummary>> ExperimentStore::Rep::ListTrials(std::int64_t sweep_id) {
   RETURN_IF_ERROR(SweepStateOf(sweep_id).status());
-  std::int64_t total = 0, next = 0;
-  {
-    ASSIGN_OR_RETURN(Stmt st, Prepare("SELECT total, next_idx FROM sweeps WHERE id = ?"));
-    ASSIGN_OR_RETURN(bool found, st.Bind(sweep_id).Step());
-    if (!found) return NoSweep(sweep_id);
-    total = st.Int(0);
-    next = st.Int(1);
-  }
+  ASSIGN_OR_RETURN(Extent extent, ExtentOf(sweep_id));
+  const std::int64_t total = extent.total, next = extent.next;
   // The trials without rows, in index order: those of ranges, then the
   // never-leased ones from next_idx on.
   ASSIGN_OR_RETURN(std::vector<RangeLease> ranges, RangesOf(sweep_id));

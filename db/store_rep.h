@@ -238,6 +238,11 @@ struct ExperimentStore::Rep {
   // Deletes the ranges of the sweep that overlap first..last and whose
   // trials all have rows now: they lease nothing any more.
   Status DropSpentRanges(std::int64_t sweep_id, std::int64_t first, std::int64_t last);
+  // A sweep's trial count and next_idx (NotFound: no such sweep).
+  struct Extent {
+    std::int64_t total = 0, next = 0;
+  };
+  Result<Extent> ExtentOf(std::int64_t sweep_id);
   // Leases up to `want` never-leased trials of the sweep as one range.
   Status ClaimRange(std::int64_t sweep_id, std::int64_t worker_id, int want, std::int64_t expires_ms,
                     std::vector<Lease>& leases);

@@ -651,8 +651,9 @@ Worker::Outcome Worker::RunBody(const Queued& lease, std::shared_ptr<const std::
   // sink all along, for a few milliseconds run twice.
   const Key key{lease.sweep_id, lease.index};
   int first_step = 1;
-  Result<TrialResult> r = Status::Cancelled("stopped before it started");
-  if (!watched->load(std::memory_order_relaxed)) {
+  bool with_sink = watched->load(std::memory_order_relaxed);
+  Result<TrialResult> r = Status::Cancelled("not run");  // set by one run or the other
+  if (!with_sink) {
     {
       std::lock_guard lock(mu_);
       bare_.insert(key);
@@ -660,17 +661,16 @@ Worker::Outcome Worker::RunBody(const Queued& lease, std::shared_ptr<const std::
     r = RunTrial(*world.value(), p, nullptr, &control);
     std::lock_guard lock(mu_);
     bare_.erase(key);
-    const bool for_watch = !r.ok() && r.status().code() == Status::Code::kCancelled &&
-                           watched->load(std::memory_order_relaxed) && !stop_now_ && !cancelled_.count(key);
-    if (!for_watch) {
-      streamed = false;
-    } else {
+    // Stopped for a watch, not for a cancel or Stop(now): run it again.
+    with_sink = !r.ok() && r.status().code() == Status::Code::kCancelled &&
+                watched->load(std::memory_order_relaxed) && !stop_now_ && !cancelled_.count(key);
+    if (with_sink) {
       first_step = control.steps_done.load(std::memory_order_relaxed) + 1;
       control.stop = false;
       control.steps_done = 0;
     }
   }
-  if (!r.ok() && r.status().code() == Status::Code::kCancelled && control.stop == false) {
+  if (with_sink) {
     LateTelemetry telemetry(*stub_, lease.sweep_id, lease.index, opts_.telemetry_timeout, opts_.token,
                             std::move(watched), first_step);
     r = RunTrial(*world.value(), p, &telemetry, &control);
