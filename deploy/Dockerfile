@@ -63,6 +63,7 @@ RUN --mount=type=cache,id=vigil-ccache,target=/root/.cache/ccache \
  && if [ "$VIGIL_SRC_DIR" != /usr/src/vigil ]; then \
       mkdir -p "$VIGIL_SRC_DIR" && cp -a . "$VIGIL_SRC_DIR"/ && cd "$VIGIL_SRC_DIR"; fi \
  && export CCACHE_STATSLOG=/tmp/ccache-stats.log \
+ && export CCACHE_BASEDIR="$(dirname "$VIGIL_SRC_DIR")" \
  && cmake -S . -B build -DCMAKE_BUILD_TYPE=Release -DVIGIL_WERROR=${VIGIL_WERROR} \
       -DVIGIL_BUILD_TESTS=OFF -DVIGIL_BUILD_BENCH=OFF \
       -DVIGIL_BUILTIN_MAPS_DIR=/usr/local/share/vigil/maps >/dev/null \

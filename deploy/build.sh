@@ -7,6 +7,10 @@ cd "$(dirname "$0")/.."
 
 bash deploy/install-deps.sh
 
+# ccache keys paths under the checkout's parent relative to it, so a clone
+# in another folder (CI's, a second worktree) reuses this one's entries.
+export CCACHE_BASEDIR="${CCACHE_BASEDIR:-$(cd .. && pwd)}"
+
 JOBS="${VIGIL_JOBS:-$(nproc)}"
 # Warnings are errors here, as in CI; a hand-configured build defaults to off.
 cmake -S . -B build -DCMAKE_BUILD_TYPE=Release -DVIGIL_WERROR=ON >/dev/null

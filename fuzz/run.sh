@@ -25,6 +25,11 @@ done
 [ ${#TARGETS[@]} -gt 0 ] || TARGETS=(map_yaml pgm patrol_graph map_scenario sweep_spec trial_csv rest_request)
 
 export CCACHE_BASEDIR="${CCACHE_BASEDIR:-$(cd .. && pwd)}"
+# These builds compile with -g, which ccache otherwise keys on the build
+# folder's absolute path: without it a clone in another folder (CI's)
+# compiles everything again. The cost: a report's file paths may name the
+# folder that first compiled an unchanged file.
+export CCACHE_NOHASHDIR="${CCACHE_NOHASHDIR:-1}"
 cmake -S . -B build-fuzz -DVIGIL_FUZZ=ON -DVIGIL_WERROR=ON -DCMAKE_CXX_COMPILER=clang++ \
       -DCMAKE_BUILD_TYPE=RelWithDebInfo >/dev/null
 cmake --build build-fuzz -j "${VIGIL_JOBS:-$(nproc)}" --target "${TARGETS[@]/%/_fuzz}"

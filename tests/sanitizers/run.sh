@@ -56,6 +56,11 @@ fi
 JOBS="${VIGIL_JOBS:-$(nproc)}"
 
 export CCACHE_BASEDIR="${CCACHE_BASEDIR:-$(cd .. && pwd)}"
+# These builds compile with -g, which ccache otherwise keys on the build
+# folder's absolute path: without it a clone in another folder (CI's)
+# compiles everything again. The cost: a report's file paths may name the
+# folder that first compiled an unchanged file.
+export CCACHE_NOHASHDIR="${CCACHE_NOHASHDIR:-1}"
 # No bench/: benchmarks are not run here. The browser, container and Slurm
 # tests are left out by tests/CMakeLists.txt.
 cmake -S . -B "$dir" -DCMAKE_BUILD_TYPE=Release -DVIGIL_WERROR=ON -DVIGIL_SANITIZE="$kind" \
