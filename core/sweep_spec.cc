@@ -287,7 +287,7 @@ std::vector<SpecError> ValidateSweepSpec(std::string_view text, const MapSources
   } else if (const std::string c = FirstControl(j["name"].get<std::string>()); !c.empty()) {
     // A name is printed by `vigil list` and `status` and shown by the page:
     // escapes in it would be instructions to the terminal.
-    errors.push_back({"/name", "must not contain control characters (" + c + ")"});
+    errors.push_back({"/name", "must not contain control or invisible format characters (" + c + ")"});
   } else {
     spec.name = j["name"].get<std::string>();
   }
@@ -297,6 +297,11 @@ std::vector<SpecError> ValidateSweepSpec(std::string_view text, const MapSources
     } else if (j["description"].get_ref<const std::string&>().size() > kMaxDescriptionBytes) {
       errors.push_back({"/description", "at most " + std::to_string(kMaxDescriptionBytes) + " bytes, got " +
                                             std::to_string(j["description"].get_ref<const std::string&>().size())});
+    } else if (const std::string c = FirstControlInText(j["description"].get_ref<const std::string&>());
+               !c.empty()) {
+      // Shown by the page and `vigil status`: lines and tabs are the
+      // author's, an escape would be an instruction to the terminal.
+      errors.push_back({"/description", "must not contain control characters other than newline and tab (" + c + ")"});
     } else {
       spec.description = j["description"].get<std::string>();
     }

@@ -725,6 +725,43 @@ TEST(SweepSpecTest, DescriptionAndSpecSizeAreBounded) {
   EXPECT_TRUE(HasError(errors, "", "over the limit of 4096"));
 }
 
+// Names refuse what a terminal or a page would not show as text: C0 and C1
+// controls, and the invisible format characters (Unicode's category Cf:
+// bidi marks, zero-width space and joiners, the BOM, U+180E...) that make
+// two names that look alike differ. Descriptions refuse C0 and C1 controls
+// but newline and tab.
+TEST(SweepSpecTest, NamesRefuseControlAndFormatCharactersDescriptionsControls) {
+  const std::vector<std::pair<std::string, std::string>> names = {
+      {"\\u061C", "U+061C"}, {"\\u200B", "U+200B"}, {"\\uFEFF", "U+FEFF"}, {"\\u180E", "U+180E"},
+      {"\\u200D", "U+200D"}, {"\\u00AD", "U+00AD"}, {"\\u2066", "U+2066"}, {"\\u202E", "U+202E"},
+      {"\\u0600", "U+0600"}, {"\\uDB40\\uDC01", "U+E0001"}, {"\\u001B", "U+001B"}, {"\\u009B", "U+009B"},
+      {"\\u2028", "U+2028"}, {"\\t", "U+0009"}};
+  for (const auto& [escaped, code] : names) {
+    SpecText s;
+    s.top = R"("name": "a)" + escaped + R"(b", "base_seed": 7, "repeats": 2)";
+    EXPECT_TRUE(HasError(Errors(s.str()), "/name", code)) << escaped;
+  }
+  // Letters of any script, marks that are letters' parts, and spaces are fine.
+  for (const std::string fine : {"Büro – Flur 2", "\\u0645\\u0633\\u062D", "\\u0915\\u094D\\u0937", "a\\u00A0b"}) {
+    SpecText s;
+    s.top = R"("name": ")" + fine + R"(", "base_seed": 7, "repeats": 2)";
+    EXPECT_TRUE(Errors(s.str()).empty()) << fine << "\n" << Render(Errors(s.str()));
+  }
+
+  for (const auto& [escaped, code] :
+       std::vector<std::pair<std::string, std::string>>{{"\\u001B[2J", "U+001B"}, {"\\u0000", "U+0000"},
+                                                        {"\\r", "U+000D"}, {"\\u007F", "U+007F"},
+                                                        {"\\u009B31m", "U+009B"}}) {
+    SpecText s;
+    s.extra = R"(, "description": "x)" + escaped + R"(y")";
+    EXPECT_TRUE(HasError(Errors(s.str()), "/description", code)) << escaped;
+  }
+  SpecText s;
+  s.extra = R"(, "description": "two\nlines,\tand a tab; Persian \u0645\u200C\u06CC")";
+  EXPECT_TRUE(Errors(s.str()).empty()) << Render(Errors(s.str()));
+  EXPECT_EQ(Parse(s.str()).description, "two\nlines,\tand a tab; Persian \u0645\u200C\u06CC");
+}
+
 TEST(SweepSpecTest, TrialLimit) {
   // 1 map x 1 n x 1 source x 2 k x 2 algorithms x 2 ranges x 2 repeats = 16.
   SpecText s;
