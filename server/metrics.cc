@@ -159,6 +159,12 @@ std::string Metrics::Render(const ExperimentStore::Totals& t, const StoreStats& 
   out += "# HELP vigil_replay_worlds Worlds (map, source, signal model) built for replays and kept.\n"
          "# TYPE vigil_replay_worlds gauge\n";
   put("vigil_replay_worlds %lld\n", static_cast<long long>(replay_worlds_.load()));
+  out += "# HELP vigil_replays_running Replays (a done trial re-run inside vigild) computing now.\n"
+         "# TYPE vigil_replays_running gauge\n";
+  put("vigil_replays_running %lld\n", static_cast<long long>(replays_.load()));
+  out += "# HELP vigil_replays_abandoned_total Replays stopped midway because their client went away.\n"
+         "# TYPE vigil_replays_abandoned_total counter\n";
+  put("vigil_replays_abandoned_total %lld\n", static_cast<long long>(abandoned_replays_.load()));
   return out;
 }
 

@@ -2,6 +2,7 @@
 // telemetry and its replay (docs/API.md, "REST routes").
 #include "proto/api_json.h"
 #include "server/rest_routes.h"
+#include "server/rest_server.h"
 #include "server/rest_util.h"
 #include "server/trial_replay.h"
 
@@ -150,6 +151,9 @@ RouteTable TrialRoutes(RestContext& c) {
                        v1::ReplayOutcome outcome;
                        bool whole = false;
                        int steps = 0;
+                       // A client that closes or resets between two 64 KiB
+                       // writes stops the replay too (asked every few steps).
+                       auto gone = [&] { return !open || LimitedHttpServer::ClientGone(); };
                        const grpc::Status st = ReplayTrial(
                            s, id, index,
                            [&](const v1::TelemetryFrame& f) {
@@ -160,7 +164,7 @@ RouteTable TrialRoutes(RestContext& c) {
                              }
                              return open;
                            },
-                           &outcome, range, &whole, &steps);
+                           &outcome, range, &whole, &steps, gone);
                        if (st.ok() && !whole) {
                          // A head: the rest is another request away.
                          buffer += Event("more", {{"to", range.to}, {"steps", steps}});

@@ -12,15 +12,20 @@
 namespace vigil::server {
 namespace {
 
-// Sends the frames of steps from..to until the caller goes; after that the
-// trial runs on without frames (it must finish for the outcome, and takes
-// milliseconds). A range that ends before the last step stops the trial
-// through its control once the range's last frame is out.
+// Sends the frames of steps from..to. The caller going away (a send that
+// fails, or `gone` saying so, asked every kGoneEvery steps whether or not a
+// frame is due) stops the trial through its control before the next step:
+// nobody is left to read the frames or the outcome, and a long trial would
+// otherwise hold a replay slot and a core until its end. A range that ends
+// before the last step stops the trial the same way once the range's last
+// frame is out.
 class FrameSender : public TelemetrySink {
  public:
+  static constexpr int kGoneEvery = 32;
+
   FrameSender(std::int64_t sweep_id, std::int64_t index, const std::function<bool(const v1::TelemetryFrame&)>& send,
-              int from, int to, int last_step, TrialControl& control)
-      : send_(send), from_(from), to_(to), last_step_(last_step), control_(control) {
+              const std::function<bool()>& gone, int from, int to, int last_step, TrialControl& control)
+      : send_(send), gone_fn_(gone), from_(from), to_(to), last_step_(last_step), control_(control) {
     frame_.set_sweep_id(sweep_id);
     frame_.set_index(index);
   }
@@ -28,6 +33,7 @@ class FrameSender : public TelemetrySink {
   // is the one after those done.
   bool active() const override {
     const int step = control_.steps_done.load(std::memory_order_relaxed) + 1;
+    if (!gone_ && gone_fn_ && step % kGoneEvery == 0 && gone_fn_()) Abandon();
     return !gone_ && step >= from_ && step <= to_;
   }
   void OnStep(const StepFrame& f) override {
@@ -36,16 +42,23 @@ class FrameSender : public TelemetrySink {
     frame_.set_sweep_id(sweep);
     frame_.set_index(index);
     frame_.set_last(f.step == last_step_);
-    if (!send_(frame_)) gone_ = true;
+    if (!send_(frame_)) Abandon();
     if (f.step == to_ && to_ < last_step_) control_.stop = true;
   }
+  bool gone() const { return gone_; }
 
  private:
+  void Abandon() const {
+    gone_ = true;
+    control_.stop = true;
+  }
+
   const std::function<bool(const v1::TelemetryFrame&)>& send_;
+  const std::function<bool()>& gone_fn_;
   v1::TelemetryFrame frame_;
   const int from_, to_, last_step_;
   TrialControl& control_;
-  bool gone_ = false;
+  mutable bool gone_ = false;
 };
 
 std::string WithoutNewline(std::string s) {
@@ -57,7 +70,7 @@ std::string WithoutNewline(std::string s) {
 
 grpc::Status ReplayTrial(ServerState& s, std::int64_t sweep_id, std::int64_t index,
                          const std::function<bool(const v1::TelemetryFrame&)>& frame, v1::ReplayOutcome* outcome,
-                         ReplayRange range, bool* whole, int* steps) {
+                         ReplayRange range, bool* whole, int* steps, const std::function<bool()>& gone) {
   if (whole) *whole = false;
   auto plan = s.Plan(sweep_id);
   if (!plan.ok()) return ToGrpc(plan.status());
@@ -97,8 +110,18 @@ grpc::Status ReplayTrial(ServerState& s, std::int64_t sweep_id, std::int64_t ind
                             " replays are running already; try again in a moment");
   }
   TrialControl control;
-  FrameSender sender(sweep_id, index, frame, range.from, to, last, control);
+  FrameSender sender(sweep_id, index, frame, gone, range.from, to, last, control);
+  s.metrics().AddReplays(1);
   const Result<TrialResult> r = RunTrial(*world.value(), trial.params, &sender, &control);
+  s.metrics().AddReplays(-1);
+  if (sender.gone()) {
+    const int done = control.steps_done.load();
+    s.metrics().CountAbandonedReplay();
+    spdlog::info("replay of sweep {} trial {} stopped after step {} of {}: its client went away", sweep_id, index,
+                 done, last);
+    return grpc::Status(grpc::StatusCode::CANCELLED, "replay: the client went away after step " +
+                                                         std::to_string(done) + " of " + std::to_string(last));
+  }
   if (!r.ok() && r.status().code() == Status::Code::kCancelled && to < last) return grpc::Status::OK;  // a head
   if (!r.ok()) return ToGrpc(r.status());
   if (whole) *whole = true;

@@ -7,9 +7,10 @@
 // difference as a mismatch (never hides it). That is what lets the page show
 // any of a sweep's trials step by step without vigil ever storing telemetry.
 //
-// A replay takes a core for as long as the trial runs (milliseconds) plus the
-// time its caller takes to read the frames; at most ServerState's replay
-// slots run at once and a caller beyond them gets RESOURCE_EXHAUSTED.
+// A replay takes a core for as long as the trial runs (milliseconds to
+// minutes for a long trial) plus the time its caller takes to read the
+// frames, and no longer than its caller stays: at most ServerState's
+// replay slots run at once and a caller beyond them gets RESOURCE_EXHAUSTED.
 #pragma once
 
 #include <grpcpp/grpcpp.h>
@@ -29,8 +30,10 @@ struct ReplayRange {
   int to = 0;
 };
 
-// `frame` gets each step's frame in `range` (false once the caller has gone:
-// the rest is not sent). A range that reaches the last step runs the whole
+// `frame` gets each step's frame in `range`; false once the caller has gone,
+// and `gone` (optional, asked every few steps) says whether it has. A
+// caller that goes stops the trial before its next step, and the replay
+// ends with CANCELLED (logged, and counted on /metrics). A range that reaches the last step runs the whole
 // trial, and on OK `outcome` holds the comparison and `*whole` is true. One
 // that ends earlier stops the trial after its last frame: there is no
 // outcome and `*whole` is false (a page asks for the first frames alone so
@@ -38,6 +41,7 @@ struct ReplayRange {
 // the trial's length.
 grpc::Status ReplayTrial(ServerState& s, std::int64_t sweep_id, std::int64_t index,
                          const std::function<bool(const v1::TelemetryFrame&)>& frame, v1::ReplayOutcome* outcome,
-                         ReplayRange range = {}, bool* whole = nullptr, int* steps = nullptr);
+                         ReplayRange range = {}, bool* whole = nullptr, int* steps = nullptr,
+                         const std::function<bool()>& gone = {});
 
 }  // namespace vigil::server

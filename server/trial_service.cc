@@ -156,7 +156,7 @@ grpc::Status TrialServiceImpl::ReplayTrial(grpc::ServerContext* ctx, const v1::R
         *event.mutable_frame() = f;
         return !ctx->IsCancelled() && out->Write(event);
       },
-      &outcome);
+      &outcome, {}, nullptr, nullptr, [ctx] { return ctx != nullptr && ctx->IsCancelled(); });
   if (!st.ok() || ctx->IsCancelled()) return st;
   *event.mutable_outcome() = outcome;
   out->Write(event);
