@@ -171,6 +171,24 @@ Status ExperimentStore::Rep::RoomForSweep(std::int64_t trials) {
                          " KiB; nothing was written, retry when there is space)");
 }
 
+Status ExperimentStore::Rep::Wrote(const Status& s) {
+  if (s.code() == Status::Code::kIoError) {
+    if (writes.failing) {
+      ++writes.failed;
+    } else {
+      writes = {true, s.message(), WallClockMs(), 1};
+      if (on_writes_change) on_writes_change(writes);
+    }
+  } else if (s.ok() && writes.failing && RoomForSweep(0).ok()) {
+    // The observer hears of the episode that ended.
+    WriteHealth ended = writes;
+    ended.failing = false;
+    writes = WriteHealth();
+    if (on_writes_change) on_writes_change(ended);
+  }
+  return s;
+}
+
 Result<std::unique_ptr<ExperimentStore>> ExperimentStore::Open(const std::string& path) {
   auto fail = [&](const Status& s) { return s.WithPrefix("open " + path + ": "); };
   namespace fs = std::filesystem;
@@ -216,43 +234,53 @@ Result<std::int64_t> ExperimentStore::CreateSweep(const std::string& name, const
     return Status::Cancelled("create sweep: the caller gave up (deadline passed or cancelled); nothing was stored");
   }
   std::lock_guard<std::mutex> lock(rep_->mu);
-  if (Status w = rep_->Writable(); !w.ok()) return w.WithPrefix("create sweep: ");
+  if (Status w = rep_->Writable(); !w.ok()) return rep_->Wrote(w.WithPrefix("create sweep: "));
+  // A sweep too big for the room there is refuses the caller's input; a
+  // disk without even the reserve fails every write.
+  if (Status room = rep_->RoomForSweep(total_trials); !room.ok()) {
+    room = room.WithPrefix("create sweep: ");
+    return rep_->RoomForSweep(0).ok() ? room : rep_->Wrote(room);
+  }
   Result<std::int64_t> r = rep_->InsertSweep(name, spec_json, total_trials, record_telemetry, now_ms);
-  if (!r.ok()) return r.status().WithPrefix("create sweep: ");
+  if (!r.ok()) return rep_->Wrote(r.status().WithPrefix("create sweep: "));
+  rep_->Wrote(Status::Ok());
   return r;
 }
 
 Result<std::int64_t> ExperimentStore::RegisterWorker(const std::string& name, const std::string& host, int threads,
                                                      std::int64_t now_ms) {
   std::lock_guard<std::mutex> lock(rep_->mu);
-  if (Status w = rep_->Writable(); !w.ok()) return w.WithPrefix("register worker: ");
+  if (Status w = rep_->Writable(); !w.ok()) return rep_->Wrote(w.WithPrefix("register worker: "));
   Result<std::int64_t> r = rep_->RegisterWorker(name, host, threads, now_ms);
-  if (!r.ok()) return r.status().WithPrefix("register worker: ");
+  if (!r.ok()) return rep_->Wrote(r.status().WithPrefix("register worker: "));
+  rep_->Wrote(Status::Ok());
   return r;
 }
 
 Status ExperimentStore::TouchWorker(std::int64_t worker_id, std::int64_t now_ms) {
   std::lock_guard<std::mutex> lock(rep_->mu);
-  if (Status w = rep_->Writable(); !w.ok()) return w.WithPrefix("touch worker: ");
-  return rep_->TouchWorker(worker_id, now_ms).WithPrefix("touch worker: ");
+  if (Status w = rep_->Writable(); !w.ok()) return rep_->Wrote(w.WithPrefix("touch worker: "));
+  return rep_->Wrote(rep_->TouchWorker(worker_id, now_ms).WithPrefix("touch worker: "));
 }
 
 Result<std::vector<Lease>> ExperimentStore::Claim(std::int64_t worker_id, int max_trials, std::int64_t lease_ms,
                                                   std::int64_t now_ms, int max_attempts, WorkerHealth* paused,
                                                   const std::function<bool()>& gave_up) {
   std::lock_guard<std::mutex> lock(rep_->mu);
-  if (Status w = rep_->Writable(); !w.ok()) return w.WithPrefix("claim: ");
+  if (Status w = rep_->Writable(); !w.ok()) return rep_->Wrote(w.WithPrefix("claim: "));
   Result<std::vector<Lease>> r = rep_->Claim(worker_id, max_trials, lease_ms, now_ms, max_attempts, paused, gave_up);
-  if (!r.ok()) return r.status().WithPrefix("claim: ");
+  if (!r.ok()) return rep_->Wrote(r.status().WithPrefix("claim: "));
+  rep_->Wrote(Status::Ok());
   return r;
 }
 
 Result<std::vector<Lease>> ExperimentStore::Heartbeat(std::int64_t worker_id, const std::vector<Lease>& held,
                                                       std::int64_t lease_ms, std::int64_t now_ms) {
   std::lock_guard<std::mutex> lock(rep_->mu);
-  if (Status w = rep_->Writable(); !w.ok()) return w.WithPrefix("heartbeat: ");
+  if (Status w = rep_->Writable(); !w.ok()) return rep_->Wrote(w.WithPrefix("heartbeat: "));
   Result<std::vector<Lease>> r = rep_->Heartbeat(worker_id, held, lease_ms, now_ms);
-  if (!r.ok()) return r.status().WithPrefix("heartbeat: ");
+  if (!r.ok()) return rep_->Wrote(r.status().WithPrefix("heartbeat: "));
+  rep_->Wrote(Status::Ok());
   return r;
 }
 
@@ -262,9 +290,10 @@ Result<std::vector<ReportStatus>> ExperimentStore::Report(std::int64_t worker_id
   if (outcomes.empty()) return std::vector<ReportStatus>();
   std::lock_guard<std::mutex> lock(rep_->mu);
   std::int64_t duplicates = 0;
-  if (Status w = rep_->Writable(); !w.ok()) return w.WithPrefix("report: ");
+  if (Status w = rep_->Writable(); !w.ok()) return rep_->Wrote(w.WithPrefix("report: "));
   Result<std::vector<ReportStatus>> r = rep_->Report(worker_id, outcomes, now_ms, &duplicates);
-  if (!r.ok()) return r.status().WithPrefix("report: ");
+  if (!r.ok()) return rep_->Wrote(r.status().WithPrefix("report: "));
+  rep_->Wrote(Status::Ok());
   rep_->stats.duplicate_reports += duplicates;
   return r;
 }
@@ -272,31 +301,33 @@ Result<std::vector<ReportStatus>> ExperimentStore::Report(std::int64_t worker_id
 Status ExperimentStore::Fail(std::int64_t worker_id, std::int64_t sweep_id, std::int64_t index,
                              const std::string& error, int max_attempts, std::int64_t now_ms) {
   std::lock_guard<std::mutex> lock(rep_->mu);
-  if (Status w = rep_->Writable(); !w.ok()) return w.WithPrefix("fail: ");
-  return rep_->Fail(worker_id, sweep_id, index, error, max_attempts, now_ms).WithPrefix("fail: ");
+  if (Status w = rep_->Writable(); !w.ok()) return rep_->Wrote(w.WithPrefix("fail: "));
+  return rep_->Wrote(rep_->Fail(worker_id, sweep_id, index, error, max_attempts, now_ms).WithPrefix("fail: "));
 }
 
 Status ExperimentStore::Release(std::int64_t worker_id, const std::vector<Lease>& leases) {
   std::lock_guard<std::mutex> lock(rep_->mu);
-  if (Status w = rep_->Writable(); !w.ok()) return w.WithPrefix("release: ");
-  return rep_->Release(worker_id, leases).WithPrefix("release: ");
+  if (Status w = rep_->Writable(); !w.ok()) return rep_->Wrote(w.WithPrefix("release: "));
+  return rep_->Wrote(rep_->Release(worker_id, leases).WithPrefix("release: "));
 }
 
 Result<WorkerHealth> ExperimentStore::ReportWorkerError(std::int64_t worker_id, const std::vector<Lease>& leases,
                                                         const std::string& error, const WorkerErrorPolicy& policy,
                                                         std::int64_t now_ms) {
   std::lock_guard<std::mutex> lock(rep_->mu);
-  if (Status w = rep_->Writable(); !w.ok()) return w.WithPrefix("worker error: ");
+  if (Status w = rep_->Writable(); !w.ok()) return rep_->Wrote(w.WithPrefix("worker error: "));
   Result<WorkerHealth> r = rep_->ReportWorkerError(worker_id, leases, error, policy, now_ms);
-  if (!r.ok()) return r.status().WithPrefix("worker error: ");
+  if (!r.ok()) return rep_->Wrote(r.status().WithPrefix("worker error: "));
+  rep_->Wrote(Status::Ok());
   return r;
 }
 
 Result<std::int64_t> ExperimentStore::Cancel(std::int64_t sweep_id, std::int64_t now_ms) {
   std::lock_guard<std::mutex> lock(rep_->mu);
-  if (Status w = rep_->Writable(); !w.ok()) return w.WithPrefix("cancel: ");
+  if (Status w = rep_->Writable(); !w.ok()) return rep_->Wrote(w.WithPrefix("cancel: "));
   Result<std::int64_t> r = rep_->Cancel(sweep_id, now_ms);
-  if (!r.ok()) return r.status().WithPrefix("cancel: ");
+  if (!r.ok()) return rep_->Wrote(r.status().WithPrefix("cancel: "));
+  rep_->Wrote(Status::Ok());
   return r;
 }
 
@@ -383,6 +414,32 @@ Result<ExperimentStore::QueueShare> ExperimentStore::ShareOf(std::int64_t worker
   Result<QueueShare> r = rep_->ShareOf(worker_id);
   if (!r.ok()) return r.status().WithPrefix("queue share: ");
   return r;
+}
+
+WriteHealth ExperimentStore::Writes() {
+  std::lock_guard<std::mutex> lock(rep_->mu);
+  return rep_->writes;
+}
+
+void ExperimentStore::OnWritesChange(std::function<void(const WriteHealth&)> observer) {
+  std::lock_guard<std::mutex> lock(rep_->mu);
+  rep_->on_writes_change = std::move(observer);
+}
+
+void ExperimentStore::ProbeWrites() {
+  std::lock_guard<std::mutex> lock(rep_->mu);
+  if (!rep_->writes.failing) return;
+  if (!rep_->Writable().ok() || rep_->db == nullptr) return;
+  // One page rewritten as it is: a real write to the WAL, no change of
+  // content. Its failure is not counted (no client's write failed).
+  Txn txn(rep_->db, rep_->path, /*durable=*/false);
+  Status s = txn.Begin();
+  if (s.ok()) {
+    s = rep_->Exec("UPDATE schema_version SET applied_ms = applied_ms "
+                   "WHERE version = (SELECT MAX(version) FROM schema_version)");
+  }
+  if (s.ok()) s = txn.Commit();
+  if (s.ok()) rep_->Wrote(s);
 }
 
 StoreStats ExperimentStore::Stats() {

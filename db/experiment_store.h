@@ -163,6 +163,19 @@ struct StoreSettings {
   bool read_only = false;  // opened read-only: the file or folder was not writable
 };
 
+// How the store's writes fare (docs/STORAGE.md, "Errors"). Writes are
+// failing from the first write call that meets an I/O error — a full disk
+// (SQLite's SQLITE_FULL, or less free space than a sweep's reserve), a
+// read-only file or folder, an error of the device — until a write
+// succeeds again with the reserve free. A refusal of the caller's input
+// (a big sweep on a disk with room, an unknown id) is no failure of writes.
+struct WriteHealth {
+  bool failing = false;
+  std::string error;          // the first failed write's message
+  std::int64_t since_ms = 0;  // when writes began failing (Unix ms)
+  std::int64_t failed = 0;    // write calls failed since
+};
+
 class ExperimentStore {
  public:
   // Opens or creates the database at `path` (its folder too), switches it to
@@ -277,6 +290,16 @@ class ExperimentStore {
 
   StoreStats Stats();
   Result<StoreSettings> Settings();
+
+  // How writes fare now (WriteHealth).
+  WriteHealth Writes();
+  // Called when writes begin failing and when they succeed again, once
+  // each, with the store locked: it must not call the store.
+  void OnWritesChange(std::function<void(const WriteHealth&)> observer);
+  // While writes are failing, tries one write that changes no content (a
+  // row rewritten with its own values), so that health can see the disk
+  // mend without waiting for a client's write; does nothing otherwise.
+  void ProbeWrites();
 
   // Trials in each phase over every sweep, and the workers heard from
   // (registered, claimed or heartbeated) at or after since_ms: for /metrics.

@@ -169,6 +169,8 @@ struct ExperimentStore::Rep {
   std::mutex mu;  // guards everything below and every use of db
   std::unordered_map<const char*, sqlite3_stmt*> cache;  // keyed by the SQL literal
   StoreStats stats;
+  WriteHealth writes;
+  std::function<void(const WriteHealth&)> on_writes_change;
 
   ~Rep() {
     for (auto& [sql, st] : cache) sqlite3_finalize(st);
@@ -205,6 +207,10 @@ struct ExperimentStore::Rep {
   Status Writable();
   // Refuses a sweep of `trials` when the disk lacks the room for it.
   Status RoomForSweep(std::int64_t trials);
+  // Notes the outcome of a write call in `writes` (an I/O error fails
+  // writes; success mends them once the disk has the reserve free) and
+  // returns `s`.
+  Status Wrote(const Status& s);
 
   // Operations, called with mu held; errors without the operation's name.
   // CreateSweep: the sweep, its spec and its counts (which make it

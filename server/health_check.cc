@@ -1,7 +1,9 @@
-// Health asks the database what a write would meet without writing: a read
-// of its settings, then the faccessat check ExperimentStore makes before
-// each write. A probe that really wrote would change the database at every
-// call, and the probe is open to anyone.
+// Health asks the database what a write would meet without writing while
+// writes succeed: a read of its settings, the faccessat check
+// ExperimentStore makes before each write, and the outcome of the store's
+// last real writes. A probe that really wrote would change the database at
+// every call, and the probe is open to anyone; only while writes fail does
+// a check write (a row rewritten as it is), to see them succeed again.
 #include "server/health_check.h"
 
 #include <fcntl.h>
@@ -9,10 +11,32 @@
 #include <unistd.h>
 
 #include <cerrno>
+#include <chrono>
 #include <cstring>
 #include <filesystem>
 
 namespace vigil::server {
+namespace {
+
+std::int64_t WallMs() {
+  using namespace std::chrono;
+  return duration_cast<milliseconds>(system_clock::now().time_since_epoch()).count();
+}
+
+}  // namespace
+
+HealthCheck::HealthCheck(ExperimentStore& store, std::string db_path) : store_(store), db_path_(std::move(db_path)) {
+  store_.OnWritesChange([](const WriteHealth& w) {
+    if (w.failing) {
+      spdlog::error("database writes failing: {} (health: NOT_SERVING until a write succeeds again)", w.error);
+    } else {
+      spdlog::info("database writes succeed again after {} failed write calls over {:.1f} s (health: SERVING)",
+                   w.failed, static_cast<double>(WallMs() - w.since_ms) / 1000.0);
+    }
+  });
+}
+
+HealthCheck::~HealthCheck() { store_.OnWritesChange({}); }
 
 DatabaseHealth HealthCheck::Check(std::int64_t now_ms) {
   std::lock_guard lock(mu_);
@@ -38,11 +62,20 @@ DatabaseHealth HealthCheck::Check(std::int64_t now_ms) {
       }
     }
   }
-  if (h.serving != last_.serving && !first) {
-    if (h.serving) {
-      spdlog::info("health: serving again (database {})", h.database);
+  const bool access_ok = h.serving;
+  if (access_ok != last_access_ok_ && !first) {
+    if (access_ok) {
+      spdlog::info("health: the database is readable and writable again");
     } else {
       spdlog::warn("health: not serving (database {})", h.database);
+    }
+  }
+  last_access_ok_ = access_ok;
+  if (h.serving) {
+    store_.ProbeWrites();  // nothing unless writes are failing
+    if (const WriteHealth w = store_.Writes(); w.failing) {
+      h.serving = false;
+      h.database = "writes failing: " + w.error;
     }
   }
   last_ = h;

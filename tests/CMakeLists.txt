@@ -74,7 +74,7 @@ if(TARGET vigild AND TARGET vigil-worker)
   # Faults, for real (issue 6): workers killed and frozen, vigild killed and
   # restarted, a read-only database folder, a full disk (a small tmpfs:
   # needs root, skipped otherwise). About 5-15 s per scenario.
-  vigil_process_test(fault_tests fault_test.cc 300 vigil_core)
+  vigil_process_test(fault_tests fault_test.cc 300 vigil_core vigil_proto)
   # Maps from vigild (issue 11): a worker with no maps, a local copy whose
   # hash differs, and a worker that cannot get the map beside healthy ones.
   vigil_process_test(map_fetch_tests map_fetch_test.cc 600 vigil_catalog)
@@ -94,6 +94,9 @@ if(TARGET vigild AND TARGET vigil-worker)
   # Big sweeps (issue 12, items 6, 7, 10): grids too large to enumerate,
   # specs of a megabyte, claims while a million trials are stored.
   vigil_process_test(big_sweep_tests big_sweep_test.cc 240 vigil_proto PkgConfig::HTTPLIB SQLite::SQLite3)
+  # Replays whose client goes away (a reset REST stream, a cancelled gRPC
+  # call) stop at once and free their slot; a worker runs the long trial.
+  vigil_process_test(replay_stop_tests replay_stop_test.cc 300 vigil_proto)
   vigil_process_test(web_api_tests web_api_test.cc 300 PkgConfig::HTTPLIB)
   target_compile_definitions(web_api_tests PRIVATE VIGIL_WEB_ROOT="${CMAKE_SOURCE_DIR}/web")
   # Not in a sanitized build: the browser, container and Slurm tests drive

@@ -54,6 +54,7 @@
 #include <sstream>
 
 #include "core/trial_table.h"
+#include "tests/grpc_health.h"
 #include "tests/process.h"
 #include "tests/process_checks.h"
 #include "tests/test_util.h"
@@ -223,6 +224,33 @@ class FaultTest : public ::testing::Test {
     return WaitFor([&] { return Done(id) >= n; }, seconds, 20);
   }
   // A counter or gauge from GET /metrics; -1 when it cannot be read.
+  // /healthz: the HTTP status and the body's JSON (no token needed).
+  std::pair<int, nlohmann::json> Health() {
+    const int fd = socket(AF_INET, SOCK_STREAM, 0);
+    sockaddr_in a{};
+    a.sin_family = AF_INET;
+    a.sin_port = htons(static_cast<std::uint16_t>(rest_port_));
+    a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+    timeval tv{10, 0};
+    setsockopt(fd, SOL_SOCKET, SO_RCVTIMEO, &tv, sizeof tv);
+    std::string in;
+    if (connect(fd, reinterpret_cast<sockaddr*>(&a), sizeof a) == 0) {
+      const std::string req = "GET /healthz HTTP/1.0\r\nHost: 127.0.0.1\r\n\r\n";
+      if (send(fd, req.data(), req.size(), MSG_NOSIGNAL) == static_cast<ssize_t>(req.size())) {
+        char buf[4096];
+        for (ssize_t n; (n = recv(fd, buf, sizeof buf, 0)) > 0;) in.append(buf, static_cast<std::size_t>(n));
+      }
+    }
+    close(fd);
+    const std::size_t body = in.find("\r\n\r\n");
+    if (in.rfind("HTTP/1.", 0) != 0 || body == std::string::npos) return {-1, nullptr};
+    return {std::atoi(in.substr(9, 3).c_str()), nlohmann::json::parse(in.substr(body + 4), nullptr, false)};
+  }
+  // Waits until /healthz answers `http` and the gRPC health service `grpc`.
+  bool WaitHealth(int http, int grpc) {
+    return WaitFor([&] { return Health().first == http && test_util::GrpcHealth(address_) == grpc; }, 60);
+  }
+
   long long Metric(const std::string& name) {
     const std::string body = HttpGet(rest_port_, "/metrics");
     std::smatch m;
@@ -548,7 +576,10 @@ TEST_F(FaultTest, ReadOnlyDatabaseFolderRefusesWritesKeepsReadsAndRecovers) {
 
 // 4b. The disk fills up while a sweep runs: new sweeps are refused naming
 // the database and the disk, reads go on, results already stored stay;
-// once space returns, the submission succeeds and both sweeps complete.
+// /healthz and the gRPC health service say NOT_SERVING with the failed
+// write's error; once space returns, health is SERVING again, the
+// submission succeeds and both sweeps complete. vigild logs the first
+// failed write and the recovery once each.
 TEST_F(FaultTest, FullDiskRefusesNewSweepsKeepsResultsAndRecovers) {
   const std::string mnt = dir_.str() + "/small";
   std::string why;
@@ -583,6 +614,17 @@ TEST_F(FaultTest, FullDiskRefusesNewSweepsKeepsResultsAndRecovers) {
   EXPECT_TRUE(Contains(refused.out, "disk is full")) << refused.out;
   EXPECT_TRUE(Contains(refused.out, db_path_)) << refused.out;
   std::cout << "[ info ] refused: " << refused.out;
+  // Health says what the writes meet: not serving, and why; vigild logs
+  // the first failed write, once.
+  ASSERT_TRUE(WaitHealth(503, 2)) << Health().second.dump() << ReadAll(server_log_);
+  {
+    const nlohmann::json h = Health().second;
+    EXPECT_EQ(h.value("status", ""), "NOT_SERVING") << h.dump();
+    EXPECT_EQ(h.value("database", "").rfind("writes failing: ", 0), 0u) << h.dump();
+    EXPECT_TRUE(Contains(h.value("database", ""), "disk is full")) << h.dump();
+    std::cout << "[ info ] /healthz on the full disk: " << h.dump() << "\n";
+  }
+  EXPECT_EQ(Count(ReadAll(server_log_), "database writes failing: "), 1) << ReadAll(server_log_);
   // Reads go on, and what was stored stays.
   EXPECT_EQ(CliStatus(s1).value("done", 0), SpecTrials(2));
   ExpectExactlyOnceAndSameAsLocalRun(s1, first, SpecTrials(2));
@@ -591,8 +633,12 @@ TEST_F(FaultTest, FullDiskRefusesNewSweepsKeepsResultsAndRecovers) {
   EXPECT_GE(Metric("vigil_results_stored_total"), SpecTrials(2));
   EXPECT_GE(Done(s2), 20);
 
-  // Space returns: the submission succeeds, both sweeps complete.
+  // Space returns: health comes back (logged once), the submission
+  // succeeds, both sweeps complete.
   fs::remove(filler);
+  ASSERT_TRUE(WaitHealth(200, 1)) << Health().second.dump() << ReadAll(server_log_);
+  EXPECT_EQ(Health().second, nlohmann::json({{"status", "SERVING"}, {"database", "ok"}}));
+  EXPECT_EQ(Count(ReadAll(server_log_), "database writes succeed again"), 1) << ReadAll(server_log_);
   const std::int64_t s3 = Submit(later);
   ASSERT_GT(s3, 0);
   ASSERT_TRUE(WaitDone(s2)) << Status(s2).dump() << ReadAll(server_log_);
@@ -604,6 +650,9 @@ TEST_F(FaultTest, FullDiskRefusesNewSweepsKeepsResultsAndRecovers) {
   ExpectExactlyOnceAndSameAsLocalRun(s1, first, SpecTrials(2));
   ExpectExactlyOnceAndSameAsLocalRun(s2, running, SpecTrials(16));
   ExpectExactlyOnceAndSameAsLocalRun(s3, later, SpecTrials(2));
+  EXPECT_EQ(Count(ReadAll(server_log_), "database writes failing: "), 1) << ReadAll(server_log_);
+  EXPECT_EQ(Count(ReadAll(server_log_), "database writes succeed again"), 1) << ReadAll(server_log_);
+  EXPECT_EQ(Health().first, 200);
 }
 
 }  // namespace
