@@ -8,7 +8,8 @@
 // SIGTERM or SIGINT stops it cleanly and in order: no new connections,
 // in-flight calls get a few seconds to finish (anything not committed by
 // then is simply redone by the workers), then the database is closed.
-// One vigild per database (a lock file beside it) and per port.
+// One vigild per database (a lock file beside it, and a lock on the
+// database file itself, whatever its name) and per port.
 #include <grpcpp/ext/proto_server_reflection_plugin.h>
 #include <grpcpp/grpcpp.h>
 #include <grpcpp/health_check_service_interface.h>
@@ -16,6 +17,8 @@
 
 #include <fcntl.h>
 #include <sys/file.h>
+#include <sys/stat.h>
+#include <sys/sysmacros.h>
 #include <unistd.h>
 
 #include <CLI/CLI.hpp>
@@ -52,20 +55,38 @@ bool IsLoopback(const std::string& listen) {
   return host == "127.0.0.1" || host == "localhost" || host == "[::1]" || host == "::1";
 }
 
-// An exclusive flock on DB.lock beside the database, held while vigild
-// runs (the kernel drops it when the process ends, however it ends). A side
-// file, not the database itself: SQLite's own locks are fcntl locks on it,
-// and flock must not meet them where one is emulated by the other (NFS).
+// One vigild per database, by two locks held while vigild runs (the kernel
+// drops both when the process ends, however it ends):
+//  - an exclusive flock on DB.lock beside the database, which also names
+//    the holder's pid for the message a second vigild prints;
+//  - a lock on the database file itself, so on the file's identity (device
+//    and inode) rather than its name: a hard link, a symlink or a bind
+//    mount of the same file meets it under any path. It is an open file
+//    description lock (F_OFD_SETLK) on one byte far past any data, where
+//    SQLite's own fcntl locks never reach; flock on the database is not
+//    used, since flock and SQLite's fcntl locks may meet where one is
+//    emulated by the other (NFS).
 class DatabaseLock {
  public:
+  // The byte the identity lock covers: 4 EiB in, beyond any SQLite file
+  // and its lock bytes (1 GiB in).
+  static constexpr off_t kIdentityByte = off_t{1} << 62;
+
   DatabaseLock() = default;
   DatabaseLock(const DatabaseLock&) = delete;
   DatabaseLock& operator=(const DatabaseLock&) = delete;
   ~DatabaseLock() {
     if (fd_ >= 0) close(fd_);
+    if (db_fd_ >= 0) close(db_fd_);
   }
 
   vigil::Status Acquire(const std::string& db_path) {
+    if (vigil::Status side = AcquireSideFile(db_path); !side.ok()) return side;
+    return AcquireIdentity(db_path);
+  }
+
+ private:
+  vigil::Status AcquireSideFile(const std::string& db_path) {
     const std::string path = db_path + ".lock";
     std::error_code ec;
     const auto folder = std::filesystem::path(db_path).parent_path();
@@ -75,7 +96,7 @@ class DatabaseLock {
     // lock file made before; a lock needs no write access.
     if (fd_ < 0) fd_ = open(path.c_str(), O_RDONLY | O_CLOEXEC);
     if (fd_ < 0) {
-      spdlog::warn("{}: cannot open ({}); nothing stops a second vigild on this database", path,
+      spdlog::warn("{}: cannot open ({}); only the database file's own lock stops a second vigild", path,
                    std::strerror(errno));
       return vigil::Status::Ok();
     }
@@ -98,8 +119,40 @@ class DatabaseLock {
     return vigil::Status::Ok();
   }
 
- private:
+  vigil::Status AcquireIdentity(const std::string& db_path) {
+    // Created empty if new (SQLite takes an empty file for a new database);
+    // a read-only one is locked for reading, which still keeps out a
+    // vigild that writes.
+    bool writable = true;
+    db_fd_ = open(db_path.c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0644);
+    if (db_fd_ < 0) {
+      writable = false;
+      db_fd_ = open(db_path.c_str(), O_RDONLY | O_CLOEXEC);
+    }
+    if (db_fd_ < 0) return vigil::Status::Ok();  // SQLite's open says what is wrong
+    struct flock l {};
+    l.l_type = writable ? F_WRLCK : F_RDLCK;
+    l.l_whence = SEEK_SET;
+    l.l_start = kIdentityByte;
+    l.l_len = 1;
+    if (fcntl(db_fd_, F_OFD_SETLK, &l) == 0) return vigil::Status::Ok();
+    const int err = errno;
+    struct stat st {};
+    fstat(db_fd_, &st);
+    if (err == EAGAIN || err == EACCES) {
+      return vigil::Status::IoError(
+          "--db " + db_path + ": in use by another vigild, under this path or another name of the same file "
+          "(a hard link, a symlink or a bind mount: device " + std::to_string(major(st.st_dev)) + ":" +
+          std::to_string(minor(st.st_dev)) + ", inode " + std::to_string(st.st_ino) +
+          "). One vigild per database.");
+    }
+    spdlog::warn("{}: cannot lock the file itself ({}); only {}.lock stops a second vigild", db_path,
+                 std::strerror(err), db_path);
+    return vigil::Status::Ok();
+  }
+
   int fd_ = -1;
+  int db_fd_ = -1;
 };
 
 }  // namespace
