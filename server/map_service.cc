@@ -11,10 +11,13 @@ namespace vigil::server {
 
 grpc::Status MapServiceImpl::ListMaps(grpc::ServerContext* ctx, const v1::ListMapsRequest*, v1::ListMapsResponse* resp) {
   if (grpc::Status a = s_.Admit(ctx); !a.ok()) return a;
+  // The names are read from the map folders at each call (a map added
+  // there is listed at once); each map is the copy vigild runs, built once
+  // (MapCache), so a listing costs no map build after the first.
   for (const std::string& name : s_.catalog().ListNames()) {
     v1::MapInfo* m = resp->add_maps();
     m->set_name(name);
-    auto b = s_.catalog().Load(name);
+    auto b = s_.Map(name);
     if (!b.ok()) {
       m->set_error(b.status().message());
       continue;

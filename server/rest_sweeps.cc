@@ -104,7 +104,7 @@ RouteTable SweepRoutes(RestContext& c) {
                  for (const std::string& name : PresetNames()) {
                    const std::string text = PresetSpecJson(name).value_or("{}");
                    Json p = {{"name", name}, {"spec", Json::parse(text, nullptr, false)}};
-                   if (auto spec = s.ValidateSpec(text); spec.ok()) {
+                   if (auto spec = s.ValidateNewSpec(text); spec.ok()) {
                      p["trials"] = SweepPlan(spec.value()).size();
                    } else {
                      p["error"] = spec.status().message();  // a map this server lacks
@@ -154,8 +154,8 @@ RouteTable SweepRoutes(RestContext& c) {
                  SendJson(res, {{"sweep", SweepToJson(resp.sweep())}}, 201);
                }});
 
-  // What a spec would queue, per (map, N), validated as create validates
-  // it; nothing is stored.
+  // What a spec would queue, per (map, N), validated by create's own check
+  // (ServerState::ValidateNewSpec); nothing is stored.
   t.push_back({M::kPost, "/api/v1/sweeps:expand", [&s](const Request& q, Response& res) {
                  std::string text;
                  bool is_preset = false;
@@ -168,7 +168,7 @@ RouteTable SweepRoutes(RestContext& c) {
                    }
                    text = *p;
                  }
-                 auto spec = s.ValidateSpec(text);
+                 auto spec = s.ValidateNewSpec(text);
                  if (!spec.ok()) return SendError(res, ToGrpc(spec.status()));
                  const SweepPlan plan(spec.value());
                  Json groups = Json::array();

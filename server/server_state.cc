@@ -67,6 +67,17 @@ Result<SweepSpec> ServerState::ValidateSpec(const std::string& spec_json) {
   return ParseSweepSpec(spec_json, [this](const std::string& map) { return SourcesOf(map); }, limits);
 }
 
+Result<SweepSpec> ServerState::ValidateNewSpec(const std::string& spec_json) {
+  Result<SweepSpec> spec = ValidateSpec(spec_json);
+  if (!spec.ok()) return spec;
+  if (const LongestTrial longest = LongestTrialOf(spec.value()); longest.steps > options_.max_trial_steps) {
+    return Status::InvalidArgument((longest.path.empty() ? "steps" : longest.path) + ": " +
+                                   std::to_string(longest.steps) + " steps, over this server's limit of " +
+                                   std::to_string(options_.max_trial_steps) + " per trial (vigild --max-trial-steps)");
+  }
+  return spec;
+}
+
 void ServerState::WarmReplayWorlds(std::int64_t sweep_id, const std::vector<std::int64_t>& indices) {
   if (indices.empty()) return;
   auto plan = Plan(sweep_id);

@@ -62,6 +62,8 @@ class ServerState {
 
   // A map by name, loaded once (MapCache).
   Result<std::shared_ptr<const MapBundle>> Map(const std::string& name);
+  // How many times a map was read and built (MapCache::builds; for tests).
+  int MapBuilds() const { return maps_.builds(); }
   // The bytes that map was built from, kept with it: what GetMapBundle
   // sends, so a worker's copy is the very one vigild runs and hashes.
   Result<std::shared_ptr<const MapFileSet>> BundleFiles(const std::string& name);
@@ -106,6 +108,10 @@ class ServerState {
 
   // Parses and validates a spec against the server's maps and limits.
   Result<SweepSpec> ValidateSpec(const std::string& spec_json);
+  // The same for a sweep about to be made, with the limits only new sweeps
+  // meet (--max-trial-steps: a stored sweep stays runnable when the limit
+  // is lowered). The one check of create, expand and the presets' counts.
+  Result<SweepSpec> ValidateNewSpec(const std::string& spec_json);
   // The source names of a map as specs are checked against them; nullopt
   // for a map the server does not have (ValidateSpec's lookup).
   std::optional<std::vector<std::string>> SourcesOf(const std::string& map);

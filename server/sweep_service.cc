@@ -113,15 +113,8 @@ grpc::Status SweepServiceImpl::CreateSweep(grpc::ServerContext* ctx, const v1::C
   } else {
     return grpc::Status(grpc::StatusCode::INVALID_ARGUMENT, "spec: give spec_json or preset");
   }
-  auto spec = s_.ValidateSpec(text);
+  auto spec = s_.ValidateNewSpec(text);
   if (!spec.ok()) return grpc::Status(ToGrpc(spec.status()).error_code(), Bounded(spec.status().message()));
-  // Only new sweeps: a stored sweep stays runnable when the limit is lowered.
-  if (const LongestTrial longest = LongestTrialOf(spec.value()); longest.steps > s_.options().max_trial_steps) {
-    return grpc::Status(grpc::StatusCode::INVALID_ARGUMENT,
-                        (longest.path.empty() ? "steps" : longest.path) + ": " + std::to_string(longest.steps) +
-                            " steps, over this server's limit of " + std::to_string(s_.options().max_trial_steps) +
-                            " per trial (vigild --max-trial-steps)");
-  }
   const SweepPlan plan(spec.value());
   // A caller that gave up (its deadline passed) while a big sweep was being
   // stored gets nothing stored: it would never learn the sweep's id.

@@ -25,6 +25,7 @@
 #include <thread>
 #include <vector>
 
+#include "tests/grpc_health.h"
 #include "tests/process.h"
 #include "tests/process_checks.h"
 #include "tests/raw_socket.h"
@@ -40,6 +41,7 @@ using test_util::Process;
 using test_util::ScratchDir;
 using test_util::Vigild;
 using test_util::Connect;
+using test_util::GrpcHealth;
 using test_util::Rss;
 using test_util::SendAll;
 using test_util::StatusOf;
@@ -340,6 +342,38 @@ TEST(VigildExclusiveTest, SecondVigildOnTheSamePortsOrDatabaseIsRefused) {
   EXPECT_EQ(r->status, 200);
 }
 
+// A hard link to the database, or a symlink, is the same file under
+// another name: the second vigild started on it must be refused too (the
+// lock beside the database is per name, so it passed that one and then
+// shared the queue with the first). Once the first stops, the link serves.
+TEST(VigildExclusiveTest, SecondVigildOnAHardLinkOrSymlinkToTheDatabaseIsRefused) {
+  ScratchDir dir, other;
+  Vigild first(dir, {});
+  ASSERT_TRUE(first.Start()) << first.Log();
+  const std::string hard = other.str() + "/hard-link.db", soft = other.str() + "/symlink.db";
+  ASSERT_EQ(link(first.db().c_str(), hard.c_str()), 0) << std::strerror(errno);
+  ASSERT_EQ(symlink(first.db().c_str(), soft.c_str()), 0) << std::strerror(errno);
+  for (const std::string& db : {hard, soft}) {
+    Process p({Vigild::Binary(), "--db", db, "--listen", "127.0.0.1:0", "--http-listen", "127.0.0.1:0", "--maps",
+               VIGIL_SHARED_MAPS_DIR},
+              db + ".log");
+    const int code = p.Wait(20);
+    EXPECT_EQ(code, 1) << db << ": " << p.Log();
+    EXPECT_NE(p.Log().find("in use by another vigild"), std::string::npos) << p.Log();
+    EXPECT_NE(p.Log().find(db), std::string::npos) << p.Log();
+    if (code == -1) p.Kill(SIGKILL);
+  }
+  EXPECT_TRUE(first.running());
+
+  first.Kill(SIGTERM);
+  ASSERT_EQ(first.Wait(30), 0) << first.Log();
+  Process again({Vigild::Binary(), "--db", hard, "--listen", "127.0.0.1:0", "--http-listen", "127.0.0.1:0",
+                 "--maps", VIGIL_SHARED_MAPS_DIR},
+                other.str() + "/again.log");
+  EXPECT_TRUE(again.WaitForLog("\nlistening on ")) << again.Log();
+  EXPECT_TRUE(again.running()) << again.Log();
+}
+
 // One statement on the database through a connection of the test's own.
 void Sql(const std::string& db, const std::string& sql) {
   sqlite3* c = nullptr;
@@ -430,25 +464,6 @@ TEST_F(HardeningTest, ResultsCsvIsAbortedWhenTheStoreFailsMidStream) {
   ASSERT_TRUE(again);
   EXPECT_EQ(again->status, 200);
   EXPECT_EQ(again->body, whole->body);
-}
-
-// The gRPC health service's Check, without generated stubs: the request is
-// an empty message, the response field 1 the status (1 SERVING, 2 NOT).
-int GrpcHealth(const std::string& address) {
-  auto channel = grpc::CreateChannel(address, grpc::InsecureChannelCredentials());
-  grpc::ClientContext ctx;
-  ctx.set_deadline(std::chrono::system_clock::now() + std::chrono::seconds(5));
-  grpc::Slice empty;
-  grpc::ByteBuffer request(&empty, 1), response;
-  const grpc::Status st = grpc::internal::BlockingUnaryCall<grpc::ByteBuffer, grpc::ByteBuffer>(
-      channel.get(), grpc::internal::RpcMethod("/grpc.health.v1.Health/Check", grpc::internal::RpcMethod::NORMAL_RPC),
-      &ctx, request, &response);
-  if (!st.ok()) return -1;
-  std::vector<grpc::Slice> slices;
-  if (!response.Dump(&slices).ok()) return -1;
-  std::string bytes;
-  for (const grpc::Slice& sl : slices) bytes.append(reinterpret_cast<const char*>(sl.begin()), sl.size());
-  return bytes.size() == 2 && bytes[0] == 0x08 ? bytes[1] : 0;
 }
 
 // Found reading the code: /healthz said SERVING without checking anything.
@@ -542,6 +557,7 @@ TEST_F(HardeningTest, CancelStopsARunningTrialAndItsWorkerGoesOn) {
 
 // Issue 12, item 9: trial length is bounded on vigild (--max-trial-steps),
 // for new sweeps; the error names the spec path of the longest trial.
+// Expanding a spec is checked the same way.
 TEST_F(HardeningTest, TrialsLongerThanTheServersLimitAreRefused) {
   ASSERT_NO_FATAL_FAILURE(Start({"--max-trial-steps", "50000"}));
   httplib::Client cli("127.0.0.1", server_->rest_port());
@@ -550,18 +566,26 @@ TEST_F(HardeningTest, TrialsLongerThanTheServersLimitAreRefused) {
   fixed["fixed"] = {{"steps", 50001}};
   Json grid = Json::parse(Spec());
   grid["grid"]["steps"] = {2000, 60000};
+  // Expanding a spec (what the page shows before "create") applies the
+  // same check as creating it.
   for (const auto& [spec, path] : {std::pair{fixed, std::string("/fixed/steps")}, {grid, "/grid/steps/1"}}) {
-    auto r = cli.Post("/api/v1/sweeps", auth, spec.dump(), "application/json");
-    ASSERT_TRUE(r);
-    EXPECT_EQ(r->status, 400) << r->body;
-    const Json e = Json::parse(r->body, nullptr, false)["error"];
-    EXPECT_EQ(e.value("field", ""), path) << r->body;
-    EXPECT_NE(e.value("message", "").find("over this server's limit of 50000"), std::string::npos) << r->body;
+    for (const char* route : {"/api/v1/sweeps", "/api/v1/sweeps:expand"}) {
+      auto r = cli.Post(route, auth, spec.dump(), "application/json");
+      ASSERT_TRUE(r);
+      EXPECT_EQ(r->status, 400) << route << ": " << r->body;
+      const Json e = Json::parse(r->body, nullptr, false)["error"];
+      EXPECT_EQ(e.value("field", ""), path) << route << ": " << r->body;
+      EXPECT_NE(e.value("message", "").find("over this server's limit of 50000"), std::string::npos)
+          << route << ": " << r->body;
+    }
   }
   auto list = Get("/api/v1/sweeps");
   ASSERT_TRUE(list);
   EXPECT_TRUE(Json::parse(list->body)["sweeps"].empty()) << list->body;  // nothing stored
   fixed["fixed"]["steps"] = 50000;  // at the limit: fine
+  auto expanded = cli.Post("/api/v1/sweeps:expand", auth, fixed.dump(), "application/json");
+  ASSERT_TRUE(expanded);
+  EXPECT_EQ(expanded->status, 200) << expanded->body;
   auto ok = cli.Post("/api/v1/sweeps", auth, fixed.dump(), "application/json");
   ASSERT_TRUE(ok);
   EXPECT_EQ(ok->status, 201) << ok->body;
