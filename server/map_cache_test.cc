@@ -80,7 +80,10 @@ TEST(MapCacheTest, ListingTheMapsBuildsEachOnceAndListsTheCopyVigildRuns) {
     ASSERT_GE(loaded, 2);
     EXPECT_EQ(state.MapBuilds(), before + first.maps_size() - 1) << "each map not built before, once";
     const int after_first = state.MapBuilds();
-    for (int i = 0; i < 3; ++i) ASSERT_TRUE(maps.ListMaps(nullptr, &req, &second).ok());
+    for (int i = 0; i < 3; ++i) {
+      second.Clear();
+      ASSERT_TRUE(maps.ListMaps(nullptr, &req, &second).ok());
+    }
     EXPECT_EQ(state.MapBuilds() - after_first, 3 * (first.maps_size() - loaded))
         << "only maps that failed are tried again";
     EXPECT_EQ(second.SerializeAsString(), first.SerializeAsString());

@@ -41,10 +41,11 @@ using test_util::SendAll;
 using test_util::Vigild;
 using test_util::WaitFor;
 
-// One trial long enough that its replay (every step's frame encoded and
-// sent) takes many seconds, while the worker, which runs it without
-// frames, takes a few.
-constexpr int kSteps = 300000;
+// One trial long enough that what is left of it once a client goes takes
+// seconds even without frames (a step takes a fraction of a microsecond then):
+// the worker runs it in a few seconds, a replay that sends every frame
+// takes minutes.
+constexpr int kSteps = 10000000;  // vigild's --max-trial-steps at most
 
 std::string LongSpec() {
   return R"({"name": "long", "base_seed": 5, "repeats": 1,
@@ -86,7 +87,7 @@ int Count(const std::string& text, const std::string& part) {
 class ReplayStopTest : public ::testing::Test {
  protected:
   void SetUp() override {
-    server_ = std::make_unique<Vigild>(dir_, std::vector<std::string>{});
+    server_ = std::make_unique<Vigild>(dir_, std::vector<std::string>{"--max-trial-steps", std::to_string(kSteps)});
     ASSERT_TRUE(server_->Start()) << server_->Log();
     // The long trial, run by a real worker until it is done.
     const std::string spec = dir_.Write("long.json", LongSpec());
