@@ -1178,6 +1178,71 @@ TEST_F(StoreTest, FullDiskIsIoErrorReadsWorkAndStoreRecovers) {
   EXPECT_EQ(CountMismatches(db), "");
 }
 
+// Writes() says how the real writes fare: failing from the first write
+// that meets the full disk (told to the observer once, however many
+// writes fail), not mended by a probe or a write while the disk is still
+// full, mended (told once) by the first write with the reserve free. A
+// sweep too big for a disk with room is the caller's problem, no failure.
+TEST_F(StoreTest, WritesFailFromTheFirstFullDiskWriteUntilOneSucceedsWithRoom) {
+  const fs::path mnt = dir_ / "small";
+  fs::create_directories(mnt);
+  if (mount("tmpfs", mnt.c_str(), "tmpfs", 0, "size=16m") != 0) {
+    GTEST_SKIP() << "cannot mount a small tmpfs (needs root): " << std::strerror(errno);
+  }
+  struct Unmount {
+    fs::path p;
+    ~Unmount() { umount2(p.c_str(), MNT_DETACH); }
+  } unmount{mnt};
+  const fs::path filler = mnt / "filler";
+  Result<std::unique_ptr<ExperimentStore>> opened = ExperimentStore::Open((mnt / "vigil.db").string());
+  ASSERT_TRUE(opened.ok()) << opened.status().message();
+  ExperimentStore& store = *opened.value();
+  std::vector<WriteHealth> told;
+  store.OnWritesChange([&](const WriteHealth& w) { told.push_back(w); });
+  const std::int64_t w = MustRegister(store, "w");
+  EXPECT_FALSE(store.CreateSweep("huge", "{}", std::int64_t{1} << 40, false, 1000).ok());  // too big, not full
+  EXPECT_FALSE(store.Writes().failing);
+  store.ProbeWrites();  // nothing to probe
+  EXPECT_TRUE(told.empty());
+
+  {
+    std::FILE* f = std::fopen(filler.c_str(), "wb");
+    ASSERT_NE(f, nullptr);
+    std::setvbuf(f, nullptr, _IONBF, 0);
+    std::vector<char> block(1 << 16, 'x');
+    for (std::size_t size = block.size(); size > 0; size /= 2) {
+      while (std::fwrite(block.data(), 1, size, f) == size) {
+      }
+      std::clearerr(f);
+    }
+    std::fclose(f);
+  }
+  for (int i = 0; i < 3; ++i) EXPECT_FALSE(store.CreateSweep("s", "{}", 10, false, 2000 + i).ok());
+  WriteHealth h = store.Writes();
+  EXPECT_TRUE(h.failing);
+  EXPECT_EQ(h.failed, 3);
+  EXPECT_TRUE(Contains(h.error, "create sweep: ")) << h.error;
+  EXPECT_TRUE(Contains(h.error, "disk is full")) << h.error;
+  ASSERT_EQ(told.size(), 1u);
+  EXPECT_TRUE(told[0].failing);
+  // Small writes may still commit into WAL pages SQLite holds: no recovery
+  // while the disk is full all the same.
+  (void)store.TouchWorker(w, 2500);
+  store.ProbeWrites();
+  EXPECT_TRUE(store.Writes().failing);
+  EXPECT_EQ(told.size(), 1u);
+
+  fs::remove(filler);
+  store.ProbeWrites();  // no client write needed to see it mend
+  EXPECT_FALSE(store.Writes().failing);
+  ASSERT_EQ(told.size(), 2u);
+  EXPECT_FALSE(told[1].failing);
+  EXPECT_EQ(told[1].failed, 3);
+  EXPECT_TRUE(Contains(told[1].error, "disk is full")) << told[1].error;
+  ASSERT_TRUE(store.CreateSweep("s", "{}", 10, false, 3000).ok());
+  EXPECT_EQ(told.size(), 2u);
+}
+
 // A read-only folder, for real: a read-only bind mount of the folder on
 // itself (root ignores permission bits; needs root, skipped otherwise). A
 // store that was open refuses every write with the read-only error and

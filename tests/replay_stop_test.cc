@@ -163,13 +163,14 @@ TEST_F(ReplayStopTest, RestReplaysStopWhenTheirClientsReset) {
     ASSERT_GE(in.size(), 64u << 10) << in.substr(0, 400);
     ASSERT_NE(in.find("event: frame"), std::string::npos) << in.substr(0, 400);
   }
-  ASSERT_EQ(Metric(server_->rest_port(), "vigil_replays_running"), 2) << "both replays should still compute";
+  EXPECT_EQ(Metric(server_->rest_port(), "vigil_replays_running"), 2) << "both replays should still compute";
+  const double cpu_at_reset = CpuSeconds(server_->pid());
   for (int fd : fds) {
     linger hard{1, 0};  // close with a reset, as a killed browser tab does
     setsockopt(fd, SOL_SOCKET, SO_LINGER, &hard, sizeof hard);
     close(fd);
   }
-  ASSERT_TRUE(WaitStopped(2)) << server_->Log();
+  EXPECT_TRUE(WaitStopped(2)) << server_->Log();
   const std::string log = server_->Log();
   EXPECT_EQ(Count(log, "replay of sweep 1 trial 0 stopped after step "), 2) << log;
   EXPECT_NE(log.find(" of " + std::to_string(kSteps) + ": its client went away"), std::string::npos) << log;
@@ -179,11 +180,14 @@ TEST_F(ReplayStopTest, RestReplaysStopWhenTheirClientsReset) {
   EXPECT_EQ(test_util::StatusOf(head), 200) << head;
   EXPECT_NE(head.find("event: more"), std::string::npos) << head;
   EXPECT_EQ(head.find("RESOURCE_EXHAUSTED"), std::string::npos) << head;
-  // Nothing computes any more: vigild's CPU time stays flat (two replays
-  // left running would take up to two cores).
-  const double cpu = CpuOver(1.5);
-  std::cout << "[ info ] vigild CPU over 1.5 s after the clients reset: " << cpu << " s\n";
-  EXPECT_LT(cpu, 0.3) << server_->Log();
+  // Nothing computes any more: vigild's CPU time stays flat from the reset
+  // on (what was left of the two replays would take seconds of it).
+  const double window = CpuOver(1.5);
+  const double since_reset = CpuSeconds(server_->pid()) - cpu_at_reset;
+  std::cout << "[ info ] vigild CPU: " << since_reset << " s from the reset to 1.5 s after the new replay, "
+            << window << " s in those 1.5 s\n";
+  EXPECT_LT(window, 0.3) << server_->Log();
+  EXPECT_LT(since_reset, 0.5) << server_->Log();
 }
 
 TEST_F(ReplayStopTest, GrpcReplayStopsWhenItsCallIsCancelled) {
@@ -192,6 +196,7 @@ TEST_F(ReplayStopTest, GrpcReplayStopsWhenItsCallIsCancelled) {
   v1::ReplayTrialRequest req;
   req.set_sweep_id(1);
   req.set_index(0);
+  double cpu_at_cancel = 0;
   auto read_frames = [&](grpc::ClientContext& ctx, int n) {
     auto stream = trials->ReplayTrial(&ctx, req);
     v1::ReplayEvent e;
@@ -203,11 +208,12 @@ TEST_F(ReplayStopTest, GrpcReplayStopsWhenItsCallIsCancelled) {
     grpc::ClientContext ctx;
     auto [stream, frames] = read_frames(ctx, 200);
     ASSERT_EQ(frames, 200);
-    ASSERT_EQ(Metric(server_->rest_port(), "vigil_replays_running"), 1);
+    EXPECT_EQ(Metric(server_->rest_port(), "vigil_replays_running"), 1);
+    cpu_at_cancel = CpuSeconds(server_->pid());
     ctx.TryCancel();
     stream->Finish();
   }
-  ASSERT_TRUE(WaitStopped(1)) << server_->Log();
+  EXPECT_TRUE(WaitStopped(1)) << server_->Log();
   EXPECT_NE(server_->Log().find("replay of sweep 1 trial 0 stopped after step "), std::string::npos)
       << server_->Log();
   // Both slots are free: two new replays are accepted at once.
@@ -222,10 +228,13 @@ TEST_F(ReplayStopTest, GrpcReplayStopsWhenItsCallIsCancelled) {
     sa->Finish();
     sb->Finish();
   }
-  ASSERT_TRUE(WaitStopped(3)) << server_->Log();
-  const double cpu = CpuOver(1.5);
-  std::cout << "[ info ] vigild CPU over 1.5 s after the calls were cancelled: " << cpu << " s\n";
-  EXPECT_LT(cpu, 0.3) << server_->Log();
+  EXPECT_TRUE(WaitStopped(3)) << server_->Log();
+  const double window = CpuOver(1.5);
+  const double since_cancel = CpuSeconds(server_->pid()) - cpu_at_cancel;
+  std::cout << "[ info ] vigild CPU: " << since_cancel << " s from the first cancel to 1.5 s after the last, "
+            << window << " s in those 1.5 s\n";
+  EXPECT_LT(window, 0.3) << server_->Log();
+  EXPECT_LT(since_cancel, 0.5) << server_->Log();
 }
 
 }  // namespace
