@@ -12,6 +12,7 @@
 #include "server/rest_routes.h"
 #include "server/rest_server.h"
 #include "server/rest_util.h"
+#include "server/static_files.h"
 
 namespace vigil::server {
 
@@ -154,10 +155,17 @@ void RestApi::Routes() {
   // Responses go out as two writes (headers, body); without TCP_NODELAY,
   // Nagle and the client's delayed ACK hold the body back ~40 ms per call.
   h.set_tcp_nodelay(true);
+  // Every answer, a route's, an error's or a file's, carries the page's
+  // Content-Security-Policy and nosniff (a JSON error echoes the client's
+  // path; no browser may take it for a page or a script).
+  h.set_default_headers({{"Content-Security-Policy", kPageCsp}, {"X-Content-Type-Options", "nosniff"}});
   h.set_logger([this](const Request&, const Response& res) { s_.metrics().CountCall(Api::kRest, CodeOfHttp(res.status)); });
   // Responses httplib makes itself (no route, a body over the limit, a
   // malformed request) get the same error shape as ours.
   h.set_error_handler([this](const Request& req, Response& res) {
+    // An error is never cut into byte ranges (httplib would repeat its
+    // body once per range asked for).
+    const_cast<Request&>(req).ranges.clear();
     if (!res.body.empty()) return;
     // A limit of LimitedHttpServer's cut the request short.
     const LimitedHttpServer::Cut cut = LimitedHttpServer::LastCut();
@@ -174,6 +182,9 @@ void RestApi::Routes() {
       SendError(res, grpc::StatusCode::RESOURCE_EXHAUSTED, TooLarge(s_.options().max_request_bytes), 413);
     } else if (res.status == 404) {
       SendError(res, grpc::StatusCode::NOT_FOUND, "path: no route " + req.method + " " + req.path.substr(0, 200), 404);
+    } else if (res.status == 416) {
+      SendError(res, grpc::StatusCode::INVALID_ARGUMENT, "Range: not a byte range (bytes=FIRST-LAST, FIRST- or -SUFFIX)",
+                416);
     } else if (res.status >= 500) {
       SendError(res, grpc::StatusCode::INTERNAL, "internal error (HTTP " + std::to_string(res.status) + ")",
                 res.status);
@@ -195,6 +206,18 @@ void RestApi::Routes() {
   h.set_pre_routing_handler([](const Request& req, Response& res) {
     // The headers are in: the body's deadline starts.
     LimitedHttpServer::HeadersIn(req);
+    // Byte ranges are the static files' alone (StaticFiles: one range at
+    // most, read from the file): httplib would cut any other answer into
+    // every range asked for, in memory, one copy per range.
+    const_cast<Request&>(req).ranges.clear();
+    // No control characters in a path, raw or %-encoded (httplib has
+    // decoded it): a NUL would end a file name early, a newline forge a
+    // log line.
+    if (const std::string bad = ControlCharacterIn(req.path); !bad.empty()) {
+      SendError(res, grpc::StatusCode::INVALID_ARGUMENT, "path: control character (" + bad + ") not allowed", 400);
+      if (HasBody(req)) LimitedHttpServer::CloseAfter(res);
+      return httplib::Server::HandlerResponse::Handled;
+    }
     // Only GET, HEAD and POST have routes. Any other method's body is not
     // read at all (httplib would buffer it whole before its 404).
     if (req.method != "GET" && req.method != "HEAD" && req.method != "POST") {
@@ -317,25 +340,21 @@ void RestApi::Routes() {
                    }));
 
   // The page: static files, no token (it must load to ask for one; every
-  // call it makes carries the token). httplib serves a file before it tries
-  // the routes, and refuses paths with "..".
+  // call it makes carries the token). Any GET or HEAD no route above takes
+  // is a file of the web root or a 404 (StaticFiles: inside the real root
+  // only, streamed, one byte range at most, the page's headers on every
+  // answer).
   const std::string& root = s_.options().web_root;
   if (!root.empty()) {
-    if (!h.set_mount_point("/", root)) {
-      spdlog::warn("--web-root {}: not a folder; the page is not served", root);
+    auto files = std::make_shared<StaticFiles>(root);
+    if (!files->ok()) {
+      spdlog::warn("--web-root {}: not a folder (or the root of the file system); the page is not served", root);
+    } else {
+      h.Get(".*", [files](const Request& req, Response& res) {
+        LimitedHttpServer::BodyIn();
+        files->Serve(req, res);
+      });
     }
-    h.set_file_extension_and_mimetype_mapping("mjs", "text/javascript");
-    h.set_file_request_handler([](const Request& req, Response& res) {
-      res.set_header("X-Content-Type-Options", "nosniff");
-      res.set_header("Cache-Control", "no-cache");
-      if (req.path == "/" || req.path.ends_with(".html")) {
-        // Only this origin's scripts, styles and images; uPlot sets inline
-        // styles, and the page draws images it fetched as blobs.
-        res.set_header("Content-Security-Policy",
-                       "default-src 'self'; img-src 'self' blob: data:; style-src 'self' 'unsafe-inline'; "
-                       "object-src 'none'; base-uri 'none'; frame-ancestors 'none'");
-      }
-    });
   }
 }
 

@@ -96,6 +96,10 @@ if(TARGET vigild AND TARGET vigil-worker)
   vigil_process_test(big_sweep_tests big_sweep_test.cc 240 vigil_proto PkgConfig::HTTPLIB SQLite::SQLite3)
   vigil_process_test(web_api_tests web_api_test.cc 300 PkgConfig::HTTPLIB)
   target_compile_definitions(web_api_tests PRIVATE VIGIL_WEB_ROOT="${CMAKE_SOURCE_DIR}/web")
+  # The page's static files against a hostile client: byte ranges, control
+  # characters, symlinks and '..' out of the web root.
+  vigil_process_test(web_root_tests web_root_test.cc 180)
+  target_compile_definitions(web_root_tests PRIVATE VIGIL_WEB_ROOT="${CMAKE_SOURCE_DIR}/web")
   # Not in a sanitized build: the browser, container and Slurm tests drive
   # the same vigild and vigil-worker paths as the suites above, through
   # Chromium, an image built from the sources and Slurm, which would cost
