@@ -211,17 +211,17 @@ StaticFiles::StaticFiles(const std::string& root) {
 Result<std::shared_ptr<StaticFiles::File>> StaticFiles::Open(const std::string& path) const {
   const Status missing = Status::NotFound("path: no route GET " + path.substr(0, 200));
   if (!ok() || path.empty() || path[0] != '/') return missing;
-  // Segment by segment: '..' is refused outright (a client that means it
-  // sends the resolved path); hidden names are not served.
+  // Segment by segment: '..' is refused outright, whatever it would
+  // resolve to (a client that means it sends the resolved path); hidden
+  // names are not served.
   std::string rel;
   std::size_t start = 1;
   while (start <= path.size()) {
     auto end = path.find('/', start);
     if (end == std::string::npos) end = path.size();
     const std::string seg = path.substr(start, end - start);
-    if (seg == "..") return Status::InvalidArgument("path: '..' is not served (" + path.substr(0, 200) + ")");
     if (!seg.empty() && seg != ".") {
-      if (seg[0] == '.') return missing;
+      if (seg[0] == '.') return missing;  // "..", ".git", ...
       rel += "/" + seg;
     }
     start = end + 1;
@@ -257,9 +257,7 @@ void StaticFiles::Serve(const httplib::Request& req, httplib::Response& res) con
   SetPageHeaders(res);
   auto opened = Open(req.path);
   if (!opened.ok()) {
-    const bool bad = opened.status().code() == Status::Code::kInvalidArgument;
-    SendError(res, bad ? grpc::StatusCode::INVALID_ARGUMENT : grpc::StatusCode::NOT_FOUND, opened.status().message(),
-              bad ? 400 : 404);
+    SendError(res, grpc::StatusCode::NOT_FOUND, opened.status().message(), 404);
     return;
   }
   std::shared_ptr<File> file = std::move(opened).value();

@@ -4,9 +4,9 @@
 //     served: a path is resolved with every symlink followed (realpath) and
 //     refused unless it stays inside the root, and the opened file's own
 //     path (/proc/self/fd) is checked again, so a symlink swapped in
-//     between changes nothing. A '..' segment is a 400, a hidden name
-//     (".git") or anything outside the root a 404, the same answer as a
-//     missing file, so nothing says what exists outside;
+//     between changes nothing. A '..' segment, a hidden name (".git") or
+//     anything outside the root is a 404, the same answer as a missing
+//     file, so nothing says what exists outside;
 //   - bodies are streamed from the open file, 64 KiB at a time, as the
 //     client reads them: a response costs that buffer whatever the file's
 //     size or the request. A whole file goes out gzip-compressed (chunked)
@@ -17,7 +17,7 @@
 //     several ranges (or an If-Range, whose validator vigild never issues)
 //     get the whole file, 200, as RFC 9110 allows. A response is never
 //     larger than the file;
-//   - every answer (200, 206, 404, 416, 400) carries the page's headers
+//   - every answer (200, 206, 404, 416) carries the page's headers
 //     (SetPageHeaders): the Content-Security-Policy, nosniff, no-cache.
 // Paths with control characters are refused before any route (RestApi's
 // pre-routing handler, with ControlCharacterIn).
@@ -71,11 +71,10 @@ class StaticFiles {
   bool ok() const { return !root_.empty(); }
   const std::string& root() const { return root_; }
 
-  // An open regular file inside the root, or the status a request for
-  // `path` (decoded, as httplib gives it) gets: InvalidArgument for a '..'
-  // segment, NotFound for a missing file, a folder, a hidden name, or one
-  // that resolves outside the root. A path ending in '/' means its
-  // index.html.
+  // An open regular file inside the root, or NotFound (for a missing
+  // file, a folder, a '..' segment, a hidden name, or one that resolves
+  // outside the root; `path` is decoded, as httplib gives it). A path
+  // ending in '/' means its index.html.
   struct File {
     int fd = -1;
     std::uint64_t size = 0;

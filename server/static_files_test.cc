@@ -87,15 +87,11 @@ TEST_F(StaticFilesTest, ServesFilesInsideTheRootOnly) {
   EXPECT_TRUE(files.Open("//pages/./big.js").ok());
   EXPECT_TRUE(files.Open("/alias.js").ok());  // a symlink that stays inside
   for (const std::string path : {"/leak.txt", "/leakdir/secret.txt", "/leakdir/", "/pages", "/pages/", "/.secret",
-                                 "/missing.js", "/fifo.txt", "", "index.html"}) {
+                                 "/missing.js", "/fifo.txt", "", "index.html", "/../outside/secret.txt",
+                                 "/pages/../../outside/secret.txt", "/..", "/pages/..", "/pages/../index.html"}) {
     auto r = files.Open(path);
     ASSERT_FALSE(r.ok()) << path;
     EXPECT_EQ(r.status().code(), Status::Code::kNotFound) << path;
-  }
-  for (const std::string path : {"/../outside/secret.txt", "/pages/../../outside/secret.txt", "/..", "/pages/.."}) {
-    auto r = files.Open(path);
-    ASSERT_FALSE(r.ok()) << path;
-    EXPECT_EQ(r.status().code(), Status::Code::kInvalidArgument) << path;
   }
   // A root given through a symlink is resolved once; what it serves is
   // the same.
@@ -165,7 +161,7 @@ TEST_F(StaticFilesTest, OneRangeIsA206AndSeveralGetTheWholeFile) {
 TEST_F(StaticFilesTest, ErrorsCarryThePageHeaders) {
   for (const std::string path : {"/leak.txt", "/missing", "/../x"}) {
     httplib::Response res = Get(path);
-    EXPECT_EQ(res.status, path == "/../x" ? 400 : 404) << path;
+    EXPECT_EQ(res.status, 404) << path;
     EXPECT_EQ(res.get_header_value("Content-Security-Policy"), kPageCsp) << path;
     EXPECT_EQ(res.get_header_value("X-Content-Type-Options"), "nosniff") << path;
     EXPECT_EQ(nlohmann::json::parse(res.body)["error"]["field"], "path") << path;

@@ -285,7 +285,7 @@ TEST_F(WebRootTest, NothingOutsideTheRealWebRootIsServed) {
         "/%u002e%u002e/outside/secret.txt", "//../outside/secret.txt", "/./../outside/secret.txt"}) {
     for (const char* method : {"GET", "HEAD"}) {
       const Reply r = Raw(port(), method, target);
-      EXPECT_TRUE(r.status == 400 || r.status == 403 || r.status == 404) << method << " " << target << ": " << r.status;
+      EXPECT_EQ(r.status, 404) << method << " " << target;
       EXPECT_EQ(r.body.find(kOutsideMarker), std::string::npos) << method << " " << target;
       ExpectPageHeaders(r, target);
     }
