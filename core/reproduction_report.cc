@@ -271,7 +271,7 @@ std::string TradeoffFigure(std::span<const TrialRow> rows) {
     c.SetLegend(std::move(legend));
     out += c.Svg();
   }
-  for (const auto& [label, text] : ends_by) ends += (ends.empty() ? " " : "; ") + label + ": " + text;
+  for (const auto& [label, text] : ends_by) ends += (ends.empty() ? " " : "; ") + H(label) + ": " + text;
   out += "</div><p class=\"caption\">Raw (not normalised) medians over every algorithm, range, PM and source of "
          "each (map, N), by k / N. From k = 0 to k = N:" + ends + ".</p>\n";
   return out + table + "</table></details>\n";
@@ -532,7 +532,8 @@ Reproduction BuildReproduction(std::span<const TrialRow> rows, const PaperNumber
        "analysis; vigil keeps the paper's normalisation and offers no other.</p>\n";
   h += "</body></html>\n";
   out.html = std::move(h);
-  out.json = j.dump(2) + "\n";
+  // Bytes that are not UTF-8 (a table from elsewhere) become U+FFFD.
+  out.json = j.dump(2, ' ', false, nlohmann::json::error_handler_t::replace) + "\n";
   return out;
 }
 

@@ -14,7 +14,7 @@ std::string Num(double v) {
 }
 
 std::string MarkerElement(double px, double py, Marker shape, const std::string& color, double s) {
-  const std::string fill = "fill=\"" + color + "\" stroke=\"#222\" stroke-width=\"0.8\"";
+  const std::string fill = "fill=\"" + XmlEscape(color) + "\" stroke=\"#222\" stroke-width=\"0.8\"";
   switch (shape) {
     case Marker::kCircle:
       return "<circle cx=\"" + Num(px) + "\" cy=\"" + Num(py) + "\" r=\"" + Num(s * 0.85) + "\" " + fill;
@@ -39,13 +39,25 @@ std::string MarkerElement(double px, double py, Marker shape, const std::string&
 std::string XmlEscape(const std::string& s) {
   std::string out;
   out.reserve(s.size());
-  for (char c : s) {
+  for (char ch : s) {
+    const unsigned char c = static_cast<unsigned char>(ch);
     switch (c) {
       case '&': out += "&amp;"; break;
       case '<': out += "&lt;"; break;
       case '>': out += "&gt;"; break;
       case '"': out += "&quot;"; break;
-      default: out += c;
+      case '\'': out += "&#39;"; break;
+      case '\t':
+      case '\n':
+      case '\r': out += ch; break;
+      default:
+        // The other C0 controls and DEL are not characters XML allows (a
+        // NUL or ESC would make the SVG unreadable to an XML parser).
+        if (c < 0x20 || c == 0x7F) {
+          out += "&#xFFFD;";
+        } else {
+          out += ch;
+        }
     }
   }
   return out;
@@ -97,7 +109,7 @@ double SvgChart::PixelY(double y) const {
 void SvgChart::AddLine(std::span<const double> x, std::span<const double> y, const std::string& color, bool dashed,
                        double width) {
   if (x.size() < 2 || x.size() != y.size()) return;
-  body_ += "<polyline fill=\"none\" stroke=\"" + color + "\" stroke-width=\"" + Num(width) + "\"";
+  body_ += "<polyline fill=\"none\" stroke=\"" + XmlEscape(color) + "\" stroke-width=\"" + Num(width) + "\"";
   if (dashed) body_ += " stroke-dasharray=\"6 4\"";
   body_ += " points=\"";
   for (std::size_t i = 0; i < x.size(); ++i) body_ += Num(PixelX(x[i])) + "," + Num(PixelY(y[i])) + " ";
@@ -114,13 +126,13 @@ void SvgChart::AddMarker(double x, double y, Marker shape, const std::string& co
 
 void SvgChart::AddRing(double x, double y, const std::string& color, double radius) {
   body_ += "<circle cx=\"" + Num(PixelX(x)) + "\" cy=\"" + Num(PixelY(y)) + "\" r=\"" + Num(radius) +
-           "\" fill=\"none\" stroke=\"" + color + "\" stroke-width=\"2.5\"/>\n";
+           "\" fill=\"none\" stroke=\"" + XmlEscape(color) + "\" stroke-width=\"2.5\"/>\n";
 }
 
 void SvgChart::AddLabel(double x, double y, const std::string& text, const std::string& color, double dx, double dy) {
   const double px = PixelX(x) + dx;
   const bool flip = px > width_ - right_ - 150;  // keep it inside the plot: write it leftwards
-  over_ += "<text x=\"" + Num(flip ? PixelX(x) - dx : px) + "\" y=\"" + Num(PixelY(y) + dy) + "\" fill=\"" + color +
+  over_ += "<text x=\"" + Num(flip ? PixelX(x) - dx : px) + "\" y=\"" + Num(PixelY(y) + dy) + "\" fill=\"" + XmlEscape(color) +
            "\" font-size=\"12\" font-weight=\"bold\"" + (flip ? " text-anchor=\"end\"" : "") + ">" + XmlEscape(text) +
            "</text>\n";
 }
@@ -162,17 +174,17 @@ std::string SvgChart::Svg() const {
   s += "<g clip-path=\"url(#" + XmlEscape(id_) + "-plot)\">\n" + body_ + "</g>\n" + over_;
   if (!note_.empty()) {
     s += "<text x=\"" + std::to_string(left_ + pw - 8) + "\" y=\"" + std::to_string(top_ + 18) + "\" fill=\"" +
-         note_color_ + "\" font-size=\"12\" font-weight=\"bold\" text-anchor=\"end\">" + XmlEscape(note_) + "</text>\n";
+         XmlEscape(note_color_) + "\" font-size=\"12\" font-weight=\"bold\" text-anchor=\"end\">" + XmlEscape(note_) + "</text>\n";
   }
   int y = top_ + 8;
   const int lx = left_ + pw + 14;
   for (const LegendEntry& e : legend_) {
     if (e.ring) {
       s += "<circle cx=\"" + std::to_string(lx + 11) + "\" cy=\"" + std::to_string(y) + "\" r=\"7\" fill=\"none\" stroke=\"" +
-           e.color + "\" stroke-width=\"2.5\"/>\n";
+           XmlEscape(e.color) + "\" stroke-width=\"2.5\"/>\n";
     } else if (e.line) {
       s += "<line x1=\"" + std::to_string(lx) + "\" x2=\"" + std::to_string(lx + 22) + "\" y1=\"" +
-           std::to_string(y) + "\" y2=\"" + std::to_string(y) + "\" stroke=\"" + e.color + "\" stroke-width=\"2\"" +
+           std::to_string(y) + "\" y2=\"" + std::to_string(y) + "\" stroke=\"" + XmlEscape(e.color) + "\" stroke-width=\"2\"" +
            (e.dashed ? " stroke-dasharray=\"6 4\"" : "") + "/>\n";
     } else {
       s += MarkerElement(lx + 11, y, e.marker, e.color, 5) + "/>\n";

@@ -6,8 +6,11 @@
 // no network, so its figures are inline SVG written here rather than a
 // charting library in the browser. Data coordinates are mapped linearly to
 // the plot area; anything outside the axis ranges is clipped (the caller
-// says so in the caption). Text is XML-escaped. The output is a pure
-// function of the calls, so a report is the same bytes every time.
+// says so in the caption). Every string it is given (titles, labels,
+// tooltips, colours, the id) is XML-escaped (XmlEscape) but a marker's
+// `attrs`, which come escaped: a label taken from a hostile trial table
+// stays text. The output is a pure function of the calls, so a report is
+// the same bytes every time.
 #pragma once
 
 #include <span>
@@ -80,6 +83,9 @@ class SvgChart {
 
 // Round-numbered ticks covering [lo, hi] (steps of 1, 2 or 5 x 10^n).
 std::vector<AxisTick> NiceTicks(double lo, double hi, int target = 5);
+// `s` as text or a quoted attribute value of HTML or XML: & < > " ' as
+// entities, and the C0 controls but tab, LF and CR, and DEL, which XML
+// does not allow at all, as U+FFFD.
 std::string XmlEscape(const std::string& s);
 
 }  // namespace vigil
