@@ -3,10 +3,14 @@
 #include <cstdio>
 #include <exception>
 
+#include "core/printable.h"
+
 namespace vigil::cli {
 
 int Fail(const Status& s) {
-  std::fprintf(stderr, "vigil: %s\n", s.message().c_str());
+  // Messages quote what they refuse (a CSV's field, a file name), which can
+  // hold terminal escapes.
+  std::fprintf(stderr, "vigil: %s\n", TerminalSafe(s.message(), true).c_str());
   switch (s.code()) {
     case Status::Code::kOk:
       return kExitOk;

@@ -21,7 +21,9 @@ enum ExitCode : int {
   kExitNotFound = 4,    // a named map, source or file does not exist
 };
 
-// Prints "vigil: <message>" to stderr and maps the Status to an exit code.
+// Prints "vigil: <message>" to stderr, its control characters escaped
+// (TerminalSafe, core/printable.h; line breaks kept), and maps the Status to
+// an exit code.
 int Fail(const Status& s);
 
 struct MapPathOptions {

@@ -28,7 +28,8 @@ int RunLocalMaps(const MapPathOptions& path, const std::string& format) {
     if (!bundle.ok()) {
       ++failures;
       if (format == "table") {
-        std::printf("%-14s invalid: %s\n", name.c_str(), bundle.status().message().c_str());
+        std::printf("%-14s invalid: %s\n", TerminalSafe(name).c_str(),
+                    TerminalSafe(bundle.status().message(), true).c_str());
       } else {
         out.push_back({{"name", name}, {"error", bundle.status().message()}});
       }
@@ -45,8 +46,8 @@ int RunLocalMaps(const MapPathOptions& path, const std::string& format) {
       char size[32];
       std::snprintf(size, sizeof size, "%.1f x %.1f", g.width() * g.resolution(),
                     g.height() * g.resolution());
-      std::printf("%-14s %-13s %6d %6d  %s\n", name.c_str(), size, b.graph().size(), edges,
-                  sources.empty() ? "(none; use --source X,Y)" : sources.c_str());
+      std::printf("%-14s %-13s %6d %6d  %s\n", TerminalSafe(name).c_str(), size, b.graph().size(), edges,
+                  sources.empty() ? "(none; use --source X,Y)" : TerminalSafe(sources).c_str());
     } else {
       nlohmann::json sources = nlohmann::json::array();
       for (const SignalSource& s : b.sources()) {
@@ -65,7 +66,7 @@ int RunLocalMaps(const MapPathOptions& path, const std::string& format) {
                                 {"image", b.files().image}, {"graph", b.files().graph}}}});
     }
   }
-  if (format == "json") std::printf("%s\n", out.dump(2).c_str());
+  if (format == "json") std::printf("%s\n", out.dump(2, ' ', false, nlohmann::json::error_handler_t::replace).c_str());
   return failures ? kExitBadInput : kExitOk;
 }
 
@@ -100,8 +101,8 @@ int RunMaps(MapsOptions& o) {
     }
     std::string sources;
     for (const auto& s : m.sources()) sources += (sources.empty() ? "" : ", ") + s.name();
-    std::printf("%-14s %5.1f x %5.1f m %4d nodes  %s\n", m.name().c_str(), m.width_m(), m.height_m(), m.nodes(),
-                sources.c_str());
+    std::printf("%-14s %5.1f x %5.1f m %4d nodes  %s\n", TerminalSafe(m.name()).c_str(), m.width_m(), m.height_m(),
+                m.nodes(), TerminalSafe(sources).c_str());
   }
   return kExitOk;
 }

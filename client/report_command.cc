@@ -16,6 +16,7 @@
 #include "client/cli_common.h"
 #include "client/remote.h"
 #include "core/paper_claims.h"
+#include "core/printable.h"
 #include "core/reproduction_report.h"
 #include "core/trial_table.h"
 
@@ -109,7 +110,7 @@ int RunReport(ReportOptions& o) {
   if (!ec) std::filesystem::rename(html + ".part", html, ec);
   if (ec) return Fail(Status::IoError("--out " + o.out + ": " + ec.message()));
   std::printf("wrote %s and %s: %d trials; the paper's numbers over 3 units: %d agree, %d differ, %d n/a\n",
-              html.c_str(), json.c_str(), static_cast<int>(rows->size()), rep.agrees, rep.differs, rep.not_available);
+              TerminalSafe(html).c_str(), TerminalSafe(json).c_str(), static_cast<int>(rows->size()), rep.agrees, rep.differs, rep.not_available);
   return kExitOk;
 }
 

@@ -9,6 +9,7 @@
 
 #include "client/cli_common.h"
 #include "client/heatmap_image.h"
+#include "core/printable.h"
 #include "core/signal_map.h"
 
 namespace vigil::cli {
@@ -69,16 +70,16 @@ int RunSignal(const SignalOptions& o) {
     sensed += v >= o.scale.lo_dbm;
     found += v >= o.scale.hi_dbm;
   }
-  std::printf("map        %s (%d x %d cells, %.3g m/cell, %d free)\n", b.name().c_str(), g.width(),
+  std::printf("map        %s (%d x %d cells, %.3g m/cell, %d free)\n", TerminalSafe(b.name()).c_str(), g.width(),
               g.height(), g.resolution(), free);
-  std::printf("source     %s at (%.2f, %.2f) m, cell (%d, %d)\n", source->name.c_str(), c.x, c.y,
+  std::printf("source     %s at (%.2f, %.2f) m, cell (%d, %d)\n", TerminalSafe(source->name).c_str(), c.x, c.y,
               source->cell.x, source->cell.y);
   std::printf("rssi       max %.2f dBm, min %.2f dBm\n", map->max_dbm(), map->min_dbm());
   std::printf("coverage   %.1f%% of free cells >= %.0f dBm, %d cells >= %.0f dBm\n",
               100.0 * sensed / std::max(free, 1), o.scale.lo_dbm, found, o.scale.hi_dbm);
   std::printf("computed   in %.1f ms\n", ms);
-  if (!o.out.empty()) std::printf("wrote      %s\n", o.out.c_str());
-  if (!o.csv.empty()) std::printf("wrote      %s\n", o.csv.c_str());
+  if (!o.out.empty()) std::printf("wrote      %s\n", TerminalSafe(o.out).c_str());
+  if (!o.csv.empty()) std::printf("wrote      %s\n", TerminalSafe(o.csv).c_str());
   return kExitOk;
 }
 

@@ -93,7 +93,9 @@ int RunSim(const SimOptions& o) {
   }
   nlohmann::json j = ResultJson(p, result.value(), source.value());
   j["wall_ms"] = ms;
-  std::printf("%s\n", j.dump(2).c_str());
+  // JSON escapes the control characters of names; bytes that are not UTF-8
+  // become U+FFFD.
+  std::printf("%s\n", j.dump(2, ' ', false, nlohmann::json::error_handler_t::replace).c_str());
   return kExitOk;
 }
 

@@ -10,6 +10,7 @@
 #include <thread>
 
 #include "client/cli_common.h"
+#include "core/printable.h"
 #include "core/sweep_spec.h"
 #include "core/trial_table.h"
 #include "core/world_cache.h"
@@ -77,10 +78,10 @@ int RunExpand(const ExpandOptions& o) {
   auto spec = LoadSpec(o.spec, o.path.Catalog());
   if (!spec.ok()) return Fail(spec.status());
   const SweepPlan plan(spec.value());
-  std::printf("sweep '%s': %llu trials\n", plan.spec().name.c_str(), static_cast<unsigned long long>(plan.size()));
+  std::printf("sweep '%s': %llu trials\n", TerminalSafe(plan.spec().name).c_str(), static_cast<unsigned long long>(plan.size()));
   std::printf("%-14s %5s %9s\n", "map", "n", "trials");
   for (const auto& b : plan.blocks()) {
-    std::printf("%-14s %5d %9llu\n", b.map.c_str(), b.n, static_cast<unsigned long long>(b.count));
+    std::printf("%-14s %5d %9llu\n", TerminalSafe(b.map).c_str(), b.n, static_cast<unsigned long long>(b.count));
   }
   if (o.samples > 0 && plan.size() > 0) {
     std::printf("sample trials:\n");
@@ -89,9 +90,9 @@ int RunExpand(const ExpandOptions& o) {
          i += step, ++shown) {
       const SweepTrial t = plan.Trial(i);
       std::printf("  #%llu map=%s n=%d k=%d algorithm=%s comm_range=%s pm=%s source=%s repeat=%d seed=%llu\n",
-                  static_cast<unsigned long long>(i), t.params.map.c_str(), t.params.n, t.params.k,
-                  t.params.algorithm.c_str(), FormatTrialParam(t.params, "comm_range").c_str(),
-                  t.params.pm ? "true" : "false", t.params.source.c_str(), t.repeat,
+                  static_cast<unsigned long long>(i), TerminalSafe(t.params.map).c_str(), t.params.n, t.params.k,
+                  TerminalSafe(t.params.algorithm).c_str(), FormatTrialParam(t.params, "comm_range").c_str(),
+                  t.params.pm ? "true" : "false", TerminalSafe(t.params.source).c_str(), t.repeat,
                   static_cast<unsigned long long>(t.params.seed));
     }
   }
@@ -166,7 +167,8 @@ int RunSweep(const RunOptions& o) {
   if (std::fclose(out) != 0) return Fail(Status::IoError("--out " + o.out + ": write failed"));
   if (!o.quiet) std::fprintf(stderr, "\n");
   std::printf("ran %zu trials of sweep '%s' in %.1f s on %d threads (%.0f trials/s); wrote %s\n", indices.size(),
-              plan.spec().name.c_str(), s, threads, indices.size() / std::max(s, 1e-9), o.out.c_str());
+              TerminalSafe(plan.spec().name).c_str(), s, threads, indices.size() / std::max(s, 1e-9),
+              TerminalSafe(o.out).c_str());
   return kExitOk;
 }
 

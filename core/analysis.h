@@ -166,7 +166,12 @@ Front ParetoFront(std::span<const double> x, std::span<const double> y);
 // Step 1 on its own: (v - min) / (max - min); all 0 when max == min.
 double MinMaxNormalise(double v, double min, double max);
 
-// Report writers (analysis_report.cc).
+// Report writers (analysis_report.cc). The names they print come from a
+// trial table that may be hostile: the table and the CSV write each one as
+// TerminalSafe does (core/printable.h: a control character as \u{1B}, a
+// byte that is not UTF-8 as \xFF, '\\' doubled), the CSV quoting a field
+// that holds ',' or '"' (RFC 4180); JSON escapes the C0 controls itself and
+// writes a byte that is not UTF-8 as U+FFFD.
 std::string ReportTable(const AnalysisReport& r);
 std::string ReportJson(const AnalysisReport& r);
 std::string ReportCsv(const AnalysisReport& r);

@@ -3,6 +3,7 @@
 // they cannot disagree. The table shows the Pareto analysis in full and, of
 // the tests, those between neighbouring distributions; JSON and CSV hold
 // every test.
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <map>
@@ -10,6 +11,7 @@
 #include <set>
 
 #include "core/analysis.h"
+#include "core/printable.h"
 
 namespace vigil {
 namespace {
@@ -25,6 +27,41 @@ std::string Pct(double v) { return F("%5.1f%%", 100 * v); }
 std::string P(double p) { return p < 0.001 ? "<0.001" : F("%.3f", p); }
 
 const char* PmName(bool pm) { return pm ? "true" : "false"; }
+
+// A name from the trial table (a map, an algorithm, a range) as the table
+// and the CSV print it: the table may come from elsewhere, and an ESC or an
+// OSC sequence in it must reach the terminal as text (core/printable.h).
+std::string T(const std::string& s) { return TerminalSafe(s); }
+
+// Dumped JSON with the control characters the dump leaves as they are
+// (DEL, C1, the bidi controls: core/printable.h) written as \uXXXX escapes.
+// They can only be inside strings, where the escape means the same
+// character; the C0 ones are escaped by the dump already, or are its layout.
+std::string JsonTerminalSafe(const std::string& dumped) {
+  std::string out;
+  out.reserve(dumped.size());
+  for (std::size_t i = 0; i < dumped.size();) {
+    const auto [cp, n] = printable_detail::Decode(dumped, i);
+    if (n > 0 && cp >= 0x7F && printable_detail::IsControl(cp)) {
+      char buf[8];
+      std::snprintf(buf, sizeof buf, "\\u%04x", static_cast<unsigned>(cp));
+      out += buf;
+    } else {
+      out.append(dumped, i, std::max<std::size_t>(n, 1));
+    }
+    i += std::max<std::size_t>(n, 1);
+  }
+  return out;
+}
+
+// The same as one CSV field, quoted when it holds a comma or a quote.
+std::string C(const std::string& s) {
+  std::string t = T(s);
+  if (t.find_first_of(",\"") == std::string::npos) return t;
+  std::string q = "\"";
+  for (char c : t) q += c == '"' ? std::string("\"\"") : std::string(1, c);
+  return q + "\"";
+}
 
 bool Adjacent(Distribution a, Distribution b) {
   return std::abs(static_cast<int>(a) - static_cast<int>(b)) == 1;
@@ -51,7 +88,7 @@ std::string ReportTable(const AnalysisReport& r) {
   }
   for (const GroupRange& g : r.groups) {
     std::snprintf(line, sizeof line, "  %-12s N=%-3d %6d trials  idleness %.2f..%.2f  ttf %.0f..%.0f\n",
-                  g.map.c_str(), g.n, g.trials, g.idleness_min, g.idleness_max, g.ttf_min, g.ttf_max);
+                  T(g.map).c_str(), g.n, g.trials, g.idleness_min, g.idleness_max, g.ttf_min, g.ttf_max);
     out += line;
     if (by_config) {
       out.pop_back();
@@ -71,7 +108,7 @@ std::string ReportTable(const AnalysisReport& r) {
     out += line;
     for (const ParetoPoint& p : r.points) {
       if (p.pm != pm) continue;
-      std::snprintf(line, sizeof line, "  %-8s %-12s %7d %8.3f %8.3f %6s %5s %9s %8s\n", p.algorithm.c_str(),
+      std::snprintf(line, sizeof line, "  %-8s %-12s %7d %8.3f %8.3f %6s %5s %9s %8s\n", T(p.algorithm).c_str(),
                     DistributionName(p.distribution), p.units, p.median_idleness, p.median_ttf,
                     p.on_front ? "yes" : "", p.knee ? "KNEE" : "", Pct(p.front_rate).c_str(),
                     Pct(p.knee_rate).c_str());
@@ -80,7 +117,8 @@ std::string ReportTable(const AnalysisReport& r) {
     out += "  knee per algorithm:";
     for (const ParetoPoint& p : r.points) {
       if (p.pm == pm && p.algorithm_knee) {
-        out += " " + p.algorithm + " " + DistributionName(p.distribution) + " (" + Pct(p.algorithm_knee_rate) +
+        out += ' ';
+        out += T(p.algorithm) + " " + DistributionName(p.distribution) + " (" + Pct(p.algorithm_knee_rate) +
                " of resamples, on its front in " + Pct(p.algorithm_front_rate) + ");";
       }
     }
@@ -107,12 +145,12 @@ std::string ReportTable(const AnalysisReport& r) {
     std::snprintf(line, sizeof line, "  %-8s %-12s", "algo", "distribution");
     out += line;
     for (const auto& c : ranges) {
-      std::snprintf(line, sizeof line, " %8s", (c == "global" ? c : c + " m").c_str());
+      std::snprintf(line, sizeof line, " %8s", T(c == "global" ? c : c + " m").c_str());
       out += line;
     }
     out += "\n";
     for (const auto& [key, row] : grid) {
-      std::snprintf(line, sizeof line, "  %-8s %-12s", key.first.c_str(), DistributionName(static_cast<Distribution>(key.second)));
+      std::snprintf(line, sizeof line, "  %-8s %-12s", T(key.first).c_str(), DistributionName(static_cast<Distribution>(key.second)));
       out += line;
       for (const auto& c : ranges) {
         auto it = row.find(c);
@@ -130,7 +168,7 @@ std::string ReportTable(const AnalysisReport& r) {
   for (const RankTest& t : r.rank_tests) {
     if (!Adjacent(t.group1, t.group2)) continue;
     std::snprintf(line, sizeof line, "  %-5s %-8s %-8s %-12s %-12s %6d %6d %11.1f %8s %7.3f\n", PmName(t.pm),
-                  t.algorithm.c_str(), t.metric.c_str(), DistributionName(t.group1), DistributionName(t.group2),
+                  T(t.algorithm).c_str(), T(t.metric).c_str(), DistributionName(t.group1), DistributionName(t.group2),
                   t.result.n1, t.result.n2, t.result.u1, P(t.result.p).c_str(), t.result.rank_biserial);
     out += line;
   }
@@ -142,7 +180,7 @@ std::string ReportTable(const AnalysisReport& r) {
     if (!Adjacent(t.group1, t.group2)) continue;
     const FisherResult& f = t.result;
     std::snprintf(line, sizeof line, "  %-5s %-8s %-7s %-12s %-12s %6lld %6lld %9s %8s\n", PmName(t.pm),
-                  t.algorithm.c_str(), t.comm_range.c_str(), DistributionName(t.group1), DistributionName(t.group2),
+                  T(t.algorithm).c_str(), T(t.comm_range).c_str(), DistributionName(t.group1), DistributionName(t.group2),
                   static_cast<long long>(f.a + f.b), static_cast<long long>(f.c + f.d),
                   std::isfinite(f.odds_ratio) ? F("%.2f", f.odds_ratio).c_str() : (std::isnan(f.odds_ratio) ? "nan" : "inf"),
                   P(f.p).c_str());
@@ -200,7 +238,8 @@ std::string ReportJson(const AnalysisReport& r) {
   for (const char* key : {"groups", "points", "mann_whitney", "mann_whitney_by_range", "success", "fisher"}) {
     if (!j.contains(key)) j[key] = nlohmann::json::array();
   }
-  return j.dump(2) + "\n";
+  // Bytes that are not UTF-8 (a table from elsewhere) become U+FFFD.
+  return JsonTerminalSafe(j.dump(2, ' ', false, nlohmann::json::error_handler_t::replace)) + "\n";
 }
 
 std::string ReportCsv(const AnalysisReport& r) {
@@ -214,31 +253,31 @@ std::string ReportCsv(const AnalysisReport& r) {
   auto num = [](double v) { return std::isfinite(v) ? F("%.10g", v) : std::string(std::isnan(v) ? "nan" : "inf"); };
   auto b = [](bool v) { return std::string(v ? "true" : "false"); };
   for (const ParetoPoint& p : r.points) {
-    out += "pareto," + b(p.pm) + "," + p.algorithm + "," + DistributionName(p.distribution) + ",,,,,,,,,," +
+    out += "pareto," + b(p.pm) + "," + C(p.algorithm) + "," + DistributionName(p.distribution) + ",,,,,,,,,," +
            num(p.median_idleness) + "," + num(p.median_ttf) + "," + b(p.on_front) + "," + b(p.knee) + "," +
            num(p.front_rate) + "," + num(p.knee_rate) + "," + b(p.on_algorithm_front) + "," + b(p.algorithm_knee) +
            "," + num(p.algorithm_front_rate) + "," + num(p.algorithm_knee_rate) + "," + std::to_string(p.trials) +
            ",,," + unit + "," + std::to_string(p.units) + "\n";
   }
   for (const RankTest& t : r.rank_tests) {
-    out += "mann_whitney," + b(t.pm) + "," + t.algorithm + ",,," + t.metric + "," + DistributionName(t.group1) + "," +
+    out += "mann_whitney," + b(t.pm) + "," + C(t.algorithm) + ",,," + C(t.metric) + "," + DistributionName(t.group1) + "," +
            DistributionName(t.group2) + "," + std::to_string(t.result.n1) + "," + std::to_string(t.result.n2) + "," +
            num(t.result.u1) + "," + num(t.result.p) + "," + num(t.result.rank_biserial) + ",,,,,,,,,,,,,," + unit + ",\n";
   }
   for (const RankTest& t : r.range_rank_tests) {
-    out += "mann_whitney_by_range," + b(t.pm) + "," + t.algorithm + ",," + t.comm_range + "," + t.metric + "," +
+    out += "mann_whitney_by_range," + b(t.pm) + "," + C(t.algorithm) + ",," + C(t.comm_range) + "," + C(t.metric) + "," +
            DistributionName(t.group1) + "," + DistributionName(t.group2) + "," + std::to_string(t.result.n1) + "," +
            std::to_string(t.result.n2) + "," + num(t.result.u1) + "," + num(t.result.p) + "," +
            num(t.result.rank_biserial) + ",,,,,,,,,,,,,," + unit + ",\n";
   }
   for (const SuccessRate& s : r.success) {
-    out += "success," + b(s.pm) + "," + s.algorithm + "," + DistributionName(s.distribution) + "," + s.comm_range +
+    out += "success," + b(s.pm) + "," + C(s.algorithm) + "," + DistributionName(s.distribution) + "," + C(s.comm_range) +
            ",,,,,,,,,,,,,,,,,,," + std::to_string(s.trials) + "," + std::to_string(s.found) + "," + num(s.rate()) + "," + unit + "," +
            std::to_string(s.units) + "\n";
   }
   for (const SuccessTest& t : r.success_tests) {
     const FisherResult& f = t.result;
-    out += "fisher," + b(t.pm) + "," + t.algorithm + ",," + t.comm_range + ",found," + DistributionName(t.group1) +
+    out += "fisher," + b(t.pm) + "," + C(t.algorithm) + ",," + C(t.comm_range) + ",found," + DistributionName(t.group1) +
            "," + DistributionName(t.group2) + "," + std::to_string(f.a + f.b) + "," + std::to_string(f.c + f.d) + "," +
            num(f.odds_ratio) + "," + num(f.p) + "," + num(f.odds_ratio) + ",,,,,,,,,,,,,," + unit + ",\n";
   }

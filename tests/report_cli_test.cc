@@ -8,12 +8,16 @@
 #include <algorithm>
 #include <cstdio>
 #include <filesystem>
+#include <fstream>
+#include <functional>
 #include <map>
 #include <nlohmann/json.hpp>
 #include <regex>
+#include <set>
 #include <sstream>
 #include <string>
 
+#include "core/trial_table.h"
 #include "tests/test_util.h"
 
 namespace vigil {
@@ -236,6 +240,200 @@ TEST_F(ReportCli, BadInputIsRefusedNamingItAndLeavesNoReport) {
   expect_refused(out.str() + "/missing.csv", 4, "missing.csv: cannot open");
   expect_refused(csv_ + " --sweep 1", 3, "give a trial CSV or --sweep ID (one of them)");
   expect_refused("--sweep x", 3, "--sweep: 'x' is not a positive integer");
+}
+
+// A trial table from elsewhere can hold anything in its text columns. Each
+// value below is markup (a script, an attribute cut short by a quote, an
+// entity, the end of a CDATA section, an ESC) with a word saying where it
+// came from.
+std::string Markup(const std::string& where) {
+  return "<script>alert('" + where + "')</script>\"'&amp;]]><img src=x onerror=alert(1)>\x1b[2J";
+}
+// The same as the page must show it.
+std::string Escaped(const std::string& s) {
+  std::string out;
+  for (char c : s) {
+    switch (c) {
+      case '&': out += "&amp;"; break;
+      case '<': out += "&lt;"; break;
+      case '>': out += "&gt;"; break;
+      case '"': out += "&quot;"; break;
+      case '\'': out += "&#39;"; break;
+      case '\x1b': out += "&#xFFFD;"; break;
+      default: out += c;
+    }
+  }
+  return out;
+}
+// One CSV field, quoted (RFC 4180).
+std::string Quoted(const std::string& s) {
+  std::string q = "\"";
+  q += std::regex_replace(s, std::regex("\""), "\"\"");
+  return q += "\"";
+}
+
+// `csv` with each row's text columns rewritten by `rewrite(column, value)`.
+std::string RewriteTable(const std::string& csv, const std::function<std::string(const std::string&, const std::string&)>& rewrite) {
+  std::istringstream in(csv);
+  std::string header, line, out;
+  std::getline(in, header);
+  out = header + "\n";
+  std::vector<std::string> names;
+  std::stringstream hs(header);
+  for (std::string x; std::getline(hs, x, ',');) names.push_back(x);
+  while (std::getline(in, line)) {
+    std::stringstream ls(line);
+    std::size_t i = 0;
+    std::string row;
+    for (std::string x; std::getline(ls, x, ','); ++i) {
+      if (i) row += ',';
+      row += rewrite(names.at(i), x);
+    }
+    if (line.back() == ',') row += ",";  // an empty last field
+    out += row + "\n";
+  }
+  return out;
+}
+
+// Every element and attribute of `html` (outside <style>) as a parser
+// would see them; `error` says where it is not a well-formed tag.
+struct Markups {
+  std::set<std::string> elements, attributes;
+  std::string error;
+};
+Markups ParseTags(std::string html) {
+  Markups m;
+  const auto style = html.find("<style>"), style_end = html.find("</style>");
+  if (style != std::string::npos && style_end != std::string::npos) html.erase(style + 7, style_end - style - 7);
+  const std::regex tag(R"re(<(/?)([A-Za-z!][A-Za-z0-9]*)((?:\s+[A-Za-z0-9:-]+(?:="[^"<>]*")?)*)\s*/?>)re");
+  const std::regex attribute(R"re(\s+([A-Za-z0-9:-]+))re");
+  for (std::size_t at = html.find('<'); at != std::string::npos; at = html.find('<', at + 1)) {
+    std::smatch t;
+    const std::string rest = html.substr(at, 2000);
+    if (!std::regex_search(rest, t, tag, std::regex_constants::match_continuous)) {
+      m.error = "not a tag at " + std::to_string(at) + ": " + rest.substr(0, 120);
+      return m;
+    }
+    m.elements.insert(t[2]);
+    const std::string attrs = std::regex_replace(t[3].str(), std::regex(R"re(="[^"]*")re"), "");
+    for (auto it = std::sregex_iterator(attrs.begin(), attrs.end(), attribute); it != std::sregex_iterator(); ++it) {
+      m.attributes.insert((*it)[1]);
+    }
+  }
+  return m;
+}
+
+// Markup in every text column of the table (map, algorithm, source, and
+// those the report does not show), in the table's file name and in every
+// string of the paper's numbers is text on the page: it appears only
+// escaped, and the page has no element or attribute the report of the
+// clean table lacks.
+TEST_F(ReportCli, MarkupInTheTableIsTextOnThePage) {
+  ScratchDir out;
+  const std::string csv = RewriteTable(ReadAll(csv_), [](const std::string& column, const std::string& v) {
+    if (column == "map") return Quoted(v + Markup("map"));
+    if (column == "algorithm") return Quoted(v == "pso" ? v : v == "hcpso" ? v + Markup("alg") : Markup("ecoli"));
+    if (column == "source") return Quoted(v + Markup("source"));
+    if (column == "map_sha256" || column == "found_by") return Quoted(Markup(column));
+    return v;
+  });
+  const std::string file = out.str() + "/t" + "<b>&\"]]>.csv";  // no ' : the shell quotes it with those
+  { std::ofstream(file, std::ios::binary) << csv; }
+  nlohmann::json claim = {{"id", Markup("id")},       {"kind", "knee"},          {"pm", true},
+                          {"scope", "all"},           {"algorithm", "hcpso" + Markup("alg")},
+                          {"distribution", "Patrol Skew"},
+                          {"text", Markup("text")},   {"where", Markup("where")}, {"quote", Markup("quote")},
+                          {"note", Markup("note")}};
+  const std::string paper = out.Write("paper.json", nlohmann::json{{"paper", Markup("paper")}, {"claims", {claim}}}.dump());
+  auto r = RunCommand(kVigil + " report '" + file + "' --out " + out.str() + "/rep --bootstrap 20 --paper " + paper);
+  ASSERT_EQ(r.exit_code, 0) << r.out;
+  const std::string html = ReadAll(out.str() + "/rep/index.html");
+  EXPECT_EQ(std::regex_search(html, std::regex("<script", std::regex::icase)), false);
+  EXPECT_EQ(html.find('\x1b'), std::string::npos);
+  for (const char* where : {"map", "alg", "ecoli", "source", "id", "text", "where", "quote", "note", "paper"}) {
+    EXPECT_EQ(html.find(Markup(where)), std::string::npos) << where;
+    EXPECT_NE(html.find(Escaped(Markup(where))), std::string::npos) << where << " is not on the page";
+  }
+  EXPECT_NE(html.find(Escaped(file)), std::string::npos) << "the file's name";
+  EXPECT_NE(html.find(Escaped("cumberland" + Markup("map") + " N=6") + ": idleness"), std::string::npos)
+      << "the trade-off's caption";
+
+  // As a parser reads it: well-formed tags only, and no element or
+  // attribute the clean table's page does not have (no script, no on*).
+  ScratchDir clean;
+  auto c = RunCommand(kVigil + " report " + csv_ + " --out " + clean.str() + " --bootstrap 20 --paper " + paper);
+  ASSERT_EQ(c.exit_code, 0) << c.out;
+  const Markups hostile = ParseTags(html), plain = ParseTags(ReadAll(clean.str() + "/index.html"));
+  EXPECT_EQ(hostile.error, "");
+  EXPECT_EQ(plain.error, "");
+  for (const std::string& e : hostile.elements) EXPECT_TRUE(plain.elements.count(e)) << "element <" << e << ">";
+  for (const std::string& a : hostile.attributes) EXPECT_TRUE(plain.attributes.count(a)) << "attribute " << a;
+  EXPECT_GT(hostile.elements.count("figcaption"), 0u);
+
+  // The table for programs holds the values as they are.
+  const auto cmp = nlohmann::json::parse(ReadAll(out.str() + "/rep/comparison.json"), nullptr, false);
+  ASSERT_FALSE(cmp.is_discarded());
+  EXPECT_EQ(cmp["source"], file);
+}
+
+// `vigil analyze` of a table whose text columns hold terminal escapes (ESC
+// [2J clears the screen, OSC 52 writes the clipboard, a C1 CSI, a bidi
+// override): in every format none reaches the terminal. The table and the
+// CSV print them as \u{1B}; JSON as \u001b, and parses back to the values.
+TEST_F(ReportCli, AnalyzePrintsTerminalEscapesOfTheTableAsText) {
+  ScratchDir out;
+  const std::string clear = "\x1b[2J", clipboard = "\x1b]52;c;cm0gLXJmIH4K\x07", csi = "\xc2\x9b" "31m",
+                    bidi = "\xe2\x80\xae";
+  const std::string csv = RewriteTable(ReadAll(csv_), [&](const std::string& column, const std::string& v) {
+    if (column == "map") return Quoted(v + clear + clipboard);
+    if (column == "algorithm") return Quoted(v + csi + bidi + "," + clear);
+    if (column == "source") return Quoted(v + clipboard);
+    return v;
+  });
+  const std::string file = out.Write("escapes.csv", csv);
+  auto raw = [&](const std::string& text) {
+    return text.find('\x1b') != std::string::npos || text.find('\x07') != std::string::npos ||
+           text.find("\xc2\x9b") != std::string::npos || text.find(bidi) != std::string::npos;
+  };
+  for (const char* format : {"table", "csv", "json"}) {
+    auto r = RunCommand(kVigil + " analyze " + file + " --bootstrap 20 --format " + format);
+    ASSERT_EQ(r.exit_code, 0) << format << "\n" << r.out;
+    EXPECT_FALSE(raw(r.out)) << format;
+    if (std::string(format) == "json") {
+      const auto j = nlohmann::json::parse(r.out, nullptr, false);
+      ASSERT_FALSE(j.is_discarded());
+      EXPECT_EQ(j["groups"][0]["map"], "cumberland" + clear + clipboard);
+      std::set<std::string> algorithms;
+      for (const auto& p : j["points"]) algorithms.insert(p["algorithm"].get<std::string>());
+      EXPECT_TRUE(algorithms.count("pso" + csi + bidi + "," + clear)) << r.out.substr(0, 2000);
+      EXPECT_NE(r.out.find("\\u001b]52;c;cm0gLXJmIH4K\\u0007"), std::string::npos);
+      EXPECT_NE(r.out.find("\\u009b31m\\u202e"), std::string::npos);
+    } else {
+      if (std::string(format) == "table") {  // the CSV has no map column
+        EXPECT_NE(r.out.find("cumberland\\u{1B}[2J\\u{1B}]52;c;cm0gLXJmIH4K\\u{7}"), std::string::npos);
+      }
+      EXPECT_NE(r.out.find("pso\\u{9B}31m\\u{202E},\\u{1B}[2J"), std::string::npos) << format;
+    }
+    if (std::string(format) == "csv") {  // the comma in the name is quoted: every row keeps its width
+      std::istringstream in(r.out);
+      std::string line;
+      while (std::getline(in, line)) {
+        EXPECT_EQ(SplitCsvRecord(line).size(), 28u) << line;
+      }
+    }
+  }
+  // An error quotes the bad value escaped too.
+  const std::string bad = out.Write("bad.csv", RewriteTable(ReadAll(csv_), [&](const std::string& column, const std::string& v) {
+    return column == "n" ? Quoted(clear + clipboard) : v;
+  }));
+  auto r = RunCommand(kVigil + " analyze " + bad);
+  EXPECT_EQ(r.exit_code, 3) << r.out;
+  EXPECT_FALSE(raw(r.out)) << r.out;
+  EXPECT_NE(r.out.find("column 'n': '\\u{1B}[2J\\u{1B}]52;c;cm0gLXJmIH4K\\u{7}' is not"), std::string::npos) << r.out;
+  // And so does `vigil report`'s.
+  r = RunCommand(kVigil + " report " + bad + " --out " + out.str() + "/rep --bootstrap 0");
+  EXPECT_EQ(r.exit_code, 3) << r.out;
+  EXPECT_FALSE(raw(r.out)) << r.out;
 }
 
 }  // namespace
