@@ -34,6 +34,14 @@ bool SpecOfRequest(const Request& q, Response& res, std::string& text, bool& is_
   return true;
 }
 
+// Stored JSON text as a value to embed: null for empty or unparsable text.
+// nlohmann's non-throwing parse gives a "discarded" value there, which
+// dumps as `<discarded>`: never valid JSON in an answer.
+Json JsonOrNull(const std::string& text) {
+  Json j = Json::parse(text, nullptr, false);
+  return j.is_discarded() ? Json(nullptr) : j;
+}
+
 Json ConfigurationToJson(const ConfigurationPoint& p) {
   return {{"pm", p.pm},
           {"algorithm", p.algorithm},
@@ -103,7 +111,7 @@ RouteTable SweepRoutes(RestContext& c) {
                  Json list = Json::array();
                  for (const std::string& name : PresetNames()) {
                    const std::string text = PresetSpecJson(name).value_or("{}");
-                   Json p = {{"name", name}, {"spec", Json::parse(text, nullptr, false)}};
+                   Json p = {{"name", name}, {"spec", JsonOrNull(text)}};
                    if (auto spec = s.ValidateSpec(text); spec.ok()) {
                      p["trials"] = SweepPlan(spec.value()).size();
                    } else {
@@ -186,7 +194,7 @@ RouteTable SweepRoutes(RestContext& c) {
                  v1::GetSweepResponse resp;
                  if (grpc::Status st = sweeps.GetSweep(nullptr, &req, &resp); !st.ok()) return SendError(res, st);
                  Json j = SweepToJson(resp.sweep());
-                 j["spec"] = Json::parse(resp.sweep().spec_json(), nullptr, false);
+                 j["spec"] = JsonOrNull(resp.sweep().spec_json());
                  SendJson(res, {{"sweep", j}});
                }});
 
@@ -223,7 +231,9 @@ RouteTable SweepRoutes(RestContext& c) {
                  if (grpc::Status st = sweeps.GetSweepResults(nullptr, &req, &resp); !st.ok()) {
                    return SendError(res, st);
                  }
-                 SendJson(res, {{"trials", resp.trials()}, {"report", Json::parse(resp.report_json(), nullptr, false)}});
+                 // No report until a trial is done (GetSweepResults sends no
+                 // text then): null, never a discarded parse.
+                 SendJson(res, {{"trials", resp.trials()}, {"report", JsonOrNull(resp.report_json())}});
                }});
 
   // Every configuration's medians, for the faint points of the Pareto plot.

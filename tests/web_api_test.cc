@@ -13,6 +13,7 @@
 #include <fstream>
 #include <map>
 #include <nlohmann/json.hpp>
+#include <regex>
 #include <set>
 #include <sstream>
 #include <thread>
@@ -449,6 +450,197 @@ TEST(WebApiWarmTest, ATrialTablePageBuildsItsRowsReplayWorlds) {
   ASSERT_EQ(replay_code, 200) << replay;
   EXPECT_EQ(ParseEvents(replay).front().first, "frame") << replay;
   EXPECT_EQ(worlds(), 1) << "the replay needed a world other than the one built for it";
+}
+
+// Every REST route answers a sweep that has no finished trial yet (no
+// worker runs) and one that does not exist with a body of its content
+// type: valid JSON for every JSON route, whatever its status (a results
+// report there is null, not nlohmann's "discarded" printed as
+// `<discarded>`); CSV, PNG, the page's files and the SSE routes by their
+// type, the first event's data as JSON. The routes are read from the route
+// tables' sources, so a route added without a case here fails the test.
+TEST(WebApiEmptyTest, EveryRouteAnswersValidJsonOnAnEmptySweep) {
+  ScratchDir dir;
+  const std::string token_file = dir.Write("token", kToken + "\n");
+  Vigild server(dir, {"--token-file", token_file, "--web-root", VIGIL_WEB_ROOT});
+  ASSERT_TRUE(server.Start()) << server.Log();
+  const httplib::Headers auth{{"Authorization", "Bearer " + kToken}};
+  auto call = [&](const std::string& method, const std::string& target, const std::string& body = "") {
+    httplib::Client cli("127.0.0.1", server.rest_port());
+    cli.set_read_timeout(30, 0);
+    auto res = method == "POST" ? cli.Post(target, auth, body, "application/json") : cli.Get(target, auth);
+    Reply r;
+    if (!res) return r;
+    r.status = res->status;
+    r.body = res->body;
+    r.content_type = res->get_header_value("Content-Type");
+    return r;
+  };
+  // A stream's status, type and first event (or, with `headers_only`, only
+  // its head: a watch of a queued trial sends nothing until it runs).
+  auto stream = [&](const std::string& target, bool headers_only) {
+    httplib::Client cli("127.0.0.1", server.rest_port());
+    cli.set_read_timeout(30, 0);
+    Reply r;
+    cli.Get(
+        target, auth,
+        [&](const httplib::Response& res) {
+          r.status = res.status;
+          r.content_type = res.get_header_value("Content-Type");
+          return !(headers_only && res.status == 200);
+        },
+        [&](const char* data, std::size_t n) {
+          r.body.append(data, n);
+          return r.status != 200 || r.body.find("\n\n") == std::string::npos;
+        });
+    return r;
+  };
+
+  const Reply created = call("POST", "/api/v1/sweeps", R"({"name": "empty", "base_seed": 3, "repeats": 2,
+      "maps": [{"map": "office", "n": [4], "sources": ["corner"]}],
+      "grid": {"k": [2], "algorithm": ["pso"], "comm_range": [4], "pm": [true]}, "fixed": {"steps": 700}})");
+  ASSERT_EQ(created.status, 201) << created.body;
+  const std::string sweep = "/api/v1/sweeps/" + std::to_string(created.json()["sweep"]["id"].get<std::int64_t>());
+  const std::string none = "/api/v1/sweeps/999";
+
+  enum class Kind { kJson, kCsv, kPng, kSse, kSseHead, kHtml, kScript, kText };
+  struct Case {
+    std::string method, target, body;
+    Kind kind;
+    int status;  // expected
+  };
+  std::vector<Case> cases = {
+      {"GET", "/", "", Kind::kHtml, 200},
+      {"GET", "/app.js", "", Kind::kScript, 200},
+      {"GET", "/healthz", "", Kind::kJson, 200},
+      {"GET", "/metrics", "", Kind::kText, 200},
+      {"GET", "/api/v1/presets", "", Kind::kJson, 200},
+      {"GET", "/api/v1/sweeps", "", Kind::kJson, 200},
+      {"GET", "/api/v1/sweeps?page_size=0", "", Kind::kJson, 400},
+      {"POST", "/api/v1/sweeps", "", Kind::kJson, 400},
+      {"POST", "/api/v1/sweeps", "{", Kind::kJson, 400},
+      {"POST", "/api/v1/sweeps:expand?preset=demo", "", Kind::kJson, 200},
+      {"POST", "/api/v1/sweeps:expand", "[]", Kind::kJson, 400},
+      {"GET", sweep, "", Kind::kJson, 200},
+      {"GET", sweep + "/results", "", Kind::kJson, 200},
+      {"GET", sweep + "/results?bootstrap=20&seed=4", "", Kind::kJson, 200},
+      {"GET", sweep + "/results?unit=configuration", "", Kind::kJson, 200},
+      {"GET", sweep + "/results?unit=configuration&aggregate=mean", "", Kind::kJson, 200},
+      {"GET", sweep + "/results?unit=x", "", Kind::kJson, 400},
+      {"GET", sweep + "/configurations", "", Kind::kJson, 200},
+      {"GET", sweep + "/configurations?unit=configuration", "", Kind::kJson, 200},
+      {"GET", sweep + "/results.csv", "", Kind::kCsv, 200},
+      {"GET", sweep + "/events", "", Kind::kSse, 200},
+      {"GET", sweep + "/trials", "", Kind::kJson, 200},
+      {"GET", sweep + "/trials?filter=ttf>x", "", Kind::kJson, 400},
+      {"GET", sweep + "/trials/0", "", Kind::kJson, 200},
+      {"GET", sweep + "/trials/2", "", Kind::kJson, 404},
+      {"GET", sweep + "/trials/0/telemetry", "", Kind::kSseHead, 200},
+      {"GET", sweep + "/trials/0/replay", "", Kind::kJson, 409},
+      {"GET", "/api/v1/maps", "", Kind::kJson, 200},
+      {"GET", "/api/v1/maps/office", "", Kind::kJson, 200},
+      {"GET", "/api/v1/maps/nowhere", "", Kind::kJson, 404},
+      {"GET", "/api/v1/maps/office/occupancy.png", "", Kind::kPng, 200},
+      {"GET", "/api/v1/maps/office/signal.png?source=corner", "", Kind::kPng, 200},
+      {"GET", "/api/v1/maps/office/signal.png?source=nowhere", "", Kind::kJson, 404},
+      {"GET", "/api/v1/workers", "", Kind::kJson, 200},
+      {"GET", "/api/v1/nothing", "", Kind::kJson, 404},
+      // Cancelling keeps it empty; then its answers once more.
+      {"POST", sweep + ":cancel", "", Kind::kJson, 200},
+      {"POST", sweep + "/cancel", "", Kind::kJson, 200},
+      {"GET", sweep + "/results", "", Kind::kJson, 200},
+      {"GET", sweep + "/configurations", "", Kind::kJson, 200},
+      {"GET", sweep + "/events", "", Kind::kSse, 200},
+      {"GET", sweep + "/trials", "", Kind::kJson, 200},
+  };
+  // Every sweep route on a sweep that does not exist: a JSON 404.
+  for (const char* tail : {"", "/results", "/configurations", "/results.csv", "/events", "/trials", "/trials/0",
+                           "/trials/0/telemetry", "/trials/0/replay"}) {
+    cases.push_back({"GET", none + tail, "", Kind::kJson, 404});
+  }
+  cases.push_back({"POST", none + ":cancel", "", Kind::kJson, 404});
+  cases.push_back({"POST", none + "/cancel", "", Kind::kJson, 404});
+
+  for (const Case& c : cases) {
+    SCOPED_TRACE(c.method + " " + c.target);
+    const bool streamed = c.kind == Kind::kSse || c.kind == Kind::kSseHead ||
+                          c.target.find("/events") != std::string::npos ||
+                          c.target.find("/telemetry") != std::string::npos;
+    const Reply r = streamed ? stream(c.target, c.kind == Kind::kSseHead) : call(c.method, c.target, c.body);
+    EXPECT_EQ(r.status, c.status) << r.body.substr(0, 300);
+    switch (c.kind) {
+      case Kind::kJson: {
+        EXPECT_EQ(r.content_type, "application/json");
+        const Json j = r.json();
+        ASSERT_FALSE(j.is_discarded()) << "not JSON: " << r.body.substr(0, 300);
+        if (c.status >= 400) {
+          EXPECT_TRUE(j["error"].is_object()) << r.body;
+        }
+        break;
+      }
+      case Kind::kCsv:
+        EXPECT_EQ(r.content_type, "text/csv");
+        EXPECT_EQ(std::count(r.body.begin(), r.body.end(), '\n'), 1) << "an empty sweep's CSV is its header: " << r.body;
+        break;
+      case Kind::kPng:
+        EXPECT_EQ(r.content_type, "image/png");
+        EXPECT_EQ(r.body.substr(1, 3), "PNG");
+        break;
+      case Kind::kSse: {
+        EXPECT_EQ(r.content_type, "text/event-stream");
+        const auto events = ParseEvents(r.body);
+        ASSERT_FALSE(events.empty()) << r.body;
+        EXPECT_EQ(events.front().first, "progress");
+        EXPECT_FALSE(events.front().second.is_discarded()) << r.body;
+        EXPECT_EQ(events.front().second["sweep"]["done"], 0) << r.body;
+        break;
+      }
+      case Kind::kSseHead:
+        EXPECT_EQ(r.content_type, "text/event-stream");
+        break;
+      case Kind::kHtml:
+        EXPECT_NE(r.content_type.find("text/html"), std::string::npos) << r.content_type;
+        break;
+      case Kind::kScript:
+        EXPECT_NE(r.content_type.find("javascript"), std::string::npos) << r.content_type;
+        break;
+      case Kind::kText:
+        EXPECT_EQ(r.content_type.rfind("text/plain", 0), 0u) << r.content_type;
+        break;
+    }
+  }
+  // An empty sweep's results: no trials and no report.
+  const Json results = call("GET", sweep + "/results").json();
+  EXPECT_EQ(results["trials"], 0);
+  EXPECT_TRUE(results["report"].is_null()) << results.dump();
+
+  // Every route the tables register has a case above (matched as httplib
+  // matches it: the whole path against the pattern).
+  const std::string server_dir = std::string(VIGIL_WEB_ROOT) + "/../server/";
+  const std::regex route(R"re(\{(?:M|RestRoute::Method)::k(Get|Post),\s*(?:R"\((.*?)\)"|"(.*?)"))re");
+  const std::regex direct(R"re(\bh\.(Get|Post)\("([^"]+)")re");
+  int routes = 0;
+  for (const char* file : {"rest_sweeps.cc", "rest_trials.cc", "rest_maps.cc", "rest_workers.cc", "rest_api.cc"}) {
+    const std::string text = test_util::ReadAll(server_dir + file);
+    ASSERT_FALSE(text.empty()) << server_dir + file;
+    auto check = [&](const std::string& method, const std::string& pattern) {
+      if (pattern == ".*") return;  // the catch-all POST: "/api/v1/nothing"'s kind
+      ++routes;
+      const std::regex re(pattern);
+      const bool covered = std::any_of(cases.begin(), cases.end(), [&](const Case& c) {
+        return c.method == method && std::regex_match(c.target.substr(0, c.target.find('?')), re);
+      });
+      EXPECT_TRUE(covered) << file << ": no case for " << method << " " << pattern;
+    };
+    for (std::sregex_iterator it(text.begin(), text.end(), route), end; it != end; ++it) {
+      check((*it)[1] == "Get" ? "GET" : "POST", (*it)[2].matched ? (*it)[2].str() : (*it)[3].str());
+    }
+    for (std::sregex_iterator it(text.begin(), text.end(), direct), end; it != end; ++it) {
+      check((*it)[1] == "Get" ? "GET" : "POST", (*it)[2].str());
+    }
+  }
+  EXPECT_GE(routes, 20) << "the route tables' sources were not read as expected";
+  EXPECT_TRUE(server.running());
 }
 
 }  // namespace
