@@ -91,7 +91,8 @@ RouteTable TrialRoutes(RestContext& c) {
                  SendJson(res, {{"trial", TrialToJson(resp)}});
                }});
 
-  // Live telemetry as Server-Sent Events ("frame"), from now to the end.
+  // Live telemetry as Server-Sent Events ("frame"), from now to the end;
+  // a watcher that falls behind gets "lagged" and the stream ends.
   t.push_back({M::kGet, R"(/api/v1/sweeps/([^/:]+)/trials/([^/:]+)/telemetry)", [&s](const Request& q, Response& res) {
                  std::int64_t id = 0, index = 0;
                  if (!TrialOfPath(s, q, res, id, index)) return;
@@ -103,9 +104,23 @@ RouteTable TrialRoutes(RestContext& c) {
                                         " has finished; its telemetry is only live (replay it: .../replay)");
                  }
                  StreamEvents(s, res, [&s, id, index](const EventSender& send, const ClientGone& gone) {
-                   return FollowTrial(
+                   grpc::Status st = FollowTrial(
                        s, id, index, [&](const v1::TelemetryFrame& f) { return send(Event("frame", FrameToJson(f))); },
                        gone);
+                   // Fallen --watch-buffer-bytes behind (the only way a watch
+                   // ends RESOURCE_EXHAUSTED): not an error of the trial's.
+                   // A "lagged" event says so; the client watches again to
+                   // go on from the live step.
+                   if (st.error_code() == grpc::StatusCode::RESOURCE_EXHAUSTED) {
+                     send(Event("lagged", {{"budget_bytes", s.hub().budget()},
+                                           {"message", "this watcher fell more than " +
+                                                           std::to_string(s.hub().budget()) +
+                                                           " bytes of frames behind (--watch-buffer-bytes) and "
+                                                           "frames were skipped; "
+                                                           "watch again to follow the trial from its live step"}}));
+                     return grpc::Status::OK;
+                   }
+                   return st;
                  });
                }});
 

@@ -5,7 +5,8 @@
 // Each watcher's queue is held to a budget of bytes (--watch-buffer-bytes):
 // a watcher that falls further behind (a client that does not read) loses
 // its queue and is told so (`overflowed`); its stream then ends with
-// RESOURCE_EXHAUSTED rather than going on with a silent gap. Frames are
+// RESOURCE_EXHAUSTED (over REST, a "lagged" event: watch again to go on
+// from the live step) rather than going on with a silent gap. Frames are
 // counted by their encoded size. Every method is thread-safe.
 #pragma once
 

@@ -389,7 +389,8 @@ TEST_F(WatchMemoryTest, GrpcStreamsBeyondMaxStreamsAreRefusedClearly) {
 // worker sends 200 such frames through the real SendTelemetry to an SSE
 // watcher that reads nothing after its headers. vigild may hold the
 // watcher's budget (--watch-buffer-bytes, 8 MiB by default), not the
-// frames; the watcher, once it reads again, learns that it was cut off.
+// frames; the watcher, once it reads again, learns that it was cut off
+// (a "lagged" event).
 TEST_F(WatchMemoryTest, ATelemetryWatcherThatDoesNotReadIsHeldToItsByteBudget) {
   constexpr int kFrames = 200;
   // A fixed mmap threshold in vigild's malloc (glibc's own tunable): blocks
@@ -446,7 +447,10 @@ TEST_F(WatchMemoryTest, ATelemetryWatcherThatDoesNotReadIsHeldToItsByteBudget) {
     if (tail.size() > (256 << 10)) tail.erase(0, tail.size() - (128 << 10));
   }
   close(fd);
-  EXPECT_NE(tail.find("RESOURCE_EXHAUSTED"), std::string::npos) << tail.substr(tail.size() > 600 ? tail.size() - 600 : 0);
+  // REST ends such a stream with its own event, "lagged", not an error.
+  EXPECT_NE(tail.find("event: lagged\ndata: {\"budget_bytes\":"), std::string::npos)
+      << tail.substr(tail.size() > 600 ? tail.size() - 600 : 0);
+  EXPECT_EQ(tail.find("event: error"), std::string::npos);
   EXPECT_NE(tail.find("--watch-buffer-bytes"), std::string::npos);
   EXPECT_TRUE(WaitFor([&] { return Metric("vigil_telemetry_watchers") == 0; }, 10));
   EXPECT_TRUE(server_->running());
