@@ -262,7 +262,10 @@ export function openEvents(path, o) {
   }
   let delay = 1000;
   let pre = takePrefetched(path);
-  if (pre) ctl.signal.addEventListener('abort', () => pre.ctl.abort(), {once: true});
+  // The prefetch's own controller, held apart from `pre` (which is cleared
+  // once its response is taken): closing the stream aborts its fetch too.
+  const preCtl = pre ? pre.ctl : null;
+  if (preCtl) ctl.signal.addEventListener('abort', () => preCtl.abort(), {once: true});
   (async () => {
     for (;;) {
       let dropped = null;

@@ -2,8 +2,9 @@
 // downloads no browser), with the flags this closed network needs: without
 // the background-networking ones Chromium tries to reach Google and those
 // connections are refused. Pages record their console errors and uncaught
-// exceptions so tests can assert there were none, and take screenshots into
-// the folder VIGIL_SCREENSHOT_DIR names.
+// exceptions, which fail the case that opened them (takePageErrors, from
+// web.test.mjs's ctx.test), and take screenshots into the folder
+// VIGIL_SCREENSHOT_DIR names.
 import fs from 'node:fs';
 import path from 'node:path';
 import { chromium } from 'playwright-core';
@@ -28,10 +29,28 @@ export async function openPage(browser, { token, viewport = { width: 1400, heigh
   page.setDefaultTimeout(15000);
   page.consoleErrors = [];
   page.pageErrors = [];
+  page.expectedErrors = [];
   page.on('console', (m) => { if (m.type() === 'error') page.consoleErrors.push(`${m.text()} @ ${m.location()?.url || ''}`); });
   page.on('pageerror', (e) => page.pageErrors.push(e.stack || e.message));
+  // A case that causes a console error on purpose (a 401's resource line)
+  // names it here, and asserts that it came; nothing else is let through.
+  page.expectConsoleError = (re) => page.expectedErrors.push(re);
   page.closeAll = () => context.close();
+  opened.push(page);
   return page;
+}
+
+// Every page opened since the last call (and forgotten now): its uncaught
+// exceptions and its console errors of type "error" that the case did not
+// expect by expectConsoleError. ctx.test fails a case on any of them.
+const opened = [];
+export function takePageErrors() {
+  const out = [];
+  for (const p of opened.splice(0)) {
+    for (const e of p.pageErrors) out.push(`uncaught: ${e}`);
+    for (const e of p.consoleErrors) if (!p.expectedErrors.some((re) => re.test(e))) out.push(`console error: ${e}`);
+  }
+  return out;
 }
 
 let shotCount = 0;

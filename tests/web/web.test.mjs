@@ -10,7 +10,7 @@ import { checkDeps, config, startService } from './harness.mjs';
 
 const cfg = config();
 checkDeps(cfg);  // fails the file with what to run, never skips
-const { launchBrowser } = await import('./browser.mjs');
+const { launchBrowser, takePageErrors } = await import('./browser.mjs');
 
 // No test may hang: ctest's TIMEOUT is 300 s, this fires first with a reason.
 const budget = setTimeout(() => {
@@ -42,13 +42,22 @@ after(async () => {
   else fs.rmSync(ctx.svc.dir, { recursive: true, force: true });
 });
 
-// node:test's test(), noting a failure for after().
+// node:test's test(), noting a failure for after(). A case also fails on
+// any uncaught exception or console error of a page it opened (browser.mjs,
+// takePageErrors), whatever it asserted itself.
 ctx.test = (name, opts, fn) => test(name, opts, async (t) => {
   try {
     await fn(t);
   } catch (e) {
     ctx.failed = true;
+    const errors = takePageErrors();
+    if (errors.length) console.log(`# the page's errors in this case:\n${errors.join('\n').replace(/^/gm, '#   ')}`);
     throw e;
+  }
+  const errors = takePageErrors();
+  if (errors.length) {
+    ctx.failed = true;
+    throw new Error(`the page had ${errors.length} uncaught error(s) or console error(s):\n  ${errors.join('\n  ')}`);
   }
 });
 

@@ -19,6 +19,7 @@ export default (ctx) => {
     await svc.waitSweep(tiny.id, ['done'], 60000);
 
     const page = await openPage(browser);
+    page.expectConsoleError(expected401);
     const api = [];
     page.on('response', (r) => {
       if (r.url().includes('/api/')) api.push({ url: r.url(), status: r.status(), auth: r.request().headers().authorization || '' });
@@ -44,6 +45,7 @@ export default (ctx) => {
       await screenshot(page, 'auth-error');
       const unexpected = page.consoleErrors.filter((e) => !expected401.test(e));
       assert.deepEqual(unexpected, [], 'console errors other than the 401 resource load');
+      assert.ok(page.consoleErrors.some((e) => expected401.test(e)), 'the 401 expected in the console did not come');
 
       const before = api.length;
       await page.fill('#token-input', svc.token);

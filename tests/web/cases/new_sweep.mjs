@@ -30,6 +30,9 @@ export default (ctx) => {
     assert.equal(lines[0].path, err.field);
 
     const page = await openPage(browser, { token: svc.token });
+    // The refused POST's resource line is the one console error expected.
+    const expected400 = /status of 400 \(Bad Request\) @ .*\/api\/v1\/sweeps$/;
+    page.expectConsoleError(expected400);
     try {
       await page.goto(svc.base + '/#/new');
       await page.locator('#spec-editor').waitFor();
@@ -49,6 +52,7 @@ export default (ctx) => {
       assert.equal(await hashOf(page), '#/new', 'a refused spec must leave the page on #/new');
       await screenshot(page, 'spec-errors');
       assert.equal(await sweepCount(svc), before, 'a refused spec must store no sweep');
+      assert.ok(page.consoleErrors.some((e) => expected400.test(e)), `the refused POST's 400 was expected in the console: ${page.consoleErrors}`);
       assert.equal(pageErrorsText(page), '');
     } finally {
       await page.closeAll();

@@ -119,6 +119,13 @@ export default (ctx) => {
         assert.deepEqual(paintMisses(got.drawn), [], `robots not painted in their colour on #map-canvas at step ${t}`);
         if (t === steps[1]) await screenshot(page, 'viewer');
       }
+      // Leaving a trial opened from the table (the row's click had started
+      // its replay, which the viewer took over) unmounts the viewer without
+      // an uncaught error: back to the sweep through the crumbs.
+      await page.click(`.crumbs a[href="#/sweeps/${id}"]`);
+      await waitFor(async () => (await hashOf(page)) === `#/sweeps/${id}` && await page.locator('#sweep-title').count() > 0,
+        { timeout: 10000, what: async () => `the sweep page after leaving the viewer (hash: ${await hashOf(page)})` });
+      assert.equal(await page.evaluate(() => window.vigilViewer === undefined), true, 'the viewer\'s hooks outlive it');
       assert.equal(pageErrorsText(page), '');
     } finally {
       await page.closeAll();
