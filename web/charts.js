@@ -105,7 +105,17 @@ export function paretoPlot(container, {height = 420} = {}) {
     for (const p of pts) if (isNum(p[key])) { lo = Math.min(lo, p[key]); hi = Math.max(hi, p[key]); }
     if (configs) for (const c of configs) if (isNum(c[ckey])) { lo = Math.min(lo, c[ckey]); hi = Math.max(hi, c[ckey]); }
     if (!(hi >= lo)) return [-0.02, 1.02];
-    const span = Math.max(0.01, hi - lo);
+    // At least 0.05 wide, centred on the points: a single point (a sweep's
+    // first results) would otherwise get ticks closer than their labels'
+    // three decimals ("0.006 0.006 0.006").
+    const MIN_SPAN = 0.05;
+    if (hi - lo < MIN_SPAN) {
+      const mid = (lo + hi) / 2;
+      lo = Math.max(0, mid - MIN_SPAN / 2);
+      hi = Math.min(1, lo + MIN_SPAN);
+      lo = Math.min(lo, hi - MIN_SPAN);
+    }
+    const span = hi - lo;
     const pad = span * 0.08;
     return [Math.max(-span * 0.04, lo - pad), Math.min(1.02, hi + pad)];
   }

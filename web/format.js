@@ -57,6 +57,11 @@ export function fmtInt(v) {
   return isNum(v) ? String(Math.round(v)) : DASH;
 }
 
+// A count with thousands separators: "87,480".
+export function fmtCount(v) {
+  return isNum(v) ? Math.round(v).toLocaleString('en-US') : DASH;
+}
+
 // A share 0..1 as "87.5%".
 export function fmtPct(v, digits = 1) {
   return isNum(v) ? (v * 100).toFixed(digits) + '%' : DASH;

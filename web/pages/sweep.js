@@ -7,7 +7,7 @@
 
 import {api, apiPost, openEvents, getMap} from '../api.js';
 import {h, fill, setText, showError, errorBox, loading, progressBar, stateBadge, empty} from '../dom.js';
-import {fmtRate, fmtDuration, fmtTime, algorithmName} from '../format.js';
+import {fmtRate, fmtDuration, fmtTime, fmtCount, algorithmName} from '../format.js';
 import {paretoPlot, successChart, algorithmColors, markerIcon, shapeOf, DISTRIBUTIONS} from '../charts.js';
 import {mannWhitneyTable, fisherTable} from './stats_tables.js';
 import {trialTable} from './trial_table.js';
@@ -249,13 +249,10 @@ export function mount(root, {params}) {
       const res = await api(`/api/v1/sweeps/${id}/results${query ? '?' + query : ''}`, {signal: ctl.signal});
       if (query !== resultsUnit.value) return;  // changed meanwhile: the finally block reloads
       showError(resultsErr, null);
+      // No report (null) until a trial is done.
       report = res.report || {};
-      const b = report.bootstrap || {};
-      const units = report.unit === 'configuration'
-        ? ` as ${report.units ?? 0} configurations (${report.aggregate || 'median'} of repeats)` : '';
-      setText(resultsNote, `${res.trials ?? report.trials ?? 0} trials analysed${units}` +
-        (b.resamples ? ` · ${b.resamples} bootstrap resamples` : '') +
-        (sweep && LIVE.has(sweep.state) ? ' · updating while the sweep runs' : ''));
+      const final = paintResultsNote(res.trials ?? report.trials ?? 0);
+      if (!final && sweep && !LIVE.has(sweep.state)) finalSoon();
       paintFigures();
       mw.update(report.mann_whitney);
       fisher.update(report.fisher);
@@ -269,6 +266,52 @@ export function mount(root, {params}) {
       resultsBusy = false;
       if (resultsAgain) loadResults();
     }
+  }
+
+  // What the figures are of. Until they cover the whole sweep (it has
+  // ended and the report holds every trial it finished) they say so:
+  // "85,326 of 87,480 trials analysed · updating"; then the final count,
+  // and what the sweep did not finish. Returns whether it is final.
+  function paintResultsNote(n) {
+    const total = sweep ? sweep.total : 0;
+    const ended = sweep && !LIVE.has(sweep.state);
+    const final = ended && n === sweep.done;
+    const b = report.bootstrap || {};
+    const units = report.unit === 'configuration'
+      ? ` as ${fmtCount(report.units ?? 0)} configurations (${report.aggregate || 'median'} of repeats)` : '';
+    const extra = (b.resamples ? ` · ${fmtCount(b.resamples)} bootstrap resamples` : '') + (final ? '' : ' · updating');
+    let text;
+    if (!n) {
+      text = final ? 'no finished trials' : `no finished trials yet (0 of ${fmtCount(total)}) · updating`;
+    } else if (final && n === total) {
+      text = `${fmtCount(n)} trials analysed${units}${extra}`;
+    } else if (final) {
+      const notRun = total - n - (sweep.failed || 0);
+      const missing = [sweep.failed ? `${fmtCount(sweep.failed)} failed` : '',
+        notRun > 0 ? `${fmtCount(notRun)} not run (${sweep.state})` : ''].filter(Boolean).join(', ');
+      text = `${fmtCount(n)} of ${fmtCount(total)} trials analysed${units}${extra}` + (missing ? ` · ${missing}` : '');
+    } else {
+      text = `${fmtCount(n)} of ${fmtCount(total)} trials analysed${units}${extra}`;
+    }
+    setText(resultsNote, text);
+    resultsNote.dataset.final = String(!!final);
+    return final;
+  }
+
+  // The sweep has ended but the report in hand is an earlier one (asked
+  // while it ran, or a result came in after its end): read the sweep and
+  // its report again shortly, until they agree.
+  let finalTimer = 0, finalTries = 0;
+  function finalSoon() {
+    if (finalTimer || finalTries >= 60) return;
+    finalTries++;
+    finalTimer = setTimeout(async () => {
+      finalTimer = 0;
+      try {
+        paintSweep((await api(`/api/v1/sweeps/${id}`, {signal: ctl.signal})).sweep);
+      } catch (_) { /* the results call below shows what is wrong */ }
+      loadResults();
+    }, 1000);
   }
 
   // ------------------------------------------------------------- live
@@ -328,6 +371,7 @@ export function mount(root, {params}) {
     unmount() {
       ctl.abort();
       timers.forEach(clearInterval);
+      clearTimeout(finalTimer);
       if (stream) stream.close();
       destroyers.forEach((d) => d());
       document.title = 'vigil';
