@@ -248,8 +248,10 @@ function takePrefetched(path) {
 //   onEnd()              the stream ended and will not reconnect
 //   onError(ApiError)    an HTTP error (no reconnect) or, with reconnect,
 //                        each drop (the stream then reconnects)
-//   reconnect()          -> bool: called when a stream ends or drops; true =
-//                        open it again after a back-off (progress streams)
+//   reconnect()          -> bool (or a Promise of one): called when a stream
+//                        ends or drops; true = open it again after a
+//                        back-off (progress streams), 'now' = at once (a
+//                        live watch that fell behind)
 //   signal               an AbortSignal that closes it for good
 //   skip(name)           -> bool: true = deliver this event's data as null
 //                        without parsing it (frames past the viewer's cap)
@@ -289,13 +291,15 @@ export function openEvents(path, o) {
         dropped = new ApiError(0, 'UNAVAILABLE', 'stream dropped (' + (e.message || e) + ')');
       }
       if (ctl.signal.aborted) return;
-      const again = o.reconnect ? o.reconnect() : false;
+      const again = o.reconnect ? await o.reconnect() : false;
+      if (ctl.signal.aborted) return;
       if (!again) {
         if (dropped && o.onError) o.onError(dropped);
         else if (o.onEnd) o.onEnd();
         return;
       }
       if (dropped && o.onError) o.onError(dropped);
+      if (again === 'now' && !dropped) continue;
       await new Promise((r) => setTimeout(r, delay));
       delay = Math.min(delay * 2, 10000);
       if (ctl.signal.aborted) return;

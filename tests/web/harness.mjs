@@ -125,12 +125,14 @@ class Child {
 
 // Starts vigild (and `workers`, each {threads}) on loopback; returns a
 // Service. `db` reuses a database file (the bench); default: a temp one.
-export async function startService({ workers = [{ threads: 2 }], db, cfg = config(), tag = 'web' } = {}) {
+// `serverArgs` are more vigild flags (e.g. a small --watch-buffer-bytes).
+export async function startService({ workers = [{ threads: 2 }], db, cfg = config(), tag = 'web', serverArgs = [] } = {}) {
   const dir = fs.mkdtempSync(path.join(os.tmpdir(), `vigil-${tag}-`));
   const token = crypto.randomBytes(16).toString('hex');
   const tokenFile = path.join(dir, 'token');
   fs.writeFileSync(tokenFile, token + '\n', { mode: 0o600 });
   const svc = new Service(cfg, dir, token, tokenFile);
+  svc.serverArgs = serverArgs;
   try {
     await svc.startServer(db || path.join(dir, 'vigil.db'));
     for (const w of workers) await svc.startWorker(w);
@@ -152,7 +154,8 @@ export class Service {
     this.server = new Child([this.cfg.vigild, '--db', db, '--listen', '127.0.0.1:0', '--http-listen', '127.0.0.1:0',
       '--maps', this.cfg.maps, '--web-root', this.cfg.webRoot, '--token-file', this.tokenFile,
       '--lease-ms', '3000', '--heartbeat-ms', '300',
-      '--max-trial-steps', '10000000'], path.join(this.dir, 'vigild.log'));  // live.mjs's long trial
+      '--max-trial-steps', '10000000', ...(this.serverArgs || [])],  // live.mjs's long trial
+    path.join(this.dir, 'vigild.log'));
     const grpc = await this.server.waitForLog(/listening on (127\.0\.0\.1:\d+)/);
     const rest = this.server.text().match(/rest api on (127\.0\.0\.1:\d+)/);
     if (!rest) throw new Error(`vigild logged no "rest api on": ${this.server.tail()}`);
@@ -162,11 +165,12 @@ export class Service {
     await waitFor(async () => (await fetch(this.base + '/')).ok, { timeout: 10000, what: `GET ${this.base}/` });
   }
 
-  async startWorker({ threads = 2, name } = {}) {
+  // `args`: more vigil-worker flags (e.g. --max-trials N: N trials, then exit).
+  async startWorker({ threads = 2, name, args = [] } = {}) {
     name = name || `w${this.workers.length + 1}`;
     const w = new Child([this.cfg.worker, '--server', this.grpcAddress, '--threads', String(threads),
       '--map-path', this.cfg.maps, '--name', name, '--token-file', this.tokenFile,
-      '--log-level', 'info'], path.join(this.dir, `${name}.log`));
+      '--log-level', 'info', ...args], path.join(this.dir, `${name}.log`));
     w.name = name;
     this.workers.push(w);
     // Registered: it claims as soon as there is work.

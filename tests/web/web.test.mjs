@@ -78,7 +78,7 @@ ctx.demoSweep = async () => {
   return demo;
 };
 
-for (const name of ['auth', 'new_sweep', 'sweep_page', 'viewer', 'live']) {
+for (const name of ['auth', 'new_sweep', 'sweep_page', 'viewer', 'live', 'first_use']) {
   const mod = await import(`./cases/${name}.mjs`);
   mod.default(ctx);
 }

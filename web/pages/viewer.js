@@ -5,7 +5,10 @@
 //     buffered as they arrive, so scrubbing works over what has arrived and
 //     a mismatch with the stored outcome is shown, never hidden.
 //   LIVE (queued or leased): /telemetry frames are appended and followed
-//     unless the user scrubbed back ("Follow live" returns).
+//     unless the user scrubbed back ("Follow live" returns). A view that
+//     falls behind (vigild's "lagged" event) watches again at once and says
+//     it jumped to the live step; it says "finished" only once the trial
+//     has, and where its frames stopped if the last ones never came.
 // Drawing goes through map_draw.js: a static layer once per resize/toggle,
 // and per animation frame only nodes and robots; playback runs on
 // requestAnimationFrame and advances elapsed_ms × speed / 1000 steps (1× =
@@ -14,7 +17,7 @@
 
 import {api, openEvents, getMap, getSignal, trialStateHint, replayPath} from '../api.js';
 import {h, fill, setText, showError, errorBox, loading, stateBadge, empty} from '../dom.js';
-import {fmtIdle, fmtInt, fmtNum, algorithmName} from '../format.js';
+import {fmtIdle, fmtInt, fmtNum, fmtCount, algorithmName} from '../format.js';
 import {MapView, ROBOT_COLORS, ROBOT_LEGEND, rampCss, SIGNAL_CSS} from '../map_draw.js';
 import {timeSeries} from '../charts.js';
 
@@ -66,6 +69,7 @@ export function mount(root, {params, query}) {
   const status = h('span', {id: 'viewer-status'}, 'loading');
   const detail = h('span', {class: 'muted', id: 'viewer-detail'});
   const viewerErr = h('div', {id: 'viewer-error', class: 'error-box', role: 'alert', hidden: true});
+  const viewerNotice = h('div', {id: 'viewer-notice', class: 'notice-box', role: 'status', hidden: true});
   const pageErr = errorBox('trial-load-error');
   const canvas = h('canvas', {id: 'map-canvas', 'aria-label': 'trial map'});
   const banner = h('div', {class: 'found-banner', hidden: true});
@@ -112,6 +116,7 @@ export function mount(root, {params, query}) {
           h('div', {class: 'status-line'}, h('h1', {id: 'trial-title'}, `Trial ${index}`), h('span', {style: {flex: 1}}),
             status, detail, followBtn, replayBtn),
           viewerErr,
+          viewerNotice,
           stage,
           h('div', {class: 'timeline'}, playBtn, backBtn, fwdBtn, speedSel, timeline, stepLabel)),
         h('div', {class: 'mini-charts'},
@@ -481,6 +486,11 @@ export function mount(root, {params, query}) {
     viewerErr.hidden = false;
     fill(viewerErr, msg, ...more);
   }
+  // What the user should know that is not an error (null hides it).
+  function notice(...content) {
+    viewerNotice.hidden = content[0] === null;
+    fill(viewerNotice, ...(content[0] === null ? [] : content));
+  }
 
   function outcomeTable(o) {
     const row = (k, f) => {
@@ -553,6 +563,7 @@ export function mount(root, {params, query}) {
   }
 
   let liveTimer = 0, lastFrameAt = 0;
+  let jumpPending = false, lagAt = null, jumps = 0;
   function startLive(state) {
     mode = 'live';
     // A quiet stream (a queued trial of a sweep that was cancelled, say)
@@ -575,32 +586,46 @@ export function mount(root, {params, query}) {
           if (!frames.length || status.textContent !== 'live') {
             if (!data.last) setStatus('live', 'status-live');
           }
+          if (jumpPending) {
+            jumpPending = false;
+            jumps++;
+            const skipped = lagAt !== null && data.step > lagAt + 1
+              ? ` (steps ${fmtCount(lagAt + 1)}–${fmtCount(data.step - 1)} were not shown)` : '';
+            notice(h('strong', null, 'Fell behind; '), `jumped to the live step ${fmtCount(data.step)}${skipped}.`);
+          }
           addFrame(data);
           setText(detail, `${received} frames`);
-          if (data.last) {
-            setStatus('finished (live)');
-            followBtn.hidden = true;
-            replayBtn.hidden = false;
-            flushCharts();
-            paintInfo();
-          }
+          // Opened while it was queued: its worker and state are news now.
+          if (frames.length === 1 && trial && trial.state === 'queued') checkLive();
+          if (data.last) finishLive();
+        } else if (name === 'lagged') {
+          // This page read the frames slower than the trial made them:
+          // vigild dropped them and ends the stream; watch again from now.
+          jumpPending = true;
+          lagAt = frames.length ? frames[frames.length - 1].step : null;
         } else if (name === 'error') {
           fail(h('strong', null, 'Telemetry error: '), (data && data.message) || String(data));
         }
       },
-      reconnect: () => {
+      reconnect: async () => {
         if (gotLast || destroyed) return false;
+        if (jumpPending) {
+          // Watch again at once, unless the trial ended meanwhile (unwatched
+          // it runs at full speed): then it is finished, not lagging.
+          await checkLive();
+          return streamDone ? false : 'now';
+        }
         checkLive();
         return true;
       },
       onEnd: () => { streamDone = true; flushCharts(); },
       onError: async (e) => {
         if (e.status === 409) {
-          // It finished before (or while) we connected: watch the replay instead.
+          // It finished before (or while) we connected: watch the replay
+          // instead, or (frames shown) say where the view stopped.
           if (!frames.length) { restartAsReplay(); return; }
-          setStatus('finished (live)');
-          replayBtn.hidden = false;
           streamDone = true;
+          checkLive();
           return;
         }
         if (e.status === 0) return;   // a drop: openEvents reconnects (and checkLive looks)
@@ -609,12 +634,35 @@ export function mount(root, {params, query}) {
     });
   }
 
+  // A live view is "finished" once the trial is: its last frame came, or
+  // vigild says it is done. Without the last frame it says where the view
+  // stopped; the replay shows every step.
+  function finishLive() {
+    if (stream && !gotLast) stream.close();
+    streamDone = true;
+    setStatus('finished (live)');
+    followBtn.hidden = true;
+    replayBtn.hidden = false;
+    if (!gotLast && frames.length) {
+      const seen = frames[frames.length - 1].step;
+      const steps = trial && trial.params ? Number(trial.params.steps) : NaN;
+      notice(`The trial finished${steps > 0 ? ` at step ${fmtCount(steps)}` : ''}; this live view stopped at step ` +
+        `${fmtCount(seen)}, as the frames after it did not arrive. “Replay from the start” shows every step.`);
+    } else if (gotLast) {
+      notice(null);
+    }
+    flushCharts();
+    paintInfo();
+  }
+
   function reset() {
     frames.length = 0; xs.length = 0; idleMean.length = 0; teamRssi.length = 0; fIdle.length = 0; fRssi.length = 0;
     capped = false; foundBefore = false; received = 0; spacing = 0;
     cur = 0; frac = 0; simStep = 0; foundStep = null; signalStep = null; gotLast = false; streamDone = false;
     follow = true; idleMax = 1; if (view) view.idleMax = 1;
     viewerErr.hidden = true;
+    notice(null);
+    jumpPending = false; lagAt = null;
     replayBtn.hidden = true; followBtn.hidden = true;
     setPlaying(false);
     flushCharts();
@@ -622,17 +670,19 @@ export function mount(root, {params, query}) {
 
   // The live stream ended or dropped before the last frame: has the trial
   // finished, failed, or has its sweep been cancelled?
-  let checking = false;
-  async function checkLive() {
-    if (checking) return;
-    checking = true;
+  let checking = null;
+  function checkLive() {
+    if (!checking) checking = lookLive().finally(() => { checking = null; });
+    return checking;
+  }
+  async function lookLive() {
     try {
       const res = await api(base, {signal: ctl.signal});
       trial = res.trial;
       paintInfo();
       if (trial.state === 'done') {
         if (!frames.length) restartAsReplay();
-        else { if (stream) stream.close(); setStatus('finished (live)'); replayBtn.hidden = false; streamDone = true; }
+        else finishLive();
       } else if (trial.state === 'failed' || trial.state === 'cancelled') {
         if (stream) stream.close();
         streamDone = true;
@@ -647,9 +697,7 @@ export function mount(root, {params, query}) {
           setText(detail, `the trial is ${trial.state} and will not run`);
         }
       }
-    } catch (_) { /* the next reconnect looks again */ } finally {
-      checking = false;
-    }
+    } catch (_) { /* the next reconnect looks again */ }
   }
 
   async function restartAsReplay() {
@@ -766,6 +814,7 @@ export function mount(root, {params, query}) {
     get frames() { return received; },
     get step() { return frames[cur] ? frames[cur].step : null; },
     get verified() { return verified; },
+    get jumps() { return jumps; },
     worldToCanvas(x, y) { return view ? view.worldToCanvas(x, y) : [NaN, NaN]; },
     drawnRobots() { return view ? view.drawnRobots() : []; },
     setStep(s) { setStep(s); },
