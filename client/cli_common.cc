@@ -16,6 +16,7 @@ int Fail(const Status& s) {
       return kExitNotFound;
     case Status::Code::kIoError:
     case Status::Code::kCancelled:
+    case Status::Code::kResourceExhausted:
       return kExitFailure;
   }
   return kExitFailure;

@@ -95,8 +95,13 @@ grpc::Status StreamSweepCsv(v1::SweepService::Stub& stub, const Remote& remote, 
   auto reader = stub.StreamTrialResults(ctx.get(), req);
   v1::TrialResult r;
   std::string line;
+  // A long line comes in pieces (csv_line_continues): joined here.
+  bool continued = false;
   while (reader->Read(&r)) {
-    line = r.csv_line();
+    if (!continued) line.clear();
+    line += r.csv_line();
+    continued = r.csv_line_continues();
+    if (continued) continue;
     line += '\n';
     sink(line);
     ++rows;

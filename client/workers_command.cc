@@ -1,7 +1,8 @@
 // `vigil workers`: the workers vigild knows (WorkerService.ListWorkers),
 // most recently heard first, with their threads, rate, when vigild last
 // heard from them and their health (why one is unhealthy, and for how long
-// it gets no trials). A '*' after "last heard" marks one not connected now.
+// it gets no trials). A '*' after "last heard" marks one not connected now:
+// "left" (it said it exits) or "silent" (not heard within three heartbeats).
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
@@ -56,7 +57,11 @@ int RunWorkers(WorkersOptions& o) {
               "health");
   for (const v1::WorkerInfo& w : resp.workers()) {
     std::string health = "ok";
-    if (!w.healthy()) {
+    if (w.left()) {
+      health = "left";
+    } else if (!w.connected()) {
+      health = "silent";
+    } else if (!w.healthy()) {
       health = "unhealthy: " + std::to_string(w.recent_errors()) + " error(s) in a row";
       if (w.paused_until_unix_ms() > now) {
         char buf[48];

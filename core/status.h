@@ -18,7 +18,9 @@ class Status {
   // kCancelled: the caller gave up (a deadline passed, a client went away)
   // and the call did nothing, or someone asked for the work to stop (a
   // cancelled sweep's trial): not an error of the input, nor a result.
-  enum class Code { kOk, kInvalidArgument, kNotFound, kIoError, kCancelled };
+  // kResourceExhausted: a limit the call would pass (too many workers
+  // registered); nothing was done, and the same call may pass later.
+  enum class Code { kOk, kInvalidArgument, kNotFound, kIoError, kCancelled, kResourceExhausted };
 
   Status() = default;
   static Status Ok() { return Status(); }
@@ -33,6 +35,9 @@ class Status {
   }
   static Status Cancelled(std::string msg) {
     return Status(Code::kCancelled, std::move(msg));
+  }
+  static Status ResourceExhausted(std::string msg) {
+    return Status(Code::kResourceExhausted, std::move(msg));
   }
 
   bool ok() const { return code_ == Code::kOk; }

@@ -1,5 +1,6 @@
 #include "core/trial_table.h"
 
+#include <algorithm>
 #include <array>
 #include <charconv>
 #include <cerrno>
@@ -215,13 +216,21 @@ bool ReadReal(const std::string& f, double& out) {
 
 std::string TrialCsvReal(double v) { return Real(v); }
 
-std::optional<OutcomeFault> FindOutcomeFault(const TrialResult& r, const TrialParams& p) {
+std::optional<OutcomeFault> FindOutcomeFault(const TrialResult& r, const TrialParams& p, int nodes) {
   auto fault = [](std::string field, std::string why) { return OutcomeFault{std::move(field), std::move(why)}; };
-  if (!std::isfinite(r.idleness) || r.idleness < 0) return fault("idleness", "is not a number >= 0");
-  if (!std::isfinite(r.max_idleness) || r.max_idleness < r.idleness) {
-    return fault("max_idleness", "is not a number >= idleness");
+  const std::string steps = std::to_string(p.steps);
+  // No node waits longer than the trial lasts.
+  if (!std::isfinite(r.idleness) || r.idleness < 0 || r.idleness > p.steps) {
+    return fault("idleness", "is not a number in 0.." + steps + " (the trial's steps)");
   }
-  if (r.onset < 0 || r.onset > p.steps) return fault("onset", "is not a step in 0.." + std::to_string(p.steps));
+  if (!std::isfinite(r.max_idleness) || r.max_idleness < r.idleness || r.max_idleness > p.steps) {
+    return fault("max_idleness", "is not a number in idleness.." + steps + " (the trial's steps)");
+  }
+  const int onset_max = std::min(p.onset_max, p.steps);
+  if (r.onset < p.onset_min || r.onset > onset_max) {
+    return fault("onset", "is not a step in " + std::to_string(p.onset_min) + ".." + std::to_string(onset_max) +
+                              " (the trial's onset window)");
+  }
   if (r.ttf < 0 || r.ttf > p.steps - r.onset) {
     return fault("ttf", "is not a number of steps in 0.." + std::to_string(p.steps - r.onset));
   }
@@ -238,15 +247,30 @@ std::optional<OutcomeFault> FindOutcomeFault(const TrialResult& r, const TrialPa
   if (r.ttf != (r.found ? r.found_step : p.steps) - r.onset) {
     return fault("ttf", r.found ? "is not found_step - onset" : "is not steps - onset (the source was not found)");
   }
-  if (r.search_steps < 0) return fault("search_steps", "is not a whole number >= 0");
+  // Robot-steps in search mode: at most every robot at every step.
+  const std::int64_t robot_steps = static_cast<std::int64_t>(std::max(p.n, 0)) * std::max(p.steps, 0);
+  if (r.search_steps < 0 || r.search_steps > robot_steps) {
+    return fault("search_steps", "is not a whole number in 0.." + std::to_string(robot_steps) + " (n × steps)");
+  }
+  const std::size_t count = r.node_idleness.size();
+  if (nodes >= 0 && count != static_cast<std::size_t>(nodes)) {
+    return fault("node_idleness", "holds " + std::to_string(count) + " values, the map has " +
+                                      std::to_string(nodes) + " nodes");
+  }
+  if (count > static_cast<std::size_t>(kMaxTrialNodes)) {
+    return fault("node_idleness", "holds " + std::to_string(count) + " values, more than " +
+                                      std::to_string(kMaxTrialNodes) + " (no map has so many nodes)");
+  }
   for (double v : r.node_idleness) {
-    if (!std::isfinite(v) || v < 0) return fault("node_idleness", "holds a value that is not >= 0");
+    if (!std::isfinite(v) || v < 0 || v > p.steps) {
+      return fault("node_idleness", "holds a value that is not in 0.." + steps + " (the trial's steps)");
+    }
   }
   return std::nullopt;
 }
 
 Result<TrialResult> CheckTrialCsvLine(std::string_view line, std::uint64_t index, const TrialParams& p, int repeat,
-                                      const std::string& map_sha256) {
+                                      const std::string& map_sha256, int map_nodes) {
   if (line.find_first_of("\r\n") != std::string_view::npos) {
     return Status::InvalidArgument("csv_line: holds a line break (one result is one line)");
   }
@@ -294,10 +318,15 @@ Result<TrialResult> CheckTrialCsvLine(std::string_view line, std::uint64_t index
     if (semi == std::string::npos) semi = nodes.size();
     double v = 0;
     if (!ReadReal(nodes.substr(at, semi - at), v)) return bad("node_idleness", "holds a value that is not >= 0");
+    if (r.node_idleness.size() == static_cast<std::size_t>(kMaxTrialNodes)) {
+      return bad("node_idleness", "holds more than " + std::to_string(kMaxTrialNodes) + " values");
+    }
     r.node_idleness.push_back(v);
     at = semi + 1;
   }
-  if (const std::optional<OutcomeFault> fault = FindOutcomeFault(r, p)) return bad(fault->field, fault->why);
+  if (const std::optional<OutcomeFault> fault = FindOutcomeFault(r, p, map_nodes)) {
+    return bad(fault->field, fault->why);
+  }
   // Everything else — the parameters, the index, the hash, and the way each
   // number is written — must be what this build writes for the planned trial.
   const std::string want = TrialCsvLine(index, p, repeat, r, map_sha256);

@@ -60,26 +60,31 @@ std::string TrialCsvReal(double v);
 // What vigild checks of a result a worker reports: that `line` (without its
 // newline) is exactly the line TrialCsvLine writes for trial `index` as the
 // sweep planned it (params `p`, `repeat`) on the map whose hash is
-// map_sha256, with outcomes a trial of those params can have (finite,
-// non-negative, steps within 0..p.steps, found_step and found_by as found
-// says). Returns the outcomes read back from the line; InvalidArgument
-// naming the first wrong column otherwise. A line that passes cannot break
+// map_sha256, with outcomes a trial of those params can have and
+// `map_nodes` node_idleness values (FindOutcomeFault). Returns the outcomes
+// read back from the line; InvalidArgument naming the first wrong column
+// otherwise. A line that passes cannot break
 // a later read of the table: it is one record, parsed by ParseTrialCsv.
 Result<TrialResult> CheckTrialCsvLine(std::string_view line, std::uint64_t index, const TrialParams& p, int repeat,
-                                      const std::string& map_sha256);
+                                      const std::string& map_sha256, int map_nodes = -1);
 
 // Why an outcome is not one a trial of params `p` can have: the first wrong
-// field ("idleness", "ttf", ...) and what is wrong with it. Finite values
-// >= 0 (max_idleness >= idleness), onset in 0..p.steps, search_steps >= 0;
-// found: found_step in onset..steps and found_by "searcher" or "patroller";
-// not found: found_step -1 and found_by ""; ttf = found_step - onset, or
-// steps - onset when not found (censored). Both CheckTrialCsvLine and the
-// outcomes workers report as numbers (issue 13) are held to it.
+// field ("idleness", "ttf", ...) and what is wrong with it. Idleness values
+// finite, in 0..p.steps (no node waits longer than the trial), with
+// max_idleness >= idleness; onset in p.onset_min..p.onset_max;
+// search_steps in 0..p.n * p.steps (robot-steps); found: found_step in
+// onset..steps and found_by "searcher" or "patroller"; not found:
+// found_step -1 and found_by ""; ttf = found_step - onset, or steps - onset
+// when not found (censored); node_idleness one value per node of the map:
+// `nodes` of them, or, when the caller does not know the count (nodes < 0),
+// at most kMaxTrialNodes. Both CheckTrialCsvLine and the outcomes workers
+// report as numbers are held to it.
 struct OutcomeFault {
   std::string field;
   std::string why;
 };
-std::optional<OutcomeFault> FindOutcomeFault(const TrialResult& r, const TrialParams& p);
+constexpr int kMaxTrialNodes = 65536;
+std::optional<OutcomeFault> FindOutcomeFault(const TrialResult& r, const TrialParams& p, int nodes = -1);
 
 // The fields of one CSV record (RFC 4180 quoting; a trailing newline is
 // ignored), as TrialCsvLine writes them.

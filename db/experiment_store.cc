@@ -223,12 +223,18 @@ Result<std::int64_t> ExperimentStore::CreateSweep(const std::string& name, const
 }
 
 Result<std::int64_t> ExperimentStore::RegisterWorker(const std::string& name, const std::string& host, int threads,
-                                                     std::int64_t now_ms) {
+                                                     std::int64_t now_ms, const WorkerRoster& roster) {
   std::lock_guard<std::mutex> lock(rep_->mu);
   if (Status w = rep_->Writable(); !w.ok()) return w.WithPrefix("register worker: ");
-  Result<std::int64_t> r = rep_->RegisterWorker(name, host, threads, now_ms);
+  Result<std::int64_t> r = rep_->RegisterWorker(name, host, threads, now_ms, roster);
   if (!r.ok()) return r.status().WithPrefix("register worker: ");
   return r;
+}
+
+Status ExperimentStore::Leave(std::int64_t worker_id, std::int64_t now_ms) {
+  std::lock_guard<std::mutex> lock(rep_->mu);
+  if (Status w = rep_->Writable(); !w.ok()) return w.WithPrefix("leave: ");
+  return rep_->Leave(worker_id, now_ms).WithPrefix("leave: ");
 }
 
 Status ExperimentStore::TouchWorker(std::int64_t worker_id, std::int64_t now_ms) {
@@ -345,7 +351,7 @@ Status ExperimentStore::ForEachCsvLine(std::int64_t sweep_id,
     for (const auto& [idx, text] : chunk) {
       if (!line(text)) return Status::Ok();
     }
-    if (chunk.size() < static_cast<std::size_t>(kExportChunk)) return Status::Ok();
+    if (chunk.empty()) return Status::Ok();  // a chunk ends early at kExportChunkBytes
     after = chunk.back().first;
   }
 }
@@ -364,9 +370,9 @@ Result<std::vector<TrialSummary>> ExperimentStore::ListTrials(std::int64_t sweep
   return r;
 }
 
-Result<std::vector<WorkerRecord>> ExperimentStore::ListWorkers(int limit) {
+Result<std::vector<WorkerRecord>> ExperimentStore::ListWorkers(int limit, std::int64_t heard_since_ms) {
   std::lock_guard<std::mutex> lock(rep_->mu);
-  Result<std::vector<WorkerRecord>> r = rep_->ListWorkers(limit);
+  Result<std::vector<WorkerRecord>> r = rep_->ListWorkers(limit, heard_since_ms);
   if (!r.ok()) return r.status().WithPrefix("list workers: ");
   return r;
 }

@@ -73,6 +73,7 @@ enum class ReportStatus {
   kStored,     // the trial's result: stored, the trial is done
   kDuplicate,  // the trial already had a result; nothing changed
   kUnknown,    // no such sweep or trial index, or a trial never leased to anyone
+  kNotHolder,  // the trial was never leased to this worker; nothing changed
 };
 
 struct SweepInfo {
@@ -140,8 +141,20 @@ struct WorkerRecord {
   std::string name, host;
   int threads = 0;
   std::int64_t registered_ms = 0, last_seen_ms = 0;
+  std::int64_t left_ms = 0;  // when it said it exits (ExperimentStore::Leave); 0 while it runs
   std::int64_t leased = 0;
   WorkerHealth health;
+};
+
+// How many workers registration keeps, and for how long. A worker not
+// heard from (registered, claimed, heartbeated, reported...) for
+// forget_after_ms is forgotten: listed no more, not counted, and its row
+// deleted if it never held a lease (a worker that did keeps its row, which
+// its trials name). RegisterWorker refuses a worker while max_workers
+// others that have not left were heard from within that time.
+struct WorkerRoster {
+  std::int64_t forget_after_ms = 3'600'000;
+  int max_workers = 10'000;
 };
 
 // Counters since Open.
@@ -190,9 +203,17 @@ class ExperimentStore {
                                    std::int64_t total_trials, bool record_telemetry, std::int64_t now_ms,
                                    const std::function<bool()>& gave_up = {});
 
+  // Registers a worker under `roster`'s limits (see WorkerRoster): first
+  // forgets the workers silent for longer than forget_after_ms, then
+  // refuses (ResourceExhausted, nothing stored) when max_workers workers
+  // heard from since then have not left.
   Result<std::int64_t> RegisterWorker(const std::string& name, const std::string& host, int threads,
-                                      std::int64_t now_ms);
+                                      std::int64_t now_ms, const WorkerRoster& roster = {});
   Status TouchWorker(std::int64_t worker_id, std::int64_t now_ms);  // NotFound if unknown
+  // The worker says it exits: it is listed as left from now on (until it
+  // calls anything else), and forgotten at once if it never held a lease.
+  // Its leases are not touched (it releases them first). NotFound if unknown.
+  Status Leave(std::int64_t worker_id, std::int64_t now_ms);
 
   // Returns expired leases to the queue (or fails their trials for good
   // once they have had max_attempts leases; 0 means no limit), then leases
@@ -218,11 +239,14 @@ class ExperimentStore {
                                        std::int64_t lease_ms, std::int64_t now_ms);
 
   // Stores results, one transaction for the batch, one status per outcome
-  // in order. A trial that is not done yet takes the result whoever leased
-  // it (trials are deterministic), even after its sweep was cancelled; one
-  // that was never leased to anyone does not (kUnknown). A
-  // worker with a result stored (or already stored) is healthy again: its
-  // errors in a row and its pause end.
+  // in order. A trial that is not done yet takes the result of a worker it
+  // was leased to: its holder (also once the lease's time ran out, until
+  // the next Claim returns it to the queue), or a worker whose lease of it
+  // expired or was ended by a cancel — trials are deterministic, so a late
+  // result is as good as any — even after its sweep was cancelled. From
+  // any other worker it is refused (kNotHolder); one never leased to anyone
+  // is kUnknown. A worker with a result stored (or already stored) is
+  // healthy again: its errors in a row and its pause end.
   Result<std::vector<ReportStatus>> Report(std::int64_t worker_id, const std::vector<TrialOutcome>& outcomes,
                                            std::int64_t now_ms);
 
@@ -265,15 +289,19 @@ class ExperimentStore {
   // The done trials' rows, in index order.
   Result<std::vector<TrialRow>> Results(std::int64_t sweep_id);
   // Calls `line` with each done trial's CSV line in index order until it
-  // returns false. The lines are read in chunks and the store is not locked
+  // returns false. The lines are read in chunks of at most 1,024 lines and
+  // about 1 MiB (at least one line, however long),
+  // so an export holds a bounded number of bytes whatever the rows hold.
+  // The store is not locked
   // while `line` runs, so it may call the store; a trial that becomes done
   // during the export may or may not be included.
   Status ForEachCsvLine(std::int64_t sweep_id, const std::function<bool(const std::string& line)>& line);
   Result<TrialState> GetTrial(std::int64_t sweep_id, std::int64_t index);
   // Every trial of the sweep in index order: state, holder and outcome.
   Result<std::vector<TrialSummary>> ListTrials(std::int64_t sweep_id);
-  // The `limit` most recently heard workers, most recent first.
-  Result<std::vector<WorkerRecord>> ListWorkers(int limit);
+  // The `limit` most recently heard workers heard at or after
+  // heard_since_ms, most recent first.
+  Result<std::vector<WorkerRecord>> ListWorkers(int limit, std::int64_t heard_since_ms = 0);
 
   StoreStats Stats();
   Result<StoreSettings> Settings();

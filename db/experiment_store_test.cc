@@ -764,9 +764,10 @@ TEST_F(StoreTest, FailRequeuesUntilMaxAttemptsThenFailsTrialAndSweep) {
   EXPECT_EQ(store->Fail(w, s, 0, "x", 0, 60).code(), Status::Code::kInvalidArgument);
   EXPECT_EQ(store->Fail(w, s, 9, "x", 2, 60).code(), Status::Code::kNotFound);
 
-  // A result that still arrives (from an earlier, expired lease) is taken:
-  // the trial is done after all and so is the sweep.
-  EXPECT_EQ(MustReport(*store, other, {OutcomeFor(s, 0)}, 70), std::vector<ReportStatus>{ReportStatus::kStored});
+  // A result that still arrives from its holder is taken: the trial is
+  // done after all and so is the sweep. (The other worker never held it.)
+  EXPECT_EQ(MustReport(*store, other, {OutcomeFor(s, 0)}, 65), std::vector<ReportStatus>{ReportStatus::kNotHolder});
+  EXPECT_EQ(MustReport(*store, w, {OutcomeFor(s, 0)}, 70), std::vector<ReportStatus>{ReportStatus::kStored});
   info = MustGet(*store, s);
   EXPECT_EQ(info.state, SweepState::kDone);
   EXPECT_EQ(info.failed, 0);
@@ -1475,6 +1476,149 @@ TEST_F(StoreTest, FailingWorkerIsPausedUntilItsPauseEndsOrAResultIsStored) {
     EXPECT_EQ(r.health.last_error, "out of memory");
   }
   EXPECT_EQ(MustClaim(*store, bad, 1, 100000, 9300).size(), 1u);
+}
+
+
+// A result is taken only from a worker the trial was leased to: its holder
+// (in a range or by its row), also once the lease's time ran out and
+// nobody claimed since, or a worker whose lease of it expired. Anyone
+// else's is refused and changes nothing: not the trial, not its counts.
+TEST_F(StoreTest, ResultIsTakenOnlyFromAWorkerTheTrialWasLeasedTo) {
+  auto store = OpenStore();
+  ASSERT_TRUE(store);
+  const std::int64_t s = MustCreate(*store, 4);
+  const std::int64_t a = MustRegister(*store, "a");
+  const std::int64_t b = MustRegister(*store, "b");
+  const std::int64_t c = MustRegister(*store, "c");
+  ASSERT_EQ(MustClaim(*store, a, 2, 1000, 0).size(), 2u);  // trials 0, 1: a's range
+  ASSERT_EQ(MustClaim(*store, b, 1, 1000, 0).size(), 1u);  // trial 2: b's range
+
+  // b reports a's trial of a range, c one of b's: refused, nothing changes.
+  EXPECT_EQ(MustReport(*store, b, {OutcomeFor(s, 0, 7)}, 10), std::vector<ReportStatus>{ReportStatus::kNotHolder});
+  EXPECT_EQ(MustReport(*store, c, {OutcomeFor(s, 2, 7)}, 10), std::vector<ReportStatus>{ReportStatus::kNotHolder});
+  SweepInfo info = MustGet(*store, s);
+  EXPECT_EQ(info.done, 0);
+  EXPECT_EQ(info.leased, 3);
+  Result<TrialState> t = store->GetTrial(s, 0);
+  ASSERT_TRUE(t.ok());
+  EXPECT_EQ(t->state, TrialPhase::kLeased);
+  EXPECT_EQ(t->worker_id, a);
+
+  // A trial given back and leased again by its row: the new holder's.
+  ASSERT_TRUE(store->Release(a, {Lease{s, 1, 1}}).ok());
+  ASSERT_EQ(MustClaim(*store, c, 1, 1000, 20).size(), 1u);
+  EXPECT_EQ(store->GetTrial(s, 1)->worker_id, c);
+  EXPECT_EQ(MustReport(*store, a, {OutcomeFor(s, 1, 7)}, 30), std::vector<ReportStatus>{ReportStatus::kNotHolder});
+  EXPECT_EQ(MustReport(*store, b, {OutcomeFor(s, 1, 7)}, 30), std::vector<ReportStatus>{ReportStatus::kNotHolder});
+  EXPECT_EQ(MustReport(*store, c, {OutcomeFor(s, 1)}, 30), std::vector<ReportStatus>{ReportStatus::kStored});
+
+  // The lease's time ran out and nobody claimed since: still its holder's
+  // (the trial would go back to the queue only at the next claim).
+  EXPECT_EQ(MustReport(*store, a, {OutcomeFor(s, 0)}, 5000), std::vector<ReportStatus>{ReportStatus::kStored});
+  // Expired and re-leased: the old holder's late result is taken too, and
+  // the new holder's is then a duplicate; a stranger's is refused.
+  ASSERT_EQ(MustClaim(*store, c, 2, 1000, 5000).size(), 2u);  // trial 2 (b's range expired) and 3
+  EXPECT_EQ(store->GetTrial(s, 2)->worker_id, c);
+  EXPECT_EQ(MustReport(*store, a, {OutcomeFor(s, 2, 7)}, 5100), std::vector<ReportStatus>{ReportStatus::kNotHolder});
+  EXPECT_EQ(MustReport(*store, b, {OutcomeFor(s, 2)}, 5100), std::vector<ReportStatus>{ReportStatus::kStored});
+  EXPECT_EQ(MustReport(*store, c, {OutcomeFor(s, 2, 1)}, 5200), std::vector<ReportStatus>{ReportStatus::kDuplicate});
+  EXPECT_EQ(MustReport(*store, c, {OutcomeFor(s, 3)}, 5200), std::vector<ReportStatus>{ReportStatus::kStored});
+  Result<std::vector<TrialRow>> rows = store->Results(s);
+  ASSERT_TRUE(rows.ok());
+  ASSERT_EQ(rows->size(), 4u);
+  for (const TrialRow& r : rows.value()) EXPECT_TRUE(SameRow(r, RowFor(&r - rows->data(), 0)));
+  EXPECT_EQ(MustGet(*store, s).state, SweepState::kDone);
+}
+
+// Registration forgets the workers silent for longer than forget_after_ms
+// (deleting the ones that never held a lease; the others only stop being
+// listed and counted) and refuses, storing nothing, while max_workers
+// workers heard from since then have not left.
+TEST_F(StoreTest, RegistrationForgetsSilentWorkersAndRefusesBeyondItsCap) {
+  auto store = OpenStore();
+  ASSERT_TRUE(store);
+  const WorkerRoster roster{/*forget_after_ms=*/10000, /*max_workers=*/3};
+  const std::int64_t s = MustCreate(*store, 2);
+  std::vector<std::int64_t> ids;
+  for (int i = 0; i < 3; ++i) {
+    Result<std::int64_t> id = store->RegisterWorker("w" + std::to_string(i), "h", 1, 1000, roster);
+    ASSERT_TRUE(id.ok()) << id.status().message();
+    ids.push_back(id.value());
+  }
+  ASSERT_EQ(MustClaim(*store, ids[0], 1, 100000, 2000).size(), 1u);  // w0 holds a lease from now on
+  Result<std::int64_t> full = store->RegisterWorker("w3", "h", 1, 3000, roster);
+  ASSERT_FALSE(full.ok());
+  EXPECT_EQ(full.status().code(), Status::Code::kResourceExhausted);
+  EXPECT_NE(full.status().message().find("--max-workers 3"), std::string::npos) << full.status().message();
+  RawDb raw(path_);
+  EXPECT_EQ(raw.Int("SELECT count(*) FROM workers"), 3);
+
+  // One that left does not count.
+  ASSERT_TRUE(store->Leave(ids[2], 4000).ok());
+  EXPECT_EQ(raw.Int("SELECT count(*) FROM workers"), 2);  // it never held a lease: gone at once
+  Result<std::int64_t> fourth = store->RegisterWorker("w3", "h", 1, 4000, roster);
+  ASSERT_TRUE(fourth.ok()) << fourth.status().message();
+
+  // 10 s later w0 (leased) and w1 are silent: w1's row goes, w0's stays
+  // (its trial names it), neither is listed or counted.
+  ASSERT_TRUE(store->TouchWorker(fourth.value(), 13000).ok());
+  Result<std::int64_t> fifth = store->RegisterWorker("w4", "h", 1, 13000, roster);
+  ASSERT_TRUE(fifth.ok()) << fifth.status().message();
+  EXPECT_EQ(raw.Int("SELECT count(*) FROM workers"), 3);
+  EXPECT_EQ(raw.Int("SELECT count(*) FROM workers WHERE id = " + std::to_string(ids[0])), 1);
+  Result<std::vector<WorkerRecord>> listed = store->ListWorkers(100, 13000 - roster.forget_after_ms);
+  ASSERT_TRUE(listed.ok());
+  std::vector<std::int64_t> listed_ids;
+  for (const WorkerRecord& w : listed.value()) listed_ids.push_back(w.id);
+  EXPECT_EQ(listed_ids, (std::vector<std::int64_t>{fifth.value(), fourth.value()}));
+  Result<StoreSettings> settings = store->Settings();
+  ASSERT_TRUE(settings.ok());
+  EXPECT_TRUE(settings->foreign_keys);  // on again after the deletes
+  EXPECT_EQ(store->GetTrial(s, 0)->worker_id, ids[0]);
+}
+
+// A worker that says it leaves is listed as left; any later call of it
+// means it runs after all.
+TEST_F(StoreTest, LeftWorkerIsListedAsLeftUntilItCallsAgain) {
+  auto store = OpenStore();
+  ASSERT_TRUE(store);
+  MustCreate(*store, 2);
+  const std::int64_t w = MustRegister(*store, "w");
+  ASSERT_EQ(MustClaim(*store, w, 1, 1000, 1100).size(), 1u);
+  ASSERT_TRUE(store->Leave(w, 1200).ok());
+  auto left_ms = [&] {
+    Result<std::vector<WorkerRecord>> r = store->ListWorkers(10);
+    EXPECT_TRUE(r.ok());
+    return r.ok() && r->size() == 1 ? r->front().left_ms : -1;
+  };
+  EXPECT_EQ(left_ms(), 1200);  // it held a lease: its row stays
+  ASSERT_TRUE(store->Heartbeat(w, {}, 1000, 1300).ok());
+  EXPECT_EQ(left_ms(), 0);
+  EXPECT_EQ(store->Leave(w + 1, 1400).code(), Status::Code::kNotFound);
+}
+
+// An export reads chunks bounded by bytes, not only by lines: a line of
+// megabytes (a result stored before its node count was checked) comes out
+// whole and in order with the others.
+TEST_F(StoreTest, ExportChunksAreBoundedByBytesAndLongLinesComeOutWhole) {
+  auto store = OpenStore();
+  ASSERT_TRUE(store);
+  const std::int64_t s = MustCreate(*store, 6);
+  const std::int64_t w = MustRegister(*store, "w");
+  ASSERT_EQ(MustClaim(*store, w, 6, 1000, 0).size(), 6u);
+  std::vector<TrialOutcome> outcomes;
+  for (int i = 0; i < 6; ++i) outcomes.push_back(OutcomeFor(s, i));
+  const std::string big = std::string(3 << 20, '7') + "\n";
+  outcomes[1].csv_line = big;
+  outcomes[4].csv_line = big;
+  ASSERT_EQ(MustReport(*store, w, outcomes, 10).size(), 6u);
+  std::vector<std::string> lines;
+  ASSERT_TRUE(store->ForEachCsvLine(s, [&](const std::string& l) {
+                     lines.push_back(l);
+                     return true;
+                   }).ok());
+  ASSERT_EQ(lines.size(), 6u);
+  for (int i = 0; i < 6; ++i) EXPECT_TRUE(lines[i] == outcomes[i].csv_line) << "line " << i;
 }
 
 }  // namespace

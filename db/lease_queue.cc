@@ -36,6 +36,7 @@
 // sweep's progress on every claim and every streaming poll. Every test of
 // the store checks the counts against the rows and ranges at its end.
 #include <algorithm>
+#include <limits>
 #include <map>
 #include <set>
 #include <string>
@@ -109,20 +110,83 @@ Result<std::vector<std::int64_t>> ExperimentStore::Rep::UnfinishedSweeps() {
   return ids;
 }
 
+// Deletes the workers that never held a lease and were last heard before
+// silent_before, or are worker `only`. Nothing refers to such a worker
+// (only a claim makes a trial, range or error name one), so the foreign
+// keys are not checked: with them on, every deleted worker costs a scan of
+// all trial rows, which have no index by worker. The pragma cannot change
+// inside a transaction, hence this one of its own; changing it makes SQLite
+// prepare the cached statements again, so it runs only when there is a
+// worker to delete.
+Status ExperimentStore::Rep::ForgetUnleasedWorkers(std::int64_t silent_before, std::int64_t only) {
+  {
+    ASSIGN_OR_RETURN(Stmt st, Prepare("SELECT 1 FROM workers WHERE leased_ever = 0 "
+                                      "  AND (last_seen_ms < ? OR id = ?) LIMIT 1"));
+    ASSIGN_OR_RETURN(bool any, st.Bind(silent_before).Bind(only).Step());
+    if (!any) return Status::Ok();
+  }
+  if (const int rc = sqlite3_exec(db, "PRAGMA foreign_keys = OFF", nullptr, nullptr, nullptr); rc != SQLITE_OK) {
+    return SqliteStatus(db, rc, path);
+  }
+  struct KeysOn {
+    sqlite3* db;
+    ~KeysOn() { sqlite3_exec(db, "PRAGMA foreign_keys = ON", nullptr, nullptr, nullptr); }
+  } keys_on{db};
+  Txn txn(db, path, /*durable=*/false);
+  RETURN_IF_ERROR(txn.Begin());
+  ASSIGN_OR_RETURN(Stmt st, Prepare("DELETE FROM workers WHERE leased_ever = 0 AND (last_seen_ms < ? OR id = ?)"));
+  RETURN_IF_ERROR(st.Bind(silent_before).Bind(only).Run());
+  return txn.Commit();
+}
+
+// Registration is where the workers table grows, so it is where workers
+// are forgotten: a worker silent for forget_after_ms that never held a
+// lease has nothing that names it, and goes.
 Result<std::int64_t> ExperimentStore::Rep::RegisterWorker(const std::string& name, const std::string& host,
-                                                          int threads, std::int64_t now_ms) {
+                                                          int threads, std::int64_t now_ms,
+                                                          const WorkerRoster& roster) {
+  const std::int64_t since = now_ms - roster.forget_after_ms;
+  RETURN_IF_ERROR(ForgetUnleasedWorkers(since, /*only=*/0));
   Txn txn(db, path, /*durable=*/true);
   RETURN_IF_ERROR(txn.Begin());
-  ASSIGN_OR_RETURN(Stmt st, Prepare("INSERT INTO workers (name, host, threads, registered_ms, last_seen_ms) "
-                                    "VALUES (?, ?, ?, ?, ?)"));
+  std::int64_t known = 0;
+  {
+    ASSIGN_OR_RETURN(Stmt st, Prepare("SELECT count(*) FROM workers WHERE last_seen_ms >= ? AND left_ms IS NULL"));
+    ASSIGN_OR_RETURN(bool row, st.Bind(since).Step());
+    if (row) known = st.Int(0);
+  }
+  if (known >= roster.max_workers) {
+    return Status::ResourceExhausted(
+        std::to_string(known) + " workers were heard from within the last " +
+        std::to_string(roster.forget_after_ms / 1000) + " s, the most vigild keeps (--max-workers " +
+        std::to_string(roster.max_workers) + "); nothing was stored: retry once some have left or gone silent "
+        "(--forget-workers-ms)");
+  }
+  ASSIGN_OR_RETURN(Stmt st, Prepare("INSERT INTO workers (name, host, threads, registered_ms, last_seen_ms, "
+                                    "  leased_ever) VALUES (?, ?, ?, ?, ?, 0)"));
   RETURN_IF_ERROR(st.Bind(name).Bind(host).Bind(threads).Bind(now_ms).Bind(now_ms).Run());
   const std::int64_t id = sqlite3_last_insert_rowid(db);
   RETURN_IF_ERROR(txn.Commit());
   return id;
 }
 
+Status ExperimentStore::Rep::Leave(std::int64_t worker_id, std::int64_t now_ms) {
+  Txn txn(db, path, /*durable=*/false);
+  RETURN_IF_ERROR(txn.Begin());
+  {
+    ASSIGN_OR_RETURN(Stmt st, Prepare("UPDATE workers SET last_seen_ms = max(last_seen_ms, ?1), left_ms = ?1 "
+                                      "WHERE id = ?2"));
+    RETURN_IF_ERROR(st.Bind(now_ms).Bind(worker_id).Run());
+    if (st.Changes() == 0) return NoWorker(worker_id);
+  }
+  RETURN_IF_ERROR(txn.Commit());
+  return ForgetUnleasedWorkers(std::numeric_limits<std::int64_t>::min(), worker_id);
+}
+
+// Any call of a worker that said it left means it runs after all.
 Status ExperimentStore::Rep::TouchWorker(std::int64_t worker_id, std::int64_t now_ms) {
-  ASSIGN_OR_RETURN(Stmt st, Prepare("UPDATE workers SET last_seen_ms = max(last_seen_ms, ?) WHERE id = ?"));
+  ASSIGN_OR_RETURN(Stmt st, Prepare("UPDATE workers SET last_seen_ms = max(last_seen_ms, ?), left_ms = NULL "
+                                    "WHERE id = ?"));
   RETURN_IF_ERROR(st.Bind(now_ms).Bind(worker_id).Run());
   if (st.Changes() == 0) return NoWorker(worker_id);
   return Status::Ok();
@@ -379,6 +443,11 @@ Result<std::vector<Lease>> ExperimentStore::Rep::Claim(std::int64_t worker_id, i
     ASSIGN_OR_RETURN(Stmt st, Prepare("UPDATE sweeps SET state = 'running' WHERE id = ? AND state = 'queued'"));
     RETURN_IF_ERROR(st.Bind(sweep).Run());
   }
+  if (!leases.empty()) {
+    // From now on trials name it: it is never deleted (RegisterWorker).
+    ASSIGN_OR_RETURN(Stmt st, Prepare("UPDATE workers SET leased_ever = 1 WHERE id = ? AND leased_ever = 0"));
+    RETURN_IF_ERROR(st.Bind(worker_id).Run());
+  }
   // A caller that gave up while this claim waited for the store would never
   // hear of these leases; rolled back, they stay queued for the others.
   if (gave_up && gave_up()) {
@@ -457,6 +526,15 @@ Result<std::vector<ReportStatus>> ExperimentStore::Rep::Report(std::int64_t work
     next_of.emplace(sweep, n);
     return n;
   };
+  // The range that covered the latest result of a trial without a row:
+  // results come in runs of one range.
+  std::optional<RangeLease> range;
+  auto covering = [&](std::int64_t sweep, std::int64_t index) -> Result<std::optional<RangeLease>> {
+    if (range && range->sweep_id == sweep && range->first <= index && index < range->end) return range;
+    ASSIGN_OR_RETURN(std::optional<RangeLease> r, CoveringRange(sweep, index));
+    if (r) range = r;
+    return r;
+  };
   for (const TrialOutcome& o : outcomes) {
     const TrialRow& r = o.row;
     // The strings are bound without a copy: o outlives each statement.
@@ -471,10 +549,14 @@ Result<std::vector<ReportStatus>> ExperimentStore::Rep::Report(std::int64_t work
       st.BindStatic(o.csv_line).Bind(now_ms);
     };
     ASSIGN_OR_RETURN(std::int64_t next, next_idx(o.sweep_id));
+    std::optional<RangeLease> in_range;  // the range that covers the trial, if any
     if (o.index >= 0 && o.index < next) {
-      // Most results: a trial of a range, which has no row yet. (A range
-      // is always a trial's first lease.) A trial with a row is ignored
-      // here and updated below.
+      ASSIGN_OR_RETURN(in_range, covering(o.sweep_id, o.index));
+    }
+    if (in_range && in_range->worker_id == worker_id) {
+      // Most results: a trial of this worker's range, which has no row yet.
+      // (A range is always a trial's first lease.) A trial with a row is
+      // ignored here and updated below.
       ASSIGN_OR_RETURN(Stmt st, Prepare("INSERT OR IGNORE INTO trials (sweep_id, idx, state, worker_id, attempts, "
                                         "  map, n, k, algorithm, comm_range, pm, source, repeat, seed, idleness, "
                                         "  ttf, found, map_sha256, csv_line, finished_ms) "
@@ -491,11 +573,16 @@ Result<std::vector<ReportStatus>> ExperimentStore::Rep::Report(std::int64_t work
       }
     }
     {
-      ASSIGN_OR_RETURN(Stmt st, Prepare("UPDATE trials SET state = 'done', worker_id = ?, lease_expires_ms = NULL, "
-                                        "  map = ?, n = ?, k = ?, algorithm = ?, comm_range = ?, pm = ?, "
-                                        "  source = ?, repeat = ?, seed = ?, idleness = ?, ttf = ?, found = ?, "
-                                        "  map_sha256 = ?, csv_line = ?, finished_ms = ? "
-                                        "WHERE sweep_id = ? AND idx = ? AND state <> 'done' "
+      // A trial with a row takes the result of its holder (whose lease may
+      // have run out), or of a worker whose lease of it expired or was
+      // cancelled (expired_workers): workers it was leased to.
+      ASSIGN_OR_RETURN(Stmt st, Prepare("UPDATE trials SET state = 'done', worker_id = ?1, lease_expires_ms = NULL, "
+                                        "  map = ?2, n = ?3, k = ?4, algorithm = ?5, comm_range = ?6, pm = ?7, "
+                                        "  source = ?8, repeat = ?9, seed = ?10, idleness = ?11, ttf = ?12, "
+                                        "  found = ?13, map_sha256 = ?14, csv_line = ?15, finished_ms = ?16 "
+                                        "WHERE sweep_id = ?17 AND idx = ?18 AND state <> 'done' "
+                                        "  AND (worker_id = ?1 "
+                                        "       OR instr(COALESCE(expired_workers, ','), ',' || ?1 || ',') > 0) "
                                         "  AND sweep_id IN (SELECT sweep_id FROM sweep_counts)"));
       st.Bind(worker_id);
       bind_row(st);
@@ -507,11 +594,17 @@ Result<std::vector<ReportStatus>> ExperimentStore::Rep::Report(std::int64_t work
         continue;
       }
     }
-    ASSIGN_OR_RETURN(Stmt st, Prepare("SELECT 1 FROM trials WHERE sweep_id = ? AND idx = ? "
+    ASSIGN_OR_RETURN(Stmt st, Prepare("SELECT state = 'done' FROM trials WHERE sweep_id = ? AND idx = ? "
                                       "  AND sweep_id IN (SELECT sweep_id FROM sweep_counts)"));
     ASSIGN_OR_RETURN(bool exists, st.Bind(o.sweep_id).Bind(o.index).Step());
-    out.push_back(exists ? ReportStatus::kDuplicate : ReportStatus::kUnknown);
-    if (exists) ++dups;
+    if (exists && st.Int(0) != 0) {
+      out.push_back(ReportStatus::kDuplicate);
+      ++dups;
+    } else if (exists || in_range) {
+      out.push_back(ReportStatus::kNotHolder);  // leased to others only (or never to anyone since)
+    } else {
+      out.push_back(ReportStatus::kUnknown);
+    }
   }
   if (!touched.empty() || dups > 0) {
     // The worker ran trials to the end: whatever failed it before is over.
@@ -665,9 +758,15 @@ Result<std::int64_t> ExperimentStore::Rep::Cancel(std::int64_t sweep_id, std::in
     }
     ASSIGN_OR_RETURN(std::vector<RangeLease> ranges, RangesOf(sweep_id));
     for (const RangeLease& r : ranges) RETURN_IF_ERROR(MaterializeRange(r));
-    // An interrupted lease is not a failed attempt.
+    // An interrupted lease is not a failed attempt. Its worker joins
+    // expired_workers, so that a result it still sends is taken (Report);
+    // no cancelled trial is leased again, so the list counts no expiry.
     ASSIGN_OR_RETURN(Stmt st, Prepare("UPDATE trials SET state = 'queued', worker_id = NULL, "
-                                      "  lease_expires_ms = NULL, attempts = attempts - 1 "
+                                      "  lease_expires_ms = NULL, attempts = attempts - 1, "
+                                      "  expired_workers = CASE "
+                                      "    WHEN instr(COALESCE(expired_workers, ','), ',' || worker_id || ',') = 0 "
+                                      "    THEN COALESCE(expired_workers, ',') || worker_id || ',' "
+                                      "    ELSE expired_workers END "
                                       "WHERE sweep_id = ? AND state = 'leased'"));
     RETURN_IF_ERROR(st.Bind(sweep_id).Run());
   }

@@ -180,12 +180,27 @@ DROP INDEX trials_by_state;
 CREATE INDEX trials_queued ON trials (sweep_id, idx) WHERE state = 'queued';
 )sql";
 
+// Version 6: workers vigild may forget, and workers that said they left.
+//  - workers.leased_ever: 0 until the worker is first leased a trial. No
+//    trial, range or error refers to a worker that never held a lease, so
+//    registration deletes such a worker once it has been silent for
+//    --forget-workers-ms; the others keep their rows (their trials name
+//    them) and are only hidden from the list. Workers stored before count
+//    as leased.
+//  - workers.left_ms: when the worker said it exits (ReleaseTrials'
+//    leaving); NULL while it runs, and again once it calls anything else.
+constexpr const char* kV6 = R"sql(
+ALTER TABLE workers ADD COLUMN leased_ever INTEGER NOT NULL DEFAULT 1;
+ALTER TABLE workers ADD COLUMN left_ms     INTEGER;
+)sql";
+
 const std::vector<Migration> kMigrations = {
     {1, kV1},
     {2, kV2},
     {3, kV3},
     {4, kV4},
     {5, kV5},
+    {6, kV6},
 };
 
 // Runs `sql` (possibly several statements); on failure the Status.

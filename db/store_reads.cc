@@ -86,7 +86,10 @@ Result<std::vector<std::pair<std::int64_t, std::string>>> ExperimentStore::Rep::
   static const std::size_t kFields = SplitCsvRecord(TrialCsvHeader()).size();
   st.Bind(sweep_id).Bind(after).Bind(kExportChunk);
   std::vector<std::pair<std::int64_t, std::string>> lines;
-  for (;;) {
+  std::size_t bytes = 0;
+  // Bytes bound the chunk as well as lines: a line can be megabytes (a
+  // result stored before its node count was checked).
+  while (bytes < kExportChunkBytes) {
     ASSIGN_OR_RETURN(bool row, st.Step());
     if (!row) break;
     std::string line = st.Text(1);
@@ -97,6 +100,7 @@ Result<std::vector<std::pair<std::int64_t, std::string>>> ExperimentStore::Rep::
       while (!line.empty() && (line.back() == '\n' || line.back() == '\r')) line.pop_back();
       line += ",\n";
     }
+    bytes += line.size();
     lines.emplace_back(st.Int(0), std::move(line));
   }
   return lines;
@@ -191,7 +195,7 @@ Result<std::vector<TrialSummary>> ExperimentStore::Rep::ListTrials(std::int64_t 
   return out;
 }
 
-Result<std::vector<WorkerRecord>> ExperimentStore::Rep::ListWorkers(int limit) {
+Result<std::vector<WorkerRecord>> ExperimentStore::Rep::ListWorkers(int limit, std::int64_t heard_since_ms) {
   // The count reads the partial index of leased trials only, and for each
   // of the worker's ranges the rows inside it (its trials that left it).
   ASSIGN_OR_RETURN(Stmt st, Prepare("SELECT w.id, w.name, w.host, w.threads, w.registered_ms, w.last_seen_ms, "
@@ -200,9 +204,11 @@ Result<std::vector<WorkerRecord>> ExperimentStore::Rep::ListWorkers(int limit) {
                                     "  (SELECT coalesce(sum(r.end_idx - r.first_idx - (SELECT count(*) FROM trials t "
                                     "     WHERE t.sweep_id = r.sweep_id AND t.idx >= r.first_idx "
                                     "       AND t.idx < r.end_idx)), 0) FROM lease_ranges r WHERE r.worker_id = w.id), "
-                                    "  w.errors, w.recent_errors, w.last_error, w.last_error_ms, w.paused_until_ms "
-                                    "FROM workers w ORDER BY w.last_seen_ms DESC, w.id DESC LIMIT ?"));
-  st.Bind(static_cast<std::int64_t>(limit));
+                                    "  w.errors, w.recent_errors, w.last_error, w.last_error_ms, w.paused_until_ms, "
+                                    "  w.left_ms "
+                                    "FROM workers w WHERE w.last_seen_ms >= ? "
+                                    "ORDER BY w.last_seen_ms DESC, w.id DESC LIMIT ?"));
+  st.Bind(heard_since_ms).Bind(static_cast<std::int64_t>(limit));
   std::vector<WorkerRecord> out;
   for (;;) {
     ASSIGN_OR_RETURN(bool row, st.Step());
@@ -220,6 +226,7 @@ Result<std::vector<WorkerRecord>> ExperimentStore::Rep::ListWorkers(int limit) {
     w.health.last_error = st.Text(9);
     w.health.last_error_ms = st.IsNull(10) ? 0 : st.Int(10);
     w.health.paused_until_ms = st.Int(11);
+    w.left_ms = st.IsNull(12) ? 0 : st.Int(12);
     out.push_back(std::move(w));
   }
   return out;

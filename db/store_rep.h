@@ -44,6 +44,7 @@ namespace store_internal {
 
 constexpr int kBusyTimeoutMs = 5000;
 constexpr int kExportChunk = 1024;
+constexpr std::size_t kExportChunkBytes = 1 << 20;
 // CreateSweep needs this much free space on the database's disk, plus
 // kSweepBytesPerTrial for each trial (the row and index entries its result
 // will take, once in the WAL and once in the database; the trials have no
@@ -215,7 +216,9 @@ struct ExperimentStore::Rep {
   // Sweeps a crash left half-inserted (no sweep_counts row): their ids.
   Result<std::vector<std::int64_t>> UnfinishedSweeps();
   Result<std::int64_t> RegisterWorker(const std::string& name, const std::string& host, int threads,
-                                      std::int64_t now_ms);
+                                      std::int64_t now_ms, const WorkerRoster& roster);
+  Status Leave(std::int64_t worker_id, std::int64_t now_ms);
+  Status ForgetUnleasedWorkers(std::int64_t silent_before, std::int64_t only);
   Status TouchWorker(std::int64_t worker_id, std::int64_t now_ms);
   Status CheckWorker(std::int64_t worker_id);
   Result<std::int64_t> ReclaimExpired(std::int64_t now_ms, int max_attempts);
@@ -269,7 +272,7 @@ struct ExperimentStore::Rep {
   Result<std::vector<std::pair<std::int64_t, std::string>>> CsvChunk(std::int64_t sweep_id, std::int64_t after);
   Result<TrialState> GetTrial(std::int64_t sweep_id, std::int64_t index);
   Result<std::vector<TrialSummary>> ListTrials(std::int64_t sweep_id);
-  Result<std::vector<WorkerRecord>> ListWorkers(int limit);
+  Result<std::vector<WorkerRecord>> ListWorkers(int limit, std::int64_t heard_since_ms);
   Result<StoreSettings> Settings();
   Result<Totals> CountTotals(std::int64_t since_ms);
   Result<QueueShare> ShareOf(std::int64_t worker_id);

@@ -118,6 +118,7 @@ nlohmann::json WorkerToJson(const v1::WorkerInfo& w) {
           {"registered_unix_ms", w.registered_unix_ms()},
           {"last_heard_unix_ms", w.last_heard_unix_ms()},
           {"connected", w.connected()},
+          {"left", w.left()},
           {"leased", w.leased()},
           {"done", w.done()},
           {"trials_per_second", w.trials_per_second()},

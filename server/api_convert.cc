@@ -22,6 +22,8 @@ grpc::Status ToGrpc(const Status& s) {
       return grpc::Status(grpc::StatusCode::UNAVAILABLE, s.message());
     case Status::Code::kCancelled:
       return grpc::Status(grpc::StatusCode::CANCELLED, s.message());
+    case Status::Code::kResourceExhausted:
+      return grpc::Status(grpc::StatusCode::RESOURCE_EXHAUSTED, s.message());
   }
   return grpc::Status(grpc::StatusCode::INTERNAL, s.message());
 }

@@ -20,6 +20,7 @@ struct ServerOptions {
   std::int64_t heartbeat_ms = 5000;   // workers heartbeat this often
   int max_attempts = 3;               // a trial that fails this often is failed
   WorkerErrorPolicy worker_errors;    // when a worker that keeps failing gets no trials
+  WorkerRoster workers;               // --forget-workers-ms, --max-workers
   std::uint64_t max_trials_per_sweep = 10'000'000;
   int max_trial_steps = 1'000'000;    // a new sweep's longest trial (the paper's run 2,000)
   int default_bootstrap = 10000;

@@ -41,6 +41,27 @@ bool FillResult(std::int64_t sweep_id, const std::string& line, v1::TrialResult*
   return true;
 }
 
+// Writes a stored result; a csv_line longer than kLinePiece goes in
+// pieces (csv_line_continues), so that no message nears gRPC's 4 MiB
+// limit, whatever a row holds. False once the client is gone.
+constexpr std::size_t kLinePiece = 1 << 20;
+bool WriteResult(v1::TrialResult& r, grpc::ServerWriter<v1::TrialResult>* out) {
+  if (r.csv_line().size() <= kLinePiece) return out->Write(r);
+  const std::string line = std::move(*r.mutable_csv_line());
+  r.set_csv_line(line.substr(0, kLinePiece));
+  r.set_csv_line_continues(true);
+  if (!out->Write(r)) return false;
+  v1::TrialResult piece;
+  piece.set_sweep_id(r.sweep_id());
+  piece.set_index(r.index());
+  for (std::size_t at = kLinePiece; at < line.size(); at += kLinePiece) {
+    piece.set_csv_line(line.substr(at, kLinePiece));
+    piece.set_csv_line_continues(at + kLinePiece < line.size());
+    if (!out->Write(piece)) return false;
+  }
+  return true;
+}
+
 bool Finished(const SweepInfo& s) {
   return s.state == SweepState::kDone || s.state == SweepState::kCancelled || s.state == SweepState::kFailed;
 }
@@ -306,7 +327,7 @@ grpc::Status SweepServiceImpl::StreamTrialResults(grpc::ServerContext* ctx, cons
           r.index() >= static_cast<std::int64_t>(sent.size()) || sent[r.index()]) {
         return true;
       }
-      if (!out->Write(r)) {
+      if (!WriteResult(r, out)) {
         client_gone = true;
         return false;
       }

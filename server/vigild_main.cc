@@ -132,6 +132,14 @@ int main(int argc, char** argv) {
   app.add_option("--heartbeat-ms", o.heartbeat_ms, "How often workers heartbeat")
       ->check(CLI::Range(50, 600000))
       ->capture_default_str();
+  app.add_option("--forget-workers-ms", o.workers.forget_after_ms,
+                 "Workers not heard from for this long are forgotten: no longer listed or counted")
+      ->check(CLI::Range(std::int64_t{1000}, std::int64_t{30} * 24 * 3600 * 1000))
+      ->capture_default_str();
+  app.add_option("--max-workers", o.workers.max_workers,
+                 "Workers heard from within --forget-workers-ms that registration admits; more are refused")
+      ->check(CLI::Range(1, 1000000))
+      ->capture_default_str();
   app.add_option("--max-attempts", o.max_attempts, "Failures before a trial is failed for good")
       ->check(CLI::Range(1, 100))
       ->capture_default_str();

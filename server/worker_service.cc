@@ -8,6 +8,16 @@
 // a map it lacks it fetches (MapService.GetMapBundle), and a result is
 // stored only if it ran on vigild's own copy of the map.
 //
+// A result is stored only when its trial was leased to the worker that
+// sends it (ExperimentStore::Report) and its outcome is one the trial as
+// planned can have (FindOutcomeFault, with the node count of vigild's copy
+// of the map): a stored result is final, and every export and analysis
+// reads it. docs/STORAGE.md says what a dishonest worker can still do.
+//
+// Registration is bounded (--max-workers, --forget-workers-ms); a worker
+// that exits says so (ReleaseTrials' leaving), and one not heard from
+// within kSilentHeartbeats heartbeat intervals is listed as not connected.
+//
 // A worker's environment errors come as ReleaseTrials with worker_error:
 // the trials go back to the queue uncharged and the worker is charged
 // (ExperimentStore::ReportWorkerError), which after a few in a row makes
@@ -28,6 +38,12 @@ namespace vigil::server {
 namespace {
 
 constexpr std::size_t kMaxErrorText = 2000;
+// A worker is connected while heard from within this many heartbeat
+// intervals (a heartbeat late by one or two is not yet silence).
+constexpr std::int64_t kSilentHeartbeats = 3;
+// A csv_line longer than this is refused unread: a trial line is a few
+// hundred bytes plus about 10 per map node.
+constexpr std::size_t kMaxCsvLine = 1 << 20;
 
 // The map of trial `index` of `plan`: the block that holds it.
 const std::string* MapOfTrial(const SweepPlan& plan, std::int64_t index) {
@@ -91,8 +107,14 @@ grpc::Status WorkerServiceImpl::RegisterWorker(grpc::ServerContext* ctx, const v
   if (req->threads() < 0 || req->threads() > 4096) {
     return grpc::Status(grpc::StatusCode::INVALID_ARGUMENT, "threads: must be between 0 and 4096");
   }
-  auto id = s_.store().RegisterWorker(req->name(), req->host(), req->threads(), ServerState::NowMs());
-  if (!id.ok()) return ToGrpc(id.status());
+  auto id = s_.store().RegisterWorker(req->name(), req->host(), req->threads(), ServerState::NowMs(),
+                                      s_.options().workers);
+  if (!id.ok()) {
+    if (id.status().code() == Status::Code::kResourceExhausted) {
+      spdlog::warn("worker {} on {} refused: {}", req->name(), req->host(), id.status().message());
+    }
+    return ToGrpc(id.status());
+  }
   spdlog::info("worker {} registered: {} on {} ({} threads) from {}", id.value(), req->name(), req->host(),
                req->threads(), ctx != nullptr ? ctx->peer() : "in-process");
   resp->set_worker_id(id.value());
@@ -285,12 +307,13 @@ grpc::Status WorkerServiceImpl::ReportResults(grpc::ServerContext* ctx, const v1
   std::vector<TrialOutcome> outcomes;
   outcomes.reserve(req->results_size());
   // A result must have run on vigild's copy of its map: the hash it names
-  // and its CSV line's last field are both vigild's. (Results of trials the
-  // store does not know, or of maps vigild cannot load, are not checked.)
-  // And its line and fields must be those of the trial as planned, with
-  // outcomes such a trial can have (CheckTrialCsvLine): a stored result is
-  // final (the first one wins), so a bad one would break the sweep's results
-  // and export for good.
+  // and its CSV line's last field are both vigild's (of a map vigild cannot
+  // load, the worker's hash is taken, if it looks like one). And its line
+  // and fields must be those of the trial as planned, with outcomes such a
+  // trial can have, one node_idleness value per node of the map
+  // (FindOutcomeFault, CheckTrialCsvLine): a stored result is final (the
+  // first one wins), so a bad one would break the sweep's results and
+  // export for good. A result for a trial no plan has is never stored.
   std::map<std::string, std::string> expected;  // map -> hash, this call
   std::string refused;
   int refused_count = 0;
@@ -308,25 +331,49 @@ grpc::Status WorkerServiceImpl::ReportResults(grpc::ServerContext* ctx, const v1
   auto refuse_copy = [&](const v1::TrialResult& r, const std::string& map, const std::string& want) {
     refuse(r, "ran on map " + map + " with sha256 '" + r.map_sha256().substr(0, 64) + "', but vigild's copy is " + want);
   };
+  // The node count of vigild's copy of `map`; -1 when it cannot load it
+  // (then FindOutcomeFault bounds the count instead).
+  std::map<std::string, int> nodes_of_map;
+  auto nodes_of = [&](const std::string& map) {
+    auto it = nodes_of_map.find(map);
+    if (it == nodes_of_map.end()) {
+      auto bundle = s_.Map(map);
+      it = nodes_of_map.emplace(map, bundle.ok() ? bundle.value()->graph().size() : -1).first;
+    }
+    return it->second;
+  };
+  // A hash vigild cannot check (it cannot load the map) is still bounded.
+  auto hash_shape = [](const std::string& sha) {
+    return sha.size() <= 64 && sha.find_first_not_of("0123456789abcdef") == std::string::npos;
+  };
+  int unknown = 0;  // results of trials no plan has: never stored
   for (const v1::TrialResult& r : req->results()) {
+    // Every result is checked against its trial as planned; a trial that
+    // has no plan (an unknown sweep or index) takes none.
+    auto plan = s_.Plan(r.sweep_id());
+    const std::string* map = plan.ok() ? MapOfTrial(*plan.value(), r.index()) : nullptr;
+    if (map == nullptr) {
+      if (++unknown == 1) {
+        spdlog::warn("result for unknown trial {}/{} from worker {} ignored", r.sweep_id(), r.index(),
+                     req->worker_id());
+      }
+      continue;
+    }
+    const std::string& want = hash_of(*map);
+    if (want.empty() && !hash_shape(r.map_sha256())) {
+      refuse(r, "map_sha256: not a sha256 in lowercase hex");
+      continue;
+    }
     if (r.has_outcome()) {
       // Numbers only: vigild writes the line and the row from the trial as
       // planned, once the numbers are ones such a trial can have.
-      auto plan = s_.Plan(r.sweep_id());
-      const std::string* map = plan.ok() ? MapOfTrial(*plan.value(), r.index()) : nullptr;
-      if (map == nullptr) {
-        spdlog::warn("result for unknown trial {}/{} from worker {} ignored", r.sweep_id(), r.index(),
-                     req->worker_id());
-        continue;
-      }
-      const std::string& want = hash_of(*map);
       if (!want.empty() && r.map_sha256() != want) {
         refuse_copy(r, *map, want);
         continue;
       }
       const SweepTrial t = plan.value()->Trial(static_cast<std::uint64_t>(r.index()));
       const TrialResult outcome = OutcomeOf(r.outcome());
-      if (const std::optional<OutcomeFault> fault = FindOutcomeFault(outcome, t.params)) {
+      if (const std::optional<OutcomeFault> fault = FindOutcomeFault(outcome, t.params, nodes_of(*map))) {
         refuse(r, "outcome." + fault->field + ": " + fault->why);
         continue;
       }
@@ -339,39 +386,40 @@ grpc::Status WorkerServiceImpl::ReportResults(grpc::ServerContext* ctx, const v1
       outcomes.push_back(std::move(o));
       continue;
     }
-    if (auto plan = s_.Plan(r.sweep_id()); plan.ok()) {
-      if (const std::string* map = MapOfTrial(*plan.value(), r.index())) {
-        const std::string& want = hash_of(*map);
-        if (!want.empty() && (r.map_sha256() != want || !EndsWith(r.csv_line(), "," + want))) {
-          refuse_copy(r, *map, want);
-          continue;
-        }
-        const SweepTrial t = plan.value()->Trial(static_cast<std::uint64_t>(r.index()));
-        auto checked = CheckTrialCsvLine(r.csv_line(), t.index, t.params, t.repeat,
-                                         want.empty() ? r.map_sha256() : want);
-        if (!checked.ok()) {
-          refuse(r, checked.status().message());
-          continue;
-        }
-        const TrialRow row = MakeTrialRow(t.params, t.repeat, checked.value());
-        const char* field = r.map() != row.map                      ? "map"
-                            : r.n() != row.n                        ? "n"
-                            : r.k() != row.k                        ? "k"
-                            : r.algorithm() != row.algorithm        ? "algorithm"
-                            : r.comm_range() != row.comm_range      ? "comm_range"
-                            : r.pm() != row.pm                      ? "pm"
-                            : r.source() != row.source              ? "source"
-                            : r.repeat() != row.repeat              ? "repeat"
-                            : r.seed() != row.seed                  ? "seed"
-                            : TrialCsvReal(r.idleness()) != TrialCsvReal(row.idleness) ? "idleness"
-                            : r.ttf() != row.ttf                    ? "ttf"
-                            : r.found() != row.found                ? "found"
-                                                                    : nullptr;
-        if (field) {
-          refuse(r, std::string(field) + ": differs from its csv_line");
-          continue;
-        }
-      }
+    // A line the worker wrote: exactly the one vigild writes for the trial.
+    if (!want.empty() && (r.map_sha256() != want || !EndsWith(r.csv_line(), "," + want))) {
+      refuse_copy(r, *map, want);
+      continue;
+    }
+    if (r.csv_line().size() > kMaxCsvLine) {
+      refuse(r, "csv_line: " + std::to_string(r.csv_line().size()) + " bytes, more than a trial line can be (" +
+                    std::to_string(kMaxCsvLine) + ")");
+      continue;
+    }
+    const SweepTrial t = plan.value()->Trial(static_cast<std::uint64_t>(r.index()));
+    auto checked = CheckTrialCsvLine(r.csv_line(), t.index, t.params, t.repeat,
+                                     want.empty() ? r.map_sha256() : want, nodes_of(*map));
+    if (!checked.ok()) {
+      refuse(r, checked.status().message());
+      continue;
+    }
+    const TrialRow row = MakeTrialRow(t.params, t.repeat, checked.value());
+    const char* field = r.map() != row.map                      ? "map"
+                        : r.n() != row.n                        ? "n"
+                        : r.k() != row.k                        ? "k"
+                        : r.algorithm() != row.algorithm        ? "algorithm"
+                        : r.comm_range() != row.comm_range      ? "comm_range"
+                        : r.pm() != row.pm                      ? "pm"
+                        : r.source() != row.source              ? "source"
+                        : r.repeat() != row.repeat              ? "repeat"
+                        : r.seed() != row.seed                  ? "seed"
+                        : TrialCsvReal(r.idleness()) != TrialCsvReal(row.idleness) ? "idleness"
+                        : r.ttf() != row.ttf                    ? "ttf"
+                        : r.found() != row.found                ? "found"
+                                                                : nullptr;
+    if (field) {
+      refuse(r, std::string(field) + ": differs from its csv_line");
+      continue;
     }
     TrialOutcome o;
     o.sweep_id = r.sweep_id();
@@ -395,7 +443,7 @@ grpc::Status WorkerServiceImpl::ReportResults(grpc::ServerContext* ctx, const v1
   if (!outcomes.empty()) {
     auto statuses = s_.store().Report(req->worker_id(), outcomes, now);
     if (!statuses.ok()) return WorkerError(statuses.status());
-    int stored = 0, duplicates = 0;
+    int stored = 0, duplicates = 0, not_holder = 0;
     for (std::size_t i = 0; i < statuses->size(); ++i) {
       switch (statuses.value()[i]) {
         case ReportStatus::kStored:
@@ -410,13 +458,24 @@ grpc::Status WorkerServiceImpl::ReportResults(grpc::ServerContext* ctx, const v1
           spdlog::warn("result for unknown trial {}/{} from worker {} ignored", outcomes[i].sweep_id,
                        outcomes[i].index, req->worker_id());
           break;
+        case ReportStatus::kNotHolder:
+          // Not charged to the trial (nothing changed) nor to the worker:
+          // a worker whose lease was released or failed may still send
+          // one honestly. Logged once per call.
+          if (++not_holder == 1) {
+            spdlog::warn("worker {}: result for sweep {} trial {} refused: the trial was never leased to it",
+                         req->worker_id(), outcomes[i].sweep_id, outcomes[i].index);
+          }
+          break;
       }
     }
     resp->set_stored(stored);
     resp->set_duplicates(duplicates);
+    resp->set_refused(resp->refused() + not_holder);
     s_.metrics().CountStored(stored, now);
     s_.activity().Stored(req->worker_id(), stored, now);
   }
+  resp->set_refused(resp->refused() + refused_count);
   if (refused_count > 0) {
     // Not stored: their leases run out and the trials run again. Counted
     // against the worker, which ran them on a map it should not have.
@@ -452,6 +511,11 @@ grpc::Status WorkerServiceImpl::ReleaseTrials(grpc::ServerContext* ctx, const v1
   if (req->worker_error().empty()) {
     const Status released = s_.store().Release(req->worker_id(), leases);
     if (released.ok()) s_.claim_waits().Notify();
+    if (released.ok() && req->leaving()) {
+      const Status left = s_.store().Leave(req->worker_id(), ServerState::NowMs());
+      if (left.ok()) spdlog::info("worker {} left", req->worker_id());
+      return WorkerError(left);
+    }
     return WorkerError(released);
   }
   // The worker's own fault: the trials are given back uncharged, the
@@ -479,9 +543,9 @@ grpc::Status WorkerServiceImpl::SendTelemetry(grpc::ServerContext* ctx, grpc::Se
 grpc::Status WorkerServiceImpl::ListWorkers(grpc::ServerContext* ctx, const v1::ListWorkersRequest*,
                                             v1::ListWorkersResponse* resp) {
   if (grpc::Status a = s_.Admit(ctx); !a.ok()) return a;
-  auto workers = s_.store().ListWorkers(200);
-  if (!workers.ok()) return ToGrpc(workers.status());
   const std::int64_t now = ServerState::NowMs();
+  auto workers = s_.store().ListWorkers(200, now - s_.options().workers.forget_after_ms);
+  if (!workers.ok()) return ToGrpc(workers.status());
   for (const WorkerRecord& w : workers.value()) {
     v1::WorkerInfo* out = resp->add_workers();
     out->set_id(w.id);
@@ -490,7 +554,8 @@ grpc::Status WorkerServiceImpl::ListWorkers(grpc::ServerContext* ctx, const v1::
     out->set_threads(w.threads);
     out->set_registered_unix_ms(w.registered_ms);
     out->set_last_heard_unix_ms(w.last_seen_ms);
-    out->set_connected(now - w.last_seen_ms <= s_.options().lease_ms);
+    out->set_left(w.left_ms != 0);
+    out->set_connected(w.left_ms == 0 && now - w.last_seen_ms <= kSilentHeartbeats * s_.options().heartbeat_ms);
     out->set_leased(w.leased);
     const WorkerActivity::Figures f = s_.activity().Of(w.id, now);
     out->set_done(f.done);

@@ -84,7 +84,8 @@ class WorkerServiceTest : public ::testing::Test {
     TrialResult outcome;
     outcome.idleness = 12.5;
     outcome.max_idleness = 40;
-    outcome.onset = 300;
+    outcome.node_idleness.assign(Nodes(), 12.5);
+    outcome.onset = 450;
     outcome.ttf = t.params.steps - outcome.onset;
     TrialRow row = MakeTrialRow(t.params, t.repeat, outcome);
     row.map_sha256 = sha;
@@ -95,6 +96,12 @@ class WorkerServiceTest : public ::testing::Test {
     const grpc::Status s = workers_->ReportResults(nullptr, &req, &resp);
     EXPECT_TRUE(s.ok()) << s.error_message();
     return resp;
+  }
+  // The node count of vigild's Cumberland: a result has one idleness each.
+  int Nodes() {
+    auto map = state_->Map("cumberland");
+    EXPECT_TRUE(map.ok());
+    return map.ok() ? map.value()->graph().size() : 0;
   }
   v1::WorkerInfo Info(std::int64_t worker) {
     v1::ListWorkersRequest req;
@@ -323,10 +330,12 @@ TEST_F(WorkerServiceTest, ResultsReportedAsNumbersAreStoredAsThePlannedTrialsLin
     TrialResult r;
     r.idleness = 12.345678901234;
     r.max_idleness = 40.5;
-    r.node_idleness = {1.5, 0, 33.25};
-    r.onset = 300;
+    r.node_idleness.assign(Nodes(), 1.5);
+    r.node_idleness[1] = 0;
+    r.node_idleness[2] = 33.25;
+    r.onset = 450;
     r.found = true;
-    r.found_step = 900;
+    r.found_step = 1050;
     r.ttf = 600;
     r.found_by = "searcher";
     r.search_steps = 4242;
@@ -373,7 +382,20 @@ TEST_F(WorkerServiceTest, ResultsReportedAsNumbersAreStoredAsThePlannedTrialsLin
       {"outcome.found_step", [](TrialResult& r) { r.found = false; }},
       {"outcome.found_by", [](TrialResult& r) { r.found_by = "x\ny"; }},
       {"outcome.search_steps", [](TrialResult& r) { r.search_steps = -5; }},
-      {"outcome.node_idleness", [](TrialResult& r) { r.node_idleness.push_back(INFINITY); }},
+      {"outcome.node_idleness", [](TrialResult& r) { r.node_idleness.back() = INFINITY; }},
+      // Within what the trial's parameters allow: no idleness above its
+      // 2,000 steps, the onset in its window, at most n × steps
+      // robot-steps of search, one idleness per node of the map.
+      {"outcome.idleness", [](TrialResult& r) { r.idleness = r.max_idleness = 1e308; }},
+      {"outcome.max_idleness", [](TrialResult& r) { r.max_idleness = 2001; }},
+      {"outcome.onset", [](TrialResult& r) {
+         r.onset = 399;
+         r.ttf = r.found_step - r.onset;
+       }},
+      {"outcome.search_steps", [](TrialResult& r) { r.search_steps = 2147483647; }},
+      {"outcome.node_idleness", [](TrialResult& r) { r.node_idleness.resize(400000, 1.0); }},
+      {"outcome.node_idleness", [](TrialResult& r) { r.node_idleness.pop_back(); }},
+      {"outcome.node_idleness", [](TrialResult& r) { r.node_idleness[0] = 2000.5; }},
   };
   for (const Bad& b : bad) {
     TrialResult r = found(1);
@@ -495,6 +517,103 @@ TEST_F(ClaimWaitTest, ShutdownEndsEveryWaitAndLaterClaimsAnswerAtOnce) {
   ASSERT_EQ(after.wait_for(std::chrono::seconds(10)), std::future_status::ready);
   EXPECT_EQ(after.get().leases_size(), 0);
   EXPECT_EQ(state_->claim_waits().waiting(), 0);
+}
+
+
+// A result is taken only from a worker its trial was leased to. Another
+// worker's is refused, said so in the response, and charged to no one:
+// the trial keeps its lease and its holder's result is stored after.
+TEST_F(WorkerServiceTest, ResultForATrialLeasedToAnotherWorkerIsRefusedAndChargesNoOne) {
+  ASSERT_EQ(Claim(worker_, 3).leases_size(), 3);
+  const std::int64_t holder = worker_;
+  worker_ = Register("other");
+  v1::ReportResultsResponse r = Report(0, state_->MapSha256("cumberland"));
+  EXPECT_EQ(r.stored(), 0);
+  EXPECT_EQ(r.refused(), 1);
+  const v1::WorkerInfo other = Info(worker_);
+  EXPECT_TRUE(other.healthy());
+  EXPECT_EQ(other.errors(), 0);
+  auto t = state_->store().GetTrial(sweep_, 0);
+  ASSERT_TRUE(t.ok());
+  EXPECT_EQ(t->state, TrialPhase::kLeased);
+  EXPECT_EQ(t->worker_id, holder);
+  EXPECT_EQ(t->attempts, 1);
+  worker_ = holder;
+  r = Report(0, state_->MapSha256("cumberland"));
+  EXPECT_EQ(r.stored(), 1);
+  EXPECT_EQ(r.refused(), 0);
+}
+
+// Registration is bounded: beyond --max-workers workers heard from within
+// --forget-workers-ms, RESOURCE_EXHAUSTED, naming the flag, and nothing is
+// stored; one that leaves makes room.
+TEST_F(WorkerServiceTest, RegistrationBeyondMaxWorkersIsResourceExhausted) {
+  ServerOptions o = state_->options();
+  o.db_path = (dir_ / "capped.db").string();
+  o.workers.max_workers = 2;
+  auto store = ExperimentStore::Open(o.db_path);
+  ASSERT_TRUE(store.ok()) << store.status().message();
+  ServerState capped(o, std::move(store).value());
+  WorkerServiceImpl service(capped);
+  auto reg = [&](const std::string& name, v1::RegisterWorkerResponse* resp) {
+    v1::RegisterWorkerRequest req;
+    req.set_name(name);
+    return service.RegisterWorker(nullptr, &req, resp);
+  };
+  v1::RegisterWorkerResponse a, b, c;
+  ASSERT_TRUE(reg("a", &a).ok());
+  ASSERT_TRUE(reg("b", &b).ok());
+  const grpc::Status refused = reg("c", &c);
+  EXPECT_EQ(refused.error_code(), grpc::StatusCode::RESOURCE_EXHAUSTED);
+  EXPECT_NE(refused.error_message().find("--max-workers"), std::string::npos) << refused.error_message();
+  v1::ListWorkersRequest list;
+  v1::ListWorkersResponse listed;
+  ASSERT_TRUE(service.ListWorkers(nullptr, &list, &listed).ok());
+  EXPECT_EQ(listed.workers_size(), 2);
+  v1::ReleaseTrialsRequest leave;
+  leave.set_worker_id(a.worker_id());
+  leave.set_leaving(true);
+  v1::ReleaseTrialsResponse left;
+  ASSERT_TRUE(service.ReleaseTrials(nullptr, &leave, &left).ok());
+  EXPECT_TRUE(reg("c", &c).ok());
+}
+
+// `vigil workers` and the page: a worker not heard from within three
+// heartbeat intervals is not connected (silent), nor is one that said it
+// leaves, until it calls again.
+TEST_F(WorkerServiceTest, SilentOrLeftWorkersAreNotConnected) {
+  const std::int64_t heartbeat = state_->options().heartbeat_ms;
+  ASSERT_LT(4 * heartbeat, state_->options().lease_ms);  // silent well before its lease would run out
+  auto silent = state_->store().RegisterWorker("silent", "h", 1, ServerState::NowMs() - 4 * heartbeat);
+  ASSERT_TRUE(silent.ok());
+  EXPECT_FALSE(Info(silent.value()).connected());
+  EXPECT_FALSE(Info(silent.value()).left());
+  EXPECT_TRUE(Info(worker_).connected());
+
+  v1::ReleaseTrialsRequest leave;
+  leave.set_worker_id(worker_);
+  leave.set_leaving(true);
+  v1::ReleaseTrialsResponse left;
+  ASSERT_TRUE(workers_->ReleaseTrials(nullptr, &leave, &left).ok());
+  EXPECT_FALSE(Info(worker_).connected());
+  EXPECT_TRUE(Info(worker_).left());
+  // It never held a lease: forgotten at once, so a later call is NOT_FOUND
+  // (a worker registers again on that).
+  v1::HeartbeatRequest hb;
+  hb.set_worker_id(worker_);
+  v1::HeartbeatResponse hb_resp;
+  EXPECT_EQ(workers_->Heartbeat(nullptr, &hb, &hb_resp).error_code(), grpc::StatusCode::NOT_FOUND);
+
+  const std::int64_t busy = Register("busy");
+  ASSERT_EQ(Claim(busy, 1).leases_size(), 1);
+  leave.set_worker_id(busy);
+  ASSERT_TRUE(workers_->ReleaseTrials(nullptr, &leave, &left).ok());
+  EXPECT_TRUE(Info(busy).left());
+  EXPECT_FALSE(Info(busy).connected());
+  hb.set_worker_id(busy);
+  ASSERT_TRUE(workers_->Heartbeat(nullptr, &hb, &hb_resp).ok());
+  EXPECT_TRUE(Info(busy).connected());
+  EXPECT_FALSE(Info(busy).left());
 }
 
 }  // namespace

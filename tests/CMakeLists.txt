@@ -74,7 +74,7 @@ if(TARGET vigild AND TARGET vigil-worker)
   # Faults, for real (issue 6): workers killed and frozen, vigild killed and
   # restarted, a read-only database folder, a full disk (a small tmpfs:
   # needs root, skipped otherwise). About 5-15 s per scenario.
-  vigil_process_test(fault_tests fault_test.cc 300 vigil_core)
+  vigil_process_test(fault_tests fault_test.cc 300 vigil_core vigil_proto SQLite::SQLite3)
   # Maps from vigild (issue 11): a worker with no maps, a local copy whose
   # hash differs, and a worker that cannot get the map beside healthy ones.
   vigil_process_test(map_fetch_tests map_fetch_test.cc 600 vigil_catalog)

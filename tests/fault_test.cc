@@ -35,7 +35,9 @@
 // allowed). Either way vigild still holds its files open for writing, so
 // it is vigild's own check (ExperimentStore) that must notice.
 #include <arpa/inet.h>
+#include <grpcpp/grpcpp.h>
 #include <gtest/gtest.h>
+#include <sqlite3.h>
 #include <netinet/in.h>
 #include <sys/mount.h>
 #include <sys/socket.h>
@@ -57,6 +59,7 @@
 #include "tests/process.h"
 #include "tests/process_checks.h"
 #include "tests/test_util.h"
+#include "vigil/v1/vigil.grpc.pb.h"
 
 namespace vigil {
 namespace {
@@ -604,6 +607,191 @@ TEST_F(FaultTest, FullDiskRefusesNewSweepsKeepsResultsAndRecovers) {
   ExpectExactlyOnceAndSameAsLocalRun(s1, first, SpecTrials(2));
   ExpectExactlyOnceAndSameAsLocalRun(s2, running, SpecTrials(16));
   ExpectExactlyOnceAndSameAsLocalRun(s3, later, SpecTrials(2));
+}
+
+
+// A worker speaking gRPC that lies: a result for a trial leased to another
+// worker, an outcome with 400,000 node_idleness values (the map has a few
+// dozen nodes), an idleness of 1e308, search_steps of 2^31 - 1. Each is
+// refused and none is stored; vigild keeps serving, and the sweep, finished
+// by a real worker, exports exactly the one-process run (REST's
+// results.csv too).
+TEST_F(FaultTest, DishonestWorkersResultsAreRefusedAndTheExportIsTheOneProcessRun) {
+  StartServer();
+  const std::string spec = Spec("dishonest", 1);
+  const std::int64_t id = Submit(spec);
+  ASSERT_GT(id, 0);
+  auto channel = grpc::CreateChannel(address_, grpc::InsecureChannelCredentials());
+  auto workers = v1::WorkerService::NewStub(channel);
+  auto maps = v1::MapService::NewStub(channel);
+  auto ctx = [] {
+    auto c = std::make_unique<grpc::ClientContext>();
+    c->set_deadline(std::chrono::system_clock::now() + std::chrono::seconds(30));
+    return c;
+  };
+  int nodes = 0;
+  {
+    v1::ListMapsRequest req;
+    v1::ListMapsResponse resp;
+    ASSERT_TRUE(maps->ListMaps(ctx().get(), req, &resp).ok());
+    for (const auto& m : resp.maps()) {
+      if (m.name() == "cumberland") nodes = m.nodes();
+    }
+  }
+  ASSERT_GT(nodes, 0);
+  auto reg = [&](const std::string& name) {
+    v1::RegisterWorkerRequest req;
+    req.set_name(name);
+    req.set_threads(1);
+    v1::RegisterWorkerResponse resp;
+    EXPECT_TRUE(workers->RegisterWorker(ctx().get(), req, &resp).ok());
+    return resp.worker_id();
+  };
+  const std::int64_t holder = reg("holder"), stranger = reg("stranger");
+  v1::ClaimTrialsRequest claim;
+  claim.set_worker_id(holder);
+  claim.set_max_trials(2);
+  v1::ClaimTrialsResponse leases;
+  ASSERT_TRUE(workers->ClaimTrials(ctx().get(), claim, &leases).ok());
+  ASSERT_EQ(leases.leases_size(), 2);
+  const v1::TrialLease& lease = leases.leases(0);
+  const std::string sha = leases.map_sha256().at("cumberland");
+  const nlohmann::json params = nlohmann::json::parse(lease.params_json());
+  const int steps = params.at("steps"), onset = params.at("onset_min");
+  // A plausible outcome (not this trial's: nobody ran it).
+  auto outcome = [&] {
+    v1::TrialOutcomeValues o;
+    o.set_idleness(50);
+    o.set_max_idleness(300);
+    for (int i = 0; i < nodes; ++i) o.add_node_idleness(50);
+    o.set_onset(onset);
+    o.set_found(false);
+    o.set_found_step(-1);
+    o.set_ttf(steps - onset);
+    return o;
+  };
+  auto report = [&](std::int64_t worker, const v1::TrialOutcomeValues& o) {
+    v1::ReportResultsRequest req;
+    req.set_worker_id(worker);
+    v1::TrialResult* r = req.add_results();
+    r->set_sweep_id(id);
+    r->set_index(lease.index());
+    r->set_map_sha256(sha);
+    *r->mutable_outcome() = o;
+    v1::ReportResultsResponse resp;
+    const grpc::Status s = workers->ReportResults(ctx().get(), req, &resp);
+    EXPECT_TRUE(s.ok()) << s.error_message();
+    EXPECT_EQ(resp.stored(), 0);
+    EXPECT_EQ(resp.refused(), 1);
+  };
+  report(stranger, outcome());  // the holder's trial
+  v1::TrialOutcomeValues big = outcome();
+  for (int i = 0; i < 400000; ++i) big.add_node_idleness(12.345678);
+  report(holder, big);
+  v1::TrialOutcomeValues huge = outcome();
+  huge.set_idleness(1e308);
+  huge.set_max_idleness(1e308);
+  report(holder, huge);
+  v1::TrialOutcomeValues searched = outcome();
+  searched.set_search_steps(2147483647);
+  report(holder, searched);
+  EXPECT_EQ(Status(id).value("done", -1), 0);
+  EXPECT_TRUE(Contains(ReadAll(server_log_), "refused: the trial was never leased to it"));
+  // The holder gives its trials back; a real worker runs the sweep.
+  v1::ReleaseTrialsRequest release;
+  release.set_worker_id(holder);
+  for (const v1::TrialLease& l : leases.leases()) {
+    v1::TrialRef* r = release.add_trials();
+    r->set_sweep_id(l.sweep_id());
+    r->set_index(l.index());
+    r->set_attempt(l.attempt());
+  }
+  v1::ReleaseTrialsResponse released;
+  ASSERT_TRUE(workers->ReleaseTrials(ctx().get(), release, &released).ok());
+  StartWorker("honest");
+  ASSERT_TRUE(WaitDone(id)) << Status(id).dump();
+  ExpectExactlyOnceAndSameAsLocalRun(id, spec, SpecTrials(1));
+  EXPECT_EQ(HttpGet(rest_port_, "/api/v1/sweeps/" + std::to_string(id) + "/results.csv"),
+            ReadAll(dir_.str() + "/export-" + std::to_string(id) + ".csv"));
+}
+
+// A result row larger than a gRPC message (one stored before results were
+// checked against the map: 400,000 node_idleness values, 4.4 MB) does not
+// break the export: `vigil export` streams it in pieces and writes it whole,
+// the same bytes as REST's results.csv.
+TEST_F(FaultTest, AResultRowLargerThanAGrpcMessageIsExportedWhole) {
+  StartServer();
+  const std::string spec = Spec("big-row", 1);
+  const std::int64_t id = Submit(spec);
+  ASSERT_GT(id, 0);
+  StartWorker("w");
+  ASSERT_TRUE(WaitDone(id)) << Status(id).dump();
+  for (auto& w : workers_) w.reset();
+  KillServer();
+  std::string big;
+  {
+    sqlite3* db = nullptr;
+    ASSERT_EQ(sqlite3_open(db_path_.c_str(), &db), SQLITE_OK);
+    sqlite3_stmt* st = nullptr;
+    ASSERT_EQ(sqlite3_prepare_v2(db, "SELECT csv_line FROM trials WHERE sweep_id = ? AND idx = 3", -1, &st, nullptr),
+              SQLITE_OK);
+    sqlite3_bind_int64(st, 1, id);
+    ASSERT_EQ(sqlite3_step(st), SQLITE_ROW);
+    std::string line = reinterpret_cast<const char*>(sqlite3_column_text(st, 0));
+    sqlite3_finalize(st);
+    // node_idleness is the last field but one (map_sha256): replaced.
+    while (!line.empty() && line.back() == '\n') line.pop_back();
+    const std::size_t sha_at = line.rfind(','), nodes_at = line.rfind(',', sha_at - 1);
+    std::string nodes;
+    for (int i = 0; i < 400000; ++i) nodes += (i ? ";" : "") + std::string("123.456789");
+    big = line.substr(0, nodes_at + 1) + nodes + line.substr(sha_at) + "\n";
+    ASSERT_GT(big.size(), 4u << 20);
+    ASSERT_EQ(sqlite3_prepare_v2(db, "UPDATE trials SET csv_line = ? WHERE sweep_id = ? AND idx = 3", -1, &st, nullptr),
+              SQLITE_OK);
+    sqlite3_bind_text(st, 1, big.data(), static_cast<int>(big.size()), SQLITE_TRANSIENT);
+    sqlite3_bind_int64(st, 2, id);
+    ASSERT_EQ(sqlite3_step(st), SQLITE_DONE);
+    sqlite3_finalize(st);
+    sqlite3_close(db);
+  }
+  StartServer();
+  const std::string file = dir_.str() + "/export.csv";
+  const auto r = Cli("export " + std::to_string(id) + " --out " + file);
+  ASSERT_EQ(r.exit_code, 0) << r.out;
+  const std::string exported = ReadAll(file);
+  EXPECT_EQ(std::count(exported.begin(), exported.end(), '\n'), SpecTrials(1) + 1);
+  EXPECT_TRUE(Contains(exported, big)) << "the long row is not in the export whole";
+  EXPECT_TRUE(exported == HttpGet(rest_port_, "/api/v1/sweeps/" + std::to_string(id) + "/results.csv"));
+  // And again: nothing about the sweep broke for good.
+  EXPECT_EQ(Cli("export " + std::to_string(id) + " --out " + file).exit_code, 0);
+}
+
+// `vigil workers` after workers go: one stopped with SIGTERM (as a
+// container is removed) says so in its last call and is listed as left at
+// once, not as connected; one killed with SIGKILL is listed as silent once
+// three heartbeat intervals pass without a word from it.
+TEST_F(FaultTest, StoppedWorkersAreListedAsLeftAndKilledOnesAsSilent) {
+  StartServer();
+  Process& stopped = StartWorker("stopped");
+  Process& killed = StartWorker("killed");
+  auto row = [&](const std::string& name) {
+    const std::string out = Cli("workers").out;
+    std::istringstream in(out);
+    for (std::string line; std::getline(in, line);) {
+      if (Contains(line, " " + name + " ")) return line;
+    }
+    return std::string();
+  };
+  ASSERT_TRUE(WaitFor([&] { return Contains(row("stopped"), " ok") && Contains(row("killed"), " ok"); }, 60))
+      << Cli("workers").out;
+  stopped.Kill(SIGTERM);
+  ASSERT_EQ(stopped.Wait(), 0) << stopped.Log();
+  EXPECT_TRUE(Contains(row("stopped"), "left")) << Cli("workers").out;
+  EXPECT_TRUE(Contains(row("stopped"), "*")) << Cli("workers").out;
+  killed.Kill(SIGKILL);
+  ASSERT_EQ(killed.Wait(), 128 + SIGKILL);
+  EXPECT_TRUE(WaitFor([&] { return Contains(row("killed"), "silent"); }, 30)) << Cli("workers").out;
+  EXPECT_TRUE(Contains(row("stopped"), "left")) << Cli("workers").out;
 }
 
 }  // namespace

@@ -513,6 +513,26 @@ void Worker::Shutdown() {
   WakeAll();
   lock.unlock();
   heartbeat_.join();
+  Leave();
+}
+
+void Worker::Leave() {
+  v1::ReleaseTrialsRequest req;
+  req.set_leaving(true);
+  const grpc::Status s = Call(
+      "ReleaseTrials",
+      [&](grpc::ClientContext& ctx, std::int64_t id) {
+        req.set_worker_id(id);
+        v1::ReleaseTrialsResponse resp;
+        return stub_->ReleaseTrials(&ctx, req, &resp);
+      },
+      [] { return true; }, /*reregister=*/false, std::chrono::milliseconds(2000));
+  if (s.ok()) {
+    spdlog::info("told {} that worker {} leaves", opts_.server, worker_id_.load());
+  } else {
+    spdlog::warn("could not tell {} that this worker leaves ({}); it will be listed as silent", opts_.server,
+                 Describe(s));
+  }
 }
 
 void Worker::PoolLoop() {

@@ -191,6 +191,9 @@ class Worker {
   int Enqueue(v1::ClaimTrialsResponse& resp, std::map<std::int64_t, Result<std::shared_ptr<const SweepPlan>>>& fresh,
               std::vector<v1::TrialRef>& unplannable);
   void Release(std::vector<v1::TrialRef> refs, const GiveUp& give_up, const std::string& worker_error = "");
+  // The last call of a worker that exits: vigild lists it as left at once
+  // instead of as connected until it falls silent. One try, briefly.
+  void Leave();
   // vigild's copy of a map (MapSupply's Fetch).
   Result<MapFileSet> FetchMap(const std::string& name, std::string* sha256);
   void Fatal(const std::string& message);

@@ -55,6 +55,7 @@ struct FakeState {
   std::map<Key, std::vector<v1::TrialResult>> results;
   std::map<Key, std::vector<std::string>> failures;
   std::vector<Key> released;
+  std::vector<std::int64_t> left;  // ReleaseTrials' leaving, by worker id
   std::map<Key, std::vector<v1::TelemetryFrame>> frames;
   std::set<Key> lost_sent, watched_sent;
   std::map<Key, std::set<int>> held_attempts;  // the attempts heartbeats held
@@ -197,6 +198,7 @@ class FakeWorkerService final : public v1::WorkerService::Service {
     std::lock_guard lock(s_->mu);
     if (!s_->workers.count(req->worker_id())) return Unknown(req->worker_id());
     for (const v1::TrialRef& r : req->trials()) s_->released.emplace_back(r.sweep_id(), r.index());
+    if (req->leaving()) s_->left.push_back(req->worker_id());
     if (!req->worker_error().empty()) {
       s_->release_errors.push_back(req->worker_error());
       s_->release_times.push_back(std::chrono::steady_clock::now());
@@ -877,6 +879,29 @@ TEST_F(WorkerTest, StopFinishesRunningTrialsAndReleasesUnstartedLeases) {
   EXPECT_EQ(released.size(), 9u);
   for (int i = 1; i < 10; ++i) EXPECT_EQ(released.count({kSweep, i}), 1u) << "trial " << i;
   EXPECT_EQ(w.stats().released, 9);
+}
+
+// A worker that exits says so in its last call (ReleaseTrials' leaving),
+// once its trials are reported and released, so that vigild lists it as
+// left at once rather than as connected until it falls silent.
+TEST_F(WorkerTest, AStoppedWorkerSaysItLeavesInItsLastCall) {
+  for (int i = 0; i < 4; ++i) state_->pending.push_back(MakeLease(i, Short("office", i)));
+  FakeServer server(state_);
+  WorkerOptions o = TestOptions(server.address());
+  o.once = false;
+  Worker w(o);
+  Running run(w);
+  ASSERT_TRUE(state_->WaitFor([&] { return state_->results.size() == 4; }));
+  {
+    std::lock_guard lock(state_->mu);
+    EXPECT_TRUE(state_->left.empty()) << "it said it leaves while still running";
+  }
+  w.Stop();
+  ASSERT_TRUE(run.Wait().ok());
+  std::lock_guard lock(state_->mu);
+  ASSERT_EQ(state_->left.size(), 1u);
+  EXPECT_EQ(state_->workers.count(state_->left[0]), 1u);  // under the id it registered with
+  EXPECT_EQ(state_->results.size(), 4u);
 }
 
 TEST_F(WorkerTest, SecondStopReturnsAtOnceAndReleasesTheRunningTrialToo) {

@@ -239,13 +239,26 @@ class Client:
         follow, new ones) as dicts of the typed analysis columns plus
         csv_line."""
         req = self._pb2.StreamTrialResultsRequest(sweep_id=sweep_id, follow=follow)
-        for r in self._stream(self._sweeps.StreamTrialResults, req, timeout=timeout):
+        for r, line in self._joined_results(req, timeout):
             yield {
-                "sweep_id": r.sweep_id, "index": r.index, "csv_line": r.csv_line, "map": r.map,
+                "sweep_id": r.sweep_id, "index": r.index, "csv_line": line, "map": r.map,
                 "n": r.n, "k": r.k, "algorithm": r.algorithm, "comm_range": r.comm_range, "pm": r.pm,
                 "source": r.source, "repeat": r.repeat, "seed": r.seed, "idleness": r.idleness,
                 "ttf": r.ttf, "found": r.found,
             }
+
+    def _joined_results(self, req, timeout):
+        """(first message, whole csv_line) per result: a line longer than
+        1 MiB comes in pieces, each but the last with csv_line_continues."""
+        first, parts = None, []
+        for r in self._stream(self._sweeps.StreamTrialResults, req, timeout=timeout):
+            if first is None:
+                first = r
+            parts.append(r.csv_line)
+            if getattr(r, "csv_line_continues", False):
+                continue
+            yield first, "".join(parts)
+            first, parts = None, []
 
     def export_csv(self, sweep_id: int, path: str, header: str | None = None, timeout: float = 600) -> int:
         """Writes the sweep's trial table as `vigil export` does: the header
@@ -268,8 +281,8 @@ class Client:
             with open(tmp, "wb") as f:
                 f.write(header.encode("utf-8"))
                 req = self._pb2.StreamTrialResultsRequest(sweep_id=sweep_id)
-                for r in self._stream(self._sweeps.StreamTrialResults, req, timeout=timeout):
-                    f.write(r.csv_line.encode("utf-8"))
+                for _, line in self._joined_results(req, timeout):
+                    f.write(line.encode("utf-8"))
                     f.write(b"\n")
                     rows += 1
             # A failed stream must not leave a short file that looks whole.
