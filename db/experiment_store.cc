@@ -37,6 +37,7 @@
 #include <chrono>
 #include <cstring>
 #include <filesystem>
+#include <limits>
 #include <mutex>
 
 #include "db/store_rep.h"
@@ -358,10 +359,22 @@ Result<TrialState> ExperimentStore::GetTrial(std::int64_t sweep_id, std::int64_t
 }
 
 Result<std::vector<TrialSummary>> ExperimentStore::ListTrials(std::int64_t sweep_id) {
+  return ListTrials(sweep_id, 0, std::numeric_limits<std::int64_t>::max());
+}
+
+Result<std::vector<TrialSummary>> ExperimentStore::ListTrials(std::int64_t sweep_id, std::int64_t first,
+                                                              std::int64_t end) {
   std::lock_guard<std::mutex> lock(rep_->mu);
-  Result<std::vector<TrialSummary>> r = rep_->ListTrials(sweep_id);
+  Result<std::vector<TrialSummary>> r = rep_->ListTrials(sweep_id, first, end);
   if (!r.ok()) return r.status().WithPrefix("list trials: ");
   return r;
+}
+
+Result<std::int64_t> ExperimentStore::NeverLeasedFrom(std::int64_t sweep_id) {
+  std::lock_guard<std::mutex> lock(rep_->mu);
+  Result<Rep::Extent> r = rep_->ExtentOf(sweep_id);
+  if (!r.ok()) return r.status().WithPrefix("list trials: ");
+  return r->next;
 }
 
 Result<std::vector<WorkerRecord>> ExperimentStore::ListWorkers(int limit) {

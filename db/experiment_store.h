@@ -272,6 +272,13 @@ class ExperimentStore {
   Result<TrialState> GetTrial(std::int64_t sweep_id, std::int64_t index);
   // Every trial of the sweep in index order: state, holder and outcome.
   Result<std::vector<TrialSummary>> ListTrials(std::int64_t sweep_id);
+  // Trials first..end-1 of it (end past the sweep's total reads to its
+  // end): a read of the rows and ranges in that window only, so a page of
+  // a 10^7-trial sweep costs what the page holds.
+  Result<std::vector<TrialSummary>> ListTrials(std::int64_t sweep_id, std::int64_t first, std::int64_t end);
+  // The first of the sweep's trials never leased (next_idx): every trial
+  // from it on is queued, held by no one and has no row.
+  Result<std::int64_t> NeverLeasedFrom(std::int64_t sweep_id);
   // The `limit` most recently heard workers, most recent first.
   Result<std::vector<WorkerRecord>> ListWorkers(int limit);
 

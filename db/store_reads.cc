@@ -2,6 +2,7 @@
 // lines in index order, one trial, every trial's summary, the workers and
 // the totals for /metrics. Reads need no transaction: each is one statement,
 // or a few under the store's mutex, which no write interleaves with.
+#include <algorithm>
 #include <string>
 #include <vector>
 
@@ -140,17 +141,19 @@ Result<TrialState> ExperimentStore::Rep::GetTrial(std::int64_t sweep_id, std::in
   return t;
 }
 
-Result<std::vector<TrialSummary>> ExperimentStore::Rep::ListTrials(std::int64_t sweep_id) {
+Result<std::vector<TrialSummary>> ExperimentStore::Rep::ListTrials(std::int64_t sweep_id, std::int64_t first,
+                                                                   std::int64_t end) {
   RETURN_IF_ERROR(SweepStateOf(sweep_id).status());
   ASSIGN_OR_RETURN(Extent extent, ExtentOf(sweep_id));
-  const std::int64_t total = extent.total, next = extent.next;
+  const std::int64_t total = std::min(extent.total, end), next = extent.next;
+  first = std::clamp<std::int64_t>(first, 0, std::max<std::int64_t>(total, 0));
   // The trials without rows, in index order: those of ranges, then the
   // never-leased ones from next_idx on.
   ASSIGN_OR_RETURN(std::vector<RangeLease> ranges, RangesOf(sweep_id));
   std::vector<TrialSummary> out;
-  out.reserve(static_cast<std::size_t>(total));
+  out.reserve(static_cast<std::size_t>(total - first));
   std::size_t range = 0;
-  std::int64_t filled = 0;  // trials below this index are in `out`
+  std::int64_t filled = first;  // trials first..filled-1 are in `out`
   auto fill_to = [&](std::int64_t end) {
     for (; filled < end; ++filled) {
       while (range < ranges.size() && ranges[range].end <= filled) ++range;
@@ -165,8 +168,8 @@ Result<std::vector<TrialSummary>> ExperimentStore::Rep::ListTrials(std::int64_t 
     }
   };
   ASSIGN_OR_RETURN(Stmt st, Prepare("SELECT idx, state, worker_id, attempts, idleness, ttf, found FROM trials "
-                                    "WHERE sweep_id = ? ORDER BY idx"));
-  st.Bind(sweep_id);
+                                    "WHERE sweep_id = ? AND idx >= ? AND idx < ? ORDER BY idx"));
+  st.Bind(sweep_id).Bind(first).Bind(total);
   for (;;) {
     ASSIGN_OR_RETURN(bool row, st.Step());
     if (!row) break;

@@ -268,7 +268,7 @@ struct ExperimentStore::Rep {
   Result<std::vector<TrialRow>> Results(std::int64_t sweep_id);
   Result<std::vector<std::pair<std::int64_t, std::string>>> CsvChunk(std::int64_t sweep_id, std::int64_t after);
   Result<TrialState> GetTrial(std::int64_t sweep_id, std::int64_t index);
-  Result<std::vector<TrialSummary>> ListTrials(std::int64_t sweep_id);
+  Result<std::vector<TrialSummary>> ListTrials(std::int64_t sweep_id, std::int64_t first, std::int64_t end);
   Result<std::vector<WorkerRecord>> ListWorkers(int limit);
   Result<StoreSettings> Settings();
   Result<Totals> CountTotals(std::int64_t since_ms);
