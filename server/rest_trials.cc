@@ -61,22 +61,28 @@ RouteTable TrialRoutes(RestContext& c) {
                  }
                  auto query = ParseTableQuery(q.get_param_value("order_by"), q.get_param_value("filter"));
                  if (!query.ok()) return SendError(res, ToGrpc(query.status()));
-                 auto rows = s.tables().Get(s, id);
-                 if (!rows.ok()) return SendSweepError(res, id, rows.status());
-                 const TablePage page = QueryTable(*rows.value(), query.value(), offset, static_cast<int>(size));
+                 auto table = s.tables().Get(s, id);
+                 if (!table.ok()) return SendSweepError(res, id, table.status());
+                 auto page = QueryTable(
+                     *table.value(), query.value(), offset, static_cast<int>(size),
+                     [&s, id](std::int64_t first, std::int64_t end) {
+                       return TrialTableCache::ReadRows(s, id, first, end);
+                     },
+                     id);
+                 if (!page.ok()) return SendSweepError(res, id, page.status());
                  Json list = Json::array();
                  std::vector<std::int64_t> done;
-                 for (const TableRow* r : page.rows) {
-                   list.push_back(TableRowToJson(*r));
-                   if (r->state == TrialPhase::kDone) done.push_back(r->index);
+                 for (const TableRow& r : page->rows) {
+                   list.push_back(TableRowToJson(r));
+                   if (r.state == TrialPhase::kDone) done.push_back(r.index);
                  }
                  // A click on a row replays it: its world is built meanwhile.
                  s.WarmReplayWorlds(id, done);
-                 const std::int64_t next = offset + static_cast<std::int64_t>(page.rows.size());
-                 SendJson(res, {{"total_size", page.total},
+                 const std::int64_t next = offset + static_cast<std::int64_t>(page->rows.size());
+                 SendJson(res, {{"total_size", page->total},
                                 {"offset", offset},
                                 {"trials", list},
-                                {"next_page_token", next < page.total ? std::to_string(next) : ""},
+                                {"next_page_token", next < page->total ? std::to_string(next) : ""},
                                 {"columns", TableColumnNames()}});
                }});
 

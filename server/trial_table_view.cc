@@ -244,7 +244,46 @@ Result<TableQuery> ParseTableQuery(const std::string& order_by, const std::strin
   return q;
 }
 
-TablePage QueryTable(const std::vector<TableRow>& rows, const TableQuery& q, std::int64_t offset, int limit) {
+namespace {
+
+// The trials after the built rows that a query matches: lo..hi-1 but the
+// excluded ones (index != terms), all with the same row but for their
+// index and parameters.
+struct Tail {
+  std::int64_t lo = 0, hi = 0;
+  std::vector<std::int64_t> excluded;  // ascending, each in lo..hi-1
+  std::int64_t size() const { return hi > lo ? hi - lo - static_cast<std::int64_t>(excluded.size()) : 0; }
+  // The j-th matching trial counted from the low end (or the high one).
+  std::int64_t At(std::int64_t j, bool from_high) const {
+    if (!from_high) {
+      std::int64_t i = lo + j;
+      for (std::int64_t e : excluded) i += e <= i;
+      return i;
+    }
+    std::int64_t i = hi - 1 - j;
+    for (auto e = excluded.rbegin(); e != excluded.rend(); ++e) i -= *e >= i;
+    return i;
+  }
+};
+
+// What the tail's rows have in common (all but index and parameters).
+TableRow TailRow() {
+  TableRow r;
+  r.state = TrialPhase::kQueued;
+  return r;
+}
+
+// One item of a page: a built row, or (row == nullptr) a tail trial.
+struct Item {
+  const TableRow* row = nullptr;
+  std::int64_t index = 0;
+};
+
+// The page [offset, offset + limit) of the rows of `rows` matching q, then
+// the tail placed where q's order puts it. The tail must be one q can
+// place (SnapshotQuery checks).
+std::int64_t PlanPage(const std::vector<TableRow>& rows, const TableQuery& q, const Tail& tail, std::int64_t offset,
+                      int limit, std::vector<Item>& out) {
   std::vector<const TableRow*> match;
   match.reserve(rows.size());
   for (const TableRow& r : rows) {
@@ -257,51 +296,229 @@ TablePage QueryTable(const std::vector<TableRow>& rows, const TableQuery& q, std
     }
     if (ok) match.push_back(&r);
   }
-  TablePage page;
-  page.total = static_cast<std::int64_t>(match.size());
-  const std::size_t from = static_cast<std::size_t>(std::clamp<std::int64_t>(offset, 0, page.total));
-  const std::size_t to = std::min(match.size(), from + static_cast<std::size_t>(std::max(limit, 0)));
-  if (from >= to) return page;
+  const std::int64_t total = static_cast<std::int64_t>(match.size()) + tail.size();
+  const std::int64_t from = std::clamp<std::int64_t>(offset, 0, total);
+  const std::int64_t to = std::min(total, from + std::max(limit, 0));
+  if (from >= to) return total;
 
-  // Rows without the outcome being ordered by go last, in index order
-  // (rows are in index order already).
+  std::int64_t pos = 0;  // where the next part starts in the whole order
+  auto window = [&](std::int64_t n, std::int64_t& a, std::int64_t& z) {
+    a = std::clamp<std::int64_t>(from - pos, 0, n);
+    z = std::clamp<std::int64_t>(to - pos, 0, n);
+    pos += n;
+    return a < z;
+  };
+  // Sorted keys: everything before the page's part sorts before it,
+  // everything after after it: two selections and a sort of the part alone.
+  auto take_keys = [&](std::vector<SortKey>::iterator b, std::vector<SortKey>::iterator e) {
+    std::int64_t a = 0, z = 0;
+    const std::int64_t n = e - b;
+    if (!window(n, a, z)) return;
+    if (a > 0) std::nth_element(b, b + a, e);
+    if (z < n) std::nth_element(b + a, b + z, e);
+    std::sort(b + a, b + z);
+    for (auto k = b + a; k != b + z; ++k) out.push_back({k->row, k->index});
+  };
+  auto take_rows = [&](const std::vector<const TableRow*>& v, bool reversed) {
+    std::int64_t a = 0, z = 0;
+    const std::int64_t n = static_cast<std::int64_t>(v.size());
+    if (!window(n, a, z)) return;
+    for (std::int64_t i = a; i < z; ++i) {
+      const TableRow* r = v[static_cast<std::size_t>(reversed ? n - 1 - i : i)];
+      out.push_back({r, r->index});
+    }
+  };
+  auto take_tail = [&](bool from_high) {
+    std::int64_t a = 0, z = 0;
+    if (!window(tail.size(), a, z)) return;
+    for (std::int64_t i = a; i < z; ++i) out.push_back({nullptr, tail.At(i, from_high)});
+  };
+
   const C c = q.order;
+  if (c == C::kIndex) {  // the rows are in index order, and the tail after them
+    if (!q.descending) {
+      take_rows(match, false);
+      take_tail(false);
+    } else {
+      take_tail(true);
+      take_rows(match, true);
+    }
+    return total;
+  }
+  // Rows without the outcome being ordered by go last, in index order
+  // (rows are in index order already), and the tail (no outcome) after them.
   const double sign = q.descending ? -1 : 1;
+  const TableRow tail_row = TailRow();
   std::vector<SortKey> keys;
   std::vector<const TableRow*> last;
   keys.reserve(match.size());
   std::map<std::string_view, double> ranks;  // a text column's values, then their ranks
   if (KindOf(c) == Kind::kText) {
     for (const TableRow* r : match) ranks.emplace(TextOf(*r, c), 0);
+    if (tail.size() > 0) ranks.emplace(TextOf(tail_row, c), 0);
     double rank = 0;
     for (auto& [text, value] : ranks) value = rank++;
   }
+  auto key_of = [&](const TableRow& r) {
+    SortKey k{0, 0, r.index, &r};
+    if (KindOf(c) == Kind::kText) {
+      k.key = sign * ranks.at(TextOf(r, c));
+    } else if (c == C::kSeed) {
+      k.seed_key = q.descending ? ~r.seed : r.seed;
+    } else {
+      k.key = sign * NumberOf(r, c);
+    }
+    return k;
+  };
   for (const TableRow* r : match) {
     if (IsOutcome(c) && !r->done) {
       last.push_back(r);
       continue;
     }
-    SortKey k{0, 0, r->index, r};
-    if (KindOf(c) == Kind::kText) {
-      k.key = sign * ranks.at(TextOf(*r, c));
-    } else if (c == C::kSeed) {
-      k.seed_key = q.descending ? ~r->seed : r->seed;
-    } else {
-      k.key = sign * NumberOf(*r, c);
-    }
-    keys.push_back(k);
+    keys.push_back(key_of(*r));
   }
-  // Everything before `from` sorts before the page, everything after `to`
-  // after it: two selections and a sort of the page alone.
-  const std::size_t sorted_to = std::min(to, keys.size());
-  if (from < sorted_to) {
-    if (from > 0) std::nth_element(keys.begin(), keys.begin() + from, keys.end());
-    if (sorted_to < keys.size()) std::nth_element(keys.begin() + from, keys.begin() + sorted_to, keys.end());
-    std::sort(keys.begin() + from, keys.begin() + sorted_to);
-    for (std::size_t i = from; i < sorted_to; ++i) page.rows.push_back(keys[i].row);
+  if (IsOutcome(c) || tail.size() == 0) {
+    take_keys(keys.begin(), keys.end());
+    take_rows(last, false);
+    take_tail(false);
+    return total;
   }
-  for (std::size_t i = std::max(from, keys.size()); i < to; ++i) page.rows.push_back(last[i - keys.size()]);
+  // A column the tail has one value of: its trials sort together, after
+  // the rows with the same value (their indices are lower).
+  SortKey at = key_of(tail_row);
+  at.index = tail.lo;
+  const auto split = std::partition(keys.begin(), keys.end(), [&](const SortKey& k) { return k < at; });
+  take_keys(keys.begin(), split);
+  take_tail(false);
+  take_keys(split, keys.end());
+  return total;
+}
+
+bool IsParameter(C c) {
+  switch (c) {
+    case C::kMap:
+    case C::kN:
+    case C::kK:
+    case C::kAlgorithm:
+    case C::kCommRange:
+    case C::kPm:
+    case C::kSource:
+    case C::kRepeat:
+    case C::kSeed:
+    case C::kDistribution: return true;
+    default: return false;
+  }
+}
+
+// An index as the whole number v rounds to, clamped to -1..limit + 1.
+std::int64_t Whole(double v, std::int64_t limit, bool up) {
+  const double r = up ? std::ceil(v) : std::floor(v);
+  if (!(r > -1)) return -1;
+  if (r > static_cast<double>(limit) + 1) return limit + 1;
+  return static_cast<std::int64_t>(r);
+}
+
+}  // namespace
+
+TablePage QueryTable(const std::vector<TableRow>& rows, const TableQuery& q, std::int64_t offset, int limit) {
+  std::vector<Item> items;
+  TablePage page;
+  page.total = PlanPage(rows, q, Tail{}, offset, limit, items);
+  for (const Item& i : items) page.rows.push_back(i.row);
   return page;
+}
+
+Result<SnapshotPage> QueryTable(const TableSnapshot& t, const TableQuery& q, std::int64_t offset, int limit,
+                                const TailRows& tail_rows, std::int64_t sweep) {
+  Tail tail;
+  tail.lo = static_cast<std::int64_t>(t.head.size());
+  tail.hi = std::max(t.total, tail.lo);
+  if (tail.hi > tail.lo) {
+    // What can be served over the tail without making its rows.
+    const std::string over = "sweep " + std::to_string(sweep) + " has " + std::to_string(t.total) +
+                             " trials, more than " + std::to_string(kBuiltTrials) + ", and " +
+                             std::to_string(tail.hi - tail.lo) +
+                             (t.tail_queued ? " of them not yet leased" : " of them not built") + ": ";
+    const std::string served = t.tail_queued ? "index, state, idleness, ttf, found, worker or attempts" : "index";
+    const std::string& name = TableColumnNames()[static_cast<std::size_t>(q.order)];
+    if (q.order != C::kIndex && (IsParameter(q.order) || !t.tail_queued)) {
+      return Status::InvalidArgument("order_by: '" + name + "': " + over + "order by " + served);
+    }
+    const TableRow tail_row = TailRow();
+    for (const FilterTerm& f : q.filter) {
+      const std::string& col = TableColumnNames()[static_cast<std::size_t>(f.column)];
+      if (f.column != C::kIndex && (IsParameter(f.column) || !t.tail_queued)) {
+        return Status::InvalidArgument("filter: '" + col + "': " + over + "filter on " + served);
+      }
+      if (f.column != C::kIndex) {
+        if (!Matches(tail_row, f)) tail.hi = tail.lo;
+        continue;
+      }
+      const std::int64_t last = t.total;
+      switch (f.op) {
+        case Op::kLt: tail.hi = std::min(tail.hi, Whole(f.number, last, true)); break;
+        case Op::kLe: tail.hi = std::min(tail.hi, Whole(f.number, last, false) + 1); break;
+        case Op::kGt: tail.lo = std::max(tail.lo, Whole(f.number, last, false) + 1); break;
+        case Op::kGe: tail.lo = std::max(tail.lo, Whole(f.number, last, true)); break;
+        case Op::kEq:
+          if (f.number != std::floor(f.number)) {
+            tail.hi = tail.lo;
+          } else {
+            tail.lo = std::max(tail.lo, Whole(f.number, last, true));
+            tail.hi = std::min(tail.hi, Whole(f.number, last, true) + 1);
+          }
+          break;
+        case Op::kNe:
+          if (f.number == std::floor(f.number) && f.number >= 0 && f.number < static_cast<double>(last)) {
+            tail.excluded.push_back(static_cast<std::int64_t>(f.number));
+          }
+          break;
+        case Op::kContains: break;
+      }
+    }
+    std::sort(tail.excluded.begin(), tail.excluded.end());
+    tail.excluded.erase(std::unique(tail.excluded.begin(), tail.excluded.end()), tail.excluded.end());
+    std::erase_if(tail.excluded, [&](std::int64_t e) { return e < tail.lo || e >= tail.hi; });
+  }
+  std::vector<Item> items;
+  SnapshotPage page;
+  page.total = PlanPage(t.head, q, tail, offset, limit, items);
+  // The tail's rows of the page, read as one window.
+  std::int64_t first = -1, end = -1;
+  for (const Item& i : items) {
+    if (i.row) continue;
+    first = first < 0 ? i.index : std::min(first, i.index);
+    end = std::max(end, i.index + 1);
+  }
+  std::vector<TableRow> read;
+  if (first >= 0) {
+    auto r = tail_rows(first, end);
+    if (!r.ok()) return r.status();
+    read = std::move(r.value());
+  }
+  page.rows.reserve(items.size());
+  for (const Item& i : items) {
+    if (i.row) {
+      page.rows.push_back(*i.row);
+      continue;
+    }
+    const auto it = std::lower_bound(read.begin(), read.end(), i.index,
+                                     [](const TableRow& r, std::int64_t v) { return r.index < v; });
+    if (it == read.end() || it->index != i.index) {
+      return Status::IoError("trial table: trial " + std::to_string(i.index) + " was not read");
+    }
+    page.rows.push_back(*it);
+  }
+  return page;
+}
+
+std::size_t TableBytes(const std::vector<TableRow>& rows) {
+  std::size_t bytes = rows.capacity() * sizeof(TableRow);
+  auto heap = [](const std::string& s) { return s.capacity() > 15 ? s.capacity() + 1 : 0; };
+  for (const TableRow& r : rows) {
+    bytes += heap(r.map) + heap(r.algorithm) + heap(r.comm_range_text) + heap(r.source) + heap(r.worker);
+  }
+  return bytes;
 }
 
 nlohmann::json TableRowToJson(const TableRow& r) {

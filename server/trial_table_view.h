@@ -7,10 +7,23 @@
 // and a sort of the page alone, so the thousandth page costs what the first
 // does. The rows themselves are built once per sweep and kept by
 // TrialTableCache until the sweep's counts change (at most once a second
-// while it runs).
+// while it runs), within --table-cache-bytes.
+//
+// A sweep of more than kBuiltTrials trials is never built whole (10^7 rows
+// would be 2.4 GB): its table is the rows of the trials leased so far (the
+// head, 0..next_idx-1, built when at most kBuiltTrials) and a tail of
+// never-leased trials, all queued with no worker and no outcome, whose rows
+// are made for the page alone from the plan and a store read of the page's
+// window. Every column of the tail but the parameters is one value, so a
+// filter on index, state, an outcome, worker or attempts, and an order by
+// any of those, is served in O(head + page); a filter or order on a
+// parameter column is refused (InvalidArgument naming the parameter) while
+// the tail is not empty. A head too long to build leaves index order, and
+// filters on index, as what is served.
 #pragma once
 
 #include <cstdint>
+#include <functional>
 #include <map>
 #include <memory>
 #include <mutex>
@@ -83,20 +96,56 @@ struct TablePage {
 };
 TablePage QueryTable(const std::vector<TableRow>& rows, const TableQuery& q, std::int64_t offset, int limit);
 
+// Sweeps of at most this many trials are built whole.
+inline constexpr std::int64_t kBuiltTrials = 100'000;
+
+// A sweep's table as TrialTableCache keeps it (see the file comment).
+struct TableSnapshot {
+  std::int64_t total = 0;      // trials in the sweep
+  std::vector<TableRow> head;  // trials 0..head.size()-1
+  // Trials head.size()..total-1 are all queued, never leased, when true;
+  // when false (a head too long to build) they are in any state.
+  bool tail_queued = true;
+  std::size_t bytes = 0;  // what the snapshot holds, about
+};
+
+// The rows of trials first..end-1, in index order, read for a page.
+using TailRows = std::function<Result<std::vector<TableRow>>(std::int64_t first, std::int64_t end)>;
+
+struct SnapshotPage {
+  std::int64_t total = 0;
+  std::vector<TableRow> rows;
+};
+// QueryTable over a snapshot: the same order and matches as over all of the
+// sweep's rows built, or InvalidArgument naming order_by or filter for what
+// the tail cannot serve. `sweep` names the sweep in that error.
+Result<SnapshotPage> QueryTable(const TableSnapshot& t, const TableQuery& q, std::int64_t offset, int limit,
+                                const TailRows& tail, std::int64_t sweep);
+
+// The bytes `rows` hold, strings included (TrialTableCache's measure).
+std::size_t TableBytes(const std::vector<TableRow>& rows);
+
 nlohmann::json TableRowToJson(const TableRow& r);
 
-// The rows of recently viewed sweeps, rebuilt when a sweep's trial counts
-// change, and then at most once a second. Holds at most kSweeps sweeps.
+// The tables of recently viewed sweeps, rebuilt when a sweep's trial counts
+// change, and then at most once a second. Holds at most kSweeps sweeps and
+// at most --table-cache-bytes of them (least recently used dropped first;
+// a table larger than that serves its page and is not kept).
 class TrialTableCache {
  public:
   static constexpr std::size_t kSweeps = 4;
-  Result<std::shared_ptr<const std::vector<TableRow>>> Get(ServerState& s, std::int64_t sweep_id);
+  Result<std::shared_ptr<const TableSnapshot>> Get(ServerState& s, std::int64_t sweep_id);
+  // The rows of trials first..end-1 of the sweep, from its plan and the store.
+  static Result<std::vector<TableRow>> ReadRows(ServerState& s, std::int64_t sweep_id, std::int64_t first,
+                                                std::int64_t end);
+  // The bytes the cache holds now.
+  std::size_t Bytes();
 
  private:
   struct Entry {
     std::int64_t version = -1;  // done + failed + leased counts, folded
     std::int64_t built_ms = 0, used_ms = 0;
-    std::shared_ptr<const std::vector<TableRow>> rows;
+    std::shared_ptr<const TableSnapshot> table;
   };
   std::mutex mu_;
   std::map<std::int64_t, Entry> entries_;

@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <tuple>
 
 namespace vigil::server {
 namespace {
@@ -136,6 +137,89 @@ TEST(TableQueryTest, FiltersCombine) {
   for (const TableRow* r : QueryTable(rows, d.value(), 0, 1000).rows) {
     EXPECT_TRUE(r->distribution == Distribution::kPatrolSkew || r->distribution == Distribution::kSearchSkew);
   }
+}
+
+// A sweep's table as a built head and a never-leased tail pages exactly as
+// the same rows built whole, for every order and filter the tail serves;
+// the others are refused naming the parameter.
+TEST(TableQueryTest, AHeadAndANeverLeasedTailPageAsTheWholeTable) {
+  std::vector<TableRow> rows = Rows(400);
+  for (std::size_t i = 0; i < rows.size(); ++i) {
+    rows[i].worker = i % 7 == 0 ? "w" + std::to_string(i % 3) : "";
+    rows[i].attempts = i % 4;
+    if (rows[i].state == TrialPhase::kQueued) rows[i].attempts = 0, rows[i].worker.clear();
+    if (i % 11 == 5) rows[i].state = TrialPhase::kLeased, rows[i].done = false;
+  }
+  for (std::size_t i = 250; i < rows.size(); ++i) {  // the tail: never leased
+    rows[i].state = TrialPhase::kQueued;
+    rows[i].done = false;
+    rows[i].worker.clear();
+    rows[i].attempts = 0;
+  }
+  TableSnapshot t;
+  t.total = static_cast<std::int64_t>(rows.size());
+  t.head.assign(rows.begin(), rows.begin() + 250);
+  int reads = 0;
+  const TailRows tail = [&](std::int64_t first, std::int64_t end) -> Result<std::vector<TableRow>> {
+    ++reads;
+    EXPECT_GE(first, 250);
+    EXPECT_LE(end - first, 60);  // the page's window, never the whole tail
+    return std::vector<TableRow>(rows.begin() + first, rows.begin() + end);
+  };
+  const char* orders[] = {"", "index desc", "ttf", "ttf desc", "idleness", "found desc", "state", "state desc",
+                          "worker", "worker desc", "attempts", "attempts desc"};
+  const char* filters[] = {"", "state=queued", "state!=done", "state>leased", "found=true", "ttf<40",
+                           "attempts<=1", "worker=", "worker~w", "index>=100;index<330", "index!=260;index>245",
+                           "index=300", "index=2.5", "index<-3", "index>1e300"};
+  for (const char* order : orders) {
+    for (const char* filter : filters) {
+      auto q = ParseTableQuery(order, filter);
+      ASSERT_TRUE(q.ok()) << order << " / " << filter;
+      for (std::int64_t offset : {0, 13, 140, 245, 390}) {
+        const TablePage want = QueryTable(rows, q.value(), offset, 40);
+        auto got = QueryTable(t, q.value(), offset, 40, tail, 9);
+        ASSERT_TRUE(got.ok()) << got.status().message();
+        EXPECT_EQ(got->total, want.total) << order << " / " << filter << " @" << offset;
+        std::vector<std::int64_t> got_indices;
+        for (const TableRow& r : got->rows) got_indices.push_back(r.index);
+        EXPECT_EQ(got_indices, Indices(want)) << order << " / " << filter << " @" << offset;
+      }
+    }
+  }
+  EXPECT_GT(reads, 0);
+  for (const auto& [order, filter, field] : {std::tuple{"n", "", "order_by: 'n': sweep 9 has 400 trials"},
+                                             std::tuple{"", "algorithm=pso", "filter: 'algorithm': sweep 9"},
+                                             std::tuple{"seed desc", "", "order_by: 'seed'"}}) {
+    auto q = ParseTableQuery(order, filter);
+    ASSERT_TRUE(q.ok());
+    auto got = QueryTable(t, q.value(), 0, 10, tail, 9);
+    ASSERT_FALSE(got.ok());
+    EXPECT_EQ(got.status().code(), Status::Code::kInvalidArgument);
+    EXPECT_NE(got.status().message().find(field), std::string::npos) << got.status().message();
+  }
+  // With no tail every column is served, as over the whole table.
+  t.head = rows;
+  auto q = ParseTableQuery("seed desc", "algorithm=pso");
+  ASSERT_TRUE(q.ok());
+  auto got = QueryTable(t, q.value(), 5, 20, tail, 9);
+  ASSERT_TRUE(got.ok());
+  EXPECT_EQ(got->total, QueryTable(rows, q.value(), 5, 20).total);
+  // A head not built: index order and index filters only.
+  t.head.clear();
+  t.tail_queued = false;
+  auto by_index = ParseTableQuery("index desc", "index<120");
+  ASSERT_TRUE(by_index.ok());
+  const TailRows all = [&](std::int64_t first, std::int64_t end) -> Result<std::vector<TableRow>> {
+    return std::vector<TableRow>(rows.begin() + first, rows.begin() + end);
+  };
+  got = QueryTable(t, by_index.value(), 0, 5, all, 9);
+  ASSERT_TRUE(got.ok());
+  EXPECT_EQ(got->total, 120);
+  ASSERT_EQ(got->rows.size(), 5u);
+  EXPECT_EQ(got->rows[0].index, 119);
+  auto by_state = ParseTableQuery("", "state=done");
+  ASSERT_TRUE(by_state.ok());
+  EXPECT_FALSE(QueryTable(t, by_state.value(), 0, 5, all, 9).ok());
 }
 
 TEST(TableQueryTest, RowJsonHasNullOutcomesUntilDone) {

@@ -21,7 +21,10 @@
 #include <thread>
 #include <vector>
 
+#include "core/sweep_spec.h"
+#include "core/trial_params.h"
 #include "tests/process.h"
+#include "tests/raw_socket.h"
 #include "tests/test_util.h"
 #include "tests/vigild_process.h"
 #include "vigil/v1/vigil.grpc.pb.h"
@@ -374,6 +377,157 @@ TEST_F(BigSweepTest, SweepAnOlderVigildLeftHalfStoredIsRemovedAtTheNextStart) {
   std::int64_t id = 0;
   EXPECT_TRUE(Create(Spec("after", {{"k", {2}}}, 3).dump(), &id).ok());
   EXPECT_GE(id, 1);
+}
+
+}  // namespace
+}  // namespace vigil
+
+namespace vigil {
+namespace {
+
+// Trial-table pages of a 9,000,000-trial sweep, none of which may build
+// every trial's row (2.2 GB for this sweep). A page is made from the plan
+// and a store read of its window, and sorts and
+// filters over the never-leased tail are served from what every tail row
+// has in common; what cannot be is a 400 naming the parameter. The pages
+// hold done, leased and queued trials, each checked against the plan.
+TEST_F(BigSweepTest, TrialTablePagesOfANineMillionTrialSweepCostWhatThePageShows) {
+  ASSERT_NO_FATAL_FAILURE(Start());
+  const Json spec = Spec("huge", {{"k", {2}}}, 9'000'000);
+  std::int64_t id = 0;
+  ASSERT_TRUE(Create(spec.dump(), &id).ok());
+  // The plan, decoded by the test's own copy of the expansion.
+  auto parsed = ParseSweepSpec(spec.dump(), [](const std::string&) {
+    return std::optional<std::vector<std::string>>(std::vector<std::string>{"open"});
+  });
+  ASSERT_TRUE(parsed.ok()) << parsed.status().message();
+  const SweepPlan plan(parsed.value());
+  ASSERT_EQ(plan.size(), 9'000'000u);
+
+  // A real worker runs the first 30 trials and exits; a claim of the
+  // test's own then leases the next 5 (a range): done, leased and queued.
+  test_util::Process worker({VIGIL_WORKER_PATH, "--server", server_->grpc_address(), "--threads", "2",
+                             "--token-file", dir_.str() + "/token", "--map-path", VIGIL_SHARED_MAPS_DIR, "--name",
+                             "table-worker", "--max-trials", "30"},
+                            dir_.str() + "/worker.log");
+  ASSERT_EQ(worker.Wait(180), 0) << worker.Log();
+  const std::string done_sql = "SELECT count(*) FROM trials WHERE state = 'done' AND sweep_id = " + std::to_string(id);
+  const long long done = SqlInt(server_->db(), done_sql);
+  ASSERT_EQ(done, 30) << worker.Log();
+  {
+    v1::ClaimTrialsRequest req;
+    req.set_worker_id(Register());
+    req.set_max_trials(5);
+    v1::ClaimTrialsResponse resp;
+    auto ctx = Ctx();
+    ASSERT_TRUE(workers_->ClaimTrials(ctx.get(), req, &resp).ok());
+    ASSERT_EQ(resp.leases_size(), 5);
+  }
+  httplib::Client cli("127.0.0.1", server_->rest_port());
+  cli.set_read_timeout(60, 0);
+  const httplib::Headers auth = {{"Authorization", "Bearer " + kToken}};
+  auto get = [&](const std::string& query) {
+    auto r = cli.Get("/api/v1/sweeps/" + std::to_string(id) + "/trials?" + query, auth);
+    EXPECT_TRUE(r) << query;
+    return r ? std::make_pair(r->status, Json::parse(r->body, nullptr, false)) : std::make_pair(0, Json());
+  };
+  (void)get("page_size=1&filter=index%3C0");  // the page code paths once, then idle
+  const std::int64_t idle = test_util::Rss(server_->pid());
+
+  // Each row's parameters and seed are trial i's as planned, and its state
+  // the store's (30..34 leased to "test").
+  auto check_row = [&](const Json& row) {
+    const std::int64_t i = row.value("index", std::int64_t{-1});
+    ASSERT_GE(i, 0);
+    const SweepTrial t = plan.Trial(static_cast<std::uint64_t>(i));
+    EXPECT_EQ(row.value("map", ""), t.params.map) << i;
+    EXPECT_EQ(row.value("n", 0), t.params.n) << i;
+    EXPECT_EQ(row.value("k", 0), t.params.k) << i;
+    EXPECT_EQ(row.value("algorithm", ""), t.params.algorithm) << i;
+    EXPECT_EQ(row.value("comm_range", ""), FormatTrialParam(t.params, "comm_range")) << i;
+    EXPECT_EQ(row.value("source", ""), t.params.source) << i;
+    EXPECT_EQ(row.value("repeat", -1), t.repeat) << i;
+    EXPECT_EQ(row.value("seed_text", ""), std::to_string(t.params.seed)) << i;
+    const std::string state = row.value("state", "");
+    const std::string where = " WHERE sweep_id = " + std::to_string(id) + " AND idx = " + std::to_string(i);
+    if (state == "done") {
+      EXPECT_EQ(SqlInt(server_->db(), "SELECT count(*) FROM trials" + where + " AND state = 'done'"), 1) << i;
+      EXPECT_EQ(row["ttf"].get<double>(), SqlInt(server_->db(), "SELECT ttf FROM trials" + where)) << i;
+    } else {
+      EXPECT_EQ(state, i >= 30 && i < 35 ? "leased" : "queued") << i;
+      EXPECT_TRUE(row["ttf"].is_null()) << i;
+      EXPECT_EQ(SqlInt(server_->db(), "SELECT count(*) FROM trials" + where + " AND state = 'done'"), 0) << i;
+    }
+  };
+
+  // The first page: trials 0..99, some done, in index order.
+  auto [status, first] = get("page_size=100");
+  ASSERT_EQ(status, 200) << first.dump().substr(0, 300);
+  EXPECT_EQ(first.value("total_size", 0), 9'000'000);
+  ASSERT_EQ(first["trials"].size(), 100u);
+  for (std::size_t i = 0; i < 100; ++i) {
+    EXPECT_EQ(first["trials"][i].value("index", -1), static_cast<int>(i));
+    check_row(first["trials"][i]);
+  }
+  // The last page, backwards.
+  auto [status_last, last] = get("page_size=50&order_by=index%20desc");
+  ASSERT_EQ(status_last, 200);
+  ASSERT_EQ(last["trials"].size(), 50u);
+  for (std::size_t i = 0; i < 50; ++i) {
+    EXPECT_EQ(last["trials"][i].value("index", -1), 8'999'999 - static_cast<int>(i));
+    EXPECT_EQ(last["trials"][i].value("state", ""), "queued");
+    check_row(last["trials"][i]);
+  }
+  // Sorted by an outcome: the done trials first, by ttf descending (ties
+  // by index), as the store orders them; then the others in index order.
+  auto [status_sorted, sorted] = get("page_size=1000&order_by=ttf%20desc");
+  ASSERT_EQ(status_sorted, 200) << sorted.dump().substr(0, 300);
+  EXPECT_EQ(sorted.value("total_size", 0), 9'000'000);
+  ASSERT_EQ(sorted["trials"].size(), 1000u);
+  for (long long i = 0; i < 1000; ++i) {
+    const Json& row = sorted["trials"][static_cast<std::size_t>(i)];
+    check_row(row);
+    if (i < done) {
+      EXPECT_EQ(row.value("index", std::int64_t{-1}),
+                SqlInt(server_->db(), "SELECT idx FROM trials WHERE state = 'done' AND sweep_id = " +
+                                          std::to_string(id) + " ORDER BY ttf DESC, idx LIMIT 1 OFFSET " +
+                                          std::to_string(i)));
+    } else {
+      EXPECT_TRUE(row["ttf"].is_null());
+      if (i > done) {
+        EXPECT_GT(row.value("index", 0), sorted["trials"][static_cast<std::size_t>(i - 1)].value("index", 0));
+      }
+    }
+  }
+  // Filtered: the done trials (counted exactly), and a window by index.
+  auto [status_done, only_done] = get("page_size=1000&filter=state%3Ddone");
+  ASSERT_EQ(status_done, 200) << only_done.dump().substr(0, 300);
+  EXPECT_EQ(only_done.value("total_size", 0), done);
+  for (const Json& row : only_done["trials"]) {
+    EXPECT_EQ(row.value("state", ""), "done");
+    check_row(row);
+  }
+  auto [status_window, window] = get("filter=index%3E%3D8999990%3Bindex!%3D8999995%3Bstate%3Dqueued");
+  ASSERT_EQ(status_window, 200) << window.dump().substr(0, 300);
+  EXPECT_EQ(window.value("total_size", 0), 9);
+  ASSERT_EQ(window["trials"].size(), 9u);
+  for (const Json& row : window["trials"]) {
+    EXPECT_NE(row.value("index", 0), 8'999'995);
+    EXPECT_GE(row.value("index", 0), 8'999'990);
+    check_row(row);
+  }
+  // A parameter column over the 9 M never-leased trials: refused, naming it.
+  for (const std::string& query : {std::string("filter=n%3D6"), std::string("order_by=seed")}) {
+    auto [code, e] = get(query);
+    EXPECT_EQ(code, 400) << query;
+    const std::string field = query.substr(0, query.find('='));
+    EXPECT_EQ(e["error"].value("field", ""), field) << e.dump();
+    EXPECT_NE(e["error"].value("message", "").find("9000000 trials"), std::string::npos) << e.dump();
+  }
+  const std::int64_t grown = test_util::Rss(server_->pid()) - idle;
+  std::printf("[ info ] vigild RSS idle %.1f MB, after the pages +%.1f MB\n", idle / 1048576.0, grown / 1048576.0);
+  if (test_util::kRssBudgetsHold) EXPECT_LT(grown, 40 << 20);
+  EXPECT_TRUE(server_->running());
 }
 
 }  // namespace
