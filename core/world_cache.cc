@@ -1,5 +1,6 @@
 #include "core/world_cache.h"
 
+#include <algorithm>
 #include <charconv>
 
 namespace vigil {
@@ -39,7 +40,10 @@ Result<std::shared_ptr<const TrialWorld>> WorldCache::GetLocked(const std::share
                                                                 const TrialParams& p) {
   const Key key{bundle->name() + "\n" + bundle->sha256(), p.source, p.tx_power, p.frequency, p.wall_loss,
                 p.visit_radius};
-  if (auto it = worlds_.find(key); it != worlds_.end()) return it->second;
+  if (auto it = worlds_.find(key); it != worlds_.end()) {
+    it->second.used = ++gets_;
+    return it->second.world;
+  }
   SignalSource source;
   if (p.source.empty()) {
     if (bundle->sources().empty()) return Status::InvalidArgument("source: map '" + p.map + "' names no sources");
@@ -55,9 +59,17 @@ Result<std::shared_ptr<const TrialWorld>> WorldCache::GetLocked(const std::share
     if (!made.ok()) return made.status();
     source = made.value();
   }
-  auto world = TrialWorld::Make(bundle, source, p, &signals_);
+  auto world = TrialWorld::Make(bundle, source, p, signals_.get());
   if (!world.ok()) return world.status();
-  worlds_.emplace(key, world.value());
+  if (max_worlds_ > 0 && worlds_.size() >= max_worlds_) {
+    while (worlds_.size() >= max_worlds_) {
+      worlds_.erase(std::min_element(worlds_.begin(), worlds_.end(), [](const auto& a, const auto& b) {
+        return a.second.used < b.second.used;
+      }));
+    }
+    signals_ = std::make_unique<SignalMapCache>();
+  }
+  worlds_.emplace(key, Kept{world.value(), ++gets_});
   return world.value();
 }
 

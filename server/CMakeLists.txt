@@ -21,6 +21,7 @@ add_library(vigil_server STATIC
   trial_replay.cc
   trial_table_view.cc
   trial_table_cache.cc
+  memory_release.cc
   worker_activity.cc
   map_service.cc
   metrics.cc

@@ -159,6 +159,9 @@ std::string Metrics::Render(const ExperimentStore::Totals& t, const StoreStats& 
   out += "# HELP vigil_replay_worlds Worlds (map, source, signal model) built for replays and kept.\n"
          "# TYPE vigil_replay_worlds gauge\n";
   put("vigil_replay_worlds %lld\n", static_cast<long long>(replay_worlds_.load()));
+  out += "# HELP vigil_table_cache_bytes Bytes of built trial tables kept (--table-cache-bytes).\n"
+         "# TYPE vigil_table_cache_bytes gauge\n";
+  put("vigil_table_cache_bytes %lld\n", static_cast<long long>(table_cache_bytes_.load()));
   return out;
 }
 

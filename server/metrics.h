@@ -39,6 +39,7 @@ class Metrics {
   void AddWatchers(int delta) { watchers_ += delta; }
   void SetReportCacheBytes(std::int64_t bytes) { report_cache_bytes_ = bytes; }
   void SetReplayWorlds(std::int64_t n) { replay_worlds_ = n; }
+  void SetTableCacheBytes(std::int64_t bytes) { table_cache_bytes_ = bytes; }
   std::int64_t open_streams(Api api) const { return open_streams_[static_cast<int>(api)]; }
 
   // Stored results per second over the 10 whole seconds before now_ms.
@@ -59,6 +60,7 @@ class Metrics {
   std::atomic<std::int64_t> watchers_{0};
   std::atomic<std::int64_t> report_cache_bytes_{0};
   std::atomic<std::int64_t> replay_worlds_{0};
+  std::atomic<std::int64_t> table_cache_bytes_{0};
   // Stored results per second, a ring of 16 one-second buckets; each bucket
   // remembers which second it holds so a stale one reads as zero.
   struct Bucket {

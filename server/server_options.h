@@ -34,6 +34,8 @@ struct ServerOptions {
   int max_streams = 128;                       // live streams open at once, per front door
   std::int64_t watch_buffer_bytes = 8 << 20;   // telemetry frames one watcher may fall behind
   std::int64_t report_cache_bytes = 32 << 20;  // computed analyses kept
+  std::int64_t table_cache_bytes = 64 << 20;   // built trial tables kept (TrialTableCache)
+  int replay_worlds = 8;                       // replay worlds kept (WorldCache), ~10-20 MB each
   int analysis_threads = 2;                    // analyses run at once, one thread each
   int max_bootstrap = 20000;                   // resamples one results request may ask for
 };

@@ -13,6 +13,7 @@
 #include <tuple>
 
 #include "core/trial_table.h"
+#include "server/memory_release.h"
 
 namespace vigil::server {
 
@@ -67,6 +68,9 @@ Result<SweepReports::Report> SweepReports::Get(std::int64_t sweep_id, int bootst
           analysing_.erase(key);
         }
         promise->set_value(std::move(r));
+        // The analysis's input (every stored line, then every row) is gone:
+        // megabytes the allocator would otherwise keep (memory_release.h).
+        ReleaseFreedMemory();
       });
       if (!queued) {
         analysing_.erase(key);

@@ -183,6 +183,16 @@ int main(int argc, char** argv) {
                  "Computed analyses kept for results calls, least recently used dropped first")
       ->check(CLI::Range(std::int64_t{0}, std::int64_t{1} << 36))
       ->capture_default_str();
+  app.add_option("--table-cache-bytes", o.table_cache_bytes,
+                 "Built trial tables kept for trial-table pages, least recently used dropped first (a table "
+                 "larger than this is built for its page and dropped)")
+      ->check(CLI::Range(std::int64_t{0}, std::int64_t{1} << 36))
+      ->capture_default_str();
+  app.add_option("--replay-worlds", o.replay_worlds,
+                 "Replay worlds (map, source, signal model: a signal map and every edge's route, 10-20 MB "
+                 "each) kept, least recently used dropped first")
+      ->check(CLI::Range(1, 10000))
+      ->capture_default_str();
   app.add_option("--analysis-threads", o.analysis_threads,
                  "Analyses run at once, one thread each (as many more times four may wait; beyond that, "
                  "UNAVAILABLE / 503)")

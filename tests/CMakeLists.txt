@@ -93,8 +93,11 @@ if(TARGET vigild AND TARGET vigil-worker)
   vigil_process_test(watch_memory_tests watch_memory_test.cc 300 vigil_proto vigil_core PkgConfig::HTTPLIB)
   # Big sweeps (issue 12, items 6, 7, 10): grids too large to enumerate,
   # specs of a megabyte, claims while a million trials are stored.
-  vigil_process_test(big_sweep_tests big_sweep_test.cc 240 vigil_proto PkgConfig::HTTPLIB SQLite::SQLite3)
+  vigil_process_test(big_sweep_tests big_sweep_test.cc 240 vigil_proto vigil_core PkgConfig::HTTPLIB SQLite::SQLite3)
   vigil_process_test(web_api_tests web_api_test.cc 300 PkgConfig::HTTPLIB)
+  # Memory under sustained use: rounds of sweeps, results, pages,
+  # replays and watches; vigild's RSS levels off (bench/soak_bench.sh).
+  vigil_process_test(soak_tests soak_test.cc 180 PkgConfig::HTTPLIB)
   target_compile_definitions(web_api_tests PRIVATE VIGIL_WEB_ROOT="${CMAKE_SOURCE_DIR}/web")
   # Not in a sanitized build: the browser, container and Slurm tests drive
   # the same vigild and vigil-worker paths as the suites above, through
