@@ -165,6 +165,9 @@ std::string Metrics::Render(const ExperimentStore::Totals& t, const StoreStats& 
   out += "# HELP vigil_replays_abandoned_total Replays stopped midway because their client went away.\n"
          "# TYPE vigil_replays_abandoned_total counter\n";
   put("vigil_replays_abandoned_total %lld\n", static_cast<long long>(abandoned_replays_.load()));
+  out += "# HELP vigil_table_cache_bytes Bytes of built trial tables kept (--table-cache-bytes).\n"
+         "# TYPE vigil_table_cache_bytes gauge\n";
+  put("vigil_table_cache_bytes %lld\n", static_cast<long long>(table_cache_bytes_.load()));
   return out;
 }
 
