@@ -75,6 +75,9 @@ if(TARGET vigild AND TARGET vigil-worker)
   # restarted, a read-only database folder, a full disk (a small tmpfs:
   # needs root, skipped otherwise). About 5-15 s per scenario.
   vigil_process_test(fault_tests fault_test.cc 300 vigil_core)
+  # A worker that reaches vigild by a DNS name follows it to a new address
+  # (a restarted container's) and claims again (a DNS server in the test).
+  vigil_process_test(reconnect_tests reconnect_test.cc 120)
   # Maps from vigild (issue 11): a worker with no maps, a local copy whose
   # hash differs, and a worker that cannot get the map beside healthy ones.
   vigil_process_test(map_fetch_tests map_fetch_test.cc 600 vigil_catalog)

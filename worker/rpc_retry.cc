@@ -1,6 +1,7 @@
 // Worker's calls to vigild: every unary call goes through Call, which gives
 // it a fresh deadline, retries it with capped, jittered exponential backoff
-// while vigild is unreachable (forever, unless the caller gives up), and
+// while vigild is unreachable (forever, unless the caller gives up; at once
+// when the channel is connected again, WaitToRetry), and
 // registers the worker again when vigild no longer knows it (NOT_FOUND).
 // Registration, releases and map fetches are here too; the claim, report
 // and heartbeat loops that use Call are in worker.cc and result_outbox.cc.
@@ -49,11 +50,40 @@ grpc::Status Worker::Call(const char* what, const Rpc& rpc, const GiveUp& give_u
     } else {
       spdlog::debug("{}: {}; retrying in {} ms", what, Describe(s), delay.count());
     }
-    std::unique_lock lock(mu_);
+    if (!WaitToRetry(delay, give_up)) return s;
+  }
+}
+
+bool Worker::WaitToRetry(std::chrono::milliseconds delay, const GiveUp& give_up) {
+  constexpr std::chrono::milliseconds kSlice{50};
+  const auto until = std::chrono::steady_clock::now() + delay;
+  std::int64_t back = 0;
+  {
+    std::lock_guard lock(mu_);
     ++stats_.retried;
-    const std::int64_t back = server_back_;
-    cv_.wait_for(lock, delay, [&] { return give_up() || server_back_ != back; });
-    if (give_up()) return s;
+    back = server_back_;
+  }
+  // A call that failed on a connected channel (a deadline, a cancel) waits
+  // out its delay; one that found vigild gone retries once it is back.
+  grpc_connectivity_state state = channel_->GetState(/*try_to_connect=*/false);
+  bool lost = state != GRPC_CHANNEL_READY;
+  for (;;) {
+    {
+      std::lock_guard lock(mu_);
+      if (give_up()) return false;
+      if (server_back_ != back) return true;
+    }
+    const auto now = std::chrono::steady_clock::now();
+    if (now >= until || (lost && state == GRPC_CHANNEL_READY)) return true;
+    // Waiting on the channel's state, not sleeping: the wait also polls
+    // the channel, so that its name lookups and connection attempts go on
+    // while no call is in flight (else gRPC's c-ares resolver sees its
+    // answer only at its backup poll, a second later).
+    const auto slice = std::min<std::chrono::steady_clock::duration>(until - now, kSlice);
+    channel_->WaitForStateChange(state, std::chrono::system_clock::now() + slice);
+    // try_to_connect: an IDLE channel (gRPC's after its backoff) connects.
+    state = channel_->GetState(/*try_to_connect=*/true);
+    lost = lost || state != GRPC_CHANNEL_READY;
   }
 }
 

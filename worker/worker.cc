@@ -164,6 +164,23 @@ struct Worker::Outcome {
   v1::TrialFailure failure;
 };
 
+// How soon a channel finds vigild again once it lost it. gRPC's defaults
+// suit a server that stays where it is: reconnects back off from 1 s to
+// 120 s, and the server's name is looked up again at most every 30 s. A
+// restarted container comes back within seconds at a new address under
+// the same name, so both are shortened: reconnects start at
+// backoff_initial and stay at most reconnect_max apart, each attempt has
+// reconnect_max to connect, and a failed one may look the name up again
+// after reconnect_max / 4. (A lookup is asked for only when connecting
+// fails, so a reachable server costs no DNS traffic.)
+void Worker::SetReconnectArgs(grpc::ChannelArguments& args) const {
+  const auto ms = [](std::chrono::milliseconds d) { return static_cast<int>(std::max<std::int64_t>(d.count(), 1)); };
+  args.SetInt(GRPC_ARG_INITIAL_RECONNECT_BACKOFF_MS, ms(opts_.backoff_initial));
+  args.SetInt(GRPC_ARG_MIN_RECONNECT_BACKOFF_MS, ms(opts_.reconnect_max));  // the connect timeout, at least
+  args.SetInt(GRPC_ARG_MAX_RECONNECT_BACKOFF_MS, ms(opts_.reconnect_max));
+  args.SetInt(GRPC_ARG_DNS_MIN_TIME_BETWEEN_RESOLUTIONS_MS, ms(opts_.reconnect_max / 4));
+}
+
 Worker::Worker(WorkerOptions options)
     : opts_(std::move(options)),
       maps_(opts_.map_path, opts_.cache_dir,
@@ -173,11 +190,7 @@ Worker::Worker(WorkerOptions options)
         return Status::NotFound("map " + m + ": not loaded by name here");
       }) {
   grpc::ChannelArguments args;
-  // gRPC's own reconnect backoff defaults to 1 s growing to 120 s; keep it
-  // in step with ours so a returning server is noticed within seconds.
-  args.SetInt(GRPC_ARG_INITIAL_RECONNECT_BACKOFF_MS, static_cast<int>(opts_.backoff_initial.count()));
-  args.SetInt(GRPC_ARG_MIN_RECONNECT_BACKOFF_MS, static_cast<int>(opts_.backoff_initial.count()));
-  args.SetInt(GRPC_ARG_MAX_RECONNECT_BACKOFF_MS, static_cast<int>(opts_.backoff_max.count()));
+  SetReconnectArgs(args);
   args.SetMaxReceiveMessageSize(64 << 20);  // a claim of 10,000 trials' parameters is over the 4 MB default
   channel_ = grpc::CreateCustomChannel(
       opts_.server, opts_.credentials ? opts_.credentials : grpc::InsecureChannelCredentials(), args);
@@ -188,9 +201,7 @@ Worker::Worker(WorkerOptions options)
   // (Fresh arguments: a second SetMaxReceiveMessageSize on a copy would not
   // replace the first.)
   grpc::ChannelArguments map_args;
-  map_args.SetInt(GRPC_ARG_INITIAL_RECONNECT_BACKOFF_MS, static_cast<int>(opts_.backoff_initial.count()));
-  map_args.SetInt(GRPC_ARG_MIN_RECONNECT_BACKOFF_MS, static_cast<int>(opts_.backoff_initial.count()));
-  map_args.SetInt(GRPC_ARG_MAX_RECONNECT_BACKOFF_MS, static_cast<int>(opts_.backoff_max.count()));
+  SetReconnectArgs(map_args);
   map_args.SetMaxReceiveMessageSize(static_cast<int>(std::min<std::int64_t>(opts_.max_map_bytes + 4096, INT32_MAX)));
   map_args.SetString("vigil.channel", "maps");
   map_channel_ = grpc::CreateCustomChannel(

@@ -56,6 +56,7 @@ struct WorkerOptions {
   std::chrono::milliseconds telemetry_timeout{3'600'000};  // deadline of a telemetry stream
   std::chrono::milliseconds backoff_initial{100};          // first retry delay, doubling...
   std::chrono::milliseconds backoff_max{5'000};            // ...up to this
+  std::chrono::milliseconds reconnect_max{1'000};          // gRPC's reconnects to a lost vigild, at most this far apart
   std::chrono::milliseconds idle_poll{1'000};              // how long a claim waits for trials (vigild holds it), or after one returned nothing
   std::chrono::milliseconds error_backoff_initial{1'000};  // after an error of this worker's own, doubling...
   std::chrono::milliseconds error_backoff_max{60'000};     // ...up to this, until a trial runs again
@@ -201,6 +202,13 @@ class Worker {
   // NOT_FOUND means the server forgot this worker: register again, retry.
   grpc::Status Call(const char* what, const Rpc& rpc, const GiveUp& give_up, bool reregister = true,
                     std::chrono::milliseconds timeout = std::chrono::milliseconds(0));
+  // Waits `delay` before a retry, or less: until give_up() holds (then
+  // false), another call got through, or channel_ is READY again after it
+  // was not (so a returning vigild is used at once, not after a backoff of
+  // up to backoff_max). Checks each every 50 ms, waiting on channel_'s
+  // state in between.
+  bool WaitToRetry(std::chrono::milliseconds delay, const GiveUp& give_up);
+  void SetReconnectArgs(grpc::ChannelArguments& args) const;  // worker.cc
   grpc::Status Register(const GiveUp& give_up);
   grpc::Status Reregister(std::int64_t stale_id, const GiveUp& give_up);
 
