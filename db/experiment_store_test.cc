@@ -1231,13 +1231,15 @@ TEST_F(StoreTest, WritesFailFromTheFirstFullDiskWriteUntilOneSucceedsWithRoom) {
   store.ProbeWrites();
   EXPECT_TRUE(store.Writes().failing);
   EXPECT_EQ(told.size(), 1u);
+  const std::int64_t failed = store.Writes().failed;  // 3, or 4 if the touch failed too
+  EXPECT_GE(failed, 3);
 
   fs::remove(filler);
   store.ProbeWrites();  // no client write needed to see it mend
   EXPECT_FALSE(store.Writes().failing);
   ASSERT_EQ(told.size(), 2u);
   EXPECT_FALSE(told[1].failing);
-  EXPECT_EQ(told[1].failed, 3);
+  EXPECT_EQ(told[1].failed, failed);
   EXPECT_TRUE(Contains(told[1].error, "disk is full")) << told[1].error;
   ASSERT_TRUE(store.CreateSweep("s", "{}", 10, false, 3000).ok());
   EXPECT_EQ(told.size(), 2u);
