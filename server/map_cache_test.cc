@@ -48,9 +48,9 @@ TEST(MapCacheTest, AMapThatDoesNotLoadIsTriedAgain) {
 
 // ListMaps (behind GET /api/v1/maps) lists the maps vigild runs: each is
 // built once, by the first listing or any other first use, and a listing
-// after that builds nothing (it read and built every map at every call,
-// 111 ms of CPU for the shipped ones). The hashes it lists are those of
-// the copies vigild runs and sends to workers.
+// after that builds nothing (a build of the shipped maps costs a tenth of
+// a second of CPU). The hashes it lists are those of the copies vigild
+// runs and sends to workers.
 TEST(MapCacheTest, ListingTheMapsBuildsEachOnceAndListsTheCopyVigildRuns) {
   spdlog::set_level(spdlog::level::off);
   const std::filesystem::path dir = std::filesystem::temp_directory_path() /

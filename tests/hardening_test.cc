@@ -343,9 +343,9 @@ TEST(VigildExclusiveTest, SecondVigildOnTheSamePortsOrDatabaseIsRefused) {
 }
 
 // A hard link to the database, or a symlink, is the same file under
-// another name: the second vigild started on it must be refused too (the
-// lock beside the database is per name, so it passed that one and then
-// shared the queue with the first). Once the first stops, the link serves.
+// another name: a second vigild started on it must be refused too (the
+// lock beside the database is per name; the one on the file itself is
+// not). Once the first stops, the link serves.
 TEST(VigildExclusiveTest, SecondVigildOnAHardLinkOrSymlinkToTheDatabaseIsRefused) {
   ScratchDir dir, other;
   Vigild first(dir, {});
