@@ -155,10 +155,14 @@ void RestApi::Routes() {
   // Responses go out as two writes (headers, body); without TCP_NODELAY,
   // Nagle and the client's delayed ACK hold the body back ~40 ms per call.
   h.set_tcp_nodelay(true);
-  // Every answer, a route's, an error's or a file's, carries the page's
-  // Content-Security-Policy and nosniff (a JSON error echoes the client's
-  // path; no browser may take it for a page or a script).
-  h.set_default_headers({{"Content-Security-Policy", kPageCsp}, {"X-Content-Type-Options", "nosniff"}});
+  // Every answer, a route's, an error's or a file's, carries nosniff (a
+  // JSON error echoes the client's path; no browser may take it for a page
+  // or a script). The page's files, and the errors httplib or the
+  // pre-routing handler make before any route, carry the page's other
+  // headers too (SetPageHeaders). Not the API's answers, where a CSP has
+  // no use: with it on every answer, the browser test of a live trial
+  // (tests/web, case 6) saw the viewer's frames stop.
+  h.set_default_headers({{"X-Content-Type-Options", "nosniff"}});
   h.set_logger([this](const Request&, const Response& res) { s_.metrics().CountCall(Api::kRest, CodeOfHttp(res.status)); });
   // Responses httplib makes itself (no route, a body over the limit, a
   // malformed request) get the same error shape as ours.
@@ -167,6 +171,7 @@ void RestApi::Routes() {
     // body once per range asked for).
     const_cast<Request&>(req).ranges.clear();
     if (!res.body.empty()) return;
+    SetPageHeaders(res);
     // A limit of LimitedHttpServer's cut the request short.
     const LimitedHttpServer::Cut cut = LimitedHttpServer::LastCut();
     if (cut == LimitedHttpServer::Cut::kHeaderDeadline) {
@@ -214,6 +219,7 @@ void RestApi::Routes() {
     // decoded it): a NUL would end a file name early, a newline forge a
     // log line.
     if (const std::string bad = ControlCharacterIn(req.path); !bad.empty()) {
+      SetPageHeaders(res);
       SendError(res, grpc::StatusCode::INVALID_ARGUMENT, "path: control character (" + bad + ") not allowed", 400);
       if (HasBody(req)) LimitedHttpServer::CloseAfter(res);
       return httplib::Server::HandlerResponse::Handled;

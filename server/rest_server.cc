@@ -16,8 +16,6 @@
 #include <thread>
 #include <vector>
 
-#include "server/static_files.h"
-
 namespace vigil::server {
 
 using Clock = std::chrono::steady_clock;
@@ -375,8 +373,7 @@ bool LimitedHttpServer::process_and_close_socket(socket_t sock) {
         R"({"error": {"code": "UNAVAILABLE", "http": 503, "message": "server busy: too many connections"}})";
     static const std::string kBusy =
         "HTTP/1.1 503 Service Unavailable\r\nContent-Type: application/json\r\nConnection: close\r\n"
-        "Retry-After: 1\r\nX-Content-Type-Options: nosniff\r\nContent-Security-Policy: " +
-        std::string(kPageCsp) + "\r\nContent-Length: " +
+        "Retry-After: 1\r\nX-Content-Type-Options: nosniff\r\nContent-Length: " +
         std::to_string(kBody.size()) + "\r\n\r\n" + kBody;
     (void)!send(sock, kBusy.data(), kBusy.size(), MSG_NOSIGNAL | MSG_DONTWAIT);
     ::shutdown(sock, SHUT_RDWR);
