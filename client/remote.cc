@@ -2,11 +2,14 @@
 // shares (client/remote.h says what each piece promises).
 #include "client/remote.h"
 
+#include <algorithm>
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
 #include <exception>
+#include <random>
 #include <string>
+#include <thread>
 
 #include "client/cli_common.h"
 #include "core/printable.h"
@@ -34,7 +37,11 @@ std::shared_ptr<grpc::Channel> Remote::Channel(int& exit_code) {
     return nullptr;
   }
   token = t.value();
-  return grpc::CreateChannel(addr, creds.value());
+  grpc::ChannelArguments args;
+  args.SetInt(GRPC_ARG_INITIAL_RECONNECT_BACKOFF_MS, 100);
+  args.SetInt(GRPC_ARG_MIN_RECONNECT_BACKOFF_MS, 100);
+  args.SetInt(GRPC_ARG_MAX_RECONNECT_BACKOFF_MS, 1000);
+  return grpc::CreateCustomChannel(addr, creds.value(), args);
 }
 
 std::unique_ptr<grpc::ClientContext> Remote::Ctx(int seconds) const {
@@ -75,6 +82,49 @@ int RpcFail(const grpc::Status& s) {
     default:
       return kExitFailure;
   }
+}
+
+Reconnect::Reconnect(std::chrono::milliseconds limit, bool reached) : limit_(limit), reached_(reached) {}
+
+bool Reconnect::Restartish(const grpc::Status& s) {
+  return s.error_code() == grpc::StatusCode::UNAVAILABLE || s.error_code() == grpc::StatusCode::CANCELLED;
+}
+
+bool Reconnect::Heard() {
+  reached_ = true;
+  next_ = std::chrono::milliseconds(100);
+  if (!out_) return false;
+  out_ = false;
+  until_ = std::chrono::steady_clock::now();
+  return true;
+}
+
+bool Reconnect::Retry(const grpc::Status& s) {
+  if (!reached_ || !Restartish(s) || limit_.count() <= 0) return false;
+  const auto now = std::chrono::steady_clock::now();
+  if (!out_) {
+    out_ = true;
+    since_ = now;
+  }
+  until_ = now;
+  if (now - since_ >= limit_) {
+    gave_up_ = true;
+    return false;
+  }
+  // d/2 plus a random part of d/2, so that the watches of many hosts do not
+  // come back in lockstep; never past the limit.
+  static std::mt19937_64 rng{std::random_device{}()};
+  const auto half = next_.count() / 2;
+  auto wait = std::chrono::milliseconds(half + static_cast<std::int64_t>(rng() % (half + 1)));
+  wait = std::min(wait, std::chrono::duration_cast<std::chrono::milliseconds>(since_ + limit_ - now));
+  next_ = std::min(next_ * 2, std::chrono::milliseconds(2000));
+  std::this_thread::sleep_for(wait);
+  until_ = std::chrono::steady_clock::now();
+  return true;
+}
+
+double Reconnect::outage_seconds() const {
+  return std::chrono::duration<double>((out_ ? std::chrono::steady_clock::now() : until_) - since_).count();
 }
 
 grpc::Status StreamSweepCsv(v1::SweepService::Stub& stub, const Remote& remote, std::int64_t id,

@@ -16,6 +16,7 @@
 
 #include <grpcpp/grpcpp.h>
 
+#include <chrono>
 #include <cstdint>
 #include <functional>
 #include <memory>
@@ -37,7 +38,10 @@ struct Remote {
   std::string token;
   void Add(CLI::App& cmd);
   // Null, with exit_code set after printing why, when the token or CA file
-  // is unusable. Reads the token and TLS files once.
+  // is unusable. Reads the token and TLS files once. The channel tries to
+  // reconnect to a vigild it lost at least every second (gRPC's default
+  // backoff grows to two minutes), so that a watch resumes soon after a
+  // restart (Reconnect).
   std::shared_ptr<grpc::Channel> Channel(int& exit_code);
   // A stub of Service on Channel(); null under the same conditions.
   template <typename Service>
@@ -51,6 +55,41 @@ struct Remote {
 
 // Prints "vigil: <message>" and returns the exit code for the call's status.
 int RpcFail(const grpc::Status& s);
+
+// Rides out a restart of vigild for a command that follows something for a
+// long time (`vigil watch`, `submit --watch`), the way workers do: a stream
+// that ends as a restart ends it (UNAVAILABLE: vigild is gone or shutting
+// down; CANCELLED: vigild cancelled it, since the command never cancels its
+// own) is opened again after a backoff (100 ms doubling to 2 s, jittered),
+// until a message comes or the outage has lasted `limit`. Only once vigild
+// has answered this command: a vigild that was never reached fails at once
+// (exit 5), as every remote command does. The channel itself tries to
+// reconnect at least every second (Remote::Channel), so the stream resumes
+// within about two seconds of vigild answering again.
+class Reconnect {
+ public:
+  // `reached`: vigild has answered this command already (submit --watch).
+  Reconnect(std::chrono::milliseconds limit, bool reached);
+  // A message came: vigild answers. True when that ends an outage.
+  bool Heard();
+  // The stream ended with `s` (not OK). True, after the backoff's wait, when
+  // it is worth opening again; false when `s` is not a restart's, vigild was
+  // never reached, or the outage has lasted `limit` (then gave_up()).
+  bool Retry(const grpc::Status& s);
+  bool gave_up() const { return gave_up_; }
+  bool out() const { return out_; }  // in an outage: the last stream failed
+  // How long the current (or last) outage has lasted.
+  double outage_seconds() const;
+  // Is this failure one a restarting vigild causes?
+  static bool Restartish(const grpc::Status& s);
+
+ private:
+  std::chrono::milliseconds limit_;
+  bool reached_;
+  bool out_ = false, gave_up_ = false;
+  std::chrono::steady_clock::time_point since_, until_;
+  std::chrono::milliseconds next_{100};
+};
 
 // A sweep's trial table as `vigil export` writes it: the server's header,
 // then every stored CSV line, each passed to `sink` with its newline.

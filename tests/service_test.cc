@@ -322,5 +322,56 @@ TEST_F(ServiceTest, TlsServesGrpcAndRestToClientsThatTrustItsCertificate) {
   ExpectSameAsLocalRun(id, spec);
 }
 
+// `vigil watch` rides out a restart of vigild (killed, then started again on
+// the same database and port) the way workers do: its progress line says
+// vigild is unreachable and that it retries, and the watch resumes and ends
+// with exit 0 when the sweep is done. With a short --reconnect-timeout and
+// no vigild coming back, it gives up with exit 5 saying why; a vigild that
+// was never reached fails at once, as every remote command does.
+TEST_F(ServiceTest, WatchRidesOutARestartOfVigild) {
+  StartServer();
+  const std::string addr = address_;
+  auto w = StartWorker("w1", {"--queue-ahead-ms", "0"});
+  const std::int64_t id = Submit(Spec(12, 20000));
+  ASSERT_GT(id, 0);
+  Process watch({kVigil, "watch", std::to_string(id), "--server", addr}, dir_.str() + "/watch.log");
+  ASSERT_TRUE(WaitFor([&] { return watch.Log().find("/504  ") != std::string::npos; }, 60)) << watch.Log();
+  ASSERT_NE(Status(id).value("state", ""), "done") << "the sweep must outlast the restart";
+  server_->Kill(SIGKILL);
+  server_->Wait();
+  ASSERT_TRUE(WaitFor([&] { return watch.Log().find("vigild unreachable, retrying") != std::string::npos; }, 60))
+      << watch.Log();
+  EXPECT_TRUE(watch.running()) << watch.Log();
+  StartServer(addr);  // same file, same port
+  EXPECT_EQ(watch.Wait(240), 0) << watch.Log() << server_->Log();
+  const std::string log = watch.Log();
+  EXPECT_NE(log.find("vigild is back after"), std::string::npos) << log;
+  const std::string last = log.substr(log.rfind("[", log.size() - 2));
+  EXPECT_NE(last.find("504/504"), std::string::npos) << last;
+  EXPECT_NE(last.find("done"), std::string::npos) << last;
+  EXPECT_EQ(Status(id).value("done", 0), 504);
+}
+
+TEST_F(ServiceTest, WatchGivesUpWhenVigildStaysAwayForTheReconnectTimeout) {
+  StartServer();
+  const std::string addr = address_;
+  const std::int64_t id = Submit(Spec(1));  // no worker: it never ends
+  ASSERT_GT(id, 0);
+  Process watch({kVigil, "watch", std::to_string(id), "--server", addr, "--reconnect-timeout", "2"},
+                dir_.str() + "/watch.log");
+  ASSERT_TRUE(WaitFor([&] { return watch.Log().find("/42  ") != std::string::npos; }, 60)) << watch.Log();
+  server_->Kill(SIGKILL);
+  server_->Wait();
+  EXPECT_EQ(watch.Wait(60), 5) << watch.Log();
+  const std::string log = watch.Log();
+  EXPECT_NE(log.find("vigild unreachable, retrying"), std::string::npos) << log;
+  EXPECT_NE(log.find("(--reconnect-timeout 2): stopped watching sweep " + std::to_string(id)), std::string::npos)
+      << log;
+  // Never reached: no retrying, exit 5 at once.
+  auto r = RunCommand(kVigil + " watch " + std::to_string(id) + " --server " + addr);
+  EXPECT_EQ(r.exit_code, 5) << r.out;
+  EXPECT_EQ(r.out.find("retrying"), std::string::npos) << r.out;
+}
+
 }  // namespace
 }  // namespace vigil
