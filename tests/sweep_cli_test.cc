@@ -104,5 +104,28 @@ TEST(SweepCli, AnalyzeNamesTheLineAndColumnOfABadRow) {
   EXPECT_NE(r.out.find("t.csv:3: column 'pm': 'maybe' is not true or false"), std::string::npos) << r.out;
 }
 
+// Names that are not vigil's, with terminal escapes in them (ESC [2J clears
+// the screen, OSC 52 writes the clipboard), reach the terminal as text when
+// `vigil sweep` and `vigil sim` quote them in their errors.
+TEST(SweepCli, EscapesInNamesAreQuotedAsText) {
+  ScratchDir tmp;
+  const std::string evil = "\x1b[2J\x1b]52;c;cm0gLXJmIH4K\x07";
+  const std::string shown = "\\u{1B}[2J\\u{1B}]52;c;cm0gLXJmIH4K\\u{7}";
+  nlohmann::json spec = {{"name", "escapes"}, {"base_seed", 1}, {"repeats", 1},
+                         {"maps", {{{"map", "cumberland" + evil}, {"n", {4}}, {"sources", {"open"}}}}},
+                         {"grid", {{"k", {1}}, {"algorithm", {"pso" + evil}}}}};
+  const std::string file = tmp.Write("spec.json", spec.dump());
+  for (const std::string& command : {kVigil + " sweep expand " + file + kPath,
+                                     kVigil + " sweep run " + file + " --out " + tmp.str() + "/t.csv" + kPath,
+                                     kVigil + " sim --map \"$(printf 'cumberland\\033[2J\\033]52;c;cm0gLXJmIH4K\\007')\"" + kPath,
+                                     kVigil + " sim --map cumberland --source \"$(printf '\\033[2J\\033]52;c;cm0gLXJmIH4K\\007')\"" + kPath}) {
+    auto r = RunCommand(command);
+    EXPECT_NE(r.exit_code, 0) << command << "\n" << r.out;
+    EXPECT_EQ(r.out.find('\x1b'), std::string::npos) << command << "\n" << r.out;
+    EXPECT_EQ(r.out.find('\x07'), std::string::npos) << command << "\n" << r.out;
+    EXPECT_NE(r.out.find(shown), std::string::npos) << command << "\n" << r.out;
+  }
+}
+
 }  // namespace
 }  // namespace vigil
