@@ -1,16 +1,16 @@
 // Case 6: following a running trial live. One trial of 10,000,000 steps
-// (Cumberland, N = 12: about 10 s unwatched, far longer once watched, as the
-// worker then sends frames at the watcher's pace) is running when the viewer
-// opens; the viewer is live and its frame count grows. The sweep is then
-// cancelled, so nothing runs on.
+// (Cumberland, N = 30: with N = 12 it ran in 8 s on a loaded machine, while
+// the page kept falling behind and watching again, and was over before the
+// page had a frame) is running when the viewer opens; the viewer is live
+// and its frame count grows. The sweep is then cancelled, so nothing runs on.
 import assert from 'node:assert/strict';
 import { openPage, screenshot, pageErrorsText , textOf } from '../browser.mjs';
 import { waitFor } from '../harness.mjs';
 
 const longSpec = {
   name: 'long', base_seed: 3, repeats: 1,
-  maps: [{ map: 'cumberland', n: [12], sources: ['open'] }],
-  grid: { k: [6] },
+  maps: [{ map: 'cumberland', n: [30], sources: ['open'] }],
+  grid: { k: [15] },
   fixed: { steps: 10000000 },
 };
 
@@ -38,7 +38,7 @@ export default (ctx) => {
         { timeout: 30000, what: async () => `vigilViewer.frames to grow past ${f0 + 20} (it is ${await page.evaluate(() => window.vigilViewer.frames)})` });
       const later = await page.evaluate(() => ({ frames: window.vigilViewer.frames, step: window.vigilViewer.step, robots: window.vigilViewer.drawnRobots().length }));
       assert.ok(later.step > s0, `vigilViewer.step did not advance: ${s0} then ${later.step}`);
-      assert.equal(later.robots, 12, 'drawnRobots() of a live N = 12 trial');
+      assert.equal(later.robots, 30, 'drawnRobots() of a live N = 30 trial');
       assert.equal((await svc.get(`/api/v1/sweeps/${id}/trials/0`)).trial.state !== 'done', true, 'the trial is still running');
       await screenshot(page, 'viewer-live', { timeout: 10000 });
       assert.equal(pageErrorsText(page), '');
