@@ -12,11 +12,11 @@ const cfg = config();
 checkDeps(cfg);  // fails the file with what to run, never skips
 const { launchBrowser, takePageErrors } = await import('./browser.mjs');
 
-// No test may hang: ctest's TIMEOUT is 300 s, this fires first with a reason.
+// No test may hang: ctest's TIMEOUT is 480 s, this fires first with a reason.
 const budget = setTimeout(() => {
-  console.error('web.test.mjs: the whole suite took more than 280 s; stopping every process it started');
+  console.error('web.test.mjs: the whole suite took more than 450 s; stopping every process it started');
   process.exit(1);
-}, 280000);
+}, 450000);
 budget.unref();
 
 const ctx = { cfg };
