@@ -164,6 +164,12 @@ export function mount(root, {params}) {
       h('span', {class: 'item'}, h('span', {class: 'swatch', style: {border: '2px solid #dc2626', borderRadius: '50%', background: 'transparent'}}), 'knee'));
   }
 
+  // An empty plot: none yet, or (the sweep has ended) none at all.
+  function noTrials(pm) {
+    return sweep && !LIVE.has(sweep.state) && resultsNote.dataset.final === 'true'
+      ? `No done trials with PM = ${pm} in this sweep.` : `No finished trials with PM = ${pm} yet.`;
+  }
+
   function paintFigures() {
     if (!report || !plots) return;
     const colors = algorithmColors(algorithmsOf(report));
@@ -171,12 +177,12 @@ export function mount(root, {params}) {
       const pts = (report.points || []).filter((p) => p.pm === pm);
       const cf = showConfigs.checked && configs ? configs.filter((c) => c.pm === pm) : null;
       plots[pm].update({points: pts, configs: cf, colors, zoom: zoomPareto.checked});
-      plots[pm].message(pts.length ? '' : `No finished trials with PM = ${pm} yet.`);
+      plots[pm].message(pts.length ? '' : noTrials(pm));
       const knee = pts.find((p) => p.knee);
       setText(kneeText[pm], knee
         ? `Knee: ${algorithmName(knee.algorithm)} · ${knee.distribution} — knee in ${(100 * knee.knee_rate).toFixed(0)}% ` +
           `of bootstrap samples, on the front in ${(100 * knee.pareto_rate).toFixed(0)}%.`
-        : (pts.length ? 'No knee.' : 'No finished trials with PM = ' + pm + ' yet.'));
+        : (pts.length ? 'No knee.' : noTrials(pm)));
     }
     paintLegend(colors);
     // success: pick or pool algorithms
@@ -197,7 +203,7 @@ export function mount(root, {params}) {
     for (const pm of [true, false]) {
       const mine = rows.filter((r) => r.pm === pm);
       successCharts[pm].update(mine);
-      successCharts[pm].message(mine.length ? '' : `No finished trials with PM = ${pm} yet.`);
+      successCharts[pm].message(mine.length ? '' : noTrials(pm));
     }
     const byConfig = report.unit === 'configuration';
     setText(successCaption,
