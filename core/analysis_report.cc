@@ -43,8 +43,16 @@ std::string JsonTerminalSafe(const std::string& dumped) {
   for (std::size_t i = 0; i < dumped.size();) {
     const auto [cp, n] = printable_detail::Decode(dumped, i);
     if (n > 0 && cp >= 0x7F && printable_detail::IsControl(cp)) {
-      char buf[8];
-      std::snprintf(buf, sizeof buf, "\\u%04x", static_cast<unsigned>(cp));
+      // Past U+FFFF (the format characters of plane 14) JSON spells a
+      // character as its UTF-16 surrogate pair.
+      const unsigned c = static_cast<unsigned>(cp);
+      char buf[16];
+      if (c > 0xFFFF) {
+        std::snprintf(buf, sizeof buf, "\\u%04x\\u%04x", 0xD800u + (((c - 0x10000u) >> 10) & 0x3FFu),
+                      0xDC00u + ((c - 0x10000u) & 0x3FFu));
+      } else {
+        std::snprintf(buf, sizeof buf, "\\u%04x", c & 0xFFFFu);
+      }
       out += buf;
     } else {
       out.append(dumped, i, std::max<std::size_t>(n, 1));
