@@ -18,6 +18,7 @@
 // skipped value is one nothing reads); tests/trial_golden_test.cc holds
 // outcomes and telemetry to that.
 #include "core/trial.h"
+#include "core/thread_planner.h"
 
 #include <algorithm>
 #include <bit>
@@ -60,12 +61,14 @@ namespace {
 // builds its world again, a worker that reloads a map) must get a new
 // planner, not one that points into the freed bundle's jump table. Keyed
 // on addresses, it did: trial_bench crashed in PathPlanner::Search.
+struct PlannerSlot {
+  std::weak_ptr<const MapBundle> bundle;
+  std::unique_ptr<PathPlanner> planner;
+};
+thread_local PlannerSlot planner_slot;
+
 PathPlanner& ThreadPlanner(const std::shared_ptr<const MapBundle>& b) {
-  struct Slot {
-    std::weak_ptr<const MapBundle> bundle;
-    std::unique_ptr<PathPlanner> planner;
-  };
-  thread_local Slot slot;
+  PlannerSlot& slot = planner_slot;
   if (!slot.planner || slot.bundle.lock() != b) {
     slot.planner.reset();
     slot.planner = std::make_unique<PathPlanner>(b->grid(), &b->free_space(), &b->jump_table());
@@ -794,6 +797,8 @@ std::optional<TrialResult> Trial::Run() {
 }
 
 }  // namespace
+
+void ReleaseThreadPlanner() { planner_slot = PlannerSlot{}; }
 
 Result<TrialResult> RunTrial(const TrialWorld& world, const TrialParams& params, TelemetrySink* sink,
                              TrialControl* control) {

@@ -4,6 +4,7 @@
 
 #include <algorithm>
 
+#include "core/thread_planner.h"
 #include "core/trial.h"
 #include "core/trial_table.h"
 #include "proto/telemetry_proto.h"
@@ -91,6 +92,11 @@ grpc::Status ReplayTrial(ServerState& s, std::int64_t sweep_id, std::int64_t ind
   if (!world.ok()) return ToGrpc(world.status());
 
   ServerState::ReplaySlot slot(s);
+  // The trial runs on the caller's request thread: its planner goes with
+  // the replay (core/thread_planner.h), not with the thread.
+  struct FreePlanner {
+    ~FreePlanner() { ReleaseThreadPlanner(); }
+  } free_planner;
   if (!slot.held()) {
     return grpc::Status(grpc::StatusCode::RESOURCE_EXHAUSTED,
                         "replay: " + std::to_string(ServerState::kReplaySlots) +
