@@ -1,6 +1,8 @@
 #include "server/memory_release.h"
 
 #include <atomic>
+#include <cstdlib>
+#include <cstring>
 
 #ifdef __GLIBC__
 #include <malloc.h>
@@ -14,6 +16,14 @@ void ReleaseFreedMemory() {
   if (trimming.exchange(true)) return;
   malloc_trim(0);
   trimming = false;
+#endif
+}
+
+void LimitMallocArenas() {
+#ifdef __GLIBC__
+  const char* tunables = std::getenv("GLIBC_TUNABLES");
+  if (tunables && std::strstr(tunables, "arena_max")) return;
+  mallopt(M_ARENA_MAX, kMallocArenas);
 #endif
 }
 

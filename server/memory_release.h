@@ -15,4 +15,13 @@ namespace vigil::server {
 
 void ReleaseFreedMemory();
 
+// Has glibc's allocator use at most kMallocArenas arenas (its default is 8
+// per core, one per thread that contends, each keeping its own free
+// memory): with vigild's hundreds of REST and gRPC threads, the memory a
+// burst left behind was spread over many arenas. Call it first in main,
+// before any thread starts. GLIBC_TUNABLES=glibc.malloc.arena_max=N in
+// the environment is left to decide instead.
+inline constexpr int kMallocArenas = 2;
+void LimitMallocArenas();
+
 }  // namespace vigil::server

@@ -8,6 +8,7 @@
 #include "core/analysis.h"
 #include "core/trial_table.h"
 #include "proto/api_json.h"
+#include "server/memory_release.h"
 #include "server/rest_routes.h"
 #include "server/rest_util.h"
 
@@ -251,6 +252,7 @@ RouteTable SweepRoutes(RestContext& c) {
                    // in between only makes the next call compute again.
                    body = std::make_shared<const std::string>(Dump({{"trials", rows->size()}, {"configurations", list}}));
                    configurations->Put(key, info->done, body);
+                   ReleaseFreedMemory();  // every stored row was read: server/memory_release.h
                  }
                  res.set_content(*body, kJsonType);
                }});

@@ -1,6 +1,7 @@
 // REST routes of one sweep's trials: the table page, one trial, its live
 // telemetry and its replay (docs/API.md, "REST routes").
 #include "proto/api_json.h"
+#include "server/memory_release.h"
 #include "server/rest_routes.h"
 #include "server/rest_util.h"
 #include "server/trial_replay.h"
@@ -184,6 +185,8 @@ RouteTable TrialRoutes(RestContext& c) {
                          buffer += Event("error", {{"code", StatusCodeName(st.error_code())}, {"message", st.error_message()}});
                        }
                        if (flush()) sink.done();
+                       // A whole trial's frames went through this thread.
+                       ReleaseFreedMemory();
                        return open;
                      });
                }});

@@ -28,6 +28,7 @@
 #include <thread>
 
 #include "proto/rpc_credentials.h"
+#include "server/memory_release.h"
 #include "server/rest_api.h"
 #include "server/services.h"
 
@@ -106,6 +107,7 @@ class DatabaseLock {
 
 int main(int argc, char** argv) {
   using namespace vigil;
+  server::LimitMallocArenas();  // before any thread: server/memory_release.h
   // SIGTERM and SIGINT are taken by one thread with sigwait (below), never
   // by a handler. They are blocked first of all: every thread inherits the
   // mask of the thread that starts it, and gRPC starts its own threads as

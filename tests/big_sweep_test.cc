@@ -393,7 +393,8 @@ namespace {
 // hold done, leased and queued trials, each checked against the plan.
 TEST_F(BigSweepTest, TrialTablePagesOfANineMillionTrialSweepCostWhatThePageShows) {
   ASSERT_NO_FATAL_FAILURE(Start());
-  const Json spec = Spec("huge", {{"k", {2}}}, 9'000'000);
+  // 3 k x 3 algorithms x 1,000,000 repeats (the most a spec may ask).
+  const Json spec = Spec("huge", {{"k", {0, 1, 2}}, {"algorithm", {"pso", "hcpso", "ecoli"}}}, 1'000'000);
   std::int64_t id = 0;
   ASSERT_TRUE(Create(spec.dump(), &id).ok());
   // The plan, decoded by the test's own copy of the expansion.
@@ -526,7 +527,9 @@ TEST_F(BigSweepTest, TrialTablePagesOfANineMillionTrialSweepCostWhatThePageShows
   }
   const std::int64_t grown = test_util::Rss(server_->pid()) - idle;
   std::printf("[ info ] vigild RSS idle %.1f MB, after the pages +%.1f MB\n", idle / 1048576.0, grown / 1048576.0);
-  if (test_util::kRssBudgetsHold) EXPECT_LT(grown, 40 << 20);
+  if (test_util::kRssBudgetsHold) {
+    EXPECT_LT(grown, 40 << 20);
+  }
   EXPECT_TRUE(server_->running());
 }
 

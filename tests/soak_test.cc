@@ -37,10 +37,12 @@ const std::string kToken = "soak-test-token";
 // 7 k x 3 algorithms x 2 PM x 2 repeats = 84 short trials, a new base seed
 // each round (so that no two sweeps share a report).
 std::string RoundSpec(int round) {
-  return R"({"name": "soak )" + std::to_string(round) + R"(", "base_seed": )" + std::to_string(round) +
-         R"(, "repeats": 2, "maps": [{"map": "cumberland", "n": [6], "sources": ["open"]}],
+  Json spec = Json::parse(R"({"repeats": 2, "maps": [{"map": "cumberland", "n": [6], "sources": ["open"]}],
     "grid": {"k": "all", "algorithm": ["pso", "hcpso", "ecoli"], "pm": [true, false]},
-    "fixed": {"steps": 400, "comm_range": 4}})";
+    "fixed": {"steps": 700, "comm_range": 4}})");
+  spec["name"] = std::string("soak ").append(std::to_string(round));
+  spec["base_seed"] = round;
+  return spec.dump();
 }
 
 class SoakTest : public ::testing::Test {
@@ -56,7 +58,7 @@ class SoakTest : public ::testing::Test {
       workers_.push_back(std::make_unique<Process>(
           std::vector<std::string>{VIGIL_WORKER_PATH, "--server", server_->grpc_address(), "--threads", "1",
                                    "--token-file", token, "--map-path", VIGIL_SHARED_MAPS_DIR, "--name",
-                                   "soak-" + std::to_string(w)},
+                                   std::string("soak-").append(std::to_string(w))},
           dir_.str() + "/worker" + std::to_string(w) + ".log"));
     }
   }
@@ -122,7 +124,7 @@ TEST_F(SoakTest, MemoryLevelsOffAtWhatTheCachesHold) {
     rss_mb.push_back(Rss(server_->pid()) / 1048576.0);
   }
   std::string curve;
-  for (double mb : rss_mb) curve += " " + std::to_string(static_cast<int>(mb + 0.5));
+  for (double mb : rss_mb) curve.append(" ").append(std::to_string(static_cast<int>(mb + 0.5)));
   std::printf("[ info ] vigild RSS (MB) after each round:%s\n", curve.c_str());
   // The second half of the rounds adds at most a few MB to the first's.
   if (test_util::kRssBudgetsHold) {
