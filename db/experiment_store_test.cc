@@ -385,6 +385,46 @@ TEST_F(StoreTest, BigSweepIsStoredAtOnceAndLeasedInRanges) {
   EXPECT_EQ(store->GetTrial(big, 5000)->state, TrialPhase::kQueued);
 }
 
+// A window of a sweep's trials reads as that slice of all of them, across
+// rows (done), a range (leased) and the never-leased rest, for a page of a
+// sweep of any size.
+TEST_F(StoreTest, AWindowOfTrialsIsThatSliceOfAllOfThem) {
+  auto store = OpenStore();
+  ASSERT_TRUE(store);
+  const std::int64_t id = MustCreate(*store, 200);
+  const std::int64_t w = MustRegister(*store, "w");
+  ASSERT_EQ(MustClaim(*store, w, 40, 100000, 10).size(), 40u);
+  std::vector<TrialOutcome> done;
+  for (std::int64_t i = 10; i < 20; ++i) done.push_back(OutcomeFor(id, i));
+  MustReport(*store, w, done, 20);
+  Result<std::int64_t> next = store->NeverLeasedFrom(id);
+  ASSERT_TRUE(next.ok());
+  EXPECT_EQ(next.value(), 40);
+  Result<std::vector<TrialSummary>> all = store->ListTrials(id);
+  ASSERT_TRUE(all.ok());
+  ASSERT_EQ(all->size(), 200u);
+  for (auto [first, end] : {std::pair<std::int64_t, std::int64_t>{0, 200}, {5, 15}, {15, 45}, {39, 41},
+                            {150, 300}, {199, 200}, {200, 210}}) {
+    Result<std::vector<TrialSummary>> part = store->ListTrials(id, first, end);
+    ASSERT_TRUE(part.ok()) << part.status().message();
+    const std::int64_t last = std::min<std::int64_t>(end, 200);
+    ASSERT_EQ(static_cast<std::int64_t>(part->size()), std::max<std::int64_t>(last - first, 0)) << first;
+    for (std::size_t i = 0; i < part->size(); ++i) {
+      const TrialSummary& a = part.value()[i];
+      const TrialSummary& b = all.value()[static_cast<std::size_t>(first) + i];
+      EXPECT_EQ(a.index, b.index);
+      EXPECT_EQ(a.state, b.state) << a.index;
+      EXPECT_EQ(a.worker_id, b.worker_id) << a.index;
+      EXPECT_EQ(a.done, b.done) << a.index;
+      EXPECT_EQ(a.ttf, b.ttf) << a.index;
+    }
+  }
+  EXPECT_EQ(all.value()[12].state, TrialPhase::kDone);
+  EXPECT_EQ(all.value()[30].state, TrialPhase::kLeased);
+  EXPECT_EQ(all.value()[40].state, TrialPhase::kQueued);
+  EXPECT_FALSE(store->NeverLeasedFrom(id + 1).ok());
+}
+
 TEST_F(StoreTest, CreateSweepWhoseCallerGaveUpStoresNothing) {
   auto store = OpenStore();
   ASSERT_TRUE(store);
