@@ -432,8 +432,7 @@ TEST_F(BigSweepTest, TrialTablePagesOfANineMillionTrialSweepCostWhatThePageShows
     EXPECT_TRUE(r) << query;
     return r ? std::make_pair(r->status, Json::parse(r->body, nullptr, false)) : std::make_pair(0, Json());
   };
-  (void)get("page_size=1&filter=index%3C0");  // the page code paths once, then idle
-  const std::int64_t idle = test_util::Rss(server_->pid());
+  const std::int64_t idle = test_util::Rss(server_->pid());  // before any page
 
   // Each row's parameters and seed are trial i's as planned, and its state
   // the store's (30..34 leased to "test").
@@ -522,8 +521,9 @@ TEST_F(BigSweepTest, TrialTablePagesOfANineMillionTrialSweepCostWhatThePageShows
     auto [code, e] = get(query);
     EXPECT_EQ(code, 400) << query;
     const std::string field = query.substr(0, query.find('='));
-    EXPECT_EQ(e["error"].value("field", ""), field) << e.dump();
-    EXPECT_NE(e["error"].value("message", "").find("9000000 trials"), std::string::npos) << e.dump();
+    const Json error = e.is_object() ? e.value("error", Json::object()) : Json::object();
+    EXPECT_EQ(error.value("field", ""), field) << e.dump().substr(0, 300);
+    EXPECT_NE(error.value("message", "").find("9000000 trials"), std::string::npos) << e.dump().substr(0, 300);
   }
   const std::int64_t grown = test_util::Rss(server_->pid()) - idle;
   std::printf("[ info ] vigild RSS idle %.1f MB, after the pages +%.1f MB\n", idle / 1048576.0, grown / 1048576.0);
