@@ -393,7 +393,8 @@ namespace {
 // hold done, leased and queued trials, each checked against the plan.
 TEST_F(BigSweepTest, TrialTablePagesOfANineMillionTrialSweepCostWhatThePageShows) {
   ASSERT_NO_FATAL_FAILURE(Start());
-  const Json spec = Spec("huge", {{"k", {2}}}, 9'000'000);
+  // 3 k x 3 algorithms x 1,000,000 repeats (the most a spec may ask).
+  const Json spec = Spec("huge", {{"k", {0, 1, 2}}, {"algorithm", {"pso", "hcpso", "ecoli"}}}, 1'000'000);
   std::int64_t id = 0;
   ASSERT_TRUE(Create(spec.dump(), &id).ok());
   // The plan, decoded by the test's own copy of the expansion.
@@ -431,8 +432,7 @@ TEST_F(BigSweepTest, TrialTablePagesOfANineMillionTrialSweepCostWhatThePageShows
     EXPECT_TRUE(r) << query;
     return r ? std::make_pair(r->status, Json::parse(r->body, nullptr, false)) : std::make_pair(0, Json());
   };
-  (void)get("page_size=1&filter=index%3C0");  // the page code paths once, then idle
-  const std::int64_t idle = test_util::Rss(server_->pid());
+  const std::int64_t idle = test_util::Rss(server_->pid());  // before any page
 
   // Each row's parameters and seed are trial i's as planned, and its state
   // the store's (30..34 leased to "test").
@@ -521,12 +521,15 @@ TEST_F(BigSweepTest, TrialTablePagesOfANineMillionTrialSweepCostWhatThePageShows
     auto [code, e] = get(query);
     EXPECT_EQ(code, 400) << query;
     const std::string field = query.substr(0, query.find('='));
-    EXPECT_EQ(e["error"].value("field", ""), field) << e.dump();
-    EXPECT_NE(e["error"].value("message", "").find("9000000 trials"), std::string::npos) << e.dump();
+    const Json error = e.is_object() ? e.value("error", Json::object()) : Json::object();
+    EXPECT_EQ(error.value("field", ""), field) << e.dump().substr(0, 300);
+    EXPECT_NE(error.value("message", "").find("9000000 trials"), std::string::npos) << e.dump().substr(0, 300);
   }
   const std::int64_t grown = test_util::Rss(server_->pid()) - idle;
   std::printf("[ info ] vigild RSS idle %.1f MB, after the pages +%.1f MB\n", idle / 1048576.0, grown / 1048576.0);
-  if (test_util::kRssBudgetsHold) EXPECT_LT(grown, 40 << 20);
+  if (test_util::kRssBudgetsHold) {
+    EXPECT_LT(grown, 40 << 20);
+  }
   EXPECT_TRUE(server_->running());
 }
 
