@@ -15,6 +15,7 @@
 #                         at /maps in vigild's container (../../shared/maps/patrolling_sim);
 #                         workers fetch maps from vigild
 #   VIGIL_WORKERS         workers started by `up` (2); `--scale worker=N` overrides
+#                         (docker compose; podman-compose 1.0.3 ignores --scale)
 #   VIGIL_WORKER_THREADS  trials each worker runs at once (1)
 #   VIGIL_LEASE_MS        vigild's --lease-ms: how soon a dead worker's trials return (30000)
 #   VIGIL_IMAGE           the image (localhost/vigil:latest, built by `build:`)

@@ -20,7 +20,16 @@
 #    the sweep to be done (the workers fetch Cumberland from vigild) and
 #    compares its export with `vigil sweep run --preset demo` on the host,
 #    row for row.
-# 5. down, then up again: the sweep is still done, its export identical.
+# 5. `podman-compose restart vigild` while a second sweep runs: the
+#    container comes back at another address under the same name, and the
+#    workers find it and claim again (within 15 s, a condition's deadline;
+#    the time they took is logged), and the sweep finishes.
+# 6. down, then up again with VIGIL_WORKERS=3 (podman-compose's --scale):
+#    3 workers; the first sweep is still done, its export identical.
+# 7. `down -v` and the README's `podman network rm`: no container, volume
+#    or network of the project is left.
+# The health state is podman's own (`podman healthcheck run`, as there is
+# no systemd here to run it on a timer) and GET /healthz from the host.
 # Everything it started is removed at the end (containers, network,
 # volume, token); the images stay as the next run's cache.
 #
@@ -76,7 +85,7 @@ podman() { $SUDO env CONTAINERS_CONF="$CONTAINERS_CONF" podman "$@"; }
 pcompose() {
   $SUDO env CONTAINERS_CONF="$CONTAINERS_CONF" VIGIL_IMAGE="$image" \
     VIGIL_GRPC_PORT="$grpc_port" VIGIL_HTTP_PORT="$http_port" VIGIL_TOKEN_DIR="$work/token" \
-    VIGIL_MAPS_DIR="$maps" VIGIL_WORKERS=2 VIGIL_WORKER_THREADS=1 VIGIL_LEASE_MS=10000 \
+    VIGIL_MAPS_DIR="$maps" VIGIL_WORKERS="$workers" VIGIL_WORKER_THREADS=1 VIGIL_LEASE_MS=10000 \
     podman-compose -p "$project" -f "$compose_file" "$@"
 }
 
@@ -86,7 +95,7 @@ docker-compose -f "$compose_file" config -q || fail "docker-compose rejects $com
 # ------------------------------------------------------------ cleanup
 work=$(mktemp -d /tmp/vigil-container-test.XXXXXX)
 chmod 755 "$work"
-grpc_port="" http_port=""
+grpc_port="" http_port="" workers=2
 remove_all() {
   # Containers, pod, network and volume of the test's project, however far it got.
   local ids
@@ -221,21 +230,41 @@ healthy() {
   podman healthcheck run "$vigild_ctr" >/dev/null 2>&1 &&
     [ "$(podman inspect --format '{{.State.Health.Status}}' "$vigild_ctr")" = healthy ]
 }
+healthz() { curl -fsS -o /dev/null "http://127.0.0.1:$http_port/healthz"; }
+now_ms() { date +%s%3N; }
 rest() { curl -fsS -H "Authorization: Bearer $(cat "$VIGIL_TOKEN_FILE")" "http://127.0.0.1:$http_port$1"; }
 connected_workers() {
   rest /api/v1/workers | python3 -c 'import json,sys; print(sum(w["connected"] for w in json.load(sys.stdin)["workers"]))'
 }
 workers_up() { [ "$(connected_workers)" -ge "$1" ]; }
+# workers_since FIELD MS: how many workers vigild lists with FIELD
+# (registered_unix_ms, last_heard_unix_ms) at MS or later.
+workers_since() {
+  rest /api/v1/workers | python3 -c "import json,sys; print(sum(w['$1'] >= $2 for w in json.load(sys.stdin)['workers']))"
+}
+workers_heard_since() { [ "$(workers_since last_heard_unix_ms "$2")" -ge "$1" ]; }
+workers_registered_since() { [ "$(workers_since registered_unix_ms "$2")" -ge "$1" ]; }
 status_field() { "$cli" status "$1" --format json | python3 -c "import json,sys; print(json.load(sys.stdin)['$2'])"; }
 sweep_done() { [ "$(status_field "$1" state)" = done ]; }
 sweep_started() { [ "$(status_field "$1" done)" -ge 1 ]; }
+# up: podman-compose up with $workers workers (VIGIL_WORKERS); waits for
+# vigild's health (from the host, and as podman reports it) and for each
+# worker container to be running and registered with vigild.
 up() {
+  local since running
+  since=$(now_ms)
   pcompose up -d --no-build >"$work/up.log" 2>&1 || { cat "$work/up.log"; fail "podman-compose up failed"; }
+  wait_for 90 "GET /healthz from the host" healthz
+  log "health as podman reports it before a check has run: $(podman inspect --format '{{.State.Health.Status}}' "$vigild_ctr")"
   wait_for 90 "vigild's healthcheck" healthy
   [ -s "$VIGIL_TOKEN_FILE" ] || fail "no token file $VIGIL_TOKEN_FILE after vigild's start"
-  wait_for 90 "2 workers connected" workers_up 2
+  running=$(podman ps -q --filter "label=io.podman.compose.project=$project" \
+              --filter label=io.podman.compose.service=worker --filter status=running | wc -l)
+  [ "$running" -eq "$workers" ] || fail "VIGIL_WORKERS=$workers: $running worker containers running"
+  wait_for 90 "$workers workers registered" workers_registered_since "$workers" "$since"
 }
 
+log "$(podman-compose version 2>/dev/null | grep -i 'podman-compose' | head -n 1)"
 log "podman-compose up: vigild and 2 workers (gRPC 127.0.0.1:$grpc_port, REST 127.0.0.1:$http_port)"
 up
 ports=$(podman port "$vigild_ctr")
@@ -311,18 +340,68 @@ same_rows "$work/export1.csv" "$work/reference.csv" ||
   { diff <(LC_ALL=C sort "$work/export1.csv") <(LC_ALL=C sort "$work/reference.csv") | head -5; fail "the export differs from vigil sweep run"; }
 log "export equals vigil sweep run --preset demo: $(( $(wc -l < "$work/export1.csv") - 1 )) rows$(cmp -s "$work/export1.csv" "$work/reference.csv" && echo ', byte for byte')"
 
+# ------------------------------------------------------------ restart vigild
+# A second sweep, long enough (672 trials of 4,000 steps) that vigild's
+# restart falls in its middle. The restarted container gets another
+# address under the name "vigild"; a worker looks the name up again and
+# reconnects by itself. Measured: from vigild answering again (GET /healthz
+# from the host) until every worker has been heard from, and until the
+# sweep's count moves on.
+cat >"$work/restart.json" <<'EOF'
+{"name": "restart", "base_seed": 2, "repeats": 8,
+ "maps": [{"map": "cumberland", "n": [6], "sources": ["open"]}],
+ "grid": {"k": "all", "algorithm": ["pso", "hcpso", "ecoli"], "pm": [true, false]},
+ "fixed": {"steps": 4000, "comm_range": 4}}
+EOF
+id2=$("$cli" submit "$work/restart.json" | tail -n 1)
+[[ "$id2" =~ ^[0-9]+$ ]] || fail "submit printed '$id2', not a sweep id"
+read -r _ _ total2 < <(progress "$id2")
+done_at_least() { local d; read -r d _ _ < <(progress "$1") && [ "$d" -ge "$2" ]; }
+wait_for 120 "sweep $id2 a fifth done" done_at_least "$id2" $(( total2 / 5 ))
+ip_of() { podman inspect --format '{{range .NetworkSettings.Networks}}{{.IPAddress}}{{end}}' "$vigild_ctr"; }
+ip_before=$(ip_of)
+read -r done_before _ _ < <(progress "$id2")
+pcompose restart vigild >"$work/restart.log" 2>&1 || { cat "$work/restart.log"; fail "podman-compose restart vigild"; }
+wait_for 60 "vigild answering after its restart" healthz
+answered=$(now_ms)
+read -r done_answered _ _ < <(progress "$id2")
+log "vigild restarted at $done_before/$total2 done (address $ip_before, now $(ip_of)); answering again at $done_answered done"
+wait_for 15 "both workers heard from again after vigild's restart" workers_heard_since 2 "$answered"
+heard=$(( $(now_ms) - answered ))
+wait_for 15 "sweep $id2 moving on after vigild's restart" done_at_least "$id2" $(( done_answered + 1 ))
+moved=$(( $(now_ms) - answered ))
+log "after vigild answered again: both workers heard from in $heard ms, the sweep moving on in $moved ms"
+wait_for 300 "sweep $id2 done" sweep_done "$id2"
+[ "$(status_field "$id2" failed)" = 0 ] || fail "sweep $id2 has failed trials"
+"$cli" export "$id2" --out "$work/export-restart.csv" >/dev/null
+rows=$(tail -n +2 "$work/export-restart.csv" | wc -l)
+[ "$rows" -eq "$total2" ] || fail "sweep $id2's export has $rows rows, not $total2"
+log "sweep $id2 done across vigild's restart: $rows rows"
+
 # ------------------------------------------------------------ down, up
 log "podman-compose down"
 pcompose down >"$work/down.log" 2>&1 || { cat "$work/down.log"; fail "podman-compose down failed"; }
 [ -z "$(podman ps -aq --filter "label=io.podman.compose.project=$project")" ] || fail "containers left after down"
 podman volume exists "${project}_vigil-data" || fail "the volume did not survive down"
-log "podman-compose up again"
+workers=3
+log "podman-compose up again, VIGIL_WORKERS=$workers"
 up
 [ "$(status_field "$id" state)" = done ] || fail "sweep $id is not done after down and up"
 "$cli" export "$id" --out "$work/export2.csv" >/dev/null
 cmp "$work/export1.csv" "$work/export2.csv" || fail "the export changed across down and up"
 log "after down and up: sweep $id still done, export identical"
 
-pcompose down >"$work/down.log" 2>&1 || { cat "$work/down.log"; fail "podman-compose down failed"; }
+# ------------------------------------------------------------ down -v
+# The README's lines: `down -v` drops the volume; podman-compose 1.0.3
+# leaves the network, which `podman network rm` removes.
+pcompose down -v >"$work/down.log" 2>&1 || { cat "$work/down.log"; fail "podman-compose down -v failed"; }
+[ -z "$(podman ps -aq --filter "label=io.podman.compose.project=$project")" ] || fail "containers left after down -v"
+podman volume exists "${project}_vigil-data" && fail "the volume is left after down -v"
+if podman network exists "${project}_default"; then
+  log "down -v left the network ${project}_default (as README says): podman network rm"
+  podman network rm "${project}_default" >/dev/null || fail "podman network rm ${project}_default"
+fi
+podman network exists "${project}_default" && fail "the network ${project}_default is left"
+log "after down -v and podman network rm: no container, volume or network of $project left"
 log "passed in $(( $(date +%s) - t0 )) s"
 echo "1 passed, 0 failed"
