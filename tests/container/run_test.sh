@@ -259,7 +259,7 @@ up() {
   wait_for 90 "vigild's healthcheck" healthy
   [ -s "$VIGIL_TOKEN_FILE" ] || fail "no token file $VIGIL_TOKEN_FILE after vigild's start"
   running=$(podman ps -q --filter "label=io.podman.compose.project=$project" \
-              --filter label=io.podman.compose.service=worker --filter status=running | wc -l)
+              --filter label=com.docker.compose.service=worker --filter status=running | wc -l)
   [ "$running" -eq "$workers" ] || fail "VIGIL_WORKERS=$workers: $running worker containers running"
   wait_for 90 "$workers workers registered" workers_registered_since "$workers" "$since"
 }
@@ -341,17 +341,17 @@ same_rows "$work/export1.csv" "$work/reference.csv" ||
 log "export equals vigil sweep run --preset demo: $(( $(wc -l < "$work/export1.csv") - 1 )) rows$(cmp -s "$work/export1.csv" "$work/reference.csv" && echo ', byte for byte')"
 
 # ------------------------------------------------------------ restart vigild
-# A second sweep, long enough (672 trials of 4,000 steps) that vigild's
-# restart falls in its middle. The restarted container gets another
+# A second sweep, long enough (1,680 trials of 20,000 steps, some 10-20 s)
+# that vigild's restart falls in its middle. The restarted container gets another
 # address under the name "vigild"; a worker looks the name up again and
 # reconnects by itself. Measured: from vigild answering again (GET /healthz
 # from the host) until every worker has been heard from, and until the
 # sweep's count moves on.
 cat >"$work/restart.json" <<'EOF'
-{"name": "restart", "base_seed": 2, "repeats": 8,
+{"name": "restart", "base_seed": 2, "repeats": 40,
  "maps": [{"map": "cumberland", "n": [6], "sources": ["open"]}],
  "grid": {"k": "all", "algorithm": ["pso", "hcpso", "ecoli"], "pm": [true, false]},
- "fixed": {"steps": 4000, "comm_range": 4}}
+ "fixed": {"steps": 20000, "comm_range": 4}}
 EOF
 id2=$("$cli" submit "$work/restart.json" | tail -n 1)
 [[ "$id2" =~ ^[0-9]+$ ]] || fail "submit printed '$id2', not a sweep id"
@@ -370,7 +370,25 @@ wait_for 15 "both workers heard from again after vigild's restart" workers_heard
 heard=$(( $(now_ms) - answered ))
 wait_for 15 "sweep $id2 moving on after vigild's restart" done_at_least "$id2" $(( done_answered + 1 ))
 moved=$(( $(now_ms) - answered ))
-log "after vigild answered again: both workers heard from in $heard ms, the sweep moving on in $moved ms"
+log "after vigild answered again (GET /healthz): both workers heard from in $heard ms, the sweep moving on in $moved ms"
+# The same from the containers' logs (one clock): from the restarted
+# vigild's "listening" line to each worker's first claim that got through.
+podman logs "$vigild_ctr" >"$work/vigild-restart.log" 2>&1
+for w in "${project}_worker_1" "${project}_worker_2"; do
+  podman logs "$w" >"$work/$w-restart.log" 2>&1
+  python3 - "$work/vigild-restart.log" "$work/$w-restart.log" "$w" <<'EOF' || true
+import datetime, re, sys
+def stamp(line):
+    m = re.match(r"\[(\d{4}-\d\d-\d\d \d\d:\d\d:\d\d\.\d{3})\]", line)
+    return datetime.datetime.strptime(m.group(1), "%Y-%m-%d %H:%M:%S.%f") if m else None
+up = [stamp(l) for l in open(sys.argv[1]) if "vigild listening on" in l][-1]
+claims = [stamp(l) for l in open(sys.argv[2]) if "ClaimTrials: succeeded after" in l]
+later = [t for t in claims if t is not None and t >= up]
+print("[container-test] %s: claimed again %d ms after the restarted vigild listened" %
+      (sys.argv[3], (later[0] - up).total_seconds() * 1000) if later else
+      "[container-test] %s: no claim retried after the restart in its log" % sys.argv[3])
+EOF
+done
 wait_for 300 "sweep $id2 done" sweep_done "$id2"
 [ "$(status_field "$id2" failed)" = 0 ] || fail "sweep $id2 has failed trials"
 "$cli" export "$id2" --out "$work/export-restart.csv" >/dev/null
