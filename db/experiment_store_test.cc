@@ -1648,7 +1648,8 @@ TEST_F(StoreTest, RegistrationForgetsSilentWorkersAndRefusesBeyondItsCap) {
   const std::int64_t s = MustCreate(*store, 2);
   std::vector<std::int64_t> ids;
   for (int i = 0; i < 3; ++i) {
-    Result<std::int64_t> id = store->RegisterWorker("w" + std::to_string(i), "h", 1, 1000, roster);
+    const std::string name = std::string("w").append(std::to_string(i));  // gcc 12: no false -Wrestrict
+    Result<std::int64_t> id = store->RegisterWorker(name, "h", 1, 1000, roster);
     ASSERT_TRUE(id.ok()) << id.status().message();
     ids.push_back(id.value());
   }
