@@ -1441,6 +1441,8 @@ TEST_F(StoreTest, FailingWorkerIsPausedUntilItsPauseEndsOrAResultIsStored) {
     EXPECT_TRUE(h.ok()) << h.status().message();
     return h.ok() ? h.value() : WorkerHealth();
   };
+  const std::vector<Lease> kept = MustClaim(*store, bad, 1, 100000, 500);  // it runs this one meanwhile
+  ASSERT_EQ(kept.size(), 1u);
   EXPECT_EQ(fail_once(1000).paused_until_ms, 0);  // one error: not yet
   EXPECT_EQ(fail_once(2000).paused_until_ms, 3000);  // the second: 1 s
 
@@ -1462,9 +1464,7 @@ TEST_F(StoreTest, FailingWorkerIsPausedUntilItsPauseEndsOrAResultIsStored) {
   EXPECT_EQ(fail_once(9000).paused_until_ms, 13000);  // 8 s, capped at 4 s
 
   // It reports a result (of a trial it held from before): healthy again.
-  std::vector<Lease> held = MustClaim(*store, good, 1, 100000, 9100);
-  ASSERT_EQ(held.size(), 1u);
-  EXPECT_EQ(MustReport(*store, bad, {OutcomeFor(s, held[0].index)}, 9200),
+  EXPECT_EQ(MustReport(*store, bad, {OutcomeFor(s, kept[0].index)}, 9200),
             std::vector<ReportStatus>{ReportStatus::kStored});
   Result<std::vector<WorkerRecord>> workers = store->ListWorkers(10);
   ASSERT_TRUE(workers.ok());
@@ -1541,7 +1541,9 @@ TEST_F(StoreTest, RegistrationForgetsSilentWorkersAndRefusesBeyondItsCap) {
   const std::int64_t s = MustCreate(*store, 2);
   std::vector<std::int64_t> ids;
   for (int i = 0; i < 3; ++i) {
-    Result<std::int64_t> id = store->RegisterWorker("w" + std::to_string(i), "h", 1, 1000, roster);
+    std::string name = "w";
+    name += std::to_string(i);
+    Result<std::int64_t> id = store->RegisterWorker(name, "h", 1, 1000, roster);
     ASSERT_TRUE(id.ok()) << id.status().message();
     ids.push_back(id.value());
   }
@@ -1565,7 +1567,9 @@ TEST_F(StoreTest, RegistrationForgetsSilentWorkersAndRefusesBeyondItsCap) {
   Result<std::int64_t> fifth = store->RegisterWorker("w4", "h", 1, 13000, roster);
   ASSERT_TRUE(fifth.ok()) << fifth.status().message();
   EXPECT_EQ(raw.Int("SELECT count(*) FROM workers"), 3);
-  EXPECT_EQ(raw.Int("SELECT count(*) FROM workers WHERE id = " + std::to_string(ids[0])), 1);
+  std::string kept = "SELECT count(*) FROM workers WHERE id = ";
+  kept += std::to_string(ids[0]);
+  EXPECT_EQ(raw.Int(kept), 1);
   Result<std::vector<WorkerRecord>> listed = store->ListWorkers(100, 13000 - roster.forget_after_ms);
   ASSERT_TRUE(listed.ok());
   std::vector<std::int64_t> listed_ids;

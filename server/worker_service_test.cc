@@ -595,10 +595,12 @@ TEST_F(WorkerServiceTest, SilentOrLeftWorkersAreNotConnected) {
   leave.set_leaving(true);
   v1::ReleaseTrialsResponse left;
   ASSERT_TRUE(workers_->ReleaseTrials(nullptr, &leave, &left).ok());
-  EXPECT_FALSE(Info(worker_).connected());
-  EXPECT_TRUE(Info(worker_).left());
-  // It never held a lease: forgotten at once, so a later call is NOT_FOUND
-  // (a worker registers again on that).
+  // It never held a lease: forgotten at once (not listed), so a later call
+  // is NOT_FOUND (a worker registers again on that).
+  v1::ListWorkersRequest list;
+  v1::ListWorkersResponse listed;
+  ASSERT_TRUE(workers_->ListWorkers(nullptr, &list, &listed).ok());
+  for (const v1::WorkerInfo& w : listed.workers()) EXPECT_NE(w.id(), worker_);
   v1::HeartbeatRequest hb;
   hb.set_worker_id(worker_);
   v1::HeartbeatResponse hb_resp;

@@ -225,6 +225,14 @@ class FaultTest : public ::testing::Test {
   bool WaitDoneAtLeast(std::int64_t id, std::int64_t n, int seconds = 60) {
     return WaitFor([&] { return Done(id) >= n; }, seconds, 20);
   }
+  // REST's results.csv of the sweep, as curl saves it.
+  std::string RestCsv(std::int64_t id) {
+    const std::string file = dir_.str() + "/rest-" + std::to_string(id) + ".csv";
+    const auto r = RunCommand("curl -sf -o " + file + " http://127.0.0.1:" + std::to_string(rest_port_) +
+                              "/api/v1/sweeps/" + std::to_string(id) + "/results.csv");
+    EXPECT_EQ(r.exit_code, 0) << r.out;
+    return ReadAll(file);
+  }
   // A counter or gauge from GET /metrics; -1 when it cannot be read.
   long long Metric(const std::string& name) {
     const std::string body = HttpGet(rest_port_, "/metrics");
@@ -657,7 +665,11 @@ TEST_F(FaultTest, DishonestWorkersResultsAreRefusedAndTheExportIsTheOneProcessRu
   const v1::TrialLease& lease = leases.leases(0);
   const std::string sha = leases.map_sha256().at("cumberland");
   const nlohmann::json params = nlohmann::json::parse(lease.params_json());
-  const int steps = params.at("steps"), onset = params.at("onset_min");
+  auto number = [&](const char* key) {
+    const nlohmann::json& v = params.at(key);
+    return v.is_string() ? std::stoi(v.get<std::string>()) : v.get<int>();
+  };
+  const int steps = number("steps"), onset = number("onset_min");
   // A plausible outcome (not this trial's: nobody ran it).
   auto outcome = [&] {
     v1::TrialOutcomeValues o;
@@ -711,8 +723,7 @@ TEST_F(FaultTest, DishonestWorkersResultsAreRefusedAndTheExportIsTheOneProcessRu
   StartWorker("honest");
   ASSERT_TRUE(WaitDone(id)) << Status(id).dump();
   ExpectExactlyOnceAndSameAsLocalRun(id, spec, SpecTrials(1));
-  EXPECT_EQ(HttpGet(rest_port_, "/api/v1/sweeps/" + std::to_string(id) + "/results.csv"),
-            ReadAll(dir_.str() + "/export-" + std::to_string(id) + ".csv"));
+  EXPECT_TRUE(RestCsv(id) == ReadAll(dir_.str() + "/export-" + std::to_string(id) + ".csv"));
 }
 
 // A result row larger than a gRPC message (one stored before results were
@@ -743,7 +754,10 @@ TEST_F(FaultTest, AResultRowLargerThanAGrpcMessageIsExportedWhole) {
     while (!line.empty() && line.back() == '\n') line.pop_back();
     const std::size_t sha_at = line.rfind(','), nodes_at = line.rfind(',', sha_at - 1);
     std::string nodes;
-    for (int i = 0; i < 400000; ++i) nodes += (i ? ";" : "") + std::string("123.456789");
+    for (int i = 0; i < 400000; ++i) {
+      if (i > 0) nodes += ';';
+      nodes += "123.456789";
+    }
     big = line.substr(0, nodes_at + 1) + nodes + line.substr(sha_at) + "\n";
     ASSERT_GT(big.size(), 4u << 20);
     ASSERT_EQ(sqlite3_prepare_v2(db, "UPDATE trials SET csv_line = ? WHERE sweep_id = ? AND idx = 3", -1, &st, nullptr),
@@ -761,7 +775,8 @@ TEST_F(FaultTest, AResultRowLargerThanAGrpcMessageIsExportedWhole) {
   const std::string exported = ReadAll(file);
   EXPECT_EQ(std::count(exported.begin(), exported.end(), '\n'), SpecTrials(1) + 1);
   EXPECT_TRUE(Contains(exported, big)) << "the long row is not in the export whole";
-  EXPECT_TRUE(exported == HttpGet(rest_port_, "/api/v1/sweeps/" + std::to_string(id) + "/results.csv"));
+  const std::string rest = RestCsv(id);
+  EXPECT_TRUE(exported == rest) << exported.size() << " bytes exported, " << rest.size() << " from REST";
   // And again: nothing about the sweep broke for good.
   EXPECT_EQ(Cli("export " + std::to_string(id) + " --out " + file).exit_code, 0);
 }
@@ -769,10 +784,18 @@ TEST_F(FaultTest, AResultRowLargerThanAGrpcMessageIsExportedWhole) {
 // `vigil workers` after workers go: one stopped with SIGTERM (as a
 // container is removed) says so in its last call and is listed as left at
 // once, not as connected; one killed with SIGKILL is listed as silent once
-// three heartbeat intervals pass without a word from it.
+// three heartbeat intervals pass without a word from it. (A worker that
+// never held a lease is forgotten as it leaves: it is not listed at all.)
 TEST_F(FaultTest, StoppedWorkersAreListedAsLeftAndKilledOnesAsSilent) {
   StartServer();
+  Process& idle = StartWorker("idle");
   Process& stopped = StartWorker("stopped");
+  ASSERT_TRUE(stopped.WaitForLog("registered with")) << stopped.Log();
+  ASSERT_TRUE(idle.WaitForLog("registered with")) << idle.Log();
+  idle.Kill(SIGTERM);
+  ASSERT_EQ(idle.Wait(), 0) << idle.Log();
+  const std::int64_t id = Submit(Spec("workers", 1));
+  ASSERT_TRUE(WaitDoneAtLeast(id, 1)) << Status(id).dump();  // "stopped" has held leases
   Process& killed = StartWorker("killed");
   auto row = [&](const std::string& name) {
     const std::string out = Cli("workers").out;
@@ -784,6 +807,7 @@ TEST_F(FaultTest, StoppedWorkersAreListedAsLeftAndKilledOnesAsSilent) {
   };
   ASSERT_TRUE(WaitFor([&] { return Contains(row("stopped"), " ok") && Contains(row("killed"), " ok"); }, 60))
       << Cli("workers").out;
+  EXPECT_EQ(row("idle"), "") << Cli("workers").out;
   stopped.Kill(SIGTERM);
   ASSERT_EQ(stopped.Wait(), 0) << stopped.Log();
   EXPECT_TRUE(Contains(row("stopped"), "left")) << Cli("workers").out;
