@@ -7,6 +7,7 @@
 #include <cstdint>
 #include <cstdio>
 #include <cstring>
+#include <functional>
 #include <limits>
 #include <set>
 #include <string>
@@ -462,6 +463,37 @@ TEST(TrialCsvTest, UnterminatedQuote) {
   const std::string e = Error(kHeader + "m,6,0,pso,4,true,\"open,0,1,1,1,true\n");
   EXPECT_TRUE(Contains(e, "t.csv:2:"));
   EXPECT_TRUE(Contains(e, "unterminated"));
+}
+
+// An outcome must be one the trial's parameters allow: no idleness above
+// the trial's steps, the onset in its window, at most n × steps robot-steps
+// of search, and, when the caller knows the map, one idleness per node.
+TEST(FindOutcomeFaultTest, OutcomesBeyondWhatTheParametersAllowNameTheirField) {
+  const TrialParams p = Params();  // 2,000 steps, onset 400..600, n = 12
+  EXPECT_FALSE(FindOutcomeFault(Result1(), p, 3).has_value());
+  EXPECT_FALSE(FindOutcomeFault(Result1(), p).has_value());  // the node count unknown
+  struct Case {
+    const char* field;
+    std::function<void(TrialResult&)> spoil;
+    int nodes;
+  };
+  const std::vector<Case> cases = {
+      {"idleness", [](TrialResult& r) { r.idleness = r.max_idleness = 1e308; }, 3},
+      {"max_idleness", [](TrialResult& r) { r.max_idleness = 2000.5; }, 3},
+      {"onset", [](TrialResult& r) { r.onset = 399; r.ttf = r.found_step - 399; }, 3},
+      {"onset", [](TrialResult& r) { r.onset = 601; r.ttf = r.found_step - 601; }, 3},
+      {"search_steps", [](TrialResult& r) { r.search_steps = 2147483647; }, 3},
+      {"node_idleness", [](TrialResult&) {}, 4},
+      {"node_idleness", [](TrialResult& r) { r.node_idleness.assign(kMaxTrialNodes + 1, 1); }, -1},
+      {"node_idleness", [](TrialResult& r) { r.node_idleness[1] = 2001; }, 3},
+  };
+  for (const Case& c : cases) {
+    TrialResult r = Result1();
+    c.spoil(r);
+    const std::optional<OutcomeFault> f = FindOutcomeFault(r, p, c.nodes);
+    ASSERT_TRUE(f.has_value()) << c.field;
+    EXPECT_EQ(f->field, c.field);
+  }
 }
 
 }  // namespace
