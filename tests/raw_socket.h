@@ -81,4 +81,10 @@ inline constexpr bool kRssBudgetsHold = false;
 inline constexpr bool kRssBudgetsHold = true;
 #endif
 
+// The same for bounds on a process's CPU seconds: a sanitized vigild spends
+// several times the CPU on the same work, so a bound that says "it stopped
+// computing" outside a sanitizer says nothing under one. The tests still
+// check, by state and log line, that the work stopped.
+inline constexpr bool kCpuBoundsHold = kRssBudgetsHold;
+
 }  // namespace vigil::test_util

@@ -186,8 +186,10 @@ TEST_F(ReplayStopTest, RestReplaysStopWhenTheirClientsReset) {
   const double since_reset = CpuSeconds(server_->pid()) - cpu_at_reset;
   std::cout << "[ info ] vigild CPU: " << since_reset << " s from the reset to 1.5 s after the new replay, "
             << window << " s in those 1.5 s\n";
-  EXPECT_LT(window, 0.3) << server_->Log();
-  EXPECT_LT(since_reset, 0.5) << server_->Log();
+  if (test_util::kCpuBoundsHold) {
+    EXPECT_LT(window, 0.3) << server_->Log();
+    EXPECT_LT(since_reset, 0.5) << server_->Log();
+  }
 }
 
 TEST_F(ReplayStopTest, GrpcReplayStopsWhenItsCallIsCancelled) {
@@ -233,8 +235,10 @@ TEST_F(ReplayStopTest, GrpcReplayStopsWhenItsCallIsCancelled) {
   const double since_cancel = CpuSeconds(server_->pid()) - cpu_at_cancel;
   std::cout << "[ info ] vigild CPU: " << since_cancel << " s from the first cancel to 1.5 s after the last, "
             << window << " s in those 1.5 s\n";
-  EXPECT_LT(window, 0.3) << server_->Log();
-  EXPECT_LT(since_cancel, 0.5) << server_->Log();
+  if (test_util::kCpuBoundsHold) {
+    EXPECT_LT(window, 0.3) << server_->Log();
+    EXPECT_LT(since_cancel, 0.5) << server_->Log();
+  }
 }
 
 }  // namespace

@@ -126,9 +126,12 @@ TEST_F(SoakTest, MemoryLevelsOffAtWhatTheCachesHold) {
   std::string curve;
   for (double mb : rss_mb) curve.append(" ").append(std::to_string(static_cast<int>(mb + 0.5)));
   std::printf("[ info ] vigild RSS (MB) after each round:%s\n", curve.c_str());
-  // The second half of the rounds adds at most a few MB to the first's.
+  // The second half of the rounds adds at most a few MB to the first's:
+  // the level the caches allow is reached in the first half (about 20 MB
+  // over the start), and what is left is allocator noise of 1 MB or so a
+  // round. A leak of a replay's planner (7 MB a round) adds 40 MB or more.
   if (test_util::kRssBudgetsHold) {
-    EXPECT_LT(rss_mb[2 * kHalf] - rss_mb[kHalf], 6.0) << "RSS after each round (MB):" << curve;
+    EXPECT_LT(rss_mb[2 * kHalf] - rss_mb[kHalf], 12.0) << "RSS after each round (MB):" << curve;
   }
   EXPECT_TRUE(server_->running());
 }
