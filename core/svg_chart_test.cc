@@ -2,7 +2,6 @@
 
 #include <gtest/gtest.h>
 
-#include <regex>
 #include <set>
 #include <string>
 #include <vector>
@@ -80,7 +79,20 @@ TEST(SvgChartTest, MarkupInEveryStringStaysText) {
                                                 "polyline", "circle", "path", ""};
     EXPECT_TRUE(known.count(tag)) << "element <" << tag << "> at " << at;
   }
-  const std::string bare = std::regex_replace(svg, std::regex(R"re( [A-Za-z0-9:-]+="[^"<>]*")re"), "");
+  // Drop every attribute value (="..." holding no quote, '<' or '>'); a
+  // quote that is left stands outside any of them. (A scan, not <regex>:
+  // gcc 12 warns falsely inside <regex> in the sanitized builds.)
+  std::string bare;
+  for (std::size_t i = 0; i < svg.size(); ++i) {
+    if (svg.compare(i, 2, "=\"") == 0) {
+      const std::size_t end = svg.find('"', i + 2);
+      if (end != std::string::npos && svg.find_first_of("<>", i + 2) > end) {
+        i = end;
+        continue;
+      }
+    }
+    bare += svg[i];
+  }
   EXPECT_EQ(bare.find('"'), std::string::npos) << "a quote outside an attribute value: " << bare;
 }
 
