@@ -39,15 +39,18 @@ struct Totals {
 
 // A result for trial `index` of sweep `sweep_id` that vigild stores: the
 // outcome of a trial in which nobody ever found the source and every node
-// had idleness 1. Sent as numbers to a vigild that accepts_outcomes, as
-// vigil-worker does; else as the CSV line and row.
+// of its map (`nodes`: map -> node count, as vigild lists them; vigild
+// refuses any other count) had idleness 1. Sent as numbers to a vigild that
+// accepts_outcomes, as vigil-worker does; else as the CSV line and row.
 bool MakeResult(std::int64_t sweep_id, std::int64_t index, const vigil::TrialParams& p, int repeat,
-                const std::map<std::string, std::string>& hashes, bool outcomes, vigil::v1::TrialResult& out) {
+                const std::map<std::string, std::string>& hashes, const std::map<std::string, int>& nodes,
+                bool outcomes, vigil::v1::TrialResult& out) {
   const auto known = hashes.find(p.map);
   const std::string sha = known == hashes.end() ? "" : known->second;
   vigil::TrialResult r;
   r.idleness = 1;
   r.max_idleness = 1;
+  if (const auto n = nodes.find(p.map); n != nodes.end()) r.node_idleness.assign(static_cast<std::size_t>(n->second), 1.0);
   r.onset = p.onset_min;
   r.found = false;
   r.ttf = p.steps - p.onset_min;
@@ -80,6 +83,18 @@ void SimulatedWorker(const std::string& server, int id, int batch, bool ranges, 
     return;
   }
   std::map<std::string, std::string> sha;  // map -> vigild's hash
+  std::map<std::string, int> nodes;        // map -> its node count
+  {
+    auto maps = vigil::v1::MapService::NewStub(grpc::CreateChannel(server, grpc::InsecureChannelCredentials()));
+    grpc::ClientContext mc;
+    vigil::v1::ListMapsResponse listed;
+    if (grpc::Status s = maps->ListMaps(&mc, vigil::v1::ListMapsRequest(), &listed); !s.ok()) {
+      std::fprintf(stderr, "worker %d: ListMaps: %s\n", id, s.error_message().c_str());
+      totals.failed = true;
+      return;
+    }
+    for (const auto& m : listed.maps()) nodes[m.name()] = m.nodes();
+  }
   std::map<std::int64_t, std::shared_ptr<const vigil::SweepPlan>> plans;
   for (;;) {
     grpc::ClientContext cc;
@@ -113,7 +128,7 @@ void SimulatedWorker(const std::string& server, int id, int batch, bool ranges, 
       vigil::TrialParams p;
       int repeat = 0;
       if (!vigil::worker::ParseLeaseParams(l.params_json(), p, repeat).ok() ||
-          !MakeResult(l.sweep_id(), l.index(), p, repeat, sha, worker.accepts_outcomes(), *report.add_results())) {
+          !MakeResult(l.sweep_id(), l.index(), p, repeat, sha, nodes, worker.accepts_outcomes(), *report.add_results())) {
         totals.failed = true;
         return;
       }
@@ -126,7 +141,7 @@ void SimulatedWorker(const std::string& server, int id, int batch, bool ranges, 
       }
       for (std::int64_t i = r.first(); i < r.first() + r.count(); ++i) {
         const vigil::SweepTrial t = plan->second->Trial(static_cast<std::uint64_t>(i));
-        MakeResult(r.sweep_id(), i, t.params, t.repeat, sha, worker.accepts_outcomes(), *report.add_results());
+        MakeResult(r.sweep_id(), i, t.params, t.repeat, sha, nodes, worker.accepts_outcomes(), *report.add_results());
       }
     }
     totals.report_bytes += static_cast<long long>(report.ByteSizeLong());
