@@ -104,6 +104,16 @@ grpc::Status ReplayTrial(ServerState& s, std::int64_t sweep_id, std::int64_t ind
   auto world = s.worlds().Get(trial.params);
   if (!world.ok()) return ToGrpc(world.status());
 
+  // vigil_replays_running falls only once the slot is free again (declared
+  // before it, so destroyed after it): a client that saw the gauge at 0 gets
+  // a slot.
+  struct RunningGauge {
+    Metrics& metrics;
+    bool counted = false;
+    ~RunningGauge() {
+      if (counted) metrics.AddReplays(-1);
+    }
+  } running{s.metrics()};
   ServerState::ReplaySlot slot(s);
   // The trial runs on the caller's request thread: its planner goes with
   // the replay (core/thread_planner.h), not with the thread.
@@ -118,8 +128,8 @@ grpc::Status ReplayTrial(ServerState& s, std::int64_t sweep_id, std::int64_t ind
   TrialControl control;
   FrameSender sender(sweep_id, index, frame, gone, range.from, to, last, control);
   s.metrics().AddReplays(1);
+  running.counted = true;
   const Result<TrialResult> r = RunTrial(*world.value(), trial.params, &sender, &control);
-  s.metrics().AddReplays(-1);
   if (sender.gone()) {
     const int done = control.steps_done.load();
     s.metrics().CountAbandonedReplay();
