@@ -9,10 +9,10 @@
 // the last report; the results the simulated workers make themselves cost
 // CPU on the same machine, which is what a worker does too (its trial aside).
 // Run by bench/queue_bench.sh, which starts vigild and submits a sweep.
-// Like vigil-worker, it claims ranges of trials and decodes them from their
-// sweep's plan; --leases claims one lease per trial with its parameters,
-// as a worker older than ranges does.
-//   queue_bench --server ADDR [--workers 1] [--batch 100] [--leases]
+// Like vigil-worker, it speaks worker protocol 2: it claims ranges of
+// trials, decodes them from their sweep's plan, and reports outcomes as
+// numbers.
+//   queue_bench --server ADDR [--workers 1] [--batch 100]
 #include <grpcpp/grpcpp.h>
 
 #include <CLI/CLI.hpp>
@@ -24,7 +24,6 @@
 #include <vector>
 
 #include "core/sweep_spec.h"
-#include "core/trial_table.h"
 #include "proto/trial_result_proto.h"
 #include "vigil/v1/vigil.grpc.pb.h"
 #include "worker/worker.h"
@@ -40,11 +39,10 @@ struct Totals {
 // A result for trial `index` of sweep `sweep_id` that vigild stores: the
 // outcome of a trial in which nobody ever found the source and every node
 // of its map (`nodes`: map -> node count, as vigild lists them; vigild
-// refuses any other count) had idleness 1. Sent as numbers to a vigild that
-// accepts_outcomes, as vigil-worker does; else as the CSV line and row.
-bool MakeResult(std::int64_t sweep_id, std::int64_t index, const vigil::TrialParams& p, int repeat,
+// refuses any other count) had idleness 1, as numbers.
+void MakeResult(std::int64_t sweep_id, std::int64_t index, const vigil::TrialParams& p,
                 const std::map<std::string, std::string>& hashes, const std::map<std::string, int>& nodes,
-                bool outcomes, vigil::v1::TrialResult& out) {
+                vigil::v1::TrialResult& out) {
   const auto known = hashes.find(p.map);
   const std::string sha = known == hashes.end() ? "" : known->second;
   vigil::TrialResult r;
@@ -54,18 +52,10 @@ bool MakeResult(std::int64_t sweep_id, std::int64_t index, const vigil::TrialPar
   r.onset = p.onset_min;
   r.found = false;
   r.ttf = p.steps - p.onset_min;
-  if (outcomes) {
-    vigil::FillTrialOutcome(sweep_id, index, r, sha, &out);
-    return true;
-  }
-  vigil::TrialRow row = vigil::MakeTrialRow(p, repeat, r);
-  row.map_sha256 = sha;
-  vigil::FillTrialResult(sweep_id, index, row, vigil::TrialCsvLine(static_cast<std::uint64_t>(index), p, repeat, r, sha),
-                         &out);
-  return true;
+  vigil::FillTrialOutcome(sweep_id, index, r, sha, &out);
 }
 
-void SimulatedWorker(const std::string& server, int id, int batch, bool ranges, Totals& totals) {
+void SimulatedWorker(const std::string& server, int id, int batch, Totals& totals) {
   auto stub = vigil::v1::WorkerService::NewStub(grpc::CreateCustomChannel(
       server, grpc::InsecureChannelCredentials(), [id] {
         grpc::ChannelArguments args;
@@ -77,8 +67,10 @@ void SimulatedWorker(const std::string& server, int id, int batch, bool ranges, 
   vigil::v1::RegisterWorkerRequest reg;
   reg.set_name("queue_bench-" + std::to_string(id));
   reg.set_threads(1);
+  reg.set_protocol_version(vigil::v1::WORKER_PROTOCOL_RANGES);
   vigil::v1::RegisterWorkerResponse worker;
-  if (!stub->RegisterWorker(&rc, reg, &worker).ok()) {
+  if (grpc::Status s = stub->RegisterWorker(&rc, reg, &worker); !s.ok()) {
+    std::fprintf(stderr, "worker %d: RegisterWorker: %s\n", id, s.error_message().c_str());
     totals.failed = true;
     return;
   }
@@ -101,19 +93,18 @@ void SimulatedWorker(const std::string& server, int id, int batch, bool ranges, 
     vigil::v1::ClaimTrialsRequest claim;
     claim.set_worker_id(worker.worker_id());
     claim.set_max_trials(batch);
-    claim.set_accepts_ranges(ranges);
     for (const auto& [sweep, plan] : plans) claim.add_planned_sweeps(sweep);
-    vigil::v1::ClaimTrialsResponse leases;
-    if (grpc::Status s = stub->ClaimTrials(&cc, claim, &leases); !s.ok()) {
+    vigil::v1::ClaimTrialsResponse claimed;
+    if (grpc::Status s = stub->ClaimTrials(&cc, claim, &claimed); !s.ok()) {
       std::fprintf(stderr, "worker %d: ClaimTrials: %s\n", id, s.error_message().c_str());
       totals.failed = true;
       return;
     }
     ++totals.claims;
-    totals.claim_bytes += static_cast<long long>(leases.ByteSizeLong());
-    if (leases.leases_size() == 0 && leases.ranges_size() == 0) return;
-    for (const auto& [map, h] : leases.map_sha256()) sha[map] = h;
-    for (const auto& [sweep, source] : leases.plans()) {
+    totals.claim_bytes += static_cast<long long>(claimed.ByteSizeLong());
+    if (claimed.ranges_size() == 0) return;
+    for (const auto& [map, h] : claimed.map_sha256()) sha[map] = h;
+    for (const auto& [sweep, source] : claimed.plans()) {
       auto plan = vigil::worker::PlanSweep(sweep, source);
       if (!plan.ok()) {
         std::fprintf(stderr, "worker %d: %s\n", id, plan.status().message().c_str());
@@ -124,16 +115,7 @@ void SimulatedWorker(const std::string& server, int id, int batch, bool ranges, 
     }
     vigil::v1::ReportResultsRequest report;
     report.set_worker_id(worker.worker_id());
-    for (const auto& l : leases.leases()) {
-      vigil::TrialParams p;
-      int repeat = 0;
-      if (!vigil::worker::ParseLeaseParams(l.params_json(), p, repeat).ok() ||
-          !MakeResult(l.sweep_id(), l.index(), p, repeat, sha, nodes, worker.accepts_outcomes(), *report.add_results())) {
-        totals.failed = true;
-        return;
-      }
-    }
-    for (const auto& r : leases.ranges()) {
+    for (const auto& r : claimed.ranges()) {
       auto plan = plans.find(r.sweep_id());
       if (plan == plans.end()) {
         totals.failed = true;
@@ -141,7 +123,7 @@ void SimulatedWorker(const std::string& server, int id, int batch, bool ranges, 
       }
       for (std::int64_t i = r.first(); i < r.first() + r.count(); ++i) {
         const vigil::SweepTrial t = plan->second->Trial(static_cast<std::uint64_t>(i));
-        MakeResult(r.sweep_id(), i, t.params, t.repeat, sha, nodes, worker.accepts_outcomes(), *report.add_results());
+        MakeResult(r.sweep_id(), i, t.params, sha, nodes, *report.add_results());
       }
     }
     totals.report_bytes += static_cast<long long>(report.ByteSizeLong());
@@ -163,10 +145,7 @@ int main(int argc, char** argv) {
   std::string server = "127.0.0.1:50051";
   int workers = 1;
   int batch = 100;
-  bool leases = false;
   CLI::App app{"vigild queue throughput: simulated workers that run nothing"};
-  app.add_flag("--leases", leases,
-               "claim one lease per trial with its parameters (a worker without ranges), not ranges of trials");
   app.add_option("--server", server, "vigild's gRPC address");
   app.add_option("--workers", workers, "simulated workers, one thread and channel each")->check(CLI::Range(1, 1024));
   app.add_option("--batch", batch, "trials per claim")->check(CLI::Range(1, 10000));
@@ -174,7 +153,7 @@ int main(int argc, char** argv) {
   Totals totals;
   const auto t0 = std::chrono::steady_clock::now();
   std::vector<std::thread> threads;
-  for (int i = 0; i < workers; ++i) threads.emplace_back(SimulatedWorker, server, i, batch, !leases, std::ref(totals));
+  for (int i = 0; i < workers; ++i) threads.emplace_back(SimulatedWorker, server, i, batch, std::ref(totals));
   for (auto& t : threads) t.join();
   const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   const double per = totals.stored > 0 ? 1.0 / static_cast<double>(totals.stored) : 0;

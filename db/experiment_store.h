@@ -59,9 +59,10 @@ struct Lease {
   bool operator==(const Lease&) const = default;
 };
 
-// One finished trial as a worker reports it; csv_line is TrialCsvLine's
-// output (with its '\n'), kept verbatim for export; row.map_sha256 is stored
-// in its own column ("" as NULL).
+// One finished trial to store: its row and line, which vigild writes from
+// a worker's reported outcome and the trial as planned; csv_line is
+// TrialCsvLine's output (with its '\n'), kept verbatim for export;
+// row.map_sha256 is stored in its own column ("" as NULL).
 struct TrialOutcome {
   std::int64_t sweep_id = 0;
   std::int64_t index = 0;

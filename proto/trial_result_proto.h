@@ -1,6 +1,7 @@
-// A trial's row and CSV line as the API's TrialResult: the one conversion
-// behind the results a worker reports, the stored results vigild serves,
-// and those it replays, so the three agree field for field.
+// A trial as the API's TrialResult: its row and CSV line, the one
+// conversion behind the stored results vigild serves and those it replays,
+// so the two agree field for field; and its outcome as numbers, the form in
+// which a worker reports it.
 #pragma once
 
 #include <cstdint>
@@ -17,9 +18,8 @@ namespace vigil {
 void FillTrialResult(std::int64_t sweep_id, std::int64_t index, const TrialRow& row, std::string csv_line,
                      v1::TrialResult* out);
 
-// A worker's report of trial `index` as numbers (TrialResult.outcome), for
-// a vigild that accepts_outcomes: sweep_id, index, map_sha256 and the
-// outcome, nothing else.
+// A worker's report of trial `index` as numbers (TrialResult.outcome):
+// sweep_id, index, map_sha256 and the outcome, nothing else.
 void FillTrialOutcome(std::int64_t sweep_id, std::int64_t index, const TrialResult& r, const std::string& map_sha256,
                       v1::TrialResult* out);
 // The outcome reported that way, as the core's TrialResult (no searchers).

@@ -44,8 +44,6 @@ class WorkerServiceImpl final : public v1::WorkerService::Service {
   grpc::Status ListWorkers(grpc::ServerContext*, const v1::ListWorkersRequest*, v1::ListWorkersResponse*) override;
 
  private:
-  // How many trials a claim for `asked` may lease: worker_service.cc.
-  int FairShare(std::int64_t worker_id, int asked);
   ServerState& s_;
 };
 

@@ -1,8 +1,10 @@
 // WorkerService and MapService called in-process (no sockets; a null
 // context inside an InProcessAdmission, as the REST API calls them) on a real store in a temporary folder and
-// the real Cumberland files: claims carry map hashes, GetMapBundle serves
-// the bytes behind them, results on another copy of a map are refused, and
-// a worker's own errors are charged to it, not to its trials.
+// the real Cumberland files: only a worker of this vigild's protocol
+// registers, claims carry ranges and map hashes, GetMapBundle serves the
+// bytes behind them, results on another copy of a map or without an
+// outcome are refused, and a worker's own errors are charged to it, not to
+// its trials.
 #include <gtest/gtest.h>
 #include <spdlog/spdlog.h>
 #include <unistd.h>
@@ -61,6 +63,7 @@ class WorkerServiceTest : public ::testing::Test {
   std::int64_t Register(const std::string& name) {
     v1::RegisterWorkerRequest req;
     req.set_name(name);
+    req.set_protocol_version(v1::WORKER_PROTOCOL_RANGES);
     v1::RegisterWorkerResponse resp;
     EXPECT_TRUE(workers_->RegisterWorker(nullptr, &req, &resp).ok());
     return resp.worker_id();
@@ -74,10 +77,28 @@ class WorkerServiceTest : public ::testing::Test {
     EXPECT_TRUE(s.ok()) << s.error_message();
     return resp;
   }
-  // A result for trial `index`, as if run on the map whose hash is `sha`:
-  // well formed for the planned trial (vigild checks that, not the numbers'
-  // truth), the source not found.
-  v1::ReportResultsResponse Report(std::int64_t index, const std::string& sha) {
+  // How many trials a claim leased: its ranges' counts.
+  static int Trials(const v1::ClaimTrialsResponse& c) {
+    int n = 0;
+    for (const v1::TrialRange& r : c.ranges()) n += r.count();
+    return n;
+  }
+  // Every trial a claim leased, as a worker names it to give it back.
+  static std::vector<v1::TrialRef> Refs(const v1::ClaimTrialsResponse& c) {
+    std::vector<v1::TrialRef> refs;
+    for (const v1::TrialRange& r : c.ranges()) {
+      for (std::int64_t i = r.first(); i < r.first() + r.count(); ++i) {
+        v1::TrialRef& ref = refs.emplace_back();
+        ref.set_sweep_id(r.sweep_id());
+        ref.set_index(i);
+        ref.set_attempt(r.attempt());
+      }
+    }
+    return refs;
+  }
+  // An outcome trial `index` can have (vigild checks that, not the
+  // numbers' truth): the source not found.
+  TrialResult Censored(std::int64_t index) {
     auto plan = state_->Plan(sweep_);
     EXPECT_TRUE(plan.ok());
     const SweepTrial t = plan.value()->Trial(static_cast<std::uint64_t>(index));
@@ -87,11 +108,13 @@ class WorkerServiceTest : public ::testing::Test {
     outcome.node_idleness.assign(Nodes(), 12.5);
     outcome.onset = 450;
     outcome.ttf = t.params.steps - outcome.onset;
-    TrialRow row = MakeTrialRow(t.params, t.repeat, outcome);
-    row.map_sha256 = sha;
+    return outcome;
+  }
+  // A result for trial `index`, as if run on the map whose hash is `sha`.
+  v1::ReportResultsResponse Report(std::int64_t index, const std::string& sha) {
     v1::ReportResultsRequest req;
     req.set_worker_id(worker_);
-    FillTrialResult(sweep_, index, row, TrialCsvLine(t.index, t.params, t.repeat, outcome, sha), req.add_results());
+    FillTrialOutcome(sweep_, index, Censored(index), sha, req.add_results());
     v1::ReportResultsResponse resp;
     const grpc::Status s = workers_->ReportResults(nullptr, &req, &resp);
     EXPECT_TRUE(s.ok()) << s.error_message();
@@ -124,7 +147,7 @@ class WorkerServiceTest : public ::testing::Test {
 
 TEST_F(WorkerServiceTest, ClaimsCarryTheMapHashAndGetMapBundleServesTheBytesBehindIt) {
   const v1::ClaimTrialsResponse c = Claim(worker_, 2);
-  ASSERT_EQ(c.leases_size(), 2);
+  ASSERT_EQ(Trials(c), 2);
   ASSERT_EQ(c.map_sha256().count("cumberland"), 1u);
   const std::string sha = c.map_sha256().at("cumberland");
   EXPECT_TRUE(IsSha256Hex(sha)) << sha;
@@ -160,7 +183,7 @@ TEST_F(WorkerServiceTest, ClaimsCarryTheMapHashAndGetMapBundleServesTheBytesBehi
 
 TEST_F(WorkerServiceTest, AResultRunOnAnotherCopyOfTheMapIsNotStoredAndCountsAgainstTheWorker) {
   const v1::ClaimTrialsResponse c = Claim(worker_, 3);
-  ASSERT_EQ(c.leases_size(), 3);
+  ASSERT_EQ(Trials(c), 3);
   const std::string sha = c.map_sha256().at("cumberland");
   EXPECT_EQ(Report(0, std::string(64, 'b')).stored(), 0);  // another copy
   EXPECT_EQ(Report(1, "").stored(), 0);                    // none named
@@ -188,15 +211,12 @@ TEST_F(WorkerServiceTest, AResultRunOnAnotherCopyOfTheMapIsNotStoredAndCountsAga
 TEST_F(WorkerServiceTest, AWorkersOwnErrorsReleaseItsTrialsUnchargedThenItsClaimsArePausedWithAReason) {
   for (int round = 1; round <= 2; ++round) {
     const v1::ClaimTrialsResponse c = Claim(worker_, 3);
-    ASSERT_EQ(c.leases_size(), 3) << "round " << round;
+    ASSERT_EQ(Trials(c), 3) << "round " << round;
     v1::ReleaseTrialsRequest req;
     req.set_worker_id(worker_);
-    for (const v1::TrialLease& l : c.leases()) {
-      v1::TrialRef* r = req.add_trials();
-      r->set_sweep_id(l.sweep_id());
-      r->set_index(l.index());
-      r->set_attempt(l.attempt());
-      EXPECT_EQ(l.attempt(), 1) << "a release with an error counted as an attempt";
+    for (const v1::TrialRef& r : Refs(c)) {
+      *req.add_trials() = r;
+      EXPECT_EQ(r.attempt(), 1) << "a release with an error counted as an attempt";
     }
     req.set_worker_error("map cumberland: out of memory on this worker");
     v1::ReleaseTrialsResponse resp;
@@ -214,28 +234,25 @@ TEST_F(WorkerServiceTest, AWorkersOwnErrorsReleaseItsTrialsUnchargedThenItsClaim
 
   // Two in a row: paused. Nothing for it, and it is told why; others are served.
   const v1::ClaimTrialsResponse paused = Claim(worker_, 3);
-  EXPECT_EQ(paused.leases_size(), 0);
+  EXPECT_EQ(Trials(paused), 0);
   EXPECT_NE(paused.paused_reason().find("gets no trials for"), std::string::npos) << paused.paused_reason();
   EXPECT_NE(paused.paused_reason().find("out of memory"), std::string::npos) << paused.paused_reason();
   EXPECT_GT(paused.retry_after_ms(), 0);
-  EXPECT_EQ(Claim(Register("other"), 3).leases_size(), 3);
+  EXPECT_EQ(Trials(Claim(Register("other"), 3)), 3);
 }
 
-// Claims in ranges (what vigil-worker asks for): runs of consecutive trials
-// at one attempt, each with the seed vigild plans for its first trial, and
-// each sweep's plan once, from which the worker decodes every trial exactly
-// as the one-lease-per-trial form would have sent it.
-TEST_F(WorkerServiceTest, RangeClaimsSplitAtAttemptsAndCarryEachSweepsPlanOnceDecodingAsLeasesWould) {
+// Claims in ranges: runs of consecutive trials at one attempt, each with
+// the seed vigild plans for its first trial, and each sweep's plan once,
+// from which the worker decodes every trial exactly as vigild plans it.
+TEST_F(WorkerServiceTest, RangeClaimsSplitAtAttemptsAndCarryEachSweepsPlanOnceDecodingAsVigildPlans) {
   auto claim = [&](std::int64_t worker, int n, std::vector<std::int64_t> planned) {
     v1::ClaimTrialsRequest req;
     req.set_worker_id(worker);
     req.set_max_trials(n);
-    req.set_accepts_ranges(true);
     for (std::int64_t id : planned) req.add_planned_sweeps(id);
     v1::ClaimTrialsResponse resp;
     const grpc::Status s = workers_->ClaimTrials(nullptr, &req, &resp);
     EXPECT_TRUE(s.ok()) << s.error_message();
-    EXPECT_EQ(resp.leases_size(), 0) << "leases for a worker that takes ranges";
     return resp;
   };
   auto plan = state_->Plan(sweep_);
@@ -258,7 +275,7 @@ TEST_F(WorkerServiceTest, RangeClaimsSplitAtAttemptsAndCarryEachSweepsPlanOnceDe
   const auto& names = source.map_sources().at("cumberland").names();
   EXPECT_EQ(std::vector<std::string>(names.begin(), names.end()), state_->SourcesOf("cumberland").value());
 
-  // Decoded by the worker's PlanSweep: the parameters a lease would carry.
+  // Decoded by the worker's PlanSweep: the parameters vigild plans.
   auto decoded = worker::PlanSweep(sweep_, source);
   ASSERT_TRUE(decoded.ok()) << decoded.status().message();
   for (std::uint64_t i = 0; i < 3; ++i) {
@@ -292,36 +309,31 @@ TEST_F(WorkerServiceTest, ClaimsGetTheirWorkersShareOfWhatIsQueuedAmongTheWorker
   auto id = state_->store().CreateSweep("big", kBig, 1002, false, ServerState::NowMs());
   ASSERT_TRUE(id.ok());
   // The fixture's 3 trials and these 1,002: worker_ alone gets what it asks.
-  EXPECT_EQ(Claim(worker_, 600).leases_size(), 600);
+  EXPECT_EQ(Trials(Claim(worker_, 600)), 600);
   // A worker of 3 threads, worker_ (1 thread) holding leases: 3/4 of the 405 left.
   v1::RegisterWorkerRequest reg;
   reg.set_name("three");
   reg.set_threads(3);
+  reg.set_protocol_version(v1::WORKER_PROTOCOL_RANGES);
   v1::RegisterWorkerResponse three;
   ASSERT_TRUE(workers_->RegisterWorker(nullptr, &reg, &three).ok());
-  EXPECT_EQ(Claim(three.worker_id(), 1000).leases_size(), 304);  // ceil(405 * 3 / 4)
-  EXPECT_EQ(Claim(worker_, 1000).leases_size(), 26);             // ceil(101 * 1 / 4)
-  EXPECT_EQ(Claim(three.worker_id(), 1000).leases_size(), 57);   // ceil(75 * 3 / 4)
+  EXPECT_EQ(Trials(Claim(three.worker_id(), 1000)), 304);  // ceil(405 * 3 / 4)
+  EXPECT_EQ(Trials(Claim(worker_, 1000)), 26);             // ceil(101 * 1 / 4)
+  EXPECT_EQ(Trials(Claim(three.worker_id(), 1000)), 57);   // ceil(75 * 3 / 4)
   // Then ever smaller claims, at least one trial each, to the last.
   for (int left = 18; left > 0;) {
-    const int got = Claim(worker_, 1000).leases_size();
+    const int got = Trials(Claim(worker_, 1000));
     ASSERT_GE(got, 1) << left << " left";
     ASSERT_LE(got, (left + 3) / 4) << left << " left";
     left -= got;
   }
-  EXPECT_EQ(Claim(worker_, 1000).leases_size(), 0);
+  EXPECT_EQ(Trials(Claim(worker_, 1000)), 0);
 }
 
-// Results reported as numbers (TrialResult.outcome, what vigil-worker sends
-// since vigild says accepts_outcomes): vigild writes the line and the row
-// from the trial as planned, exactly what the worker would have written,
-// and refuses numbers no trial of those parameters can have.
+// Results reported as numbers (TrialResult.outcome): vigild writes the line
+// and the row from the trial as planned, exactly what `vigil sweep run`
+// writes, and refuses numbers no trial of those parameters can have.
 TEST_F(WorkerServiceTest, ResultsReportedAsNumbersAreStoredAsThePlannedTrialsLineOrRefusedByField) {
-  v1::RegisterWorkerRequest reg;
-  reg.set_name("numbers");
-  v1::RegisterWorkerResponse registered;
-  ASSERT_TRUE(workers_->RegisterWorker(nullptr, &reg, &registered).ok());
-  EXPECT_TRUE(registered.accepts_outcomes());
   const std::string sha = state_->MapSha256("cumberland");
   auto plan = state_->Plan(sweep_);
   ASSERT_TRUE(plan.ok());
@@ -354,7 +366,7 @@ TEST_F(WorkerServiceTest, ResultsReportedAsNumbersAreStoredAsThePlannedTrialsLin
   };
 
   // Results are stored for trials that were leased (to anyone).
-  ASSERT_EQ(Claim(worker_, 3).leases_size(), 3);
+  ASSERT_EQ(Trials(Claim(worker_, 3)), 3);
   // Stored: the line is byte for byte TrialCsvLine's of the planned trial.
   ASSERT_EQ(report(0, found(0), sha), 1);
   auto trial = state_->store().GetTrial(sweep_, 0);
@@ -469,7 +481,8 @@ class ClaimWaitTest : public WorkerServiceTest {
 
 TEST_F(ClaimWaitTest, AWaitingClaimTakesTrialsGivenBackAndANewSweepsTrialsAtOnce) {
   const v1::ClaimTrialsResponse all = Claim(worker_, 3);
-  ASSERT_EQ(all.leases_size(), 3);
+  ASSERT_EQ(Trials(all), 3);
+  const v1::TrialRef given_back = Refs(all)[1];
   const std::int64_t idle = Register("idle");
 
   // Trials given back: the waiting claim gets them.
@@ -477,16 +490,13 @@ TEST_F(ClaimWaitTest, AWaitingClaimTakesTrialsGivenBackAndANewSweepsTrialsAtOnce
   ASSERT_TRUE(Waiting(1)) << "the claim did not wait for trials";
   v1::ReleaseTrialsRequest release;
   release.set_worker_id(worker_);
-  v1::TrialRef* ref = release.add_trials();
-  ref->set_sweep_id(sweep_);
-  ref->set_index(all.leases(1).index());
-  ref->set_attempt(all.leases(1).attempt());
+  *release.add_trials() = given_back;
   v1::ReleaseTrialsResponse released;
   ASSERT_TRUE(workers_->ReleaseTrials(nullptr, &release, &released).ok());
   ASSERT_EQ(first.wait_for(std::chrono::seconds(10)), std::future_status::ready) << "the wait did not end";
   const v1::ClaimTrialsResponse got = first.get();
-  ASSERT_EQ(got.leases_size(), 1);
-  EXPECT_EQ(got.leases(0).index(), all.leases(1).index());
+  ASSERT_EQ(Trials(got), 1);
+  EXPECT_EQ(got.ranges(0).first(), given_back.index());
   EXPECT_EQ(state_->claim_waits().waiting(), 0);
 
   // A new sweep: the waiting claim leases its trials.
@@ -501,21 +511,21 @@ TEST_F(ClaimWaitTest, AWaitingClaimTakesTrialsGivenBackAndANewSweepsTrialsAtOnce
   ASSERT_EQ(second.wait_for(std::chrono::seconds(10)), std::future_status::ready) << "the wait did not end";
   const v1::ClaimTrialsResponse fresh = second.get();
   // Its fair share of the 3: worker_ still holds leases (FairShare).
-  ASSERT_EQ(fresh.leases_size(), 2);
-  EXPECT_EQ(fresh.leases(0).sweep_id(), created.sweep().id());
+  ASSERT_EQ(Trials(fresh), 2);
+  EXPECT_EQ(fresh.ranges(0).sweep_id(), created.sweep().id());
 }
 
 TEST_F(ClaimWaitTest, ShutdownEndsEveryWaitAndLaterClaimsAnswerAtOnce) {
-  ASSERT_EQ(Claim(worker_, 3).leases_size(), 3);
+  ASSERT_EQ(Trials(Claim(worker_, 3)), 3);
   auto waiting = WaitingClaim(Register("idle"));
   ASSERT_TRUE(Waiting(1));
   state_->claim_waits().Stop();
   ASSERT_EQ(waiting.wait_for(std::chrono::seconds(10)), std::future_status::ready) << "Stop() did not end the wait";
-  EXPECT_EQ(waiting.get().leases_size(), 0);
+  EXPECT_EQ(Trials(waiting.get()), 0);
   // After Stop() a claim asked to wait answers at once: it never waits.
   auto after = WaitingClaim(Register("late"));
   ASSERT_EQ(after.wait_for(std::chrono::seconds(10)), std::future_status::ready);
-  EXPECT_EQ(after.get().leases_size(), 0);
+  EXPECT_EQ(Trials(after.get()), 0);
   EXPECT_EQ(state_->claim_waits().waiting(), 0);
 }
 
@@ -524,7 +534,7 @@ TEST_F(ClaimWaitTest, ShutdownEndsEveryWaitAndLaterClaimsAnswerAtOnce) {
 // worker's is refused, said so in the response, and charged to no one:
 // the trial keeps its lease and its holder's result is stored after.
 TEST_F(WorkerServiceTest, ResultForATrialLeasedToAnotherWorkerIsRefusedAndChargesNoOne) {
-  ASSERT_EQ(Claim(worker_, 3).leases_size(), 3);
+  ASSERT_EQ(Trials(Claim(worker_, 3)), 3);
   const std::int64_t holder = worker_;
   worker_ = Register("other");
   v1::ReportResultsResponse r = Report(0, state_->MapSha256("cumberland"));
@@ -544,6 +554,86 @@ TEST_F(WorkerServiceTest, ResultForATrialLeasedToAnotherWorkerIsRefusedAndCharge
   EXPECT_EQ(r.refused(), 0);
 }
 
+// One protocol: a worker that sends no protocol_version (0, as one built
+// without the field does) or another than WORKER_PROTOCOL_RANGES is refused
+// with FAILED_PRECONDITION naming the version vigild speaks and the one it
+// sent, and nothing is registered.
+TEST_F(WorkerServiceTest, RegisterWorkerOfAnotherProtocolVersionIsRefusedNamingTheVersionAndRegistersNothing) {
+  ServerOptions o = state_->options();
+  o.db_path = (dir_ / "versions.db").string();
+  auto store = ExperimentStore::Open(o.db_path);
+  ASSERT_TRUE(store.ok()) << store.status().message();
+  ServerState fresh(o, std::move(store).value());
+  WorkerServiceImpl service(fresh);
+  auto listed = [&] {
+    v1::ListWorkersRequest req;
+    v1::ListWorkersResponse resp;
+    EXPECT_TRUE(service.ListWorkers(nullptr, &req, &resp).ok());
+    return resp.workers_size();
+  };
+  for (int version : {0, 1, 3, 7}) {
+    v1::RegisterWorkerRequest req;
+    req.set_name("old");
+    req.set_host("h");
+    req.set_threads(2);
+    if (version != 0) req.set_protocol_version(static_cast<v1::WorkerProtocol>(version));
+    v1::RegisterWorkerResponse resp;
+    const grpc::Status s = service.RegisterWorker(nullptr, &req, &resp);
+    EXPECT_EQ(s.error_code(), grpc::StatusCode::FAILED_PRECONDITION) << version;
+    EXPECT_NE(s.error_message().find("worker protocol 2 "), std::string::npos) << s.error_message();
+    EXPECT_NE(s.error_message().find("the worker sent " + std::to_string(version) + ":"), std::string::npos)
+        << s.error_message();
+    EXPECT_EQ(s.error_message().rfind("protocol_version: ", 0), 0u) << s.error_message();
+    EXPECT_EQ(resp.worker_id(), 0) << version;
+    EXPECT_EQ(listed(), 0) << "version " << version << " registered a worker";
+  }
+  v1::RegisterWorkerRequest req;
+  req.set_name("new");
+  req.set_protocol_version(v1::WORKER_PROTOCOL_RANGES);
+  v1::RegisterWorkerResponse resp;
+  ASSERT_TRUE(service.RegisterWorker(nullptr, &req, &resp).ok());
+  EXPECT_GT(resp.worker_id(), 0);
+  EXPECT_EQ(listed(), 1);
+}
+
+// A result without an outcome (a CSV line and columns, say, even the very
+// line vigild would write) is refused, counted as refused and charged to
+// the worker, naming the missing field; the batch's other results are
+// stored.
+TEST_F(WorkerServiceTest, AResultWithoutAnOutcomeIsRefusedAndTheBatchsOtherResultsAreStored) {
+  ASSERT_EQ(Trials(Claim(worker_, 3)), 3);
+  const std::string sha = state_->MapSha256("cumberland");
+  auto plan = state_->Plan(sweep_);
+  ASSERT_TRUE(plan.ok());
+  const SweepTrial t0 = plan.value()->Trial(0);
+  TrialRow row = MakeTrialRow(t0.params, t0.repeat, Censored(0));
+  row.map_sha256 = sha;
+  v1::ReportResultsRequest req;
+  req.set_worker_id(worker_);
+  FillTrialResult(sweep_, 0, row, TrialCsvLine(t0.index, t0.params, t0.repeat, Censored(0), sha), req.add_results());
+  ASSERT_FALSE(req.results(0).has_outcome());
+  FillTrialOutcome(sweep_, 1, Censored(1), sha, req.add_results());
+  FillTrialOutcome(sweep_, 2, Censored(2), sha, req.add_results());
+  v1::ReportResultsResponse resp;
+  const grpc::Status s = workers_->ReportResults(nullptr, &req, &resp);
+  ASSERT_TRUE(s.ok()) << s.error_message();
+  EXPECT_EQ(resp.stored(), 2);
+  EXPECT_EQ(resp.refused(), 1);
+  EXPECT_EQ(resp.duplicates(), 0);
+  auto t = state_->store().GetTrial(sweep_, 0);
+  ASSERT_TRUE(t.ok());
+  EXPECT_EQ(t->state, TrialPhase::kLeased) << "a result without an outcome was stored";
+  for (std::int64_t i : {1, 2}) {
+    t = state_->store().GetTrial(sweep_, i);
+    ASSERT_TRUE(t.ok());
+    EXPECT_EQ(t->state, TrialPhase::kDone) << "trial " << i;
+  }
+  const v1::WorkerInfo w = Info(worker_);
+  EXPECT_EQ(w.errors(), 1);
+  EXPECT_NE(w.last_error().find("sweep " + std::to_string(sweep_) + " trial 0: outcome: missing"), std::string::npos)
+      << w.last_error();
+}
+
 // Registration is bounded: beyond --max-workers workers heard from within
 // --forget-workers-ms, RESOURCE_EXHAUSTED, naming the flag, and nothing is
 // stored; one that leaves makes room.
@@ -558,6 +648,7 @@ TEST_F(WorkerServiceTest, RegistrationBeyondMaxWorkersIsResourceExhausted) {
   auto reg = [&](const std::string& name, v1::RegisterWorkerResponse* resp) {
     v1::RegisterWorkerRequest req;
     req.set_name(name);
+    req.set_protocol_version(v1::WORKER_PROTOCOL_RANGES);
     return service.RegisterWorker(nullptr, &req, resp);
   };
   v1::RegisterWorkerResponse a, b, c;
@@ -607,7 +698,7 @@ TEST_F(WorkerServiceTest, SilentOrLeftWorkersAreNotConnected) {
   EXPECT_EQ(workers_->Heartbeat(nullptr, &hb, &hb_resp).error_code(), grpc::StatusCode::NOT_FOUND);
 
   const std::int64_t busy = Register("busy");
-  ASSERT_EQ(Claim(busy, 1).leases_size(), 1);
+  ASSERT_EQ(Trials(Claim(busy, 1)), 1);
   leave.set_worker_id(busy);
   ASSERT_TRUE(workers_->ReleaseTrials(nullptr, &leave, &left).ok());
   EXPECT_TRUE(Info(busy).left());

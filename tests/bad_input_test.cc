@@ -28,6 +28,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <fstream>
 #include <functional>
 #include <map>
@@ -359,18 +360,21 @@ struct GrpcApi {
     return maps->ListMaps(ctx.get(), v1::ListMapsRequest(), &resp);
   }
   grpc::Status Register(const std::string& name, int threads, std::int64_t* id = nullptr,
-                        const std::string* auth = nullptr) const {
+                        const std::string* auth = nullptr,
+                        v1::WorkerProtocol version = v1::WORKER_PROTOCOL_RANGES) const {
     auto ctx = Ctx(auth);
     v1::RegisterWorkerRequest req;
     req.set_name(name);
     req.set_host("test-host");
     req.set_threads(threads);
+    req.set_protocol_version(version);
     v1::RegisterWorkerResponse resp;
     grpc::Status st = workers->RegisterWorker(ctx.get(), req, &resp);
     if (id) *id = resp.worker_id();
     return st;
   }
-  grpc::Status Claim(std::int64_t worker, int max_trials, int* leases = nullptr,
+  // `leased` gets how many trials the claim's ranges hold.
+  grpc::Status Claim(std::int64_t worker, int max_trials, int* leased = nullptr,
                      const std::string* auth = nullptr) const {
     auto ctx = Ctx(auth);
     v1::ClaimTrialsRequest req;
@@ -378,7 +382,10 @@ struct GrpcApi {
     req.set_max_trials(max_trials);
     v1::ClaimTrialsResponse resp;
     grpc::Status st = workers->ClaimTrials(ctx.get(), req, &resp);
-    if (leases) *leases = resp.leases_size();
+    if (leased) {
+      *leased = 0;
+      for (const v1::TrialRange& r : resp.ranges()) *leased += r.count();
+    }
     return st;
   }
   grpc::Status Heartbeat(std::int64_t worker, std::int64_t sweep, std::int64_t index) const {
@@ -759,6 +766,9 @@ TEST_F(BadInputTest, GrpcRefusesEachMalformedRequestNamingTheFieldAndStoresNothi
                    StatusCode::INVALID_ARGUMENT, {"threads: "}});
   cases.push_back({"RegisterWorker: 300-character name", [&g] { return g.Register(std::string(300, 'w'), 1); },
                    StatusCode::INVALID_ARGUMENT, {"name"}});
+  cases.push_back({"RegisterWorker: no protocol_version",
+                   [&g] { return g.Register("w", 1, nullptr, nullptr, v1::WORKER_PROTOCOL_UNSPECIFIED); },
+                   StatusCode::FAILED_PRECONDITION, {"protocol_version: ", "worker protocol 2 ", "sent 0"}});
   cases.push_back({"ClaimTrials: unknown worker", [&g] { return g.Claim(kUnknownId, 1); }, StatusCode::NOT_FOUND,
                    {"worker 987654"}});
   cases.push_back({"ClaimTrials: worker 0", [&g] { return g.Claim(0, 1); }, StatusCode::NOT_FOUND, {"worker 0"}});
@@ -932,12 +942,14 @@ TEST_F(BadInputTest, RestRefusesEachMalformedRequestNamingTheFieldAndStoresNothi
   EXPECT_TRUE(server_->running());
 }
 
-// A worker that reports a poisoned result (issue 12, case 8): a line that is
-// not a trial's, a line with a second row injected, a non-numeric field, an
-// outcome no trial can have, fields that disagree with the line. Each is
-// refused before it is stored (the trial stays leased, so it can run again),
-// the sweep's results and export keep working, and the genuine line — from
-// `vigil sweep run` of the same spec — is then stored as it is.
+// A worker that reports a poisoned result: no outcome
+// (a CSV line instead, even the genuine one), a value that is not a
+// number, an outcome no trial can have, values that disagree with each
+// other, a node the map lacks, another copy of the map. Each is refused
+// before it is stored (the trial stays leased, so it can run again), the
+// sweep's results and export keep working, and the genuine outcome — read
+// from the line `vigil sweep run` of the same spec writes — is then stored
+// as exactly that line.
 TEST_F(BadInputTest, PoisonedResultsAreRefusedAndTheSweepStaysReadable) {
   ASSERT_NO_FATAL_FAILURE(Start());
   const std::string csv = dir_.str() + "/local.csv";
@@ -974,31 +986,35 @@ TEST_F(BadInputTest, PoisonedResultsAreRefusedAndTheSweepStaysReadable) {
     return l;
   };
 
-  int leases = 0;
-  ASSERT_TRUE(grpc_->Claim(worker_, 1, &leases).ok());
-  ASSERT_EQ(leases, 1);
-  // The proto's fields as a genuine worker sets them; only csv_line varies
-  // (and, in the last case, a field that disagrees with it).
-  auto report = [&](const std::string& line, int ttf_field = -1) {
+  int leased = 0;
+  ASSERT_TRUE(grpc_->Claim(worker_, 1, &leased).ok());
+  ASSERT_EQ(leased, 1);
+  // The outcome as the line has it: what a genuine worker reports.
+  v1::TrialOutcomeValues outcome;
+  outcome.set_idleness(std::stod(field("idleness")));
+  outcome.set_max_idleness(std::stod(field("max_idleness")));
+  outcome.set_onset(std::stoi(field("onset")));
+  outcome.set_found(field("found") == "true");
+  outcome.set_found_step(field("found_step").empty() ? -1 : std::stoi(field("found_step")));
+  outcome.set_ttf(std::stoi(field("ttf")));
+  outcome.set_found_by(field("found_by"));
+  outcome.set_search_steps(std::stoi(field("search_steps")));
+  for (std::size_t at = 0, semi = 0; at <= field("node_idleness").size(); at = semi + 1) {
+    const std::string& nodes = field("node_idleness");
+    semi = std::min(nodes.find(';', at), nodes.size());
+    outcome.add_node_idleness(std::stod(nodes.substr(at, semi - at)));
+  }
+  const std::string sha = field("map_sha256");
+  // As a genuine worker sets the fields; `spoil` changes what it says.
+  auto report = [&](const std::function<void(v1::TrialResult&)>& spoil) {
     v1::ReportResultsRequest req;
     req.set_worker_id(worker_);
     v1::TrialResult* r = req.add_results();
     r->set_sweep_id(sweep_);
     r->set_index(0);
-    r->set_map(field("map"));
-    r->set_n(std::stoi(field("n")));
-    r->set_k(std::stoi(field("k")));
-    r->set_algorithm(field("algorithm"));
-    r->set_comm_range(field("comm_range"));
-    r->set_pm(field("pm") == "true");
-    r->set_source(field("source"));
-    r->set_repeat(std::stoi(field("repeat")));
-    r->set_seed(std::stoull(field("seed")));
-    r->set_idleness(std::stod(field("idleness")));
-    r->set_ttf(ttf_field >= 0 ? ttf_field : std::stoi(field("ttf")));
-    r->set_found(field("found") == "true");
-    r->set_map_sha256(field("map_sha256"));
-    r->set_csv_line(line);
+    r->set_map_sha256(sha);
+    *r->mutable_outcome() = outcome;
+    spoil(*r);
     auto ctx = grpc_->Ctx();
     v1::ReportResultsResponse resp;
     const grpc::Status st = grpc_->workers->ReportResults(ctx.get(), req, &resp);
@@ -1015,22 +1031,30 @@ TEST_F(BadInputTest, PoisonedResultsAreRefusedAndTheSweepStaysReadable) {
     const RestReply csv_reply = Rest("GET", "/api/v1/sweeps/" + std::to_string(sweep_) + "/results.csv");
     return st.ok() && csv_reply.status == 200 ? csv_reply.body : "unreadable: " + st.error_message();
   };
-  const std::string sha = field("map_sha256");
   struct Case {
-    std::string what, line;
-    int ttf = -1;
+    std::string what;
+    std::function<void(v1::TrialResult&)> spoil;
   };
   const std::vector<Case> cases = {
-      {"a line that is not a trial's", "x," + sha},
-      {"a second row injected", genuine + "\n" + with("idleness", "0.5")},
-      {"a non-numeric ttf", with("ttf", "abc")},
-      {"an idleness below zero", with("idleness", "-3")},
-      {"another trial's seed", with("seed", "12345")},
-      {"a ttf past the trial's steps", with("ttf", "999999")},
-      {"fields that disagree with the line", genuine, std::stoi(field("ttf")) + 1},
+      {"no outcome, the genuine line instead",
+       [&](v1::TrialResult& r) {
+         r.clear_outcome();
+         r.set_csv_line(genuine);
+         r.set_map(field("map"));
+         r.set_seed(std::stoull(field("seed")));
+       }},
+      {"a second row injected into found_by",
+       [&](v1::TrialResult& r) { r.mutable_outcome()->set_found_by("searcher\n" + with("idleness", "0.5")); }},
+      {"an idleness that is not a number", [](v1::TrialResult& r) { r.mutable_outcome()->set_idleness(std::nan("")); }},
+      {"an idleness below zero", [](v1::TrialResult& r) { r.mutable_outcome()->set_idleness(-3); }},
+      {"a ttf past the trial's steps", [](v1::TrialResult& r) { r.mutable_outcome()->set_ttf(999999); }},
+      {"a ttf that disagrees with the onset",
+       [](v1::TrialResult& r) { r.mutable_outcome()->set_ttf(r.outcome().ttf() + 1); }},
+      {"a node the map lacks", [](v1::TrialResult& r) { r.mutable_outcome()->add_node_idleness(1); }},
+      {"another copy of the map", [](v1::TrialResult& r) { r.set_map_sha256(std::string(64, 'b')); }},
   };
   for (const Case& c : cases) {
-    EXPECT_EQ(report(c.line, c.ttf), 0) << c.what << ": stored";
+    EXPECT_EQ(report(c.spoil), 0) << c.what << ": stored";
     v1::GetTrialResponse t;
     auto ctx = grpc_->Ctx();
     v1::GetTrialRequest req;
@@ -1041,8 +1065,9 @@ TEST_F(BadInputTest, PoisonedResultsAreRefusedAndTheSweepStaysReadable) {
     EXPECT_EQ(readable().rfind("unreadable", 0), std::string::npos) << c.what << ": " << readable();
   }
   EXPECT_NE(server_->Log().find("not stored"), std::string::npos) << "refusals are logged";
-  // The genuine line is stored, and it is what the export gives back.
-  EXPECT_EQ(report(genuine), 1);
+  // The genuine outcome is stored as the genuine line, and it is what the
+  // export gives back.
+  EXPECT_EQ(report([](v1::TrialResult&) {}), 1);
   const std::string exported = readable();
   EXPECT_NE(exported.find(genuine + "\n"), std::string::npos) << exported;
   EXPECT_TRUE(server_->running());

@@ -106,6 +106,7 @@ class BigSweepTest : public ::testing::Test {
     req.set_name("test");
     req.set_host("loopback");
     req.set_threads(1);
+    req.set_protocol_version(v1::WORKER_PROTOCOL_RANGES);
     v1::RegisterWorkerResponse resp;
     auto ctx = Ctx();
     EXPECT_TRUE(workers_->RegisterWorker(ctx.get(), req, &resp).ok());
@@ -242,17 +243,32 @@ TEST_F(BigSweepTest, BigSpecsStayOutOfListWatchAndClaimAndDescriptionsAreBounded
     EXPECT_LT(p.ByteSizeLong(), 1024u);
     ctx->TryCancel();
   }
-  // A claim: one lease of the first sweep, its parameters and a map hash.
+  // A claim: one trial of the first sweep and a map hash, with the sweep's
+  // plan (its spec, exactly as sent) once per worker; a claim of a worker
+  // that has the plan is a few hundred bytes.
   {
+    const std::int64_t worker = Register();
     v1::ClaimTrialsRequest req;
-    req.set_worker_id(Register());
+    req.set_worker_id(worker);
     req.set_max_trials(1);
-    v1::ClaimTrialsResponse resp;
+    v1::ClaimTrialsResponse first;
     auto ctx = Ctx();
-    ASSERT_TRUE(workers_->ClaimTrials(ctx.get(), req, &resp).ok());
-    ASSERT_EQ(resp.leases_size(), 1);
-    EXPECT_EQ(resp.leases(0).sweep_id(), 1);
-    EXPECT_LT(resp.ByteSizeLong(), 4096u);
+    ASSERT_TRUE(workers_->ClaimTrials(ctx.get(), req, &first).ok());
+    ASSERT_EQ(first.ranges_size(), 1);
+    EXPECT_EQ(first.ranges(0).sweep_id(), 1);
+    EXPECT_EQ(first.ranges(0).count(), 1);
+    ASSERT_EQ(first.plans().count(1), 1u);
+    EXPECT_EQ(first.plans().at(1).spec_json(), specs[0]);
+    req.add_planned_sweeps(1);
+    req.add_planned_sweeps(2);
+    req.set_worker_id(Register());
+    v1::ClaimTrialsResponse planned;
+    auto ctx2 = Ctx();
+    ASSERT_TRUE(workers_->ClaimTrials(ctx2.get(), req, &planned).ok());
+    ASSERT_EQ(planned.ranges_size(), 1);
+    EXPECT_EQ(planned.ranges(0).sweep_id(), 2);
+    EXPECT_EQ(planned.plans_size(), 0);
+    EXPECT_LT(planned.ByteSizeLong(), 4096u);
   }
   // And the CLI, with gRPC's default 4 MB limit on what it receives.
   for (const std::string& command : {std::string("list"), std::string("status 2")}) {
@@ -302,8 +318,10 @@ TEST_F(BigSweepTest, ClaimsDuringABigCreateSweepLeaseOnlyWhatTheirCallersReceive
     const grpc::Status st = workers_->ClaimTrials(ctx.get(), req, &resp);
     slowest_ms = std::max(slowest_ms, std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
     if (st.ok()) {
-      received += resp.leases_size();
-      for (const v1::TrialLease& l : resp.leases()) EXPECT_EQ(l.sweep_id(), small);
+      for (const v1::TrialRange& r : resp.ranges()) {
+        received += r.count();
+        EXPECT_EQ(r.sweep_id(), small);
+      }
     } else {
       EXPECT_EQ(st.error_code(), grpc::StatusCode::DEADLINE_EXCEEDED) << st.error_message();
       ++gave_up;
@@ -422,7 +440,9 @@ TEST_F(BigSweepTest, TrialTablePagesOfANineMillionTrialSweepCostWhatThePageShows
     v1::ClaimTrialsResponse resp;
     auto ctx = Ctx();
     ASSERT_TRUE(workers_->ClaimTrials(ctx.get(), req, &resp).ok());
-    ASSERT_EQ(resp.leases_size(), 5);
+    int leased = 0;
+    for (const v1::TrialRange& r : resp.ranges()) leased += r.count();
+    ASSERT_EQ(leased, 5);
   }
   httplib::Client cli("127.0.0.1", server_->rest_port());
   cli.set_read_timeout(60, 0);

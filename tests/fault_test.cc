@@ -681,6 +681,7 @@ TEST_F(FaultTest, DishonestWorkersResultsAreRefusedAndTheExportIsTheOneProcessRu
   auto channel = grpc::CreateChannel(address_, grpc::InsecureChannelCredentials());
   auto workers = v1::WorkerService::NewStub(channel);
   auto maps = v1::MapService::NewStub(channel);
+  auto trials = v1::TrialService::NewStub(channel);
   auto ctx = [] {
     auto c = std::make_unique<grpc::ClientContext>();
     c->set_deadline(std::chrono::system_clock::now() + std::chrono::seconds(30));
@@ -700,6 +701,7 @@ TEST_F(FaultTest, DishonestWorkersResultsAreRefusedAndTheExportIsTheOneProcessRu
     v1::RegisterWorkerRequest req;
     req.set_name(name);
     req.set_threads(1);
+    req.set_protocol_version(v1::WORKER_PROTOCOL_RANGES);
     v1::RegisterWorkerResponse resp;
     EXPECT_TRUE(workers->RegisterWorker(ctx().get(), req, &resp).ok());
     return resp.worker_id();
@@ -710,10 +712,17 @@ TEST_F(FaultTest, DishonestWorkersResultsAreRefusedAndTheExportIsTheOneProcessRu
   claim.set_max_trials(2);
   v1::ClaimTrialsResponse leases;
   ASSERT_TRUE(workers->ClaimTrials(ctx().get(), claim, &leases).ok());
-  ASSERT_EQ(leases.leases_size(), 2);
-  const v1::TrialLease& lease = leases.leases(0);
+  ASSERT_EQ(leases.ranges_size(), 1);
+  const v1::TrialRange& range = leases.ranges(0);
+  ASSERT_EQ(range.count(), 2);
   const std::string sha = leases.map_sha256().at("cumberland");
-  const nlohmann::json params = nlohmann::json::parse(lease.params_json());
+  // The first trial's parameters, as vigild serves them to clients.
+  v1::GetTrialRequest get;
+  get.set_sweep_id(id);
+  get.set_index(range.first());
+  v1::GetTrialResponse trial;
+  ASSERT_TRUE(trials->GetTrial(ctx().get(), get, &trial).ok());
+  const nlohmann::json params = nlohmann::json::parse(trial.params_json());
   auto number = [&](const char* key) {
     const nlohmann::json& v = params.at(key);
     return v.is_string() ? std::stoi(v.get<std::string>()) : v.get<int>();
@@ -736,7 +745,7 @@ TEST_F(FaultTest, DishonestWorkersResultsAreRefusedAndTheExportIsTheOneProcessRu
     req.set_worker_id(worker);
     v1::TrialResult* r = req.add_results();
     r->set_sweep_id(id);
-    r->set_index(lease.index());
+    r->set_index(range.first());
     r->set_map_sha256(sha);
     *r->mutable_outcome() = o;
     v1::ReportResultsResponse resp;
@@ -761,11 +770,11 @@ TEST_F(FaultTest, DishonestWorkersResultsAreRefusedAndTheExportIsTheOneProcessRu
   // The holder gives its trials back; a real worker runs the sweep.
   v1::ReleaseTrialsRequest release;
   release.set_worker_id(holder);
-  for (const v1::TrialLease& l : leases.leases()) {
+  for (std::int64_t i = range.first(); i < range.first() + range.count(); ++i) {
     v1::TrialRef* r = release.add_trials();
-    r->set_sweep_id(l.sweep_id());
-    r->set_index(l.index());
-    r->set_attempt(l.attempt());
+    r->set_sweep_id(range.sweep_id());
+    r->set_index(i);
+    r->set_attempt(range.attempt());
   }
   v1::ReleaseTrialsResponse released;
   ASSERT_TRUE(workers->ReleaseTrials(ctx().get(), release, &released).ok());

@@ -92,6 +92,7 @@ grpc::Status Worker::Register(const GiveUp& give_up) {
   req.set_name(opts_.name);
   req.set_host(opts_.host);
   req.set_threads(opts_.threads);
+  req.set_protocol_version(v1::WORKER_PROTOCOL_RANGES);
   v1::RegisterWorkerResponse resp;
   const grpc::Status s = Call(
       "RegisterWorker", [&](grpc::ClientContext& ctx, std::int64_t) { return stub_->RegisterWorker(&ctx, req, &resp); },
@@ -102,7 +103,6 @@ grpc::Status Worker::Register(const GiveUp& give_up) {
                                     : resp.lease_ms() > 0   ? std::max<std::int64_t>(1, resp.lease_ms() / 3)
                                                             : 1000;
   heartbeat_ms_ = heartbeat_ms;
-  accepts_outcomes_ = resp.accepts_outcomes();
   worker_id_ = resp.worker_id();
   spdlog::info("registered with {} as worker {} ({}, {} threads; lease {} ms, heartbeat {} ms)", opts_.server,
                resp.worker_id(), opts_.name, opts_.threads, resp.lease_ms(), heartbeat_ms);

@@ -70,8 +70,6 @@
 // (other threads, other maps) finish as usual.
 #include "worker/worker.h"
 
-#include "core/params_json.h"
-
 #include <grpcpp/grpcpp.h>
 #include <spdlog/spdlog.h>
 
@@ -111,26 +109,6 @@ constexpr std::size_t kMaxPlans = 16;
 
 
 }  // namespace
-
-Status ParseLeaseParams(std::string_view json, TrialParams& p, int& repeat) {
-  repeat = 0;
-  // "repeat" is the trial's place in its sweep, not a trial parameter.
-  Status s = ApplyParamsJson(json, p, "params_json", [&repeat](const std::string& key, const std::string& text) {
-    if (key != "repeat") return Status::InvalidArgument(key + ": unknown parameter");
-    std::size_t used = 0;
-    try {
-      const long v = std::stol(text, &used);
-      if (used == text.size() && v >= 0 && v <= 1'000'000'000) {
-        repeat = static_cast<int>(v);
-        return Status::Ok();
-      }
-    } catch (const std::exception&) {
-    }
-    return Status::InvalidArgument("repeat: '" + text + "' is not a whole number >= 0");
-  });
-  if (!s.ok()) return s;
-  return p.Validate();
-}
 
 // No limits of our own: vigild applied its limits when it accepted the sweep.
 Result<std::shared_ptr<const SweepPlan>> PlanSweep(std::int64_t sweep_id, const v1::SweepPlanSource& source) {
@@ -318,10 +296,7 @@ void Worker::ClaimLoop() {
         if (stats_.claimed >= opts_.max_trials) return;
         want = static_cast<int>(std::min<std::int64_t>(want, opts_.max_trials - stats_.claimed));
       }
-      req.set_accepts_ranges(ranges_);
-      if (ranges_) {
-        for (const auto& [sweep, plan] : plans_) req.add_planned_sweeps(sweep);
-      }
+      for (const auto& [sweep, plan] : plans_) req.add_planned_sweeps(sweep);
     }
     req.set_max_trials(want);
     // With nothing queued vigild holds the claim until trials are (up to
@@ -347,7 +322,7 @@ void Worker::ClaimLoop() {
     for (const auto& [sweep, source] : resp.plans()) fresh.emplace(sweep, PlanSweep(sweep, source));
     std::unique_lock lock(mu_);
     for (const auto& [map, sha] : resp.map_sha256()) map_sha256_[map] = sha;
-    const bool none = resp.leases_size() == 0 && resp.ranges_size() == 0;
+    const bool none = resp.ranges_size() == 0;
     if (none && !resp.paused_reason().empty()) {
       // vigild gives us nothing for a while because of our errors: wait it out.
       const auto wait = std::max(opts_.idle_poll, std::chrono::milliseconds(resp.retry_after_ms()));
@@ -369,21 +344,23 @@ void Worker::ClaimLoop() {
       continue;
     }
     std::vector<v1::TrialRef> unplannable;
-    const int added = Enqueue(resp, fresh, unplannable);
+    std::string unplannable_why;
+    const int added = Enqueue(resp, fresh, unplannable, unplannable_why);
     stats_.claimed += added;
     spdlog::debug("claimed {} trial(s)", added);
     WakeAll();
     if (!unplannable.empty()) {
-      // Given back uncharged; the next claims ask for trials one by one.
+      // This build cannot run them as vigild plans them: an error of its
+      // own, so that vigild pauses it rather than hand them back at once.
       lock.unlock();
-      Release(std::move(unplannable), [this] { return stop_now_; });
+      Release(std::move(unplannable), [this] { return stop_now_; }, unplannable_why);
     }
   }
 }
 
 int Worker::Enqueue(v1::ClaimTrialsResponse& resp,
                     std::map<std::int64_t, Result<std::shared_ptr<const SweepPlan>>>& fresh,
-                    std::vector<v1::TrialRef>& unplannable) {
+                    std::vector<v1::TrialRef>& unplannable, std::string& unplannable_why) {
   // Where each queued trial is, to find the ones leased to us again.
   std::map<Key, std::size_t> where;
   for (std::size_t i = 0; i < queue_.size(); ++i) where.emplace(Key{queue_[i].sweep_id, queue_[i].index}, i);
@@ -412,9 +389,6 @@ int Worker::Enqueue(v1::ClaimTrialsResponse& resp,
     queue_.push_back(std::move(t));
     ++added;
   };
-  for (v1::TrialLease& l : *resp.mutable_leases()) {
-    add(Queued{l.sweep_id(), l.index(), l.attempt(), l.send_telemetry(), nullptr, std::move(*l.mutable_params_json())});
-  }
   for (auto& [sweep, plan] : fresh) {
     if (plan.ok()) plans_[sweep] = plan.value();
   }
@@ -436,15 +410,15 @@ int Worker::Enqueue(v1::ClaimTrialsResponse& resp,
       plan = known->second;
     }
     if (!plan) {
-      if (ranges_) spdlog::warn("{}; asking vigild for trials one by one from now on", why);
-      ranges_ = false;
+      spdlog::warn("{}; giving the range back", why);
+      unplannable_why = why;
       for (std::int64_t i = 0; i < std::max(0, r.count()) && i < 10000; ++i) {
         unplannable.push_back(MakeRef(r.sweep_id(), r.first() + i, r.attempt()));
       }
       continue;
     }
     for (std::int64_t i = r.first(); i < r.first() + r.count(); ++i) {
-      add(Queued{r.sweep_id(), i, r.attempt(), r.send_telemetry(), plan, {}});
+      add(Queued{r.sweep_id(), i, r.attempt(), r.send_telemetry(), plan});
     }
   }
   while (plans_.size() > kMaxPlans) plans_.erase(plans_.begin());
@@ -654,16 +628,8 @@ Worker::Outcome Worker::RunBody(const Queued& lease, std::shared_ptr<const std::
     o.worker_fault = true;
     return fail(s);
   };
-  TrialParams p;
-  int repeat = 0;
-  if (lease.plan) {
-    SweepTrial t = lease.plan->Trial(static_cast<std::uint64_t>(lease.index));
-    p = std::move(t.params);
-    repeat = t.repeat;
-    if (Status s = p.Validate(); !s.ok()) return fail(s);
-  } else if (Status s = ParseLeaseParams(lease.params_json, p, repeat); !s.ok()) {
-    return fail(s);
-  }
+  TrialParams p = lease.plan->Trial(static_cast<std::uint64_t>(lease.index)).params;
+  if (Status s = p.Validate(); !s.ok()) return fail(s);
   std::string sha256;
   {
     std::lock_guard lock(mu_);
@@ -720,15 +686,7 @@ Worker::Outcome Worker::RunBody(const Queued& lease, std::shared_ptr<const std::
   }
   if (!r.ok()) return fail(r.status());
   spdlog::debug("sweep {} trial {} done", lease.sweep_id, lease.index);
-  if (accepts_outcomes_) {
-    FillTrialOutcome(lease.sweep_id, lease.index, r.value(), bundle.value()->sha256(), &o.result);
-  } else {
-    TrialRow row = MakeTrialRow(p, repeat, r.value());
-    row.map_sha256 = bundle.value()->sha256();
-    FillTrialResult(lease.sweep_id, lease.index, row,
-                    TrialCsvLine(static_cast<std::uint64_t>(lease.index), p, repeat, r.value(), row.map_sha256),
-                    &o.result);
-  }
+  FillTrialOutcome(lease.sweep_id, lease.index, r.value(), bundle.value()->sha256(), &o.result);
   o.ok = true;
   return o;
 }

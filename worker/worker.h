@@ -156,14 +156,13 @@ class Worker {
   using Rpc = std::function<grpc::Status(grpc::ClientContext& ctx, std::int64_t worker_id)>;
   using GiveUp = std::function<bool()>;  // evaluated with mu_ held
   struct Outcome;
-  // A trial claimed and not started: its lease, and where its parameters
-  // come from: its sweep's plan (a range lease), else the lease's JSON.
+  // A trial claimed and not started: its lease, and its sweep's plan, from
+  // which its parameters are decoded.
   struct Queued {
     std::int64_t sweep_id = 0, index = 0;
     int attempt = 0;
     bool send_telemetry = false;
     std::shared_ptr<const SweepPlan> plan;
-    std::string params_json;
   };
 
   // The threads.
@@ -188,9 +187,9 @@ class Worker {
   // A claim's answer, with mu_ held: its trials queued, ranges decoded by
   // the plans kept and the `fresh` ones (parsed from resp.plans); returns
   // how many are new here. The trials of a range this worker cannot plan as
-  // vigild does go to `unplannable` (and ranges_ ends).
+  // vigild does go to `unplannable`, and why to `why`.
   int Enqueue(v1::ClaimTrialsResponse& resp, std::map<std::int64_t, Result<std::shared_ptr<const SweepPlan>>>& fresh,
-              std::vector<v1::TrialRef>& unplannable);
+              std::vector<v1::TrialRef>& unplannable, std::string& why);
   void Release(std::vector<v1::TrialRef> refs, const GiveUp& give_up, const std::string& worker_error = "");
   // The last call of a worker that exits: vigild lists it as left at once
   // instead of as connected until it falls silent. One try, briefly.
@@ -226,12 +225,6 @@ class Worker {
   std::mutex reg_mu_;  // serialises (re-)registration; taken before mu_, never while holding it
   std::atomic<std::int64_t> worker_id_{0};
   std::atomic<std::int64_t> heartbeat_ms_{1000};
-  // vigild takes results as numbers (TrialResult.outcome) rather than CSV
-  // lines: it writes the line itself and need not parse ours.
-  std::atomic<bool> accepts_outcomes_{false};
-  // Claims ask for ranges of trials decoded from their sweeps' plans; false
-  // once a plan of ours disagreed with vigild's (then leases with params).
-  bool ranges_ = true;
 
   mutable std::mutex mu_;
   // Who waits for what (worker.cc, "Waking"): a change a waiter may be
@@ -269,13 +262,6 @@ class Worker {
   std::vector<std::thread> pool_;
   std::thread reporter_, heartbeat_;
 };
-
-// A lease's params_json applied to `p`: an object of parameter name -> value
-// as FormatTrialParam prints it (strings; numbers and booleans are accepted
-// too), then p.Validate(). The key "repeat", if present, is not a trial
-// parameter: it is the trial's repeat number (0 when absent), which the
-// result row carries.
-Status ParseLeaseParams(std::string_view json, TrialParams& p, int& repeat);
 
 // A sweep planned as vigild plans it, from a claim's SweepPlanSource: its
 // stored spec parsed against the maps' source names vigild sent; an error

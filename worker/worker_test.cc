@@ -1,5 +1,8 @@
 // worker_tests: the Worker against an in-process fake WorkerService on an
-// ephemeral port on 127.0.0.1 — the real gRPC stack, no vigild.
+// ephemeral port on 127.0.0.1 — the real gRPC stack, no vigild. The fake
+// speaks vigild's protocol: it hands out ranges with their sweeps' plans,
+// and writes each reported outcome's line and row from the trial as
+// planned, as vigild does.
 #include "worker/worker.h"
 
 #include <grpcpp/grpcpp.h>
@@ -23,11 +26,11 @@
 
 #include "catalog/map_catalog.h"
 #include "core/map_file_set.h"
-#include "core/params_json.h"
 #include "core/sweep_spec.h"
 #include "core/trial.h"
 #include "core/trial_table.h"
 #include "core/world_cache.h"
+#include "proto/trial_result_proto.h"
 #include "vigil/v1/vigil.grpc.pb.h"
 #include "worker/telemetry_stream.h"
 
@@ -40,12 +43,77 @@ constexpr std::int64_t kSweep = 7;
 
 // ---------------------------------------------------------------- the fake
 
+using Params = std::map<std::string, std::string>;
+std::vector<std::string> MapPath();
+
+// A trial the fake hands out on its own, with `params`: trial `index` of a
+// sweep of its own (kLeaseSweeps + index) whose spec is those parameters
+// with index + 1 repeats, so that the trial keeps its index. The fake keys
+// what the worker sends about it by (kSweep, index), as if one sweep held
+// them all. Its seed derives from the sweep's base_seed, params' "seed".
+struct FakeLease {
+  std::int64_t index = 0;
+  int attempt = 1;
+  Params params;
+  bool send_telemetry = false;
+};
+constexpr std::int64_t kLeaseSweeps = 1000;
+
+Key Original(std::int64_t sweep_id, std::int64_t index) {
+  return {sweep_id >= kLeaseSweeps ? kSweep : sweep_id, index};
+}
+
+// The plan source of a FakeLease's sweep, as vigild would send it: the
+// spec, and the source names of its map (one made-up name for a map the
+// catalog lacks).
+v1::SweepPlanSource LeaseSource(std::int64_t index, const Params& params) {
+  static const MapCatalog catalog(MapPath());
+  const TrialParams defaults;
+  auto get = [&](const std::string& key, const std::string& otherwise) {
+    auto it = params.find(key);
+    return it == params.end() ? otherwise : it->second;
+  };
+  const std::string map = get("map", defaults.map);
+  std::vector<std::string> names;
+  if (auto b = catalog.Load(map); b.ok()) {
+    for (const SignalSource& src : b.value()->sources()) names.push_back(src.name);
+  } else {
+    names = {"x"};
+  }
+  nlohmann::json fixed = nlohmann::json::object();
+  for (const auto& [key, value] : params) {
+    if (key != "map" && key != "n" && key != "k" && key != "seed" && key != "repeat" && key != "source") {
+      fixed[key] = value;
+    }
+  }
+  const nlohmann::json spec = {
+      {"name", "lease " + std::to_string(index)},
+      {"base_seed", std::stoull(get("seed", "1"))},
+      {"repeats", index + 1},
+      {"maps", {{{"map", map}, {"n", {std::stoi(get("n", std::to_string(defaults.n)))}},
+                 {"sources", {get("source", names.front())}}}}},
+      {"grid", {{"k", {std::stoi(get("k", "0"))}}}},
+      {"fixed", fixed}};
+  v1::SweepPlanSource source;
+  source.set_spec_json(spec.dump());
+  (*source.mutable_map_sources())[map].mutable_names()->Assign(names.begin(), names.end());
+  source.set_total(index + 1);
+  return source;
+}
+
+// The trial a FakeLease runs, as its sweep plans it.
+SweepTrial LeaseTrial(const FakeLease& l) {
+  auto plan = PlanSweep(kLeaseSweeps + l.index, LeaseSource(l.index, l.params));
+  EXPECT_TRUE(plan.ok()) << plan.status().message();
+  return plan.ok() ? plan.value()->Trial(static_cast<std::uint64_t>(l.index)) : SweepTrial{};
+}
+
 // What the fake server knows and saw; it outlives a server "restart".
 struct FakeState {
   std::mutex mu;
   std::condition_variable cv;
   // Configuration.
-  std::deque<v1::TrialLease> pending;  // handed out in order
+  std::deque<FakeLease> pending;  // handed out in order, up to max_trials a claim
   std::int64_t heartbeat_ms = 10;
   std::set<Key> lose;   // reported lost whenever a heartbeat holds them
   std::set<Key> watch;  // reported watched whenever a heartbeat holds them
@@ -70,11 +138,10 @@ struct FakeState {
   std::int64_t pause_ms = 0;  // > 0: every claim is refused as paused, for this long
   int largest_report = 0;  // results + failures in one ReportResults
   std::vector<int> claim_sizes;  // max_trials of every claim, in order
-  // Ranges: handed out one per claim to a worker that accepts_ranges, with
-  // the plan of their sweep unless the claim lists it as planned.
+  // Ranges: handed out one per claim (before `pending`), with the plan of
+  // their sweep unless the claim lists it as planned.
   std::deque<v1::TrialRange> pending_ranges;
   std::map<std::int64_t, v1::SweepPlanSource> plans;
-  std::vector<bool> claim_ranges;                      // accepts_ranges of every claim, in order
   std::vector<std::set<std::int64_t>> claim_planned;   // planned_sweeps of every claim
   std::map<std::int64_t, int> plans_sent;              // sweep -> how many times its plan went out
 
@@ -133,9 +200,8 @@ class FakeWorkerService final : public v1::WorkerService::Service {
       s_->cv.notify_all();
       return grpc::Status::OK;
     }
-    s_->claim_ranges.push_back(req->accepts_ranges());
     s_->claim_planned.emplace_back(req->planned_sweeps().begin(), req->planned_sweeps().end());
-    if (req->accepts_ranges() && !s_->pending_ranges.empty()) {
+    if (!s_->pending_ranges.empty()) {
       const v1::TrialRange r = s_->pending_ranges.front();
       s_->pending_ranges.pop_front();
       *resp->add_ranges() = r;
@@ -147,8 +213,18 @@ class FakeWorkerService final : public v1::WorkerService::Service {
       return grpc::Status::OK;
     }
     for (int i = 0; i < req->max_trials() && !s_->pending.empty(); ++i) {
-      *resp->add_leases() = s_->pending.front();
+      const FakeLease l = s_->pending.front();
       s_->pending.pop_front();
+      const std::int64_t sweep = kLeaseSweeps + l.index;
+      v1::TrialRange* r = resp->add_ranges();
+      r->set_sweep_id(sweep);
+      r->set_first(l.index);
+      r->set_count(1);
+      r->set_attempt(l.attempt);
+      r->set_send_telemetry(l.send_telemetry);
+      r->set_first_seed(LeaseTrial(l).params.seed);
+      s_->plans[sweep] = LeaseSource(l.index, l.params);
+      if (!s_->claim_planned.back().count(sweep)) (*resp->mutable_plans())[sweep] = s_->plans[sweep];
     }
     s_->cv.notify_all();
     return grpc::Status::OK;
@@ -159,7 +235,7 @@ class FakeWorkerService final : public v1::WorkerService::Service {
     if (!s_->workers.count(req->worker_id())) return Unknown(req->worker_id());
     ++s_->heartbeats;
     for (const v1::TrialRef& r : req->held()) {
-      const Key k{r.sweep_id(), r.index()};
+      const Key k = Original(r.sweep_id(), r.index());
       s_->held_attempts[k].insert(r.attempt());
       if (s_->lose.count(k)) {
         *resp->add_lost() = r;
@@ -182,11 +258,13 @@ class FakeWorkerService final : public v1::WorkerService::Service {
     s_->largest_report = std::max(s_->largest_report, req->results_size() + req->failures_size());
     int stored = 0, duplicates = 0;
     for (const v1::TrialResult& r : req->results()) {
-      auto& v = s_->results[{r.sweep_id(), r.index()}];
+      auto& v = s_->results[Original(r.sweep_id(), r.index())];
       (v.empty() ? stored : duplicates)++;
-      v.push_back(r);
+      v.push_back(AsStored(r));
     }
-    for (const v1::TrialFailure& f : req->failures()) s_->failures[{f.sweep_id(), f.index()}].push_back(f.error());
+    for (const v1::TrialFailure& f : req->failures()) {
+      s_->failures[Original(f.sweep_id(), f.index())].push_back(f.error());
+    }
     resp->set_stored(stored);
     resp->set_duplicates(duplicates);
     s_->cv.notify_all();
@@ -197,7 +275,7 @@ class FakeWorkerService final : public v1::WorkerService::Service {
                              v1::ReleaseTrialsResponse*) override {
     std::lock_guard lock(s_->mu);
     if (!s_->workers.count(req->worker_id())) return Unknown(req->worker_id());
-    for (const v1::TrialRef& r : req->trials()) s_->released.emplace_back(r.sweep_id(), r.index());
+    for (const v1::TrialRef& r : req->trials()) s_->released.push_back(Original(r.sweep_id(), r.index()));
     if (req->leaving()) s_->left.push_back(req->worker_id());
     if (!req->worker_error().empty()) {
       s_->release_errors.push_back(req->worker_error());
@@ -212,13 +290,35 @@ class FakeWorkerService final : public v1::WorkerService::Service {
     v1::TelemetryFrame f;
     while (in->Read(&f)) {
       std::lock_guard lock(s_->mu);
-      s_->frames[{f.sweep_id(), f.index()}].push_back(f);
+      const Key k = Original(f.sweep_id(), f.index());
+      f.set_sweep_id(k.first);
+      s_->frames[k].push_back(f);
       s_->cv.notify_all();
     }
     return grpc::Status::OK;
   }
 
  private:
+  // A reported outcome as vigild stores it: the line and row of the trial
+  // as its sweep's plan has it (with s_->mu held).
+  v1::TrialResult AsStored(const v1::TrialResult& r) {
+    const Key k = Original(r.sweep_id(), r.index());
+    auto source = s_->plans.find(r.sweep_id());
+    if (!r.has_outcome() || source == s_->plans.end()) {
+      ADD_FAILURE() << "a result without an outcome, or of a sweep never planned: " << r.ShortDebugString();
+      return r;
+    }
+    auto plan = PlanSweep(r.sweep_id(), source->second);
+    EXPECT_TRUE(plan.ok()) << plan.status().message();
+    if (!plan.ok()) return r;
+    const SweepTrial t = plan.value()->Trial(static_cast<std::uint64_t>(r.index()));
+    const TrialResult outcome = OutcomeOf(r.outcome());
+    TrialRow row = MakeTrialRow(t.params, t.repeat, outcome);
+    row.map_sha256 = r.map_sha256();
+    v1::TrialResult out;
+    FillTrialResult(k.first, k.second, row, TrialCsvLine(t.index, t.params, t.repeat, outcome, r.map_sha256()), &out);
+    return out;
+  }
   static grpc::Status Unknown(std::int64_t id) {
     return grpc::Status(grpc::StatusCode::NOT_FOUND, "no worker " + std::to_string(id));
   }
@@ -284,7 +384,6 @@ class FakeServer {
 
 // ---------------------------------------------------------------- helpers
 
-using Params = std::map<std::string, std::string>;
 
 // A short trial: 600 steps, the anomaly between steps 100 and 200.
 Params Short(const std::string& map, std::int64_t index) {
@@ -305,19 +404,8 @@ Params Long() {
           {"steps", "1000000"}, {"onset_min", "100"}, {"onset_max", "200"}};
 }
 
-v1::TrialLease MakeLease(std::int64_t index, const Params& params, bool telemetry = false) {
-  v1::TrialLease l;
-  l.set_sweep_id(kSweep);
-  l.set_index(index);
-  l.set_attempt(1);
-  l.set_params_json(nlohmann::json(params).dump());
-  l.set_send_telemetry(telemetry);
-  return l;
-}
-v1::TrialLease RawLease(std::int64_t index, const std::string& params_json) {
-  v1::TrialLease l = MakeLease(index, {});
-  l.set_params_json(params_json);
-  return l;
+FakeLease MakeLease(std::int64_t index, const Params& params, bool telemetry = false) {
+  return FakeLease{index, 1, params, telemetry};
 }
 
 std::vector<std::string> MapPath() { return MapCatalog::StandardSearchPath({VIGIL_SHARED_MAPS_DIR}); }
@@ -386,20 +474,13 @@ class Recorder : public TelemetrySink {
   std::function<bool(int)> keep_;
 };
 
-// The same trial run here, with the core alone.
-Expected RunInProcess(std::int64_t index, const Params& params, bool telemetry = false,
-                      std::function<bool(int step)> keep = {}) {
+// Trial `index` as planned (`t`) run here, with the core alone.
+Expected RunPlanned(std::int64_t index, const SweepTrial& t, bool telemetry = false,
+                    std::function<bool(int step)> keep = {}) {
   static const MapCatalog catalog(MapPath());
   static WorldCache worlds([](const std::string& m) { return catalog.Load(m); });
-  TrialParams p;
-  int repeat = 0;
-  for (const auto& [k, v] : params) {
-    if (k == "repeat") {
-      repeat = std::stoi(v);
-    } else {
-      EXPECT_TRUE(SetTrialParam(p, k, v).ok()) << k;
-    }
-  }
+  const TrialParams& p = t.params;
+  const int repeat = t.repeat;
   EXPECT_TRUE(p.Validate().ok());
   auto world = worlds.Get(p);
   EXPECT_TRUE(world.ok()) << world.status().message();
@@ -414,6 +495,12 @@ Expected RunInProcess(std::int64_t index, const Params& params, bool telemetry =
   return e;
 }
 
+// The trial MakeLease(index, params) hands out, run here.
+Expected RunInProcess(std::int64_t index, const Params& params, bool telemetry = false,
+                      std::function<bool(int step)> keep = {}) {
+  return RunPlanned(index, LeaseTrial(FakeLease{index, 1, params, false}), telemetry, std::move(keep));
+}
+
 class WorkerTest : public ::testing::Test {
  protected:
   void SetUp() override {
@@ -423,37 +510,6 @@ class WorkerTest : public ::testing::Test {
 };
 
 // ---------------------------------------------------------------- tests
-
-TEST(ParseLeaseParamsTest, AppliesEveryValueAndTakesRepeatApart) {
-  TrialParams p;
-  int repeat = -1;
-  ASSERT_TRUE(
-      ParseLeaseParams(R"({"map":"office","n":"8","k":"3","comm_range":"global","pm":"false","repeat":"4"})", p, repeat)
-          .ok());
-  EXPECT_EQ(p.map, "office");
-  EXPECT_EQ(p.n, 8);
-  EXPECT_EQ(p.k, 3);
-  EXPECT_TRUE(p.global_comm());
-  EXPECT_FALSE(p.pm);
-  EXPECT_EQ(repeat, 4);
-  // Numbers and booleans are read as their text; no repeat means 0.
-  ASSERT_TRUE(ParseLeaseParams(R"({"n": 10, "pm": true, "inertia": 0.5})", p, repeat).ok());
-  EXPECT_EQ(p.n, 10);
-  EXPECT_TRUE(p.pm);
-  EXPECT_EQ(p.inertia, 0.5);
-  EXPECT_EQ(repeat, 0);
-}
-
-TEST(ParseLeaseParamsTest, ErrorsNameTheProblem) {
-  TrialParams p;
-  int repeat = 0;
-  EXPECT_NE(ParseLeaseParams("{", p, repeat).message().find("not valid JSON"), std::string::npos);
-  EXPECT_NE(ParseLeaseParams("[1]", p, repeat).message().find("JSON object"), std::string::npos);
-  EXPECT_NE(ParseLeaseParams(R"({"warp":"9"})", p, repeat).message().find("warp"), std::string::npos);
-  EXPECT_NE(ParseLeaseParams(R"({"n":"12","k":"13"})", p, repeat).message().find("k"), std::string::npos);
-  EXPECT_NE(ParseLeaseParams(R"({"repeat":"-1"})", p, repeat).message().find("repeat"), std::string::npos);
-  EXPECT_NE(ParseLeaseParams(R"({"n":[1]})", p, repeat).message().find("/n"), std::string::npos);
-}
 
 TEST_F(WorkerTest, ReportsEveryTrialOnceAsTheCoreComputesIt) {
   std::map<std::int64_t, Params> trials;
@@ -532,12 +588,6 @@ v1::TrialRange MakeRange(std::int64_t first, int count, std::uint64_t first_seed
   return r;
 }
 
-// The parameters of trial i as a lease would carry them.
-Params LeaseParamsOf(const SweepTrial& t) {
-  Params p = nlohmann::json::parse(TrialParamsJson(t.params, t.repeat)).get<Params>();
-  return p;
-}
-
 TEST_F(WorkerTest, RangesRunTheTrialsTheirSweepsPlanSaysAndEachPlanComesOnce) {
   const v1::SweepPlanSource source = RangeSpecSource();
   auto plan = PlanSweep(kSweep, source);
@@ -562,38 +612,37 @@ TEST_F(WorkerTest, RangesRunTheTrialsTheirSweepsPlanSaysAndEachPlanComesOnce) {
   ASSERT_GE(state_->claim_planned.size(), 2u);
   EXPECT_EQ(state_->claim_planned[0].count(kSweep), 0u);
   EXPECT_EQ(state_->claim_planned[1].count(kSweep), 1u) << "the second claim does not say the sweep is planned";
-  for (bool r : state_->claim_ranges) EXPECT_TRUE(r);
   ASSERT_EQ(state_->results.size(), p.size());
   for (std::uint64_t i = 0; i < p.size(); ++i) {
     const auto& got = state_->results[{kSweep, static_cast<std::int64_t>(i)}];
     ASSERT_EQ(got.size(), 1u) << "trial " << i;
-    // The same line as the trial sent with its parameters as a lease.
-    EXPECT_EQ(got[0].csv_line(), RunInProcess(static_cast<std::int64_t>(i), LeaseParamsOf(p.Trial(i))).csv_line)
-        << "trial " << i;
+    // The line of the trial as planned, run here.
+    EXPECT_EQ(got[0].csv_line(), RunPlanned(static_cast<std::int64_t>(i), p.Trial(i)).csv_line) << "trial " << i;
   }
   EXPECT_EQ(w.stats().claimed, static_cast<std::int64_t>(p.size()));
 }
 
-TEST_F(WorkerTest, ARangeItsPlanDisagreesWithIsGivenBackAndTrialsComeAsLeasesFromThenOn) {
+// A range whose first seed is not the one this worker's plan gives (a vigil
+// that expands specs otherwise) is not run: it is given back as an error
+// of the worker's own, naming the trial, so that vigild pauses a worker it
+// cannot serve rather than hand the range back at once.
+TEST_F(WorkerTest, ARangeItsPlanDisagreesWithIsGivenBackAsAnErrorOfItsOwn) {
   const v1::SweepPlanSource source = RangeSpecSource();
   auto plan = PlanSweep(kSweep, source);
   ASSERT_TRUE(plan.ok()) << plan.status().message();
   state_->plans[kSweep] = source;
-  // vigild's seed for trial 0 is not ours: another vigil's expansion.
   state_->pending_ranges = {MakeRange(0, 4, plan.value()->Trial(0).params.seed + 1)};
-  for (std::int64_t i = 0; i < 4; ++i) state_->pending.push_back(MakeLease(i, LeaseParamsOf(plan.value()->Trial(i))));
   FakeServer server(state_);
   Worker w(TestOptions(server.address()));
   ASSERT_TRUE(Running(w).Wait().ok());
 
   std::lock_guard lock(state_->mu);
   EXPECT_EQ(state_->released, (std::vector<Key>{{kSweep, 0}, {kSweep, 1}, {kSweep, 2}, {kSweep, 3}}));
-  EXPECT_TRUE(state_->release_errors.empty()) << "a plan that disagrees is not an error of the worker's";
-  ASSERT_GE(state_->claim_ranges.size(), 2u);
-  EXPECT_TRUE(state_->claim_ranges[0]);
-  for (std::size_t c = 1; c < state_->claim_ranges.size(); ++c) EXPECT_FALSE(state_->claim_ranges[c]) << "claim " << c;
-  EXPECT_EQ(state_->results.size(), 4u) << "the trials did not run as leases";
-  EXPECT_EQ(w.stats().run, 4);
+  ASSERT_EQ(state_->release_errors.size(), 1u);
+  EXPECT_NE(state_->release_errors[0].find("trial 0 has another seed here"), std::string::npos)
+      << state_->release_errors[0];
+  EXPECT_TRUE(state_->results.empty());
+  EXPECT_EQ(w.stats().run, 0);
 }
 
 TEST(PlanSweepTest, PlansAsTheSourceSaysOrNamesTheSweepAndWhy) {
@@ -618,7 +667,7 @@ TEST(PlanSweepTest, PlansAsTheSourceSaysOrNamesTheSweepAndWhy) {
 
 TEST_F(WorkerTest, ReportsInBatchesOfAtMostReportEvery) {
   for (std::int64_t i = 0; i < 22; ++i) {
-    state_->pending.push_back(i == 5 ? RawLease(i, "{}x") : MakeLease(i, Short("office", i)));
+    state_->pending.push_back(MakeLease(i, Short(i == 5 ? "atlantis" : "office", i)));  // 5 fails
   }
   FakeServer server(state_);
   WorkerOptions o = TestOptions(server.address());
@@ -671,13 +720,9 @@ TEST_F(WorkerTest, WithoutQueueAheadEveryClaimIsTheBatch) {
 }
 
 TEST_F(WorkerTest, BadTrialsAreReportedAsFailuresAndTheWorkerCarriesOn) {
-  Params k_too_big = Short("office", 1);
-  k_too_big["k"] = "13";
-  Params unknown_param = Short("office", 2);
-  unknown_param["warp_speed"] = "9";
-  Params unknown_map = Short("atlantis", 3);
-  state_->pending = {MakeLease(0, Short("office", 0)), MakeLease(1, k_too_big),  MakeLease(2, unknown_param),
-                     MakeLease(3, unknown_map),        RawLease(4, "{not json"), MakeLease(5, Short("cumberland", 5))};
+  // Maps nobody has: the trials' own fault (the fake serves no map files).
+  state_->pending = {MakeLease(0, Short("office", 0)), MakeLease(1, Short("atlantis", 1)),
+                     MakeLease(3, Short("lemuria", 3)), MakeLease(5, Short("cumberland", 5))};
   FakeServer server(state_);
   Worker w(TestOptions(server.address()));
   ASSERT_TRUE(Running(w).Wait().ok());
@@ -686,17 +731,16 @@ TEST_F(WorkerTest, BadTrialsAreReportedAsFailuresAndTheWorkerCarriesOn) {
   EXPECT_EQ(state_->results.size(), 2u);
   EXPECT_EQ(state_->results.count({kSweep, 0}), 1u);
   EXPECT_EQ(state_->results.count({kSweep, 5}), 1u);
-  ASSERT_EQ(state_->failures.size(), 4u);
+  ASSERT_EQ(state_->failures.size(), 2u);
   const auto error = [&](std::int64_t i) {
     const auto& v = state_->failures[{kSweep, i}];
     EXPECT_EQ(v.size(), 1u) << "trial " << i;
     return v.empty() ? std::string() : v[0];
   };
-  EXPECT_NE(error(1).find("k: 13"), std::string::npos) << error(1);
-  EXPECT_NE(error(2).find("warp_speed"), std::string::npos) << error(2);
-  EXPECT_NE(error(3).find("atlantis"), std::string::npos) << error(3);
-  EXPECT_NE(error(4).find("JSON"), std::string::npos) << error(4);
-  EXPECT_EQ(w.stats().failed, 4);
+  EXPECT_NE(error(1).find("atlantis"), std::string::npos) << error(1);
+  EXPECT_NE(error(3).find("lemuria"), std::string::npos) << error(3);
+  EXPECT_TRUE(state_->release_errors.empty());
+  EXPECT_EQ(w.stats().failed, 2);
 }
 
 TEST_F(WorkerTest, LostLeaseIsNotRunIfNotStarted) {
@@ -723,8 +767,8 @@ TEST_F(WorkerTest, TrialLeasedAgainWhileRunningHereHeartbeatsTheNewLease) {
   // Trial 0's first lease ran out (the server was away, say) and the server
   // leased it again, to this worker, while it still runs it: the heartbeats
   // must hold the new lease (attempt 2), or it runs out as well.
-  v1::TrialLease again = MakeLease(0, Long());
-  again.set_attempt(2);
+  FakeLease again = MakeLease(0, Long());
+  again.attempt = 2;
   state_->pending = {MakeLease(0, Long()), again};
   FakeServer server(state_);
   WorkerOptions o = TestOptions(server.address());
