@@ -3,14 +3,11 @@
 #include <algorithm>
 #include <array>
 #include <charconv>
-#include <cerrno>
 #include <cmath>
 #include <cstdlib>
-#include <limits>
 #include <cstdio>
 #include <map>
 #include <set>
-#include <unordered_map>
 
 namespace vigil {
 namespace {
@@ -191,29 +188,6 @@ std::string TrialCsvLine(std::uint64_t index, const TrialParams& p, int repeat, 
   return s + "\n";
 }
 
-namespace {
-
-// Strict readers for CheckTrialCsvLine: the whole field, nothing else.
-bool ReadInt(const std::string& f, int& out) {
-  if (f.empty() || f.size() > 10) return false;
-  char* end = nullptr;
-  errno = 0;
-  const long v = std::strtol(f.c_str(), &end, 10);
-  if (errno != 0 || *end != '\0' || v < std::numeric_limits<int>::min() || v > std::numeric_limits<int>::max()) {
-    return false;
-  }
-  out = static_cast<int>(v);
-  return true;
-}
-bool ReadReal(const std::string& f, double& out) {
-  if (f.empty() || f.size() > 40) return false;
-  char* end = nullptr;
-  out = std::strtod(f.c_str(), &end);
-  return *end == '\0' && std::isfinite(out);
-}
-
-}  // namespace
-
 std::string TrialCsvReal(double v) { return Real(v); }
 
 std::optional<OutcomeFault> FindOutcomeFault(const TrialResult& r, const TrialParams& p, int nodes) {
@@ -267,84 +241,6 @@ std::optional<OutcomeFault> FindOutcomeFault(const TrialResult& r, const TrialPa
     }
   }
   return std::nullopt;
-}
-
-Result<TrialResult> CheckTrialCsvLine(std::string_view line, std::uint64_t index, const TrialParams& p, int repeat,
-                                      const std::string& map_sha256, int map_nodes) {
-  if (line.find_first_of("\r\n") != std::string_view::npos) {
-    return Status::InvalidArgument("csv_line: holds a line break (one result is one line)");
-  }
-  // The header's columns and where each is, once: vigild checks every
-  // result it is sent, tens of thousands a second.
-  static const std::vector<std::string> names = SplitCsvRecord(TrialCsvHeader());
-  static const std::unordered_map<std::string_view, std::size_t> where = [] {
-    std::unordered_map<std::string_view, std::size_t> m;
-    for (std::size_t i = 0; i < names.size(); ++i) m.emplace(names[i], i);
-    return m;
-  }();
-  const std::vector<std::string> f = SplitCsvRecord(line);
-  if (f.size() != names.size()) {
-    return Status::InvalidArgument("csv_line: " + std::to_string(f.size()) + " fields, a trial line has " +
-                                   std::to_string(names.size()));
-  }
-  auto col = [&](std::string_view name) -> const std::string& {
-    if (auto it = where.find(name); it != where.end()) return f[it->second];
-    static const std::string kNone;
-    return kNone;
-  };
-  auto bad = [&](std::string_view name, std::string_view why) {
-    std::string v = col(name).substr(0, 40);
-    return Status::InvalidArgument("csv_line: column '" + std::string(name) + "': '" + v + "' " + std::string(why));
-  };
-  TrialResult r;
-  // Each field as a number first; then whether the numbers can be a trial's.
-  if (!ReadReal(col("idleness"), r.idleness)) return bad("idleness", "is not a number >= 0");
-  if (!ReadReal(col("max_idleness"), r.max_idleness)) return bad("max_idleness", "is not a number >= idleness");
-  if (!ReadInt(col("onset"), r.onset)) return bad("onset", "is not a step in 0.." + std::to_string(p.steps));
-  const std::string& found = col("found");
-  if (found != "true" && found != "false") return bad("found", "is not true or false");
-  r.found = found == "true";
-  if (!ReadInt(col("ttf"), r.ttf)) return bad("ttf", "is not a whole number of steps");
-  if (r.found) {
-    if (!ReadInt(col("found_step"), r.found_step)) return bad("found_step", "is not a step in onset..steps");
-    r.found_by = col("found_by");
-  }
-  // Not found: found_step and found_by stay -1 and "", and the comparison
-  // with the line as written below requires their columns to be empty.
-  if (!ReadInt(col("search_steps"), r.search_steps)) return bad("search_steps", "is not a whole number >= 0");
-  const std::string& nodes = col("node_idleness");
-  for (std::size_t at = 0; !nodes.empty() && at <= nodes.size();) {
-    std::size_t semi = nodes.find(';', at);
-    if (semi == std::string::npos) semi = nodes.size();
-    double v = 0;
-    if (!ReadReal(nodes.substr(at, semi - at), v)) return bad("node_idleness", "holds a value that is not >= 0");
-    if (r.node_idleness.size() == static_cast<std::size_t>(kMaxTrialNodes)) {
-      return bad("node_idleness", "holds more than " + std::to_string(kMaxTrialNodes) + " values");
-    }
-    r.node_idleness.push_back(v);
-    at = semi + 1;
-  }
-  if (const std::optional<OutcomeFault> fault = FindOutcomeFault(r, p, map_nodes)) {
-    return bad(fault->field, fault->why);
-  }
-  // Everything else — the parameters, the index, the hash, and the way each
-  // number is written — must be what this build writes for the planned trial.
-  const std::string want = TrialCsvLine(index, p, repeat, r, map_sha256);
-  if (want.size() == line.size() + 1 && want.compare(0, line.size(), line) == 0) return r;
-  // It differs: say where.
-  const std::vector<std::string> w = SplitCsvRecord(want);
-  for (std::size_t i = 0; i < names.size(); ++i) {
-    if (f[i] != w[i]) {
-      return Status::InvalidArgument("csv_line: column '" + names[i] + "': '" + f[i].substr(0, 70) +
-                                     "', but trial " + std::to_string(index) + " as planned has '" +
-                                     w[i].substr(0, 70) + "'");
-    }
-  }
-  if (want.compare(0, want.size() - 1, line) != 0) {
-    return Status::InvalidArgument("csv_line: not written as this build writes trial " + std::to_string(index) +
-                                   " (quoting)");
-  }
-  return r;
 }
 
 Result<std::vector<TrialRow>> ParseTrialCsv(std::string_view text, const std::string& source) {

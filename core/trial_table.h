@@ -57,17 +57,6 @@ std::string TrialCsvLine(std::uint64_t index, const TrialParams& p, int repeat, 
 // A real number as the table writes it (10 significant digits).
 std::string TrialCsvReal(double v);
 
-// What vigild checks of a result a worker reports: that `line` (without its
-// newline) is exactly the line TrialCsvLine writes for trial `index` as the
-// sweep planned it (params `p`, `repeat`) on the map whose hash is
-// map_sha256, with outcomes a trial of those params can have and
-// `map_nodes` node_idleness values (FindOutcomeFault). Returns the outcomes
-// read back from the line; InvalidArgument naming the first wrong column
-// otherwise. A line that passes cannot break
-// a later read of the table: it is one record, parsed by ParseTrialCsv.
-Result<TrialResult> CheckTrialCsvLine(std::string_view line, std::uint64_t index, const TrialParams& p, int repeat,
-                                      const std::string& map_sha256, int map_nodes = -1);
-
 // Why an outcome is not one a trial of params `p` can have: the first wrong
 // field ("idleness", "ttf", ...) and what is wrong with it. Idleness values
 // finite, in 0..p.steps (no node waits longer than the trial), with
@@ -77,8 +66,7 @@ Result<TrialResult> CheckTrialCsvLine(std::string_view line, std::uint64_t index
 // found_step -1 and found_by ""; ttf = found_step - onset, or steps - onset
 // when not found (censored); node_idleness one value per node of the map:
 // `nodes` of them, or, when the caller does not know the count (nodes < 0),
-// at most kMaxTrialNodes. Both CheckTrialCsvLine and the outcomes workers
-// report as numbers are held to it.
+// at most kMaxTrialNodes. vigild holds the outcomes workers report to it.
 struct OutcomeFault {
   std::string field;
   std::string why;
