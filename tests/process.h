@@ -8,12 +8,12 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
-#include <chrono>
 #include <fstream>
 #include <sstream>
 #include <string>
-#include <thread>
 #include <vector>
+
+#include "tests/test_util.h"
 
 namespace vigil::test_util {
 
@@ -55,11 +55,7 @@ class Process {
   }
   // Exit code (or 128 + signal); waits at most `seconds`, then -1.
   int Wait(int seconds = 60) {
-    const auto end = std::chrono::steady_clock::now() + std::chrono::seconds(seconds);
-    while (running()) {
-      if (std::chrono::steady_clock::now() > end) return -1;
-      std::this_thread::sleep_for(std::chrono::milliseconds(20));
-    }
+    if (!WaitFor([&] { return !running(); }, seconds, 20)) return -1;
     return WIFEXITED(status_) ? WEXITSTATUS(status_) : 128 + WTERMSIG(status_);
   }
   std::string Log() const {
@@ -70,13 +66,8 @@ class Process {
   }
   // Waits until the log contains `text`; false after `seconds`.
   bool WaitForLog(const std::string& text, int seconds = 30) {
-    const auto end = std::chrono::steady_clock::now() + std::chrono::seconds(seconds);
-    while (std::chrono::steady_clock::now() < end) {
-      if (Log().find(text) != std::string::npos) return true;
-      if (!running()) return Log().find(text) != std::string::npos;
-      std::this_thread::sleep_for(std::chrono::milliseconds(20));
-    }
-    return false;
+    WaitFor([&] { return Log().find(text) != std::string::npos || !running(); }, seconds, 20);
+    return Log().find(text) != std::string::npos;
   }
 
  private:

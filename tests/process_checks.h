@@ -1,6 +1,6 @@
 // What the process tests check a running service with: a plain HTTP GET on
-// loopback (the REST API, /metrics), waiting for a condition with a
-// timeout, and a trial table read by its "index" column.
+// loopback (the REST API, /metrics) and a trial table read by its "index"
+// column; waiting for a condition is test_util.h's WaitFor.
 #pragma once
 
 #include <arpa/inet.h>
@@ -21,6 +21,7 @@
 #include <vector>
 
 #include "core/trial_table.h"
+#include "tests/test_util.h"
 
 namespace vigil::test_util {
 
@@ -48,16 +49,6 @@ inline std::string HttpGet(int port, const std::string& path) {
     return "";
   }
   return response.substr(body + 4);
-}
-
-// Polls `done` until it holds; false after `seconds`.
-inline bool WaitFor(const std::function<bool()>& done, int seconds, int poll_ms = 50) {
-  const auto end = std::chrono::steady_clock::now() + std::chrono::seconds(seconds);
-  for (;;) {
-    if (done()) return true;
-    if (std::chrono::steady_clock::now() > end) return false;
-    std::this_thread::sleep_for(std::chrono::milliseconds(poll_ms));
-  }
 }
 
 // A trial table: the header and each record by its "index" column. A

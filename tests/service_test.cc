@@ -86,19 +86,10 @@ class ServiceTest : public ::testing::Test {
   }
   // Waits until the sweep is done; false after `seconds`.
   bool WaitDone(std::int64_t id, int seconds = 120) {
-    for (int i = 0; i < seconds * 10; ++i) {
-      const auto s = Status(id);
-      if (s.value("state", "") == "done") return true;
-      std::this_thread::sleep_for(std::chrono::milliseconds(100));
-    }
-    return false;
+    return WaitFor([&] { return Status(id).value("state", "") == "done"; }, seconds, 100);
   }
   bool WaitDoneAtLeast(std::int64_t id, int n, int seconds = 60) {
-    for (int i = 0; i < seconds * 20; ++i) {
-      if (Status(id).value("done", 0) >= n) return true;
-      std::this_thread::sleep_for(std::chrono::milliseconds(50));
-    }
-    return false;
+    return WaitFor([&] { return Status(id).value("done", 0) >= n; }, seconds);
   }
   // The exported CSV's lines must be exactly the one-process run's.
   void ExpectSameAsLocalRun(std::int64_t id, const std::string& spec) {

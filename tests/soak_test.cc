@@ -91,12 +91,13 @@ class SoakTest : public ::testing::Test {
     // The watch: progress events until the sweep ends (the stream ends then).
     ASSERT_NO_FATAL_FAILURE(Ok(sweep + "/events"));
     std::string state;
-    for (int i = 0; i < 600 && state != "done"; ++i) {
-      auto r = Get(sweep);
-      ASSERT_TRUE(r);
-      state = Json::parse(r->body, nullptr, false)["sweep"].value("state", "");
-      if (state != "done") std::this_thread::sleep_for(std::chrono::milliseconds(50));
-    }
+    test_util::WaitFor(
+        [&] {
+          auto r = Get(sweep);
+          state = r ? Json::parse(r->body, nullptr, false)["sweep"].value("state", "") : "(no answer)";
+          return state == "done";
+        },
+        30);
     ASSERT_EQ(state, "done") << server_->Log();
     ASSERT_NO_FATAL_FAILURE(Ok(sweep + "/results?bootstrap=200"));
     ASSERT_NO_FATAL_FAILURE(Ok(sweep + "/results?bootstrap=200&unit=configuration"));

@@ -1,16 +1,32 @@
 // Small helpers shared by the integration tests: a scratch folder that is
-// removed afterwards, file writing, and running the real `vigil` binary.
+// removed afterwards, file writing, running the real `vigil` binary, and
+// waiting for a condition (tests wait on what they expect, never for a time).
 #pragma once
 
 #include <array>
+#include <chrono>
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <functional>
 #include <string>
 #include <sys/wait.h>
+#include <thread>
 
 namespace vigil::test_util {
+
+// Polls `done` every `poll_ms` until it holds: true as soon as it does,
+// false once `seconds` have passed without it. `done` is asked once more
+// after the deadline, so a condition met during the last pause counts.
+inline bool WaitFor(const std::function<bool()>& done, int seconds, int poll_ms = 50) {
+  const auto end = std::chrono::steady_clock::now() + std::chrono::seconds(seconds);
+  for (;;) {
+    if (done()) return true;
+    if (std::chrono::steady_clock::now() > end) return false;
+    std::this_thread::sleep_for(std::chrono::milliseconds(poll_ms));
+  }
+}
 
 class ScratchDir {
  public:

@@ -72,13 +72,13 @@ class WebApiTest : public ::testing::Test {
     ASSERT_EQ(r.status, 201) << r.body;
     sweep_ = r.json()["sweep"]["id"].get<std::int64_t>();
     // Wait for the state, not for a time.
-    const auto end = std::chrono::steady_clock::now() + std::chrono::seconds(240);
     std::string state;
-    while (std::chrono::steady_clock::now() < end) {
-      state = Call("GET", "/api/v1/sweeps/" + std::to_string(sweep_)).json()["sweep"].value("state", "");
-      if (state == "done") break;
-      std::this_thread::sleep_for(std::chrono::milliseconds(100));
-    }
+    test_util::WaitFor(
+        [&] {
+          state = Call("GET", "/api/v1/sweeps/" + std::to_string(sweep_)).json()["sweep"].value("state", "");
+          return state == "done";
+        },
+        240, 100);
     ASSERT_EQ(state, "done") << worker_->Log();
   }
   static void TearDownTestSuite() {
@@ -427,11 +427,12 @@ TEST(WebApiWarmTest, ATrialTablePageBuildsItsRowsReplayWorlds) {
                   "--map-path", VIGIL_SHARED_MAPS_DIR, "--name", "warm-worker"},
                  dir.str() + "/worker.log");
   std::string state;
-  for (auto end = std::chrono::steady_clock::now() + std::chrono::seconds(120);
-       state != "done" && std::chrono::steady_clock::now() < end;) {
-    state = Json::parse(call("GET", sweep).second, nullptr, false)["sweep"].value("state", "");
-    if (state != "done") std::this_thread::sleep_for(std::chrono::milliseconds(50));
-  }
+  test_util::WaitFor(
+      [&] {
+        state = Json::parse(call("GET", sweep).second, nullptr, false)["sweep"].value("state", "");
+        return state == "done";
+      },
+      120);
   ASSERT_EQ(state, "done") << worker.Log();
   EXPECT_EQ(worlds(), 0);  // the worker's trials built nothing in vigild
 
@@ -439,11 +440,7 @@ TEST(WebApiWarmTest, ATrialTablePageBuildsItsRowsReplayWorlds) {
   ASSERT_EQ(page_code, 200) << page;
   ASSERT_EQ(Json::parse(page)["trials"].size(), 2u);
   int held = 0;
-  for (auto end = std::chrono::steady_clock::now() + std::chrono::seconds(60);
-       held < 1 && std::chrono::steady_clock::now() < end;) {
-    held = worlds();
-    if (held < 1) std::this_thread::sleep_for(std::chrono::milliseconds(20));
-  }
+  test_util::WaitFor([&] { return (held = worlds()) >= 1; }, 60, 20);
   EXPECT_EQ(held, 1) << "/metrics vigil_replay_worlds after the trial table's page; vigild:\n" << server.Log();
 
   const auto [replay_code, replay] = call("GET", sweep + "/trials/1/replay?to=1");
