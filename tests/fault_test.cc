@@ -1,4 +1,4 @@
-// Faults, for real (issue 6): real vigild and vigil-worker processes on
+// Faults, for real: real vigild and vigil-worker processes on
 // loopback, disturbed the ways a deployment is — workers killed with
 // SIGKILL at random moments, vigild killed and restarted on its database, a
 // worker frozen past its lease, the database's folder made read-only, the
@@ -173,9 +173,8 @@ class FaultTest : public ::testing::Test {
   }
 
   // Workers that call vigild every few trials (a claim of --batch whenever
-  // their queue runs dry), as they did before claims were sized to a
-  // worker's speed: these tests kill and restart things at moments of
-  // their own and need every worker to be talking to vigild then. A worker
+  // their queue runs dry), not claims sized to a worker's speed: these
+  // tests kill and restart things at moments of their own and need every worker to be talking to vigild then. A worker
   // with its default half second of work queued can sit out a 100 ms
   // outage, or finish a small sweep between two kills.
   static std::vector<std::string> Chatty() { return {"--queue-ahead-ms", "0"}; }
@@ -554,7 +553,9 @@ TEST_F(FaultTest, ReadOnlyDatabaseFolderRefusesWritesKeepsReadsAndRecovers) {
   ExpectExactlyOnceAndSameAsLocalRun(s1, first, SpecTrials(2));
   EXPECT_EQ(Cli("list --format json").exit_code, 0);
   EXPECT_EQ(Cli("results " + std::to_string(s1) + " --format json --bootstrap 200").exit_code, 0);
-  EXPECT_GE(Metric("vigil_results_stored_total"), 0);
+  // The counter of stored results holds what the two sweeps hold: the
+  // refused reports added nothing to it.
+  EXPECT_EQ(Metric("vigil_results_stored_total"), SpecTrials(2) + frozen_done);
 
   // vigild dies and is started again on the read-only folder: it serves
   // what it has and refuses writes.
@@ -775,8 +776,9 @@ TEST_F(FaultTest, DishonestWorkersResultsAreRefusedAndTheExportIsTheOneProcessRu
   EXPECT_TRUE(RestCsv(id) == ReadAll(dir_.str() + "/export-" + std::to_string(id) + ".csv"));
 }
 
-// A result row larger than a gRPC message (one stored before results were
-// checked against the map: 400,000 node_idleness values, 4.4 MB) does not
+// A result row larger than a gRPC message (a database may hold one from a
+// vigild that did not check results against the map: 400,000
+// node_idleness values, 4.4 MB) does not
 // break the export: `vigil export` streams it in pieces and writes it whole,
 // the same bytes as REST's results.csv.
 TEST_F(FaultTest, AResultRowLargerThanAGrpcMessageIsExportedWhole) {
