@@ -23,7 +23,7 @@ add_executable(queue_bench queue_bench.cc)
 target_link_libraries(queue_bench PRIVATE vigil_worker CLI11::CLI11)
 
 # Many clients polling status and results over gRPC and REST while workers
-# run a sweep (issue 6): run bench/load_bench.sh.
+# run a sweep: run bench/load_bench.sh.
 add_executable(load_bench load_bench.cc)
 target_link_libraries(load_bench PRIVATE vigil_rpc vigil_proto PkgConfig::HTTPLIB nlohmann_json::nlohmann_json
   Threads::Threads CLI11::CLI11)

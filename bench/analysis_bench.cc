@@ -1,4 +1,4 @@
-// Benchmark for the analysis budget (issue 4, SPEC section 5): the analysis
+// Benchmark for the analysis budget (SPEC section 5): the analysis
 // of 87,480 trials, 10,000-resample bootstrap included, <= 10 s on 2 cores.
 // The table has the paper preset's exact structure (every (map, N, k,
 // algorithm, range, PM, source, repeat)); outcomes are synthetic but shaped

@@ -1,4 +1,4 @@
-// Benchmarks for the foundation's budgets (issue 2, SPEC section 5):
+// Benchmarks for the map and planner budgets (SPEC section 5):
 //   - Cumberland signal map of one source: <= 0.25 s on one core;
 //   - one A* query between far corners of Cumberland: <= 2 ms;
 //   - and what a map load adds for the planner: its jump table.

@@ -1,4 +1,4 @@
-// Load on vigild's read path (issue 6: "64 concurrent clients polling status
+// Load on vigild's read path (the load requirement: "64 concurrent clients polling status
 // and results, gRPC and REST mixed, while 4 workers run a sweep: zero failed
 // calls"). A load generator, not a Google Benchmark: N client threads, the
 // first half over gRPC and the rest over REST, each with its own channel or

@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Issue 6's load check: 64 clients (half gRPC, half REST) poll a sweep's
+# The load check: 64 clients (half gRPC, half REST) poll a sweep's
 # status and results while 4 workers run it; no call may fail and neither
 # vigild nor a worker may log "database is locked".
 #

@@ -1,13 +1,13 @@
 #!/usr/bin/env bash
 # The `paper` preset through the service against the same trials in one
-# process (issue 5's budget): wall time of `vigil submit --preset paper
+# process (SPEC section 5's sweep budget): wall time of `vigil submit --preset paper
 # --watch` with vigild and 2 one-thread workers, wall time of
 # `vigil sweep run --preset paper --threads 2`, their ratio (the efficiency)
 # and whether the two trial tables agree row for row.
 #
 #   [REPEATS=N] [VIGILD=path] [VIGIL_WORKER=path] bash bench/paper_service.sh [BUILD_DIR]
 #
-# VIGILD and VIGIL_WORKER name other binaries to measure (an older build).
+# VIGILD and VIGIL_WORKER name other binaries to measure (another build).
 # All 87,480 trials, twice: about 6 minutes on 2 cores. Run it on an
 # otherwise idle machine.
 set -euo pipefail

@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# The queue's own throughput (issue 15): for each worker count, vigild on a
+# The queue's own throughput: for each worker count, vigild on a
 # fresh scratch database (SQLite on local disk), a sweep of REPEATS x 360
 # trials (Cumberland, N = 6 and 12, k = 0..N, 3 sources, 3 algorithms, PM
 # true and false), and queue_bench's simulated workers, which run nothing:

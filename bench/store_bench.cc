@@ -1,4 +1,4 @@
-// The store alone (issue 15): the paper preset's 87,480 trials claimed and
+// The store alone: the paper preset's 87,480 trials claimed and
 // reported through ExperimentStore on a fresh SQLite file, in batches, with
 // no gRPC and no worker, as vigild would call it: the part of a trial's
 // queue cost that runs under the store's one lock (docs/SCALING.md, "s").

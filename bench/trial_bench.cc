@@ -1,7 +1,8 @@
-// Benchmarks for the trial budget (issue 3, SPEC section 5): one Cumberland
-// trial, N = 12, k = 6, PSO, 4 m, PM true, 2000 steps, median <= 5 ms on one
-// core. Each iteration runs a different seed (seed = iteration), as a sweep
-// does; the world (signal map, routes) is built once, as in a worker.
+// Benchmarks for the trial budget (SPEC section 5): one Cumberland trial,
+// N = 12, k = 6, PSO, 4 m, PM true, 2000 steps, <= 0.8 ms on one core
+// (patrol only, k = 0: <= 0.5 ms). Each iteration runs a different seed
+// (seed = iteration), as a sweep does; the world (signal map, routes) is
+// built once, as in a worker.
 // Run: build/bench/trial_bench --benchmark_repetitions=5
 #include <benchmark/benchmark.h>
 

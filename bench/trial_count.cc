@@ -1,4 +1,4 @@
-// A fixed amount of trial work, for instruction counts (issue 13): runs one
+// A fixed amount of trial work, for instruction counts: runs one
 // of trial_bench's configurations with seeds 1..count on a world built once
 // and prints a digest of the outcomes. Google Benchmark picks its own
 // iteration counts, so its runs under callgrind differ in work from run to

@@ -210,8 +210,8 @@ class ExperimentStore {
   // Stores the sweep and its trials 0..total_trials-1, queued, in one
   // durable transaction of three rows whatever the count; returns the
   // sweep id. On any failure, or when `gave_up` (asked first) says the
-  // caller went away, nothing is stored. (A sweep an older vigild left
-  // half-stored, without its counts, the next Open removes.)
+  // caller went away, nothing is stored. (A sweep that a vigild of schema 4
+  // or earlier left half-stored, without its counts, the next Open removes.)
   Result<std::int64_t> CreateSweep(const std::string& name, const std::string& spec_json,
                                    std::int64_t total_trials, bool record_telemetry, std::int64_t now_ms,
                                    const std::function<bool()>& gave_up = {});
@@ -266,7 +266,7 @@ class ExperimentStore {
   // A trial this worker holds failed by its own fault (its parameters cannot
   // run): it is queued again, or failed for good once a second, different
   // worker reports an error for it or it has had max_attempts leases. A
-  // trial the worker no longer holds only gets last_error (unless done); its
+  // trial the worker does not hold only gets last_error (unless done); its
   // state is not touched.
   Status Fail(std::int64_t worker_id, std::int64_t sweep_id, std::int64_t index, const std::string& error,
               int max_attempts, std::int64_t now_ms);

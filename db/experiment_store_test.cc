@@ -356,10 +356,9 @@ TEST_F(StoreTest, FailedCreateSweepStoresNothing) {
 }
 
 TEST_F(StoreTest, BigSweepIsStoredAtOnceAndLeasedInRanges) {
-  // Item 10 of issue 12: one transaction of 9 million trial rows held the
-  // store for 18 s; chunks of rows fixed that. Since schema 5 a sweep's
-  // trials have no rows until they are leased in ranges and report: a
-  // sweep of any size is three rows.
+  // A sweep's trials have no rows until they are leased in ranges and
+  // reported, so a sweep of any size is three rows, stored at once: a row
+  // per trial would hold the store for seconds in one transaction.
   auto store = OpenStore();
   ASSERT_TRUE(store);
   const auto t0 = std::chrono::steady_clock::now();
@@ -451,8 +450,8 @@ TEST_F(StoreTest, OpenRemovesASweepACrashLeftHalfStored) {
     kept = MustCreate(*store, 5);
   }
   {
-    // What a vigild older than schema 5 killed between two chunks of trial
-    // rows left: the sweep, its spec and some trials, but no counts.
+    // What a vigild of schema 4 or earlier, killed between two chunks of
+    // trial rows, left: the sweep, its spec and some trials, but no counts.
     RawDb raw(path_);
     raw.Exec("INSERT INTO sweeps (id, name, state, total, created_ms) VALUES (9, 'half', 'queued', 100, 5)");
     raw.Exec("INSERT INTO sweep_specs (sweep_id, spec_json) VALUES (9, '{}')");
@@ -602,7 +601,7 @@ TEST_F(StoreTest, TrialWhoseLeasesExpireOnMaxAttemptsWorkersFails) {
   EXPECT_NE(info.state, SweepState::kQueued);
 }
 
-// Issue 12, case 11: three claims of one worker that vanished (a claim whose
+// Three claims of one worker that vanished (a claim whose
 // caller gave up, a flaky host) are not evidence against the trial. It goes
 // back to the queue each time, another worker runs it, and only 3 × the
 // limit of expiries in all would end it.
@@ -672,7 +671,7 @@ TEST_F(StoreTest, ExpiredLeaseIsReleasedAndResultStoredExactlyOnce) {
   EXPECT_EQ(l2[0], (Lease{s, 0, 2}));
   EXPECT_EQ(store->Stats().expired_leases, 1);
 
-  // w1 learns at its heartbeat that the trial is no longer its own.
+  // w1 learns at its heartbeat that the trial is not its own any more.
   Result<std::vector<Lease>> lost = store->Heartbeat(w1, l1, 1000, 11100);
   ASSERT_TRUE(lost.ok()) << lost.status().message();
   EXPECT_EQ(lost.value(), l1);

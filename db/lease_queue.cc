@@ -3,7 +3,7 @@
 // IMMEDIATE transaction (Txn) with the store's mutex held.
 //
 // Trials are leased in ranges and have no row until they need one (schema
-// version 5, issue 15). A sweep's trials are, by index:
+// version 5 on). A sweep's trials are, by index:
 //
 //   0 ............................ next_idx ................... total
 //   | leased before: each has a row,  | never leased: queued,       |
@@ -52,8 +52,8 @@ using namespace store_internal;
 
 // A sweep is visible (to Sweeps, SweepStateOf, Claim, Report...) once its
 // sweep_counts row exists. InsertSweep writes it with the sweep, in one
-// durable transaction; a sweep without one is what a vigild older than
-// version 5 left when it was killed mid-way through its chunks of trial
+// durable transaction; a sweep without one is what a vigild of schema 4 or
+// earlier left when it was killed mid-way through its chunks of trial
 // rows, which Open removes.
 Result<std::int64_t> ExperimentStore::Rep::InsertSweep(const std::string& name, const std::string& spec_json,
                                                        std::int64_t total, bool record_telemetry,
@@ -515,7 +515,7 @@ Result<std::vector<ReportStatus>> ExperimentStore::Rep::Report(std::int64_t work
   IndexSpans spans;  // of those
   std::int64_t dups = 0;
   // Each sweep's next_idx, read once per batch; -1 for a sweep that is not
-  // visible (unknown, or still being inserted by an older vigild).
+  // visible (unknown, or left half-inserted by a vigild of schema 4 or earlier).
   std::map<std::int64_t, std::int64_t> next_of;
   auto next_idx = [&](std::int64_t sweep) -> Result<std::int64_t> {
     if (auto it = next_of.find(sweep); it != next_of.end()) return it->second;

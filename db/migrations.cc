@@ -97,7 +97,7 @@ WHEN OLD.state <> NEW.state BEGIN
 END;
 )sql";
 
-// Version 2 (issue 11): a worker's own faults apart from its trials'.
+// Version 2: a worker's own faults apart from its trials'.
 //  - trials.map_sha256: the content hash of the map a result ran on (also
 //    the last field of its csv_line); NULL for results stored before.
 //  - trials.error_worker_id: the first worker that reported the trial's own
@@ -118,7 +118,7 @@ ALTER TABLE workers ADD COLUMN last_error_ms   INTEGER;
 ALTER TABLE workers ADD COLUMN paused_until_ms INTEGER NOT NULL DEFAULT 0;
 )sql";
 
-// Version 3 (issue 12): a worker that vanishes is not evidence against the
+// Version 3: a worker that vanishes is not evidence against the
 // trial it held.
 //  - trials.expired_workers: the workers whose lease on the trial ran out,
 //    as ",3,7,"; a trial fails for its expiries only once --max-attempts
@@ -127,11 +127,11 @@ constexpr const char* kV3 = R"sql(
 ALTER TABLE trials ADD COLUMN expired_workers TEXT;
 )sql";
 
-// Version 4 (issue 12, item 7): a sweep's spec in a table of its own.
-// sweeps.spec_json sat before the columns every progress read needs
-// (state, total, ...), so with a 10 MB spec each such read walked 10 MB of
-// overflow pages, and every claim, list and watch slowed down. The spec is
-// now read only by the calls that need it (planning, GetSweep's FULL view).
+// Version 4: a sweep's spec in a table of its own. In sweeps, a spec_json
+// column before the columns every progress read needs (state, total, ...)
+// makes each such read walk the spec's overflow pages (10 MB for a 10 MB
+// spec), slowing every claim, list and watch. In its own table the spec is
+// read only by the calls that need it (planning, GetSweep's FULL view).
 constexpr const char* kV4 = R"sql(
 CREATE TABLE sweep_specs (
   sweep_id  INTEGER PRIMARY KEY REFERENCES sweeps (id) ON DELETE CASCADE,
@@ -141,7 +141,7 @@ INSERT INTO sweep_specs (sweep_id, spec_json) SELECT id, spec_json FROM sweeps;
 ALTER TABLE sweeps DROP COLUMN spec_json;
 )sql";
 
-// Version 5 (issue 15): trials leased in ranges, with no row until they
+// Version 5: trials leased in ranges, with no row until they
 // need one.
 //  - sweeps.next_idx: trials next_idx..total-1 have never been leased. A
 //    claim leases a run of them by moving next_idx and storing one
@@ -173,9 +173,9 @@ CREATE TABLE lease_ranges (
 CREATE UNIQUE INDEX lease_ranges_by_first ON lease_ranges (sweep_id, first_idx);
 CREATE INDEX lease_ranges_by_expiry ON lease_ranges (expires_ms);
 
--- Claims look for queued rows only, now a few; every other read by state
--- walks a sweep's rows in index order anyway. A result stored no longer
--- writes an index entry by state (a quarter of its cost).
+-- Claims look for queued rows only, a few; every other read by state
+-- walks a sweep's rows in index order anyway. So a result stored writes no
+-- index entry by state (which would be a quarter of its cost).
 DROP INDEX trials_by_state;
 CREATE INDEX trials_queued ON trials (sweep_id, idx) WHERE state = 'queued';
 )sql";

@@ -30,7 +30,7 @@ target_compile_definitions(integration_tests PRIVATE
 add_dependencies(integration_tests vigil)
 gtest_discover_tests(integration_tests DISCOVERY_TIMEOUT 60)
 
-# Outcome and telemetry goldens (issue 13): a stratified sample of the paper
+# Outcome and telemetry goldens: a stratified sample of the paper
 # preset and a few telemetry streams against tests/data/, byte for byte.
 add_executable(trial_golden_tests trial_golden_test.cc)
 target_link_libraries(trial_golden_tests PRIVATE vigil_catalog GTest::gtest_main)
@@ -45,7 +45,7 @@ add_test(NAME sweep_spec_schema_matches_validator
          COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/sweep_schema_check.py
                  $<TARGET_FILE:vigil> ${CMAKE_SOURCE_DIR}/docs/sweep-spec.schema.json ${VIGIL_SHARED_MAPS_DIR})
 
-# The sensitivity study's script on a tiny sweep (issue 14).
+# The sensitivity study's script on a tiny sweep.
 add_test(NAME sensitivity_script
          COMMAND /bin/bash ${CMAKE_CURRENT_SOURCE_DIR}/sensitivity_test.sh
                  $<TARGET_FILE:vigil> ${VIGIL_SHARED_MAPS_DIR} ${CMAKE_SOURCE_DIR}/maps)
@@ -71,14 +71,14 @@ if(TARGET vigild AND TARGET vigil-worker)
   # The service end to end: exactly once, kills and restarts, token, TLS.
   vigil_process_test(service_tests service_test.cc 300)
   add_subdirectory(python)
-  # Faults, for real (issue 6): workers killed and frozen, vigild killed and
+  # Faults, for real: workers killed and frozen, vigild killed and
   # restarted, a read-only database folder, a full disk (a small tmpfs:
   # needs root, skipped otherwise). About 5-15 s per scenario.
   vigil_process_test(fault_tests fault_test.cc 300 vigil_core vigil_proto SQLite::SQLite3)
   # A worker that reaches vigild by a DNS name follows it to a new address
   # (a restarted container's) and claims again (a DNS server in the test).
   vigil_process_test(reconnect_tests reconnect_test.cc 120)
-  # Maps from vigild (issue 11): a worker with no maps, a local copy whose
+  # Maps from vigild: a worker with no maps, a local copy whose
   # hash differs, and a worker that cannot get the map beside healthy ones.
   vigil_process_test(map_fetch_tests map_fetch_test.cc 600 vigil_catalog)
   # Malformed requests through both front doors (gRPC and REST): each is
@@ -87,14 +87,14 @@ if(TARGET vigild AND TARGET vigil-worker)
   vigil_process_test(bad_input_tests bad_input_test.cc 120 vigil_proto PkgConfig::HTTPLIB SQLite::SQLite3)
   # The REST routes behind the web page, with a real worker, and replays
   # checked against `vigil sim --telemetry`.
-  # Hardening (issue 12): bodies held to the limit before the token, slow
+  # Hardening: bodies held to the limit before the token, slow
   # clients, SIGTERM, one vigild per port and database. A few s per test.
   vigil_process_test(hardening_tests hardening_test.cc 180 vigil_proto PkgConfig::HTTPLIB SQLite::SQLite3)
-  # Hardening (issue 12), items 3 and 12: watches that end when their
+  # Streams and memory: watches that end when their
   # client goes, streams that never hold every REST thread, telemetry and
   # report caches bounded in bytes, analyses off the request threads.
   vigil_process_test(watch_memory_tests watch_memory_test.cc 300 vigil_proto vigil_core PkgConfig::HTTPLIB)
-  # Big sweeps (issue 12, items 6, 7, 10): grids too large to enumerate,
+  # Big sweeps: grids too large to enumerate,
   # specs of a megabyte, claims while a million trials are stored.
   vigil_process_test(big_sweep_tests big_sweep_test.cc 240 vigil_proto vigil_core PkgConfig::HTTPLIB SQLite::SQLite3)
   # Replays whose client goes away (a reset REST stream, a cancelled gRPC

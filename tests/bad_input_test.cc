@@ -1,4 +1,4 @@
-// Bad input through both of vigild's front doors (issue 6). A real vigild
+// Bad input through both of vigild's front doors. A real vigild
 // on loopback, started with small limits (--max-trials 1000,
 // --max-request-bytes 65536), gets malformed requests through gRPC (the
 // generated stubs) and through REST (cpp-httplib's client, and a raw socket
@@ -162,7 +162,7 @@ std::vector<SpecCase> SpecCases() {
   c.push_back({"range with step 0",
                With([](Json& j) { j["grid"]["comm_range"] = {{"from", 1}, {"to", 2}, {"step", 0}}; }),
                "/grid/comm_range/step", {"> 0"}});
-  // Issue 12: 1e300 values were reported as "-9223372036854775808 values".
+  // A count of values past int64 is reported as a number, not an overflow.
   c.push_back({"range with step 1e-300",
                With([](Json& j) { j["grid"]["comm_range"] = {{"from", 1}, {"to", 2}, {"step", 1e-300}}; }),
                "/grid/comm_range", {"a range of 1e+300 values is too long"}});
@@ -901,7 +901,7 @@ TEST_F(BadInputTest, RestRefusesEachMalformedRequestNamingTheFieldAndStoresNothi
   // Routes.
   cases.push_back({"unknown route", "GET", "/api/v1/nope", "", 404, missing, "path", {"/api/v1/nope"}});
   cases.push_back({"unknown version", "GET", "/api/v2/sweeps", "", 404, missing, "path", {}});
-  // "/" is the web page now (web_api_test.cc); a file that is not in it is a
+  // "/" is the web page (web_api_test.cc); a file that is not in it is a
   // JSON 404 like any unknown route.
   cases.push_back({"a file the page lacks", "GET", "/no-such-page.html", "", 404, missing, "path", {"/no-such-page.html"}});
   cases.push_back({"DELETE a sweep (no such route)", "DELETE", sweep, "", 404, missing, "path", {"DELETE"}});
@@ -932,7 +932,7 @@ TEST_F(BadInputTest, RestRefusesEachMalformedRequestNamingTheFieldAndStoresNothi
   EXPECT_TRUE(server_->running());
 }
 
-// A worker that reports a poisoned result (issue 12, case 8): a line that is
+// A worker that reports a poisoned result: a line that is
 // not a trial's, a line with a second row injected, a non-numeric field, an
 // outcome no trial can have, fields that disagree with the line. Each is
 // refused before it is stored (the trial stays leased, so it can run again),

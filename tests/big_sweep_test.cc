@@ -1,9 +1,9 @@
-// Big sweeps against a real vigild (issue 12, items 6, 7 and 10): specs
+// Big sweeps against a real vigild: specs
 // whose grid is too large to enumerate, specs of a megabyte, and sweeps of
 // a million trials being stored while workers claim. A real vigild on
 // loopback ports, its SQLite file read through a connection of the test's
 // own, gRPC through the generated stubs and REST through cpp-httplib. Each
-// test says what went wrong before. Sizes are asserted in bytes, never
+// test says what would go wrong without its bound. Sizes are asserted in bytes, never
 // times; every wait is for a condition, and bounded.
 #include <grpcpp/grpcpp.h>
 #include <gtest/gtest.h>
@@ -124,10 +124,10 @@ class BigSweepTest : public ::testing::Test {
   std::unique_ptr<v1::WorkerService::Stub> workers_;
 };
 
-// Item 6: the check of combinations between grid axes was skipped above
-// 10^6 combinations, so a 1.2 M-trial spec of which 300 k trials could not
-// run (onset_max >= steps) was accepted (201) and its trials failed one by
-// one. Every combination is checked now, without enumerating them.
+// Every combination of grid axes is checked, without enumerating them, also
+// above 10^6 combinations: a 1.2 M-trial spec of which 300 k trials cannot
+// run (onset_max >= steps) must be refused naming the field, not accepted
+// (201) to have its trials fail one by one.
 TEST_F(BigSweepTest, GridOfMoreThanAMillionCombinationsWithInvalidOnesIsRefusedNamingTheField) {
   ASSERT_NO_FATAL_FAILURE(Start());
   // 1,000 steps x 1,200 onset_max: 1.2 M combinations, 1.2 M trials; those
@@ -161,10 +161,10 @@ TEST_F(BigSweepTest, GridOfMoreThanAMillionCombinationsWithInvalidOnesIsRefusedN
   EXPECT_EQ(Json::parse(ok->body, nullptr, false).value("total", 0), 500000) << ok->body.substr(0, 500);
 }
 
-// Item 7: two legal sweeps with 4 MB descriptions made ListSweeps larger
-// than gRPC's 4 MB default, so `vigil list` failed for everyone; a 10 MB
-// one broke status, watch and export, and claiming from it took 5.3 s.
-// Descriptions are bounded (10,000 bytes) and specs too (1 MiB); and the
+// Big specs stay out of the small answers: two sweeps with 4 MB
+// descriptions in ListSweeps would pass gRPC's 4 MB default and fail
+// `vigil list` for everyone, and a 10 MB one would weigh on status, watch,
+// export and every claim. Descriptions are bounded (10,000 bytes) and specs too (1 MiB); and the
 // spec is only in the answers that ask for it (CreateSweep, GetSweep's
 // FULL view), never in a list, a watch, a cancel or a claim.
 TEST_F(BigSweepTest, BigSpecsStayOutOfListWatchAndClaimAndDescriptionsAreBounded) {
@@ -268,12 +268,10 @@ TEST_F(BigSweepTest, BigSpecsStayOutOfListWatchAndClaimAndDescriptionsAreBounded
   EXPECT_EQ(Json::parse(one->body, nullptr, false)["sweep"]["spec"].value("name", ""), "first");
 }
 
-// Item 10: a 9 M-trial CreateSweep held the store for 18.5 s in one
-// transaction. Claims waited behind it past their deadlines, and a claim
-// whose caller had given up still committed: its leases were orphaned
-// (held for nobody until they expired). Now the trials go in chunks that
-// let other calls through, and a claim whose caller gave up leases
-// nothing. The test claims one trial at a time, with a 1 s deadline, from
+// A big CreateSweep must not hold the store for long, and a claim whose
+// caller gave up must lease nothing: a claim that commits after its
+// deadline orphans its leases (held for nobody until they expire). The
+// test claims one trial at a time, with a 1 s deadline, from
 // a small sweep while a 1 M-trial sweep is being stored, and checks that
 // every trial leased was leased to a claim that got its answer.
 TEST_F(BigSweepTest, ClaimsDuringABigCreateSweepLeaseOnlyWhatTheirCallersReceive) {
@@ -347,11 +345,12 @@ TEST_F(BigSweepTest, ClaimsDuringABigCreateSweepLeaseOnlyWhatTheirCallersReceive
 namespace vigil {
 namespace {
 
-// Item 10, the other side of the chunks: a vigild older than schema 5,
-// killed while a big sweep was being stored in chunks of trial rows, left a
-// sweep without its counts, some of its trials and its spec. The next vigild
-// on the file removes them before serving, since the caller never learnt
-// the sweep's id. (A sweep is one transaction now: no kill leaves half.)
+// A database written by a vigild of schema 4 or earlier, killed while a big
+// sweep was being stored in chunks of trial rows, holds a sweep without its
+// counts, some of its trials and its spec. The next vigild on the file
+// removes them before serving, since the caller never learnt the sweep's
+// id. (At schema 5 a sweep is one transaction of three rows: no kill
+// leaves half.)
 TEST_F(BigSweepTest, SweepAnOlderVigildLeftHalfStoredIsRemovedAtTheNextStart) {
   ASSERT_NO_FATAL_FAILURE(Start());
   const std::string db = server_->db();
@@ -373,7 +372,7 @@ TEST_F(BigSweepTest, SweepAnOlderVigildLeftHalfStoredIsRemovedAtTheNextStart) {
   auto ctx = Ctx();
   ASSERT_TRUE(sweeps_->ListSweeps(ctx.get(), req, &resp).ok());
   EXPECT_EQ(resp.sweeps_size(), 0);
-  // And it takes sweeps as before.
+  // And it takes new sweeps.
   std::int64_t id = 0;
   EXPECT_TRUE(Create(Spec("after", {{"k", {2}}}, 3).dump(), &id).ok());
   EXPECT_GE(id, 1);

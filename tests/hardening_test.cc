@@ -1,8 +1,8 @@
-// Hardening, round two (issue 12), for real: a real vigild on loopback
-// ports and its SQLite file, raw sockets for what a well-behaved client
-// would not send, signals, a second vigild. Each test says which item of
-// the issue it covers and what went wrong before. Every wait is for a
-// condition (a log line, a reply, an exit), and bounded.
+// Hardening, for real: a real vigild on loopback ports and its SQLite
+// file, raw sockets for what a well-behaved client would not send, signals,
+// a second vigild. Each test says which limit it holds and what a client
+// could do to vigild without it. Every wait is for a condition (a log line,
+// a reply, an exit), and bounded.
 #include <arpa/inet.h>
 #include <grpcpp/grpcpp.h>
 #include <grpcpp/impl/codegen/client_unary_call.h>
@@ -111,8 +111,9 @@ class HardeningTest : public ::testing::Test {
   std::unique_ptr<Vigild> server_;
 };
 
-// Issue 12, item 1: a chunked body was read whole before the 401 (500 MiB
-// took 535 MB of memory), and one of 10 MB with the token was accepted.
+// A chunked body is held to --max-request-bytes before the token is
+// checked and after it: read whole before the 401, 500 MiB would take
+// vigild's memory, and a 10 MB body with the token must be refused too.
 TEST_F(HardeningTest, ChunkedBodiesAreHeldToTheLimitBeforeAndAfterTheToken) {
   ASSERT_NO_FATAL_FAILURE(Start({"--max-request-bytes", "65536"}));
   const std::int64_t rss_before = Rss(pid());
@@ -168,7 +169,7 @@ TEST_F(HardeningTest, ChunkedBodiesAreHeldToTheLimitBeforeAndAfterTheToken) {
   EXPECT_EQ(Json::parse(list->body)["sweeps"].size(), 1u) << list->body.substr(0, 400);
 }
 
-// Issue 12, item 1, "for every body": a compressed body is held to the
+// The limit holds for every body: a compressed body is held to the
 // limit by its decoded bytes (httplib decompresses it before any handler),
 // else 64 KiB of gzip would stand for megabytes.
 TEST_F(HardeningTest, CompressedBodiesAreHeldToTheLimitByTheirDecodedBytes) {
@@ -189,8 +190,9 @@ TEST_F(HardeningTest, CompressedBodiesAreHeldToTheLimitByTheirDecodedBytes) {
   EXPECT_EQ(Json::parse(list->body)["sweeps"].size(), 1u) << list->body.substr(0, 400);
 }
 
-// Issue 12, item 14: POST …:cancel with no body (no Content-Length either,
-// as `curl -X POST` sends it) waited for a body until the read timed out.
+// POST …:cancel with no body and no Content-Length (as `curl -X POST`
+// sends it) is an empty body, answered at once, not a wait for a body
+// until the read times out.
 TEST_F(HardeningTest, PostWithNoBodyAtAllIsAnEmptyBody) {
   ASSERT_NO_FATAL_FAILURE(Start());
   httplib::Client cli("127.0.0.1", server_->rest_port());
@@ -207,8 +209,8 @@ TEST_F(HardeningTest, PostWithNoBodyAtAllIsAnEmptyBody) {
   EXPECT_NE(reply.find("\"state\":\"cancelled\""), std::string::npos) << reply.substr(0, 400);
 }
 
-// Issue 12, item 2: 300 sockets sending a header byte a second took every
-// REST thread. Here: twice as many slow sockets as threads, each reopened
+// Slow sockets (a header byte a second) must not hold every REST thread.
+// Here: twice as many slow sockets as threads, each reopened
 // as soon as vigild drops it, while an authorised client keeps calling.
 // The header timeout is the default (10 s): what frees the threads in time
 // is the 1 s vigild gives headers while other connections wait.
@@ -249,8 +251,7 @@ TEST_F(HardeningTest, SlowClientsDoNotStarveAnAuthorisedClient) {
   });
   // Let the slow sockets take every thread first: wait until vigild has
   // dropped some, so the pool is known to have been full of them.
-  const auto until = Clock::now() + std::chrono::seconds(10);
-  while (dropped < kThreads && Clock::now() < until) std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  test_util::WaitFor([&] { return dropped >= kThreads; }, 10, 20);
   EXPECT_GE(dropped.load(), kThreads) << "vigild never dropped a slow client";
 
   // The real client: every call answered, each within a bound (it may wait
@@ -272,8 +273,9 @@ TEST_F(HardeningTest, SlowClientsDoNotStarveAnAuthorisedClient) {
   EXPECT_TRUE(server_->running());
 }
 
-// Issue 12, item 4: SIGTERM killed vigild (exit 143, no shutdown line),
-// because gRPC's threads were started before the signals were blocked.
+// SIGTERM stops vigild cleanly (exit 0 and its shutdown line), not by the
+// signal's default action (exit 143): the signals are blocked before
+// gRPC starts its threads, so none of them takes SIGTERM.
 TEST(VigildSignalTest, SigtermStopsVigildCleanlyEveryTime) {
   for (int attempt = 0; attempt < 3; ++attempt) {
     SCOPED_TRACE("attempt " + std::to_string(attempt));
@@ -302,8 +304,8 @@ TEST(VigildSignalTest, SigtermStopsVigildCleanlyEveryTime) {
   }
 }
 
-// Issue 12, item 5: a second vigild on the same ports and database started
-// (SO_REUSEPORT), and the two shared the calls and raced on the database.
+// A second vigild on the same ports or database is refused: with
+// SO_REUSEPORT two would share the calls and race on the database.
 TEST(VigildExclusiveTest, SecondVigildOnTheSamePortsOrDatabaseIsRefused) {
   ScratchDir dir, other;
   Vigild first(dir, {});
@@ -386,8 +388,9 @@ void Sql(const std::string& db, const std::string& sql) {
   sqlite3_close(c);
 }
 
-// Issue 12, item 13: a sweep named with terminal escapes, U+202E or NUL
-// was stored, and `vigil list` and `status` printed it raw.
+// A sweep named with terminal escapes, U+202E or NUL is refused, naming
+// the character, and `vigil list` and `status` escape what they print, so
+// a name cannot rewrite a user's terminal.
 TEST_F(HardeningTest, NamesWithControlCharactersAreRefusedAndTheCliEscapesWhatItPrints) {
   ASSERT_NO_FATAL_FAILURE(Start());
   httplib::Client cli("127.0.0.1", server_->rest_port());
@@ -412,7 +415,8 @@ TEST_F(HardeningTest, NamesWithControlCharactersAreRefusedAndTheCliEscapesWhatIt
   ASSERT_TRUE(ok);
   EXPECT_EQ(ok->status, 201) << ok->body;
 
-  // A name stored before names were checked is printed escaped.
+  // A name already in the database (written there by hand, or by a vigild
+  // that did not check names) is printed escaped.
   Sql(server_->db(), "UPDATE sweeps SET name = 'pre' || char(27) || '[2J' || char(8238) || 'x' WHERE id = 1");
   const std::string server = " --server " + server_->grpc_address() + " --token-file " + dir_.str() + "/token";
   for (const std::string& command : {std::string("list"), std::string("status 1")}) {
@@ -466,9 +470,8 @@ TEST_F(HardeningTest, ResultsCsvIsAbortedWhenTheStoreFailsMidStream) {
   EXPECT_EQ(again->body, whole->body);
 }
 
-// Found reading the code: /healthz said SERVING without checking anything.
-// Now it and the gRPC health service say whether the database answers and
-// can be written. A read-only bind mount of the database's folder needs
+// /healthz and the gRPC health service say whether the database answers
+// and can be written, not merely that vigild runs. A read-only bind mount of the database's folder needs
 // root; skipped otherwise.
 TEST_F(HardeningTest, HealthSaysWhetherTheDatabaseCanBeWritten) {
   ASSERT_NO_FATAL_FAILURE(Start());
@@ -489,13 +492,9 @@ TEST_F(HardeningTest, HealthSaysWhetherTheDatabaseCanBeWritten) {
   const bool ro = mount(nullptr, folder.c_str(), nullptr, MS_REMOUNT | MS_BIND | MS_RDONLY, nullptr) == 0;
   auto wait_for = [&](int want_http, int want_grpc) {
     // 60 s: each try opens a gRPC channel, seconds under TSan on a busy
-    // machine (10 s was seen to run out there).
-    const auto end = Clock::now() + std::chrono::seconds(60);
-    while (Clock::now() < end) {
-      if (health().first == want_http && GrpcHealth(server_->grpc_address()) == want_grpc) return true;
-      std::this_thread::sleep_for(std::chrono::milliseconds(100));
-    }
-    return false;
+    // machine.
+    return test_util::WaitFor(
+        [&] { return health().first == want_http && GrpcHealth(server_->grpc_address()) == want_grpc; }, 60, 100);
   };
   if (ro) {
     EXPECT_TRUE(wait_for(503, 2)) << health().second.dump();
@@ -512,9 +511,9 @@ TEST_F(HardeningTest, HealthSaysWhetherTheDatabaseCanBeWritten) {
   EXPECT_TRUE(wait_for(200, 1)) << health().second.dump();
 }
 
-// Issue 12, item 9: a cancelled sweep's running trial ran on to its end
-// (10^7 steps: minutes to hours) while the worker's other leases sat unrun
-// and expired. The worker must stop it between two steps once a heartbeat
+// A cancelled sweep's running trial must not run on to its end (10^7
+// steps: minutes to hours) while the worker's other leases sit unrun and
+// expire. The worker must stop it between two steps once a heartbeat
 // says its sweep was cancelled, report nothing for it, and go on with the
 // next sweep on the same (one) thread.
 TEST_F(HardeningTest, CancelStopsARunningTrialAndItsWorkerGoesOn) {
@@ -555,7 +554,7 @@ TEST_F(HardeningTest, CancelStopsARunningTrialAndItsWorkerGoesOn) {
   EXPECT_EQ(one.value("leased", -1), 0) << one.dump();
 }
 
-// Issue 12, item 9: trial length is bounded on vigild (--max-trial-steps),
+// Trial length is bounded on vigild (--max-trial-steps),
 // for new sweeps; the error names the spec path of the longest trial.
 // Expanding a spec is checked the same way.
 TEST_F(HardeningTest, TrialsLongerThanTheServersLimitAreRefused) {

@@ -1,5 +1,5 @@
-// Maps from vigild, and a worker's faults kept apart from its trials'
-// (issue 11), with real processes on loopback: vigild on ephemeral ports,
+// Maps from vigild, and a worker's faults kept apart from its trials',
+// with real processes on loopback: vigild on ephemeral ports,
 // vigil-worker processes started without VIGIL_MAP_PATH (so they have only
 // the maps they are given), and the vigil CLI. Every sweep's export must
 // have each trial exactly once and equal `vigil sweep run` of the same spec

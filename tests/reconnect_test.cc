@@ -45,8 +45,8 @@ using Clock = std::chrono::steady_clock;
 
 const std::string kVigil = VIGIL_CLI_PATH;
 const std::string kVigild = VIGILD_PATH;
-// The build's worker, or $VIGIL_TEST_WORKER (another build's, to see the
-// test fail before a fix).
+// The build's worker, or $VIGIL_TEST_WORKER (another build's, to run the
+// test against it).
 const std::string kWorker = std::getenv("VIGIL_TEST_WORKER") && *std::getenv("VIGIL_TEST_WORKER")
                                 ? std::getenv("VIGIL_TEST_WORKER")
                                 : VIGIL_WORKER_PATH;

@@ -1,7 +1,8 @@
-// Outcome and telemetry goldens (issue 13): a change that makes trials
-// faster must not make them different. This reruns a stratified sample of
-// the `paper` preset and a few telemetry streams and compares them, byte for
-// byte, with what the build before the change produced (tests/data/).
+// Outcome and telemetry goldens: a change that makes trials faster must
+// not make them different. This reruns a stratified sample of the `paper`
+// preset and a few telemetry streams and compares them, byte for byte, with
+// the stored goldens (tests/data/), which trials are deterministic enough
+// to meet exactly.
 //
 // The sample is one trial of every configuration of the preset (every
 // parameter but the repeat: 5,832 configurations, so every map, N, k,

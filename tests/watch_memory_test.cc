@@ -1,4 +1,4 @@
-// Hardening, round two (issue 12), items 3 and 12, for real: a real vigild
+// Streams and memory held to their bounds, for real: a real vigild
 // on loopback ports and its SQLite file, watches opened and then dropped
 // the rude way (a TCP reset, a cancelled call), a fake worker pushing big
 // telemetry frames through the real SendTelemetry, and results requests by
@@ -156,10 +156,10 @@ class WatchMemoryTest : public ::testing::Test {
   std::unique_ptr<Vigild> server_;
 };
 
-// Issue 12, item 3: 260 SSE watches of queued trials, closed by TCP reset,
-// left /healthz dead until a restart: each held a REST thread for ever,
-// because a watch that never gets a frame never wrote, so never found its
-// client gone. Here: three times as many watches as --http-threads. Only
+// SSE watches of queued trials closed by TCP reset must not hold REST
+// threads: a watch that never gets a frame never writes, so it has to find
+// its client gone another way, or enough of them leave /healthz dead until
+// a restart. Here: three times as many watches as --http-threads. Only
 // the stream bound's worth are served (half the threads); the rest are
 // refused at once with a 503 naming --max-streams, and /healthz and an
 // authorised call answer while they are open. Then every socket is reset:
@@ -234,8 +234,8 @@ TEST_F(WatchMemoryTest, SseWatchesResetByTheirClientsEndAndNeverHoldTheRestThrea
   EXPECT_EQ(health2->status, 200);
 }
 
-// Issue 12, item 3, the progress streams: 500 /events streams stopped REST
-// while open. Twice the threads' worth here: half the pool at most is
+// The progress streams likewise: open /events streams must not stop REST
+// calls while they are open. Twice the threads' worth here: half the pool at most is
 // streams, the rest 503, and ordinary calls go on.
 TEST_F(WatchMemoryTest, SweepEventStreamsLeaveRestThreadsForOtherCalls) {
   constexpr int kThreads = 8, kStreams = 2 * kThreads;
@@ -262,8 +262,8 @@ TEST_F(WatchMemoryTest, SweepEventStreamsLeaveRestThreadsForOtherCalls) {
   EXPECT_TRUE(WaitFor([&] { return Metric("vigil_open_streams{api=\"rest\"}") == 0; }, 10));
 }
 
-// Issue 12, item 3, over gRPC: 200 cancelled WatchTrial calls took
-// vigild's threads from 270 to 469, for good. Here 60 watches of a queued
+// Over gRPC: a cancelled WatchTrial call must end on vigild and give its
+// thread back, or cancelled watches pile up threads for good. Here 60 watches of a queued
 // trial are opened (vigild's threads rise with them), then cancelled by
 // their clients: the threads must come back near where they were, and no
 // watcher stays subscribed. A cancelled sweep ends its watches at once.
@@ -338,7 +338,7 @@ TEST_F(WatchMemoryTest, CancelledGrpcWatchesEndAndGiveTheirThreadsBack) {
   close(sse);
 }
 
-// Issue 12, item 3: gRPC streams are bounded too (--max-streams), with a
+// gRPC streams are bounded too (--max-streams), with a
 // clear RESOURCE_EXHAUSTED beyond, and a closed one frees its slot.
 TEST_F(WatchMemoryTest, GrpcStreamsBeyondMaxStreamsAreRefusedClearly) {
   constexpr int kMax = 4;
@@ -384,8 +384,9 @@ TEST_F(WatchMemoryTest, GrpcStreamsBeyondMaxStreamsAreRefusedClearly) {
   }
 }
 
-// Issue 12, item 12: 300 frames of 1 MiB for a watcher that does not read
-// grew vigild by 357 MB (the cap counted frames, not bytes). Here a fake
+// A watcher that does not read is held to a budget in bytes, not frames:
+// counted in frames, 300 frames of 1 MiB would grow vigild by hundreds of
+// MB. Here a fake
 // worker sends 200 such frames through the real SendTelemetry to an SSE
 // watcher that reads nothing after its headers. vigild may hold the
 // watcher's budget (--watch-buffer-bytes, 8 MiB by default), not the
@@ -428,7 +429,7 @@ TEST_F(WatchMemoryTest, ATelemetryWatcherThatDoesNotReadIsHeldToItsByteBudget) {
   // Every frame has been handed to the hub (Finish returned).
   const std::int64_t grown = Rss(pid()) - rss_before;
   // Measured: 10-62 MiB (the budget, the frames being written, gRPC's
-  // buffers), 216 MiB before the fix.
+  // buffers); a cap in frames instead of bytes lets it pass 200 MiB.
   if (test_util::kRssBudgetsHold) {
     EXPECT_LT(grown, std::int64_t{100} << 20) << "vigild grew by " << (grown >> 20) << " MiB for " << kFrames
                                              << " MiB of frames to a watcher that does not read";
@@ -492,12 +493,11 @@ class ResultsMemoryTest : public WatchMemoryTest {
 };
 ScratchDir* ResultsMemoryTest::store_dir_ = nullptr;
 
-// Issue 12, item 12: 5,000 results requests with distinct (bootstrap, seed)
-// grew vigild by 215 MB, never freed: the report cache was keyed by the
-// caller's values and never dropped anything. With a 1 MiB budget, 600
-// distinct requests (a 79 kB report each) must leave vigild's memory near
-// where it was, and the cache within its budget. Measured: 5 MiB after the
-// fix; before it, 208 MiB for 1,500 requests.
+// The report cache is keyed by the caller's values (bootstrap, seed), so
+// it must drop reports to stay within its budget, or distinct requests
+// grow vigild without end. With a 1 MiB budget, 600 distinct requests (a
+// 79 kB report each) must leave vigild's memory near where it was, and the
+// cache within its budget.
 TEST_F(ResultsMemoryTest, DistinctResultsRequestsStayWithinTheReportCacheBudget) {
   constexpr int kRequests = 600;
   constexpr std::int64_t kBudget = 1 << 20;
@@ -530,9 +530,8 @@ TEST_F(ResultsMemoryTest, DistinctResultsRequestsStayWithinTheReportCacheBudget)
   EXPECT_LE(cached, kBudget);
 }
 
-// Issue 12, item 12: a bootstrap of a million resamples took 22 s and held
-// every other results request meanwhile (one analysis at a time, on every
-// core). With two analysis threads, a big analysis takes one; an uncached
+// A big analysis (a million bootstrap resamples, about 20 s) must not
+// hold every other results request while it runs. With two analysis threads, a big analysis takes one; an uncached
 // small request, and a cached one, are answered while it still runs. The
 // order of completion is the test, not a time.
 TEST_F(ResultsMemoryTest, ABigAnalysisDoesNotHoldOtherResultsRequests) {
@@ -567,7 +566,7 @@ TEST_F(ResultsMemoryTest, ABigAnalysisDoesNotHoldOtherResultsRequests) {
   EXPECT_EQ(big_status, 200);
 }
 
-// Issue 12, item 12: the bootstrap is bounded (--max-bootstrap, 20,000 by
+// The bootstrap is bounded (--max-bootstrap, 20,000 by
 // default), and the error names the field and the limit, over both doors.
 TEST_F(WatchMemoryTest, BootstrapAboveTheLimitIsRefusedNamingTheField) {
   ASSERT_NO_FATAL_FAILURE(Start());

@@ -193,7 +193,7 @@ grep -E '^ *(Hits|Misses):' "$work/build.log" | sed 's/^ */    ccache of this bu
 podman build "${build_args[@]}" --target build -t localhost/vigil-build:test "$repo" >>"$work/build.log" 2>&1 ||
   { tail -40 "$work/build.log"; fail "podman build --target build failed"; }
 log "built"
-# The previous build's images (older sources), not anything else on the machine.
+# The previous build's images (built from other sources), not anything else on the machine.
 new_ids=$(image_ids)
 for old in $old_ids; do
   case " $new_ids " in *" $old "*) ;; *) podman rmi "$old" >/dev/null 2>&1 || true ;; esac
