@@ -1,7 +1,7 @@
 // JumpTable: for every cell and each of the 8 directions, how far a
 // jump-point scan from that cell travels before it meets a jump point or a
 // wall (JPS+, Rabin 2015). The planner's jump-point search then takes a
-// table look-up where it used to scan cell by cell, which is what made long
+// table look-up instead of a scan cell by cell, which would make long
 // detours (a goal two metres away behind a wall, reached through a door
 // twenty metres off) cost a quarter of a millisecond each.
 //

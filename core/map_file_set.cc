@@ -84,8 +84,8 @@ Result<MapScenario> ParseMapScenario(std::string_view text, const std::string& f
     return Status::InvalidArgument(file + ":" + LineCol(text, e.byte) + ": not valid JSON");
   } catch (const nlohmann::json::exception&) {
     // Not a syntax error but still unreadable: a number too large for a
-    // double (1e400) is out_of_range.406, which used to escape (found by
-    // fuzz/map_scenario_fuzz.cc).
+    // double (1e400) is out_of_range.406, which must not escape (a case
+    // of fuzz/map_scenario_fuzz.cc's).
     return Status::InvalidArgument(file + ": not valid JSON: a number too large");
   }
   auto err = [&](const std::string& ptr, const std::string& msg) {

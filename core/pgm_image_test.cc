@@ -180,8 +180,9 @@ TEST(PgmImageTest, RejectsTruncatedP5Data) {
 }
 
 // A header that claims 20000 x 20000 pixels with no data behind it is an
-// error without the 800 MB a full image would take: the parse used to die
-// of std::bad_alloc under the limit (fuzz/corpus/pgm/huge-header-no-data).
+// error without the 800 MB a full image would take: a parse that trusted
+// the header would die of std::bad_alloc under the limit
+// (fuzz/corpus/pgm/huge-header-no-data).
 TEST(PgmImageTest, HugeHeaderWithoutDataAllocatesNothing) {
   EXPECT_EXIT(ParseUnderMemoryLimitAndExit("P5 20000 20000 255\n"), ::testing::ExitedWithCode(0), "");
   EXPECT_EXIT(ParseUnderMemoryLimitAndExit("P2 20000 20000 255\n7 "), ::testing::ExitedWithCode(0), "");

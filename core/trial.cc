@@ -6,7 +6,7 @@
 // everything here is the trial's own state.
 //
 // Most steps of most robots are patrol moves along precomputed routes, so
-// the per-step work is kept to what can change the outcome (issue 13): a
+// the per-step work is kept to what can change the outcome: a
 // robot on a route replays positions (and visits) the world walked once,
 // nothing is exchanged while no robot knows anything worth sending, once
 // nothing can change, or (without telemetry) once no searcher is left to

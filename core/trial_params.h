@@ -123,7 +123,7 @@ const std::vector<ParamInfo>& TrialParamInfo();
 // Parameters added after the trial CSV layout and the sweep seed scheme were
 // fixed (stand_still, ecoli_first_heading, return_target): they are not
 // columns of the trial table (so every stored and committed CSV line keeps
-// its bytes, and lines stored by an older vigild still fit the header), and
+// its bytes, and lines stored without these parameters fit the header), and
 // they enter a trial's seed only when they differ from their default.
 bool IsLateTrialParam(std::string_view name);
 

@@ -7,7 +7,7 @@
 // steps), then the other outcomes, then every other trial parameter, then
 // the per-node idleness as one ';'-separated field, and last map_sha256, the
 // content hash of the map files the trial ran on (core/map_file_set.h): last,
-// so that readers of the older tables, which ended at node_idleness, keep
+// so that readers that take columns by position up to node_idleness keep
 // working. It loads in pandas with pd.read_csv(path) and no arguments.
 //
 // The reader accepts any CSV with at least the twelve analysis columns, in

@@ -119,7 +119,7 @@ TEST(TrialCsvTest, HeaderHasEveryParameterAndOutcomeOnce) {
   const std::set<std::string> analysis(std::begin(kAnalysis), std::end(kAnalysis));
   // Every trial parameter is a column (those among the analysis columns
   // exactly once, at the front).
-  // The late parameters (issue 14's model choices) are not columns: at
+  // The late parameters (model choices made after the layout) are not columns: at
   // their defaults they leave the table as it was (docs/SWEEPS.md).
   std::size_t params_elsewhere = 0;
   for (const ParamInfo& info : TrialParamInfo()) {
@@ -133,8 +133,8 @@ TEST(TrialCsvTest, HeaderHasEveryParameterAndOutcomeOnce) {
   // The outcomes of TrialResult beyond idleness, ttf and found.
   const std::vector<std::string> outcomes = {"onset", "found_step", "found_by", "max_idleness", "search_steps"};
   for (const std::string& o : outcomes) EXPECT_TRUE(unique.count(o)) << o;
-  // The map's hash last (added after node_idleness, so older readers that
-  // take columns by position up to node_idleness still work).
+  // The map's hash last (after node_idleness, so readers that take
+  // columns by position up to node_idleness still work).
   ASSERT_GE(cols.size(), 2u);
   EXPECT_EQ(cols[cols.size() - 2], "node_idleness");
   EXPECT_EQ(cols.back(), "map_sha256");

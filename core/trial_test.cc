@@ -1013,7 +1013,7 @@ TEST(TrialTest, DeterministicOnCumberland) {
   EXPECT_NE(Serialise(a.result), Serialise(d.result));
 }
 
-// Without a sink a trial skips work nothing would read (issue 13): the
+// Without a sink a trial skips work nothing would read (for speed): the
 // exchange once no searcher is left that does not know the anomaly is found
 // (all along when k = 0), and readings on routes whose signal cannot tell
 // a robot anything. With a sink it does all of it. Both must give the same

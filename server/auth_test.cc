@@ -11,9 +11,9 @@
 namespace vigil::server {
 namespace {
 
-// Issue 12: Admit(nullptr) was OK for any caller, so an in-process path
-// that forgot its own token check would have been waved through. A null
-// context is admitted only inside an InProcessAdmission, token or not.
+// Admit(nullptr) must not be OK for any caller: an in-process path that
+// forgot its own token check would be waved through. A null context is
+// admitted only inside an InProcessAdmission, token or not.
 TEST(AdmitTest, ANullContextIsAdmittedOnlyInsideAnInProcessAdmission) {
   for (const std::string token : {"", "secret"}) {
     EXPECT_EQ(AdmitCall(nullptr, token).error_code(), grpc::StatusCode::UNAUTHENTICATED) << "token '" << token << "'";

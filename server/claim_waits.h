@@ -2,7 +2,7 @@
 // trials to be queued, instead of answering empty at once and leaving the
 // worker to ask again after its poll interval. An idle worker then starts a
 // new sweep's trials when the sweep is stored, not up to a second later
-// (issue 13: the idle workers' one-second poll cost the paper preset half a
+// (a one-second poll by idle workers would cost the paper preset half a
 // second at its start, and every small sweep the same).
 //
 //   claim finds nothing ──► Wait(generation, until) ──► claim again

@@ -1,9 +1,9 @@
 // A map is read and built outside the lock (a big map takes a while), once:
 // the first call for it builds it, and the calls that arrive meanwhile wait
-// for that build and get its result rather than build their own. Thirty-two
-// workers claiming together at the start of a sweep made thirty-two builds
-// of the same map (its jump table, free space...), a second of vigild's CPU
-// on 2 cores before the first trial was served (issue 15).
+// for that build and get its result rather than build their own: thirty-two
+// workers claiming together at the start of a sweep would otherwise make
+// thirty-two builds of the same map (its jump table, free space...), a
+// second of vigild's CPU on 2 cores before the first trial is served.
 #include "server/map_cache.h"
 
 #include <utility>

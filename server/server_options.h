@@ -1,7 +1,7 @@
 // ServerOptions: everything vigild is told at start (its flags, in
 // server/vigild_main.cc), read-only once ServerState holds it. Defaults are
 // the documented ones (README, docs/API.md); the bounds on memory and
-// threads are explained in docs/ARCHITECTURE.md, "Memory bounds".
+// threads are explained in docs/RUNTIME.md, "Memory bounds".
 #pragma once
 
 #include <cstdint>
@@ -31,7 +31,7 @@ struct ServerOptions {
   int http_threads = 256;                      // REST connections served at once
   std::int64_t http_header_timeout_ms = 10000; // a REST request's headers must be in by then
   std::string web_root;                        // the page's files; "" : no page
-  // Memory and threads (docs/ARCHITECTURE.md, "Memory bounds").
+  // Memory and threads (docs/RUNTIME.md, "Memory bounds").
   int max_streams = 128;                       // live streams open at once, per front door
   std::int64_t watch_buffer_bytes = 8 << 20;   // telemetry frames one watcher may fall behind
   std::int64_t report_cache_bytes = 32 << 20;  // computed analyses kept

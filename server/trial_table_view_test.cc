@@ -102,8 +102,8 @@ TEST(TableQueryTest, PagesCutFromTheFullOrder) {
 // Seeds order exactly too, beyond a double's 2^53, with < <= > >=.
 TEST(TableQueryTest, SeedBoundsCompareExactly) {
   const std::vector<TableRow> rows = Rows(10);
-  // The bound used to be kept as a double, rounded up to 2^64 and cast
-  // back: undefined behaviour (fuzz/corpus/rest_request/crash-seed-bound).
+  // A bound kept as a double would round up to 2^64 and cast back:
+  // undefined behaviour (fuzz/corpus/rest_request/crash-seed-bound).
   auto below = ParseTableQuery("", "seed<" + std::to_string(rows[2].seed));
   ASSERT_TRUE(below.ok());
   EXPECT_EQ(Indices(QueryTable(rows, below.value(), 0, 10)), (std::vector<std::int64_t>{0, 1}));
