@@ -34,7 +34,14 @@ export function mount(root, {params}) {
     sweep = {...sweep, ...s};
     paintHeader(header, sweep, rate, eta);
   };
-  const header = newHeader(id, () => cancel());
+  const header = newHeader(id, async () => {
+    try {
+      paintSweep((await apiPost(`/api/v1/sweeps/${id}:cancel`, '', {signal})).sweep);
+      progressEnded(progress);
+    } catch (e) {
+      if (e.name !== 'AbortError') showError(pageErr, e, 'Cancel');
+    }
+  });
   const fig = newFigures();
   const mw = mannWhitneyTable();
   const fisher = fisherTable();
@@ -51,25 +58,11 @@ export function mount(root, {params}) {
     error: (e) => showError(pageErr, e, 'Progress stream'),
   });
 
-  async function cancel() {
-    try {
-      const res = await apiPost(`/api/v1/sweeps/${id}:cancel`, '', {signal});
-      paintSweep(res.sweep);
-      progressEnded(progress);
-    } catch (e) {
-      if (e.name !== 'AbortError') showError(pageErr, e, 'Cancel');
-    }
-  }
 
   (async () => {
     try {
       const res = await api(`/api/v1/sweeps/${id}`, {signal});
-      fill(body,
-        headerSection(header),
-        ...figureSections(fig),
-        h('section', {class: 'panel'}, h('h2', null, 'Mann-Whitney U tests'), mw.el),
-        h('section', {class: 'panel'}, h('h2', null, 'Fisher\u2019s exact tests (source found)'), fisher.el),
-        h('section', {class: 'panel'}, h('div', {class: 'panel-head'}, h('h2', null, 'Trials')), trials.el));
+      fill(body, ...pageSections(header, fig, mw, fisher, trials));
       buildFigures(fig);
       paintSweep(res.sweep);
       paintSpec(header, res.sweep.spec);
@@ -94,4 +87,14 @@ export function mount(root, {params}) {
       document.title = 'vigil';
     },
   };
+}
+
+function pageSections(header, fig, mw, fisher, trials) {
+  return [
+    headerSection(header),
+    ...figureSections(fig),
+    h('section', {class: 'panel'}, h('h2', null, 'Mann-Whitney U tests'), mw.el),
+    h('section', {class: 'panel'}, h('h2', null, 'Fisher\u2019s exact tests (source found)'), fisher.el),
+    h('section', {class: 'panel'}, h('div', {class: 'panel-head'}, h('h2', null, 'Trials')), trials.el),
+  ];
 }

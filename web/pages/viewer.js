@@ -52,21 +52,7 @@ export function mount(root, {params, query}) {
   v.ui.replayBtn.addEventListener('click', () => restartAsReplay(v));
   openTrial(v);
 
-  const frameAt = (s) => {
-    const i = indexOfStep(v.frames, Number(s));
-    return i >= 0 ? v.frames.list[i] : null;
-  };
-  const hooks = {
-    get mode() { return v.mode; },
-    get frames() { return v.frames.received; },
-    get step() { const f = v.frames.list[v.pos.cur]; return f ? f.step : null; },
-    get verified() { return v.verified; },
-    get jumps() { return v.net.jumps; },
-    worldToCanvas(x, y) { return v.view ? v.view.worldToCanvas(x, y) : [NaN, NaN]; },
-    drawnRobots() { return v.view ? v.view.drawnRobots() : []; },
-    setStep(s) { setStep(v, s); },
-    frameAt,
-  };
+  const hooks = viewerHooks(v);
   window.vigilViewer = hooks;
   performance.mark('vigil:viewer-mounted');
 
@@ -85,6 +71,24 @@ export function mount(root, {params, query}) {
       stopDrawing(v);
       stopDeferred(v);
       if (window.vigilViewer === hooks) delete window.vigilViewer;
+    },
+  };
+}
+
+// What the browser tests and the benches read and drive (window.vigilViewer).
+function viewerHooks(v) {
+  return {
+    get mode() { return v.mode; },
+    get frames() { return v.frames.received; },
+    get step() { const f = v.frames.list[v.pos.cur]; return f ? f.step : null; },
+    get verified() { return v.verified; },
+    get jumps() { return v.net.jumps; },
+    worldToCanvas(x, y) { return v.view ? v.view.worldToCanvas(x, y) : [NaN, NaN]; },
+    drawnRobots() { return v.view ? v.view.drawnRobots() : []; },
+    setStep(s) { setStep(v, s); },
+    frameAt(s) {
+      const i = indexOfStep(v.frames, Number(s));
+      return i >= 0 ? v.frames.list[i] : null;
     },
   };
 }

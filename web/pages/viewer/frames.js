@@ -8,7 +8,7 @@
 // Frames kept in memory (about 4 KB each with N = 20): a live view drops
 // the oldest beyond it, a replay keeps the first ones and says so.
 export const MAX_FRAMES = 20000;
-export const TRIM = 2000;
+const TRIM = 2000;
 
 export function newFrames() {
   return {

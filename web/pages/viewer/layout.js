@@ -14,7 +14,7 @@ import {h, fill, setText, errorBox, stateBadge} from '../../dom.js';
 import {fmtIdle, fmtInt, fmtNum, algorithmName} from '../../format.js';
 import {ROBOT_COLORS, ROBOT_LEGEND, rampCss, SIGNAL_CSS} from '../../map_draw.js';
 
-export const SPEEDS = ['0.25', '0.5', '1', '2', '4', '8', '16'];
+const SPEEDS = ['0.25', '0.5', '1', '2', '4', '8', '16'];
 export const DEFAULT_SPEED = '16';
 // Work that can wait for the first frame waits for it at most this long.
 const DEFER_MS = 600;

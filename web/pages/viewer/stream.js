@@ -110,30 +110,15 @@ export function startReplay(v, from = 1) {
         takeFrame(v, data);
         if (!b.capped && (b.received % 50 === 0 || data.last)) setText(ui.detail, `${b.received} frames`);
       } else if (name === 'outcome') {
-        v.verified = !!data.match;
-        if (!b.capped) setText(ui.detail, `${b.received} frames`);
-        if (data.match) {
-          setStatus(ui, 'replay verified: outcome matches the stored one', 'status-ok');
-        } else {
-          setStatus(ui, 'replay mismatch', 'status-bad');
-          fail(ui, h('strong', null, 'The replay does not match the stored outcome. '),
-            'Re-running the trial from its parameters and seed gave a different result:', outcomeTable(data));
-        }
+        replayOutcome(v, data);
       } else if (name === 'error') {
         setStatus(ui, 'replay error');
         fail(ui, h('strong', null, 'Replay error: '), (data && data.message) || String(data));
       }
     },
     onEnd: () => {
-      if (more && !v.destroyed && !v.signal.aborted) { startReplay(v, more + 1); return; }
-      net.done = true;
-      flushCharts(v);
-      paintInfo(v);
-      if (v.verified === null && ui.viewerErr.hidden) {
-        setStatus(ui, 'replay incomplete');
-        fail(ui, h('strong', null, 'The replay ended without an outcome '), `after ${b.received} frames.`);
-      }
-      requestDraw(v);
+      if (more && !v.destroyed && !v.signal.aborted) startReplay(v, more + 1);
+      else replayEnded(v);
     },
     onError: (e) => {
       net.done = true;
@@ -141,6 +126,33 @@ export function startReplay(v, from = 1) {
       fail(ui, h('strong', null, 'Replay: '), e.status === 401 ? 'unauthenticated' : e.message);
     },
   });
+}
+
+// The replay's outcome event: the replayed outcome against the stored one.
+function replayOutcome(v, data) {
+  const {ui} = v, b = v.frames;
+  v.verified = !!data.match;
+  if (!b.capped) setText(ui.detail, `${b.received} frames`);
+  if (data.match) {
+    setStatus(ui, 'replay verified: outcome matches the stored one', 'status-ok');
+  } else {
+    setStatus(ui, 'replay mismatch', 'status-bad');
+    fail(ui, h('strong', null, 'The replay does not match the stored outcome. '),
+      'Re-running the trial from its parameters and seed gave a different result:', outcomeTable(data));
+  }
+}
+
+// The replay's last part ended: without an outcome event it says so.
+function replayEnded(v) {
+  const {ui} = v;
+  v.net.done = true;
+  flushCharts(v);
+  paintInfo(v);
+  if (v.verified === null && ui.viewerErr.hidden) {
+    setStatus(ui, 'replay incomplete');
+    fail(ui, h('strong', null, 'The replay ended without an outcome '), `after ${v.frames.received} frames.`);
+  }
+  requestDraw(v);
 }
 
 // The viewer emptied and the trial watched from the start: a replay when
@@ -174,7 +186,7 @@ function reset(v) {
 }
 
 // ------------------------------------------------------------ live
-export function startLive(v, state) {
+function startLive(v, state) {
   const {ui, net} = v, b = v.frames, frames = b.list;
   v.mode = 'live';
   // A quiet stream (a queued trial of a sweep that was cancelled, say)
@@ -192,24 +204,8 @@ export function startLive(v, state) {
     signal: v.signal,
     onOpen: () => { if (!frames.length && state === 'queued') setStatus(ui, 'waiting for the trial to start'); },
     onEvent: (name, data) => {
-      if (name === 'frame') {
-        net.lastFrameAt = performance.now();
-        if (!frames.length || ui.status.textContent !== 'live') {
-          if (!data.last) setStatus(ui, 'live', 'status-live');
-        }
-        if (net.jumpPending) {
-          net.jumpPending = false;
-          net.jumps++;
-          const skipped = net.lagAt !== null && data.step > net.lagAt + 1
-            ? ` (steps ${fmtCount(net.lagAt + 1)}–${fmtCount(data.step - 1)} were not shown)` : '';
-          notice(ui, h('strong', null, 'Fell behind; '), `jumped to the live step ${fmtCount(data.step)}${skipped}.`);
-        }
-        takeFrame(v, data);
-        setText(ui.detail, `${b.received} frames`);
-        // Opened while it was queued: its worker and state are news now.
-        if (frames.length === 1 && v.trial && v.trial.state === 'queued') checkLive(v);
-        if (data.last) finishLive(v);
-      } else if (name === 'lagged') {
+      if (name === 'frame') liveFrame(v, data);
+      else if (name === 'lagged') {
         // This page read the frames slower than the trial made them:
         // vigild dropped them and ends the stream; watch again from now.
         net.jumpPending = true;
@@ -218,31 +214,56 @@ export function startLive(v, state) {
         fail(ui, h('strong', null, 'Telemetry error: '), (data && data.message) || String(data));
       }
     },
-    reconnect: async () => {
-      if (b.gotLast || v.destroyed) return false;
-      if (net.jumpPending) {
-        // Watch again at once, unless the trial ended meanwhile (unwatched
-        // it runs at full speed): then it is finished, not lagging.
-        await checkLive(v);
-        return net.done ? false : 'now';
-      }
-      checkLive(v);
-      return true;
-    },
+    reconnect: () => liveReconnect(v),
     onEnd: () => { net.done = true; flushCharts(v); },
-    onError: async (e) => {
-      if (e.status === 409) {
-        // It finished before (or while) we connected: watch the replay
-        // instead, or (frames shown) say where the view stopped.
-        if (!frames.length) { restartAsReplay(v); return; }
-        net.done = true;
-        checkLive(v);
-        return;
-      }
-      if (e.status === 0) return;   // a drop: openEvents reconnects (and checkLive looks)
-      fail(ui, h('strong', null, 'Telemetry: '), e.status === 401 ? 'unauthenticated' : e.message);
-    },
+    onError: (e) => liveError(v, e),
   });
+}
+
+function liveFrame(v, data) {
+  const {ui, net} = v, b = v.frames;
+  net.lastFrameAt = performance.now();
+  if (!b.list.length || ui.status.textContent !== 'live') {
+    if (!data.last) setStatus(ui, 'live', 'status-live');
+  }
+  if (net.jumpPending) {
+    net.jumpPending = false;
+    net.jumps++;
+    const skipped = net.lagAt !== null && data.step > net.lagAt + 1
+      ? ` (steps ${fmtCount(net.lagAt + 1)}–${fmtCount(data.step - 1)} were not shown)` : '';
+    notice(ui, h('strong', null, 'Fell behind; '), `jumped to the live step ${fmtCount(data.step)}${skipped}.`);
+  }
+  takeFrame(v, data);
+  setText(ui.detail, `${b.received} frames`);
+  // Opened while it was queued: its worker and state are news now.
+  if (b.list.length === 1 && v.trial && v.trial.state === 'queued') checkLive(v);
+  if (data.last) finishLive(v);
+}
+
+// openEvents' reconnect: false (stop), true (after its back-off) or 'now'.
+async function liveReconnect(v) {
+  if (v.frames.gotLast || v.destroyed) return false;
+  if (v.net.jumpPending) {
+    // Watch again at once, unless the trial ended meanwhile (unwatched
+    // it runs at full speed): then it is finished, not lagging.
+    await checkLive(v);
+    return v.net.done ? false : 'now';
+  }
+  checkLive(v);
+  return true;
+}
+
+function liveError(v, e) {
+  if (e.status === 409) {
+    // It finished before (or while) we connected: watch the replay
+    // instead, or (frames shown) say where the view stopped.
+    if (!v.frames.list.length) { restartAsReplay(v); return; }
+    v.net.done = true;
+    checkLive(v);
+    return;
+  }
+  if (e.status === 0) return;   // a drop: openEvents reconnects (and checkLive looks)
+  fail(v.ui, h('strong', null, 'Telemetry: '), e.status === 401 ? 'unauthenticated' : e.message);
 }
 
 // A live view is "finished" once the trial is: its last frame came, or
