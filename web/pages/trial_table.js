@@ -60,7 +60,7 @@ export function trialTable(sweepId, {signal, pageSize = 50} = {}) {
   const t = {
     sweepId, signal,
     offset: 0, order: 'index', desc: false, filter: '', size: pageSize,
-    total: 0, seq: 0,            // seq: the newest load; older answers are dropped
+    total: 0, seq: 0,            // seq: the newest load; answers to earlier ones are dropped
     err: errorBox('trial-error'),
     heads: new Map(), inputs: new Map(),
     tbody: h('tbody'),
