@@ -47,6 +47,28 @@ find_package(OpenSSL 3 REQUIRED COMPONENTS Crypto)            # SHA-256 of map f
 target_link_libraries(vigil_core PRIVATE yaml-cpp Boost::headers PNG::PNG OpenSSL::Crypto
                       PUBLIC nlohmann_json::nlohmann_json Threads::Threads)
 
+# The built-in sweep specs, presets/NAME.json for preset NAME, are compiled
+# in too (sweep_presets.cc.in), each file's text as it is but for its final
+# newline; adding, removing or editing one re-runs CMake.
+file(GLOB VIGIL_PRESET_FILES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/presets/*.json)
+set(VIGIL_PRESET_ENTRIES "")
+foreach(preset_file ${VIGIL_PRESET_FILES})
+  get_filename_component(preset_name ${preset_file} NAME_WLE)
+  if(NOT preset_name MATCHES "^[A-Za-z0-9_-]+$")
+    message(FATAL_ERROR "${preset_file}: a preset's name is letters, digits, '_' and '-'")
+  endif()
+  file(READ ${preset_file} preset_text)
+  string(REGEX REPLACE "\n$" "" preset_text "${preset_text}")
+  string(FIND "${preset_text}" ")vigil_preset\"" preset_clash)
+  if(NOT preset_clash EQUAL -1)
+    message(FATAL_ERROR "${preset_file}: holds the text that ends its string in the generated source")
+  endif()
+  string(APPEND VIGIL_PRESET_ENTRIES "      {\"${preset_name}\", R\"vigil_preset(${preset_text})vigil_preset\"},\n")
+  set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${preset_file})
+endforeach()
+configure_file(sweep_presets.cc.in ${CMAKE_CURRENT_BINARY_DIR}/sweep_presets.cc @ONLY)
+target_sources(vigil_core PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/sweep_presets.cc)
+
 if(VIGIL_BUILD_TESTS)
   # Unit tests live beside the code they test (x.cc, x_test.cc).
   add_executable(core_tests

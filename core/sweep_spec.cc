@@ -5,7 +5,6 @@
 #include <cstdio>
 #include <cstdlib>
 #include <cmath>
-#include <map>
 #include <nlohmann/json.hpp>
 #include <set>
 
@@ -742,61 +741,6 @@ TrialParams SweepPlan::Configuration(std::uint64_t index) const {
   rest /= ks;
   p.source = m.sources[rest];
   return p;
-}
-
-// --- presets ---------------------------------------------------------------
-
-namespace {
-
-const std::map<std::string, std::string>& Presets() {
-  static const std::map<std::string, std::string> presets = {
-      {"paper", R"json({
-  "name": "paper",
-  "description": "York et al. (SAC '26) Table 1: Cumberland N in {6, 12}, Office N in {12, 20} (vigil's office map stands in for the paper's), k = 0..N, PSO / HC-PSO / ECOLI, 6 communication ranges, PM true/false, 3 sources, 15 repeats",
-  "base_seed": 20260323,
-  "repeats": 15,
-  "maps": [
-    {"map": "cumberland", "n": [6, 12], "sources": ["open", "corner", "obstructed"]},
-    {"map": "office", "n": [12, 20], "sources": ["open", "corner", "obstructed"]}
-  ],
-  "grid": {
-    "k": "all",
-    "algorithm": ["pso", "hcpso", "ecoli"],
-    "comm_range": [1.5, 2.5, 4, 6, 8, "global"],
-    "pm": [true, false]
-  },
-  "fixed": {"steps": 2000}
-})json"},
-      {"demo", R"json({
-  "name": "demo",
-  "description": "A small sweep that covers every algorithm, both PM values and every distribution: Cumberland, N = 6, k = 0..6, two communication ranges, 3 repeats (252 trials)",
-  "base_seed": 1,
-  "repeats": 3,
-  "maps": [{"map": "cumberland", "n": [6], "sources": ["open"]}],
-  "grid": {
-    "k": "all",
-    "algorithm": ["pso", "hcpso", "ecoli"],
-    "comm_range": [2.5, "global"],
-    "pm": [true, false]
-  },
-  "fixed": {"steps": 2000}
-})json"},
-  };
-  return presets;
-}
-
-}  // namespace
-
-std::optional<std::string> PresetSpecJson(const std::string& name) {
-  auto it = Presets().find(name);
-  if (it == Presets().end()) return std::nullopt;
-  return it->second;
-}
-
-std::vector<std::string> PresetNames() {
-  std::vector<std::string> out;
-  for (const auto& [name, _] : Presets()) out.push_back(name);
-  return out;
 }
 
 LongestTrial LongestTrialOf(const SweepSpec& spec) {

@@ -124,7 +124,8 @@ class SweepPlan {
 // The seed of a trial: see the file comment.
 std::uint64_t TrialSeed(std::uint64_t base_seed, const TrialParams& params, int repeat);
 
-// Built-in specs: "paper" (Table 1, 87,480 trials) and "demo" (small).
+// Built-in specs: "paper" (Table 1, 87,480 trials) and "demo" (small), the
+// text of presets/NAME.json, compiled in (core/sweep_presets.cc.in).
 std::optional<std::string> PresetSpecJson(const std::string& name);
 std::vector<std::string> PresetNames();
 

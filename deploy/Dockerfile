@@ -55,6 +55,7 @@ COPY worker worker/
 COPY server server/
 COPY web web/
 COPY maps maps/
+COPY presets presets/
 COPY docs/paper-numbers.json docs/
 # ccache: a build cache mount, or, when the builder mounts a ccache folder at
 # /ccache-host (podman build --volume DIR:/ccache-host), that one.
