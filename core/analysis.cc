@@ -76,6 +76,7 @@ struct Stratum {
   bool pm;
   std::vector<double> idle, ttf;  // normalised, trial order
   int trials = 0;                  // trials behind the values
+  double median_idle = 0, median_ttf = 0;  // of idle and ttf (step 3)
   std::vector<double> idle_sorted, ttf_sorted;
   std::vector<std::uint32_t> idle_rank, ttf_rank;
 };
@@ -186,92 +187,110 @@ std::vector<TrialRow> AggregateConfigurations(std::span<const TrialRow> rows, Ag
   return out;
 }
 
-AnalysisReport Analyze(std::span<const TrialRow> input, const AnalysisOptions& options) {
-  AnalysisReport rep;
-  rep.trials = static_cast<int>(input.size());
-  rep.bootstrap = options.bootstrap;
-  rep.seed = options.seed;
-  rep.unit = options.unit;
-  rep.aggregate = options.aggregate;
-  // Under the configuration unit every step below runs on one row per
-  // configuration; `weight` is how many trials a row stands for.
-  std::vector<TrialRow> aggregated;
-  const bool by_config = options.unit == AnalysisUnit::kConfiguration;
-  if (by_config) aggregated = AggregateConfigurations(input, options.aggregate);
-  const std::span<const TrialRow> rows = by_config ? std::span<const TrialRow>(aggregated) : input;
-  auto weight = [by_config](const TrialRow& r) { return by_config ? r.repeat : 1; };
-  rep.units = static_cast<int>(rows.size());
+namespace {
 
-  // Step 1: min-max per (map, N).
-  std::map<std::pair<std::string, int>, GroupRange> ranges;
-  for (const TrialRow& r : rows) {
+// The rows every step runs on: the trials, or under the configuration unit
+// one row per configuration (AggregateConfigurations), each standing for
+// its repeats. Not copied or moved: `rows` may view `aggregated`.
+struct Units {
+  Units(std::span<const TrialRow> input, AnalysisUnit unit, Aggregate aggregate)
+      : by_config(unit == AnalysisUnit::kConfiguration) {
+    if (by_config) aggregated = AggregateConfigurations(input, aggregate);
+    rows = by_config ? std::span<const TrialRow>(aggregated) : input;
+  }
+  Units(const Units&) = delete;
+  Units& operator=(const Units&) = delete;
+
+  int Weight(const TrialRow& r) const { return by_config ? r.repeat : 1; }  // trials a row stands for
+
+  bool by_config;
+  std::vector<TrialRow> aggregated;
+  std::span<const TrialRow> rows;
+};
+
+using GroupRanges = std::map<std::pair<std::string, int>, GroupRange>;
+
+// Step 1: the extremes of idleness and TTF per (map, N).
+GroupRanges RangesOf(const Units& units) {
+  GroupRanges ranges;
+  for (const TrialRow& r : units.rows) {
     auto [it, fresh] = ranges.try_emplace({r.map, r.n});
     GroupRange& g = it->second;
-    if (fresh) {
-      g = {r.map, r.n, 0, 0, r.idleness, r.idleness, r.ttf, r.ttf};
-    }
-    g.trials += weight(r);
+    if (fresh) g = {r.map, r.n, 0, 0, r.idleness, r.idleness, r.ttf, r.ttf};
+    g.trials += units.Weight(r);
     ++g.units;
     g.idleness_min = std::min(g.idleness_min, r.idleness);
     g.idleness_max = std::max(g.idleness_max, r.idleness);
     g.ttf_min = std::min(g.ttf_min, r.ttf);
     g.ttf_max = std::max(g.ttf_max, r.ttf);
   }
-  for (const auto& [_, g] : ranges) rep.groups.push_back(g);
+  return ranges;
+}
 
-  // Steps 2-3: cells, PM true first, then algorithm and distribution.
-  using CellKey = std::tuple<bool, std::string, int>;
-  auto cell_order = [](const CellKey& a, const CellKey& b) {
+// A row's values normalised within its (map, N), and its distribution.
+struct Normalised {
+  double idle = 0, ttf = 0;
+  Distribution distribution = Distribution::kAllPatrol;
+};
+
+// Steps 1-2: every row normalised and labelled, in row order.
+std::vector<Normalised> Normalise(const Units& units, const GroupRanges& ranges) {
+  std::vector<Normalised> out;
+  out.reserve(units.rows.size());
+  for (const TrialRow& r : units.rows) {
+    const GroupRange& g = ranges.at({r.map, r.n});
+    out.push_back({MinMaxNormalise(r.idleness, g.idleness_min, g.idleness_max),
+                   MinMaxNormalise(r.ttf, g.ttf_min, g.ttf_max), DistributionOf(r.k, r.n)});
+  }
+  return out;
+}
+
+// The order of cells: PM true first, then algorithm and distribution.
+using CellKey = std::tuple<bool, std::string, int>;
+struct CellOrder {
+  bool operator()(const CellKey& a, const CellKey& b) const {
     if (std::get<0>(a) != std::get<0>(b)) return std::get<0>(a) > std::get<0>(b);
     return std::tie(std::get<1>(a), std::get<2>(a)) < std::tie(std::get<1>(b), std::get<2>(b));
-  };
-  std::map<CellKey, Stratum, decltype(cell_order)> by_key(cell_order);
-  std::map<std::tuple<bool, std::string, int, std::string>, SuccessRate> success;
-  // Step 6 per communication range: the normalised values of every
-  // (PM, algorithm, range, distribution): keyed by !pm so PM true comes
-  // first, as everywhere in the report, and ranges in numeric order.
-  struct Values {
-    std::vector<double> idle, ttf;
-  };
-  std::map<std::tuple<bool, std::string, double, std::string, int>, Values> by_range;
-  for (const TrialRow& r : rows) {
-    const GroupRange& g = ranges.at({r.map, r.n});
-    const Distribution d = DistributionOf(r.k, r.n);
-    Stratum& c = by_key[{r.pm, r.algorithm, static_cast<int>(d)}];
+  }
+};
+
+// Step 3: the (algorithm, distribution, PM) cells in CellOrder, with their
+// medians.
+std::vector<Stratum> Cells(const Units& units, const std::vector<Normalised>& norm) {
+  std::map<CellKey, Stratum, CellOrder> by_key;
+  for (std::size_t i = 0; i < units.rows.size(); ++i) {
+    const TrialRow& r = units.rows[i];
+    Stratum& c = by_key[{r.pm, r.algorithm, static_cast<int>(norm[i].distribution)}];
     c.algorithm = r.algorithm;
-    c.distribution = d;
+    c.distribution = norm[i].distribution;
     c.pm = r.pm;
-    c.idle.push_back(MinMaxNormalise(r.idleness, g.idleness_min, g.idleness_max));
-    c.ttf.push_back(MinMaxNormalise(r.ttf, g.ttf_min, g.ttf_max));
-    c.trials += weight(r);
-    Values& v = by_range[{!r.pm, r.algorithm, RangeKey(r.comm_range), r.comm_range, static_cast<int>(d)}];
-    v.idle.push_back(c.idle.back());
-    v.ttf.push_back(c.ttf.back());
-    SuccessRate& s = success[{r.pm, r.algorithm, static_cast<int>(d), r.comm_range}];
-    s.algorithm = r.algorithm;
-    s.distribution = d;
-    s.pm = r.pm;
-    s.comm_range = r.comm_range;
-    s.trials += weight(r);
-    ++s.units;
-    s.found += r.found;
+    c.idle.push_back(norm[i].idle);
+    c.ttf.push_back(norm[i].ttf);
+    c.trials += units.Weight(r);
   }
   std::vector<Stratum> cells;
-  for (auto& [_, c] : by_key) cells.push_back(std::move(c));
-  const int nc = static_cast<int>(cells.size());
-  std::vector<double> mx(nc), my(nc);
-  for (int i = 0; i < nc; ++i) {
-    std::vector<double> a = cells[i].idle, b = cells[i].ttf;
-    mx[i] = MedianInPlace(a);
-    my[i] = MedianInPlace(b);
+  for (auto& [_, c] : by_key) {
+    std::vector<double> a = c.idle, b = c.ttf;
+    c.median_idle = MedianInPlace(a);
+    c.median_ttf = MedianInPlace(b);
+    cells.push_back(std::move(c));
   }
+  return cells;
+}
 
-  // Step 4.
-  const FrontGroups groups = Groups(cells);
+// Step 4: the cells as points, marked on the fronts of their medians.
+std::vector<ParetoPoint> Points(const std::vector<Stratum>& cells, const FrontGroups& groups) {
+  const std::size_t nc = cells.size();
+  std::vector<double> mx(nc), my(nc);
+  for (std::size_t i = 0; i < nc; ++i) {
+    mx[i] = cells[i].median_idle;
+    my[i] = cells[i].median_ttf;
+  }
   std::vector<std::uint32_t> front(nc, 0), knee(nc, 0), afront(nc, 0), aknee(nc, 0);
   for (const auto& m : groups.by_pm) MarkFront(m, mx, my, front, knee);
   for (const auto& m : groups.by_algorithm) MarkFront(m, mx, my, afront, aknee);
-  for (int i = 0; i < nc; ++i) {
+  std::vector<ParetoPoint> points;
+  for (std::size_t i = 0; i < nc; ++i) {
     ParetoPoint p;
     p.algorithm = cells[i].algorithm;
     p.distribution = cells[i].distribution;
@@ -284,67 +303,81 @@ AnalysisReport Analyze(std::span<const TrialRow> input, const AnalysisOptions& o
     p.knee = knee[i];
     p.on_algorithm_front = afront[i];
     p.algorithm_knee = aknee[i];
-    rep.points.push_back(p);
+    points.push_back(p);
   }
+  return points;
+}
 
-  // Step 5: stratified bootstrap. Resample b draws from its own stream
-  // (DeriveSeed(seed, b)), so the counts do not depend on the thread count.
-  if (options.bootstrap > 0 && nc > 0) {
-    for (Stratum& c : cells) {
-      Rank(c.idle, c.idle_sorted, c.idle_rank);
-      Rank(c.ttf, c.ttf_sorted, c.ttf_rank);
-    }
-    int threads = options.threads > 0 ? options.threads : static_cast<int>(std::thread::hardware_concurrency());
-    threads = std::clamp(threads, 1, std::max(1, options.bootstrap));
-    struct Tally {
-      std::vector<std::uint32_t> front, knee, afront, aknee;
-    };
-    std::vector<Tally> tallies(threads, Tally{std::vector<std::uint32_t>(nc), std::vector<std::uint32_t>(nc),
-                                              std::vector<std::uint32_t>(nc), std::vector<std::uint32_t>(nc)});
-    auto work = [&](int t) {
-      Tally& tally = tallies[t];
-      std::vector<double> bx(nc), by(nc);
-      std::vector<std::uint32_t> ci, ct;
-      for (int b = t; b < options.bootstrap; b += threads) {
-        Rng rng(DeriveSeed(options.seed, static_cast<std::uint64_t>(b)));
-        for (int i = 0; i < nc; ++i) {
-          const Stratum& c = cells[i];
-          const std::size_t m = c.idle.size();
-          ci.assign(m, 0);
-          ct.assign(m, 0);
-          for (std::size_t q = 0; q < m; ++q) {
-            const std::size_t j = rng.Below(m);
-            ++ci[c.idle_rank[j]];
-            ++ct[c.ttf_rank[j]];
-          }
-          bx[i] = MedianFromCounts(ci, c.idle_sorted);
-          by[i] = MedianFromCounts(ct, c.ttf_sorted);
-        }
-        for (const auto& m : groups.by_pm) MarkFront(m, bx, by, tally.front, tally.knee);
-        for (const auto& m : groups.by_algorithm) MarkFront(m, bx, by, tally.afront, tally.aknee);
-      }
-    };
-    std::vector<std::thread> pool;
-    for (int t = 1; t < threads; ++t) pool.emplace_back(work, t);
-    work(0);
-    for (auto& th : pool) th.join();
+// How often each cell was on a front and a knee, over some resamples.
+struct Tally {
+  explicit Tally(std::size_t cells) : front(cells), knee(cells), afront(cells), aknee(cells) {}
+  std::vector<std::uint32_t> front, knee, afront, aknee;
+};
+
+// Step 5's resamples first, first + stride, ... into `tally`. Resample b
+// draws from its own stream (DeriveSeed(seed, b)), so the counts do not
+// depend on how the resamples are shared among threads.
+void Resample(const std::vector<Stratum>& cells, const FrontGroups& groups, const AnalysisOptions& options,
+              int first, int stride, Tally& tally) {
+  const int nc = static_cast<int>(cells.size());
+  std::vector<double> bx(nc), by(nc);
+  std::vector<std::uint32_t> ci, ct;
+  for (int b = first; b < options.bootstrap; b += stride) {
+    Rng rng(DeriveSeed(options.seed, static_cast<std::uint64_t>(b)));
     for (int i = 0; i < nc; ++i) {
-      std::uint64_t f = 0, k = 0, af = 0, ak = 0;
-      for (const Tally& t : tallies) {
-        f += t.front[i];
-        k += t.knee[i];
-        af += t.afront[i];
-        ak += t.aknee[i];
+      const Stratum& c = cells[i];
+      const std::size_t m = c.idle.size();
+      ci.assign(m, 0);
+      ct.assign(m, 0);
+      for (std::size_t q = 0; q < m; ++q) {
+        const std::size_t j = rng.Below(m);
+        ++ci[c.idle_rank[j]];
+        ++ct[c.ttf_rank[j]];
       }
-      const double n = options.bootstrap;
-      rep.points[i].front_rate = f / n;
-      rep.points[i].knee_rate = k / n;
-      rep.points[i].algorithm_front_rate = af / n;
-      rep.points[i].algorithm_knee_rate = ak / n;
+      bx[i] = MedianFromCounts(ci, c.idle_sorted);
+      by[i] = MedianFromCounts(ct, c.ttf_sorted);
     }
+    for (const auto& m : groups.by_pm) MarkFront(m, bx, by, tally.front, tally.knee);
+    for (const auto& m : groups.by_algorithm) MarkFront(m, bx, by, tally.afront, tally.aknee);
   }
+}
 
-  // Step 6: every pair of distributions within (PM, algorithm).
+// Step 5: the stratified bootstrap, on options.threads threads; sets the
+// points' front and knee rates.
+void Bootstrap(std::vector<Stratum>& cells, const FrontGroups& groups, const AnalysisOptions& options,
+               std::vector<ParetoPoint>& points) {
+  for (Stratum& c : cells) {
+    Rank(c.idle, c.idle_sorted, c.idle_rank);
+    Rank(c.ttf, c.ttf_sorted, c.ttf_rank);
+  }
+  int threads = options.threads > 0 ? options.threads : static_cast<int>(std::thread::hardware_concurrency());
+  threads = std::clamp(threads, 1, std::max(1, options.bootstrap));
+  std::vector<Tally> tallies(threads, Tally(cells.size()));
+  std::vector<std::thread> pool;
+  for (int t = 1; t < threads; ++t) {
+    pool.emplace_back([&, t] { Resample(cells, groups, options, t, threads, tallies[t]); });
+  }
+  Resample(cells, groups, options, 0, threads, tallies[0]);
+  for (auto& th : pool) th.join();
+  for (std::size_t i = 0; i < cells.size(); ++i) {
+    std::uint64_t f = 0, k = 0, af = 0, ak = 0;
+    for (const Tally& t : tallies) {
+      f += t.front[i];
+      k += t.knee[i];
+      af += t.afront[i];
+      ak += t.aknee[i];
+    }
+    const double n = options.bootstrap;
+    points[i].front_rate = f / n;
+    points[i].knee_rate = k / n;
+    points[i].algorithm_front_rate = af / n;
+    points[i].algorithm_knee_rate = ak / n;
+  }
+}
+
+// Step 6: every pair of distributions within (PM, algorithm).
+std::vector<RankTest> RankTests(const std::vector<Stratum>& cells, const FrontGroups& groups) {
+  std::vector<RankTest> tests;
   for (const auto& members : groups.by_algorithm) {
     for (std::size_t a = 0; a < members.size(); ++a) {
       for (std::size_t b = a + 1; b < members.size(); ++b) {
@@ -358,17 +391,41 @@ AnalysisReport Analyze(std::span<const TrialRow> input, const AnalysisOptions& o
           t.pm = c1.pm;
           t.group1 = c1.distribution;
           t.group2 = c2.distribution;
-          t.median1 = idle ? mx[members[a]] : my[members[a]];
-          t.median2 = idle ? mx[members[b]] : my[members[b]];
+          t.median1 = idle ? c1.median_idle : c1.median_ttf;
+          t.median2 = idle ? c2.median_idle : c2.median_ttf;
           t.result = MannWhitneyU(idle ? c1.idle : c1.ttf, idle ? c2.idle : c2.ttf);
-          rep.rank_tests.push_back(t);
+          tests.push_back(t);
         }
       }
     }
   }
+  return tests;
+}
 
-  // Step 6 within each communication range as well: the paper's own U
-  // values fit these groups (docs/STATISTICS.md, "The paper's unit").
+// The normalised values of every (PM, algorithm, range, distribution),
+// keyed by !pm so PM true comes first, as everywhere in the report, and
+// ranges in numeric order.
+struct RangeValues {
+  std::vector<double> idle, ttf;
+};
+using RangeKeyed = std::map<std::tuple<bool, std::string, double, std::string, int>, RangeValues>;
+
+RangeKeyed ByRange(const Units& units, const std::vector<Normalised>& norm) {
+  RangeKeyed by_range;
+  for (std::size_t i = 0; i < units.rows.size(); ++i) {
+    const TrialRow& r = units.rows[i];
+    RangeValues& v = by_range[{!r.pm, r.algorithm, RangeKey(r.comm_range), r.comm_range,
+                               static_cast<int>(norm[i].distribution)}];
+    v.idle.push_back(norm[i].idle);
+    v.ttf.push_back(norm[i].ttf);
+  }
+  return by_range;
+}
+
+// Step 6 within each communication range as well: the paper's own U
+// values fit these groups (docs/STATISTICS.md, "The paper's unit").
+std::vector<RankTest> RangeRankTests(const RangeKeyed& by_range) {
+  std::vector<RankTest> tests;
   for (auto a = by_range.begin(); a != by_range.end(); ++a) {
     for (auto b = std::next(a); b != by_range.end(); ++b) {
       const auto& [not_pm, alg, range_key, range, d1] = a->first;
@@ -389,12 +446,29 @@ AnalysisReport Analyze(std::span<const TrialRow> input, const AnalysisOptions& o
         t.result = MannWhitneyU(x, y);
         t.median1 = MedianInPlace(x);
         t.median2 = MedianInPlace(y);
-        rep.range_rank_tests.push_back(t);
+        tests.push_back(t);
       }
     }
   }
+  return tests;
+}
 
-  // Step 7.
+// Step 7: the success rate of every (algorithm, distribution, PM, range),
+// sorted by PM (true first), algorithm, range (numeric), distribution.
+std::vector<SuccessRate> SuccessRates(const Units& units, const std::vector<Normalised>& norm) {
+  std::map<std::tuple<bool, std::string, int, std::string>, SuccessRate> success;
+  for (std::size_t i = 0; i < units.rows.size(); ++i) {
+    const TrialRow& r = units.rows[i];
+    const Distribution d = norm[i].distribution;
+    SuccessRate& s = success[{r.pm, r.algorithm, static_cast<int>(d), r.comm_range}];
+    s.algorithm = r.algorithm;
+    s.distribution = d;
+    s.pm = r.pm;
+    s.comm_range = r.comm_range;
+    s.trials += units.Weight(r);
+    ++s.units;
+    s.found += r.found;
+  }
   std::vector<SuccessRate> rates;
   for (auto& [_, s] : success) rates.push_back(s);
   std::stable_sort(rates.begin(), rates.end(), [](const SuccessRate& a, const SuccessRate& b) {
@@ -402,7 +476,13 @@ AnalysisReport Analyze(std::span<const TrialRow> input, const AnalysisOptions& o
     const double ra = RangeKey(a.comm_range), rb = RangeKey(b.comm_range);
     return std::tie(a.algorithm, ra, a.distribution) < std::tie(b.algorithm, rb, b.distribution);
   });
-  rep.success = rates;
+  return rates;
+}
+
+// Step 7: Fisher's exact test between the distributions of every (PM,
+// algorithm, range).
+std::vector<SuccessTest> SuccessTests(const std::vector<SuccessRate>& rates) {
+  std::vector<SuccessTest> tests;
   for (std::size_t i = 0; i < rates.size(); ++i) {
     for (std::size_t j = i + 1; j < rates.size(); ++j) {
       const SuccessRate& a = rates[i];
@@ -415,31 +495,44 @@ AnalysisReport Analyze(std::span<const TrialRow> input, const AnalysisOptions& o
       t.group1 = a.distribution;
       t.group2 = b.distribution;
       t.result = FisherExact(a.found, a.units - a.found, b.found, b.units - b.found);
-      rep.success_tests.push_back(t);
+      tests.push_back(t);
     }
   }
+  return tests;
+}
+
+}  // namespace
+
+AnalysisReport Analyze(std::span<const TrialRow> input, const AnalysisOptions& options) {
+  AnalysisReport rep;
+  rep.trials = static_cast<int>(input.size());
+  rep.bootstrap = options.bootstrap;
+  rep.seed = options.seed;
+  rep.unit = options.unit;
+  rep.aggregate = options.aggregate;
+  const Units units(input, options.unit, options.aggregate);
+  rep.units = static_cast<int>(units.rows.size());
+
+  const GroupRanges ranges = RangesOf(units);  // step 1
+  for (const auto& [_, g] : ranges) rep.groups.push_back(g);
+  const std::vector<Normalised> norm = Normalise(units, ranges);  // steps 1-2
+  std::vector<Stratum> cells = Cells(units, norm);                // step 3
+  const FrontGroups groups = Groups(cells);
+  rep.points = Points(cells, groups);  // step 4
+  if (options.bootstrap > 0 && !cells.empty()) Bootstrap(cells, groups, options, rep.points);  // step 5
+  rep.rank_tests = RankTests(cells, groups);  // step 6
+  rep.range_rank_tests = RangeRankTests(ByRange(units, norm));
+  rep.success = SuccessRates(units, norm);  // step 7
+  rep.success_tests = SuccessTests(rep.success);
   return rep;
 }
 
 std::vector<ConfigurationPoint> ConfigurationPoints(std::span<const TrialRow> input, AnalysisUnit unit,
                                                     Aggregate aggregate) {
-  // Under the configuration unit, the code below runs on one row per
-  // configuration: its "median" is that row's value and the extremes are
-  // the configurations'; `repeat` says how many trials the row stands for.
-  std::vector<TrialRow> aggregated;
-  const bool by_config = unit == AnalysisUnit::kConfiguration;
-  if (by_config) aggregated = AggregateConfigurations(input, aggregate);
-  const std::span<const TrialRow> rows = by_config ? std::span<const TrialRow>(aggregated) : input;
-  std::map<std::pair<std::string, int>, GroupRange> ranges;
-  for (const TrialRow& r : rows) {
-    auto [it, fresh] = ranges.try_emplace({r.map, r.n});
-    GroupRange& g = it->second;
-    if (fresh) g = {r.map, r.n, 0, 0, r.idleness, r.idleness, r.ttf, r.ttf};
-    g.idleness_min = std::min(g.idleness_min, r.idleness);
-    g.idleness_max = std::max(g.idleness_max, r.idleness);
-    g.ttf_min = std::min(g.ttf_min, r.ttf);
-    g.ttf_max = std::max(g.ttf_max, r.ttf);
-  }
+  // Under the configuration unit, each configuration is one row: its
+  // "median" is that row's value and the extremes are the configurations'.
+  const Units units(input, unit, aggregate);
+  const std::vector<Normalised> norm = Normalise(units, RangesOf(units));
   // The key orders as the result is sorted: PM true first (hence !pm).
   using Key = std::tuple<bool, std::string, std::string, int, int, double, std::string, std::string>;
   struct Values {
@@ -447,12 +540,12 @@ std::vector<ConfigurationPoint> ConfigurationPoints(std::span<const TrialRow> in
     int trials = 0;
   };
   std::map<Key, Values> configs;
-  for (const TrialRow& r : rows) {
-    const GroupRange& g = ranges.at({r.map, r.n});
+  for (std::size_t i = 0; i < units.rows.size(); ++i) {
+    const TrialRow& r = units.rows[i];
     Values& v = configs[{!r.pm, r.algorithm, r.map, r.n, r.k, RangeKey(r.comm_range), r.comm_range, r.source}];
-    v.idle.push_back(MinMaxNormalise(r.idleness, g.idleness_min, g.idleness_max));
-    v.ttf.push_back(MinMaxNormalise(r.ttf, g.ttf_min, g.ttf_max));
-    v.trials += by_config ? r.repeat : 1;
+    v.idle.push_back(norm[i].idle);
+    v.ttf.push_back(norm[i].ttf);
+    v.trials += units.Weight(r);
   }
   std::vector<ConfigurationPoint> out;
   out.reserve(configs.size());
