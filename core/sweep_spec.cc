@@ -1,6 +1,7 @@
 #include "core/sweep_spec.h"
 
 #include <algorithm>
+#include <array>
 #include <atomic>
 #include <cstdio>
 #include <cstdlib>
@@ -115,85 +116,109 @@ std::string Quoted(std::string_view name) {
   return "'" + p + (name.size() > 64 ? "...'" : "'");
 }
 
+// An axis given as a list: each value a number, string or boolean.
+std::vector<std::string> ListValues(const json& v, const std::string& path, std::vector<SpecError>& errors) {
+  std::vector<std::string> out;
+  if (v.empty()) errors.push_back({path, "must list at least one value"});
+  for (std::size_t i = 0; i < v.size(); ++i) {
+    auto t = JsonScalarText(v[i]);
+    if (!t) {
+      errors.push_back({path + "/" + std::to_string(i), "must be a number, string or boolean"});
+    } else {
+      out.push_back(*t);
+    }
+  }
+  return out;
+}
+
+// A range's from, to and step (1 if not given), or nullopt with the errors.
+std::optional<std::array<double, 3>> RangeBounds(const json& v, const std::string& path,
+                                                 std::vector<SpecError>& errors) {
+  bool ok = true;
+  for (auto it = v.begin(); it != v.end(); ++it) {
+    if (it.key() != "from" && it.key() != "to" && it.key() != "step") {
+      errors.push_back({path + "/" + it.key(), "unknown key (a range has from, to, step)"});
+      ok = false;
+    }
+  }
+  std::array<double, 3> r = {0, 0, 1};
+  const char* names[3] = {"from", "to", "step"};
+  for (int i = 0; i < 3; ++i) {
+    if (!v.contains(names[i])) {
+      if (i < 2) {
+        errors.push_back({path + "/" + names[i], "required in a range"});
+        ok = false;
+      }
+      continue;
+    }
+    const json& x = v[names[i]];
+    if (!x.is_number() || !std::isfinite(x.get<double>())) {
+      errors.push_back({path + "/" + names[i], "must be a number"});
+      ok = false;
+    } else {
+      r[i] = x.get<double>();
+    }
+  }
+  if (!ok) return std::nullopt;
+  return r;
+}
+
+// The number of values of a range from r[0] to r[1] by r[2], or nullopt
+// with the error when the range is empty, backwards or too long.
+std::optional<double> RangeCount(const std::array<double, 3>& r, const std::string& path, std::size_t max_values,
+                                 std::vector<SpecError>& errors) {
+  if (!(r[2] > 0)) {
+    errors.push_back({path + "/step", "must be > 0"});
+    return std::nullopt;
+  }
+  if (r[1] < r[0]) {
+    errors.push_back({path + "/to", "must be >= from"});
+    return std::nullopt;
+  }
+  const double count = std::floor((r[1] - r[0]) / r[2] + 1e-9) + 1;
+  if (count > static_cast<double>(max_values)) {
+    // The count may be far beyond any integer type (step 1e-300): then it
+    // is written as a double, never converted.
+    char n[32];
+    if (!std::isfinite(count)) {
+      std::snprintf(n, sizeof n, "over 1e308");
+    } else {
+      std::snprintf(n, sizeof n, count < 1e15 ? "%.0f" : "%.3g", count);
+    }
+    errors.push_back({path, std::string("a range of ") + n + " values is too long (at most " +
+                                std::to_string(max_values) + ")"});
+    return std::nullopt;
+  }
+  return count;
+}
+
+// An axis given as a numeric range {"from", "to", "step"} (inclusive).
+std::vector<std::string> RangeValues(const json& v, const std::string& path, std::vector<SpecError>& errors,
+                                     std::size_t max_values) {
+  std::vector<std::string> out;
+  const std::optional<std::array<double, 3>> r = RangeBounds(v, path, errors);
+  if (!r) return out;
+  const std::optional<double> count = RangeCount(*r, path, max_values, errors);
+  if (!count) return out;
+  const bool integral = v["from"].is_number_integer() && (!v.contains("step") || v["step"].is_number_integer());
+  for (long long i = 0; i < static_cast<long long>(*count); ++i) {
+    // from + i*step carries binary noise (0.1 + 2*0.1 = 0.30000000000000004):
+    // 12 significant digits give back the decimals the user meant.
+    char buf[32];
+    std::snprintf(buf, sizeof buf, "%.12g", (*r)[0] + i * (*r)[2]);
+    const double x = std::strtod(buf, nullptr);
+    out.push_back(integral ? std::to_string(static_cast<long long>(std::llround(x))) : *JsonScalarText(json(x)));
+  }
+  return out;
+}
+
 // A list of values, or a numeric range {"from", "to", "step"} (inclusive).
 std::vector<std::string> AxisValues(const json& v, const std::string& path, std::vector<SpecError>& errors,
                                     std::size_t max_values) {
-  std::vector<std::string> out;
-  if (v.is_array()) {
-    if (v.empty()) errors.push_back({path, "must list at least one value"});
-    for (std::size_t i = 0; i < v.size(); ++i) {
-      auto t = JsonScalarText(v[i]);
-      if (!t) {
-        errors.push_back({path + "/" + std::to_string(i), "must be a number, string or boolean"});
-      } else {
-        out.push_back(*t);
-      }
-    }
-    return out;
-  }
-  if (v.is_object()) {
-    bool ok = true;
-    for (auto it = v.begin(); it != v.end(); ++it) {
-      if (it.key() != "from" && it.key() != "to" && it.key() != "step") {
-        errors.push_back({path + "/" + it.key(), "unknown key (a range has from, to, step)"});
-        ok = false;
-      }
-    }
-    double r[3] = {0, 0, 1};
-    const char* names[3] = {"from", "to", "step"};
-    for (int i = 0; i < 3; ++i) {
-      if (!v.contains(names[i])) {
-        if (i < 2) {
-          errors.push_back({path + "/" + names[i], "required in a range"});
-          ok = false;
-        }
-        continue;
-      }
-      const json& x = v[names[i]];
-      if (!x.is_number() || !std::isfinite(x.get<double>())) {
-        errors.push_back({path + "/" + names[i], "must be a number"});
-        ok = false;
-      } else {
-        r[i] = x.get<double>();
-      }
-    }
-    if (!ok) return out;
-    if (!(r[2] > 0)) {
-      errors.push_back({path + "/step", "must be > 0"});
-      return out;
-    }
-    if (r[1] < r[0]) {
-      errors.push_back({path + "/to", "must be >= from"});
-      return out;
-    }
-    const double count = std::floor((r[1] - r[0]) / r[2] + 1e-9) + 1;
-    if (count > static_cast<double>(max_values)) {
-      // The count may be far beyond any integer type (step 1e-300): then
-      // it is written as a double, never converted.
-      char n[32];
-      if (!std::isfinite(count)) {
-        std::snprintf(n, sizeof n, "over 1e308");
-      } else {
-        std::snprintf(n, sizeof n, count < 1e15 ? "%.0f" : "%.3g", count);
-      }
-      errors.push_back({path, std::string("a range of ") + n + " values is too long (at most " +
-                                  std::to_string(max_values) + ")"});
-      return out;
-    }
-    const bool integral = v["from"].is_number_integer() && (!v.contains("step") || v["step"].is_number_integer());
-    for (long long i = 0; i < static_cast<long long>(count); ++i) {
-      // from + i*step carries binary noise (0.1 + 2*0.1 = 0.30000000000000004):
-      // 12 significant digits give back the decimals the user meant.
-      char buf[32];
-      std::snprintf(buf, sizeof buf, "%.12g", r[0] + i * r[2]);
-      const double x = std::strtod(buf, nullptr);
-      out.push_back(integral ? std::to_string(static_cast<long long>(std::llround(x)))
-                             : *JsonScalarText(json(x)));
-    }
-    return out;
-  }
+  if (v.is_array()) return ListValues(v, path, errors);
+  if (v.is_object()) return RangeValues(v, path, errors, max_values);
   errors.push_back({path, "must be a list of values or a range {\"from\", \"to\", \"step\"}"});
-  return out;
+  return {};
 }
 
 // "field: rule" from TrialParams::Validate or SetTrialParam, as "rule".
@@ -237,16 +262,42 @@ RuleSide Extreme(const std::vector<SweepAxis>& axes, const TrialParams& base, co
   return side;
 }
 
-}  // namespace
+// --- validation, one part of the spec at a time ------------------------------
+//
+// Each part's validator adds its errors in the order a reader meets the
+// parts: the top level (keys, name, description, size, base_seed, repeats),
+// /fixed, /grid and the rules between parameters, /maps, and last the trial
+// count. What a part needs of the parts before it (the fixed values, k) is
+// in the Validation they share.
 
-std::vector<SpecError> ValidateSweepSpec(std::string_view text, const MapSourcesLookup& lookup,
-                                         SweepSpec* out, const SweepLimits& limits) {
+const char kKPath[] = "/grid/k";
+
+// What validation has found so far: the errors, the spec as far as it is
+// valid, and what later parts need of earlier ones.
+struct Validation {
   std::vector<SpecError> errors;
+  SweepSpec spec;
+  TrialParams base;                   // the defaults with every valid fixed value set
+  bool base_valid = true;             // every fixed value within its own range
+  bool axes_valid = true;             // every axis value within its own range, given base
+  std::set<std::string> listed_axes;  // axes given as a list (their values have paths of their own)
+
+  bool IsFixed(const std::string& name) const {
+    for (const auto& f : spec.fixed) {
+      if (f.first == name) return true;
+    }
+    return false;
+  }
+};
+
+// The text as JSON, or nullopt with the reason in `errors`. Repeated keys
+// go into `errors` as well, but leave a document to check further.
+std::optional<json> ParseJson(std::string_view text, std::vector<SpecError>& errors) {
   // nlohmann's parser takes a NUL byte for the end of the input: what
   // follows one would be silently ignored (and stored).
   if (const auto nul = text.find('\0'); nul != std::string_view::npos) {
     errors.push_back({"", "not valid JSON at " + LineCol(text, nul + 1) + ": a NUL byte"});
-    return errors;
+    return std::nullopt;
   }
   json j;
   try {
@@ -256,359 +307,458 @@ std::vector<SpecError> ValidateSweepSpec(std::string_view text, const MapSources
     const auto msg = what.find("syntax error");
     errors.push_back({"", "not valid JSON at " + LineCol(text, e.byte) +
                               (msg == std::string::npos ? "" : ": " + Printable(what.substr(msg)))});
-    return errors;
+    return std::nullopt;
   } catch (const json::exception& e) {
     // Not a syntax error but still unreadable: a number too large for a
     // double (1e400) is out_of_range.406.
     std::string what = e.what();
     const auto close = what.find("] ");
     errors.push_back({"", "not valid JSON: " + Printable(close == std::string::npos ? what : what.substr(close + 2))});
-    return errors;
+    return std::nullopt;
   }
-  {
-    DuplicateKeys dup;
-    json::sax_parse(text, &dup);
-    errors = dup.errors;
-  }
-  if (!j.is_object()) {
-    errors.push_back({"", "a sweep spec must be a JSON object"});
-    return errors;
-  }
-  SweepSpec spec;
+  DuplicateKeys dup;
+  json::sax_parse(text, &dup);
+  errors.insert(errors.end(), dup.errors.begin(), dup.errors.end());
+  return j;
+}
+
+void CheckTopLevelKeys(const json& j, Validation& v) {
   static const std::set<std::string> top = {"name", "description", "base_seed", "repeats",
                                             "maps", "grid", "fixed"};
   for (auto it = j.begin(); it != j.end(); ++it) {
-    if (!top.count(it.key())) errors.push_back({"/" + it.key(), "unknown key"});
+    if (!top.count(it.key())) v.errors.push_back({"/" + it.key(), "unknown key"});
   }
+}
+
+void CheckName(const json& j, Validation& v) {
   if (!j.contains("name") || !j["name"].is_string() || j["name"].get<std::string>().empty() ||
       j["name"].get<std::string>().size() > 200) {
-    errors.push_back({"/name", "required, a non-empty string of at most 200 characters"});
+    v.errors.push_back({"/name", "required, a non-empty string of at most 200 characters"});
   } else if (const std::string c = FirstControl(j["name"].get<std::string>()); !c.empty()) {
     // A name is printed by `vigil list` and `status` and shown by the page:
     // escapes in it would be instructions to the terminal.
-    errors.push_back({"/name", "must not contain control or invisible format characters (" + c + ")"});
+    v.errors.push_back({"/name", "must not contain control or invisible format characters (" + c + ")"});
   } else {
-    spec.name = j["name"].get<std::string>();
+    v.spec.name = j["name"].get<std::string>();
   }
-  if (j.contains("description")) {
-    if (!j["description"].is_string()) {
-      errors.push_back({"/description", "must be a string"});
-    } else if (j["description"].get_ref<const std::string&>().size() > kMaxDescriptionBytes) {
-      errors.push_back({"/description", "at most " + std::to_string(kMaxDescriptionBytes) + " bytes, got " +
-                                            std::to_string(j["description"].get_ref<const std::string&>().size())});
-    } else if (const std::string c = FirstControlInText(j["description"].get_ref<const std::string&>());
-               !c.empty()) {
-      // Shown by the page and `vigil status`: lines and tabs are the
-      // author's, an escape would be an instruction to the terminal.
-      errors.push_back({"/description", "must not contain control characters other than newline and tab (" + c + ")"});
-    } else {
-      spec.description = j["description"].get<std::string>();
-    }
+}
+
+void CheckDescription(const json& j, Validation& v) {
+  if (!j.contains("description")) return;
+  if (!j["description"].is_string()) {
+    v.errors.push_back({"/description", "must be a string"});
+    return;
   }
-  // After the description, which is the usual reason, so that it is named.
+  const std::string& d = j["description"].get_ref<const std::string&>();
+  if (d.size() > kMaxDescriptionBytes) {
+    v.errors.push_back({"/description", "at most " + std::to_string(kMaxDescriptionBytes) + " bytes, got " +
+                                            std::to_string(d.size())});
+  } else if (const std::string c = FirstControlInText(d); !c.empty()) {
+    // Shown by the page and `vigil status`: lines and tabs are the
+    // author's, an escape would be an instruction to the terminal.
+    v.errors.push_back({"/description", "must not contain control characters other than newline and tab (" + c + ")"});
+  } else {
+    v.spec.description = d;
+  }
+}
+
+void CheckSize(std::string_view text, const SweepLimits& limits, Validation& v) {
   if (text.size() > limits.max_spec_bytes) {
-    errors.push_back({"", "the spec is " + std::to_string(text.size()) + " bytes, over the limit of " +
-                              std::to_string(limits.max_spec_bytes) +
-                              " (a spec is stored with its sweep; give long axes as ranges)"});
+    v.errors.push_back({"", "the spec is " + std::to_string(text.size()) + " bytes, over the limit of " +
+                                std::to_string(limits.max_spec_bytes) +
+                                " (a spec is stored with its sweep; give long axes as ranges)"});
   }
+}
+
+void CheckBaseSeed(const json& j, Validation& v) {
   if (!j.contains("base_seed")) {
-    errors.push_back({"/base_seed", "required, an unsigned 64-bit integer"});
+    v.errors.push_back({"/base_seed", "required, an unsigned 64-bit integer"});
   } else if (j["base_seed"].is_number_unsigned() ||
              (j["base_seed"].is_number_integer() && j["base_seed"].get<std::int64_t>() >= 0)) {
-    spec.base_seed = j["base_seed"].get<std::uint64_t>();
+    v.spec.base_seed = j["base_seed"].get<std::uint64_t>();
   } else {
-    errors.push_back({"/base_seed", "must be an unsigned 64-bit integer"});
+    v.errors.push_back({"/base_seed", "must be an unsigned 64-bit integer"});
   }
+}
+
+void CheckRepeats(const json& j, Validation& v) {
   if (!j.contains("repeats")) {
-    errors.push_back({"/repeats", "required, an integer >= 1"});
+    v.errors.push_back({"/repeats", "required, an integer >= 1"});
   } else if (!j["repeats"].is_number_integer() || j["repeats"].get<std::int64_t>() < 1 ||
              j["repeats"].get<std::int64_t>() > 1'000'000) {
-    errors.push_back({"/repeats", "must be an integer between 1 and 1000000"});
+    v.errors.push_back({"/repeats", "must be an integer between 1 and 1000000"});
   } else {
-    spec.repeats = j["repeats"].get<int>();
+    v.spec.repeats = j["repeats"].get<int>();
   }
+}
 
-  // Fixed parameters: checked one by one on top of the defaults.
-  TrialParams base;
-  if (j.contains("fixed")) {
-    const json& f = j["fixed"];
-    if (!f.is_object()) {
-      errors.push_back({"/fixed", "must be an object of parameter: value"});
-    } else {
-      for (auto it = f.begin(); it != f.end(); ++it) {
-        const std::string path = "/fixed/" + it.key();
-        if (kPerMap.count(it.key()) || it.key() == "k" || it.key() == "seed") {
-          errors.push_back({path, it.key() == "seed" ? "seeds derive from base_seed; set that"
-                                                     : "set per map in /maps or in /grid"});
-          continue;
-        }
-        auto t = JsonScalarText(*it);
-        if (!t) {
-          errors.push_back({path, "must be a number, string or boolean"});
-          continue;
-        }
-        if (Status s = SetTrialParam(base, it.key(), *t); !s.ok()) {
-          errors.push_back({path, Rule(s)});
-          continue;
-        }
-        spec.fixed.emplace_back(it.key(), *t);
-      }
-    }
+// Every member of the top level but /fixed, /grid and /maps.
+void CheckTopLevel(const json& j, std::string_view text, const SweepLimits& limits, Validation& v) {
+  CheckTopLevelKeys(j, v);
+  CheckName(j, v);
+  CheckDescription(j, v);
+  CheckSize(text, limits, v);  // after the description, the usual reason, so that it is named
+  CheckBaseSeed(j, v);
+  CheckRepeats(j, v);
+}
+
+// /fixed's values, checked one by one on top of the defaults.
+void CheckFixedValues(const json& f, Validation& v) {
+  if (!f.is_object()) {
+    v.errors.push_back({"/fixed", "must be an object of parameter: value"});
+    return;
   }
-  // Each fixed value on its own range (the rules between fields are checked
-  // once the grid is known: a rule may relate a fixed value to an axis).
-  bool base_valid = true;
-  auto is_fixed = [&](const std::string& name) {
-    for (const auto& f : spec.fixed) {
-      if (f.first == name) return true;
+  for (auto it = f.begin(); it != f.end(); ++it) {
+    const std::string path = "/fixed/" + it.key();
+    if (kPerMap.count(it.key()) || it.key() == "k" || it.key() == "seed") {
+      v.errors.push_back({path, it.key() == "seed" ? "seeds derive from base_seed; set that"
+                                                   : "set per map in /maps or in /grid"});
+      continue;
     }
-    return false;
-  };
-  {
-    TrialParams probe = base;
+    auto t = JsonScalarText(*it);
+    if (!t) {
+      v.errors.push_back({path, "must be a number, string or boolean"});
+      continue;
+    }
+    if (Status s = SetTrialParam(v.base, it.key(), *t); !s.ok()) {
+      v.errors.push_back({path, Rule(s)});
+      continue;
+    }
+    v.spec.fixed.emplace_back(it.key(), *t);
+  }
+}
+
+// /fixed: its values, then each field on its own range (the rules between
+// fields are checked once the grid is known: a rule may relate a fixed
+// value to an axis).
+void CheckFixed(const json& j, Validation& v) {
+  if (j.contains("fixed")) CheckFixedValues(j["fixed"], v);
+  TrialParams probe = v.base;
+  probe.k = 0;
+  if (Status s = probe.ValidateEach(); !s.ok()) {
+    v.base_valid = false;
+    const std::string field = FieldOf(s);
+    v.errors.push_back({v.IsFixed(field) ? "/fixed/" + field : "/fixed", v.IsFixed(field) ? Rule(s) : s.message()});
+  }
+}
+
+// /grid/k: "all" (0..n for each n), or integers >= 0, each once.
+void CheckKAxis(const json& k, const std::string& path, Validation& v) {
+  if (k.is_string() && k.get<std::string>() == "all") {
+    v.spec.k_all = true;
+    return;
+  }
+  for (const std::string& value : AxisValues(k, path, v.errors, 100000)) {
+    TrialParams probe;
+    if (!SetTrialParam(probe, "k", value).ok() || probe.k < 0) {
+      v.errors.push_back({path, "'" + value + "' is not an integer >= 0"});
+      continue;
+    }
+    if (std::find(v.spec.k.begin(), v.spec.k.end(), probe.k) != v.spec.k.end()) {
+      v.errors.push_back({path, "value " + value + " is listed twice"});
+      continue;
+    }
+    v.spec.k.push_back(probe.k);
+  }
+}
+
+// The values of axis `name` that are valid on top of the fixed ones.
+std::vector<std::string> ValidAxisValues(const std::string& name, const json& given, const std::string& path,
+                                         Validation& v) {
+  std::vector<std::string> valid;
+  const std::vector<std::string> values = AxisValues(given, path, v.errors, 100000);
+  for (std::size_t i = 0; i < values.size(); ++i) {
+    const std::string vpath = given.is_array() ? path + "/" + std::to_string(i) : path;
+    TrialParams probe = v.base;
+    if (Status s = SetTrialParam(probe, name, values[i]); !s.ok()) {
+      v.errors.push_back({vpath, Rule(s)});
+      continue;
+    }
+    // Its own range only: a failure is this value's doing. Rules between
+    // fields are checked over the whole grid (CheckRules).
     probe.k = 0;
-    if (Status s = probe.ValidateEach(); !s.ok()) {
-      base_valid = false;
-      const std::string field = FieldOf(s);
-      errors.push_back({is_fixed(field) ? "/fixed/" + field : "/fixed", is_fixed(field) ? Rule(s) : s.message()});
+    if (Status s = probe.ValidateEach(); v.base_valid && !s.ok()) {
+      const bool own = s.message().rfind(name + ":", 0) == 0;
+      v.errors.push_back({vpath, own ? Rule(s) : s.message()});
+      v.axes_valid = false;
+      continue;
     }
+    valid.push_back(values[i]);
   }
+  return valid;
+}
 
-  // Grid axes.
-  bool k_given = false;
-  bool axes_valid = true;
-  std::set<std::string> listed_axes;  // axes given as a list (their values have paths of their own)
-  std::string k_path = "/grid/k";
+// /grid/NAME for a parameter other than k, n, map, source and seed.
+void CheckAxis(const std::string& name, const json& given, const std::string& path, Validation& v) {
+  bool known = false;
+  for (const ParamInfo& info : TrialParamInfo()) known |= name == info.name;
+  if (v.IsFixed(name)) {
+    v.errors.push_back({path, "also set in /fixed/" + name + "; give it in one place"});
+    return;
+  }
+  if (!known) {
+    v.errors.push_back({path, "unknown parameter"});
+    return;
+  }
+  if (given.is_array()) v.listed_axes.insert(name);
+  SweepAxis axis{name, ValidAxisValues(name, given, path, v)};
+  std::set<std::string> seen;
+  for (const std::string& value : axis.values) {
+    if (!seen.insert(value).second) v.errors.push_back({path, "value " + value + " is listed twice"});
+  }
+  v.spec.axes.push_back(std::move(axis));
+}
+
+// One rule between two fields (TrialParamRules) at the grid's extremes:
+// the largest `lower` with the smallest `upper`.
+void CheckRule(const ParamRule& rule, Validation& v) {
+  const std::string lower = rule.lower, upper = rule.upper;
+  const RuleSide lo = Extreme(v.spec.axes, v.base, lower, /*largest=*/true);
+  const RuleSide up = Extreme(v.spec.axes, v.base, upper, /*largest=*/false);
+  TrialParams probe = v.base;
+  if (lo.axis) SetTrialParam(probe, lower, lo.axis->values[lo.value]);
+  if (up.axis) SetTrialParam(probe, upper, up.axis->values[up.value]);
+  const Status s = rule.check(probe);
+  if (s.ok()) return;
+  const std::string field = FieldOf(s);  // the one the message names
+  if (!lo.axis && !up.axis) {
+    // Both fixed (or one a default): blame a fixed one, the named first.
+    const std::string other = field == lower ? upper : lower;
+    const std::string blamed = v.IsFixed(field) ? field : v.IsFixed(other) ? other : "";
+    v.errors.push_back({blamed.empty() ? "/fixed" : "/fixed/" + blamed, blamed == field ? Rule(s) : s.message()});
+    return;
+  }
+  // Blame the axis the message names, else the other, at the value that
+  // breaks the rule.
+  const RuleSide& at = ((field == lower && lo.axis) || !up.axis) ? lo : up;
+  const std::string blamed = at.axis->param;
+  const std::string vpath = "/grid/" + blamed + (v.listed_axes.count(blamed) ? "/" + std::to_string(at.value) : "");
+  v.errors.push_back({vpath, (blamed == field ? Rule(s) : s.message()) + " (with " + lower + " = " +
+                                 FormatTrialParam(probe, lower) + ", " + upper + " = " +
+                                 FormatTrialParam(probe, upper) + ")"});
+}
+
+// Rules between parameters (onset_max < steps, say) over every combination
+// of the grid, without enumerating it: each rule relates two fields
+// monotonically (TrialParamRules), so it holds for every combination iff it
+// holds at the extremes (CheckRule), whatever the grid's size. k against n
+// is checked per map (CheckKAgainstN).
+void CheckRules(Validation& v) {
+  // (An axis left without values has its error already.)
+  const bool every_axis_has_values = std::none_of(v.spec.axes.begin(), v.spec.axes.end(),
+                                                  [](const SweepAxis& a) { return a.values.empty(); });
+  if (!v.base_valid || !v.axes_valid || !every_axis_has_values) return;
+  for (const ParamRule& rule : TrialParamRules()) {
+    const std::string lower = rule.lower, upper = rule.upper;
+    if (lower == "k" || lower == "n" || upper == "k" || upper == "n") continue;
+    CheckRule(rule, v);
+  }
+}
+
+// /grid: its axes in name order (nlohmann keeps keys sorted), then the
+// rules between parameters.
+void CheckGrid(const json& j, Validation& v) {
   if (!j.contains("grid")) {
-    errors.push_back({"/grid", "required: an object of parameter: values (use {} for none)"});
-  } else if (!j["grid"].is_object()) {
-    errors.push_back({"/grid", "must be an object of parameter: values"});
-  } else {
-    const json& g = j["grid"];
-    for (auto it = g.begin(); it != g.end(); ++it) {  // nlohmann keeps keys sorted: name order
-      const std::string& name = it.key();
-      const std::string path = "/grid/" + name;
-      if (kPerMap.count(name)) {
-        errors.push_back({path, "set " + name + " per map in /maps"});
-        continue;
-      }
-      if (name == "seed") {
-        errors.push_back({path, "seeds derive from base_seed and each trial's parameters"});
-        continue;
-      }
-      if (name == "k") {
-        k_given = true;
-        if (it->is_string() && it->get<std::string>() == "all") {
-          spec.k_all = true;
-          continue;
-        }
-        for (const std::string& v : AxisValues(*it, path, errors, 100000)) {
-          int k = 0;
-          TrialParams probe;
-          if (!SetTrialParam(probe, "k", v).ok() || probe.k < 0) {
-            errors.push_back({path, "'" + v + "' is not an integer >= 0"});
-            continue;
-          }
-          k = probe.k;
-          if (std::find(spec.k.begin(), spec.k.end(), k) != spec.k.end()) {
-            errors.push_back({path, "value " + v + " is listed twice"});
-            continue;
-          }
-          spec.k.push_back(k);
-        }
-        continue;
-      }
-      bool known = false;
-      for (const ParamInfo& info : TrialParamInfo()) known |= name == info.name;
-      bool also_fixed = false;
-      for (const auto& f : spec.fixed) also_fixed |= f.first == name;
-      if (also_fixed) {
-        errors.push_back({path, "also set in /fixed/" + name + "; give it in one place"});
-        continue;
-      }
-      if (!known) {
-        errors.push_back({path, "unknown parameter"});
-        continue;
-      }
-      SweepAxis axis{name, {}};
-      if (it->is_array()) listed_axes.insert(name);
-      const std::vector<std::string> values = AxisValues(*it, path, errors, 100000);
-      for (std::size_t i = 0; i < values.size(); ++i) {
-        const std::string vpath = it->is_array() ? path + "/" + std::to_string(i) : path;
-        TrialParams probe = base;
-        if (Status s = SetTrialParam(probe, name, values[i]); !s.ok()) {
-          errors.push_back({vpath, Rule(s)});
-          continue;
-        }
-        // Its own range only: a failure is this value's doing. Rules
-        // between fields come below, over the whole grid.
-        probe.k = 0;
-        if (Status s = probe.ValidateEach(); base_valid && !s.ok()) {
-          const bool own = s.message().rfind(name + ":", 0) == 0;
-          errors.push_back({vpath, own ? Rule(s) : s.message()});
-          axes_valid = false;
-          continue;
-        }
-        axis.values.push_back(values[i]);
-      }
-      std::set<std::string> seen;
-      for (const std::string& v : axis.values) {
-        if (!seen.insert(v).second) errors.push_back({path, "value " + v + " is listed twice"});
-      }
-      spec.axes.push_back(std::move(axis));
+    v.errors.push_back({"/grid", "required: an object of parameter: values (use {} for none)"});
+    return;
+  }
+  if (!j["grid"].is_object()) {
+    v.errors.push_back({"/grid", "must be an object of parameter: values"});
+    return;
+  }
+  bool k_given = false;
+  const json& g = j["grid"];
+  for (auto it = g.begin(); it != g.end(); ++it) {
+    const std::string& name = it.key();
+    const std::string path = "/grid/" + name;
+    if (kPerMap.count(name)) {
+      v.errors.push_back({path, "set " + name + " per map in /maps"});
+    } else if (name == "seed") {
+      v.errors.push_back({path, "seeds derive from base_seed and each trial's parameters"});
+    } else if (name == "k") {
+      k_given = true;
+      CheckKAxis(*it, path, v);
+    } else {
+      CheckAxis(name, *it, path, v);
     }
-    if (!k_given) errors.push_back({k_path, "required: \"all\", a list or a range"});
-    // Rules between parameters (onset_max < steps, say) over every
-    // combination of the grid, without enumerating it: each rule relates
-    // two fields monotonically (TrialParamRules), so it holds for every
-    // combination iff it holds for the largest `lower` with the smallest
-    // `upper`, whatever the grid's size. k against n is checked per map
-    // below.
-    // (An axis left without values has its error already.)
-    const bool every_axis_has_values = std::none_of(spec.axes.begin(), spec.axes.end(),
-                                                    [](const SweepAxis& a) { return a.values.empty(); });
-    if (base_valid && axes_valid && every_axis_has_values) {
-      for (const ParamRule& rule : TrialParamRules()) {
-        const std::string lower = rule.lower, upper = rule.upper;
-        if (lower == "k" || lower == "n" || upper == "k" || upper == "n") continue;
-        const RuleSide lo = Extreme(spec.axes, base, lower, /*largest=*/true);
-        const RuleSide up = Extreme(spec.axes, base, upper, /*largest=*/false);
-        TrialParams probe = base;
-        if (lo.axis) SetTrialParam(probe, lower, lo.axis->values[lo.value]);
-        if (up.axis) SetTrialParam(probe, upper, up.axis->values[up.value]);
-        const Status s = rule.check(probe);
-        if (s.ok()) continue;
-        const std::string field = FieldOf(s);  // the one the message names
-        if (!lo.axis && !up.axis) {
-          // Both fixed (or one a default): blame a fixed one, the named first.
-          const std::string other = field == lower ? upper : lower;
-          const std::string blamed = is_fixed(field) ? field : is_fixed(other) ? other : "";
-          errors.push_back({blamed.empty() ? "/fixed" : "/fixed/" + blamed, blamed == field ? Rule(s) : s.message()});
-          continue;
-        }
-        // Blame the axis the message names, else the other, at the value
-        // that breaks the rule.
-        const RuleSide& at = ((field == lower && lo.axis) || !up.axis) ? lo : up;
-        const std::string blamed = at.axis->param;
-        const std::string vpath = "/grid/" + blamed + (listed_axes.count(blamed) ? "/" + std::to_string(at.value) : "");
-        errors.push_back({vpath, (blamed == field ? Rule(s) : s.message()) + " (with " + lower + " = " +
-                                     FormatTrialParam(probe, lower) + ", " + upper + " = " +
-                                     FormatTrialParam(probe, upper) + ")"});
+  }
+  if (!k_given) v.errors.push_back({kKPath, "required: \"all\", a list or a range"});
+  CheckRules(v);
+}
+
+// /maps/i/map: a map name, never a path; with a lookup, a map it knows.
+// Returns the map's sources when the lookup knows it.
+std::optional<std::vector<std::string>> CheckMapName(const json& m, const std::string& path,
+                                                     const MapSourcesLookup& lookup, SweepMap& sm,
+                                                     std::vector<SpecError>& errors) {
+  if (!m.contains("map") || !m["map"].is_string()) {
+    errors.push_back({path + "/map", "required, a map name"});
+    return std::nullopt;
+  }
+  sm.map = m["map"].get<std::string>();
+  if (sm.map.find('/') != std::string::npos || sm.map == "." || sm.map == ".." || sm.map.empty()) {
+    errors.push_back({path + "/map", Quoted(sm.map) + " is not a map name; maps are addressed by name "
+                                     "(letters, digits, '_', '-', '.'), never by path"});
+    return std::nullopt;
+  }
+  if (!lookup) return std::nullopt;
+  std::optional<std::vector<std::string>> known_sources = lookup(sm.map);
+  if (!known_sources) errors.push_back({path + "/map", "unknown map " + Quoted(sm.map)});
+  return known_sources;
+}
+
+// /maps/i/n: team sizes, JSON integers from 1 to 1000, each once.
+void CheckTeamSizes(const json& m, const std::string& path, SweepMap& sm, std::vector<SpecError>& errors) {
+  if (!m.contains("n")) {
+    errors.push_back({path + "/n", "required, a list of team sizes"});
+    return;
+  }
+  const std::vector<std::string> ns = AxisValues(m["n"], path + "/n", errors, 1000);
+  for (std::size_t q = 0; q < ns.size(); ++q) {
+    TrialParams probe;
+    const std::string npath = path + "/n" + (m["n"].is_array() ? "/" + std::to_string(q) : "");
+    // Team sizes are JSON integers (the schema's), not text like "6".
+    const bool integer = !m["n"].is_array() || (q < m["n"].size() && m["n"][q].is_number_integer());
+    if (!integer || !SetTrialParam(probe, "n", ns[q]).ok() || probe.n < 1 || probe.n > 1000) {
+      errors.push_back({npath, "must be an integer between 1 and 1000"});
+      continue;
+    }
+    if (std::find(sm.n.begin(), sm.n.end(), probe.n) != sm.n.end()) {
+      errors.push_back({npath, "n = " + ns[q] + " is listed twice"});
+      continue;
+    }
+    sm.n.push_back(probe.n);
+  }
+}
+
+// /maps/i/sources as a list: names of the map's sources (when it is
+// known), each once.
+void CheckSourceList(const json& src, const std::string& path,
+                     const std::optional<std::vector<std::string>>& known_sources, SweepMap& sm,
+                     std::vector<SpecError>& errors) {
+  for (std::size_t q = 0; q < src.size(); ++q) {
+    const std::string spath = path + "/sources/" + std::to_string(q);
+    if (!src[q].is_string()) {
+      errors.push_back({spath, "must be a source name"});
+      continue;
+    }
+    const std::string s = src[q].get<std::string>();
+    if (known_sources && std::find(known_sources->begin(), known_sources->end(), s) == known_sources->end()) {
+      std::string names;
+      for (const auto& k : *known_sources) names += (names.empty() ? "" : ", ") + k;
+      errors.push_back({spath, "map '" + sm.map + "' has no source '" + s + "' (it has: " +
+                                   (names.empty() ? "none" : names) + ")"});
+      continue;
+    }
+    if (std::find(sm.sources.begin(), sm.sources.end(), s) != sm.sources.end()) {
+      errors.push_back({spath, "source '" + s + "' is listed twice"});
+      continue;
+    }
+    sm.sources.push_back(s);
+  }
+}
+
+// /maps/i/sources: "all" (the default: every source of the map, which
+// needs the lookup) or a list.
+void CheckSources(const json& m, const std::string& path, const MapSourcesLookup& lookup,
+                  const std::optional<std::vector<std::string>>& known_sources, SweepMap& sm,
+                  std::vector<SpecError>& errors) {
+  const json src = m.contains("sources") ? m["sources"] : json("all");
+  if (src.is_string() && src.get<std::string>() == "all") {
+    if (known_sources) {
+      sm.sources = *known_sources;
+      if (sm.sources.empty()) errors.push_back({path + "/sources", "map '" + sm.map + "' names no sources"});
+    } else if (!lookup) {
+      errors.push_back({path + "/sources", "\"all\" needs the map catalog; list the sources"});
+    }
+  } else if (src.is_array() && !src.empty()) {
+    CheckSourceList(src, path, known_sources, sm, errors);
+  } else {
+    errors.push_back({path + "/sources", "must be \"all\" or a non-empty list of source names"});
+  }
+}
+
+// Every k of /grid/k within each team size of the map.
+void CheckKAgainstN(const SweepMap& sm, const std::string& path, Validation& v) {
+  for (int n : sm.n) {
+    for (int k : v.spec.k) {
+      if (k > n) {
+        v.errors.push_back({kKPath, std::to_string(k) + " exceeds N = " + std::to_string(n) + " (" + path +
+                                        "/n, map " + sm.map + ")"});
       }
     }
   }
+}
 
-  // Maps, n and sources.
+// One entry of /maps.
+SweepMap CheckMap(const json& m, const std::string& path, const MapSourcesLookup& lookup, Validation& v) {
+  for (auto it = m.begin(); it != m.end(); ++it) {
+    if (it.key() != "map" && it.key() != "n" && it.key() != "sources") {
+      v.errors.push_back({path + "/" + it.key(), "unknown key"});
+    }
+  }
+  SweepMap sm;
+  const std::optional<std::vector<std::string>> known_sources = CheckMapName(m, path, lookup, sm, v.errors);
+  CheckTeamSizes(m, path, sm, v.errors);
+  CheckSources(m, path, lookup, known_sources, sm, v.errors);
+  CheckKAgainstN(sm, path, v);
+  return sm;
+}
+
+// /maps: maps, their team sizes and sources.
+void CheckMaps(const json& j, const MapSourcesLookup& lookup, Validation& v) {
   if (!j.contains("maps") || !j["maps"].is_array() || j["maps"].empty()) {
-    errors.push_back({"/maps", "required: a non-empty list of {map, n, sources}"});
-  } else {
-    for (std::size_t i = 0; i < j["maps"].size(); ++i) {
-      const json& m = j["maps"][i];
-      const std::string path = "/maps/" + std::to_string(i);
-      if (!m.is_object()) {
-        errors.push_back({path, "must be an object {map, n, sources}"});
-        continue;
-      }
-      for (auto it = m.begin(); it != m.end(); ++it) {
-        if (it.key() != "map" && it.key() != "n" && it.key() != "sources") {
-          errors.push_back({path + "/" + it.key(), "unknown key"});
-        }
-      }
-      SweepMap sm;
-      std::optional<std::vector<std::string>> known_sources;
-      if (!m.contains("map") || !m["map"].is_string()) {
-        errors.push_back({path + "/map", "required, a map name"});
-      } else {
-        sm.map = m["map"].get<std::string>();
-        if (sm.map.find('/') != std::string::npos || sm.map == "." || sm.map == ".." || sm.map.empty()) {
-          errors.push_back({path + "/map", Quoted(sm.map) + " is not a map name; maps are addressed by name "
-                                           "(letters, digits, '_', '-', '.'), never by path"});
-        } else if (lookup) {
-          known_sources = lookup(sm.map);
-          if (!known_sources) errors.push_back({path + "/map", "unknown map " + Quoted(sm.map)});
-        }
-      }
-      if (!m.contains("n")) {
-        errors.push_back({path + "/n", "required, a list of team sizes"});
-      } else {
-        const std::vector<std::string> ns = AxisValues(m["n"], path + "/n", errors, 1000);
-        for (std::size_t q = 0; q < ns.size(); ++q) {
-          TrialParams probe;
-          const std::string npath = path + "/n" + (m["n"].is_array() ? "/" + std::to_string(q) : "");
-          // Team sizes are JSON integers (the schema's), not text like "6".
-          const bool integer = !m["n"].is_array() || (q < m["n"].size() && m["n"][q].is_number_integer());
-          if (!integer || !SetTrialParam(probe, "n", ns[q]).ok() || probe.n < 1 || probe.n > 1000) {
-            errors.push_back({npath, "must be an integer between 1 and 1000"});
-            continue;
-          }
-          if (std::find(sm.n.begin(), sm.n.end(), probe.n) != sm.n.end()) {
-            errors.push_back({npath, "n = " + ns[q] + " is listed twice"});
-            continue;
-          }
-          sm.n.push_back(probe.n);
-        }
-      }
-      const json src = m.contains("sources") ? m["sources"] : json("all");
-      if (src.is_string() && src.get<std::string>() == "all") {
-        if (known_sources) {
-          sm.sources = *known_sources;
-          if (sm.sources.empty()) errors.push_back({path + "/sources", "map '" + sm.map + "' names no sources"});
-        } else if (!lookup) {
-          errors.push_back({path + "/sources", "\"all\" needs the map catalog; list the sources"});
-        }
-      } else if (src.is_array() && !src.empty()) {
-        for (std::size_t q = 0; q < src.size(); ++q) {
-          const std::string spath = path + "/sources/" + std::to_string(q);
-          if (!src[q].is_string()) {
-            errors.push_back({spath, "must be a source name"});
-            continue;
-          }
-          const std::string s = src[q].get<std::string>();
-          if (known_sources && std::find(known_sources->begin(), known_sources->end(), s) == known_sources->end()) {
-            std::string names;
-            for (const auto& k : *known_sources) names += (names.empty() ? "" : ", ") + k;
-            errors.push_back({spath, "map '" + sm.map + "' has no source '" + s + "' (it has: " +
-                                         (names.empty() ? "none" : names) + ")"});
-            continue;
-          }
-          if (std::find(sm.sources.begin(), sm.sources.end(), s) != sm.sources.end()) {
-            errors.push_back({spath, "source '" + s + "' is listed twice"});
-            continue;
-          }
-          sm.sources.push_back(s);
-        }
-      } else {
-        errors.push_back({path + "/sources", "must be \"all\" or a non-empty list of source names"});
-      }
-      for (int n : sm.n) {
-        for (int k : spec.k) {
-          if (k > n) {
-            errors.push_back({k_path, std::to_string(k) + " exceeds N = " + std::to_string(n) +
-                                          " (" + path + "/n, map " + sm.map + ")"});
-          }
-        }
-      }
-      spec.maps.push_back(std::move(sm));
-    }
+    v.errors.push_back({"/maps", "required: a non-empty list of {map, n, sources}"});
+    return;
   }
+  for (std::size_t i = 0; i < j["maps"].size(); ++i) {
+    const json& m = j["maps"][i];
+    const std::string path = "/maps/" + std::to_string(i);
+    if (!m.is_object()) {
+      v.errors.push_back({path, "must be an object {map, n, sources}"});
+      continue;
+    }
+    v.spec.maps.push_back(CheckMap(m, path, lookup, v));
+  }
+}
 
-  if (errors.empty()) {
-    // The count, without overflow: stop as soon as it passes the limit.
-    long double total = 0;
-    long double per_k = spec.repeats;
-    for (const SweepAxis& a : spec.axes) per_k *= a.values.size();
-    for (const SweepMap& m : spec.maps) {
-      for (int n : m.n) total += per_k * m.sources.size() * (spec.k_all ? n + 1 : spec.k.size());
-    }
-    if (total > static_cast<long double>(limits.max_trials)) {
-      errors.push_back({"", "the sweep expands to " + std::to_string(static_cast<unsigned long long>(std::min<long double>(total, 1e19L))) +
-                                " trials, over the limit of " + std::to_string(limits.max_trials)});
-    } else if (total < 1) {
-      errors.push_back({"", "the sweep expands to no trials"});
-    }
+// The trial count of a valid spec, at least one and within the limit;
+// counted without overflow.
+void CheckCount(const SweepLimits& limits, Validation& v) {
+  const SweepSpec& spec = v.spec;
+  long double total = 0;
+  long double per_k = spec.repeats;
+  for (const SweepAxis& a : spec.axes) per_k *= a.values.size();
+  for (const SweepMap& m : spec.maps) {
+    for (int n : m.n) total += per_k * m.sources.size() * (spec.k_all ? n + 1 : spec.k.size());
   }
-  if (errors.empty() && out) *out = std::move(spec);
-  return errors;
+  if (total > static_cast<long double>(limits.max_trials)) {
+    v.errors.push_back({"", "the sweep expands to " +
+                                std::to_string(static_cast<unsigned long long>(std::min<long double>(total, 1e19L))) +
+                                " trials, over the limit of " + std::to_string(limits.max_trials)});
+  } else if (total < 1) {
+    v.errors.push_back({"", "the sweep expands to no trials"});
+  }
+}
+
+}  // namespace
+
+std::vector<SpecError> ValidateSweepSpec(std::string_view text, const MapSourcesLookup& lookup,
+                                         SweepSpec* out, const SweepLimits& limits) {
+  Validation v;
+  const std::optional<json> j = ParseJson(text, v.errors);
+  if (!j) return v.errors;
+  if (!j->is_object()) {
+    v.errors.push_back({"", "a sweep spec must be a JSON object"});
+    return v.errors;
+  }
+  CheckTopLevel(*j, text, limits, v);
+  CheckFixed(*j, v);
+  CheckGrid(*j, v);
+  CheckMaps(*j, lookup, v);
+  if (v.errors.empty()) CheckCount(limits, v);
+  if (v.errors.empty() && out) *out = std::move(v.spec);
+  return v.errors;
 }
 
 Result<SweepSpec> ParseSweepSpec(std::string_view json_text, const MapSourcesLookup& maps,

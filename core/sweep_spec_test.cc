@@ -110,6 +110,16 @@ TEST(SweepSpecTest, PresetNamesListPaperAndDemo) {
   EXPECT_FALSE(PresetSpecJson("no-such-preset").has_value());
 }
 
+// Each preset is a file presets/NAME.json compiled in: its spec's name is
+// the file's, and it is a valid spec of at least one trial.
+TEST(SweepSpecTest, EveryPresetIsNamedForItsFileAndValid) {
+  for (const std::string& name : PresetNames()) {
+    const SweepPlan plan = Preset(name);
+    EXPECT_EQ(plan.spec().name, name);
+    EXPECT_GT(plan.size(), 0u) << name;
+  }
+}
+
 TEST(SweepSpecTest, PaperPresetExpandsToTable1) {
   // Per (map, N): (N + 1) values of k x 3 algorithms x 6 comm ranges x 2 PM
   // x 3 sources x 15 repeats = (N + 1) x 1620:
