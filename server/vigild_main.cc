@@ -10,6 +10,9 @@
 // then is simply redone by the workers), then the database is closed.
 // One vigild per database (a lock file beside it, and a lock on the
 // database file itself, whatever its name) and per port.
+// main is three parts, in this order below: the flags (read and checked
+// into the server's options), the lock (one vigild per database) and
+// serving (until a signal, then everything stopped in order).
 #include <grpcpp/ext/proto_server_reflection_plugin.h>
 #include <grpcpp/grpcpp.h>
 #include <grpcpp/health_check_service_interface.h>
@@ -27,7 +30,9 @@
 #include <csignal>
 #include <cstring>
 #include <filesystem>
+#include <memory>
 #include <mutex>
+#include <optional>
 #include <thread>
 
 #include "proto/rpc_credentials.h"
@@ -156,26 +161,21 @@ class DatabaseLock {
   int db_fd_ = -1;
 };
 
-}  // namespace
+// --- flags -----------------------------------------------------------------
 
-int main(int argc, char** argv) {
-  using namespace vigil;
-  server::LimitMallocArenas();  // before any thread: server/memory_release.h
-  // SIGTERM and SIGINT are taken by one thread with sigwait (below), never
-  // by a handler. They are blocked first of all: every thread inherits the
-  // mask of the thread that starts it, and gRPC starts its own threads as
-  // soon as anything of it is touched (the credentials below already do). A
-  // thread left without the mask would take the signal's default action
-  // and kill vigild on the spot (exit 143, no shutdown).
-  sigset_t signals;
-  sigemptyset(&signals);
-  sigaddset(&signals, SIGTERM);
-  sigaddset(&signals, SIGINT);
-  pthread_sigmask(SIG_BLOCK, &signals, nullptr);
+using vigil::server::ServerOptions;
+using vigil::server::ServerState;
 
-  server::ServerOptions o;
+// The command line as read, before it is checked: the server's options and
+// what becomes of them.
+struct Flags {
+  ServerOptions options;
   std::string log_level = "info";
-  CLI::App app{"vigild — the vigil experiment server"};
+  std::string token_file;
+  std::string web_root;
+};
+
+void AddQueueFlags(CLI::App& app, ServerOptions& o) {
   app.add_option("--db", o.db_path, "SQLite database file")->capture_default_str();
   app.add_option("--listen", o.listen, "gRPC address to listen on")->capture_default_str();
   app.add_option("--maps", o.map_dirs, "Folder of maps (repeatable; then VIGIL_MAP_PATH and the built-in maps/)")
@@ -187,6 +187,9 @@ int main(int argc, char** argv) {
   app.add_option("--heartbeat-ms", o.heartbeat_ms, "How often workers heartbeat")
       ->check(CLI::Range(50, 600000))
       ->capture_default_str();
+}
+
+void AddWorkerAndTrialFlags(CLI::App& app, ServerOptions& o) {
   app.add_option("--forget-workers-ms", o.workers.forget_after_ms,
                  "Workers not heard from for this long are forgotten: no longer listed or counted")
       ->check(CLI::Range(std::int64_t{1000}, std::int64_t{30} * 24 * 3600 * 1000))
@@ -214,12 +217,17 @@ int main(int argc, char** argv) {
                  "next stored result")
       ->check(CLI::Range(std::int64_t{1}, std::int64_t{3600000}))
       ->capture_default_str();
-  std::string token_file;
-  app.add_option("--token-file", token_file,
+}
+
+void AddSecurityFlags(CLI::App& app, Flags& f) {
+  app.add_option("--token-file", f.token_file,
                  "File holding the bearer token every call must carry (else $VIGIL_TOKEN_FILE, $VIGIL_TOKEN; "
                  "none: no authentication)");
-  app.add_option("--tls-cert", o.tls_cert, "PEM certificate: serve gRPC over TLS (with --tls-key)");
-  app.add_option("--tls-key", o.tls_key, "PEM private key of --tls-cert");
+  app.add_option("--tls-cert", f.options.tls_cert, "PEM certificate: serve gRPC over TLS (with --tls-key)");
+  app.add_option("--tls-key", f.options.tls_key, "PEM private key of --tls-cert");
+}
+
+void AddConnectionFlags(CLI::App& app, ServerOptions& o) {
   app.add_option("--http-listen", o.http_listen, "REST/JSON API address ('' turns it off)")->capture_default_str();
   app.add_option("--max-request-bytes", o.max_request_bytes, "Largest gRPC message or REST body accepted")
       ->check(CLI::Range(std::int64_t{4096}, std::int64_t{1} << 30))
@@ -242,6 +250,9 @@ int main(int argc, char** argv) {
                  "RESOURCE_EXHAUSTED")
       ->check(CLI::Range(std::int64_t{65536}, std::int64_t{1} << 32))
       ->capture_default_str();
+}
+
+void AddCacheAndAnalysisFlags(CLI::App& app, ServerOptions& o) {
   app.add_option("--report-cache-bytes", o.report_cache_bytes,
                  "Computed analyses kept for results calls, least recently used dropped first")
       ->check(CLI::Range(std::int64_t{0}, std::int64_t{1} << 36))
@@ -264,32 +275,40 @@ int main(int argc, char** argv) {
   app.add_option("--max-bootstrap", o.max_bootstrap, "Most bootstrap resamples one results call may ask for")
       ->check(CLI::Range(1, 100000000))
       ->capture_default_str();
-  std::string web_root;
-  app.add_option("--web-root", web_root,
+}
+
+void AddPageAndLogFlags(CLI::App& app, Flags& f) {
+  app.add_option("--web-root", f.web_root,
                  "Folder of the web page served at / on --http-listen (default: the installed share/vigil/web, "
                  "else the source tree's web/)")
       ->check(CLI::ExistingDirectory);
-  app.add_option("--log-level", log_level, "trace, debug, info, warn, error")->capture_default_str();
-  try {
-    app.parse(argc, argv);
-  } catch (const CLI::ParseError& e) {
-    return app.exit(e) == 0 ? 0 : 2;
-  }
-  spdlog::set_level(spdlog::level::from_str(log_level));
+  app.add_option("--log-level", f.log_level, "trace, debug, info, warn, error")->capture_default_str();
+}
+
+// What vigild serves with, once its flags are checked.
+struct Startup {
+  ServerOptions options;
+  std::shared_ptr<grpc::ServerCredentials> credentials;
+};
+
+// The flags' values checked, and what follows from them filled in: nullopt
+// to go on, else the exit code to end with (2: a flag is refused).
+std::optional<int> CheckFlags(Flags& f, Startup& s) {
+  ServerOptions& o = f.options;
+  spdlog::set_level(spdlog::level::from_str(f.log_level));
   o.worker_errors.max_pause_ms = std::max<std::int64_t>(60000, o.worker_errors.pause_ms);
   if (o.default_bootstrap > o.max_bootstrap) o.default_bootstrap = o.max_bootstrap;
   if (o.heartbeat_ms >= o.lease_ms) {
     spdlog::error("--heartbeat-ms ({}) must be shorter than --lease-ms ({})", o.heartbeat_ms, o.lease_ms);
     return 2;
   }
-
-  auto token = vigil::LoadToken(token_file);
+  auto token = vigil::LoadToken(f.token_file);
   if (!token.ok()) {
     spdlog::error("{}", token.status().message());
     return 2;
   }
   o.token = token.value();
-  o.web_root = web_root.empty() ? DefaultWebRoot() : web_root;
+  o.web_root = f.web_root.empty() ? DefaultWebRoot() : f.web_root;
   auto creds = vigil::ServerCredentials(o.tls_cert, o.tls_key);
   if (!creds.ok()) {
     spdlog::error("{}", creds.status().message());
@@ -298,126 +317,223 @@ int main(int argc, char** argv) {
   if (o.token.empty() && (!IsLoopback(o.listen) || (!o.http_listen.empty() && !IsLoopback(o.http_listen)))) {
     spdlog::warn("listening beyond loopback without a token: anyone who can reach the port can submit sweeps");
   }
+  s.options = o;
+  s.credentials = creds.value();
+  return std::nullopt;
+}
 
+// The command line read and checked into `s`: nullopt to go on, else the
+// exit code to end with (0 after --help, 2 for a flag refused).
+std::optional<int> ReadFlags(int argc, char** argv, Startup& s) {
+  Flags f;
+  CLI::App app{"vigild — the vigil experiment server"};
+  AddQueueFlags(app, f.options);
+  AddWorkerAndTrialFlags(app, f.options);
+  AddSecurityFlags(app, f);
+  AddConnectionFlags(app, f.options);
+  AddCacheAndAnalysisFlags(app, f.options);
+  AddPageAndLogFlags(app, f);
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return app.exit(e) == 0 ? 0 : 2;
+  }
+  return CheckFlags(f, s);
+}
+
+// --- lock ------------------------------------------------------------------
+
+// The database, opened once this is the one vigild on it (`lock` held);
+// nullptr, the reason logged, if it is not or it cannot be opened.
+std::unique_ptr<vigil::ExperimentStore> LockAndOpen(const std::string& db_path, DatabaseLock& lock) {
   // Only one vigild per database: a second one would hand out the same
   // trials twice and race the first on every write.
-  DatabaseLock lock;
-  if (Status st = lock.Acquire(o.db_path); !st.ok()) {
+  if (vigil::Status st = lock.Acquire(db_path); !st.ok()) {
     spdlog::error("{}", st.message());
-    return 1;
+    return nullptr;
   }
-
-  auto store = ExperimentStore::Open(o.db_path);
+  auto store = vigil::ExperimentStore::Open(db_path);
   if (!store.ok()) {
     spdlog::error("{}", store.status().message());
-    return 1;
+    return nullptr;
   }
   if (auto settings = store.value()->Settings(); settings.ok() && settings->read_only) {
     spdlog::warn("{} is read-only: serving reads; new sweeps, claims and results are refused until it is "
                  "writable again (no restart needed)",
-                 o.db_path);
+                 db_path);
   }
-  // Everything that serves lives in this block, so that it is gone, in
-  // order, before the last line is logged: the front doors first, then the
-  // services, then the state and its database (closed last, after every
-  // write has finished).
+  return std::move(store).value();
+}
+
+// --- serve -----------------------------------------------------------------
+
+// The four gRPC services, over one ServerState.
+struct Services {
+  explicit Services(ServerState& state) : sweeps(state), workers(state), trials(state), maps(state) {}
+  vigil::server::SweepServiceImpl sweeps;
+  vigil::server::WorkerServiceImpl workers;
+  vigil::server::TrialServiceImpl trials;
+  vigil::server::MapServiceImpl maps;
+};
+
+// The gRPC server on o.listen, its port in `port`; nullptr, the reason
+// logged, if it cannot listen.
+std::unique_ptr<grpc::Server> StartGrpc(const ServerOptions& o,
+                                        const std::shared_ptr<grpc::ServerCredentials>& creds,
+                                        ServerState& state, Services& s, int& port) {
+  grpc::EnableDefaultHealthCheckService(true);
+  grpc::reflection::InitProtoReflectionServerBuilderPlugin();
+  grpc::ServerBuilder builder;
+  builder.AddListeningPort(o.listen, creds, &port);
+  // gRPC sets SO_REUSEPORT by default, and then a second vigild binds the
+  // same port and takes part of the calls: a port in use must fail.
+  builder.AddChannelArgument(GRPC_ARG_ALLOW_REUSEPORT, 0);
+  builder.SetMaxReceiveMessageSize(static_cast<int>(o.max_request_bytes));  // larger is RESOURCE_EXHAUSTED
+  std::vector<std::unique_ptr<grpc::experimental::ServerInterceptorFactoryInterface>> interceptors;
+  interceptors.push_back(vigil::server::CallCounterFactory(state.metrics()));
+  builder.experimental().SetInterceptorCreators(std::move(interceptors));
+  builder.RegisterService(&s.sweeps);
+  builder.RegisterService(&s.workers);
+  builder.RegisterService(&s.trials);
+  builder.RegisterService(&s.maps);
+  std::unique_ptr<grpc::Server> server = builder.BuildAndStart();
+  if (!server || port == 0) {
+    spdlog::error("cannot listen on {} (--listen): the port is in use, or the address is not this host's",
+                  o.listen);
+    return nullptr;
+  }
+  return server;
+}
+
+// The REST API on o.http_listen, or nullptr when that is ''; an error if it
+// cannot listen.
+vigil::Result<std::unique_ptr<vigil::server::RestApi>> StartRest(const ServerOptions& o,
+                                                                 ServerState& state, Services& s) {
+  if (o.http_listen.empty()) return std::unique_ptr<vigil::server::RestApi>();
+  auto rest = std::make_unique<vigil::server::RestApi>(state, s.sweeps, s.trials, s.workers, s.maps);
+  auto http_port = rest->Start(o.http_listen);
+  if (!http_port.ok()) return http_port.status();
+  const std::string http_host = o.http_listen.substr(0, o.http_listen.rfind(':'));
+  spdlog::info("REST API on http://{}:{}/api/v1", http_host, http_port.value());
+  if (o.web_root.empty()) {
+    spdlog::warn("no web page to serve (no share/vigil/web, no source web/; --web-root DIR)");
+  } else {
+    spdlog::info("dashboard on {}://{}:{}/ (files from {})", o.tls_cert.empty() ? "http" : "https", http_host,
+                 http_port.value(), o.web_root);
+  }
+  std::printf("rest api on %s:%d\n", http_host.c_str(), http_port.value());
+  return rest;
+}
+
+// The gRPC health service says what /healthz says (ServerState::Health),
+// checked every second on a thread of its own until this is destroyed.
+class HealthUpdater {
+ public:
+  HealthUpdater(grpc::Server& server, ServerState& state)
+      : thread_([this, &server, &state] { Run(server.GetHealthCheckService(), state); }) {}
+  HealthUpdater(const HealthUpdater&) = delete;
+  HealthUpdater& operator=(const HealthUpdater&) = delete;
+  ~HealthUpdater() {
+    {
+      std::lock_guard lock(mu_);
+      stopping_ = true;
+    }
+    cv_.notify_all();
+    thread_.join();
+  }
+
+ private:
+  void Run(grpc::HealthCheckServiceInterface* service, ServerState& state) {
+    std::unique_lock lock(mu_);
+    while (!stopping_) {
+      lock.unlock();
+      const bool serving = state.CheckHealth().serving;
+      if (service) service->SetServingStatus(serving);
+      lock.lock();
+      cv_.wait_for(lock, std::chrono::seconds(1), [&] { return stopping_; });
+    }
+  }
+
+  std::mutex mu_;
+  std::condition_variable cv_;
+  bool stopping_ = false;
+  std::thread thread_;  // last: starts once the members above exist
+};
+
+// Waits for SIGTERM or SIGINT, then closes the front doors in order.
+void StopOnSignal(const sigset_t& signals, vigil::server::RestApi* rest, ServerState& state,
+                  grpc::Server& server) {
+  int sig = 0;
+  sigwait(&signals, &sig);
+  spdlog::info("signal {}: shutting down", sig);
+  // No new REST connections, open ones cut (a live stream would otherwise
+  // hold the pool's join for ever); requests being handled finish first.
+  if (rest) rest->Stop();
+  // Claims waiting for trials answer now, not when their wait ends.
+  state.claim_waits().Stop();
+  // No new gRPC calls; calls in flight get 5 s to finish, then are
+  // cancelled (a worker redoes whatever was not committed).
+  server.Shutdown(std::chrono::system_clock::now() + std::chrono::seconds(5));
+}
+
+// Serves until a signal, and returns once everything that serves is gone,
+// in order: the front doors first, then the services, then the state and
+// its database (closed last, after every write has finished). 1 if a port
+// cannot be had.
+int Serve(const Startup& s, std::unique_ptr<vigil::ExperimentStore> store, const sigset_t& signals) {
+  const ServerOptions& o = s.options;
+  ServerState state(o, std::move(store));
+  Services services(state);
+  int port = 0;
+  std::unique_ptr<grpc::Server> server = StartGrpc(o, s.credentials, state, services, port);
+  if (!server) return 1;
+  auto started = StartRest(o, state, services);
+  if (!started.ok()) {
+    spdlog::error("{}", started.status().message());
+    server->Shutdown();
+    return 1;
+  }
+  std::unique_ptr<vigil::server::RestApi> rest = std::move(started).value();
+  // The real address (an ephemeral ":0" becomes a port): tests read it.
+  const std::string host = o.listen.substr(0, o.listen.rfind(':'));
+  spdlog::info("vigild listening on {}:{} (database {}, lease {} ms, {}, {})", host, port, o.db_path, o.lease_ms,
+               o.token.empty() ? "no token" : "token required", o.tls_cert.empty() ? "plaintext" : "TLS");
+  std::printf("listening on %s:%d\n", host.c_str(), port);
+  std::fflush(stdout);
   {
-    server::ServerState state(o, std::move(store).value());
-    server::SweepServiceImpl sweeps(state);
-    server::WorkerServiceImpl workers(state);
-    server::TrialServiceImpl trials(state);
-    server::MapServiceImpl maps(state);
-
-    grpc::EnableDefaultHealthCheckService(true);
-    grpc::reflection::InitProtoReflectionServerBuilderPlugin();
-    grpc::ServerBuilder builder;
-    int port = 0;
-    builder.AddListeningPort(o.listen, creds.value(), &port);
-    // gRPC sets SO_REUSEPORT by default, and then a second vigild binds the
-    // same port and takes part of the calls: a port in use must fail.
-    builder.AddChannelArgument(GRPC_ARG_ALLOW_REUSEPORT, 0);
-    builder.SetMaxReceiveMessageSize(static_cast<int>(o.max_request_bytes));  // larger is RESOURCE_EXHAUSTED
-    std::vector<std::unique_ptr<grpc::experimental::ServerInterceptorFactoryInterface>> interceptors;
-    interceptors.push_back(server::CallCounterFactory(state.metrics()));
-    builder.experimental().SetInterceptorCreators(std::move(interceptors));
-    builder.RegisterService(&sweeps);
-    builder.RegisterService(&workers);
-    builder.RegisterService(&trials);
-    builder.RegisterService(&maps);
-    std::unique_ptr<grpc::Server> server = builder.BuildAndStart();
-    if (!server || port == 0) {
-      spdlog::error("cannot listen on {} (--listen): the port is in use, or the address is not this host's",
-                    o.listen);
-      return 1;
-    }
-    std::unique_ptr<server::RestApi> rest;
-    if (!o.http_listen.empty()) {
-      rest = std::make_unique<server::RestApi>(state, sweeps, trials, workers, maps);
-      auto http_port = rest->Start(o.http_listen);
-      if (!http_port.ok()) {
-        spdlog::error("{}", http_port.status().message());
-        server->Shutdown();
-        return 1;
-      }
-      const std::string http_host = o.http_listen.substr(0, o.http_listen.rfind(':'));
-      spdlog::info("REST API on http://{}:{}/api/v1", http_host, http_port.value());
-      if (o.web_root.empty()) {
-        spdlog::warn("no web page to serve (no share/vigil/web, no source web/; --web-root DIR)");
-      } else {
-        spdlog::info("dashboard on {}://{}:{}/ (files from {})", o.tls_cert.empty() ? "http" : "https", http_host,
-                     http_port.value(), o.web_root);
-      }
-      std::printf("rest api on %s:%d\n", http_host.c_str(), http_port.value());
-    }
-    // The real address (an ephemeral ":0" becomes a port): tests read it.
-    const std::string host = o.listen.substr(0, o.listen.rfind(':'));
-    spdlog::info("vigild listening on {}:{} (database {}, lease {} ms, {}, {})", host, port, o.db_path, o.lease_ms,
-                 o.token.empty() ? "no token" : "token required", o.tls_cert.empty() ? "plaintext" : "TLS");
-    std::printf("listening on %s:%d\n", host.c_str(), port);
-    std::fflush(stdout);
-
-    // The gRPC health service says what /healthz says (ServerState::Health),
-    // checked every second.
-    std::mutex health_mu;
-    std::condition_variable health_cv;
-    bool stopping = false;
-    std::thread health([&] {
-      grpc::HealthCheckServiceInterface* service = server->GetHealthCheckService();
-      std::unique_lock lock(health_mu);
-      while (!stopping) {
-        lock.unlock();
-        const bool serving = state.CheckHealth().serving;
-        if (service) service->SetServingStatus(serving);
-        lock.lock();
-        health_cv.wait_for(lock, std::chrono::seconds(1), [&] { return stopping; });
-      }
-    });
-    std::thread waiter([&] {
-      int sig = 0;
-      sigwait(&signals, &sig);
-      spdlog::info("signal {}: shutting down", sig);
-      // No new REST connections, open ones cut (a live stream would
-      // otherwise hold the pool's join for ever); requests being handled
-      // finish first.
-      if (rest) rest->Stop();
-      // Claims waiting for trials answer now, not when their wait ends.
-      state.claim_waits().Stop();
-      // No new gRPC calls; calls in flight get 5 s to finish, then are
-      // cancelled (a worker redoes whatever was not committed).
-      server->Shutdown(std::chrono::system_clock::now() + std::chrono::seconds(5));
-    });
+    HealthUpdater health(*server, state);
+    std::thread waiter([&] { StopOnSignal(signals, rest.get(), state, *server); });
     server->Wait();
     waiter.join();
-    {
-      std::lock_guard lock(health_mu);
-      stopping = true;
-    }
-    health_cv.notify_all();
-    health.join();
-    rest.reset();
-    server.reset();
-    spdlog::info("servers stopped; closing the database");
   }
+  rest.reset();
+  server.reset();
+  spdlog::info("servers stopped; closing the database");
+  return 0;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  vigil::server::LimitMallocArenas();  // before any thread: server/memory_release.h
+  // SIGTERM and SIGINT are taken by one thread with sigwait (StopOnSignal),
+  // never by a handler. They are blocked first of all: every thread
+  // inherits the mask of the thread that starts it, and gRPC starts its own
+  // threads as soon as anything of it is touched (the credentials already
+  // do). A thread left without the mask would take the signal's default
+  // action and kill vigild on the spot (exit 143, no shutdown).
+  sigset_t signals;
+  sigemptyset(&signals);
+  sigaddset(&signals, SIGTERM);
+  sigaddset(&signals, SIGINT);
+  pthread_sigmask(SIG_BLOCK, &signals, nullptr);
+
+  Startup s;
+  if (std::optional<int> exit_code = ReadFlags(argc, argv, s)) return *exit_code;
+  DatabaseLock lock;
+  std::unique_ptr<vigil::ExperimentStore> store = LockAndOpen(s.options.db_path, lock);
+  if (!store) return 1;
+  if (int exit_code = Serve(s, std::move(store), signals); exit_code != 0) return exit_code;
   spdlog::info("vigild stopped");
   return 0;
 }
