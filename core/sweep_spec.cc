@@ -817,8 +817,8 @@ std::atomic<std::uint64_t> next_plan_id{1};
 // this thread decoded, and its hash. Trials are mostly decoded in index
 // order (a range, a report batch, an export), and the repeat is the
 // fastest-moving digit of the index: the paper's 15 repeats of a
-// configuration cost one parameter hash instead of 15, which was most of a
-// decode (issue 15).
+// configuration cost one parameter hash instead of 15 (a parameter hash is
+// most of a decode's cost).
 struct TrialCache {
   std::uint64_t plan = 0;  // 0: empty
   std::uint64_t config = 0;
