@@ -2,7 +2,8 @@
 find_package(spdlog REQUIRED)
 
 # Everything but main(), so the tests run the same code.
-add_library(vigil_worker STATIC worker.cc rpc_retry.cc result_outbox.cc map_supply.cc telemetry_stream.cc)
+add_library(vigil_worker STATIC worker.cc lease_book.cc result_outbox.cc claim_sizer.cc rpc_retry.cc map_supply.cc
+                                telemetry_stream.cc)
 target_link_libraries(vigil_worker
   PUBLIC vigil_catalog vigil_proto vigil_rpc Threads::Threads
   PRIVATE spdlog::spdlog nlohmann_json::nlohmann_json)
@@ -12,7 +13,8 @@ target_link_libraries(vigil-worker PRIVATE vigil_worker CLI11::CLI11 spdlog::spd
 set_target_properties(vigil-worker PROPERTIES RUNTIME_OUTPUT_DIRECTORY "${CMAKE_BINARY_DIR}/worker")
 
 if(VIGIL_BUILD_TESTS)
-  add_executable(worker_tests worker_test.cc map_supply_test.cc)
+  add_executable(worker_tests worker_test.cc map_supply_test.cc lease_book_test.cc result_outbox_test.cc
+                              claim_sizer_test.cc rpc_retry_test.cc)
   target_link_libraries(worker_tests PRIVATE vigil_worker spdlog::spdlog nlohmann_json::nlohmann_json
                                              GTest::gtest_main)
   target_compile_definitions(worker_tests PRIVATE

@@ -1,8 +1,9 @@
-// How vigil-worker talks to an unreliable vigild: which failures are worth
-// another try (Retryable), how long to wait before it (Backoff, jittered,
-// and ErrorBackoff after errors of the worker's own) and how a failure is
-// named in the log (Describe). Worker::Call (rpc_retry.cc) uses them for
-// every call it makes.
+// RpcRetry: how vigil-worker talks to an unreliable vigild — which failures
+// are worth another try (Retryable), how long to wait before it (Backoff,
+// jittered, and ErrorBackoff after errors of the worker's own), how a
+// failure is named in the log (Describe), and the retry loop every call of
+// the worker goes through (RpcRetry). The call itself is a callback, so the
+// policy is tested without a server.
 #pragma once
 
 #include <grpcpp/grpcpp.h>
@@ -10,6 +11,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cstdint>
+#include <functional>
 #include <random>
 #include <string>
 
@@ -67,5 +69,38 @@ inline std::chrono::milliseconds ErrorBackoff(int n, std::chrono::milliseconds i
   for (int i = 1; i < n && d < max; ++i) d *= 2;
   return Jitter(std::min(d, max));
 }
+
+// An RpcRetry makes one call until it succeeds, fails with a status not
+// worth retrying, or the caller gives up. Every attempt gets a fresh
+// deadline (the call's own timeout, else the default). A retryable failure
+// waits a Backoff delay first — through the caller's wait(), which may end
+// it early (the server is back) or give up (false: the last status is
+// returned). NOT_FOUND means the server forgot this worker: with a
+// reregister() the worker registers again and the call is retried at once;
+// NOT_FOUND right after that is about something else, and is returned.
+//
+// Thread-safe: it keeps no state between calls.
+class RpcRetry {
+ public:
+  using Deadline = std::chrono::system_clock::time_point;
+  struct Hooks {
+    std::function<grpc::Status(Deadline deadline)> attempt;  // one try of the call
+    std::function<grpc::Status()> reregister;  // null: NOT_FOUND is an answer like any other
+    std::function<bool(std::chrono::milliseconds delay)> wait;  // before a retry; false: give up
+  };
+
+  RpcRetry(std::chrono::milliseconds timeout, std::chrono::milliseconds backoff_initial,
+           std::chrono::milliseconds backoff_max)
+      : timeout_(timeout), backoff_initial_(backoff_initial), backoff_max_(backoff_max) {}
+
+  // `what` names the call in the log; `timeout` > 0 replaces the default
+  // deadline. *failed (if given) is how many attempts failed before the
+  // last.
+  grpc::Status Call(const char* what, const Hooks& hooks,
+                    std::chrono::milliseconds timeout = std::chrono::milliseconds(0), int* failed = nullptr) const;
+
+ private:
+  const std::chrono::milliseconds timeout_, backoff_initial_, backoff_max_;
+};
 
 }  // namespace vigil::worker

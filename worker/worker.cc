@@ -54,83 +54,62 @@
 // The rare changes (stop, an error of our own, a claim's or a heartbeat's
 // answer) WakeAll().
 //
-// The file is the worker's life cycle, its claims, its pool and its
-// heartbeats; rpc_retry.{h,cc} are its calls to vigild and how they are
-// retried, result_outbox.cc the reporter.
+// The file is the worker's threads and its calls to vigild. What they share
+// is in plain parts, each with its own contract and test: the LeaseBook
+// (every trial held, from claim to acknowledgement), the ResultOutbox (what
+// waits to be reported, and when it is due), the ClaimSizer (how much to
+// claim) and RpcRetry (how a call is retried).
 //
 // Failures: every RPC has a deadline and is retried with capped exponential
 // backoff while the server is unreachable; results wait in the outbox
 // meanwhile (their leases may expire, which is harmless: trials are
 // deterministic and the server keeps the first result it gets).
 //
-// A worker's own errors (worker.h): the pool thread that meets one moves
-// its trial and every queued trial to faulty_ — they would most likely meet
-// it too — and the claim thread gives them back with the error, then waits
-// out a capped exponential backoff before it claims again. Running trials
-// (other threads, other maps) finish as usual.
+// A worker's own errors (worker.h): the pool thread that meets one marks
+// its trial and every queued trial faulty in the book — they would most
+// likely meet it too — and the claim thread gives them back with the error,
+// then waits out a capped exponential backoff before it claims again.
+// Running trials (other threads, other maps) finish as usual.
 #include "worker/worker.h"
-
-#include "core/params_json.h"
 
 #include <grpcpp/grpcpp.h>
 #include <spdlog/spdlog.h>
 
 #include <algorithm>
 #include <limits>
-#include <nlohmann/json.hpp>
 #include <optional>
-#include <random>
+#include <set>
 
 #include "core/trial.h"
-#include "core/trial_table.h"
 #include "proto/api_json.h"
 #include "proto/rpc_credentials.h"
 #include "proto/trial_result_proto.h"
-#include "worker/rpc_retry.h"
 #include "worker/telemetry_stream.h"
 
 namespace vigil::worker {
 
 namespace {
 
-v1::TrialRef MakeRef(std::int64_t sweep_id, std::int64_t index, int attempt) {
+v1::TrialRef ToRef(const Lease& l) {
   v1::TrialRef r;
-  r.set_sweep_id(sweep_id);
-  r.set_index(index);
-  r.set_attempt(attempt);
+  r.set_sweep_id(l.sweep_id);
+  r.set_index(l.index);
+  r.set_attempt(l.attempt);
   return r;
 }
 
-// A lost ref names a lease; attempt 0 (a server that does not send it)
-// matches any attempt.
-bool SameLease(const v1::TrialRef& ref, int attempt) { return ref.attempt() == 0 || ref.attempt() == attempt; }
+std::vector<Lease> ToLeases(const google::protobuf::RepeatedPtrField<v1::TrialRef>& refs) {
+  std::vector<Lease> out;
+  out.reserve(static_cast<std::size_t>(refs.size()));
+  for (const v1::TrialRef& r : refs) out.push_back({r.sweep_id(), r.index(), r.attempt()});
+  return out;
+}
 
 // Plans kept for sweeps a claim may lease again; the oldest go first (a
 // trial queued still holds its plan).
 constexpr std::size_t kMaxPlans = 16;
 
-
 }  // namespace
-
-Status ParseLeaseParams(std::string_view json, TrialParams& p, int& repeat) {
-  repeat = 0;
-  // "repeat" is the trial's place in its sweep, not a trial parameter.
-  Status s = ApplyParamsJson(json, p, "params_json", [&repeat](const std::string& key, const std::string& text) {
-    if (key != "repeat") return Status::InvalidArgument(key + ": unknown parameter");
-    std::size_t used = 0;
-    try {
-      const long v = std::stol(text, &used);
-      if (used == text.size() && v >= 0 && v <= 1'000'000'000) {
-        repeat = static_cast<int>(v);
-        return Status::Ok();
-      }
-    } catch (const std::exception&) {
-    }
-    return Status::InvalidArgument("repeat: '" + text + "' is not a whole number >= 0");
-  });
-  if (!s.ok()) return s;
-  return p.Validate();
-}
 
 // No limits of our own: vigild applied its limits when it accepted the sweep.
 Result<std::shared_ptr<const SweepPlan>> PlanSweep(std::int64_t sweep_id, const v1::SweepPlanSource& source) {
@@ -183,12 +162,15 @@ void Worker::SetReconnectArgs(grpc::ChannelArguments& args) const {
 
 Worker::Worker(WorkerOptions options)
     : opts_(std::move(options)),
+      retry_(opts_.rpc_timeout, opts_.backoff_initial, opts_.backoff_max),
       maps_(opts_.map_path, opts_.cache_dir,
             [this](const std::string& name, std::string* sha256) { return FetchMap(name, sha256); }),
       // Bundles come from maps_, pinned to their hashes; never loaded by name.
       worlds_([](const std::string& m) -> Result<std::shared_ptr<const MapBundle>> {
         return Status::NotFound("map " + m + ": not loaded by name here");
-      }) {
+      }),
+      outbox_(opts_.report_every, opts_.report_interval),
+      sizer_(opts_.threads, opts_.batch, opts_.queue_ahead) {
   grpc::ChannelArguments args;
   SetReconnectArgs(args);
   args.SetMaxReceiveMessageSize(64 << 20);  // a claim of 10,000 trials' parameters is over the 4 MB default
@@ -222,7 +204,7 @@ void Worker::Stop(bool now) {
   std::lock_guard lock(mu_);
   if (stop_ || now) {
     stop_now_ = true;  // a second Stop() means now
-    for (auto& [key, control] : controls_) control->stop = true;
+    book_.StopAll();
   }
   stop_ = true;
   WakeAll();
@@ -242,16 +224,12 @@ WorkerStats Worker::stats() const {
 
 bool Worker::busy() const {
   std::lock_guard lock(mu_);
-  return !running_.empty();
+  return book_.running() > 0;
 }
 
 std::vector<TrialProgress> Worker::running() const {
   std::lock_guard lock(mu_);
-  std::vector<TrialProgress> out;
-  for (const auto& [key, control] : controls_) {
-    out.push_back({key.first, key.second, control->steps_done.load(std::memory_order_relaxed)});
-  }
-  return out;
+  return book_.Progress();
 }
 
 void Worker::Fatal(const std::string& message) {
@@ -259,7 +237,7 @@ void Worker::Fatal(const std::string& message) {
   std::lock_guard lock(mu_);
   if (fatal_.ok()) fatal_ = Status::IoError(message);
   stop_ = stop_now_ = true;
-  for (auto& [key, control] : controls_) control->stop = true;
+  book_.StopAll();
   WakeAll();
 }
 
@@ -290,39 +268,41 @@ Status Worker::Run() {
   return fatal_;
 }
 
+void Worker::GiveBackAndBackOff(std::vector<Lease> leases, const std::string& error,
+                                std::unique_lock<std::mutex>& lock) {
+  // Wait before asking for more: the map may come back, memory free up.
+  const int in_row = errors_in_row_;
+  const auto delay = ErrorBackoff(in_row, opts_.error_backoff_initial, opts_.error_backoff_max);
+  lock.unlock();
+  Release(std::move(leases), [this] { return stop_now_; }, error);
+  spdlog::warn("backing off {} ms after an error of this worker ({} in a row)", delay.count(), in_row);
+  lock.lock();
+  claim_cv_.wait_for(lock, delay, [this] { return stop_; });
+}
+
 void Worker::ClaimLoop() {
   for (;;) {
     int want = 0;
     v1::ClaimTrialsRequest req;
     {
       std::unique_lock lock(mu_);
-      claim_cv_.wait(lock, [&] { return stop_ || !faulty_.empty() || queue_.size() < LowWater(); });
+      claim_cv_.wait(lock, [&] { return stop_ || book_.has_faulty() || book_.queued() < sizer_.LowWater(); });
       if (stop_) return;
-      if (!faulty_.empty()) {
-        // An error of our own: give the trials back with it, then wait
-        // before asking for more (the map may come back, memory free up).
-        std::vector<v1::TrialRef> refs = std::move(faulty_);
-        faulty_.clear();
-        const std::string error = faulty_error_;
-        const int in_row = errors_in_row_;
-        const auto delay = ErrorBackoff(in_row, opts_.error_backoff_initial, opts_.error_backoff_max);
-        lock.unlock();
-        Release(std::move(refs), [this] { return stop_now_; }, error);
-        spdlog::warn("backing off {} ms after an error of this worker ({} in a row)", delay.count(), in_row);
-        lock.lock();
-        claim_cv_.wait_for(lock, delay, [this] { return stop_; });
+      if (book_.has_faulty()) {
+        // An error of our own: give the trials back with it.
+        std::string error;
+        std::vector<Lease> faulty = book_.TakeFaulty(&error);
+        GiveBackAndBackOff(std::move(faulty), error, lock);
         continue;
       }
-      want = ClaimSize();
+      want = sizer_.ClaimSize(book_.queued());
       if (opts_.max_trials > 0) {
         if (stats_.claimed >= opts_.max_trials) return;
         want = static_cast<int>(std::min<std::int64_t>(want, opts_.max_trials - stats_.claimed));
       }
-      req.set_accepts_ranges(ranges_);
-      if (ranges_) {
-        for (const auto& [sweep, plan] : plans_) req.add_planned_sweeps(sweep);
-      }
+      for (const auto& [sweep, plan] : plans_) req.add_planned_sweeps(sweep);
     }
+    req.set_accepts_ranges(true);
     req.set_max_trials(want);
     // With nothing queued vigild holds the claim until trials are (up to
     // idle_poll), so a new sweep starts here when it is stored; --once
@@ -347,7 +327,7 @@ void Worker::ClaimLoop() {
     for (const auto& [sweep, source] : resp.plans()) fresh.emplace(sweep, PlanSweep(sweep, source));
     std::unique_lock lock(mu_);
     for (const auto& [map, sha] : resp.map_sha256()) map_sha256_[map] = sha;
-    const bool none = resp.leases_size() == 0 && resp.ranges_size() == 0;
+    const bool none = resp.ranges_size() == 0;
     if (none && !resp.paused_reason().empty()) {
       // vigild gives us nothing for a while because of our errors: wait it out.
       const auto wait = std::max(opts_.idle_poll, std::chrono::milliseconds(resp.retry_after_ms()));
@@ -368,107 +348,60 @@ void Worker::ClaimLoop() {
       if (rest.count() > 0) claim_cv_.wait_for(lock, rest, [this] { return stop_; });
       continue;
     }
-    std::vector<v1::TrialRef> unplannable;
-    const int added = Enqueue(resp, fresh, unplannable);
+    std::vector<Lease> unplannable;
+    std::string why;
+    const int added = Enqueue(resp, fresh, unplannable, why);
     stats_.claimed += added;
     spdlog::debug("claimed {} trial(s)", added);
     WakeAll();
     if (!unplannable.empty()) {
-      // Given back uncharged; the next claims ask for trials one by one.
-      lock.unlock();
-      Release(std::move(unplannable), [this] { return stop_now_; });
+      // Not the trials' fault, and nothing this worker can run: given back
+      // uncharged, as an error of its own.
+      ++errors_in_row_;
+      stats_.worker_errors += static_cast<std::int64_t>(unplannable.size());
+      GiveBackAndBackOff(std::move(unplannable), why, lock);
     }
   }
 }
 
-int Worker::Enqueue(v1::ClaimTrialsResponse& resp,
+int Worker::Enqueue(const v1::ClaimTrialsResponse& resp,
                     std::map<std::int64_t, Result<std::shared_ptr<const SweepPlan>>>& fresh,
-                    std::vector<v1::TrialRef>& unplannable) {
-  // Where each queued trial is, to find the ones leased to us again.
-  std::map<Key, std::size_t> where;
-  for (std::size_t i = 0; i < queue_.size(); ++i) where.emplace(Key{queue_[i].sweep_id, queue_[i].index}, i);
-  int added = 0;
-  auto add = [&](Queued&& t) {
-    const Key key{t.sweep_id, t.index};
-    if (auto q = where.find(key); q != where.end()) {
-      queue_[q->second] = std::move(t);  // leased to us again (the old lease expired): keep the new attempt
-      return;
-    }
-    // Already running or done here (our old lease expired, say while the
-    // server was away, and the trial came back to us): the result we
-    // report settles it. Keep the new attempt so that the heartbeats
-    // extend the lease the server now knows; with the old one they would
-    // be told it is lost, the new lease would run out too and count as
-    // yet another attempt (up to failing the trial for good).
-    if (auto r = running_.find(key); r != running_.end()) {
-      r->second = t.attempt;
-      return;
-    }
-    if (auto u = unreported_.find(key); u != unreported_.end()) {
-      u->second = t.attempt;
-      return;
-    }
-    where.emplace(key, queue_.size());
-    queue_.push_back(std::move(t));
-    ++added;
-  };
-  for (v1::TrialLease& l : *resp.mutable_leases()) {
-    add(Queued{l.sweep_id(), l.index(), l.attempt(), l.send_telemetry(), nullptr, std::move(*l.mutable_params_json())});
-  }
+                    std::vector<Lease>& unplannable, std::string& why) {
   for (auto& [sweep, plan] : fresh) {
     if (plan.ok()) plans_[sweep] = plan.value();
   }
+  std::vector<QueuedTrial> trials;
   for (const v1::TrialRange& r : resp.ranges()) {
     std::shared_ptr<const SweepPlan> plan;
-    std::string why;
+    std::string error;
     if (auto f = fresh.find(r.sweep_id()); f != fresh.end() && !f->second.ok()) {
-      why = f->second.status().message();
+      error = f->second.status().message();
     } else if (auto known = plans_.find(r.sweep_id()); known == plans_.end()) {
-      why = "sweep " + std::to_string(r.sweep_id()) + ": vigild sent no plan";
+      error = "sweep " + std::to_string(r.sweep_id()) + ": vigild sent no plan";
     } else if (r.first() < 0 || r.count() < 1 ||
                static_cast<std::uint64_t>(r.first()) + static_cast<std::uint64_t>(r.count()) > known->second->size()) {
-      why = "sweep " + std::to_string(r.sweep_id()) + ": trials " + std::to_string(r.first()) + " + " +
-            std::to_string(r.count()) + " are not all in its plan of " + std::to_string(known->second->size());
+      error = "sweep " + std::to_string(r.sweep_id()) + ": trials " + std::to_string(r.first()) + " + " +
+              std::to_string(r.count()) + " are not all in its plan of " + std::to_string(known->second->size());
     } else if (known->second->Trial(static_cast<std::uint64_t>(r.first())).params.seed != r.first_seed()) {
-      why = "sweep " + std::to_string(r.sweep_id()) + ": trial " + std::to_string(r.first()) +
-            " has another seed here than on vigild (vigil versions that expand specs differently?)";
+      error = "sweep " + std::to_string(r.sweep_id()) + ": trial " + std::to_string(r.first()) +
+              " has another seed here than on vigild";
     } else {
       plan = known->second;
     }
     if (!plan) {
-      if (ranges_) spdlog::warn("{}; asking vigild for trials one by one from now on", why);
-      ranges_ = false;
+      why = error + "; this worker's plan of the sweep disagrees with vigild's (a vigil of another version)";
+      spdlog::warn("{}; giving its trials back", why);
       for (std::int64_t i = 0; i < std::max(0, r.count()) && i < 10000; ++i) {
-        unplannable.push_back(MakeRef(r.sweep_id(), r.first() + i, r.attempt()));
+        unplannable.push_back({r.sweep_id(), r.first() + i, r.attempt()});
       }
       continue;
     }
     for (std::int64_t i = r.first(); i < r.first() + r.count(); ++i) {
-      add(Queued{r.sweep_id(), i, r.attempt(), r.send_telemetry(), plan, {}});
+      trials.push_back(QueuedTrial{r.sweep_id(), i, r.attempt(), r.send_telemetry(), plan});
     }
   }
   while (plans_.size() > kMaxPlans) plans_.erase(plans_.begin());
-  return added;
-}
-
-double Worker::TrialsPerSecond() const {
-  return trial_seconds_ > 0 ? opts_.threads / trial_seconds_ : 0;
-}
-
-std::size_t Worker::LowWater() const {
-  const double rate = TrialsPerSecond();
-  const auto threads = static_cast<std::size_t>(opts_.threads);
-  if (opts_.queue_ahead.count() <= 0 || rate <= 0) return threads;
-  const double half = rate * static_cast<double>(opts_.queue_ahead.count()) / 2000.0;
-  return std::max(threads, static_cast<std::size_t>(std::min(half, 10000.0)));
-}
-
-int Worker::ClaimSize() const {
-  const double rate = TrialsPerSecond();
-  if (opts_.queue_ahead.count() <= 0 || rate <= 0) return opts_.batch;
-  const double ahead = rate * static_cast<double>(opts_.queue_ahead.count()) / 1000.0;
-  const double want = std::min(ahead, 10000.0) - static_cast<double>(queue_.size());
-  return std::clamp(static_cast<int>(want), opts_.batch, 10000);
+  return book_.Add(std::move(trials));
 }
 
 void Worker::Shutdown() {
@@ -478,35 +411,31 @@ void Worker::Shutdown() {
   // Wait for the trials held to be done; once stopped, the ones not started
   // are given back instead (a Stop() may come at any point of this wait).
   for (bool said = false;;) {
-    if (!faulty_.empty()) {
-      std::vector<v1::TrialRef> refs = std::move(faulty_);
-      faulty_.clear();
-      const std::string error = faulty_error_;
+    if (book_.has_faulty()) {
+      std::string error;
+      std::vector<Lease> faulty = book_.TakeFaulty(&error);
       lock.unlock();
-      Release(std::move(refs), [this] { return stop_now_; }, error);
+      Release(std::move(faulty), [this] { return stop_now_; }, error);
       lock.lock();
       continue;
     }
-    if (stop_ && !queue_.empty()) {
-      std::vector<v1::TrialRef> unstarted;
-      for (const Queued& t : queue_) unstarted.push_back(MakeRef(t.sweep_id, t.index, t.attempt));
-      queue_.clear();
+    if (stop_ && book_.queued() > 0) {
+      std::vector<Lease> unstarted = book_.TakeQueued();
       lock.unlock();
       Release(std::move(unstarted), [this] { return stop_now_; });
       lock.lock();
       continue;
     }
-    if (stop_now_ || (queue_.empty() && running_.empty() && faulty_.empty())) break;
+    if (stop_now_ || (book_.queued() == 0 && book_.running() == 0 && !book_.has_faulty())) break;
     if (stop_ && !said) {
-      spdlog::info("waiting for {} running trial(s) to finish", running_.size());
+      spdlog::info("waiting for {} running trial(s) to finish", book_.running());
       said = true;
     }
     cv_.wait(lock);
   }
   if (stop_now_) {
     // At once (or fatally): give the running trials back, one attempt.
-    std::vector<v1::TrialRef> running;
-    for (const auto& [key, attempt] : running_) running.push_back(MakeRef(key.first, key.second, attempt));
+    std::vector<Lease> running = book_.RunningLeases();
     lock.unlock();
     if (!running.empty()) spdlog::warn("abandoning {} running trial(s)", running.size());
     Release(std::move(running), [] { return true; });
@@ -550,35 +479,26 @@ void Worker::PoolLoop() {
   std::unique_lock lock(mu_);
   for (;;) {
     // Once stopped, start nothing new: Shutdown() releases what is queued.
-    work_cv_.wait(lock, [this] { return stop_ || pool_exit_ || !queue_.empty(); });
-    if (stop_ || queue_.empty()) return;
-    const Queued trial = std::move(queue_.front());
-    queue_.pop_front();
-    const Key key{trial.sweep_id, trial.index};
-    running_[key] = trial.attempt;
-    auto watched = std::make_shared<std::atomic<bool>>(trial.send_telemetry || watched_.count(key) > 0);
-    watch_flags_[key] = watched;
-    auto control = std::make_shared<TrialControl>();
-    if (stop_now_) control->stop = true;
-    controls_[key] = control;
-    if (queue_.size() < LowWater()) claim_cv_.notify_one();  // the claimer may want more
+    work_cv_.wait(lock, [this] { return stop_ || pool_exit_ || book_.queued() > 0; });
+    if (stop_) return;
+    QueuedTrial trial;
+    RunningTrial record;
+    if (!book_.Start(stop_now_, &trial, &record)) return;
+    const TrialKey key{trial.sweep_id, trial.index};
+    if (book_.queued() < sizer_.LowWater()) claim_cv_.notify_one();  // the claimer may want more
     lock.unlock();
     spdlog::debug("sweep {} trial {} started", key.first, key.second);
     bool streamed = false;
     const auto started = std::chrono::steady_clock::now();
-    Outcome o = RunOne(trial, watched, *control, streamed);
+    Outcome o = RunOne(trial, record.watched, *record.control, streamed);
     const double took = std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
     lock.lock();
-    if (o.ok) trial_seconds_ = trial_seconds_ > 0 ? 0.9 * trial_seconds_ + 0.1 * took : took;
-    const int attempt = running_[key];  // trial.attempt, or a later lease of it (ClaimLoop)
-    running_.erase(key);
-    cancelled_.erase(key);
-    watch_flags_.erase(key);
-    controls_.erase(key);
+    if (o.ok) sizer_.Ran(took);
+    const int attempt = book_.Finish(key).attempt;  // trial.attempt, or a later lease of it (LeaseBook::Add)
     // Shutdown() waits for the running trials only once one of these is set.
     if (pool_exit_ || stop_) cv_.notify_all();
     // The speed (LowWater) changed.
-    if (queue_.size() < LowWater()) claim_cv_.notify_one();
+    if (book_.queued() < sizer_.LowWater()) claim_cv_.notify_one();
     if (o.stopped) ++stats_.stopped;
     if (stop_now_) continue;  // abandoned: its lease was released
     if (o.stopped) {
@@ -590,7 +510,7 @@ void Worker::PoolLoop() {
     if (o.worker_fault && stop_) {
       // Most likely the fetch gave up because we are stopping: not an
       // error, just a trial given back unrun with the queued ones.
-      queue_.push_front(trial);
+      book_.Requeue(std::move(trial));
       continue;
     }
     if (o.worker_fault) {
@@ -599,54 +519,50 @@ void Worker::PoolLoop() {
       // sends them and backs off.
       ++stats_.worker_errors;
       ++errors_in_row_;
-      faulty_.push_back(MakeRef(key.first, key.second, attempt));
-      for (const Queued& t : queue_) faulty_.push_back(MakeRef(t.sweep_id, t.index, t.attempt));
-      queue_.clear();
-      faulty_error_ = o.failure.error();
+      book_.Fault(key, attempt, o.failure.error());
       WakeAll();
       continue;
     }
-    if (results_.empty() && failures_.empty()) oldest_ = std::chrono::steady_clock::now();
-    unreported_[key] = attempt;
+    book_.Unreported(key, attempt);
+    bool wake_reporter = false;
     if (o.ok) {
       ++stats_.run;
       errors_in_row_ = 0;
-      results_.push_back(std::move(o.result));
+      wake_reporter = outbox_.Add(std::move(o.result), std::chrono::steady_clock::now());
     } else {
       ++stats_.failed;
-      failures_.push_back(std::move(o.failure));
+      wake_reporter = outbox_.Add(std::move(o.failure), std::chrono::steady_clock::now());
     }
     // The reporter waits without a timeout while the outbox is empty, and
     // until the oldest entry's interval ends while it is not full.
-    const std::size_t outbox = results_.size() + failures_.size();
-    if (outbox == 1 || outbox >= static_cast<std::size_t>(std::max(1, opts_.report_every))) report_cv_.notify_one();
+    if (wake_reporter) report_cv_.notify_one();
     if (streamed) ++stats_.telemetry_streams;
   }
 }
 
-Worker::Outcome Worker::RunOne(const Queued& lease, std::shared_ptr<const std::atomic<bool>> watched,
+Worker::Outcome Worker::RunOne(const QueuedTrial& trial, std::shared_ptr<const std::atomic<bool>> watched,
                                TrialControl& control, bool& streamed) {
   try {
-    return RunBody(lease, std::move(watched), control, streamed);
+    return RunBody(trial, std::move(watched), control, streamed);
   } catch (const std::bad_alloc&) {
     // Memory is this machine's, not the trial's: another worker may have more.
-    spdlog::warn("sweep {} trial {}: out of memory", lease.sweep_id, lease.index);
+    spdlog::warn("sweep {} trial {}: out of memory", trial.sweep_id, trial.index);
     Outcome o;
     o.worker_fault = true;
-    o.failure.set_sweep_id(lease.sweep_id);
-    o.failure.set_index(lease.index);
+    o.failure.set_sweep_id(trial.sweep_id);
+    o.failure.set_index(trial.index);
     o.failure.set_error("out of memory on this worker");
     return o;
   }
 }
 
-Worker::Outcome Worker::RunBody(const Queued& lease, std::shared_ptr<const std::atomic<bool>> watched,
+Worker::Outcome Worker::RunBody(const QueuedTrial& trial, std::shared_ptr<const std::atomic<bool>> watched,
                                 TrialControl& control, bool& streamed) {
   Outcome o;
   auto fail = [&](const Status& s) {
-    spdlog::warn("sweep {} trial {}: {}", lease.sweep_id, lease.index, s.message());
-    o.failure.set_sweep_id(lease.sweep_id);
-    o.failure.set_index(lease.index);
+    spdlog::warn("sweep {} trial {}: {}", trial.sweep_id, trial.index, s.message());
+    o.failure.set_sweep_id(trial.sweep_id);
+    o.failure.set_index(trial.index);
     o.failure.set_error(s.message());
     return o;
   };
@@ -654,16 +570,8 @@ Worker::Outcome Worker::RunBody(const Queued& lease, std::shared_ptr<const std::
     o.worker_fault = true;
     return fail(s);
   };
-  TrialParams p;
-  int repeat = 0;
-  if (lease.plan) {
-    SweepTrial t = lease.plan->Trial(static_cast<std::uint64_t>(lease.index));
-    p = std::move(t.params);
-    repeat = t.repeat;
-    if (Status s = p.Validate(); !s.ok()) return fail(s);
-  } else if (Status s = ParseLeaseParams(lease.params_json, p, repeat); !s.ok()) {
-    return fail(s);
-  }
+  TrialParams p = trial.plan->Trial(static_cast<std::uint64_t>(trial.index)).params;
+  if (Status s = p.Validate(); !s.ok()) return fail(s);
   std::string sha256;
   {
     std::lock_guard lock(mu_);
@@ -676,25 +584,25 @@ Worker::Outcome Worker::RunBody(const Queued& lease, std::shared_ptr<const std::
   if (!world.ok()) return fail(world.status());
   // A trial nobody watches runs without a sink, so that it may skip what
   // only telemetry reads (core/trial.cc); one watched from its start runs
-  // with it. A watch that begins midway stops the bare run (HeartbeatLoop)
+  // with it. A watch that begins midway stops the bare run (LeaseBook::Watch)
   // and the trial runs again with its sink, streaming from the step the
   // watcher joined at: the same frames, bit for bit, as a run that had the
   // sink all along, for a few milliseconds run twice.
-  const Key key{lease.sweep_id, lease.index};
+  const TrialKey key{trial.sweep_id, trial.index};
   int first_step = 1;
   bool with_sink = watched->load(std::memory_order_relaxed);
   Result<TrialResult> r = Status::Cancelled("not run");  // set by one run or the other
   if (!with_sink) {
     {
       std::lock_guard lock(mu_);
-      bare_.insert(key);
+      book_.SetBare(key, true);
     }
     r = RunTrial(*world.value(), p, nullptr, &control);
     std::lock_guard lock(mu_);
-    bare_.erase(key);
+    book_.SetBare(key, false);
     // Stopped for a watch, not for a cancel or Stop(now): run it again.
     with_sink = !r.ok() && r.status().code() == Status::Code::kCancelled &&
-                watched->load(std::memory_order_relaxed) && !stop_now_ && !cancelled_.count(key);
+                watched->load(std::memory_order_relaxed) && !stop_now_ && !book_.cancelled(key);
     if (with_sink) {
       first_step = control.steps_done.load(std::memory_order_relaxed) + 1;
       control.stop = false;
@@ -702,14 +610,14 @@ Worker::Outcome Worker::RunBody(const Queued& lease, std::shared_ptr<const std::
     }
   }
   if (with_sink) {
-    LateTelemetry telemetry(*stub_, lease.sweep_id, lease.index, opts_.telemetry_timeout, opts_.token,
+    LateTelemetry telemetry(*stub_, trial.sweep_id, trial.index, opts_.telemetry_timeout, opts_.token,
                             std::move(watched), first_step);
     r = RunTrial(*world.value(), p, &telemetry, &control);
     streamed = telemetry.opened();
     if (streamed) {
       const grpc::Status ts = telemetry.Finish();
       if (!ts.ok()) {
-        spdlog::warn("sweep {} trial {}: telemetry stream: {}", lease.sweep_id, lease.index, Describe(ts));
+        spdlog::warn("sweep {} trial {}: telemetry stream: {}", trial.sweep_id, trial.index, Describe(ts));
       }
     }
   }
@@ -719,18 +627,50 @@ Worker::Outcome Worker::RunBody(const Queued& lease, std::shared_ptr<const std::
     return o;
   }
   if (!r.ok()) return fail(r.status());
-  spdlog::debug("sweep {} trial {} done", lease.sweep_id, lease.index);
-  if (accepts_outcomes_) {
-    FillTrialOutcome(lease.sweep_id, lease.index, r.value(), bundle.value()->sha256(), &o.result);
-  } else {
-    TrialRow row = MakeTrialRow(p, repeat, r.value());
-    row.map_sha256 = bundle.value()->sha256();
-    FillTrialResult(lease.sweep_id, lease.index, row,
-                    TrialCsvLine(static_cast<std::uint64_t>(lease.index), p, repeat, r.value(), row.map_sha256),
-                    &o.result);
-  }
+  spdlog::debug("sweep {} trial {} done", trial.sweep_id, trial.index);
+  FillTrialOutcome(trial.sweep_id, trial.index, r.value(), bundle.value()->sha256(), &o.result);
   o.ok = true;
   return o;
+}
+
+void Worker::ReportLoop() {
+  std::unique_lock lock(mu_);
+  for (;;) {
+    if (!outbox_.Due(std::chrono::steady_clock::now(), report_exit_)) {
+      if (outbox_.size() == 0 && report_exit_) return;
+      if (outbox_.size() == 0) {
+        report_cv_.wait(lock);
+      } else {
+        report_cv_.wait_until(lock, outbox_.due_at());
+      }
+      continue;
+    }
+    // At most report_every per call, also after an outage left thousands.
+    v1::ReportResultsRequest req;
+    const std::vector<TrialKey> keys = outbox_.Take(&req);
+    lock.unlock();
+    v1::ReportResultsResponse resp;
+    const grpc::Status s = Call(
+        "ReportResults",
+        [&](grpc::ClientContext& ctx, std::int64_t id) {
+          req.set_worker_id(id);
+          return stub_->ReportResults(&ctx, req, &resp);
+        },
+        [this] { return stop_now_; });
+    lock.lock();
+    book_.Acknowledged(keys);
+    if (s.ok()) {
+      stats_.reported += static_cast<std::int64_t>(keys.size());
+      spdlog::debug("reported {} result(s), {} failure(s): {} stored, {} duplicate(s)", req.results_size(),
+                    req.failures_size(), resp.stored(), resp.duplicates());
+    } else {
+      // Given up (stopping at once) or refused: the leases will expire and
+      // the trials run again elsewhere.
+      stats_.abandoned += static_cast<std::int64_t>(keys.size());
+      spdlog::error("ReportResults: {}; {} result(s) not reported", Describe(s), keys.size());
+    }
+    cv_.notify_all();
+  }
 }
 
 void Worker::HeartbeatLoop() {
@@ -751,10 +691,7 @@ void Worker::HeartbeatLoop() {
             std::lock_guard lock(mu_);
             req.Clear();
             req.set_worker_id(id);
-            for (const Queued& t : queue_) *req.add_held() = MakeRef(t.sweep_id, t.index, t.attempt);
-            for (const auto& [k, attempt] : running_) *req.add_held() = MakeRef(k.first, k.second, attempt);
-            for (const auto& [k, attempt] : unreported_) *req.add_held() = MakeRef(k.first, k.second, attempt);
-            for (const v1::TrialRef& r : faulty_) *req.add_held() = r;
+            for (const Lease& l : book_.Held()) *req.add_held() = ToRef(l);
           }
           resp.Clear();
           return stub_->Heartbeat(&ctx, req, &resp);
@@ -764,47 +701,174 @@ void Worker::HeartbeatLoop() {
       if (!Retryable(s)) spdlog::warn("Heartbeat: {}", Describe(s));
       continue;
     }
+    const std::vector<Lease> lost = ToLeases(resp.lost()), cancelled = ToLeases(resp.cancelled()),
+                             watched = ToLeases(resp.watched());
     std::lock_guard lock(mu_);
-    // One pass over the queue, however many were lost (a cancelled sweep:
-    // all of its trials queued here).
-    std::map<Key, const v1::TrialRef*> lost;
-    for (const v1::TrialRef& ref : resp.lost()) {
-      const Key key{ref.sweep_id(), ref.index()};
-      lost.emplace(key, &ref);
-      if (running_.count(key)) {
-        spdlog::info("sweep {} trial {}: lease lost while running; its result is reported anyway", key.first,
-                     key.second);
-      }
-    }
-    if (!lost.empty()) {
-      const std::size_t before = queue_.size();
-      std::erase_if(queue_, [&](const Queued& t) {
-        auto it = lost.find({t.sweep_id, t.index});
-        if (it == lost.end() || !SameLease(*it->second, t.attempt)) return false;
-        spdlog::info("sweep {} trial {}: lease lost; dropped unrun", t.sweep_id, t.index);
-        return true;
-      });
-      stats_.dropped += static_cast<std::int64_t>(before - queue_.size());
-    }
-    for (const v1::TrialRef& ref : resp.cancelled()) {
-      if (auto c = controls_.find({ref.sweep_id(), ref.index()}); c != controls_.end()) {
-        cancelled_.insert(c->first);
-        c->second->stop = true;
-      }
-    }
-    watched_.clear();
-    for (const v1::TrialRef& ref : resp.watched()) watched_.emplace(ref.sweep_id(), ref.index());
-    // A trial already running starts streaming from its next step; one
-    // running bare is stopped and runs again with its sink (RunBody).
-    for (auto& [key, flag] : watch_flags_) {
-      if (!watched_.count(key) || flag->load(std::memory_order_relaxed)) continue;
-      flag->store(true, std::memory_order_relaxed);
-      if (bare_.count(key)) {
-        if (auto c = controls_.find(key); c != controls_.end()) c->second->stop = true;
-      }
-    }
+    stats_.dropped += book_.DropLost(lost);
+    book_.Cancel(cancelled);
+    book_.Watch(watched);
     WakeAll();  // queued trials may have been dropped
   }
+}
+
+// ---------------------------------------------------------------- calls
+
+grpc::Status Worker::Call(const char* what, const Rpc& rpc, const GiveUp& give_up, bool reregister,
+                          std::chrono::milliseconds timeout) {
+  std::int64_t id = 0;  // the worker id of the latest attempt
+  RpcRetry::Hooks hooks;
+  hooks.attempt = [&](RpcRetry::Deadline deadline) {
+    id = worker_id_.load();
+    grpc::ClientContext ctx;
+    ctx.set_deadline(deadline);
+    if (!opts_.token.empty()) ctx.AddMetadata("authorization", BearerValue(opts_.token));
+    return rpc(ctx, id);
+  };
+  if (reregister) hooks.reregister = [&] { return Reregister(id, give_up); };
+  hooks.wait = [&](std::chrono::milliseconds delay) { return WaitToRetry(delay, give_up); };
+  int failed = 0;
+  const grpc::Status s = retry_.Call(what, hooks, timeout, &failed);
+  if (s.ok() && failed > 0) {
+    std::lock_guard lock(mu_);
+    ++server_back_;  // the server is back: the other threads retry now
+    WakeAll();
+  }
+  return s;
+}
+
+bool Worker::WaitToRetry(std::chrono::milliseconds delay, const GiveUp& give_up) {
+  constexpr std::chrono::milliseconds kSlice{50};
+  const auto until = std::chrono::steady_clock::now() + delay;
+  std::int64_t back = 0;
+  {
+    std::lock_guard lock(mu_);
+    ++stats_.retried;
+    back = server_back_;
+  }
+  // A call that failed on a connected channel (a deadline, a cancel) waits
+  // out its delay; one that found vigild gone retries once it is back.
+  grpc_connectivity_state state = channel_->GetState(/*try_to_connect=*/false);
+  bool lost = state != GRPC_CHANNEL_READY;
+  for (;;) {
+    {
+      std::lock_guard lock(mu_);
+      if (give_up()) return false;
+      if (server_back_ != back) return true;
+    }
+    const auto now = std::chrono::steady_clock::now();
+    if (now >= until || (lost && state == GRPC_CHANNEL_READY)) return true;
+    // Waiting on the channel's state, not sleeping: the wait also polls
+    // the channel, so that its name lookups and connection attempts go on
+    // while no call is in flight (else gRPC's c-ares resolver sees its
+    // answer only at its backup poll, a second later).
+    const auto slice = std::min<std::chrono::steady_clock::duration>(until - now, kSlice);
+    channel_->WaitForStateChange(state, std::chrono::system_clock::now() + slice);
+    // try_to_connect: an IDLE channel (gRPC's after its backoff) connects.
+    state = channel_->GetState(/*try_to_connect=*/true);
+    lost = lost || state != GRPC_CHANNEL_READY;
+  }
+}
+
+grpc::Status Worker::Register(const GiveUp& give_up) {
+  v1::RegisterWorkerRequest req;
+  req.set_name(opts_.name);
+  req.set_host(opts_.host);
+  req.set_threads(opts_.threads);
+  req.set_protocol_version(v1::WORKER_PROTOCOL_RANGES);
+  v1::RegisterWorkerResponse resp;
+  const grpc::Status s = Call(
+      "RegisterWorker", [&](grpc::ClientContext& ctx, std::int64_t) { return stub_->RegisterWorker(&ctx, req, &resp); },
+      give_up,
+      /*reregister=*/false);
+  if (!s.ok()) return s;
+  const std::int64_t heartbeat_ms = resp.heartbeat_ms() > 0 ? resp.heartbeat_ms()
+                                    : resp.lease_ms() > 0   ? std::max<std::int64_t>(1, resp.lease_ms() / 3)
+                                                            : 1000;
+  heartbeat_ms_ = heartbeat_ms;
+  worker_id_ = resp.worker_id();
+  spdlog::info("registered with {} as worker {} ({}, {} threads; lease {} ms, heartbeat {} ms)", opts_.server,
+               resp.worker_id(), opts_.name, opts_.threads, resp.lease_ms(), heartbeat_ms);
+  return s;
+}
+
+grpc::Status Worker::Reregister(std::int64_t stale_id, const GiveUp& give_up) {
+  std::lock_guard reg(reg_mu_);
+  if (worker_id_ != stale_id) return grpc::Status::OK;  // another thread already did
+  spdlog::warn("the server does not know worker {}; registering again", stale_id);
+  return Register(give_up);
+}
+
+void Worker::Release(std::vector<Lease> leases, const GiveUp& give_up, const std::string& worker_error) {
+  if (leases.empty()) return;
+  v1::ReleaseTrialsRequest req;
+  for (const Lease& l : leases) *req.add_trials() = ToRef(l);
+  req.set_worker_error(worker_error);
+  const grpc::Status s = Call(
+      "ReleaseTrials",
+      [&](grpc::ClientContext& ctx, std::int64_t id) {
+        req.set_worker_id(id);
+        v1::ReleaseTrialsResponse resp;
+        return stub_->ReleaseTrials(&ctx, req, &resp);
+      },
+      give_up);
+  if (s.ok()) {
+    if (worker_error.empty()) {
+      spdlog::info("released {} trial(s) unrun", req.trials_size());
+    } else {
+      spdlog::warn("gave back {} trial(s) for an error of this worker: {}", req.trials_size(), worker_error);
+    }
+    std::lock_guard lock(mu_);
+    stats_.released += req.trials_size();
+  } else {
+    spdlog::warn("could not release {} trial(s) ({}); their leases will expire", req.trials_size(), Describe(s));
+  }
+}
+
+Result<MapFileSet> Worker::FetchMap(const std::string& name, std::string* sha256) {
+  v1::GetMapBundleRequest req;
+  req.set_name(name);
+  v1::GetMapBundleResponse resp;
+  // A few tries while the server is unreachable, not for ever: the trial
+  // waits meanwhile, and an unreachable server is this worker's problem.
+  int tries = 0;
+  const grpc::Status s = Call(
+      "GetMapBundle", [&](grpc::ClientContext& ctx, std::int64_t) { return map_stub_->GetMapBundle(&ctx, req, &resp); },
+      [this, &tries] { return stop_ || ++tries >= 5; }, /*reregister=*/false, opts_.map_timeout);
+  if (!s.ok()) {
+    switch (s.error_code()) {
+      case grpc::StatusCode::NOT_FOUND:            // vigild has no such map
+      case grpc::StatusCode::FAILED_PRECONDITION:  // it has one that does not load
+      case grpc::StatusCode::UNIMPLEMENTED:        // a vigild that serves no maps
+        return Status::NotFound(Describe(s));
+      case grpc::StatusCode::RESOURCE_EXHAUSTED:
+        return Status::IoError(Describe(s) + " (the map is larger than this worker accepts, --max-map-bytes " +
+                               std::to_string(opts_.max_map_bytes) + ")");
+      default:
+        return Status::IoError(Describe(s));
+    }
+  }
+  MapFileSet set;
+  set.map = resp.name();
+  if (set.map != name) return Status::IoError("vigild sent map '" + set.map.substr(0, 64) + "' for '" + name + "'");
+  std::set<std::string> seen;
+  for (v1::MapFile& f : *resp.mutable_files()) {
+    MapFile* into = f.role() == "scenario" ? &set.scenario.emplace()
+                    : f.role() == "yaml"   ? &set.yaml
+                    : f.role() == "image"  ? &set.image
+                    : f.role() == "graph"  ? &set.graph
+                                           : nullptr;
+    if (into == nullptr || !seen.insert(f.role()).second) {
+      return Status::IoError("vigild sent map " + name + " with a file of role '" + f.role().substr(0, 32) + "'" +
+                             (into ? " twice" : ""));
+    }
+    into->name = f.name();
+    into->bytes = std::move(*f.mutable_content());
+  }
+  for (const char* role : {"yaml", "image", "graph"}) {
+    if (!seen.count(role)) return Status::IoError("vigild sent map " + name + " without its " + role + " file");
+  }
+  *sha256 = resp.sha256();
+  return set;
 }
 
 }  // namespace vigil::worker

@@ -1,5 +1,7 @@
 // Worker: the body of vigil-worker — claims trials from vigild, runs them on
-// the core and reports their results (worker.cc explains the threads).
+// the core and reports their results. It composes the plain parts
+// (lease_book.h, result_outbox.h, claim_sizer.h, rpc_retry.h, map_supply.h,
+// telemetry_stream.h) and owns the threads; worker.cc explains them.
 #pragma once
 
 #include <grpcpp/grpcpp.h>
@@ -8,25 +10,24 @@
 #include <chrono>
 #include <condition_variable>
 #include <cstdint>
-#include <deque>
 #include <functional>
 #include <map>
 #include <memory>
 #include <mutex>
-#include <set>
 #include <string>
-#include <string_view>
 #include <thread>
-#include <utility>
 #include <vector>
 
 #include "core/status.h"
 #include "core/sweep_spec.h"
 #include "core/trial_control.h"
-#include "core/trial_params.h"
 #include "core/world_cache.h"
 #include "vigil/v1/vigil.grpc.pb.h"
+#include "worker/claim_sizer.h"
+#include "worker/lease_book.h"
 #include "worker/map_supply.h"
+#include "worker/result_outbox.h"
+#include "worker/rpc_retry.h"
 
 namespace vigil::worker {
 
@@ -78,21 +79,16 @@ struct WorkerStats {
   std::int64_t retried = 0;    // calls that failed for an unreachable server and were tried again
 };
 
-// A running trial and how far it has got.
-struct TrialProgress {
-  std::int64_t sweep_id = 0;
-  std::int64_t index = 0;
-  int steps_done = 0;
-};
-
-// A Worker serves one vigild. Run() registers, then claims trials in
-// batches, runs them on `threads` threads sharing one WorldCache, and
-// reports results in batches, while a heartbeat thread keeps its leases
+// A Worker serves one vigild. Run() registers (worker protocol
+// WORKER_PROTOCOL_RANGES), then claims trials in batches — ranges of a
+// sweep, whose parameters it decodes from the sweep's plan (PlanSweep) —
+// runs them on `threads` threads sharing one WorldCache, and
+// reports their outcomes in batches, while a heartbeat thread keeps its leases
 // alive, drops queued trials whose lease was lost, stops running trials
 // whose sweep was cancelled (between two steps; nothing is reported for
 // them) and learns which trials are watched. Every trial runs with a LateTelemetry sink
 // (telemetry_stream.h) that costs one flag read per step until the trial is
-// watched: a lease with send_telemetry, or a trial watched when it starts,
+// watched: a range with send_telemetry, or a trial watched when it starts,
 // streams from its first step; one that becomes watched while running (a
 // heartbeat names it) opens its stream then and sends every later step.
 //
@@ -108,7 +104,10 @@ struct TrialProgress {
 // worker backs off before claiming again (error_backoff_initial, doubling
 // to error_backoff_max; a trial that runs ends it). vigild, for its part,
 // stops leasing to a worker that keeps failing: a claim then returns
-// nothing and a reason, which is logged and waited out.
+// nothing and a reason, which is logged and waited out. A range whose
+// sweep this worker plans otherwise than vigild (another version of vigil)
+// is given back the same way, as this worker's error, with the trials of
+// that range alone.
 //
 // When vigild is unreachable (UNAVAILABLE, DEADLINE_EXCEEDED, or CANCELLED
 // by a server shutting down) every call is retried with exponential backoff
@@ -152,19 +151,9 @@ class Worker {
   std::vector<TrialProgress> running() const;  // the trials running now, in (sweep, index) order
 
  private:
-  using Key = std::pair<std::int64_t, std::int64_t>;  // (sweep_id, index)
   using Rpc = std::function<grpc::Status(grpc::ClientContext& ctx, std::int64_t worker_id)>;
   using GiveUp = std::function<bool()>;  // evaluated with mu_ held
   struct Outcome;
-  // A trial claimed and not started: its lease, and where its parameters
-  // come from: its sweep's plan (a range lease), else the lease's JSON.
-  struct Queued {
-    std::int64_t sweep_id = 0, index = 0;
-    int attempt = 0;
-    bool send_telemetry = false;
-    std::shared_ptr<const SweepPlan> plan;
-    std::string params_json;
-  };
 
   // The threads.
   void ClaimLoop();  // Run()'s own thread
@@ -172,26 +161,27 @@ class Worker {
   void ReportLoop();
   void HeartbeatLoop();
   void Shutdown();
-  // Claim sizing, with mu_ held: the queue length below which the claimer
-  // asks for more, how many it asks for, and the speed they come from.
-  std::size_t LowWater() const;
-  int ClaimSize() const;
-  double TrialsPerSecond() const;
 
   // Runs one trial; `streamed` says whether its telemetry was sent (it is
   // when `watched` is true at the start or turns true while it runs).
   // `control` stops it between steps and follows its progress.
-  Outcome RunOne(const Queued& trial, std::shared_ptr<const std::atomic<bool>> watched, TrialControl& control,
+  Outcome RunOne(const QueuedTrial& trial, std::shared_ptr<const std::atomic<bool>> watched, TrialControl& control,
                  bool& streamed);
-  Outcome RunBody(const Queued& trial, std::shared_ptr<const std::atomic<bool>> watched, TrialControl& control,
+  Outcome RunBody(const QueuedTrial& trial, std::shared_ptr<const std::atomic<bool>> watched, TrialControl& control,
                   bool& streamed);
-  // A claim's answer, with mu_ held: its trials queued, ranges decoded by
-  // the plans kept and the `fresh` ones (parsed from resp.plans); returns
-  // how many are new here. The trials of a range this worker cannot plan as
-  // vigild does go to `unplannable` (and ranges_ ends).
-  int Enqueue(v1::ClaimTrialsResponse& resp, std::map<std::int64_t, Result<std::shared_ptr<const SweepPlan>>>& fresh,
-              std::vector<v1::TrialRef>& unplannable);
-  void Release(std::vector<v1::TrialRef> refs, const GiveUp& give_up, const std::string& worker_error = "");
+  // A claim's ranges, with mu_ held, decoded by the plans kept and the
+  // `fresh` ones (parsed from the claim's plans): the trials queued in the
+  // book; returns how many are new here. The trials of a range this worker
+  // cannot plan as vigild does go to `unplannable`, and `why` says why.
+  int Enqueue(const v1::ClaimTrialsResponse& resp,
+              std::map<std::int64_t, Result<std::shared_ptr<const SweepPlan>>>& fresh,
+              std::vector<Lease>& unplannable, std::string& why);
+  // Gives `leases` back (ReleaseTrials), with `worker_error` if it is for
+  // an error of this worker's own.
+  void Release(std::vector<Lease> leases, const GiveUp& give_up, const std::string& worker_error = "");
+  // Gives trials back for an error of this worker's own, then waits out
+  // the back-off before the next claim; with `lock` (on mu_) held.
+  void GiveBackAndBackOff(std::vector<Lease> leases, const std::string& error, std::unique_lock<std::mutex>& lock);
   // The last call of a worker that exits: vigild lists it as left at once
   // instead of as connected until it falls silent. One try, briefly.
   void Leave();
@@ -200,9 +190,9 @@ class Worker {
   void Fatal(const std::string& message);
   void WakeAll();  // with mu_ held: every waiter checks its condition again
 
-  // Calls `rpc` with a fresh deadline until it succeeds, fails with a
-  // status that is not worth retrying, or give_up() holds between attempts.
-  // NOT_FOUND means the server forgot this worker: register again, retry.
+  // Calls `rpc` through retry_, with this worker's id and token, until it
+  // succeeds, fails with a status that is not worth retrying, or give_up()
+  // holds between attempts. NOT_FOUND (with `reregister`) registers again.
   grpc::Status Call(const char* what, const Rpc& rpc, const GiveUp& give_up, bool reregister = true,
                     std::chrono::milliseconds timeout = std::chrono::milliseconds(0));
   // Waits `delay` before a retry, or less: until give_up() holds (then
@@ -211,11 +201,12 @@ class Worker {
   // up to backoff_max). Checks each every 50 ms, waiting on channel_'s
   // state in between.
   bool WaitToRetry(std::chrono::milliseconds delay, const GiveUp& give_up);
-  void SetReconnectArgs(grpc::ChannelArguments& args) const;  // worker.cc
+  void SetReconnectArgs(grpc::ChannelArguments& args) const;
   grpc::Status Register(const GiveUp& give_up);
   grpc::Status Reregister(std::int64_t stale_id, const GiveUp& give_up);
 
   const WorkerOptions opts_;
+  const RpcRetry retry_;
   std::shared_ptr<grpc::Channel> channel_;
   std::unique_ptr<v1::WorkerService::Stub> stub_;
   std::shared_ptr<grpc::Channel> map_channel_;  // its own, to bound a map's size (max_map_bytes)
@@ -226,41 +217,24 @@ class Worker {
   std::mutex reg_mu_;  // serialises (re-)registration; taken before mu_, never while holding it
   std::atomic<std::int64_t> worker_id_{0};
   std::atomic<std::int64_t> heartbeat_ms_{1000};
-  // vigild takes results as numbers (TrialResult.outcome) rather than CSV
-  // lines: it writes the line itself and need not parse ours.
-  std::atomic<bool> accepts_outcomes_{false};
-  // Claims ask for ranges of trials decoded from their sweeps' plans; false
-  // once a plan of ours disagreed with vigild's (then leases with params).
-  bool ranges_ = true;
 
   mutable std::mutex mu_;
   // Who waits for what (worker.cc, "Waking"): a change a waiter may be
   // waiting for notifies its variable; WakeAll() notifies all four.
   std::condition_variable cv_;        // Shutdown(), the heartbeat's pause, the retries' backoff
-  std::condition_variable claim_cv_;  // the claimer: the queue below low water, faulty_, stop_
+  std::condition_variable claim_cv_;  // the claimer: the queue below low water, a fault, stop_
   std::condition_variable work_cv_;   // the pool threads: a queued trial, stop_, pool_exit_
   std::condition_variable report_cv_;  // the reporter: the outbox due, report_exit_
-  std::deque<Queued> queue_;              // claimed, not started
+  LeaseBook book_;                    // every trial held
+  ResultOutbox outbox_;               // finished, not yet sent
+  ClaimSizer sizer_;
   std::map<std::int64_t, std::shared_ptr<const SweepPlan>> plans_;  // sweeps planned here (a few, newest kept)
-  std::map<Key, int> running_;            // started, not finished -> attempt
-  std::map<Key, int> unreported_;         // finished, not yet acknowledged -> attempt
-  std::set<Key> watched_;                 // from the latest heartbeat
-  std::map<Key, std::shared_ptr<std::atomic<bool>>> watch_flags_;  // running: is it watched?
-  std::map<Key, std::shared_ptr<TrialControl>> controls_;          // running: stop it, how far it got
-  std::set<Key> bare_;       // running without a telemetry sink (nobody watched it when it started)
-  std::set<Key> cancelled_;  // running, and its sweep was cancelled (its stop is not for a watch)
-  std::vector<v1::TrialResult> results_;  // the outbox...
-  std::vector<v1::TrialFailure> failures_;
   std::map<std::string, std::string> map_sha256_;  // map -> content hash, from the latest claims
-  std::vector<v1::TrialRef> faulty_;               // to give back for an error of our own...
-  std::string faulty_error_;                       // ...this one
   int errors_in_row_ = 0;                          // our own errors since a trial last ran
-  double trial_seconds_ = 0;                       // a running mean of one trial's wall time; 0: none yet
-  std::chrono::steady_clock::time_point oldest_;  // ...and when its oldest entry arrived
-  bool stop_ = false;                             // no more claims (Stop(), a fatal error)
-  bool stop_now_ = false;                         // do not wait for anything
-  bool pool_exit_ = false;                        // pool threads end once the queue is empty
-  bool report_exit_ = false;                      // the reporter flushes what it has and ends
+  bool stop_ = false;                              // no more claims (Stop(), a fatal error)
+  bool stop_now_ = false;                          // do not wait for anything
+  bool pool_exit_ = false;                         // pool threads end once the queue is empty
+  bool report_exit_ = false;                       // the reporter flushes what it has and ends
   bool heartbeat_exit_ = false;
   std::int64_t server_back_ = 0;  // calls that succeeded after failing: ends everyone's backoff
   Status fatal_;
@@ -269,13 +243,6 @@ class Worker {
   std::vector<std::thread> pool_;
   std::thread reporter_, heartbeat_;
 };
-
-// A lease's params_json applied to `p`: an object of parameter name -> value
-// as FormatTrialParam prints it (strings; numbers and booleans are accepted
-// too), then p.Validate(). The key "repeat", if present, is not a trial
-// parameter: it is the trial's repeat number (0 when absent), which the
-// result row carries.
-Status ParseLeaseParams(std::string_view json, TrialParams& p, int& repeat);
 
 // A sweep planned as vigild plans it, from a claim's SweepPlanSource: its
 // stored spec parsed against the maps' source names vigild sent; an error

@@ -1,5 +1,11 @@
 // worker_tests: the Worker against an in-process fake WorkerService on an
 // ephemeral port on 127.0.0.1 — the real gRPC stack, no vigild.
+//
+// Tests name their trials (kSweep, index) with parameters of their own. On
+// the wire each is the one trial of a range of a sweep of its own (sweep
+// kWireSweep + index, one configuration repeated index + 1 times, so that
+// the trial is the sweep's trial `index`), planned by the worker as vigild
+// plans it; the fake records everything under the test's names.
 #include "worker/worker.h"
 
 #include <grpcpp/grpcpp.h>
@@ -23,10 +29,9 @@
 
 #include "catalog/map_catalog.h"
 #include "core/map_file_set.h"
-#include "core/params_json.h"
 #include "core/sweep_spec.h"
 #include "core/trial.h"
-#include "core/trial_table.h"
+#include "proto/trial_result_proto.h"
 #include "core/world_cache.h"
 #include "vigil/v1/vigil.grpc.pb.h"
 #include "worker/telemetry_stream.h"
@@ -36,7 +41,85 @@ namespace {
 
 using namespace std::chrono_literals;
 using Key = std::pair<std::int64_t, std::int64_t>;
+using Params = std::map<std::string, std::string>;
 constexpr std::int64_t kSweep = 7;
+constexpr std::int64_t kWireSweep = 1000;  // and up: the sweep of one test trial
+
+// A trial as a test describes it.
+struct TestTrial {
+  std::int64_t index = 0;
+  Params params;
+  int attempt = 1;
+  bool send_telemetry = false;
+};
+
+// The test's name of a trial the worker names on the wire.
+Key ToTest(std::int64_t sweep_id, std::int64_t index) {
+  return {sweep_id >= kWireSweep ? kSweep : sweep_id, index};
+}
+
+std::vector<std::string> MapPath() { return MapCatalog::StandardSearchPath({VIGIL_SHARED_MAPS_DIR}); }
+
+// A parameter's text as a spec's JSON value: a number or a boolean if it
+// reads as one, else the text.
+nlohmann::json SpecValue(const std::string& text) {
+  const nlohmann::json j = nlohmann::json::parse(text, nullptr, /*allow_exceptions=*/false);
+  if (!j.is_discarded() && (j.is_number() || j.is_boolean())) return j;
+  return text;
+}
+
+// A test trial's sweep as vigild would send its plan, and the trial as
+// that plan decodes it.
+struct WirePlan {
+  v1::SweepPlanSource source;
+  SweepTrial trial;
+};
+WirePlan PlanOf(std::int64_t index, const Params& params) {
+  std::string map = "office", source;
+  int n = 6, k = 0;
+  std::uint64_t base_seed = 0;
+  nlohmann::json fixed = nlohmann::json::object();
+  for (const auto& [key, value] : params) {
+    if (key == "map") {
+      map = value;
+    } else if (key == "n") {
+      n = std::stoi(value);
+    } else if (key == "k") {
+      k = std::stoi(value);
+    } else if (key == "source") {
+      source = value;
+    } else if (key == "seed") {
+      base_seed = std::stoull(value);
+    } else {
+      fixed[key] = SpecValue(value);
+    }
+  }
+  if (source.empty()) {  // the map's first, as a trial without one runs on
+    static const MapCatalog catalog(MapPath());
+    auto bundle = catalog.Load(map);
+    source = bundle.ok() && !bundle.value()->sources().empty() ? bundle.value()->sources().front().name : "open";
+  }
+  const nlohmann::json spec = {{"name", "test trial"},
+                               {"base_seed", base_seed},
+                               {"repeats", index + 1},
+                               {"maps", {{{"map", map}, {"n", {n}}, {"sources", {source}}}}},
+                               {"grid", {{"k", {k}}}},
+                               {"fixed", fixed}};
+  WirePlan w;
+  w.source.set_spec_json(spec.dump());
+  w.source.set_total(index + 1);
+  (*w.source.mutable_map_sources())[map].add_names(source);
+  auto parsed = ParseSweepSpec(w.source.spec_json(), [&](const std::string& m) -> std::optional<std::vector<std::string>> {
+    if (m != map) return std::nullopt;
+    return std::vector<std::string>{source};
+  });
+  EXPECT_TRUE(parsed.ok()) << parsed.status().message() << "\n" << w.source.spec_json();
+  if (!parsed.ok()) return w;
+  const SweepPlan plan(std::move(parsed).value());
+  EXPECT_EQ(plan.size(), static_cast<std::uint64_t>(index + 1));
+  w.trial = plan.Trial(static_cast<std::uint64_t>(index));
+  return w;
+}
 
 // ---------------------------------------------------------------- the fake
 
@@ -45,7 +128,7 @@ struct FakeState {
   std::mutex mu;
   std::condition_variable cv;
   // Configuration.
-  std::deque<v1::TrialLease> pending;  // handed out in order
+  std::deque<TestTrial> pending;  // handed out in order, each as a range of its own sweep
   std::int64_t heartbeat_ms = 10;
   std::set<Key> lose;   // reported lost whenever a heartbeat holds them
   std::set<Key> watch;  // reported watched whenever a heartbeat holds them
@@ -70,8 +153,9 @@ struct FakeState {
   std::int64_t pause_ms = 0;  // > 0: every claim is refused as paused, for this long
   int largest_report = 0;  // results + failures in one ReportResults
   std::vector<int> claim_sizes;  // max_trials of every claim, in order
-  // Ranges: handed out one per claim to a worker that accepts_ranges, with
-  // the plan of their sweep unless the claim lists it as planned.
+  // Ranges of sweeps the test plans itself (kSweep): handed out one per
+  // claim, before `pending`, with the plan of their sweep unless the claim
+  // lists it as planned.
   std::deque<v1::TrialRange> pending_ranges;
   std::map<std::int64_t, v1::SweepPlanSource> plans;
   std::vector<bool> claim_ranges;                      // accepts_ranges of every claim, in order
@@ -147,8 +231,21 @@ class FakeWorkerService final : public v1::WorkerService::Service {
       return grpc::Status::OK;
     }
     for (int i = 0; i < req->max_trials() && !s_->pending.empty(); ++i) {
-      *resp->add_leases() = s_->pending.front();
+      const TestTrial t = s_->pending.front();
       s_->pending.pop_front();
+      const std::int64_t sweep = kWireSweep + t.index;
+      const WirePlan plan = PlanOf(t.index, t.params);
+      v1::TrialRange* r = resp->add_ranges();
+      r->set_sweep_id(sweep);
+      r->set_first(t.index);
+      r->set_count(1);
+      r->set_attempt(t.attempt);
+      r->set_first_seed(plan.trial.params.seed);
+      r->set_send_telemetry(t.send_telemetry);
+      if (!s_->claim_planned.back().count(sweep) && !resp->plans().count(sweep)) {
+        (*resp->mutable_plans())[sweep] = plan.source;
+        ++s_->plans_sent[sweep];
+      }
     }
     s_->cv.notify_all();
     return grpc::Status::OK;
@@ -159,7 +256,7 @@ class FakeWorkerService final : public v1::WorkerService::Service {
     if (!s_->workers.count(req->worker_id())) return Unknown(req->worker_id());
     ++s_->heartbeats;
     for (const v1::TrialRef& r : req->held()) {
-      const Key k{r.sweep_id(), r.index()};
+      const Key k = ToTest(r.sweep_id(), r.index());
       s_->held_attempts[k].insert(r.attempt());
       if (s_->lose.count(k)) {
         *resp->add_lost() = r;
@@ -182,11 +279,13 @@ class FakeWorkerService final : public v1::WorkerService::Service {
     s_->largest_report = std::max(s_->largest_report, req->results_size() + req->failures_size());
     int stored = 0, duplicates = 0;
     for (const v1::TrialResult& r : req->results()) {
-      auto& v = s_->results[{r.sweep_id(), r.index()}];
+      const Key k = ToTest(r.sweep_id(), r.index());
+      auto& v = s_->results[k];
       (v.empty() ? stored : duplicates)++;
       v.push_back(r);
+      v.back().set_sweep_id(k.first);
     }
-    for (const v1::TrialFailure& f : req->failures()) s_->failures[{f.sweep_id(), f.index()}].push_back(f.error());
+    for (const v1::TrialFailure& f : req->failures()) s_->failures[ToTest(f.sweep_id(), f.index())].push_back(f.error());
     resp->set_stored(stored);
     resp->set_duplicates(duplicates);
     s_->cv.notify_all();
@@ -197,7 +296,7 @@ class FakeWorkerService final : public v1::WorkerService::Service {
                              v1::ReleaseTrialsResponse*) override {
     std::lock_guard lock(s_->mu);
     if (!s_->workers.count(req->worker_id())) return Unknown(req->worker_id());
-    for (const v1::TrialRef& r : req->trials()) s_->released.emplace_back(r.sweep_id(), r.index());
+    for (const v1::TrialRef& r : req->trials()) s_->released.push_back(ToTest(r.sweep_id(), r.index()));
     if (req->leaving()) s_->left.push_back(req->worker_id());
     if (!req->worker_error().empty()) {
       s_->release_errors.push_back(req->worker_error());
@@ -212,7 +311,9 @@ class FakeWorkerService final : public v1::WorkerService::Service {
     v1::TelemetryFrame f;
     while (in->Read(&f)) {
       std::lock_guard lock(s_->mu);
-      s_->frames[{f.sweep_id(), f.index()}].push_back(f);
+      const Key k = ToTest(f.sweep_id(), f.index());
+      f.set_sweep_id(k.first);
+      s_->frames[k].push_back(f);
       s_->cv.notify_all();
     }
     return grpc::Status::OK;
@@ -284,8 +385,6 @@ class FakeServer {
 
 // ---------------------------------------------------------------- helpers
 
-using Params = std::map<std::string, std::string>;
-
 // A short trial: 600 steps, the anomaly between steps 100 and 200.
 Params Short(const std::string& map, std::int64_t index) {
   static const char* const kAlgorithms[] = {"pso", "ecoli", "hcpso"};
@@ -305,22 +404,9 @@ Params Long() {
           {"steps", "1000000"}, {"onset_min", "100"}, {"onset_max", "200"}};
 }
 
-v1::TrialLease MakeLease(std::int64_t index, const Params& params, bool telemetry = false) {
-  v1::TrialLease l;
-  l.set_sweep_id(kSweep);
-  l.set_index(index);
-  l.set_attempt(1);
-  l.set_params_json(nlohmann::json(params).dump());
-  l.set_send_telemetry(telemetry);
-  return l;
+TestTrial MakeTrial(std::int64_t index, const Params& params, bool telemetry = false) {
+  return TestTrial{index, params, 1, telemetry};
 }
-v1::TrialLease RawLease(std::int64_t index, const std::string& params_json) {
-  v1::TrialLease l = MakeLease(index, {});
-  l.set_params_json(params_json);
-  return l;
-}
-
-std::vector<std::string> MapPath() { return MapCatalog::StandardSearchPath({VIGIL_SHARED_MAPS_DIR}); }
 
 WorkerOptions TestOptions(const std::string& address) {
   WorkerOptions o;
@@ -366,8 +452,7 @@ class Running {
 };
 
 struct Expected {
-  std::string csv_line;  // without '\n'
-  TrialRow row;
+  v1::TrialResult result;  // as the worker reports it: the outcome and the map's hash
   std::vector<v1::TelemetryFrame> frames;
 };
 
@@ -387,19 +472,10 @@ class Recorder : public TelemetrySink {
 };
 
 // The same trial run here, with the core alone.
-Expected RunInProcess(std::int64_t index, const Params& params, bool telemetry = false,
-                      std::function<bool(int step)> keep = {}) {
+Expected RunParams(std::int64_t index, const TrialParams& p, bool telemetry = false,
+                   std::function<bool(int step)> keep = {}) {
   static const MapCatalog catalog(MapPath());
   static WorldCache worlds([](const std::string& m) { return catalog.Load(m); });
-  TrialParams p;
-  int repeat = 0;
-  for (const auto& [k, v] : params) {
-    if (k == "repeat") {
-      repeat = std::stoi(v);
-    } else {
-      EXPECT_TRUE(SetTrialParam(p, k, v).ok()) << k;
-    }
-  }
   EXPECT_TRUE(p.Validate().ok());
   auto world = worlds.Get(p);
   EXPECT_TRUE(world.ok()) << world.status().message();
@@ -407,11 +483,14 @@ Expected RunInProcess(std::int64_t index, const Params& params, bool telemetry =
   auto r = RunTrial(*world.value(), p, telemetry ? &rec : nullptr);
   EXPECT_TRUE(r.ok()) << r.status().message();
   Expected e;
-  e.csv_line = TrialCsvLine(static_cast<std::uint64_t>(index), p, repeat, r.value(), world.value()->bundle().sha256());
-  e.csv_line.pop_back();
-  e.row = MakeTrialRow(p, repeat, r.value());
+  FillTrialOutcome(kSweep, index, r.value(), world.value()->bundle().sha256(), &e.result);
   e.frames = std::move(rec.frames);
   return e;
+}
+// A test trial, as its sweep's plan decodes it.
+Expected RunInProcess(std::int64_t index, const Params& params, bool telemetry = false,
+                      std::function<bool(int step)> keep = {}) {
+  return RunParams(index, PlanOf(index, params).trial.params, telemetry, std::move(keep));
 }
 
 class WorkerTest : public ::testing::Test {
@@ -424,43 +503,11 @@ class WorkerTest : public ::testing::Test {
 
 // ---------------------------------------------------------------- tests
 
-TEST(ParseLeaseParamsTest, AppliesEveryValueAndTakesRepeatApart) {
-  TrialParams p;
-  int repeat = -1;
-  ASSERT_TRUE(
-      ParseLeaseParams(R"({"map":"office","n":"8","k":"3","comm_range":"global","pm":"false","repeat":"4"})", p, repeat)
-          .ok());
-  EXPECT_EQ(p.map, "office");
-  EXPECT_EQ(p.n, 8);
-  EXPECT_EQ(p.k, 3);
-  EXPECT_TRUE(p.global_comm());
-  EXPECT_FALSE(p.pm);
-  EXPECT_EQ(repeat, 4);
-  // Numbers and booleans are read as their text; no repeat means 0.
-  ASSERT_TRUE(ParseLeaseParams(R"({"n": 10, "pm": true, "inertia": 0.5})", p, repeat).ok());
-  EXPECT_EQ(p.n, 10);
-  EXPECT_TRUE(p.pm);
-  EXPECT_EQ(p.inertia, 0.5);
-  EXPECT_EQ(repeat, 0);
-}
-
-TEST(ParseLeaseParamsTest, ErrorsNameTheProblem) {
-  TrialParams p;
-  int repeat = 0;
-  EXPECT_NE(ParseLeaseParams("{", p, repeat).message().find("not valid JSON"), std::string::npos);
-  EXPECT_NE(ParseLeaseParams("[1]", p, repeat).message().find("JSON object"), std::string::npos);
-  EXPECT_NE(ParseLeaseParams(R"({"warp":"9"})", p, repeat).message().find("warp"), std::string::npos);
-  EXPECT_NE(ParseLeaseParams(R"({"n":"12","k":"13"})", p, repeat).message().find("k"), std::string::npos);
-  EXPECT_NE(ParseLeaseParams(R"({"repeat":"-1"})", p, repeat).message().find("repeat"), std::string::npos);
-  EXPECT_NE(ParseLeaseParams(R"({"n":[1]})", p, repeat).message().find("/n"), std::string::npos);
-}
-
 TEST_F(WorkerTest, ReportsEveryTrialOnceAsTheCoreComputesIt) {
   std::map<std::int64_t, Params> trials;
   for (std::int64_t i = 0; i < 20; ++i) {
     trials[i] = Short(i % 2 ? "cumberland" : "office", i);
-    if (i % 5 == 3) trials[i]["repeat"] = std::to_string(i / 5);
-    state_->pending.push_back(MakeLease(i, trials[i]));
+    state_->pending.push_back(MakeTrial(i, trials[i]));
   }
   FakeServer server(state_);
   Worker w(TestOptions(server.address()));
@@ -476,19 +523,10 @@ TEST_F(WorkerTest, ReportsEveryTrialOnceAsTheCoreComputesIt) {
     ASSERT_EQ(got.size(), 1u) << "trial " << i;
     const v1::TrialResult& r = got[0];
     const Expected e = RunInProcess(i, params);
-    EXPECT_EQ(r.csv_line(), e.csv_line) << "trial " << i;
-    EXPECT_EQ(r.map(), e.row.map);
-    EXPECT_EQ(r.n(), e.row.n);
-    EXPECT_EQ(r.k(), e.row.k);
-    EXPECT_EQ(r.algorithm(), e.row.algorithm);
-    EXPECT_EQ(r.comm_range(), e.row.comm_range);
-    EXPECT_EQ(r.pm(), e.row.pm);
-    EXPECT_EQ(r.source(), e.row.source);
-    EXPECT_EQ(r.repeat(), e.row.repeat);
-    EXPECT_EQ(r.seed(), e.row.seed);
-    EXPECT_EQ(r.idleness(), e.row.idleness);
-    EXPECT_EQ(r.ttf(), e.row.ttf);
-    EXPECT_EQ(r.found(), e.row.found);
+    // The outcome, its numbers exact, and the map's hash: nothing else.
+    ASSERT_TRUE(r.has_outcome()) << "trial " << i;
+    EXPECT_TRUE(r.csv_line().empty()) << "trial " << i;
+    EXPECT_EQ(r.ShortDebugString(), e.result.ShortDebugString()) << "trial " << i;
   }
   const WorkerStats st = w.stats();
   EXPECT_EQ(st.claimed, 20);
@@ -532,12 +570,6 @@ v1::TrialRange MakeRange(std::int64_t first, int count, std::uint64_t first_seed
   return r;
 }
 
-// The parameters of trial i as a lease would carry them.
-Params LeaseParamsOf(const SweepTrial& t) {
-  Params p = nlohmann::json::parse(TrialParamsJson(t.params, t.repeat)).get<Params>();
-  return p;
-}
-
 TEST_F(WorkerTest, RangesRunTheTrialsTheirSweepsPlanSaysAndEachPlanComesOnce) {
   const v1::SweepPlanSource source = RangeSpecSource();
   auto plan = PlanSweep(kSweep, source);
@@ -567,33 +599,38 @@ TEST_F(WorkerTest, RangesRunTheTrialsTheirSweepsPlanSaysAndEachPlanComesOnce) {
   for (std::uint64_t i = 0; i < p.size(); ++i) {
     const auto& got = state_->results[{kSweep, static_cast<std::int64_t>(i)}];
     ASSERT_EQ(got.size(), 1u) << "trial " << i;
-    // The same line as the trial sent with its parameters as a lease.
-    EXPECT_EQ(got[0].csv_line(), RunInProcess(static_cast<std::int64_t>(i), LeaseParamsOf(p.Trial(i))).csv_line)
+    // The outcome of the trial the plan says, run here.
+    EXPECT_EQ(got[0].ShortDebugString(),
+              RunParams(static_cast<std::int64_t>(i), p.Trial(i).params).result.ShortDebugString())
         << "trial " << i;
   }
   EXPECT_EQ(w.stats().claimed, static_cast<std::int64_t>(p.size()));
 }
 
-TEST_F(WorkerTest, ARangeItsPlanDisagreesWithIsGivenBackAndTrialsComeAsLeasesFromThenOn) {
+TEST_F(WorkerTest, ARangeItsPlanDisagreesWithIsGivenBackAsAnErrorOfTheWorkersOwn) {
   const v1::SweepPlanSource source = RangeSpecSource();
   auto plan = PlanSweep(kSweep, source);
   ASSERT_TRUE(plan.ok()) << plan.status().message();
   state_->plans[kSweep] = source;
   // vigild's seed for trial 0 is not ours: another vigil's expansion.
   state_->pending_ranges = {MakeRange(0, 4, plan.value()->Trial(0).params.seed + 1)};
-  for (std::int64_t i = 0; i < 4; ++i) state_->pending.push_back(MakeLease(i, LeaseParamsOf(plan.value()->Trial(i))));
   FakeServer server(state_);
   Worker w(TestOptions(server.address()));
   ASSERT_TRUE(Running(w).Wait().ok());
 
   std::lock_guard lock(state_->mu);
   EXPECT_EQ(state_->released, (std::vector<Key>{{kSweep, 0}, {kSweep, 1}, {kSweep, 2}, {kSweep, 3}}));
-  EXPECT_TRUE(state_->release_errors.empty()) << "a plan that disagrees is not an error of the worker's";
-  ASSERT_GE(state_->claim_ranges.size(), 2u);
-  EXPECT_TRUE(state_->claim_ranges[0]);
-  for (std::size_t c = 1; c < state_->claim_ranges.size(); ++c) EXPECT_FALSE(state_->claim_ranges[c]) << "claim " << c;
-  EXPECT_EQ(state_->results.size(), 4u) << "the trials did not run as leases";
-  EXPECT_EQ(w.stats().run, 4);
+  // Given back as the worker's error (not charged to the trials), naming
+  // the sweep and why.
+  ASSERT_EQ(state_->release_errors.size(), 1u);
+  EXPECT_NE(state_->release_errors[0].find("sweep 7"), std::string::npos) << state_->release_errors[0];
+  EXPECT_NE(state_->release_errors[0].find("disagrees with vigild's"), std::string::npos) << state_->release_errors[0];
+  EXPECT_NE(state_->release_errors[0].find("another version"), std::string::npos) << state_->release_errors[0];
+  EXPECT_TRUE(state_->results.empty());
+  EXPECT_TRUE(state_->failures.empty()) << "a plan that disagrees was charged to a trial";
+  for (bool r : state_->claim_ranges) EXPECT_TRUE(r);
+  EXPECT_EQ(w.stats().run, 0);
+  EXPECT_EQ(w.stats().worker_errors, 4);
 }
 
 TEST(PlanSweepTest, PlansAsTheSourceSaysOrNamesTheSweepAndWhy) {
@@ -618,7 +655,8 @@ TEST(PlanSweepTest, PlansAsTheSourceSaysOrNamesTheSweepAndWhy) {
 
 TEST_F(WorkerTest, ReportsInBatchesOfAtMostReportEvery) {
   for (std::int64_t i = 0; i < 22; ++i) {
-    state_->pending.push_back(i == 5 ? RawLease(i, "{}x") : MakeLease(i, Short("office", i)));
+    // Trial 5's map is nowhere: a failure, reported in its batch.
+    state_->pending.push_back(MakeTrial(i, Short(i == 5 ? "atlantis" : "office", i)));
   }
   FakeServer server(state_);
   WorkerOptions o = TestOptions(server.address());
@@ -634,7 +672,7 @@ TEST_F(WorkerTest, ReportsInBatchesOfAtMostReportEvery) {
 }
 
 TEST_F(WorkerTest, ClaimsSizedBySpeedAskForTheQueueAheadsWorthOnceTheSpeedIsKnown) {
-  for (std::int64_t i = 0; i < 60; ++i) state_->pending.push_back(MakeLease(i, Short("office", i)));
+  for (std::int64_t i = 0; i < 60; ++i) state_->pending.push_back(MakeTrial(i, Short("office", i)));
   FakeServer server(state_);
   WorkerOptions o = TestOptions(server.address());
   o.threads = 1;
@@ -656,7 +694,7 @@ TEST_F(WorkerTest, ClaimsSizedBySpeedAskForTheQueueAheadsWorthOnceTheSpeedIsKnow
 }
 
 TEST_F(WorkerTest, WithoutQueueAheadEveryClaimIsTheBatch) {
-  for (std::int64_t i = 0; i < 12; ++i) state_->pending.push_back(MakeLease(i, Short("office", i)));
+  for (std::int64_t i = 0; i < 12; ++i) state_->pending.push_back(MakeTrial(i, Short("office", i)));
   FakeServer server(state_);
   WorkerOptions o = TestOptions(server.address());
   o.threads = 1;
@@ -671,13 +709,10 @@ TEST_F(WorkerTest, WithoutQueueAheadEveryClaimIsTheBatch) {
 }
 
 TEST_F(WorkerTest, BadTrialsAreReportedAsFailuresAndTheWorkerCarriesOn) {
-  Params k_too_big = Short("office", 1);
-  k_too_big["k"] = "13";
-  Params unknown_param = Short("office", 2);
-  unknown_param["warp_speed"] = "9";
-  Params unknown_map = Short("atlantis", 3);
-  state_->pending = {MakeLease(0, Short("office", 0)), MakeLease(1, k_too_big),  MakeLease(2, unknown_param),
-                     MakeLease(3, unknown_map),        RawLease(4, "{not json"), MakeLease(5, Short("cumberland", 5))};
+  Params no_such_source = Short("office", 1);
+  no_such_source["source"] = "nowhere";
+  state_->pending = {MakeTrial(0, Short("office", 0)), MakeTrial(1, no_such_source), MakeTrial(3, Short("atlantis", 3)),
+                     MakeTrial(5, Short("cumberland", 5))};
   FakeServer server(state_);
   Worker w(TestOptions(server.address()));
   ASSERT_TRUE(Running(w).Wait().ok());
@@ -686,23 +721,22 @@ TEST_F(WorkerTest, BadTrialsAreReportedAsFailuresAndTheWorkerCarriesOn) {
   EXPECT_EQ(state_->results.size(), 2u);
   EXPECT_EQ(state_->results.count({kSweep, 0}), 1u);
   EXPECT_EQ(state_->results.count({kSweep, 5}), 1u);
-  ASSERT_EQ(state_->failures.size(), 4u);
+  ASSERT_EQ(state_->failures.size(), 2u);
   const auto error = [&](std::int64_t i) {
     const auto& v = state_->failures[{kSweep, i}];
     EXPECT_EQ(v.size(), 1u) << "trial " << i;
     return v.empty() ? std::string() : v[0];
   };
-  EXPECT_NE(error(1).find("k: 13"), std::string::npos) << error(1);
-  EXPECT_NE(error(2).find("warp_speed"), std::string::npos) << error(2);
+  EXPECT_NE(error(1).find("no source 'nowhere'"), std::string::npos) << error(1);
   EXPECT_NE(error(3).find("atlantis"), std::string::npos) << error(3);
-  EXPECT_NE(error(4).find("JSON"), std::string::npos) << error(4);
-  EXPECT_EQ(w.stats().failed, 4);
+  EXPECT_TRUE(state_->release_errors.empty());
+  EXPECT_EQ(w.stats().failed, 2);
 }
 
 TEST_F(WorkerTest, LostLeaseIsNotRunIfNotStarted) {
   // One thread: trial 1 waits behind a long trial 0 while heartbeats (every
   // 10 ms) tell the worker its lease on trial 1 is lost.
-  state_->pending = {MakeLease(0, Long()), MakeLease(1, Short("office", 1)), MakeLease(2, Short("office", 2))};
+  state_->pending = {MakeTrial(0, Long()), MakeTrial(1, Short("office", 1)), MakeTrial(2, Short("office", 2))};
   state_->lose = {{kSweep, 1}};
   FakeServer server(state_);
   WorkerOptions o = TestOptions(server.address());
@@ -723,9 +757,9 @@ TEST_F(WorkerTest, TrialLeasedAgainWhileRunningHereHeartbeatsTheNewLease) {
   // Trial 0's first lease ran out (the server was away, say) and the server
   // leased it again, to this worker, while it still runs it: the heartbeats
   // must hold the new lease (attempt 2), or it runs out as well.
-  v1::TrialLease again = MakeLease(0, Long());
-  again.set_attempt(2);
-  state_->pending = {MakeLease(0, Long()), again};
+  TestTrial again = MakeTrial(0, Long());
+  again.attempt = 2;
+  state_->pending = {MakeTrial(0, Long()), again};
   FakeServer server(state_);
   WorkerOptions o = TestOptions(server.address());
   o.threads = 1;
@@ -742,7 +776,7 @@ TEST_F(WorkerTest, TrialLeasedAgainWhileRunningHereHeartbeatsTheNewLease) {
 
 TEST_F(WorkerTest, TrialWithSendTelemetryStreamsEveryStepEndingWithLast) {
   const Params watched = Short("cumberland", 0);
-  state_->pending = {MakeLease(0, watched, /*telemetry=*/true), MakeLease(1, Short("office", 1))};
+  state_->pending = {MakeTrial(0, watched, /*telemetry=*/true), MakeTrial(1, Short("office", 1))};
   FakeServer server(state_);
   Worker w(TestOptions(server.address()));
   ASSERT_TRUE(Running(w).Wait().ok());
@@ -770,7 +804,7 @@ TEST_F(WorkerTest, TrialWithSendTelemetryStreamsEveryStepEndingWithLast) {
 
 TEST_F(WorkerTest, WatchedTrialFromHeartbeatStreamsTelemetry) {
   // Trial 1 is queued behind a long trial 0 when heartbeats say it is watched.
-  state_->pending = {MakeLease(0, Long()), MakeLease(1, Short("office", 1)), MakeLease(2, Short("office", 2))};
+  state_->pending = {MakeTrial(0, Long()), MakeTrial(1, Short("office", 1)), MakeTrial(2, Short("office", 2))};
   state_->watch = {{kSweep, 1}};
   FakeServer server(state_);
   WorkerOptions o = TestOptions(server.address());
@@ -800,7 +834,7 @@ TEST_F(WorkerTest, TrialWatchedAfterItStartedStreamsItsRemainingSteps) {
   Params medium = Long();
   medium["steps"] = "120000";
   state_->heartbeat_ms = 2;
-  state_->pending = {MakeLease(0, Short("office", 0)), MakeLease(1, medium)};
+  state_->pending = {MakeTrial(0, Short("office", 0)), MakeTrial(1, medium)};
   FakeServer server(state_);
   WorkerOptions o = TestOptions(server.address());
   o.threads = 1;
@@ -853,8 +887,8 @@ TEST_F(WorkerTest, TrialWatchedAfterItStartedStreamsItsRemainingSteps) {
 }
 
 TEST_F(WorkerTest, StopFinishesRunningTrialsAndReleasesUnstartedLeases) {
-  state_->pending.push_back(MakeLease(0, Long()));
-  for (int i = 1; i < 10; ++i) state_->pending.push_back(MakeLease(i, Short("office", i)));
+  state_->pending.push_back(MakeTrial(0, Long()));
+  for (int i = 1; i < 10; ++i) state_->pending.push_back(MakeTrial(i, Short("office", i)));
   FakeServer server(state_);
   WorkerOptions o = TestOptions(server.address());
   o.threads = 1;
@@ -885,7 +919,7 @@ TEST_F(WorkerTest, StopFinishesRunningTrialsAndReleasesUnstartedLeases) {
 // once its trials are reported and released, so that vigild lists it as
 // left at once rather than as connected until it falls silent.
 TEST_F(WorkerTest, AStoppedWorkerSaysItLeavesInItsLastCall) {
-  for (int i = 0; i < 4; ++i) state_->pending.push_back(MakeLease(i, Short("office", i)));
+  for (int i = 0; i < 4; ++i) state_->pending.push_back(MakeTrial(i, Short("office", i)));
   FakeServer server(state_);
   WorkerOptions o = TestOptions(server.address());
   o.once = false;
@@ -905,7 +939,7 @@ TEST_F(WorkerTest, AStoppedWorkerSaysItLeavesInItsLastCall) {
 }
 
 TEST_F(WorkerTest, SecondStopReturnsAtOnceAndReleasesTheRunningTrialToo) {
-  state_->pending = {MakeLease(0, Long()), MakeLease(1, Short("office", 1))};
+  state_->pending = {MakeTrial(0, Long()), MakeTrial(1, Short("office", 1))};
   FakeServer server(state_);
   WorkerOptions o = TestOptions(server.address());
   o.threads = 1;
@@ -935,7 +969,7 @@ TEST_F(WorkerTest, KeepsResultsWhileTheServerIsDownAndRegistersAgain) {
   for (std::int64_t i = 0; i < 16; ++i) {
     trials[i] = Short("office", i);
     trials[i]["steps"] = "300000";  // tens of ms each (2-3 ms at 30,000 steps: all 16 were reported before the outage)
-    state_->pending.push_back(MakeLease(i, trials[i]));
+    state_->pending.push_back(MakeTrial(i, trials[i]));
   }
   auto server = std::make_unique<FakeServer>(state_);
   const int port = server->port();
@@ -967,7 +1001,7 @@ TEST_F(WorkerTest, KeepsResultsWhileTheServerIsDownAndRegistersAgain) {
   for (const auto& [i, params] : trials) {
     const auto& got = state_->results[{kSweep, i}];
     ASSERT_FALSE(got.empty()) << "trial " << i;
-    EXPECT_EQ(got[0].csv_line(), RunInProcess(i, params).csv_line) << "trial " << i;
+    EXPECT_EQ(got[0].ShortDebugString(), RunInProcess(i, params).result.ShortDebugString()) << "trial " << i;
   }
   EXPECT_EQ(w.stats().abandoned, 0);
 }
@@ -978,7 +1012,7 @@ TEST_F(WorkerTest, WaitsForAServerThatIsNotUpYet) {
     FakeServer probe(state_);  // find a free port, then free it
     port = probe.port();
   }
-  state_->pending = {MakeLease(0, Short("office", 0))};
+  state_->pending = {MakeTrial(0, Short("office", 0))};
   Worker w(TestOptions("127.0.0.1:" + std::to_string(port)));
   Running run(w);
   // Up only once the worker has tried and been refused at least once.
@@ -1010,7 +1044,7 @@ TEST_F(WorkerTest, WithoutLocalMapsFetchesEachMapOnceAndReportsItsHash) {
   std::map<std::int64_t, Params> trials;
   for (std::int64_t i = 0; i < 8; ++i) {
     trials[i] = Short(i % 2 ? "cumberland" : "office", i);
-    state_->pending.push_back(MakeLease(i, trials[i]));
+    state_->pending.push_back(MakeTrial(i, trials[i]));
   }
   state_->map_sha256 = {{"office", ShaOf("office")}, {"cumberland", ShaOf("cumberland")}};
   state_->map_files = std::make_unique<MapCatalog>(MapPath());
@@ -1028,14 +1062,14 @@ TEST_F(WorkerTest, WithoutLocalMapsFetchesEachMapOnceAndReportsItsHash) {
   for (const auto& [i, params] : trials) {
     const v1::TrialResult& r = state_->results[{kSweep, i}].at(0);
     EXPECT_EQ(r.map_sha256(), state_->map_sha256.at(params.at("map"))) << "trial " << i;
-    EXPECT_EQ(r.csv_line(), RunInProcess(i, params).csv_line) << "trial " << i;  // ends with the same hash
+    EXPECT_EQ(r.ShortDebugString(), RunInProcess(i, params).result.ShortDebugString()) << "trial " << i;
   }
 }
 
 TEST_F(WorkerTest, ErrorOfItsOwnGivesTheTrialsBackWithTheReasonAndBacksOff) {
   // The claim names a hash the local copy does not have, and the server's
   // copy cannot be had: this worker's problem, not the trials'.
-  for (std::int64_t i = 0; i < 3; ++i) state_->pending.push_back(MakeLease(i, Short("office", i)));
+  for (std::int64_t i = 0; i < 3; ++i) state_->pending.push_back(MakeTrial(i, Short("office", i)));
   state_->map_sha256 = {{"office", std::string(64, 'a')}};
   state_->map_error = grpc::StatusCode::RESOURCE_EXHAUSTED;
   FakeServer server(state_);
@@ -1068,7 +1102,7 @@ TEST_F(WorkerTest, ErrorOfItsOwnGivesTheTrialsBackWithTheReasonAndBacksOff) {
 }
 
 TEST_F(WorkerTest, AMapTheServerDoesNotHaveIsTheTrialsFault) {
-  state_->pending = {MakeLease(0, Short("atlantis", 0)), MakeLease(1, Short("office", 1))};
+  state_->pending = {MakeTrial(0, Short("atlantis", 0)), MakeTrial(1, Short("office", 1))};
   FakeServer server(state_);  // no map_files: GetMapBundle says NOT_FOUND
   Worker w(TestOptions(server.address()));
   ASSERT_TRUE(Running(w).Wait().ok());
@@ -1082,7 +1116,7 @@ TEST_F(WorkerTest, AMapTheServerDoesNotHaveIsTheTrialsFault) {
 
 TEST_F(WorkerTest, WaitsOutAPauseTheServerGivesIt) {
   state_->pause_ms = 300;  // every claim: nothing, and "ask again in 300 ms"
-  state_->pending = {MakeLease(0, Short("office", 0))};
+  state_->pending = {MakeTrial(0, Short("office", 0))};
   FakeServer server(state_);
   WorkerOptions o = TestOptions(server.address());
   o.once = false;
