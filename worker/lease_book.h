@@ -87,7 +87,7 @@ class LeaseBook {
   bool cancelled(const TrialKey& key) const;
 
   // A finished trial whose result waits to be acknowledged; then
-  // acknowledged (or given up on): the book no longer holds it.
+  // acknowledged (or given up on), which ends its hold.
   void Unreported(const TrialKey& key, int attempt);
   void Acknowledged(const std::vector<TrialKey>& keys);
 

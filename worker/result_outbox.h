@@ -16,7 +16,8 @@ namespace vigil::worker {
 // `interval`, or the worker is flushing it on its way out. Take() moves out
 // one report's worth (at most report_every, results first) and names their
 // trials: when vigild answers that report (or the worker gives up on it),
-// those trials are acknowledged in the LeaseBook and no longer heartbeated.
+// those trials are acknowledged in the LeaseBook, and heartbeats stop
+// extending their leases.
 // A report refused is not put back: its leases expire and the trials run
 // again elsewhere.
 //

@@ -28,9 +28,9 @@
 // trial would be hundreds of RPCs (and SQLite transactions, each with a
 // sync) per second per worker; the server stores a batch in one
 // transaction. 200 ms bounds how stale progress looks to a watcher, and
-// 500 the size of a batch (about 300 kB). It was 50: a paper trial takes
-// 0.7 ms, so a worker thread reported 30 times a second, and each of those
-// transactions cost vigild more than the 50 rows in it (issue 15).
+// 500 the size of a batch (about 300 kB). A paper trial takes 0.7 ms: with
+// batches of 50 a worker thread would report 30 times a second, and each
+// of those transactions would cost vigild more than the 50 rows in it.
 //
 // Why size claims by speed (queue_ahead, vigil-worker's default): with a
 // fixed batch the claim for the next trials goes out when the last queued
@@ -47,10 +47,10 @@
 // once or twice per trial, so it wakes only a thread whose condition it may
 // have made true: the claimer when the queue fell below low water, the
 // reporter when the outbox became non-empty or full, Shutdown() once it is
-// waiting. With one condition variable notified by every change, each
-// trial woke every thread (the claimer, the reporter and the heartbeat:
-// about six context switches a trial), which cost the paper preset's
-// workers about 10% more CPU than the same trials in one process (issue 13).
+// waiting. One condition variable notified by every change would wake
+// every thread for each trial (the claimer, the reporter and the
+// heartbeat: about six context switches a trial), which costs the paper
+// preset's workers about 10% more CPU than the same trials in one process.
 // The rare changes (stop, an error of our own, a claim's or a heartbeat's
 // answer) WakeAll().
 //

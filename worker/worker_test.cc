@@ -828,9 +828,9 @@ TEST_F(WorkerTest, TrialWatchedAfterItStartedStreamsItsRemainingSteps) {
   // Trial 1 is long enough for the test to see it past its first steps
   // before anyone watches it, short enough that the frames it then streams
   // stay few.
-  // Trials got 3x cheaper (issue 13): 60,000 steps ran in under 100 ms,
-  // which a 10 ms heartbeat could miss on a busy machine. Twice the steps,
-  // and heartbeats every 2 ms, keep the trial running well past the watch.
+  // 60,000 steps run in under 100 ms, which a 10 ms heartbeat could miss on
+  // a busy machine: twice the steps, and heartbeats every 2 ms, keep the
+  // trial running well past the watch.
   Params medium = Long();
   medium["steps"] = "120000";
   state_->heartbeat_ms = 2;
