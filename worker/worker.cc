@@ -56,9 +56,10 @@
 //
 // The file is the worker's threads and its calls to vigild. What they share
 // is in plain parts, each with its own contract and test: the LeaseBook
-// (every trial held, from claim to acknowledgement), the ResultOutbox (what
-// waits to be reported, and when it is due), the ClaimSizer (how much to
-// claim) and RpcRetry (how a call is retried).
+// (every trial held, from claim to acknowledgement), SweepPlans (a claim's
+// ranges decoded by the sweeps' plans), the ResultOutbox (what waits to be
+// reported, and when it is due), the ClaimSizer (how much to claim) and
+// RpcRetry (how a call is retried).
 //
 // Failures: every RPC has a deadline and is retried with capped exponential
 // backoff while the server is unreachable; results wait in the outbox
@@ -76,8 +77,6 @@
 #include <spdlog/spdlog.h>
 
 #include <algorithm>
-#include <limits>
-#include <optional>
 #include <set>
 
 #include "core/trial.h"
@@ -105,35 +104,7 @@ std::vector<Lease> ToLeases(const google::protobuf::RepeatedPtrField<v1::TrialRe
   return out;
 }
 
-// Plans kept for sweeps a claim may lease again; the oldest go first (a
-// trial queued still holds its plan).
-constexpr std::size_t kMaxPlans = 16;
-
 }  // namespace
-
-// No limits of our own: vigild applied its limits when it accepted the sweep.
-Result<std::shared_ptr<const SweepPlan>> PlanSweep(std::int64_t sweep_id, const v1::SweepPlanSource& source) {
-  MapSourcesLookup lookup = [&source](const std::string& map) -> std::optional<std::vector<std::string>> {
-    auto it = source.map_sources().find(map);
-    if (it == source.map_sources().end()) return std::nullopt;
-    return std::vector<std::string>(it->second.names().begin(), it->second.names().end());
-  };
-  SweepLimits limits;
-  limits.max_trials = std::numeric_limits<std::uint64_t>::max();
-  limits.max_spec_bytes = std::numeric_limits<std::size_t>::max();
-  auto spec = ParseSweepSpec(source.spec_json(), lookup, limits);
-  if (!spec.ok()) {
-    return Status::InvalidArgument("sweep " + std::to_string(sweep_id) + ": its spec does not parse here: " +
-                                   spec.status().message());
-  }
-  auto plan = std::make_shared<const SweepPlan>(std::move(spec).value());
-  if (plan->size() != static_cast<std::uint64_t>(source.total())) {
-    return Status::InvalidArgument("sweep " + std::to_string(sweep_id) + ": planned here as " +
-                                   std::to_string(plan->size()) + " trials, by vigild as " +
-                                   std::to_string(source.total()));
-  }
-  return plan;
-}
 
 struct Worker::Outcome {
   bool ok = false;
@@ -300,7 +271,7 @@ void Worker::ClaimLoop() {
         if (stats_.claimed >= opts_.max_trials) return;
         want = static_cast<int>(std::min<std::int64_t>(want, opts_.max_trials - stats_.claimed));
       }
-      for (const auto& [sweep, plan] : plans_) req.add_planned_sweeps(sweep);
+      for (std::int64_t sweep : plans_.planned()) req.add_planned_sweeps(sweep);
     }
     req.set_accepts_ranges(true);
     req.set_max_trials(want);
@@ -323,8 +294,7 @@ void Worker::ClaimLoop() {
       return;  // given up because we are stopping, or fatal
     }
     // New sweeps' plans, parsed before the lock is taken.
-    std::map<std::int64_t, Result<std::shared_ptr<const SweepPlan>>> fresh;
-    for (const auto& [sweep, source] : resp.plans()) fresh.emplace(sweep, PlanSweep(sweep, source));
+    const SweepPlans::Fresh fresh = SweepPlans::Parse(resp);
     std::unique_lock lock(mu_);
     for (const auto& [map, sha] : resp.map_sha256()) map_sha256_[map] = sha;
     const bool none = resp.ranges_size() == 0;
@@ -348,60 +318,19 @@ void Worker::ClaimLoop() {
       if (rest.count() > 0) claim_cv_.wait_for(lock, rest, [this] { return stop_; });
       continue;
     }
-    std::vector<Lease> unplannable;
-    std::string why;
-    const int added = Enqueue(resp, fresh, unplannable, why);
+    SweepPlans::Decoded claim = plans_.Decode(resp, fresh);
+    const int added = book_.Add(std::move(claim.trials));
     stats_.claimed += added;
     spdlog::debug("claimed {} trial(s)", added);
     WakeAll();
-    if (!unplannable.empty()) {
+    if (!claim.unplannable.empty()) {
       // Not the trials' fault, and nothing this worker can run: given back
       // uncharged, as an error of its own.
       ++errors_in_row_;
-      stats_.worker_errors += static_cast<std::int64_t>(unplannable.size());
-      GiveBackAndBackOff(std::move(unplannable), why, lock);
+      stats_.worker_errors += static_cast<std::int64_t>(claim.unplannable.size());
+      GiveBackAndBackOff(std::move(claim.unplannable), claim.why, lock);
     }
   }
-}
-
-int Worker::Enqueue(const v1::ClaimTrialsResponse& resp,
-                    std::map<std::int64_t, Result<std::shared_ptr<const SweepPlan>>>& fresh,
-                    std::vector<Lease>& unplannable, std::string& why) {
-  for (auto& [sweep, plan] : fresh) {
-    if (plan.ok()) plans_[sweep] = plan.value();
-  }
-  std::vector<QueuedTrial> trials;
-  for (const v1::TrialRange& r : resp.ranges()) {
-    std::shared_ptr<const SweepPlan> plan;
-    std::string error;
-    if (auto f = fresh.find(r.sweep_id()); f != fresh.end() && !f->second.ok()) {
-      error = f->second.status().message();
-    } else if (auto known = plans_.find(r.sweep_id()); known == plans_.end()) {
-      error = "sweep " + std::to_string(r.sweep_id()) + ": vigild sent no plan";
-    } else if (r.first() < 0 || r.count() < 1 ||
-               static_cast<std::uint64_t>(r.first()) + static_cast<std::uint64_t>(r.count()) > known->second->size()) {
-      error = "sweep " + std::to_string(r.sweep_id()) + ": trials " + std::to_string(r.first()) + " + " +
-              std::to_string(r.count()) + " are not all in its plan of " + std::to_string(known->second->size());
-    } else if (known->second->Trial(static_cast<std::uint64_t>(r.first())).params.seed != r.first_seed()) {
-      error = "sweep " + std::to_string(r.sweep_id()) + ": trial " + std::to_string(r.first()) +
-              " has another seed here than on vigild";
-    } else {
-      plan = known->second;
-    }
-    if (!plan) {
-      why = error + "; this worker's plan of the sweep disagrees with vigild's (a vigil of another version)";
-      spdlog::warn("{}; giving its trials back", why);
-      for (std::int64_t i = 0; i < std::max(0, r.count()) && i < 10000; ++i) {
-        unplannable.push_back({r.sweep_id(), r.first() + i, r.attempt()});
-      }
-      continue;
-    }
-    for (std::int64_t i = r.first(); i < r.first() + r.count(); ++i) {
-      trials.push_back(QueuedTrial{r.sweep_id(), i, r.attempt(), r.send_telemetry(), plan});
-    }
-  }
-  while (plans_.size() > kMaxPlans) plans_.erase(plans_.begin());
-  return book_.Add(std::move(trials));
 }
 
 void Worker::Shutdown() {

@@ -1,7 +1,7 @@
 // Worker: the body of vigil-worker — claims trials from vigild, runs them on
 // the core and reports their results. It composes the plain parts
-// (lease_book.h, result_outbox.h, claim_sizer.h, rpc_retry.h, map_supply.h,
-// telemetry_stream.h) and owns the threads; worker.cc explains them.
+// (lease_book.h, sweep_plans.h, result_outbox.h, claim_sizer.h, rpc_retry.h,
+// map_supply.h, telemetry_stream.h) and owns the threads; worker.cc explains them.
 #pragma once
 
 #include <grpcpp/grpcpp.h>
@@ -28,6 +28,7 @@
 #include "worker/map_supply.h"
 #include "worker/result_outbox.h"
 #include "worker/rpc_retry.h"
+#include "worker/sweep_plans.h"
 
 namespace vigil::worker {
 
@@ -169,13 +170,6 @@ class Worker {
                  bool& streamed);
   Outcome RunBody(const QueuedTrial& trial, std::shared_ptr<const std::atomic<bool>> watched, TrialControl& control,
                   bool& streamed);
-  // A claim's ranges, with mu_ held, decoded by the plans kept and the
-  // `fresh` ones (parsed from the claim's plans): the trials queued in the
-  // book; returns how many are new here. The trials of a range this worker
-  // cannot plan as vigild does go to `unplannable`, and `why` says why.
-  int Enqueue(const v1::ClaimTrialsResponse& resp,
-              std::map<std::int64_t, Result<std::shared_ptr<const SweepPlan>>>& fresh,
-              std::vector<Lease>& unplannable, std::string& why);
   // Gives `leases` back (ReleaseTrials), with `worker_error` if it is for
   // an error of this worker's own.
   void Release(std::vector<Lease> leases, const GiveUp& give_up, const std::string& worker_error = "");
@@ -228,7 +222,7 @@ class Worker {
   LeaseBook book_;                    // every trial held
   ResultOutbox outbox_;               // finished, not yet sent
   ClaimSizer sizer_;
-  std::map<std::int64_t, std::shared_ptr<const SweepPlan>> plans_;  // sweeps planned here (a few, newest kept)
+  SweepPlans plans_;                  // the sweeps planned here
   std::map<std::string, std::string> map_sha256_;  // map -> content hash, from the latest claims
   int errors_in_row_ = 0;                          // our own errors since a trial last ran
   bool stop_ = false;                              // no more claims (Stop(), a fatal error)
@@ -243,11 +237,5 @@ class Worker {
   std::vector<std::thread> pool_;
   std::thread reporter_, heartbeat_;
 };
-
-// A sweep planned as vigild plans it, from a claim's SweepPlanSource: its
-// stored spec parsed against the maps' source names vigild sent; an error
-// names the sweep and says why (the spec does not parse here, or it plans
-// another count of trials than vigild's `total`).
-Result<std::shared_ptr<const SweepPlan>> PlanSweep(std::int64_t sweep_id, const v1::SweepPlanSource& source);
 
 }  // namespace vigil::worker
