@@ -158,7 +158,7 @@ struct FakeState {
   // lists it as planned.
   std::deque<v1::TrialRange> pending_ranges;
   std::map<std::int64_t, v1::SweepPlanSource> plans;
-  std::vector<bool> claim_ranges;                      // accepts_ranges of every claim, in order
+  std::vector<v1::WorkerProtocol> protocols;           // protocol_version of every registration
   std::vector<std::set<std::int64_t>> claim_planned;   // planned_sweeps of every claim
   std::map<std::int64_t, int> plans_sent;              // sweep -> how many times its plan went out
 
@@ -190,12 +190,13 @@ class FakeWorkerService final : public v1::WorkerService::Service {
  public:
   explicit FakeWorkerService(std::shared_ptr<FakeState> s) : s_(std::move(s)) {}
 
-  grpc::Status RegisterWorker(grpc::ServerContext*, const v1::RegisterWorkerRequest*,
+  grpc::Status RegisterWorker(grpc::ServerContext*, const v1::RegisterWorkerRequest* req,
                               v1::RegisterWorkerResponse* resp) override {
     std::lock_guard lock(s_->mu);
     const std::int64_t id = s_->next_worker_id++;
     s_->workers.insert(id);
     ++s_->registrations;
+    s_->protocols.push_back(req->protocol_version());
     resp->set_worker_id(id);
     resp->set_lease_ms(30'000);
     resp->set_heartbeat_ms(s_->heartbeat_ms);
@@ -217,9 +218,8 @@ class FakeWorkerService final : public v1::WorkerService::Service {
       s_->cv.notify_all();
       return grpc::Status::OK;
     }
-    s_->claim_ranges.push_back(req->accepts_ranges());
     s_->claim_planned.emplace_back(req->planned_sweeps().begin(), req->planned_sweeps().end());
-    if (req->accepts_ranges() && !s_->pending_ranges.empty()) {
+    if (!s_->pending_ranges.empty()) {
       const v1::TrialRange r = s_->pending_ranges.front();
       s_->pending_ranges.pop_front();
       *resp->add_ranges() = r;
@@ -514,6 +514,8 @@ TEST_F(WorkerTest, ReportsEveryTrialOnceAsTheCoreComputesIt) {
   ASSERT_TRUE(Running(w).Wait().ok());
 
   std::lock_guard lock(state_->mu);
+  // The worker speaks ranges and outcomes, and says so when it registers.
+  EXPECT_EQ(state_->protocols, (std::vector<v1::WorkerProtocol>{v1::WORKER_PROTOCOL_RANGES}));
   EXPECT_TRUE(state_->pending.empty());
   EXPECT_TRUE(state_->failures.empty());
   EXPECT_TRUE(state_->frames.empty());  // nobody watched: no telemetry
@@ -525,7 +527,6 @@ TEST_F(WorkerTest, ReportsEveryTrialOnceAsTheCoreComputesIt) {
     const Expected e = RunInProcess(i, params);
     // The outcome, its numbers exact, and the map's hash: nothing else.
     ASSERT_TRUE(r.has_outcome()) << "trial " << i;
-    EXPECT_TRUE(r.csv_line().empty()) << "trial " << i;
     EXPECT_EQ(r.ShortDebugString(), e.result.ShortDebugString()) << "trial " << i;
   }
   const WorkerStats st = w.stats();
@@ -594,7 +595,6 @@ TEST_F(WorkerTest, RangesRunTheTrialsTheirSweepsPlanSaysAndEachPlanComesOnce) {
   ASSERT_GE(state_->claim_planned.size(), 2u);
   EXPECT_EQ(state_->claim_planned[0].count(kSweep), 0u);
   EXPECT_EQ(state_->claim_planned[1].count(kSweep), 1u) << "the second claim does not say the sweep is planned";
-  for (bool r : state_->claim_ranges) EXPECT_TRUE(r);
   ASSERT_EQ(state_->results.size(), p.size());
   for (std::uint64_t i = 0; i < p.size(); ++i) {
     const auto& got = state_->results[{kSweep, static_cast<std::int64_t>(i)}];
@@ -628,7 +628,6 @@ TEST_F(WorkerTest, ARangeItsPlanDisagreesWithIsGivenBackAsAnErrorOfTheWorkersOwn
   EXPECT_NE(state_->release_errors[0].find("another version"), std::string::npos) << state_->release_errors[0];
   EXPECT_TRUE(state_->results.empty());
   EXPECT_TRUE(state_->failures.empty()) << "a plan that disagrees was charged to a trial";
-  for (bool r : state_->claim_ranges) EXPECT_TRUE(r);
   EXPECT_EQ(w.stats().run, 0);
   EXPECT_EQ(w.stats().worker_errors, 4);
 }
