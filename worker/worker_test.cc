@@ -109,10 +109,11 @@ WirePlan PlanOf(std::int64_t index, const Params& params) {
   w.source.set_spec_json(spec.dump());
   w.source.set_total(index + 1);
   (*w.source.mutable_map_sources())[map].add_names(source);
-  auto parsed = ParseSweepSpec(w.source.spec_json(), [&](const std::string& m) -> std::optional<std::vector<std::string>> {
+  const MapSourcesLookup lookup = [&](const std::string& m) -> std::optional<std::vector<std::string>> {
     if (m != map) return std::nullopt;
     return std::vector<std::string>{source};
-  });
+  };
+  auto parsed = ParseSweepSpec(w.source.spec_json(), lookup);
   EXPECT_TRUE(parsed.ok()) << parsed.status().message() << "\n" << w.source.spec_json();
   if (!parsed.ok()) return w;
   const SweepPlan plan(std::move(parsed).value());
@@ -285,7 +286,9 @@ class FakeWorkerService final : public v1::WorkerService::Service {
       v.push_back(r);
       v.back().set_sweep_id(k.first);
     }
-    for (const v1::TrialFailure& f : req->failures()) s_->failures[ToTest(f.sweep_id(), f.index())].push_back(f.error());
+    for (const v1::TrialFailure& f : req->failures()) {
+      s_->failures[ToTest(f.sweep_id(), f.index())].push_back(f.error());
+    }
     resp->set_stored(stored);
     resp->set_duplicates(duplicates);
     s_->cv.notify_all();
