@@ -25,7 +25,7 @@
 #include "core/sweep_spec.h"
 #include "core/world_cache.h"
 #include "db/experiment_store.h"
-#include "server/analysis_pool.h"
+#include "server/bounded_pool.h"
 #include "server/api_convert.h"
 #include "server/auth.h"
 #include "server/call_slots.h"
@@ -157,7 +157,7 @@ class ServerState {
   // Last: their threads run analyses and world builds that use everything
   // above, so they are destroyed (and their threads joined) first.
   SweepReports reports_;
-  AnalysisPool warmer_{1, 2 * kWarmPerCall};  // WarmReplayWorlds's one thread
+  BoundedPool warmer_{1, 2 * kWarmPerCall};  // WarmReplayWorlds's one thread
 };
 
 }  // namespace vigil::server

@@ -5,7 +5,7 @@
 // A report is recomputed only when results arrived since, and at most
 // every 5 s while the sweep runs; while one caller recomputes a running
 // sweep's report, the others get the previous one. Analyses run on an
-// AnalysisPool (--analysis-threads), never on the caller's thread; callers
+// BoundedPool (--analysis-threads), never on the caller's thread; callers
 // of one key share one analysis. When the pool's queue is full the answer
 // is an IoError (UNAVAILABLE: retry) naming --analysis-threads. Reports are
 // kept in a ReportCache of --report-cache-bytes. Thread-safe; the
@@ -22,7 +22,7 @@
 #include "core/analysis.h"
 #include "core/status.h"
 #include "db/experiment_store.h"
-#include "server/analysis_pool.h"
+#include "server/bounded_pool.h"
 #include "server/metrics.h"
 #include "server/report_cache.h"
 
@@ -54,7 +54,7 @@ class SweepReports {
   std::map<ReportCache::Key, std::shared_future<Result<Report>>> analysing_;  // queued or running
   // Last: its threads run analyses that use everything above, so it is
   // destroyed (and joined) first.
-  AnalysisPool pool_;
+  BoundedPool pool_;
 };
 
 }  // namespace vigil::server

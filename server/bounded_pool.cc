@@ -1,37 +1,47 @@
-#include "server/analysis_pool.h"
+#include "server/bounded_pool.h"
 
 #include <algorithm>
 
 namespace vigil::server {
 
-AnalysisPool::AnalysisPool(int threads, std::size_t queue) : queue_limit_(queue) {
-  for (int i = 0; i < std::max(1, threads); ++i) threads_.emplace_back([this] { Run(); });
+BoundedPool::BoundedPool(int threads, std::size_t queue)
+    : queue_limit_(queue), threads_count_(std::max(1, threads)) {
+  for (int i = 0; i < threads_count_; ++i) threads_.emplace_back([this] { Run(); });
 }
 
-AnalysisPool::~AnalysisPool() {
+BoundedPool::~BoundedPool() { Shutdown(); }
+
+void BoundedPool::Shutdown() {
   std::deque<std::function<void()>> dropped;
   {
     std::lock_guard lock(mu_);
     stop_ = true;
     dropped.swap(jobs_);
+    waiting_ = 0;
   }
   cv_.notify_all();
-  for (std::thread& t : threads_) t.join();
+  {
+    std::lock_guard lock(join_mu_);
+    for (std::thread& t : threads_) {
+      if (t.joinable()) t.join();
+    }
+  }
   // `dropped` is destroyed here, outside the lock: breaking a promise wakes
   // its waiter, which must not find the pool's mutex held.
 }
 
-bool AnalysisPool::Submit(std::function<void()> job) {
+bool BoundedPool::Submit(std::function<void()> job) {
   {
     std::lock_guard lock(mu_);
     if (stop_ || jobs_.size() >= queue_limit_) return false;
     jobs_.push_back(std::move(job));
+    waiting_ = jobs_.size();
   }
   cv_.notify_one();
   return true;
 }
 
-void AnalysisPool::Run() {
+void BoundedPool::Run() {
   for (;;) {
     std::function<void()> job;
     {
@@ -40,6 +50,7 @@ void AnalysisPool::Run() {
       if (stop_) return;
       job = std::move(jobs_.front());
       jobs_.pop_front();
+      waiting_ = jobs_.size();
     }
     job();
   }
