@@ -28,15 +28,18 @@ add_library(vigil_server STATIC
   rest_util.cc
   rest_api.cc
   rest_server.cc
+  http_message.cc
   static_files.cc
   rest_sweeps.cc
   rest_trials.cc
   rest_maps.cc
   rest_workers.cc
 )
-find_package(OpenSSL REQUIRED)  # rest_server.cc's own TLS connections
-target_link_libraries(vigil_server PUBLIC vigil_db vigil_catalog vigil_proto vigil_rpc PkgConfig::HTTPLIB
-  OpenSSL::SSL spdlog::spdlog nlohmann_json::nlohmann_json)
+find_package(OpenSSL REQUIRED)  # rest_server.cc's TLS connections (Asio's ssl::stream)
+find_package(ZLIB REQUIRED)     # rest_server.cc: gzip answers, gzip bodies
+find_package(Boost 1.74 REQUIRED CONFIG COMPONENTS headers)  # headers only: Beast (HTTP parser) and Asio under the REST port
+target_link_libraries(vigil_server PUBLIC vigil_db vigil_catalog vigil_proto vigil_rpc
+  OpenSSL::SSL spdlog::spdlog nlohmann_json::nlohmann_json PRIVATE Boost::headers ZLIB::ZLIB)
 
 add_executable(vigild vigild_main.cc)
 target_link_libraries(vigild PRIVATE vigil_server gRPC::grpc++_reflection CLI11::CLI11)

@@ -20,14 +20,16 @@ void BoundedPool::Shutdown() {
     waiting_ = 0;
   }
   cv_.notify_all();
+  // Dropped before the join (a queued job must not wait for a running one
+  // to let go of what it holds) and outside the lock: breaking a promise
+  // wakes its waiter, which must not find the pool's mutex held.
+  dropped.clear();
   {
     std::lock_guard lock(join_mu_);
     for (std::thread& t : threads_) {
       if (t.joinable()) t.join();
     }
   }
-  // `dropped` is destroyed here, outside the lock: breaking a promise wakes
-  // its waiter, which must not find the pool's mutex held.
 }
 
 bool BoundedPool::Submit(std::function<void()> job) {

@@ -1,6 +1,6 @@
 #include "server/rest_api.h"
 
-#include <httplib.h>
+#include "server/http_message.h"
 #include <spdlog/spdlog.h>
 
 #include <strings.h>
@@ -16,8 +16,8 @@
 
 namespace vigil::server {
 
-using httplib::Request;
-using httplib::Response;
+using http::Request;
+using http::Response;
 
 namespace {
 
@@ -40,14 +40,11 @@ std::string TooLarge(std::int64_t limit) {
 
 // Reads a POST's body into req.body, held to `limit` bytes however it is
 // sent (Content-Length, chunked, compressed: the decoded bytes count);
-// false after answering. The route handlers read req.body as before; the
-// request is a mutable object httplib hands over as const.
-bool ReadBody(const Request& req, Response& res, const httplib::ContentReader& reader, std::int64_t limit) {
+// false after answering. The route handlers read req.body; the request is
+// a mutable object the server hands over as const.
+bool ReadBody(const Request& req, Response& res, const http::ContentReader& reader, std::int64_t limit) {
   const bool chunked = req.has_header("Transfer-Encoding");
-  if (!chunked && !req.has_header("Content-Length")) {
-    LimitedHttpServer::BodyIn();
-    return true;
-  }
+  if (!chunked && !req.has_header("Content-Length")) return true;
   auto refuse = [&](grpc::StatusCode code, const std::string& message, int http) {
     SendError(res, code, message, http);
     LimitedHttpServer::CloseAfter(res);  // what is left unread would be taken for the next request
@@ -83,15 +80,8 @@ bool ReadBody(const Request& req, Response& res, const httplib::ContentReader& r
     if (cut == LimitedHttpServer::Cut::kBodyDeadline) {
       return refuse(grpc::StatusCode::DEADLINE_EXCEEDED, "body: not received in time", 408);
     }
-    if (res.status == 413) {
-      // A declared length over the limit, which httplib has read past (so
-      // the connection can go on): the error handler's 413.
-      LimitedHttpServer::BodyIn();
-      return false;
-    }
     return refuse(grpc::StatusCode::INVALID_ARGUMENT, "body: malformed or cut short", 400);
   }
-  LimitedHttpServer::BodyIn();
   const_cast<Request&>(req).body = std::move(body);
   return true;
 }
@@ -129,13 +119,9 @@ Result<int> RestApi::Start(const std::string& listen) {
       port > 65535) {
     return Status::InvalidArgument("--http-listen: port '" + port_text + "' is not 0..65535");
   }
-  if (port == 0) {
-    port = http_->bind_to_any_port(host);
-    if (port <= 0) return Status::IoError("--http-listen: cannot bind " + listen);
-  } else if (!http_->bind_to_port(host, port)) {
-    return Status::IoError("--http-listen: cannot bind " + listen);
-  }
-  thread_ = std::thread([this] { http_->listen_after_bind(); });
+  port = http_->Bind(host, port);
+  if (port <= 0) return Status::IoError("--http-listen: cannot bind " + listen);
+  thread_ = std::thread([this] { http_->Listen(); });
   return port;
 }
 
@@ -145,31 +131,24 @@ void RestApi::Stop() {
 }
 
 void RestApi::Routes() {
-  httplib::Server& h = *http_;
+  LimitedHttpServer& h = *http_;
   // Pollers keep connections alive; each holds a thread while it does.
   // 256 threads: a poller per lab member's script and a live stream per
   // open browser tab, with room to spare; a thread is mostly an idle stack.
-  // (--http-threads, default 256; the pool, its queue, the deadlines and
-  // keep-alive are LimitedHttpServer's.)
-  h.set_payload_max_length(static_cast<std::size_t>(s_.options().max_request_bytes));
-  // Responses go out as two writes (headers, body); without TCP_NODELAY,
-  // Nagle and the client's delayed ACK hold the body back ~40 ms per call.
-  h.set_tcp_nodelay(true);
+  // (--http-threads, default 256; the pool, its queue, the deadlines,
+  // keep-alive and the body limit are LimitedHttpServer's.)
   // Every answer, a route's, an error's or a file's, carries nosniff (a
   // JSON error echoes the client's path; no browser may take it for a page
-  // or a script). The page's files, and the errors httplib or the
+  // or a script). The page's files, and the errors the server or the
   // pre-routing handler make before any route, carry the page's other
   // headers too (SetPageHeaders). Not the API's answers, where a CSP has
   // no use: with it on every answer, the browser test of a live trial
   // (tests/web, case 6) saw the viewer's frames stop.
   h.set_default_headers({{"X-Content-Type-Options", "nosniff"}});
   h.set_logger([this](const Request&, const Response& res) { s_.metrics().CountCall(Api::kRest, CodeOfHttp(res.status)); });
-  // Responses httplib makes itself (no route, a body over the limit, a
-  // malformed request) get the same error shape as ours.
+  // Answers the server makes itself (no route, a limit, a malformed
+  // request) get the same error shape as ours.
   h.set_error_handler([this](const Request& req, Response& res) {
-    // An error is never cut into byte ranges (httplib would repeat its
-    // body once per range asked for).
-    const_cast<Request&>(req).ranges.clear();
     if (!res.body.empty()) return;
     SetPageHeaders(res);
     // A limit of LimitedHttpServer's cut the request short.
@@ -200,54 +179,46 @@ void RestApi::Routes() {
   });
 
   // A Content-Length that is not a byte count is refused as soon as the
-  // headers are in: httplib would take "lots" for 0 and "-5" for 2^64 - 5
-  // (and wait for that much). The connection is closed after the answer:
-  // where its body ends is unknown. A body declared
-  // over the limit is left to httplib, which reads and discards it (within
-  // the body deadline) before its 413: refusing it unread would leave a
-  // client that is still sending with a broken pipe instead of the answer.
-  // That is for callers with the token; without it nothing of a body is
-  // read (post_guard below).
+  // headers are in (the server's parser refuses it too, and hands such a
+  // request here, read leniently). The connection is closed after the
+  // answer: where its body ends is unknown. Nothing of a body is read
+  // before the token check (post_guard below). Byte ranges are the static
+  // files' alone (StaticFiles: one range at most, read from the file); the
+  // server ignores Range everywhere else.
   h.set_pre_routing_handler([](const Request& req, Response& res) {
-    // The headers are in: the body's deadline starts.
-    LimitedHttpServer::HeadersIn(req);
-    // Byte ranges are the static files' alone (StaticFiles: one range at
-    // most, read from the file): httplib would cut any other answer into
-    // every range asked for, in memory, one copy per range.
-    const_cast<Request&>(req).ranges.clear();
-    // No control characters in a path, raw or %-encoded (httplib has
+    // No control characters in a path, raw or %-encoded (the server has
     // decoded it): a NUL would end a file name early, a newline forge a
     // log line.
     if (const std::string bad = ControlCharacterIn(req.path); !bad.empty()) {
       SetPageHeaders(res);
       SendError(res, grpc::StatusCode::INVALID_ARGUMENT, "path: control character (" + bad + ") not allowed", 400);
       if (HasBody(req)) LimitedHttpServer::CloseAfter(res);
-      return httplib::Server::HandlerResponse::Handled;
+      return LimitedHttpServer::Routing::kHandled;
     }
     // Only GET, HEAD and POST have routes. Any other method's body is not
-    // read at all (httplib would buffer it whole before its 404).
+    // read at all.
     if (req.method != "GET" && req.method != "HEAD" && req.method != "POST") {
       SendError(res, grpc::StatusCode::NOT_FOUND, "path: no route " + req.method + " " + req.path.substr(0, 200),
                 404);
       if (HasBody(req)) LimitedHttpServer::CloseAfter(res);
-      return httplib::Server::HandlerResponse::Handled;
+      return LimitedHttpServer::Routing::kHandled;
     }
-    // Debian's cpp-httplib answers "Accept-Encoding: br" with Brotli at its
-    // top quality: half a second for a 100 kB script or report. Only gzip
-    // (fast, and taken by every browser) is left on offer. The request is a
-    // mutable object httplib hands over as const.
+    // Only gzip (fast, and taken by every browser) is on offer: the
+    // request says "gzip" or "identity" from here on (the server and
+    // StaticFiles read it). The request is a mutable object the server
+    // hands over as const.
     OfferGzipOnly(const_cast<Request&>(req));
-    if (!req.has_header("Content-Length")) return httplib::Server::HandlerResponse::Unhandled;
+    if (!req.has_header("Content-Length")) return LimitedHttpServer::Routing::kUnhandled;
     const std::string text = req.get_header_value("Content-Length");
     std::uint64_t length = 0;
     const auto r = std::from_chars(text.data(), text.data() + text.size(), length);
     if (!text.empty() && r.ec == std::errc() && r.ptr == text.data() + text.size()) {
-      return httplib::Server::HandlerResponse::Unhandled;
+      return LimitedHttpServer::Routing::kUnhandled;
     }
     SendError(res, grpc::StatusCode::INVALID_ARGUMENT,
               "Content-Length: '" + text.substr(0, 40) + "' is not a byte count", 400);
     LimitedHttpServer::CloseAfter(res);
-    return httplib::Server::HandlerResponse::Handled;
+    return LimitedHttpServer::Routing::kHandled;
   });
 
   // A route that throws is the server's fault: a 500 in the same shape.
@@ -276,9 +247,8 @@ void RestApi::Routes() {
   // The route calls the services in-process, with a null ServerContext:
   // they admit that only inside the InProcessAdmission held here, after
   // the token check.
-  auto guard = [admitted](httplib::Server::Handler route) {
+  auto guard = [admitted](LimitedHttpServer::Handler route) {
     return [admitted, route = std::move(route)](const Request& req, Response& res) {
-      LimitedHttpServer::BodyIn();  // a GET has none
       if (!admitted(req, res)) return;
       ServerState::InProcessAdmission in_process;
       route(req, res);
@@ -287,11 +257,10 @@ void RestApi::Routes() {
   // A POST's body is read by the route, after the token check: a caller
   // without the token gets its 401 with nothing of the body read (and the
   // connection closed, the body unread), and every body is held to
-  // --max-request-bytes as it comes in, chunked or not (httplib itself
-  // would buffer a chunked body whole before any handler ran).
-  auto post_guard = [this, admitted](httplib::Server::Handler route) {
+  // --max-request-bytes as it comes in, chunked or not.
+  auto post_guard = [this, admitted](LimitedHttpServer::Handler route) {
     return [this, admitted, route = std::move(route)](const Request& req, Response& res,
-                                                      const httplib::ContentReader& reader) {
+                                                      const http::ContentReader& reader) {
       if (!admitted(req, res)) {
         if (HasBody(req)) LimitedHttpServer::CloseAfter(res);
         return;
@@ -306,7 +275,6 @@ void RestApi::Routes() {
   // answers and can be written), and what is wrong if not; 503 then, so
   // that `curl -f` and container health checks see it.
   h.Get("/healthz", [this](const Request&, Response& res) {
-    LimitedHttpServer::BodyIn();
     const ServerState::Health health = s_.CheckHealth();
     SendJson(res, {{"status", health.serving ? "SERVING" : "NOT_SERVING"}, {"database", health.database}},
              health.serving ? 200 : 503);
@@ -332,18 +300,15 @@ void RestApi::Routes() {
       if (r.method == RestRoute::Method::kGet) {
         h.Get(r.pattern, guard(std::move(r.handler)));
       } else {
-        h.Post(r.pattern, httplib::Server::HandlerWithContentReader(post_guard(std::move(r.handler))));
+        h.Post(r.pattern, post_guard(std::move(r.handler)));
       }
     }
   }
-  // Any other POST: a 404 without reading its body (httplib would read it
-  // whole first).
-  h.Post(".*", httplib::Server::HandlerWithContentReader(
-                   [](const Request& req, Response& res, const httplib::ContentReader&) {
-                     SendError(res, grpc::StatusCode::NOT_FOUND, "path: no route POST " + req.path.substr(0, 200),
-                               404);
-                     if (HasBody(req)) LimitedHttpServer::CloseAfter(res);
-                   }));
+  // Any other POST: a 404 without reading its body.
+  h.Post(".*", [](const Request& req, Response& res, const http::ContentReader&) {
+    SendError(res, grpc::StatusCode::NOT_FOUND, "path: no route POST " + req.path.substr(0, 200), 404);
+    if (HasBody(req)) LimitedHttpServer::CloseAfter(res);
+  });
 
   // The page: static files, no token (it must load to ask for one; every
   // call it makes carries the token). Any GET or HEAD no route above takes
@@ -357,7 +322,6 @@ void RestApi::Routes() {
       spdlog::warn("--web-root {}: not a folder (or the root of the file system); the page is not served", root);
     } else {
       h.Get(".*", [files](const Request& req, Response& res) {
-        LimitedHttpServer::BodyIn();
         files->Serve(req, res);
       });
     }

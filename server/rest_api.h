@@ -1,5 +1,5 @@
-// RestApi: vigild's REST/JSON API (docs/API.md), served by cpp-httplib on
-// its own port beside gRPC. It is a second front door to the same services,
+// RestApi: vigild's REST/JSON API (docs/API.md), served by LimitedHttpServer
+// (server/rest_server.h) on its own port beside gRPC. It is a second front door to the same services,
 // not a second implementation: most routes turn the request into the gRPC
 // request message, call the service method in-process (under an
 // InProcessAdmission: the route has checked the token itself), and turn the
@@ -15,8 +15,8 @@
 // server: its limits, the token check, the error shape, and the page's
 // static files (--web-root), which need no token.
 //
-// Each connection holds one thread of a fixed pool while it is open (that
-// is cpp-httplib's model), so the pool is sized for many pollers and live
+// Each connection holds one thread of a fixed pool while it is open (a
+// route blocks, a live stream writes as it goes), so the pool is sized for many pollers and live
 // streams at once; LimitedHttpServer (server/rest_server.h) bounds how long
 // a slow or idle client may hold one, how many wait, and every body.
 #pragma once

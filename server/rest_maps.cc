@@ -12,8 +12,8 @@
 namespace vigil::server {
 namespace {
 
-using httplib::Request;
-using httplib::Response;
+using http::Request;
+using http::Response;
 using M = RestRoute::Method;
 
 // PNG bytes by key; a picture is a few kB to a few hundred kB, and there is

@@ -12,7 +12,9 @@
 // where a gRPC method exists, so that validation and messages are the same.
 #pragma once
 
-#include <httplib.h>
+#include <functional>
+
+#include "server/http_message.h"
 
 #include <string>
 #include <vector>
@@ -24,8 +26,8 @@ namespace vigil::server {
 struct RestRoute {
   enum class Method { kGet, kPost };
   Method method;
-  std::string pattern;  // a cpp-httplib route: a regex matched against the whole path
-  httplib::Server::Handler handler;
+  std::string pattern;  // a regex matched against the whole decoded path
+  std::function<void(const http::Request&, http::Response&)> handler;
 };
 using RouteTable = std::vector<RestRoute>;
 

@@ -1,352 +1,361 @@
 #include "server/rest_server.h"
 
-#include <arpa/inet.h>
-#include <fcntl.h>
-#include <netdb.h>
-#include <openssl/err.h>
+#include <netinet/in.h>
+#include <netinet/tcp.h>
 #include <openssl/ssl.h>
 #include <poll.h>
 #include <sys/socket.h>
 #include <unistd.h>
+#include <zlib.h>
 
-#include <condition_variable>
+#include <array>
+#include <utility>  // before Asio: Boost 1.74's awaitable.hpp uses std::exchange without it
+#include <boost/asio.hpp>
+#include <boost/asio/ssl.hpp>
+#include <boost/beast/core/flat_buffer.hpp>
+#include <boost/beast/http.hpp>
 #include <cstring>
-#include <deque>
-#include <functional>
+#include <limits>
+#include <string_view>
 #include <thread>
-#include <vector>
+
+#include "server/bounded_pool.h"
 
 namespace vigil::server {
 
+namespace net = boost::asio;
+namespace ssl = boost::asio::ssl;
+namespace bhttp = boost::beast::http;
+using tcp = net::ip::tcp;
+using boost::system::error_code;
 using Clock = std::chrono::steady_clock;
 
-struct LimitedHttpServer::Tls {
-  SSL_CTX* ctx = nullptr;
-  ~Tls() {
-    if (ctx) SSL_CTX_free(ctx);
-  }
+struct LimitedHttpServer::Impl {
+  net::io_context accept_ioc;
+  tcp::acceptor acceptor{accept_ioc};
+  tcp protocol = tcp::v4();  // the listening socket's, for the connections' sockets
+  std::unique_ptr<ssl::context> tls;
+  bool tls_ok = true;
 };
 
 namespace {
 
-// Set on the accept thread while a connection the queue has no room for is
-// refused: process_and_close_socket then answers 503 instead of serving.
-thread_local bool t_refuse = false;
+// While other connections wait for a thread, a request still sending its
+// headers has this long from its start, not the whole header timeout (a
+// slow client must not keep the queue waiting; real headers take one
+// packet).
+constexpr std::chrono::milliseconds kPressureGrace{1000};
+// How often a connection's waits look at the deadline, the queue and Stop().
+constexpr std::chrono::milliseconds kSlice{50};
 
-// httplib's ThreadPool, with a bound on the connections waiting.
-class BoundedPool : public httplib::TaskQueue {
+// The text types httplib compressed and browsers take compressed; never an
+// event stream (each event must go out as it comes).
+bool Compressible(const std::string& type) {
+  if (type.rfind("text/event-stream", 0) == 0) return false;
+  return type.rfind("text/", 0) == 0 || type.rfind("application/json", 0) == 0 ||
+         type.rfind("image/svg+xml", 0) == 0 || type.rfind("application/javascript", 0) == 0 ||
+         type.rfind("application/xml", 0) == 0;
+}
+
+// gzip, a piece at a time.
+class GzipEncoder {
  public:
-  BoundedPool(std::size_t threads, std::size_t queue, std::shared_ptr<std::atomic<std::size_t>> waiting)
-      : max_queue_(queue), waiting_(std::move(waiting)) {
-    for (std::size_t i = 0; i < threads; ++i) threads_.emplace_back([this] { Run(); });
+  GzipEncoder() { ok_ = deflateInit2(&z_, Z_DEFAULT_COMPRESSION, Z_DEFLATED, 15 + 16, 8, Z_DEFAULT_STRATEGY) == Z_OK; }
+  ~GzipEncoder() {
+    if (ok_) deflateEnd(&z_);
   }
-  void enqueue(std::function<void()> fn) override {
-    {
-      std::lock_guard lock(mu_);
-      if (jobs_.size() < max_queue_) {
-        jobs_.push_back(std::move(fn));
-        waiting_->store(jobs_.size());
-        cv_.notify_one();
-        return;
-      }
+  GzipEncoder(const GzipEncoder&) = delete;
+  GzipEncoder& operator=(const GzipEncoder&) = delete;
+  // Appends the compressed bytes of `data` to `out` (all that is left,
+  // with the trailer, when `last`).
+  bool Add(const char* data, std::size_t n, bool last, std::string& out) {
+    if (!ok_) return false;
+    z_.next_in = reinterpret_cast<Bytef*>(const_cast<char*>(data));
+    z_.avail_in = static_cast<uInt>(n);
+    char buf[16384];
+    for (;;) {
+      z_.next_out = reinterpret_cast<Bytef*>(buf);
+      z_.avail_out = sizeof buf;
+      const int r = deflate(&z_, last ? Z_FINISH : Z_NO_FLUSH);
+      if (r == Z_STREAM_ERROR) return false;
+      out.append(buf, sizeof buf - z_.avail_out);
+      if (last ? r == Z_STREAM_END : (z_.avail_out != 0 && z_.avail_in == 0)) return true;
     }
-    // No room: the job runs here, at once, and only answers 503.
-    t_refuse = true;
-    fn();
-    t_refuse = false;
-  }
-  void shutdown() override {
-    {
-      std::lock_guard lock(mu_);
-      stop_ = true;
-    }
-    cv_.notify_all();
-    for (std::thread& t : threads_) t.join();
   }
 
  private:
-  void Run() {
-    for (;;) {
-      std::function<void()> fn;
-      {
-        std::unique_lock lock(mu_);
-        cv_.wait(lock, [&] { return stop_ || !jobs_.empty(); });
-        if (jobs_.empty()) return;  // stopping, nothing left
-        fn = std::move(jobs_.front());
-        jobs_.pop_front();
-        waiting_->store(jobs_.size());
-      }
-      fn();
-    }
-  }
-
-  const std::size_t max_queue_;
-  std::shared_ptr<std::atomic<std::size_t>> waiting_;
-  std::mutex mu_;
-  std::condition_variable cv_;
-  std::deque<std::function<void()>> jobs_;
-  std::vector<std::thread> threads_;
-  bool stop_ = false;
+  z_stream z_{};
+  bool ok_ = false;
 };
 
-constexpr std::chrono::milliseconds kPressureGrace{1000};
+// A gzip or deflate body, decoded as it comes.
+class BodyDecoder {
+ public:
+  BodyDecoder() { ok_ = inflateInit2(&z_, 15 + 32) == Z_OK; }
+  ~BodyDecoder() {
+    if (ok_) inflateEnd(&z_);
+  }
+  BodyDecoder(const BodyDecoder&) = delete;
+  BodyDecoder& operator=(const BodyDecoder&) = delete;
+  // Hands the decoded bytes of `data` to `out`; false on corrupt input or
+  // when `out` says stop.
+  bool Add(const char* data, std::size_t n, const http::ContentReceiver& out) {
+    if (!ok_) return false;
+    z_.next_in = reinterpret_cast<Bytef*>(const_cast<char*>(data));
+    z_.avail_in = static_cast<uInt>(n);
+    char buf[16384];
+    while (z_.avail_in > 0 && !ended_) {
+      z_.next_out = reinterpret_cast<Bytef*>(buf);
+      z_.avail_out = sizeof buf;
+      const int r = inflate(&z_, Z_NO_FLUSH);
+      if (r != Z_OK && r != Z_STREAM_END) return false;
+      ended_ = r == Z_STREAM_END;
+      const std::size_t got = sizeof buf - z_.avail_out;
+      if (got > 0 && !out(buf, got)) return false;
+    }
+    return true;
+  }
+  bool ended() const { return ended_; }
 
-// Milliseconds left until `deadline`, at most `cap`, at least 0.
-int MsLeft(Clock::time_point deadline, std::chrono::milliseconds cap) {
-  const auto left = std::chrono::duration_cast<std::chrono::milliseconds>(deadline - Clock::now());
-  return static_cast<int>(std::max<std::int64_t>(0, std::min(left, cap).count()));
-}
+ private:
+  z_stream z_{};
+  bool ok_ = false, ended_ = false;
+};
 
-bool WaitFor(int fd, short events, int ms) {
-  pollfd p{fd, events, 0};
-  for (;;) {
-    const int r = poll(&p, 1, ms);
-    if (r < 0 && errno == EINTR) continue;
-    return r > 0;
+// A request Beast's parser refuses, read leniently (the request line and
+// "Name: value" lines), so that the pre-routing and error handlers can
+// word the answer.
+void ParseLeniently(std::string_view raw, http::Request& req) {
+  const auto eol = raw.find("\r\n");
+  const std::string_view line = raw.substr(0, eol);
+  const auto sp1 = line.find(' ');
+  req.method = std::string(line.substr(0, sp1));
+  if (sp1 != std::string_view::npos) {
+    std::string_view target = line.substr(sp1 + 1);
+    target = target.substr(0, target.rfind(' '));
+    const auto q = target.find('?');
+    req.path = http::DecodeUrl(std::string(target.substr(0, q)), false);
+    if (q != std::string_view::npos) http::ParseQuery(std::string(target.substr(q + 1)), req.params);
+  }
+  std::size_t at = eol == std::string_view::npos ? raw.size() : eol + 2;
+  while (at < raw.size()) {
+    auto end = raw.find("\r\n", at);
+    if (end == std::string_view::npos) end = raw.size();
+    const std::string_view h = raw.substr(at, end - at);
+    const auto colon = h.find(':');
+    if (colon != std::string_view::npos) {
+      std::string_view value = h.substr(colon + 1);
+      while (!value.empty() && (value.front() == ' ' || value.front() == '\t')) value.remove_prefix(1);
+      req.headers.emplace(std::string(h.substr(0, colon)), std::string(value));
+    }
+    at = end + 2;
   }
 }
 
-void AddressOf(int fd, bool peer, std::string& ip, int& port) {
-  sockaddr_storage a{};
-  socklen_t len = sizeof a;
-  if ((peer ? getpeername(fd, reinterpret_cast<sockaddr*>(&a), &len)
-            : getsockname(fd, reinterpret_cast<sockaddr*>(&a), &len)) != 0) {
-    return;
-  }
-  char host[NI_MAXHOST], serv[NI_MAXSERV];
-  if (getnameinfo(reinterpret_cast<sockaddr*>(&a), len, host, sizeof host, serv, sizeof serv,
-                  NI_NUMERICHOST | NI_NUMERICSERV) == 0) {
-    ip = host;
-    port = std::atoi(serv);
-  }
+std::string ReasonOf(int status) {
+  const auto reason = bhttp::obsolete_reason(bhttp::int_to_status(static_cast<unsigned>(status)));
+  return reason.empty() ? "Unknown" : std::string(reason);
+}
+
+bool PendingTls(tcp::socket&) { return false; }
+template <class Next>
+bool PendingTls(ssl::stream<Next>& s) {
+  return SSL_pending(s.native_handle()) > 0;
 }
 
 }  // namespace
 
-// One connection: its socket (non-blocking), TLS session if any, and the
-// phase of the request being read, which sets the deadline and the budget.
+// One connection: its socket on an io_context of its own, bytes read ahead
+// of the parser, and the phase of the request being read, which sets the
+// deadline.
 struct LimitedHttpServer::Connection {
   enum class Phase { kHeaders, kBody, kHandling };
+  net::io_context ioc{1};
+  tcp::socket socket{ioc};
   int fd = -1;
-  SSL* ssl = nullptr;
   const HttpLimits* limits = nullptr;
-  const std::atomic<std::size_t>* waiting = nullptr;  // connections queued for a thread
+  const BoundedPool* pool = nullptr;
+  const std::atomic<bool>* stopping = nullptr;
+  boost::beast::flat_buffer buffer;
   Phase phase = Phase::kHeaders;
-  Clock::time_point started;
-  Clock::time_point deadline = Clock::time_point::max();
-  std::size_t budget = SIZE_MAX;  // bytes this phase may still read
-  bool close = false;
+  Clock::time_point started, deadline = Clock::time_point::max();
   Cut cut = Cut::kNone;
-  // Read-ahead: httplib reads request lines a byte at a time.
-  char buf[4096];
-  std::size_t off = 0, len = 0;
+  bool failed = false;  // a write failed: nothing more goes out
 
   void StartRequest() {
     phase = Phase::kHeaders;
     started = Clock::now();
     deadline = started + limits->header_timeout;
-    budget = limits->header_bytes;
     cut = Cut::kNone;
   }
-
-  // 1..n bytes into `out`, 0 at EOF, -1 on an error or a limit.
-  ssize_t Read(char* out, std::size_t n) {
-    if (off == len) {
-      const ssize_t got = Fill();
-      if (got <= 0) return got;
-    }
-    std::size_t take = std::min(n, len - off);
-    if (take > budget) {
-      // Over this phase's budget: what is within it is read, then nothing.
-      if (budget == 0) {
-        cut = phase == Phase::kHeaders ? Cut::kHeaderBytes : Cut::kBodyBytes;
-        return -1;
-      }
-      take = budget;
-    }
-    std::memcpy(out, buf + off, take);
-    off += take;
-    if (budget != SIZE_MAX) budget -= take;
-    return static_cast<ssize_t>(take);
-  }
-
-  // The deadline in force: while other connections wait for a thread, a
-  // request still sending its headers has kPressureGrace from its start,
-  // not the whole header timeout (a slow client must not keep the queue
-  // waiting; real headers take one packet).
-  Clock::time_point Deadline() const {
-    if (phase == Phase::kHeaders && *waiting > 0) return std::min(deadline, started + kPressureGrace);
-    return deadline;
-  }
+  // Whether the deadline in force has passed (and `cut` says which).
   bool Expired() {
-    if (phase == Phase::kHandling || Clock::now() < Deadline()) return false;
+    if (phase == Phase::kHandling) return false;
+    auto end = deadline;
+    if (phase == Phase::kHeaders && pool->waiting() > 0) end = std::min(end, started + kPressureGrace);
+    if (Clock::now() < end) return false;
     cut = phase == Phase::kHeaders ? Cut::kHeaderDeadline : Cut::kBodyDeadline;
     return true;
   }
-  // Waits for `events`, at most io_timeout and never past the deadline;
-  // false when neither came in time (`cut` says which).
-  bool Wait(short events) {
-    const auto io_end = Clock::now() + limits->io_timeout;
-    for (;;) {
-      if (Expired()) return false;
-      const auto until = phase == Phase::kHandling ? io_end : std::min(io_end, Deadline());
-      int ms = MsLeft(until, limits->io_timeout);
-      // In slices while sending headers, so that the grace above applies
-      // as soon as someone waits.
-      if (phase == Phase::kHeaders) ms = std::min(ms, 100);
-      if (WaitFor(fd, events, ms)) return true;
-      if (Clock::now() >= io_end) return false;
+  // Runs the io_context until `done`; the socket's operations are
+  // cancelled once `expired()` says so or Stop() has begun.
+  template <class Expired>
+  void Run(const bool& done, Expired expired) {
+    ioc.restart();
+    bool cancelled = false;
+    while (!done) {
+      ioc.run_for(kSlice);
+      if (!done && !cancelled && (stopping->load() || expired())) {
+        error_code ignored;
+        socket.cancel(ignored);
+        cancelled = true;
+      }
     }
   }
-
-  ssize_t Fill() {
-    off = len = 0;
-    for (;;) {
-      if (Expired()) return -1;
-      ssize_t n = 0;
-      bool want_write = false;
-      if (ssl) {
-        ERR_clear_error();
-        const int r = SSL_read(ssl, buf, sizeof buf);
-        if (r > 0) {
-          n = r;
-        } else {
-          const int e = SSL_get_error(ssl, r);
-          if (e == SSL_ERROR_ZERO_RETURN) return 0;
-          if (e != SSL_ERROR_WANT_READ && e != SSL_ERROR_WANT_WRITE) return -1;
-          want_write = e == SSL_ERROR_WANT_WRITE;
-          n = -2;
-        }
-      } else {
-        n = recv(fd, buf, sizeof buf, 0);
-        if (n == 0) return 0;
-        if (n < 0) {
-          if (errno == EINTR) continue;
-          if (errno != EAGAIN && errno != EWOULDBLOCK) return -1;
-          n = -2;
-        }
-      }
-      if (n > 0) {
-        len = static_cast<std::size_t>(n);
-        return n;
-      }
-      if (!Wait(want_write ? POLLOUT : POLLIN)) return -1;
-    }
+  template <class Stream, class Buffers>
+  bool Write(Stream& s, const Buffers& buffers) {
+    if (failed) return false;
+    bool done = false;
+    error_code ec;
+    net::async_write(s, buffers, [&](error_code e, std::size_t) {
+      ec = e;
+      done = true;
+    });
+    const auto end = Clock::now() + limits->io_timeout;
+    Run(done, [&] { return Clock::now() >= end; });
+    if (ec) failed = true;
+    return !ec;
   }
-
-  ssize_t Write(const char* data, std::size_t n) {
-    for (;;) {
-      ssize_t w = 0;
-      bool want_read = false;
-      if (ssl) {
-        ERR_clear_error();
-        const int r = SSL_write(ssl, data, static_cast<int>(std::min<std::size_t>(n, INT32_MAX)));
-        if (r > 0) return r;
-        const int e = SSL_get_error(ssl, r);
-        if (e != SSL_ERROR_WANT_READ && e != SSL_ERROR_WANT_WRITE) return -1;
-        want_read = e == SSL_ERROR_WANT_READ;
-        w = -2;
-      } else {
-        w = send(fd, data, n, MSG_NOSIGNAL);
-        if (w >= 0) return w;
-        if (errno == EINTR) continue;
-        if (errno != EAGAIN && errno != EWOULDBLOCK) return -1;
-      }
-      if (!WaitFor(fd, want_read ? POLLIN : POLLOUT, static_cast<int>(limits->io_timeout.count()))) return -1;
-    }
+  template <class Stream>
+  bool Write(Stream& s, std::string_view text) {
+    return Write(s, net::buffer(text.data(), text.size()));
   }
-
-  // Bytes are waiting (read ahead, or in a TLS record already decrypted).
-  bool Buffered() const { return off < len || (ssl && SSL_pending(ssl) > 0); }
 };
 
 namespace {
-
 thread_local LimitedHttpServer::Connection* t_conn = nullptr;
-
-class ConnectionStream : public httplib::Stream {
- public:
-  explicit ConnectionStream(LimitedHttpServer::Connection& c) : c_(c) {}
-  bool is_readable() const override {
-    return c_.Buffered() || WaitFor(c_.fd, POLLIN, static_cast<int>(c_.limits->io_timeout.count()));
-  }
-  bool is_writable() const override {
-    return WaitFor(c_.fd, POLLOUT, static_cast<int>(c_.limits->io_timeout.count()));
-  }
-  ssize_t read(char* ptr, size_t size) override { return c_.Read(ptr, size); }
-  ssize_t write(const char* ptr, size_t size) override { return c_.Write(ptr, size); }
-  void get_remote_ip_and_port(std::string& ip, int& port) const override { AddressOf(c_.fd, true, ip, port); }
-  void get_local_ip_and_port(std::string& ip, int& port) const override { AddressOf(c_.fd, false, ip, port); }
-  socket_t socket() const override { return c_.fd; }
-
- private:
-  LimitedHttpServer::Connection& c_;
-};
-
 }  // namespace
 
 LimitedHttpServer::LimitedHttpServer(HttpLimits limits, const std::string& tls_cert, const std::string& tls_key)
-    : limits_(limits), waiting_(std::make_shared<std::atomic<std::size_t>>(0)) {
-  new_task_queue = [this] { return new BoundedPool(limits_.threads, limits_.queue, waiting_); };
-  // httplib's default sets SO_REUSEPORT, which lets a second vigild bind
-  // the same port and take half the connections: only SO_REUSEADDR here
-  // (a restart may bind while old connections are in TIME_WAIT).
-  set_socket_options([](socket_t sock) {
-    int yes = 1;
-    setsockopt(sock, SOL_SOCKET, SO_REUSEADDR, &yes, sizeof yes);
-  });
+    : limits_(limits), impl_(std::make_unique<Impl>()) {
   if (!tls_cert.empty()) {
-    tls_ = std::make_unique<Tls>();
-    tls_->ctx = SSL_CTX_new(TLS_server_method());
-    if (tls_->ctx) {
-      SSL_CTX_set_min_proto_version(tls_->ctx, TLS1_2_VERSION);
-      SSL_CTX_set_mode(tls_->ctx, SSL_MODE_ENABLE_PARTIAL_WRITE | SSL_MODE_ACCEPT_MOVING_WRITE_BUFFER);
-      if (SSL_CTX_use_certificate_chain_file(tls_->ctx, tls_cert.c_str()) != 1 ||
-          SSL_CTX_use_PrivateKey_file(tls_->ctx, tls_key.c_str(), SSL_FILETYPE_PEM) != 1 ||
-          SSL_CTX_check_private_key(tls_->ctx) != 1) {
-        SSL_CTX_free(tls_->ctx);
-        tls_->ctx = nullptr;
-      }
+    try {
+      impl_->tls = std::make_unique<ssl::context>(ssl::context::tls_server);
+      SSL_CTX_set_min_proto_version(impl_->tls->native_handle(), TLS1_2_VERSION);
+      impl_->tls->use_certificate_chain_file(tls_cert);
+      impl_->tls->use_private_key_file(tls_key, ssl::context::pem);
+      impl_->tls_ok = SSL_CTX_check_private_key(impl_->tls->native_handle()) == 1;
+    } catch (const std::exception&) {
+      impl_->tls_ok = false;
     }
   }
 }
 
-LimitedHttpServer::~LimitedHttpServer() = default;
+LimitedHttpServer::~LimitedHttpServer() {
+  Stop();
+  if (pool_) pool_->Shutdown();
+}
 
-bool LimitedHttpServer::is_valid() const { return !tls_ || tls_->ctx; }
+bool LimitedHttpServer::is_valid() const { return impl_->tls_ok; }
+
+void LimitedHttpServer::Get(const std::string& pattern, Handler handler) {
+  routes_.push_back({"GET", std::regex(pattern), std::move(handler), nullptr});
+}
+
+void LimitedHttpServer::Post(const std::string& pattern, HandlerWithContentReader handler) {
+  routes_.push_back({"POST", std::regex(pattern), nullptr, std::move(handler)});
+}
+
+int LimitedHttpServer::Bind(const std::string& host, int port) {
+  try {
+    net::ip::tcp::resolver resolver(impl_->accept_ioc);
+    const auto results = resolver.resolve(host, std::to_string(port), net::ip::resolver_base::passive);
+    for (const auto& entry : results) {
+      error_code ec;
+      tcp::acceptor& a = impl_->acceptor;
+      a.open(entry.endpoint().protocol(), ec);
+      if (ec) continue;
+      // Only SO_REUSEADDR (a restart may bind while old connections are in
+      // TIME_WAIT); SO_REUSEPORT would let a second vigild share the port.
+      a.set_option(tcp::acceptor::reuse_address(true), ec);
+      a.bind(entry.endpoint(), ec);
+      if (!ec) a.listen(net::socket_base::max_listen_connections, ec);
+      if (!ec) {
+        impl_->protocol = entry.endpoint().protocol();
+        return a.local_endpoint().port();
+      }
+      a.close(ec);
+    }
+  } catch (const std::exception&) {
+  }
+  return -1;
+}
+
+void LimitedHttpServer::Listen() {
+  pool_ = std::make_unique<BoundedPool>(static_cast<int>(limits_.threads), limits_.queue);
+  tcp::acceptor& a = impl_->acceptor;
+  std::function<void()> accept_next = [&] {
+    a.async_accept([&](error_code ec, tcp::socket sock) {
+      if (stopping_ || !a.is_open()) return;
+      if (!ec) {
+        const int fd = sock.release();
+        // Responses go out as few writes as can be, but a stream's events
+        // must not wait for Nagle and the client's delayed ACK.
+        const int yes = 1;
+        setsockopt(fd, IPPROTO_TCP, TCP_NODELAY, &yes, sizeof yes);
+        // The job owns the socket: a job dropped unrun (Shutdown) closes it.
+        auto owned = std::shared_ptr<int>(new int(fd), [](int* p) {
+          if (*p >= 0) ::close(*p);
+          delete p;
+        });
+        if (!pool_->Submit([this, owned] {
+              const int f = *owned;
+              *owned = -1;
+              ServeSocket(f);
+            })) {
+          *owned = -1;
+          Refuse(fd);
+        }
+      } else if (ec != net::error::operation_aborted) {
+        // Out of file descriptors, say: a moment before the next try.
+        std::this_thread::sleep_for(std::chrono::milliseconds(10));
+      }
+      accept_next();
+    });
+  };
+  if (a.is_open() && !stopping_) {
+    accept_next();
+    impl_->accept_ioc.run();
+  }
+  pool_->Shutdown();
+}
 
 void LimitedHttpServer::Stop() {
+  if (stopping_.exchange(true)) return;
   {
     std::lock_guard lock(open_mu_);
-    stopping_ = true;
     for (int fd : open_) ::shutdown(fd, SHUT_RDWR);
   }
-  stop();
+  net::post(impl_->accept_ioc, [this] {
+    error_code ignored;
+    impl_->acceptor.close(ignored);
+  });
 }
 
-void LimitedHttpServer::HeadersIn(const httplib::Request& req) {
-  Connection* c = t_conn;
-  if (!c) return;
-  c->phase = Connection::Phase::kBody;
-  c->deadline = Clock::now() + c->limits->body_timeout;
-  // A declared length is httplib's to hold to the limit (it reads that
-  // many bytes, or skips them for its 413); any other body is cut off after
-  // twice the limit of raw bytes, framing included.
-  c->budget = req.has_header("Content-Length") ? SIZE_MAX : 2 * c->limits->body_bytes + (64 << 10);
+void LimitedHttpServer::Refuse(int fd) {
+  // The queue is full: say so and close, without waiting for anything.
+  static const std::string kBody =
+      R"({"error": {"code": "UNAVAILABLE", "http": 503, "message": "server busy: too many connections"}})";
+  static const std::string kBusy =
+      "HTTP/1.1 503 Service Unavailable\r\nContent-Type: application/json\r\nConnection: close\r\n"
+      "Retry-After: 1\r\nX-Content-Type-Options: nosniff\r\nContent-Length: " +
+      std::to_string(kBody.size()) + "\r\n\r\n" + kBody;
+  (void)!send(fd, kBusy.data(), kBusy.size(), MSG_NOSIGNAL | MSG_DONTWAIT);
+  ::shutdown(fd, SHUT_RDWR);
+  ::close(fd);
 }
 
-void LimitedHttpServer::BodyIn() {
-  if (Connection* c = t_conn) {
-    c->phase = Connection::Phase::kHandling;
-    c->deadline = Clock::time_point::max();
-    c->budget = SIZE_MAX;
-  }
-}
-
-void LimitedHttpServer::CloseAfter(httplib::Response& res) {
-  res.set_header("Connection", "close");
-  if (Connection* c = t_conn) c->close = true;
-}
+void LimitedHttpServer::CloseAfter(http::Response& res) { res.set_header("Connection", "close"); }
 
 bool LimitedHttpServer::ClientGone() {
   Connection* c = t_conn;
@@ -366,108 +375,357 @@ bool LimitedHttpServer::ClientGone() {
 
 LimitedHttpServer::Cut LimitedHttpServer::LastCut() { return t_conn ? t_conn->cut : Cut::kNone; }
 
-bool LimitedHttpServer::process_and_close_socket(socket_t sock) {
-  if (t_refuse) {
-    // The queue is full: say so and close, without waiting for anything.
-    static const std::string kBody =
-        R"({"error": {"code": "UNAVAILABLE", "http": 503, "message": "server busy: too many connections"}})";
-    static const std::string kBusy =
-        "HTTP/1.1 503 Service Unavailable\r\nContent-Type: application/json\r\nConnection: close\r\n"
-        "Retry-After: 1\r\nX-Content-Type-Options: nosniff\r\nContent-Length: " +
-        std::to_string(kBody.size()) + "\r\n\r\n" + kBody;
-    (void)!send(sock, kBusy.data(), kBusy.size(), MSG_NOSIGNAL | MSG_DONTWAIT);
-    ::shutdown(sock, SHUT_RDWR);
-    ::close(sock);
-    return false;
-  }
+void LimitedHttpServer::ServeSocket(int fd) {
   {
     std::lock_guard lock(open_mu_);
     if (stopping_) {
-      ::close(sock);
+      ::close(fd);
+      return;
+    }
+    open_.insert(fd);
+  }
+  {
+    Connection c;
+    c.fd = fd;
+    c.limits = &limits_;
+    c.pool = pool_.get();
+    c.stopping = &stopping_;
+    error_code ec;
+    c.socket.assign(impl_->protocol, fd, ec);  // the socket owns the fd from here on
+    t_conn = &c;
+    try {
+      // A new connection has the header deadline for its first request's
+      // headers, the TLS handshake included.
+      c.StartRequest();
+      if (impl_->tls) {
+        ssl::stream<tcp::socket&> tls(c.socket, *impl_->tls);
+        bool done = false;
+        error_code hs;
+        tls.async_handshake(ssl::stream_base::server, [&](error_code e) {
+          hs = e;
+          done = true;
+        });
+        c.Run(done, [&] { return c.Expired(); });
+        if (!hs) Serve(c, tls);
+      } else {
+        Serve(c, c.socket);
+      }
+    } catch (const std::exception&) {
+      // A handler's or a provider's exception past the exception handler:
+      // the connection is dropped, the server goes on.
+    }
+    t_conn = nullptr;
+    std::lock_guard lock(open_mu_);
+    open_.erase(fd);
+    ::shutdown(fd, SHUT_RDWR);
+  }  // the socket closes here
+}
+
+template <class Stream>
+void LimitedHttpServer::Serve(Connection& c, Stream& s) {
+  for (std::size_t left = limits_.keep_alive_requests; left > 0; --left) {
+    if (left != limits_.keep_alive_requests) {
+      // Between requests: the idle allowance, cut short as soon as another
+      // connection is waiting for a thread.
+      if (c.buffer.size() == 0 && !PendingTls(s)) {
+        bool done = false;
+        error_code ec;
+        c.socket.async_wait(tcp::socket::wait_read, [&](error_code e) {
+          ec = e;
+          done = true;
+        });
+        const auto idle_end = Clock::now() + limits_.idle_timeout;
+        bool idle = false;
+        c.Run(done, [&] { return idle = pool_->waiting() > 0 || Clock::now() >= idle_end; });
+        if (ec || idle || stopping_) return;
+      }
+      c.StartRequest();
+    }
+    if (!ServeRequest(c, s, left == 1)) return;
+  }
+}
+
+template <class Stream>
+bool LimitedHttpServer::ServeRequest(Connection& c, Stream& s, bool last) {
+  // The request line and headers, up to their blank line, within the
+  // deadline and the byte cap.
+  std::size_t header_end = 0;
+  bool got_header = false;
+  for (;;) {
+    const std::string_view in(static_cast<const char*>(c.buffer.data().data()), c.buffer.size());
+    const auto blank = in.find("\r\n\r\n");
+    if (blank != std::string_view::npos) {
+      header_end = blank + 4;
+      got_header = header_end <= limits_.header_bytes;
+      if (!got_header) c.cut = Cut::kHeaderBytes;
+      break;
+    }
+    if (in.size() >= limits_.header_bytes) {
+      c.cut = Cut::kHeaderBytes;
+      break;
+    }
+    bool done = false;
+    error_code ec;
+    std::size_t n = 0;
+    s.async_read_some(c.buffer.prepare(std::min<std::size_t>(8192, limits_.header_bytes + 4 - in.size())),
+                      [&](error_code e, std::size_t k) {
+                        ec = e;
+                        n = k;
+                        done = true;
+                      });
+    c.Run(done, [&] { return c.Expired(); });
+    c.buffer.commit(n);
+    if (ec || c.cut != Cut::kNone) break;
+  }
+
+  http::Request req;
+  http::Response res;
+  bhttp::request_parser<bhttp::buffer_body> parser;
+  parser.header_limit(static_cast<std::uint32_t>(limits_.header_bytes));
+  parser.body_limit(std::numeric_limits<std::uint64_t>::max());
+  bool parsed = false;
+  if (got_header) {
+    error_code ec;
+    parser.put(net::buffer(c.buffer.data().data(), header_end), ec);
+    parsed = !ec && parser.is_header_done();
+  }
+  if (!parsed) {
+    // Nothing came (a new connection that sent nothing, a closed one), or
+    // it was cut off before its headers were whole with no limit of ours
+    // to blame: closed without an answer.
+    if (c.buffer.size() == 0 || (!got_header && c.cut == Cut::kNone)) return false;
+    const std::string_view raw(static_cast<const char*>(c.buffer.data().data()),
+                               got_header ? header_end : c.buffer.size());
+    ParseLeniently(raw, req);
+    res.status = c.cut == Cut::kHeaderDeadline ? 408 : c.cut == Cut::kHeaderBytes ? 431 : 400;
+    // A request Beast refuses (a control character in its target, a
+    // Content-Length that is not a number) is the pre-routing handler's to
+    // word, as any other.
+    if (got_header && pre_routing_) {
+      try {
+        pre_routing_(req, res);
+      } catch (const std::exception&) {
+      }
+    }
+    CloseAfter(res);
+    Respond(c, s, req, res, true);
+    return false;
+  }
+  c.buffer.consume(header_end);
+  {
+    const auto& h = parser.get();
+    req.method = std::string(h.method_string());
+    const std::string target(h.target());
+    const auto q = target.find('?');
+    req.path = http::DecodeUrl(target.substr(0, q), false);
+    if (q != std::string::npos) http::ParseQuery(target.substr(q + 1), req.params);
+    for (const auto& f : h) req.headers.emplace(std::string(f.name_string()), std::string(f.value()));
+  }
+  c.phase = Connection::Phase::kHandling;
+
+  // The body, read only when the route asks for it (after its token
+  // check), decoded, within the body deadline and the raw byte budget.
+  bool body_read = false;
+  const http::ContentReader reader = [&](const http::ContentReceiver& receiver) -> bool {
+    if (body_read) return false;
+    body_read = true;
+    if (parser.is_done()) return true;
+    if (strcasecmp(req.get_header_value("Expect").c_str(), "100-continue") == 0 &&
+        !c.Write(s, std::string_view("HTTP/1.1 100 Continue\r\n\r\n"))) {
       return false;
     }
-    open_.insert(sock);
-  }
-  fcntl(sock, F_SETFL, fcntl(sock, F_GETFL) | O_NONBLOCK);
-  Connection c;
-  c.fd = sock;
-  c.limits = &limits_;
-  c.waiting = waiting_.get();
-  t_conn = &c;
-  bool ret = Serve(c);
-  t_conn = nullptr;
-  if (c.ssl) {
-    if (ret) SSL_shutdown(c.ssl);
-    SSL_free(c.ssl);
-  }
-  if (c.close && !c.ssl) {
+    const std::string encoding = req.get_header_value("Content-Encoding");
+    std::unique_ptr<BodyDecoder> decoder;
+    if (strcasecmp(encoding.c_str(), "gzip") == 0 || strcasecmp(encoding.c_str(), "deflate") == 0) {
+      decoder = std::make_unique<BodyDecoder>();
+    } else if (!encoding.empty() && strcasecmp(encoding.c_str(), "identity") != 0) {
+      return false;
+    }
+    const std::size_t budget = req.has_header("Content-Length") ? std::numeric_limits<std::size_t>::max()
+                                                                 : 2 * limits_.body_bytes + (64 << 10);
+    c.phase = Connection::Phase::kBody;
+    c.deadline = Clock::now() + limits_.body_timeout;
+    std::size_t raw = 0;
+    char piece[16384];
+    bool ok = true;
+    while (ok && !parser.is_done()) {
+      parser.get().body().data = piece;
+      parser.get().body().size = sizeof piece;
+      bool done = false;
+      error_code ec;
+      std::size_t n = 0;
+      bhttp::async_read(s, c.buffer, parser, [&](error_code e, std::size_t k) {
+        ec = e;
+        n = k;
+        done = true;
+      });
+      c.Run(done, [&] { return c.Expired(); });
+      if (ec == bhttp::error::need_buffer) ec = {};
+      raw += n;
+      if (c.cut == Cut::kNone && raw > budget) c.cut = Cut::kBodyBytes;
+      if (ec || c.cut != Cut::kNone) {
+        ok = false;
+        break;
+      }
+      const std::size_t got = sizeof piece - parser.get().body().size;
+      if (got > 0) ok = decoder ? decoder->Add(piece, got, receiver) : receiver(piece, got);
+    }
+    if (ok && decoder && !decoder->ended()) ok = false;
+    c.phase = Connection::Phase::kHandling;
+    return ok;
+  };
+
+  Dispatch(req, res, reader);
+  // What is left of a body nobody read would be taken for the next request.
+  const bool unread = !parser.is_done();
+  const bool close = last || unread || !parser.keep_alive() || stopping_ || c.cut != Cut::kNone ||
+                     strcasecmp(res.get_header_value("Connection").c_str(), "close") == 0;
+  Respond(c, s, req, res, close);
+  if (close && unread && !c.failed && !PendingTls(s) && std::is_same_v<Stream, tcp::socket>) {
     // The answer went out with the body unread. Closing now would reset
     // the connection, and a reset can destroy the answer before the client
     // reads it: first say we are done, then read and drop what the client
     // is still sending, for a moment, then close.
-    ::shutdown(sock, SHUT_WR);
+    ::shutdown(c.fd, SHUT_WR);
     const auto end = Clock::now() + std::chrono::milliseconds(500);
     char drop[16384];
-    for (std::size_t dropped = 0; dropped < (1u << 20) && WaitFor(sock, POLLIN, MsLeft(end, limits_.io_timeout));) {
-      const ssize_t n = recv(sock, drop, sizeof drop, 0);
+    for (std::size_t dropped = 0; dropped < (1u << 20) && Clock::now() < end;) {
+      pollfd p{c.fd, POLLIN, 0};
+      const auto ms = std::chrono::duration_cast<std::chrono::milliseconds>(end - Clock::now()).count();
+      if (poll(&p, 1, static_cast<int>(std::max<long>(1, ms))) <= 0) break;
+      const ssize_t n = recv(c.fd, drop, sizeof drop, MSG_DONTWAIT);
       if (n <= 0) break;
       dropped += static_cast<std::size_t>(n);
     }
   }
-  {
-    std::lock_guard lock(open_mu_);
-    open_.erase(sock);
-  }
-  ::shutdown(sock, SHUT_RDWR);
-  ::close(sock);
-  return ret;
+  return !close && !c.failed;
 }
 
-bool LimitedHttpServer::Serve(Connection& c) {
-  // A new connection has the header deadline for its first request's
-  // headers, the TLS handshake included.
-  c.StartRequest();
-  if (!c.Wait(POLLIN)) return false;
-  if (tls_) {
-    c.ssl = SSL_new(tls_->ctx);
-    if (!c.ssl || SSL_set_fd(c.ssl, c.fd) != 1) return false;
-    for (;;) {
-      ERR_clear_error();
-      const int r = SSL_accept(c.ssl);
-      if (r == 1) break;
-      const int e = SSL_get_error(c.ssl, r);
-      if (e != SSL_ERROR_WANT_READ && e != SSL_ERROR_WANT_WRITE) return false;
-      if (!c.Wait(e == SSL_ERROR_WANT_READ ? POLLIN : POLLOUT)) return false;
+void LimitedHttpServer::Dispatch(http::Request& req, http::Response& res, const http::ContentReader& reader) {
+  try {
+    if (pre_routing_ && pre_routing_(req, res) == Routing::kHandled) {
+      if (res.status == -1) res.status = 200;
+      return;
     }
-  }
-  ConnectionStream strm(c);
-  bool ret = false;
-  for (std::size_t left = limits_.keep_alive_requests; left > 0; --left) {
-    const bool first = left == limits_.keep_alive_requests;  // its first byte is in (above)
-    if (!first && !c.Buffered()) {
-      // Between requests: the idle allowance, cut short as soon as another
-      // connection is waiting for a thread.
-      const auto idle_end = Clock::now() + limits_.idle_timeout;
-      bool ready = false;
-      while (!ready) {
-        if (*waiting_ > 0 || Clock::now() >= idle_end) return ret;
-        ready = WaitFor(c.fd, POLLIN, std::min(50, MsLeft(idle_end, limits_.idle_timeout)));
-        std::lock_guard lock(open_mu_);
-        if (stopping_) return ret;
+    const std::string method = req.method == "HEAD" ? "GET" : req.method;
+    for (Route& r : routes_) {
+      if (r.method != method || !std::regex_match(req.path, req.matches, r.pattern)) continue;
+      if (r.reader_handler) {
+        r.reader_handler(req, res, reader);
+      } else {
+        r.handler(req, res);
       }
+      if (res.status == -1) res.status = 200;
+      return;
     }
-    if (!first) c.StartRequest();
-    c.close = false;
-    bool closed = false;
-    ret = process_request(strm, left == 1, closed, [&c](httplib::Request& req) {
-      if (c.ssl) req.ssl = c.ssl;
-    });
-    // Still in the header phase: the request never reached routing (a
-    // malformed request line or header, say); what follows it on the
-    // connection cannot be trusted to be a request.
-    if (!ret || closed || c.close || c.cut != Cut::kNone || c.phase == Connection::Phase::kHeaders) break;
+    if (res.status == -1) res.status = 404;
+  } catch (...) {
+    if (exception_handler_) {
+      exception_handler_(req, res, std::current_exception());
+    } else {
+      res.status = 500;
+    }
   }
-  return ret;
+}
+
+template <class Stream>
+void LimitedHttpServer::Respond(Connection& c, Stream& s, const http::Request& req, http::Response& res,
+                                bool close) {
+  if (res.status >= 400 && error_handler_) error_handler_(req, res);
+  for (const auto& [name, value] : default_headers_) {
+    if (!res.has_header(name)) res.headers.emplace(name, value);
+  }
+  res.set_header("Connection", close ? "close" : "keep-alive");
+  const bool has_content = !res.body.empty() || res.content_provider_ != nullptr;
+  if (has_content && !res.has_header("Content-Type")) res.set_header("Content-Type", "text/plain");
+  const bool gzip = (!res.body.empty() || res.is_chunked_content_provider_) &&
+                    req.get_header_value("Accept-Encoding").find("gzip") != std::string::npos &&
+                    Compressible(res.get_header_value("Content-Type"));
+  std::unique_ptr<GzipEncoder> encoder;
+  if (gzip) {
+    encoder = std::make_unique<GzipEncoder>();
+    res.set_header("Content-Encoding", "gzip");
+    res.set_header("Vary", "Accept-Encoding");
+  }
+  if (!res.body.empty() && encoder) {
+    std::string packed;
+    if (encoder->Add(res.body.data(), res.body.size(), true, packed)) {
+      res.body = std::move(packed);
+    } else {
+      res.headers.erase("Content-Encoding");
+    }
+  }
+  if (res.is_chunked_content_provider_) {
+    res.headers.erase("Content-Length");
+    res.set_header("Transfer-Encoding", "chunked");
+  } else if (res.content_provider_) {
+    res.set_header("Content-Length", std::to_string(res.content_length_));
+  } else {
+    res.set_header("Content-Length", std::to_string(res.body.size()));
+  }
+
+  std::string head = "HTTP/1.1 " + std::to_string(res.status) + " " + ReasonOf(res.status) + "\r\n";
+  for (const auto& [name, value] : res.headers) head += name + ": " + value + "\r\n";
+  head += "\r\n";
+  c.phase = Connection::Phase::kHandling;
+
+  const bool head_only = req.method == "HEAD";
+  if (head_only || !res.content_provider_) {
+    const std::array<net::const_buffer, 2> out = {net::buffer(head),
+                                                  net::buffer(res.body.data(), head_only ? 0 : res.body.size())};
+    c.Write(s, out);
+  } else if (c.Write(s, std::string_view(head))) {
+    std::size_t offset = 0;
+    bool finished = false;
+    http::DataSink sink;
+    if (!res.is_chunked_content_provider_) {
+      sink.write = [&](const char* data, std::size_t n) {
+        if (!c.Write(s, net::buffer(data, n))) return false;
+        offset += n;
+        return true;
+      };
+      sink.done = [&] { finished = true; };
+      while (offset < res.content_length_ && !finished && !stopping_) {
+        if (!res.content_provider_(offset, res.content_length_ - offset, sink) || c.failed) {
+          c.failed = true;  // cut short: the client sees fewer bytes than it was told
+          break;
+        }
+      }
+    } else {
+      auto chunk = [&](const char* data, std::size_t n) {
+        if (n == 0) return !c.failed;
+        char size[24];
+        const int len = std::snprintf(size, sizeof size, "%zx\r\n", n);
+        const std::array<net::const_buffer, 3> out = {net::buffer(size, static_cast<std::size_t>(len)),
+                                                      net::buffer(data, n), net::buffer("\r\n", 2)};
+        return c.Write(s, out);
+      };
+      std::string packed;
+      sink.write = [&](const char* data, std::size_t n) {
+        offset += n;
+        if (!encoder) return chunk(data, n);
+        packed.clear();
+        return encoder->Add(data, n, false, packed) && chunk(packed.data(), packed.size());
+      };
+      sink.done = [&] {
+        if (finished) return;
+        finished = true;
+        if (encoder) {
+          packed.clear();
+          if (!encoder->Add("", 0, true, packed) || !chunk(packed.data(), packed.size())) return;
+        }
+        c.Write(s, std::string_view("0\r\n\r\n"));
+      };
+      while (!finished && !stopping_) {
+        if (!res.content_provider_(offset, 0, sink) || c.failed) {
+          c.failed = true;  // no last chunk: the client sees the body is not whole
+          break;
+        }
+      }
+      if (!finished) c.failed = true;
+    }
+  }
+  if (logger_) logger_(req, res);
 }
 
 }  // namespace vigil::server

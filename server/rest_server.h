@@ -1,40 +1,53 @@
-// LimitedHttpServer: the cpp-httplib server under the REST API, with the
-// limits cpp-httplib 0.11 does not have, so that a client without the token
-// cannot exhaust vigild (SPEC.md, section 6):
+// LimitedHttpServer: the HTTP/1.1 server under the REST API, on Boost.Beast
+// (its request parser) and Boost.Asio (sockets, TLS), with the limits that
+// keep a client without the token from exhausting vigild (SPEC.md, section 6):
 //   - a deadline for a request's headers (from its first byte to its blank
 //     line) and one for its body, not just a timeout per read: a client
 //     that sends one byte a second is cut off at the deadline; while other
 //     connections wait for a thread, headers get 1 s at most;
-//   - at most 64 KiB of request line and headers (httplib would grow one
-//     header line without a newline for ever);
-//   - a body without a Content-Length (chunked, or up to EOF) is cut off
-//     after twice the body limit of raw bytes (chunk framing included);
-//     RestApi's content receivers hold the decoded body to the limit itself;
-//   - a fixed pool of threads, one per open connection (httplib's model),
-//     and a bounded queue of accepted connections waiting for one; beyond
-//     that a connection is answered 503 and closed at once. A kept-alive
-//     connection waiting for its next request is closed as soon as another
-//     connection waits for a thread;
+//   - at most 64 KiB of request line and headers;
+//   - a body without a Content-Length (chunked) is cut off after twice the
+//     body limit of raw bytes (chunk framing included); RestApi's content
+//     receivers hold the decoded body to the limit itself;
+//   - a fixed pool of threads, one per open connection (a route blocks its
+//     thread, a live stream holds it), and a bounded queue of accepted
+//     connections waiting for one (BoundedPool); beyond that a connection
+//     is answered 503 and closed at once. A kept-alive connection waiting
+//     for its next request is closed as soon as another connection waits
+//     for a thread;
 //   - Stop() cuts every open connection (a live stream would otherwise hold
 //     the shutdown for ever).
-// It replaces httplib's per-connection loop (process_and_close_socket, a
-// private virtual of httplib::Server, overridden here) with one over a
-// Stream of its own that enforces the deadlines and budgets, plain or TLS
-// (the TLS handshake has the header deadline too). Request parsing,
-// routing and responses stay httplib's.
+// Each connection runs on its thread with an io_context of its own: every
+// read and write is an Asio operation run in short slices, so that a
+// deadline, the pressure of a waiting connection or Stop() can cancel it.
+// The TLS handshake has the header deadline too.
+//
+// Routing is a list of (method, regex over the decoded path, handler), in
+// the order added; GET routes answer HEAD too (the body is not sent). A
+// pre-routing handler sees every request first, an error handler every
+// answer of status 400 or more (it words the error), a logger every answer
+// written. Bodies in memory, and chunked ones, are gzip-compressed for a
+// client that takes gzip when their type compresses (text/*, JSON, SVG;
+// never an event stream).
 #pragma once
-
-#include <httplib.h>
 
 #include <atomic>
 #include <chrono>
 #include <cstddef>
+#include <exception>
+#include <functional>
 #include <memory>
 #include <mutex>
+#include <regex>
 #include <set>
 #include <string>
+#include <vector>
+
+#include "server/http_message.h"
 
 namespace vigil::server {
+
+class BoundedPool;
 
 struct HttpLimits {
   std::size_t threads = 256;  // connections served at once
@@ -42,53 +55,96 @@ struct HttpLimits {
   std::chrono::milliseconds header_timeout{10000};
   std::chrono::milliseconds body_timeout{60000};
   std::chrono::milliseconds idle_timeout{5000};  // a kept-alive connection between requests
-  std::chrono::milliseconds io_timeout{30000};   // any one read or write
+  std::chrono::milliseconds io_timeout{30000};   // any one write
   std::size_t header_bytes = 64 << 10;
   std::size_t body_bytes = 4 << 20;  // --max-request-bytes
   std::size_t keep_alive_requests = 100;
 };
 
-class LimitedHttpServer : public httplib::Server {
+class LimitedHttpServer {
  public:
+  using Handler = std::function<void(const http::Request&, http::Response&)>;
+  using HandlerWithContentReader =
+      std::function<void(const http::Request&, http::Response&, const http::ContentReader&)>;
+  enum class Routing { kHandled, kUnhandled };
+  using PreRoutingHandler = std::function<Routing(const http::Request&, http::Response&)>;
+  using ExceptionHandler = std::function<void(const http::Request&, http::Response&, std::exception_ptr)>;
+
   // TLS when cert and key are given.
   LimitedHttpServer(HttpLimits limits, const std::string& tls_cert = "", const std::string& tls_key = "");
-  ~LimitedHttpServer() override;
+  ~LimitedHttpServer();  // Stop()s
+  LimitedHttpServer(const LimitedHttpServer&) = delete;
+  LimitedHttpServer& operator=(const LimitedHttpServer&) = delete;
 
-  bool is_valid() const override;
-  // Cuts every open connection, then stops httplib's accept loop.
+  // False when a certificate and key were given and are not usable.
+  bool is_valid() const;
+
+  // Routes and hooks; set before Listen().
+  void Get(const std::string& pattern, Handler handler);
+  void Post(const std::string& pattern, HandlerWithContentReader handler);
+  void set_pre_routing_handler(PreRoutingHandler h) { pre_routing_ = std::move(h); }
+  void set_error_handler(Handler h) { error_handler_ = std::move(h); }
+  void set_exception_handler(ExceptionHandler h) { exception_handler_ = std::move(h); }
+  void set_logger(Handler h) { logger_ = std::move(h); }
+  // Set on every answer that has no value of its own for them.
+  void set_default_headers(http::Headers h) { default_headers_ = std::move(h); }
+
+  // Binds host:port (port 0 picks one, SO_REUSEADDR only: a second vigild
+  // cannot share the port); the port bound, or -1.
+  int Bind(const std::string& host, int port);
+  // Accepts and serves until Stop(); returns once every connection is done.
+  void Listen();
+  // Cuts every open connection and ends Listen(). Thread-safe.
   void Stop();
 
-  // For handlers, on the thread that serves the request (no-ops elsewhere):
-  // the request's headers are in (the pre-routing handler calls it; the
-  // body deadline starts);
-  static void HeadersIn(const httplib::Request& req);
-  // its body is in, or will not be read (no deadline any more);
-  static void BodyIn();
+  // For handlers, on the thread that serves the request:
   // the connection is closed after this response (a body left unread
   // would be taken for the next request);
-  static void CloseAfter(httplib::Response& res);
+  static void CloseAfter(http::Response& res);
   // whether the client has closed or reset the connection (a stream asks
   // while it has nothing to write: a write would find out only once the
   // socket's buffer is full). A client that shuts down its sending side
-  // counts as gone: nothing can follow on a stream's connection;
+  // counts as gone: nothing can follow on a stream's connection. False off
+  // a connection's thread;
   static bool ClientGone();
   // why the last read failed, if it was a limit of ours.
   enum class Cut { kNone, kHeaderDeadline, kBodyDeadline, kHeaderBytes, kBodyBytes };
   static Cut LastCut();
 
   struct Connection;  // rest_server.cc
+  struct Impl;        // rest_server.cc: the Asio and TLS state
 
  private:
-  bool process_and_close_socket(socket_t sock) override;
-  bool Serve(Connection& c);
+  struct Route {
+    std::string method;
+    std::regex pattern;
+    Handler handler;
+    HandlerWithContentReader reader_handler;
+  };
+  template <class Stream>
+  void Serve(Connection& c, Stream& stream);
+  template <class Stream>
+  bool ServeRequest(Connection& c, Stream& stream, bool last);
+  // Routes `req` (the pre-routing handler first); sets res.status.
+  void Dispatch(http::Request& req, http::Response& res, const http::ContentReader& reader);
+  // Writes the answer (the error handler's words for a status of 400 or
+  // more, the default headers, gzip, framing), then logs it.
+  template <class Stream>
+  void Respond(Connection& c, Stream& s, const http::Request& req, http::Response& res, bool close);
+  void ServeSocket(int fd);
+  void Refuse(int fd);
 
   HttpLimits limits_;
-  struct Tls;
-  std::unique_ptr<Tls> tls_;
-  std::shared_ptr<std::atomic<std::size_t>> waiting_;  // connections queued for a thread
+  std::unique_ptr<Impl> impl_;
+  std::unique_ptr<BoundedPool> pool_;
+  std::vector<Route> routes_;
+  PreRoutingHandler pre_routing_;
+  Handler error_handler_, logger_;
+  ExceptionHandler exception_handler_;
+  http::Headers default_headers_;
   std::mutex open_mu_;
   std::set<int> open_;  // sockets being served; Stop() shuts them down
-  bool stopping_ = false;
+  std::atomic<bool> stopping_{false};
 };
 
 }  // namespace vigil::server

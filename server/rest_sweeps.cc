@@ -15,8 +15,8 @@
 namespace vigil::server {
 namespace {
 
-using httplib::Request;
-using httplib::Response;
+using http::Request;
+using http::Response;
 using M = RestRoute::Method;
 
 // The spec text of a create or expand request: the body, or ?preset=NAME;
@@ -275,7 +275,7 @@ RouteTable SweepRoutes(RestContext& c) {
                  if (!info.ok()) return SendSweepError(res, id, info.status());
                  res.set_header("Content-Disposition",
                                 "attachment; filename=\"sweep-" + std::to_string(id) + ".csv\"");
-                 res.set_chunked_content_provider("text/csv", [&s, id](std::size_t, httplib::DataSink& sink) {
+                 res.set_chunked_content_provider("text/csv", [&s, id](std::size_t, http::DataSink& sink) {
                    const std::string header = TrialCsvHeader();
                    bool ok = sink.write(header.data(), header.size());
                    if (ok) {

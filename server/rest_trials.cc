@@ -10,8 +10,8 @@
 namespace vigil::server {
 namespace {
 
-using httplib::Request;
-using httplib::Response;
+using http::Request;
+using http::Response;
 using M = RestRoute::Method;
 
 // The path's sweep id and trial index, checked against the sweep: false
@@ -162,7 +162,7 @@ RouteTable TrialRoutes(RestContext& c) {
                  }
                  res.set_header("Cache-Control", "no-cache");
                  res.set_chunked_content_provider(
-                     "text/event-stream", [&s, id, index, range](std::size_t, httplib::DataSink& sink) {
+                     "text/event-stream", [&s, id, index, range](std::size_t, http::DataSink& sink) {
                        std::string buffer;
                        bool first = true, open = true;
                        auto flush = [&] {

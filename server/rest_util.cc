@@ -59,23 +59,23 @@ std::string FieldOf(const std::string& message) {
 
 std::string Dump(const Json& j) { return j.dump(-1, ' ', false, Json::error_handler_t::replace); }
 
-void SendError(httplib::Response& res, grpc::StatusCode code, const std::string& message, int http) {
+void SendError(http::Response& res, grpc::StatusCode code, const std::string& message, int http) {
   res.status = http ? http : HttpStatusOf(code);
   Json e = {{"code", StatusCodeName(code)}, {"http", res.status}, {"message", message}};
   if (const std::string f = FieldOf(message); !f.empty()) e["field"] = f;
   res.set_content(Dump(Json{{"error", e}}), kJsonType);
 }
 
-void SendError(httplib::Response& res, const grpc::Status& st) {
+void SendError(http::Response& res, const grpc::Status& st) {
   SendError(res, st.error_code(), st.error_message());
 }
 
-void SendJson(httplib::Response& res, const Json& j, int status) {
+void SendJson(http::Response& res, const Json& j, int status) {
   res.status = status;
   res.set_content(Dump(j), kJsonType);
 }
 
-void SendSweepError(httplib::Response& res, std::int64_t id, const Status& s) {
+void SendSweepError(http::Response& res, std::int64_t id, const Status& s) {
   if (s.code() == Status::Code::kNotFound) {
     return SendError(res, grpc::StatusCode::NOT_FOUND, "id: no sweep " + std::to_string(id));
   }
@@ -83,7 +83,7 @@ void SendSweepError(httplib::Response& res, std::int64_t id, const Status& s) {
 }
 
 bool ParseInt(const std::string& text, const char* field, std::int64_t lo, std::int64_t hi, std::int64_t& out,
-              httplib::Response& res) {
+              http::Response& res) {
   std::int64_t v = 0;
   const char* end = text.data() + text.size();
   auto r = std::from_chars(text.data(), end, v);
@@ -97,7 +97,7 @@ bool ParseInt(const std::string& text, const char* field, std::int64_t lo, std::
   return true;
 }
 
-bool ParseUint(const std::string& text, const char* field, std::uint64_t& out, httplib::Response& res) {
+bool ParseUint(const std::string& text, const char* field, std::uint64_t& out, http::Response& res) {
   std::uint64_t v = 0;
   const char* end = text.data() + text.size();
   auto r = std::from_chars(text.data(), end, v);
@@ -110,7 +110,7 @@ bool ParseUint(const std::string& text, const char* field, std::uint64_t& out, h
   return true;
 }
 
-bool ParseBool(const std::string& text, const char* field, bool& out, httplib::Response& res) {
+bool ParseBool(const std::string& text, const char* field, bool& out, http::Response& res) {
   if (text == "true" || text == "1") {
     out = true;
   } else if (text == "false" || text == "0") {
@@ -127,7 +127,7 @@ std::string Event(const char* name, const Json& data) {
   return std::string("event: ") + name + "\ndata: " + Dump(data) + "\n\n";
 }
 
-void StreamEvents(ServerState& s, httplib::Response& res, StreamFollower follow) {
+void StreamEvents(ServerState& s, http::Response& res, StreamFollower follow) {
   auto slot = std::make_shared<ServerState::StreamSlot>(s, Api::kRest);
   if (!slot->held()) {
     res.set_header("Retry-After", "1");
@@ -135,9 +135,9 @@ void StreamEvents(ServerState& s, httplib::Response& res, StreamFollower follow)
   }
   res.set_header("Cache-Control", "no-cache");
   // The slot lives as long as the provider, i.e. until the response is
-  // done with (httplib destroys it with the Response).
+  // done with (the server destroys it with the Response).
   res.set_chunked_content_provider(
-      "text/event-stream", [slot, follow = std::move(follow)](std::size_t, httplib::DataSink& sink) {
+      "text/event-stream", [slot, follow = std::move(follow)](std::size_t, http::DataSink& sink) {
         using Clock = std::chrono::steady_clock;
         constexpr auto kKeepAlive = std::chrono::seconds(15);
         auto last_write = Clock::now();

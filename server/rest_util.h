@@ -5,7 +5,7 @@
 #pragma once
 
 #include <grpcpp/grpcpp.h>
-#include <httplib.h>
+#include "server/http_message.h"
 
 #include <cstdint>
 #include <functional>
@@ -35,18 +35,18 @@ std::string Dump(const Json& j);
 
 // {"error": {code, http, message, field?}} with the HTTP status of `code`
 // (or `http` when given).
-void SendError(httplib::Response& res, grpc::StatusCode code, const std::string& message, int http = 0);
-void SendError(httplib::Response& res, const grpc::Status& st);
-void SendJson(httplib::Response& res, const Json& j, int status = 200);
+void SendError(http::Response& res, grpc::StatusCode code, const std::string& message, int http = 0);
+void SendError(http::Response& res, const grpc::Status& st);
+void SendJson(http::Response& res, const Json& j, int status = 200);
 // A store error about sweep `id` (named "id", as in the path).
-void SendSweepError(httplib::Response& res, std::int64_t id, const Status& s);
+void SendSweepError(http::Response& res, std::int64_t id, const Status& s);
 
 // Parse a path or query value; on failure answer 400 naming `field` and
 // return false.
 bool ParseInt(const std::string& text, const char* field, std::int64_t lo, std::int64_t hi, std::int64_t& out,
-              httplib::Response& res);
-bool ParseUint(const std::string& text, const char* field, std::uint64_t& out, httplib::Response& res);
-bool ParseBool(const std::string& text, const char* field, bool& out, httplib::Response& res);
+              http::Response& res);
+bool ParseUint(const std::string& text, const char* field, std::uint64_t& out, http::Response& res);
+bool ParseBool(const std::string& text, const char* field, bool& out, http::Response& res);
 
 // One Server-Sent Event: "event: NAME\ndata: JSON\n\n".
 std::string Event(const char* name, const Json& data);
@@ -63,6 +63,6 @@ std::string Event(const char* name, const Json& data);
 using EventSender = std::function<bool(const std::string& event)>;
 using StreamFollower = std::function<grpc::Status(const EventSender& send, const std::function<bool()>& gone)>;
 class ServerState;
-void StreamEvents(ServerState& s, httplib::Response& res, StreamFollower follow);
+void StreamEvents(ServerState& s, http::Response& res, StreamFollower follow);
 
 }  // namespace vigil::server

@@ -26,7 +26,7 @@ TEST(RestUtilTest, StatusCodesMapBothWays) {
 }
 
 TEST(RestUtilTest, SendErrorHasTheSharedShape) {
-  httplib::Response res;
+  http::Response res;
   SendError(res, grpc::StatusCode::NOT_FOUND, "id: no sweep 9");
   EXPECT_EQ(res.status, 404);
   const Json j = Json::parse(res.body);
@@ -40,7 +40,7 @@ TEST(RestUtilTest, SendErrorHasTheSharedShape) {
 }
 
 TEST(RestUtilTest, ParseIntNamesTheFieldAndRange) {
-  httplib::Response res;
+  http::Response res;
   std::int64_t v = 0;
   EXPECT_TRUE(ParseInt("42", "page_size", 1, 1000, v, res));
   EXPECT_EQ(v, 42);

@@ -8,7 +8,7 @@ namespace vigil::server {
 RouteTable WorkerRoutes(RestContext& c) {
   RouteTable t;
   WorkerServiceImpl& workers = c.workers;
-  t.push_back({RestRoute::Method::kGet, "/api/v1/workers", [&workers](const httplib::Request&, httplib::Response& res) {
+  t.push_back({RestRoute::Method::kGet, "/api/v1/workers", [&workers](const http::Request&, http::Response& res) {
                  v1::ListWorkersRequest req;
                  v1::ListWorkersResponse resp;
                  if (grpc::Status st = workers.ListWorkers(nullptr, &req, &resp); !st.ok()) return SendError(res, st);

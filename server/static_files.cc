@@ -1,11 +1,10 @@
 // The page's files, served from open file descriptors: the path is resolved
 // against the real web root (realpath, then the opened file's own path
 // checked), and the body is a content provider reading the file 64 KiB at
-// a time as the socket takes it. httplib's mount point reads each file
-// whole into the response and builds multi-range bodies in memory (1,024
-// ranges of a 145 kB script make a 149 MB body per request); here a
-// response never holds more than one buffer, and a Range is one range or
-// none.
+// a time as the socket takes it, so a response never holds more than one
+// buffer, and a Range is one range or none (a server that builds
+// multi-range bodies in memory makes 149 MB of 1,024 ranges of a 145 kB
+// script, per request).
 #include "server/static_files.h"
 
 #include <fcntl.h>
@@ -29,7 +28,7 @@ const char* const kPageCsp =
     "default-src 'self'; img-src 'self' blob: data:; style-src 'self' 'unsafe-inline'; "
     "object-src 'none'; base-uri 'none'; frame-ancestors 'none'";
 
-void SetPageHeaders(httplib::Response& res) {
+void SetPageHeaders(http::Response& res) {
   auto put = [&](const char* name, const char* value) {
     if (!res.has_header(name)) res.set_header(name, value);
   };
@@ -253,7 +252,7 @@ Result<std::shared_ptr<StaticFiles::File>> StaticFiles::Open(const std::string& 
   return file;
 }
 
-void StaticFiles::Serve(const httplib::Request& req, httplib::Response& res) const {
+void StaticFiles::Serve(const http::Request& req, http::Response& res) const {
   SetPageHeaders(res);
   auto opened = Open(req.path);
   if (!opened.ok()) {
@@ -293,9 +292,9 @@ void StaticFiles::Serve(const httplib::Request& req, httplib::Response& res) con
   const bool gzip = whole && req.method == "GET" && Compressible(file->type) &&
                     req.get_header_value("Accept-Encoding").find("gzip") != std::string::npos;
   if (gzip) {
-    // Chunked, so that httplib compresses each piece as it goes out.
+    // Chunked, so that the server compresses each piece as it goes out.
     res.status = 200;
-    res.set_chunked_content_provider(file->type, [file, buffer, read_at](std::size_t offset, httplib::DataSink& sink) {
+    res.set_chunked_content_provider(file->type, [file, buffer, read_at](std::size_t offset, http::DataSink& sink) {
       if (offset >= file->size) {
         sink.done();
         return true;
@@ -316,7 +315,7 @@ void StaticFiles::Serve(const httplib::Request& req, httplib::Response& res) con
     res.status = 200;
   }
   res.set_content_provider(static_cast<std::size_t>(length), file->type,
-                           [first, buffer, read_at](std::size_t offset, std::size_t want, httplib::DataSink& sink) {
+                           [first, buffer, read_at](std::size_t offset, std::size_t want, http::DataSink& sink) {
                              const ssize_t n = read_at(first + offset, want);
                              if (n <= 0) return false;
                              return sink.write(buffer->data(), static_cast<std::size_t>(n));

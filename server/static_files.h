@@ -23,7 +23,7 @@
 // pre-routing handler, with ControlCharacterIn).
 #pragma once
 
-#include <httplib.h>
+#include "server/http_message.h"
 
 #include <cstdint>
 #include <memory>
@@ -37,7 +37,7 @@ namespace vigil::server {
 // scripts, styles and images only; inline styles for uPlot; blob: and
 // data: images the page draws), X-Content-Type-Options: nosniff and
 // Cache-Control: no-cache. Headers already set are left as they are.
-void SetPageHeaders(httplib::Response& res);
+void SetPageHeaders(http::Response& res);
 // The Content-Security-Policy the page gets.
 extern const char* const kPageCsp;
 
@@ -73,7 +73,7 @@ class StaticFiles {
 
   // An open regular file inside the root, or NotFound (for a missing
   // file, a folder, a '..' segment, a hidden name, or one that resolves
-  // outside the root; `path` is decoded, as httplib gives it). A path
+  // outside the root; `path` is decoded, as the server gives it). A path
   // ending in '/' means its index.html.
   struct File {
     int fd = -1;
@@ -89,7 +89,7 @@ class StaticFiles {
   // Answers a GET or HEAD of req.path: the file streamed (or the range
   // asked for), or the error in the REST API's JSON shape; always with
   // SetPageHeaders.
-  void Serve(const httplib::Request& req, httplib::Response& res) const;
+  void Serve(const http::Request& req, http::Response& res) const;
 
  private:
   std::string root_;  // real path, no trailing '/'; empty if unusable

@@ -1,6 +1,6 @@
 // StaticFiles on a real folder: a temporary web root with files, folders,
 // a FIFO and symlinks that stay inside it or leave it; responses read
-// through their content providers the way httplib writes them.
+// through their content providers the way the server writes them.
 #include "server/static_files.h"
 
 #include <gtest/gtest.h>
@@ -43,10 +43,10 @@ class StaticFilesTest : public ::testing::Test {
   static void Write(const std::string& path, const std::string& text) { std::ofstream(path, std::ios::binary) << text; }
 
   // The body a response's provider (or its content) gives.
-  static std::string Body(httplib::Response& res) {
+  static std::string Body(http::Response& res) {
     if (!res.content_provider_) return res.body;
     std::string out;
-    httplib::DataSink sink;
+    http::DataSink sink;
     bool done = false;
     sink.write = [&](const char* d, std::size_t n) {
       out.append(d, n);
@@ -64,13 +64,13 @@ class StaticFilesTest : public ::testing::Test {
     }
     return out;
   }
-  httplib::Response Get(const std::string& path, const httplib::Headers& headers = {}) {
+  http::Response Get(const std::string& path, const http::Headers& headers = {}) {
     StaticFiles files(root_);
-    httplib::Request req;
+    http::Request req;
     req.method = "GET";
     req.path = path;
     req.headers = headers;
-    httplib::Response res;
+    http::Response res;
     files.Serve(req, res);
     return res;
   }
@@ -106,7 +106,7 @@ TEST_F(StaticFilesTest, ServesFilesInsideTheRootOnly) {
 }
 
 TEST_F(StaticFilesTest, AWholeFileIsStreamedWithThePageHeaders) {
-  httplib::Response res = Get("/pages/big.js");
+  http::Response res = Get("/pages/big.js");
   EXPECT_EQ(res.status, 200);
   EXPECT_TRUE(res.body.empty());  // nothing held: a provider reads the file
   EXPECT_EQ(res.content_length_, big_.size());
@@ -115,17 +115,17 @@ TEST_F(StaticFilesTest, AWholeFileIsStreamedWithThePageHeaders) {
   EXPECT_EQ(res.get_header_value("Cache-Control"), "no-cache");
   EXPECT_EQ(res.get_header_value("Content-Security-Policy"), kPageCsp);
   EXPECT_EQ(Body(res), big_);
-  // With gzip on offer: chunked, for httplib to compress as it goes.
-  httplib::Response gz = Get("/pages/big.js", {{"Accept-Encoding", "gzip"}});
+  // With gzip on offer: chunked, for the server to compress as it goes.
+  http::Response gz = Get("/pages/big.js", {{"Accept-Encoding", "gzip"}});
   EXPECT_TRUE(gz.is_chunked_content_provider_);
   EXPECT_EQ(Body(gz), big_);
-  httplib::Response empty = Get("/empty.txt");
+  http::Response empty = Get("/empty.txt");
   EXPECT_EQ(empty.status, 200);
   EXPECT_EQ(Body(empty), "");
 }
 
 TEST_F(StaticFilesTest, OneRangeIsA206AndSeveralGetTheWholeFile) {
-  httplib::Response res = Get("/pages/big.js", {{"Range", "bytes=1000-1999"}});
+  http::Response res = Get("/pages/big.js", {{"Range", "bytes=1000-1999"}});
   EXPECT_EQ(res.status, 206);
   EXPECT_EQ(res.get_header_value("Content-Range"), "bytes 1000-1999/200000");
   EXPECT_EQ(Body(res), big_.substr(1000, 1000));
@@ -160,7 +160,7 @@ TEST_F(StaticFilesTest, OneRangeIsA206AndSeveralGetTheWholeFile) {
 
 TEST_F(StaticFilesTest, ErrorsCarryThePageHeaders) {
   for (const std::string path : {"/leak.txt", "/missing", "/../x"}) {
-    httplib::Response res = Get(path);
+    http::Response res = Get(path);
     EXPECT_EQ(res.status, 404) << path;
     EXPECT_EQ(res.get_header_value("Content-Security-Policy"), kPageCsp) << path;
     EXPECT_EQ(res.get_header_value("X-Content-Type-Options"), "nosniff") << path;
