@@ -30,7 +30,7 @@ RUN --mount=type=cache,id=vigil-build-apt-cache,target=/var/cache/apt \
       build-essential cmake pkg-config ccache \
       libyaml-cpp-dev libpng-dev nlohmann-json3-dev libcli11-dev libboost-math-dev \
       libgrpc++-dev libprotobuf-dev protobuf-compiler protobuf-compiler-grpc \
-      libspdlog-dev libsqlite3-dev libssl-dev libcpp-httplib-dev
+      libspdlog-dev libsqlite3-dev libssl-dev libcpp-httplib-dev libboost1.74-dev zlib1g-dev
 
 # Where the sources are compiled. The container test passes the host
 # checkout's own path (with deploy/build.sh's flags), so that compiler

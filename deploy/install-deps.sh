@@ -19,7 +19,8 @@ PACKAGES=(
   libsqlite3-dev                            # vigild's experiment queue and results (db/)
   libssl-dev                                # SHA-256 content hashes of map files (libcrypto only)
   python3 python3-jsonschema                # checks the sweep-spec JSON Schema against vigil's validator
-  libcpp-httplib-dev                        # vigild's REST/JSON API
+  libboost1.74-dev zlib1g-dev               # vigild's REST/JSON API: Beast + Asio (headers), gzip
+  libcpp-httplib-dev                        # the tests' and bench's HTTP client
   python3-grpcio python3-grpc-tools         # client/python and its test against a real vigild
   grpc-proto                                # health.proto, reflection.proto for that test's probes
   openssl curl                              # the TLS test's certificate; the README's REST examples

@@ -9,6 +9,7 @@
 #include <zlib.h>
 
 #include <array>
+#include <condition_variable>
 #include <utility>  // before Asio: Boost 1.74's awaitable.hpp uses std::exchange without it
 #include <boost/asio.hpp>
 #include <boost/asio/ssl.hpp>
@@ -30,9 +31,13 @@ using tcp = net::ip::tcp;
 using boost::system::error_code;
 using Clock = std::chrono::steady_clock;
 
+// One io_context for the acceptor and every connection's socket, run by
+// kIoThreads threads; each socket is on a strand of its own.
 struct LimitedHttpServer::Impl {
-  net::io_context accept_ioc;
-  tcp::acceptor acceptor{accept_ioc};
+  net::io_context io;
+  tcp::acceptor acceptor{net::make_strand(io)};
+  std::mutex stop_mu;
+  std::condition_variable stop_cv;
   tcp protocol = tcp::v4();  // the listening socket's, for the connections' sockets
   std::unique_ptr<ssl::context> tls;
   bool tls_ok = true;
@@ -47,6 +52,9 @@ namespace {
 constexpr std::chrono::milliseconds kPressureGrace{1000};
 // How often a connection's waits look at the deadline, the queue and Stop().
 constexpr std::chrono::milliseconds kSlice{50};
+// The threads that run the sockets' operations (the connections' own
+// threads wait for them): TLS records are encrypted and decrypted there.
+constexpr int kIoThreads = 2;
 
 // The text types httplib compressed and browsers take compressed; never an
 // event stream (each event must go out as it comes).
@@ -165,13 +173,16 @@ bool PendingTls(ssl::stream<Next>& s) {
 
 }  // namespace
 
-// One connection: its socket on an io_context of its own, bytes read ahead
-// of the parser, and the phase of the request being read, which sets the
-// deadline.
+// One connection: its socket (on a strand of the shared io_context), bytes
+// read ahead of the parser, and the phase of the request being read, which
+// sets the deadline. Its thread starts each operation on the strand and
+// waits for it (Await), so that the route code above it stays blocking.
 struct LimitedHttpServer::Connection {
   enum class Phase { kHeaders, kBody, kHandling };
-  net::io_context ioc{1};
-  tcp::socket socket{ioc};
+  explicit Connection(net::io_context& io) : socket(net::make_strand(io)) {}
+  tcp::socket socket;
+  std::mutex mu;
+  std::condition_variable cv;
   int fd = -1;
   const HttpLimits* limits = nullptr;
   const BoundedPool* pool = nullptr;
@@ -197,32 +208,54 @@ struct LimitedHttpServer::Connection {
     cut = phase == Phase::kHeaders ? Cut::kHeaderDeadline : Cut::kBodyDeadline;
     return true;
   }
-  // Runs the io_context until `done`; the socket's operations are
-  // cancelled once `expired()` says so or Stop() has begun.
-  template <class Expired>
-  void Run(const bool& done, Expired expired) {
-    ioc.restart();
+  // Starts `initiate(finish)` on the socket's strand and waits until it
+  // has called finish(); the socket's operations are cancelled once
+  // `expired()` says so or Stop() has begun.
+  template <class Initiate, class Expired>
+  void Await(Initiate initiate, Expired expired) {
+    std::unique_lock lock(mu);
+    bool done = false;
+    auto finish = [this, &done] {
+      std::lock_guard hold(mu);
+      done = true;
+      cv.notify_one();
+    };
+    net::post(socket.get_executor(), [&initiate, finish] { initiate(finish); });
     bool cancelled = false;
     while (!done) {
-      ioc.run_for(kSlice);
+      cv.wait_for(lock, kSlice);
       if (!done && !cancelled && (stopping->load() || expired())) {
-        error_code ignored;
-        socket.cancel(ignored);
+        net::post(socket.get_executor(), [this] {
+          error_code ignored;
+          socket.cancel(ignored);
+        });
         cancelled = true;
       }
     }
   }
+  // Closes the socket on its strand, after whatever was posted there.
+  void Close() {
+    Await(
+        [this](auto finish) {
+          error_code ignored;
+          socket.close(ignored);
+          finish();
+        },
+        [] { return false; });
+  }
   template <class Stream, class Buffers>
   bool Write(Stream& s, const Buffers& buffers) {
     if (failed) return false;
-    bool done = false;
     error_code ec;
-    net::async_write(s, buffers, [&](error_code e, std::size_t) {
-      ec = e;
-      done = true;
-    });
     const auto end = Clock::now() + limits->io_timeout;
-    Run(done, [&] { return Clock::now() >= end; });
+    Await(
+        [&](auto finish) {
+          net::async_write(s, buffers, [&ec, finish](error_code e, std::size_t) {
+            ec = e;
+            finish();
+          });
+        },
+        [&] { return Clock::now() >= end; });
     if (ec) failed = true;
     return !ec;
   }
@@ -268,7 +301,7 @@ void LimitedHttpServer::Post(const std::string& pattern, HandlerWithContentReade
 
 int LimitedHttpServer::Bind(const std::string& host, int port) {
   try {
-    net::ip::tcp::resolver resolver(impl_->accept_ioc);
+    net::ip::tcp::resolver resolver(impl_->io);
     const auto results = resolver.resolve(host, std::to_string(port), net::ip::resolver_base::passive);
     for (const auto& entry : results) {
       error_code ec;
@@ -323,11 +356,23 @@ void LimitedHttpServer::Listen() {
       accept_next();
     });
   };
-  if (a.is_open() && !stopping_) {
-    accept_next();
-    impl_->accept_ioc.run();
+  auto work = net::make_work_guard(impl_->io);
+  std::vector<std::thread> io_threads;
+  for (int i = 0; i < kIoThreads; ++i) io_threads.emplace_back([this] { impl_->io.run(); });
+  if (a.is_open()) net::post(a.get_executor(), accept_next);
+  {
+    std::unique_lock lock(impl_->stop_mu);
+    impl_->stop_cv.wait(lock, [&] { return stopping_.load(); });
   }
+  net::post(a.get_executor(), [&a] {
+    error_code ignored;
+    a.close(ignored);
+  });
+  // The connections end (Stop() cut them) while the I/O threads still run
+  // their sockets' last operations.
   pool_->Shutdown();
+  work.reset();
+  for (std::thread& t : io_threads) t.join();
 }
 
 void LimitedHttpServer::Stop() {
@@ -336,10 +381,8 @@ void LimitedHttpServer::Stop() {
     std::lock_guard lock(open_mu_);
     for (int fd : open_) ::shutdown(fd, SHUT_RDWR);
   }
-  net::post(impl_->accept_ioc, [this] {
-    error_code ignored;
-    impl_->acceptor.close(ignored);
-  });
+  std::lock_guard lock(impl_->stop_mu);
+  impl_->stop_cv.notify_all();
 }
 
 void LimitedHttpServer::Refuse(int fd) {
@@ -385,7 +428,7 @@ void LimitedHttpServer::ServeSocket(int fd) {
     open_.insert(fd);
   }
   {
-    Connection c;
+    Connection c(impl_->io);
     c.fd = fd;
     c.limits = &limits_;
     c.pool = pool_.get();
@@ -399,13 +442,15 @@ void LimitedHttpServer::ServeSocket(int fd) {
       c.StartRequest();
       if (impl_->tls) {
         ssl::stream<tcp::socket&> tls(c.socket, *impl_->tls);
-        bool done = false;
         error_code hs;
-        tls.async_handshake(ssl::stream_base::server, [&](error_code e) {
-          hs = e;
-          done = true;
-        });
-        c.Run(done, [&] { return c.Expired(); });
+        c.Await(
+            [&](auto finish) {
+              tls.async_handshake(ssl::stream_base::server, [&hs, finish](error_code e) {
+                hs = e;
+                finish();
+              });
+            },
+            [&] { return c.Expired(); });
         if (!hs) Serve(c, tls);
       } else {
         Serve(c, c.socket);
@@ -415,10 +460,13 @@ void LimitedHttpServer::ServeSocket(int fd) {
       // the connection is dropped, the server goes on.
     }
     t_conn = nullptr;
-    std::lock_guard lock(open_mu_);
-    open_.erase(fd);
+    {
+      std::lock_guard lock(open_mu_);
+      open_.erase(fd);
+    }
     ::shutdown(fd, SHUT_RDWR);
-  }  // the socket closes here
+    c.Close();
+  }
 }
 
 template <class Stream>
@@ -428,15 +476,17 @@ void LimitedHttpServer::Serve(Connection& c, Stream& s) {
       // Between requests: the idle allowance, cut short as soon as another
       // connection is waiting for a thread.
       if (c.buffer.size() == 0 && !PendingTls(s)) {
-        bool done = false;
         error_code ec;
-        c.socket.async_wait(tcp::socket::wait_read, [&](error_code e) {
-          ec = e;
-          done = true;
-        });
         const auto idle_end = Clock::now() + limits_.idle_timeout;
         bool idle = false;
-        c.Run(done, [&] { return idle = pool_->waiting() > 0 || Clock::now() >= idle_end; });
+        c.Await(
+            [&](auto finish) {
+              c.socket.async_wait(tcp::socket::wait_read, [&ec, finish](error_code e) {
+                ec = e;
+                finish();
+              });
+            },
+            [&] { return idle = pool_->waiting() > 0 || Clock::now() >= idle_end; });
         if (ec || idle || stopping_) return;
       }
       c.StartRequest();
@@ -464,16 +514,18 @@ bool LimitedHttpServer::ServeRequest(Connection& c, Stream& s, bool last) {
       c.cut = Cut::kHeaderBytes;
       break;
     }
-    bool done = false;
     error_code ec;
     std::size_t n = 0;
-    s.async_read_some(c.buffer.prepare(std::min<std::size_t>(8192, limits_.header_bytes + 4 - in.size())),
-                      [&](error_code e, std::size_t k) {
-                        ec = e;
-                        n = k;
-                        done = true;
-                      });
-    c.Run(done, [&] { return c.Expired(); });
+    const auto space = c.buffer.prepare(std::min<std::size_t>(8192, limits_.header_bytes + 4 - in.size()));
+    c.Await(
+        [&](auto finish) {
+          s.async_read_some(space, [&ec, &n, finish](error_code e, std::size_t k) {
+            ec = e;
+            n = k;
+            finish();
+          });
+        },
+        [&] { return c.Expired(); });
     c.buffer.commit(n);
     if (ec || c.cut != Cut::kNone) break;
   }
@@ -551,15 +603,17 @@ bool LimitedHttpServer::ServeRequest(Connection& c, Stream& s, bool last) {
     while (ok && !parser.is_done()) {
       parser.get().body().data = piece;
       parser.get().body().size = sizeof piece;
-      bool done = false;
       error_code ec;
       std::size_t n = 0;
-      bhttp::async_read(s, c.buffer, parser, [&](error_code e, std::size_t k) {
-        ec = e;
-        n = k;
-        done = true;
-      });
-      c.Run(done, [&] { return c.Expired(); });
+      c.Await(
+          [&](auto finish) {
+            bhttp::async_read(s, c.buffer, parser, [&ec, &n, finish](error_code e, std::size_t k) {
+              ec = e;
+              n = k;
+              finish();
+            });
+          },
+          [&] { return c.Expired(); });
       if (ec == bhttp::error::need_buffer) ec = {};
       raw += n;
       if (c.cut == Cut::kNone && raw > budget) c.cut = Cut::kBodyBytes;
