@@ -13,6 +13,7 @@
 #include <utility>  // before Asio: Boost 1.74's awaitable.hpp uses std::exchange without it
 #include <boost/asio.hpp>
 #include <boost/asio/ssl.hpp>
+#include <boost/beast/core/buffers_suffix.hpp>
 #include <boost/beast/core/flat_buffer.hpp>
 #include <boost/beast/http.hpp>
 #include <cstring>
@@ -192,6 +193,7 @@ struct LimitedHttpServer::Connection {
   Clock::time_point started, deadline = Clock::time_point::max();
   Cut cut = Cut::kNone;
   bool failed = false;  // a write failed: nothing more goes out
+  bool plain = false;   // no TLS: the socket is non-blocking (TryRead, Write)
 
   void StartRequest() {
     phase = Phase::kHeaders;
@@ -221,17 +223,31 @@ struct LimitedHttpServer::Connection {
       cv.notify_one();
     };
     net::post(socket.get_executor(), [&initiate, finish] { initiate(finish); });
-    bool cancelled = false;
-    while (!done) {
+    bool cancelled = false, cancel_ran = false;
+    // Until the operation is done and a cancel posted for it has run: the
+    // thread may use the socket directly afterwards (TryRead, Write).
+    while (!done || (cancelled && !cancel_ran)) {
       cv.wait_for(lock, kSlice);
       if (!done && !cancelled && (stopping->load() || expired())) {
-        net::post(socket.get_executor(), [this] {
+        net::post(socket.get_executor(), [this, &cancel_ran] {
           error_code ignored;
           socket.cancel(ignored);
+          std::lock_guard hold(mu);
+          cancel_ran = true;
+          cv.notify_one();
         });
         cancelled = true;
       }
     }
+  }
+  // A plain socket is non-blocking, and read and written from the
+  // connection's thread first: most reads and writes complete at once,
+  // and only those that would block go through the strand (Await). True
+  // when it completed (`n` bytes, or `ec`).
+  bool TryRead(net::mutable_buffer into, std::size_t& n, error_code& ec) {
+    if (!plain) return false;
+    n = socket.read_some(into, ec);
+    return ec != net::error::would_block && ec != net::error::try_again;
   }
   // Closes the socket on its strand, after whatever was posted there.
   void Close() {
@@ -247,10 +263,24 @@ struct LimitedHttpServer::Connection {
   bool Write(Stream& s, const Buffers& buffers) {
     if (failed) return false;
     error_code ec;
+    boost::beast::buffers_suffix<Buffers> rest(buffers);
+    if (plain) {
+      while (boost::beast::buffer_bytes(rest) > 0) {
+        const std::size_t n = socket.write_some(rest, ec);
+        if (ec == net::error::would_block || ec == net::error::try_again) break;
+        if (ec) {
+          failed = true;
+          return false;
+        }
+        rest.consume(n);
+      }
+      if (boost::beast::buffer_bytes(rest) == 0) return true;
+      ec = {};
+    }
     const auto end = Clock::now() + limits->io_timeout;
     Await(
         [&](auto finish) {
-          net::async_write(s, buffers, [&ec, finish](error_code e, std::size_t) {
+          net::async_write(s, rest, [&ec, finish](error_code e, std::size_t) {
             ec = e;
             finish();
           });
@@ -453,6 +483,8 @@ void LimitedHttpServer::ServeSocket(int fd) {
             [&] { return c.Expired(); });
         if (!hs) Serve(c, tls);
       } else {
+        c.plain = true;
+        c.socket.non_blocking(true, ec);
         Serve(c, c.socket);
       }
     } catch (const std::exception&) {
@@ -477,26 +509,34 @@ void LimitedHttpServer::Serve(Connection& c, Stream& s) {
       // connection is waiting for a thread.
       if (c.buffer.size() == 0 && !PendingTls(s)) {
         error_code ec;
-        const auto idle_end = Clock::now() + limits_.idle_timeout;
-        bool idle = false;
-        c.Await(
-            [&](auto finish) {
-              c.socket.async_wait(tcp::socket::wait_read, [&ec, finish](error_code e) {
-                ec = e;
-                finish();
-              });
-            },
-            [&] { return idle = pool_->waiting() > 0 || Clock::now() >= idle_end; });
-        if (ec || idle || stopping_) return;
+        std::size_t n = 0;
+        if (c.TryRead(c.buffer.prepare(8192), n, ec)) {
+          c.buffer.commit(n);
+          if (ec) return;
+        } else {
+          ec = {};
+          const auto idle_end = Clock::now() + limits_.idle_timeout;
+          bool idle = false;
+          c.Await(
+              [&](auto finish) {
+                c.socket.async_wait(tcp::socket::wait_read, [&ec, finish](error_code e) {
+                  ec = e;
+                  finish();
+                });
+              },
+              [&] { return idle = pool_->waiting() > 0 || Clock::now() >= idle_end; });
+          if (ec || idle || stopping_) return;
+        }
       }
       c.StartRequest();
     }
-    if (!ServeRequest(c, s, left == 1)) return;
+    if (!ServeRequest(c, s, left - 1)) return;
   }
 }
 
 template <class Stream>
-bool LimitedHttpServer::ServeRequest(Connection& c, Stream& s, bool last) {
+bool LimitedHttpServer::ServeRequest(Connection& c, Stream& s, std::size_t left) {
+  const bool last = left == 0;
   // The request line and headers, up to their blank line, within the
   // deadline and the byte cap.
   std::size_t header_end = 0;
@@ -514,9 +554,18 @@ bool LimitedHttpServer::ServeRequest(Connection& c, Stream& s, bool last) {
       c.cut = Cut::kHeaderBytes;
       break;
     }
+    // Checked between reads too: bytes that trickle in faster than the
+    // waits below look would otherwise never reach the deadline.
+    if (c.Expired()) break;
     error_code ec;
     std::size_t n = 0;
     const auto space = c.buffer.prepare(std::min<std::size_t>(8192, limits_.header_bytes + 4 - in.size()));
+    if (c.TryRead(space, n, ec)) {
+      c.buffer.commit(n);
+      if (ec) break;
+      continue;
+    }
+    ec = {};
     c.Await(
         [&](auto finish) {
           s.async_read_some(space, [&ec, &n, finish](error_code e, std::size_t k) {
@@ -560,7 +609,7 @@ bool LimitedHttpServer::ServeRequest(Connection& c, Stream& s, bool last) {
       }
     }
     CloseAfter(res);
-    Respond(c, s, req, res, true);
+    Respond(c, s, req, res, true, 0);
     return false;
   }
   c.buffer.consume(header_end);
@@ -601,6 +650,10 @@ bool LimitedHttpServer::ServeRequest(Connection& c, Stream& s, bool last) {
     char piece[16384];
     bool ok = true;
     while (ok && !parser.is_done()) {
+      if (c.Expired()) {
+        ok = false;
+        break;
+      }
       parser.get().body().data = piece;
       parser.get().body().size = sizeof piece;
       error_code ec;
@@ -634,7 +687,7 @@ bool LimitedHttpServer::ServeRequest(Connection& c, Stream& s, bool last) {
   const bool unread = !parser.is_done();
   const bool close = last || unread || !parser.keep_alive() || stopping_ || c.cut != Cut::kNone ||
                      strcasecmp(res.get_header_value("Connection").c_str(), "close") == 0;
-  Respond(c, s, req, res, close);
+  Respond(c, s, req, res, close, left);
   if (close && unread && !c.failed && !PendingTls(s) && std::is_same_v<Stream, tcp::socket>) {
     // The answer went out with the body unread. Closing now would reset
     // the connection, and a reset can destroy the answer before the client
@@ -684,12 +737,19 @@ void LimitedHttpServer::Dispatch(http::Request& req, http::Response& res, const 
 
 template <class Stream>
 void LimitedHttpServer::Respond(Connection& c, Stream& s, const http::Request& req, http::Response& res,
-                                bool close) {
+                                bool close, std::size_t left) {
   if (res.status >= 400 && error_handler_) error_handler_(req, res);
   for (const auto& [name, value] : default_headers_) {
     if (!res.has_header(name)) res.headers.emplace(name, value);
   }
-  res.set_header("Connection", close ? "close" : "keep-alive");
+  if (close) {
+    res.set_header("Connection", "close");
+  } else {
+    res.headers.erase("Connection");
+    res.set_header("Keep-Alive", "timeout=" + std::to_string(limits_.idle_timeout.count() / 1000) +
+                                     ", max=" + std::to_string(left));
+  }
+  if (req.method == "HEAD" && !res.has_header("Accept-Ranges")) res.set_header("Accept-Ranges", "bytes");
   const bool has_content = !res.body.empty() || res.content_provider_ != nullptr;
   if (has_content && !res.has_header("Content-Type")) res.set_header("Content-Type", "text/plain");
   const bool gzip = (!res.body.empty() || res.is_chunked_content_provider_) &&

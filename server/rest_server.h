@@ -124,13 +124,14 @@ class LimitedHttpServer {
   template <class Stream>
   void Serve(Connection& c, Stream& stream);
   template <class Stream>
-  bool ServeRequest(Connection& c, Stream& stream, bool last);
+  bool ServeRequest(Connection& c, Stream& stream, std::size_t left);  // `left`: requests after this one
   // Routes `req` (the pre-routing handler first); sets res.status.
   void Dispatch(http::Request& req, http::Response& res, const http::ContentReader& reader);
   // Writes the answer (the error handler's words for a status of 400 or
   // more, the default headers, gzip, framing), then logs it.
   template <class Stream>
-  void Respond(Connection& c, Stream& s, const http::Request& req, http::Response& res, bool close);
+  void Respond(Connection& c, Stream& s, const http::Request& req, http::Response& res, bool close,
+               std::size_t left);
   void ServeSocket(int fd);
   void Refuse(int fd);
 
