@@ -32,12 +32,14 @@ void BoundedPool::Shutdown() {
   }
 }
 
+void BoundedPool::UpdateWaiting() { waiting_ = jobs_.size() > idle_ ? jobs_.size() - idle_ : 0; }
+
 bool BoundedPool::Submit(std::function<void()> job) {
   {
     std::lock_guard lock(mu_);
     if (stop_ || jobs_.size() >= queue_limit_) return false;
     jobs_.push_back(std::move(job));
-    waiting_ = jobs_.size();
+    UpdateWaiting();
   }
   cv_.notify_one();
   return true;
@@ -48,11 +50,14 @@ void BoundedPool::Run() {
     std::function<void()> job;
     {
       std::unique_lock lock(mu_);
+      ++idle_;
+      UpdateWaiting();
       cv_.wait(lock, [&] { return stop_ || !jobs_.empty(); });
+      --idle_;
       if (stop_) return;
       job = std::move(jobs_.front());
       jobs_.pop_front();
-      waiting_ = jobs_.size();
+      UpdateWaiting();
     }
     job();
   }

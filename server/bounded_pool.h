@@ -38,13 +38,15 @@ class BoundedPool {
   // Drops the queued jobs and joins the threads; idempotent.
   void Shutdown();
 
-  // Jobs queued and not yet started.
+  // Jobs queued that no free thread is about to start: they wait for a
+  // busy one (0 while a job is only being handed to an idle thread).
   std::size_t waiting() const { return waiting_.load(std::memory_order_relaxed); }
   int threads() const { return threads_count_; }
   std::size_t queue_limit() const { return queue_limit_; }
 
  private:
   void Run();
+  void UpdateWaiting();  // under mu_
 
   const std::size_t queue_limit_;
   const int threads_count_;
@@ -52,6 +54,7 @@ class BoundedPool {
   std::mutex mu_;
   std::condition_variable cv_;
   std::deque<std::function<void()>> jobs_;
+  std::size_t idle_ = 0;  // threads waiting for a job
   bool stop_ = false;
   std::mutex join_mu_;  // one Shutdown joins
   std::vector<std::thread> threads_;

@@ -240,14 +240,25 @@ struct LimitedHttpServer::Connection {
       }
     }
   }
-  // A plain socket is non-blocking, and read and written from the
-  // connection's thread first: most reads and writes complete at once,
-  // and only those that would block go through the strand (Await). True
-  // when it completed (`n` bytes, or `ec`).
+  // A plain socket is non-blocking and read and written from the
+  // connection's thread, which waits on it with poll (Poll): no hand-over
+  // to the I/O threads on the way of every request. True when the read
+  // completed (`n` bytes, or `ec`).
   bool TryRead(net::mutable_buffer into, std::size_t& n, error_code& ec) {
-    if (!plain) return false;
     n = socket.read_some(into, ec);
     return ec != net::error::would_block && ec != net::error::try_again;
+  }
+  // Waits until the plain socket has `events`, in slices; false once
+  // `expired()` says so or Stop() has begun.
+  template <class Expired>
+  bool Poll(short events, Expired expired) {
+    for (;;) {
+      if (stopping->load() || expired()) return false;
+      pollfd p{fd, events, 0};
+      const int r = ::poll(&p, 1, static_cast<int>(kSlice.count()));
+      if (r > 0) return true;
+      if (r < 0 && errno != EINTR) return false;
+    }
   }
   // Closes the socket on its strand, after whatever was posted there.
   void Close() {
@@ -264,20 +275,23 @@ struct LimitedHttpServer::Connection {
     if (failed) return false;
     error_code ec;
     boost::beast::buffers_suffix<Buffers> rest(buffers);
+    const auto end = Clock::now() + limits->io_timeout;
     if (plain) {
       while (boost::beast::buffer_bytes(rest) > 0) {
         const std::size_t n = socket.write_some(rest, ec);
-        if (ec == net::error::would_block || ec == net::error::try_again) break;
+        if (ec == net::error::would_block || ec == net::error::try_again) {
+          ec = {};
+          if (Poll(POLLOUT, [&] { return Clock::now() >= end; })) continue;
+          ec = net::error::timed_out;
+        }
         if (ec) {
           failed = true;
           return false;
         }
         rest.consume(n);
       }
-      if (boost::beast::buffer_bytes(rest) == 0) return true;
-      ec = {};
+      return true;
     }
-    const auto end = Clock::now() + limits->io_timeout;
     Await(
         [&](auto finish) {
           net::async_write(s, rest, [&ec, finish](error_code e, std::size_t) {
@@ -508,15 +522,12 @@ void LimitedHttpServer::Serve(Connection& c, Stream& s) {
       // Between requests: the idle allowance, cut short as soon as another
       // connection is waiting for a thread.
       if (c.buffer.size() == 0 && !PendingTls(s)) {
-        error_code ec;
-        std::size_t n = 0;
-        if (c.TryRead(c.buffer.prepare(8192), n, ec)) {
-          c.buffer.commit(n);
-          if (ec) return;
+        const auto idle_end = Clock::now() + limits_.idle_timeout;
+        bool idle = false;
+        if (c.plain) {
+          if (!c.Poll(POLLIN, [&] { return pool_->waiting() > 0 || Clock::now() >= idle_end; })) return;
         } else {
-          ec = {};
-          const auto idle_end = Clock::now() + limits_.idle_timeout;
-          bool idle = false;
+          error_code ec;
           c.Await(
               [&](auto finish) {
                 c.socket.async_wait(tcp::socket::wait_read, [&ec, finish](error_code e) {
@@ -560,12 +571,15 @@ bool LimitedHttpServer::ServeRequest(Connection& c, Stream& s, std::size_t left)
     error_code ec;
     std::size_t n = 0;
     const auto space = c.buffer.prepare(std::min<std::size_t>(8192, limits_.header_bytes + 4 - in.size()));
-    if (c.TryRead(space, n, ec)) {
-      c.buffer.commit(n);
-      if (ec) break;
+    if (c.plain) {
+      if (c.TryRead(space, n, ec)) {
+        c.buffer.commit(n);
+        if (ec) break;
+      } else if (!c.Poll(POLLIN, [&] { return c.Expired(); })) {
+        break;
+      }
       continue;
     }
-    ec = {};
     c.Await(
         [&](auto finish) {
           s.async_read_some(space, [&ec, &n, finish](error_code e, std::size_t k) {
