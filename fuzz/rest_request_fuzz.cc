@@ -6,7 +6,7 @@
 // (offset 0..INT64_MAX, size 1..1000), and each row of the page to JSON.
 //
 // Input: ORDER_BY LF FILTER LF OFFSET_AND_SIZE_BYTES. What this does not
-// cover: httplib's own request parsing, the routes' ParseInt/ParseUint/
+// cover: the server's request parsing (Beast), the routes' ParseInt/ParseUint/
 // ParseBool of path and query values (server/rest_util.cc needs the
 // generated gRPC code), and the sweep body, which is the sweep_spec target.
 #include <algorithm>

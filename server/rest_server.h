@@ -17,10 +17,13 @@
 //     for a thread;
 //   - Stop() cuts every open connection (a live stream would otherwise hold
 //     the shutdown for ever).
-// Each connection runs on its thread with an io_context of its own: every
-// read and write is an Asio operation run in short slices, so that a
-// deadline, the pressure of a waiting connection or Stop() can cancel it.
-// The TLS handshake has the header deadline too.
+// Each connection runs on its thread, which waits in short slices, so that
+// a deadline, the pressure of a waiting connection or Stop() ends any wait.
+// A plain socket is non-blocking and read and written on that thread
+// (poll between); a TLS one goes through Asio's ssl::stream, its
+// operations run by two I/O threads on the socket's strand while the
+// connection's thread waits for them (and cancels them). The TLS
+// handshake has the header deadline too.
 //
 // Routing is a list of (method, regex over the decoded path, handler), in
 // the order added; GET routes answer HEAD too (the body is not sent). A
