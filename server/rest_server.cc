@@ -133,11 +133,13 @@ class BodyDecoder {
 
 // A request Beast's parser refuses, read leniently (the request line and
 // "Name: value" lines), so that the pre-routing and error handlers can
-// word the answer.
-void ParseLeniently(std::string_view raw, http::Request& req) {
+// word the answer; false when its first line is not METHOD TARGET HTTP/x.
+bool ParseLeniently(std::string_view raw, http::Request& req) {
   const auto eol = raw.find("\r\n");
   const std::string_view line = raw.substr(0, eol);
   const auto sp1 = line.find(' ');
+  const auto sp2 = line.rfind(' ');
+  const bool request_line = sp1 != std::string_view::npos && sp2 > sp1 && line.substr(sp2 + 1).rfind("HTTP/", 0) == 0;
   req.method = std::string(line.substr(0, sp1));
   if (sp1 != std::string_view::npos) {
     std::string_view target = line.substr(sp1 + 1);
@@ -159,6 +161,7 @@ void ParseLeniently(std::string_view raw, http::Request& req) {
     }
     at = end + 2;
   }
+  return request_line;
 }
 
 std::string ReasonOf(int status) {
@@ -611,12 +614,12 @@ bool LimitedHttpServer::ServeRequest(Connection& c, Stream& s, std::size_t left)
     if (c.buffer.size() == 0 || (!got_header && c.cut == Cut::kNone)) return false;
     const std::string_view raw(static_cast<const char*>(c.buffer.data().data()),
                                got_header ? header_end : c.buffer.size());
-    ParseLeniently(raw, req);
+    const bool request_line = ParseLeniently(raw, req);
     res.status = c.cut == Cut::kHeaderDeadline ? 408 : c.cut == Cut::kHeaderBytes ? 431 : 400;
     // A request Beast refuses (a control character in its target, a
     // Content-Length that is not a number) is the pre-routing handler's to
     // word, as any other.
-    if (got_header && pre_routing_) {
+    if (got_header && request_line && pre_routing_) {
       try {
         pre_routing_(req, res);
       } catch (const std::exception&) {
