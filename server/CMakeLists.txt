@@ -49,7 +49,7 @@ target_compile_definitions(vigild PRIVATE VIGIL_SOURCE_WEB_DIR="${CMAKE_SOURCE_D
 if(VIGIL_BUILD_TESTS)
   add_executable(server_tests rest_util_test.cc trial_table_view_test.cc worker_activity_test.cc map_cache_test.cc
                               worker_service_test.cc report_cache_test.cc bounded_pool_test.cc
-                              auth_test.cc static_files_test.cc http_message_test.cc)
+                              auth_test.cc static_files_test.cc http_message_test.cc rest_server_test.cc)
   target_link_libraries(server_tests PRIVATE vigil_server vigil_worker GTest::gtest_main)  # vigil_worker: PlanSweep, as a worker decodes a claim
   target_compile_definitions(server_tests PRIVATE VIGIL_SHARED_MAPS_DIR="${VIGIL_SHARED_MAPS_DIR}")
   gtest_discover_tests(server_tests DISCOVERY_TIMEOUT 60)
