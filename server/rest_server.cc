@@ -1,3 +1,11 @@
+// The REST port's connection loop. One thread per connection (a
+// BoundedPool job) reads a request's header block itself, up to its blank
+// line, so that the header deadline and the byte cap are checked between
+// reads; Beast's parser then parses it (and, fed from the same buffer, the
+// body, piece by piece, when the route asks for it). A request Beast
+// refuses is read leniently for the pre-routing handler, so that every
+// refusal has the API's error shape. Answers are written by hand: a status
+// line, the headers, then the body, its chunks or the provider's bytes.
 #include "server/rest_server.h"
 
 #include <netinet/in.h>
