@@ -13,7 +13,7 @@ add_library(vigil_server STATIC
   sweep_rates.cc
   sweep_reports.cc
   telemetry_hub.cc
-  analysis_pool.cc
+  bounded_pool.cc
   report_cache.cc
   sweep_service.cc
   worker_service.cc
@@ -28,15 +28,18 @@ add_library(vigil_server STATIC
   rest_util.cc
   rest_api.cc
   rest_server.cc
+  http_message.cc
   static_files.cc
   rest_sweeps.cc
   rest_trials.cc
   rest_maps.cc
   rest_workers.cc
 )
-find_package(OpenSSL REQUIRED)  # rest_server.cc's own TLS connections
-target_link_libraries(vigil_server PUBLIC vigil_db vigil_catalog vigil_proto vigil_rpc PkgConfig::HTTPLIB
-  OpenSSL::SSL spdlog::spdlog nlohmann_json::nlohmann_json)
+find_package(OpenSSL REQUIRED)  # rest_server.cc's TLS connections (Asio's ssl::stream)
+find_package(ZLIB REQUIRED)     # rest_server.cc: gzip answers, gzip bodies
+find_package(Boost 1.74 REQUIRED CONFIG COMPONENTS headers)  # headers only: Beast (HTTP parser) and Asio under the REST port
+target_link_libraries(vigil_server PUBLIC vigil_db vigil_catalog vigil_proto vigil_rpc
+  OpenSSL::SSL spdlog::spdlog nlohmann_json::nlohmann_json PRIVATE Boost::headers ZLIB::ZLIB)
 
 add_executable(vigild vigild_main.cc)
 target_link_libraries(vigild PRIVATE vigil_server gRPC::grpc++_reflection CLI11::CLI11)
@@ -45,8 +48,8 @@ target_compile_definitions(vigild PRIVATE VIGIL_SOURCE_WEB_DIR="${CMAKE_SOURCE_D
 
 if(VIGIL_BUILD_TESTS)
   add_executable(server_tests rest_util_test.cc trial_table_view_test.cc worker_activity_test.cc map_cache_test.cc
-                              worker_service_test.cc report_cache_test.cc analysis_pool_test.cc
-                              auth_test.cc static_files_test.cc)
+                              worker_service_test.cc report_cache_test.cc bounded_pool_test.cc
+                              auth_test.cc static_files_test.cc http_message_test.cc rest_server_test.cc)
   target_link_libraries(server_tests PRIVATE vigil_server vigil_worker GTest::gtest_main)  # vigil_worker: PlanSweep, as a worker decodes a claim
   target_compile_definitions(server_tests PRIVATE VIGIL_SHARED_MAPS_DIR="${VIGIL_SHARED_MAPS_DIR}")
   gtest_discover_tests(server_tests DISCOVERY_TIMEOUT 60)
