@@ -4,8 +4,8 @@ project(vigil VERSION 0.1.0 LANGUAGES CXX)
 # vigil: a simulation service for heterogeneous multi-robot patrol and
 # emitter search. Layout mirrors the architecture (see README and
 # docs/ARCHITECTURE.md): core/ is the simulation library and depends on no
-# other part; catalog/ reads map files for it; client/ is the `vigil`
-# command line.
+# other part; catalog/ reads map files for it; report/ renders what people
+# read of it; client/ is the `vigil` command line.
 
 set(CMAKE_CXX_STANDARD 20)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
@@ -54,7 +54,6 @@ if(VIGIL_FUZZ)
   add_link_options(-fsanitize=address,undefined)
   find_package(nlohmann_json 3 REQUIRED CONFIG)
   find_package(yaml-cpp REQUIRED CONFIG)
-  find_package(PNG REQUIRED)
   find_package(Threads REQUIRED)
   set(VIGIL_BUILD_TESTS OFF)
   set(VIGIL_BUILTIN_MAPS_DIR "${CMAKE_SOURCE_DIR}/maps" CACHE PATH "Folder of the maps shipped with vigil")
@@ -93,6 +92,7 @@ if(VIGIL_BUILD_TESTS)
 endif()
 
 add_subdirectory(core)
+add_subdirectory(report)
 add_subdirectory(catalog)
 add_subdirectory(proto)
 add_subdirectory(db)

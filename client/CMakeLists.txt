@@ -1,4 +1,5 @@
-# vigil: the command line. Depends on the core, never the reverse.
+# vigil: the command line. Depends on the core and the report, never the
+# reverse.
 add_executable(vigil
   vigil_main.cc
   cli_common.cc
@@ -18,4 +19,4 @@ add_executable(vigil
   telemetry_writer.cc
   heatmap_image.cc
 )
-target_link_libraries(vigil PRIVATE vigil_catalog vigil_proto vigil_rpc CLI11::CLI11 PNG::PNG nlohmann_json::nlohmann_json)
+target_link_libraries(vigil PRIVATE vigil_catalog vigil_report vigil_proto vigil_rpc CLI11::CLI11 nlohmann_json::nlohmann_json)

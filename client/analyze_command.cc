@@ -9,6 +9,7 @@
 #include "client/cli_common.h"
 #include "core/analysis.h"
 #include "core/trial_table.h"
+#include "report/analysis_report.h"
 
 namespace vigil::cli {
 namespace {

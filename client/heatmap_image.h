@@ -3,15 +3,15 @@
 // Free cells are coloured by RSSI on a fixed dBm scale [lo, hi] (values
 // outside are clamped), so pictures of different sources compare directly;
 // occupied cells are black and the source cell is marked white. PNG is
-// core/raster.h's picture; PGM is written by hand (it is a header and bytes).
+// report/raster.h's picture; PGM is written by hand (it is a header and bytes).
 #pragma once
 
 #include <string>
 
 #include "core/occupancy_grid.h"
-#include "core/raster.h"
 #include "core/signal_map.h"
 #include "core/status.h"
+#include "report/raster.h"
 
 namespace vigil {
 

@@ -1,5 +1,5 @@
 // `vigil report TRIALS.csv --out DIR` and `vigil report --sweep ID --out DIR`:
-// the reproduction report (core/reproduction_report.h) of a trial table,
+// the reproduction report (report/reproduction_report.h) of a trial table,
 // read from a file or fetched from vigild the way `vigil export` fetches it,
 // so both give the same page for the same trials.
 //
@@ -15,10 +15,10 @@
 
 #include "client/cli_common.h"
 #include "client/remote.h"
-#include "core/paper_claims.h"
 #include "core/printable.h"
-#include "core/reproduction_report.h"
 #include "core/trial_table.h"
+#include "report/paper_claims.h"
+#include "report/reproduction_report.h"
 
 namespace vigil::cli {
 namespace {
@@ -53,7 +53,7 @@ int RunReport(ReportOptions& o) {
   // The paper's numbers first: a bad --paper file is refused before any
   // work or any file.
   std::string paper_text(BuiltinPaperNumbersJson());
-  std::string paper_source = "docs/paper-numbers.json (built in)";
+  std::string paper_source = "report/paper-numbers.json (built in)";
   if (!o.paper.empty()) {
     auto text = ReadFile(o.paper, "--paper ");
     if (!text.ok()) return Fail(text.status());
@@ -123,7 +123,7 @@ void RegisterReportCommand(CLI::App& app, int& exit_code) {
   cmd->add_option("trials", o->file, "Trial table (CSV, as vigil sweep run or vigil export write it)");
   cmd->add_option("--sweep", o->sweep, "Or: fetch the trials of this sweep from vigild (as vigil export)");
   cmd->add_option("--out", o->out, "Folder to write index.html and comparison.json into (made if missing)")->required();
-  cmd->add_option("--paper", o->paper, "The paper's numbers (default: docs/paper-numbers.json, built in)");
+  cmd->add_option("--paper", o->paper, "The paper's numbers (default: report/paper-numbers.json, built in)");
   cmd->add_option("--bootstrap", o->report.bootstrap, "Bootstrap resamples (0: none; the paper's 10000)")
       ->check(CLI::Range(0, 1000000))
       ->capture_default_str();

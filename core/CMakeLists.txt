@@ -1,12 +1,8 @@
 # vigil_core: the simulation, free of I/O and networking. Parsers take bytes
 # already in memory; nothing here opens a file or a socket (the map files
 # are read by catalog/, library vigil_catalog, which links this one).
-
-# The paper's numbers (docs/paper-numbers.json) are compiled in, so that
-# `vigil report` works from any folder; editing the file re-runs CMake.
-file(READ ${CMAKE_SOURCE_DIR}/docs/paper-numbers.json VIGIL_PAPER_NUMBERS_JSON)
-configure_file(paper_numbers_builtin.cc.in ${CMAKE_CURRENT_BINARY_DIR}/paper_numbers_builtin.cc @ONLY)
-set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/docs/paper-numbers.json)
+# The simulation, the sweep and the statistics; what people read of them
+# (tables, pages, charts, pictures) is report/, library vigil_report.
 add_library(vigil_core
   occupancy_grid.cc
   pgm_image.cc
@@ -26,13 +22,7 @@ add_library(vigil_core
   world_cache.cc
   stats.cc
   analysis.cc
-  analysis_report.cc
-  paper_claims.cc
-  svg_chart.cc
-  reproduction_report.cc
-  ${CMAKE_CURRENT_BINARY_DIR}/paper_numbers_builtin.cc
   trial_world.cc
-  raster.cc
   trial.cc
   patrol_registry.cc
   patrol_sebs.cc
@@ -44,7 +34,7 @@ add_library(vigil_core
 target_include_directories(vigil_core PUBLIC ${CMAKE_SOURCE_DIR})
 find_package(Boost 1.74 REQUIRED CONFIG COMPONENTS headers)  # Boost.Math's distributions
 find_package(OpenSSL 3 REQUIRED COMPONENTS Crypto)            # SHA-256 of map files (libcrypto only)
-target_link_libraries(vigil_core PRIVATE yaml-cpp Boost::headers PNG::PNG OpenSSL::Crypto
+target_link_libraries(vigil_core PRIVATE yaml-cpp Boost::headers OpenSSL::Crypto
                       PUBLIC nlohmann_json::nlohmann_json Threads::Threads)
 
 # The built-in sweep specs, presets/NAME.json for preset NAME, are compiled
@@ -92,11 +82,8 @@ if(VIGIL_BUILD_TESTS)
     stats_test.cc
     sweep_spec_test.cc
     trial_table_test.cc
-    raster_test.cc
     analysis_test.cc
-    paper_claims_test.cc
-    svg_chart_test.cc
   )
-  target_link_libraries(core_tests PRIVATE vigil_core PNG::PNG nlohmann_json::nlohmann_json GTest::gtest_main)
+  target_link_libraries(core_tests PRIVATE vigil_core nlohmann_json::nlohmann_json GTest::gtest_main)
   gtest_discover_tests(core_tests DISCOVERY_TIMEOUT 60)
 endif()

@@ -1,5 +1,6 @@
 // Analyze: the paper's analysis of a trial table (SPEC section 3, steps 1-7;
-// the paper's section 3), as plain data for the report writers.
+// the paper's section 3), as plain data for the report writers
+// (report/analysis_report.h).
 //
 //   1. normalise idleness and TTF min-max within each (map, N): 0 best, 1 worst
 //   2. label each trial's patroller:searcher distribution from (k, N)
@@ -165,15 +166,5 @@ Front ParetoFront(std::span<const double> x, std::span<const double> y);
 
 // Step 1 on its own: (v - min) / (max - min); all 0 when max == min.
 double MinMaxNormalise(double v, double min, double max);
-
-// Report writers (analysis_report.cc). The names they print come from a
-// trial table that may be hostile: the table and the CSV write each one as
-// TerminalSafe does (core/printable.h: a control character as \u{1B}, a
-// byte that is not UTF-8 as \xFF, '\\' doubled), the CSV quoting a field
-// that holds ',' or '"' (RFC 4180); JSON escapes the C0 controls itself and
-// writes a byte that is not UTF-8 as U+FFFD.
-std::string ReportTable(const AnalysisReport& r);
-std::string ReportJson(const AnalysisReport& r);
-std::string ReportCsv(const AnalysisReport& r);
 
 }  // namespace vigil

@@ -2,45 +2,22 @@
 
 #include <gtest/gtest.h>
 
-#include <algorithm>
 #include <cmath>
 #include <cstdint>
 #include <iterator>
 #include <map>
-#include <nlohmann/json.hpp>
 #include <random>
 #include <set>
 #include <string>
 #include <vector>
 
+#include "core/analysis_test_tables.h"
 #include "core/stats.h"
 
 namespace vigil {
 namespace {
 
-// True when `s` contains `part`; the failure shows the whole message.
-::testing::AssertionResult Contains(const std::string& s, const std::string& part) {
-  if (s.find(part) != std::string::npos) return ::testing::AssertionSuccess();
-  return ::testing::AssertionFailure() << "\"" << s << "\" does not contain \"" << part << "\"";
-}
-
 using D = Distribution;
-
-TrialRow Row(const std::string& map, int n, int k, const std::string& algorithm, bool pm, double idleness,
-             double ttf, bool found = false, const std::string& range = "2.5") {
-  TrialRow r;
-  r.map = map;
-  r.n = n;
-  r.k = k;
-  r.algorithm = algorithm;
-  r.pm = pm;
-  r.idleness = idleness;
-  r.ttf = ttf;
-  r.found = found;
-  r.comm_range = range;
-  r.source = "open";
-  return r;
-}
 
 // --- distributions (paper Table 2) -----------------------------------------
 
@@ -187,63 +164,6 @@ TEST(ParetoTest, RandomPointsMatchTheDefinition) {
 }
 
 // --- Analyze on a hand-built table ---------------------------------------------
-
-// Two (map, N) groups with different scales:
-//   group a/6:  idleness 10..20,   TTF 100..300: norm = ((i-10)/10, (t-100)/200)
-//   group b/12: idleness 100..300, TTF 0..1000:  norm = ((i-100)/200, t/1000)
-// Rows, with their normalised (idleness, TTF):
-//   PM true, pso
-//     All Patrol   r1 a k0 (0, 1)      r2 b k0 (0.1, 0.9)   r3 a k0 (0.2, 0.7)
-//                  medians (0.1, 0.9)
-//     Patrol Skew  r4 a k1 (0.25, 0.5) r5 b k3 (0.25, 0.25) r6 b k5 (0.5, 0.25)
-//                  r7 a k2 (0, 0)      medians (0.25, 0.25)
-//     All Search   r8 a k6 (1, 0)      r9 b k12 (0.8, 0.1)  r10 b k12 (0.9, 0.2)
-//                  medians (0.9, 0.1)
-//   PM true, ecoli
-//     50/50        r11 a k3 (0.5, 0.5) r12 b k6 (0.5, 0.5)  medians (0.5, 0.5)
-//     All Search   r13 a k6 (0.75, 0)  r14 b k12 (0.75, 0)  medians (0.75, 0)
-//   PM false, pso
-//     All Patrol   r15 b k0 (0, 1)
-//     All Search   r16 b k12 (1, 0)
-// Front of PM true over all algorithms: pso All Patrol (0.1, 0.9), pso Patrol
-// Skew (0.25, 0.25) and ecoli All Search (0.75, 0); ecoli 50/50 is dominated
-// by pso Patrol Skew, pso All Search (0.9, 0.1) by ecoli All Search. Knee:
-// pso Patrol Skew, |.| = 0.354.
-// Per algorithm: pso's front is all three of its points (knee Patrol Skew);
-// ecoli's is both (knee 50/50: 0.707 < 0.75).
-// PM false: both points on the front, equally near (1): the knee is the
-// lower index, All Patrol.
-// Normalised over all trials instead (idleness 10..300, TTF 0..1000) the
-// medians would be entirely different, e.g. r7 would be (0, 0.1).
-std::vector<TrialRow> HandRows() {
-  return {
-      Row("a", 6, 0, "pso", true, 10, 300, true, "2.5"),      // r1
-      Row("b", 12, 0, "pso", true, 120, 900, false, "2.5"),   // r2
-      Row("a", 6, 0, "pso", true, 12, 240, true, "global"),   // r3
-      Row("a", 6, 1, "pso", true, 12.5, 200, true, "2.5"),    // r4
-      Row("b", 12, 3, "pso", true, 150, 250, true, "2.5"),    // r5
-      Row("b", 12, 5, "pso", true, 200, 250, true, "global"), // r6
-      Row("a", 6, 2, "pso", true, 10, 100, false, "2.5"),     // r7
-      Row("a", 6, 6, "pso", true, 20, 100, false, "2.5"),     // r8
-      Row("b", 12, 12, "pso", true, 260, 100, false, "2.5"),  // r9
-      Row("b", 12, 12, "pso", true, 280, 200, true, "global"),// r10
-      Row("a", 6, 3, "ecoli", true, 15, 200, true, "2.5"),    // r11
-      Row("b", 12, 6, "ecoli", true, 200, 500, true, "2.5"),  // r12
-      Row("a", 6, 6, "ecoli", true, 17.5, 100, false, "2.5"), // r13
-      Row("b", 12, 12, "ecoli", true, 250, 0, true, "2.5"),   // r14
-      Row("b", 12, 0, "pso", false, 100, 1000, false, "2.5"), // r15
-      Row("b", 12, 12, "pso", false, 300, 0, true, "2.5"),    // r16
-  };
-}
-
-AnalysisReport HandReport(int bootstrap = 0, std::uint64_t seed = 1, int threads = 1) {
-  const std::vector<TrialRow> rows = HandRows();
-  AnalysisOptions o;
-  o.bootstrap = bootstrap;
-  o.seed = seed;
-  o.threads = threads;
-  return Analyze(rows, o);
-}
 
 const ParetoPoint* FindPoint(const AnalysisReport& r, bool pm, const std::string& algorithm, D d) {
   for (const ParetoPoint& p : r.points) {
@@ -704,92 +624,6 @@ TEST(AnalysisTest, FisherTestsOnlyWithinPmAlgorithmAndRange) {
   EXPECT_NE(find(true, "ecoli", "2.5", D::kHalf, D::kAllSearch), nullptr);
 }
 
-// --- report writers ------------------------------------------------------------
-
-std::vector<std::string> Lines(const std::string& s) {
-  std::vector<std::string> out;
-  std::size_t start = 0;
-  while (start < s.size()) {
-    const std::size_t end = std::min(s.find('\n', start), s.size());
-    out.push_back(s.substr(start, end - start));
-    start = end + 1;
-  }
-  return out;
-}
-
-TEST(AnalysisReportTest, TableShowsTheKnee) {
-  const std::string t = ReportTable(HandReport(100, 1));
-  EXPECT_TRUE(Contains(t, "KNEE"));
-  EXPECT_TRUE(Contains(t, "16 trials"));
-  EXPECT_TRUE(Contains(t, "Patrol Skew"));
-  EXPECT_TRUE(Contains(t, "PM = true"));
-  EXPECT_TRUE(Contains(t, "PM = false"));
-  // Two knees over all algorithms (one per PM), none elsewhere.
-  std::size_t knees = 0;
-  for (std::size_t p = t.find("KNEE"); p != std::string::npos; p = t.find("KNEE", p + 1)) ++knees;
-  EXPECT_EQ(knees, 2u);
-}
-
-TEST(AnalysisReportTest, JsonHasEverySection) {
-  const AnalysisReport r = HandReport(100, 1);
-  const nlohmann::json j = nlohmann::json::parse(ReportJson(r));
-  EXPECT_EQ(j["trials"], 16);
-  ASSERT_TRUE(j["points"].is_array());
-  ASSERT_TRUE(j["mann_whitney"].is_array());
-  ASSERT_TRUE(j["success"].is_array());
-  ASSERT_TRUE(j["fisher"].is_array());
-  EXPECT_EQ(j["points"].size(), 7u);
-  EXPECT_EQ(j["mann_whitney"].size(), 10u);
-  EXPECT_EQ(j["success"].size(), 10u);
-  EXPECT_EQ(j["fisher"].size(), 8u);
-  int knees = 0;
-  for (const auto& p : j["points"]) {
-    knees += p["knee"].get<bool>();
-    if (p["knee"].get<bool>() && p["pm"].get<bool>()) {
-      EXPECT_EQ(p["algorithm"], "pso");
-      EXPECT_EQ(p["distribution"], "Patrol Skew");
-    }
-  }
-  EXPECT_EQ(knees, 2);
-  for (const auto& m : j["mann_whitney"]) {
-    for (const char* key : {"n1", "n2", "p", "rank_biserial", "group1", "group2", "metric"}) {
-      EXPECT_TRUE(m.contains(key)) << key;
-    }
-    EXPECT_GE(m["p"].get<double>(), 0.0);
-    EXPECT_LE(m["p"].get<double>(), 1.0);
-  }
-  for (const auto& f : j["fisher"]) {
-    for (const char* key : {"n1", "n2", "p", "odds_ratio", "comm_range"}) EXPECT_TRUE(f.contains(key)) << key;
-    // A non-finite odds ratio is null, not invalid JSON; a finite one a number.
-    EXPECT_TRUE(f["odds_ratio"].is_null() || f["odds_ratio"].is_number());
-  }
-  // An empty report still has the arrays.
-  const nlohmann::json e = nlohmann::json::parse(ReportJson(Analyze({}, AnalysisOptions{})));
-  for (const char* key : {"points", "mann_whitney", "success", "fisher"}) {
-    EXPECT_TRUE(e[key].is_array()) << key;
-    EXPECT_TRUE(e[key].empty()) << key;
-  }
-}
-
-TEST(AnalysisReportTest, CsvRowsHaveTheHeaderFieldCount) {
-  const std::vector<std::string> lines = Lines(ReportCsv(HandReport(100, 1)));
-  ASSERT_FALSE(lines.empty());
-  auto fields = [](const std::string& l) { return std::count(l.begin(), l.end(), ',') + 1; };
-  const auto width = fields(lines[0]);
-  // 7 points, 10 rank tests, 16 per range, 10 success rates, 8 Fisher tests.
-  EXPECT_EQ(lines.size(), 1u + 7 + 10 + 16 + 10 + 8);
-  std::map<std::string, int> sections;
-  for (std::size_t i = 1; i < lines.size(); ++i) {
-    EXPECT_EQ(fields(lines[i]), width) << "line " << i + 1 << ": " << lines[i];
-    ++sections[lines[i].substr(0, lines[i].find(','))];
-  }
-  EXPECT_EQ(sections, (std::map<std::string, int>{{"pareto", 7},
-                                                  {"mann_whitney", 10},
-                                                  {"mann_whitney_by_range", 16},
-                                                  {"success", 10},
-                                                  {"fisher", 8}}));
-}
-
 TEST(ConfigurationPointsTest, MediansOfRepeatsNormalisedWithinTheGroup) {
   // Two configurations of one (map, N) differing only in k, three repeats
   // each, and one of another group that must not change their range.
@@ -829,36 +663,6 @@ TEST(ConfigurationPointsTest, CommRangesOrderNumericallyWithGlobalLast) {
 
 // --- the configuration unit ------------------------------------------------------
 
-// One (map, N) = (a, 6), pso, PM true, 2.5 m, source open; three repeats of
-// four configurations, plus a fifth trial of k = 0 at another source:
-//   C0 k0 open   idleness {10, 30, 11}  TTF {500, 500, 400}  found 0 of 3
-//   C1 k1        idleness {12, 14, 40}  TTF {100, 300, 200}  found 2 of 3
-//   C2 k2        idleness {13, 13, 16}  TTF {100, 100, 400}  found 3 of 3
-//   C6 k6        idleness {20, 20, 20}  TTF {0, 60, 30}      found 1 of 3
-//   C0' k0 west  idleness {11}          TTF {450}            found 0 of 1
-// Medians: C0 (11, 500), C1 (14, 200), C2 (13, 100), C6 (20, 30), C0' (11, 450).
-// Means:   C0 (17, 466.67), C1 (22, 200), C2 (14, 200), C6 (20, 30), C0' (11, 450).
-std::vector<TrialRow> RepeatRows() {
-  std::vector<TrialRow> rows;
-  auto add = [&rows](int k, const std::string& source, std::vector<double> idle, std::vector<double> ttf,
-                     std::vector<bool> found) {
-    for (std::size_t i = 0; i < idle.size(); ++i) {
-      TrialRow r = Row("a", 6, k, "pso", true, idle[i], ttf[i], found[i], "2.5");
-      r.source = source;
-      r.repeat = static_cast<int>(i);
-      r.seed = 100 + i;
-      rows.push_back(r);
-    }
-  };
-  // Interleaved on purpose: aggregation must not depend on the row order.
-  add(6, "open", {20, 20, 20}, {0, 60, 30}, {true, false, false});
-  add(1, "open", {12, 14, 40}, {100, 300, 200}, {true, true, false});
-  add(0, "west", {11}, {450}, {false});
-  add(0, "open", {10, 30, 11}, {500, 500, 400}, {false, false, false});
-  add(2, "open", {13, 13, 16}, {100, 100, 400}, {true, true, true});
-  return rows;
-}
-
 TEST(ConfigurationUnitTest, AggregateConfigurationsByHand) {
   const std::vector<TrialRow> rows = RepeatRows();
   const std::vector<TrialRow> med = AggregateConfigurations(rows, Aggregate::kMedian);
@@ -895,16 +699,6 @@ TEST(ConfigurationUnitTest, AggregateConfigurationsByHand) {
   std::vector<TrialRow> half = {Row("a", 6, 1, "pso", true, 1, 1, true), Row("a", 6, 1, "pso", true, 1, 1, false)};
   EXPECT_FALSE(AggregateConfigurations(half, Aggregate::kMedian)[0].found);
   EXPECT_TRUE(AggregateConfigurations({}, Aggregate::kMean).empty());
-}
-
-AnalysisReport RepeatReport(Aggregate a, int bootstrap = 0) {
-  const std::vector<TrialRow> rows = RepeatRows();
-  AnalysisOptions o;
-  o.unit = AnalysisUnit::kConfiguration;
-  o.aggregate = a;
-  o.bootstrap = bootstrap;
-  o.threads = 1;
-  return Analyze(rows, o);
 }
 
 TEST(ConfigurationUnitTest, NormalisesMediansAndCountsConfigurations) {
@@ -1092,28 +886,6 @@ TEST(ConfigurationUnitTest, ConfigurationPointsAreTheAnalysedValues) {
   const std::vector<ConfigurationPoint> m =
       ConfigurationPoints(RepeatRows(), AnalysisUnit::kConfiguration, Aggregate::kMean);
   EXPECT_DOUBLE_EQ(m[2].median_idleness, 1);
-}
-
-TEST(ConfigurationUnitTest, ReportsNameTheUnit) {
-  const AnalysisReport r = RepeatReport(Aggregate::kMedian);
-  const std::string t = ReportTable(r);
-  EXPECT_TRUE(Contains(t, "unit: configuration"));
-  EXPECT_TRUE(Contains(t, "5 configurations, each the median of its repeats"));
-  EXPECT_TRUE(Contains(t, "configs"));
-  const nlohmann::json j = nlohmann::json::parse(ReportJson(r));
-  EXPECT_EQ(j["unit"], "configuration");
-  EXPECT_EQ(j["aggregate"], "median");
-  EXPECT_EQ(j["units"], 5);
-  EXPECT_EQ(j["trials"], 13);
-  for (const auto& p : j["points"]) EXPECT_TRUE(p.contains("units"));
-  const nlohmann::json tj = nlohmann::json::parse(ReportJson(HandReport()));
-  EXPECT_EQ(tj["unit"], "trial");
-  EXPECT_FALSE(tj.contains("aggregate"));
-  EXPECT_EQ(tj["units"], 16);
-  const std::vector<std::string> lines = Lines(ReportCsv(r));
-  ASSERT_GT(lines.size(), 1u);
-  EXPECT_TRUE(Contains(lines[0], ",unit,units"));
-  EXPECT_TRUE(Contains(lines[1], ",configuration,"));
 }
 
 }  // namespace

@@ -48,6 +48,7 @@ WORKDIR /usr/src/vigil
 COPY CMakeLists.txt ./
 COPY proto proto/
 COPY core core/
+COPY report report/
 COPY catalog catalog/
 COPY db db/
 COPY client client/
@@ -56,7 +57,6 @@ COPY server server/
 COPY web web/
 COPY maps maps/
 COPY presets presets/
-COPY docs/paper-numbers.json docs/
 # ccache: a build cache mount, or, when the builder mounts a ccache folder at
 # /ccache-host (podman build --volume DIR:/ccache-host), that one.
 RUN --mount=type=cache,id=vigil-ccache,target=/root/.cache/ccache \

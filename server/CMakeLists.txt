@@ -35,7 +35,7 @@ add_library(vigil_server STATIC
   rest_workers.cc
 )
 find_package(OpenSSL REQUIRED)  # rest_server.cc's own TLS connections
-target_link_libraries(vigil_server PUBLIC vigil_db vigil_catalog vigil_proto vigil_rpc PkgConfig::HTTPLIB
+target_link_libraries(vigil_server PUBLIC vigil_db vigil_catalog vigil_report vigil_proto vigil_rpc PkgConfig::HTTPLIB
   OpenSSL::SSL spdlog::spdlog nlohmann_json::nlohmann_json)
 
 add_executable(vigild vigild_main.cc)

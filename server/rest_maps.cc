@@ -4,8 +4,8 @@
 #include <mutex>
 
 #include "catalog/map_catalog.h"
-#include "core/raster.h"
 #include "proto/api_json.h"
+#include "report/raster.h"
 #include "server/rest_routes.h"
 #include "server/rest_util.h"
 

@@ -13,6 +13,7 @@
 #include <tuple>
 
 #include "core/trial_table.h"
+#include "report/analysis_report.h"
 #include "server/memory_release.h"
 
 namespace vigil::server {

@@ -26,7 +26,7 @@ target_compile_definitions(integration_tests PRIVATE
   VIGIL_SHARED_MAPS_DIR="${VIGIL_SHARED_MAPS_DIR}"
   VIGIL_PROJECT_MAPS_DIR="${CMAKE_SOURCE_DIR}/maps"
   VIGIL_CLI_PATH="$<TARGET_FILE:vigil>"
-  VIGIL_PAPER_NUMBERS="${CMAKE_SOURCE_DIR}/docs/paper-numbers.json")
+  VIGIL_PAPER_NUMBERS="${CMAKE_SOURCE_DIR}/report/paper-numbers.json")
 add_dependencies(integration_tests vigil)
 gtest_discover_tests(integration_tests DISCOVERY_TIMEOUT 60)
 

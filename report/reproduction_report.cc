@@ -5,7 +5,7 @@
 // The page is written for a reader who has the paper open: each figure says
 // what the paper's figure shows and where vigil's differs in how it is
 // drawn; each table row quotes the paper's sentence.
-#include "core/reproduction_report.h"
+#include "report/reproduction_report.h"
 
 #include <algorithm>
 #include <array>
@@ -16,7 +16,7 @@
 #include <set>
 
 #include "core/stats.h"
-#include "core/svg_chart.h"
+#include "report/svg_chart.h"
 
 namespace vigil {
 namespace {

@@ -5,7 +5,7 @@
 // success rates are counts of hundreds of trials, so 5 points; effect sizes
 // within 0.1 of r; a p value agrees when it is on the same side of 0.05 (or
 // below the paper's bound when the paper gives one).
-#include "core/paper_claims.h"
+#include "report/paper_claims.h"
 
 #include <cmath>
 #include <cstdio>

@@ -1,4 +1,4 @@
-#include "core/paper_claims.h"
+#include "report/paper_claims.h"
 
 #include <gtest/gtest.h>
 

@@ -1,5 +1,5 @@
 // SvgChart: a small x-y chart drawn as an SVG fragment, for the
-// reproduction report (core/reproduction_report.h) — axes with labelled
+// reproduction report (report/reproduction_report.h) — axes with labelled
 // ticks, lines, markers, rings and a legend at the right.
 //
 // The report must be one self-contained HTML file that needs no script and

@@ -1,5 +1,5 @@
 // PaperClaims: the numbers York et al. state in section 3, read from
-// docs/paper-numbers.json, and the rule that decides whether vigil's value
+// report/paper-numbers.json, and the rule that decides whether vigil's value
 // for each agrees with the paper's.
 //
 // A claim names what it is about (a knee, a bootstrap rate, a test between
@@ -62,12 +62,12 @@ struct PaperNumbers {
   std::vector<PaperClaim> claims;
 };
 
-// Parses docs/paper-numbers.json (or a file shaped like it). Errors name
+// Parses report/paper-numbers.json (or a file shaped like it). Errors name
 // the source, the claim (by index and id) and the field:
 // "paper.json: claims[3] (pm_true.knee): field 'distribution': 'Patroler Skew' is not a distribution".
 Result<PaperNumbers> ParsePaperNumbers(std::string_view json_text, const std::string& source);
 
-// The copy of docs/paper-numbers.json built into the binary.
+// The copy of report/paper-numbers.json built into the binary.
 std::string_view BuiltinPaperNumbersJson();
 
 enum class Verdict { kAgrees, kDiffers, kNotAvailable };

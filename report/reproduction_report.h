@@ -18,8 +18,8 @@
 #include <string>
 
 #include "core/analysis.h"
-#include "core/paper_claims.h"
 #include "core/trial_table.h"
+#include "report/paper_claims.h"
 
 namespace vigil {
 

@@ -2,7 +2,7 @@
 // signal as a heat map — as plain pixel arrays, top image row first (the
 // grid's top row, y = H - 1), one pixel per cell. EncodePng turns one into
 // PNG bytes in memory; writing them anywhere is the caller's business, so
-// the core still does no I/O.
+// the report library, like the core, does no I/O.
 //
 // Heat maps colour free cells by RSSI on a fixed dBm scale [lo, hi] (values
 // outside are clamped), so pictures of different sources compare directly.

@@ -1,4 +1,4 @@
-#include "core/raster.h"
+#include "report/raster.h"
 
 #include <png.h>
 

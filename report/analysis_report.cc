@@ -3,6 +3,8 @@
 // they cannot disagree. The table shows the Pareto analysis in full and, of
 // the tests, those between neighbouring distributions; JSON and CSV hold
 // every test.
+#include "report/analysis_report.h"
+
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -10,7 +12,6 @@
 #include <nlohmann/json.hpp>
 #include <set>
 
-#include "core/analysis.h"
 #include "core/printable.h"
 
 namespace vigil {
