@@ -50,7 +50,7 @@ export function rampCss() {
   return `linear-gradient(to right, ${RAMP_STOPS.map(([t, c]) => `rgb(${c.join(',')}) ${t * 100}%`).join(', ')})`;
 }
 
-// The signal scale of signal.png, core/raster.cc's HeatColour: lo dBm deep
+// The signal scale of signal.png, report/raster.cc's HeatColour: lo dBm deep
 // blue, purple, red, orange, hi dBm pale yellow.
 export const SIGNAL_CSS = 'linear-gradient(to right, rgb(20,24,82), rgb(120,28,109), rgb(214,48,49), rgb(250,142,30), rgb(252,240,170))';
 
