@@ -38,7 +38,7 @@ add_library(vigil_server STATIC
 find_package(OpenSSL REQUIRED)  # rest_server.cc's TLS connections (Asio's ssl::stream)
 find_package(ZLIB REQUIRED)     # rest_server.cc: gzip answers, gzip bodies
 find_package(Boost 1.74 REQUIRED CONFIG COMPONENTS headers)  # headers only: Beast (HTTP parser) and Asio under the REST port
-target_link_libraries(vigil_server PUBLIC vigil_db vigil_catalog vigil_proto vigil_rpc
+target_link_libraries(vigil_server PUBLIC vigil_db vigil_catalog vigil_report vigil_proto vigil_rpc
   OpenSSL::SSL spdlog::spdlog nlohmann_json::nlohmann_json PRIVATE Boost::headers ZLIB::ZLIB)
 
 add_executable(vigild vigild_main.cc)
