@@ -1,4 +1,4 @@
-# vigild: the server. Depends on core/, db/ and the generated API, never the
+# vigild: the server. Depends on core/, report/, catalog/, db/ and the generated API, never the
 # reverse. Everything but main() is the library vigil_server, so that its
 # unit tests link the same code.
 add_library(vigil_server STATIC
