@@ -4,16 +4,16 @@
 #include <mutex>
 
 #include "catalog/map_catalog.h"
-#include "core/raster.h"
 #include "proto/api_json.h"
+#include "report/raster.h"
 #include "server/rest_routes.h"
 #include "server/rest_util.h"
 
 namespace vigil::server {
 namespace {
 
-using httplib::Request;
-using httplib::Response;
+using http::Request;
+using http::Response;
 using M = RestRoute::Method;
 
 // PNG bytes by key; a picture is a few kB to a few hundred kB, and there is

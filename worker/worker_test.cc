@@ -1,8 +1,11 @@
 // worker_tests: the Worker against an in-process fake WorkerService on an
-// ephemeral port on 127.0.0.1 — the real gRPC stack, no vigild. The fake
-// speaks vigild's protocol: it hands out ranges with their sweeps' plans,
-// and writes each reported outcome's line and row from the trial as
-// planned, as vigild does.
+// ephemeral port on 127.0.0.1 — the real gRPC stack, no vigild.
+//
+// Tests name their trials (kSweep, index) with parameters of their own. On
+// the wire each is the one trial of a range of a sweep of its own (sweep
+// kWireSweep + index, one configuration repeated index + 1 times, so that
+// the trial is the sweep's trial `index`), planned by the worker as vigild
+// plans it; the fake records everything under the test's names.
 #include "worker/worker.h"
 
 #include <grpcpp/grpcpp.h>
@@ -28,9 +31,8 @@
 #include "core/map_file_set.h"
 #include "core/sweep_spec.h"
 #include "core/trial.h"
-#include "core/trial_table.h"
-#include "core/world_cache.h"
 #include "proto/trial_result_proto.h"
+#include "core/world_cache.h"
 #include "vigil/v1/vigil.grpc.pb.h"
 #include "worker/telemetry_stream.h"
 
@@ -39,81 +41,95 @@ namespace {
 
 using namespace std::chrono_literals;
 using Key = std::pair<std::int64_t, std::int64_t>;
-constexpr std::int64_t kSweep = 7;
-
-// ---------------------------------------------------------------- the fake
-
 using Params = std::map<std::string, std::string>;
-std::vector<std::string> MapPath();
+constexpr std::int64_t kSweep = 7;
+constexpr std::int64_t kWireSweep = 1000;  // and up: the sweep of one test trial
 
-// A trial the fake hands out on its own, with `params`: trial `index` of a
-// sweep of its own (kLeaseSweeps + index) whose spec is those parameters
-// with index + 1 repeats, so that the trial keeps its index. The fake keys
-// what the worker sends about it by (kSweep, index), as if one sweep held
-// them all. Its seed derives from the sweep's base_seed, params' "seed".
-struct FakeLease {
+// A trial as a test describes it.
+struct TestTrial {
   std::int64_t index = 0;
-  int attempt = 1;
   Params params;
+  int attempt = 1;
   bool send_telemetry = false;
 };
-constexpr std::int64_t kLeaseSweeps = 1000;
 
-Key Original(std::int64_t sweep_id, std::int64_t index) {
-  return {sweep_id >= kLeaseSweeps ? kSweep : sweep_id, index};
+// The test's name of a trial the worker names on the wire.
+Key ToTest(std::int64_t sweep_id, std::int64_t index) {
+  return {sweep_id >= kWireSweep ? kSweep : sweep_id, index};
 }
 
-// The plan source of a FakeLease's sweep, as vigild would send it: the
-// spec, and the source names of its map (one made-up name for a map the
-// catalog lacks).
-v1::SweepPlanSource LeaseSource(std::int64_t index, const Params& params) {
-  static const MapCatalog catalog(MapPath());
-  const TrialParams defaults;
-  auto get = [&](const std::string& key, const std::string& otherwise) {
-    auto it = params.find(key);
-    return it == params.end() ? otherwise : it->second;
-  };
-  const std::string map = get("map", defaults.map);
-  std::vector<std::string> names;
-  if (auto b = catalog.Load(map); b.ok()) {
-    for (const SignalSource& src : b.value()->sources()) names.push_back(src.name);
-  } else {
-    names = {"x"};
-  }
+std::vector<std::string> MapPath() { return MapCatalog::StandardSearchPath({VIGIL_SHARED_MAPS_DIR}); }
+
+// A parameter's text as a spec's JSON value: a number or a boolean if it
+// reads as one, else the text.
+nlohmann::json SpecValue(const std::string& text) {
+  const nlohmann::json j = nlohmann::json::parse(text, nullptr, /*allow_exceptions=*/false);
+  if (!j.is_discarded() && (j.is_number() || j.is_boolean())) return j;
+  return text;
+}
+
+// A test trial's sweep as vigild would send its plan, and the trial as
+// that plan decodes it.
+struct WirePlan {
+  v1::SweepPlanSource source;
+  SweepTrial trial;
+};
+WirePlan PlanOf(std::int64_t index, const Params& params) {
+  std::string map = "office", source;
+  int n = 6, k = 0;
+  std::uint64_t base_seed = 0;
   nlohmann::json fixed = nlohmann::json::object();
   for (const auto& [key, value] : params) {
-    if (key != "map" && key != "n" && key != "k" && key != "seed" && key != "repeat" && key != "source") {
-      fixed[key] = value;
+    if (key == "map") {
+      map = value;
+    } else if (key == "n") {
+      n = std::stoi(value);
+    } else if (key == "k") {
+      k = std::stoi(value);
+    } else if (key == "source") {
+      source = value;
+    } else if (key == "seed") {
+      base_seed = std::stoull(value);
+    } else {
+      fixed[key] = SpecValue(value);
     }
   }
-  const nlohmann::json spec = {
-      {"name", "lease " + std::to_string(index)},
-      {"base_seed", std::stoull(get("seed", "1"))},
-      {"repeats", index + 1},
-      {"maps", {{{"map", map}, {"n", {std::stoi(get("n", std::to_string(defaults.n)))}},
-                 {"sources", {get("source", names.front())}}}}},
-      {"grid", {{"k", {std::stoi(get("k", "0"))}}}},
-      {"fixed", fixed}};
-  v1::SweepPlanSource source;
-  source.set_spec_json(spec.dump());
-  (*source.mutable_map_sources())[map].mutable_names()->Assign(names.begin(), names.end());
-  source.set_total(index + 1);
-  return source;
+  if (source.empty()) {  // the map's first, as a trial without one runs on
+    static const MapCatalog catalog(MapPath());
+    auto bundle = catalog.Load(map);
+    source = bundle.ok() && !bundle.value()->sources().empty() ? bundle.value()->sources().front().name : "open";
+  }
+  const nlohmann::json spec = {{"name", "test trial"},
+                               {"base_seed", base_seed},
+                               {"repeats", index + 1},
+                               {"maps", {{{"map", map}, {"n", {n}}, {"sources", {source}}}}},
+                               {"grid", {{"k", {k}}}},
+                               {"fixed", fixed}};
+  WirePlan w;
+  w.source.set_spec_json(spec.dump());
+  w.source.set_total(index + 1);
+  (*w.source.mutable_map_sources())[map].add_names(source);
+  const MapSourcesLookup lookup = [&](const std::string& m) -> std::optional<std::vector<std::string>> {
+    if (m != map) return std::nullopt;
+    return std::vector<std::string>{source};
+  };
+  auto parsed = ParseSweepSpec(w.source.spec_json(), lookup);
+  EXPECT_TRUE(parsed.ok()) << parsed.status().message() << "\n" << w.source.spec_json();
+  if (!parsed.ok()) return w;
+  const SweepPlan plan(std::move(parsed).value());
+  EXPECT_EQ(plan.size(), static_cast<std::uint64_t>(index + 1));
+  w.trial = plan.Trial(static_cast<std::uint64_t>(index));
+  return w;
 }
 
-// The trial a FakeLease runs, as its sweep plans it.
-SweepTrial LeaseTrial(const FakeLease& l) {
-  auto plan = PlanSweep(kLeaseSweeps + l.index, LeaseSource(l.index, l.params));
-  EXPECT_TRUE(plan.ok()) << plan.status().message();
-  return plan.ok() ? plan.value()->Trial(static_cast<std::uint64_t>(l.index)) : SweepTrial{};
-}
+// ---------------------------------------------------------------- the fake
 
 // What the fake server knows and saw; it outlives a server "restart".
 struct FakeState {
   std::mutex mu;
   std::condition_variable cv;
   // Configuration.
-  std::deque<FakeLease> pending;  // handed out in order, up to max_trials a claim
+  std::deque<TestTrial> pending;  // handed out in order, each as a range of its own sweep
   std::int64_t heartbeat_ms = 10;
   std::set<Key> lose;   // reported lost whenever a heartbeat holds them
   std::set<Key> watch;  // reported watched whenever a heartbeat holds them
@@ -138,10 +154,12 @@ struct FakeState {
   std::int64_t pause_ms = 0;  // > 0: every claim is refused as paused, for this long
   int largest_report = 0;  // results + failures in one ReportResults
   std::vector<int> claim_sizes;  // max_trials of every claim, in order
-  // Ranges: handed out one per claim (before `pending`), with the plan of
-  // their sweep unless the claim lists it as planned.
+  // Ranges of sweeps the test plans itself (kSweep): handed out one per
+  // claim, before `pending`, with the plan of their sweep unless the claim
+  // lists it as planned.
   std::deque<v1::TrialRange> pending_ranges;
   std::map<std::int64_t, v1::SweepPlanSource> plans;
+  std::vector<v1::WorkerProtocol> protocols;           // protocol_version of every registration
   std::vector<std::set<std::int64_t>> claim_planned;   // planned_sweeps of every claim
   std::map<std::int64_t, int> plans_sent;              // sweep -> how many times its plan went out
 
@@ -173,12 +191,13 @@ class FakeWorkerService final : public v1::WorkerService::Service {
  public:
   explicit FakeWorkerService(std::shared_ptr<FakeState> s) : s_(std::move(s)) {}
 
-  grpc::Status RegisterWorker(grpc::ServerContext*, const v1::RegisterWorkerRequest*,
+  grpc::Status RegisterWorker(grpc::ServerContext*, const v1::RegisterWorkerRequest* req,
                               v1::RegisterWorkerResponse* resp) override {
     std::lock_guard lock(s_->mu);
     const std::int64_t id = s_->next_worker_id++;
     s_->workers.insert(id);
     ++s_->registrations;
+    s_->protocols.push_back(req->protocol_version());
     resp->set_worker_id(id);
     resp->set_lease_ms(30'000);
     resp->set_heartbeat_ms(s_->heartbeat_ms);
@@ -213,18 +232,21 @@ class FakeWorkerService final : public v1::WorkerService::Service {
       return grpc::Status::OK;
     }
     for (int i = 0; i < req->max_trials() && !s_->pending.empty(); ++i) {
-      const FakeLease l = s_->pending.front();
+      const TestTrial t = s_->pending.front();
       s_->pending.pop_front();
-      const std::int64_t sweep = kLeaseSweeps + l.index;
+      const std::int64_t sweep = kWireSweep + t.index;
+      const WirePlan plan = PlanOf(t.index, t.params);
       v1::TrialRange* r = resp->add_ranges();
       r->set_sweep_id(sweep);
-      r->set_first(l.index);
+      r->set_first(t.index);
       r->set_count(1);
-      r->set_attempt(l.attempt);
-      r->set_send_telemetry(l.send_telemetry);
-      r->set_first_seed(LeaseTrial(l).params.seed);
-      s_->plans[sweep] = LeaseSource(l.index, l.params);
-      if (!s_->claim_planned.back().count(sweep)) (*resp->mutable_plans())[sweep] = s_->plans[sweep];
+      r->set_attempt(t.attempt);
+      r->set_first_seed(plan.trial.params.seed);
+      r->set_send_telemetry(t.send_telemetry);
+      if (!s_->claim_planned.back().count(sweep) && !resp->plans().count(sweep)) {
+        (*resp->mutable_plans())[sweep] = plan.source;
+        ++s_->plans_sent[sweep];
+      }
     }
     s_->cv.notify_all();
     return grpc::Status::OK;
@@ -235,7 +257,7 @@ class FakeWorkerService final : public v1::WorkerService::Service {
     if (!s_->workers.count(req->worker_id())) return Unknown(req->worker_id());
     ++s_->heartbeats;
     for (const v1::TrialRef& r : req->held()) {
-      const Key k = Original(r.sweep_id(), r.index());
+      const Key k = ToTest(r.sweep_id(), r.index());
       s_->held_attempts[k].insert(r.attempt());
       if (s_->lose.count(k)) {
         *resp->add_lost() = r;
@@ -258,12 +280,14 @@ class FakeWorkerService final : public v1::WorkerService::Service {
     s_->largest_report = std::max(s_->largest_report, req->results_size() + req->failures_size());
     int stored = 0, duplicates = 0;
     for (const v1::TrialResult& r : req->results()) {
-      auto& v = s_->results[Original(r.sweep_id(), r.index())];
+      const Key k = ToTest(r.sweep_id(), r.index());
+      auto& v = s_->results[k];
       (v.empty() ? stored : duplicates)++;
-      v.push_back(AsStored(r));
+      v.push_back(r);
+      v.back().set_sweep_id(k.first);
     }
     for (const v1::TrialFailure& f : req->failures()) {
-      s_->failures[Original(f.sweep_id(), f.index())].push_back(f.error());
+      s_->failures[ToTest(f.sweep_id(), f.index())].push_back(f.error());
     }
     resp->set_stored(stored);
     resp->set_duplicates(duplicates);
@@ -275,7 +299,7 @@ class FakeWorkerService final : public v1::WorkerService::Service {
                              v1::ReleaseTrialsResponse*) override {
     std::lock_guard lock(s_->mu);
     if (!s_->workers.count(req->worker_id())) return Unknown(req->worker_id());
-    for (const v1::TrialRef& r : req->trials()) s_->released.push_back(Original(r.sweep_id(), r.index()));
+    for (const v1::TrialRef& r : req->trials()) s_->released.push_back(ToTest(r.sweep_id(), r.index()));
     if (req->leaving()) s_->left.push_back(req->worker_id());
     if (!req->worker_error().empty()) {
       s_->release_errors.push_back(req->worker_error());
@@ -290,7 +314,7 @@ class FakeWorkerService final : public v1::WorkerService::Service {
     v1::TelemetryFrame f;
     while (in->Read(&f)) {
       std::lock_guard lock(s_->mu);
-      const Key k = Original(f.sweep_id(), f.index());
+      const Key k = ToTest(f.sweep_id(), f.index());
       f.set_sweep_id(k.first);
       s_->frames[k].push_back(f);
       s_->cv.notify_all();
@@ -299,26 +323,6 @@ class FakeWorkerService final : public v1::WorkerService::Service {
   }
 
  private:
-  // A reported outcome as vigild stores it: the line and row of the trial
-  // as its sweep's plan has it (with s_->mu held).
-  v1::TrialResult AsStored(const v1::TrialResult& r) {
-    const Key k = Original(r.sweep_id(), r.index());
-    auto source = s_->plans.find(r.sweep_id());
-    if (!r.has_outcome() || source == s_->plans.end()) {
-      ADD_FAILURE() << "a result without an outcome, or of a sweep never planned: " << r.ShortDebugString();
-      return r;
-    }
-    auto plan = PlanSweep(r.sweep_id(), source->second);
-    EXPECT_TRUE(plan.ok()) << plan.status().message();
-    if (!plan.ok()) return r;
-    const SweepTrial t = plan.value()->Trial(static_cast<std::uint64_t>(r.index()));
-    const TrialResult outcome = OutcomeOf(r.outcome());
-    TrialRow row = MakeTrialRow(t.params, t.repeat, outcome);
-    row.map_sha256 = r.map_sha256();
-    v1::TrialResult out;
-    FillTrialResult(k.first, k.second, row, TrialCsvLine(t.index, t.params, t.repeat, outcome, r.map_sha256()), &out);
-    return out;
-  }
   static grpc::Status Unknown(std::int64_t id) {
     return grpc::Status(grpc::StatusCode::NOT_FOUND, "no worker " + std::to_string(id));
   }
@@ -384,7 +388,6 @@ class FakeServer {
 
 // ---------------------------------------------------------------- helpers
 
-
 // A short trial: 600 steps, the anomaly between steps 100 and 200.
 Params Short(const std::string& map, std::int64_t index) {
   static const char* const kAlgorithms[] = {"pso", "ecoli", "hcpso"};
@@ -404,11 +407,9 @@ Params Long() {
           {"steps", "1000000"}, {"onset_min", "100"}, {"onset_max", "200"}};
 }
 
-FakeLease MakeLease(std::int64_t index, const Params& params, bool telemetry = false) {
-  return FakeLease{index, 1, params, telemetry};
+TestTrial MakeTrial(std::int64_t index, const Params& params, bool telemetry = false) {
+  return TestTrial{index, params, 1, telemetry};
 }
-
-std::vector<std::string> MapPath() { return MapCatalog::StandardSearchPath({VIGIL_SHARED_MAPS_DIR}); }
 
 WorkerOptions TestOptions(const std::string& address) {
   WorkerOptions o;
@@ -454,8 +455,7 @@ class Running {
 };
 
 struct Expected {
-  std::string csv_line;  // without '\n'
-  TrialRow row;
+  v1::TrialResult result;  // as the worker reports it: the outcome and the map's hash
   std::vector<v1::TelemetryFrame> frames;
 };
 
@@ -474,13 +474,11 @@ class Recorder : public TelemetrySink {
   std::function<bool(int)> keep_;
 };
 
-// Trial `index` as planned (`t`) run here, with the core alone.
-Expected RunPlanned(std::int64_t index, const SweepTrial& t, bool telemetry = false,
-                    std::function<bool(int step)> keep = {}) {
+// The same trial run here, with the core alone.
+Expected RunParams(std::int64_t index, const TrialParams& p, bool telemetry = false,
+                   std::function<bool(int step)> keep = {}) {
   static const MapCatalog catalog(MapPath());
   static WorldCache worlds([](const std::string& m) { return catalog.Load(m); });
-  const TrialParams& p = t.params;
-  const int repeat = t.repeat;
   EXPECT_TRUE(p.Validate().ok());
   auto world = worlds.Get(p);
   EXPECT_TRUE(world.ok()) << world.status().message();
@@ -488,17 +486,14 @@ Expected RunPlanned(std::int64_t index, const SweepTrial& t, bool telemetry = fa
   auto r = RunTrial(*world.value(), p, telemetry ? &rec : nullptr);
   EXPECT_TRUE(r.ok()) << r.status().message();
   Expected e;
-  e.csv_line = TrialCsvLine(static_cast<std::uint64_t>(index), p, repeat, r.value(), world.value()->bundle().sha256());
-  e.csv_line.pop_back();
-  e.row = MakeTrialRow(p, repeat, r.value());
+  FillTrialOutcome(kSweep, index, r.value(), world.value()->bundle().sha256(), &e.result);
   e.frames = std::move(rec.frames);
   return e;
 }
-
-// The trial MakeLease(index, params) hands out, run here.
+// A test trial, as its sweep's plan decodes it.
 Expected RunInProcess(std::int64_t index, const Params& params, bool telemetry = false,
                       std::function<bool(int step)> keep = {}) {
-  return RunPlanned(index, LeaseTrial(FakeLease{index, 1, params, false}), telemetry, std::move(keep));
+  return RunParams(index, PlanOf(index, params).trial.params, telemetry, std::move(keep));
 }
 
 class WorkerTest : public ::testing::Test {
@@ -515,14 +510,15 @@ TEST_F(WorkerTest, ReportsEveryTrialOnceAsTheCoreComputesIt) {
   std::map<std::int64_t, Params> trials;
   for (std::int64_t i = 0; i < 20; ++i) {
     trials[i] = Short(i % 2 ? "cumberland" : "office", i);
-    if (i % 5 == 3) trials[i]["repeat"] = std::to_string(i / 5);
-    state_->pending.push_back(MakeLease(i, trials[i]));
+    state_->pending.push_back(MakeTrial(i, trials[i]));
   }
   FakeServer server(state_);
   Worker w(TestOptions(server.address()));
   ASSERT_TRUE(Running(w).Wait().ok());
 
   std::lock_guard lock(state_->mu);
+  // The worker speaks ranges and outcomes, and says so when it registers.
+  EXPECT_EQ(state_->protocols, (std::vector<v1::WorkerProtocol>{v1::WORKER_PROTOCOL_RANGES}));
   EXPECT_TRUE(state_->pending.empty());
   EXPECT_TRUE(state_->failures.empty());
   EXPECT_TRUE(state_->frames.empty());  // nobody watched: no telemetry
@@ -532,19 +528,9 @@ TEST_F(WorkerTest, ReportsEveryTrialOnceAsTheCoreComputesIt) {
     ASSERT_EQ(got.size(), 1u) << "trial " << i;
     const v1::TrialResult& r = got[0];
     const Expected e = RunInProcess(i, params);
-    EXPECT_EQ(r.csv_line(), e.csv_line) << "trial " << i;
-    EXPECT_EQ(r.map(), e.row.map);
-    EXPECT_EQ(r.n(), e.row.n);
-    EXPECT_EQ(r.k(), e.row.k);
-    EXPECT_EQ(r.algorithm(), e.row.algorithm);
-    EXPECT_EQ(r.comm_range(), e.row.comm_range);
-    EXPECT_EQ(r.pm(), e.row.pm);
-    EXPECT_EQ(r.source(), e.row.source);
-    EXPECT_EQ(r.repeat(), e.row.repeat);
-    EXPECT_EQ(r.seed(), e.row.seed);
-    EXPECT_EQ(r.idleness(), e.row.idleness);
-    EXPECT_EQ(r.ttf(), e.row.ttf);
-    EXPECT_EQ(r.found(), e.row.found);
+    // The outcome, its numbers exact, and the map's hash: nothing else.
+    ASSERT_TRUE(r.has_outcome()) << "trial " << i;
+    EXPECT_EQ(r.ShortDebugString(), e.result.ShortDebugString()) << "trial " << i;
   }
   const WorkerStats st = w.stats();
   EXPECT_EQ(st.claimed, 20);
@@ -616,21 +602,20 @@ TEST_F(WorkerTest, RangesRunTheTrialsTheirSweepsPlanSaysAndEachPlanComesOnce) {
   for (std::uint64_t i = 0; i < p.size(); ++i) {
     const auto& got = state_->results[{kSweep, static_cast<std::int64_t>(i)}];
     ASSERT_EQ(got.size(), 1u) << "trial " << i;
-    // The line of the trial as planned, run here.
-    EXPECT_EQ(got[0].csv_line(), RunPlanned(static_cast<std::int64_t>(i), p.Trial(i)).csv_line) << "trial " << i;
+    // The outcome of the trial the plan says, run here.
+    EXPECT_EQ(got[0].ShortDebugString(),
+              RunParams(static_cast<std::int64_t>(i), p.Trial(i).params).result.ShortDebugString())
+        << "trial " << i;
   }
   EXPECT_EQ(w.stats().claimed, static_cast<std::int64_t>(p.size()));
 }
 
-// A range whose first seed is not the one this worker's plan gives (a vigil
-// that expands specs otherwise) is not run: it is given back as an error
-// of the worker's own, naming the trial, so that vigild pauses a worker it
-// cannot serve rather than hand the range back at once.
-TEST_F(WorkerTest, ARangeItsPlanDisagreesWithIsGivenBackAsAnErrorOfItsOwn) {
+TEST_F(WorkerTest, ARangeItsPlanDisagreesWithIsGivenBackAsAnErrorOfTheWorkersOwn) {
   const v1::SweepPlanSource source = RangeSpecSource();
   auto plan = PlanSweep(kSweep, source);
   ASSERT_TRUE(plan.ok()) << plan.status().message();
   state_->plans[kSweep] = source;
+  // vigild's seed for trial 0 is not ours: another vigil's expansion.
   state_->pending_ranges = {MakeRange(0, 4, plan.value()->Trial(0).params.seed + 1)};
   FakeServer server(state_);
   Worker w(TestOptions(server.address()));
@@ -638,11 +623,16 @@ TEST_F(WorkerTest, ARangeItsPlanDisagreesWithIsGivenBackAsAnErrorOfItsOwn) {
 
   std::lock_guard lock(state_->mu);
   EXPECT_EQ(state_->released, (std::vector<Key>{{kSweep, 0}, {kSweep, 1}, {kSweep, 2}, {kSweep, 3}}));
+  // Given back as the worker's error (not charged to the trials), naming
+  // the sweep and why.
   ASSERT_EQ(state_->release_errors.size(), 1u);
-  EXPECT_NE(state_->release_errors[0].find("trial 0 has another seed here"), std::string::npos)
-      << state_->release_errors[0];
+  EXPECT_NE(state_->release_errors[0].find("sweep 7"), std::string::npos) << state_->release_errors[0];
+  EXPECT_NE(state_->release_errors[0].find("disagrees with vigild's"), std::string::npos) << state_->release_errors[0];
+  EXPECT_NE(state_->release_errors[0].find("another version"), std::string::npos) << state_->release_errors[0];
   EXPECT_TRUE(state_->results.empty());
+  EXPECT_TRUE(state_->failures.empty()) << "a plan that disagrees was charged to a trial";
   EXPECT_EQ(w.stats().run, 0);
+  EXPECT_EQ(w.stats().worker_errors, 4);
 }
 
 TEST(PlanSweepTest, PlansAsTheSourceSaysOrNamesTheSweepAndWhy) {
@@ -667,7 +657,8 @@ TEST(PlanSweepTest, PlansAsTheSourceSaysOrNamesTheSweepAndWhy) {
 
 TEST_F(WorkerTest, ReportsInBatchesOfAtMostReportEvery) {
   for (std::int64_t i = 0; i < 22; ++i) {
-    state_->pending.push_back(MakeLease(i, Short(i == 5 ? "atlantis" : "office", i)));  // 5 fails
+    // Trial 5's map is nowhere: a failure, reported in its batch.
+    state_->pending.push_back(MakeTrial(i, Short(i == 5 ? "atlantis" : "office", i)));
   }
   FakeServer server(state_);
   WorkerOptions o = TestOptions(server.address());
@@ -683,7 +674,7 @@ TEST_F(WorkerTest, ReportsInBatchesOfAtMostReportEvery) {
 }
 
 TEST_F(WorkerTest, ClaimsSizedBySpeedAskForTheQueueAheadsWorthOnceTheSpeedIsKnown) {
-  for (std::int64_t i = 0; i < 60; ++i) state_->pending.push_back(MakeLease(i, Short("office", i)));
+  for (std::int64_t i = 0; i < 60; ++i) state_->pending.push_back(MakeTrial(i, Short("office", i)));
   FakeServer server(state_);
   WorkerOptions o = TestOptions(server.address());
   o.threads = 1;
@@ -705,7 +696,7 @@ TEST_F(WorkerTest, ClaimsSizedBySpeedAskForTheQueueAheadsWorthOnceTheSpeedIsKnow
 }
 
 TEST_F(WorkerTest, WithoutQueueAheadEveryClaimIsTheBatch) {
-  for (std::int64_t i = 0; i < 12; ++i) state_->pending.push_back(MakeLease(i, Short("office", i)));
+  for (std::int64_t i = 0; i < 12; ++i) state_->pending.push_back(MakeTrial(i, Short("office", i)));
   FakeServer server(state_);
   WorkerOptions o = TestOptions(server.address());
   o.threads = 1;
@@ -720,9 +711,10 @@ TEST_F(WorkerTest, WithoutQueueAheadEveryClaimIsTheBatch) {
 }
 
 TEST_F(WorkerTest, BadTrialsAreReportedAsFailuresAndTheWorkerCarriesOn) {
-  // Maps nobody has: the trials' own fault (the fake serves no map files).
-  state_->pending = {MakeLease(0, Short("office", 0)), MakeLease(1, Short("atlantis", 1)),
-                     MakeLease(3, Short("lemuria", 3)), MakeLease(5, Short("cumberland", 5))};
+  Params no_such_source = Short("office", 1);
+  no_such_source["source"] = "nowhere";
+  state_->pending = {MakeTrial(0, Short("office", 0)), MakeTrial(1, no_such_source), MakeTrial(3, Short("atlantis", 3)),
+                     MakeTrial(5, Short("cumberland", 5))};
   FakeServer server(state_);
   Worker w(TestOptions(server.address()));
   ASSERT_TRUE(Running(w).Wait().ok());
@@ -737,8 +729,8 @@ TEST_F(WorkerTest, BadTrialsAreReportedAsFailuresAndTheWorkerCarriesOn) {
     EXPECT_EQ(v.size(), 1u) << "trial " << i;
     return v.empty() ? std::string() : v[0];
   };
-  EXPECT_NE(error(1).find("atlantis"), std::string::npos) << error(1);
-  EXPECT_NE(error(3).find("lemuria"), std::string::npos) << error(3);
+  EXPECT_NE(error(1).find("no source 'nowhere'"), std::string::npos) << error(1);
+  EXPECT_NE(error(3).find("atlantis"), std::string::npos) << error(3);
   EXPECT_TRUE(state_->release_errors.empty());
   EXPECT_EQ(w.stats().failed, 2);
 }
@@ -746,7 +738,7 @@ TEST_F(WorkerTest, BadTrialsAreReportedAsFailuresAndTheWorkerCarriesOn) {
 TEST_F(WorkerTest, LostLeaseIsNotRunIfNotStarted) {
   // One thread: trial 1 waits behind a long trial 0 while heartbeats (every
   // 10 ms) tell the worker its lease on trial 1 is lost.
-  state_->pending = {MakeLease(0, Long()), MakeLease(1, Short("office", 1)), MakeLease(2, Short("office", 2))};
+  state_->pending = {MakeTrial(0, Long()), MakeTrial(1, Short("office", 1)), MakeTrial(2, Short("office", 2))};
   state_->lose = {{kSweep, 1}};
   FakeServer server(state_);
   WorkerOptions o = TestOptions(server.address());
@@ -767,9 +759,9 @@ TEST_F(WorkerTest, TrialLeasedAgainWhileRunningHereHeartbeatsTheNewLease) {
   // Trial 0's first lease ran out (the server was away, say) and the server
   // leased it again, to this worker, while it still runs it: the heartbeats
   // must hold the new lease (attempt 2), or it runs out as well.
-  FakeLease again = MakeLease(0, Long());
+  TestTrial again = MakeTrial(0, Long());
   again.attempt = 2;
-  state_->pending = {MakeLease(0, Long()), again};
+  state_->pending = {MakeTrial(0, Long()), again};
   FakeServer server(state_);
   WorkerOptions o = TestOptions(server.address());
   o.threads = 1;
@@ -786,7 +778,7 @@ TEST_F(WorkerTest, TrialLeasedAgainWhileRunningHereHeartbeatsTheNewLease) {
 
 TEST_F(WorkerTest, TrialWithSendTelemetryStreamsEveryStepEndingWithLast) {
   const Params watched = Short("cumberland", 0);
-  state_->pending = {MakeLease(0, watched, /*telemetry=*/true), MakeLease(1, Short("office", 1))};
+  state_->pending = {MakeTrial(0, watched, /*telemetry=*/true), MakeTrial(1, Short("office", 1))};
   FakeServer server(state_);
   Worker w(TestOptions(server.address()));
   ASSERT_TRUE(Running(w).Wait().ok());
@@ -814,7 +806,7 @@ TEST_F(WorkerTest, TrialWithSendTelemetryStreamsEveryStepEndingWithLast) {
 
 TEST_F(WorkerTest, WatchedTrialFromHeartbeatStreamsTelemetry) {
   // Trial 1 is queued behind a long trial 0 when heartbeats say it is watched.
-  state_->pending = {MakeLease(0, Long()), MakeLease(1, Short("office", 1)), MakeLease(2, Short("office", 2))};
+  state_->pending = {MakeTrial(0, Long()), MakeTrial(1, Short("office", 1)), MakeTrial(2, Short("office", 2))};
   state_->watch = {{kSweep, 1}};
   FakeServer server(state_);
   WorkerOptions o = TestOptions(server.address());
@@ -838,13 +830,13 @@ TEST_F(WorkerTest, TrialWatchedAfterItStartedStreamsItsRemainingSteps) {
   // Trial 1 is long enough for the test to see it past its first steps
   // before anyone watches it, short enough that the frames it then streams
   // stay few.
-  // Trials got 3x cheaper (issue 13): 60,000 steps ran in under 100 ms,
-  // which a 10 ms heartbeat could miss on a busy machine. Twice the steps,
-  // and heartbeats every 2 ms, keep the trial running well past the watch.
+  // 60,000 steps run in under 100 ms, which a 10 ms heartbeat could miss on
+  // a busy machine: twice the steps, and heartbeats every 2 ms, keep the
+  // trial running well past the watch.
   Params medium = Long();
   medium["steps"] = "120000";
   state_->heartbeat_ms = 2;
-  state_->pending = {MakeLease(0, Short("office", 0)), MakeLease(1, medium)};
+  state_->pending = {MakeTrial(0, Short("office", 0)), MakeTrial(1, medium)};
   FakeServer server(state_);
   WorkerOptions o = TestOptions(server.address());
   o.threads = 1;
@@ -897,8 +889,8 @@ TEST_F(WorkerTest, TrialWatchedAfterItStartedStreamsItsRemainingSteps) {
 }
 
 TEST_F(WorkerTest, StopFinishesRunningTrialsAndReleasesUnstartedLeases) {
-  state_->pending.push_back(MakeLease(0, Long()));
-  for (int i = 1; i < 10; ++i) state_->pending.push_back(MakeLease(i, Short("office", i)));
+  state_->pending.push_back(MakeTrial(0, Long()));
+  for (int i = 1; i < 10; ++i) state_->pending.push_back(MakeTrial(i, Short("office", i)));
   FakeServer server(state_);
   WorkerOptions o = TestOptions(server.address());
   o.threads = 1;
@@ -929,7 +921,7 @@ TEST_F(WorkerTest, StopFinishesRunningTrialsAndReleasesUnstartedLeases) {
 // once its trials are reported and released, so that vigild lists it as
 // left at once rather than as connected until it falls silent.
 TEST_F(WorkerTest, AStoppedWorkerSaysItLeavesInItsLastCall) {
-  for (int i = 0; i < 4; ++i) state_->pending.push_back(MakeLease(i, Short("office", i)));
+  for (int i = 0; i < 4; ++i) state_->pending.push_back(MakeTrial(i, Short("office", i)));
   FakeServer server(state_);
   WorkerOptions o = TestOptions(server.address());
   o.once = false;
@@ -949,7 +941,7 @@ TEST_F(WorkerTest, AStoppedWorkerSaysItLeavesInItsLastCall) {
 }
 
 TEST_F(WorkerTest, SecondStopReturnsAtOnceAndReleasesTheRunningTrialToo) {
-  state_->pending = {MakeLease(0, Long()), MakeLease(1, Short("office", 1))};
+  state_->pending = {MakeTrial(0, Long()), MakeTrial(1, Short("office", 1))};
   FakeServer server(state_);
   WorkerOptions o = TestOptions(server.address());
   o.threads = 1;
@@ -979,7 +971,7 @@ TEST_F(WorkerTest, KeepsResultsWhileTheServerIsDownAndRegistersAgain) {
   for (std::int64_t i = 0; i < 16; ++i) {
     trials[i] = Short("office", i);
     trials[i]["steps"] = "300000";  // tens of ms each (2-3 ms at 30,000 steps: all 16 were reported before the outage)
-    state_->pending.push_back(MakeLease(i, trials[i]));
+    state_->pending.push_back(MakeTrial(i, trials[i]));
   }
   auto server = std::make_unique<FakeServer>(state_);
   const int port = server->port();
@@ -1011,7 +1003,7 @@ TEST_F(WorkerTest, KeepsResultsWhileTheServerIsDownAndRegistersAgain) {
   for (const auto& [i, params] : trials) {
     const auto& got = state_->results[{kSweep, i}];
     ASSERT_FALSE(got.empty()) << "trial " << i;
-    EXPECT_EQ(got[0].csv_line(), RunInProcess(i, params).csv_line) << "trial " << i;
+    EXPECT_EQ(got[0].ShortDebugString(), RunInProcess(i, params).result.ShortDebugString()) << "trial " << i;
   }
   EXPECT_EQ(w.stats().abandoned, 0);
 }
@@ -1022,7 +1014,7 @@ TEST_F(WorkerTest, WaitsForAServerThatIsNotUpYet) {
     FakeServer probe(state_);  // find a free port, then free it
     port = probe.port();
   }
-  state_->pending = {MakeLease(0, Short("office", 0))};
+  state_->pending = {MakeTrial(0, Short("office", 0))};
   Worker w(TestOptions("127.0.0.1:" + std::to_string(port)));
   Running run(w);
   // Up only once the worker has tried and been refused at least once.
@@ -1054,7 +1046,7 @@ TEST_F(WorkerTest, WithoutLocalMapsFetchesEachMapOnceAndReportsItsHash) {
   std::map<std::int64_t, Params> trials;
   for (std::int64_t i = 0; i < 8; ++i) {
     trials[i] = Short(i % 2 ? "cumberland" : "office", i);
-    state_->pending.push_back(MakeLease(i, trials[i]));
+    state_->pending.push_back(MakeTrial(i, trials[i]));
   }
   state_->map_sha256 = {{"office", ShaOf("office")}, {"cumberland", ShaOf("cumberland")}};
   state_->map_files = std::make_unique<MapCatalog>(MapPath());
@@ -1072,14 +1064,14 @@ TEST_F(WorkerTest, WithoutLocalMapsFetchesEachMapOnceAndReportsItsHash) {
   for (const auto& [i, params] : trials) {
     const v1::TrialResult& r = state_->results[{kSweep, i}].at(0);
     EXPECT_EQ(r.map_sha256(), state_->map_sha256.at(params.at("map"))) << "trial " << i;
-    EXPECT_EQ(r.csv_line(), RunInProcess(i, params).csv_line) << "trial " << i;  // ends with the same hash
+    EXPECT_EQ(r.ShortDebugString(), RunInProcess(i, params).result.ShortDebugString()) << "trial " << i;
   }
 }
 
 TEST_F(WorkerTest, ErrorOfItsOwnGivesTheTrialsBackWithTheReasonAndBacksOff) {
   // The claim names a hash the local copy does not have, and the server's
   // copy cannot be had: this worker's problem, not the trials'.
-  for (std::int64_t i = 0; i < 3; ++i) state_->pending.push_back(MakeLease(i, Short("office", i)));
+  for (std::int64_t i = 0; i < 3; ++i) state_->pending.push_back(MakeTrial(i, Short("office", i)));
   state_->map_sha256 = {{"office", std::string(64, 'a')}};
   state_->map_error = grpc::StatusCode::RESOURCE_EXHAUSTED;
   FakeServer server(state_);
@@ -1112,7 +1104,7 @@ TEST_F(WorkerTest, ErrorOfItsOwnGivesTheTrialsBackWithTheReasonAndBacksOff) {
 }
 
 TEST_F(WorkerTest, AMapTheServerDoesNotHaveIsTheTrialsFault) {
-  state_->pending = {MakeLease(0, Short("atlantis", 0)), MakeLease(1, Short("office", 1))};
+  state_->pending = {MakeTrial(0, Short("atlantis", 0)), MakeTrial(1, Short("office", 1))};
   FakeServer server(state_);  // no map_files: GetMapBundle says NOT_FOUND
   Worker w(TestOptions(server.address()));
   ASSERT_TRUE(Running(w).Wait().ok());
@@ -1126,7 +1118,7 @@ TEST_F(WorkerTest, AMapTheServerDoesNotHaveIsTheTrialsFault) {
 
 TEST_F(WorkerTest, WaitsOutAPauseTheServerGivesIt) {
   state_->pause_ms = 300;  // every claim: nothing, and "ask again in 300 ms"
-  state_->pending = {MakeLease(0, Short("office", 0))};
+  state_->pending = {MakeTrial(0, Short("office", 0))};
   FakeServer server(state_);
   WorkerOptions o = TestOptions(server.address());
   o.once = false;
