@@ -273,7 +273,6 @@ void Worker::ClaimLoop() {
       }
       for (std::int64_t sweep : plans_.planned()) req.add_planned_sweeps(sweep);
     }
-    req.set_accepts_ranges(true);
     req.set_max_trials(want);
     // With nothing queued vigild holds the claim until trials are (up to
     // idle_poll), so a new sweep starts here when it is stored; --once
