@@ -1,4 +1,4 @@
-// Queue throughput through vigild (issue 15): claim plus report, batched,
+// Queue throughput through vigild: claim plus report, batched,
 // with --workers simulated workers that run nothing. Each is a thread with
 // its own gRPC channel and its own worker registration, as separate
 // vigil-worker processes would be: it claims a batch, makes each trial's

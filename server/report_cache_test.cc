@@ -14,7 +14,8 @@ ReportCache::Entry EntryOf(std::size_t bytes, std::int64_t done = 5) {
   return e;
 }
 
-// Issue 12, item 12: the cache grew by every distinct (bootstrap, seed).
+// Every distinct (bootstrap, seed) is a new entry: the cache must not grow
+// with them beyond its byte budget.
 TEST(ReportCacheTest, DistinctKeysStayWithinTheByteBudget) {
   const std::size_t cost = ReportCache::Cost(EntryOf(1000));
   ReportCache cache(10 * cost);

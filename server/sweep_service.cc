@@ -34,8 +34,8 @@ bool FillResult(std::int64_t sweep_id, const std::string& line, v1::TrialResult*
   r->set_idleness(std::stod(f[9]));
   r->set_ttf(std::stoi(f[10]));
   r->set_found(f[11] == "true");
-  // The last column, in lines written since it exists (a database from
-  // before issue 11 holds shorter lines: no hash).
+  // The last column, the map's hash (a database written before the column
+  // existed holds shorter lines: no hash).
   static const std::size_t kColumns = SplitCsvRecord(TrialCsvHeader()).size();
   if (f.size() == kColumns) r->set_map_sha256(f.back());
   return true;
