@@ -172,6 +172,30 @@ bool ParseLeniently(std::string_view raw, http::Request& req) {
   return request_line;
 }
 
+// The request line and headers Beast parsed, as the routes see them.
+void CopyHead(const bhttp::request_header<>& h, http::Request& req) {
+  req.method = std::string(h.method_string());
+  const std::string target(h.target());
+  const auto q = target.find('?');
+  req.path = http::DecodeUrl(target.substr(0, q), false);
+  if (q != std::string::npos) http::ParseQuery(target.substr(q + 1), req.params);
+  for (const auto& f : h) req.headers.emplace(std::string(f.name_string()), std::string(f.value()));
+}
+
+// A decoder for a body of this Content-Encoding (none for identity);
+// false for an encoding the server does not take.
+bool DecoderFor(const std::string& encoding, std::unique_ptr<BodyDecoder>& decoder) {
+  if (strcasecmp(encoding.c_str(), "gzip") == 0 || strcasecmp(encoding.c_str(), "deflate") == 0) {
+    decoder = std::make_unique<BodyDecoder>();
+    return true;
+  }
+  return encoding.empty() || strcasecmp(encoding.c_str(), "identity") == 0;
+}
+
+// A request's head, parsed by Beast; its body is read through it later,
+// into pieces the reader hands it.
+using BodyParser = bhttp::request_parser<bhttp::buffer_body>;
+
 std::string ReasonOf(int status) {
   const auto reason = bhttp::obsolete_reason(bhttp::int_to_status(static_cast<unsigned>(status)));
   return reason.empty() ? "Unknown" : std::string(reason);
@@ -317,6 +341,143 @@ struct LimitedHttpServer::Connection {
   template <class Stream>
   bool Write(Stream& s, std::string_view text) {
     return Write(s, net::buffer(text.data(), text.size()));
+  }
+  // The bytes read and not yet consumed.
+  std::string_view Buffered() const {
+    return std::string_view(static_cast<const char*>(buffer.data().data()), buffer.size());
+  }
+
+  // Reads the request line and headers, up to their blank line, within
+  // the deadline and the byte cap; true when the block is whole and
+  // within the cap (`header_end` is where it ends). False when the client
+  // stopped, or a limit was reached (`cut` says which).
+  template <class Stream>
+  bool ReadHeaderBlock(Stream& s, std::size_t& header_end) {
+    for (;;) {
+      const std::string_view in = Buffered();
+      const auto blank = in.find("\r\n\r\n");
+      if (blank != std::string_view::npos) {
+        header_end = blank + 4;
+        if (header_end <= limits->header_bytes) return true;
+        cut = Cut::kHeaderBytes;
+        return false;
+      }
+      if (in.size() >= limits->header_bytes) {
+        cut = Cut::kHeaderBytes;
+        return false;
+      }
+      // Checked between reads too: bytes that trickle in faster than the
+      // waits in ReadHeaderBytes look would otherwise never reach the
+      // deadline.
+      if (Expired()) return false;
+      if (!ReadHeaderBytes(s, buffer.prepare(std::min<std::size_t>(8192, limits->header_bytes + 4 - in.size())))) {
+        return false;
+      }
+    }
+  }
+  // One read (or one wait, on a plain socket) toward the header block;
+  // false when reading must stop.
+  template <class Stream>
+  bool ReadHeaderBytes(Stream& s, net::mutable_buffer space) {
+    error_code ec;
+    std::size_t n = 0;
+    if (plain) {
+      if (TryRead(space, n, ec)) {
+        buffer.commit(n);
+        return !ec;
+      }
+      return Poll(POLLIN, [&] { return Expired(); });
+    }
+    Await(
+        [&](auto finish) {
+          s.async_read_some(space, [&ec, &n, finish](error_code e, std::size_t k) {
+            ec = e;
+            n = k;
+            finish();
+          });
+        },
+        [&] { return Expired(); });
+    buffer.commit(n);
+    return !ec && cut == Cut::kNone;
+  }
+  // Hands Beast's parser the header block (when it is whole); true when
+  // Beast takes it.
+  bool ParseHead(BodyParser& parser, bool got_header, std::size_t header_end) {
+    parser.header_limit(static_cast<std::uint32_t>(limits->header_bytes));
+    parser.body_limit(std::numeric_limits<std::uint64_t>::max());
+    if (!got_header) return false;
+    error_code ec;
+    parser.put(net::buffer(buffer.data().data(), header_end), ec);
+    return !ec && parser.is_header_done();
+  }
+
+  // The body of `req` to `receiver`, decoded, within the body deadline
+  // and the raw byte budget; false when it is cut off or corrupt, or
+  // `receiver` says stop.
+  template <class Stream>
+  bool ReadBody(Stream& s, BodyParser& parser, const http::Request& req, const http::ContentReceiver& receiver) {
+    if (parser.is_done()) return true;
+    if (strcasecmp(req.get_header_value("Expect").c_str(), "100-continue") == 0 &&
+        !Write(s, std::string_view("HTTP/1.1 100 Continue\r\n\r\n"))) {
+      return false;
+    }
+    std::unique_ptr<BodyDecoder> decoder;
+    if (!DecoderFor(req.get_header_value("Content-Encoding"), decoder)) return false;
+    const std::size_t budget = req.has_header("Content-Length") ? std::numeric_limits<std::size_t>::max()
+                                                                 : 2 * limits->body_bytes + (64 << 10);
+    phase = Phase::kBody;
+    deadline = Clock::now() + limits->body_timeout;
+    const bool ok = ReadBodyPieces(s, parser, budget, decoder.get(), receiver) && (!decoder || decoder->ended());
+    phase = Phase::kHandling;
+    return ok;
+  }
+  // The body's pieces as they come, `budget` raw bytes at most.
+  template <class Stream>
+  bool ReadBodyPieces(Stream& s, BodyParser& parser, std::size_t budget, BodyDecoder* decoder,
+                      const http::ContentReceiver& receiver) {
+    std::size_t raw = 0;
+    char piece[16384];
+    while (!parser.is_done()) {
+      if (Expired()) return false;
+      parser.get().body().data = piece;
+      parser.get().body().size = sizeof piece;
+      error_code ec;
+      std::size_t n = 0;
+      Await(
+          [&](auto finish) {
+            bhttp::async_read(s, buffer, parser, [&ec, &n, finish](error_code e, std::size_t k) {
+              ec = e;
+              n = k;
+              finish();
+            });
+          },
+          [&] { return Expired(); });
+      if (ec == bhttp::error::need_buffer) ec = {};
+      raw += n;
+      if (cut == Cut::kNone && raw > budget) cut = Cut::kBodyBytes;
+      if (ec || cut != Cut::kNone) return false;
+      const std::size_t got = sizeof piece - parser.get().body().size;
+      if (got > 0 && !(decoder ? decoder->Add(piece, got, receiver) : receiver(piece, got))) return false;
+    }
+    return true;
+  }
+
+  // The answer went out with the body unread. Closing now would reset the
+  // connection, and a reset can destroy the answer before the client
+  // reads it: first say we are done, then read and drop what the client
+  // is still sending, for a moment (the caller then closes).
+  void DrainBeforeClose() {
+    ::shutdown(fd, SHUT_WR);
+    const auto end = Clock::now() + std::chrono::milliseconds(500);
+    char drop[16384];
+    for (std::size_t dropped = 0; dropped < (1u << 20) && Clock::now() < end;) {
+      pollfd p{fd, POLLIN, 0};
+      const auto ms = std::chrono::duration_cast<std::chrono::milliseconds>(end - Clock::now()).count();
+      if (poll(&p, 1, static_cast<int>(std::max<long>(1, ms))) <= 0) break;
+      const ssize_t n = recv(fd, drop, sizeof drop, MSG_DONTWAIT);
+      if (n <= 0) break;
+      dropped += static_cast<std::size_t>(n);
+    }
   }
 };
 
@@ -558,179 +719,58 @@ void LimitedHttpServer::Serve(Connection& c, Stream& s) {
 
 template <class Stream>
 bool LimitedHttpServer::ServeRequest(Connection& c, Stream& s, std::size_t left) {
-  const bool last = left == 0;
-  // The request line and headers, up to their blank line, within the
-  // deadline and the byte cap.
   std::size_t header_end = 0;
-  bool got_header = false;
-  for (;;) {
-    const std::string_view in(static_cast<const char*>(c.buffer.data().data()), c.buffer.size());
-    const auto blank = in.find("\r\n\r\n");
-    if (blank != std::string_view::npos) {
-      header_end = blank + 4;
-      got_header = header_end <= limits_.header_bytes;
-      if (!got_header) c.cut = Cut::kHeaderBytes;
-      break;
-    }
-    if (in.size() >= limits_.header_bytes) {
-      c.cut = Cut::kHeaderBytes;
-      break;
-    }
-    // Checked between reads too: bytes that trickle in faster than the
-    // waits below look would otherwise never reach the deadline.
-    if (c.Expired()) break;
-    error_code ec;
-    std::size_t n = 0;
-    const auto space = c.buffer.prepare(std::min<std::size_t>(8192, limits_.header_bytes + 4 - in.size()));
-    if (c.plain) {
-      if (c.TryRead(space, n, ec)) {
-        c.buffer.commit(n);
-        if (ec) break;
-      } else if (!c.Poll(POLLIN, [&] { return c.Expired(); })) {
-        break;
-      }
-      continue;
-    }
-    c.Await(
-        [&](auto finish) {
-          s.async_read_some(space, [&ec, &n, finish](error_code e, std::size_t k) {
-            ec = e;
-            n = k;
-            finish();
-          });
-        },
-        [&] { return c.Expired(); });
-    c.buffer.commit(n);
-    if (ec || c.cut != Cut::kNone) break;
-  }
-
-  http::Request req;
-  http::Response res;
-  bhttp::request_parser<bhttp::buffer_body> parser;
-  parser.header_limit(static_cast<std::uint32_t>(limits_.header_bytes));
-  parser.body_limit(std::numeric_limits<std::uint64_t>::max());
-  bool parsed = false;
-  if (got_header) {
-    error_code ec;
-    parser.put(net::buffer(c.buffer.data().data(), header_end), ec);
-    parsed = !ec && parser.is_header_done();
-  }
-  if (!parsed) {
-    // Nothing came (a new connection that sent nothing, a closed one), or
-    // it was cut off before its headers were whole with no limit of ours
-    // to blame: closed without an answer.
-    if (c.buffer.size() == 0 || (!got_header && c.cut == Cut::kNone)) return false;
-    const std::string_view raw(static_cast<const char*>(c.buffer.data().data()),
-                               got_header ? header_end : c.buffer.size());
-    const bool request_line = ParseLeniently(raw, req);
-    res.status = c.cut == Cut::kHeaderDeadline ? 408 : c.cut == Cut::kHeaderBytes ? 431 : 400;
-    // A request Beast refuses (a control character in its target, a
-    // Content-Length that is not a number) is the pre-routing handler's to
-    // word, as any other.
-    if (got_header && request_line && pre_routing_) {
-      try {
-        pre_routing_(req, res);
-      } catch (const std::exception&) {
-      }
-    }
-    CloseAfter(res);
-    Respond(c, s, req, res, true, 0);
+  const bool got_header = c.ReadHeaderBlock(s, header_end);
+  BodyParser parser;
+  if (!c.ParseHead(parser, got_header, header_end)) {
+    AnswerUnparsed(c, s, got_header, header_end);
     return false;
   }
   c.buffer.consume(header_end);
-  {
-    const auto& h = parser.get();
-    req.method = std::string(h.method_string());
-    const std::string target(h.target());
-    const auto q = target.find('?');
-    req.path = http::DecodeUrl(target.substr(0, q), false);
-    if (q != std::string::npos) http::ParseQuery(target.substr(q + 1), req.params);
-    for (const auto& f : h) req.headers.emplace(std::string(f.name_string()), std::string(f.value()));
-  }
+  http::Request req;
+  http::Response res;
+  CopyHead(parser.get(), req);
   c.phase = Connection::Phase::kHandling;
-
   // The body, read only when the route asks for it (after its token
-  // check), decoded, within the body deadline and the raw byte budget.
+  // check), and only once.
   bool body_read = false;
   const http::ContentReader reader = [&](const http::ContentReceiver& receiver) -> bool {
     if (body_read) return false;
     body_read = true;
-    if (parser.is_done()) return true;
-    if (strcasecmp(req.get_header_value("Expect").c_str(), "100-continue") == 0 &&
-        !c.Write(s, std::string_view("HTTP/1.1 100 Continue\r\n\r\n"))) {
-      return false;
-    }
-    const std::string encoding = req.get_header_value("Content-Encoding");
-    std::unique_ptr<BodyDecoder> decoder;
-    if (strcasecmp(encoding.c_str(), "gzip") == 0 || strcasecmp(encoding.c_str(), "deflate") == 0) {
-      decoder = std::make_unique<BodyDecoder>();
-    } else if (!encoding.empty() && strcasecmp(encoding.c_str(), "identity") != 0) {
-      return false;
-    }
-    const std::size_t budget = req.has_header("Content-Length") ? std::numeric_limits<std::size_t>::max()
-                                                                 : 2 * limits_.body_bytes + (64 << 10);
-    c.phase = Connection::Phase::kBody;
-    c.deadline = Clock::now() + limits_.body_timeout;
-    std::size_t raw = 0;
-    char piece[16384];
-    bool ok = true;
-    while (ok && !parser.is_done()) {
-      if (c.Expired()) {
-        ok = false;
-        break;
-      }
-      parser.get().body().data = piece;
-      parser.get().body().size = sizeof piece;
-      error_code ec;
-      std::size_t n = 0;
-      c.Await(
-          [&](auto finish) {
-            bhttp::async_read(s, c.buffer, parser, [&ec, &n, finish](error_code e, std::size_t k) {
-              ec = e;
-              n = k;
-              finish();
-            });
-          },
-          [&] { return c.Expired(); });
-      if (ec == bhttp::error::need_buffer) ec = {};
-      raw += n;
-      if (c.cut == Cut::kNone && raw > budget) c.cut = Cut::kBodyBytes;
-      if (ec || c.cut != Cut::kNone) {
-        ok = false;
-        break;
-      }
-      const std::size_t got = sizeof piece - parser.get().body().size;
-      if (got > 0) ok = decoder ? decoder->Add(piece, got, receiver) : receiver(piece, got);
-    }
-    if (ok && decoder && !decoder->ended()) ok = false;
-    c.phase = Connection::Phase::kHandling;
-    return ok;
+    return c.ReadBody(s, parser, req, receiver);
   };
-
   Dispatch(req, res, reader);
   // What is left of a body nobody read would be taken for the next request.
   const bool unread = !parser.is_done();
-  const bool close = last || unread || !parser.keep_alive() || stopping_ || c.cut != Cut::kNone ||
+  const bool close = left == 0 || unread || !parser.keep_alive() || stopping_ || c.cut != Cut::kNone ||
                      strcasecmp(res.get_header_value("Connection").c_str(), "close") == 0;
   Respond(c, s, req, res, close, left);
-  if (close && unread && !c.failed && !PendingTls(s) && std::is_same_v<Stream, tcp::socket>) {
-    // The answer went out with the body unread. Closing now would reset
-    // the connection, and a reset can destroy the answer before the client
-    // reads it: first say we are done, then read and drop what the client
-    // is still sending, for a moment, then close.
-    ::shutdown(c.fd, SHUT_WR);
-    const auto end = Clock::now() + std::chrono::milliseconds(500);
-    char drop[16384];
-    for (std::size_t dropped = 0; dropped < (1u << 20) && Clock::now() < end;) {
-      pollfd p{c.fd, POLLIN, 0};
-      const auto ms = std::chrono::duration_cast<std::chrono::milliseconds>(end - Clock::now()).count();
-      if (poll(&p, 1, static_cast<int>(std::max<long>(1, ms))) <= 0) break;
-      const ssize_t n = recv(c.fd, drop, sizeof drop, MSG_DONTWAIT);
-      if (n <= 0) break;
-      dropped += static_cast<std::size_t>(n);
+  if (close && unread && !c.failed && !PendingTls(s) && std::is_same_v<Stream, tcp::socket>) c.DrainBeforeClose();
+  return !close && !c.failed;
+}
+
+template <class Stream>
+void LimitedHttpServer::AnswerUnparsed(Connection& c, Stream& s, bool got_header, std::size_t header_end) {
+  // Nothing came (a new connection that sent nothing, a closed one), or
+  // it was cut off before its headers were whole with no limit of ours
+  // to blame: closed without an answer.
+  if (c.buffer.size() == 0 || (!got_header && c.cut == Cut::kNone)) return;
+  http::Request req;
+  http::Response res;
+  const std::string_view raw = c.Buffered().substr(0, got_header ? header_end : c.buffer.size());
+  const bool request_line = ParseLeniently(raw, req);
+  res.status = c.cut == Cut::kHeaderDeadline ? 408 : c.cut == Cut::kHeaderBytes ? 431 : 400;
+  // A request Beast refuses (a control character in its target, a
+  // Content-Length that is not a number) is the pre-routing handler's to
+  // word, as any other.
+  if (got_header && request_line && pre_routing_) {
+    try {
+      pre_routing_(req, res);
+    } catch (const std::exception&) {
     }
   }
-  return !close && !c.failed;
+  CloseAfter(res);
+  Respond(c, s, req, res, true, 0);
 }
 
 void LimitedHttpServer::Dispatch(http::Request& req, http::Response& res, const http::ContentReader& reader) {

@@ -128,6 +128,10 @@ class LimitedHttpServer {
   void Serve(Connection& c, Stream& stream);
   template <class Stream>
   bool ServeRequest(Connection& c, Stream& stream, std::size_t left);  // `left`: requests after this one
+  // Answers a request whose head Beast did not take (408, 431, 400, or the
+  // pre-routing handler's words), or nothing when nothing came.
+  template <class Stream>
+  void AnswerUnparsed(Connection& c, Stream& stream, bool got_header, std::size_t header_end);
   // Routes `req` (the pre-routing handler first); sets res.status.
   void Dispatch(http::Request& req, http::Response& res, const http::ContentReader& reader);
   // Writes the answer (the error handler's words for a status of 400 or
