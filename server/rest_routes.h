@@ -13,6 +13,7 @@
 #pragma once
 
 #include <functional>
+#include <memory>
 
 #include "server/http_message.h"
 
@@ -30,6 +31,16 @@ struct RestRoute {
   std::function<void(const http::Request&, http::Response&)> handler;
 };
 using RouteTable = std::vector<RestRoute>;
+
+// A route's handler that calls `member` of the `handlers` the table's
+// routes share (and keep alive).
+template <class Handlers>
+std::function<void(const http::Request&, http::Response&)> Handle(
+    std::shared_ptr<Handlers> handlers, void (Handlers::*member)(const http::Request&, http::Response&)) {
+  return [handlers = std::move(handlers), member](const http::Request& q, http::Response& res) {
+    ((*handlers).*member)(q, res);
+  };
+}
 
 // What routes call: the shared state and the four services.
 struct RestContext {
