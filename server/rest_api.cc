@@ -86,7 +86,179 @@ bool ReadBody(const Request& req, Response& res, const http::ContentReader& read
   return true;
 }
 
+// Answers the server makes itself (no route, a limit, a malformed
+// request) get the same error shape as the routes'.
+void AnswerServerError(const ServerState& s, const Request& req, Response& res) {
+  if (!res.body.empty()) return;
+  SetPageHeaders(res);
+  // A limit of LimitedHttpServer's cut the request short.
+  const LimitedHttpServer::Cut cut = LimitedHttpServer::LastCut();
+  if (cut == LimitedHttpServer::Cut::kHeaderDeadline) {
+    SendError(res, grpc::StatusCode::DEADLINE_EXCEEDED,
+              "request: headers not received in time (" + std::to_string(s.options().http_header_timeout_ms) +
+                  " ms, --http-header-timeout-ms; 1 s while other connections wait for a thread)",
+              408);
+  } else if (cut == LimitedHttpServer::Cut::kHeaderBytes) {
+    SendError(res, grpc::StatusCode::RESOURCE_EXHAUSTED, "request: headers larger than 64 KiB", 431);
+  } else if (cut == LimitedHttpServer::Cut::kBodyDeadline) {
+    SendError(res, grpc::StatusCode::DEADLINE_EXCEEDED, "body: not received in time", 408);
+  } else if (res.status == 413 || cut == LimitedHttpServer::Cut::kBodyBytes) {
+    SendError(res, grpc::StatusCode::RESOURCE_EXHAUSTED, TooLarge(s.options().max_request_bytes), 413);
+  } else if (res.status == 404) {
+    SendError(res, grpc::StatusCode::NOT_FOUND, "path: no route " + req.method + " " + req.path.substr(0, 200), 404);
+  } else if (res.status == 416) {
+    SendError(res, grpc::StatusCode::INVALID_ARGUMENT, "Range: not a byte range (bytes=FIRST-LAST, FIRST- or -SUFFIX)",
+              416);
+  } else if (res.status >= 500) {
+    SendError(res, grpc::StatusCode::INTERNAL, "internal error (HTTP " + std::to_string(res.status) + ")", res.status);
+  } else {
+    SendError(res, grpc::StatusCode::INVALID_ARGUMENT, "request: malformed (HTTP " + std::to_string(res.status) + ")",
+              res.status);
+  }
+}
+
+// A refusal before any route, of a request whose body is not read: the
+// connection closes after it when a body follows.
+LimitedHttpServer::Routing RefuseUnread(const Request& req, Response& res, grpc::StatusCode code,
+                                        const std::string& message, int http) {
+  SendError(res, code, message, http);
+  if (HasBody(req)) LimitedHttpServer::CloseAfter(res);
+  return LimitedHttpServer::Routing::kHandled;
+}
+
+// A Content-Length that is not a byte count is refused as soon as the
+// headers are in (the server's parser refuses it too, and hands such a
+// request here, read leniently). The connection is closed after the
+// answer: where its body ends is unknown. Nothing of a body is read
+// before the token check (PostGuard). Byte ranges are the static files'
+// alone (StaticFiles: one range at most, read from the file); the server
+// ignores Range everywhere else.
+LimitedHttpServer::Routing PreRoute(const Request& req, Response& res) {
+  // No control characters in a path, raw or %-encoded (the server has
+  // decoded it): a NUL would end a file name early, a newline forge a log
+  // line.
+  if (const std::string bad = ControlCharacterIn(req.path); !bad.empty()) {
+    SetPageHeaders(res);
+    return RefuseUnread(req, res, grpc::StatusCode::INVALID_ARGUMENT,
+                        "path: control character (" + bad + ") not allowed", 400);
+  }
+  // Only GET, HEAD and POST have routes. Any other method's body is not
+  // read at all.
+  if (req.method != "GET" && req.method != "HEAD" && req.method != "POST") {
+    return RefuseUnread(req, res, grpc::StatusCode::NOT_FOUND,
+                        "path: no route " + req.method + " " + req.path.substr(0, 200), 404);
+  }
+  // Only gzip (fast, and taken by every browser) is on offer: the request
+  // says "gzip" or "identity" from here on (the server and StaticFiles
+  // read it). The request is a mutable object the server hands over as
+  // const.
+  OfferGzipOnly(const_cast<Request&>(req));
+  if (!req.has_header("Content-Length")) return LimitedHttpServer::Routing::kUnhandled;
+  const std::string text = req.get_header_value("Content-Length");
+  std::uint64_t length = 0;
+  const auto r = std::from_chars(text.data(), text.data() + text.size(), length);
+  if (!text.empty() && r.ec == std::errc() && r.ptr == text.data() + text.size()) {
+    return LimitedHttpServer::Routing::kUnhandled;
+  }
+  SendError(res, grpc::StatusCode::INVALID_ARGUMENT, "Content-Length: '" + text.substr(0, 40) + "' is not a byte count",
+            400);
+  LimitedHttpServer::CloseAfter(res);
+  return LimitedHttpServer::Routing::kHandled;
+}
+
+// A route that throws is the server's fault: a 500 in the same shape.
+void AnswerException(const Request& req, Response& res, std::exception_ptr ep) {
+  std::string what = "unknown exception";
+  try {
+    std::rethrow_exception(ep);
+  } catch (const std::exception& e) {
+    what = e.what();
+  } catch (...) {
+  }
+  spdlog::error("REST {} {}: {}", req.method, req.path.substr(0, 200), what);
+  SendError(res, grpc::StatusCode::INTERNAL, "internal error", 500);
+}
+
+// Every route but /healthz needs the token when one is configured.
+bool Admitted(const ServerState& s, const Request& req, Response& res) {
+  const std::string& token = s.options().token;
+  if (!token.empty() && !BearerMatches(req.get_header_value("Authorization"), token)) {
+    res.set_header("WWW-Authenticate", "Bearer");
+    SendError(res, grpc::StatusCode::UNAUTHENTICATED, "unauthenticated");
+    return false;
+  }
+  return true;
+}
+
+// A GET route behind the token. The route calls the services in-process,
+// with a null ServerContext: they admit that only inside the
+// InProcessAdmission held here, after the token check.
+LimitedHttpServer::Handler Guard(const ServerState& s, LimitedHttpServer::Handler route) {
+  return [state = &s, route = std::move(route)](const Request& req, Response& res) {
+    if (!Admitted(*state, req, res)) return;
+    ServerState::InProcessAdmission in_process;
+    route(req, res);
+  };
+}
+
+// A POST route behind the token. Its body is read here, after the token
+// check: a caller without the token gets its 401 with nothing of the body
+// read (and the connection closed, the body unread), and every body is
+// held to --max-request-bytes as it comes in, chunked or not.
+LimitedHttpServer::HandlerWithContentReader PostGuard(const ServerState& s, LimitedHttpServer::Handler route) {
+  return [state = &s, route = std::move(route)](const Request& req, Response& res, const http::ContentReader& reader) {
+    if (!Admitted(*state, req, res)) {
+      if (HasBody(req)) LimitedHttpServer::CloseAfter(res);
+      return;
+    }
+    if (!ReadBody(req, res, reader, state->options().max_request_bytes)) return;
+    ServerState::InProcessAdmission in_process;
+    route(req, res);
+  };
+}
+
+// No token needed: it says whether vigild can do its work (the database
+// answers and can be written), and what is wrong if not; 503 then, so
+// that `curl -f` and container health checks see it.
+void Healthz(ServerState& s, Response& res) {
+  const ServerState::Health health = s.CheckHealth();
+  SendJson(res, {{"status", health.serving ? "SERVING" : "NOT_SERVING"}, {"database", health.database}},
+           health.serving ? 200 : 503);
+}
+
+void ServeMetrics(ServerState& s, Response& res) {
+  const std::int64_t now = ServerState::NowMs();
+  auto totals = s.store().CountTotals(now - s.options().lease_ms);
+  if (!totals.ok()) {
+    SendError(res, ToGrpc(totals.status()));
+    return;
+  }
+  s.metrics().SetReplayWorlds(static_cast<std::int64_t>(s.worlds().size()));
+  res.set_content(s.metrics().Render(totals.value(), s.store().Stats(), now), "text/plain; version=0.0.4; charset=utf-8");
+}
+
+// Any POST no route takes: a 404 without reading its body.
+void NoPostRoute(const Request& req, Response& res, const http::ContentReader&) {
+  SendError(res, grpc::StatusCode::NOT_FOUND, "path: no route POST " + req.path.substr(0, 200), 404);
+  if (HasBody(req)) LimitedHttpServer::CloseAfter(res);
+}
+
+// The page: static files, no token (it must load to ask for one; every
+// call it makes carries the token). Any GET or HEAD no route takes is a
+// file of the web root or a 404 (StaticFiles: inside the real root only,
+// streamed, one byte range at most, the page's headers on every answer).
+void ServeWebRoot(LimitedHttpServer& h, const std::string& root) {
+  if (root.empty()) return;
+  auto files = std::make_shared<StaticFiles>(root);
+  if (!files->ok()) {
+    spdlog::warn("--web-root {}: not a folder (or the root of the file system); the page is not served", root);
+    return;
+  }
+  h.Get(".*", [files](const Request& req, Response& res) { files->Serve(req, res); });
+}
+
 }  // namespace
+
 
 RestApi::RestApi(ServerState& state, SweepServiceImpl& sweeps, TrialServiceImpl& trials, WorkerServiceImpl& workers,
                  MapServiceImpl& maps)
@@ -146,186 +318,24 @@ void RestApi::Routes() {
   // (tests/web, case 6) saw the viewer's frames stop.
   h.set_default_headers({{"X-Content-Type-Options", "nosniff"}});
   h.set_logger([this](const Request&, const Response& res) { s_.metrics().CountCall(Api::kRest, CodeOfHttp(res.status)); });
-  // Answers the server makes itself (no route, a limit, a malformed
-  // request) get the same error shape as ours.
-  h.set_error_handler([this](const Request& req, Response& res) {
-    if (!res.body.empty()) return;
-    SetPageHeaders(res);
-    // A limit of LimitedHttpServer's cut the request short.
-    const LimitedHttpServer::Cut cut = LimitedHttpServer::LastCut();
-    if (cut == LimitedHttpServer::Cut::kHeaderDeadline) {
-      SendError(res, grpc::StatusCode::DEADLINE_EXCEEDED,
-                "request: headers not received in time (" + std::to_string(s_.options().http_header_timeout_ms) +
-                    " ms, --http-header-timeout-ms; 1 s while other connections wait for a thread)",
-                408);
-    } else if (cut == LimitedHttpServer::Cut::kHeaderBytes) {
-      SendError(res, grpc::StatusCode::RESOURCE_EXHAUSTED, "request: headers larger than 64 KiB", 431);
-    } else if (cut == LimitedHttpServer::Cut::kBodyDeadline) {
-      SendError(res, grpc::StatusCode::DEADLINE_EXCEEDED, "body: not received in time", 408);
-    } else if (res.status == 413 || cut == LimitedHttpServer::Cut::kBodyBytes) {
-      SendError(res, grpc::StatusCode::RESOURCE_EXHAUSTED, TooLarge(s_.options().max_request_bytes), 413);
-    } else if (res.status == 404) {
-      SendError(res, grpc::StatusCode::NOT_FOUND, "path: no route " + req.method + " " + req.path.substr(0, 200), 404);
-    } else if (res.status == 416) {
-      SendError(res, grpc::StatusCode::INVALID_ARGUMENT, "Range: not a byte range (bytes=FIRST-LAST, FIRST- or -SUFFIX)",
-                416);
-    } else if (res.status >= 500) {
-      SendError(res, grpc::StatusCode::INTERNAL, "internal error (HTTP " + std::to_string(res.status) + ")",
-                res.status);
-    } else {
-      SendError(res, grpc::StatusCode::INVALID_ARGUMENT, "request: malformed (HTTP " + std::to_string(res.status) + ")",
-                res.status);
-    }
-  });
-
-  // A Content-Length that is not a byte count is refused as soon as the
-  // headers are in (the server's parser refuses it too, and hands such a
-  // request here, read leniently). The connection is closed after the
-  // answer: where its body ends is unknown. Nothing of a body is read
-  // before the token check (post_guard below). Byte ranges are the static
-  // files' alone (StaticFiles: one range at most, read from the file); the
-  // server ignores Range everywhere else.
-  h.set_pre_routing_handler([](const Request& req, Response& res) {
-    // No control characters in a path, raw or %-encoded (the server has
-    // decoded it): a NUL would end a file name early, a newline forge a
-    // log line.
-    if (const std::string bad = ControlCharacterIn(req.path); !bad.empty()) {
-      SetPageHeaders(res);
-      SendError(res, grpc::StatusCode::INVALID_ARGUMENT, "path: control character (" + bad + ") not allowed", 400);
-      if (HasBody(req)) LimitedHttpServer::CloseAfter(res);
-      return LimitedHttpServer::Routing::kHandled;
-    }
-    // Only GET, HEAD and POST have routes. Any other method's body is not
-    // read at all.
-    if (req.method != "GET" && req.method != "HEAD" && req.method != "POST") {
-      SendError(res, grpc::StatusCode::NOT_FOUND, "path: no route " + req.method + " " + req.path.substr(0, 200),
-                404);
-      if (HasBody(req)) LimitedHttpServer::CloseAfter(res);
-      return LimitedHttpServer::Routing::kHandled;
-    }
-    // Only gzip (fast, and taken by every browser) is on offer: the
-    // request says "gzip" or "identity" from here on (the server and
-    // StaticFiles read it). The request is a mutable object the server
-    // hands over as const.
-    OfferGzipOnly(const_cast<Request&>(req));
-    if (!req.has_header("Content-Length")) return LimitedHttpServer::Routing::kUnhandled;
-    const std::string text = req.get_header_value("Content-Length");
-    std::uint64_t length = 0;
-    const auto r = std::from_chars(text.data(), text.data() + text.size(), length);
-    if (!text.empty() && r.ec == std::errc() && r.ptr == text.data() + text.size()) {
-      return LimitedHttpServer::Routing::kUnhandled;
-    }
-    SendError(res, grpc::StatusCode::INVALID_ARGUMENT,
-              "Content-Length: '" + text.substr(0, 40) + "' is not a byte count", 400);
-    LimitedHttpServer::CloseAfter(res);
-    return LimitedHttpServer::Routing::kHandled;
-  });
-
-  // A route that throws is the server's fault: a 500 in the same shape.
-  h.set_exception_handler([](const Request& req, Response& res, std::exception_ptr ep) {
-    std::string what = "unknown exception";
-    try {
-      std::rethrow_exception(ep);
-    } catch (const std::exception& e) {
-      what = e.what();
-    } catch (...) {
-    }
-    spdlog::error("REST {} {}: {}", req.method, req.path.substr(0, 200), what);
-    SendError(res, grpc::StatusCode::INTERNAL, "internal error", 500);
-  });
-
-  // Every route but /healthz needs the token when one is configured.
-  auto admitted = [this](const Request& req, Response& res) {
-    const std::string& token = s_.options().token;
-    if (!token.empty() && !BearerMatches(req.get_header_value("Authorization"), token)) {
-      res.set_header("WWW-Authenticate", "Bearer");
-      SendError(res, grpc::StatusCode::UNAUTHENTICATED, "unauthenticated");
-      return false;
-    }
-    return true;
-  };
-  // The route calls the services in-process, with a null ServerContext:
-  // they admit that only inside the InProcessAdmission held here, after
-  // the token check.
-  auto guard = [admitted](LimitedHttpServer::Handler route) {
-    return [admitted, route = std::move(route)](const Request& req, Response& res) {
-      if (!admitted(req, res)) return;
-      ServerState::InProcessAdmission in_process;
-      route(req, res);
-    };
-  };
-  // A POST's body is read by the route, after the token check: a caller
-  // without the token gets its 401 with nothing of the body read (and the
-  // connection closed, the body unread), and every body is held to
-  // --max-request-bytes as it comes in, chunked or not.
-  auto post_guard = [this, admitted](LimitedHttpServer::Handler route) {
-    return [this, admitted, route = std::move(route)](const Request& req, Response& res,
-                                                      const http::ContentReader& reader) {
-      if (!admitted(req, res)) {
-        if (HasBody(req)) LimitedHttpServer::CloseAfter(res);
-        return;
-      }
-      if (!ReadBody(req, res, reader, s_.options().max_request_bytes)) return;
-      ServerState::InProcessAdmission in_process;
-      route(req, res);
-    };
-  };
-
-  // No token needed: it says whether vigild can do its work (the database
-  // answers and can be written), and what is wrong if not; 503 then, so
-  // that `curl -f` and container health checks see it.
-  h.Get("/healthz", [this](const Request&, Response& res) {
-    const ServerState::Health health = s_.CheckHealth();
-    SendJson(res, {{"status", health.serving ? "SERVING" : "NOT_SERVING"}, {"database", health.database}},
-             health.serving ? 200 : 503);
-  });
-
-  h.Get("/metrics", guard([this](const Request&, Response& res) {
-          const std::int64_t now = ServerState::NowMs();
-          auto totals = s_.store().CountTotals(now - s_.options().lease_ms);
-          if (!totals.ok()) {
-            SendError(res, ToGrpc(totals.status()));
-            return;
-          }
-          s_.metrics().SetReplayWorlds(static_cast<std::int64_t>(s_.worlds().size()));
-          res.set_content(s_.metrics().Render(totals.value(), s_.store().Stats(), now),
-                          "text/plain; version=0.0.4; charset=utf-8");
-        }));
-
-
+  h.set_error_handler([this](const Request& req, Response& res) { AnswerServerError(s_, req, res); });
+  h.set_pre_routing_handler(PreRoute);
+  h.set_exception_handler(AnswerException);
+  h.Get("/healthz", [this](const Request&, Response& res) { Healthz(s_, res); });
+  h.Get("/metrics", Guard(s_, [this](const Request&, Response& res) { ServeMetrics(s_, res); }));
   // Each resource's table, every route behind the token.
   RestContext ctx{s_, sweeps_, trials_, workers_, maps_};
   for (RouteTable (*table)(RestContext&) : {SweepRoutes, TrialRoutes, MapRoutes, WorkerRoutes}) {
     for (RestRoute& r : table(ctx)) {
       if (r.method == RestRoute::Method::kGet) {
-        h.Get(r.pattern, guard(std::move(r.handler)));
+        h.Get(r.pattern, Guard(s_, std::move(r.handler)));
       } else {
-        h.Post(r.pattern, post_guard(std::move(r.handler)));
+        h.Post(r.pattern, PostGuard(s_, std::move(r.handler)));
       }
     }
   }
-  // Any other POST: a 404 without reading its body.
-  h.Post(".*", [](const Request& req, Response& res, const http::ContentReader&) {
-    SendError(res, grpc::StatusCode::NOT_FOUND, "path: no route POST " + req.path.substr(0, 200), 404);
-    if (HasBody(req)) LimitedHttpServer::CloseAfter(res);
-  });
-
-  // The page: static files, no token (it must load to ask for one; every
-  // call it makes carries the token). Any GET or HEAD no route above takes
-  // is a file of the web root or a 404 (StaticFiles: inside the real root
-  // only, streamed, one byte range at most, the page's headers on every
-  // answer).
-  const std::string& root = s_.options().web_root;
-  if (!root.empty()) {
-    auto files = std::make_shared<StaticFiles>(root);
-    if (!files->ok()) {
-      spdlog::warn("--web-root {}: not a folder (or the root of the file system); the page is not served", root);
-    } else {
-      h.Get(".*", [files](const Request& req, Response& res) {
-        files->Serve(req, res);
-      });
-    }
-  }
+  h.Post(".*", NoPostRoute);
+  ServeWebRoot(h, s_.options().web_root);
 }
 
 }  // namespace vigil::server
