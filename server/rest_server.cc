@@ -201,6 +201,48 @@ std::string ReasonOf(int status) {
   return reason.empty() ? "Unknown" : std::string(reason);
 }
 
+// gzip for an answer the client takes compressed and whose type is
+// worth it: the body is packed here, a chunked stream's chunks as they go
+// (with the returned encoder); null when the answer goes as it is.
+std::unique_ptr<GzipEncoder> GzipIfTaken(const http::Request& req, http::Response& res) {
+  const bool gzip = (!res.body.empty() || res.is_chunked_content_provider_) &&
+                    req.get_header_value("Accept-Encoding").find("gzip") != std::string::npos &&
+                    Compressible(res.get_header_value("Content-Type"));
+  if (!gzip) return nullptr;
+  auto encoder = std::make_unique<GzipEncoder>();
+  res.set_header("Content-Encoding", "gzip");
+  res.set_header("Vary", "Accept-Encoding");
+  if (!res.body.empty()) {
+    std::string packed;
+    if (encoder->Add(res.body.data(), res.body.size(), true, packed)) {
+      res.body = std::move(packed);
+    } else {
+      res.headers.erase("Content-Encoding");
+    }
+  }
+  return encoder;
+}
+
+// Content-Length, or chunked for a chunked provider.
+void SetFraming(http::Response& res) {
+  if (res.is_chunked_content_provider_) {
+    res.headers.erase("Content-Length");
+    res.set_header("Transfer-Encoding", "chunked");
+  } else if (res.content_provider_) {
+    res.set_header("Content-Length", std::to_string(res.content_length_));
+  } else {
+    res.set_header("Content-Length", std::to_string(res.body.size()));
+  }
+}
+
+// The status line and headers, up to their blank line.
+std::string HeadOf(const http::Response& res) {
+  std::string head = "HTTP/1.1 " + std::to_string(res.status) + " " + ReasonOf(res.status) + "\r\n";
+  for (const auto& [name, value] : res.headers) head += name + ": " + value + "\r\n";
+  head += "\r\n";
+  return head;
+}
+
 bool PendingTls(tcp::socket&) { return false; }
 template <class Next>
 bool PendingTls(ssl::stream<Next>& s) {
@@ -478,6 +520,71 @@ struct LimitedHttpServer::Connection {
       if (n <= 0) break;
       dropped += static_cast<std::size_t>(n);
     }
+  }
+
+  // A provider's body of res.content_length_ bytes, as it writes it; a
+  // provider that fails or stops short leaves the connection failed (the
+  // client sees fewer bytes than it was told).
+  template <class Stream>
+  void WriteProvided(Stream& s, http::Response& res) {
+    std::size_t offset = 0;
+    bool finished = false;
+    http::DataSink sink;
+    sink.write = [&](const char* data, std::size_t n) {
+      if (!Write(s, net::buffer(data, n))) return false;
+      offset += n;
+      return true;
+    };
+    sink.done = [&] { finished = true; };
+    while (offset < res.content_length_ && !finished && !stopping->load()) {
+      if (!res.content_provider_(offset, res.content_length_ - offset, sink) || failed) {
+        failed = true;
+        break;
+      }
+    }
+  }
+  // A chunked provider's body, one chunk per write (gzipped by `encoder`
+  // when there is one), then the last chunk; a provider that fails or
+  // never says done leaves the connection failed, with no last chunk (the
+  // client sees the body is not whole).
+  template <class Stream>
+  void WriteChunked(Stream& s, http::Response& res, GzipEncoder* encoder) {
+    std::size_t offset = 0;
+    bool finished = false;
+    http::DataSink sink;
+    std::string packed;
+    sink.write = [&](const char* data, std::size_t n) {
+      offset += n;
+      if (!encoder) return WriteChunk(s, data, n);
+      packed.clear();
+      return encoder->Add(data, n, false, packed) && WriteChunk(s, packed.data(), packed.size());
+    };
+    sink.done = [&] {
+      if (finished) return;
+      finished = true;
+      if (encoder) {
+        packed.clear();
+        if (!encoder->Add("", 0, true, packed) || !WriteChunk(s, packed.data(), packed.size())) return;
+      }
+      Write(s, std::string_view("0\r\n\r\n"));
+    };
+    while (!finished && !stopping->load()) {
+      if (!res.content_provider_(offset, 0, sink) || failed) {
+        failed = true;
+        break;
+      }
+    }
+    if (!finished) failed = true;
+  }
+  // One chunk of `n` bytes (none for an empty piece).
+  template <class Stream>
+  bool WriteChunk(Stream& s, const char* data, std::size_t n) {
+    if (n == 0) return !failed;
+    char size[24];
+    const int len = std::snprintf(size, sizeof size, "%zx\r\n", n);
+    const std::array<net::const_buffer, 3> out = {net::buffer(size, static_cast<std::size_t>(len)),
+                                                  net::buffer(data, n), net::buffer("\r\n", 2)};
+    return Write(s, out);
   }
 };
 
@@ -804,6 +911,28 @@ template <class Stream>
 void LimitedHttpServer::Respond(Connection& c, Stream& s, const http::Request& req, http::Response& res,
                                 bool close, std::size_t left) {
   if (res.status >= 400 && error_handler_) error_handler_(req, res);
+  SetConnectionHeaders(req, res, close, left);
+  std::unique_ptr<GzipEncoder> encoder = GzipIfTaken(req, res);
+  SetFraming(res);
+  const std::string head = HeadOf(res);
+  c.phase = Connection::Phase::kHandling;
+  const bool head_only = req.method == "HEAD";
+  if (head_only || !res.content_provider_) {
+    const std::array<net::const_buffer, 2> out = {net::buffer(head),
+                                                  net::buffer(res.body.data(), head_only ? 0 : res.body.size())};
+    c.Write(s, out);
+  } else if (c.Write(s, std::string_view(head))) {
+    if (res.is_chunked_content_provider_) {
+      c.WriteChunked(s, res, encoder.get());
+    } else {
+      c.WriteProvided(s, res);
+    }
+  }
+  if (logger_) logger_(req, res);
+}
+
+void LimitedHttpServer::SetConnectionHeaders(const http::Request& req, http::Response& res, bool close,
+                                             std::size_t left) const {
   for (const auto& [name, value] : default_headers_) {
     if (!res.has_header(name)) res.headers.emplace(name, value);
   }
@@ -817,94 +946,6 @@ void LimitedHttpServer::Respond(Connection& c, Stream& s, const http::Request& r
   if (req.method == "HEAD" && !res.has_header("Accept-Ranges")) res.set_header("Accept-Ranges", "bytes");
   const bool has_content = !res.body.empty() || res.content_provider_ != nullptr;
   if (has_content && !res.has_header("Content-Type")) res.set_header("Content-Type", "text/plain");
-  const bool gzip = (!res.body.empty() || res.is_chunked_content_provider_) &&
-                    req.get_header_value("Accept-Encoding").find("gzip") != std::string::npos &&
-                    Compressible(res.get_header_value("Content-Type"));
-  std::unique_ptr<GzipEncoder> encoder;
-  if (gzip) {
-    encoder = std::make_unique<GzipEncoder>();
-    res.set_header("Content-Encoding", "gzip");
-    res.set_header("Vary", "Accept-Encoding");
-  }
-  if (!res.body.empty() && encoder) {
-    std::string packed;
-    if (encoder->Add(res.body.data(), res.body.size(), true, packed)) {
-      res.body = std::move(packed);
-    } else {
-      res.headers.erase("Content-Encoding");
-    }
-  }
-  if (res.is_chunked_content_provider_) {
-    res.headers.erase("Content-Length");
-    res.set_header("Transfer-Encoding", "chunked");
-  } else if (res.content_provider_) {
-    res.set_header("Content-Length", std::to_string(res.content_length_));
-  } else {
-    res.set_header("Content-Length", std::to_string(res.body.size()));
-  }
-
-  std::string head = "HTTP/1.1 " + std::to_string(res.status) + " " + ReasonOf(res.status) + "\r\n";
-  for (const auto& [name, value] : res.headers) head += name + ": " + value + "\r\n";
-  head += "\r\n";
-  c.phase = Connection::Phase::kHandling;
-
-  const bool head_only = req.method == "HEAD";
-  if (head_only || !res.content_provider_) {
-    const std::array<net::const_buffer, 2> out = {net::buffer(head),
-                                                  net::buffer(res.body.data(), head_only ? 0 : res.body.size())};
-    c.Write(s, out);
-  } else if (c.Write(s, std::string_view(head))) {
-    std::size_t offset = 0;
-    bool finished = false;
-    http::DataSink sink;
-    if (!res.is_chunked_content_provider_) {
-      sink.write = [&](const char* data, std::size_t n) {
-        if (!c.Write(s, net::buffer(data, n))) return false;
-        offset += n;
-        return true;
-      };
-      sink.done = [&] { finished = true; };
-      while (offset < res.content_length_ && !finished && !stopping_) {
-        if (!res.content_provider_(offset, res.content_length_ - offset, sink) || c.failed) {
-          c.failed = true;  // cut short: the client sees fewer bytes than it was told
-          break;
-        }
-      }
-    } else {
-      auto chunk = [&](const char* data, std::size_t n) {
-        if (n == 0) return !c.failed;
-        char size[24];
-        const int len = std::snprintf(size, sizeof size, "%zx\r\n", n);
-        const std::array<net::const_buffer, 3> out = {net::buffer(size, static_cast<std::size_t>(len)),
-                                                      net::buffer(data, n), net::buffer("\r\n", 2)};
-        return c.Write(s, out);
-      };
-      std::string packed;
-      sink.write = [&](const char* data, std::size_t n) {
-        offset += n;
-        if (!encoder) return chunk(data, n);
-        packed.clear();
-        return encoder->Add(data, n, false, packed) && chunk(packed.data(), packed.size());
-      };
-      sink.done = [&] {
-        if (finished) return;
-        finished = true;
-        if (encoder) {
-          packed.clear();
-          if (!encoder->Add("", 0, true, packed) || !chunk(packed.data(), packed.size())) return;
-        }
-        c.Write(s, std::string_view("0\r\n\r\n"));
-      };
-      while (!finished && !stopping_) {
-        if (!res.content_provider_(offset, 0, sink) || c.failed) {
-          c.failed = true;  // no last chunk: the client sees the body is not whole
-          break;
-        }
-      }
-      if (!finished) c.failed = true;
-    }
-  }
-  if (logger_) logger_(req, res);
 }
 
 }  // namespace vigil::server

@@ -139,6 +139,9 @@ class LimitedHttpServer {
   template <class Stream>
   void Respond(Connection& c, Stream& s, const http::Request& req, http::Response& res, bool close,
                std::size_t left);
+  // The default headers, Connection (or Keep-Alive with the requests
+  // left), Accept-Ranges for HEAD, a Content-Type for content.
+  void SetConnectionHeaders(const http::Request& req, http::Response& res, bool close, std::size_t left) const;
   void ServeSocket(int fd);
   void Refuse(int fd);
 
