@@ -128,6 +128,10 @@ class LimitedHttpServer {
   void Serve(Connection& c, Stream& stream);
   template <class Stream>
   bool ServeRequest(Connection& c, Stream& stream, std::size_t left);  // `left`: requests after this one
+  // Answers a request whose head Beast did not take (408, 431, 400, or the
+  // pre-routing handler's words), or nothing when nothing came.
+  template <class Stream>
+  void AnswerUnparsed(Connection& c, Stream& stream, bool got_header, std::size_t header_end);
   // Routes `req` (the pre-routing handler first); sets res.status.
   void Dispatch(http::Request& req, http::Response& res, const http::ContentReader& reader);
   // Writes the answer (the error handler's words for a status of 400 or
@@ -135,6 +139,9 @@ class LimitedHttpServer {
   template <class Stream>
   void Respond(Connection& c, Stream& s, const http::Request& req, http::Response& res, bool close,
                std::size_t left);
+  // The default headers, Connection (or Keep-Alive with the requests
+  // left), Accept-Ranges for HEAD, a Content-Type for content.
+  void SetConnectionHeaders(const http::Request& req, http::Response& res, bool close, std::size_t left) const;
   void ServeSocket(int fd);
   void Refuse(int fd);
 
