@@ -1,6 +1,19 @@
 # vigild: the server. Depends on core/, report/, catalog/, db/ and the generated API, never the
 # reverse. Everything but main() is the library vigil_server, so that its
 # unit tests link the same code.
+
+# Under the sanitizers, two of gcc 12's warnings about the REST server's
+# headers are not about vigil's code: TSan does not model Asio's handler
+# fences (std_fenced_block is an atomic_thread_fence: -Wtsan), so they give
+# way to the scheduler's mutex, which orders a handler's hand-off to its
+# thread as TSan can see; and under ASan gcc 12 warns falsely of
+# maybe-uninitialized inside <regex> (the route patterns).
+if(VIGIL_SANITIZE STREQUAL "thread")
+  add_compile_definitions(BOOST_ASIO_DISABLE_FENCED_BLOCK)
+elseif(VIGIL_SANITIZE STREQUAL "address")
+  add_compile_options(-Wno-maybe-uninitialized)
+endif()
+
 add_library(vigil_server STATIC
   server_state.cc
   claim_waits.cc

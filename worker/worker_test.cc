@@ -74,6 +74,23 @@ struct WirePlan {
   v1::SweepPlanSource source;
   SweepTrial trial;
 };
+// The map's first source, as a trial without one runs on. Looked up once per
+// map: the fake server plans every trial it hands out inside ClaimTrials, and
+// a map loaded per trial would outlast the claim's deadline under TSan.
+std::string FirstSource(const std::string& map) {
+  static std::mutex mu;
+  static std::map<std::string, std::string> first;
+  std::lock_guard lock(mu);
+  auto it = first.find(map);
+  if (it == first.end()) {
+    static const MapCatalog catalog(MapPath());
+    auto bundle = catalog.Load(map);
+    it = first.emplace(map, bundle.ok() && !bundle.value()->sources().empty() ? bundle.value()->sources().front().name
+                                                                               : "open").first;
+  }
+  return it->second;
+}
+
 WirePlan PlanOf(std::int64_t index, const Params& params) {
   std::string map = "office", source;
   int n = 6, k = 0;
@@ -94,11 +111,7 @@ WirePlan PlanOf(std::int64_t index, const Params& params) {
       fixed[key] = SpecValue(value);
     }
   }
-  if (source.empty()) {  // the map's first, as a trial without one runs on
-    static const MapCatalog catalog(MapPath());
-    auto bundle = catalog.Load(map);
-    source = bundle.ok() && !bundle.value()->sources().empty() ? bundle.value()->sources().front().name : "open";
-  }
+  if (source.empty()) source = FirstSource(map);
   const nlohmann::json spec = {{"name", "test trial"},
                                {"base_seed", base_seed},
                                {"repeats", index + 1},
