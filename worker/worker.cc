@@ -384,17 +384,22 @@ void Worker::Shutdown() {
   Leave();
 }
 
-void Worker::Leave() {
-  v1::ReleaseTrialsRequest req;
-  req.set_leaving(true);
-  const grpc::Status s = Call(
+grpc::Status Worker::CallRelease(v1::ReleaseTrialsRequest& req, const GiveUp& give_up, bool reregister,
+                                 std::chrono::milliseconds timeout) {
+  return Call(
       "ReleaseTrials",
       [&](grpc::ClientContext& ctx, std::int64_t id) {
         req.set_worker_id(id);
         v1::ReleaseTrialsResponse resp;
         return stub_->ReleaseTrials(&ctx, req, &resp);
       },
-      [] { return true; }, /*reregister=*/false, std::chrono::milliseconds(2000));
+      give_up, reregister, timeout);
+}
+
+void Worker::Leave() {
+  v1::ReleaseTrialsRequest req;
+  req.set_leaving(true);
+  const grpc::Status s = CallRelease(req, [] { return true; }, /*reregister=*/false, std::chrono::milliseconds(2000));
   if (s.ok()) {
     spdlog::info("told {} that worker {} leaves", opts_.server, worker_id_.load());
   } else {
@@ -731,14 +736,7 @@ void Worker::Release(std::vector<Lease> leases, const GiveUp& give_up, const std
   v1::ReleaseTrialsRequest req;
   for (const Lease& l : leases) *req.add_trials() = ToRef(l);
   req.set_worker_error(worker_error);
-  const grpc::Status s = Call(
-      "ReleaseTrials",
-      [&](grpc::ClientContext& ctx, std::int64_t id) {
-        req.set_worker_id(id);
-        v1::ReleaseTrialsResponse resp;
-        return stub_->ReleaseTrials(&ctx, req, &resp);
-      },
-      give_up);
+  const grpc::Status s = CallRelease(req, give_up);
   if (s.ok()) {
     if (worker_error.empty()) {
       spdlog::info("released {} trial(s) unrun", req.trials_size());

@@ -179,6 +179,10 @@ class Worker {
   // The last call of a worker that exits: vigild lists it as left at once
   // instead of as connected until it falls silent. One try, briefly.
   void Leave();
+  // One ReleaseTrials call through Call(), with the worker's id filled in;
+  // Release and Leave differ only in how long and how often they try.
+  grpc::Status CallRelease(v1::ReleaseTrialsRequest& req, const GiveUp& give_up, bool reregister = true,
+                           std::chrono::milliseconds timeout = std::chrono::milliseconds(0));
   // vigild's copy of a map (MapSupply's Fetch).
   Result<MapFileSet> FetchMap(const std::string& name, std::string* sha256);
   void Fatal(const std::string& message);
