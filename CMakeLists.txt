@@ -75,8 +75,12 @@ find_package(Threads REQUIRED)
 find_package(Protobuf REQUIRED)
 find_package(gRPC CONFIG REQUIRED)
 find_package(spdlog REQUIRED)
-find_package(PkgConfig REQUIRED)
-pkg_check_modules(HTTPLIB REQUIRED IMPORTED_TARGET cpp-httplib)
+# cpp-httplib is the tests' and benches' HTTP client; none of the three
+# programs links it (vigild's REST server is its own, over Boost.Beast).
+if(VIGIL_BUILD_TESTS OR VIGIL_BUILD_BENCH)
+  find_package(PkgConfig REQUIRED)
+  pkg_check_modules(HTTPLIB REQUIRED IMPORTED_TARGET cpp-httplib)
+endif()
 
 # Where the project's own maps live, the last folder on every map path.
 set(VIGIL_BUILTIN_MAPS_DIR "${CMAKE_SOURCE_DIR}/maps" CACHE PATH

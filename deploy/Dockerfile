@@ -30,7 +30,7 @@ RUN --mount=type=cache,id=vigil-build-apt-cache,target=/var/cache/apt \
       build-essential cmake pkg-config ccache \
       libyaml-cpp-dev libpng-dev nlohmann-json3-dev libcli11-dev libboost-math-dev \
       libgrpc++-dev libprotobuf-dev protobuf-compiler protobuf-compiler-grpc \
-      libspdlog-dev libsqlite3-dev libssl-dev libcpp-httplib-dev libboost1.74-dev zlib1g-dev
+      libspdlog-dev libsqlite3-dev libssl-dev libboost1.74-dev zlib1g-dev
 
 # Where the sources are compiled. The container test passes the host
 # checkout's own path (with deploy/build.sh's flags), so that compiler
@@ -85,7 +85,7 @@ RUN --mount=type=cache,id=vigil-runtime-apt-cache,target=/var/cache/apt \
  && apt-get update -q \
  && apt-get install -y -q --no-install-recommends \
       libgrpc++1.51 libprotobuf32 libyaml-cpp0.7 libpng16-16 libsqlite3-0 \
-      libspdlog1.10 libfmt9 libcpp-httplib0.11 libssl3 ca-certificates curl \
+      libspdlog1.10 libfmt9 libssl3 ca-certificates curl \
  && groupadd --system --gid 10001 vigil \
  && useradd --system --uid 10001 --gid vigil --home-dir /var/lib/vigil --no-create-home \
       --shell /usr/sbin/nologin vigil \
