@@ -83,16 +83,20 @@ ClaimCase RankCase(const PaperClaim& c, const RankTest& t) {
         return out;
       }
       const double change = (mg - ma) / ma;
+      out.number = change;
       out.value = F("%+.0f%%", 100 * change);
       out.verdict = Is(std::fabs(change - c.value) <= kChangeTolerance);
       return out;
     }
     case ClaimKind::kMwU:
+      out.number = u_group;
+      out.pairs = pairs;
       out.value = F("U=%.1f", u_group) + F(" (n1 n2 = %.0f)", pairs);
       out.verdict = Is(pairs == c.n1_times_n2 && std::fabs(u_group - c.value) <= kUTolerance * pairs);
       return out;
     case ClaimKind::kMwP: {
       const double p = m.p / 2;  // one-sided, in the observed direction
+      out.number = p;
       out.value = p < 0.001 ? "p<0.001" : "p=" + PText(p);
       out.verdict = PVerdict(c, p);
       return out;
@@ -100,6 +104,7 @@ ClaimCase RankCase(const PaperClaim& c, const RankTest& t) {
     case ClaimKind::kMwR: {
       if (pairs == 0) return out;
       const double r = 1 - 2 * u_group / pairs;
+      out.number = r;
       out.value = F("r=%.3f", r);
       out.verdict = Is(std::fabs(r - c.value) <= kRTolerance);
       return out;
@@ -284,15 +289,15 @@ Result<PaperNumbers> ParsePaperNumbers(std::string_view json_text, const std::st
 
 ClaimResult EvaluateClaim(const PaperClaim& c, const AnalysisReport& r) {
   ClaimResult out;
-  auto single = [&](std::string value, Verdict v) {
-    out.cases.push_back({"", value, v});
+  auto single = [&](std::string value, Verdict v, double number = std::numeric_limits<double>::quiet_NaN()) {
+    out.cases.push_back({"", value, v, number});
     out.value = std::move(value);
     out.verdict = v;
     return out;
   };
   switch (c.kind) {
     case ClaimKind::kBootstrap:
-      return single(F("%.0f", r.bootstrap), Is(r.bootstrap == c.value));
+      return single(F("%.0f", r.bootstrap), Is(r.bootstrap == c.value), r.bootstrap);
     case ClaimKind::kKnee: {
       for (const ParetoPoint& p : r.points) {
         if (p.pm != c.pm) continue;
@@ -311,14 +316,14 @@ ClaimResult EvaluateClaim(const PaperClaim& c, const AnalysisReport& r) {
       const double v = c.kind == ClaimKind::kFrontRate ? p->front_rate
                        : c.all_algorithms                ? p->knee_rate
                                                          : p->algorithm_knee_rate;
-      return single(Pct(v), Is(std::fabs(v - c.value) <= kRateTolerance));
+      return single(Pct(v), Is(std::fabs(v - c.value) <= kRateTolerance), v);
     }
     case ClaimKind::kSuccessRate:
       for (const SuccessRate& s : r.success) {
         if (s.pm == c.pm && s.algorithm == c.algorithm && s.comm_range == c.comm_range &&
             s.distribution == c.distribution) {
           return single(Pct(s.rate()) + " (" + std::to_string(s.found) + " of " + std::to_string(s.units) + ")",
-                        Is(std::fabs(s.rate() - c.value) <= kSuccessTolerance));
+                        Is(std::fabs(s.rate() - c.value) <= kSuccessTolerance), s.rate());
         }
       }
       return single("no " + RangeText(c.comm_range) + " data", Verdict::kNotAvailable);
@@ -329,13 +334,15 @@ ClaimResult EvaluateClaim(const PaperClaim& c, const AnalysisReport& r) {
         const bool forward = t.group1 == c.group && t.group2 == c.against;
         const bool backward = t.group1 == c.against && t.group2 == c.group;
         if (!forward && !backward) continue;
-        if (c.kind == ClaimKind::kFisherP) return single(t.result.p < 0.001 ? "p<0.001" : "p=" + PText(t.result.p), PVerdict(c, t.result.p));
+        if (c.kind == ClaimKind::kFisherP) {
+          return single(t.result.p < 0.001 ? "p<0.001" : "p=" + PText(t.result.p), PVerdict(c, t.result.p), t.result.p);
+        }
         double odds = t.result.odds_ratio;
         if (backward) odds = odds == 0 ? INFINITY : 1 / odds;
         if (std::isnan(odds)) return single("undefined (no successes or failures)", Verdict::kNotAvailable);
         const bool same_side = (odds > 1) == (c.value > 1);
         const bool near = std::isfinite(odds) && odds > 0 && std::fabs(std::log(odds / c.value)) <= std::log(kOddsFactor);
-        return single(std::isfinite(odds) ? F("OR=%.1f", odds) : "OR=inf", Is(same_side && near));
+        return single(std::isfinite(odds) ? F("OR=%.1f", odds) : "OR=inf", Is(same_side && near), odds);
       }
       return single("no " + RangeText(c.comm_range) + " data", Verdict::kNotAvailable);
     default:

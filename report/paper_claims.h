@@ -13,6 +13,7 @@
 // silent agreement.
 #pragma once
 
+#include <limits>
 #include <optional>
 #include <string>
 #include <string_view>
@@ -75,10 +76,15 @@ const char* VerdictName(Verdict v);  // "agrees", "differs", "n/a"
 
 // One place a claim was checked: a communication range for the per-range
 // kinds, "" otherwise.
+// `number` is the value as a number, in the claim's own terms (shares as
+// fractions, p one-sided where the claim's test is, U of the claim's first
+// group), NaN for a knee or when there is none; `pairs` is n1 n2 of a U.
 struct ClaimCase {
   std::string comm_range;
   std::string value;  // vigil's value, formatted like the paper's
   Verdict verdict = Verdict::kNotAvailable;
+  double number = std::numeric_limits<double>::quiet_NaN();
+  double pairs = 0;
 };
 
 struct ClaimResult {

@@ -2,6 +2,7 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <nlohmann/json.hpp>
 #include <set>
 #include <string>
@@ -94,6 +95,7 @@ TEST(PaperClaimsTest, AKneeAgreesOnlyWhenItIsTheSameConfiguration) {
   ClaimResult res = EvaluateClaim(ParseOne(c), r);
   EXPECT_EQ(res.verdict, Verdict::kDiffers);
   EXPECT_EQ(res.value, "HC-PSO Search Skew");
+  EXPECT_TRUE(std::isnan(res.cases[0].number));  // a knee has no number
   c["distribution"] = "Search Skew";
   EXPECT_EQ(EvaluateClaim(ParseOne(c), r).verdict, Verdict::kAgrees);
   c["pm"] = false;  // no PM false points: nothing to compare
@@ -109,6 +111,7 @@ TEST(PaperClaimsTest, ARateAgreesWithinTenPointsAndIsNotAvailableWithoutABootstr
   ClaimResult res = EvaluateClaim(ParseOne(c), r);
   EXPECT_EQ(res.verdict, Verdict::kAgrees);
   EXPECT_EQ(res.value, "61.0%");
+  EXPECT_DOUBLE_EQ(res.cases[0].number, 0.61);
   r.points[0].knee_rate = 0.63;
   EXPECT_EQ(EvaluateClaim(ParseOne(c), r).verdict, Verdict::kDiffers);
   r.bootstrap = 0;
@@ -141,15 +144,19 @@ TEST(PaperClaimsTest, MannWhitneyNumbersAreReadInThePapersOrientationAtEveryRang
   ClaimResult u = EvaluateClaim(ParseOne(c), r);
   EXPECT_EQ(u.verdict, Verdict::kAgrees) << u.value;
   EXPECT_TRUE(Contains(u.value, "2.5 m: U=72101.0"));
+  EXPECT_DOUBLE_EQ(u.cases[0].number, 72101);
+  EXPECT_DOUBLE_EQ(u.cases[0].pairs, 170100);
   c["kind"] = "mw_r";
   c["value"] = 0.152;
   ClaimResult rr = EvaluateClaim(ParseOne(c), r);
   EXPECT_EQ(rr.verdict, Verdict::kAgrees) << rr.value;
   EXPECT_TRUE(Contains(rr.value, "r=0.152"));
+  EXPECT_NEAR(rr.cases[0].number, 1 - 2 * 72101.0 / 170100, 1e-12);
   c["kind"] = "mw_p";
   c["value"] = 0.001;
   c["bound"] = "below";
   EXPECT_EQ(EvaluateClaim(ParseOne(c), r).verdict, Verdict::kAgrees);  // one-sided 0.0004
+  EXPECT_DOUBLE_EQ(EvaluateClaim(ParseOne(c), r).cases[0].number, 0.0004);
   r.range_rank_tests[0].result.p = 0.004;                               // one-sided 0.002: not below 0.001
   EXPECT_EQ(EvaluateClaim(ParseOne(c), r).verdict, Verdict::kDiffers);
 
@@ -191,6 +198,7 @@ TEST(PaperClaimsTest, FisherOddsRatioIsOfTheClaimsFirstGroupWithinAFactorOfTwo) 
   ClaimResult far = EvaluateClaim(ParseOne(c), r);
   EXPECT_EQ(far.verdict, Verdict::kDiffers);
   EXPECT_EQ(far.value, "OR=98.8");
+  EXPECT_DOUBLE_EQ(far.cases[0].number, 98.8);
   // The same test stored the other way round reads as the inverse.
   c["group"] = "All Search";
   c["against"] = "Search Skew";

@@ -448,6 +448,13 @@ Reproduction BuildReproduction(std::span<const TrialRow> rows, const PaperNumber
   for (const PaperClaim& c : paper.claims) {
     nlohmann::json jc = {{"id", c.id},       {"kind", ClaimKindName(c.kind)}, {"paper", c.text},
                          {"where", c.where}, {"quote", c.quote},            {"rule", RuleText(c.kind)}};
+    // The paper's number as a number too (not for a knee), for programs
+    // that measure how far vigil is from it rather than read the verdict.
+    if (c.kind != ClaimKind::kKnee) {
+      jc["paper_value"] = c.value;
+      jc["paper_below"] = c.below;
+    }
+    if (c.kind == ClaimKind::kMwU) jc["paper_n1_times_n2"] = c.n1_times_n2;
     table += "<tr data-claim=\"" + H(c.id) + "\"><td class=\"what\">" + H(Describe(c)) +
              "<details><summary>" + H(c.where) + "</summary><div class=\"quote\">&ldquo;" + H(c.quote) +
              "&rdquo;</div>" + (c.note.empty() ? "" : "<div>" + H(c.note) + "</div>") + "<div>Rule: " +
@@ -465,7 +472,11 @@ Reproduction BuildReproduction(std::span<const TrialRow> rows, const PaperNumber
       out.not_available += res.verdict == Verdict::kNotAvailable;
       nlohmann::json cases = nlohmann::json::array();
       for (const ClaimCase& cc : res.cases) {
-        cases.push_back({{"comm_range", cc.comm_range}, {"value", cc.value}, {"verdict", VerdictName(cc.verdict)}});
+        nlohmann::json jcase = {{"comm_range", cc.comm_range}, {"value", cc.value}, {"verdict", VerdictName(cc.verdict)}};
+        // null when there is no number or it is infinite (the value says which).
+        jcase["number"] = std::isfinite(cc.number) ? nlohmann::json(cc.number) : nlohmann::json(nullptr);
+        if (c.kind == ClaimKind::kMwU) jcase["n1_times_n2"] = cc.pairs;
+        cases.push_back(std::move(jcase));
       }
       jc["vigil"][u.key] = {{"value", res.value}, {"verdict", VerdictName(res.verdict)}, {"cases", cases}};
     }

@@ -117,6 +117,39 @@ TEST_F(ReportCli, ShowsTheKneesAnalyzeFindsAndEveryNumberOfThePaper) {
       EXPECT_NE(Verdict(html, id, unit), "no cell") << id << " " << unit;
     }
   }
+  // The same numbers as numbers, for programs: the paper's beside each
+  // claim but a knee, vigil's in each case (the text's number, rounded as
+  // printed), null for a knee.
+  int numbers = 0;
+  for (std::size_t i = 0; i < paper["claims"].size(); ++i) {
+    const auto& c = paper["claims"][i];
+    const auto& jc = cmp["claims"][i];
+    ASSERT_EQ(jc["id"], c["id"]);
+    if (c["kind"] == "knee") {
+      EXPECT_FALSE(jc.contains("paper_value")) << c["id"];
+      for (const auto& cc : jc["vigil"]["trial"]["cases"]) EXPECT_TRUE(cc["number"].is_null()) << c["id"];
+      continue;
+    }
+    EXPECT_EQ(jc["paper_value"], c["value"]) << c["id"];
+    EXPECT_EQ(jc["paper_below"], c.value("bound", "") == "below") << c["id"];
+    for (const auto& cc : jc["vigil"]["trial"]["cases"]) {
+      if (cc["verdict"] == "n/a" || cc["number"].is_null()) continue;
+      const double v = cc["number"];
+      const std::string text = cc["value"];
+      char buf[64];
+      if (c["kind"] == "mw_r") std::snprintf(buf, sizeof buf, "r=%.3f", v);
+      else if (c["kind"] == "mw_u") std::snprintf(buf, sizeof buf, "U=%.1f (n1 n2 = %.0f)", v, cc["n1_times_n2"].get<double>());
+      else if (c["kind"] == "fisher_or") std::snprintf(buf, sizeof buf, "OR=%.1f", v);
+      else if (c["kind"] == "bootstrap") std::snprintf(buf, sizeof buf, "%.0f", v);
+      else if (c["kind"] == "median_change") std::snprintf(buf, sizeof buf, "%+.0f%%", 100 * v);
+      else if (c["kind"] == "mw_p" || c["kind"] == "fisher_p") std::snprintf(buf, sizeof buf, v < 0.001 ? "p<0.001" : "p=%.3f", v);
+      else std::snprintf(buf, sizeof buf, "%.1f%%", 100 * v);  // the rates
+      EXPECT_EQ(text.rfind(buf, 0), 0u) << c["id"] << ": " << text << " vs " << buf;
+      ++numbers;
+    }
+  }
+  EXPECT_GT(numbers, 10);
+
   // The bootstrap ran 200 resamples, the paper 10,000: that must show.
   EXPECT_EQ(Verdict(html, "bootstrap", "trial"), "differs");
   // The demo has no 1.5 m... but it has 2.5 m: the Fisher numbers are answered.
