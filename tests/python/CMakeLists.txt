@@ -17,7 +17,7 @@ set_tests_properties(python_install PROPERTIES TIMEOUT 600 FIXTURES_SETUP python
 
 # Each file of tests/python (run from there, so vigild_harness imports) in
 # the venv.
-foreach(name client table example optuna)
+foreach(name client table example optuna calibration)
   add_test(NAME python_${name}
            COMMAND ${VIGIL_PY_VENV}/bin/python -m unittest -v test_${name}
            WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR})
