@@ -6,6 +6,7 @@
 #include <atomic>
 #include <cstdint>
 #include <cstdlib>
+#include <nlohmann/json.hpp>
 #include <optional>
 #include <set>
 #include <string>
@@ -123,6 +124,39 @@ TEST(SweepSpecTest, EveryPresetIsNamedForItsFileAndValid) {
     EXPECT_EQ(plan.spec().name, name);
     EXPECT_GT(plan.size(), 0u) << name;
   }
+}
+
+// paper-calibrated is the paper preset with one reading of the open model
+// choices fixed (docs/CALIBRATION.md): the same maps, grid, repeats and base
+// seed, so the same 87,480 configurations, and nothing in `fixed` but the
+// paper's own and those choices, each reaching every trial.
+TEST(SweepSpecTest, PaperCalibratedIsThePaperGridWithAReadingFixed) {
+  const auto paper = nlohmann::json::parse(PresetSpecJson("paper").value());
+  const auto calibrated = nlohmann::json::parse(PresetSpecJson("paper-calibrated").value());
+  for (const char* key : {"base_seed", "repeats", "maps", "grid"}) EXPECT_EQ(calibrated[key], paper[key]) << key;
+  const std::set<std::string> open = {"inertia", "pso_period", "ecoli_period", "visit_radius", "repulsion_radius",
+                                      "repulsion_cutoff", "max_velocity", "ecoli_step", "stand_still",
+                                      "ecoli_first_heading", "return_target"};
+  const SweepPlan plan = Preset("paper-calibrated");
+  EXPECT_EQ(plan.size(), 87480u);
+  int choices = 0;
+  for (const auto& [key, value] : calibrated["fixed"].items()) {
+    if (paper["fixed"].contains(key)) {
+      EXPECT_EQ(value, paper["fixed"][key]) << key;
+      continue;
+    }
+    EXPECT_TRUE(open.count(key)) << key << " is not an open model choice";
+    ++choices;
+    for (std::uint64_t i : {std::uint64_t{0}, plan.size() - 1}) {
+      const std::string got = FormatTrialParam(plan.Trial(i).params, key);
+      if (value.is_string()) {
+        EXPECT_EQ(got, value.get<std::string>()) << key;
+      } else {
+        EXPECT_DOUBLE_EQ(std::stod(got), value.get<double>()) << key;
+      }
+    }
+  }
+  EXPECT_EQ(choices, 10);
 }
 
 TEST(SweepSpecTest, PaperPresetExpandsToTable1) {

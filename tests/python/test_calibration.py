@@ -8,6 +8,7 @@ import io
 import json
 import math
 import os
+import subprocess
 
 import optuna
 
@@ -58,6 +59,18 @@ class DistanceTest(VigildTestCase):
         knee["vigil"]["trial"]["verdict"] = "n/a"
         self.assertIsNone(cal.claim_term(knee))
         self.assertIsNone(cal.claim_term(claim("mw_r", 0.1, [(None, "n/a")])))
+
+
+    def test_the_paper_subset_is_the_presets_grid_without_the_groups_named(self):
+        preset = json.loads(subprocess.run([ENV["VIGIL_CLI"], "sweep", "preset", "paper"], check=True,
+                                           capture_output=True, text=True).stdout)
+        sub = cal.paper_subset(ENV["VIGIL_CLI"], 2, None, [("office", 20)])
+        self.assertEqual(sub["grid"], preset["grid"])
+        self.assertEqual((sub["repeats"], sub["base_seed"]), (2, preset["base_seed"]))
+        self.assertEqual([(m["map"], m["n"]) for m in sub["maps"]], [("cumberland", [6, 12]), ("office", [12])])
+        with self.assertRaises(ValueError) as cm:
+            cal.paper_subset(ENV["VIGIL_CLI"], 2, None, [("office", 21)])
+        self.assertIn("no group ('office', 21)", str(cm.exception))
 
 
 class CalibrateTest(VigildTestCase):

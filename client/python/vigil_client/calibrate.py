@@ -38,6 +38,8 @@ def _parser():
     p.add_argument("--only", help="comma-separated choices to search (default: all of SPACE)")
     p.add_argument("--subset", help="a JSON file: the subset to search on instead of the paper grid "
                                     "(maps, grid, fixed; --repeats and --base-seed override its own)")
+    p.add_argument("--without", action="append", default=[], metavar="MAP:N",
+                   help="leave the (map, N) group out of the search's paper grid (repeatable; e.g. office:20)")
     p.add_argument("--validate-on", choices=("paper", "subset"), default="paper",
                    help="validate on the whole paper grid (default) or on the search's subset")
     p.add_argument("--timeout", type=float, default=None, help="seconds to wait for one sweep's results")
@@ -88,7 +90,14 @@ def main(argv=None) -> int:
                 search_subset["base_seed"] = args.base_seed
             search_subset.setdefault("base_seed", 1)
         else:
-            search_subset = cal.paper_subset(args.vigil, args.repeats or 2, args.base_seed)
+            without = []
+            for w in args.without:
+                name, _, n = w.partition(":")
+                if not n.isdigit():
+                    print(f"--without: '{w}' is not MAP:N", file=sys.stderr)
+                    return 2
+                without.append((name, int(n)))
+            search_subset = cal.paper_subset(args.vigil, args.repeats or 2, args.base_seed, without)
         with Client(args.server) as client:
             calib = cal.Calibration(client, args.vigil, args.out, search_subset, bootstrap=args.bootstrap, space=space)
             study = calib.study("sqlite:///" + os.path.abspath(os.path.join(args.out, "study.db")),
@@ -138,7 +147,7 @@ def main(argv=None) -> int:
             with open(os.path.join(args.out, "paper-calibrated.json"), "w", encoding="utf-8") as f:
                 json.dump(preset, f, indent=2)
                 f.write("\n")
-    except (VigilError, RuntimeError, OSError) as e:
+    except (VigilError, RuntimeError, OSError, ValueError) as e:
         print(f"calibrate: {e}", file=sys.stderr)
         return 1
     with open(os.path.join(args.out, "calibration.json"), "w", encoding="utf-8") as f:

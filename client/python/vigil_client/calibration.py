@@ -203,13 +203,23 @@ def summarize(comparison: dict) -> dict:
 # --- running readings -----------------------------------------------------
 
 
-def paper_subset(vigil: str, repeats: int, base_seed: int | None = None) -> dict:
+def paper_subset(vigil: str, repeats: int, base_seed: int | None = None, without=()) -> dict:
     """The paper preset (`vigil sweep preset paper`) as a subset with
-    `repeats` repeats: every configuration of its grid. base_seed None keeps
-    the preset's."""
+    `repeats` repeats: every configuration of its grid but the (map, N)
+    groups `without` names ([("office", 20)]). base_seed None keeps the
+    preset's."""
     preset = json.loads(subprocess.run([vigil, "sweep", "preset", "paper"], check=True, capture_output=True,
                                        text=True).stdout)
     subset = {k: preset[k] for k in ("maps", "grid", "fixed") if k in preset}
+    maps = []
+    for m in subset["maps"]:
+        n = [x for x in m["n"] if (m["map"], x) not in set(without)]
+        if n:
+            maps.append(dict(m, n=n))
+    unknown = set(without) - {(m["map"], x) for m in subset["maps"] for x in m["n"]}
+    if unknown:
+        raise ValueError(f"without: the paper preset has no group {sorted(unknown)[0]}")
+    subset["maps"] = maps
     subset["repeats"] = repeats
     subset["base_seed"] = preset["base_seed"] if base_seed is None else base_seed
     return subset
