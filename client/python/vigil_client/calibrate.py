@@ -111,10 +111,11 @@ def main(argv=None) -> int:
                 return 1
             lines = {}
             path = os.path.join(args.out, "evaluations.jsonl")
-            for line in open(path, encoding="utf-8"):
-                e = json.loads(line)
-                if e["summary"]:
-                    lines[e["number"]] = e
+            with open(path, encoding="utf-8") as f:
+                for line in f:
+                    e = json.loads(line)
+                    if e["summary"]:
+                        lines[e["number"]] = e
             default_trial = study.get_trials()[0]
             best = study.best_trial
             result = {
