@@ -67,16 +67,32 @@ async function errorOf(res) {
   return err;
 }
 
+// The answers boot.js asked for before the modules ran: a GET of one of
+// their paths takes its answer (once) instead of asking again.
+function takeBooted(path, opts) {
+  const kept = window.vigilPrefetch;
+  if (!kept || (opts.method && opts.method !== 'GET') || opts.body !== undefined || !kept.has(path)) return null;
+  const res = kept.get(path);
+  kept.delete(path);
+  return res;
+}
+
+// app.js: the first page has gone; what it did not take is stale.
+export function dropPrefetched() {
+  if (window.vigilPrefetch) window.vigilPrefetch.clear();
+}
+
 async function send(path, opts = {}) {
   let res;
   try {
-    res = await fetch(path, {
+    const early = takeBooted(path, opts);
+    res = await (early || fetch(path, {
       method: opts.method || 'GET',
       headers: headers(opts.headers),
       body: opts.body,
       signal: opts.signal,
       cache: 'no-store',
-    });
+    }));
   } catch (e) {
     if (e.name === 'AbortError') throw e;
     throw new ApiError(0, 'UNAVAILABLE', 'cannot reach vigild (' + e.message + ')');

@@ -109,9 +109,10 @@ function overlay(container) {
   return (text) => { el.hidden = !text; el.textContent = text || ''; };
 }
 
-// Keeps a chart as wide as its container.
-function autoSize(container, u, height) {
-  let last = 0;
+// Keeps a chart as wide as its container (`width`: the width it was made
+// with, so the observer's first call, of the same width, draws nothing).
+function autoSize(container, u, height, width = 0) {
+  let last = width;
   const ro = new ResizeObserver(() => {
     const w = Math.floor(container.clientWidth);
     if (w > 0 && w !== last) { last = w; u.setSize({width: w, height}); }
@@ -126,7 +127,9 @@ function autoSize(container, u, height) {
 // points are the report's points of this PM, configs (or null) the
 // configurations of this PM as faint dots. onPick(point): a click on a
 // marker (the nearest within 14 px).
-export function paretoPlot(container, {height = 420, onPick = null} = {}) {
+// width: the container's width when the caller has read it already (one
+// layout for several charts); else it is read here.
+export function paretoPlot(container, {height = 420, onPick = null, width = container.clientWidth} = {}) {
   let pts = [], front = [], configs = null, knee = null, zoom = false;
   const colors = {get: (a) => colorOf(a)};
   const tip = h('div', {class: 'tooltip', hidden: true});
@@ -239,7 +242,7 @@ export function paretoPlot(container, {height = 420, onPick = null} = {}) {
   }
 
   const u = new uPlot({
-    width: Math.max(300, container.clientWidth || 500),
+    width: Math.max(300, width || 500),
     height,
     legend: {show: false},
     cursor: {drag: {x: true, y: true, uni: 20, setScale: true}, points: {show: false}, x: false, y: false},
@@ -263,7 +266,7 @@ export function paretoPlot(container, {height = 420, onPick = null} = {}) {
     const p = nearest(u, e.clientX - r.left, e.clientY - r.top);
     if (p) onPick(p);
   });
-  const ro = autoSize(container, u, height);
+  const ro = autoSize(container, u, height, u.width);
   const message = overlay(container);
   const describe = accessible(container, u);
 
@@ -315,7 +318,7 @@ function rangeOrder(a, b) {
 // takes {distribution, comm_range, trials, units, found} rows (one PM,
 // already pooled or picked by algorithm); the rate is found / units (units
 // are trials or, under the configuration unit, configurations).
-export function successChart(container, {height = 300} = {}) {
+export function successChart(container, {height = 300, width = container.clientWidth} = {}) {
   let cats = [];
   let byDist = new Map();   // distribution -> counts per category
   let color = colorOf('pooled', 'series');
@@ -371,7 +374,7 @@ export function successChart(container, {height = 300} = {}) {
   }
 
   const u = new uPlot({
-    width: Math.max(300, container.clientWidth || 500),
+    width: Math.max(300, width || 500),
     height,
     legend: {show: false},
     cursor: {drag: {x: false, y: false, setScale: false}, points: {show: false}, y: false},
@@ -386,7 +389,7 @@ export function successChart(container, {height = 300} = {}) {
   }, [[0, 1], [null, null]], container);
   u.over.appendChild(tip);
   u.over.addEventListener('mouseleave', () => { tip.hidden = true; });
-  const ro = autoSize(container, u, height);
+  const ro = autoSize(container, u, height, u.width);
   const message = overlay(container);
   const describe = accessible(container, u);
   return {
@@ -457,7 +460,7 @@ export function timeSeries(container, {label, color, height = 170, yLabel, fmt, 
       onSeek(Math.round(u.posToVal(left, 'x')));
     });
   }
-  const ro = autoSize(container, u, height);
+  const ro = autoSize(container, u, height, u.width);
   return {
     setData(xs, ys) { u.setData([xs, ys]); },
     setStep(s) { if (s !== step) { step = s; place(); } },

@@ -1,7 +1,12 @@
 // The sweep page's statistics tables (Mann-Whitney U and Fisher's exact
 // test) from the results report. They have at most a few hundred rows, so
 // they are sorted in the browser: click a header to sort, again to reverse.
-// p-values show 3 significant digits and p < 0.05 is highlighted.
+// p-values show 3 significant digits and p < 0.05 is highlighted. Each
+// table scrolls in a box about 14 rows high, and only the rows in and near
+// that view are in the DOM (WINDOW rows, moved as the box scrolls; empty
+// rows of the right height stand for the others, and aria-rowcount /
+// aria-rowindex tell screen readers where they are): laying out the
+// thousands of cells of every row made up most of the sweep page's load.
 
 import {h, fill, sortButton, markSorted} from '../dom.js';
 import {algorithmName, fmtP, fmtNorm, fmtNum, fmtInt} from '../format.js';
@@ -14,12 +19,75 @@ function sortableTable(id, label, columns, {pCol = 'p'} = {}) {
     class: 'sortable' + (c.num ? ' num' : ''), dataset: {col: c.key}, title: c.title || 'click to sort',
     onclick: () => { if (key === c.key) desc = !desc; else { key = c.key; desc = false; } render(); },
   }, sortButton(c.label)));
-  const table = h('table', {id, class: 'data compact'}, h('thead', null, h('tr', null, ths)), tbody);
+  const table = h('table', {id, class: 'data compact'}, h('thead', null, h('tr', {'aria-rowindex': '1'}, ths)), tbody);
   const note = h('div', {class: 'plot-caption'}, 'Loading…');
+
+  // One row's cells, cloned from a template (cloning one row and setting
+  // its texts costs a fraction of building each cell).
+  const template = h('tr', null, columns.map((c) => h('td', {class: (c.num ? 'num' : '') + (c.key === pCol ? ' p-cell' : ''), dataset: {col: c.key}})));
+  const text = (c, r) => (c.fmt ? c.fmt(r) : String(r[c.key] ?? ''));
+  const wrap = h('div', {class: 'table-wrap scroll-y', tabindex: 0, role: 'region', 'aria-label': label}, table);
+  let shown = [];          // the rows in table order
+  let first = 0, count = 0;   // the window: shown[first .. first + count)
+  let rowHeight = 0;       // measured on the first scroll (0: not yet)
+  const trs = new Map();   // row -> its tr while in the window, for refresh
+
+  function rowOf(r, i) {
+    const tr = template.cloneNode(true);
+    tr.setAttribute('aria-rowindex', String(i + 2));   // the head is row 1
+    const sig = typeof r[pCol] === 'number' && r[pCol] < 0.05;
+    if (sig) tr.className = 'sig-row';
+    const tds = tr.children;
+    for (let k = 0; k < columns.length; ++k) {
+      tds[k].textContent = text(columns[k], r);
+      if (sig && columns[k].key === pCol) tds[k].classList.add('sig');
+    }
+    trs.set(r, tr);
+    return tr;
+  }
+
+  const gap = (rowsLeft) => h('tr', {class: 'gap', 'aria-hidden': 'true', style: {height: `${rowsLeft * (rowHeight || ROW_GUESS)}px`}},
+    h('td', {colspan: columns.length}));
+
+  // The rows from `from` (odd when not 0, so that the zebra stripes, which
+  // count the gap row above, fall on the same rows as without it).
+  function paintWindow(from) {
+    first = from > 0 ? from | 1 : 0;
+    if (first >= shown.length) first = 0;
+    count = Math.min(WINDOW, shown.length - first);
+    trs.clear();
+    const frag = document.createDocumentFragment();
+    if (first > 0) frag.appendChild(gap(first));
+    for (let i = first; i < first + count; ++i) frag.appendChild(rowOf(shown[i], i));
+    if (first + count < shown.length) frag.appendChild(gap(shown.length - first - count));
+    fill(tbody, frag);
+  }
+
+  // On scroll: the window follows when the view nears its edge. The first
+  // scroll measures a row and fixes the columns' widths (the rows in the
+  // window would otherwise size them anew with each move).
+  let pending = false;
+  wrap.addEventListener('scroll', () => {
+    if (pending) return;
+    pending = true;
+    requestAnimationFrame(() => {
+      pending = false;
+      if (!rowHeight) {
+        const tr = trs.values().next().value;
+        if (!tr) return;
+        rowHeight = tr.offsetHeight || ROW_GUESS;
+        for (const th of ths) th.style.minWidth = th.offsetWidth + 'px';
+      }
+      const top = Math.floor(wrap.scrollTop / rowHeight), seen = Math.ceil(wrap.clientHeight / rowHeight);
+      if (top < first + MARGIN && first > 0 || top + seen > first + count - MARGIN && first + count < shown.length) {
+        paintWindow(Math.max(0, top - Math.floor((WINDOW - seen) / 2)));
+      }
+    });
+  }, {passive: true});
 
   function render() {
     ths.forEach((th, i) => markSorted(th, columns[i].key === key ? (desc ? 'desc' : 'asc') : null));
-    let shown = rows;
+    shown = rows;
     if (key) {
       const c = columns.find((x) => x.key === key);
       const val = c.sortValue || ((r) => r[c.key]);
@@ -32,23 +100,30 @@ function sortableTable(id, label, columns, {pCol = 'p'} = {}) {
         return desc ? -d : d;
       });
     }
-    fill(tbody, shown.map((r) => {
-      const sig = typeof r[pCol] === 'number' && r[pCol] < 0.05;
-      return h('tr', {class: sig ? 'sig-row' : ''}, columns.map((c) => h('td', {
-        class: (c.num ? 'num' : '') + (c.key === pCol ? ' p-cell' + (sig ? ' sig' : '') : ''),
-        dataset: {col: c.key},
-      }, c.fmt ? c.fmt(r) : String(r[c.key] ?? ''))));
-    }));
+    table.setAttribute('aria-rowcount', String(shown.length + 1));
+    paintWindow(rowHeight ? Math.floor(wrap.scrollTop / rowHeight) - MARGIN : 0);
     const nSig = rows.filter((r) => typeof r[pCol] === 'number' && r[pCol] < 0.05).length;
     note.textContent = rows.length ? `${rows.length} comparisons, ${nSig} with p < 0.05 (highlighted; no multiple-comparison correction).`
       : 'No comparisons yet.';
   }
 
   return {
-    el: h('div', null, h('div', {class: 'table-wrap scroll-y', tabindex: 0, role: 'region', 'aria-label': label}, table), note),
+    el: h('div', null, wrap, note),
     update(r) { rows = r || []; render(); },
+    // The same rows with new values in the columns `keys`: the cells shown
+    // are written again in place (the whole table when it is sorted by one).
+    refresh(keys) {
+      if (keys.includes(key)) { render(); return; }
+      const at = keys.map((k) => columns.findIndex((c) => c.key === k)).filter((i) => i >= 0);
+      for (const [r, tr] of trs) for (const i of at) tr.children[i].textContent = text(columns[i], r);
+    },
   };
 }
+
+// The window: WINDOW rows in the DOM (the box shows about 14), moved when
+// the view comes within MARGIN rows of its edge; ROW_GUESS px a row until
+// one is measured.
+const WINDOW = 48, MARGIN = 6, ROW_GUESS = 29;
 
 const fmtRaw = (v) => (typeof v === 'number' ? fmtNum(v, 5) : '—');
 const pm = {key: 'pm', label: 'PM', fmt: (r) => String(r.pm)};

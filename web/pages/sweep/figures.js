@@ -82,9 +82,15 @@ export function figureSections(fig) {
 }
 
 // Makes the charts (their boxes are in the page now).
+// Every box's width is read before the first chart goes in: one layout of
+// the page, not one per chart.
 export function buildFigures(fig) {
-  fig.plots = {true: paretoPlot(fig.paretoBox.true, {onPick: fig.onPick}), false: paretoPlot(fig.paretoBox.false, {onPick: fig.onPick})};
-  fig.successCharts = {true: successChart(fig.successPlots.true), false: successChart(fig.successPlots.false)};
+  const w = (box) => box.clientWidth;
+  const pw = {true: w(fig.paretoBox.true), false: w(fig.paretoBox.false)};
+  const sw = {true: w(fig.successPlots.true), false: w(fig.successPlots.false)};
+  fig.plots = {true: paretoPlot(fig.paretoBox.true, {onPick: fig.onPick, width: pw.true}),
+    false: paretoPlot(fig.paretoBox.false, {onPick: fig.onPick, width: pw.false})};
+  fig.successCharts = {true: successChart(fig.successPlots.true, {width: sw.true}), false: successChart(fig.successPlots.false, {width: sw.false})};
   figuresMessage(fig, 'Loading results…');
 }
 
@@ -118,9 +124,12 @@ function algorithmsOf(rep) {
 
 // The sweep's trials per PM value (from GET /trials' counts): a PM value
 // with none gets "no trials with PM = ..." rather than "none finished yet".
+// Only a count of zero changes what is shown (noTrials), so only a count
+// that becomes or stops being zero repaints.
 export function setPmTotals(fig, totals) {
+  const changed = Object.entries(totals).some(([pm, n]) => (fig.pmTotals[pm] === 0) !== (n === 0));
   Object.assign(fig.pmTotals, totals);
-  if (fig.report) paintFigures(fig, fig.report, fig.configs);
+  if (changed && fig.report) paintFigures(fig, fig.report, fig.configs);
 }
 
 // An empty plot: none yet, or (the note is final: the sweep has ended and

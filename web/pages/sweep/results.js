@@ -81,11 +81,15 @@ export async function loadResults(res) {
     rawCall.then((raw) => {
       if (res.report !== report || !raw) return;
       addRaw(report, raw);
-      res.mw.update(report.mann_whitney);
+      res.mw.refresh(['raw1', 'raw2']);
     });
     const final = paintNote(res, got.trials ?? report.trials ?? 0);
     if (!final && hasEnded(res.sweep())) finalSoon(res);
     paintFigures(fig, report, res.configs);
+    // The charts draw (uPlot commits in a microtask) before the tables'
+    // hundreds of rows go in: a canvas's font is resolved against the
+    // page's style, which would otherwise be restyled with every new row.
+    await null;
     res.mw.update(report.mann_whitney);
     res.fisher.update(report.fisher);
     const s = res.sweep();
