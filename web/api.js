@@ -67,19 +67,21 @@ async function errorOf(res) {
   return err;
 }
 
-// The answers boot.js asked for before the modules ran: a GET of one of
-// their paths takes its answer (once) instead of asking again.
+// The answers boot.js asked for ahead of the page (a deep link's, or a
+// sweep's pointed at in the list): a GET of one of their paths takes its
+// answer (once, while fresh) instead of asking again.
 function takeBooted(path, opts) {
   const kept = window.vigilPrefetch;
   if (!kept || (opts.method && opts.method !== 'GET') || opts.body !== undefined || !kept.has(path)) return null;
-  const res = kept.get(path);
+  const {res, at} = kept.get(path);
   kept.delete(path);
-  return res;
+  return performance.now() - at < window.vigilPrefetchFresh ? res : null;
 }
 
-// app.js: the first page has gone; what it did not take is stale.
-export function dropPrefetched() {
-  if (window.vigilPrefetch) window.vigilPrefetch.clear();
+// The sweep page's answers for sweep `id`, asked for now (the sweeps list,
+// when its link is pointed at: the page then opens on answers in hand).
+export function prefetchSweep(id) {
+  if (window.vigilPrefetchSweep) window.vigilPrefetchSweep(id);
 }
 
 async function send(path, opts = {}) {

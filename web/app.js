@@ -5,7 +5,7 @@
 // timers; update, when present, takes a new query on the same path (the
 // viewer's ?step=) without a remount.
 
-import {hasToken, setToken, clearToken, onUnauthenticated, dropPrefetched} from './api.js';
+import {hasToken, setToken, clearToken, onUnauthenticated} from './api.js';
 import {setRouter, focusOn} from './dom.js';
 import * as sweepsPage from './pages/sweeps.js';
 import * as newSweepPage from './pages/new_sweep.js';
@@ -39,7 +39,6 @@ function parseHash() {
 }
 
 function unmount() {
-  if (current) dropPrefetched();
   if (current && current.view && current.view.unmount) {
     try { current.view.unmount(); } catch (e) { console.warn(e); }
   }

@@ -7,7 +7,7 @@
 // move with the poll (without rate and ETA). A plain object (newSweepList)
 // and functions over it.
 
-import {api, apiPost, openEvents} from '../../api.js';
+import {api, apiPost, openEvents, prefetchSweep} from '../../api.js';
 import {h, fill, setText, showError, errorBox, loading, empty, progressBar, stateBadge, markStale, navigate} from '../../dom.js';
 import {fmtRate, fmtDuration, fmtTime} from '../../format.js';
 
@@ -96,7 +96,9 @@ function makeRow(sl, s) {
   const bar = progressBar();
   const r = {
     sweep: s, rate: null, eta: null, bar,
-    name: h('a', {href: '#/sweeps/' + s.id}),
+    // Pointed at or focused: the sweep page's answers are asked for then,
+    // so that the click opens it on answers in hand.
+    name: h('a', {href: '#/sweeps/' + s.id, onpointerenter: () => prefetchSweep(s.id), onfocus: () => prefetchSweep(s.id)}),
     state: h('td', {class: 'state'}),
     progress: h('td', {class: 'progress progress-cell'}),
     ptext: h('div', {class: 'progress-text'}),
