@@ -96,6 +96,7 @@ export function trialTable(sweepId, {signal, pageSize = 50} = {}) {
     err: errorBox('trial-error'),
     heads: new Map(), inputs: new Map(),
     tbody: h('tbody'),
+    rowOf: new WeakMap(),   // tr -> its trial row (listenRows)
     count: h('span', {id: 'trial-count', class: 'nowrap'}, 'Loading…'),
     prefetchedMaps: new Set(),
   };
@@ -127,6 +128,7 @@ export function trialTable(sweepId, {signal, pageSize = 50} = {}) {
   t.groupBox = h('div', {id: 'trial-groups', hidden: true});
 
   markSort(t);
+  listenRows(t);
   t.tbody.append(h('tr', null, h('td', {colspan: COLUMNS.length, class: 'empty'}, 'Loading trials…')));
   const el = h('div', null,
     h('div', {class: 'table-foot'}, h('label', null, 'Group ', t.groupSel), h('span', {class: 'spacer'})),
@@ -352,26 +354,42 @@ async function load(t) {
   }
 }
 
+// A row is a clone of one template row (ROW) with its texts set; the
+// clicks and presses on rows are heard once, on the tbody (listenRows).
+const ROW = h('tr', {class: 'clickable'}, COLUMNS.map((c) => h('td', {dataset: {col: c.col}, class: c.type === NUM ? 'num' : ''})));
+
 function trialRow(t, r) {
-  const pressed = (e) => {
-    if (e.button === 0 && !e.ctrlKey && !e.metaKey && !e.shiftKey) prefetch(t, r);
-  };
-  return h('tr', {dataset: {index: r.index}, class: 'clickable', onpointerdown: pressed, onclick: () => open(t, r)},
-    COLUMNS.map((c) => trialCell(t, c, r)));
+  const tr = ROW.cloneNode(true);
+  tr.dataset.index = r.index;
+  t.rowOf.set(tr, r);
+  const tds = tr.children;
+  for (let i = 0; i < COLUMNS.length; ++i) {
+    const col = COLUMNS[i].col, td = tds[i], text = cellText(col, r);
+    if (col === 'state') td.append(stateBadge(text));
+    else if (col === 'index') td.append(h('a', {href: `#/sweeps/${t.sweepId}/trials/${r.index}`}, text));
+    else if (col === 'algorithm') { td.textContent = text; td.title = text; }
+    else td.textContent = text;
+    if (col === 'found' && r.found === true) td.classList.add('yes');
+  }
+  return tr;
 }
 
-function trialCell(t, c, r) {
-  const text = cellText(c.col, r);
-  const td = h('td', {dataset: {col: c.col}, class: c.type === NUM ? 'num' : ''});
-  if (c.col === 'state') td.append(stateBadge(text));
-  else if (c.col === 'index') td.append(h('a', {href: `#/sweeps/${t.sweepId}/trials/${r.index}`, onclick: (e) => {
-    e.stopPropagation();
-    if (e.ctrlKey || e.metaKey || e.shiftKey) return;   // a new tab: let the link be
+// A press on a row prefetches its trial; a click opens it. A click on the
+// row's link with a modifier is the browser's (a new tab or window).
+function listenRows(t) {
+  const rowAt = (e) => {
+    const tr = e.target.closest('tr');
+    return tr ? t.rowOf.get(tr) : undefined;
+  };
+  t.tbody.addEventListener('pointerdown', (e) => {
+    const r = rowAt(e);
+    if (r && e.button === 0 && !e.ctrlKey && !e.metaKey && !e.shiftKey) prefetch(t, r);
+  });
+  t.tbody.addEventListener('click', (e) => {
+    const r = rowAt(e);
+    if (!r) return;
+    if (e.target.closest('a') && (e.ctrlKey || e.metaKey || e.shiftKey)) return;
     e.preventDefault();
     open(t, r);
-  }}, text));
-  else if (c.col === 'algorithm') { td.textContent = text; td.title = algorithmName(text); }
-  else td.textContent = text;
-  if (c.col === 'found' && r.found === true) td.classList.add('yes');
-  return td;
+  });
 }
