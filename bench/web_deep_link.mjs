@@ -8,10 +8,12 @@
 //          [--trace FILE] [--cpu-profile FILE] [--compare WEB_ROOT]
 //   FILE holds web_bench's done "paper" sweep; --list times the path
 //   through the sweeps list (a') instead; --trace writes a Chromium
-//   performance trace of the last run, --cpu-profile a V8 CPU profile of
-//   it. --compare WEB_ROOT serves another page (e.g. an older checkout's
-//   web/) from a second vigild on a copy of FILE and alternates the runs
-//   between the two in one browser, so that both see the same machine.
+//   performance trace of the last run (FILE.compare.json: --compare's) and
+//   prints the main thread's CPU time in it, --cpu-profile a V8 CPU
+//   profile of that run. --compare WEB_ROOT serves another page (e.g. an
+//   older checkout's web/) from a second vigild on a copy of FILE and
+//   alternates the runs between the two in one browser, so that both see
+//   the same machine.
 //   Environment as bench/web_bench.sh sets it.
 import fs from 'node:fs';
 import os from 'node:os';
@@ -50,6 +52,30 @@ const SECTIONS = `new Promise((resolve, reject) => {
   tick();
 })`;
 
+// A trace's CPU time (thread time, not wall: robust to the machine's load)
+// of the page's renderer main thread from its navigation on: the total of
+// its top-level tasks and the largest kinds of work by self time.
+function mainThreadCpu(ev) {
+  const nav = ev.find((e) => e.name === 'navigationStart');
+  const names = new Map(ev.filter((e) => e.name === 'thread_name').map((e) => [`${e.pid}:${e.tid}`, e.args.name]));
+  const main = [...names].find(([k, n]) => n === 'CrRendererMain' && k.startsWith(`${nav.pid}:`))[0];
+  const xs = ev.filter((e) => `${e.pid}:${e.tid}` === main && e.ph === 'X' && e.tdur !== undefined && e.ts >= nav.ts)
+    .sort((a, b) => a.ts - b.ts || b.dur - a.dur);
+  const self = new Map(), stack = [];
+  let total = 0;
+  for (const e of xs) {
+    while (stack.length && stack[stack.length - 1].end <= e.ts) stack.pop();
+    if (stack.length) stack[stack.length - 1].rec.self -= e.tdur; else total += e.tdur;
+    const rec = { self: e.tdur };
+    stack.push({ end: e.ts + e.dur, rec });
+    if (!self.has(e.name)) self.set(e.name, []);
+    self.get(e.name).push(rec);
+  }
+  const top = [...self].map(([n, rs]) => [n, rs.reduce((a, r) => a + r.self, 0) / 1000]).sort((a, b) => b[1] - a[1]).slice(0, 6)
+    .map(([n, ms]) => `${n} ${ms.toFixed(0)}`).join(', ');
+  return { total: total / 1000, top };
+}
+
 const variants = [{ name: cfg.webRoot, svc: await startService({ workers: [], db: args.db, cfg, tag: 'webdeep' }) }];
 let browser, dbCopy;
 try {
@@ -71,10 +97,11 @@ try {
     const page = await openPage(browser, { token: svc.token });
     const cdp = await page.context().newCDPSession(page);
     const lastRun = i >= runs * variants.length;
-    const tracing = args.trace && lastRun && v === variants[0];
+    const tracing = args.trace && lastRun;
+    const traceFile = v === variants[0] ? args.trace : `${args.trace}.compare.json`;
     const profiling = args['cpu-profile'] && lastRun && v === variants[0];
     if (profiling) { await cdp.send('Profiler.enable'); await cdp.send('Profiler.setSamplingInterval', { interval: 100 }); await cdp.send('Profiler.start'); }
-    if (tracing) await browser.startTracing(page, { path: args.trace, screenshots: false });
+    if (tracing) await browser.startTracing(page, { path: traceFile, screenshots: false });
     await page.addInitScript(() => {
       window.__long = [];
       new PerformanceObserver((l) => { for (const e of l.getEntries()) window.__long.push([e.startTime, e.duration]); })
@@ -97,7 +124,10 @@ try {
     const marks = await page.evaluate(() => performance.getEntriesByType('mark').map((m) => [m.name, m.startTime])
       .concat(performance.getEntriesByType('paint').map((m) => [m.name, m.startTime])));
     const long = await page.evaluate(() => window.__long);
-    if (tracing) await browser.stopTracing();
+    if (tracing) {
+      await browser.stopTracing();
+      v.cpu = mainThreadCpu(JSON.parse(fs.readFileSync(traceFile, 'utf8')).traceEvents);
+    }
     if (profiling) fs.writeFileSync(args['cpu-profile'], JSON.stringify((await cdp.send('Profiler.stop')).profile));
     await cdp.detach();
     await page.closeAll();
@@ -119,6 +149,7 @@ try {
     }
     console.log(`marks: ${last.marks.map(([n, t]) => `${n} ${(t - last.origin).toFixed(0)}`).join(', ')}`);
     console.log(`long tasks (start+duration ms): ${last.long.map(([s, d]) => `${(s - last.origin).toFixed(0)}+${d.toFixed(0)}`).join(' ')}`);
+    if (v.cpu) console.log(`traced run: the renderer's main thread used ${v.cpu.total.toFixed(0)} ms of CPU from the navigation on (${v.cpu.top})`);
   }
   console.log(`load average: ${os.loadavg().map((x) => x.toFixed(1)).join(' ')}`);
 } finally {
