@@ -92,13 +92,23 @@ function placeRows(sl, list) {
   }
 }
 
+// A sweep's link. Pointed at or focused for INTENT_MS (not just passed
+// over), or pressed, it asks for the sweep page's answers, so that the
+// click opens the page on answers in hand.
+const INTENT_MS = 65;
+function prefetchingLink(id) {
+  let timer = 0;
+  const now = () => { clearTimeout(timer); timer = 0; prefetchSweep(id); };
+  const soon = () => { clearTimeout(timer); timer = setTimeout(now, INTENT_MS); };
+  const cancel = () => { clearTimeout(timer); timer = 0; };
+  return h('a', {href: '#/sweeps/' + id, onpointerenter: soon, onpointerleave: cancel, onfocus: soon, onblur: cancel, onpointerdown: now});
+}
+
 function makeRow(sl, s) {
   const bar = progressBar();
   const r = {
     sweep: s, rate: null, eta: null, bar,
-    // Pointed at or focused: the sweep page's answers are asked for then,
-    // so that the click opens it on answers in hand.
-    name: h('a', {href: '#/sweeps/' + s.id, onpointerenter: () => prefetchSweep(s.id), onfocus: () => prefetchSweep(s.id)}),
+    name: prefetchingLink(s.id),
     state: h('td', {class: 'state'}),
     progress: h('td', {class: 'progress progress-cell'}),
     ptext: h('div', {class: 'progress-text'}),
