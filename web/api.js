@@ -67,16 +67,34 @@ async function errorOf(res) {
   return err;
 }
 
+// The answers boot.js asked for ahead of the page (a deep link's, or a
+// sweep's pointed at in the list): a GET of one of their paths takes its
+// answer (once, while fresh) instead of asking again.
+function takeBooted(path, opts) {
+  const kept = window.vigilPrefetch;
+  if (!kept || (opts.method && opts.method !== 'GET') || opts.body !== undefined || !kept.has(path)) return null;
+  const {res, at} = kept.get(path);
+  kept.delete(path);
+  return performance.now() - at < window.vigilPrefetchFresh ? res : null;
+}
+
+// The sweep page's answers for sweep `id`, asked for now (the sweeps list,
+// when its link is pointed at: the page then opens on answers in hand).
+export function prefetchSweep(id) {
+  if (window.vigilPrefetchSweep) window.vigilPrefetchSweep(id);
+}
+
 async function send(path, opts = {}) {
   let res;
   try {
-    res = await fetch(path, {
+    const early = takeBooted(path, opts);
+    res = await (early || fetch(path, {
       method: opts.method || 'GET',
       headers: headers(opts.headers),
       body: opts.body,
       signal: opts.signal,
       cache: 'no-store',
-    });
+    }));
   } catch (e) {
     if (e.name === 'AbortError') throw e;
     throw new ApiError(0, 'UNAVAILABLE', 'cannot reach vigild (' + e.message + ')');
