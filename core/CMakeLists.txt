@@ -41,6 +41,12 @@ add_library(vigil_core
   patrol_cr.cc
   patrol_hcr.cc
   patrol_hpcc.cc
+  role_registry.cc
+  role_static.cc
+  role_give_up.cc
+  role_recruit.cc
+  role_threshold.cc
+  role_threshold_learn.cc
   search_registry.cc
   search_pso.cc
   search_ecoli.cc

@@ -36,7 +36,7 @@ struct TrialResult {
   int ttf = 0;              // found_step - onset; steps - onset when not found (censored)
   std::string found_by;     // "searcher", "patroller" or "" (not found)
   int search_steps = 0;     // robot-steps spent in search mode
-  std::vector<int> searchers;  // robot ids of the k searchers
+  std::vector<int> searchers;  // robot ids of the k searchers (the initial split)
 
   // patrolling_sim's metrics (docs/MODEL.md, "Patrol metrics"), over the
   // same window. A node's idleness at a visit is the steps since the last
@@ -51,6 +51,14 @@ struct TrialResult {
   // interference_distance (patrolling_sim's check, every step); -1 when
   // interference_distance is 0 (not measured).
   std::int64_t interference = -1;
+
+  // Roles over the trial (all zero under roles = static but
+  // robot_search_steps): role changes made by the role policy, in all and
+  // per robot, and robot-steps each robot spent in search mode (summing to
+  // search_steps).
+  int role_switches = 0;
+  std::vector<int> robot_role_switches;
+  std::vector<int> robot_search_steps;
 };
 
 // Fails (InvalidArgument naming the field) when params are invalid or do not
@@ -61,6 +69,6 @@ Result<TrialResult> RunTrial(const TrialWorld& world, const TrialParams& params,
                              TelemetrySink* sink = nullptr, TrialControl* control = nullptr);
 
 // The seed streams a trial splits its seed into (docs/MODEL.md).
-enum SeedStream : std::uint64_t { kSetupStream = 1, kPatrolStream = 2, kSearchStream = 3 };
+enum SeedStream : std::uint64_t { kSetupStream = 1, kPatrolStream = 2, kSearchStream = 3, kRoleStream = 4 };
 
 }  // namespace vigil

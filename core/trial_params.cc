@@ -6,6 +6,7 @@
 #include <cstring>
 #include <unordered_map>
 
+#include "core/role_policy.h"
 #include "core/search_algorithm.h"
 #include "core/patrol_strategy.h"
 
@@ -121,6 +122,23 @@ Status TrialParams::ValidateEach() const {
                "must be a number of metres in [0, 1000] (0: not measured), got " + Num(interference_distance));
   }
   if (ecoli_period < 1) return bad("ecoli_period", "must be >= 1 step");
+  if (!FindRolePolicy(roles)) return bad("roles", "unknown '" + roles + "' (known: " + RolePolicyNames() + ")");
+  if (give_up_after < 1) return bad("give_up_after", "must be >= 1 step, got " + std::to_string(give_up_after));
+  if (recruit_cap < 0) return bad("recruit_cap", "must be >= 0 robots, got " + std::to_string(recruit_cap));
+  if (role_period < 1) return bad("role_period", "must be >= 1 step, got " + std::to_string(role_period));
+  for (auto [name, v] : {Positive{"recruit_rssi", recruit_rssi}, Positive{"stimulus_rssi_from", stimulus_rssi_from}}) {
+    if (!std::isfinite(v)) return bad(name, "must be a finite number of dBm, got " + Num(v));
+  }
+  for (auto [name, v] : {Positive{"threshold_signal", threshold_signal},
+                         Positive{"threshold_idleness", threshold_idleness}}) {
+    if (!(v > 0) || !std::isfinite(v)) return bad(name, "must be a finite number > 0, got " + Num(v));
+  }
+  if (!(stimulus_idleness_from >= 0) || !std::isfinite(stimulus_idleness_from)) {
+    return bad("stimulus_idleness_from", "must be a finite number of steps >= 0, got " + Num(stimulus_idleness_from));
+  }
+  if (!(threshold_learning >= 0 && threshold_learning < 1)) {
+    return bad("threshold_learning", "must be in [0, 1), got " + Num(threshold_learning));
+  }
   if (onset_min < 0) return bad("onset_min", "must be >= 0");
   if (idleness_from < 0) {
     return bad("idleness_from", "must be between 0 and steps (" + std::to_string(steps) + ")");
@@ -194,6 +212,16 @@ const std::vector<Field>& Fields() {
       VIGIL_FIELD(hcr_distance_weight, Kind::kDouble, "HCR: weight of the nearness term against idleness (1: patrolling_sim)"),
       VIGIL_FIELD(hpcc_distance_weight, Kind::kDouble, "HPCC: weight of distance against idleness, goal and way (1: patrolling_sim)"),
       VIGIL_FIELD(interference_distance, Kind::kDouble, "robots this close interfere (the interference column), m; 0: not measured"),
+      VIGIL_FIELD(roles, Kind::kString, "role policy (k is the initial split): static, give-up, recruit, threshold, threshold-learn"),
+      VIGIL_FIELD(give_up_after, Kind::kInt, "give-up: steps without a better estimate before a searcher patrols again"),
+      VIGIL_FIELD(recruit_rssi, Kind::kDouble, "recruit: a patroller knowing an estimate this strong searches, dBm"),
+      VIGIL_FIELD(recruit_cap, Kind::kInt, "recruit: only while it hears fewer searching robots than this"),
+      VIGIL_FIELD(threshold_signal, Kind::kDouble, "threshold: response threshold of search, dB of stimulus"),
+      VIGIL_FIELD(threshold_idleness, Kind::kDouble, "threshold: response threshold of patrol, steps of stimulus"),
+      VIGIL_FIELD(stimulus_rssi_from, Kind::kDouble, "threshold: the search stimulus is the estimate's dB above this, dBm"),
+      VIGIL_FIELD(stimulus_idleness_from, Kind::kDouble, "threshold: the patrol stimulus is believed idleness above this, steps"),
+      VIGIL_FIELD(threshold_learning, Kind::kDouble, "threshold-learn: fraction a threshold moves per decision, in [0, 1)"),
+      VIGIL_FIELD(role_period, Kind::kInt, "threshold: steps between role decisions"),
   };
   return fields;
 }
@@ -248,7 +276,10 @@ std::string FormatDouble(double v) {
 bool IsLateTrialParam(std::string_view name) {
   return name == "stand_still" || name == "ecoli_first_heading" || name == "return_target" ||
          name == "hcr_distance_weight" || name == "hpcc_distance_weight" ||
-         name == "interference_distance";
+         name == "interference_distance" || name == "roles" || name == "give_up_after" ||
+         name == "recruit_rssi" || name == "recruit_cap" || name == "threshold_signal" ||
+         name == "threshold_idleness" || name == "stimulus_rssi_from" || name == "stimulus_idleness_from" ||
+         name == "threshold_learning" || name == "role_period";
 }
 
 const std::vector<ParamInfo>& TrialParamInfo() {

@@ -89,6 +89,35 @@ struct TrialParams {
   // measures no interference (it costs a fifth of a patrol trial).
   double interference_distance = 0.0;
 
+  // --- roles (docs/ADAPTIVE.md): k is the initial split ---
+  // A registered role policy: "static" (roles fixed for the trial), or one
+  // that moves robots between patrol and search on what each can know.
+  std::string roles = "static";
+  // give-up: a searching robot whose known estimate has not improved for
+  // this many steps goes back to patrol, and searches again once it knows a
+  // better estimate than the one it gave up on.
+  int give_up_after = 300;
+  // recruit: a patroller that knows an estimate of at least recruit_rssi
+  // (sensed, with pm, or heard) starts searching, while it hears fewer than
+  // recruit_cap searching robots.
+  double recruit_rssi = -50.0;
+  int recruit_cap = 4;
+  // threshold, threshold-learn (response thresholds, Bonabeau et al. 1996):
+  // every role_period steps a robot takes the other task with probability
+  // T(s_other) (1 - T(s_own)), T_theta(s) = s^2 / (s^2 + theta^2), where the
+  // search stimulus is its known estimate's dB above stimulus_rssi_from and
+  // the patrol stimulus its believed mean idleness's steps above
+  // stimulus_idleness_from.
+  double threshold_signal = 30.0;      // theta of search, dB
+  double threshold_idleness = 300.0;   // theta of patrol, steps
+  double stimulus_rssi_from = -90.0;   // dBm
+  double stimulus_idleness_from = 0.0; // steps
+  // threshold-learn (Theraulaz et al. 1998): at each decision the theta of
+  // the task a robot does shrinks by this fraction and the other's grows by
+  // it, within [theta / 10, 10 theta] of the starting values.
+  double threshold_learning = 0.1;
+  int role_period = 10;                // steps between threshold decisions
+
   SignalParams signal() const {
     SignalParams s;
     s.tx_power_dbm = tx_power;
@@ -132,7 +161,8 @@ const std::vector<ParamInfo>& TrialParamInfo();
 
 // Parameters added after the trial CSV layout and the sweep seed scheme were
 // fixed (stand_still, ecoli_first_heading, return_target, and the patrol
-// strategies' own: hcr_distance_weight, hpcc_distance_weight): they are not
+// strategies' own: hcr_distance_weight, hpcc_distance_weight, and the role
+// policies': roles, give_up_after, ... role_period): they are not
 // columns of the trial table (so every stored and committed CSV line keeps
 // its bytes, and lines stored without these parameters fit the header), and
 // they enter a trial's seed only when they differ from their default.
