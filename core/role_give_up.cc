@@ -39,6 +39,10 @@ class GiveUpTeam final : public RoleTeam {
 
 class GiveUp final : public RolePolicy {
  public:
+  std::span<const char* const> params() const override {
+    static constexpr const char* kParams[] = {"give_up_after"};
+    return kParams;
+  }
   const char* name() const override { return "give-up"; }
   std::unique_ptr<RoleTeam> Start(const TrialParams& p) const override { return std::make_unique<GiveUpTeam>(p.n); }
 };

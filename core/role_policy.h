@@ -26,6 +26,7 @@
 #pragma once
 
 #include <memory>
+#include <span>
 #include <string>
 
 #include "core/random.h"
@@ -75,12 +76,20 @@ class RolePolicy {
   virtual const char* name() const = 0;
   // Null: roles never change (static).
   virtual std::unique_ptr<RoleTeam> Start(const TrialParams& p) const = 0;
+  // The TrialParams fields the policy reads (none for static).
+  virtual std::span<const char* const> params() const { return {}; }
 };
 
 // Null when no policy has that name.
 const RolePolicy* FindRolePolicy(const std::string& name);
 // "static, give-up, ..." in registry order.
 std::string RolePolicyNames();
+
+// The policy's own parameters as text, "give_up_after=300" or
+// "recruit_rssi=-50;recruit_cap=4" (its params() in order, values as
+// FormatTrialParam writes them; "" for static): with `roles`, what tells
+// two configurations of the role policies apart.
+std::string RoleConfigOf(const TrialParams& p);
 
 // The response threshold function T_theta(s) = s^2 / (s^2 + theta^2): 0 at
 // s <= 0, one half at s = theta.

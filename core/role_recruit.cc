@@ -22,6 +22,10 @@ class RecruitTeam final : public RoleTeam {
 
 class Recruit final : public RolePolicy {
  public:
+  std::span<const char* const> params() const override {
+    static constexpr const char* kParams[] = {"recruit_rssi", "recruit_cap"};
+    return kParams;
+  }
   const char* name() const override { return "recruit"; }
   std::unique_ptr<RoleTeam> Start(const TrialParams&) const override { return std::make_unique<RecruitTeam>(); }
 };

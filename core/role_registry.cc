@@ -23,6 +23,16 @@ const RolePolicy* FindRolePolicy(const std::string& name) { return FindRegistere
 
 std::string RolePolicyNames() { return RegisteredNames<RolePolicy>(kPolicies); }
 
+std::string RoleConfigOf(const TrialParams& p) {
+  const RolePolicy* policy = FindRolePolicy(p.roles);
+  std::string out;
+  if (!policy) return out;
+  for (const char* name : policy->params()) {
+    out += (out.empty() ? "" : ";") + std::string(name) + "=" + FormatTrialParam(p, name);
+  }
+  return out;
+}
+
 double ResponseThreshold(double s, double theta) {
   if (!(s > 0)) return 0;
   const double s2 = s * s;

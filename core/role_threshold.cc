@@ -50,6 +50,10 @@ class ThresholdTeam final : public RoleTeam {
 class Threshold final : public RolePolicy {
  public:
   const char* name() const override { return "threshold"; }
+  std::span<const char* const> params() const override {
+    static constexpr const char* kParams[] = {"threshold_signal", "threshold_idleness", "stimulus_rssi_from", "stimulus_idleness_from", "role_period"};
+    return kParams;
+  }
   std::unique_ptr<RoleTeam> Start(const TrialParams& p) const override { return StartThresholdTeam(p, false); }
 };
 

@@ -11,6 +11,10 @@ namespace {
 class ThresholdLearn final : public RolePolicy {
  public:
   const char* name() const override { return "threshold-learn"; }
+  std::span<const char* const> params() const override {
+    static constexpr const char* kParams[] = {"threshold_signal", "threshold_idleness", "stimulus_rssi_from", "stimulus_idleness_from", "role_period", "threshold_learning"};
+    return kParams;
+  }
   std::unique_ptr<RoleTeam> Start(const TrialParams& p) const override { return StartThresholdTeam(p, true); }
 };
 

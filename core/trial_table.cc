@@ -10,6 +10,8 @@
 #include <set>
 #include <utility>
 
+#include "core/role_policy.h"
+
 namespace vigil {
 namespace {
 
@@ -131,6 +133,9 @@ TrialRow MakeTrialRow(const TrialParams& p, int repeat, const TrialResult& r) {
   row.idleness = r.idleness;
   row.ttf = r.ttf;
   row.found = r.found;
+  row.roles = p.roles;
+  row.role_config = RoleConfigOf(p);
+  row.role_switches = r.role_switches;
   return row;
 }
 
@@ -369,3 +374,4 @@ Result<std::vector<TrialRow>> ParseTrialCsv(std::string_view text, const std::st
 }
 
 }  // namespace vigil
+

@@ -47,6 +47,11 @@ struct TrialRow {
   double ttf = 0;
   bool found = false;
   std::string map_sha256;  // the map's content hash; "" when unknown (a CSV without the column)
+  // The role policy and its own parameters (RoleConfigOf); "static" and ""
+  // for a line stored without them. role_switches: the trial's role changes.
+  std::string roles = "static";
+  std::string role_config;
+  int role_switches = 0;
 };
 
 // Every field but map_sha256, which the caller knows from the map it ran on.
