@@ -28,7 +28,10 @@ std::string RoleConfigOf(const TrialParams& p) {
   std::string out;
   if (!policy) return out;
   for (const char* name : policy->params()) {
-    out += (out.empty() ? "" : ";") + std::string(name) + "=" + FormatTrialParam(p, name);
+    if (!out.empty()) out += ';';
+    out += name;
+    out += '=';
+    out += FormatTrialParam(p, name);
   }
   return out;
 }

@@ -36,6 +36,7 @@
 #include "core/path_planner.h"
 #include "core/patrol_strategy.h"
 #include "core/random.h"
+#include "core/role_policy.h"
 #include "core/search_algorithm.h"
 
 namespace vigil {
@@ -112,15 +113,18 @@ struct Robot {
   double reading = kNoReading;
   Estimate own_best, known_best;
   bool knows_found = false;
+  int improved_at = 0;  // the last step known_best got better
 
   // Search.
   SearchMemory memory;
   int search_since = 0;
+  int search_steps = 0;   // robot-steps in search mode
+  int role_switches = 0;  // role changes by the role policy
 
   bool arrived() const { return replay ? replay_k >= static_cast<int>(replay->walk.size()) : walk.done(); }
 };
 
-class Trial {
+class Trial final : private RoleSenses {
  public:
   Trial(const TrialWorld& world, const TrialParams& p, TelemetrySink* sink, TrialControl* control)
       : w_(world),
@@ -134,6 +138,7 @@ class Trial {
         whole_graph_(patrol_->reads() == PatrolReads::kWholeGraph),
         patrol_rng_(DeriveSeed(p.seed, kPatrolStream)),
         search_rng_(DeriveSeed(p.seed, kSearchStream)),
+        role_rng_(DeriveSeed(p.seed, kRoleStream)),
         planner_(ThreadPlanner(world.bundle_ptr())),
         range2_(p.global_comm() ? std::numeric_limits<double>::infinity()
                                 : p.comm_range * p.comm_range),
@@ -146,7 +151,8 @@ class Trial {
  private:
   void Setup();
   void Sense(int t);
-  void Communicate();
+  void Communicate(int t);
+  void DecideRoles(int t);
   void DecideModes(int t);
   void Move(int t);
   void Visit(int node, int t);
@@ -159,8 +165,11 @@ class Trial {
   void LearnFound(Robot& r) {
     if (r.knows_found) return;
     r.knows_found = true;
-    if (r.role == Role::kSearcher) --unaware_searchers_;
+    if (roles_ || r.role == Role::kSearcher) --unaware_searchers_;
   }
+  // RoleSenses, at step now_.
+  double BelievedIdleness(int id) const override;
+  int SearchersHeard(int id) const override;
   bool SensingIsMoot(const Robot& r) const;
   bool CanSense(const Robot& r) const { return r.role == Role::kSearcher || p_.pm; }
   void Arrive(Robot& r, int node, int t);
@@ -205,14 +214,18 @@ class Trial {
   // (SEBS), whose choices are patrol_->ChooseNext.
   std::unique_ptr<PatrolTeam> team_;
   bool whole_graph_;  // the strategy reads beliefs at every node, not only at neighbours
-  Rng patrol_rng_, search_rng_;
+  Rng patrol_rng_, search_rng_, role_rng_;
+  // The role policy's state for this trial; null under static, and then
+  // roles are those of the initial split for the whole trial.
+  std::unique_ptr<RoleTeam> roles_;
+  int now_ = 0;  // the step being run (for RoleSenses)
   PathPlanner& planner_;
   double range2_;
   int period_;
   int window_from_;  // the first step of the idleness window (step 0 is set-up)
 
   std::vector<Robot> robots_;
-  std::vector<int> searcher_ids_;  // in id order
+  std::vector<int> searcher_ids_;  // the initial split's searchers, in id order
   std::vector<std::vector<Point>> own_paths_;  // per robot: its search or return path
   int onset_ = 0;
   bool found_ = false;
@@ -224,7 +237,10 @@ class Trial {
   bool anyone_knows_ = false;
   bool settled_ = false;  // nothing can change by exchange any more (see Communicate)
   bool readings_live_ = false;  // some robot may hold a reading (Sense)
-  int unaware_searchers_ = 0;  // searchers that do not know the anomaly is found
+  // Robots that may search and do not know the anomaly is found: the
+  // searchers, or with a role policy every robot (any may become one).
+  int unaware_searchers_ = 0;
+  int role_switches_ = 0;
 
   // Communication: the state each robot had at the start of the phase.
   std::vector<Estimate> snap_best_;
@@ -318,7 +334,8 @@ void Trial::Setup() {
   for (const Robot& r : robots_) {
     if (r.role == Role::kSearcher) searcher_ids_.push_back(r.id);
   }
-  unaware_searchers_ = p_.k;
+  roles_ = FindRolePolicy(p_.roles)->Start(p_);
+  unaware_searchers_ = roles_ ? p_.n : p_.k;
 
   last_visit_.assign(m, 0);
   node_sum_.assign(m, 0);
@@ -462,7 +479,9 @@ bool Trial::SensingIsMoot(const Robot& r) const {
   const double top = r.sense_bound;  // +infinity off a replay: never moot
   if (top < p_.sensing_floor) return true;
   if (sink_ || top >= p_.found_threshold) return false;
-  return unaware_searchers_ == 0 || (r.role == Role::kPatroller && top <= r.known_best.rssi);
+  // (With a role policy a patroller may become a searcher, whose own best
+  // the search reads: its readings count.)
+  return unaware_searchers_ == 0 || (!roles_ && r.role == Role::kPatroller && top <= r.known_best.rssi);
 }
 
 void Trial::Sense(int t) {
@@ -484,7 +503,10 @@ void Trial::Sense(int t) {
     r.reading = v;
     anyone_knows_ = true;
     if (v > r.own_best.rssi) r.own_best = {r.pos, v};
-    if (v > r.known_best.rssi) r.known_best = {r.pos, v};
+    if (v > r.known_best.rssi) {
+      r.known_best = {r.pos, v};
+      r.improved_at = t;
+    }
     if (v >= p_.found_threshold) {
       LearnFound(r);
       if (!found_) {  // robots are visited in id order: the lowest id wins a tie
@@ -496,7 +518,7 @@ void Trial::Sense(int t) {
   }
 }
 
-void Trial::Communicate() {
+void Trial::Communicate(int t) {
   if (!anyone_knows_ || settled_) return;
   // What an exchange changes (known_best, knows_found, and the neighbours a
   // searcher hears) is read only by searchers that do not yet know the
@@ -557,7 +579,10 @@ void Trial::Communicate() {
           best = j;
         }
       }
-      if (best >= 0) r.known_best = snap_best_[best];
+      if (best >= 0) {
+        r.known_best = snap_best_[best];
+        r.improved_at = t;
+      }
       if (!r.knows_found && (heard & found_mask) != 0) LearnFound(r);
     }
   } else {
@@ -588,6 +613,7 @@ void Trial::Communicate() {
         if (!(snap_best_[j].rssi > own)) break;
         if (j != i && InRange(snap_pos_[i], snap_pos_[j])) {
           r.known_best = snap_best_[j];
+          r.improved_at = t;
           break;
         }
       }
@@ -613,14 +639,70 @@ void Trial::Communicate() {
   }
 }
 
+// The role policy's changes, robot by robot in id order. Nothing is
+// decided before anyone knows an estimate (no stimulus, no search) or once
+// every robot knows the anomaly is found (nobody searches again); a robot
+// is asked while it patrols as a patroller or searches as a searcher.
+void Trial::DecideRoles(int t) {
+  if (!roles_ || !anyone_knows_ || unaware_searchers_ == 0) return;
+  now_ = t;
+  for (Robot& r : robots_) {
+    if (r.knows_found) continue;
+    if (r.mode != (r.role == Role::kPatroller ? Mode::kPatrol : Mode::kSearch)) continue;
+    const RoleView view{r.id, t, r.role, r.mode, r.known_best, r.improved_at, r.search_since, this, &p_};
+    const RoleChange change = roles_->Decide(view, role_rng_);
+    if (change == RoleChange::kKeep) continue;
+    // A policy changes the role only of the robots it is asked about, and
+    // sends to search only robots that know an estimate; anything else is
+    // a bug in it.
+    if (change == RoleChange::kToSearch ? r.role != Role::kPatroller || !r.known_best.valid()
+                                        : r.role != Role::kSearcher) {
+      std::abort();
+    }
+    ++r.role_switches;
+    ++role_switches_;
+    if (change == RoleChange::kToSearch) {
+      r.role = Role::kSearcher;  // DecideModes starts its search this step
+      r.senses = CanSense(r) && !SensingIsMoot(r);
+    } else {
+      r.role = Role::kPatroller;
+      StartReturn(r);
+    }
+  }
+}
+
+double Trial::BelievedIdleness(int id) const {
+  const int m = graph_.size();
+  const int* heard = &heard_visit_[p_.sebs_global ? 0 : static_cast<std::size_t>(id) * m];
+  std::int64_t sum = 0;
+  for (int n = 0; n < m; ++n) sum += now_ - heard[n];
+  return static_cast<double>(sum) / m;
+}
+
+int Trial::SearchersHeard(int id) const {
+  int count = 0;
+  for (int j = 0; j < p_.n; ++j) {
+    if (j == id || robots_[j].mode != Mode::kSearch) continue;
+    const bool heard = masks_valid_ ? (hears_[id] >> j & 1) != 0 : InRange(snap_pos_[id], snap_pos_[j]);
+    count += heard;
+  }
+  return count;
+}
+
 void Trial::DecideModes(int t) {
-  for (int id : searcher_ids_) {
-    Robot& r = robots_[id];
+  auto decide = [&](Robot& r) {
     if (r.mode == Mode::kPatrol && r.known_best.valid() && !r.knows_found) {
       StartSearch(r, t);
     } else if (r.mode == Mode::kSearch && r.knows_found) {
       StartReturn(r);
     }
+  };
+  if (!roles_) {
+    for (int id : searcher_ids_) decide(robots_[id]);
+    return;
+  }
+  for (Robot& r : robots_) {
+    if (r.role == Role::kSearcher) decide(r);
   }
 }
 
@@ -756,6 +838,7 @@ void Trial::Move(int t) {
         break;
       case Mode::kSearch:
         ++search_steps_;
+        ++r.search_steps;
         if ((t - r.search_since) % period_ == 0) UpdateSearchGoal(r);
         Advance(r);
         break;
@@ -925,7 +1008,8 @@ std::optional<TrialResult> Trial::Run() {
   for (int t = 1; t <= p_.steps; ++t) {
     if (control_ && control_->stop.load(std::memory_order_relaxed)) return std::nullopt;
     Sense(t);
-    Communicate();
+    Communicate(t);
+    DecideRoles(t);
     DecideModes(t);
     Move(t);  // and count the visits
     Accumulate(t);
@@ -968,8 +1052,13 @@ std::optional<TrialResult> Trial::Run() {
   }
   out.visit_idleness_max = visit_max_;
   out.interference = p_.interference_distance > 0 ? interference_ : -1;
+  out.searchers = searcher_ids_;
+  out.role_switches = role_switches_;
+  out.robot_role_switches.resize(p_.n);
+  out.robot_search_steps.resize(p_.n);
   for (const Robot& r : robots_) {
-    if (r.role == Role::kSearcher) out.searchers.push_back(r.id);
+    out.robot_role_switches[r.id] = r.role_switches;
+    out.robot_search_steps[r.id] = r.search_steps;
   }
   return out;
 }
