@@ -29,9 +29,10 @@ std::shared_ptr<const TrialWorld> World(const char* map, const TrialParams& p) {
 }
 
 void BM_Trial(benchmark::State& state, const char* map, int n, int k, const char* algorithm,
-              double range, bool pm, const char* patrol = "sebs") {
+              double range, bool pm, const char* patrol = "sebs", const char* roles = "static") {
   TrialParams p;
   p.patrol = patrol;
+  p.roles = roles;
   p.map = map;
   p.n = n;
   p.k = k;
@@ -74,6 +75,26 @@ const bool kPatrolCases = [] {
     benchmark::RegisterBenchmark(("BM_Patrol/cumberland_n12_k0/" + name).c_str(), [name](benchmark::State& state) {
       BM_Trial(state, "cumberland", 12, 0, "pso", 4.0, true, name.c_str());
     })->Unit(benchmark::kMillisecond);
+  }
+  return true;
+}();
+
+// Each role policy at its defaults beside static (BM_Roles/CASE/NAME), on
+// the trial budget's case and on the paper's hardest (PM false, 1.5 m, all
+// PSO searchers): the budget is each within 1.2x static's time.
+const bool kRoleCases = [] {
+  for (const char* name : {"static", "give-up", "recruit", "threshold", "threshold-learn"}) {
+    const std::string policy = name;
+    benchmark::RegisterBenchmark(("BM_Roles/cumberland_n12_k6_pso_4m_pm/" + policy).c_str(),
+                                 [policy](benchmark::State& state) {
+                                   BM_Trial(state, "cumberland", 12, 6, "pso", 4.0, true, "sebs", policy.c_str());
+                                 })
+        ->Unit(benchmark::kMillisecond);
+    benchmark::RegisterBenchmark(("BM_Roles/cumberland_n12_k12_pso_1.5m/" + policy).c_str(),
+                                 [policy](benchmark::State& state) {
+                                   BM_Trial(state, "cumberland", 12, 12, "pso", 1.5, false, "sebs", policy.c_str());
+                                 })
+        ->Unit(benchmark::kMillisecond);
   }
   return true;
 }();

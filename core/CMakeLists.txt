@@ -112,6 +112,7 @@ if(VIGIL_BUILD_TESTS)
     patrol_hpcc_test.cc
     graph_paths_test.cc
     search_algorithms_test.cc
+    role_policy_test.cc
     goal_rule_test.cc
     trial_test.cc
     stats_test.cc

@@ -170,7 +170,9 @@ const std::vector<std::string> kAllFields = {
     "sensing_floor", "found_threshold", "visit_radius", "onset_min", "onset_max",
     "idleness_from", "speed", "tx_power", "frequency", "wall_loss",
     "stand_still", "ecoli_first_heading", "return_target",
-    "hcr_distance_weight", "hpcc_distance_weight", "interference_distance"};
+    "hcr_distance_weight", "hpcc_distance_weight", "interference_distance",
+    "roles", "give_up_after", "recruit_rssi", "recruit_cap", "threshold_signal", "threshold_idleness",
+    "stimulus_rssi_from", "stimulus_idleness_from", "threshold_learning", "role_period"};
 
 TEST(TrialParamsTest, InfoTableListsEveryFieldOnce) {
   std::set<std::string> names;
