@@ -33,6 +33,12 @@ void BM_Trial(benchmark::State& state, const char* map, int n, int k, const char
   TrialParams p;
   p.patrol = patrol;
   p.roles = roles;
+  // "never": the recruit policy with a cap of 0, which changes no role but
+  // runs the trial's adaptive path: the cost of the mechanism alone.
+  if (std::string(roles) == "never") {
+    p.roles = "recruit";
+    p.recruit_cap = 0;
+  }
   p.map = map;
   p.n = n;
   p.k = k;
@@ -81,9 +87,11 @@ const bool kPatrolCases = [] {
 
 // Each role policy at its defaults beside static (BM_Roles/CASE/NAME), on
 // the trial budget's case and on the paper's hardest (PM false, 1.5 m, all
-// PSO searchers): the budget is each within 1.2x static's time.
+// PSO searchers): the budget is each within 1.2x static's time. "never" is
+// a policy that changes no role (recruit with a cap of 0): what the
+// adaptive path costs when the team's work is static's.
 const bool kRoleCases = [] {
-  for (const char* name : {"static", "give-up", "recruit", "threshold", "threshold-learn"}) {
+  for (const char* name : {"static", "never", "give-up", "recruit", "threshold", "threshold-learn"}) {
     const std::string policy = name;
     benchmark::RegisterBenchmark(("BM_Roles/cumberland_n12_k6_pso_4m_pm/" + policy).c_str(),
                                  [policy](benchmark::State& state) {
