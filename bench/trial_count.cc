@@ -8,7 +8,9 @@
 //
 // Run: valgrind --tool=callgrind build/bench/trial_count k0 20
 //      (configurations: k6, k0, k12, office10, office20); a third argument
-//      names the patrol strategy (default sebs): trial_count k0 20 dtag
+//      names the patrol strategy (default sebs): trial_count k0 20 dtag;
+//      a fourth the role policy (default static; "never" is recruit with a
+//      cap of 0, which changes no role): trial_count k6 20 sebs give-up
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
@@ -45,8 +47,8 @@ double ThreadCpuSeconds() {
 }
 
 int Main(int argc, char** argv) {
-  if (argc != 3 && argc != 4) {
-    std::fprintf(stderr, "usage: trial_count k6|k0|k12|office10|office20 COUNT [PATROL]\n");
+  if (argc < 3 || argc > 5) {
+    std::fprintf(stderr, "usage: trial_count k6|k0|k12|office10|office20 COUNT [PATROL [ROLES]]\n");
     return 2;
   }
   const Config* c = nullptr;
@@ -65,7 +67,14 @@ int Main(int argc, char** argv) {
   p.algorithm = c->algorithm;
   p.comm_range = c->range;
   p.pm = c->pm;
-  if (argc == 4) p.patrol = argv[3];
+  if (argc >= 4) p.patrol = argv[3];
+  if (argc == 5) {
+    p.roles = argv[4];
+    if (p.roles == "never") {
+      p.roles = "recruit";
+      p.recruit_cap = 0;
+    }
+  }
   auto b = MapCatalog({VIGIL_SHARED_MAPS_DIR, VIGIL_PROJECT_MAPS_DIR}).Load(c->map);
   if (!b.ok()) {
     std::fprintf(stderr, "%s\n", b.status().message().c_str());
