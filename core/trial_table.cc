@@ -22,6 +22,13 @@ constexpr std::array<const char*, 6> kOutcomeColumns = {"index",     "onset",   
 // After map_sha256, so that every earlier column keeps its position.
 constexpr std::array<const char*, 5> kPatrolMetricColumns = {"visit_idleness", "visit_idleness_worst",
                                                              "visit_idleness_sd", "visit_idleness_max", "interference"};
+// After the patrol metrics: the role policy and its parameters (late
+// parameters, so not among the parameter columns), then the role outcomes.
+constexpr std::array<const char*, 10> kRoleParamColumns = {
+    "roles",              "give_up_after",      "recruit_rssi",           "recruit_cap",        "threshold_signal",
+    "threshold_idleness", "stimulus_rssi_from", "stimulus_idleness_from", "threshold_learning", "role_period"};
+constexpr std::array<const char*, 3> kRoleOutcomeColumns = {"role_switches", "robot_role_switches",
+                                                            "robot_search_steps"};
 
 bool IsAnalysisColumn(std::string_view name) {
   for (const char* c : kAnalysisColumns) {
@@ -109,6 +116,34 @@ bool ParseWhole(const std::string& s, long long& out) {
   return true;
 }
 
+// "3;0;12": a per-robot field.
+std::string JoinInts(const std::vector<int>& v) {
+  std::string out;
+  for (int x : v) {
+    if (!out.empty()) out += ';';
+    out += std::to_string(x);
+  }
+  return out;
+}
+
+// A per-robot check: `v` holds one value per robot, each in 0..most,
+// summing to `total`.
+std::optional<std::string> PerRobotFault(const std::vector<int>& v, int n, std::int64_t most, std::int64_t total,
+                                         const char* total_name) {
+  if (v.size() != static_cast<std::size_t>(std::max(n, 0))) {
+    return "holds " + std::to_string(v.size()) + " values, the trial has n = " + std::to_string(n) + " robots";
+  }
+  std::int64_t sum = 0;
+  for (int x : v) {
+    if (x < 0 || x > most) return "holds a value that is not in 0.." + std::to_string(most);
+    sum += x;
+  }
+  if (sum != total) {
+    return std::string("sums to ") + std::to_string(sum) + ", not " + total_name + " = " + std::to_string(total);
+  }
+  return std::nullopt;
+}
+
 }  // namespace
 
 std::vector<std::string> SplitCsvRecord(std::string_view line) {
@@ -148,6 +183,8 @@ std::string TrialCsvHeader() {
   }
   h += ",node_idleness,map_sha256";
   for (const char* c : kPatrolMetricColumns) h += std::string(",") + c;
+  for (const char* c : kRoleParamColumns) h += std::string(",") + c;
+  for (const char* c : kRoleOutcomeColumns) h += std::string(",") + c;
   return h + "\n";
 }
 
@@ -203,6 +240,10 @@ std::string TrialCsvLine(std::uint64_t index, const TrialParams& p, int repeat, 
   // Empty when the trial measures none (interference_distance 0), whatever
   // the value says.
   add(p.interference_distance > 0 ? std::to_string(r.interference) : std::string());
+  for (const char* c : kRoleParamColumns) add(FormatTrialParam(p, c));
+  add(std::to_string(r.role_switches));
+  add(JoinInts(r.robot_role_switches));
+  add(JoinInts(r.robot_search_steps));
   return s + "\n";
 }
 
@@ -267,6 +308,19 @@ std::optional<OutcomeFault> FindOutcomeFault(const TrialResult& r, const TrialPa
   if (p.interference_distance > 0 && (r.interference < 0 || r.interference > robot_steps)) {
     return fault("interference", "is not a whole number in 0.." + std::to_string(robot_steps) + " (n × steps)");
   }
+  // Roles: a robot changes role at most once a step; under static never.
+  if (r.role_switches < 0 || r.role_switches > robot_steps) {
+    return fault("role_switches", "is not a whole number in 0.." + std::to_string(robot_steps) + " (n × steps)");
+  }
+  if (p.roles == "static" && r.role_switches != 0) {
+    return fault("role_switches", "is not 0 (roles = static: no robot changes role)");
+  }
+  if (auto why = PerRobotFault(r.robot_role_switches, p.n, std::max(p.steps, 0), r.role_switches, "role_switches")) {
+    return fault("robot_role_switches", *why);
+  }
+  if (auto why = PerRobotFault(r.robot_search_steps, p.n, std::max(p.steps, 0), r.search_steps, "search_steps")) {
+    return fault("robot_search_steps", *why);
+  }
   const std::size_t count = r.node_idleness.size();
   if (nodes >= 0 && count != static_cast<std::size_t>(nodes)) {
     return fault("node_idleness", "holds " + std::to_string(count) + " values, the map has " +
@@ -315,6 +369,12 @@ Result<std::vector<TrialRow>> ParseTrialCsv(std::string_view text, const std::st
   }
   const std::size_t width = fields.size();
   const auto sha_col = col.find("map_sha256");  // optional: tables before it lack it
+  // Optional too (tables before the role policies lack them): a missing or
+  // empty field reads as static, its default parameters and no switch.
+  auto optional = [&](const char* column) -> const std::string* {
+    const auto it = col.find(column);
+    return it == col.end() || fields[it->second].empty() ? nullptr : &fields[it->second];
+  };
   std::vector<TrialRow> rows;
   while (pos < text.size()) {
     ++line;
@@ -368,6 +428,28 @@ Result<std::vector<TrialRow>> ParseTrialCsv(std::string_view text, const std::st
     r.ttf = static_cast<double>(whole);
     if (!ParseBool(f("found"), r.found)) return bad("found", "true or false");
     if (sha_col != col.end()) r.map_sha256 = fields[sha_col->second];
+    if (const std::string* roles = optional("roles")) {
+      const RolePolicy* policy = FindRolePolicy(*roles);
+      if (!policy) return bad("roles", "a role policy (" + RolePolicyNames() + ")");
+      TrialParams p;
+      p.roles = *roles;
+      for (const char* name : policy->params()) {
+        const std::string* v = optional(name);
+        if (!v) continue;
+        if (Status st = SetTrialParam(p, name, *v); !st.ok()) {
+          return Status::InvalidArgument(source + ":" + std::to_string(this_line) + ": column '" + name +
+                                         "': " + st.message());
+        }
+      }
+      r.roles = p.roles;
+      r.role_config = RoleConfigOf(p);
+    }
+    if (const std::string* switches = optional("role_switches")) {
+      if (!ParseWhole(*switches, whole) || whole < 0 || whole > 2147483647) {
+        return bad("role_switches", "a whole number >= 0");
+      }
+      r.role_switches = static_cast<int>(whole);
+    }
     rows.push_back(std::move(r));
   }
   return rows;

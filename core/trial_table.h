@@ -9,7 +9,13 @@
 // content hash of the map files the trial ran on (core/map_file_set.h), and
 // after it patrolling_sim's patrol metrics
 //   visit_idleness,visit_idleness_worst,visit_idleness_sd,visit_idleness_max,interference
-// (docs/MODEL.md, "Patrol metrics"). Columns are only ever added at the end,
+// (docs/MODEL.md, "Patrol metrics"), and after them the role policy, its
+// parameters and what it did
+//   roles,give_up_after,recruit_rssi,recruit_cap,threshold_signal,
+//   threshold_idleness,stimulus_rssi_from,stimulus_idleness_from,
+//   threshold_learning,role_period,role_switches,robot_role_switches,
+//   robot_search_steps
+// (the last two one value per robot, ';'-separated). Columns are only ever added at the end,
 // so every column keeps its position and readers that take columns by
 // position keep working; a stored line with fewer fields than the header
 // lacks only trailing columns (the store pads it with empty fields). It
@@ -17,7 +23,9 @@
 //
 // The reader accepts any CSV with at least the twelve analysis columns, in
 // any order (a file exported from pandas or another machine), and names the
-// line and column of the first bad value.
+// line and column of the first bad value. The role columns are optional: a
+// table without them (or with empty fields) reads as roles = static with
+// no switch.
 #pragma once
 
 #include <cstdint>
@@ -77,6 +85,9 @@ std::string TrialCsvReal(double v);
 // when not found (censored); the visit_idleness values in 0..p.steps with
 // visit_idleness <= visit_idleness_worst <= visit_idleness_max (a whole
 // number of steps); interference in 0..p.n * p.steps when interference_distance > 0 (else not checked: not stored);
+// role_switches in 0..p.n * p.steps (0 under roles = static);
+// robot_role_switches and robot_search_steps one value per robot (p.n),
+// each in 0..p.steps, summing to role_switches and search_steps;
 // node_idleness one value per node of the map:
 // `nodes` of them, or, when the caller does not know the count (nodes < 0),
 // at most kMaxTrialNodes. vigild holds the outcomes workers report to it.

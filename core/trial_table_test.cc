@@ -85,6 +85,23 @@ TrialResult Result1() {
   r.ttf = 313;
   r.found_by = "searcher";
   r.search_steps = 4000;
+  r.robot_role_switches.assign(12, 0);
+  r.robot_search_steps = {800, 800, 800, 800, 800, 0, 0, 0, 0, 0, 0, 0};
+  return r;
+}
+
+// An outcome of roles = give-up: robots 0 and 6 changed roles.
+TrialParams GiveUpParams() {
+  TrialParams p = Params();
+  p.roles = "give-up";
+  p.give_up_after = 20;
+  return p;
+}
+TrialResult GiveUpResult() {
+  TrialResult r = Result1();
+  r.role_switches = 5;
+  r.robot_role_switches = {3, 0, 0, 0, 0, 0, 2, 0, 0, 0, 0, 0};
+  r.robot_search_steps = {700, 800, 800, 800, 800, 0, 100, 0, 0, 0, 0, 0};
   return r;
 }
 
@@ -124,7 +141,12 @@ TEST(TrialCsvTest, HeaderHasEveryParameterAndOutcomeOnce) {
   std::size_t params_elsewhere = 0;
   for (const ParamInfo& info : TrialParamInfo()) {
     if (IsLateTrialParam(info.name)) {
-      EXPECT_FALSE(unique.count(info.name)) << info.name;
+      // ... but for the role policy's, columns at the end (checked below).
+      const std::string name = info.name;
+      const bool role_param = name == "roles" || name == "give_up_after" || name.rfind("recruit_", 0) == 0 ||
+                              name.rfind("threshold_", 0) == 0 || name.rfind("stimulus_", 0) == 0 ||
+                              name == "role_period";
+      if (!role_param) EXPECT_FALSE(unique.count(info.name)) << info.name;
       continue;
     }
     EXPECT_TRUE(unique.count(info.name)) << info.name;
@@ -136,10 +158,24 @@ TEST(TrialCsvTest, HeaderHasEveryParameterAndOutcomeOnce) {
   // node_idleness, then the map's hash, then patrolling_sim's metrics: the
   // columns added later come last, so readers that take columns by
   // position up to node_idleness or map_sha256 still work.
+  // Then the role policy, its parameters (late parameters, but columns
+  // here at the end) and its outcomes.
   const std::vector<std::string> tail = {"node_idleness", "map_sha256", "visit_idleness", "visit_idleness_worst",
-                                         "visit_idleness_sd", "visit_idleness_max", "interference"};
+                                         "visit_idleness_sd", "visit_idleness_max", "interference",
+                                         "roles", "give_up_after", "recruit_rssi", "recruit_cap",
+                                         "threshold_signal", "threshold_idleness", "stimulus_rssi_from",
+                                         "stimulus_idleness_from", "threshold_learning", "role_period",
+                                         "role_switches", "robot_role_switches", "robot_search_steps"};
   ASSERT_GE(cols.size(), tail.size());
   EXPECT_EQ(std::vector<std::string>(cols.end() - tail.size(), cols.end()), tail);
+  // Every late parameter of the role policies is among them.
+  for (const ParamInfo& info : TrialParamInfo()) {
+    const std::string name = info.name;
+    const bool role_param = name == "roles" || name == "give_up_after" || name.rfind("recruit_", 0) == 0 ||
+                            name.rfind("threshold_", 0) == 0 || name.rfind("stimulus_", 0) == 0 ||
+                            name == "role_period";
+    if (role_param) EXPECT_TRUE(std::find(tail.begin(), tail.end(), name) != tail.end()) << name;
+  }
   // Nothing else but the trial index.
   EXPECT_TRUE(unique.count("index"));
   EXPECT_EQ(cols.size(), 12 + params_elsewhere + outcomes.size() + 1 /*index*/ + tail.size());
@@ -178,6 +214,26 @@ TEST(TrialCsvTest, LineHasTheHeaderFieldsAndItsValues) {
   EXPECT_EQ(at("g2"), "100");
   EXPECT_EQ(at("node_idleness"), "1.5;2.25;3");
   EXPECT_EQ(at("map_sha256"), kSha);
+  EXPECT_EQ(at("roles"), "static");
+  EXPECT_EQ(at("give_up_after"), "300");
+  EXPECT_EQ(at("role_period"), "10");
+  EXPECT_EQ(at("role_switches"), "0");
+  EXPECT_EQ(at("robot_role_switches"), "0;0;0;0;0;0;0;0;0;0;0;0");
+  EXPECT_EQ(at("robot_search_steps"), "800;800;800;800;800;0;0;0;0;0;0;0");
+
+  // Under give-up: the policy, its parameters and each robot's switches.
+  const std::vector<std::string> g = SplitCsv(Chomp(TrialCsvLine(42, GiveUpParams(), 3, GiveUpResult(), kSha)));
+  ASSERT_EQ(g.size(), cols.size());
+  auto at_g = [&](const std::string& c) { return g[std::find(cols.begin(), cols.end(), c) - cols.begin()]; };
+  EXPECT_EQ(at_g("roles"), "give-up");
+  EXPECT_EQ(at_g("give_up_after"), "20");
+  EXPECT_EQ(at_g("recruit_rssi"), "-50");
+  EXPECT_EQ(at_g("role_switches"), "5");
+  EXPECT_EQ(at_g("robot_role_switches"), "3;0;0;0;0;0;2;0;0;0;0;0");
+  EXPECT_EQ(at_g("robot_search_steps"), "700;800;800;800;800;0;100;0;0;0;0;0");
+  // Every field before the role columns is as under static.
+  const std::size_t roles_at = std::find(cols.begin(), cols.end(), "roles") - cols.begin();
+  for (std::size_t i = 0; i < roles_at; ++i) EXPECT_EQ(g[i], fields[i]) << cols[i];
 
   // Not found: the found step is empty, the field count unchanged.
   TrialResult miss = r;
@@ -230,6 +286,59 @@ TEST(TrialCsvTest, LineRoundTripsThroughTheReader) {
   EXPECT_EQ(rows.value()[1].ttf, 1550);
   EXPECT_EQ(rows.value()[0].map_sha256, kSha);
   EXPECT_EQ(rows.value()[1].map_sha256, "");
+  EXPECT_EQ(rows.value()[0].roles, "static");
+  EXPECT_EQ(rows.value()[0].role_config, "");
+  EXPECT_EQ(rows.value()[0].role_switches, 0);
+}
+
+TEST(TrialCsvTest, RolesRoundTripThroughTheReader) {
+  TrialParams p = GiveUpParams();
+  TrialParams q = Params();
+  q.roles = "recruit";
+  q.recruit_rssi = -61.5;
+  q.recruit_cap = 2;
+  const std::string csv = TrialCsvHeader() + TrialCsvLine(0, p, 0, GiveUpResult(), kSha) +
+                          TrialCsvLine(1, q, 0, GiveUpResult(), kSha);
+  Result<std::vector<TrialRow>> rows = Parse(csv);
+  ASSERT_TRUE(rows.ok()) << rows.status().message();
+  ASSERT_EQ(rows->size(), 2u);
+  const TrialRow want[2] = {MakeTrialRow(p, 0, GiveUpResult()), MakeTrialRow(q, 0, GiveUpResult())};
+  for (int i = 0; i < 2; ++i) {
+    EXPECT_EQ(rows.value()[i].roles, want[i].roles) << i;
+    EXPECT_EQ(rows.value()[i].role_config, want[i].role_config) << i;
+    EXPECT_EQ(rows.value()[i].role_switches, 5) << i;
+  }
+  EXPECT_EQ(rows.value()[0].role_config, "give_up_after=20");
+  EXPECT_EQ(rows.value()[1].role_config, "recruit_rssi=-61.5;recruit_cap=2");
+}
+
+// A table written before the role columns, or with them left empty, reads
+// as static with no switch.
+TEST(TrialCsvTest, MissingOrEmptyRoleColumnsReadAsStatic) {
+  Result<std::vector<TrialRow>> old = Parse(kHeader + "office,12,5,hcpso,global,false,corner,3,7,107.25,313,true\n");
+  ASSERT_TRUE(old.ok()) << old.status().message();
+  EXPECT_EQ(old->at(0).roles, "static");
+  EXPECT_EQ(old->at(0).role_config, "");
+  EXPECT_EQ(old->at(0).role_switches, 0);
+  const std::string with_roles = "map,n,k,algorithm,comm_range,pm,source,repeat,seed,idleness,ttf,found,"
+                                 "roles,give_up_after,role_switches\n";
+  Result<std::vector<TrialRow>> empty = Parse(with_roles + "office,12,5,hcpso,global,false,corner,3,7,1,3,true,,,\n");
+  ASSERT_TRUE(empty.ok()) << empty.status().message();
+  EXPECT_EQ(empty->at(0).roles, "static");
+  EXPECT_EQ(empty->at(0).role_switches, 0);
+  // give-up without its parameter: its default.
+  Result<std::vector<TrialRow>> bare = Parse(with_roles + "office,12,5,hcpso,global,false,corner,3,7,1,3,true,give-up,,4\n");
+  ASSERT_TRUE(bare.ok()) << bare.status().message();
+  EXPECT_EQ(bare->at(0).roles, "give-up");
+  EXPECT_EQ(bare->at(0).role_config, "give_up_after=300");
+  EXPECT_EQ(bare->at(0).role_switches, 4);
+  // Bad values name their column.
+  EXPECT_TRUE(Contains(Error(with_roles + "office,12,5,hcpso,global,false,corner,3,7,1,3,true,sometimes,,0\n"),
+                       "t.csv:2: column 'roles': 'sometimes' is not a role policy (static, give-up"));
+  EXPECT_TRUE(Contains(Error(with_roles + "office,12,5,hcpso,global,false,corner,3,7,1,3,true,give-up,soon,0\n"),
+                       "t.csv:2: column 'give_up_after': "));
+  EXPECT_TRUE(Contains(Error(with_roles + "office,12,5,hcpso,global,false,corner,3,7,1,3,true,give-up,20,-1\n"),
+                       "t.csv:2: column 'role_switches': '-1' is not a whole number >= 0"));
 }
 
 TEST(TrialCsvTest, SourceGivenAsCoordinatesSurvivesTheCsv) {
@@ -418,6 +527,20 @@ TEST(FindOutcomeFaultTest, OutcomesBeyondWhatTheParametersAllowNameTheirField) {
       {"node_idleness", [](TrialResult&) {}, 4},
       {"node_idleness", [](TrialResult& r) { r.node_idleness.assign(kMaxTrialNodes + 1, 1); }, -1},
       {"node_idleness", [](TrialResult& r) { r.node_idleness[1] = 2001; }, 3},
+      // Roles: static never switches; each robot has its own count and
+      // search time, adding up to the trial's.
+      {"role_switches", [](TrialResult& r) { r.role_switches = 1; r.robot_role_switches[0] = 1; }, 3},
+      {"role_switches", [](TrialResult& r) { r.role_switches = -1; }, 3},
+      {"robot_role_switches", [](TrialResult& r) { r.robot_role_switches[3] = 1; }, 3},
+      {"robot_role_switches", [](TrialResult& r) { r.robot_role_switches.pop_back(); }, 3},
+      {"robot_role_switches", [](TrialResult& r) { r.robot_role_switches.clear(); }, 3},
+      {"robot_search_steps", [](TrialResult& r) { r.robot_search_steps[0] = 801; }, 3},
+      {"robot_search_steps", [](TrialResult& r) { r.robot_search_steps.push_back(0); }, 3},
+      {"robot_search_steps", [](TrialResult& r) { r.search_steps = 4200; }, 3},  // the robots' sum to 4000
+      {"robot_search_steps", [](TrialResult& r) {
+         r.search_steps = 6000;
+         r.robot_search_steps[0] = 2800;  // beyond the trial's 2,000 steps
+       }, 3},
   };
   for (const Case& c : cases) {
     TrialResult r = Result1();
@@ -426,6 +549,32 @@ TEST(FindOutcomeFaultTest, OutcomesBeyondWhatTheParametersAllowNameTheirField) {
     ASSERT_TRUE(f.has_value()) << c.field;
     EXPECT_EQ(f->field, c.field);
   }
+}
+
+TEST(FindOutcomeFaultTest, RoleSwitchesOfAnAdaptivePolicyAreBoundedAndAddUp) {
+  const TrialParams p = GiveUpParams();
+  EXPECT_FALSE(FindOutcomeFault(GiveUpResult(), p, 3).has_value());
+  // The same outcome is not one static can have.
+  const std::optional<OutcomeFault> as_static = FindOutcomeFault(GiveUpResult(), Params(), 3);
+  ASSERT_TRUE(as_static.has_value());
+  EXPECT_EQ(as_static->field, "role_switches");
+  TrialResult r = GiveUpResult();
+  r.role_switches = 6;  // the robots' say 5
+  std::optional<OutcomeFault> f = FindOutcomeFault(r, p, 3);
+  ASSERT_TRUE(f.has_value());
+  EXPECT_EQ(f->field, "robot_role_switches");
+  EXPECT_TRUE(Contains(f->why, "sums to 5, not role_switches = 6"));
+  r = GiveUpResult();
+  r.role_switches = 12 * 2000 + 1;  // more than once a robot-step
+  f = FindOutcomeFault(r, p, 3);
+  ASSERT_TRUE(f.has_value());
+  EXPECT_EQ(f->field, "role_switches");
+  r = GiveUpResult();
+  r.robot_role_switches[0] = 2001;
+  r.robot_role_switches[6] = -1996;  // sums to 5, one robot beyond the steps
+  f = FindOutcomeFault(r, p, 3);
+  ASSERT_TRUE(f.has_value());
+  EXPECT_EQ(f->field, "robot_role_switches");
 }
 
 }  // namespace

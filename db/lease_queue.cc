@@ -547,6 +547,22 @@ Result<std::vector<ReportStatus>> ExperimentStore::Rep::Report(std::int64_t work
         st.BindStatic(r.map_sha256);
       }
       st.BindStatic(o.csv_line).Bind(now_ms);
+      // NULL for what a static trial has (schema 7).
+      if (r.roles == "static") {
+        st.BindNull();
+      } else {
+        st.BindStatic(r.roles);
+      }
+      if (r.role_config.empty()) {
+        st.BindNull();
+      } else {
+        st.BindStatic(r.role_config);
+      }
+      if (r.role_switches == 0) {
+        st.BindNull();
+      } else {
+        st.Bind(r.role_switches);
+      }
     };
     ASSIGN_OR_RETURN(std::int64_t next, next_idx(o.sweep_id));
     std::optional<RangeLease> in_range;  // the range that covers the trial, if any
@@ -559,8 +575,10 @@ Result<std::vector<ReportStatus>> ExperimentStore::Rep::Report(std::int64_t work
       // ignored here and updated below.
       ASSIGN_OR_RETURN(Stmt st, Prepare("INSERT OR IGNORE INTO trials (sweep_id, idx, state, worker_id, attempts, "
                                         "  map, n, k, algorithm, comm_range, pm, source, repeat, seed, idleness, "
-                                        "  ttf, found, map_sha256, csv_line, finished_ms) "
-                                        "VALUES (?, ?, 'done', ?, 1, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)"));
+                                        "  ttf, found, map_sha256, csv_line, finished_ms, roles, role_config, "
+                                        "  role_switches) "
+                                        "VALUES (?, ?, 'done', ?, 1, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, "
+                                        "  ?, ?, ?)"));
       st.Bind(o.sweep_id).Bind(o.index).Bind(worker_id);
       bind_row(st);
       RETURN_IF_ERROR(st.Run());
@@ -579,8 +597,9 @@ Result<std::vector<ReportStatus>> ExperimentStore::Rep::Report(std::int64_t work
       ASSIGN_OR_RETURN(Stmt st, Prepare("UPDATE trials SET state = 'done', worker_id = ?1, lease_expires_ms = NULL, "
                                         "  map = ?2, n = ?3, k = ?4, algorithm = ?5, comm_range = ?6, pm = ?7, "
                                         "  source = ?8, repeat = ?9, seed = ?10, idleness = ?11, ttf = ?12, "
-                                        "  found = ?13, map_sha256 = ?14, csv_line = ?15, finished_ms = ?16 "
-                                        "WHERE sweep_id = ?17 AND idx = ?18 AND state <> 'done' "
+                                        "  found = ?13, map_sha256 = ?14, csv_line = ?15, finished_ms = ?16, "
+                                        "  roles = ?17, role_config = ?18, role_switches = ?19 "
+                                        "WHERE sweep_id = ?20 AND idx = ?21 AND state <> 'done' "
                                         "  AND (worker_id = ?1 "
                                         "       OR instr(COALESCE(expired_workers, ','), ',' || ?1 || ',') > 0) "
                                         "  AND sweep_id IN (SELECT sweep_id FROM sweep_counts)"));

@@ -194,6 +194,16 @@ ALTER TABLE workers ADD COLUMN leased_ever INTEGER NOT NULL DEFAULT 1;
 ALTER TABLE workers ADD COLUMN left_ms     INTEGER;
 )sql";
 
+// Version 7: a result's role policy (TrialRow::roles, role_config) and its
+// number of role changes, so that the analysis tells policies apart. NULL
+// for static, no parameters and no change: a result of a static trial
+// stores nothing more.
+constexpr const char* kV7 = R"sql(
+ALTER TABLE trials ADD COLUMN roles         TEXT;
+ALTER TABLE trials ADD COLUMN role_config   TEXT;
+ALTER TABLE trials ADD COLUMN role_switches INTEGER;
+)sql";
+
 const std::vector<Migration> kMigrations = {
     {1, kV1},
     {2, kV2},
@@ -201,6 +211,7 @@ const std::vector<Migration> kMigrations = {
     {4, kV4},
     {5, kV5},
     {6, kV6},
+    {7, kV7},
 };
 
 // Runs `sql` (possibly several statements); on failure the Status.

@@ -86,10 +86,13 @@ Result<std::vector<std::pair<std::int64_t, std::string>>> ExperimentStore::Rep::
                                     "AND idx > ? ORDER BY idx LIMIT ?"));
   static const std::vector<std::string> kNames = SplitCsvRecord(TrialCsvHeader());
   static const std::size_t kFields = kNames.size();
-  // The fields of the two older layouts end before map_sha256 (schema
-  // version 1) or with it (before the patrol metrics).
+  // The fields of the older layouts end before map_sha256 (schema version
+  // 1), with it (before the patrol metrics) or with the patrol metrics
+  // (before the role columns).
   static const std::size_t kSha =
       static_cast<std::size_t>(std::find(kNames.begin(), kNames.end(), "map_sha256") - kNames.begin());
+  static const std::size_t kRoles =
+      static_cast<std::size_t>(std::find(kNames.begin(), kNames.end(), "roles") - kNames.begin());
   st.Bind(sweep_id).Bind(after).Bind(kExportChunk);
   std::vector<std::pair<std::int64_t, std::string>> lines;
   std::size_t bytes = 0;
@@ -101,9 +104,10 @@ Result<std::vector<std::pair<std::int64_t, std::string>>> ExperimentStore::Rep::
     std::string line = st.Text(1);
     // A result stored before a column was added lacks the trailing fields
     // (map_sha256 before schema version 2, the patrol metrics before they
-    // were columns): its line gets empty ones, so that it still fits
-    // today's header (the export and the analysis of an upgraded database).
-    if (const std::size_t have = SplitCsvRecord(line).size(); have == kSha || have == kSha + 1) {
+    // were columns, the role columns before those): its line gets empty
+    // ones, so that it still fits today's header (the export and the
+    // analysis of an upgraded database).
+    if (const std::size_t have = SplitCsvRecord(line).size(); have == kSha || have == kSha + 1 || have == kRoles) {
       while (!line.empty() && (line.back() == '\n' || line.back() == '\r')) line.pop_back();
       line.append(kFields - have, ',');
       line += '\n';

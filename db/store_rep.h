@@ -333,11 +333,17 @@ inline TrialRow ReadRow(const Stmt& st, int c) {
   r.ttf = st.Real(c + 10);
   r.found = st.Int(c + 11) != 0;
   r.map_sha256 = st.Text(c + 12);  // NULL (results stored before version 2) reads as ""
+  // NULL: static, no parameters, no change (and every result stored
+  // before version 7).
+  if (!st.IsNull(c + 13)) r.roles = st.Text(c + 13);
+  r.role_config = st.Text(c + 14);
+  r.role_switches = st.IsNull(c + 15) ? 0 : static_cast<int>(st.Int(c + 15));
   return r;
 }
 
 #define VIGIL_ROW_COLUMNS \
-  "map, n, k, algorithm, comm_range, pm, source, repeat, seed, idleness, ttf, found, map_sha256"
+  "map, n, k, algorithm, comm_range, pm, source, repeat, seed, idleness, ttf, found, map_sha256, " \
+  "roles, role_config, role_switches"
 #define VIGIL_SWEEP_COLUMNS                                                                        \
   "s.id, s.name, s.state, s.total, s.created_ms, s.finished_ms, s.record_telemetry, " \
   "c.queued, c.leased, c.done, c.failed"

@@ -87,6 +87,31 @@ nlohmann::json TrialToJson(const v1::GetTrialResponse& t) {
       const bool has = at < fields.size() && !fields[at].empty();
       j["result"][c] = has ? nlohmann::json(std::strtod(fields[at].c_str(), nullptr)) : nlohmann::json(nullptr);
     }
+    // The role policy and what it did: roles "static" and the rest null in
+    // a line stored before they were columns; per robot as arrays.
+    auto field = [&](const char* c) -> const std::string* {
+      const std::size_t at = static_cast<std::size_t>(std::find(names.begin(), names.end(), c) - names.begin());
+      return at < fields.size() && !fields[at].empty() ? &fields[at] : nullptr;
+    };
+    const std::string* roles = field("roles");
+    j["result"]["roles"] = roles ? *roles : std::string("static");
+    const std::string* switches = field("role_switches");
+    j["result"]["role_switches"] =
+        switches ? nlohmann::json(std::strtoll(switches->c_str(), nullptr, 10)) : nlohmann::json(nullptr);
+    for (const char* c : {"robot_role_switches", "robot_search_steps"}) {
+      const std::string* list = field(c);
+      if (!list) {
+        j["result"][c] = nullptr;
+        continue;
+      }
+      nlohmann::json values = nlohmann::json::array();
+      for (std::size_t at = 0; at <= list->size();) {
+        const std::size_t semi = std::min(list->find(';', at), list->size());
+        values.push_back(std::strtoll(list->c_str() + at, nullptr, 10));
+        at = semi + 1;
+      }
+      j["result"][c] = std::move(values);
+    }
   }
   return j;
 }

@@ -45,6 +45,9 @@ void FillTrialOutcome(std::int64_t sweep_id, std::int64_t index, const TrialResu
   o->set_visit_idleness_sd(r.visit_idleness_sd);
   o->set_visit_idleness_max(r.visit_idleness_max);
   o->set_interference(r.interference);
+  o->set_role_switches(r.role_switches);
+  o->mutable_robot_role_switches()->Assign(r.robot_role_switches.begin(), r.robot_role_switches.end());
+  o->mutable_robot_search_steps()->Assign(r.robot_search_steps.begin(), r.robot_search_steps.end());
 }
 
 TrialResult OutcomeOf(const v1::TrialOutcomeValues& o) {
@@ -63,6 +66,9 @@ TrialResult OutcomeOf(const v1::TrialOutcomeValues& o) {
   r.visit_idleness_sd = o.visit_idleness_sd();
   r.visit_idleness_max = o.visit_idleness_max();
   r.interference = o.interference();
+  r.role_switches = o.role_switches();
+  r.robot_role_switches.assign(o.robot_role_switches().begin(), o.robot_role_switches().end());
+  r.robot_search_steps.assign(o.robot_search_steps().begin(), o.robot_search_steps().end());
   return r;
 }
 

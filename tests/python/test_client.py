@@ -157,7 +157,9 @@ class SweepEndToEndTest(VigildTestCase):
                           "seed": "uint64", "idleness": "float64", "max_idleness": "float64",
                           "comm_range": "float64", "pm": "bool", "found": "bool", "found_step": "Int64",
                           "steps": "int64", "inertia": "float64", "c1": "float64", "sebs_global": "bool", "map": "object",
-                          "algorithm": "object", "node_idleness": "object"}.items():
+                          "algorithm": "object", "node_idleness": "object", "roles": "object",
+                          "role_switches": "int64", "give_up_after": "int64",
+                          "robot_search_steps": "object"}.items():
             self.assertEqual(kinds[col], want, col)
         for i, r in enumerate(rows):
             t = df.iloc[i]
@@ -168,6 +170,7 @@ class SweepEndToEndTest(VigildTestCase):
             self.assertEqual(t["comm_range"], 4.0)
             self.assertEqual(t["inertia"], float(r["inertia"]))
             self.assertEqual(t["found_step"] is pd.NA, r["found_step"] == "")
+            self.assertEqual((t["roles"], t["role_switches"]), (r["roles"], int(r["role_switches"])))
         narrow = c.trials(sid, columns=["k", "idleness", "found"])
         self.assertEqual(list(narrow.columns), ["k", "idleness", "found"])
         self.assertTrue(narrow.equals(df[["k", "idleness", "found"]]))

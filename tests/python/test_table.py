@@ -52,6 +52,28 @@ class ReadTrialTableTest(unittest.TestCase):
         self.assertEqual(df["pm"].tolist(), [True, False])
         self.assertEqual(df["idleness"].tolist(), [80.5, 69.25])
 
+    def test_role_columns_are_typed_and_empty_reads_as_static(self):
+        header = HEADER.strip() + ",roles,give_up_after,recruit_rssi,role_switches,robot_role_switches,robot_search_steps\n"
+        rows = [ROWS[0].rstrip("\n") + ",give-up,20,-50,3,2;1;0;0;0;0,400;300;0;0;0;0\n",
+                ROWS[1].rstrip("\n") + ",,,,,,\n"]  # stored before the role columns: padded
+        df = read_trial_table(header + "".join(rows))
+        kinds = {c: str(t) for c, t in df.dtypes.items()}
+        self.assertEqual(kinds["roles"], "object")
+        self.assertEqual(kinds["give_up_after"], "int64")
+        self.assertEqual(kinds["recruit_rssi"], "float64")
+        self.assertEqual(kinds["role_switches"], "int64")
+        self.assertEqual(kinds["robot_search_steps"], "object")
+        self.assertEqual(df["roles"].tolist(), ["give-up", "static"])
+        self.assertEqual(df["give_up_after"].tolist(), [20, 300])
+        self.assertEqual(df["recruit_rssi"].tolist(), [-50.0, -50.0])
+        self.assertEqual(df["role_switches"].tolist(), [3, 0])
+        self.assertEqual(df["robot_role_switches"].tolist(), ["2;1;0;0;0;0", ""])
+        fields = rows[0].rstrip("\n").split(",")
+        fields[header.strip().split(",").index("role_switches")] = "many"
+        with self.assertRaises(ValueError) as cm:
+            read_trial_table(header + ",".join(fields) + "\n")
+        self.assertIn("column 'role_switches': 'many' is not a number", str(cm.exception))
+
     def test_reads_bytes_and_paths(self):
         import tempfile
         text = HEADER + ROWS[0]

@@ -9,7 +9,9 @@
 # since) is typed by its values: all "true"/"false" is bool, all numbers
 # float64, else text.
 # comm_range is float64 metres with "global" as inf; seed is uint64 (seeds
-# use all 64 bits); node_idleness stays the ';'-separated text the CSV holds.
+# use all 64 bits); node_idleness stays the ';'-separated text the CSV holds,
+# as do robot_role_switches and robot_search_steps. The role columns read an
+# empty field (a line stored before them) as a static trial's (EMPTY_MEANS).
 # pandas is imported only here, when a table is read.
 import io
 
@@ -26,6 +28,21 @@ FIXED_TYPES = {
     "steps": "int64", "pso_period": "int64", "ecoli_period": "int64", "onset_min": "int64", "onset_max": "int64",
     "idleness_from": "int64", "patrol": "str", "sebs_global": "bool", "stand_still": "str",
     "ecoli_first_heading": "str", "return_target": "str",
+    # The role policy, its parameters and what it did (after the patrol
+    # metrics); the per-robot ones stay ';'-separated text like node_idleness.
+    "roles": "str", "give_up_after": "int64", "recruit_rssi": "float64", "recruit_cap": "int64",
+    "threshold_signal": "float64", "threshold_idleness": "float64", "stimulus_rssi_from": "float64",
+    "stimulus_idleness_from": "float64", "threshold_learning": "float64", "role_period": "int64",
+    "role_switches": "int64", "robot_role_switches": "str", "robot_search_steps": "str",
+}
+
+# What an empty field of these columns means: a line stored before the role
+# columns is a static trial, run with the role parameters' defaults
+# (core/trial_params.h) and no role change.
+EMPTY_MEANS = {
+    "roles": "static", "give_up_after": "300", "recruit_rssi": "-50", "recruit_cap": "4",
+    "threshold_signal": "30", "threshold_idleness": "300", "stimulus_rssi_from": "-90",
+    "stimulus_idleness_from": "0", "threshold_learning": "0.1", "role_period": "10", "role_switches": "0",
 }
 
 
@@ -93,6 +110,8 @@ def read_trial_table(source, columns=None):
     out = {}
     for column in raw.columns:
         values = raw[column]
+        if column in EMPTY_MEANS:
+            values = values.where(values != "", EMPTY_MEANS[column])
         kind = FIXED_TYPES.get(column) or _inferred_kind(pd, values)
         out[column] = _typed(pd, values, column, kind)
     return pd.DataFrame(out, index=raw.index)
