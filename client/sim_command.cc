@@ -61,6 +61,11 @@ nlohmann::json ResultJson(const TrialParams& p, const TrialResult& r, const Sign
   // null when interference_distance is 0 (not measured).
   j["interference"] = r.interference < 0 ? nlohmann::json(nullptr) : nlohmann::json(r.interference);
   j["searchers"] = r.searchers;
+  // The role policy's changes (0 under static), per robot too, and each
+  // robot's steps in search mode.
+  j["role_switches"] = r.role_switches;
+  j["robot_role_switches"] = r.robot_role_switches;
+  j["robot_search_steps"] = r.robot_search_steps;
   j["node_idleness"] = r.node_idleness;
   return j;
 }

@@ -146,7 +146,9 @@ TEST(TrialCsvTest, HeaderHasEveryParameterAndOutcomeOnce) {
       const bool role_param = name == "roles" || name == "give_up_after" || name.rfind("recruit_", 0) == 0 ||
                               name.rfind("threshold_", 0) == 0 || name.rfind("stimulus_", 0) == 0 ||
                               name == "role_period";
-      if (!role_param) EXPECT_FALSE(unique.count(info.name)) << info.name;
+      if (!role_param) {
+        EXPECT_FALSE(unique.count(info.name)) << info.name;
+      }
       continue;
     }
     EXPECT_TRUE(unique.count(info.name)) << info.name;
@@ -174,7 +176,9 @@ TEST(TrialCsvTest, HeaderHasEveryParameterAndOutcomeOnce) {
     const bool role_param = name == "roles" || name == "give_up_after" || name.rfind("recruit_", 0) == 0 ||
                             name.rfind("threshold_", 0) == 0 || name.rfind("stimulus_", 0) == 0 ||
                             name == "role_period";
-    if (role_param) EXPECT_TRUE(std::find(tail.begin(), tail.end(), name) != tail.end()) << name;
+    if (role_param) {
+      EXPECT_TRUE(std::find(tail.begin(), tail.end(), name) != tail.end()) << name;
+    }
   }
   // Nothing else but the trial index.
   EXPECT_TRUE(unique.count("index"));

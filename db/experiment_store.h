@@ -114,6 +114,7 @@ struct TrialSummary {
   bool done = false;           // the outcome fields hold the result
   double idleness = 0, ttf = 0;
   bool found = false;
+  int role_switches = 0;
 };
 
 // How a worker is doing, by the environment errors it reported.

@@ -1379,7 +1379,7 @@ TEST_F(StoreTest, UpgradesAVersionOneDatabaseKeepingItsRows) {
   // A line as version 1 wrote it: the fields of today's header up to
   // node_idleness (no map_sha256, no patrol metrics after it).
   const std::size_t fields = SplitCsvRecord(TrialCsvHeader()).size();
-  const std::size_t later = 6;  // map_sha256 and the five patrol metrics
+  const std::size_t later = 6 + 13;  // map_sha256, the five patrol metrics and the 13 role columns
   const std::string old_line = std::string(fields - later - 1, ',') + "\n";
   {
     RawDb raw(path_);

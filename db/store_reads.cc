@@ -182,7 +182,7 @@ Result<std::vector<TrialSummary>> ExperimentStore::Rep::ListTrials(std::int64_t 
       out.push_back(t);
     }
   };
-  ASSIGN_OR_RETURN(Stmt st, Prepare("SELECT idx, state, worker_id, attempts, idleness, ttf, found FROM trials "
+  ASSIGN_OR_RETURN(Stmt st, Prepare("SELECT idx, state, worker_id, attempts, idleness, ttf, found, role_switches FROM trials "
                                     "WHERE sweep_id = ? AND idx >= ? AND idx < ? ORDER BY idx"));
   st.Bind(sweep_id).Bind(first).Bind(total);
   for (;;) {
@@ -202,6 +202,7 @@ Result<std::vector<TrialSummary>> ExperimentStore::Rep::ListTrials(std::int64_t 
       t.idleness = st.Real(4);
       t.ttf = st.Real(5);
       t.found = st.Int(6) != 0;
+      t.role_switches = st.IsNull(7) ? 0 : static_cast<int>(st.Int(7));  // NULL: none (schema 7)
     }
     out.push_back(t);
   }

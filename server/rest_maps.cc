@@ -5,6 +5,8 @@
 
 #include "catalog/map_catalog.h"
 #include "core/patrol_strategy.h"
+#include "core/role_policy.h"
+#include "core/trial_params.h"
 #include "proto/api_json.h"
 #include "report/raster.h"
 #include "server/rest_routes.h"
@@ -84,6 +86,32 @@ RouteTable MapRoutes(RestContext& c) {
                  Json list = Json::array();
                  for (const std::string& name : PatrolStrategyList()) list.push_back(name);
                  SendJson(res, {{"strategies", list}});
+               }});
+
+  // The registered role policies, in registry order: the values of a
+  // sweep's "roles" axis, each with its own parameters (name, default,
+  // what it means).
+  t.push_back({M::kGet, "/api/v1/role-policies", [](const Request&, Response& res) {
+                 Json list = Json::array();
+                 const std::string names = RolePolicyNames();
+                 const TrialParams defaults;
+                 for (std::size_t at = 0; at < names.size();) {
+                   const std::size_t comma = std::min(names.find(", ", at), names.size());
+                   const std::string name = names.substr(at, comma - at);
+                   at = comma + 2;
+                   const RolePolicy* policy = FindRolePolicy(name);
+                   if (!policy) continue;
+                   Json params = Json::array();
+                   for (const char* p : policy->params()) {
+                     std::string help;
+                     for (const ParamInfo& info : TrialParamInfo()) {
+                       if (std::string_view(info.name) == p) help = info.help;
+                     }
+                     params.push_back({{"name", p}, {"default", FormatTrialParam(defaults, p)}, {"help", help}});
+                   }
+                   list.push_back({{"name", name}, {"params", std::move(params)}});
+                 }
+                 SendJson(res, {{"policies", list}});
                }});
 
   // The geometry the page draws: grid size and origin, nodes, edges, sources.

@@ -58,6 +58,8 @@ Result<std::vector<TableRow>> BuildRows(ServerState& s, const SweepPlan& plan,
       r.worker = w != names.end() ? w->second : std::string(1, '#').append(std::to_string(t.worker_id));
     }
     r.attempts = t.attempts;
+    r.roles = trial.params.roles;
+    r.role_switches = t.role_switches;
     rows.push_back(std::move(r));
   }
   return rows;

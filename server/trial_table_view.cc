@@ -25,14 +25,15 @@ Kind KindOf(C c) {
     case C::kAlgorithm:
     case C::kSource:
     case C::kDistribution:
-    case C::kWorker: return Kind::kText;
+    case C::kWorker:
+    case C::kRoles: return Kind::kText;
     case C::kPm:
     case C::kFound: return Kind::kBool;
     default: return Kind::kNumber;
   }
 }
 
-bool IsOutcome(C c) { return c == C::kIdleness || c == C::kTtf || c == C::kFound; }
+bool IsOutcome(C c) { return c == C::kIdleness || c == C::kTtf || c == C::kFound || c == C::kRoleSwitches; }
 
 std::string Trim(std::string s) {
   const auto b = s.find_first_not_of(" \t");
@@ -65,6 +66,7 @@ const std::string& TextOf(const TableRow& r, C c) {
     case C::kAlgorithm: return r.algorithm;
     case C::kSource: return r.source;
     case C::kDistribution: return kDistributions[static_cast<int>(r.distribution)];
+    case C::kRoles: return r.roles;
     default: return r.worker;
   }
 }
@@ -82,6 +84,7 @@ double NumberOf(const TableRow& r, C c) {
     case C::kTtf: return r.ttf;
     case C::kFound: return r.found;
     case C::kAttempts: return r.attempts;
+    case C::kRoleSwitches: return r.role_switches;
     default: return 0;
   }
 }
@@ -148,7 +151,7 @@ bool operator<(const SortKey& a, const SortKey& b) {
 const std::vector<std::string>& TableColumnNames() {
   static const std::vector<std::string> names = {
       "index", "state", "map", "n", "k", "algorithm", "comm_range", "pm", "source", "repeat", "seed",
-      "distribution", "idleness", "ttf", "found", "worker", "attempts"};
+      "distribution", "idleness", "ttf", "found", "worker", "attempts", "roles", "role_switches"};
   return names;
 }
 
@@ -406,7 +409,8 @@ bool IsParameter(C c) {
     case C::kSource:
     case C::kRepeat:
     case C::kSeed:
-    case C::kDistribution: return true;
+    case C::kDistribution:
+    case C::kRoles: return true;
     default: return false;
   }
 }
@@ -440,7 +444,7 @@ Result<SnapshotPage> QueryTable(const TableSnapshot& t, const TableQuery& q, std
                              " trials, more than " + std::to_string(kBuiltTrials) + ", and " +
                              std::to_string(tail.hi - tail.lo) +
                              (t.tail_queued ? " of them not yet leased" : " of them not built") + ": ";
-    const std::string served = t.tail_queued ? "index, state, idleness, ttf, found, worker or attempts" : "index";
+    const std::string served = t.tail_queued ? "index, state, idleness, ttf, found, worker, attempts or role_switches" : "index";
     const std::string& name = TableColumnNames()[static_cast<std::size_t>(q.order)];
     if (q.order != C::kIndex && (IsParameter(q.order) || !t.tail_queued)) {
       return Status::InvalidArgument("order_by: '" + name + "': " + over + "order by " + served);
@@ -663,7 +667,8 @@ std::size_t TableBytes(const std::vector<TableRow>& rows) {
   std::size_t bytes = rows.capacity() * sizeof(TableRow);
   auto heap = [](const std::string& s) { return s.capacity() > 15 ? s.capacity() + 1 : 0; };
   for (const TableRow& r : rows) {
-    bytes += heap(r.map) + heap(r.algorithm) + heap(r.comm_range_text) + heap(r.source) + heap(r.worker);
+    bytes += heap(r.map) + heap(r.algorithm) + heap(r.comm_range_text) + heap(r.source) + heap(r.worker) +
+             heap(r.roles);
   }
   return bytes;
 }
@@ -688,7 +693,9 @@ nlohmann::json TableRowToJson(const TableRow& r) {
           {"ttf", r.done ? J(r.ttf) : J(nullptr)},
           {"found", r.done ? J(r.found) : J(nullptr)},
           {"worker", r.worker.empty() ? J(nullptr) : J(r.worker)},
-          {"attempts", r.attempts}};
+          {"attempts", r.attempts},
+          {"roles", r.roles},
+          {"role_switches", r.done ? J(r.role_switches) : J(nullptr)}};
 }
 
 }  // namespace vigil::server

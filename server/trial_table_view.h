@@ -41,7 +41,7 @@ class ServerState;
 
 enum class TableColumn {
   kIndex, kState, kMap, kN, kK, kAlgorithm, kCommRange, kPm, kSource, kRepeat, kSeed,
-  kDistribution, kIdleness, kTtf, kFound, kWorker, kAttempts,
+  kDistribution, kIdleness, kTtf, kFound, kWorker, kAttempts, kRoles, kRoleSwitches,
 };
 // The names, in the order above: "index", "state", ..., "attempts".
 const std::vector<std::string>& TableColumnNames();
@@ -64,6 +64,8 @@ struct TableRow {
   bool found = false;
   std::string worker;  // the holder's or finisher's name; "" for none
   int attempts = 0;
+  std::string roles;      // the role policy (a parameter)
+  int role_switches = 0;  // an outcome, like idleness
 };
 
 struct FilterTerm {

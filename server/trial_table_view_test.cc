@@ -25,6 +25,8 @@ std::vector<TableRow> Rows(int count) {
     r.state = r.done ? TrialPhase::kDone : TrialPhase::kQueued;
     r.ttf = (i * 37) % 101;  // many ties
     r.found = r.ttf < 50;
+    r.roles = i % 2 ? "give-up" : "static";
+    r.role_switches = i % 2 ? i % 7 : 0;
     rows.push_back(r);
   }
   return rows;
@@ -168,8 +170,8 @@ TEST(TableQueryTest, AHeadAndANeverLeasedTailPageAsTheWholeTable) {
     return std::vector<TableRow>(rows.begin() + first, rows.begin() + end);
   };
   const char* orders[] = {"", "index desc", "ttf", "ttf desc", "idleness", "found desc", "state", "state desc",
-                          "worker", "worker desc", "attempts", "attempts desc"};
-  const char* filters[] = {"", "state=queued", "state!=done", "state>leased", "found=true", "ttf<40",
+                          "worker", "worker desc", "attempts", "attempts desc", "role_switches desc"};
+  const char* filters[] = {"", "state=queued", "state!=done", "state>leased", "found=true", "ttf<40", "role_switches>=2",
                            "attempts<=1", "worker=", "worker~w", "index>=100;index<330", "index!=260;index>245",
                            "index=300", "index=2.5", "index<-3", "index>1e300"};
   for (const char* order : orders) {
@@ -232,6 +234,43 @@ TEST(TableQueryTest, RowJsonHasNullOutcomesUntilDone) {
   EXPECT_TRUE(queued["ttf"].is_null());
   EXPECT_TRUE(queued["found"].is_null());
   EXPECT_EQ(queued["state"], "queued");
+}
+
+// The role policy is a parameter column, its switches an outcome one
+// (null until done), both sortable and filterable, roles groupable.
+TEST(TableQueryTest, RolesAndRoleSwitchesAreColumns) {
+  const std::vector<TableRow> rows = Rows(60);
+  const auto& names = TableColumnNames();
+  EXPECT_EQ(std::vector<std::string>(names.end() - 2, names.end()),
+            (std::vector<std::string>{"roles", "role_switches"}));
+  auto q = ParseTableQuery("role_switches desc", "roles=give-up;role_switches>=3");
+  ASSERT_TRUE(q.ok()) << q.status().message();
+  const TablePage page = QueryTable(rows, q.value(), 0, 100);
+  int want = 0;
+  for (const TableRow& r : rows) want += r.done && r.roles == "give-up" && r.role_switches >= 3;
+  EXPECT_EQ(page.total, want);
+  ASSERT_FALSE(page.rows.empty());
+  for (std::size_t i = 0; i < page.rows.size(); ++i) {
+    EXPECT_EQ(page.rows[i]->roles, "give-up");
+    EXPECT_GE(page.rows[i]->role_switches, 3);
+    if (i > 0) {
+      EXPECT_LE(page.rows[i]->role_switches, page.rows[i - 1]->role_switches);
+    }
+  }
+  const auto done = TableRowToJson(rows[1]);
+  EXPECT_EQ(done["roles"], "give-up");
+  EXPECT_EQ(done["role_switches"], 1);
+  const auto queued = TableRowToJson(rows[4]);
+  EXPECT_EQ(queued["roles"], "static");
+  EXPECT_TRUE(queued["role_switches"].is_null());
+  auto by = ParseGroupBy("roles");
+  ASSERT_TRUE(by.ok()) << by.status().message();
+  auto all = ParseTableQuery("", "");
+  ASSERT_TRUE(all.ok());
+  const GroupedTable g = GroupTable(rows, all.value(), by.value());
+  ASSERT_EQ(g.groups.size(), 2u);
+  EXPECT_EQ(g.groups[0].values, std::vector<std::string>{"give-up"});
+  EXPECT_EQ(g.groups[0].trials, 30);
 }
 
 TEST(TableGroupTest, CountsAndMediansPerGroupOfTheFilteredRows) {

@@ -145,6 +145,47 @@ class WorkerServiceTest : public ::testing::Test {
   std::int64_t sweep_ = 0, worker_ = 0;
 };
 
+// What a worker reports is what vigild reads back: every field of the
+// outcome, the role policy's per robot counts included, so the line vigild
+// writes is the worker's own.
+TEST(TrialOutcomeProtoTest, EveryOutcomeFieldRoundTrips) {
+  TrialParams p;
+  p.map = "cumberland";
+  p.n = 4;
+  p.k = 4;
+  p.roles = "give-up";
+  p.give_up_after = 20;
+  TrialResult r;
+  r.idleness = 12.5;
+  r.max_idleness = 40;
+  r.node_idleness = {1, 2.5, 40};
+  r.onset = 450;
+  r.found = true;
+  r.found_step = 900;
+  r.ttf = 450;
+  r.found_by = "patroller";
+  r.search_steps = 1234;
+  r.visit_idleness = 10;
+  r.visit_idleness_worst = 20;
+  r.visit_idleness_sd = 3.25;
+  r.visit_idleness_max = 30;
+  r.interference = -1;
+  r.role_switches = 7;
+  r.robot_role_switches = {3, 0, 4, 0};
+  r.robot_search_steps = {100, 1000, 34, 100};
+  v1::TrialResult wire;
+  FillTrialOutcome(1, 2, r, std::string(64, 'c'), &wire);
+  v1::TrialResult parsed;
+  ASSERT_TRUE(parsed.ParseFromString(wire.SerializeAsString()));
+  const TrialResult back = OutcomeOf(parsed.outcome());
+  EXPECT_EQ(back.role_switches, 7);
+  EXPECT_EQ(back.robot_role_switches, r.robot_role_switches);
+  EXPECT_EQ(back.robot_search_steps, r.robot_search_steps);
+  EXPECT_EQ(back.search_steps, 1234);
+  EXPECT_FALSE(FindOutcomeFault(back, p, 3).has_value());
+  EXPECT_EQ(TrialCsvLine(2, p, 0, back, "x"), TrialCsvLine(2, p, 0, r, "x"));
+}
+
 TEST_F(WorkerServiceTest, ClaimsCarryTheMapHashAndGetMapBundleServesTheBytesBehindIt) {
   const v1::ClaimTrialsResponse c = Claim(worker_, 2);
   ASSERT_EQ(Trials(c), 2);
@@ -351,6 +392,9 @@ TEST_F(WorkerServiceTest, ResultsReportedAsNumbersAreStoredAsThePlannedTrialsLin
     r.ttf = 600;
     r.found_by = "searcher";
     r.search_steps = 4242;
+    r.robot_role_switches.assign(t.params.n, 0);
+    r.robot_search_steps.assign(t.params.n, 0);
+    r.robot_search_steps[0] = 4242;
     EXPECT_LE(r.found_step, t.params.steps);
     return r;
   };
@@ -394,6 +438,9 @@ TEST_F(WorkerServiceTest, ResultsReportedAsNumbersAreStoredAsThePlannedTrialsLin
       {"outcome.found_step", [](TrialResult& r) { r.found = false; }},
       {"outcome.found_by", [](TrialResult& r) { r.found_by = "x\ny"; }},
       {"outcome.search_steps", [](TrialResult& r) { r.search_steps = -5; }},
+      {"outcome.role_switches", [](TrialResult& r) { r.role_switches = 1; r.robot_role_switches[0] = 1; }},
+      {"outcome.robot_search_steps", [](TrialResult& r) { r.robot_search_steps.pop_back(); }},
+      {"outcome.robot_role_switches", [](TrialResult& r) { r.robot_role_switches.clear(); }},
       {"outcome.node_idleness", [](TrialResult& r) { r.node_idleness.back() = INFINITY; }},
       // Within what the trial's parameters allow: no idleness above its
       // 2,000 steps, the onset in its window, at most n × steps

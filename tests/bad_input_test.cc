@@ -36,6 +36,7 @@
 #include <nlohmann/json.hpp>
 #include <sstream>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "tests/process.h"
@@ -1004,6 +1005,16 @@ TEST_F(BadInputTest, PoisonedResultsAreRefusedAndTheSweepStaysReadable) {
   outcome.set_visit_idleness_sd(std::stod(field("visit_idleness_sd")));
   outcome.set_visit_idleness_max(std::stod(field("visit_idleness_max")));
   if (!field("interference").empty()) outcome.set_interference(std::stoll(field("interference")));
+  outcome.set_role_switches(std::stoi(field("role_switches")));
+  for (const char* c : {"robot_role_switches", "robot_search_steps"}) {
+    const std::string& list = field(c);
+    auto* values = std::string_view(c) == "robot_search_steps" ? outcome.mutable_robot_search_steps()
+                                                               : outcome.mutable_robot_role_switches();
+    for (std::size_t at = 0, semi = 0; at <= list.size(); at = semi + 1) {
+      semi = std::min(list.find(';', at), list.size());
+      values->Add(std::stoi(list.substr(at, semi - at)));
+    }
+  }
   for (std::size_t at = 0, semi = 0; at <= field("node_idleness").size(); at = semi + 1) {
     const std::string& nodes = field("node_idleness");
     semi = std::min(nodes.find(';', at), nodes.size());
@@ -1056,6 +1067,11 @@ TEST_F(BadInputTest, PoisonedResultsAreRefusedAndTheSweepStaysReadable) {
       {"a ttf that disagrees with the onset",
        [](v1::TrialResult& r) { r.mutable_outcome()->set_ttf(r.outcome().ttf() + 1); }},
       {"a node the map lacks", [](v1::TrialResult& r) { r.mutable_outcome()->add_node_idleness(1); }},
+      {"a role switch of a static trial", [](v1::TrialResult& r) {
+         r.mutable_outcome()->set_role_switches(1);
+         r.mutable_outcome()->set_robot_role_switches(0, 1);
+       }},
+      {"a robot the team lacks", [](v1::TrialResult& r) { r.mutable_outcome()->add_robot_search_steps(0); }},
       {"another copy of the map", [](v1::TrialResult& r) { r.set_map_sha256(std::string(64, 'b')); }},
   };
   for (const Case& c : cases) {

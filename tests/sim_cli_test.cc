@@ -49,9 +49,17 @@ TEST(SimCli, OutcomeHasTheDocumentedFieldsAndEchoesParameters) {
                          "--seed 7 --steps 900 --c2 2.0");
   for (const char* key : {"idleness", "ttf", "found", "max_idleness", "onset", "found_step", "found_by",
                           "search_steps", "searchers", "node_idleness", "params", "visit_idleness",
-                          "visit_idleness_worst", "visit_idleness_sd", "visit_idleness_max", "interference"}) {
+                          "visit_idleness_worst", "visit_idleness_sd", "visit_idleness_max", "interference",
+                          "role_switches", "robot_role_switches", "robot_search_steps"}) {
     EXPECT_TRUE(j.contains(key)) << key;
   }
+  EXPECT_EQ(j["params"]["roles"], "static");
+  EXPECT_EQ(j["role_switches"], 0);
+  EXPECT_EQ(j["robot_role_switches"], nlohmann::json(std::vector<int>(8, 0)));
+  ASSERT_EQ(j["robot_search_steps"].size(), 8u);
+  int searched = 0;
+  for (const auto& v : j["robot_search_steps"]) searched += v.get<int>();
+  EXPECT_EQ(searched, j["search_steps"].get<int>());
   EXPECT_EQ(j["params"]["comm_range"], "global");
   EXPECT_EQ(j["params"]["pm"], "false");
   EXPECT_EQ(j["params"]["c2"], "2");

@@ -66,6 +66,13 @@ export const ROBOT_COLORS = {
   'return': OKABE_ITO.reddishPurple,
 };
 
+// The roles in the viewer's role lanes: the colours the robots of that
+// role have while doing their own task (patrolling, searching).
+export const ROLE_COLORS = {
+  patroller: OKABE_ITO.blue,
+  searcher: OKABE_ITO.orange,
+};
+
 // The distributions of roles (docs/WEB_CONTRACT.md), in the paper's order,
 // each with its marker shape and (for lines) its dash pattern.
 export const DISTRIBUTIONS = ['All Patrol', 'Patrol Skew', '50/50', 'Search Skew', 'All Search'];

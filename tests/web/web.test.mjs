@@ -97,7 +97,7 @@ ctx.compareSweep = async () => {
 
 // VIGIL_WEB_CASES=a,b runs only those case files (while working on them).
 const only = process.env.VIGIL_WEB_CASES ? process.env.VIGIL_WEB_CASES.split(',') : null;
-for (const name of ['auth', 'new_sweep', 'sweep_page', 'viewer', 'live', 'first_use', 'table_tools', 'replay_controls', 'page_fit', 'reconnect']) {
+for (const name of ['auth', 'new_sweep', 'sweep_page', 'viewer', 'live', 'first_use', 'table_tools', 'replay_controls', 'page_fit', 'reconnect', 'roles']) {
   if (only && !only.includes(name)) continue;
   const mod = await import(`./cases/${name}.mjs`);
   mod.default(ctx);

@@ -5,7 +5,8 @@
 // shown beside the editor, each selectable in it.
 // mount wires the page's parts, one concept per module under new_sweep/:
 // the form (form.js), the error panel (spec_errors.js), the patrol strategy
-// choice (patrol_choice.js) and the spec text helpers (spec_json.js); the
+// choice (patrol_choice.js), the role policy choice (role_choice.js) and
+// the spec text helpers (spec_json.js); the
 // presets, Expand and Submit are here.
 
 import {api, apiPost} from '../api.js';
@@ -14,6 +15,7 @@ import {buildForm, paintExpansion, hideExpansion, whileBusy} from './new_sweep/f
 import {clearErrors, showSpecError} from './new_sweep/spec_errors.js';
 import {specOrder, prettyJson} from './new_sweep/spec_json.js';
 import {buildPatrolChoice} from './new_sweep/patrol_choice.js';
+import {buildRoleChoice} from './new_sweep/role_choice.js';
 
 export {prettyJson};
 
@@ -21,8 +23,9 @@ export function mount(root) {
   const ctl = new AbortController();
   const f = buildForm(root);
   const patrol = buildPatrolChoice(f.editor, ctl.signal);
-  root.querySelector('aside').append(patrol.panel);
-  f.onSpecFilled = patrol.read;
+  const roles = buildRoleChoice(f.editor, ctl.signal);
+  root.querySelector('aside').append(patrol.panel, roles.panel);
+  f.onSpecFilled = () => { patrol.read(); roles.read(); };
   const presets = {byName: new Map(), pending: null};   // pending: picked before /presets answered
   f.select.addEventListener('change', () => { if (f.select.value) fillPreset(f, presets, f.select.value); });
   loadPresets(f, presets, ctl.signal);

@@ -32,9 +32,11 @@ const COLUMNS = [
   {col: 'repeat', label: 'Rep', type: NUM, title: 'repeat'},
   {col: 'seed', label: 'Seed', type: NUM},
   {col: 'distribution', label: 'Distribution', type: TEXT},
+  {col: 'roles', label: 'Roles', type: TEXT, title: 'role policy (k is the initial split)'},
   {col: 'idleness', label: 'Idleness', type: NUM, title: 'mean node idleness (steps)'},
   {col: 'ttf', label: 'TTF', type: NUM, title: 'time to find (steps)'},
   {col: 'found', label: 'Found', type: BOOL},
+  {col: 'role_switches', label: 'Switches', type: NUM, title: 'role switches (robots changing between patrol and search)'},
   {col: 'worker', label: 'Worker', type: TEXT},
   {col: 'attempts', label: 'Att.', type: NUM, title: 'attempts (leases)'},
 ];
@@ -46,6 +48,7 @@ function cellText(col, row) {
     case 'idleness': return v === null || v === undefined ? '—' : fmtIdle(v);
     case 'ttf': return v === null || v === undefined ? '—' : fmtInt(v);
     case 'found': return v === null || v === undefined ? '—' : String(v);
+    case 'role_switches': return v === null || v === undefined ? '—' : fmtInt(v);
     case 'worker': return v === null || v === undefined ? '' : String(v);
     case 'algorithm': return v === null || v === undefined ? '' : algorithmName(v);
     default: return v === null || v === undefined ? '' : String(v);
@@ -60,7 +63,7 @@ const DISTRIBUTION_NAMES = ['All Patrol', 'Patrol Skew', '50/50', 'Search Skew',
 function storedValue(col, v) {
   switch (col) {
     case 'algorithm': return v.toLowerCase().replace(/[-\s]/g, '');
-    case 'state': case 'pm': case 'found': return v.toLowerCase();
+    case 'state': case 'pm': case 'found': case 'roles': return v.toLowerCase();
     case 'comm_range': return /^(global|∞|inf)$/i.test(v) ? 'global' : v;
     case 'distribution': return DISTRIBUTION_NAMES.find((d) => d.toLowerCase() === v.toLowerCase()) || v;
     default: return v;
@@ -86,7 +89,7 @@ export function filterTerm(col, raw) {
   return filterTerms(col, raw)[0] || null;
 }
 
-const GROUPABLE = ['state', 'map', 'n', 'k', 'algorithm', 'comm_range', 'pm', 'source', 'repeat', 'distribution', 'found', 'worker', 'attempts'];
+const GROUPABLE = ['state', 'map', 'n', 'k', 'algorithm', 'comm_range', 'pm', 'source', 'repeat', 'distribution', 'roles', 'found', 'worker', 'attempts'];
 
 export function trialTable(sweepId, {signal, pageSize = 50} = {}) {
   const t = {

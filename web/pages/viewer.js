@@ -9,6 +9,7 @@
 //   drawing.js   the map view, the robots, the mini-charts
 //   layout.js    the DOM, the details panel, status and notices, and the
 //                work that waits for the first frame
+//   role_lanes.js each robot's role over time, under the map
 // They share one plain record, v, built here: the trial and its map, and
 // each module's own state object (v.frames, v.pos, v.draw, v.net, v.later,
 // v.ui), passed explicitly to plain functions rather than held in one
@@ -24,6 +25,7 @@ import {buildLayout, newDeferred, startDeferred, stopDeferred, DEFAULT_SPEED} fr
 import {newDrawing, startDrawing, stopDrawing, paintRamp} from './viewer/drawing.js';
 import {newPlayback, startPlayback, stopPlayback, setStep} from './viewer/playback.js';
 import {newStream, stopStream, openTrial, startReplay, restartAsReplay} from './viewer/stream.js';
+import {newRoleLanes} from './viewer/role_lanes.js';
 
 export function mount(root, {params, query}) {
   const sweepId = Number(params.id), index = Number(params.index);
@@ -41,6 +43,8 @@ export function mount(root, {params, query}) {
     draw: newDrawing(),
     net: newStream(),
     later: newDeferred(),
+    roleLanes: newRoleLanes(),
+    seek: null,        // seeks to a step (the role lanes' clicks)
     ui: buildLayout(root, sweepId, index),
     worker: {id: null, name: null, asking: null},   // the trial's worker by name (layout.js)
   };
@@ -53,6 +57,7 @@ export function mount(root, {params, query}) {
   startDeferred(v);
   startDrawing(v, (s) => setStep(v, s));
   startPlayback(v);
+  v.seek = (s) => setStep(v, s);
   v.ui.replayBtn.addEventListener('click', () => restartAsReplay(v));
   openTrial(v);
 
@@ -92,6 +97,9 @@ function viewerHooks(v) {
     worldToCanvas(x, y) { return v.view ? v.view.worldToCanvas(x, y) : [NaN, NaN]; },
     drawnRobots() { return v.view ? v.view.drawnRobots() : []; },
     setStep(s) { setStep(v, s); },
+    // Each robot's roles as runs [{role, from, to}], and the switches.
+    roleRuns() { return v.frames.roleRuns.map((runs) => (runs || []).map((r) => ({...r}))); },
+    roleSwitches() { return v.frames.roleSwitches.map((s) => ({...s})); },
     frameAt(s) {
       const i = indexOfStep(v.frames, Number(s));
       return i >= 0 ? v.frames.list[i] : null;

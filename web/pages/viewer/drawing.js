@@ -18,6 +18,7 @@ import {MapView} from '../../map_draw.js';
 import {timeSeries} from '../../charts.js';
 import {colorOf} from '../../palette.js';
 import {firstFrameDrawn, afterFirstFrame, paintInfoSoon} from './layout.js';
+import {paintRoleLanes, moveRoleCursor} from './role_lanes.js';
 
 const CHART_MS = 300;
 const PLACEHOLDER_MS = 400;
@@ -80,6 +81,7 @@ export function drawNow(v) {
     if (ui.banner.hidden === found) ui.banner.hidden = !found;
     if (found) setText(ui.banner, b.foundBefore ? `Source found (before step ${b.foundStep})` : `Source found at step ${b.foundStep}`);
     if (d.idleChart) { d.idleChart.setStep(f.step); d.rssiChart.setStep(f.step); }
+    moveRoleCursor(v);
     const idle = b.fIdle[cur], rssi = b.fRssi[cur];
     setText(ui.idleNow, idle !== null && idle !== undefined ? `· ${fmtIdle(idle)} at step ${f.step}` : '');
     setText(ui.rssiNow, rssi !== null && rssi !== undefined ? `· ${rssi.toFixed(1)} at step ${f.step}` : '· none sensed yet');
@@ -115,6 +117,7 @@ export function flushCharts(v) {
   const d = v.draw, b = v.frames;
   d.chartTimer = 0;
   d.lastChart = performance.now();
+  paintRoleLanes(v);
   if (!d.idleChart) return;
   d.idleChart.setData(b.xs, b.idleMean);
   d.rssiChart.setData(b.xs, b.teamRssi);

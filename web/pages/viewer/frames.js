@@ -1,7 +1,7 @@
 // The viewer's frame buffer: the frames that have arrived, in step order,
 // and what the page derives from them as they come (the two chart series,
 // the steps the signal came on and the source was found, the idleness
-// colour scale's top). A plain object and functions over it, with no DOM:
+// colour scale's top, each robot's roles over time). A plain object and functions over it, with no DOM:
 // the stream feeds it, playback and drawing read it, and what a new frame
 // changed is returned so the caller updates the page.
 
@@ -23,6 +23,11 @@ export function newFrames() {
     idleMax: 1,                            // top of the idleness colour scale
     idleFixed: false,                      // idleMax set from the trial's result, not the frames
     idleFrom: 250,                         // the trial's idleness_from step
+    // Per robot id, its roles as runs [{role, from, to}] (steps, inclusive),
+    // and every change of role {robot, step, role} in step order; kept
+    // whole when a live view drops old frames (a run is a few numbers).
+    roleRuns: [], roleSwitches: [],
+    rolesVersion: 0,                       // moves when roleRuns changes
   };
 }
 
@@ -34,6 +39,20 @@ export function clearFrames(b) {
   b.foundStep = null; b.foundBefore = false; b.signalStep = null;
   b.gotLast = false;
   if (!b.idleFixed) b.idleMax = 1;
+  b.roleRuns.length = 0; b.roleSwitches.length = 0; b.rolesVersion++;
+}
+
+// Extends each robot's run of roles with frame f: the run goes on while
+// the role stays, and a new one starts (a switch) when it changes.
+function addRoles(b, f) {
+  for (const r of f.robots || []) {
+    const runs = b.roleRuns[r.id] || (b.roleRuns[r.id] = []);
+    const last = runs[runs.length - 1];
+    if (last && last.role === r.role) { last.to = f.step; continue; }
+    if (last) b.roleSwitches.push({robot: r.id, step: f.step, role: r.role});
+    runs.push({role: r.role, from: f.step, to: f.step});
+  }
+  b.rolesVersion++;
 }
 
 // Fixes the idleness colour scale of a done trial before its frames come:
@@ -127,6 +146,7 @@ export function addFrame(b, f, live) {
     if (b.spacing && gap > Math.max(50, 20 * b.spacing)) { b.xs.push(prev + 1); b.idleMean.push(null); b.teamRssi.push(null); }
     else b.spacing = gap;
   }
+  addRoles(b, f);
   b.xs.push(f.step);
   b.idleMean.push(mean);
   b.teamRssi.push(best);

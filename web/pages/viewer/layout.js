@@ -14,6 +14,7 @@ import {api} from '../../api.js';
 import {h, fill, setText, errorBox, stateBadge} from '../../dom.js';
 import {fmtIdle, fmtInt, fmtNum, algorithmName} from '../../format.js';
 import {ROBOT_COLORS, ROBOT_LEGEND, rampCss, SIGNAL_CSS} from '../../map_draw.js';
+import {roleLanesBox, paintRoleLanes} from './role_lanes.js';
 
 // 1× is one simulated step (one second) per second.
 export const SPEEDS = ['0.25', '0.5', '1', '2', '4', '8', '16', '32', '64', '128', '256'];
@@ -97,6 +98,7 @@ export function buildLayout(root, sweepId, index) {
             h('span', {class: 'spacer'}),
             h('span', {class: 'muted key-help', id: 'viewer-keys'},
               'Keys: Space play/pause · ← or , one frame back · → or . one forward · Home / End · − / + speed · L loop'))),
+        roleLanesBox(ui),
         h('div', {class: 'mini-charts'},
           h('section', {class: 'panel'}, h('h2', {class: 'h3'}, 'Mean node idleness (steps) ', ui.idleNow), ui.idleChartBox),
           h('section', {class: 'panel'}, h('h2', {class: 'h3'}, 'Team\u2019s best RSSI (dBm) ', ui.rssiNow), ui.rssiChartBox))),
@@ -171,6 +173,7 @@ export function paintInfo(v) {
     dd('patrol', p.patrol || '—'),
     dd('comm. range', p.comm_range ? p.comm_range + (p.comm_range === 'global' ? '' : ' m') : '—'),
     dd('PM', p.pm ?? '—'),
+    dd('roles', p.roles ? p.roles + roleConfig(p) : '—'),
     dd('source', source ? source.name || `(${source.x}, ${source.y})` : (p.source || '—')),
     dd('seed', p.seed ?? '—'),
     dd('worker', workerName(v)),
@@ -183,10 +186,33 @@ export function paintInfo(v) {
     dd('found', String(r.found)),
     r.visit_idleness != null ? dd('visit idleness', fmtIdle(r.visit_idleness) + ' steps (worst node ' +
       fmtIdle(r.visit_idleness_worst) + ', sd ' + fmtIdle(r.visit_idleness_sd) + ', max ' + fmtIdle(r.visit_idleness_max) + ')') : null,
-    r.interference != null ? dd('interference', fmtInt(r.interference) + ' robot-steps') : null) : null);
+    r.interference != null ? dd('interference', fmtInt(r.interference) + ' robot-steps') : null,
+    r.role_switches != null ? dd('role switches', fmtInt(r.role_switches)) : null,
+    r.robot_search_steps ? dd('search time', searchTime(r.robot_search_steps)) : null) : null);
+  paintRoleLanes(v);
   setText(ui.patrolLegend, p.patrol ? `patrollers patrol with ${p.patrol}` : '');
   fill(ui.allParams, Object.keys(p).sort().map((k) => h('tr', null, h('td', null, k), h('td', {class: 'num'}, String(p[k])))));
   setText(ui.title, `Trial ${v.index}` + (p.algorithm ? ` · ${algorithmName(p.algorithm)}, N = ${p.n}, k = ${p.k}` : ''));
+}
+
+// The role policy's own parameters, as they differ by policy.
+const ROLE_PARAMS = {
+  'give-up': ['give_up_after'],
+  recruit: ['recruit_rssi', 'recruit_cap'],
+  threshold: ['threshold_signal', 'threshold_idleness', 'role_period'],
+  'threshold-learn': ['threshold_signal', 'threshold_idleness', 'threshold_learning', 'role_period'],
+};
+function roleConfig(p) {
+  const names = ROLE_PARAMS[p.roles] || [];
+  const set = names.filter((k) => p[k] !== undefined).map((k) => `${k} ${p[k]}`);
+  return set.length ? ` (${set.join(', ')})` : '';
+}
+
+// Per robot steps in search mode: their mean and largest.
+function searchTime(steps) {
+  if (!steps.length) return '—';
+  const sum = steps.reduce((a, b) => a + b, 0);
+  return `mean ${fmtInt(Math.round(sum / steps.length))}, max ${fmtInt(Math.max(...steps))} steps per robot`;
 }
 
 // GET trial names the worker by its id, the trial table by its name (as
