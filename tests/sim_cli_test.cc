@@ -85,6 +85,28 @@ TEST(SimCli, OutcomeHasTheDocumentedFieldsAndEchoesParameters) {
   }
 }
 
+// A give-up team switches roles: the outcome says how often, per robot,
+// and how long each searched; the same trial under static never switches.
+TEST(SimCli, PrintsRoleSwitchesPerRobot) {
+  const std::string trial = "--map cumberland --n 4 --k 4 --algorithm pso --pm true --comm-range 1.5 "
+                            "--steps 1200 --seed 11";
+  const auto adaptive = Outcome(trial + " --roles give-up --give-up-after 20");
+  EXPECT_EQ(adaptive["params"]["roles"], "give-up");
+  EXPECT_EQ(adaptive["params"]["give_up_after"], "20");
+  const int switches = adaptive["role_switches"];
+  EXPECT_GT(switches, 0);
+  int per_robot = 0, searched = 0;
+  ASSERT_EQ(adaptive["robot_role_switches"].size(), 4u);
+  ASSERT_EQ(adaptive["robot_search_steps"].size(), 4u);
+  for (const auto& v : adaptive["robot_role_switches"]) per_robot += v.get<int>();
+  for (const auto& v : adaptive["robot_search_steps"]) searched += v.get<int>();
+  EXPECT_EQ(per_robot, switches);
+  EXPECT_EQ(searched, adaptive["search_steps"].get<int>());
+  const auto fixed = Outcome(trial);
+  EXPECT_EQ(fixed["role_switches"], 0);
+  EXPECT_GT(fixed["search_steps"].get<int>(), searched) << "searchers that give up search less";
+}
+
 TEST(SimCli, ConfigFileSetsParametersAndFlagsWin) {
   ScratchDir tmp;
   const std::string cfg = tmp.Write("trial.json", R"({"map": "cumberland", "n": 6, "k": 6,

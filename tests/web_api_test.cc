@@ -309,26 +309,48 @@ TEST_F(WebApiTest, MapsSayWhichPatrolStrategiesTheySupport) {
   EXPECT_GT(maps, 0);
 }
 
-// The trial table's CSV: the patrol metrics follow map_sha256 in every line.
-TEST_F(WebApiTest, ResultsCsvEndsWithThePatrolMetrics) {
+// The trial table's CSV: the patrol metrics follow map_sha256 in every
+// line, and the role columns follow them.
+TEST_F(WebApiTest, ResultsCsvEndsWithThePatrolMetricsAndTheRoleColumns) {
   Reply csv = Call("GET", Sweep() + "/results.csv");
   ASSERT_EQ(csv.status, 200) << csv.body;
   std::istringstream in(csv.body);
   std::string header;
   std::getline(in, header);
   const std::string tail = ",map_sha256,visit_idleness,visit_idleness_worst,visit_idleness_sd,visit_idleness_max,"
-                           "interference";
+                           "interference,roles,give_up_after,recruit_rssi,recruit_cap,threshold_signal,"
+                           "threshold_idleness,stimulus_rssi_from,stimulus_idleness_from,threshold_learning,"
+                           "role_period,role_switches,robot_role_switches,robot_search_steps";
   ASSERT_GE(header.size(), tail.size());
   EXPECT_EQ(header.substr(header.size() - tail.size()), tail);
-  const auto fields = [](const std::string& line) { return std::count(line.begin(), line.end(), ','); };
+  // The demo's lines have no quoted field (its sources are named).
+  const auto split = [](const std::string& l) {
+    std::vector<std::string> out(1);
+    for (char c : l) {
+      if (c == ',') {
+        out.emplace_back();
+      } else {
+        out.back().push_back(c);
+      }
+    }
+    return out;
+  };
+  const std::vector<std::string> names = split(header);
+  const auto at = [&](const char* c) { return std::find(names.begin(), names.end(), c) - names.begin(); };
   int lines = 0;
   for (std::string line; std::getline(in, line);) {
     if (line.empty()) continue;
     ++lines;
-    EXPECT_EQ(fields(line), fields(header)) << line;
-    // The last field, interference, is empty: the sweep leaves
-    // interference_distance at 0, not measured.
-    EXPECT_EQ(line.substr(line.rfind(',') + 1), "") << line;
+    const std::vector<std::string> fields = split(line);
+    ASSERT_EQ(fields.size(), names.size()) << line;
+    // interference is empty: the sweep leaves interference_distance at 0,
+    // not measured. The demo's roles are static: no switch.
+    EXPECT_EQ(fields[at("interference")], "") << line;
+    EXPECT_EQ(fields[at("roles")], "static") << line;
+    EXPECT_EQ(fields[at("role_switches")], "0") << line;
+    EXPECT_EQ(std::count(fields[at("robot_search_steps")].begin(), fields[at("robot_search_steps")].end(), ';') + 1,
+              std::stoi(fields[at("n")]))
+        << line;
   }
   EXPECT_GT(lines, 0);
   // A trial's result gives them by name too.
@@ -340,6 +362,72 @@ TEST_F(WebApiTest, ResultsCsvEndsWithThePatrolMetrics) {
   }
   EXPECT_TRUE(r["interference"].is_null()) << t.body.substr(0, 400);
   EXPECT_LE(r["visit_idleness"].get<double>(), r["visit_idleness_worst"].get<double>());
+}
+
+// The role policies are listed with their parameters; a sweep over roles
+// shows each trial's policy and switches in the table page, sorts by them,
+// and its trials' results give the per robot counts.
+TEST_F(WebApiTest, RolePoliciesAndARolesSweepsSwitches) {
+  Reply policies = Call("GET", "/api/v1/role-policies");
+  ASSERT_EQ(policies.status, 200) << policies.body;
+  const Json list = policies.json()["policies"];
+  ASSERT_GE(list.size(), 2u) << policies.body;
+  EXPECT_EQ(list[0]["name"], "static");
+  EXPECT_TRUE(list[0]["params"].empty());
+  EXPECT_EQ(list[1]["name"], "give-up");
+  ASSERT_EQ(list[1]["params"].size(), 1u);
+  EXPECT_EQ(list[1]["params"][0]["name"], "give_up_after");
+  EXPECT_EQ(list[1]["params"][0]["default"], "300");
+  EXPECT_FALSE(list[1]["params"][0]["help"].get<std::string>().empty());
+
+  Reply created = Call("POST", "/api/v1/sweeps", R"({"name": "roles", "base_seed": 11, "repeats": 2,
+      "maps": [{"map": "cumberland", "n": [4], "sources": ["open"]}],
+      "grid": {"k": [4], "algorithm": ["pso"], "comm_range": [1.5], "pm": [true], "roles": ["static", "give-up"]},
+      "fixed": {"steps": 1200, "give_up_after": 20}})");
+  ASSERT_EQ(created.status, 201) << created.body;
+  const std::string sweep = "/api/v1/sweeps/" + std::to_string(created.json()["sweep"]["id"].get<std::int64_t>());
+  std::string state;
+  test_util::WaitFor(
+      [&] {
+        state = Call("GET", sweep).json()["sweep"].value("state", "");
+        return state == "done";
+      },
+      120, 100);
+  ASSERT_EQ(state, "done") << worker_->Log();
+  Reply page = Call("GET", sweep + "/trials?order_by=role_switches%20desc");
+  ASSERT_EQ(page.status, 200) << page.body;
+  const Json rows = page.json()["trials"];
+  ASSERT_EQ(rows.size(), 4u) << page.body;
+  const Json columns = page.json()["columns"];
+  EXPECT_NE(std::find(columns.begin(), columns.end(), "roles"), columns.end());
+  int adaptive = 0;
+  for (std::size_t i = 0; i < rows.size(); ++i) {
+    const Json& r = rows[i];
+    SCOPED_TRACE(r.dump());
+    if (r["roles"] == "static") {
+      EXPECT_EQ(r["role_switches"], 0);
+    } else {
+      EXPECT_EQ(r["roles"], "give-up");
+      EXPECT_GT(r["role_switches"].get<int>(), 0);
+      EXPECT_LT(i, 2u) << "ordered by role_switches desc: the give-up trials first";
+      ++adaptive;
+    }
+    Reply t = Call("GET", sweep + "/trials/" + std::to_string(r["index"].get<int>()));
+    ASSERT_EQ(t.status, 200) << t.body;
+    const Json result = t.json()["trial"]["result"];
+    EXPECT_EQ(result["roles"], r["roles"]);
+    EXPECT_EQ(result["role_switches"], r["role_switches"]);
+    ASSERT_EQ(result["robot_role_switches"].size(), 4u);
+    ASSERT_EQ(result["robot_search_steps"].size(), 4u);
+    int switches = 0;
+    for (const Json& v : result["robot_role_switches"]) switches += v.get<int>();
+    EXPECT_EQ(switches, r["role_switches"].get<int>());
+    EXPECT_EQ(t.json()["trial"]["params"]["give_up_after"], "20");
+  }
+  EXPECT_EQ(adaptive, 2);
+  Reply filtered = Call("GET", sweep + "/trials?filter=roles%3Dgive-up%3Brole_switches%3E0");
+  ASSERT_EQ(filtered.status, 200) << filtered.body;
+  EXPECT_EQ(filtered.json()["total_size"], 2);
 }
 
 TEST_F(WebApiTest, AReplayIsTheTrialAgainBitForBit) {

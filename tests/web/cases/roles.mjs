@@ -16,7 +16,7 @@ const ROLE_COLOR = { patroller: [0x00, 0x72, 0xb2], searcher: [0xe6, 0x9f, 0x00]
 export const rolesSpec = {
   name: 'roles', base_seed: 11, repeats: 2,
   maps: [{ map: 'cumberland', n: [4], sources: ['open'] }],
-  grid: { k: [4], algorithm: ['pso'], comm_range: [1.5], pm: [false], roles: ['static', 'give-up'] },
+  grid: { k: [4], algorithm: ['pso'], comm_range: [1.5], pm: [true], roles: ['static', 'give-up'] },
   fixed: { steps: 1200, give_up_after: 20 },
 };
 
