@@ -241,26 +241,21 @@ struct RuleSide {
   std::size_t value = 0;
 };
 
-// The axis of `field` and its largest (or smallest) value, compared as
-// numbers: the rules relate numeric fields only.
-RuleSide Extreme(const std::vector<SweepAxis>& axes, const TrialParams& base, const std::string& field,
-                 bool largest) {
-  RuleSide side;
-  for (const SweepAxis& a : axes) {
-    if (a.param == field) side.axis = &a;
-  }
-  if (side.axis == nullptr) return side;
+// The index of the largest (or smallest) value of `axis`, an axis of
+// `field`, compared as numbers: the rules relate numeric fields only.
+std::size_t ExtremeValue(const SweepAxis& axis, const TrialParams& base, const std::string& field, bool largest) {
+  std::size_t at = 0;
   double best = 0;
-  for (std::size_t i = 0; i < side.axis->values.size(); ++i) {
+  for (std::size_t i = 0; i < axis.values.size(); ++i) {
     TrialParams p = base;
-    SetTrialParam(p, field, side.axis->values[i]);
+    SetTrialParam(p, field, axis.values[i]);
     const double v = std::strtod(FormatTrialParam(p, field).c_str(), nullptr);
     if (i == 0 || (largest ? v > best : v < best)) {
       best = v;
-      side.value = i;
+      at = i;
     }
   }
-  return side;
+  return at;
 }
 
 // --- validation, one part of the spec at a time ------------------------------
@@ -281,7 +276,8 @@ struct Validation {
   TrialParams base;                   // the defaults with every valid fixed value set
   bool base_valid = true;             // every fixed value within its own range
   bool axes_valid = true;             // every axis value within its own range, given base
-  std::set<std::string> listed_axes;  // axes given as a list (their values have paths of their own)
+  std::set<std::string> listed_axes;  // paths of axes given as a list (their values have paths of their own)
+  std::vector<std::string> axis_paths;  // spec.axes[i]'s path: "/grid/NAME"
 
   bool IsFixed(const std::string& name) const {
     for (const auto& f : spec.fixed) {
@@ -325,7 +321,7 @@ std::optional<json> ParseJson(std::string_view text, std::vector<SpecError>& err
 
 void CheckTopLevelKeys(const json& j, Validation& v) {
   static const std::set<std::string> top = {"name", "description", "base_seed", "repeats",
-                                            "maps", "grid", "fixed"};
+                                            "maps", "grid", "fixed", "variants"};
   for (auto it = j.begin(); it != j.end(); ++it) {
     if (!top.count(it.key())) v.errors.push_back({"/" + it.key(), "unknown key"});
   }
@@ -443,10 +439,10 @@ void CheckFixed(const json& j, Validation& v) {
   }
 }
 
-// /grid/k: "all" (0..n for each n), or integers >= 0, each once.
-void CheckKAxis(const json& k, const std::string& path, Validation& v) {
+// A k axis: "all" (0..n for each n), or integers >= 0, each once.
+void CheckKAxis(const json& k, const std::string& path, bool& k_all, std::vector<int>& ks, Validation& v) {
   if (k.is_string() && k.get<std::string>() == "all") {
-    v.spec.k_all = true;
+    k_all = true;
     return;
   }
   for (const std::string& value : AxisValues(k, path, v.errors, 100000)) {
@@ -455,19 +451,29 @@ void CheckKAxis(const json& k, const std::string& path, Validation& v) {
       v.errors.push_back({path, "'" + value + "' is not an integer >= 0"});
       continue;
     }
-    if (std::find(v.spec.k.begin(), v.spec.k.end(), probe.k) != v.spec.k.end()) {
+    if (std::find(ks.begin(), ks.end(), probe.k) != ks.end()) {
       v.errors.push_back({path, "value " + value + " is listed twice"});
       continue;
     }
-    v.spec.k.push_back(probe.k);
+    ks.push_back(probe.k);
   }
 }
 
-// The values of axis `name` that are valid on top of the fixed ones.
+// The values of axis `name` that are valid on top of the fixed ones: a
+// list, a range, or (`single`, in a variant) one value.
 std::vector<std::string> ValidAxisValues(const std::string& name, const json& given, const std::string& path,
-                                         Validation& v) {
+                                         bool single, Validation& v) {
   std::vector<std::string> valid;
-  const std::vector<std::string> values = AxisValues(given, path, v.errors, 100000);
+  std::vector<std::string> values;
+  if (single) {
+    if (auto t = JsonScalarText(given)) {
+      values.push_back(*t);
+    } else {
+      v.errors.push_back({path, "must be a value, a list of values or a range {\"from\", \"to\", \"step\"}"});
+    }
+  } else {
+    values = AxisValues(given, path, v.errors, 100000);
+  }
   for (std::size_t i = 0; i < values.size(); ++i) {
     const std::string vpath = given.is_array() ? path + "/" + std::to_string(i) : path;
     TrialParams probe = v.base;
@@ -489,88 +495,158 @@ std::vector<std::string> ValidAxisValues(const std::string& name, const json& gi
   return valid;
 }
 
-// /grid/NAME for a parameter other than k, n, map, source and seed.
-void CheckAxis(const std::string& name, const json& given, const std::string& path, Validation& v) {
-  bool known = false;
-  for (const ParamInfo& info : TrialParamInfo()) known |= name == info.name;
-  if (v.IsFixed(name)) {
-    v.errors.push_back({path, "also set in /fixed/" + name + "; give it in one place"});
-    return;
+bool KnownParam(const std::string& name) {
+  for (const ParamInfo& info : TrialParamInfo()) {
+    if (name == info.name) return true;
   }
-  if (!known) {
+  return false;
+}
+
+// The axis of parameter `name` given at `path` (a list, a range, "all" for
+// patrol, or in a variant one value), or nullopt with the errors.
+std::optional<SweepAxis> AxisAt(const std::string& name, const json& given, const std::string& path,
+                                bool in_variant, Validation& v) {
+  if (!KnownParam(name)) {
     v.errors.push_back({path, "unknown parameter"});
-    return;
+    return std::nullopt;
   }
-  if (given.is_array()) v.listed_axes.insert(name);
-  SweepAxis axis{name, ValidAxisValues(name, given, path, v)};
+  // "patrol": "all" is every registered strategy in registry order
+  // (core/patrol_strategies.def), as if listed.
+  json all = json::array();
+  const bool patrol_all = name == "patrol" && given.is_string() && given.get<std::string>() == "all";
+  if (patrol_all) {
+    for (const std::string& strategy : PatrolStrategyList()) all.push_back(strategy);
+  }
+  const json& values = patrol_all ? all : given;
+  if (values.is_array()) v.listed_axes.insert(path);
+  const bool single = in_variant && !values.is_array() && !values.is_object();
+  SweepAxis axis{name, ValidAxisValues(name, values, path, single, v)};
   std::set<std::string> seen;
   for (const std::string& value : axis.values) {
     if (!seen.insert(value).second) v.errors.push_back({path, "value " + value + " is listed twice"});
   }
-  v.spec.axes.push_back(std::move(axis));
+  return axis;
 }
 
-// /grid/patrol given as a string: "all", every registered strategy in
-// registry order (core/patrol_strategies.def), as if listed.
+// /grid/NAME for a parameter other than k, n, map, source and seed.
+void CheckAxis(const std::string& name, const json& given, const std::string& path, Validation& v) {
+  if (v.IsFixed(name)) {
+    v.errors.push_back({path, "also set in /fixed/" + name + "; give it in one place"});
+    return;
+  }
+  if (std::optional<SweepAxis> axis = AxisAt(name, given, path, /*in_variant=*/false, v)) {
+    v.spec.axes.push_back(std::move(*axis));
+    v.axis_paths.push_back(path);
+  }
+}
+
+// /grid/patrol given as a string: "all" (AxisAt), or an error.
 void CheckPatrolAll(const json& given, const std::string& path, Validation& v) {
   if (given.get<std::string>() != "all") {
     v.errors.push_back({path, "must be \"all\" or a list of strategies (known: " + PatrolStrategyNames() + "), got " +
                                   Quoted(given.get<std::string>())});
     return;
   }
-  json all = json::array();
-  for (const std::string& name : PatrolStrategyList()) all.push_back(name);
-  CheckAxis("patrol", all, path, v);
+  CheckAxis("patrol", given, path, v);
 }
 
-// One rule between two fields (TrialParamRules) at the grid's extremes:
-// the largest `lower` with the smallest `upper`.
-void CheckRule(const ParamRule& rule, Validation& v) {
+// An axis as a rule check sees it: the axis and the path of its values.
+struct PlacedAxis {
+  const SweepAxis* axis;
+  std::string path;     // "/grid/steps", "/variants/1/give_up_after"
+  bool from_variant;
+};
+
+// The axis of `field` among `axes` (or none) and its largest (or smallest)
+// value.
+RuleSide Extreme(const std::vector<PlacedAxis>& axes, const TrialParams& base, const std::string& field,
+                 bool largest, const PlacedAxis** placed) {
+  *placed = nullptr;
+  for (const PlacedAxis& a : axes) {
+    if (a.axis->param == field) *placed = &a;
+  }
+  if (*placed == nullptr) return {};
+  return {(*placed)->axis, ExtremeValue(*(*placed)->axis, base, field, largest)};
+}
+
+// One rule between two fields (TrialParamRules) at the extremes of `axes`
+// (the grid's, and a variant's when `variant` is not empty): the largest
+// `lower` with the smallest `upper`.
+void CheckRule(const ParamRule& rule, const std::vector<PlacedAxis>& axes, const std::string& variant,
+               Validation& v) {
   const std::string lower = rule.lower, upper = rule.upper;
-  const RuleSide lo = Extreme(v.spec.axes, v.base, lower, /*largest=*/true);
-  const RuleSide up = Extreme(v.spec.axes, v.base, upper, /*largest=*/false);
+  const PlacedAxis *lo_at = nullptr, *up_at = nullptr;
+  const RuleSide lo = Extreme(axes, v.base, lower, /*largest=*/true, &lo_at);
+  const RuleSide up = Extreme(axes, v.base, upper, /*largest=*/false, &up_at);
   TrialParams probe = v.base;
   if (lo.axis) SetTrialParam(probe, lower, lo.axis->values[lo.value]);
   if (up.axis) SetTrialParam(probe, upper, up.axis->values[up.value]);
   const Status s = rule.check(probe);
   if (s.ok()) return;
+  auto add = [&v](SpecError e) {
+    // The grid's own breach is the same in every variant: listed once.
+    for (const SpecError& seen : v.errors) {
+      if (seen.path == e.path && seen.message == e.message) return;
+    }
+    v.errors.push_back(std::move(e));
+  };
   const std::string field = FieldOf(s);  // the one the message names
   if (!lo.axis && !up.axis) {
     // Both fixed (or one a default): blame a fixed one, the named first.
     const std::string other = field == lower ? upper : lower;
     const std::string blamed = v.IsFixed(field) ? field : v.IsFixed(other) ? other : "";
-    v.errors.push_back({blamed.empty() ? "/fixed" : "/fixed/" + blamed, blamed == field ? Rule(s) : s.message()});
+    add({blamed.empty() ? "/fixed" : "/fixed/" + blamed, blamed == field ? Rule(s) : s.message()});
     return;
   }
   // Blame the axis the message names, else the other, at the value that
   // breaks the rule.
-  const RuleSide& at = ((field == lower && lo.axis) || !up.axis) ? lo : up;
+  const bool blame_lower = (field == lower && lo.axis) || !up.axis;
+  const RuleSide& at = blame_lower ? lo : up;
+  const PlacedAxis& placed = *(blame_lower ? lo_at : up_at);
   const std::string blamed = at.axis->param;
-  const std::string vpath = "/grid/" + blamed + (v.listed_axes.count(blamed) ? "/" + std::to_string(at.value) : "");
-  v.errors.push_back({vpath, (blamed == field ? Rule(s) : s.message()) + " (with " + lower + " = " +
-                                 FormatTrialParam(probe, lower) + ", " + upper + " = " +
-                                 FormatTrialParam(probe, upper) + ")"});
+  const std::string vpath = placed.path + (v.listed_axes.count(placed.path) ? "/" + std::to_string(at.value) : "");
+  const bool variant_part = (lo_at && lo_at->from_variant) || (up_at && up_at->from_variant);
+  add({vpath, (blamed == field ? Rule(s) : s.message()) + " (with " + lower + " = " + FormatTrialParam(probe, lower) +
+                  ", " + upper + " = " + FormatTrialParam(probe, upper) +
+                  (variant_part && placed.path.rfind(variant, 0) != 0 ? ", in " + variant : "") + ")"});
 }
 
 // Rules between parameters (onset_max < steps, say) over every combination
-// of the grid, without enumerating it: each rule relates two fields
-// monotonically (TrialParamRules), so it holds for every combination iff it
-// holds at the extremes (CheckRule), whatever the grid's size. k against n
-// is checked per map (CheckKAgainstN).
+// of the grid, and of each variant's grid, without enumerating them: each
+// rule relates two fields monotonically (TrialParamRules), so it holds for
+// every combination iff it holds at the extremes (CheckRule), whatever the
+// grid's size. k against n is checked per map (CheckKAgainstN).
 void CheckRules(Validation& v) {
   // (An axis left without values has its error already.)
-  const bool every_axis_has_values = std::none_of(v.spec.axes.begin(), v.spec.axes.end(),
-                                                  [](const SweepAxis& a) { return a.values.empty(); });
+  auto has_values = [](const SweepAxis& a) { return !a.values.empty(); };
+  bool every_axis_has_values = std::all_of(v.spec.axes.begin(), v.spec.axes.end(), has_values);
+  for (const SweepVariant& var : v.spec.variants) {
+    every_axis_has_values &= std::all_of(var.axes.begin(), var.axes.end(), has_values);
+  }
   if (!v.base_valid || !v.axes_valid || !every_axis_has_values) return;
-  for (const ParamRule& rule : TrialParamRules()) {
-    const std::string lower = rule.lower, upper = rule.upper;
-    if (lower == "k" || lower == "n" || upper == "k" || upper == "n") continue;
-    CheckRule(rule, v);
+  std::vector<PlacedAxis> grid;
+  for (std::size_t a = 0; a < v.spec.axes.size(); ++a) grid.push_back({&v.spec.axes[a], v.axis_paths[a], false});
+  // A spec without variants is the grid alone; with them, each variant.
+  const std::size_t arms = std::max<std::size_t>(1, v.spec.variants.size());
+  for (std::size_t i = 0; i < arms; ++i) {
+    std::vector<PlacedAxis> axes = grid;
+    std::string variant;
+    if (!v.spec.variants.empty()) {
+      variant = "/variants/" + std::to_string(i);
+      const SweepVariant& var = v.spec.variants[i];
+      for (std::size_t a = 0; a < var.axes.size(); ++a) {
+        axes.push_back({&var.axes[a], variant + "/" + var.axes[a].param, true});
+      }
+    }
+    for (const ParamRule& rule : TrialParamRules()) {
+      const std::string lower = rule.lower, upper = rule.upper;
+      if (lower == "k" || lower == "n" || upper == "k" || upper == "n") continue;
+      CheckRule(rule, axes, variant, v);
+    }
   }
 }
 
-// /grid: its axes in name order (nlohmann keeps keys sorted), then the
-// rules between parameters.
+// /grid: its axes in name order (nlohmann keeps keys sorted).
 void CheckGrid(const json& j, Validation& v) {
   if (!j.contains("grid")) {
     v.errors.push_back({"/grid", "required: an object of parameter: values (use {} for none)"});
@@ -591,7 +667,7 @@ void CheckGrid(const json& j, Validation& v) {
       v.errors.push_back({path, "seeds derive from base_seed and each trial's parameters"});
     } else if (name == "k") {
       k_given = true;
-      CheckKAxis(*it, path, v);
+      CheckKAxis(*it, path, v.spec.k_all, v.spec.k, v);
     } else if (name == "patrol" && it->is_string()) {
       CheckPatrolAll(*it, path, v);
     } else {
@@ -599,7 +675,116 @@ void CheckGrid(const json& j, Validation& v) {
     }
   }
   if (!k_given) v.errors.push_back({kKPath, "required: \"all\", a list or a range"});
-  CheckRules(v);
+}
+
+// /variants/i: parameters of its own (none of the grid's or the fixed
+// ones), each a value, a list or a range, and k in place of /grid/k.
+SweepVariant CheckVariant(const json& var, const std::string& path, Validation& v) {
+  SweepVariant out;
+  for (auto it = var.begin(); it != var.end(); ++it) {
+    const std::string& name = it.key();
+    const std::string vpath = path + "/" + name;
+    if (kPerMap.count(name)) {
+      v.errors.push_back({vpath, "set " + name + " per map in /maps"});
+    } else if (name == "seed") {
+      v.errors.push_back({vpath, "seeds derive from base_seed and each trial's parameters"});
+    } else if (name == "k") {
+      out.has_k = true;
+      CheckKAxis(it->is_number() ? json::array({*it}) : *it, vpath, out.k_all, out.k, v);
+    } else if (v.IsFixed(name)) {
+      v.errors.push_back({vpath, "also set in /fixed/" + name + "; give it in one place"});
+    } else if (std::any_of(v.spec.axes.begin(), v.spec.axes.end(), [&](const SweepAxis& a) { return a.param == name; })) {
+      v.errors.push_back({vpath, "also set in /grid/" + name + "; give it in one place"});
+    } else if (std::optional<SweepAxis> axis = AxisAt(name, *it, vpath, /*in_variant=*/true, v)) {
+      if (!v.listed_axes.count(vpath) && !it->is_object()) out.single.insert(name);
+      out.axes.push_back(std::move(*axis));
+    }
+  }
+  return out;
+}
+
+// The values of `name` in a variant, as trials print them: its axis', or
+// the one every trial without the axis has (the default, as a variant's
+// parameter is never fixed).
+std::set<std::string> VariantValues(const SweepVariant& var, const std::string& name, const Validation& v) {
+  std::set<std::string> out;
+  for (const SweepAxis& a : var.axes) {
+    if (a.param != name) continue;
+    for (const std::string& value : a.values) {
+      TrialParams p = v.base;
+      SetTrialParam(p, name, value);
+      out.insert(FormatTrialParam(p, name));
+    }
+    return out;
+  }
+  out.insert(FormatTrialParam(v.base, name));
+  return out;
+}
+
+// Two variants that share a trial would run it twice, with one seed: for
+// every pair, some parameter (or k) must tell all their trials apart.
+void CheckVariantsDisjoint(Validation& v) {
+  const std::vector<SweepVariant>& vars = v.spec.variants;
+  for (std::size_t j = 1; j < vars.size(); ++j) {
+    for (std::size_t i = 0; i < j; ++i) {
+      const SweepVariant& a = vars[i];
+      const SweepVariant& b = vars[j];
+      const bool a_all = a.has_k ? a.k_all : v.spec.k_all, b_all = b.has_k ? b.k_all : v.spec.k_all;
+      const std::vector<int>& ak = a.has_k ? a.k : v.spec.k;
+      const std::vector<int>& bk = b.has_k ? b.k : v.spec.k;
+      std::string shared;
+      if (a_all && b_all) {
+        shared = "k = any";
+      } else {
+        for (int k : a_all ? bk : ak) {
+          if (a_all || b_all || std::find(bk.begin(), bk.end(), k) != bk.end()) {
+            shared = "k = " + std::to_string(k);
+            break;
+          }
+        }
+      }
+      if (shared.empty()) continue;
+      std::set<std::string> names;
+      for (const SweepAxis& x : a.axes) names.insert(x.param);
+      for (const SweepAxis& x : b.axes) names.insert(x.param);
+      bool apart = false;
+      for (const std::string& name : names) {
+        const std::set<std::string> av = VariantValues(a, name, v), bv = VariantValues(b, name, v);
+        const auto common = std::find_if(av.begin(), av.end(), [&bv](const std::string& x) { return bv.count(x); });
+        if (common == av.end()) {
+          apart = true;
+          break;
+        }
+        shared += ", " + name + " = " + *common;
+      }
+      if (!apart) {
+        v.errors.push_back({"/variants/" + std::to_string(j),
+                            "shares trials with /variants/" + std::to_string(i) + " (" + shared +
+                                "): each would run twice with one seed; give them a parameter that tells them apart"});
+      }
+    }
+  }
+}
+
+// /variants: optional, a non-empty list of objects; the sweep is the union
+// of the grid crossed with each.
+void CheckVariants(const json& j, Validation& v) {
+  if (!j.contains("variants")) return;
+  const json& vars = j["variants"];
+  if (!vars.is_array() || vars.empty()) {
+    v.errors.push_back({"/variants", "must be a non-empty list of objects of parameter: values"});
+    return;
+  }
+  const std::size_t errors_before = v.errors.size();
+  for (std::size_t i = 0; i < vars.size(); ++i) {
+    const std::string path = "/variants/" + std::to_string(i);
+    if (!vars[i].is_object()) {
+      v.errors.push_back({path, "must be an object of parameter: values"});
+      continue;
+    }
+    v.spec.variants.push_back(CheckVariant(vars[i], path, v));
+  }
+  if (v.errors.size() == errors_before && v.spec.variants.size() == vars.size()) CheckVariantsDisjoint(v);
 }
 
 // /maps/i/map: a map name, never a path; with a lookup, a map it knows.
@@ -694,13 +879,24 @@ void CheckSources(const json& m, const std::string& path, const MapSourcesLookup
   }
 }
 
-// Every k of /grid/k within each team size of the map.
+// Every k of /grid/k, and of each variant's k, within each team size of
+// the map (/grid/k only when some variant uses it).
 void CheckKAgainstN(const SweepMap& sm, const std::string& path, Validation& v) {
-  for (int n : sm.n) {
-    for (int k : v.spec.k) {
-      if (k > n) {
-        v.errors.push_back({kKPath, std::to_string(k) + " exceeds N = " + std::to_string(n) + " (" + path +
-                                        "/n, map " + sm.map + ")"});
+  std::vector<std::pair<std::string, const std::vector<int>*>> lists;
+  const std::vector<SweepVariant>& vars = v.spec.variants;
+  if (vars.empty() || std::any_of(vars.begin(), vars.end(), [](const SweepVariant& x) { return !x.has_k; })) {
+    lists.emplace_back(kKPath, &v.spec.k);
+  }
+  for (std::size_t i = 0; i < vars.size(); ++i) {
+    if (vars[i].has_k) lists.emplace_back("/variants/" + std::to_string(i) + "/k", &vars[i].k);
+  }
+  for (const auto& [kpath, ks] : lists) {
+    for (int n : sm.n) {
+      for (int k : *ks) {
+        if (k > n) {
+          v.errors.push_back({kpath, std::to_string(k) + " exceeds N = " + std::to_string(n) + " (" + path +
+                                         "/n, map " + sm.map + ")"});
+        }
       }
     }
   }
@@ -745,8 +941,16 @@ void CheckCount(const SweepLimits& limits, Validation& v) {
   long double total = 0;
   long double per_k = spec.repeats;
   for (const SweepAxis& a : spec.axes) per_k *= a.values.size();
-  for (const SweepMap& m : spec.maps) {
-    for (int n : m.n) total += per_k * m.sources.size() * (spec.k_all ? n + 1 : spec.k.size());
+  auto count = [&](long double per, bool k_all, std::size_t ks) {
+    for (const SweepMap& m : spec.maps) {
+      for (int n : m.n) total += per * m.sources.size() * (k_all ? n + 1 : ks);
+    }
+  };
+  if (spec.variants.empty()) count(per_k, spec.k_all, spec.k.size());
+  for (const SweepVariant& var : spec.variants) {
+    long double per = per_k;
+    for (const SweepAxis& a : var.axes) per *= a.values.size();
+    count(per, var.has_k ? var.k_all : spec.k_all, var.has_k ? var.k.size() : spec.k.size());
   }
   if (total > static_cast<long double>(limits.max_trials)) {
     v.errors.push_back({"", "the sweep expands to " +
@@ -771,6 +975,8 @@ std::vector<SpecError> ValidateSweepSpec(std::string_view text, const MapSources
   CheckTopLevel(*j, text, limits, v);
   CheckFixed(*j, v);
   CheckGrid(*j, v);
+  CheckVariants(*j, v);
+  CheckRules(v);
   CheckMaps(*j, lookup, v);
   if (v.errors.empty()) CheckCount(limits, v);
   if (v.errors.empty() && out) *out = std::move(v.spec);
@@ -852,16 +1058,39 @@ std::uint64_t TrialSeed(std::uint64_t base_seed, const TrialParams& params, int 
 }
 
 SweepPlan::SweepPlan(SweepSpec spec) : spec_(std::move(spec)), id_(next_plan_id++) {
-  std::uint64_t per_k = spec_.repeats;
-  for (const SweepAxis& a : spec_.axes) per_k *= a.values.size();
-  for (const SweepMap& m : spec_.maps) {
+  // The arms: the grid alone, or each variant's k and the grid's axes
+  // merged with the variant's, in name order.
+  auto arm = [this](bool k_all, const std::vector<int>& k, const std::vector<SweepAxis>& own) {
+    Arm a{k_all, k, spec_.axes, static_cast<std::uint64_t>(spec_.repeats)};
+    a.axes.insert(a.axes.end(), own.begin(), own.end());
+    std::stable_sort(a.axes.begin(), a.axes.end(), [](const SweepAxis& x, const SweepAxis& y) { return x.param < y.param; });
+    for (const SweepAxis& x : a.axes) a.per_k *= x.values.size();
+    arms_.push_back(std::move(a));
+  };
+  if (spec_.variants.empty()) arm(spec_.k_all, spec_.k, {});
+  for (const SweepVariant& v : spec_.variants) {
+    arm(v.has_k ? v.k_all : spec_.k_all, v.has_k ? v.k : spec_.k, v.axes);
+  }
+  arm_total_.assign(arms_.size(), 0);
+  for (std::size_t mi = 0; mi < spec_.maps.size(); ++mi) {
+    const SweepMap& m = spec_.maps[mi];
     for (int n : m.n) {
-      const std::uint64_t ks = spec_.k_all ? n + 1 : spec_.k.size();
-      const std::uint64_t count = per_k * ks * m.sources.size();
+      std::vector<std::uint64_t> first{0};
+      for (std::size_t a = 0; a < arms_.size(); ++a) {
+        first.push_back(first.back() + arms_[a].Count(n));
+        arm_total_[a] += arms_[a].Count(n) * m.sources.size();
+      }
+      const std::uint64_t count = first.back() * m.sources.size();
       blocks_.push_back({m.map, n, total_, count});
+      block_map_.push_back(mi);
+      arm_first_.push_back(std::move(first));
       total_ += count;
     }
   }
+}
+
+std::uint64_t SweepPlan::VariantSize(std::size_t variant) const {
+  return variant < arm_total_.size() ? arm_total_[variant] : 0;
 }
 
 SweepTrial SweepPlan::Trial(std::uint64_t index) const {
@@ -885,30 +1114,49 @@ TrialParams SweepPlan::Configuration(std::uint64_t index) const {
   std::size_t b = 0;
   while (index >= blocks_[b].first + blocks_[b].count) ++b;
   std::uint64_t rest = index - blocks_[b].first;
-  // Find the map of block b.
-  std::size_t mi = 0, seen = 0;
-  for (; mi < spec_.maps.size(); ++mi) {
-    if (b < seen + spec_.maps[mi].n.size()) break;
-    seen += spec_.maps[mi].n.size();
-  }
-  const SweepMap& m = spec_.maps[mi];
+  const SweepMap& m = spec_.maps[block_map_[b]];
   const int n = blocks_[b].n;
+  // Outermost first: source, then the arm (by the prefix sums of one
+  // source's trials), then within the arm by mixed radix.
+  const std::vector<std::uint64_t>& first = arm_first_[b];
+  const std::size_t source = rest / first.back();
+  rest %= first.back();
+  const std::size_t a = static_cast<std::size_t>(std::upper_bound(first.begin(), first.end(), rest) - first.begin()) - 1;
+  rest -= first[a];
+  const Arm& arm = arms_[a];
 
   TrialParams p;
   for (const auto& [name, value] : spec_.fixed) SetTrialParam(p, name, value);
   p.map = m.map;
   p.n = n;
-  // Innermost first: repeat, axes (last axis fastest), k, source.
+  p.source = m.sources[source];
+  // Innermost first: repeat, axes (last axis fastest), k.
   rest /= spec_.repeats;
-  for (auto a = spec_.axes.rbegin(); a != spec_.axes.rend(); ++a) {
-    SetTrialParam(p, a->param, a->values[rest % a->values.size()]);
-    rest /= a->values.size();
+  for (auto x = arm.axes.rbegin(); x != arm.axes.rend(); ++x) {
+    SetTrialParam(p, x->param, x->values[rest % x->values.size()]);
+    rest /= x->values.size();
   }
-  const std::uint64_t ks = spec_.k_all ? n + 1 : spec_.k.size();
-  p.k = spec_.k_all ? static_cast<int>(rest % ks) : spec_.k[rest % ks];
-  rest /= ks;
-  p.source = m.sources[rest];
+  p.k = arm.k_all ? static_cast<int>(rest) : arm.k[rest];
   return p;
+}
+
+std::string VariantLabel(const SweepVariant& variant) {
+  auto list = [](const std::vector<std::string>& values) {
+    std::string out;
+    for (const std::string& x : values) out += (out.empty() ? "" : ", ") + x;
+    return "[" + out + "]";
+  };
+  std::string out;
+  for (const SweepAxis& a : variant.axes) {
+    out += (out.empty() ? "" : " ") + a.param + "=" +
+           (variant.single.count(a.param) ? a.values.front() : list(a.values));
+  }
+  if (variant.has_k) {
+    std::vector<std::string> ks;
+    for (int k : variant.k) ks.push_back(std::to_string(k));
+    out += std::string(out.empty() ? "" : " ") + "k=" + (variant.k_all ? std::string("all") : list(ks));
+  }
+  return out.empty() ? "(the grid)" : out;
 }
 
 LongestTrial LongestTrialOf(const SweepSpec& spec) {
@@ -928,6 +1176,23 @@ LongestTrial LongestTrialOf(const SweepSpec& spec) {
     out = {0, ""};
     for (std::size_t i = 0; i < a.values.size(); ++i) consider(a.values[i], "/grid/steps/" + std::to_string(i));
   }
+  // A variant with steps of its own runs those; the others, the above.
+  const LongestTrial grid = out;
+  bool grid_runs = spec.variants.empty();
+  if (!grid_runs) out = {0, ""};
+  for (std::size_t v = 0; v < spec.variants.size(); ++v) {
+    bool own = false;
+    for (const SweepAxis& a : spec.variants[v].axes) {
+      if (a.param != "steps") continue;
+      own = true;
+      const std::string path = "/variants/" + std::to_string(v) + "/steps";
+      for (std::size_t i = 0; i < a.values.size(); ++i) {
+        consider(a.values[i], spec.variants[v].single.count("steps") ? path : path + "/" + std::to_string(i));
+      }
+    }
+    grid_runs |= !own;
+  }
+  if (grid_runs && grid.steps >= out.steps) out = grid;
   return out;
 }
 

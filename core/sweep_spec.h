@@ -8,6 +8,15 @@
 // decodes any index directly (mixed radix), so a server can hand out
 // trials by index without materialising 10^5 parameter sets.
 //
+// Variants make a sweep a union of grids instead of one product: each
+// variant adds axes of its own (and may give its own k) to the grid's, and
+// the sweep is every variant's product, one after the other within each
+// (map, n, source): the static splits beside each adaptive policy over its
+// own parameters, without crossing a policy's parameters with the others'
+// trials. A spec without variants is one grid, numbered as above; with
+// them, the variant comes after the source and before k, and Trial(i)
+// finds it by prefix sums.
+//
 // A trial's seed is DeriveSeed(base_seed, FNV-1a of every parameter but the
 // seed, as text, and the repeat): the same trial gets the same seed in any
 // sweep that contains it.
@@ -17,6 +26,7 @@
 #include <cstdint>
 #include <functional>
 #include <optional>
+#include <set>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -42,6 +52,16 @@ struct SweepAxis {
   std::vector<std::string> values;  // as SetTrialParam reads them
 };
 
+// One entry of "variants": axes of its own, crossed with the grid's; and k,
+// when it gives one, in place of /grid/k.
+struct SweepVariant {
+  bool has_k = false;           // "k" given: k_all / k below, not the spec's
+  bool k_all = false;
+  std::vector<int> k;
+  std::vector<SweepAxis> axes;  // by name; a single value is an axis of one
+  std::set<std::string> single;  // the axes given as one value, not a list
+};
+
 struct SweepSpec {
   std::string name;
   std::string description;
@@ -52,6 +72,7 @@ struct SweepSpec {
   std::vector<int> k;                  // otherwise these k for every n
   std::vector<SweepAxis> axes;         // grid axes other than k, by name
   std::vector<std::pair<std::string, std::string>> fixed;  // parameter -> value
+  std::vector<SweepVariant> variants;  // empty: the grid alone
 };
 
 // What validation needs to know of a map: its source names, or nullopt when
@@ -65,9 +86,14 @@ struct SweepLimits {
   std::size_t max_spec_bytes = 1 << 20;
 };
 
-// The steps of the spec's longest trial (a "steps" grid axis, a fixed value,
-// or TrialParams' default), with the spec path that gives it ("" for the
-// default). Servers bound trial length with it. The spec must be valid.
+// A variant for people: its parameters and k as the spec gives them,
+// "roles=give-up give_up_after=[100, 300] k=[2, 6]" ("(the grid)" for an
+// empty one).
+std::string VariantLabel(const SweepVariant& variant);
+
+// The steps of the spec's longest trial (a "steps" axis of the grid or of a
+// variant, a fixed value, or TrialParams' default), with the spec path that
+// gives it ("" for the default). Servers bound trial length with it. The spec must be valid.
 struct LongestTrial {
   int steps = 0;
   std::string path;
@@ -111,13 +137,32 @@ class SweepPlan {
   };
   const std::vector<Block>& blocks() const { return blocks_; }
 
+  // The trials of variant `variant` (an index into spec().variants; 0 for
+  // a spec without variants) in every block.
+  std::uint64_t VariantSize(std::size_t variant) const;
+
  private:
+  // A variant as expansion reads it: its k and every axis (the grid's and
+  // its own) in name order. A spec without variants has one, the grid.
+  struct Arm {
+    bool k_all = false;
+    std::vector<int> k;
+    std::vector<SweepAxis> axes;
+    std::uint64_t per_k = 1;  // repeats x the product of the axes' sizes
+    std::uint64_t Count(int n) const { return per_k * (k_all ? n + 1 : k.size()); }
+  };
   // Trial `index`'s parameters but its seed (the repeat's configuration).
   TrialParams Configuration(std::uint64_t index) const;
 
   SweepSpec spec_;
   std::uint64_t id_;  // this plan among all, for a thread's cache of its last configuration
+  std::vector<Arm> arms_;
   std::vector<Block> blocks_;
+  std::vector<std::size_t> block_map_;  // blocks_[b]'s index in spec_.maps
+  // Per block: where each arm starts within one source's trials, and (last)
+  // one source's trials: prefix sums of Arm::Count(n).
+  std::vector<std::vector<std::uint64_t>> arm_first_;
+  std::vector<std::uint64_t> arm_total_;  // each arm's trials in all blocks
   std::uint64_t total_ = 0;
 };
 

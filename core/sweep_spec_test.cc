@@ -6,6 +6,7 @@
 #include <atomic>
 #include <cstdint>
 #include <cstdlib>
+#include <map>
 #include <optional>
 #include <set>
 #include <string>
@@ -881,6 +882,310 @@ TEST(SweepSpecPatrolAxis, InterferenceDistanceMeasuresOnlyAndNeverMovesASeed) {
   }
   s.extra = R"(, "fixed": {"interference_distance": -1})";
   EXPECT_TRUE(HasError(Errors(s.str()), "/fixed/interference_distance", "[0, 1000]"));
+}
+
+}  // namespace
+}  // namespace vigil
+
+namespace vigil {
+namespace {
+
+// --- variants ------------------------------------------------------------
+
+// The issue's shape, small: static splits beside two adaptive policies over
+// their own parameters and initial k, on two team sizes and two sources.
+SpecText VariantSpec() {
+  SpecText s;
+  s.maps = R"([{"map": "cumberland", "n": [3, 4], "sources": ["open", "corner"]}])";
+  s.grid = R"({"k": "all", "comm_range": [1.5, "global"], "pm": [true, false]})";
+  s.extra = R"(, "variants": [
+    {"roles": "static"},
+    {"roles": "give-up", "give_up_after": [100, 300], "k": [2, 3]},
+    {"roles": "recruit", "recruit_rssi": [-60, -45], "recruit_cap": 2, "k": [0, 2]}])";
+  return s;
+}
+
+// Every trial of a spec, enumerated the long way: maps, n, sources, then
+// each variant, k, the axes (the grid's and the variant's) in name order
+// with the last fastest, then the repeat.
+std::vector<std::string> BruteForce(const SweepSpec& spec) {
+  std::vector<std::string> out;
+  std::vector<SweepVariant> vars = spec.variants;
+  if (vars.empty()) vars.push_back({});
+  for (const SweepMap& m : spec.maps) {
+    for (int n : m.n) {
+      for (const std::string& source : m.sources) {
+        for (const SweepVariant& var : vars) {
+          std::vector<int> ks = var.has_k ? var.k : spec.k;
+          if (var.has_k ? var.k_all : spec.k_all) {
+            ks.clear();
+            for (int k = 0; k <= n; ++k) ks.push_back(k);
+          }
+          std::vector<SweepAxis> axes = spec.axes;
+          axes.insert(axes.end(), var.axes.begin(), var.axes.end());
+          std::sort(axes.begin(), axes.end(), [](const SweepAxis& a, const SweepAxis& b) { return a.param < b.param; });
+          for (int k : ks) {
+            std::vector<std::size_t> digit(axes.size(), 0);
+            for (;;) {
+              for (int r = 0; r < spec.repeats; ++r) {
+                SweepTrial t;
+                for (const auto& [name, value] : spec.fixed) SetTrialParam(t.params, name, value);
+                t.params.map = m.map;
+                t.params.n = n;
+                t.params.source = source;
+                t.params.k = k;
+                for (std::size_t a = 0; a < axes.size(); ++a) SetTrialParam(t.params, axes[a].param, axes[a].values[digit[a]]);
+                t.repeat = r;
+                out.push_back(Identity(t));
+              }
+              std::size_t a = axes.size();
+              while (a > 0 && ++digit[a - 1] == axes[a - 1].values.size()) digit[--a] = 0;
+              if (a == 0) break;
+            }
+          }
+        }
+      }
+    }
+  }
+  return out;
+}
+
+TEST(SweepSpecVariants, CountIsTheSumOverVariants) {
+  const SweepPlan plan(Parse(VariantSpec().str()));
+  // Per (n, source), 2 comm ranges x 2 PM x 2 repeats = 8 trials per k and
+  // value of a variant's own axes:
+  //   static: k 0..n              -> (n + 1) x 8
+  //   give-up: 2 k x 2 give_up_after -> 4 x 8
+  //   recruit: 2 k x 2 recruit_rssi  -> 4 x 8
+  // n = 3: 4 + 4 + 4 = 12 x 8 = 96 per source; n = 4: 13 x 8 = 104.
+  ASSERT_EQ(plan.blocks().size(), 2u);
+  EXPECT_EQ(plan.blocks()[0].count, 2u * 96);
+  EXPECT_EQ(plan.blocks()[1].first, 2u * 96);
+  EXPECT_EQ(plan.blocks()[1].count, 2u * 104);
+  EXPECT_EQ(plan.size(), 2u * 96 + 2u * 104);
+  EXPECT_EQ(plan.VariantSize(0), 2u * 4 * 8 + 2u * 5 * 8);
+  EXPECT_EQ(plan.VariantSize(1), 4u * 4 * 8);
+  EXPECT_EQ(plan.VariantSize(2), 4u * 4 * 8);
+  EXPECT_EQ(plan.VariantSize(0) + plan.VariantSize(1) + plan.VariantSize(2), plan.size());
+  // The trial limit counts the same sum.
+  SweepLimits limits;
+  limits.max_trials = plan.size();
+  EXPECT_TRUE(Errors(VariantSpec().str(), limits).empty());
+  limits.max_trials = plan.size() - 1;
+  EXPECT_TRUE(HasError(Errors(VariantSpec().str(), limits), "", std::to_string(plan.size()) + " trials"));
+}
+
+TEST(SweepSpecVariants, EveryIndexDecodesAsTheBruteForceEnumeration) {
+  const SweepSpec spec = Parse(VariantSpec().str());
+  const SweepPlan plan(spec);
+  const std::vector<std::string> want = BruteForce(spec);
+  ASSERT_EQ(want.size(), plan.size());
+  std::set<std::uint64_t> seeds;
+  for (std::uint64_t i = 0; i < plan.size(); ++i) {
+    const SweepTrial t = plan.Trial(i);
+    ASSERT_EQ(Identity(t), want[i]) << "index " << i;
+    EXPECT_EQ(t.params.seed, TrialSeed(spec.base_seed, t.params, t.repeat)) << "index " << i;
+    EXPECT_TRUE(t.params.Validate().ok()) << i << ": " << t.params.Validate().message();
+    seeds.insert(t.params.seed);
+  }
+  EXPECT_EQ(seeds.size(), plan.size());
+  // Backwards too (no trial from the cache of another configuration).
+  for (std::uint64_t i = plan.size(); i-- > 0;) ASSERT_EQ(Identity(plan.Trial(i)), want[i]) << "index " << i;
+  // Spot checks of the order: the first trials are the static variant's
+  // at k = 0; within n = 3, source open, give-up starts after static's
+  // 4 k x 8 trials.
+  EXPECT_EQ(plan.Trial(0).params.roles, "static");
+  EXPECT_EQ(plan.Trial(0).params.k, 0);
+  const SweepTrial g = plan.Trial(32);
+  EXPECT_EQ(g.params.roles, "give-up");
+  EXPECT_EQ(g.params.k, 2);
+  EXPECT_EQ(g.params.give_up_after, 100);
+  EXPECT_EQ(g.params.source, "open");
+  EXPECT_EQ(g.repeat, 0);
+  EXPECT_EQ(plan.Trial(96).params.source, "corner");
+  EXPECT_EQ(plan.Trial(96).params.roles, "static");
+  // A variant's single value applies to all its trials.
+  for (std::uint64_t i = 64; i < 96; ++i) {
+    EXPECT_EQ(plan.Trial(i).params.roles, "recruit");
+    EXPECT_EQ(plan.Trial(i).params.recruit_cap, 2);
+  }
+}
+
+TEST(SweepSpecVariants, ASpecOfOneEmptyVariantExpandsAsTheGridAlone) {
+  SpecText plain;
+  plain.grid = R"({"k": "all", "algorithm": ["pso", "ecoli"], "comm_range": [2.5, "global"]})";
+  SpecText one = plain;
+  one.extra = R"(, "variants": [{}])";
+  const SweepPlan a(Parse(plain.str())), b(Parse(one.str()));
+  ASSERT_EQ(a.size(), b.size());
+  for (std::uint64_t i = 0; i < a.size(); ++i) {
+    ASSERT_EQ(Identity(a.Trial(i)), Identity(b.Trial(i))) << i;
+    ASSERT_EQ(a.Trial(i).params.seed, b.Trial(i).params.seed) << i;
+  }
+  // And no variants at all is one arm: VariantSize(0) is the whole sweep.
+  EXPECT_EQ(a.VariantSize(0), a.size());
+  EXPECT_TRUE(a.spec().variants.empty());
+}
+
+TEST(SweepSpecVariants, PresetsDecodeAsTheBruteForceEnumeration) {
+  // The presets have no variants: expansion is the plain grid's, index for
+  // index (the paper preset's indices are also pinned above and by the
+  // trial goldens).
+  for (const char* name : {"demo", "paper"}) {
+    const SweepPlan plan = Preset(name);
+    const std::vector<std::string> want = BruteForce(plan.spec());
+    ASSERT_EQ(want.size(), plan.size()) << name;
+    for (std::uint64_t i = 0; i < plan.size(); i += (plan.size() > 1000 ? 37 : 1)) {
+      ASSERT_EQ(Identity(plan.Trial(i)), want[i]) << name << " " << i;
+    }
+  }
+}
+
+TEST(SweepSpecVariants, ATrialHasTheSeedItHasInAPlainGrid) {
+  const SweepPlan variants(Parse(VariantSpec().str()));
+  // The same trials as three plain grids: roles and the policies'
+  // parameters as axes or fixed values.
+  SpecText st = VariantSpec(), gu = VariantSpec(), rc = VariantSpec();
+  st.extra = "";
+  gu.grid = R"({"k": [2, 3], "comm_range": [1.5, "global"], "pm": [true, false], "give_up_after": [100, 300]})";
+  gu.extra = R"(, "fixed": {"roles": "give-up"})";
+  rc.grid = R"({"k": [0, 2], "comm_range": [1.5, "global"], "pm": [true, false], "recruit_rssi": [-60, -45],
+                "roles": ["recruit"]})";
+  rc.extra = R"(, "fixed": {"recruit_cap": 2})";
+  std::map<std::string, std::uint64_t> plain;
+  for (const SpecText* s : {&st, &gu, &rc}) {
+    const SweepPlan p(Parse(s->str()));
+    for (std::uint64_t i = 0; i < p.size(); ++i) plain.emplace(Identity(p.Trial(i)), p.Trial(i).params.seed);
+  }
+  ASSERT_EQ(plain.size(), variants.size());
+  for (std::uint64_t i = 0; i < variants.size(); ++i) {
+    const SweepTrial t = variants.Trial(i);
+    const auto it = plain.find(Identity(t));
+    ASSERT_NE(it, plain.end()) << Identity(t);
+    EXPECT_EQ(t.params.seed, it->second) << Identity(t);
+  }
+}
+
+TEST(SweepSpecVariants, ErrorsNameTheirPaths) {
+  SpecText s = VariantSpec();
+  // A value a parameter refuses, by its index; a single value, by its key.
+  s.extra = R"(, "variants": [{"roles": "static"}, {"roles": "give-up", "give_up_after": [0, 300]},
+                               {"roles": "nope"}])";
+  std::vector<SpecError> errors = Errors(s.str());
+  EXPECT_TRUE(HasError(errors, "/variants/1/give_up_after/0", "must be >= 1 step")) << Render(errors);
+  EXPECT_TRUE(HasError(errors, "/variants/2/roles", "unknown 'nope'")) << Render(errors);
+  EXPECT_EQ(errors.size(), 2u) << Render(errors);
+  // A parameter of the grid or the fixed ones: both paths named.
+  s.extra = R"(, "fixed": {"recruit_cap": 2}, "variants": [{"pm": true}, {"recruit_cap": [1, 3]}])";
+  errors = Errors(s.str());
+  EXPECT_TRUE(HasError(errors, "/variants/0/pm", "also set in /grid/pm")) << Render(errors);
+  EXPECT_TRUE(HasError(errors, "/variants/1/recruit_cap", "also set in /fixed/recruit_cap")) << Render(errors);
+  // Unknown parameters, per-map ones, the seed, empty and repeated lists.
+  s.extra = R"(, "variants": [{"warp": 1}, {"n": [3]}, {"seed": 4}, {"give_up_after": []},
+                               {"give_up_after": [100, 100]}, {"give_up_after": null}])";
+  errors = Errors(s.str());
+  EXPECT_TRUE(HasError(errors, "/variants/0/warp", "unknown parameter")) << Render(errors);
+  EXPECT_TRUE(HasError(errors, "/variants/1/n", "per map")) << Render(errors);
+  EXPECT_TRUE(HasError(errors, "/variants/2/seed", "base_seed")) << Render(errors);
+  EXPECT_TRUE(HasError(errors, "/variants/3/give_up_after", "at least one value")) << Render(errors);
+  EXPECT_TRUE(HasError(errors, "/variants/4/give_up_after", "listed twice")) << Render(errors);
+  EXPECT_TRUE(HasError(errors, "/variants/5/give_up_after", "must be a value")) << Render(errors);
+  // The shape of /variants itself.
+  s.extra = R"(, "variants": [])";
+  EXPECT_TRUE(HasError(Errors(s.str()), "/variants", "non-empty list"));
+  s.extra = R"(, "variants": {"roles": "static"})";
+  EXPECT_TRUE(HasError(Errors(s.str()), "/variants", "non-empty list"));
+  s.extra = R"(, "variants": [{"roles": "static"}, "give-up"])";
+  EXPECT_TRUE(HasError(Errors(s.str()), "/variants/1", "must be an object"));
+  s.extra = R"(, "variants": [{"roles": "static", "roles": "recruit"}])";
+  EXPECT_TRUE(HasError(Errors(s.str()), "/variants/0/roles", "duplicate key"));
+}
+
+TEST(SweepSpecVariants, AVariantsKIsCheckedAgainstEveryN) {
+  SpecText s = VariantSpec();  // n 3 and 4
+  s.extra = R"(, "variants": [{"roles": "static"}, {"roles": "give-up", "k": [2, 4]}, {"roles": "recruit", "k": "x"}])";
+  std::vector<SpecError> errors = Errors(s.str());
+  EXPECT_TRUE(HasError(errors, "/variants/1/k", "4 exceeds N = 3 (/maps/0/n, map cumberland)")) << Render(errors);
+  EXPECT_TRUE(HasErrorUnder(errors, "/variants/2/k")) << Render(errors);
+  // /grid/k is checked only when a variant uses it: here none does.
+  s.grid = R"({"k": [4], "pm": [true, false]})";
+  s.extra = R"(, "variants": [{"roles": "static", "k": [0, 3]}, {"roles": "give-up", "k": 1}])";
+  errors = Errors(s.str());
+  EXPECT_TRUE(errors.empty()) << Render(errors);
+  const SweepPlan plan(Parse(s.str()));
+  EXPECT_EQ(plan.size(), 2u * 2 * 3 * 2 * 2);  // 2 n x 2 sources x 3 k x 2 PM x 2 repeats
+  for (std::uint64_t i = 0; i < plan.size(); ++i) EXPECT_NE(plan.Trial(i).params.k, 4);
+  s.extra = R"(, "variants": [{"roles": "static", "k": [0, 3]}, {"roles": "give-up"}])";
+  EXPECT_TRUE(HasError(Errors(s.str()), "/grid/k", "4 exceeds N = 3"));
+}
+
+TEST(SweepSpecVariants, RulesBetweenParametersHoldInEachVariant) {
+  SpecText s;
+  s.grid = R"({"k": [0]})";
+  // steps 100 breaks the default onset window, in the variant that has it.
+  s.extra = R"(, "variants": [{"steps": [2000, 100]}, {"steps": 100, "onset_min": 10, "onset_max": 50,
+                                                         "idleness_from": 20}])";
+  std::vector<SpecError> errors = Errors(s.str());
+  EXPECT_TRUE(HasError(errors, "/variants/0/steps/1", "must be before the last step (100)")) << Render(errors);
+  ASSERT_FALSE(errors.empty());
+  for (const SpecError& e : errors) EXPECT_EQ(e.path, "/variants/0/steps/1") << Render(errors);
+  // A grid axis against a variant's: the grid's value is blamed, in that
+  // variant only.
+  s.grid = R"({"k": [0], "onset_max": [450, 500]})";
+  s.extra = R"(, "variants": [{"steps": [2000]}, {"steps": 480}])";
+  errors = Errors(s.str());
+  EXPECT_TRUE(HasError(errors, "/grid/onset_max/1", "500 must be before the last step (480)")) << Render(errors);
+  EXPECT_TRUE(HasError(errors, "/grid/onset_max/1", "in /variants/1")) << Render(errors);
+  EXPECT_EQ(errors.size(), 1u) << Render(errors);
+  // A breach of the grid alone is listed once, not per variant: steps 100
+  // breaks two rules (onset_max < steps, idleness_from <= steps).
+  s.grid = R"({"k": [0], "steps": [2000, 100]})";
+  s.extra = R"(, "variants": [{"roles": "static"}, {"roles": "give-up"}])";
+  errors = Errors(s.str());
+  EXPECT_TRUE(HasError(errors, "/grid/steps/1", "onset_max")) << Render(errors);
+  EXPECT_TRUE(HasError(errors, "/grid/steps/1", "idleness_from")) << Render(errors);
+  EXPECT_EQ(errors.size(), 2u) << Render(errors);
+}
+
+TEST(SweepSpecVariants, VariantsThatShareATrialAreRefused) {
+  SpecText s = VariantSpec();
+  // Both give static trials at k = 2 (roles at its default in the second).
+  s.extra = R"(, "variants": [{"roles": "static"}, {"give_up_after": [100, 300], "k": [2]}])";
+  std::vector<SpecError> errors = Errors(s.str());
+  EXPECT_TRUE(HasError(errors, "/variants/1", "shares trials with /variants/0 (k = 2, give_up_after = 300, roles = static)"))
+      << Render(errors);
+  // The same number written twice is the same value.
+  s.extra = R"(, "variants": [{"roles": "recruit", "recruit_rssi": -60, "k": [2]},
+                               {"roles": ["recruit"], "recruit_rssi": [-60.0], "k": [2, 3]}])";
+  EXPECT_TRUE(HasError(Errors(s.str()), "/variants/1", "shares trials with /variants/0"));
+  // Disjoint k, or any parameter apart, is fine.
+  s.extra = R"(, "variants": [{"roles": "give-up", "k": [2]}, {"roles": "give-up", "k": [3]},
+                               {"roles": "give-up", "give_up_after": 50, "k": [2]}])";
+  errors = Errors(s.str());
+  EXPECT_TRUE(errors.empty()) << Render(errors);
+}
+
+TEST(SweepSpecVariants, LongestTrialLooksInVariants) {
+  SpecText s;
+  s.grid = R"({"k": [0]})";
+  s.extra = R"(, "variants": [{"roles": "static"}, {"roles": "give-up", "steps": [3000, 9000]}])";
+  LongestTrial l = LongestTrialOf(Parse(s.str()));
+  EXPECT_EQ(l.steps, 9000);
+  EXPECT_EQ(l.path, "/variants/1/steps/1");
+  s.extra = R"(, "variants": [{"roles": "static"}, {"roles": "give-up", "steps": 3000}])";
+  l = LongestTrialOf(Parse(s.str()));
+  EXPECT_EQ(l.steps, 3000);
+  EXPECT_EQ(l.path, "/variants/1/steps");
+  // Every variant with steps of its own: the default runs in none.
+  s.extra = R"(, "variants": [{"roles": "static", "steps": 900}, {"roles": "give-up", "steps": 1000}])";
+  l = LongestTrialOf(Parse(s.str()));
+  EXPECT_EQ(l.steps, 1000);
+  EXPECT_EQ(l.path, "/variants/1/steps");
+  // A variant without steps runs the fixed value.
+  s.extra = R"(, "fixed": {"roles": "give-up"}, "variants": [{"give_up_after": 10}, {"give_up_after": 20, "steps": 900}])";
+  l = LongestTrialOf(Parse(s.str()));
+  EXPECT_EQ(l.steps, TrialParams{}.steps);
+  EXPECT_EQ(l.path, "");
 }
 
 }  // namespace
