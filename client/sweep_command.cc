@@ -11,6 +11,7 @@
 
 #include "client/cli_common.h"
 #include "core/printable.h"
+#include "core/role_policy.h"
 #include "core/sweep_spec.h"
 #include "core/trial_table.h"
 #include "core/world_cache.h"
@@ -83,17 +84,29 @@ int RunExpand(const ExpandOptions& o) {
   for (const auto& b : plan.blocks()) {
     std::printf("%-14s %5d %9llu\n", TerminalSafe(b.map).c_str(), b.n, static_cast<unsigned long long>(b.count));
   }
+  if (!plan.spec().variants.empty()) {
+    std::printf("%-7s %9s  %s\n", "variant", "trials", "parameters");
+    for (std::size_t v = 0; v < plan.spec().variants.size(); ++v) {
+      std::printf("%-7zu %9llu  %s\n", v, static_cast<unsigned long long>(plan.VariantSize(v)),
+                  TerminalSafe(VariantLabel(plan.spec().variants[v])).c_str());
+    }
+  }
   if (o.samples > 0 && plan.size() > 0) {
     std::printf("sample trials:\n");
     const std::uint64_t step = std::max<std::uint64_t>(1, plan.size() / o.samples);
     for (std::uint64_t i = 0, shown = 0; i < plan.size() && shown < static_cast<std::uint64_t>(o.samples);
          i += step, ++shown) {
       const SweepTrial t = plan.Trial(i);
-      std::printf("  #%llu map=%s n=%d k=%d algorithm=%s comm_range=%s pm=%s source=%s repeat=%d seed=%llu\n",
+      // With variants, the role policy and its parameters too (RoleConfigOf).
+      const std::string roles = plan.spec().variants.empty()
+                                    ? ""
+                                    : " roles=" + t.params.roles +
+                                          (RoleConfigOf(t.params).empty() ? "" : " " + RoleConfigOf(t.params));
+      std::printf("  #%llu map=%s n=%d k=%d algorithm=%s comm_range=%s pm=%s source=%s%s repeat=%d seed=%llu\n",
                   static_cast<unsigned long long>(i), TerminalSafe(t.params.map).c_str(), t.params.n, t.params.k,
                   TerminalSafe(t.params.algorithm).c_str(), FormatTrialParam(t.params, "comm_range").c_str(),
-                  t.params.pm ? "true" : "false", TerminalSafe(t.params.source).c_str(), t.repeat,
-                  static_cast<unsigned long long>(t.params.seed));
+                  t.params.pm ? "true" : "false", TerminalSafe(t.params.source).c_str(), TerminalSafe(roles).c_str(),
+                  t.repeat, static_cast<unsigned long long>(t.params.seed));
     }
   }
   return kExitOk;

@@ -183,7 +183,15 @@ class SweepHandlers {
     for (const SweepPlan::Block& b : plan.blocks()) {
       groups.push_back({{"map", b.map}, {"n", b.n}, {"trials", b.count}});
     }
-    SendJson(res, {{"name", spec->name}, {"total", plan.size()}, {"groups", groups}});
+    Json out = {{"name", spec->name}, {"total", plan.size()}, {"groups", groups}};
+    if (!spec->variants.empty()) {
+      Json variants = Json::array();
+      for (std::size_t v = 0; v < spec->variants.size(); ++v) {
+        variants.push_back({{"label", VariantLabel(spec->variants[v])}, {"trials", plan.VariantSize(v)}});
+      }
+      out["variants"] = variants;
+    }
+    SendJson(res, out);
   }
 
   void Get(const Request& q, Response& res) {

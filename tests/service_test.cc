@@ -6,6 +6,7 @@
 #include <gtest/gtest.h>
 
 #include <filesystem>
+#include <map>
 #include <nlohmann/json.hpp>
 #include <regex>
 #include <set>
@@ -211,6 +212,109 @@ TEST_F(ServiceTest, KilledServerRestartsOnTheSameDatabaseAndNothingIsLostOrDoubl
   StartServer(addr);  // same file, same port: the workers reconnect
   ASSERT_TRUE(WaitDone(id)) << Status(id).dump() << server_->Log();
   EXPECT_EQ(Status(id)["done"], 504);
+  ExpectSameAsLocalRun(id, spec);
+}
+
+// A spec with variants through vigild and a worker: every stored trial has
+// the parameters of its place in the union (static splits, then each
+// policy over its own parameters and k), and a trial has the seed and the
+// outcome it has in a plain grid of the same parameters.
+TEST_F(ServiceTest, SweepWithVariantsStoresEachVariantsTrials) {
+  StartServer();
+  auto w = StartWorker("w1");
+  const std::string common = R"("base_seed": 41, "repeats": 1,
+    "maps": [{"map": "cumberland", "n": [4], "sources": ["open"]}],
+    "fixed": {"steps": 700, "comm_range": 4, "algorithm": "pso")";
+  const std::string spec = R"({"name": "variants", )" + common + R"(},
+    "grid": {"k": [0, 2], "pm": [true, false]},
+    "variants": [{"roles": "static"},
+                 {"roles": "give-up", "give_up_after": [50, 200], "k": [2, 4]},
+                 {"roles": "recruit", "recruit_rssi": -60}]})";
+  // The give-up variant's trials as a plain grid.
+  const std::string plain = R"({"name": "plain", )" + common + R"(, "roles": "give-up"},
+    "grid": {"k": [2, 4], "give_up_after": [50, 200], "pm": [true, false]}})";
+  const std::int64_t id = Submit(spec);
+  const std::int64_t plain_id = Submit(plain);
+  ASSERT_GT(id, 0);
+  ASSERT_GT(plain_id, 0);
+  ASSERT_TRUE(WaitDone(id)) << Status(id).dump() << server_->Log();
+  ASSERT_TRUE(WaitDone(plain_id)) << Status(plain_id).dump();
+  EXPECT_EQ(Status(id)["total"], 16);  // 2 k x 2 PM + 2 k x 2 give_up_after x 2 PM + 2 k x 2 PM
+  EXPECT_EQ(Status(id)["failed"], 0);
+  EXPECT_EQ(Status(plain_id)["total"], 8);
+
+  auto get = [&](std::int64_t sweep, int index) {
+    auto r = RunCommand("curl -s 'http://" + rest_address_ + "/api/v1/sweeps/" + std::to_string(sweep) + "/trials/" +
+                        std::to_string(index) + "'");
+    auto j = nlohmann::json::parse(r.out, nullptr, false);
+    return j.is_discarded() ? nlohmann::json::object() : j.value("trial", nlohmann::json::object());
+  };
+  // The union in its order: variant, k, the axes by name (give_up_after
+  // before pm), the repeat.
+  struct Want {
+    const char* roles;
+    int k;
+    const char* own;  // the variant's own parameter, or ""
+    const char* value;
+    bool pm;
+  };
+  const std::vector<Want> want = {
+      {"static", 0, "", "", true},  {"static", 0, "", "", false}, {"static", 2, "", "", true},
+      {"static", 2, "", "", false},
+      {"give-up", 2, "give_up_after", "50", true},  {"give-up", 2, "give_up_after", "50", false},
+      {"give-up", 2, "give_up_after", "200", true}, {"give-up", 2, "give_up_after", "200", false},
+      {"give-up", 4, "give_up_after", "50", true},  {"give-up", 4, "give_up_after", "50", false},
+      {"give-up", 4, "give_up_after", "200", true}, {"give-up", 4, "give_up_after", "200", false},
+      {"recruit", 0, "recruit_rssi", "-60", true},  {"recruit", 0, "recruit_rssi", "-60", false},
+      {"recruit", 2, "recruit_rssi", "-60", true},  {"recruit", 2, "recruit_rssi", "-60", false}};
+  std::map<std::string, nlohmann::json> plain_trials;  // by every parameter but the seed
+  auto key = [](nlohmann::json params) {
+    params.erase("seed");
+    return params.dump();
+  };
+  for (int i = 0; i < 8; ++i) {
+    const nlohmann::json t = get(plain_id, i);
+    ASSERT_EQ(t.value("state", ""), "done") << t.dump();
+    plain_trials[key(t["params"])] = t;
+  }
+  int matched = 0;
+  for (std::size_t i = 0; i < want.size(); ++i) {
+    SCOPED_TRACE("trial " + std::to_string(i));
+    const nlohmann::json t = get(id, static_cast<int>(i));
+    ASSERT_EQ(t.value("state", ""), "done") << t.dump();
+    const nlohmann::json& p = t["params"];
+    EXPECT_EQ(p.value("roles", ""), want[i].roles);
+    EXPECT_EQ(p.value("k", ""), std::to_string(want[i].k));
+    EXPECT_EQ(p.value("pm", ""), want[i].pm ? "true" : "false");
+    if (*want[i].own) {
+      EXPECT_EQ(p.value(want[i].own, ""), want[i].value);
+    }
+    EXPECT_EQ(p.value("give_up_after", ""), *want[i].own == 'g' ? want[i].value : "300");  // else the default
+    EXPECT_EQ(p.value("steps", ""), "700");
+    // The stored line is this trial's: its index, k and seed.
+    // (map,n,k,algorithm,comm_range,pm,source,repeat,seed,idleness,ttf,found,index,...)
+    const std::string line = t["result"].value("csv_line", "");
+    std::vector<std::string> field;
+    std::istringstream cells(line);
+    for (std::string cell; field.size() < 13 && std::getline(cells, cell, ',');) field.push_back(cell);
+    ASSERT_EQ(field.size(), 13u) << line;
+    EXPECT_EQ(field[2], std::to_string(want[i].k)) << line;
+    EXPECT_EQ(field[5], want[i].pm ? "true" : "false") << line;
+    EXPECT_EQ(field[8], p.value("seed", "?")) << line;
+    EXPECT_EQ(field[12], std::to_string(i)) << line;
+    // A give-up trial is the plain grid's: the same seed, the same outcome.
+    if (std::string(want[i].roles) == "give-up") {
+      const auto twin = plain_trials.find(key(p));
+      ASSERT_NE(twin, plain_trials.end()) << p.dump();
+      EXPECT_EQ(p.value("seed", ""), twin->second["params"].value("seed", "?"));
+      EXPECT_EQ(t["result"]["idleness"], twin->second["result"]["idleness"]);
+      EXPECT_EQ(t["result"]["ttf"], twin->second["result"]["ttf"]);
+      EXPECT_EQ(t["result"]["found"], twin->second["result"]["found"]);
+      ++matched;
+    }
+  }
+  EXPECT_EQ(matched, 8);
+  // The worker's trials are those of the spec run in one process.
   ExpectSameAsLocalRun(id, spec);
 }
 

@@ -40,6 +40,36 @@ TEST(SweepCli, InvalidSpecListsEveryErrorWithItsPath) {
   EXPECT_NE(r.out.find("/maps/0/sources/1: map 'cumberland' has no source 'cellar'"), std::string::npos) << r.out;
 }
 
+// A spec with variants: the count per (map, N) is the sum over them, each
+// variant's trials are listed, and the samples name their role policy.
+TEST(SweepCli, ExpandListsEachVariant) {
+  ScratchDir tmp;
+  const std::string spec = tmp.Write("variants.json", R"({"name": "v", "base_seed": 3, "repeats": 2,
+    "maps": [{"map": "cumberland", "n": [6], "sources": ["open"]}],
+    "grid": {"k": "all", "pm": [true, false]},
+    "variants": [{"roles": "static"}, {"roles": "give-up", "give_up_after": [100, 300], "k": [2, 6]}]})");
+  auto r = RunCommand(kVigil + " sweep expand " + spec + " --samples 4" + kPath);
+  ASSERT_EQ(r.exit_code, 0) << r.out;
+  // static: 7 k x 2 PM x 2 repeats = 28; give-up: 2 k x 2 x 2 x 2 = 16.
+  EXPECT_NE(r.out.find("sweep 'v': 44 trials"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("0              28  roles=static"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("1              16  give_up_after=[100, 300] roles=give-up k=[2, 6]"), std::string::npos) << r.out;
+  // Samples every 11th trial: #33 is give-up's 6th (k 2, give_up_after
+  // 300, PM true, repeat 1).
+  EXPECT_NE(r.out.find("#33 map=cumberland n=6 k=2 algorithm=pso comm_range=4 pm=true source=open roles=give-up "
+                       "give_up_after=300 repeat=1"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("#0 map=cumberland n=6 k=0 algorithm=pso comm_range=4 pm=true source=open roles=static repeat=0"),
+            std::string::npos) << r.out;
+  // A bad variant value, by its path.
+  const std::string bad = tmp.Write("bad.json", R"({"name": "v", "base_seed": 3, "repeats": 2,
+    "maps": [{"map": "cumberland", "n": [6], "sources": ["open"]}], "grid": {"k": "all", "pm": [true]},
+    "variants": [{"roles": "static", "pm": false}, {"roles": "give-up", "k": [7]}]})");
+  r = RunCommand(kVigil + " sweep expand " + bad + kPath);
+  EXPECT_EQ(r.exit_code, 3) << r.out;
+  EXPECT_NE(r.out.find("/variants/0/pm: also set in /grid/pm"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("/variants/1/k: 7 exceeds N = 6"), std::string::npos) << r.out;
+}
+
 TEST(SweepCli, RunWritesACsvThatAnalyzeReads) {
   ScratchDir tmp;
   const std::string spec = tmp.Write("small.json", R"({"name": "small", "base_seed": 9, "repeats": 2,

@@ -36,7 +36,10 @@ good = [preset("paper"), base,
         dict(base, grid=dict(base["grid"], k={"from": 0, "to": 6, "step": 2})),
         dict(base, grid=dict(base["grid"], comm_range={"from": 1.5, "to": 3.5, "step": 0.5})),
         dict(base, fixed={"steps": 1000, "c2": 2.0}),
-        dict(base, maps=[{"map": "cumberland", "n": [6, 12]}])]
+        dict(base, maps=[{"map": "cumberland", "n": [6, 12]}]),
+        dict(base, variants=[{"roles": "static"},
+                             {"roles": "give-up", "give_up_after": [100, 300], "k": [2, 6]},
+                             {"roles": "recruit", "recruit_rssi": {"from": -60, "to": -45, "step": 15}, "k": 1}])]
 bad = [dict(base, bogus=1),
        {k: v for k, v in base.items() if k != "base_seed"},
        dict(base, repeats=0),
@@ -51,14 +54,22 @@ bad = [dict(base, bogus=1),
        dict(base, grid=dict(base["grid"], algorithm=[])),
        dict(base, grid=dict(base["grid"], comm_range={"from": 1, "to": 2, "step": 0})),
        dict(base, fixed={"k": 3}),
-       dict(base, description="d" * 10001)]
+       dict(base, description="d" * 10001),
+       dict(base, variants=[]),
+       dict(base, variants=["give-up"]),
+       dict(base, variants=[{"n": [6]}]),
+       dict(base, variants=[{"give_up_after": []}]),
+       dict(base, variants=[{"roles": "give-up", "k": "some"}])]
 # Refused by vigil only: rules about values that a schema cannot know.
 vigil_only = [dict(base, grid=dict(base["grid"], k=[7])),
               dict(base, fixed={"steps": 500}),  # the onset window (400..600) would not fit
               dict(base, grid=dict(base["grid"], onset_max=[500, 2500])),  # 2500 is past steps (2000)
               dict(base, grid=dict(base["grid"], algorithm=["aco"])),
               dict(base, grid=dict(base["grid"], comm_range=[-1])),
-              dict(base, maps=[{"map": "cumberland", "n": [6], "sources": ["basement"]}])]
+              dict(base, maps=[{"map": "cumberland", "n": [6], "sources": ["basement"]}]),
+              dict(base, variants=[{"pm": True}]),  # also an axis of the grid
+              dict(base, variants=[{"roles": "give-up", "k": [7]}]),
+              dict(base, variants=[{"roles": "static"}, {"roles": ["static", "give-up"]}])]  # they share the static trials
 
 failures = 0
 for spec in good:

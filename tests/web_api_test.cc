@@ -165,6 +165,38 @@ TEST_F(WebApiTest, PresetsAndExpansionStoreNothing) {
   EXPECT_EQ(Call("GET", "/api/v1/sweeps").json()["sweeps"].size(), sweeps_before);
 }
 
+// A spec with variants expands to each variant's trials, in spec order,
+// and a bad variant value is named by its JSON pointer.
+TEST_F(WebApiTest, ExpansionCountsEachVariant) {
+  Json demo;
+  const Json presets = Call("GET", "/api/v1/presets").json();
+  for (const Json& p : presets["presets"]) {
+    if (p["name"] == "demo") demo = p["spec"];
+  }
+  ASSERT_TRUE(demo.is_object()) << presets.dump();
+  Reply plain = Call("POST", "/api/v1/sweeps:expand", demo.dump());
+  ASSERT_EQ(plain.status, 200) << plain.body;
+  EXPECT_FALSE(plain.json().contains("variants")) << plain.body;
+  // demo: k 0..6 x 3 algorithms x 2 ranges x 2 PM x 3 repeats = 252 static
+  // trials; give-up at 2 k x 2 give_up_after: 4 x 36 = 144.
+  Json spec = demo;
+  spec["variants"] = Json::parse(R"([{"roles": "static"},
+                                     {"roles": "give-up", "give_up_after": [100, 300], "k": [2, 6]}])");
+  Reply r = Call("POST", "/api/v1/sweeps:expand", spec.dump());
+  ASSERT_EQ(r.status, 200) << r.body;
+  EXPECT_EQ(r.json()["total"], 396);
+  const Json variants = r.json()["variants"];
+  ASSERT_EQ(variants.size(), 2u) << r.body;
+  EXPECT_EQ(variants[0]["label"], "roles=static");
+  EXPECT_EQ(variants[0]["trials"], 252);
+  EXPECT_EQ(variants[1]["label"], "give_up_after=[100, 300] roles=give-up k=[2, 6]");
+  EXPECT_EQ(variants[1]["trials"], 144);
+  spec["variants"][1]["give_up_after"][0] = 0;
+  Reply refused = Call("POST", "/api/v1/sweeps:expand", spec.dump());
+  EXPECT_EQ(refused.status, 400);
+  EXPECT_EQ(refused.json()["error"]["field"], "/variants/1/give_up_after/0") << refused.body;
+}
+
 TEST_F(WebApiTest, WorkersAreListedWithWhatTheyDid) {
   Reply r = Call("GET", "/api/v1/workers");
   ASSERT_EQ(r.status, 200) << r.body;

@@ -83,7 +83,8 @@ export function paintExpansion(f, res) {
   f.expandTotal.textContent = String(res.total);
   f.expandTable.hidden = false;
   f.expandTable.classList.remove('stale');
-  f.expandNote.textContent = `${res.total} trials in ${(res.groups || []).length} (map, N) groups.`;
+  f.expandNote.textContent = `${res.total} trials in ${(res.groups || []).length} (map, N) groups.` +
+    (res.variants ? ' Variants: ' + res.variants.map((v, i) => `${i}: ${v.label} (${v.trials})`).join('; ') + '.' : '');
 }
 
 // No table of trials (the spec did not expand).

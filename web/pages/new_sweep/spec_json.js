@@ -5,7 +5,7 @@
 // textarea can only show a selection, not colours).
 
 // The spec with its keys in docs/SWEEPS.md's order (vigild sends them
-// sorted): name, description, base_seed, repeats, maps, grid, fixed.
+// sorted): name, description, base_seed, repeats, maps, grid, fixed, variants.
 export function specOrder(spec) {
   const order = (o, keys) => {
     if (!o || typeof o !== 'object' || Array.isArray(o)) return o;
@@ -14,7 +14,7 @@ export function specOrder(spec) {
     for (const k of Object.keys(o)) if (!(k in out)) out[k] = o[k];
     return out;
   };
-  const s = order(spec, ['name', 'description', 'base_seed', 'repeats', 'maps', 'grid', 'fixed']);
+  const s = order(spec, ['name', 'description', 'base_seed', 'repeats', 'maps', 'grid', 'fixed', 'variants']);
   if (s && Array.isArray(s.maps)) s.maps = s.maps.map((m) => order(m, ['map', 'n', 'sources']));
   if (s && s.grid) s.grid = order(s.grid, ['k']);
   return s;

@@ -25,6 +25,7 @@ export function newHeader(id, onCancel) {
     done: stat('Done'), failed: stat('Failed'), rate: stat('Trials/s'), eta: stat('ETA'),
     created: stat('Created'), finished: stat('Finished'),
     spec: h('pre'),
+    variants: h('ul', {id: 'sweep-variants', class: 'variants', hidden: true}),
   };
   hd.progress = h('div', {id: 'sweep-progress', class: 'big-progress'}, hd.bar.el);
   hd.cancel.addEventListener('click', async () => {
@@ -43,6 +44,7 @@ export function headerSection(hd) {
     h('div', {class: 'page-head'}, hd.title, hd.state, h('span', {class: 'spacer'}), hd.cancel),
     hd.progress,
     h('div', {class: 'stats'}, hd.done.el, hd.failed.el, hd.rate.el, hd.eta.el, hd.created.el, hd.finished.el),
+    hd.variants,
     h('details', {class: 'spec', style: {marginTop: '12px'}}, h('summary', null, 'Spec'), hd.spec));
 }
 
@@ -73,4 +75,19 @@ export function paintHeader(hd, sweep, rate, eta) {
 
 export function paintSpec(hd, spec) {
   hd.spec.textContent = JSON.stringify(spec ?? {}, null, 2);
+  // A spec with variants is a union of grids (docs/SWEEPS.md): one line
+  // per variant, its own parameters as the spec gives them.
+  const variants = Array.isArray(spec && spec.variants) ? spec.variants : [];
+  fill(hd.variants, variants.map((v, i) => h('li', null, `variant ${i}: ${variantLabel(v)}`)));
+  hd.variants.hidden = !variants.length;
+}
+
+// "roles=give-up give_up_after=[100, 300] k=[2, 6]", as `vigil sweep expand` prints it.
+export function variantLabel(v) {
+  if (!v || typeof v !== 'object') return String(v);
+  const text = (x) => (Array.isArray(x) ? `[${x.map(text).join(', ')}]`
+    : x && typeof x === 'object' ? JSON.stringify(x) : String(x));
+  const keys = Object.keys(v).filter((k) => k !== 'k').sort();
+  if ('k' in v) keys.push('k');
+  return keys.map((k) => `${k}=${text(v[k])}`).join(' ') || '(the grid)';
 }
