@@ -191,10 +191,24 @@ namespace {
 
 // The rows every step runs on: the trials, or under the configuration unit
 // one row per configuration (AggregateConfigurations), each standing for
-// its repeats. Not copied or moved: `rows` may view `aggregated`.
+// its repeats. The paper's analysis is of fixed roles, where k is the
+// distribution: trials run under another role policy are left out and
+// counted (report/adaptive_study.h sets them beside the static ones). Not
+// copied or moved: `rows` may view `aggregated` or `fixed_roles`.
 struct Units {
   Units(std::span<const TrialRow> input, AnalysisUnit unit, Aggregate aggregate)
       : by_config(unit == AnalysisUnit::kConfiguration) {
+    const auto is_static = [](const TrialRow& r) { return r.roles == "static"; };
+    if (!std::all_of(input.begin(), input.end(), is_static)) {
+      for (const TrialRow& r : input) {
+        if (is_static(r)) {
+          fixed_roles.push_back(r);
+        } else {
+          ++adaptive;
+        }
+      }
+      input = fixed_roles;
+    }
     if (by_config) aggregated = AggregateConfigurations(input, aggregate);
     rows = by_config ? std::span<const TrialRow>(aggregated) : input;
   }
@@ -204,6 +218,8 @@ struct Units {
   int Weight(const TrialRow& r) const { return by_config ? r.repeat : 1; }  // trials a row stands for
 
   bool by_config;
+  int adaptive = 0;  // trials left out: run under a role policy other than static
+  std::vector<TrialRow> fixed_roles;
   std::vector<TrialRow> aggregated;
   std::span<const TrialRow> rows;
 };
@@ -512,6 +528,8 @@ AnalysisReport Analyze(std::span<const TrialRow> input, const AnalysisOptions& o
   rep.aggregate = options.aggregate;
   const Units units(input, options.unit, options.aggregate);
   rep.units = static_cast<int>(units.rows.size());
+  rep.adaptive_trials = units.adaptive;
+  rep.trials -= units.adaptive;
 
   const GroupRanges ranges = RangesOf(units);  // step 1
   for (const auto& [_, g] : ranges) rep.groups.push_back(g);

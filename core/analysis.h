@@ -16,6 +16,9 @@
 //   7. search success rate per (algorithm, distribution, PM, comm range) and
 //      Fisher's exact test between distributions
 //
+// Only trials with fixed roles (roles = static) are analysed; the others are
+// counted in AnalysisReport::adaptive_trials.
+//
 // docs/STATISTICS.md states every convention (ties, empty groups, seeds).
 #pragma once
 
@@ -115,7 +118,11 @@ struct SuccessTest {  // step 7: group 1 = (found, not found) of group1
 };
 
 struct AnalysisReport {
-  int trials = 0;
+  int trials = 0;  // trials analysed: those under roles = static
+  // Trials under another role policy, left out of every step: k is their
+  // initial split, not a distribution (report/adaptive_study.h analyses
+  // them beside the static ones).
+  int adaptive_trials = 0;
   AnalysisUnit unit = AnalysisUnit::kTrial;
   Aggregate aggregate = Aggregate::kMedian;
   int units = 0;  // values analysed: == trials, or the number of configurations

@@ -210,6 +210,35 @@ TEST(AnalysisTest, SameMapDifferentNAreSeparateGroups) {
   EXPECT_EQ(as->median_ttf, 1.0);
 }
 
+// Trials under a role policy are left out of the paper's analysis: with
+// them in, an adaptive k = 6 trial would be pooled into All Search and
+// stretch the group's range.
+TEST(AnalysisTest, TrialsUnderARolePolicyAreLeftOutAndCounted) {
+  std::vector<TrialRow> rows = {Row("m", 6, 0, "pso", true, 10, 10), Row("m", 6, 6, "pso", true, 20, 20)};
+  TrialRow adaptive = Row("m", 6, 6, "pso", true, 5000, 5000);
+  adaptive.roles = "give-up";
+  adaptive.role_config = "give_up_after=300";
+  rows.push_back(adaptive);
+  for (AnalysisUnit unit : {AnalysisUnit::kTrial, AnalysisUnit::kConfiguration}) {
+    AnalysisOptions o;
+    o.bootstrap = 0;
+    o.unit = unit;
+    const AnalysisReport r = Analyze(rows, o);
+    EXPECT_EQ(r.trials, 2);
+    EXPECT_EQ(r.adaptive_trials, 1);
+    ASSERT_EQ(r.groups.size(), 1u);
+    EXPECT_EQ(r.groups[0].trials, 2);
+    EXPECT_EQ(r.groups[0].idleness_max, 20);
+    const ParetoPoint* as = FindPoint(r, true, "pso", D::kAllSearch);
+    ASSERT_TRUE(as);
+    EXPECT_EQ(as->trials, 1);
+  }
+  const std::vector<ConfigurationPoint> points = ConfigurationPoints(rows, AnalysisUnit::kTrial, Aggregate::kMedian);
+  ASSERT_EQ(points.size(), 2u);
+  const std::vector<TrialRow> fixed(rows.begin(), rows.begin() + 2);
+  EXPECT_EQ(Analyze(fixed).adaptive_trials, 0);
+}
+
 TEST(AnalysisTest, PointsAreSortedPmTrueFirstThenAlgorithmThenDistribution) {
   const AnalysisReport r = HandReport();
   ASSERT_EQ(r.points.size(), 7u);

@@ -100,6 +100,13 @@ std::string ReportTable(const AnalysisReport& r) {
   std::snprintf(line, sizeof line, "vigil analysis: %d trials in %zu (map, N) groups; bootstrap %d resamples (seed %llu)\n",
                 r.trials, r.groups.size(), r.bootstrap, static_cast<unsigned long long>(r.seed));
   out += line;
+  if (r.adaptive_trials > 0) {
+    std::snprintf(line, sizeof line,
+                  "left out: %d trials under a role policy other than static (k is their initial split, not a "
+                  "distribution); vigil report sets them beside the static ones\n",
+                  r.adaptive_trials);
+    out += line;
+  }
   if (by_config) {
     std::snprintf(line, sizeof line,
                   "unit: configuration — %d configurations, each the %s of its repeats; every count below "
@@ -214,6 +221,7 @@ std::string ReportTable(const AnalysisReport& r) {
 std::string ReportJson(const AnalysisReport& r) {
   nlohmann::json j;
   j["trials"] = r.trials;
+  if (r.adaptive_trials > 0) j["adaptive_trials_left_out"] = r.adaptive_trials;
   j["unit"] = UnitName(r.unit);
   j["units"] = r.units;  // values analysed: trials, or configurations
   if (r.unit == AnalysisUnit::kConfiguration) j["aggregate"] = AggregateName(r.aggregate);
