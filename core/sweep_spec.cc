@@ -7,6 +7,7 @@
 #include <cstdlib>
 #include <cmath>
 #include <nlohmann/json.hpp>
+#include <map>
 #include <set>
 
 #include "core/params_json.h"
@@ -722,46 +723,78 @@ std::set<std::string> VariantValues(const SweepVariant& var, const std::string& 
 }
 
 // Two variants that share a trial would run it twice, with one seed: for
-// every pair, some parameter (or k) must tell all their trials apart.
+// every pair, some parameter (or k) must tell all their trials apart. Each
+// value of a parameter (and each k) records, as a bit mask, the variants
+// that have it; a variant's row is the union of its values' masks, and two
+// variants meet on the parameter iff each is in the other's row. The cost
+// is one pass over the variants' values, whatever their number.
 void CheckVariantsDisjoint(Validation& v) {
   const std::vector<SweepVariant>& vars = v.spec.variants;
-  for (std::size_t j = 1; j < vars.size(); ++j) {
+  const std::size_t count = vars.size();  // at most kMaxVariants: one bit each
+  using Mask = std::uint64_t;
+  // meets[a]: the variants that meet a on every parameter so far.
+  std::vector<Mask> meets(count, count == 64 ? ~Mask{0} : (Mask{1} << count) - 1);
+  // k: a variant of "all" meets every other (0..N holds every k another
+  // lists, each k being at most every N).
+  {
+    std::map<int, Mask> holders;
+    Mask all = 0;
+    for (std::size_t a = 0; a < count; ++a) {
+      const bool k_all = vars[a].has_k ? vars[a].k_all : v.spec.k_all;
+      if (k_all) all |= Mask{1} << a;
+      for (int k : k_all ? std::vector<int>{} : vars[a].has_k ? vars[a].k : v.spec.k) holders[k] |= Mask{1} << a;
+    }
+    for (std::size_t a = 0; a < count; ++a) {
+      const bool k_all = (all >> a) & 1;
+      Mask row = all;
+      for (const auto& [k, mask] : holders) {
+        if (k_all || ((mask >> a) & 1)) row |= mask;
+      }
+      meets[a] &= k_all ? meets[a] : row;
+    }
+  }
+  std::set<std::string> names;
+  for (const SweepVariant& var : vars) {
+    for (const SweepAxis& x : var.axes) names.insert(x.param);
+  }
+  for (const std::string& name : names) {
+    std::map<std::string, Mask> holders;
+    std::vector<std::set<std::string>> values(count);
+    for (std::size_t a = 0; a < count; ++a) {
+      values[a] = VariantValues(vars[a], name, v);
+      for (const std::string& x : values[a]) holders[x] |= Mask{1} << a;
+    }
+    for (std::size_t a = 0; a < count; ++a) {
+      Mask row = 0;
+      for (const std::string& x : values[a]) row |= holders[x];
+      meets[a] &= row;
+    }
+  }
+  for (std::size_t j = 1; j < count; ++j) {
     for (std::size_t i = 0; i < j; ++i) {
+      if (!((meets[j] >> i) & 1)) continue;
+      // A trial both give, for the message.
       const SweepVariant& a = vars[i];
       const SweepVariant& b = vars[j];
       const bool a_all = a.has_k ? a.k_all : v.spec.k_all, b_all = b.has_k ? b.k_all : v.spec.k_all;
       const std::vector<int>& ak = a.has_k ? a.k : v.spec.k;
       const std::vector<int>& bk = b.has_k ? b.k : v.spec.k;
-      std::string shared;
-      if (a_all && b_all) {
-        shared = "k = any";
-      } else {
-        for (int k : a_all ? bk : ak) {
-          if (a_all || b_all || std::find(bk.begin(), bk.end(), k) != bk.end()) {
-            shared = "k = " + std::to_string(k);
-            break;
-          }
-        }
-      }
-      if (shared.empty()) continue;
-      std::set<std::string> names;
-      for (const SweepAxis& x : a.axes) names.insert(x.param);
-      for (const SweepAxis& x : b.axes) names.insert(x.param);
-      bool apart = false;
-      for (const std::string& name : names) {
-        const std::set<std::string> av = VariantValues(a, name, v), bv = VariantValues(b, name, v);
-        const auto common = std::find_if(av.begin(), av.end(), [&bv](const std::string& x) { return bv.count(x); });
-        if (common == av.end()) {
-          apart = true;
+      std::string shared = "k = 0";
+      for (int k : a_all ? bk : ak) {
+        if (a_all || b_all || std::find(bk.begin(), bk.end(), k) != bk.end()) {
+          shared = "k = " + std::to_string(k);
           break;
         }
-        shared += ", " + name + " = " + *common;
       }
-      if (!apart) {
-        v.errors.push_back({"/variants/" + std::to_string(j),
-                            "shares trials with /variants/" + std::to_string(i) + " (" + shared +
-                                "): each would run twice with one seed; give them a parameter that tells them apart"});
+      for (const std::string& name : names) {
+        const std::set<std::string> av = VariantValues(a, name, v), bv = VariantValues(b, name, v);
+        const auto common = std::find_if(av.begin(), av.end(), [&bv](const std::string& x) { return bv.count(x) > 0; });
+        if (common != av.end()) shared += ", " + name + " = " + *common;
       }
+      v.errors.push_back({"/variants/" + std::to_string(j),
+                          "shares trials with /variants/" + std::to_string(i) + " (" + shared +
+                              "): each would run twice with one seed; give them a parameter that tells them apart"});
+      break;  // one error per variant
     }
   }
 }
@@ -773,6 +806,11 @@ void CheckVariants(const json& j, Validation& v) {
   const json& vars = j["variants"];
   if (!vars.is_array() || vars.empty()) {
     v.errors.push_back({"/variants", "must be a non-empty list of objects of parameter: values"});
+    return;
+  }
+  if (vars.size() > kMaxVariants) {
+    v.errors.push_back({"/variants", "at most " + std::to_string(kMaxVariants) + " variants, got " +
+                                         std::to_string(vars.size())});
     return;
   }
   const std::size_t errors_before = v.errors.size();

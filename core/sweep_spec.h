@@ -93,20 +93,26 @@ std::string VariantLabel(const SweepVariant& variant);
 
 // The steps of the spec's longest trial (a "steps" axis of the grid or of a
 // variant, a fixed value, or TrialParams' default), with the spec path that
-// gives it ("" for the default). Servers bound trial length with it. The spec must be valid.
+// gives it ("" for the default). Servers bound trial length with it. The
+// spec must be valid.
 struct LongestTrial {
   int steps = 0;
   std::string path;
 };
 LongestTrial LongestTrialOf(const SweepSpec& spec);
 
+// Variants in one spec: each is a part of the experiment (a policy, say),
+// not a point of a grid.
+constexpr std::size_t kMaxVariants = 64;
+
 // A description is a note for people, stored and shown with its sweep.
 constexpr std::size_t kMaxDescriptionBytes = 10'000;
 
 // Parses and validates a spec; on failure every error is listed, one
 // "path: message" per line. Rules between parameters (onset_max < steps)
-// are checked for every combination of the grid, however many there are,
-// without enumerating them (TrialParamRules). With a lookup, maps and sources are checked and
+// are checked for every combination of the grid (of each variant's, with
+// variants), however many there are, without enumerating them
+// (TrialParamRules). With a lookup, maps and sources are checked and
 // "sources": "all" is expanded; without one, "all" is refused.
 Result<SweepSpec> ParseSweepSpec(std::string_view json, const MapSourcesLookup& maps,
                                  const SweepLimits& limits = {});

@@ -1099,6 +1099,18 @@ TEST(SweepSpecVariants, ErrorsNameTheirPaths) {
   EXPECT_TRUE(HasError(Errors(s.str()), "/variants/1", "must be an object"));
   s.extra = R"(, "variants": [{"roles": "static", "roles": "recruit"}])";
   EXPECT_TRUE(HasError(Errors(s.str()), "/variants/0/roles", "duplicate key"));
+  // At most kMaxVariants: each is a part of the experiment, not a point.
+  auto many = [](std::size_t n) {
+    std::string list;
+    for (std::size_t i = 0; i < n; ++i) list += (i ? ", " : "") + std::string("{\"give_up_after\": ") + std::to_string(i + 1) + "}";
+    return ", \"variants\": [" + list + "]";
+  };
+  s.extra = many(kMaxVariants);
+  errors = Errors(s.str());
+  EXPECT_TRUE(errors.empty()) << Render(errors);
+  EXPECT_EQ(SweepPlan(Parse(s.str())).size(), kMaxVariants * SweepPlan(Parse(VariantSpec().str())).VariantSize(0));
+  s.extra = many(kMaxVariants + 1);
+  EXPECT_TRUE(HasError(Errors(s.str()), "/variants", "at most 64 variants, got 65"));
 }
 
 TEST(SweepSpecVariants, AVariantsKIsCheckedAgainstEveryN) {
@@ -1158,6 +1170,12 @@ TEST(SweepSpecVariants, VariantsThatShareATrialAreRefused) {
   s.extra = R"(, "variants": [{"roles": "recruit", "recruit_rssi": -60, "k": [2]},
                                {"roles": ["recruit"], "recruit_rssi": [-60.0], "k": [2, 3]}])";
   EXPECT_TRUE(HasError(Errors(s.str()), "/variants/1", "shares trials with /variants/0"));
+  // Among many, the one that meets another is named, once.
+  s.extra = R"(, "variants": [{"roles": "give-up", "k": [2]}, {"roles": "recruit", "k": "all"},
+                               {"roles": "threshold", "k": [0]}, {"roles": ["threshold", "recruit"], "k": [3]}])";
+  errors = Errors(s.str());
+  EXPECT_TRUE(HasError(errors, "/variants/3", "shares trials with /variants/1 (k = 3, roles = recruit)")) << Render(errors);
+  EXPECT_EQ(errors.size(), 1u) << Render(errors);
   // Disjoint k, or any parameter apart, is fine.
   s.extra = R"(, "variants": [{"roles": "give-up", "k": [2]}, {"roles": "give-up", "k": [3]},
                                {"roles": "give-up", "give_up_after": 50, "k": [2]}])";
