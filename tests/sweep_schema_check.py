@@ -59,7 +59,8 @@ bad = [dict(base, bogus=1),
        dict(base, variants=["give-up"]),
        dict(base, variants=[{"n": [6]}]),
        dict(base, variants=[{"give_up_after": []}]),
-       dict(base, variants=[{"roles": "give-up", "k": "some"}])]
+       dict(base, variants=[{"roles": "give-up", "k": "some"}]),
+       dict(base, variants=[{"give_up_after": i + 1} for i in range(65)])]
 # Refused by vigil only: rules about values that a schema cannot know.
 vigil_only = [dict(base, grid=dict(base["grid"], k=[7])),
               dict(base, fixed={"steps": 500}),  # the onset window (400..600) would not fit
