@@ -108,6 +108,8 @@ class WorkerServiceTest : public ::testing::Test {
     outcome.node_idleness.assign(Nodes(), 12.5);
     outcome.onset = 450;
     outcome.ttf = t.params.steps - outcome.onset;
+    outcome.robot_role_switches.assign(t.params.n, 0);  // static: no switch, no search
+    outcome.robot_search_steps.assign(t.params.n, 0);
     return outcome;
   }
   // A result for trial `index`, as if run on the map whose hash is `sha`.

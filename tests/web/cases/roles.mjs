@@ -8,6 +8,8 @@
 // no serious or critical violation there at 390 and 1440 px. The new-sweep
 // form offers the role policies of GET /api/v1/role-policies.
 import assert from 'node:assert/strict';
+import fs from 'node:fs';
+import path from 'node:path';
 import AxeBuilder from '@axe-core/playwright';
 import { openPage, screenshot, textOf } from '../browser.mjs';
 
@@ -53,10 +55,18 @@ export default (ctx) => {
         await cell.waitFor({ timeout: 20000 });
         assert.equal((await cell.textContent()).trim(), String(row.role_switches));
         assert.equal((await page.locator(`#trial-table tbody tr[data-index="${row.index}"] td[data-col="roles"]`).textContent()).trim(), 'give-up');
-        if (size === '1440') {
-          await page.locator('#trial-table').scrollIntoViewIfNeeded();
-          await screenshot(page, `roles-table-${size}`);
+        // The trials panel alone (the page above it is the sweep's).
+        fs.mkdirSync(ctx.cfg.screenshots, { recursive: true });
+        // On a phone the table scrolls in its box: show it from the Roles column on.
+        if (size === '390') {
+          await page.evaluate(() => {
+            const wrap = document.querySelector('.trial-wrap'), th = document.querySelector('#trial-table th[data-col="distribution"]');
+            wrap.scrollLeft = th.offsetLeft;
+          });
         }
+        const panel = page.locator('section.panel', { has: page.locator('#trial-table') });
+        await panel.screenshot({ path: path.join(ctx.cfg.screenshots, `roles-table-${size}.png`), timeout: 30000 })
+          .catch((e) => console.log(`# screenshot roles-table-${size} failed: ${e.message}`));
 
         // The viewer: a lane per robot, runs coloured by role.
         await page.goto(`${svc.base}/#/sweeps/${id}/trials/${row.index}?step=600`);
@@ -100,9 +110,15 @@ export default (ctx) => {
       const box = form.locator('#role-choice input[data-policy="give-up"]');
       await box.waitFor({ timeout: 20000 });
       assert.equal(await form.locator('#role-choice input[type=checkbox]').count(), policies.length);
-      await box.check();
+      await form.fill('#spec-editor', JSON.stringify(rolesSpec));
+      await form.dispatchEvent('#spec-editor', 'change');
+      // The spec's grid.roles ticks its policies; ticking writes it back.
+      assert.equal(await form.locator('#role-choice input[data-policy="static"]').isChecked(), true);
+      assert.equal(await box.isChecked(), true);
+      await form.locator('#role-choice input[data-policy="static"]').uncheck();
       const spec = JSON.parse(await form.inputValue('#spec-editor'));
       assert.deepEqual(spec.grid.roles, ['give-up']);
+      assert.equal(spec.fixed.give_up_after, 20);
     } finally {
       await form.closeAll();
     }

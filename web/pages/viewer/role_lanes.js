@@ -35,7 +35,7 @@ export function roleLanesBox(ui) {
       Object.entries(ROLE_COLORS).map(([role, color]) => h('span', {class: 'item'},
         h('span', {class: 'swatch', style: {background: color}}), ROLE_NAMES[role] || role)),
       h('span', {class: 'item'}, h('span', {class: 'switch-swatch'}), 'role switch'),
-      h('span', {class: 'item muted'}, 'right: steps searching')));
+      h('span', {class: 'item muted'}, 'at the right: each robot\u2019s steps in search mode')));
 }
 
 // The last step the lanes span: the trial's steps when known, else the
