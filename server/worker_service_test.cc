@@ -395,8 +395,8 @@ TEST_F(WorkerServiceTest, ResultsReportedAsNumbersAreStoredAsThePlannedTrialsLin
     r.found_by = "searcher";
     r.search_steps = 4242;
     r.robot_role_switches.assign(t.params.n, 0);
-    r.robot_search_steps.assign(t.params.n, 0);
-    r.robot_search_steps[0] = 4242;
+    r.robot_search_steps.assign(t.params.n, 4242 / t.params.n);  // each robot's share
+    r.robot_search_steps[0] += 4242 % t.params.n;
     EXPECT_LE(r.found_step, t.params.steps);
     return r;
   };

@@ -12,7 +12,7 @@ import {h, fill} from '../../dom.js';
 import {specOrder, prettyJson} from './spec_json.js';
 
 export function buildRoleChoice(editor, signal) {
-  const list = h('div', {id: 'role-choice', class: 'toolbar'}, h('span', {class: 'muted'}, 'Loading role policies…'));
+  const list = h('div', {id: 'role-choice', class: 'role-choice'}, h('span', {class: 'muted'}, 'Loading role policies…'));
   const note = h('p', {class: 'muted', id: 'role-choice-note'},
     'Tick policies to make the role policy an axis of the grid (none: static roles; k is the initial split).');
   const panel = h('section', {class: 'panel'}, h('h2', null, 'Role policies'), list, note);
@@ -48,10 +48,10 @@ export function buildRoleChoice(editor, signal) {
   (async () => {
     try {
       const policies = (await api('/api/v1/role-policies', {signal})).policies || [];
-      fill(list, policies.map((p) => h('label', {class: 'check',
-        title: p.params.map((q) => `${q.name} (default ${q.default}): ${q.help}`).join('\n') || 'no parameters'},
-      h('input', {type: 'checkbox', value: p.name, dataset: {policy: p.name}, onchange: write}), p.name,
-      p.params.length ? h('span', {class: 'muted'}, ' ' + p.params.map((q) => `${q.name}=${q.default}`).join(' ')) : null)));
+      fill(list, policies.map((p) => h('div', {class: 'role-option'},
+        h('label', {class: 'check', title: p.params.map((q) => `${q.name} (default ${q.default}): ${q.help}`).join('\n') || 'roles fixed for the trial'},
+          h('input', {type: 'checkbox', value: p.name, dataset: {policy: p.name}, onchange: write}), p.name),
+        h('span', {class: 'muted params'}, p.params.length ? p.params.map((q) => `${q.name} ${q.default}`).join(' · ') : 'roles fixed for the trial'))));
       read();
     } catch (e) {
       if (e.name !== 'AbortError') fill(list, h('span', {class: 'muted'}, 'Role policies unavailable: ' + e.message));
