@@ -1431,6 +1431,46 @@ TEST_F(StoreTest, UpgradesAVersionOneDatabaseKeepingItsRows) {
   EXPECT_EQ(lines[1], o.csv_line);
 }
 
+// A result's role policy, its parameters and its switches are stored with
+// its row (schema 7): read back by GetTrial, Results and ListTrials; a
+// static result stores NULL in all three, and reads back as static.
+TEST_F(StoreTest, StoresEachResultsRolePolicyAndSwitches) {
+  auto store = OpenStore();
+  ASSERT_TRUE(store);
+  const std::int64_t s = MustCreate(*store, 2);
+  const std::int64_t w = MustRegister(*store, "w");
+  ASSERT_EQ(MustClaim(*store, w, 2, 1000, 0).size(), 2u);
+  TrialOutcome adaptive = OutcomeFor(s, 0), fixed = OutcomeFor(s, 1);
+  adaptive.row.roles = "give-up";
+  adaptive.row.role_config = "give_up_after=20";
+  adaptive.row.role_switches = 74;
+  EXPECT_EQ(MustReport(*store, w, {adaptive, fixed}, 10),
+            (std::vector<ReportStatus>{ReportStatus::kStored, ReportStatus::kStored}));
+  const TrialState t0 = store->GetTrial(s, 0).value(), t1 = store->GetTrial(s, 1).value();
+  ASSERT_TRUE(t0.row.has_value() && t1.row.has_value());
+  EXPECT_EQ(t0.row->roles, "give-up");
+  EXPECT_EQ(t0.row->role_config, "give_up_after=20");
+  EXPECT_EQ(t0.row->role_switches, 74);
+  EXPECT_EQ(t1.row->roles, "static");
+  EXPECT_EQ(t1.row->role_config, "");
+  EXPECT_EQ(t1.row->role_switches, 0);
+  Result<std::vector<TrialRow>> rows = store->Results(s);
+  ASSERT_TRUE(rows.ok());
+  ASSERT_EQ(rows->size(), 2u);
+  EXPECT_EQ(rows->at(0).roles, "give-up");
+  EXPECT_EQ(rows->at(0).role_config, "give_up_after=20");
+  EXPECT_EQ(rows->at(1).roles, "static");
+  Result<std::vector<TrialSummary>> summaries = store->ListTrials(s);
+  ASSERT_TRUE(summaries.ok());
+  ASSERT_EQ(summaries->size(), 2u);
+  EXPECT_EQ(summaries->at(0).role_switches, 74);
+  EXPECT_EQ(summaries->at(1).role_switches, 0);
+  RawDb raw(path_);
+  EXPECT_EQ(raw.Int("SELECT count(*) FROM trials WHERE roles IS NULL AND role_config IS NULL "
+                    "AND role_switches IS NULL"),
+            1);  // the static one stores nothing more
+}
+
 TEST_F(StoreTest, StoresEachResultsMapHash) {
   auto store = OpenStore();
   ASSERT_TRUE(store);
