@@ -730,13 +730,17 @@ TEST_F(FaultTest, DishonestWorkersResultsAreRefusedAndTheExportIsTheOneProcessRu
     const nlohmann::json& v = params.at(key);
     return v.is_string() ? std::stoi(v.get<std::string>()) : v.get<int>();
   };
-  const int steps = number("steps"), onset = number("onset_min");
+  const int steps = number("steps"), onset = number("onset_min"), robots = number("n");
   // A plausible outcome (not this trial's: nobody ran it).
   auto outcome = [&] {
     v1::TrialOutcomeValues o;
     o.set_idleness(50);
     o.set_max_idleness(300);
     for (int i = 0; i < nodes; ++i) o.add_node_idleness(50);
+    for (int i = 0; i < robots; ++i) {  // no robot switched or searched
+      o.add_robot_role_switches(0);
+      o.add_robot_search_steps(0);
+    }
     o.set_onset(onset);
     o.set_found(false);
     o.set_found_step(-1);
