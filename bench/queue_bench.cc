@@ -37,8 +37,9 @@ struct Totals {
 };
 
 // A result for trial `index` of sweep `sweep_id` that vigild stores: the
-// outcome of a trial in which nobody ever found the source and every node
-// of its map (`nodes`: map -> node count, as vigild lists them; vigild
+// outcome of a trial in which nobody ever found the source or searched, no
+// robot changed role, and every node of its map (`nodes`: map -> node
+// count, as vigild lists them; vigild
 // refuses any other count) had idleness 1, as numbers.
 void MakeResult(std::int64_t sweep_id, std::int64_t index, const vigil::TrialParams& p,
                 const std::map<std::string, std::string>& hashes, const std::map<std::string, int>& nodes,
@@ -52,6 +53,8 @@ void MakeResult(std::int64_t sweep_id, std::int64_t index, const vigil::TrialPar
   r.onset = p.onset_min;
   r.found = false;
   r.ttf = p.steps - p.onset_min;
+  r.robot_role_switches.assign(static_cast<std::size_t>(p.n), 0);  // one value per robot, as vigild checks
+  r.robot_search_steps.assign(static_cast<std::size_t>(p.n), 0);
   vigil::FillTrialOutcome(sweep_id, index, r, sha, &out);
 }
 
