@@ -41,6 +41,12 @@ add_library(vigil_core
   patrol_cr.cc
   patrol_hcr.cc
   patrol_hpcc.cc
+  role_registry.cc
+  role_static.cc
+  role_give_up.cc
+  role_recruit.cc
+  role_threshold.cc
+  role_threshold_learn.cc
   search_registry.cc
   search_pso.cc
   search_ecoli.cc
@@ -106,6 +112,7 @@ if(VIGIL_BUILD_TESTS)
     patrol_hpcc_test.cc
     graph_paths_test.cc
     search_algorithms_test.cc
+    role_policy_test.cc
     goal_rule_test.cc
     trial_test.cc
     stats_test.cc

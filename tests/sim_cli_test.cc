@@ -49,9 +49,17 @@ TEST(SimCli, OutcomeHasTheDocumentedFieldsAndEchoesParameters) {
                          "--seed 7 --steps 900 --c2 2.0");
   for (const char* key : {"idleness", "ttf", "found", "max_idleness", "onset", "found_step", "found_by",
                           "search_steps", "searchers", "node_idleness", "params", "visit_idleness",
-                          "visit_idleness_worst", "visit_idleness_sd", "visit_idleness_max", "interference"}) {
+                          "visit_idleness_worst", "visit_idleness_sd", "visit_idleness_max", "interference",
+                          "role_switches", "robot_role_switches", "robot_search_steps"}) {
     EXPECT_TRUE(j.contains(key)) << key;
   }
+  EXPECT_EQ(j["params"]["roles"], "static");
+  EXPECT_EQ(j["role_switches"], 0);
+  EXPECT_EQ(j["robot_role_switches"], nlohmann::json(std::vector<int>(8, 0)));
+  ASSERT_EQ(j["robot_search_steps"].size(), 8u);
+  int searched = 0;
+  for (const auto& v : j["robot_search_steps"]) searched += v.get<int>();
+  EXPECT_EQ(searched, j["search_steps"].get<int>());
   EXPECT_EQ(j["params"]["comm_range"], "global");
   EXPECT_EQ(j["params"]["pm"], "false");
   EXPECT_EQ(j["params"]["c2"], "2");
@@ -75,6 +83,28 @@ TEST(SimCli, OutcomeHasTheDocumentedFieldsAndEchoesParameters) {
   } else {
     EXPECT_EQ(j["ttf"], j["found_step"].get<int>() - onset);
   }
+}
+
+// A give-up team switches roles: the outcome says how often, per robot,
+// and how long each searched; the same trial under static never switches.
+TEST(SimCli, PrintsRoleSwitchesPerRobot) {
+  const std::string trial = "--map cumberland --n 4 --k 4 --algorithm pso --pm true --comm-range 1.5 "
+                            "--steps 1200 --seed 11";
+  const auto adaptive = Outcome(trial + " --roles give-up --give-up-after 20");
+  EXPECT_EQ(adaptive["params"]["roles"], "give-up");
+  EXPECT_EQ(adaptive["params"]["give_up_after"], "20");
+  const int switches = adaptive["role_switches"];
+  EXPECT_GT(switches, 0);
+  int per_robot = 0, searched = 0;
+  ASSERT_EQ(adaptive["robot_role_switches"].size(), 4u);
+  ASSERT_EQ(adaptive["robot_search_steps"].size(), 4u);
+  for (const auto& v : adaptive["robot_role_switches"]) per_robot += v.get<int>();
+  for (const auto& v : adaptive["robot_search_steps"]) searched += v.get<int>();
+  EXPECT_EQ(per_robot, switches);
+  EXPECT_EQ(searched, adaptive["search_steps"].get<int>());
+  const auto fixed = Outcome(trial);
+  EXPECT_EQ(fixed["role_switches"], 0);
+  EXPECT_GT(fixed["search_steps"].get<int>(), searched) << "searchers that give up search less";
 }
 
 TEST(SimCli, ConfigFileSetsParametersAndFlagsWin) {
