@@ -17,6 +17,7 @@
 #include "client/remote.h"
 #include "core/printable.h"
 #include "core/trial_table.h"
+#include "report/adaptive_study.h"
 #include "report/paper_claims.h"
 #include "report/patrol_study.h"
 #include "report/reproduction_report.h"
@@ -63,6 +64,25 @@ int WritePatrolStudy(const std::string& csv, const std::string& source, const Re
   if (Status s = WriteFile(html, BuildPatrolStudyPage(study.value())); !s.ok()) return Fail(s);
   std::printf("wrote %s and %s: the patrol study of %zu strategies\n", TerminalSafe(html).c_str(),
               TerminalSafe(json).c_str(), study.value().strategies.size());
+  return kExitOk;
+}
+
+// A table of static trials beside another role policy's also gets the
+// adaptive-roles study (report/adaptive_study.h): adaptive.html and
+// adaptive.json.
+int WriteAdaptiveStudy(std::span<const TrialRow> rows, const std::string& source, const ReportOptions& o,
+                       const std::filesystem::path& dir) {
+  AdaptiveStudyOptions ao;
+  ao.bootstrap = o.report.bootstrap;
+  ao.seed = o.report.seed;
+  ao.threads = o.report.threads;
+  ao.source = source;
+  const AdaptiveStudy study = StudyAdaptive(rows, ao);
+  const std::string html = (dir / "adaptive.html").string(), json = (dir / "adaptive.json").string();
+  if (Status s = WriteFile(json, AdaptiveStudyJson(study)); !s.ok()) return Fail(s);
+  if (Status s = WriteFile(html, BuildAdaptiveStudyPage(study)); !s.ok()) return Fail(s);
+  std::printf("wrote %s and %s: the adaptive-roles study of %zu policies beside static\n", TerminalSafe(html).c_str(),
+              TerminalSafe(json).c_str(), study.policies.size());
   return kExitOk;
 }
 
@@ -133,7 +153,10 @@ int RunReport(ReportOptions& o) {
               TerminalSafe(html).c_str(), TerminalSafe(json).c_str(), static_cast<int>(rows->size()), rep.agrees, rep.differs, rep.not_available);
   auto strategies = CountPatrolStrategies(csv, source);
   if (!strategies.ok()) return Fail(strategies.status());
-  if (strategies.value() >= 2) return WritePatrolStudy(csv, source, o, dir);
+  if (strategies.value() >= 2) {
+    if (const int rc = WritePatrolStudy(csv, source, o, dir); rc != kExitOk) return rc;
+  }
+  if (HasAdaptiveStudy(rows.value())) return WriteAdaptiveStudy(rows.value(), source, o, dir);
   return kExitOk;
 }
 

@@ -17,6 +17,7 @@ add_library(vigil_report STATIC
   svg_chart.cc
   reproduction_report.cc
   patrol_study.cc
+  adaptive_study.cc
   raster.cc
 )
 target_link_libraries(vigil_report PUBLIC vigil_core PRIVATE PNG::PNG nlohmann_json::nlohmann_json)
@@ -29,6 +30,7 @@ if(VIGIL_BUILD_TESTS)
     svg_chart_test.cc
     raster_test.cc
     patrol_study_test.cc
+    adaptive_study_test.cc
   )
   target_link_libraries(report_tests PRIVATE vigil_report PNG::PNG nlohmann_json::nlohmann_json GTest::gtest_main)
   gtest_discover_tests(report_tests DISCOVERY_TIMEOUT 60)
