@@ -301,13 +301,34 @@ void SliceBest(AdaptiveStudy& st, const Work& w) {
   }
 }
 
+// The paper's figure 3 is PSO's success by range per distribution: the
+// static PSO points but All Patrol, and of each policy the PSO point with
+// the highest success (then the highest dominance rate). Another algorithm
+// stands in when the table has no PSO: the first knee's.
 void SuccessByRange(AdaptiveStudy& st, const Work& w) {
+  std::string alg = "pso";
+  if (std::none_of(st.points.begin(), st.points.end(), [](const AdaptivePoint& p) { return p.algorithm == "pso"; })) {
+    alg = st.best.empty() ? std::string() : st.points[st.best.front().knee].algorithm;
+  }
   for (bool pm : {true, false}) {
     std::vector<int> shown;
-    for (const AdaptiveBest& b : st.best) {
-      if (b.pm != pm) continue;
-      if (shown.empty()) shown.push_back(b.knee);
-      shown.push_back(b.point);
+    for (std::size_t i = 0; i < st.points.size(); ++i) {
+      const AdaptivePoint& p = st.points[i];
+      if (p.pm == pm && p.is_static() && p.algorithm == alg && p.distribution != Distribution::kAllPatrol) {
+        shown.push_back(static_cast<int>(i));
+      }
+    }
+    for (const std::string& policy : st.policies) {
+      int best = -1;
+      for (std::size_t i = 0; i < st.points.size(); ++i) {
+        const AdaptivePoint& p = st.points[i];
+        if (p.pm != pm || p.roles != policy || p.algorithm != alg) continue;
+        const AdaptivePoint* b = best < 0 ? nullptr : &st.points[best];
+        if (!b || p.success > b->success || (p.success == b->success && p.dominance_rate > b->dominance_rate)) {
+          best = static_cast<int>(i);
+        }
+      }
+      if (best >= 0) shown.push_back(best);
     }
     for (int point : shown) {
       std::map<std::pair<double, std::string>, std::pair<int, int>> by_range;
@@ -318,6 +339,38 @@ void SuccessByRange(AdaptiveStudy& st, const Work& w) {
       }
       for (const auto& [key, c] : by_range) st.success.push_back({pm, point, key.second, c.first, c.second});
     }
+  }
+}
+
+// "a=1;b=2" as (name, value) pairs, in order.
+std::vector<std::pair<std::string, std::string>> ConfigPairs(const std::string& config) {
+  std::vector<std::pair<std::string, std::string>> out;
+  for (std::size_t start = 0; start < config.size();) {
+    std::size_t end = config.find(';', start);
+    if (end == std::string::npos) end = config.size();
+    const std::string item = config.substr(start, end - start);
+    const std::size_t eq = item.find('=');
+    out.emplace_back(item.substr(0, eq), eq == std::string::npos ? "" : item.substr(eq + 1));
+    start = end + 1;
+  }
+  return out;
+}
+
+void Label(AdaptiveStudy& st) {
+  std::map<std::string, std::map<std::string, std::set<std::string>>> values;  // roles -> param -> values
+  for (const AdaptivePoint& p : st.points) {
+    for (const auto& [name, value] : ConfigPairs(p.role_config)) values[p.roles][name].insert(value);
+  }
+  for (AdaptivePoint& p : st.points) {
+    if (p.is_static()) {
+      p.label = AdaptivePointName(p);
+      continue;
+    }
+    std::string varied;
+    for (const auto& [name, value] : ConfigPairs(p.role_config)) {
+      if (values[p.roles][name].size() > 1) varied += " " + name + "=" + value;
+    }
+    p.label = p.roles + varied + ", " + AlgorithmLabel(p.algorithm) + " from " + DistributionName(p.distribution);
   }
 }
 
@@ -370,6 +423,7 @@ AdaptiveStudy StudyAdaptive(std::span<const TrialRow> rows, const AdaptiveStudyO
     w.members.push_back(std::move(members));
   }
 
+  Label(st);
   std::vector<int> knee_of_pm = {-1, -1};
   for (bool pm : {true, false}) {
     std::vector<int> statics, adaptive;
@@ -444,6 +498,8 @@ std::string RangeLabel(const std::string& r) { return r == "global" ? r : r + " 
 const char* kPolicyColors[] = {"#0072B2", "#E69F00", "#009E73", "#CC79A7", "#D55E00", "#56B4E9", "#F0E442"};
 constexpr const char* kStaticColor = "#555555";
 constexpr const char* kKneeColor = "#e00000";
+// The static distributions of the success figure, lighter to darker.
+const char* kStaticShades[] = {"#bbbbbb", "#a0a0a0", "#808080", "#555555", "#222222"};
 constexpr Marker kDistMarker[] = {Marker::kCircle, Marker::kSquare, Marker::kDiamond, Marker::kTriangleUp,
                                   Marker::kTriangleDown};
 
@@ -504,7 +560,7 @@ std::string ParetoFigure(const AdaptiveStudy& st, bool pm) {
       const AdaptivePoint& p = st.points[i];
       const bool best = IsBest(st, i);
       if ((pass == 0 && (p.is_static() || best)) || (pass == 1 && !p.is_static()) || (pass == 2 && !best)) continue;
-      std::string tip = AdaptivePointName(p) + ": TTF " + F("%.3f", p.median_ttf) + ", idleness " +
+      std::string tip = p.label + ": TTF " + F("%.3f", p.median_ttf) + ", idleness " +
                         F("%.4f", p.median_idleness) + ", " + std::to_string(p.trials) + " trials";
       if (!p.is_static() && st.bootstrap > 0) {
         tip += ", P(dominates the knee) " + Pct(p.dominance_rate) + ", P(on or beyond the front) " + Pct(p.front_rate);
@@ -512,12 +568,12 @@ std::string ParetoFigure(const AdaptiveStudy& st, bool pm) {
       if (p.static_knee) knee = &p;
       const double size = p.is_static() ? 6 : best ? 7 : 3.5;
       c.AddMarker(p.median_ttf, p.median_idleness, kDistMarker[static_cast<int>(p.distribution)],
-                  PolicyColor(st, p.roles), tip, "data-point=\"" + H(AdaptivePointName(p)) + "\"", size);
+                  PolicyColor(st, p.roles), tip, "data-point=\"" + H(p.label) + "\"", size);
     }
   }
   if (knee) {
     c.AddRing(knee->median_ttf, knee->median_idleness, kKneeColor);
-    c.SetCornerNote("static knee: " + AdaptivePointName(*knee), kKneeColor);
+    c.SetCornerNote("static knee: " + knee->label, kKneeColor);
   }
   std::vector<LegendEntry> legend;
   legend.push_back({"static", kStaticColor, false, false, Marker::kCircle});
@@ -550,8 +606,9 @@ std::string SuccessFigure(const AdaptiveStudy& st, bool pm) {
   std::sort(ranges.begin(), ranges.end(), [](const auto& a, const auto& b) { return RangeKey(a) < RangeKey(b); });
   std::vector<AxisTick> ticks;
   for (std::size_t i = 0; i < ranges.size(); ++i) ticks.push_back({static_cast<double>(i), RangeLabel(ranges[i])});
-  SvgChart c(std::string("adaptive-success-pm-") + PmText(pm), 640, 360,
-             "PM = " + PmText(pm) + ": search success rate by communication range");
+  const std::string alg = AlgorithmLabel(st.points[st.success.front().point].algorithm);
+  SvgChart c(std::string("adaptive-success-pm-") + PmText(pm), 760, 380,
+             alg + ", PM = " + PmText(pm) + ": search success rate by communication range");
   c.SetX(-0.3, ranges.size() - 0.7, "communication range", ticks);
   c.SetY(-0.04, 1.04, "share of trials that found the source",
          {{0, "0%"}, {0.2, "20%"}, {0.4, "40%"}, {0.6, "60%"}, {0.8, "80%"}, {1.0, "100%"}});
@@ -568,13 +625,16 @@ std::string SuccessFigure(const AdaptiveStudy& st, bool pm) {
       const double xi = std::find(ranges.begin(), ranges.end(), s.comm_range) - ranges.begin();
       x.push_back(xi);
       y.push_back(s.rate());
-      c.AddMarker(xi, s.rate(), kDistMarker[static_cast<int>(p.distribution)], PolicyColor(st, p.roles),
-                  AdaptivePointName(p) + " at " + RangeLabel(s.comm_range) + ": " + Pct(s.rate()) + " (" +
+      c.AddMarker(xi, s.rate(), kDistMarker[static_cast<int>(p.distribution)],
+                  p.is_static() ? kStaticShades[static_cast<int>(p.distribution)] : PolicyColor(st, p.roles),
+                  p.label + " at " + RangeLabel(s.comm_range) + ": " + Pct(s.rate()) + " (" +
                       std::to_string(s.found) + " of " + std::to_string(s.trials) + ")",
                   "", 4.5);
     }
-    c.AddLine(x, y, PolicyColor(st, p.roles), p.is_static(), 2);
-    legend.push_back({p.is_static() ? "static knee" : p.roles, PolicyColor(st, p.roles), true, p.is_static()});
+    const std::string color = p.is_static() ? kStaticShades[static_cast<int>(p.distribution)] : PolicyColor(st, p.roles);
+    c.AddLine(x, y, color, p.is_static(), 2);
+    legend.push_back({p.is_static() ? std::string("static ") + DistributionName(p.distribution) : p.roles, color,
+                      true, p.is_static()});
   }
   c.SetLegend(std::move(legend));
   return "<figure>" + c.Svg() + "</figure>\n";
@@ -585,30 +645,38 @@ std::string TestCell(const MannWhitneyResult& t) { return "<td>" + P(t.p) + "</t
 const char* kStyle = R"css(
 body{font-family:system-ui,sans-serif;max-width:1180px;margin:2em auto;padding:0 1em;color:#222;line-height:1.45}
 table{border-collapse:collapse;margin:.5em 0 1.5em;font-size:.92em}th,td{border:1px solid #ccc;padding:.25em .5em;text-align:right}
-th{background:#f3f3f3}td.l,th.l{text-align:left}td.yes{font-weight:700;background:#e8f4ea}td.no{color:#777}
+th{background:#f3f3f3}td.l,th.l{text-align:left}td.cfg{min-width:15em}td.yes{font-weight:700;background:#e8f4ea}td.no{color:#777}
 caption{text-align:left;font-weight:600;padding:.3em 0}
 details{margin:.5em 0 1.5em}summary{cursor:pointer;color:#0057a8}
 h2{margin-top:2em;border-bottom:1px solid #ddd}figure{margin:1em 0}figcaption{font-size:.9em;color:#555;max-width:760px}
-.note{color:#555;font-size:.92em;max-width:900px}
+.note{color:#555;font-size:.92em;max-width:900px}.vs{color:#777;white-space:nowrap}
+th{font-weight:600;vertical-align:bottom}
 )css";
+
+std::string Versus(const char* fmt, double mine, double knee) {
+  return "<td>" + F(fmt, mine) + " <span class=\"vs\">vs " + F(fmt, knee) + "</span></td>";
+}
+std::string TestCell2(const MannWhitneyResult& t) {
+  return "<td>" + P(t.p) + " <span class=\"vs\">(" + F("%+.2f", t.rank_biserial) + ")</span></td>";
+}
 
 std::string BestTable(const AdaptiveStudy& st) {
   std::string h =
       "<table><tr><th class=\"l\">policy</th><th>PM</th><th class=\"l\">best configuration</th>"
-      "<th>P(dominates knee)</th><th>P(on/beyond front)</th><th>idleness</th><th>knee's</th><th>TTF</th>"
-      "<th>knee's</th><th>MW p (idleness)</th><th>r</th><th>MW p (TTF)</th><th>r</th><th>success</th>"
-      "<th>knee's</th><th>switches / trial</th><th>groups dominated</th></tr>";
+      "<th>P(dominates knee)</th><th>P(on or beyond front)</th><th>idleness vs knee's</th><th>TTF vs knee's</th>"
+      "<th>MW p (r), idleness</th><th>MW p (r), TTF</th><th>success vs knee's</th><th>switches per trial</th>"
+      "<th>groups dominated</th></tr>";
   for (const AdaptiveBest& b : st.best) {
     const AdaptivePoint& p = st.points[b.point];
     const AdaptivePoint& k = st.points[b.knee];
     const bool wins = st.bootstrap > 0 ? p.dominance_rate >= 0.95 : p.dominates_knee;
-    h += "<tr><td class=\"l\">" + H(b.roles) + "</td><td>" + PmText(b.pm) + "</td><td class=\"l\">" +
-         H(AdaptivePointName(p)) + "</td><td class=\"" + (wins ? "yes" : "no") + "\">" +
+    h += "<tr><td class=\"l\">" + H(b.roles) + "</td><td>" + PmText(b.pm) + "</td><td class=\"l cfg\">" +
+         H(p.label) + "</td><td class=\"" + (wins ? "yes" : "no") + "\">" +
          (st.bootstrap > 0 ? Pct(p.dominance_rate) : p.dominates_knee ? "yes" : "no") + "</td><td>" +
-         (st.bootstrap > 0 ? Pct(p.front_rate) : p.beyond_front ? "yes" : "no") + "</td><td>" +
-         F("%.4f", p.median_idleness) + "</td><td>" + F("%.4f", k.median_idleness) + "</td><td>" +
-         F("%.3f", p.median_ttf) + "</td><td>" + F("%.3f", k.median_ttf) + "</td>" + TestCell(p.idleness_test) +
-         TestCell(p.ttf_test) + "<td>" + Pct(p.success) + "</td><td>" + Pct(k.success) + "</td><td>" +
+         (st.bootstrap > 0 ? Pct(p.front_rate) : p.beyond_front ? "yes" : "no") + "</td>" +
+         Versus("%.4f", p.median_idleness, k.median_idleness) + Versus("%.3f", p.median_ttf, k.median_ttf) +
+         TestCell2(p.idleness_test) + TestCell2(p.ttf_test) +
+         "<td>" + Pct(p.success) + " <span class=\"vs\">vs " + Pct(k.success) + "</span></td><td>" +
          F("%.2f", p.mean_switches) + "</td><td>" + std::to_string(b.groups_dominated) + " of " +
          std::to_string(b.groups) + "</td></tr>";
   }
@@ -623,7 +691,7 @@ std::string PointsTable(const AdaptiveStudy& st, bool pm) {
   for (std::size_t i = 0; i < st.points.size(); ++i) {
     const AdaptivePoint& p = st.points[i];
     if (p.pm != pm) continue;
-    h += "<tr><td class=\"l\">" + H(AdaptivePointName(p)) + "</td><td>" + std::to_string(p.trials) + "</td><td>" +
+    h += "<tr><td class=\"l\">" + H(p.label) + "</td><td>" + std::to_string(p.trials) + "</td><td>" +
          F("%.4f", p.median_idleness) + "</td><td>" + F("%.3f", p.median_ttf) + "</td><td>" + Pct(p.success) +
          "</td><td>" + F("%.2f", p.mean_switches) + "</td>";
     if (p.is_static()) {
@@ -640,8 +708,8 @@ std::string PointsTable(const AdaptiveStudy& st, bool pm) {
 }
 
 std::string SliceTable(const AdaptiveStudy& st, const AdaptiveBest& b) {
-  std::string h = "<table><caption>" + H(AdaptivePointName(st.points[b.point])) + " against the knee, " +
-                  H(AdaptivePointName(st.points[b.knee])) +
+  std::string h = "<table><caption>" + H(st.points[b.point].label) + " against the knee, " +
+                  H(st.points[b.knee].label) +
                   "</caption><tr><th class=\"l\">slice</th><th>trials</th><th>idleness</th><th>knee's</th><th>TTF</th>"
                   "<th>knee's</th><th>MW p (idleness)</th><th>r</th><th>MW p (TTF)</th><th>r</th><th>success</th>"
                   "<th>knee's</th></tr>";
@@ -696,7 +764,8 @@ std::string BuildAdaptiveStudyPage(const AdaptiveStudy& st) {
   }
   if (!st.success.empty()) {
     h += "<h2>Success rate by communication range</h2><p class=\"note\">As the paper's figure 3: the share of "
-         "trials that found the source, for the static knee and each policy's best point.</p>";
+         "PSO's trials that found the source, for each static distribution (dashed, grey) and for each policy its "
+         "PSO configuration of the highest success (solid).</p>";
     for (bool pm : {true, false}) h += SuccessFigure(st, pm);
   }
   h += "</body></html>\n";
@@ -722,6 +791,7 @@ std::string AdaptiveStudyJson(const AdaptiveStudy& st) {
            {"role_config", p.role_config},
            {"distribution", DistributionName(p.distribution)},
            {"name", AdaptivePointName(p)},
+           {"label", p.label},
            {"trials", p.trials},
            {"median_idleness", num(p.median_idleness)},
            {"median_ttf", num(p.median_ttf)},

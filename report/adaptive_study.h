@@ -23,8 +23,9 @@
 // Per (policy, PM) the best point (the highest dominance rate, then the
 // nearest the origin) is set against the knee in each (map, N) and each
 // communication range, and counted over the (map, N, range) groups where
-// its medians dominate the knee's; success rates by range (the paper's
-// figure 3) for the knee and each best point. BuildAdaptiveStudyPage
+// its medians dominate the knee's. Success rates by range as the paper's
+// figure 3 has them, PSO's per static distribution, beside each policy's
+// most successful PSO point. BuildAdaptiveStudyPage
 // renders the study as one self-contained HTML page (inline SVG, a Pareto
 // plot per PM); AdaptiveStudyJson as JSON. Both are pure functions of the
 // study, and the study of its rows and options.
@@ -58,6 +59,9 @@ struct AdaptivePoint {
   bool dominates_knee = false, beyond_front = false;
   double dominance_rate = 0, front_rate = 0;
   MannWhitneyResult idleness_test, ttf_test;
+  // AdaptivePointName with only the policy's parameters that differ
+  // between its configurations in the study: what the page shows.
+  std::string label;
   bool is_static() const { return roles == "static"; }
 };
 
@@ -88,7 +92,7 @@ struct AdaptiveBest {  // per (policy, PM)
 
 struct AdaptiveSuccess {  // the paper's figure 3: success by range
   bool pm = false;
-  int point = -1;  // the static knee or a best point
+  int point = -1;  // a static PSO point or a policy's most successful PSO point
   std::string comm_range;
   int trials = 0, found = 0;
   double rate() const { return trials ? static_cast<double>(found) / trials : 0; }
@@ -109,7 +113,7 @@ struct AdaptiveStudy {
   std::vector<AdaptivePoint> points;  // PM true first; static first, then policies; config, algorithm, distribution
   std::vector<AdaptiveBest> best;     // PM true first, policy order
   std::vector<AdaptiveSlice> slices;  // per best: (map, N) slices, then ranges in numeric order
-  std::vector<AdaptiveSuccess> success;  // PM true first; knee, then best points; ranges in order
+  std::vector<AdaptiveSuccess> success;  // PM true first; static, then policies; ranges in order
 };
 
 // True when the rows hold static trials and trials of at least one other
