@@ -513,7 +513,9 @@ bool IsBest(const AdaptiveStudy& st, int i) {
   return std::any_of(st.best.begin(), st.best.end(), [i](const AdaptiveBest& b) { return b.point == i; });
 }
 
-std::string ParetoFigure(const AdaptiveStudy& st, bool pm) {
+// One PM's points; `zoom` crops to twice the knee's medians, where the
+// points that could beat it lie.
+std::string ParetoFigure(const AdaptiveStudy& st, bool pm, bool zoom) {
   std::vector<int> pts;
   for (std::size_t i = 0; i < st.points.size(); ++i) {
     if (st.points[i].pm == pm) pts.push_back(static_cast<int>(i));
@@ -527,19 +529,28 @@ std::string ParetoFigure(const AdaptiveStudy& st, bool pm) {
     if (p.median_ttf < 0.9) x_max = std::max(x_max, p.median_ttf);
   }
   if (x_max == 0) x_max = 1;
-  const double xr = x_max * 1.1;
+  double xr = x_max * 1.1;
+  const AdaptivePoint* the_knee = nullptr;
+  for (int i : pts) {
+    if (st.points[i].static_knee) the_knee = &st.points[i];
+  }
+  if (zoom && the_knee && the_knee->median_ttf > 0 && the_knee->median_idleness > 0) {
+    xr = std::min(xr, 2 * the_knee->median_ttf);
+  } else if (zoom) {
+    return "";
+  }
   int cut = 0;
   for (int i : pts) {
     const AdaptivePoint& p = st.points[i];
-    if (p.median_ttf > xr) {
+    if (p.median_ttf > xr || (zoom && p.median_idleness > 2 * the_knee->median_idleness)) {
       ++cut;
       continue;
     }
     y_max = std::max(y_max, p.median_idleness);
   }
-  const double yr = y_max > 0 ? y_max * 1.25 : 1;
-  SvgChart c(std::string("adaptive-pm-") + PmText(pm), 760, 520,
-             "PM = " + PmText(pm) + ": static splits and adaptive policies");
+  const double yr = zoom ? 2 * the_knee->median_idleness : y_max > 0 ? y_max * 1.25 : 1;
+  SvgChart c(std::string("adaptive-pm-") + PmText(pm) + (zoom ? "-zoom" : ""), 760, 520,
+             "PM = " + PmText(pm) + (zoom ? ": around the static knee" : ": static splits and adaptive policies"));
   c.SetX(-0.02 * xr, xr, "median normalised TTF (0 = best)", NiceTicks(0, xr));
   c.SetY(-0.03 * yr, yr, "median normalised idleness (0 = best)", NiceTicks(0, yr));
   // The static front, then the adaptive points under the static ones.
@@ -584,13 +595,18 @@ std::string ParetoFigure(const AdaptiveStudy& st, bool pm) {
   legend.push_back({"static front", kStaticColor, true, true, Marker::kCircle});
   legend.push_back({"static knee", kKneeColor, false, false, Marker::kCircle, true});
   c.SetLegend(std::move(legend));
-  std::string out = "<figure>" + c.Svg() +
-                    "<figcaption>Colour: role policy (grey: static); shape: the initial split's distribution. "
-                    "Small marks are every adaptive configuration, large ones each policy's best point; one "
-                    "point is the median of one (algorithm, policy configuration, initial distribution) cell. ";
-  if (cut > 0) {
-    out += std::to_string(cut) + " point" + (cut > 1 ? "s lie" : " lies") +
-           " beyond the right edge (TTF near 1: teams without a searcher). ";
+  std::string out = "<figure>" + c.Svg();
+  if (zoom) {
+    out += "<figcaption>The same points up to twice the knee's medians on each axis: a point in the lower left "
+           "quadrant of the knee dominates it. " + std::to_string(cut) + " points lie outside. ";
+  } else {
+    out += "<figcaption>Colour: role policy (grey: static); shape: the initial split's distribution. Small marks "
+           "are every adaptive configuration, large ones each policy's best point; one point is the median of one "
+           "(algorithm, policy configuration, initial distribution) cell. ";
+    if (cut > 0) {
+      out += std::to_string(cut) + " point" + (cut > 1 ? "s lie" : " lies") +
+             " beyond the right edge (TTF near 1: teams without a searcher). ";
+    }
   }
   return out + "Hover a point for its values.</figcaption></figure>\n";
 }
@@ -749,9 +765,9 @@ std::string BuildAdaptiveStudyPage(const AdaptiveStudy& st) {
        "dominate the knee's. The p values are not corrected for the many configurations tried.</p>";
   h += BestTable(st);
   for (bool pm : {true, false}) {
-    const std::string fig = ParetoFigure(st, pm);
+    const std::string fig = ParetoFigure(st, pm, false);
     if (fig.empty()) continue;
-    h += "<h2>PM = " + PmText(pm) + "</h2>" + fig + PointsTable(st, pm);
+    h += "<h2>PM = " + PmText(pm) + "</h2>" + fig + ParetoFigure(st, pm, true) + PointsTable(st, pm);
   }
   if (!st.best.empty()) {
     h += "<h2>Where: each best point by (map, N) and by range</h2><p class=\"note\">Within each slice, the best "

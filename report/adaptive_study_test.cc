@@ -210,6 +210,7 @@ TEST(AdaptiveStudyTest, PageAndJsonHoldThePlotsAndTheTable) {
   const std::string page = BuildAdaptiveStudyPage(st);
   EXPECT_NE(page.find("id=\"adaptive-pm-true"), std::string::npos);
   EXPECT_NE(page.find("id=\"adaptive-pm-false"), std::string::npos);
+  EXPECT_NE(page.find("id=\"adaptive-pm-true-zoom"), std::string::npos);
   EXPECT_NE(page.find("give-up give_up_after=300, PSO from 50/50"), std::string::npos);
   EXPECT_EQ(page.find("<script>"), std::string::npos);  // a policy name from the table stays text
   EXPECT_NE(page.find("&lt;script&gt;"), std::string::npos);
