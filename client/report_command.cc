@@ -6,7 +6,8 @@
 // It writes DIR/index.html (self-contained) and DIR/comparison.json (the
 // table for programs). Both are written beside their names and renamed only
 // when both are whole, so a failed run never leaves a report that looks
-// complete.
+// complete. Tables of several patrol strategies, or of static roles beside
+// another role policy, also get their studies' pages (patrol.*, adaptive.*).
 #include <cstdio>
 #include <filesystem>
 #include <fstream>

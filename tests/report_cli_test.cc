@@ -438,5 +438,42 @@ TEST_F(ReportCli, AnalyzePrintsTerminalEscapesOfTheTableAsText) {
   EXPECT_FALSE(raw(r.out)) << r.out;
 }
 
+// A table of static trials beside another role policy's gets the adaptive
+// study's page and JSON; the demo table, all static, gets neither.
+TEST_F(ReportCli, WritesTheAdaptiveStudyBesideStaticAndAnotherPolicy) {
+  ScratchDir out;
+  auto r = RunCommand(kVigil + " report " + csv_ + " --out " + out.str() + "/static --bootstrap 0");
+  ASSERT_EQ(r.exit_code, 0) << r.out;
+  EXPECT_FALSE(std::filesystem::exists(out.path() / "static" / "adaptive.html"));
+  const std::string spec = out.Write("roles.json", R"({
+    "name": "roles", "base_seed": 1, "repeats": 2,
+    "maps": [{"map": "cumberland", "n": [6], "sources": ["open"]}],
+    "grid": {"k": [3, 6], "algorithm": ["pso"], "comm_range": [2.5], "pm": [true, false],
+             "roles": ["static", "give-up"]},
+    "fixed": {"steps": 2000, "give_up_after": 100}})");
+  const std::string table = out.str() + "/roles.csv";
+  r = RunCommand(kVigil + " sweep run " + spec + " --out " + table + " --quiet" + kPath);
+  ASSERT_EQ(r.exit_code, 0) << r.out;
+  r = RunCommand(kVigil + " report " + table + " --out " + out.str() + "/rep --bootstrap 100 --threads 1");
+  ASSERT_EQ(r.exit_code, 0) << r.out;
+  EXPECT_NE(r.out.find("adaptive-roles study of 1 policies"), std::string::npos) << r.out;
+  const std::string html = ReadAll((out.path() / "rep" / "adaptive.html").string());
+  EXPECT_NE(html.find("id=\"adaptive-pm-true"), std::string::npos);
+  EXPECT_NE(html.find("id=\"adaptive-pm-false"), std::string::npos);
+  const auto j = nlohmann::json::parse(ReadAll((out.path() / "rep" / "adaptive.json").string()), nullptr, false);
+  ASSERT_FALSE(j.is_discarded());
+  EXPECT_EQ(j["trials"], 16);
+  EXPECT_EQ(j["policies"], nlohmann::json::array({"give-up"}));
+  ASSERT_EQ(j["best"].size(), 2u);  // give-up per PM
+  for (const auto& b : j["best"]) {
+    const auto& p = j["points"][b["point"].get<int>()];
+    EXPECT_EQ(p["roles"], "give-up");
+    EXPECT_EQ(p["role_config"], "give_up_after=100");
+    EXPECT_TRUE(j["points"][b["knee"].get<int>()]["static_knee"].get<bool>());
+    EXPECT_GE(p["dominance_rate"].get<double>(), 0.0);
+    EXPECT_LE(p["dominance_rate"].get<double>(), 1.0);
+  }
+}
+
 }  // namespace
 }  // namespace vigil
