@@ -584,7 +584,13 @@ std::string ParetoFigure(const AdaptiveStudy& st, bool pm, bool zoom) {
   }
   if (knee) {
     c.AddRing(knee->median_ttf, knee->median_idleness, kKneeColor);
-    c.SetCornerNote("static knee: " + knee->label, kKneeColor);
+    if (zoom) {  // the knee's quadrant: what dominates it lies inside
+      const double kx[] = {0, knee->median_ttf, knee->median_ttf};
+      const double ky[] = {knee->median_idleness, knee->median_idleness, 0};
+      c.AddLine(kx, ky, kKneeColor, true, 1);
+    } else {
+      c.SetCornerNote("static knee: " + knee->label, kKneeColor);
+    }
   }
   std::vector<LegendEntry> legend;
   legend.push_back({"static", kStaticColor, false, false, Marker::kCircle});
@@ -597,8 +603,8 @@ std::string ParetoFigure(const AdaptiveStudy& st, bool pm, bool zoom) {
   c.SetLegend(std::move(legend));
   std::string out = "<figure>" + c.Svg();
   if (zoom) {
-    out += "<figcaption>The same points up to twice the knee's medians on each axis: a point in the lower left "
-           "quadrant of the knee dominates it. " + std::to_string(cut) + " points lie outside. ";
+    out += "<figcaption>The same points up to twice the knee's medians on each axis: a point inside the knee's "
+           "quadrant (red dashes) dominates it. " + std::to_string(cut) + " points lie outside. ";
   } else {
     out += "<figcaption>Colour: role policy (grey: static); shape: the initial split's distribution. Small marks "
            "are every adaptive configuration, large ones each policy's best point; one point is the median of one "
