@@ -797,6 +797,7 @@ TEST(WebApiEmptyTest, EveryRouteAnswersValidJsonOnAnEmptySweep) {
       {"GET", sweep + "/trials/0/replay", "", Kind::kJson, 409},
       {"GET", "/api/v1/maps", "", Kind::kJson, 200},
       {"GET", "/api/v1/patrol-strategies", "", Kind::kJson, 200},
+      {"GET", "/api/v1/role-policies", "", Kind::kJson, 200},
       {"GET", "/api/v1/maps/office", "", Kind::kJson, 200},
       {"GET", "/api/v1/maps/nowhere", "", Kind::kJson, 404},
       {"GET", "/api/v1/maps/office/occupancy.png", "", Kind::kPng, 200},
