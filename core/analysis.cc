@@ -81,36 +81,6 @@ struct Stratum {
   std::vector<std::uint32_t> idle_rank, ttf_rank;
 };
 
-void Rank(const std::vector<double>& v, std::vector<double>& sorted, std::vector<std::uint32_t>& rank) {
-  std::vector<std::uint32_t> order(v.size());
-  std::iota(order.begin(), order.end(), 0u);
-  std::stable_sort(order.begin(), order.end(), [&](auto a, auto b) { return v[a] < v[b]; });
-  sorted.resize(v.size());
-  rank.resize(v.size());
-  for (std::size_t r = 0; r < order.size(); ++r) {
-    sorted[r] = v[order[r]];
-    rank[order[r]] = static_cast<std::uint32_t>(r);
-  }
-}
-
-// The median of a resample given how many times each rank was drawn.
-double MedianFromCounts(const std::vector<std::uint32_t>& counts, const std::vector<double>& sorted) {
-  const std::size_t m = sorted.size();
-  const std::size_t lo = (m - 1) / 2, hi = m / 2;  // 0-based positions of the middle
-  std::size_t seen = 0;
-  double a = 0;
-  bool have_a = false;
-  for (std::size_t r = 0; r < m; ++r) {
-    seen += counts[r];
-    if (!have_a && seen > lo) {
-      a = sorted[r];
-      have_a = true;
-    }
-    if (seen > hi) return (a + sorted[r]) / 2;
-  }
-  return a;
-}
-
 // Indices of points belonging to each front: per PM (all algorithms), and
 // per (PM, algorithm).
 struct FrontGroups {
@@ -363,8 +333,8 @@ void Resample(const std::vector<Stratum>& cells, const FrontGroups& groups, cons
 void Bootstrap(std::vector<Stratum>& cells, const FrontGroups& groups, const AnalysisOptions& options,
                std::vector<ParetoPoint>& points) {
   for (Stratum& c : cells) {
-    Rank(c.idle, c.idle_sorted, c.idle_rank);
-    Rank(c.ttf, c.ttf_sorted, c.ttf_rank);
+    RankValues(c.idle, c.idle_sorted, c.idle_rank);
+    RankValues(c.ttf, c.ttf_sorted, c.ttf_rank);
   }
   int threads = options.threads > 0 ? options.threads : static_cast<int>(std::thread::hardware_concurrency());
   threads = std::clamp(threads, 1, std::max(1, options.bootstrap));

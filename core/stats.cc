@@ -201,4 +201,34 @@ double MedianInPlace(std::span<double> values) {
   return std::midpoint(*std::max_element(values.begin(), mid), *mid);
 }
 
+void RankValues(const std::vector<double>& v, std::vector<double>& sorted, std::vector<std::uint32_t>& rank) {
+  std::vector<std::uint32_t> order(v.size());
+  std::iota(order.begin(), order.end(), 0u);
+  std::stable_sort(order.begin(), order.end(), [&](auto a, auto b) { return v[a] < v[b]; });
+  sorted.resize(v.size());
+  rank.resize(v.size());
+  for (std::size_t r = 0; r < order.size(); ++r) {
+    sorted[r] = v[order[r]];
+    rank[order[r]] = static_cast<std::uint32_t>(r);
+  }
+}
+
+// The median of a resample given how many times each rank was drawn.
+double MedianFromCounts(const std::vector<std::uint32_t>& counts, const std::vector<double>& sorted) {
+  const std::size_t m = sorted.size();
+  const std::size_t lo = (m - 1) / 2, hi = m / 2;  // 0-based positions of the middle
+  std::size_t seen = 0;
+  double a = 0;
+  bool have_a = false;
+  for (std::size_t r = 0; r < m; ++r) {
+    seen += counts[r];
+    if (!have_a && seen > lo) {
+      a = sorted[r];
+      have_a = true;
+    }
+    if (seen > hi) return (a + sorted[r]) / 2;
+  }
+  return a;
+}
+
 }  // namespace vigil

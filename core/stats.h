@@ -22,6 +22,7 @@
 
 #include <cstdint>
 #include <span>
+#include <vector>
 
 namespace vigil {
 
@@ -53,5 +54,13 @@ FisherResult FisherExact(std::int64_t a, std::int64_t b, std::int64_t c, std::in
 // Median of values (mean of the two middle values for an even count); NaN
 // for none. Reorders `values`.
 double MedianInPlace(std::span<double> values);
+
+// For bootstrap medians without sorting each resample: `sorted` gets v in
+// ascending order (stable: equal values keep their order) and rank[i] the
+// position of v[i] in it. A resample is then a count per position, and
+// MedianFromCounts its median (the mean of the two middle values for an
+// even total). The counts must sum to sorted.size(), which must be > 0.
+void RankValues(const std::vector<double>& v, std::vector<double>& sorted, std::vector<std::uint32_t>& rank);
+double MedianFromCounts(const std::vector<std::uint32_t>& counts, const std::vector<double>& sorted);
 
 }  // namespace vigil

@@ -59,32 +59,6 @@ struct Prepared {
   std::vector<std::uint32_t> idle_rank, ttf_rank;
 };
 
-void RankInto(const std::vector<double>& v, std::vector<double>& sorted, std::vector<std::uint32_t>& rank) {
-  std::vector<std::uint32_t> order(v.size());
-  std::iota(order.begin(), order.end(), 0u);
-  std::stable_sort(order.begin(), order.end(), [&v](std::uint32_t a, std::uint32_t b) { return v[a] < v[b]; });
-  sorted.resize(v.size());
-  rank.resize(v.size());
-  for (std::size_t i = 0; i < order.size(); ++i) {
-    sorted[i] = v[order[i]];
-    rank[order[i]] = static_cast<std::uint32_t>(i);
-  }
-}
-
-// The median of a resample given how often each sorted value was drawn.
-double MedianFromCounts(const std::vector<std::uint32_t>& counts, const std::vector<double>& sorted) {
-  const std::size_t m = sorted.size();
-  const std::size_t lo = (m - 1) / 2, hi = m / 2;
-  std::size_t seen = 0;
-  double a = kNaN;
-  for (std::size_t i = 0; i < m; ++i) {
-    seen += counts[i];
-    if (std::isnan(a) && seen > lo) a = sorted[i];
-    if (seen > hi) return (a + sorted[i]) / 2;
-  }
-  return kNaN;
-}
-
 struct Tally {
   std::vector<std::uint32_t> dominance, front;
 };
@@ -140,8 +114,8 @@ DominanceRates BootstrapDominance(std::span<const PairSample> statics, int knee,
   for (auto group : {statics, candidates}) {
     for (const PairSample& s : group) {
       Prepared p;
-      RankInto(s.idleness, p.idle_sorted, p.idle_rank);
-      RankInto(s.ttf, p.ttf_sorted, p.ttf_rank);
+      RankValues(s.idleness, p.idle_sorted, p.idle_rank);
+      RankValues(s.ttf, p.ttf_sorted, p.ttf_rank);
       cells.push_back(std::move(p));
     }
   }
