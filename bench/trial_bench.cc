@@ -48,6 +48,7 @@ void BM_Trial(benchmark::State& state, const char* map, int n, int k, const char
   const auto world = World(map, p);
   std::uint64_t seed = 0;
   int found = 0;
+  double search_steps = 0;
   for (auto _ : state) {
     p.seed = ++seed;
     auto r = RunTrial(*world, p);
@@ -56,9 +57,13 @@ void BM_Trial(benchmark::State& state, const char* map, int n, int k, const char
       return;
     }
     found += r.value().found;
+    search_steps += r.value().search_steps;
     benchmark::DoNotOptimize(r.value().idleness);
   }
   state.counters["found_rate"] = static_cast<double>(found) / seed;
+  // The search work a trial did (robot-steps in search): a search step
+  // costs far more than a patrol step, which mostly replays a stored route.
+  state.counters["search_steps"] = search_steps / seed;
 }
 BENCHMARK_CAPTURE(BM_Trial, cumberland_n12_k6_pso_4m_pm, "cumberland", 12, 6, "pso", 4.0, true)
     ->Unit(benchmark::kMillisecond);
@@ -89,7 +94,11 @@ const bool kPatrolCases = [] {
 // the trial budget's case and on the paper's hardest (PM false, 1.5 m, all
 // PSO searchers): the budget is each within 1.2x static's time. "never" is
 // a policy that changes no role (recruit with a cap of 0): what the
-// adaptive path costs when the team's work is static's.
+// adaptive path costs when the team's work is static's. A policy that
+// sends more robots to search does more work than its same-k twin; its
+// static twin by work is the static split whose trials search as much
+// (the search_steps counter): on the k6 case recruit's is k = 12
+// (static-k12).
 const bool kRoleCases = [] {
   for (const char* name : {"static", "never", "give-up", "recruit", "threshold", "threshold-learn"}) {
     const std::string policy = name;
@@ -98,6 +107,11 @@ const bool kRoleCases = [] {
                                    BM_Trial(state, "cumberland", 12, 6, "pso", 4.0, true, "sebs", policy.c_str());
                                  })
         ->Unit(benchmark::kMillisecond);
+    if (policy == "static") {
+      benchmark::RegisterBenchmark("BM_Roles/cumberland_n12_k6_pso_4m_pm/static-k12", [](benchmark::State& state) {
+        BM_Trial(state, "cumberland", 12, 12, "pso", 4.0, true, "sebs", "static");
+      })->Unit(benchmark::kMillisecond);
+    }
     benchmark::RegisterBenchmark(("BM_Roles/cumberland_n12_k12_pso_1.5m/" + policy).c_str(),
                                  [policy](benchmark::State& state) {
                                    BM_Trial(state, "cumberland", 12, 12, "pso", 1.5, false, "sebs", policy.c_str());

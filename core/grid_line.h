@@ -9,23 +9,34 @@
 // breaks exact ties towards one side and would not be.
 //
 // Both end cells are visited. Integer arithmetic only: the same cells on
-// every machine.
+// every machine. A visitor that returns bool ends the walk by returning
+// false (a line-of-sight test stops at the first wall).
 #pragma once
 
 #include <cstdlib>
+#include <type_traits>
 
 #include "core/occupancy_grid.h"
 
 namespace vigil {
 
-// Calls visit(x, y) for every cell of the line from a to b, a first.
+// Calls visit(x, y) for every cell of the line from a to b, a first, or
+// until a bool visitor returns false.
 template <typename Visit>
 inline void ForEachLineCell(Cell a, Cell b, Visit&& visit) {
   const int dx = b.x - a.x, dy = b.y - a.y;
   const int ax = std::abs(dx), ay = std::abs(dy);
   const int sx = dx < 0 ? -1 : 1, sy = dy < 0 ? -1 : 1;
   int x = a.x, y = a.y;
-  visit(x, y);
+  auto go_on = [&](int cx, int cy) {
+    if constexpr (std::is_same_v<std::invoke_result_t<Visit&, int, int>, bool>) {
+      return visit(cx, cy);
+    } else {
+      visit(cx, cy);
+      return true;
+    }
+  };
+  if (!go_on(x, y)) return;
   if (ax >= ay) {
     int acc = ax;  // 2*i*ay + ax, reduced modulo 2*ax
     for (int i = 0; i < ax; ++i) {
@@ -35,7 +46,7 @@ inline void ForEachLineCell(Cell a, Cell b, Visit&& visit) {
         acc -= 2 * ax;
         y += sy;
       }
-      visit(x, y);
+      if (!go_on(x, y)) return;
     }
   } else {
     int acc = ay;
@@ -46,7 +57,7 @@ inline void ForEachLineCell(Cell a, Cell b, Visit&& visit) {
         acc -= 2 * ay;
         x += sx;
       }
-      visit(x, y);
+      if (!go_on(x, y)) return;
     }
   }
 }

@@ -130,20 +130,27 @@ double PathPlanner::Heuristic(int index, Cell goal) const {
 
 GridPath PathPlanner::Plan(Cell start, Cell goal) {
   GridPath out;
+  Plan(start, goal, out);
+  return out;
+}
+
+void PathPlanner::Plan(Cell start, Cell goal, GridPath& out) {
+  out.cells.clear();
+  out.length_cells = 0;
+  out.expanded = 0;
   if (grid_->occupied(start)) {
     out.outcome = GridPath::Outcome::kStartBlocked;
-    return out;
+    return;
   }
   if (grid_->occupied(goal)) {
     out.outcome = GridPath::Outcome::kGoalBlocked;
-    return out;
+    return;
   }
   if (space_ && !space_->connected(start, goal)) {
     out.outcome = GridPath::Outcome::kUnreachable;
-    return out;
+    return;
   }
   Search(start, goal, out);
-  return out;
 }
 
 void PathPlanner::Search(Cell start, Cell goal, GridPath& out) {
@@ -247,13 +254,12 @@ void PathPlanner::Search(Cell start, Cell goal, GridPath& out) {
   out.outcome = GridPath::Outcome::kFound;
   out.length_cells = g_[t];
   // Jump points back to the start, then each run filled in cell by cell.
-  std::vector<int> jumps;
-  for (int i = t; i != -1; i = parent_[i]) jumps.push_back(i);
-  std::reverse(jumps.begin(), jumps.end());
-  out.cells.push_back(grid_->cell_at_index(jumps[0]));
-  for (std::size_t k = 1; k < jumps.size(); ++k) {
-    Cell c = grid_->cell_at_index(jumps[k - 1]);
-    const Cell to = grid_->cell_at_index(jumps[k]);
+  chain_.clear();
+  for (int i = t; i != -1; i = parent_[i]) chain_.push_back(i);
+  out.cells.push_back(grid_->cell_at_index(chain_.back()));
+  for (std::size_t k = chain_.size() - 1; k > 0; --k) {
+    Cell c = grid_->cell_at_index(chain_[k]);
+    const Cell to = grid_->cell_at_index(chain_[k - 1]);
     const int dx = Sign(to.x - c.x), dy = Sign(to.y - c.y);
     while (!(c == to)) {
       c = {c.x + dx, c.y + dy};

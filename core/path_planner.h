@@ -43,6 +43,9 @@ class PathPlanner {
                        const JumpTable* jumps = nullptr);
 
   GridPath Plan(Cell start, Cell goal);
+  // The same answer into `out`, whose buffer is reused: a caller that plans
+  // again and again allocates nothing once it has grown.
+  void Plan(Cell start, Cell goal, GridPath& out);
 
   // Queries whose octile distance is at least this many cells use jump
   // points, shorter ones plain A*; both return shortest paths. The default,
@@ -68,6 +71,7 @@ class PathPlanner {
   std::vector<std::uint32_t> closed_;  // == stamp_: expanded in this query
   std::uint32_t stamp_ = 0;
   std::vector<OpenEntry> open_;
+  std::vector<std::int32_t> chain_;  // the found path's jump points, goal first
   double jps_threshold_ = 0;
 };
 

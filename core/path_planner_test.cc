@@ -333,6 +333,9 @@ TEST(PathPlannerTest, BlockedEndpoints) {
   }
 }
 
+// A reused planner, and a reused answer (Plan into the same GridPath,
+// whose cells from the query before must not leak into the next, found or
+// not), agree with a fresh planner's answer.
 TEST(PathPlannerTest, ReusedPlannerAgreesWithFreshPlanners) {
   std::mt19937_64 rng(99);
   for (int trial = 0; trial < 5; ++trial) {
@@ -340,6 +343,7 @@ TEST(PathPlannerTest, ReusedPlannerAgreesWithFreshPlanners) {
     const FreeSpace fs(g);
     PathPlanner reused(g);
     PathPlanner reused_fs(g, &fs);
+    GridPath into;
     for (int q = 0; q < 60; ++q) {
       // Mostly free endpoints, now and then a blocked one.
       Cell s = RandomFreeCell(g, rng), t = RandomFreeCell(g, rng);
@@ -357,6 +361,11 @@ TEST(PathPlannerTest, ReusedPlannerAgreesWithFreshPlanners) {
       EXPECT_EQ(got.expanded, want.expanded);
       EXPECT_EQ(got_fs.outcome, want.outcome);
       EXPECT_EQ(got_fs.cells, want.cells);
+      reused.Plan(s, t, into);
+      EXPECT_EQ(into.outcome, want.outcome);
+      EXPECT_EQ(into.cells, want.cells);
+      EXPECT_EQ(into.length_cells, want.length_cells);
+      EXPECT_EQ(into.expanded, want.expanded);
     }
   }
 }

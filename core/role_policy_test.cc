@@ -477,19 +477,24 @@ namespace {
 // policy a patroller's readings count (it may become a searcher, whose own
 // best the search reads). Many seeds, so patrollers that hear a better
 // estimate than they sensed, then pass weaker signal, then switch, occur.
+// Without telemetry a patroller skips sensing where it cannot sense more
+// than its own best; the search a recruit starts reads the reading of the
+// step it joins (E. coli compares it with the next), which must then be
+// taken all the same.
 TEST(RolePolicyTest, WorkSkippedWithoutTelemetryDoesNotChangeAdaptiveOutcomes) {
   for (const char* name : {"give-up", "recruit", "threshold", "threshold-learn"}) {
-    for (std::uint64_t seed = 1; seed <= 12; ++seed) {
+    for (std::uint64_t seed = 1; seed <= 36; ++seed) {
       TrialParams p;
       p.n = 12;
       p.k = 2;
       p.comm_range = 4;
       p.seed = seed;
+      p.algorithm = seed % 3 == 0 ? "pso" : seed % 3 == 1 ? "ecoli" : "hcpso";
       p.roles = name;
       p.give_up_after = 100;
       p.recruit_rssi = -75;
       p.threshold_signal = 15;
-      SCOPED_TRACE(std::string(name) + " seed " + std::to_string(seed));
+      SCOPED_TRACE(std::string(name) + " " + p.algorithm + " seed " + std::to_string(seed));
       ExpectSameOutcome(RunOn(p, false).result, RunOn(p).result);
     }
   }

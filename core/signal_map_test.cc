@@ -48,6 +48,22 @@ std::vector<Cell> Line(Cell a, Cell b) {
   return out;
 }
 
+// A visitor returning false ends the walk at that cell: the cells before
+// it and it, no more, on both kinds of line (major axis x and y).
+TEST(GridLineTest, ABoolVisitorEndsTheWalk) {
+  for (const Cell b : {Cell{7, 3}, Cell{-2, 9}}) {
+    const std::vector<Cell> whole = Line({0, 0}, b);
+    for (std::size_t stop = 0; stop < whole.size(); ++stop) {
+      std::vector<Cell> seen;
+      ForEachLineCell(Cell{0, 0}, b, [&](int x, int y) {
+        seen.push_back({x, y});
+        return seen.size() <= stop;
+      });
+      EXPECT_EQ(seen, std::vector<Cell>(whole.begin(), whole.begin() + static_cast<std::ptrdiff_t>(stop + 1)));
+    }
+  }
+}
+
 TEST(GridLineTest, HandWorkedLines) {
   // (0,0) -> (4,2): minor offset at step i is i*2/4 rounded half up:
   // 0, 0.5, 1, 1.5, 2 -> 0, 1, 1, 2, 2.

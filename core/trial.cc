@@ -165,6 +165,7 @@ class Trial final : private RoleSenses {
   void LearnFound(Robot& r) {
     if (r.knows_found) return;
     r.knows_found = true;
+    if (r.id < 64) found_mask_ |= std::uint64_t{1} << r.id;
     if (roles_ || r.role == Role::kSearcher) --unaware_searchers_;
   }
   // RoleSenses, at step now_.
@@ -220,6 +221,7 @@ class Trial final : private RoleSenses {
   std::unique_ptr<RoleTeam> roles_;
   int now_ = 0;  // the step being run (for RoleSenses)
   PathPlanner& planner_;
+  GridPath plan_;  // the planner's last answer, its buffer reused query to query
   double range2_;
   int period_;
   int window_from_;  // the first step of the idleness window (step 0 is set-up)
@@ -240,6 +242,7 @@ class Trial final : private RoleSenses {
   // Robots that may search and do not know the anomaly is found: the
   // searchers, or with a role policy every robot (any may become one).
   int unaware_searchers_ = 0;
+  std::uint64_t found_mask_ = 0;  // bit i: robot i (of the first 64) knows the anomaly is found
   int role_switches_ = 0;
 
   // Communication: the state each robot had at the start of the phase.
@@ -474,14 +477,16 @@ void Trial::Tell(const Robot& from, PatrolMessage m, int t) {
 // anomaly is found (estimates feed only those), or the robot is a
 // patroller whose known estimate is already at least as strong (then a
 // patroller's reading and own best are read by telemetry only, and its
-// known estimate cannot change).
+// known estimate cannot change). With a role policy a patroller may become
+// a searcher, whose own best the search reads, so it is its own best that
+// must be at least as strong; and the reading of the step it becomes one
+// is read too (DecideRoles takes it then).
 bool Trial::SensingIsMoot(const Robot& r) const {
   const double top = r.sense_bound;  // +infinity off a replay: never moot
   if (top < p_.sensing_floor) return true;
   if (sink_ || top >= p_.found_threshold) return false;
-  // (With a role policy a patroller may become a searcher, whose own best
-  // the search reads: its readings count.)
-  return unaware_searchers_ == 0 || (!roles_ && r.role == Role::kPatroller && top <= r.known_best.rssi);
+  return unaware_searchers_ == 0 ||
+         (r.role == Role::kPatroller && top <= (roles_ ? r.own_best.rssi : r.known_best.rssi));
 }
 
 void Trial::Sense(int t) {
@@ -540,8 +545,7 @@ void Trial::Communicate(int t) {
   const bool masks = !p_.global_comm() && n <= 64;
   masks_valid_ = masks;
   if (masks) {
-    std::uint64_t found_mask = 0;
-    for (int i = 0; i < n; ++i) found_mask |= std::uint64_t{robots_[i].knows_found} << i;
+    const std::uint64_t found_mask = found_mask_;  // as at the start of the phase
     for (int a = 1; a < n; ++a) {
       const int id = by_x_[a];
       int b = a;
@@ -662,6 +666,13 @@ void Trial::DecideRoles(int t) {
     ++r.role_switches;
     ++role_switches_;
     if (change == RoleChange::kToSearch) {
+      // Its search reads this step's reading, which Sense skipped if
+      // sensing was moot for the patroller (a reading no stronger than its
+      // own best, so only the reading itself is missing).
+      if (readings_live_ && p_.pm && !r.senses) {
+        const double v = w_.signal().rssi(r.cell);
+        r.reading = v >= p_.sensing_floor ? v : kNoReading;
+      }
       r.role = Role::kSearcher;  // DecideModes starts its search this step
       r.senses = CanSense(r) && !SensingIsMoot(r);
     } else {
@@ -730,8 +741,8 @@ void Trial::StartReturn(Robot& r) {
   for (const PatrolNode& n : graph_.nodes) {
     double d = std::hypot(n.position.x - r.pos.x, n.position.y - r.pos.y);
     if (by_path) {
-      const GridPath path = planner_.Plan(r.cell, n.cell);
-      d = path.found() ? path.length_cells : std::numeric_limits<double>::infinity();
+      planner_.Plan(r.cell, n.cell, plan_);
+      d = plan_.found() ? plan_.length_cells : std::numeric_limits<double>::infinity();
     }
     if (d < best_d) {
       best_d = d;
@@ -751,23 +762,27 @@ void Trial::StartReturn(Robot& r) {
 void Trial::PlanTo(Robot& r, Cell goal) {
   std::vector<Point>& own = own_paths_[r.id];
   own.clear();
-  bool clear = true;
+  bool clear = grid_.contains(r.cell) && grid_.contains(goal);
+  // Every cell the line and its corner tests look at lies in the box of
+  // its two end cells, inside the grid: the occupancy is read directly.
+  const std::uint8_t* occ = grid_.occupancy().data();
+  const int w = grid_.width();
   Cell prev = r.cell;
-  ForEachLineCell(r.cell, goal, [&](int x, int y) {
-    if (!clear) return;
-    const Cell c{x, y};
-    if (grid_.occupied(c) ||
-        (c.x != prev.x && c.y != prev.y && (grid_.occupied({c.x, prev.y}) || grid_.occupied({prev.x, c.y})))) {
-      clear = false;
-      return;
-    }
-    if (!(c == r.cell)) own.push_back(grid_.cell_center(c));
-    prev = c;
-  });
+  if (clear) {
+    ForEachLineCell(r.cell, goal, [&](int x, int y) {
+      if (occ[y * w + x] != 0 || (x != prev.x && y != prev.y && (occ[prev.y * w + x] | occ[y * w + prev.x]) != 0)) {
+        clear = false;
+        return false;
+      }
+      if (!(x == r.cell.x && y == r.cell.y)) own.push_back(grid_.cell_center({x, y}));
+      prev = {x, y};
+      return true;
+    });
+  }
   if (!clear) {
     own.clear();
-    const GridPath path = planner_.Plan(r.cell, goal);
-    for (std::size_t i = 1; i < path.cells.size(); ++i) own.push_back(grid_.cell_center(path.cells[i]));
+    planner_.Plan(r.cell, goal, plan_);
+    for (std::size_t i = 1; i < plan_.cells.size(); ++i) own.push_back(grid_.cell_center(plan_.cells[i]));
   }
   r.walk.path = own.data();
   r.walk.steps = nullptr;  // measured as the robot goes: most of a search path is replanned before it is walked
