@@ -68,6 +68,14 @@ class RoleTeam {
  public:
   virtual ~RoleTeam() = default;
   virtual RoleChange Decide(const RoleView& v, Rng& rng) = 0;
+  // Whether Decide can change the role of robots with this role at all;
+  // the trial asks only about those (read once, as the trial starts). A
+  // policy that never sends searchers back says no for kSearcher and is
+  // spared a call a robot a step.
+  virtual bool Asks(Role role) const {
+    (void)role;
+    return true;
+  }
 };
 
 class RolePolicy {

@@ -15,9 +15,11 @@ class RecruitTeam final : public RoleTeam {
  public:
   RoleChange Decide(const RoleView& v, Rng&) override {
     if (v.role != Role::kPatroller || !(v.known_best.rssi >= v.params->recruit_rssi)) return RoleChange::kKeep;
-    if (v.senses->SearchersHeard(v.id) >= v.params->recruit_cap) return RoleChange::kKeep;
+    // (A cap of 0 recruits nobody: no need to count.)
+    if (v.params->recruit_cap <= 0 || v.senses->SearchersHeard(v.id) >= v.params->recruit_cap) return RoleChange::kKeep;
     return RoleChange::kToSearch;
   }
+  bool Asks(Role role) const override { return role == Role::kPatroller; }
 };
 
 class Recruit final : public RolePolicy {

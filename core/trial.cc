@@ -219,6 +219,7 @@ class Trial final : private RoleSenses {
   // The role policy's state for this trial; null under static, and then
   // roles are those of the initial split for the whole trial.
   std::unique_ptr<RoleTeam> roles_;
+  std::array<bool, 2> asks_{};  // the policy asks about patrollers, searchers (RoleTeam::Asks)
   int now_ = 0;  // the step being run (for RoleSenses)
   PathPlanner& planner_;
   GridPath plan_;  // the planner's last answer, its buffer reused query to query
@@ -338,6 +339,7 @@ void Trial::Setup() {
     if (r.role == Role::kSearcher) searcher_ids_.push_back(r.id);
   }
   roles_ = FindRolePolicy(p_.roles)->Start(p_);
+  if (roles_) asks_ = {roles_->Asks(Role::kPatroller), roles_->Asks(Role::kSearcher)};
   unaware_searchers_ = roles_ ? p_.n : p_.k;
 
   last_visit_.assign(m, 0);
@@ -652,7 +654,8 @@ void Trial::DecideRoles(int t) {
   now_ = t;
   for (Robot& r : robots_) {
     if (r.knows_found) continue;
-    if (r.mode != (r.role == Role::kPatroller ? Mode::kPatrol : Mode::kSearch)) continue;
+    const bool patroller = r.role == Role::kPatroller;
+    if (r.mode != (patroller ? Mode::kPatrol : Mode::kSearch) || !asks_[patroller ? 0 : 1]) continue;
     const RoleView view{r.id, t, r.role, r.mode, r.known_best, r.improved_at, r.search_since, this, &p_};
     const RoleChange change = roles_->Decide(view, role_rng_);
     if (change == RoleChange::kKeep) continue;
