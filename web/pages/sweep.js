@@ -74,21 +74,33 @@ export function mount(root, {params}) {
     if (sweep && !LIVE.has(sweep.state)) results.refreshSweep().catch(() => {});
   }), RETRY_MS);
 
+  // Settles once the first report is drawn (or failed): app.js then loads
+  // the other pages' modules.
+  let drawnNow;
+  const drawn = new Promise((resolve) => { drawnNow = resolve; });
+
   startResults(results);
   const start = async () => {
     try {
       fill(body, loading('Loading sweep…'));
       const res = await api(`/api/v1/sweeps/${id}`, {signal});
-      fill(body, ...pageSections(header, fig, mw, fisher, trials));
+      // The charts' boxes are measured (a layout) while the page holds
+      // only the header and the figures; the tables' thousands of cells go
+      // in after, to be laid out once, with the frame.
+      fill(body, headerSection(header), ...figureSections(fig));
       buildFigures(fig);
+      body.append(...tableSections(mw, fisher, trials));
       paintSweep(res.sweep);
       paintSpec(header, res.sweep.spec);
-      // Warm the map cache for the trial viewer (one small PNG per map).
-      for (const m of (res.sweep.spec && res.sweep.spec.maps) || []) if (m && m.map) getMap(m.map).catch(() => {});
-      loadResults(results);
+      loadResults(results).finally(drawnNow);
+      // Once the page is drawn, at an idle moment, warm the map cache for
+      // the trial viewer (one small PNG per map, decoded).
+      const maps = ((res.sweep.spec && res.sweep.spec.maps) || []).filter((m) => m && m.map);
+      drawn.then(() => whenIdle(() => { if (!signal.aborted) for (const m of maps) getMap(m.map).catch(() => {}); }));
       if (LIVE.has(res.sweep.state)) watchProgress(progress);
       else progressEnded(progress, true);
     } catch (e) {
+      drawnNow();
       if (e.name === 'AbortError') return;
       fill(body, e.status === 404 ? empty(`No sweep ${id}. `, h('a', {href: '#/sweeps'}, 'Back to the sweeps')) : '');
       showError(pageErr, e, `Sweep ${id}`);
@@ -97,6 +109,7 @@ export function mount(root, {params}) {
   start();
 
   return {
+    drawn,
     unmount() {
       clearInterval(retry);
       ctl.abort();
@@ -110,6 +123,7 @@ export function mount(root, {params}) {
 }
 
 const RETRY_MS = 2000;
+const whenIdle = (fn) => (window.requestIdleCallback ? requestIdleCallback(fn, {timeout: 1000}) : setTimeout(fn, 0));
 const UNREACHABLE = 'cannot reach vigild';
 
 // Any error box of the page says vigild cannot be reached: badges stale,
@@ -129,10 +143,8 @@ async function retryUnreachable(root, id, signal, back) {
   }
 }
 
-function pageSections(header, fig, mw, fisher, trials) {
+function tableSections(mw, fisher, trials) {
   return [
-    headerSection(header),
-    ...figureSections(fig),
     h('section', {class: 'panel'}, h('h2', null, 'Mann-Whitney U tests'), mw.el),
     h('section', {class: 'panel'}, h('h2', null, 'Fisher\u2019s exact tests (source found)'), fisher.el),
     h('section', {class: 'panel'}, h('div', {class: 'panel-head'}, h('h2', {id: 'trials-heading'}, 'Trials')), trials.el),

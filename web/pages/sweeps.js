@@ -23,7 +23,7 @@ export function mount(root) {
     sweepListSection(list),
     workersSection(workers));
 
-  loadSweeps(list);
+  const drawn = loadSweeps(list);   // app.js: the page is drawn once the list is
   loadWorkers(workers);
   const timers = [
     setInterval(() => { loadSweeps(list); loadWorkers(workers); }, POLL_MS),
@@ -31,6 +31,7 @@ export function mount(root) {
   ];
 
   return {
+    drawn,
     unmount() {
       ctl.abort();
       timers.forEach(clearInterval);

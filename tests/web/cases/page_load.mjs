@@ -6,8 +6,12 @@
 // only the rows near their view in the DOM: fed 360 rows, the Fisher table
 // holds a window of them, tells screen readers the whole count, and shows
 // each row, striped as it would be, wherever its box is scrolled, sorted
-// or not.
+// or not. A deep link loads its own page's modules; the likely next page's
+// (the viewer's) load once the page is drawn, and every other page's soon
+// after, so that a trial opened from its row asks for no module.
 import assert from 'node:assert/strict';
+import fs from 'node:fs';
+import path from 'node:path';
 import { openPage, pageErrorsText } from '../browser.mjs';
 import { waitFor } from '../harness.mjs';
 
@@ -106,6 +110,37 @@ export default (ctx) => {
       }
       assert.equal(got.views[2].at(-1).at, 361, 'scrolled to the end: the last row is seen');
       assert.equal(got.sorted[0].range, '359', 'sorted by p: the smallest first');
+      assert.equal(pageErrorsText(page), '');
+    } finally {
+      await page.closeAll();
+    }
+  });
+
+  ctx.test('15b. a deep link loads the viewer\u2019s modules only once its page is drawn, every page\u2019s soon after; a trial then opens without one', { timeout: 120000 }, async () => {
+    const { svc, browser } = ctx;
+    const id = await ctx.demoSweep();
+    const page = await openPage(browser, { token: svc.token });
+    const modules = [];
+    page.on('request', (r) => { const u = new URL(r.url()); if (u.pathname.endsWith('.js')) modules.push(u.pathname); });
+    try {
+      await page.goto(`${svc.base}/#/sweeps/${id}`);
+      await page.locator('#trial-table tbody tr[data-index="0"]').waitFor({ timeout: 20000 });
+      // Every script of web/ (they are all the page's) asked for.
+      const all = fs.readdirSync(ctx.cfg.webRoot, { recursive: true }).filter((f) => f.endsWith('.js')).map((f) => '/' + f.split(path.sep).join('/'));
+      assert.ok(all.includes('/pages/viewer/stream.js'), `web/'s scripts: ${all.join(', ')}`);
+      await waitFor(() => all.every((m) => modules.includes(m)),
+        { timeout: 15000, what: `every script asked for (missing: ${all.filter((m) => !modules.includes(m)).join(', ')})` });
+      // On the page's clock: the viewer's module asked for after the report was in.
+      const at = await page.evaluate(() => Object.fromEntries(performance.getEntriesByType('resource').map((e) => [new URL(e.name).pathname, e])
+        .map(([p, e]) => [p, { start: e.startTime, end: e.responseEnd }])));
+      const report = at[`/api/v1/sweeps/${id}/results`];
+      assert.ok(report, `the page asked for its report: ${Object.keys(at).join(', ')}`);
+      assert.ok(at['/pages/viewer.js'].start >= report.end,
+        `the viewer's module (asked at ${at['/pages/viewer.js'].start.toFixed(0)} ms) after the report (in at ${report.end.toFixed(0)} ms)`);
+      const before = modules.length;
+      await page.locator('#trial-table tbody tr[data-index="0"]').click();
+      await waitFor(() => page.evaluate(() => !!(window.vigilViewer && window.vigilViewer.frames > 0)), { timeout: 30000, what: 'the trial opened from its row to draw a frame' });
+      assert.deepEqual(modules.slice(before), [], 'opening the trial asked for no module');
       assert.equal(pageErrorsText(page), '');
     } finally {
       await page.closeAll();

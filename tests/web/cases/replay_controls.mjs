@@ -15,7 +15,8 @@ export default (ctx) => {
     const page = await openPage(browser, { token: svc.token });
     try {
       await page.goto(`${svc.base}/#/sweeps/${id}/trials/0`);
-      await waitFor(async () => (await viewer(page, 'verified')) !== null, { timeout: 60000, what: 'the replay to end (verified set)' });
+      // != null: undefined too, while the viewer's modules still load.
+      await waitFor(async () => (await viewer(page, 'verified')) != null, { timeout: 60000, what: 'the replay to end (verified set)' });
       const speeds = await page.$$eval('#speed-select option:not([hidden])', (os) => os.map((o) => o.value));
       assert.deepEqual(speeds, ['0.25', '0.5', '1', '2', '4', '8', '16', '32', '64', '128', '256']);
       assert.match(await textOf(page, '#viewer-keys'), /Space play\/pause/);

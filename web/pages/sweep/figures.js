@@ -39,7 +39,8 @@ export function newFigures(onPick = null) {
     successLegend: h('div', {class: 'legend', id: 'success-legend'}),
     pmTotals: {},   // pm -> the sweep's trials with it (any state), once known
     successAlgo: h('select', {id: 'success-algorithm', 'aria-label': 'algorithm for the success chart'}),
-    plots: null, successCharts: null,
+    plots: null, successCharts: null,   // made by makeCharts (buildFigures)
+    widths: null, message: '', destroyed: false,   // the boxes' widths; the charts' message
     report: null, configs: null,   // what paintFigures was given last
   };
   fig.successAlgo.addEventListener('change', () => paintSuccess(fig));
@@ -81,27 +82,40 @@ export function figureSections(fig) {
   ];
 }
 
-// Makes the charts (their boxes are in the page now).
-// Every box's width is read before the first chart goes in: one layout of
-// the page, not one per chart.
+// Measures the charts' boxes (they are in the page now: one layout of the
+// page for the four, not one per chart) and makes the charts when they are
+// first painted or at the next frame, whichever comes first: a report in
+// hand by then is drawn with the charts' first commit (uPlot draws once
+// per chart, not once empty and once with the data), and otherwise the
+// charts show "Loading results…" from that frame on.
 export function buildFigures(fig) {
   const w = (box) => box.clientWidth;
-  const pw = {true: w(fig.paretoBox.true), false: w(fig.paretoBox.false)};
-  const sw = {true: w(fig.successPlots.true), false: w(fig.successPlots.false)};
+  fig.widths = {pareto: {true: w(fig.paretoBox.true), false: w(fig.paretoBox.false)},
+    success: {true: w(fig.successPlots.true), false: w(fig.successPlots.false)}};
+  fig.message = 'Loading results\u2026';
+  requestAnimationFrame(() => makeCharts(fig));
+}
+
+function makeCharts(fig) {
+  if (fig.plots || fig.destroyed) return;
+  const {pareto: pw, success: sw} = fig.widths;
   fig.plots = {true: paretoPlot(fig.paretoBox.true, {onPick: fig.onPick, width: pw.true}),
     false: paretoPlot(fig.paretoBox.false, {onPick: fig.onPick, width: pw.false})};
   fig.successCharts = {true: successChart(fig.successPlots.true, {width: sw.true}), false: successChart(fig.successPlots.false, {width: sw.false})};
-  figuresMessage(fig, 'Loading results…');
+  figuresMessage(fig, fig.message);
 }
 
 const allCharts = (fig) => [...Object.values(fig.plots), ...Object.values(fig.successCharts)];
 
-// The same message on every chart ('' clears it).
+// The same message on every chart ('' clears it); kept for charts not yet
+// made.
 export function figuresMessage(fig, text) {
-  for (const c of allCharts(fig)) c.message(text);
+  fig.message = text;
+  if (fig.plots) for (const c of allCharts(fig)) c.message(text);
 }
 
 export function destroyFigures(fig) {
+  fig.destroyed = true;
   if (fig.plots) for (const c of allCharts(fig)) c.destroy();
 }
 
@@ -110,7 +124,8 @@ export function destroyFigures(fig) {
 export function paintFigures(fig, report, configs) {
   fig.report = report;
   fig.configs = configs;
-  if (!report || !fig.plots) return;
+  if (!report || !fig.widths) return;
+  makeCharts(fig);
   const colors = algorithmColors(algorithmsOf(report));
   for (const pm of [true, false]) paintPareto(fig, pm);
   paintLegend(fig, colors);

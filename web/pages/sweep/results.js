@@ -97,7 +97,7 @@ export async function loadResults(res) {
   } catch (e) {
     if (e.name !== 'AbortError') {
       showError(fig.err, e, 'Results');
-      if (!res.report && fig.plots) figuresMessage(fig, 'No results.');
+      if (!res.report) figuresMessage(fig, 'No results.');
     }
   } finally {
     stopWaiting();
@@ -127,7 +127,6 @@ async function countPm(res) {
 function computingNote(res) {
   const {fig} = res, t0 = performance.now();
   let timer = setTimeout(function tick() {
-    if (!fig.plots) return;
     const secs = Math.round((performance.now() - t0) / 1000);
     const text = `Computing the analysis… ${secs ? secs + ' s' : ''}`;
     if (!res.report) figuresMessage(fig, text);
