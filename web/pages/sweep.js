@@ -20,8 +20,8 @@ import {algorithmName} from '../format.js';
 import {mannWhitneyTable, fisherTable} from './stats_tables.js';
 import {trialTable} from './trial_table.js';
 import {newHeader, headerSection, paintHeader, paintSpec} from './sweep/header.js';
-import {newFigures, figureSections, buildFigures, destroyFigures} from './sweep/figures.js';
-import {newResults, loadResults, startResults, stopResults} from './sweep/results.js';
+import {newFigures, figureSections, buildFigures, makeCharts, destroyFigures} from './sweep/figures.js';
+import {newResults, loadResults, startResults, earlyReport, stopResults} from './sweep/results.js';
 import {LIVE, newProgress, watchProgress, progressEnded, stopProgress} from './sweep/progress.js';
 
 export function mount(root, {params}) {
@@ -85,11 +85,19 @@ export function mount(root, {params}) {
       fill(body, loading('Loading sweep…'));
       const res = await api(`/api/v1/sweeps/${id}`, {signal});
       // The charts' boxes are measured (a layout) while the page holds
-      // only the header and the figures; the tables' thousands of cells go
-      // in after, to be laid out once, with the frame.
+      // only the header and the figures. The charts and the tables'
+      // thousands of cells go in with the report, which was asked for with
+      // the sweep, or REPORT_WAIT_MS after the sweep without it: the page is
+      // then laid out and each chart drawn once, not once before the report
+      // and again with it.
       fill(body, headerSection(header), ...figureSections(fig));
       buildFigures(fig);
-      body.append(...tableSections(mw, fisher, trials));
+      const tables = tableSections(mw, fisher, trials);
+      earlyReport(results, REPORT_WAIT_MS).then(() => {
+        if (signal.aborted) return;
+        makeCharts(fig);
+        body.append(...tables);
+      });
       paintSweep(res.sweep);
       paintSpec(header, res.sweep.spec);
       loadResults(results).finally(drawnNow);
@@ -123,6 +131,7 @@ export function mount(root, {params}) {
 }
 
 const RETRY_MS = 2000;
+const REPORT_WAIT_MS = 150;
 const whenIdle = (fn) => (window.requestIdleCallback ? requestIdleCallback(fn, {timeout: 1000}) : setTimeout(fn, 0));
 const UNREACHABLE = 'cannot reach vigild';
 

@@ -39,7 +39,7 @@ export function newFigures(onPick = null) {
     successLegend: h('div', {class: 'legend', id: 'success-legend'}),
     pmTotals: {},   // pm -> the sweep's trials with it (any state), once known
     successAlgo: h('select', {id: 'success-algorithm', 'aria-label': 'algorithm for the success chart'}),
-    plots: null, successCharts: null,   // made by makeCharts (buildFigures)
+    plots: null, successCharts: null,   // made by makeCharts
     widths: null, message: '', destroyed: false,   // the boxes' widths; the charts' message
     report: null, configs: null,   // what paintFigures was given last
   };
@@ -83,25 +83,36 @@ export function figureSections(fig) {
 }
 
 // Measures the charts' boxes (they are in the page now: one layout of the
-// page for the four, not one per chart) and makes the charts when they are
-// first painted or at the next frame, whichever comes first: a report in
-// hand by then is drawn with the charts' first commit (uPlot draws once
-// per chart, not once empty and once with the data), and otherwise the
-// charts show "Loading results…" from that frame on.
+// page for the four, not one per chart). The charts are made by the first
+// paintFigures with a report or by makeCharts, whichever comes first: a
+// report in hand then is drawn with each chart's first uPlot commit, not
+// after an empty one. Until then the boxes keep the charts' heights, so
+// nothing moves when they go in.
 export function buildFigures(fig) {
   const w = (box) => box.clientWidth;
   fig.widths = {pareto: {true: w(fig.paretoBox.true), false: w(fig.paretoBox.false)},
     success: {true: w(fig.successPlots.true), false: w(fig.successPlots.false)}};
   fig.message = 'Loading results\u2026';
-  requestAnimationFrame(() => makeCharts(fig));
+  for (const pm of [true, false]) {
+    fig.paretoBox[pm].style.minHeight = PARETO_HEIGHT + 'px';
+    fig.successPlots[pm].style.minHeight = SUCCESS_HEIGHT + 'px';
+  }
 }
 
-function makeCharts(fig) {
-  if (fig.plots || fig.destroyed) return;
+const PARETO_HEIGHT = 420, SUCCESS_HEIGHT = 300;
+
+// Makes the charts (once; after buildFigures), showing the figures' message.
+export function makeCharts(fig) {
+  if (fig.plots || fig.destroyed || !fig.widths) return;
   const {pareto: pw, success: sw} = fig.widths;
-  fig.plots = {true: paretoPlot(fig.paretoBox.true, {onPick: fig.onPick, width: pw.true}),
-    false: paretoPlot(fig.paretoBox.false, {onPick: fig.onPick, width: pw.false})};
-  fig.successCharts = {true: successChart(fig.successPlots.true, {width: sw.true}), false: successChart(fig.successPlots.false, {width: sw.false})};
+  fig.plots = {true: paretoPlot(fig.paretoBox.true, {onPick: fig.onPick, width: pw.true, height: PARETO_HEIGHT}),
+    false: paretoPlot(fig.paretoBox.false, {onPick: fig.onPick, width: pw.false, height: PARETO_HEIGHT})};
+  fig.successCharts = {true: successChart(fig.successPlots.true, {width: sw.true, height: SUCCESS_HEIGHT}),
+    false: successChart(fig.successPlots.false, {width: sw.false, height: SUCCESS_HEIGHT})};
+  for (const pm of [true, false]) {
+    fig.paretoBox[pm].style.minHeight = '';
+    fig.successPlots[pm].style.minHeight = '';
+  }
   figuresMessage(fig, fig.message);
 }
 

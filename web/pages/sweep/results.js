@@ -50,6 +50,12 @@ export function startResults(res) {
   res.early.catch(() => {});   // loadResults reports it
 }
 
+// Settles when the early report is in (or failed), or after `ms`.
+export function earlyReport(res, ms) {
+  if (!res.early) return Promise.resolve();
+  return Promise.race([res.early.catch(() => {}), new Promise((resolve) => setTimeout(resolve, ms))]);
+}
+
 export function stopResults(res) {
   clearTimeout(res.finalTimer);
 }
