@@ -11,13 +11,14 @@ import {setRouter, focusOn, errorBox, showError} from './dom.js';
 
 // Each page's modules load when its route is first shown (import()), so a
 // deep link waits only for its own page's: index.html preloads the shell's
-// and the sweep page's. Once a page is drawn (its view.drawn settles, or
-// DRAWN_MS after its mount), the modules of the page it most likely leads
-// to (`next`: the sweeps list to a sweep, a sweep to a trial) load at once;
-// WARM_AFTER_MS after the first page is drawn, every other page's load at
-// an idle moment. Opening a trial from its row, say, then does not wait
-// for the viewer's modules, and a click right after a page appears finds
-// the connections free for its own API answers.
+// and the sweep page's. Once a page is mounted, the modules of the page it
+// most likely leads to (`next`: the sweeps list to a sweep, a sweep to a
+// trial) load while it waits for its answers; WARM_AFTER_MS after the first
+// page is drawn (its view.drawn settles, or DRAWN_MS after its mount),
+// every other page's load at an idle moment. Opening a trial from its row
+// right after the page appears, say, then does not wait for the viewer's
+// modules, and a click right after a page appears finds the connections
+// free for its own API answers.
 const ROUTES = [
   {name: 'sweeps', re: /^\/sweeps$/, load: () => import('./pages/sweeps.js'), nav: '#/sweeps', next: 'sweep'},
   {name: 'new', re: /^\/new$/, load: () => import('./pages/new_sweep.js'), nav: '#/new'},
@@ -45,9 +46,9 @@ const whenIdle = (fn) => (window.requestIdleCallback ? requestIdleCallback(fn, {
 
 let warmedAll = false;
 function warmPages(route, view) {
+  if (route.next) pageOf(routeNamed(route.next)).catch(() => {});
   const drawn = view && view.drawn ? view.drawn.catch(() => {}) : Promise.resolve();
   Promise.race([drawn, new Promise((r) => setTimeout(r, DRAWN_MS))]).then(() => {
-    if (route.next) pageOf(routeNamed(route.next)).catch(() => {});
     if (warmedAll) return;
     warmedAll = true;
     setTimeout(() => whenIdle(() => { for (const r of ROUTES) pageOf(r).catch(() => {}); }), WARM_AFTER_MS);

@@ -7,8 +7,8 @@
 // holds a window of them, tells screen readers the whole count, and shows
 // each row, striped as it would be, wherever its box is scrolled, sorted
 // or not. A deep link loads its own page's modules; the likely next page's
-// (the viewer's) load once the page is drawn, and every other page's soon
-// after, so that a trial opened from its row asks for no module.
+// (the viewer's) load once the page runs, and every other page's once it
+// is drawn, so that a trial opened from its row asks for no module.
 import assert from 'node:assert/strict';
 import fs from 'node:fs';
 import path from 'node:path';
@@ -116,7 +116,7 @@ export default (ctx) => {
     }
   });
 
-  ctx.test('15b. a deep link loads the viewer\u2019s modules only once its page is drawn, every page\u2019s soon after; a trial then opens without one', { timeout: 120000 }, async () => {
+  ctx.test('15b. a deep link loads the viewer\u2019s modules once its page runs, every other page\u2019s once it is drawn; a trial then opens without one', { timeout: 120000 }, async () => {
     const { svc, browser } = ctx;
     const id = await ctx.demoSweep();
     const page = await openPage(browser, { token: svc.token });
@@ -130,13 +130,17 @@ export default (ctx) => {
       assert.ok(all.includes('/pages/viewer/stream.js'), `web/'s scripts: ${all.join(', ')}`);
       await waitFor(() => all.every((m) => modules.includes(m)),
         { timeout: 15000, what: `every script asked for (missing: ${all.filter((m) => !modules.includes(m)).join(', ')})` });
-      // On the page's clock: the viewer's module asked for after the report was in.
+      // On the page's clock: the viewer's module asked for once the sweep
+      // page's is in (it runs), the other pages' once the report is in.
       const at = await page.evaluate(() => Object.fromEntries(performance.getEntriesByType('resource').map((e) => [new URL(e.name).pathname, e])
         .map(([p, e]) => [p, { start: e.startTime, end: e.responseEnd }])));
       const report = at[`/api/v1/sweeps/${id}/results`];
       assert.ok(report, `the page asked for its report: ${Object.keys(at).join(', ')}`);
-      assert.ok(at['/pages/viewer.js'].start >= report.end,
-        `the viewer's module (asked at ${at['/pages/viewer.js'].start.toFixed(0)} ms) after the report (in at ${report.end.toFixed(0)} ms)`);
+      assert.ok(at['/pages/viewer.js'].start >= at['/pages/sweep.js'].end,
+        `the viewer's module (asked at ${at['/pages/viewer.js'].start.toFixed(0)} ms) after the sweep page's (in at ${at['/pages/sweep.js'].end.toFixed(0)} ms)`);
+      for (const m of ['/pages/maps.js', '/pages/compare.js', '/pages/new_sweep.js', '/pages/sweeps.js']) {
+        assert.ok(at[m].start >= report.end, `${m} (asked at ${at[m].start.toFixed(0)} ms) after the report (in at ${report.end.toFixed(0)} ms)`);
+      }
       const before = modules.length;
       await page.locator('#trial-table tbody tr[data-index="0"]').click();
       await waitFor(() => page.evaluate(() => !!(window.vigilViewer && window.vigilViewer.frames > 0)), { timeout: 30000, what: 'the trial opened from its row to draw a frame' });
