@@ -101,10 +101,11 @@ export function mount(root, {params}) {
       paintSweep(res.sweep);
       paintSpec(header, res.sweep.spec);
       loadResults(results).finally(drawnNow);
-      // Once the page is drawn, at an idle moment, warm the map cache for
-      // the trial viewer (one small PNG per map, decoded).
+      // Warm the map cache for the trial viewer (one small PNG per map,
+      // decoded) in a task of its own, while the page waits for its report:
+      // a trial clicked as soon as its row shows finds its map.
       const maps = ((res.sweep.spec && res.sweep.spec.maps) || []).filter((m) => m && m.map);
-      drawn.then(() => whenIdle(() => { if (!signal.aborted) for (const m of maps) getMap(m.map).catch(() => {}); }));
+      setTimeout(() => { if (!signal.aborted) for (const m of maps) getMap(m.map).catch(() => {}); }, 0);
       if (LIVE.has(res.sweep.state)) watchProgress(progress);
       else progressEnded(progress, true);
     } catch (e) {
@@ -132,7 +133,6 @@ export function mount(root, {params}) {
 
 const RETRY_MS = 2000;
 const REPORT_WAIT_MS = 150;
-const whenIdle = (fn) => (window.requestIdleCallback ? requestIdleCallback(fn, {timeout: 1000}) : setTimeout(fn, 0));
 const UNREACHABLE = 'cannot reach vigild';
 
 // Any error box of the page says vigild cannot be reached: badges stale,
