@@ -3,8 +3,9 @@
 // configurations controls) and the success rate by communication range
 // with its algorithm picker. A plain object (newFigures: its elements, its
 // charts once built, what it was last given) and functions over it: the
-// page puts figureSections into the DOM, then buildFigures makes the uPlots
-// and paintFigures draws a report; loading reports is results.js's.
+// page puts figureSections into the DOM, buildFigures measures their boxes,
+// and paintFigures (with the first report) or makeCharts makes the uPlots;
+// paintFigures draws a report; loading reports is results.js's.
 // Colours are the algorithms' and markers the distributions' (palette.js),
 // the same in both figures and in every sweep.
 
