@@ -20,8 +20,8 @@ import {algorithmName} from '../format.js';
 import {mannWhitneyTable, fisherTable} from './stats_tables.js';
 import {trialTable} from './trial_table.js';
 import {newHeader, headerSection, paintHeader, paintSpec} from './sweep/header.js';
-import {newFigures, figureSections, buildFigures, destroyFigures} from './sweep/figures.js';
-import {newResults, loadResults, startResults, stopResults} from './sweep/results.js';
+import {newFigures, figureSections, buildFigures, makeCharts, destroyFigures} from './sweep/figures.js';
+import {newResults, loadResults, startResults, earlyReport, stopResults} from './sweep/results.js';
 import {LIVE, newProgress, watchProgress, progressEnded, stopProgress} from './sweep/progress.js';
 
 export function mount(root, {params}) {
@@ -74,21 +74,42 @@ export function mount(root, {params}) {
     if (sweep && !LIVE.has(sweep.state)) results.refreshSweep().catch(() => {});
   }), RETRY_MS);
 
+  // Settles once the first report is drawn (or failed): app.js then loads
+  // the other pages' modules.
+  let drawnNow;
+  const drawn = new Promise((resolve) => { drawnNow = resolve; });
+
   startResults(results);
   const start = async () => {
     try {
       fill(body, loading('Loading sweep…'));
       const res = await api(`/api/v1/sweeps/${id}`, {signal});
-      fill(body, ...pageSections(header, fig, mw, fisher, trials));
+      // The charts' boxes are measured (a layout) while the page holds
+      // only the header and the figures. The charts and the tables'
+      // thousands of cells go in with the report, which was asked for with
+      // the sweep, or REPORT_WAIT_MS after the sweep without it: the page is
+      // then laid out and each chart drawn once, not once before the report
+      // and again with it.
+      fill(body, headerSection(header), ...figureSections(fig));
       buildFigures(fig);
+      const tables = tableSections(mw, fisher, trials);
+      earlyReport(results, REPORT_WAIT_MS).then(() => {
+        if (signal.aborted) return;
+        makeCharts(fig);
+        body.append(...tables);
+      });
       paintSweep(res.sweep);
       paintSpec(header, res.sweep.spec);
-      // Warm the map cache for the trial viewer (one small PNG per map).
-      for (const m of (res.sweep.spec && res.sweep.spec.maps) || []) if (m && m.map) getMap(m.map).catch(() => {});
-      loadResults(results);
+      loadResults(results).finally(drawnNow);
+      // Warm the map cache for the trial viewer (one small PNG per map,
+      // decoded) in a task of its own, while the page waits for its report:
+      // a trial clicked as soon as its row shows finds its map.
+      const maps = ((res.sweep.spec && res.sweep.spec.maps) || []).filter((m) => m && m.map);
+      setTimeout(() => { if (!signal.aborted) for (const m of maps) getMap(m.map).catch(() => {}); }, 0);
       if (LIVE.has(res.sweep.state)) watchProgress(progress);
       else progressEnded(progress, true);
     } catch (e) {
+      drawnNow();
       if (e.name === 'AbortError') return;
       fill(body, e.status === 404 ? empty(`No sweep ${id}. `, h('a', {href: '#/sweeps'}, 'Back to the sweeps')) : '');
       showError(pageErr, e, `Sweep ${id}`);
@@ -97,6 +118,7 @@ export function mount(root, {params}) {
   start();
 
   return {
+    drawn,
     unmount() {
       clearInterval(retry);
       ctl.abort();
@@ -110,6 +132,7 @@ export function mount(root, {params}) {
 }
 
 const RETRY_MS = 2000;
+const REPORT_WAIT_MS = 150;
 const UNREACHABLE = 'cannot reach vigild';
 
 // Any error box of the page says vigild cannot be reached: badges stale,
@@ -129,10 +152,8 @@ async function retryUnreachable(root, id, signal, back) {
   }
 }
 
-function pageSections(header, fig, mw, fisher, trials) {
+function tableSections(mw, fisher, trials) {
   return [
-    headerSection(header),
-    ...figureSections(fig),
     h('section', {class: 'panel'}, h('h2', null, 'Mann-Whitney U tests'), mw.el),
     h('section', {class: 'panel'}, h('h2', null, 'Fisher\u2019s exact tests (source found)'), fisher.el),
     h('section', {class: 'panel'}, h('div', {class: 'panel-head'}, h('h2', {id: 'trials-heading'}, 'Trials')), trials.el),

@@ -3,8 +3,9 @@
 // configurations controls) and the success rate by communication range
 // with its algorithm picker. A plain object (newFigures: its elements, its
 // charts once built, what it was last given) and functions over it: the
-// page puts figureSections into the DOM, then buildFigures makes the uPlots
-// and paintFigures draws a report; loading reports is results.js's.
+// page puts figureSections into the DOM, buildFigures measures their boxes,
+// and paintFigures (with the first report) or makeCharts makes the uPlots;
+// paintFigures draws a report; loading reports is results.js's.
 // Colours are the algorithms' and markers the distributions' (palette.js),
 // the same in both figures and in every sweep.
 
@@ -39,7 +40,8 @@ export function newFigures(onPick = null) {
     successLegend: h('div', {class: 'legend', id: 'success-legend'}),
     pmTotals: {},   // pm -> the sweep's trials with it (any state), once known
     successAlgo: h('select', {id: 'success-algorithm', 'aria-label': 'algorithm for the success chart'}),
-    plots: null, successCharts: null,
+    plots: null, successCharts: null,   // made by makeCharts
+    widths: null, message: '', destroyed: false,   // the boxes' widths; the charts' message
     report: null, configs: null,   // what paintFigures was given last
   };
   fig.successAlgo.addEventListener('change', () => paintSuccess(fig));
@@ -81,27 +83,51 @@ export function figureSections(fig) {
   ];
 }
 
-// Makes the charts (their boxes are in the page now).
-// Every box's width is read before the first chart goes in: one layout of
-// the page, not one per chart.
+// Measures the charts' boxes (they are in the page now: one layout of the
+// page for the four, not one per chart). The charts are made by the first
+// paintFigures with a report or by makeCharts, whichever comes first: a
+// report in hand then is drawn with each chart's first uPlot commit, not
+// after an empty one. Until then the boxes keep the charts' heights, so
+// nothing moves when they go in.
 export function buildFigures(fig) {
   const w = (box) => box.clientWidth;
-  const pw = {true: w(fig.paretoBox.true), false: w(fig.paretoBox.false)};
-  const sw = {true: w(fig.successPlots.true), false: w(fig.successPlots.false)};
-  fig.plots = {true: paretoPlot(fig.paretoBox.true, {onPick: fig.onPick, width: pw.true}),
-    false: paretoPlot(fig.paretoBox.false, {onPick: fig.onPick, width: pw.false})};
-  fig.successCharts = {true: successChart(fig.successPlots.true, {width: sw.true}), false: successChart(fig.successPlots.false, {width: sw.false})};
-  figuresMessage(fig, 'Loading results…');
+  fig.widths = {pareto: {true: w(fig.paretoBox.true), false: w(fig.paretoBox.false)},
+    success: {true: w(fig.successPlots.true), false: w(fig.successPlots.false)}};
+  fig.message = 'Loading results\u2026';
+  for (const pm of [true, false]) {
+    fig.paretoBox[pm].style.minHeight = PARETO_HEIGHT + 'px';
+    fig.successPlots[pm].style.minHeight = SUCCESS_HEIGHT + 'px';
+  }
+}
+
+const PARETO_HEIGHT = 420, SUCCESS_HEIGHT = 300;
+
+// Makes the charts (once; after buildFigures), showing the figures' message.
+export function makeCharts(fig) {
+  if (fig.plots || fig.destroyed || !fig.widths) return;
+  const {pareto: pw, success: sw} = fig.widths;
+  fig.plots = {true: paretoPlot(fig.paretoBox.true, {onPick: fig.onPick, width: pw.true, height: PARETO_HEIGHT}),
+    false: paretoPlot(fig.paretoBox.false, {onPick: fig.onPick, width: pw.false, height: PARETO_HEIGHT})};
+  fig.successCharts = {true: successChart(fig.successPlots.true, {width: sw.true, height: SUCCESS_HEIGHT}),
+    false: successChart(fig.successPlots.false, {width: sw.false, height: SUCCESS_HEIGHT})};
+  for (const pm of [true, false]) {
+    fig.paretoBox[pm].style.minHeight = '';
+    fig.successPlots[pm].style.minHeight = '';
+  }
+  figuresMessage(fig, fig.message);
 }
 
 const allCharts = (fig) => [...Object.values(fig.plots), ...Object.values(fig.successCharts)];
 
-// The same message on every chart ('' clears it).
+// The same message on every chart ('' clears it); kept for charts not yet
+// made.
 export function figuresMessage(fig, text) {
-  for (const c of allCharts(fig)) c.message(text);
+  fig.message = text;
+  if (fig.plots) for (const c of allCharts(fig)) c.message(text);
 }
 
 export function destroyFigures(fig) {
+  fig.destroyed = true;
   if (fig.plots) for (const c of allCharts(fig)) c.destroy();
 }
 
@@ -110,7 +136,8 @@ export function destroyFigures(fig) {
 export function paintFigures(fig, report, configs) {
   fig.report = report;
   fig.configs = configs;
-  if (!report || !fig.plots) return;
+  if (!report || !fig.widths) return;
+  makeCharts(fig);
   const colors = algorithmColors(algorithmsOf(report));
   for (const pm of [true, false]) paintPareto(fig, pm);
   paintLegend(fig, colors);

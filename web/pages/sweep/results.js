@@ -50,6 +50,12 @@ export function startResults(res) {
   res.early.catch(() => {});   // loadResults reports it
 }
 
+// Settles when the early report is in (or failed), or after `ms`.
+export function earlyReport(res, ms) {
+  if (!res.early) return Promise.resolve();
+  return Promise.race([res.early.catch(() => {}), new Promise((resolve) => setTimeout(resolve, ms))]);
+}
+
 export function stopResults(res) {
   clearTimeout(res.finalTimer);
 }
@@ -97,7 +103,7 @@ export async function loadResults(res) {
   } catch (e) {
     if (e.name !== 'AbortError') {
       showError(fig.err, e, 'Results');
-      if (!res.report && fig.plots) figuresMessage(fig, 'No results.');
+      if (!res.report) figuresMessage(fig, 'No results.');
     }
   } finally {
     stopWaiting();
@@ -127,7 +133,6 @@ async function countPm(res) {
 function computingNote(res) {
   const {fig} = res, t0 = performance.now();
   let timer = setTimeout(function tick() {
-    if (!fig.plots) return;
     const secs = Math.round((performance.now() - t0) / 1000);
     const text = `Computing the analysis… ${secs ? secs + ' s' : ''}`;
     if (!res.report) figuresMessage(fig, text);
