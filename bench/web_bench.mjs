@@ -19,8 +19,10 @@
 //   (d) the viewer's playback at 16x and 256x on that trial: frames/s and the
 //       longest pause between two animation frames (budget 60 fps, no pause
 //       over 50 ms).
-// Each figure is the median of --runs runs (default 5); the machine's load
-// average is printed with them.
+// (a) to (c) each run to the end of the rendering of the frame in which what
+// they wait for is first in the page (AFTER_PAINT): what the user sees, the
+// last layout and paint included. Each figure is the median of --runs runs
+// (default 5); the machine's load average is printed with them.
 import fs from 'node:fs';
 import os from 'node:os';
 import { parseArgs } from 'node:util';
@@ -112,9 +114,17 @@ async function doneSweep(svc, name, total, route, body, timeoutMin) {
   return s.id;
 }
 
+// In the page, called from an animation frame callback: calls back with
+// performance.now() once that frame is rendered (a task posted during the
+// frame's callbacks runs after its style, layout and paint), so that a
+// figure counts the rendering of what it waits for, not only the DOM.
+const AFTER_PAINT = `(cb) => { const c = new MessageChannel(); c.port1.onmessage = () => cb(performance.now()); c.port2.postMessage(0); }`;
+
 // In the page: resolves with performance.now() when every section of the
-// sweep page is drawn (polled each animation frame).
+// sweep page is drawn (polled each animation frame; the time is that
+// frame's rendered).
 const ALL_DRAWN = `new Promise((resolve, reject) => {
+  const afterPaint = ${AFTER_PAINT};
   const t0 = performance.now();
   const drawn = () => {
     const q = (s) => document.querySelector(s);
@@ -126,11 +136,11 @@ const ALL_DRAWN = `new Promise((resolve, reject) => {
       q('#trial-table tbody tr[data-index]') !== null;
   };
   const tick = () => {
-    if (drawn()) resolve(performance.now());
+    if (drawn()) afterPaint(resolve);
     else if (performance.now() - t0 > 180000) reject(new Error('the sweep page was not drawn in 180 s'));
     else requestAnimationFrame(tick);
   };
-  tick();
+  requestAnimationFrame(tick);
 })`;
 
 // (a) A deep link in a new tab: ms from the navigation's start.
@@ -171,6 +181,7 @@ async function tableOps(browser, svc, id) {
     await page.goto(`${svc.base}/#/sweeps/${id}`);
     await page.locator('#trial-table tbody tr[data-index]').first().waitFor({ timeout: 60000 });
     const timed = (act) => page.evaluate((act) => new Promise((resolve, reject) => {
+      const afterPaint = (cb) => { const c = new MessageChannel(); c.port1.onmessage = () => cb(performance.now()); c.port2.postMessage(0); };  // AFTER_PAINT, inline: Playwright sends the function itself
       const table = document.querySelector('#trial-table');
       const first = () => table.querySelector('tbody tr')?.dataset.index;
       const count = () => document.querySelector('#trial-count').textContent;
@@ -184,7 +195,7 @@ async function tableOps(browser, svc, id) {
         input.dispatchEvent(new KeyboardEvent('keydown', { key: 'Enter', bubbles: true }));
       }
       const tick = () => {
-        if (!table.classList.contains('busy') && first() + '|' + count() !== before) resolve(performance.now() - t0);
+        if (!table.classList.contains('busy') && first() + '|' + count() !== before) afterPaint((t) => resolve(t - t0));
         else if (performance.now() - t0 > 30000) reject(new Error(act + ': the table did not change'));
         else requestAnimationFrame(tick);
       };
@@ -210,11 +221,12 @@ async function firstFrame(browser, svc, id) {
   const row = page.locator('#trial-table tbody tr[data-index="0"]');
   await row.waitFor({ timeout: 30000 });
   await page.evaluate(() => {
+    const afterPaint = (cb) => { const c = new MessageChannel(); c.port1.onmessage = () => cb(performance.now()); c.port2.postMessage(0); };  // AFTER_PAINT, inline: Playwright sends the function itself
     window.__bench = { click: null, first: null };
     document.addEventListener('click', () => { if (window.__bench.click === null) window.__bench.click = performance.now(); }, true);
     const tick = () => {
       const v = window.vigilViewer;
-      if (window.__bench.click !== null && v && v.frames > 0 && v.drawnRobots().length > 0) { window.__bench.first = performance.now(); return; }
+      if (window.__bench.click !== null && v && v.frames > 0 && v.drawnRobots().length > 0) { afterPaint((t) => { window.__bench.first = t; }); return; }
       requestAnimationFrame(tick);
     };
     requestAnimationFrame(tick);
@@ -270,11 +282,12 @@ async function firstFrameBareCdp(svc, id, n) {
       await send('Page.navigate', { url: `${svc.base}/#/sweeps/${id}` }, sid);
       await evaluate(sid, until(`document.querySelector('#trial-table tbody tr[data-index="0"]')`));
       out.push(await evaluate(sid, `new Promise((resolve) => {
+        const afterPaint = ${AFTER_PAINT};
         let click = null;
         document.addEventListener('click', () => { if (click === null) click = performance.now(); }, true);
         const tick = () => {
           const v = window.vigilViewer;
-          if (click !== null && v && v.frames > 0 && v.drawnRobots().length > 0) { resolve(performance.now() - click); return; }
+          if (click !== null && v && v.frames > 0 && v.drawnRobots().length > 0) { afterPaint((t) => resolve(t - click)); return; }
           requestAnimationFrame(tick);
         };
         requestAnimationFrame(tick);
