@@ -176,8 +176,11 @@ export default (ctx) => {
       if (page.consoleErrors.some((e) => expected409.test(e))) {
         assert.equal(await state(), 'done', 'a 409 for a watch of a trial that has not finished');
       }
-      // The state shown is the trial's, not the one it had when the page opened.
-      assert.match(await textOf(page, '.kv'), /statedone/);
+      // The state shown is the trial's, not the one it had when the page
+      // opened (the last frame may come before the result is stored: the
+      // page reads the trial again until it has ended).
+      await waitFor(async () => /statedone/.test(await textOf(page, '.kv')),
+        { timeout: 30000, interval: 100, what: async () => `the viewer's details to say state done (they say ${JSON.stringify(await textOf(page, '.kv'))})` });
       assert.equal(pageErrorsText(page), '');
     } finally {
       await page.closeAll();

@@ -287,6 +287,26 @@ function finishLive(v) {
   }
   flushCharts(v);
   paintInfo(v);
+  followStoredState(v);
+}
+
+// The last frame can come before vigild has stored the worker's result:
+// the trial shown as finished is read again, every STORED_MS for up to
+// STORED_TRIES times, until its state has ended, so that the state shown
+// is the trial's, not the one it had when the view opened.
+const STORED_MS = 500;
+const STORED_TRIES = 40;
+const ENDED = new Set(['done', 'failed', 'cancelled']);
+function followStoredState(v, tries = STORED_TRIES) {
+  if (v.destroyed || tries <= 0 || (v.trial && ENDED.has(v.trial.state))) return;
+  setTimeout(async () => {
+    if (v.destroyed) return;
+    try {
+      v.trial = (await api(v.base, {signal: v.signal})).trial;
+      paintInfo(v);
+    } catch (_) { /* asked again below */ }
+    followStoredState(v, tries - 1);
+  }, STORED_MS);
 }
 
 // The live stream ended or dropped before the last frame: has the trial
