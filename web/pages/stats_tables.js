@@ -123,7 +123,7 @@ function sortableTable(id, label, columns, {pCol = 'p'} = {}) {
 // The window: WINDOW rows in the DOM (the box shows about 14), moved when
 // the view comes within MARGIN rows of its edge; ROW_GUESS px a row until
 // one is measured.
-const WINDOW = 48, MARGIN = 6, ROW_GUESS = 29;
+const WINDOW = 32, MARGIN = 6, ROW_GUESS = 29;
 
 const fmtRaw = (v) => (typeof v === 'number' ? fmtNum(v, 5) : '—');
 const pm = {key: 'pm', label: 'PM', fmt: (r) => String(r.pm)};

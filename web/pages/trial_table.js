@@ -323,7 +323,7 @@ async function load(t) {
       load(t);
       return;
     }
-    fill(t.tbody, rows.length ? rows.map((r) => trialRow(t, r)) : [t.emptyRow]);
+    fillRows(t, rows, my, t.markRow !== undefined);
     if (t.markRow !== undefined) {
       const tr = t.tbody.children[t.markRow - t.offset];
       if (tr && tr.dataset.index !== undefined) { tr.classList.add('marked'); tr.scrollIntoView({block: 'nearest'}); }
@@ -356,6 +356,27 @@ async function load(t) {
     if (my === t.seq) t.table.classList.remove('busy');
   }
 }
+
+// The page's rows into the table. The box shows about 21 rows (its
+// max-height in style.css), so the first FIRST_ROWS go in now and the rest
+// of the page in a task after the frame that draws them: the first frame
+// lays out and paints only the rows in view, not the whole page of 50 (or
+// 1,000). `all` puts every row in at once (a row to be scrolled to). A
+// newer load (seq) drops the rest of an older one.
+function fillRows(t, rows, seq, all) {
+  if (!rows.length) { fill(t.tbody, t.emptyRow); return; }
+  const now = all ? rows.length : FIRST_ROWS;
+  fill(t.tbody, rows.slice(0, now).map((r) => trialRow(t, r)));
+  if (rows.length <= now) return;
+  requestAnimationFrame(() => setTimeout(() => {
+    if (seq !== t.seq || t.signal?.aborted) return;
+    const frag = document.createDocumentFragment();
+    for (const r of rows.slice(now)) frag.appendChild(trialRow(t, r));
+    t.tbody.appendChild(frag);
+  }, 0));
+}
+
+const FIRST_ROWS = 24;
 
 // A row is a clone of one template row (ROW) with its texts set; the
 // clicks and presses on rows are heard once, on the tbody (listenRows).

@@ -49,7 +49,7 @@ export default (ctx) => {
       await page.locator('#trial-table tbody tr[data-index]').first().waitFor({ timeout: 20000 });
       await waitFor(async () => Number(await page.getAttribute('#pareto-pm-true', 'data-points')) === report.points.filter((p) => p.pm).length,
         { timeout: 15000, what: 'the PM = true plot to draw the report\'s points' });
-      await waitFor(async () => (await page.locator('#mann-whitney-table tbody tr:not(.gap)').count()) === Math.min(48, report.mann_whitney.length),
+      await waitFor(async () => (await page.locator('#mann-whitney-table tbody tr:not(.gap)').count()) === Math.min(32, report.mann_whitney.length),
         { timeout: 15000, what: 'the Mann-Whitney rows' });
       // The raw medians and the PM counts come last: then nothing is left to ask.
       await waitFor(() => asked.filter((p) => p.includes('group_by=')).length > 0 && asked.filter((p) => p.includes('filter=pm')).length === 2,

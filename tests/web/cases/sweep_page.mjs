@@ -109,7 +109,9 @@ export default (ctx) => {
       assert.ok(first, `#trial-count says ${JSON.stringify(await textOf(page, '#trial-count'))}, not "1–50 of 252"`);
       assert.equal(first.total, 252);
       const size = first.to - first.from + 1;
-      assert.equal((await indices(page)).length, size, 'rows shown and #trial-count disagree');
+      // The rows past the box's first view go in the frame after the first.
+      await waitFor(async () => (await indices(page)).length === size,
+        { timeout: 10000, what: async () => `${size} rows, as #trial-count says (${(await indices(page)).length} shown)` });
       await expectTableIs(page, svc, id, { page_size: size }, 'default order');
 
       const th = page.locator('#trial-table thead th[data-col="ttf"]');
