@@ -3,7 +3,8 @@
 // they are sorted in the browser: click a header to sort, again to reverse.
 // p-values show 3 significant digits and p < 0.05 is highlighted. Each
 // table scrolls in a box about 14 rows high, and only the rows in and near
-// that view are in the DOM (WINDOW rows, moved as the box scrolls; empty
+// that view are in the DOM (WINDOW rows, moved as the box scrolls; the
+// rows in view go in first, the rest of the window a frame later; empty
 // rows of the right height stand for the others, and aria-rowcount /
 // aria-rowindex tell screen readers where they are): laying out the
 // thousands of cells of every row made up most of the sweep page's load.
@@ -50,11 +51,19 @@ function sortableTable(id, label, columns, {pCol = 'p'} = {}) {
     h('td', {colspan: columns.length}));
 
   // The rows from `from` (odd when not 0, so that the zebra stripes, which
-  // count the gap row above, fall on the same rows as without it).
-  function paintWindow(from) {
+  // count the gap row above, fall on the same rows as without it). `now`
+  // rows go in at once; when that is fewer than the window, the whole window
+  // follows in a task after the frame that draws them (a newer paint drops
+  // it).
+  let paints = 0;
+  function paintWindow(from, now = WINDOW) {
+    const my = ++paints;
     first = from > 0 ? from | 1 : 0;
     if (first >= shown.length) first = 0;
-    count = Math.min(WINDOW, shown.length - first);
+    count = Math.min(now, WINDOW, shown.length - first);
+    if (count < Math.min(WINDOW, shown.length - first)) {
+      requestAnimationFrame(() => setTimeout(() => { if (my === paints) paintWindow(first); }, 0));
+    }
     trs.clear();
     const frag = document.createDocumentFragment();
     if (first > 0) frag.appendChild(gap(first));
@@ -101,7 +110,9 @@ function sortableTable(id, label, columns, {pCol = 'p'} = {}) {
       });
     }
     table.setAttribute('aria-rowcount', String(shown.length + 1));
-    paintWindow(rowHeight ? Math.floor(wrap.scrollTop / rowHeight) - MARGIN : 0);
+    // Before the first scroll (the view at the top), the rows in view first.
+    if (rowHeight) paintWindow(Math.floor(wrap.scrollTop / rowHeight) - MARGIN);
+    else paintWindow(0, FIRST_ROWS);
     const nSig = rows.filter((r) => typeof r[pCol] === 'number' && r[pCol] < 0.05).length;
     note.textContent = rows.length ? `${rows.length} comparisons, ${nSig} with p < 0.05 (highlighted; no multiple-comparison correction).`
       : 'No comparisons yet.';
@@ -124,6 +135,8 @@ function sortableTable(id, label, columns, {pCol = 'p'} = {}) {
 // the view comes within MARGIN rows of its edge; ROW_GUESS px a row until
 // one is measured.
 const WINDOW = 32, MARGIN = 6, ROW_GUESS = 29;
+// The rows of a first paint at the top, before the rest of the window.
+const FIRST_ROWS = 16;
 
 const fmtRaw = (v) => (typeof v === 'number' ? fmtNum(v, 5) : '—');
 const pm = {key: 'pm', label: 'PM', fmt: (r) => String(r.pm)};
