@@ -12,13 +12,15 @@
 //       click) and a filter (typed, Enter), each from the input to the new
 //       rows in the table — budget 100 ms;
 //   (c) a replay's first frame after the click on its row, Cumberland N = 20
-//       — budget 150 ms; measured twice: through Playwright, whose Network
-//       domain makes DevTools keep and decode every response body, and (c')
-//       in a Chromium driven over bare CDP (Target/Page/Runtime only), as a
-//       browser without DevTools attached runs the page;
+//       — budget 150 ms;
 //   (d) the viewer's playback at 16x and 256x on that trial: frames/s and the
 //       longest pause between two animation frames (budget 60 fps, no pause
 //       over 50 ms).
+// (a), (a') and (c) are measured twice: in a Chromium driven over bare CDP
+// (bareChromium: the Target, Page and Runtime domains and the mouse only), as the page runs in a browser a user opened, which is the budget's
+// figure; and through Playwright, whose DevTools instrumentation (its
+// Network domain keeps and decodes a copy of every response body) slows the
+// same page by 100-250 ms here. (b) and (d) are Playwright's.
 // (a) to (c) each run to the end of the rendering of the frame in which what
 // they wait for is first in the page (AFTER_PAINT): what the user sees, the
 // last layout and paint included. Each figure is the median of --runs runs
@@ -237,17 +239,31 @@ async function firstFrame(browser, svc, id) {
   return { ms, page };
 }
 
-// (c') The same click in a Chromium of its own driven over bare CDP: no
-// Network domain, so no DevTools copy of the replay's body. Each run a new
-// tab: token into sessionStorage, open the sweep, wait for its row, then
-// one Runtime.evaluate clicks the row and resolves on the first frame.
-async function firstFrameBareCdp(svc, id, n) {
-  if (typeof WebSocket !== 'function') throw new Error("(c') needs node --experimental-websocket (bench/web_bench.sh passes it)");
+// A Chromium of its own driven over bare CDP (the Target, Page and Runtime
+// domains only): no Network domain, console capture, init-script
+// world or other DevTools instrumentation attached, so the page runs as in
+// a browser a user opened. Under Playwright the same page measures 100-250
+// ms slower on this machine (its Network domain keeps and decodes a copy of
+// every response body; its listeners run on every console call and frame).
+// newTab(): a new tab with the token in its sessionStorage before the page's
+// scripts run (as the token dialog leaves it), {sid, evaluate, close}.
+async function bareChromium() {
+  if (typeof WebSocket !== 'function') throw new Error('the bare-CDP figures need node --experimental-websocket (bench/web_bench.sh passes it)');
   const { spawn } = await import('node:child_process');
   const profile = fs.mkdtempSync(`${os.tmpdir()}/vigil-bench-chromium-`);
   const ch = spawn(cfg.chromium, ['--headless=new', '--no-sandbox', '--disable-gpu', '--disable-quic', '--no-first-run',
     '--disable-background-networking', '--disable-component-update', '--disable-sync', '--remote-debugging-port=0',
     '--window-size=1400,1000', `--user-data-dir=${profile}`, 'about:blank'], { stdio: ['ignore', 'ignore', 'pipe'] });
+  const close = async () => {
+    if (ch.exitCode === null && ch.signalCode === null) await new Promise((resolve) => { ch.once('exit', resolve); ch.kill(); });
+    // Chromium's helper processes may still write the profile for a moment.
+    for (let i = 0; ; ++i) {
+      try { fs.rmSync(profile, { recursive: true, force: true }); break; } catch (e) {
+        if (i >= 20) { log(`left ${profile}: ${e.message}`); break; }
+        await new Promise((r) => setTimeout(r, 250));
+      }
+    }
+  };
   try {
     const wsUrl = await new Promise((resolve, reject) => {
       let text = '';
@@ -265,23 +281,68 @@ async function firstFrameBareCdp(svc, id, n) {
       pending.set(i, (d) => (d.error ? reject(new Error(`${method}: ${d.error.message}`)) : resolve(d.result)));
       ws.send(JSON.stringify({ id: i, method, params, sessionId }));
     });
-    const evaluate = async (sid, expression) => {
-      const r = await send('Runtime.evaluate', { expression, awaitPromise: true, returnByValue: true }, sid);
-      if (r.exceptionDetails) throw new Error(`page: ${r.exceptionDetails.exception?.description || r.exceptionDetails.text}`);
-      return r.result.value;
-    };
-    const until = (cond, ms = 30000) => `new Promise((resolve, reject) => { const t0 = performance.now();
-      const poll = () => (${cond}) ? resolve(true) : performance.now() - t0 > ${ms} ? reject(new Error(${JSON.stringify(cond)})) : setTimeout(poll, 20); poll(); })`;
-    const out = [];
-    for (let i = 0; i < n; ++i) {
+    const newTab = async (token) => {
       const { targetId } = await send('Target.createTarget', { url: 'about:blank' });
       const { sessionId: sid } = await send('Target.attachToTarget', { targetId, flatten: true });
-      await send('Page.navigate', { url: `${svc.base}/` }, sid);
-      await evaluate(sid, until("document.readyState === 'complete'"));
-      await evaluate(sid, `sessionStorage.setItem('vigil.token', ${JSON.stringify(svc.token)}); true`);
-      await send('Page.navigate', { url: `${svc.base}/#/sweeps/${id}` }, sid);
-      await evaluate(sid, until(`document.querySelector('#trial-table tbody tr[data-index="0"]')`));
-      out.push(await evaluate(sid, `new Promise((resolve) => {
+      await send('Page.enable', {}, sid);   // else the script below is not run
+      await send('Page.addScriptToEvaluateOnNewDocument', { source: `sessionStorage.setItem('vigil.token', ${JSON.stringify(token)})` }, sid);
+      const evaluate = async (expression) => {
+        const r = await send('Runtime.evaluate', { expression, awaitPromise: true, returnByValue: true }, sid);
+        if (r.exceptionDetails) throw new Error(`page: ${r.exceptionDetails.exception?.description || r.exceptionDetails.text}`);
+        return r.result.value;
+      };
+      return {
+        evaluate,
+        navigate: (url) => send('Page.navigate', { url }, sid),
+        mouse: (type, x, y) => send('Input.dispatchMouseEvent', { type, x, y, button: type === 'mouseMoved' ? 'none' : 'left', clickCount: type === 'mouseMoved' ? 0 : 1 }, sid),
+        until: (cond, ms = 30000) => evaluate(`new Promise((resolve, reject) => { const t0 = performance.now();
+          const poll = () => (${cond}) ? resolve(true) : performance.now() - t0 > ${ms} ? reject(new Error(${JSON.stringify(cond)})) : setTimeout(poll, 10); poll(); })`),
+        close: () => send('Target.closeTarget', { targetId }),
+      };
+    };
+    return { newTab, close: async () => { ws.close(); await close(); } };
+  } catch (e) {
+    await close();
+    throw e;
+  }
+}
+
+// The bare-CDP figures, `n` runs each: (a) a deep link in a new tab, ms from
+// its navigation's start; (a') the sweeps list's link clicked (the pointer
+// moved onto it, pressed and released, as Playwright's click does), ms from
+// the click; (c) the row of trial 0 of sweep `trialSweep` clicked, ms to its
+// first frame drawn. One round before the `n` is not counted.
+async function bareFigures(svc, paper, trialSweep, n) {
+  const chromium = await bareChromium();
+  const out = { a: [], a2: [], c: [] };
+  try {
+    for (let i = 0; i <= n; ++i) {   // round 0 is not counted: the new Chromium's first tabs start its processes
+      const keep = (xs, x) => { if (i > 0) xs.push(x); };
+      let tab = await chromium.newTab(svc.token);
+      await tab.navigate(`${svc.base}/#/sweeps/${paper}`);
+      keep(out.a, await tab.evaluate(ALL_DRAWN));
+      await tab.close();
+
+      tab = await chromium.newTab(svc.token);
+      await tab.navigate(`${svc.base}/#/sweeps`);
+      const link = `#sweeps-table tr[data-sweep-id="${paper}"] td.name a`;
+      await tab.until(`document.querySelector('${link}')`);
+      const [x, y] = await tab.evaluate(`(() => {
+        window.__click = null;
+        document.addEventListener('click', () => { if (window.__click === null) window.__click = performance.now(); }, true);
+        const r = document.querySelector('${link}').getBoundingClientRect();
+        return [r.x + r.width / 2, r.y + r.height / 2];
+      })()`);
+      const drawn = tab.evaluate(ALL_DRAWN);
+      for (const type of ['mouseMoved', 'mousePressed', 'mouseReleased']) await tab.mouse(type, x, y);
+      const end = await drawn;
+      keep(out.a2, end - await tab.evaluate('window.__click'));
+      await tab.close();
+
+      tab = await chromium.newTab(svc.token);
+      await tab.navigate(`${svc.base}/#/sweeps/${trialSweep}`);
+      await tab.until(`document.querySelector('#trial-table tbody tr[data-index="0"]')`);
+      keep(out.c, await tab.evaluate(`new Promise((resolve) => {
         const afterPaint = ${AFTER_PAINT};
         let click = null;
         document.addEventListener('click', () => { if (click === null) click = performance.now(); }, true);
@@ -293,20 +354,12 @@ async function firstFrameBareCdp(svc, id, n) {
         requestAnimationFrame(tick);
         document.querySelector('#trial-table tbody tr[data-index="0"]').click();
       })`));
-      await send('Target.closeTarget', { targetId });
+      await tab.close();
     }
-    ws.close();
-    return out;
   } finally {
-    if (ch.exitCode === null && ch.signalCode === null) await new Promise((resolve) => { ch.once('exit', resolve); ch.kill(); });
-    // Chromium's helper processes may still write the profile for a moment.
-    for (let i = 0; ; ++i) {
-      try { fs.rmSync(profile, { recursive: true, force: true }); break; } catch (e) {
-        if (i >= 20) { log(`left ${profile}: ${e.message}`); break; }
-        await new Promise((r) => setTimeout(r, 250));
-      }
-    }
+    await chromium.close();
   }
+  return out;
 }
 
 // (d) Playback at `speed` from step 0 for `seconds`: the rAF timestamps
@@ -373,26 +426,31 @@ try {
   const d16 = await play(last, 16, playSeconds);
   const d256 = await play(last, 256, playSeconds);
   await last.closeAll();
-  const c2 = await firstFrameBareCdp(svc, n20, runs);
+  await browser.close();   // one browser at a time: the bare-CDP one measures alone
+  browser = null;
+  const bare = await bareFigures(svc, paper, n20, runs);
   const load1 = os.loadavg();
 
   const fmt = (x) => x.toFixed(1).padStart(8);
   const row = (label, budget, xs) => console.log(`${label.padEnd(52)}${budget.padStart(7)}${fmt(median(xs))} ms${fmt(Math.max(...xs))} ms  ${xs.length}`);
   console.log(`\nweb_bench: paper sweep ${paper} (87,480 trials), Cumberland N = 20 sweep ${n20}, at ${svc.base}\n`);
   console.log('figure                                               budget    median       max   runs');
-  row('(a) deep link -> every section drawn', '500 ms', a);
-  row("(a') sweeps list click -> every section drawn", '300 ms', a2);
+  row('(a) deep link -> every section drawn', '500 ms', bare.a);
+  row('    the same through Playwright', '', a);
+  row("(a') sweeps list click -> every section drawn", '300 ms', bare.a2);
+  row('    the same through Playwright', '', a2);
   row('(b) trial table: Next -> new rows', '100 ms', b.next);
   row('(b) trial table: sort (header click) -> new rows', '100 ms', b.sort);
   row('(b) trial table: filter (Enter) -> new rows', '100 ms', b.filter);
-  row('(c) click on row -> first replay frame drawn', '150 ms', c);
-  row("(c') the same, in a Chromium over bare CDP", '150 ms', c2);
+  row('(c) click on row -> first replay frame drawn', '150 ms', bare.c);
+  row('    the same through Playwright', '', c);
   for (const [sp, d] of [[16, d16], [256, d256]]) {
     if (!d) { console.log(`(d) playback at ${sp}x: this page has no such speed or loop; not measured`); continue; }
     console.log(`(d) playback at ${String(sp).padEnd(3)}x, N = 20`.padEnd(52) + `60 fps${fmt(d.fps)} fps, longest pause ${d.longest.toFixed(1)} ms (budget 50), ${d.over50} over 50 ms in ${d.span.toFixed(1)} s`);
   }
   const list = (xs) => xs.map((x) => x.toFixed(0)).join(' ');
-  console.log(`\n(a) runs: ${list(a)} ms; (a') runs: ${list(a2)} ms; (c) runs: ${list(c)} ms; (c') runs: ${list(c2)} ms`);
+  console.log(`\nruns, bare CDP: (a) ${list(bare.a)}; (a') ${list(bare.a2)}; (c) ${list(bare.c)} ms`);
+  console.log(`runs, Playwright: (a) ${list(a)}; (a') ${list(a2)}; (c) ${list(c)} ms`);
   console.log(`load average before / after: ${load0.map((x) => x.toFixed(1)).join(' ')} / ${load1.map((x) => x.toFixed(1)).join(' ')} (${os.cpus().length} cores)`);
 } finally {
   if (browser) await browser.close().catch(() => {});
