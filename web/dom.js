@@ -44,6 +44,12 @@ export function fill(el, ...children) {
   return el;
 }
 
+// Runs fn in a task after the next frame's rendering (its style, layout
+// and paint): work that must not delay what that frame shows.
+export function afterFrame(fn) {
+  requestAnimationFrame(() => setTimeout(fn, 0));
+}
+
 export function setText(el, text) {
   if (el.textContent !== text) el.textContent = text;
 }

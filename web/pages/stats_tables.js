@@ -9,7 +9,7 @@
 // aria-rowindex tell screen readers where they are): laying out the
 // thousands of cells of every row made up most of the sweep page's load.
 
-import {h, fill, sortButton, markSorted} from '../dom.js';
+import {h, fill, afterFrame, sortButton, markSorted} from '../dom.js';
 import {algorithmName, fmtP, fmtNorm, fmtNum, fmtInt} from '../format.js';
 
 // columns: [{key, label, num?, fmt?(row), sortValue?(row), title?}]
@@ -60,10 +60,9 @@ function sortableTable(id, label, columns, {pCol = 'p'} = {}) {
     const my = ++paints;
     first = from > 0 ? from | 1 : 0;
     if (first >= shown.length) first = 0;
-    count = Math.min(now, WINDOW, shown.length - first);
-    if (count < Math.min(WINDOW, shown.length - first)) {
-      requestAnimationFrame(() => setTimeout(() => { if (my === paints) paintWindow(first); }, 0));
-    }
+    const full = Math.min(WINDOW, shown.length - first);
+    count = Math.min(now, full);
+    if (count < full) afterFrame(() => { if (my === paints) paintWindow(first); });
     trs.clear();
     const frag = document.createDocumentFragment();
     if (first > 0) frag.appendChild(gap(first));

@@ -15,7 +15,7 @@
 // functions over it; the page gets {el, refresh}.
 
 import {api, downloadFile, getMap, noteTrialState, prefetchEvents, replayPath} from '../api.js';
-import {h, fill, setText, showError, errorBox, stateBadge, navigate, sortButton, markSorted} from '../dom.js';
+import {h, fill, afterFrame, setText, showError, errorBox, stateBadge, navigate, sortButton, markSorted} from '../dom.js';
 import {fmtIdle, fmtInt, fmtCount, algorithmName} from '../format.js';
 
 const TEXT = 'text', NUM = 'num', BOOL = 'bool';
@@ -368,12 +368,12 @@ function fillRows(t, rows, seq, all) {
   const now = all ? rows.length : FIRST_ROWS;
   fill(t.tbody, rows.slice(0, now).map((r) => trialRow(t, r)));
   if (rows.length <= now) return;
-  requestAnimationFrame(() => setTimeout(() => {
+  afterFrame(() => {
     if (seq !== t.seq || t.signal?.aborted) return;
     const frag = document.createDocumentFragment();
     for (const r of rows.slice(now)) frag.appendChild(trialRow(t, r));
     t.tbody.appendChild(frag);
-  }, 0));
+  });
 }
 
 const FIRST_ROWS = 24;
